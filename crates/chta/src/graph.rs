@@ -1,0 +1,418 @@
+//! The hop graph of Algorithms 2-3: nodes on the chain, edges weighted by hop count, and a
+//! Dijkstra search with the lexicographic cost (hops, then the sum of take-off speeds).
+//!
+//! Edges are evaluated lazily, when the search settles their tail, and only toward nodes
+//! that a hop can reach: a single hop covers at most max(vt^2, vl^2) / g horizontally
+//! (from eqs. 16 and 18: for beta >= 0 the take-off bound gives D = R cos(beta) <= vt^2 / g,
+//! for beta < 0 the landing bound gives D <= vl^2 / g), and beyond that only nodes on a common
+//! segment (hops along it) remain. Both prunings are exact: the search returns the same
+//! answer as the full graph.
+
+use std::cmp::Ordering;
+use std::collections::BinaryHeap;
+
+use saltus_geom::{Chain, ChainPlace, Direction, HopLimits, Point2};
+
+use crate::hop::{self, ForwardHop, HopSolution, Infeasible, SegmentHops};
+use crate::{Split, Tolerances};
+
+/// A node of the graph.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Node {
+    /// Where it is on the chain.
+    pub place: ChainPlace,
+    /// Its coordinates, m.
+    pub point: Point2,
+    first_segment: usize,
+    last_segment: usize,
+    /// Vertices with index below this lie at or left of the node (within the tolerance).
+    vertices_through: usize,
+    /// Vertices with index below this lie strictly left of the node.
+    vertices_before: usize,
+}
+
+/// How an edge travels.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum EdgeKind {
+    /// One hop between points on different segments.
+    Single(HopSolution),
+    /// Hops along one segment.
+    Along {
+        /// The segment.
+        segment: usize,
+        /// Its solution.
+        hops: SegmentHops,
+    },
+}
+
+/// An edge of the graph.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Edge {
+    /// Forward or reverse.
+    pub direction: Direction,
+    /// Number of hops.
+    pub hops: u32,
+    /// Sum of the take-off speeds of those hops, m/s.
+    pub speed_sum: f64,
+    /// How.
+    pub kind: EdgeKind,
+}
+
+/// Lexicographic path cost: hops first, then the sum of take-off speeds.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Cost {
+    /// Hops.
+    pub hops: u64,
+    /// Sum of take-off speeds, m/s.
+    pub speed_sum: f64,
+}
+
+impl Cost {
+    fn cmp_total(&self, other: &Self) -> Ordering {
+        self.hops.cmp(&other.hops).then(self.speed_sum.total_cmp(&other.speed_sum))
+    }
+}
+
+#[derive(PartialEq)]
+struct Queued(Cost, usize);
+
+impl Eq for Queued {}
+
+impl Ord for Queued {
+    fn cmp(&self, other: &Self) -> Ordering {
+        // Reversed: BinaryHeap is a max-heap.
+        other.0.cmp_total(&self.0).then(other.1.cmp(&self.1))
+    }
+}
+
+impl PartialOrd for Queued {
+    fn partial_cmp(&self, other: &Self) -> Option<Ordering> {
+        Some(self.cmp(other))
+    }
+}
+
+/// The limits of one segment in the frame of each direction (reverse ones mirrored x -> -x).
+#[derive(Clone, Copy, Debug)]
+struct FrameLimits([Option<HopLimits>; 2]);
+
+fn slot(direction: Direction) -> usize {
+    match direction {
+        Direction::Forward => 0,
+        Direction::Reverse => 1,
+    }
+}
+
+/// A point in the frame of `direction`: reverse hops are solved mirrored.
+pub(crate) fn to_frame(p: Point2, direction: Direction) -> Point2 {
+    match direction {
+        Direction::Forward => p,
+        Direction::Reverse => p.mirrored_x(),
+    }
+}
+
+/// The graph of one chain at one resolution, with its start and goal.
+#[derive(Debug)]
+pub struct HopGraph<'c> {
+    chain: &'c Chain,
+    nodes: Vec<Node>,
+    start: usize,
+    goal: usize,
+    limits: Vec<FrameLimits>,
+    max_landing_speed: [f64; 2],
+    split: Split,
+    tol: Tolerances,
+}
+
+/// What a search found.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Search {
+    /// The node sequence from start to goal and its cost.
+    Found {
+        /// Node indices, start first.
+        path: Vec<usize>,
+        /// Its cost.
+        cost: Cost,
+    },
+    /// No path: every node reachable from the start is settled.
+    Unreachable {
+        /// Reachable node indices, in increasing x.
+        reachable: Vec<usize>,
+    },
+}
+
+/// Search statistics.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct SearchStats {
+    /// Node pairs whose edge was evaluated.
+    pub edges_evaluated: u64,
+    /// Nodes settled.
+    pub nodes_settled: u64,
+}
+
+impl<'c> HopGraph<'c> {
+    /// The graph with the chain vertices, `k` equidistant points inside every segment (at
+    /// fractions j/(k+1)), and the start and goal; places closer in x than the length
+    /// tolerance are one node.
+    #[must_use]
+    pub fn new(
+        chain: &'c Chain,
+        k: usize,
+        start: ChainPlace,
+        goal: ChainPlace,
+        split: Split,
+        tol: Tolerances,
+    ) -> Self {
+        let n_seg = chain.segments().len();
+        let mut places = Vec::with_capacity(chain.vertices().len() + n_seg * k + 2);
+        for s in 0..n_seg {
+            places.push(ChainPlace::Vertex(s));
+            places.extend((1..=k).map(|j| ChainPlace::OnSegment {
+                segment: s,
+                fraction: j as f64 / (k + 1) as f64,
+            }));
+        }
+        places.push(ChainPlace::Vertex(n_seg));
+        places.push(start);
+        places.push(goal);
+        let mut located: Vec<(Point2, ChainPlace)> =
+            places.into_iter().map(|p| (chain.point(p), p)).collect();
+        // Stable: among places at one x, the vertex or grid point (pushed first) is kept.
+        located.sort_by(|a, b| a.0.x.total_cmp(&b.0.x));
+        located.dedup_by(|later, kept| later.0.x - kept.0.x <= tol.length_m);
+        let vertices = chain.vertices();
+        let nodes: Vec<Node> = located
+            .into_iter()
+            .map(|(point, place)| {
+                let (first_segment, last_segment) = match place {
+                    ChainPlace::Vertex(i) => (i.saturating_sub(1), i.min(n_seg - 1)),
+                    ChainPlace::OnSegment { segment, .. } => (segment, segment),
+                };
+                Node {
+                    place,
+                    point,
+                    first_segment,
+                    last_segment,
+                    vertices_through: vertices.partition_point(|v| v.x <= point.x + tol.length_m),
+                    vertices_before: vertices.partition_point(|v| v.x < point.x - tol.length_m),
+                }
+            })
+            .collect();
+        let index_of = |p: ChainPlace| {
+            let x = chain.point(p).x;
+            let i = nodes.partition_point(|n| n.point.x < x - tol.length_m);
+            i.min(nodes.len() - 1)
+        };
+        let (start, goal) = (index_of(start), index_of(goal));
+        let limits = chain
+            .segments()
+            .iter()
+            .map(|s| FrameLimits([Some(s.forward), s.reverse.map(|r| r.mirrored_x())]))
+            .collect();
+        let max_landing = |d: Direction| {
+            chain
+                .segments()
+                .iter()
+                .filter_map(|s| s.get(d))
+                .map(|l| l.max_landing_speed)
+                .fold(0.0, f64::max)
+        };
+        let max_landing_speed = [max_landing(Direction::Forward), max_landing(Direction::Reverse)];
+        Self { chain, nodes, start, goal, limits, max_landing_speed, split, tol }
+    }
+
+    /// The nodes, in increasing x.
+    #[must_use]
+    pub fn nodes(&self) -> &[Node] {
+        &self.nodes
+    }
+
+    /// Index of the start node.
+    #[must_use]
+    pub fn start(&self) -> usize {
+        self.start
+    }
+
+    /// Index of the goal node.
+    #[must_use]
+    pub fn goal(&self) -> usize {
+        self.goal
+    }
+
+    /// The chain.
+    #[must_use]
+    pub fn chain(&self) -> &'c Chain {
+        self.chain
+    }
+
+    /// The split of hops along a segment.
+    #[must_use]
+    pub fn split(&self) -> Split {
+        self.split
+    }
+
+    /// The tolerances.
+    #[must_use]
+    pub fn tolerances(&self) -> &Tolerances {
+        &self.tol
+    }
+
+    /// Segment `segment`'s limits for `direction`, in that direction's frame.
+    #[must_use]
+    pub fn frame_limits(&self, segment: usize, direction: Direction) -> Option<&HopLimits> {
+        self.limits.get(segment)?.0[slot(direction)].as_ref()
+    }
+
+    fn common_segment(&self, a: usize, b: usize) -> Option<usize> {
+        let (na, nb) = (&self.nodes[a], &self.nodes[b]);
+        let first = na.first_segment.max(nb.first_segment);
+        (first <= na.last_segment.min(nb.last_segment)).then_some(first)
+    }
+
+    /// Chain vertices strictly between nodes `a` and `b`, in the frame of the hop from `a` to `b`.
+    pub(crate) fn between(
+        &self,
+        a: usize,
+        b: usize,
+        direction: Direction,
+    ) -> impl Iterator<Item = Point2> + '_ {
+        let (left, right) = if a < b { (a, b) } else { (b, a) };
+        let range = self.nodes[left].vertices_through
+            ..self.nodes[right].vertices_before.max(self.nodes[left].vertices_through);
+        self.chain.vertices()[range].iter().map(move |&v| to_frame(v, direction))
+    }
+
+    /// The edge from node `a` to node `b` (Algorithm 2): hops along a common segment, or one
+    /// hop between different segments.
+    ///
+    /// # Errors
+    /// Why there is none, as data; `None` inside when a side has no limits in that direction.
+    pub fn edge(&self, a: usize, b: usize) -> Result<Edge, Option<Infeasible>> {
+        let (na, nb) = (&self.nodes[a], &self.nodes[b]);
+        let direction =
+            Direction::between(na.point, nb.point).ok_or(Some(Infeasible::Coincident))?;
+        let (pa, pb) = (to_frame(na.point, direction), to_frame(nb.point, direction));
+        let g = self.chain.gravity();
+        if let Some(segment) = self.common_segment(a, b) {
+            let limits = self.frame_limits(segment, direction).ok_or(None)?;
+            let hops = hop::along_segment(pa, pb, limits, g, &self.tol).map_err(Some)?;
+            let speed_sum = self.along_speed_sum(&hops, g);
+            return Ok(Edge {
+                direction,
+                hops: hops.hops,
+                speed_sum,
+                kind: EdgeKind::Along { segment, hops },
+            });
+        }
+        let (ts, _) = self.chain.takeoff_limits(na.place, direction).ok_or(None)?;
+        let (ls, _) = self.chain.landing_limits(nb.place, direction).ok_or(None)?;
+        let hop = ForwardHop {
+            takeoff: pa,
+            landing: pb,
+            takeoff_limits: *self.frame_limits(ts, direction).ok_or(None)?,
+            landing_limits: *self.frame_limits(ls, direction).ok_or(None)?,
+            gravity: g,
+            clearance: self.chain.clearance(),
+        };
+        let solution = hop::solve(&hop, self.between(a, b, direction), &self.tol).map_err(Some)?;
+        Ok(Edge {
+            direction,
+            hops: 1,
+            speed_sum: solution.takeoff_speed,
+            kind: EdgeKind::Single(solution),
+        })
+    }
+
+    /// The line-of-sight lengths of the hops of an edge along a segment, in order.
+    #[must_use]
+    pub fn along_ranges(&self, hops: &SegmentHops) -> Vec<f64> {
+        let n = hops.hops as usize;
+        match self.split {
+            Split::Equal => vec![hops.los.range_m / n as f64; n],
+            Split::Paper => {
+                let mut r = vec![hops.max_hop_range_m; n - 1];
+                r.push((hops.los.range_m - (n - 1) as f64 * hops.max_hop_range_m).max(0.0));
+                r
+            }
+        }
+    }
+
+    fn along_speed_sum(&self, hops: &SegmentHops, g: f64) -> f64 {
+        self.along_ranges(hops)
+            .iter()
+            .map(|&r| hops.los.speed_for(r, hops.takeoff_angle_rad, g))
+            .sum()
+    }
+
+    fn reach_m(&self, node: usize, direction: Direction) -> Option<f64> {
+        let (_, l) = self.chain.takeoff_limits(self.nodes[node].place, direction)?;
+        let v = l.max_takeoff_speed.max(self.max_landing_speed[slot(direction)]);
+        Some(v * v / self.chain.gravity() * (1.0 + 1e-12) + self.tol.length_m)
+    }
+
+    /// Dijkstra from the start with the lexicographic cost, stopping when the goal is settled.
+    #[must_use]
+    pub fn search(&self) -> (Search, SearchStats) {
+        let n = self.nodes.len();
+        let mut best = vec![Cost { hops: u64::MAX, speed_sum: f64::INFINITY }; n];
+        let mut prev = vec![usize::MAX; n];
+        let mut settled = vec![false; n];
+        let mut stats = SearchStats::default();
+        let mut heap = BinaryHeap::new();
+        best[self.start] = Cost { hops: 0, speed_sum: 0.0 };
+        heap.push(Queued(best[self.start], self.start));
+        while let Some(Queued(cost, u)) = heap.pop() {
+            if settled[u] {
+                continue;
+            }
+            settled[u] = true;
+            stats.nodes_settled += 1;
+            if u == self.goal {
+                let mut path = vec![u];
+                while let Some(&p) = path.last().map(|&i| &prev[i]) {
+                    if p == usize::MAX {
+                        break;
+                    }
+                    path.push(p);
+                }
+                path.reverse();
+                return (Search::Found { path, cost }, stats);
+            }
+            let mut relax = |v: usize, stats: &mut SearchStats| {
+                if settled[v] {
+                    return;
+                }
+                stats.edges_evaluated += 1;
+                if let Ok(e) = self.edge(u, v) {
+                    let c = Cost {
+                        hops: cost.hops + u64::from(e.hops),
+                        speed_sum: cost.speed_sum + e.speed_sum,
+                    };
+                    if c.cmp_total(&best[v]) == Ordering::Less {
+                        best[v] = c;
+                        prev[v] = u;
+                        heap.push(Queued(c, v));
+                    }
+                }
+            };
+            let x = self.nodes[u].point.x;
+            if let Some(reach) = self.reach_m(u, Direction::Forward) {
+                for v in u + 1..n {
+                    if self.nodes[v].point.x - x > reach && self.common_segment(u, v).is_none() {
+                        break;
+                    }
+                    relax(v, &mut stats);
+                }
+            }
+            if let Some(reach) = self.reach_m(u, Direction::Reverse) {
+                for v in (0..u).rev() {
+                    if x - self.nodes[v].point.x > reach && self.common_segment(u, v).is_none() {
+                        break;
+                    }
+                    relax(v, &mut stats);
+                }
+            }
+        }
+        let reachable = (0..n).filter(|&i| settled[i]).collect();
+        (Search::Unreachable { reachable }, stats)
+    }
+}

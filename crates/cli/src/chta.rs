@@ -1,0 +1,106 @@
+//! `saltus chta CHAIN.json`: the analysis on a chain file.
+
+use std::fmt::Write as _;
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use anyhow::Context as _;
+use saltus_chta::{Options, Outcome, Plan, Resolution, Split};
+use saltus_format::plan::{PlanFile, reason};
+
+use crate::{EXIT_INFEASIBLE, verify::check_plan};
+
+/// How hops along one segment are split.
+#[derive(Clone, Copy, Debug, clap::ValueEnum)]
+pub enum SplitArg {
+    /// N hops of R/N: the same N, a lower peak take-off speed.
+    Equal,
+    /// N - 1 hops at the longest range, then the remainder (the paper's Algorithm 4).
+    Paper,
+}
+
+impl From<SplitArg> for Split {
+    fn from(s: SplitArg) -> Self {
+        match s {
+            SplitArg::Equal => Self::Equal,
+            SplitArg::Paper => Self::Paper,
+        }
+    }
+}
+
+/// Arguments of `saltus chta`.
+#[derive(clap::Args)]
+pub struct Args {
+    /// The chain file (JSON).
+    chain: PathBuf,
+    /// Points per segment k; overrides the file's; absent in both: automatic.
+    #[arg(long, value_name = "K")]
+    points_per_segment: Option<usize>,
+    /// Split of hops along a segment.
+    #[arg(long, value_enum, default_value = "equal")]
+    split: SplitArg,
+    /// Print the plan as JSON instead of a table.
+    #[arg(long)]
+    json: bool,
+}
+
+/// The plan as a readable table.
+pub fn table(plan: &Plan) -> String {
+    let mut out = String::new();
+    if let Outcome::Infeasible(u) = &plan.outcome {
+        let _ = writeln!(out, "infeasible: {}", reason(u, plan.points_per_segment));
+        return out;
+    }
+    let _ = writeln!(
+        out,
+        "feasible: {} hops, total take-off speed {:.3} m/s, {} points per segment, split {}",
+        plan.hops().len(),
+        plan.total_takeoff_speed(),
+        plan.points_per_segment,
+        saltus_format::plan::split_name(plan.split),
+    );
+    let _ = writeln!(
+        out,
+        "{:>4}  {:>22}  {:>22}  {:>8}  {:>7}  {:>8}  {:>7}  {:>7}  binding",
+        "hop", "take-off [x, z] m", "landing [x, z] m", "angle°", "v m/s", "land°", "vl m/s", "t s"
+    );
+    for (i, h) in plan.hops().iter().enumerate() {
+        let _ = writeln!(
+            out,
+            "{:>4}  {:>22}  {:>22}  {:>8.3}  {:>7.3}  {:>8.3}  {:>7.3}  {:>7.3}  {}",
+            i + 1,
+            format!("[{:.3}, {:.3}]", h.takeoff.x, h.takeoff.z),
+            format!("[{:.3}, {:.3}]", h.landing.x, h.landing.z),
+            h.takeoff_angle_rad.to_degrees(),
+            h.takeoff_speed,
+            h.landing_angle_rad.to_degrees(),
+            h.landing_speed,
+            h.flight_time_s,
+            h.binding.iter().map(|c| c.name()).collect::<Vec<_>>().join(", "),
+        );
+    }
+    out
+}
+
+/// Runs `saltus chta`.
+pub fn run(args: &Args) -> anyhow::Result<ExitCode> {
+    let path = &args.chain;
+    let text = std::fs::read_to_string(path)
+        .with_context(|| format!("cannot read the chain file {}", path.display()))?;
+    let spec = saltus_format::chain::parse(&text)
+        .with_context(|| format!("invalid chain file {}", path.display()))?;
+    let resolution = match args.points_per_segment.or(spec.points_per_segment) {
+        Some(k) => Resolution::Fixed(k),
+        None => Options::default().resolution,
+    };
+    let options = Options { resolution, split: args.split.into(), ..Options::default() };
+    let plan = saltus_chta::plan(&spec.chain, spec.start, spec.goal, &options)
+        .with_context(|| format!("cannot plan on {}", path.display()))?;
+    check_plan(&spec.chain, &plan)?;
+    if args.json {
+        print!("{}", PlanFile::from_plan(&plan).to_json());
+    } else {
+        print!("{}", table(&plan));
+    }
+    Ok(if plan.is_feasible() { ExitCode::SUCCESS } else { ExitCode::from(EXIT_INFEASIBLE) })
+}

@@ -1,0 +1,94 @@
+//! The file formats of saltus, exactly as other programs read and write them.
+//!
+//! - [`chain`]: the chain JSON (a polygonal chain with its limits, start and goal), read with
+//!   validation that names the offending field, and written back.
+//! - [`plan`]: the plan JSON.
+//! - [`write_atomically`]: every file saltus writes appears whole or not at all.
+//!
+//! Angles are degrees in files and radians in memory; the conversion happens here only.
+//!
+//! ```
+//! let text = r#"{
+//!   "gravity": 3.711, "clearance": 0.05,
+//!   "vertices": [[0.0, 0.0], [76.0, 0.0]],
+//!   "segments": [{"forward": {"takeoff_deg": [60, 90], "max_takeoff_speed": 10,
+//!                             "landing_deg": [-90, -60], "max_landing_speed": 10}}],
+//!   "start": [0.0, 0.0], "goal": [76.0, 0.0]
+//! }"#;
+//! let spec = saltus_format::chain::parse(text).unwrap();
+//! assert_eq!(spec.chain.vertices().len(), 2);
+//! let err = saltus_format::chain::parse(&text.replace("3.711", "-1")).unwrap_err();
+//! assert!(err.to_string().starts_with("gravity:"));
+//! ```
+
+pub mod chain;
+pub mod plan;
+
+use std::io::Write;
+use std::path::Path;
+
+/// A file that does not hold what its format says.
+#[derive(Debug, thiserror::Error)]
+pub enum FormatError {
+    /// Not valid JSON, or a value of the wrong type or shape.
+    #[error("{}{source}", path_prefix(.path))]
+    Syntax {
+        /// Where in the document, as a path like `segments[2].forward`; empty at the top.
+        path: String,
+        /// What the parser said (with line and column).
+        source: serde_json::Error,
+    },
+    /// Well-formed, but a value breaks a rule of the format.
+    #[error("{field}: {message}")]
+    Invalid {
+        /// The field, as a path like `segments[2].forward.takeoff_deg`.
+        field: String,
+        /// What is wrong and what was expected.
+        message: String,
+    },
+}
+
+fn path_prefix(path: &str) -> String {
+    if path.is_empty() || path == "." { String::new() } else { format!("{path}: ") }
+}
+
+impl FormatError {
+    pub(crate) fn invalid(field: impl Into<String>, message: impl Into<String>) -> Self {
+        Self::Invalid { field: field.into(), message: message.into() }
+    }
+}
+
+/// Parses JSON into `T`, naming the path of a value that does not fit.
+///
+/// # Errors
+/// [`FormatError::Syntax`].
+pub(crate) fn from_json<T: serde::de::DeserializeOwned>(text: &str) -> Result<T, FormatError> {
+    let de = &mut serde_json::Deserializer::from_str(text);
+    serde_path_to_error::deserialize(de)
+        .map_err(|e| FormatError::Syntax { path: e.path().to_string(), source: e.into_inner() })
+}
+
+/// Writes `bytes` to `path` through a temporary file in the same directory and a rename, so
+/// that readers see the whole file or none; an error leaves no partial file behind.
+///
+/// # Errors
+/// The I/O error.
+pub fn write_atomically(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
+    let dir = match path.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p,
+        _ => Path::new("."),
+    };
+    let name = path.file_name().map_or_else(|| "out".into(), |n| n.to_string_lossy().into_owned());
+    let tmp = dir.join(format!(".{name}.{}.tmp", std::process::id()));
+    let result = (|| {
+        let mut f = std::fs::File::create(&tmp)?;
+        f.write_all(bytes)?;
+        f.sync_all()?;
+        std::fs::rename(&tmp, path)
+    })();
+    if result.is_err() {
+        // Best effort: the temporary may not exist if creating it failed.
+        let _ = std::fs::remove_file(&tmp);
+    }
+    result
+}
