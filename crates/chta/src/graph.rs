@@ -337,10 +337,15 @@ impl<'c> HopGraph<'c> {
     }
 
     fn along_speed_sum(&self, hops: &SegmentHops, g: f64) -> f64 {
-        self.along_ranges(hops)
-            .iter()
-            .map(|&r| hops.los.speed_for(r, hops.takeoff_angle_rad, g))
-            .sum()
+        let n = f64::from(hops.hops);
+        let speed = |r: f64| hops.los.speed_for(r, hops.takeoff_angle_rad, g);
+        match self.split {
+            Split::Equal => n * speed(hops.los.range_m / n),
+            Split::Paper => {
+                let rest = (hops.los.range_m - (n - 1.0) * hops.max_hop_range_m).max(0.0);
+                (n - 1.0) * speed(hops.max_hop_range_m) + speed(rest)
+            }
+        }
     }
 
     fn reach_m(&self, node: usize, direction: Direction) -> Option<f64> {

@@ -115,6 +115,9 @@ pub enum Infeasible {
     ConeOutsideHalfPlane(End),
     /// The constraints leave no take-off angle: lower is above upper.
     Empty(AngleInterval),
+    /// The line of sight is so close to vertical that the closed forms lose their precision
+    /// (a hop count or speed would not be finite and positive).
+    Degenerate,
     /// Along a segment: more hops than the tolerated maximum per edge.
     TooManyHops {
         /// Hops needed.
@@ -334,6 +337,9 @@ pub fn solve(
     }
     let takeoff_angle_rad = interval.clamp(FRAC_PI_4 + 0.5 * los.beta_rad);
     let takeoff_speed = los.speed_for(los.range_m, takeoff_angle_rad, g);
+    if !(takeoff_speed.is_finite() && takeoff_speed > 0.0) {
+        return Err(Infeasible::Degenerate);
+    }
     Ok(HopSolution { los, interval, takeoff_angle_rad, takeoff_speed })
 }
 
@@ -380,13 +386,17 @@ pub fn along_segment(
     let q = los.q(theta);
     let (vt, vl) = (limits.max_takeoff_speed, limits.max_landing_speed);
     let range_t = vt * vt * q / (gravity * cb * cb);
-    // cos^2(beta) - 2 q sin(beta) >= (1 - sin(beta))^2 > 0 for beta < pi/2.
+    // cos^2(beta) - 2 q sin(beta) >= (1 - sin(beta))^2 > 0 for beta < pi/2, but rounding can
+    // take it to zero for a nearly vertical line.
     let range_l = vl * vl * q / (gravity * (cb * cb - 2.0 * q * sb));
     let (max_hop_range_m, limited_by) = if range_t <= range_l {
         (range_t, Constraint::TakeoffSpeed)
     } else {
         (range_l, Constraint::LandingSpeed)
     };
+    if !(max_hop_range_m.is_finite() && max_hop_range_m > 0.0) || !(range_l > 0.0) {
+        return Err(Infeasible::Degenerate);
+    }
     let needed = (los.range_m / max_hop_range_m * (1.0 - tol.hop_count_rel)).ceil().max(1.0);
     if needed.is_nan() || needed > f64::from(tol.max_hops_per_edge) {
         return Err(Infeasible::TooManyHops { hops: needed.min(u64::MAX as f64) as u64 });

@@ -98,10 +98,14 @@ pub enum Resolution {
     /// This k.
     Fixed(usize),
     /// Start from a k derived from the reach and double k + 1 until the hop count stops
-    /// falling, at most `max_rounds` searches.
+    /// falling, within `max_rounds` searches and a budget of node pairs along segments.
     Auto {
         /// Most searches.
         max_rounds: usize,
+        /// Most node pairs on common segments a round may have, segments x (k + 2)^2: every
+        /// such pair is a candidate edge (hops along the segment), so this bounds a round's
+        /// work where the reach bound does not.
+        max_pairs_along_segments: usize,
     },
 }
 
@@ -124,7 +128,7 @@ pub struct Options {
 impl Default for Options {
     fn default() -> Self {
         Self {
-            resolution: Resolution::Auto { max_rounds: 8 },
+            resolution: Resolution::Auto { max_rounds: 8, max_pairs_along_segments: 4_000_000 },
             split: Split::Equal,
             tolerances: Tolerances::default(),
             on_chain_tolerance_m: 1e-6,

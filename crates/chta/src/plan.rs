@@ -130,7 +130,7 @@ impl Plan {
     /// Sum of the take-off speeds, m/s.
     #[must_use]
     pub fn total_takeoff_speed(&self) -> f64 {
-        self.hops().iter().map(|h| h.takeoff_speed).sum()
+        self.hops().iter().fold(0.0, |sum, h| sum + h.takeoff_speed)
     }
 }
 
@@ -365,6 +365,12 @@ pub fn node_count(chain: &Chain, k: usize) -> usize {
     chain.vertices().len() + chain.segments().len().saturating_mul(k) + 2
 }
 
+/// Node pairs on common segments at resolution `k`: segments x (k + 2)^2.
+#[must_use]
+pub fn pairs_along_segments(chain: &Chain, k: usize) -> usize {
+    chain.segments().len().saturating_mul(k.saturating_add(2).saturating_pow(2))
+}
+
 /// The first k of the automatic resolution: node spacing at most half the shortest flat-ground
 /// reach min(vt^2, vl^2) / g over all limits, on the longest segment.
 #[must_use]
@@ -387,8 +393,8 @@ pub fn initial_points_per_segment(chain: &Chain) -> usize {
 ///
 /// With [`Resolution::Auto`], k starts at [`initial_points_per_segment`] and k + 1 doubles
 /// (so every node set contains the previous one and the hop count never rises) until the hop
-/// count stops falling, the node limit or the round limit is reached; the plan of the last k
-/// that lowered the count is returned.
+/// count stops falling or a limit is reached (rounds, nodes, pairs along segments); the plan
+/// of the last k that lowered the count is returned.
 ///
 /// # Errors
 /// [`PlanError`] when the start or goal is off the chain or a fixed k has too many nodes.
@@ -422,9 +428,13 @@ pub fn plan(
             let (outcome, round) = plan_at(chain, k, start_place, goal_place, options);
             Ok(finish(k, outcome, vec![round]))
         }
-        Resolution::Auto { max_rounds } => {
+        Resolution::Auto { max_rounds, max_pairs_along_segments } => {
+            let within = |k: usize| {
+                node_count(chain, k) <= options.max_nodes
+                    && pairs_along_segments(chain, k) <= max_pairs_along_segments
+            };
             let mut k = initial_points_per_segment(chain);
-            while k > 0 && node_count(chain, k) > options.max_nodes {
+            while k > 0 && !within(k) {
                 k /= 2;
             }
             let (outcome, round) = plan_at(chain, k, start_place, goal_place, options);
@@ -433,7 +443,7 @@ pub fn plan(
             let mut best_hops = round.hops;
             loop {
                 let next = 2 * k + 1;
-                if rounds.len() >= max_rounds || node_count(chain, next) > options.max_nodes {
+                if rounds.len() >= max_rounds || !within(next) {
                     break;
                 }
                 k = next;

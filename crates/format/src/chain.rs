@@ -300,7 +300,11 @@ mod tests {
         );
         let syntax = field_of(&GOOD.replace("3.711", "NaN"));
         assert!(syntax.contains("line 2"), "{syntax}");
-        let wrong_type = field_of(&GOOD.replacen("\"max_takeoff_speed\": 2.5", "\"max_takeoff_speed\": \"fast\"", 1));
+        let wrong_type = field_of(&GOOD.replacen(
+            "\"max_takeoff_speed\": 2.5",
+            "\"max_takeoff_speed\": \"fast\"",
+            1,
+        ));
         assert!(wrong_type.contains("segments[0].forward.max_takeoff_speed"), "{wrong_type}");
         let unknown = field_of(&GOOD.replace("\"clearance\"", "\"clearence\""));
         assert!(unknown.contains("clearence"), "{unknown}");

@@ -1,0 +1,161 @@
+//! Whole plans on random chains: every hop passes the independent checker, the lazy pruned
+//! search equals the full graph, raising a speed bound never adds hops, and the mirror image
+//! of a mission needs the same hops.
+
+mod support;
+
+use std::cmp::Ordering;
+
+use proptest::prelude::*;
+use saltus_chta::graph::{Cost, HopGraph, Search};
+use saltus_chta::{Options, Outcome, Resolution, Split, plan};
+use saltus_geom::{Chain, HopLimits, SegmentLimits};
+use support::{Mission, arb_mission, verify};
+
+fn options(k: usize, split: Split) -> Options {
+    Options { resolution: Resolution::Fixed(k), split, ..Options::default() }
+}
+
+fn hops_of(m: &Mission, chain: &Chain, k: usize) -> Option<usize> {
+    let p = plan(chain, m.start, m.goal, &options(k, Split::Equal)).expect("on the chain");
+    p.is_feasible().then(|| p.hops().len())
+}
+
+/// Dijkstra over every node pair, no pruning, no laziness: the reference.
+fn full_search(graph: &HopGraph<'_>) -> Option<Cost> {
+    let n = graph.nodes().len();
+    let edges: Vec<Vec<(usize, u32, f64)>> = (0..n)
+        .map(|a| {
+            (0..n)
+                .filter(|&b| b != a)
+                .filter_map(|b| graph.edge(a, b).ok().map(|e| (b, e.hops, e.speed_sum)))
+                .collect()
+        })
+        .collect();
+    let cmp = |x: &Cost, y: &Cost| x.hops.cmp(&y.hops).then(x.speed_sum.total_cmp(&y.speed_sum));
+    let mut best: Vec<Option<Cost>> = vec![None; n];
+    let mut done = vec![false; n];
+    best[graph.start()] = Some(Cost { hops: 0, speed_sum: 0.0 });
+    loop {
+        let next = (0..n)
+            .filter(|&i| !done[i] && best[i].is_some())
+            .min_by(|&a, &b| cmp(&best[a].unwrap(), &best[b].unwrap()));
+        let Some(u) = next else { break };
+        done[u] = true;
+        let cu = best[u].unwrap();
+        for &(v, h, s) in &edges[u] {
+            let c = Cost { hops: cu.hops + u64::from(h), speed_sum: cu.speed_sum + s };
+            if best[v].is_none_or(|b| cmp(&c, &b) == Ordering::Less) {
+                best[v] = Some(c);
+            }
+        }
+    }
+    best[graph.goal()]
+}
+
+fn with_limits(chain: &Chain, f: impl Fn(usize, &SegmentLimits) -> SegmentLimits) -> Chain {
+    let segments = chain.segments().iter().enumerate().map(|(i, s)| f(i, s)).collect();
+    Chain::new(chain.gravity(), chain.clearance(), chain.vertices().to_vec(), segments)
+        .expect("still valid")
+}
+
+proptest! {
+    // About a quarter of random missions are feasible: 4000 cases check about a thousand plans.
+    #![proptest_config(ProptestConfig::with_cases(4000))]
+
+    #[test]
+    fn every_planned_hop_passes_the_independent_checker(
+        m in prop_oneof![arb_mission(8, false), arb_mission(8, true)],
+        paper in any::<bool>(),
+    ) {
+        let split = if paper { Split::Paper } else { Split::Equal };
+        let p = plan(&m.chain, m.start, m.goal, &options(m.k, split)).expect("on the chain");
+        if let Err(v) = verify(&m.chain, &p) {
+            return Err(TestCaseError::fail(format!("{v}\nplan: {:#?}", p.hops())));
+        }
+        for h in p.hops() {
+            prop_assert!(h.takeoff_speed.is_finite() && h.landing_speed.is_finite() && h.flight_time_s > 0.0);
+        }
+        if let Outcome::Infeasible(u) = &p.outcome {
+            prop_assert!(u.reachable_nodes >= 1 && u.distance_to_goal_m.is_finite());
+        }
+    }
+
+}
+
+proptest! {
+    // Automatic resolution runs up to eight searches of up to millions of node pairs.
+    #![proptest_config(ProptestConfig::with_cases(100))]
+
+    #[test]
+    fn automatic_resolution_plans_pass_the_checker(m in arb_mission(5, true)) {
+        let p = plan(&m.chain, m.start, m.goal, &Options::default()).expect("on the chain");
+        prop_assert!(verify(&m.chain, &p).is_ok());
+        // k + 1 doubles, so the hop count never rises from round to round.
+        let counts: Vec<u64> = p.rounds.iter().filter_map(|r| r.hops).collect();
+        prop_assert!(counts.windows(2).all(|w| w[1] <= w[0]), "{:?}", p.rounds);
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(1500))]
+
+    #[test]
+    fn the_pruned_lazy_search_equals_the_full_graph(m in arb_mission(6, true), paper in any::<bool>()) {
+        let split = if paper { Split::Paper } else { Split::Equal };
+        let start = m.chain.locate(m.start, 1e-6).unwrap();
+        let goal = m.chain.locate(m.goal, 1e-6).unwrap();
+        let graph = HopGraph::new(&m.chain, m.k, start, goal, split, Default::default());
+        let (found, _) = graph.search();
+        let full = full_search(&graph);
+        match (found, full) {
+            (Search::Found { cost, .. }, Some(f)) => {
+                prop_assert_eq!(cost.hops, f.hops);
+                prop_assert!((cost.speed_sum - f.speed_sum).abs() <= 1e-9 * (1.0 + f.speed_sum));
+            }
+            (Search::Unreachable { .. }, None) => {}
+            (a, b) => prop_assert!(false, "lazy {a:?} vs full {b:?}"),
+        }
+    }
+
+    #[test]
+    fn raising_a_speed_bound_never_adds_hops(
+        m in arb_mission(6, false),
+        which in 0usize..4, seg in 0usize..6, factor in 1.0..2.0f64,
+    ) {
+        let seg = seg % m.chain.segments().len();
+        let raised = with_limits(&m.chain, |i, s| {
+            let bump = |l: HopLimits| {
+                let mut l = l;
+                match which % 2 {
+                    0 => l.max_takeoff_speed *= factor,
+                    _ => l.max_landing_speed *= factor,
+                }
+                l
+            };
+            if i != seg { return *s; }
+            if which < 2 { SegmentLimits { forward: bump(s.forward), ..*s } }
+            else { SegmentLimits { reverse: s.reverse.map(bump), ..*s } }
+        });
+        let before = hops_of(&m, &m.chain, m.k);
+        let after = hops_of(&m, &raised, m.k);
+        match (before, after) {
+            (Some(b), Some(a)) => prop_assert!(a <= b, "{b} hops became {a}"),
+            (Some(b), None) => prop_assert!(false, "{b} hops became infeasible"),
+            _ => {}
+        }
+    }
+
+    #[test]
+    fn the_mirror_image_needs_the_same_hops(m in arb_mission(6, true)) {
+        let mirrored = m.chain.mirrored_x().expect("reverse limits everywhere");
+        let o = options(m.k, Split::Equal);
+        let there = plan(&m.chain, m.start, m.goal, &o).unwrap();
+        let back = plan(&mirrored, m.start.mirrored_x(), m.goal.mirrored_x(), &o).unwrap();
+        prop_assert_eq!(there.is_feasible(), back.is_feasible());
+        prop_assert_eq!(there.hops().len(), back.hops().len());
+        let (a, b) = (there.total_takeoff_speed(), back.total_takeoff_speed());
+        prop_assert!((a - b).abs() <= 1e-6 * (1.0 + a), "{a} vs {b}");
+        prop_assert!(verify(&mirrored, &back).is_ok());
+    }
+}
