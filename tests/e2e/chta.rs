@@ -37,7 +37,7 @@ fn flat_mars_ground_takes_four_hops_at_sixty_degrees() {
         assert!(h["takeoff_speed"].as_f64().unwrap() <= 10.0 + 1e-9);
         assert_eq!(h["direction"], "forward");
     }
-    assert_eq!(hops[3]["landing"][0].as_f64().unwrap(), 76.0);
+    assert!((hops[3]["landing"][0].as_f64().unwrap() - 76.0).abs() < 1e-12, "lands on the goal");
 }
 
 #[test]

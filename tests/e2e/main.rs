@@ -1,4 +1,6 @@
 //! End-to-end tests: the real `saltus` binary run in temporary directories.
 
+#![allow(clippy::unwrap_used, reason = "a failing test or benchmark should stop loudly")]
+
 mod chta;
 mod util;

@@ -1,6 +1,6 @@
 //! Runs the real CLI in a temporary directory.
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::process::{Command, Output};
 
 /// A temporary working directory for one test.
@@ -26,10 +26,6 @@ impl Run {
 impl Dir {
     pub fn new() -> Self {
         Self { tmp: tempfile::tempdir().expect("temporary directory") }
-    }
-
-    pub fn path(&self) -> &Path {
-        self.tmp.path()
     }
 
     /// Writes `contents` to `name` inside the directory and returns its path.

@@ -11,9 +11,9 @@
 use std::cmp::Ordering;
 use std::collections::BinaryHeap;
 
-use saltus_geom::{Chain, ChainPlace, Direction, HopLimits, Point2};
+use saltus_geom::{Chain, ChainPlace, Direction, Point2};
 
-use crate::hop::{self, ForwardHop, HopSolution, Infeasible, SegmentHops};
+use crate::hop::{self, HopSolution, Infeasible, PreparedLimits, SegmentHops};
 use crate::{Split, Tolerances};
 
 /// A node of the graph.
@@ -93,7 +93,7 @@ impl PartialOrd for Queued {
 
 /// The limits of one segment in the frame of each direction (reverse ones mirrored x -> -x).
 #[derive(Clone, Copy, Debug)]
-struct FrameLimits([Option<HopLimits>; 2]);
+struct FrameLimits([Option<PreparedLimits>; 2]);
 
 fn slot(direction: Direction) -> usize {
     match direction {
@@ -206,7 +206,12 @@ impl<'c> HopGraph<'c> {
         let limits = chain
             .segments()
             .iter()
-            .map(|s| FrameLimits([Some(s.forward), s.reverse.map(|r| r.mirrored_x())]))
+            .map(|s| {
+                FrameLimits([
+                    Some(PreparedLimits::new(s.forward)),
+                    s.reverse.map(|r| PreparedLimits::new(r.mirrored_x())),
+                ])
+            })
             .collect();
         let max_landing = |d: Direction| {
             chain
@@ -258,7 +263,7 @@ impl<'c> HopGraph<'c> {
 
     /// Segment `segment`'s limits for `direction`, in that direction's frame.
     #[must_use]
-    pub fn frame_limits(&self, segment: usize, direction: Direction) -> Option<&HopLimits> {
+    pub fn frame_limits(&self, segment: usize, direction: Direction) -> Option<&PreparedLimits> {
         self.limits.get(segment)?.0[slot(direction)].as_ref()
     }
 
@@ -305,15 +310,19 @@ impl<'c> HopGraph<'c> {
         }
         let (ts, _) = self.chain.takeoff_limits(na.place, direction).ok_or(None)?;
         let (ls, _) = self.chain.landing_limits(nb.place, direction).ok_or(None)?;
-        let hop = ForwardHop {
-            takeoff: pa,
-            landing: pb,
-            takeoff_limits: *self.frame_limits(ts, direction).ok_or(None)?,
-            landing_limits: *self.frame_limits(ls, direction).ok_or(None)?,
-            gravity: g,
-            clearance: self.chain.clearance(),
-        };
-        let solution = hop::solve(&hop, self.between(a, b, direction), &self.tol).map_err(Some)?;
+        let limits = (
+            self.frame_limits(ts, direction).ok_or(None)?,
+            self.frame_limits(ls, direction).ok_or(None)?,
+        );
+        let solution = hop::solve_prepared(
+            (pa, pb),
+            limits,
+            g,
+            self.chain.clearance(),
+            self.between(a, b, direction),
+            &self.tol,
+        )
+        .map_err(Some)?;
         Ok(Edge {
             direction,
             hops: 1,
@@ -338,7 +347,7 @@ impl<'c> HopGraph<'c> {
 
     fn along_speed_sum(&self, hops: &SegmentHops, g: f64) -> f64 {
         let n = f64::from(hops.hops);
-        let speed = |r: f64| hops.los.speed_for(r, hops.takeoff_angle_rad, g);
+        let speed = |r: f64| hops.los.speed_for(r, hops.tan_takeoff, g);
         match self.split {
             Split::Equal => n * speed(hops.los.range_m / n),
             Split::Paper => {

@@ -2,9 +2,10 @@
 //! the exact feasible take-off-angle interval of Propositions 1-2 and the optimal angle.
 //!
 //! A reverse hop is solved here after mirroring x -> -x (points and limits); see
-//! [`crate::frame`].
+//! [`crate::graph`]. Everything is algebraic in t = tan(theta) on (-pi/2, pi/2), which is
+//! monotone there: no trigonometry in the hot path, and +-infinity stands for +-90 deg.
 
-use std::f64::consts::{FRAC_PI_2, FRAC_PI_4};
+use std::f64::consts::FRAC_PI_2;
 
 use saltus_geom::{HopLimits, Point2};
 
@@ -46,13 +47,22 @@ impl Constraint {
     }
 }
 
-/// One end of a feasible take-off-angle interval and the constraint that sets it.
+/// One end of a feasible take-off-angle interval and the constraint that sets it. The angle
+/// is kept as its tangent: +-infinity stands for +-90 deg.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct AngleBound {
-    /// The angle, rad, forward frame.
-    pub angle_rad: f64,
-    /// The constraint that sets it (the first one, in [`Constraint`] order, on a tie).
+    /// tan(theta), forward frame.
+    pub tan: f64,
+    /// The constraint that sets it (the first one met, on a tie).
     pub by: Constraint,
+}
+
+impl AngleBound {
+    /// The angle, rad, forward frame, in [-pi/2, pi/2].
+    #[must_use]
+    pub fn angle_rad(&self) -> f64 {
+        self.tan.atan()
+    }
 }
 
 /// The feasible take-off angles Theta = [lower, upper] of a hop, forward frame.
@@ -68,13 +78,13 @@ impl AngleInterval {
     /// Whether the interval holds no angle.
     #[must_use]
     pub fn is_empty(&self) -> bool {
-        !(self.lower.angle_rad <= self.upper.angle_rad)
+        !(self.lower.tan <= self.upper.tan)
     }
 
-    /// `theta` clamped into the interval (to the upper end when the interval is empty).
+    /// `tan` clamped into the interval (to the upper end when the interval is empty).
     #[must_use]
-    pub fn clamp(&self, theta: f64) -> f64 {
-        theta.max(self.lower.angle_rad).min(self.upper.angle_rad)
+    pub fn clamp_tan(&self, tan: f64) -> f64 {
+        tan.max(self.lower.tan).min(self.upper.tan)
     }
 }
 
@@ -145,14 +155,12 @@ pub struct ForwardHop {
 /// Line-of-sight geometry of a forward hop.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Los {
-    /// Horizontal distance, m, > 0.
+    /// Horizontal distance D, m, > 0.
     pub dx: f64,
-    /// Height gain, m.
+    /// Height gain H, m.
     pub dz: f64,
     /// Distance R, m.
     pub range_m: f64,
-    /// Angle beta, rad, in (-pi/2, pi/2).
-    pub beta_rad: f64,
 }
 
 impl Los {
@@ -169,91 +177,131 @@ impl Los {
         if dx <= tol.length_m {
             return Err(Infeasible::NotForward);
         }
-        Ok(Self { dx, dz, range_m, beta_rad: dz.atan2(dx) })
+        Ok(Self { dx, dz, range_m })
     }
 
-    /// sin(2 theta - beta) - sin(beta) = 2 cos(theta) sin(theta - beta): positive for theta in
-    /// (beta, pi/2).
+    /// The angle beta, rad, in (-pi/2, pi/2).
     #[must_use]
-    pub fn q(&self, theta: f64) -> f64 {
-        2.0 * theta.cos() * (theta - self.beta_rad).sin()
+    pub fn beta_rad(&self) -> f64 {
+        self.dz.atan2(self.dx)
     }
 
-    /// The take-off speed that lands a hop over `range_m` along this line of sight at angle
-    /// `theta` (eq. 9).
+    /// tan(beta).
     #[must_use]
-    pub fn speed_for(&self, range_m: f64, theta: f64, gravity: f64) -> f64 {
-        let c = self.beta_rad.cos();
-        (range_m * gravity * c * c / self.q(theta)).sqrt()
+    pub fn tan_beta(&self) -> f64 {
+        self.dz / self.dx
+    }
+
+    /// (sin(beta), cos(beta)).
+    #[must_use]
+    pub fn sin_cos_beta(&self) -> (f64, f64) {
+        (self.dz / self.range_m, self.dx / self.range_m)
+    }
+
+    /// tan(pi/4 + beta/2) = (1 + sin(beta)) / cos(beta): the angle of least take-off speed and
+    /// greatest reach (eqs. 20 and 22).
+    #[must_use]
+    pub fn tan_best(&self) -> f64 {
+        (self.range_m + self.dz) / self.dx
+    }
+
+    /// The take-off speed that lands a hop over `range_m` along this line of sight at an
+    /// angle of tangent `tan`: eq. (9) in tangent form,
+    /// v^2 = g r cos^2(beta) (1 + t^2) / (2 (t cos(beta) - sin(beta))).
+    #[must_use]
+    pub fn speed_for(&self, range_m: f64, tan: f64, gravity: f64) -> f64 {
+        let (sb, cb) = self.sin_cos_beta();
+        (gravity * range_m * cb * cb * (1.0 + tan * tan) / (2.0 * (tan * cb - sb))).sqrt()
     }
 }
 
-/// The take-off angles whose speed along `los` stays within `max_speed_sq` (m^2/s^2): a
-/// closed interval symmetric about pi/4 + beta/2 (eqs. 15 and 17), or `None` when R is out of
-/// reach.
+/// The tangents of the take-off angles whose speed along `los` stays within `max_speed_sq`
+/// (m^2/s^2): eqs. (15) and (17). With t = tan(theta) and K = R g cos^2(beta) / vmax^2,
+/// v^2 <= vmax^2 is K t^2 - 2 cos(beta) t + (K + 2 sin(beta)) <= 0, whose discriminant is
+/// 1 - S^2 with S = K + sin(beta): reachable when S <= 1 (eq. 16). `None` when out of reach.
 fn speed_interval(los: &Los, gravity: f64, max_speed_sq: f64) -> Option<(f64, f64)> {
-    if max_speed_sq <= 0.0 {
+    if !(max_speed_sq > 0.0) {
         return None;
     }
-    let (sb, cb) = los.beta_rad.sin_cos();
-    let s = los.range_m * gravity * cb * cb / max_speed_sq + sb;
+    let (sb, cb) = los.sin_cos_beta();
+    let k = los.range_m * gravity * cb * cb / max_speed_sq;
+    let s = k + sb;
     if s > 1.0 {
         return None;
     }
-    let half = 0.5 * s.asin();
-    Some((0.5 * los.beta_rad + half, FRAC_PI_2 + 0.5 * los.beta_rad - half))
+    let root = ((1.0 - s) * (1.0 + s)).sqrt();
+    // The smaller root without cancellation: the roots multiply to (K + 2 sin(beta)) / K.
+    Some(((k + 2.0 * sb) / (cb + root), (cb + root) / k))
 }
 
-/// The take-off angles (forward frame) whose landing angle lies in `landing`: from
-/// tan(theta_l) = 2 tan(beta) - tan(theta), decreasing in theta (ERRATA 1), with the cone first
-/// clipped to [-pi/2, pi/2] so that no tangent wraps.
-fn landing_interval(los: &Los, landing: &saltus_geom::Cone) -> Option<(f64, f64)> {
-    let (c, d) = landing.clip_to(-FRAC_PI_2, FRAC_PI_2)?;
-    let (sb, cb) = los.beta_rad.sin_cos();
-    // atan(2 tan(beta) - tan(phi)) without a tangent that could blow up at +-pi/2.
-    let takeoff_for = |phi: f64| {
-        let (sp, cp) = phi.sin_cos();
-        (2.0 * sb * cp - sp * cb).atan2(cb * cp)
-    };
-    Some((takeoff_for(d), takeoff_for(c)))
-}
-
-/// Raises `bound` to `angle` when higher (ties keep the earlier constraint).
-fn raise(bound: &mut AngleBound, angle_rad: f64, by: Constraint) {
-    if angle_rad > bound.angle_rad {
-        *bound = AngleBound { angle_rad, by };
+/// The tangent of an angle in [-pi/2, pi/2], +-infinity at the ends.
+fn tan_of(angle: f64) -> f64 {
+    if angle <= -FRAC_PI_2 {
+        f64::NEG_INFINITY
+    } else if angle >= FRAC_PI_2 {
+        f64::INFINITY
+    } else {
+        angle.tan()
     }
 }
 
-/// Lowers `bound` to `angle` when lower.
-fn lower(bound: &mut AngleBound, angle_rad: f64, by: Constraint) {
-    if angle_rad < bound.angle_rad {
-        *bound = AngleBound { angle_rad, by };
+/// Limits prepared once for many hops: both cones clipped to the forward half-plane
+/// [-90, 90] deg before any tangent is taken (ERRATA 1: tan(-110 deg) equals tan(70 deg)),
+/// kept as tangents.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PreparedLimits {
+    /// The limits, forward frame.
+    pub limits: HopLimits,
+    takeoff_tan: Option<(f64, f64)>,
+    landing_tan: Option<(f64, f64)>,
+}
+
+impl PreparedLimits {
+    /// Prepares `limits` (forward frame).
+    #[must_use]
+    pub fn new(limits: HopLimits) -> Self {
+        let clip = |c: &saltus_geom::Cone| {
+            c.clip_to(-FRAC_PI_2, FRAC_PI_2).map(|(a, b)| (tan_of(a), tan_of(b)))
+        };
+        Self { takeoff_tan: clip(&limits.takeoff), landing_tan: clip(&limits.landing), limits }
+    }
+}
+
+/// Raises `bound` to `tan` when higher (ties keep the earlier constraint).
+fn raise(bound: &mut AngleBound, tan: f64, by: Constraint) {
+    if tan > bound.tan {
+        *bound = AngleBound { tan, by };
+    }
+}
+
+/// Lowers `bound` to `tan` when lower.
+fn lower(bound: &mut AngleBound, tan: f64, by: Constraint) {
+    if tan < bound.tan {
+        *bound = AngleBound { tan, by };
     }
 }
 
 /// The angle interval from the cones alone, inside the open half-plane (beta, pi/2): the
-/// paper's eqs. (24)-(25), shared by single hops and hops along a segment.
+/// paper's eqs. (24)-(25), shared by single hops and hops along a segment. The landing angle
+/// obeys tan(theta_l) = 2 tan(beta) - tan(theta), decreasing in theta (ERRATA 1), so a
+/// landing cone [c, d] asks tan(theta) in [2 tan(beta) - tan(d), 2 tan(beta) - tan(c)].
 ///
 /// # Errors
 /// [`Infeasible::ConeOutsideHalfPlane`] when a cone holds no forward direction.
 pub fn cone_interval(
     los: &Los,
-    takeoff_limits: &HopLimits,
-    landing_limits: &HopLimits,
+    takeoff: &PreparedLimits,
+    landing: &PreparedLimits,
 ) -> Result<AngleInterval, Infeasible> {
-    let mut lo = AngleBound { angle_rad: los.beta_rad, by: Constraint::LineOfSight };
-    let mut hi = AngleBound { angle_rad: FRAC_PI_2, by: Constraint::Vertical };
-    let (a, b) = takeoff_limits
-        .takeoff
-        .clip_to(-FRAC_PI_2, FRAC_PI_2)
-        .ok_or(Infeasible::ConeOutsideHalfPlane(End::Takeoff))?;
+    let tan_beta = los.tan_beta();
+    let mut lo = AngleBound { tan: tan_beta, by: Constraint::LineOfSight };
+    let mut hi = AngleBound { tan: f64::INFINITY, by: Constraint::Vertical };
+    let (a, b) = takeoff.takeoff_tan.ok_or(Infeasible::ConeOutsideHalfPlane(End::Takeoff))?;
     raise(&mut lo, a, Constraint::TakeoffCone);
     lower(&mut hi, b, Constraint::TakeoffCone);
-    let (a, b) = landing_interval(los, &landing_limits.landing)
-        .ok_or(Infeasible::ConeOutsideHalfPlane(End::Landing))?;
-    raise(&mut lo, a, Constraint::LandingCone);
-    lower(&mut hi, b, Constraint::LandingCone);
+    let (c, d) = landing.landing_tan.ok_or(Infeasible::ConeOutsideHalfPlane(End::Landing))?;
+    raise(&mut lo, 2.0 * tan_beta - d, Constraint::LandingCone);
+    lower(&mut hi, 2.0 * tan_beta - c, Constraint::LandingCone);
     Ok(AngleInterval { lower: lo, upper: hi })
 }
 
@@ -264,10 +312,18 @@ pub struct HopSolution {
     pub los: Los,
     /// The feasible take-off angles Theta.
     pub interval: AngleInterval,
-    /// theta* (eq. 22): pi/4 + beta/2 clamped into Theta, forward frame, rad.
-    pub takeoff_angle_rad: f64,
+    /// tan(theta*), theta* of eq. (22): pi/4 + beta/2 clamped into Theta, forward frame.
+    pub tan_takeoff: f64,
     /// The take-off speed at theta*, m/s.
     pub takeoff_speed: f64,
+}
+
+impl HopSolution {
+    /// theta*, rad, forward frame.
+    #[must_use]
+    pub fn takeoff_angle_rad(&self) -> f64 {
+        self.tan_takeoff.atan()
+    }
 }
 
 /// Solves one hop exactly (Proposition 1 with the errata): the interval of take-off angles
@@ -285,22 +341,43 @@ pub fn solve(
     obstacles: impl IntoIterator<Item = Point2>,
     tol: &Tolerances,
 ) -> Result<HopSolution, Infeasible> {
-    let los = Los::new(hop.takeoff, hop.landing, tol)?;
-    let g = hop.gravity;
-    let vt = hop.takeoff_limits.max_takeoff_speed;
+    let t = PreparedLimits::new(hop.takeoff_limits);
+    let l = PreparedLimits::new(hop.landing_limits);
+    solve_prepared((hop.takeoff, hop.landing), (&t, &l), hop.gravity, hop.clearance, obstacles, tol)
+}
+
+/// [`solve`] with limits prepared once for many hops: `ends` are (take-off, landing) and
+/// `limits` (at take-off, at landing), forward frame.
+///
+/// # Errors
+/// The reason no hop exists, as data.
+pub fn solve_prepared(
+    ends: (Point2, Point2),
+    limits: (&PreparedLimits, &PreparedLimits),
+    gravity: f64,
+    clearance: f64,
+    obstacles: impl IntoIterator<Item = Point2>,
+    tol: &Tolerances,
+) -> Result<HopSolution, Infeasible> {
+    let (takeoff, landing) = ends;
+    let los = Los::new(takeoff, landing, tol)?;
+    let g = gravity;
+    let (sb, _) = los.sin_cos_beta();
+    let vt = limits.0.limits.max_takeoff_speed;
     let (ts_lo, ts_hi) = speed_interval(&los, g, vt * vt).ok_or(Infeasible::TakeoffSpeedReach {
         range_m: los.range_m,
-        max_range_m: vt * vt / (g * (1.0 + los.beta_rad.sin())),
+        max_range_m: vt * vt / (g * (1.0 + sb)),
     })?;
-    let vl = hop.landing_limits.max_landing_speed;
-    // v_l^2 = v_t^2 - 2 g R sin(beta): the landing bound is a take-off bound of vl^2 + 2 g R sin(beta).
-    let landing_sq = vl * vl + 2.0 * los.range_m * g * los.beta_rad.sin();
+    let vl = limits.1.limits.max_landing_speed;
+    // v_l^2 = v_t^2 - 2 g R sin(beta): the landing bound is a take-off bound of
+    // vl^2 + 2 g R sin(beta), none at all where that is not positive (a drop too deep).
+    let landing_sq = vl * vl + 2.0 * los.range_m * g * sb;
     let (ls_lo, ls_hi) =
         speed_interval(&los, g, landing_sq).ok_or(Infeasible::LandingSpeedReach {
             range_m: los.range_m,
-            max_range_m: vl * vl / (g * (1.0 - los.beta_rad.sin())),
+            max_range_m: vl * vl / (g * (1.0 - sb)),
         })?;
-    let mut interval = cone_interval(&los, &hop.takeoff_limits, &hop.landing_limits)?;
+    let mut interval = cone_interval(&los, limits.0, limits.1)?;
     raise(&mut interval.lower, ts_lo, Constraint::TakeoffSpeed);
     lower(&mut interval.upper, ts_hi, Constraint::TakeoffSpeed);
     raise(&mut interval.lower, ls_lo, Constraint::LandingSpeed);
@@ -308,39 +385,31 @@ pub fn solve(
     if interval.is_empty() {
         return Err(Infeasible::Empty(interval));
     }
-    // Clearance: the arc through both ends at angle theta stands above the line of sight by
-    // (tan(theta) - tan(beta)) d (D - d) / D at horizontal distance d; it must exceed each
-    // vertex's height h above the line of sight (plus eps). The bound is on tan(theta).
-    let tan_beta = los.dz / los.dx;
-    let tan_upper = interval.upper.angle_rad.tan();
-    let mut tan_needed = f64::NEG_INFINITY;
+    // Clearance (eq. 14): the arc through both ends with tan(theta) = t stands above the line
+    // of sight by (t - tan(beta)) d (D - d) / D at horizontal distance d; it must exceed the
+    // vertex's height h above the line of sight plus eps.
+    let tan_beta = los.tan_beta();
     for v in obstacles {
-        let d = v.x - hop.takeoff.x;
+        let d = v.x - takeoff.x;
         if d <= tol.length_m || d >= los.dx - tol.length_m {
             continue;
         }
-        let h = v.z + hop.clearance - hop.takeoff.z - tan_beta * d;
-        let need = tan_beta + h * los.dx / (d * (los.dx - d));
-        if need > tan_needed {
-            tan_needed = need;
-            if tan_needed > tan_upper {
-                let lower = AngleBound { angle_rad: need.atan(), by: Constraint::Clearance };
-                return Err(Infeasible::Empty(AngleInterval { lower, upper: interval.upper }));
-            }
-        }
-    }
-    if tan_needed.is_finite() {
-        raise(&mut interval.lower, tan_needed.atan(), Constraint::Clearance);
+        let h = v.z + clearance - takeoff.z - tan_beta * d;
+        raise(
+            &mut interval.lower,
+            tan_beta + h * los.dx / (d * (los.dx - d)),
+            Constraint::Clearance,
+        );
         if interval.is_empty() {
             return Err(Infeasible::Empty(interval));
         }
     }
-    let takeoff_angle_rad = interval.clamp(FRAC_PI_4 + 0.5 * los.beta_rad);
-    let takeoff_speed = los.speed_for(los.range_m, takeoff_angle_rad, g);
+    let tan_takeoff = interval.clamp_tan(los.tan_best());
+    let takeoff_speed = los.speed_for(los.range_m, tan_takeoff, g);
     if !(takeoff_speed.is_finite() && takeoff_speed > 0.0) {
         return Err(Infeasible::Degenerate);
     }
-    Ok(HopSolution { los, interval, takeoff_angle_rad, takeoff_speed })
+    Ok(HopSolution { los, interval, tan_takeoff, takeoff_speed })
 }
 
 /// Hops along one segment (Propositions 3-4, Algorithm 1): the least number of hops N of
@@ -352,14 +421,22 @@ pub struct SegmentHops {
     pub los: Los,
     /// The cone interval Theta (eqs. 23-25).
     pub interval: AngleInterval,
-    /// theta*, forward frame, rad.
-    pub takeoff_angle_rad: f64,
+    /// tan(theta*), forward frame.
+    pub tan_takeoff: f64,
     /// The longest hop at theta* within both speed bounds, min(R_t, R_l) (eqs. 29-30), m.
     pub max_hop_range_m: f64,
     /// Which speed bound sets `max_hop_range_m`.
     pub limited_by: Constraint,
     /// N = max(N_t, N_l) (eq. 26).
     pub hops: u32,
+}
+
+impl SegmentHops {
+    /// theta*, rad, forward frame.
+    #[must_use]
+    pub fn takeoff_angle_rad(&self) -> f64 {
+        self.tan_takeoff.atan()
+    }
 }
 
 /// Solves hops along one segment between two of its points with the segment's limits
@@ -371,20 +448,21 @@ pub struct SegmentHops {
 pub fn along_segment(
     takeoff: Point2,
     landing: Point2,
-    limits: &HopLimits,
+    limits: &PreparedLimits,
     gravity: f64,
     tol: &Tolerances,
 ) -> Result<SegmentHops, Infeasible> {
     let los = Los::new(takeoff, landing, tol)?;
     let interval = cone_interval(&los, limits, limits)?;
-    let theta = interval.clamp(FRAC_PI_4 + 0.5 * los.beta_rad);
+    let t = interval.clamp_tan(los.tan_best());
     // The open ends beta and pi/2 admit no hop, and neither does an empty interval.
-    if interval.is_empty() || theta <= los.beta_rad || theta >= FRAC_PI_2 {
+    if interval.is_empty() || t <= los.tan_beta() || !t.is_finite() {
         return Err(Infeasible::Empty(interval));
     }
-    let (sb, cb) = los.beta_rad.sin_cos();
-    let q = los.q(theta);
-    let (vt, vl) = (limits.max_takeoff_speed, limits.max_landing_speed);
+    let (sb, cb) = los.sin_cos_beta();
+    // q = 2 cos(theta) sin(theta - beta) = 2 (t cos(beta) - sin(beta)) / (1 + t^2).
+    let q = 2.0 * (t * cb - sb) / (1.0 + t * t);
+    let (vt, vl) = (limits.limits.max_takeoff_speed, limits.limits.max_landing_speed);
     let range_t = vt * vt * q / (gravity * cb * cb);
     // cos^2(beta) - 2 q sin(beta) >= (1 - sin(beta))^2 > 0 for beta < pi/2, but rounding can
     // take it to zero for a nearly vertical line.
@@ -394,7 +472,7 @@ pub fn along_segment(
     } else {
         (range_l, Constraint::LandingSpeed)
     };
-    if !(max_hop_range_m.is_finite() && max_hop_range_m > 0.0) || !(range_l > 0.0) {
+    if !(max_hop_range_m.is_finite() && max_hop_range_m > 0.0 && range_l > 0.0) {
         return Err(Infeasible::Degenerate);
     }
     let needed = (los.range_m / max_hop_range_m * (1.0 - tol.hop_count_rel)).ceil().max(1.0);
@@ -404,7 +482,7 @@ pub fn along_segment(
     Ok(SegmentHops {
         los,
         interval,
-        takeoff_angle_rad: theta,
+        tan_takeoff: t,
         max_hop_range_m,
         limited_by,
         // Bounded by max_hops_per_edge, a u32, just above.

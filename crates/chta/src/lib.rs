@@ -37,6 +37,8 @@
 //! assert!((plan.hops()[0].takeoff_angle_rad - deg(60.0)).abs() < 1e-12);
 //! ```
 
+#![cfg_attr(test, allow(clippy::unwrap_used, reason = "a failing test should stop loudly"))]
+
 pub mod graph;
 pub mod hop;
 pub mod plan;

@@ -268,10 +268,10 @@ fn edge_hops(graph: &HopGraph<'_>, a: usize, b: usize) -> Vec<Hop> {
                 direction,
                 t: pa,
                 l: pb,
-                theta: solution.takeoff_angle_rad,
+                theta: solution.takeoff_angle_rad(),
                 v: solution.takeoff_speed,
-                takeoff: (ts, tl),
-                landing: (ls, ll),
+                takeoff: (ts, &tl.limits),
+                landing: (ls, &ll.limits),
             };
             vec![describe(&spec, g, eps, graph.between(a, b, direction), tol)]
         }
@@ -297,10 +297,10 @@ fn edge_hops(graph: &HopGraph<'_>, a: usize, b: usize) -> Vec<Hop> {
                         direction,
                         t,
                         l,
-                        theta: hops.takeoff_angle_rad,
-                        v: hops.los.speed_for(r, hops.takeoff_angle_rad, g),
-                        takeoff: (segment, limits),
-                        landing: (segment, limits),
+                        theta: hops.takeoff_angle_rad(),
+                        v: hops.los.speed_for(r, hops.tan_takeoff, g),
+                        takeoff: (segment, &limits.limits),
+                        landing: (segment, &limits.limits),
                     };
                     describe(&spec, g, eps, std::iter::empty(), tol)
                 })

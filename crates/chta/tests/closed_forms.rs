@@ -1,13 +1,15 @@
 //! The closed forms of a single hop and of hops along a segment, against hand values, direct
 //! simulation and brute-force scans of the take-off angle.
 
+#![allow(clippy::unwrap_used, reason = "a failing test or benchmark should stop loudly")]
+
 mod support;
 
 use std::f64::consts::FRAC_PI_2;
 
 use proptest::prelude::*;
 use saltus_chta::Tolerances;
-use saltus_chta::hop::{self, Constraint, ForwardHop, Infeasible};
+use saltus_chta::hop::{self, Constraint, ForwardHop, Infeasible, PreparedLimits};
 use saltus_geom::{Cone, HopLimits, Point2};
 use support::{cone_deg, deg, simulate_to_line};
 
@@ -33,12 +35,23 @@ fn flat_ground_at_45_degrees_reaches_v_squared_over_g() {
     let reach = v * v / g;
     let tol = Tolerances::default();
     let s = hop::solve(&flat_hop(reach * (1.0 - 1e-9), wide, g), [], &tol).unwrap();
-    assert!((s.takeoff_angle_rad - deg(45.0)).abs() < 1e-4, "{}", s.takeoff_angle_rad.to_degrees());
+    assert!(
+        (s.takeoff_angle_rad() - deg(45.0)).abs() < 1e-4,
+        "{}",
+        s.takeoff_angle_rad().to_degrees()
+    );
     assert!((s.takeoff_speed - v).abs() < 1e-6);
     let far = hop::solve(&flat_hop(reach * (1.0 + 1e-6), wide, g), [], &tol);
     assert!(matches!(far, Err(Infeasible::TakeoffSpeedReach { .. })), "{far:?}");
     let along = |length: f64| {
-        hop::along_segment(Point2::new(0.0, 0.0), Point2::new(length, 0.0), &wide, g, &tol).unwrap()
+        hop::along_segment(
+            Point2::new(0.0, 0.0),
+            Point2::new(length, 0.0),
+            &PreparedLimits::new(wide),
+            g,
+            &tol,
+        )
+        .unwrap()
     };
     assert!((along(10.0).max_hop_range_m - reach).abs() < 1e-9);
     assert_eq!(along(2.0 * reach * (1.0 - 1e-6)).hops, 2);
@@ -50,11 +63,17 @@ fn mars_limits_reach_23_34_m_so_76_m_takes_four_hops() {
     let g = 3.711;
     let mars = limits(cone_deg(60.0, 90.0), cone_deg(-90.0, -60.0), 10.0, 10.0);
     let tol = Tolerances::default();
-    let seg =
-        hop::along_segment(Point2::new(0.0, 0.0), Point2::new(76.0, 0.0), &mars, g, &tol).unwrap();
+    let seg = hop::along_segment(
+        Point2::new(0.0, 0.0),
+        Point2::new(76.0, 0.0),
+        &PreparedLimits::new(mars),
+        g,
+        &tol,
+    )
+    .unwrap();
     assert!((seg.max_hop_range_m - 100.0 * deg(120.0).sin() / g).abs() < 1e-9);
     assert!((seg.max_hop_range_m - 23.34).abs() < 5e-3);
-    assert!((seg.takeoff_angle_rad - deg(60.0)).abs() < 1e-12);
+    assert!((seg.takeoff_angle_rad() - deg(60.0)).abs() < 1e-12);
     assert_eq!(seg.hops, 4);
     // One hop up to the reach is feasible, and just beyond it is not.
     let one = hop::solve(&flat_hop(seg.max_hop_range_m * (1.0 - 1e-12), mars, g), [], &tol);
@@ -93,7 +112,7 @@ proptest! {
         };
         let tol = Tolerances::default();
         let inside = hop::solve(&at(r_max * (1.0 - 1e-7)), [], &tol).unwrap();
-        prop_assert!((inside.takeoff_angle_rad - theta).abs() < 1e-3);
+        prop_assert!((inside.takeoff_angle_rad() - theta).abs() < 1e-3);
         prop_assert!(hop::solve(&at(r_max * (1.0 + 1e-7)), [], &tol).is_err());
     }
 
@@ -111,6 +130,7 @@ proptest! {
 /// Direct evaluation of one forward hop at take-off angle `theta` from the origin to `l`:
 /// the speed that lands on `l`, then every limit checked on the arc itself. `None` when no
 /// speed lands there at this angle or a limit is broken by more than `slack`.
+#[allow(clippy::too_many_arguments, reason = "a test helper that spells out the whole hop")]
 fn direct(
     theta: f64,
     l: Point2,
@@ -178,8 +198,8 @@ proptest! {
             .collect();
         match result {
             Ok(sol) => {
-                let (lo, hi) = (sol.interval.lower.angle_rad, sol.interval.upper.angle_rad);
-                prop_assert!(sol.takeoff_speed.is_finite() && sol.takeoff_angle_rad.is_finite());
+                let (lo, hi) = (sol.interval.lower.angle_rad(), sol.interval.upper.angle_rad());
+                prop_assert!(sol.takeoff_speed.is_finite() && sol.tan_takeoff.is_finite());
                 for &(th, feasible) in &scan {
                     if feasible.is_some() {
                         prop_assert!(th >= lo - 1e-9 && th <= hi + 1e-9, "scan-feasible {} outside [{}, {}]", th.to_degrees(), lo.to_degrees(), hi.to_degrees());
@@ -191,7 +211,7 @@ proptest! {
                 let best = scan.iter().filter_map(|s| s.1).fold(f64::INFINITY, f64::min);
                 prop_assert!(sol.takeoff_speed <= best * (1.0 + 1e-9), "theta* speed {} above a scanned {}", sol.takeoff_speed, best);
                 // theta* itself passes direct evaluation.
-                prop_assert!(direct(sol.takeoff_angle_rad, l, &lim_t, &lim_l, g, eps, &obstacles, -1e-7).is_some());
+                prop_assert!(direct(sol.takeoff_angle_rad(), l, &lim_t, &lim_l, g, eps, &obstacles, -1e-7).is_some());
             }
             Err(why) => {
                 let found = scan.iter().find(|s| s.1.is_some());
@@ -211,12 +231,13 @@ proptest! {
         let beta = deg(slope_deg);
         let l = Point2::new(length * beta.cos(), length * beta.sin());
         let tol = Tolerances { max_hops_per_edge: 1_000_000, ..Tolerances::default() };
-        let result = hop::along_segment(Point2::new(0.0, 0.0), l, &lim, g, &tol);
+        let result = hop::along_segment(Point2::new(0.0, 0.0), l, &PreparedLimits::new(lim), g, &tol);
         // Hops needed at angle theta, evaluated from a unit hop along the line.
         let hops_at = |th: f64| -> Option<f64> {
             let unit = Point2::new(beta.cos(), beta.sin());
-            let v1 = direct(th, unit, &lim, &lim, g, 0.0, &[], -1e-12).map(|_| ())?;
-            let _ = v1;
+            // The cones alone decide whether theta flies along the line at all.
+            let cones = HopLimits { max_takeoff_speed: f64::INFINITY, max_landing_speed: f64::INFINITY, ..lim };
+            direct(th, unit, &cones, &cones, g, 0.0, &[], -1e-12)?;
             let (s, c) = th.sin_cos();
             let v1_sq = g * unit.x * unit.x / (2.0 * c * c * (unit.x * s / c - unit.z));
             let r_t = lim.max_takeoff_speed.powi(2) / v1_sq;
@@ -235,7 +256,7 @@ proptest! {
                 }
                 let r = length / hops;
                 let each = Point2::new(r * beta.cos(), r * beta.sin());
-                prop_assert!(direct(seg.takeoff_angle_rad, each, &lim, &lim, g, 0.0, &[], -1e-7).is_some(), "an equal hop at theta* is not feasible");
+                prop_assert!(direct(seg.takeoff_angle_rad(), each, &lim, &lim, g, 0.0, &[], -1e-7).is_some(), "an equal hop at theta* is not feasible");
             }
             Err(why) => prop_assert!(scan.is_empty(), "infeasible ({why:?}) but {} scanned angles fly", scan.len()),
         }
@@ -258,15 +279,15 @@ proptest! {
         let obstacles: Vec<Point2> = bumps.iter().map(|&(f, h)| Point2::new(f * dx, f * dz + h)).collect();
         let problem = ForwardHop { takeoff: Point2::new(0.0, 0.0), landing: l, takeoff_limits: lim_t, landing_limits: lim_l, gravity: 3.711, clearance: 0.05 };
         let tol = Tolerances::default();
-        let finite_interval = |i: &hop::AngleInterval| i.lower.angle_rad.is_finite() && i.upper.angle_rad.is_finite();
+        let finite_interval = |i: &hop::AngleInterval| !i.lower.tan.is_nan() && !i.upper.tan.is_nan();
         match hop::solve(&problem, obstacles, &tol) {
-            Ok(s) => prop_assert!(s.takeoff_speed.is_finite() && s.takeoff_angle_rad.is_finite() && finite_interval(&s.interval)),
+            Ok(s) => prop_assert!(s.takeoff_speed.is_finite() && s.tan_takeoff.is_finite() && finite_interval(&s.interval)),
             Err(Infeasible::Empty(i)) => prop_assert!(finite_interval(&i)),
             Err(Infeasible::TakeoffSpeedReach { max_range_m, .. } | Infeasible::LandingSpeedReach { max_range_m, .. }) => prop_assert!(!max_range_m.is_nan()),
             Err(_) => {}
         }
-        if let Ok(seg) = hop::along_segment(Point2::new(0.0, 0.0), l, &lim_t, 3.711, &tol) {
-            prop_assert!(seg.max_hop_range_m.is_finite() && seg.max_hop_range_m > 0.0 && seg.takeoff_angle_rad.is_finite());
+        if let Ok(seg) = hop::along_segment(Point2::new(0.0, 0.0), l, &PreparedLimits::new(lim_t), 3.711, &tol) {
+            prop_assert!(seg.max_hop_range_m.is_finite() && seg.max_hop_range_m > 0.0 && seg.tan_takeoff.is_finite());
         }
     }
 }
@@ -281,14 +302,15 @@ fn downhill_cones_below_minus_90_are_clipped_before_any_tangent() {
     let takeoff = cone_deg(30.0, 85.0);
     let tol = Tolerances::default();
     let none = limits(takeoff, cone_deg(-120.0, -90.0), 10.0, 10.0);
-    let r = hop::along_segment(Point2::new(0.0, 0.0), l, &none, g, &tol);
+    let r = hop::along_segment(Point2::new(0.0, 0.0), l, &PreparedLimits::new(none), g, &tol);
     // [-120, -90] touches the half-plane only at -90: the interval collapses to theta -> 90.
     assert!(r.is_err(), "{r:?}");
     let some = limits(takeoff, cone_deg(-120.0, -80.0), 10.0, 10.0);
-    let seg = hop::along_segment(Point2::new(0.0, 0.0), l, &some, g, &tol).unwrap();
+    let seg =
+        hop::along_segment(Point2::new(0.0, 0.0), l, &PreparedLimits::new(some), g, &tol).unwrap();
     // tan(theta_l) = 2 tan(beta) - tan(theta) <= tan(-80 deg) needs theta >= atan(2 tan(-30) + tan(80)).
     let bound = (2.0 * alpha.tan() + deg(80.0).tan()).atan();
-    assert!((seg.interval.lower.angle_rad - bound).abs() < 1e-12);
+    assert!((seg.interval.lower.angle_rad() - bound).abs() < 1e-12);
     assert_eq!(seg.interval.lower.by, Constraint::LandingCone);
 }
 

@@ -2,6 +2,8 @@
 //! search equals the full graph, raising a speed bound never adds hops, and the mirror image
 //! of a mission needs the same hops.
 
+#![allow(clippy::unwrap_used, reason = "a failing test or benchmark should stop loudly")]
+
 mod support;
 
 use std::cmp::Ordering;

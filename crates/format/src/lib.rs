@@ -21,6 +21,8 @@
 //! assert!(err.to_string().starts_with("gravity:"));
 //! ```
 
+#![cfg_attr(test, allow(clippy::unwrap_used, reason = "a failing test should stop loudly"))]
+
 pub mod chain;
 pub mod plan;
 

@@ -28,6 +28,8 @@
 //! assert_eq!(chain.takeoff_limits(place, Direction::Forward).unwrap().0, 1);
 //! ```
 
+#![cfg_attr(test, allow(clippy::unwrap_used, reason = "a failing test should stop loudly"))]
+
 use std::f64::consts::{PI, TAU};
 
 /// A point in the vertical X-Z plane, metres.

@@ -46,6 +46,8 @@
 //! assert!(violations.iter().any(|v| matches!(v, Violation::MissesLanding { .. })));
 //! ```
 
+#![cfg_attr(test, allow(clippy::unwrap_used, reason = "a failing test should stop loudly"))]
+
 use std::f64::consts::{PI, TAU};
 use std::fmt;
 
