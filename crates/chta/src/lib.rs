@@ -100,8 +100,11 @@ pub enum Resolution {
     /// This k.
     Fixed(usize),
     /// Start from a k derived from the reach and double k + 1 until the hop count stops
-    /// falling, within `max_rounds` searches and a budget of node pairs along segments.
+    /// falling (for `patience` rounds in a row), within `max_rounds` searches and a budget of
+    /// node pairs along segments.
     Auto {
+        /// Rounds in a row without fewer hops before the search stops.
+        patience: usize,
         /// Most searches.
         max_rounds: usize,
         /// Most node pairs on common segments a round may have, segments x (k + 2)^2: every
@@ -130,7 +133,11 @@ pub struct Options {
 impl Default for Options {
     fn default() -> Self {
         Self {
-            resolution: Resolution::Auto { max_rounds: 8, max_pairs_along_segments: 4_000_000 },
+            resolution: Resolution::Auto {
+                patience: 2,
+                max_rounds: 10,
+                max_pairs_along_segments: 4_000_000,
+            },
             split: Split::Equal,
             tolerances: Tolerances::default(),
             on_chain_tolerance_m: 1e-6,

@@ -393,8 +393,9 @@ pub fn initial_points_per_segment(chain: &Chain) -> usize {
 ///
 /// With [`Resolution::Auto`], k starts at [`initial_points_per_segment`] and k + 1 doubles
 /// (so every node set contains the previous one and the hop count never rises) until the hop
-/// count stops falling or a limit is reached (rounds, nodes, pairs along segments); the plan
-/// of the last k that lowered the count is returned.
+/// count has not fallen for `patience` rounds in a row or a limit is reached (rounds, nodes,
+/// pairs along segments); the plan of the first k with the fewest hops is returned (the
+/// start's k when none is feasible: its reason is the coarsest).
 ///
 /// # Errors
 /// [`PlanError`] when the start or goal is off the chain or a fixed k has too many nodes.
@@ -428,7 +429,7 @@ pub fn plan(
             let (outcome, round) = plan_at(chain, k, start_place, goal_place, options);
             Ok(finish(k, outcome, vec![round]))
         }
-        Resolution::Auto { max_rounds, max_pairs_along_segments } => {
+        Resolution::Auto { patience, max_rounds, max_pairs_along_segments } => {
             let within = |k: usize| {
                 node_count(chain, k) <= options.max_nodes
                     && pairs_along_segments(chain, k) <= max_pairs_along_segments
@@ -441,6 +442,7 @@ pub fn plan(
             let mut rounds = vec![round];
             let mut kept = (k, outcome);
             let mut best_hops = round.hops;
+            let mut stale = 0;
             loop {
                 let next = 2 * k + 1;
                 if rounds.len() >= max_rounds || !within(next) {
@@ -449,16 +451,21 @@ pub fn plan(
                 k = next;
                 let (outcome, round) = plan_at(chain, k, start_place, goal_place, options);
                 rounds.push(round);
-                let stop = match (round.hops, best_hops) {
-                    (Some(h), Some(b)) => h >= b,
-                    (None, Some(_)) => true,
-                    (_, None) => false,
+                let fewer = match (round.hops, best_hops) {
+                    (Some(h), Some(b)) => h < b,
+                    (Some(_), None) => true,
+                    (None, _) => false,
                 };
-                if stop {
-                    break;
+                if fewer {
+                    kept = (k, outcome);
+                    best_hops = round.hops;
+                    stale = 0;
+                } else {
+                    stale += 1;
+                    if stale >= patience.max(1) {
+                        break;
+                    }
                 }
-                kept = (k, outcome);
-                best_hops = round.hops;
             }
             let (k, outcome) = kept;
             Ok(finish(k, outcome, rounds))
