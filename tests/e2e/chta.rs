@@ -118,3 +118,29 @@ fn invalid_inputs_exit_2_naming_file_and_field() {
     let run = dir.run(&["chta", "absent.json", "--split", "sideways"]);
     assert_eq!(run.code, 2);
 }
+
+#[test]
+fn reverse_hops_report_global_angles() {
+    let dir = Dir::new();
+    let back = FLAT
+        .replace(
+            "\"max_landing_speed\": 10}}]",
+            "\"max_landing_speed\": 10}, \"reverse\": {\"takeoff_deg\": [90, 120], \"max_takeoff_speed\": 10, \"landing_deg\": [-120, -90], \"max_landing_speed\": 10}}]",
+        )
+        .replace("\"start\": [0.0, 0.0], \"goal\": [76.0, 0.0]", "\"start\": [76.0, 0.0], \"goal\": [0.0, 0.0]");
+    dir.write("back.json", &back);
+    let run = dir.run(&["chta", "back.json", "--json"]);
+    assert_eq!(run.code, 0, "{}", run.stderr);
+    let plan = run.json();
+    assert_eq!(plan["hop_count"], 4);
+    for h in plan["hops"].as_array().unwrap() {
+        assert_eq!(h["direction"], "reverse");
+        let angle = h["takeoff_angle_deg"].as_f64().unwrap();
+        assert!((angle - 120.0).abs() < 1e-9, "{h}");
+        assert!((h["landing_angle_deg"].as_f64().unwrap() + 120.0).abs() < 1e-9, "{h}");
+        let lo = h["takeoff_interval_deg"][0].as_f64().unwrap();
+        let hi = h["takeoff_interval_deg"][1].as_f64().unwrap();
+        assert!(lo <= angle && angle <= hi && hi <= 120.0 + 1e-9, "{h}");
+        assert!(h["landing"][0].as_f64().unwrap() < h["takeoff"][0].as_f64().unwrap());
+    }
+}

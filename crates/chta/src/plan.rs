@@ -6,7 +6,7 @@ use std::f64::consts::{PI, TAU};
 use saltus_geom::{Chain, ChainPlace, Direction, HopLimits, OffChain, Point2};
 
 use crate::graph::{EdgeKind, HopGraph, Search, SearchStats, to_frame};
-use crate::hop::Constraint;
+use crate::hop::{AngleInterval, Constraint};
 use crate::{Options, Resolution, Split, Tolerances};
 
 /// The margin of a hop to each of its limits: how far inside each one it stays.
@@ -54,6 +54,10 @@ pub struct Hop {
     pub binding: Vec<Constraint>,
     /// Margins to every limit.
     pub margins: Margins,
+    /// The feasible take-off angles of this hop, global frame: (lowest, highest) angle in
+    /// rad, each with the constraint that sets it. For a reverse hop the lowest global angle
+    /// is the mirror of the forward frame's upper bound.
+    pub takeoff_interval: [(f64, Constraint); 2],
 }
 
 /// Why no path exists at the resolution tried.
@@ -180,6 +184,7 @@ struct HopSpec<'a> {
     v: f64,
     takeoff: (usize, &'a HopLimits),
     landing: (usize, &'a HopLimits),
+    interval: AngleInterval,
 }
 
 fn describe(
@@ -244,6 +249,17 @@ fn describe(
         landing_segment: ls,
         binding,
         margins,
+        takeoff_interval: {
+            let (lo, hi) = (spec.interval.lower, spec.interval.upper);
+            let (lo_rad, hi_rad) = (lo.angle_rad(), hi.angle_rad());
+            match spec.direction {
+                Direction::Forward => [(lo_rad, lo.by), (hi_rad, hi.by)],
+                Direction::Reverse => [
+                    (from_frame_angle(hi_rad, spec.direction), hi.by),
+                    (from_frame_angle(lo_rad, spec.direction), lo.by),
+                ],
+            }
+        },
     }
 }
 
@@ -272,6 +288,7 @@ fn edge_hops(graph: &HopGraph<'_>, a: usize, b: usize) -> Vec<Hop> {
                 v: solution.takeoff_speed,
                 takeoff: (ts, &tl.limits),
                 landing: (ls, &ll.limits),
+                interval: solution.interval,
             };
             vec![describe(&spec, g, eps, graph.between(a, b, direction), tol)]
         }
@@ -301,6 +318,7 @@ fn edge_hops(graph: &HopGraph<'_>, a: usize, b: usize) -> Vec<Hop> {
                         v: hops.los.speed_for(r, hops.tan_takeoff, g),
                         takeoff: (segment, &limits.limits),
                         landing: (segment, &limits.limits),
+                        interval: hops.interval,
                     };
                     describe(&spec, g, eps, std::iter::empty(), tol)
                 })

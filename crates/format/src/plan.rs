@@ -8,6 +8,8 @@
 //!            "landing_speed": 9.8, "flight_time_s": 4.4, "apex": [x, z],
 //!            "takeoff_segment": 0, "landing_segment": 1,
 //!            "binding": ["takeoff_cone", "clearance"],
+//!            "takeoff_interval_deg": [60.0, 71.2],
+//!            "takeoff_interval_set_by": ["takeoff_cone", "takeoff_speed"],
 //!            "margins": {"takeoff_cone_deg": 0.0, "landing_cone_deg": 3.1,
 //!                        "takeoff_speed": 0.4, "landing_speed": 0.2, "clearance_m": 0.0}}],
 //!  "resolution": [{"points_per_segment": 2, "nodes": 40, "hops": 4, "edges_evaluated": 700}]}
@@ -67,6 +69,10 @@ pub struct HopFile {
     pub binding: Vec<String>,
     /// Margins to every limit.
     pub margins: MarginsFile,
+    /// The feasible take-off angles [lowest, highest], deg, global.
+    pub takeoff_interval_deg: [f64; 2],
+    /// The constraints that set those two ends.
+    pub takeoff_interval_set_by: [String; 2],
     /// The take-off in the 3-D world frame, m (plans lifted into 3-D only).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub takeoff_3d: Option<[f64; 3]>,
@@ -193,6 +199,8 @@ impl HopFile {
                 landing_speed: h.margins.landing_speed,
                 clearance_m: h.margins.clearance_m,
             },
+            takeoff_interval_deg: h.takeoff_interval.map(|(a, _)| a.to_degrees()),
+            takeoff_interval_set_by: h.takeoff_interval.map(|(_, c)| c.name().to_owned()),
             takeoff_3d: None,
             landing_3d: None,
             heading_deg: None,
