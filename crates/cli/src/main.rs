@@ -4,6 +4,8 @@
 //! 3 an internal error (a plan failed the independent check: a bug to report).
 
 mod chta;
+mod figure;
+mod mission;
 mod verify;
 
 use std::process::ExitCode;
@@ -28,6 +30,10 @@ struct Cli {
 enum Command {
     /// Run the constrained hopping traversability analysis on a chain file.
     Chta(chta::Args),
+    /// Slice terrain along the vertical plane through start and goal into a chain file.
+    Slice(mission::SliceArgs),
+    /// Plan a scenario on its terrain: slice, analyse, lift into 3-D and check on the terrain.
+    Plan(mission::PlanArgs),
 }
 
 /// A failure that is saltus's fault, not the input's.
@@ -46,6 +52,8 @@ fn run() -> anyhow::Result<ExitCode> {
     let cli = Cli::parse();
     match cli.command {
         Command::Chta(args) => chta::run(&args),
+        Command::Slice(args) => mission::run_slice(&args),
+        Command::Plan(args) => mission::run_plan(&args),
     }
 }
 

@@ -25,6 +25,7 @@
 
 pub mod chain;
 pub mod plan;
+pub mod scenario;
 
 use std::io::Write;
 use std::path::Path;
@@ -41,7 +42,7 @@ pub enum FormatError {
         source: serde_json::Error,
     },
     /// Well-formed, but a value breaks a rule of the format.
-    #[error("{field}: {message}")]
+    #[error("{}{message}", path_prefix(.field))]
     Invalid {
         /// The field, as a path like `segments[2].forward.takeoff_deg`.
         field: String,

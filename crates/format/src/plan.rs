@@ -139,9 +139,31 @@ pub struct PlanFile {
     /// The reachable node nearest the goal (infeasible plans only).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub nearest_reachable: Option<NearestFile>,
+    /// The slice the plan was made on (plans made from terrain).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub slice: Option<SliceFile>,
     /// The chain the plan was made on (plans made from terrain).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub chain: Option<ChainFile>,
+}
+
+/// Where a plan made from terrain stands in the world.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SliceFile {
+    /// The terrain file.
+    pub terrain: String,
+    /// s as given, m, world.
+    pub start_3d: [f64; 3],
+    /// g as given, m, world.
+    pub goal_3d: [f64; 3],
+    /// Heading of s -> g, deg, atan2(dy, dx).
+    pub heading_deg: f64,
+    /// Horizontal distance s -> g, m.
+    pub length_m: f64,
+    /// s's z minus the surface's, m (s is snapped onto the surface).
+    pub start_offset_m: f64,
+    /// g's z minus the surface's, m.
+    pub goal_offset_m: f64,
 }
 
 fn xz(p: Point2) -> [f64; 2] {
@@ -265,6 +287,7 @@ impl PlanFile {
                 .collect(),
             reason,
             nearest_reachable,
+            slice: None,
             chain: None,
         }
     }

@@ -1,0 +1,231 @@
+//! `saltus slice` and `saltus plan`: terrain in, chain and 3-D-checked plan out.
+
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+use anyhow::{Context as _, bail};
+use saltus_chta::{Options, Plan, Resolution};
+use saltus_format::chain::ChainFile;
+use saltus_format::plan::{PlanFile, SliceFile};
+use saltus_format::scenario::Scenario;
+use saltus_lift::{CheckTolerances, TerrainCheck, lift};
+use saltus_slice::{Slice, SliceTolerances, rules, slice};
+use saltus_terrain::{LoadOptions, Terrain};
+
+use crate::{EXIT_INFEASIBLE, Internal, chta::table, verify::check_plan};
+
+/// A point "X,Y,Z" in metres.
+fn point3(text: &str) -> Result<[f64; 3], String> {
+    let parts: Vec<&str> = text.split(',').map(str::trim).collect();
+    if parts.len() != 3 {
+        return Err(format!("expected X,Y,Z in metres, got {text:?}"));
+    }
+    let mut p = [0.0; 3];
+    for (slot, part) in p.iter_mut().zip(&parts) {
+        *slot = part
+            .parse::<f64>()
+            .map_err(|_| format!("expected a number, got {part:?} in {text:?}"))?;
+        if !slot.is_finite() {
+            return Err(format!("expected a finite number, got {part:?}"));
+        }
+    }
+    Ok(p)
+}
+
+/// The default rules without a scenario: the paper's Mars case.
+fn default_scenario(terrain: PathBuf, start: [f64; 3], goal: [f64; 3]) -> Scenario {
+    let forward = rules::RuleSet {
+        takeoff_deg: Some([60.0, 90.0]),
+        landing_deg: Some([-90.0, -60.0]),
+        relative_to_slope: Some(true),
+        friction: None,
+        max_takeoff_speed: Some(10.0),
+        max_landing_speed: Some(10.0),
+    };
+    Scenario {
+        name: "default".to_owned(),
+        terrain,
+        start,
+        goal,
+        gravity: 3.711,
+        clearance: 0.05,
+        snap_tolerance_m: 1.0,
+        points_per_segment: None,
+        split: saltus_chta::Split::Equal,
+        png: None,
+        rules: rules::Rules { forward, reverse: None, materials: Vec::new() },
+    }
+}
+
+fn read_scenario(path: &Path) -> anyhow::Result<Scenario> {
+    saltus_format::scenario::read(path)
+        .with_context(|| format!("invalid scenario {}", path.display()))
+}
+
+/// A sliced mission: terrain, slice and chain.
+pub struct Mission {
+    pub scenario: Scenario,
+    pub terrain: Terrain,
+    pub slice: Slice,
+    pub chain: saltus_geom::Chain,
+}
+
+/// Loads the terrain, slices it from `start` to `goal` and fills in the limits.
+pub fn prepare(scenario: Scenario) -> anyhow::Result<Mission> {
+    let terrain = Terrain::load(&scenario.terrain, &LoadOptions { png: scenario.png })
+        .with_context(|| "cannot load the terrain".to_owned())?;
+    let tol = SliceTolerances { snap_m: scenario.snap_tolerance_m, ..SliceTolerances::default() };
+    let cut = slice(&terrain, scenario.start, scenario.goal, &tol).with_context(|| {
+        format!("cannot slice {} from start to goal", scenario.terrain.display())
+    })?;
+    let chain = rules::chain(
+        &cut,
+        &scenario.rules,
+        terrain.material_names(),
+        scenario.gravity,
+        scenario.clearance,
+    )
+    .context("the scenario's rules do not give limits")?;
+    Ok(Mission { scenario, terrain, slice: cut, chain })
+}
+
+/// Arguments of `saltus slice`.
+#[derive(clap::Args)]
+pub struct SliceArgs {
+    /// The terrain: .obj, .tif/.tiff, .asc or .png (a PNG needs --config for its scale).
+    #[arg(long)]
+    terrain: PathBuf,
+    /// The start X,Y,Z in metres, world frame.
+    #[arg(long, value_parser = point3, allow_hyphen_values = true)]
+    start: [f64; 3],
+    /// The goal X,Y,Z in metres, world frame.
+    #[arg(long, value_parser = point3, allow_hyphen_values = true)]
+    goal: [f64; 3],
+    /// A scenario whose gravity, clearance, snap tolerance, raster scale and rules fill in the
+    /// chain; without it, the paper's Mars limits.
+    #[arg(long)]
+    config: Option<PathBuf>,
+    /// Where to write the chain (JSON).
+    #[arg(long)]
+    out: PathBuf,
+}
+
+/// Runs `saltus slice`.
+pub fn run_slice(args: &SliceArgs) -> anyhow::Result<ExitCode> {
+    let mut scenario = match &args.config {
+        Some(p) => read_scenario(p)?,
+        None => default_scenario(args.terrain.clone(), args.start, args.goal),
+    };
+    scenario.terrain.clone_from(&args.terrain);
+    (scenario.start, scenario.goal) = (args.start, args.goal);
+    let m = prepare(scenario)?;
+    let file = ChainFile::from_chain(
+        &m.chain,
+        m.slice.chain_start(),
+        m.slice.chain_goal(),
+        m.scenario.points_per_segment,
+    );
+    let mut json = serde_json::to_string_pretty(&file).context("cannot encode the chain")?;
+    json.push('\n');
+    saltus_format::write_atomically(&args.out, json.as_bytes())
+        .with_context(|| format!("cannot write {}", args.out.display()))?;
+    eprintln!(
+        "saltus: wrote {} ({} vertices over {:.3} m; start {:+.3} m, goal {:+.3} m off the surface)",
+        args.out.display(),
+        m.chain.vertices().len(),
+        m.slice.length_m,
+        m.slice.start_offset_m,
+        m.slice.goal_offset_m
+    );
+    Ok(ExitCode::SUCCESS)
+}
+
+/// Arguments of `saltus plan`.
+#[derive(clap::Args)]
+pub struct PlanArgs {
+    /// The scenario (TOML).
+    scenario: PathBuf,
+    /// Override the scenario's start, X,Y,Z in metres.
+    #[arg(long, value_parser = point3, allow_hyphen_values = true)]
+    start: Option<[f64; 3]>,
+    /// Override the scenario's goal, X,Y,Z in metres.
+    #[arg(long, value_parser = point3, allow_hyphen_values = true)]
+    goal: Option<[f64; 3]>,
+    /// Print the plan as JSON instead of a table.
+    #[arg(long)]
+    json: bool,
+    /// Also draw the plan as an SVG figure here.
+    #[arg(long, value_name = "PLAN.svg")]
+    svg: Option<PathBuf>,
+}
+
+/// Plans a prepared mission and checks the plan in 2-D and 3-D.
+pub fn plan_mission(m: &Mission) -> anyhow::Result<Plan> {
+    let resolution = match m.scenario.points_per_segment {
+        Some(k) => Resolution::Fixed(k),
+        None => Options::default().resolution,
+    };
+    let options = Options { resolution, split: m.scenario.split, ..Options::default() };
+    let plan = saltus_chta::plan(&m.chain, m.slice.chain_start(), m.slice.chain_goal(), &options)
+        .context("cannot plan on the slice")?;
+    check_plan(&m.chain, &plan)?;
+    if plan.is_feasible() {
+        let hops = lift(&plan, &m.slice, m.chain.gravity());
+        let check =
+            TerrainCheck::around(&m.terrain, &m.slice, 2.0).map_err(|e| Internal(e.to_string()))?;
+        check
+            .check(&hops, &CheckTolerances::default())
+            .map_err(|e| Internal(format!("the plan failed the 3-D terrain check: {e}")))?;
+    }
+    Ok(plan)
+}
+
+/// The plan file of a mission, with its 3-D points, headings, slice and chain.
+pub fn plan_file(m: &Mission, plan: &Plan) -> PlanFile {
+    let mut file = PlanFile::from_plan(plan);
+    for (h, l) in file.hops.iter_mut().zip(lift(plan, &m.slice, m.chain.gravity())) {
+        h.takeoff_3d = Some(l.takeoff);
+        h.landing_3d = Some(l.landing);
+        h.heading_deg = Some(l.heading_rad.to_degrees());
+    }
+    file.slice = Some(SliceFile {
+        terrain: m.scenario.terrain.display().to_string(),
+        start_3d: m.slice.start,
+        goal_3d: m.slice.goal,
+        heading_deg: m.slice.heading_rad.to_degrees(),
+        length_m: m.slice.length_m,
+        start_offset_m: m.slice.start_offset_m,
+        goal_offset_m: m.slice.goal_offset_m,
+    });
+    file.chain = Some(ChainFile::from_chain(
+        &m.chain,
+        m.slice.chain_start(),
+        m.slice.chain_goal(),
+        Some(plan.points_per_segment),
+    ));
+    file
+}
+
+/// Runs `saltus plan`.
+pub fn run_plan(args: &PlanArgs) -> anyhow::Result<ExitCode> {
+    let mut scenario = read_scenario(&args.scenario)?;
+    if let Some(s) = args.start {
+        scenario.start = s;
+    }
+    if let Some(g) = args.goal {
+        scenario.goal = g;
+    }
+    let m = prepare(scenario)?;
+    let plan = plan_mission(&m)?;
+    if let Some(path) = &args.svg {
+        let Some(svg) = crate::figure::plan_svg(&m, &plan) else { bail!("cannot draw the plan") };
+        saltus_format::write_atomically(path, svg.as_bytes())
+            .with_context(|| format!("cannot write {}", path.display()))?;
+    }
+    if args.json {
+        print!("{}", plan_file(&m, &plan).to_json());
+    } else {
+        print!("{}", table(&plan));
+    }
+    Ok(if plan.is_feasible() { ExitCode::SUCCESS } else { ExitCode::from(EXIT_INFEASIBLE) })
+}

@@ -1,0 +1,286 @@
+//! The scenario TOML: terrain, start and goal, physics, resolution and limit rules.
+//!
+//! ```text
+//! name = "mars"
+//! terrain = "../assets/mars/tile.obj"      # relative to this file: .obj, .tif/.tiff, .asc, .png
+//! start = [923.0, 369.0, 54.61]            # m, world frame, z up
+//! goal = [923.0, 445.0, 59.24]
+//! gravity = 3.711                          # m/s^2
+//! clearance = 0.05                         # eps, m
+//! snap_tolerance = 1.0                     # m: how far s or g may sit off the surface
+//! points_per_segment = "auto"              # or an integer k
+//! split = "equal"                          # optional: "equal" or "paper"
+//!
+//! [raster]                                 # only for .png heightmaps
+//! cell_size = 1.0                          # m
+//! z_scale = 0.000574                       # m per unit of the 16-bit value
+//! z_offset = -2583.9                       # m
+//!
+//! [rules.forward]                          # limits for hops toward +u
+//! takeoff_deg = [60.0, 90.0]
+//! landing_deg = [-90.0, -60.0]
+//! relative_to_slope = true                 # the cones are offsets from the segment slope alpha
+//! max_takeoff_speed = 10.0                 # m/s
+//! max_landing_speed = 10.0                 # m/s
+//! # friction = 0.8                         # instead of the cones: the normal +- atan(mu)
+//!
+//! [rules.reverse]                          # optional; absent = the mirror image of rules.forward
+//!
+//! [materials.sand]                         # optional per-material overrides of any rules key
+//! max_landing_speed = 6.0
+//! ```
+//!
+//! Unknown keys are errors.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+use saltus_chta::Split;
+use saltus_slice::rules::{RuleSet, Rules, validate};
+use saltus_terrain::raster::PngScale;
+use serde::Deserialize;
+
+use crate::FormatError;
+
+/// A rule, as in the file.
+#[derive(Clone, Debug, Default, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RuleFile {
+    /// deg.
+    pub takeoff_deg: Option<[f64; 2]>,
+    /// deg.
+    pub landing_deg: Option<[f64; 2]>,
+    /// Offsets from the slope.
+    pub relative_to_slope: Option<bool>,
+    /// mu.
+    pub friction: Option<f64>,
+    /// m/s.
+    pub max_takeoff_speed: Option<f64>,
+    /// m/s.
+    pub max_landing_speed: Option<f64>,
+}
+
+impl From<&RuleFile> for RuleSet {
+    fn from(r: &RuleFile) -> Self {
+        Self {
+            takeoff_deg: r.takeoff_deg,
+            landing_deg: r.landing_deg,
+            relative_to_slope: r.relative_to_slope,
+            friction: r.friction,
+            max_takeoff_speed: r.max_takeoff_speed,
+            max_landing_speed: r.max_landing_speed,
+        }
+    }
+}
+
+/// `[rules]`, as in the file.
+#[derive(Clone, Debug, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RulesFile {
+    /// Toward +u.
+    pub forward: RuleFile,
+    /// Toward -u.
+    pub reverse: Option<RuleFile>,
+}
+
+/// `[raster]`, as in the file.
+#[derive(Clone, Copy, Debug, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RasterFile {
+    /// m.
+    pub cell_size: f64,
+    /// m per unit.
+    pub z_scale: f64,
+    /// m.
+    pub z_offset: f64,
+}
+
+/// `points_per_segment`: "auto" or k.
+#[derive(Clone, Debug, PartialEq, Deserialize)]
+#[serde(untagged)]
+pub enum ResolutionFile {
+    /// k.
+    Fixed(usize),
+    /// Must be "auto".
+    Word(String),
+}
+
+/// The scenario file, as in the file.
+#[derive(Clone, Debug, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ScenarioFile {
+    /// Scenario name (names the output folder).
+    pub name: String,
+    /// Terrain path, relative to the scenario file.
+    pub terrain: PathBuf,
+    /// m, world.
+    pub start: [f64; 3],
+    /// m, world.
+    pub goal: [f64; 3],
+    /// m/s^2.
+    pub gravity: f64,
+    /// m.
+    pub clearance: f64,
+    /// m.
+    pub snap_tolerance: f64,
+    /// "auto" or k.
+    pub points_per_segment: Option<ResolutionFile>,
+    /// "equal" or "paper".
+    pub split: Option<String>,
+    /// PNG heightmap scale.
+    pub raster: Option<RasterFile>,
+    /// Limit rules.
+    pub rules: RulesFile,
+    /// Per-material overrides.
+    #[serde(default)]
+    pub materials: BTreeMap<String, RuleFile>,
+}
+
+/// A valid scenario.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Scenario {
+    /// Name.
+    pub name: String,
+    /// Terrain path, resolved against the scenario's folder.
+    pub terrain: PathBuf,
+    /// m, world.
+    pub start: [f64; 3],
+    /// m, world.
+    pub goal: [f64; 3],
+    /// m/s^2.
+    pub gravity: f64,
+    /// m.
+    pub clearance: f64,
+    /// m.
+    pub snap_tolerance_m: f64,
+    /// k, `None` for automatic.
+    pub points_per_segment: Option<usize>,
+    /// Split of hops along a segment.
+    pub split: Split,
+    /// PNG heightmap scale.
+    pub png: Option<PngScale>,
+    /// Limit rules.
+    pub rules: Rules,
+}
+
+fn positive(field: &str, v: f64, allow_zero: bool) -> Result<f64, FormatError> {
+    if v.is_finite() && (v > 0.0 || (allow_zero && v == 0.0)) {
+        Ok(v)
+    } else {
+        let bound = if allow_zero { ">= 0" } else { "> 0" };
+        Err(FormatError::invalid(field, format!("must be a finite number {bound}, got {v}")))
+    }
+}
+
+/// Parses a scenario; relative paths in it are resolved against `dir` (the scenario's
+/// folder).
+///
+/// # Errors
+/// [`FormatError`] naming the line (syntax, unknown keys, wrong types) or the key.
+pub fn parse(text: &str, dir: &Path) -> Result<Scenario, FormatError> {
+    let file: ScenarioFile = toml::from_str(text)
+        .map_err(|e| FormatError::invalid("", e.to_string().trim_end().to_owned()))?;
+    file.validate(dir)
+}
+
+impl ScenarioFile {
+    /// Validates the file.
+    ///
+    /// # Errors
+    /// [`FormatError::Invalid`] naming the key.
+    pub fn validate(&self, dir: &Path) -> Result<Scenario, FormatError> {
+        let gravity = positive("gravity", self.gravity, false)?;
+        let clearance = positive("clearance", self.clearance, true)?;
+        let snap = positive("snap_tolerance", self.snap_tolerance, true)?;
+        for (key, p) in [("start", self.start), ("goal", self.goal)] {
+            if !p.iter().all(|c| c.is_finite()) {
+                return Err(FormatError::invalid(
+                    key,
+                    "must be three finite coordinates [x, y, z] in m",
+                ));
+            }
+        }
+        let points_per_segment = match &self.points_per_segment {
+            None => None,
+            Some(ResolutionFile::Fixed(k)) => Some(*k),
+            Some(ResolutionFile::Word(w)) if w == "auto" => None,
+            Some(ResolutionFile::Word(w)) => {
+                return Err(FormatError::invalid(
+                    "points_per_segment",
+                    format!("expected \"auto\" or a whole number, got \"{w}\""),
+                ));
+            }
+        };
+        let split = match self.split.as_deref() {
+            None | Some("equal") => Split::Equal,
+            Some("paper") => Split::Paper,
+            Some(other) => {
+                return Err(FormatError::invalid(
+                    "split",
+                    format!("expected \"equal\" or \"paper\", got \"{other}\""),
+                ));
+            }
+        };
+        let png = match self.raster {
+            None => None,
+            Some(r) => Some(PngScale {
+                cell_size_m: positive("raster.cell_size", r.cell_size, false)?,
+                z_scale_m: {
+                    if !(r.z_scale.is_finite() && r.z_scale != 0.0) {
+                        return Err(FormatError::invalid(
+                            "raster.z_scale",
+                            format!(
+                                "must be a finite, non-zero number of m per unit, got {}",
+                                r.z_scale
+                            ),
+                        ));
+                    }
+                    r.z_scale
+                },
+                z_offset_m: {
+                    if !r.z_offset.is_finite() {
+                        return Err(FormatError::invalid("raster.z_offset", "must be finite"));
+                    }
+                    r.z_offset
+                },
+            }),
+        };
+        let forward = RuleSet::from(&self.rules.forward);
+        let as_field = |e: saltus_slice::rules::RuleError| FormatError::invalid("", e.to_string());
+        validate("rules.forward", &forward).map_err(as_field)?;
+        let reverse = self.rules.reverse.as_ref().map(RuleSet::from);
+        if let Some(r) = &reverse {
+            validate("rules.reverse", r).map_err(as_field)?;
+        }
+        let mut materials = Vec::new();
+        for (name, rule) in &self.materials {
+            let over = RuleSet::from(rule);
+            validate(&format!("materials.{name}"), &forward.overlay(&over)).map_err(as_field)?;
+            materials.push((name.clone(), over));
+        }
+        Ok(Scenario {
+            name: self.name.clone(),
+            terrain: dir.join(&self.terrain),
+            start: self.start,
+            goal: self.goal,
+            gravity,
+            clearance,
+            snap_tolerance_m: snap,
+            points_per_segment,
+            split,
+            png,
+            rules: Rules { forward, reverse, materials },
+        })
+    }
+}
+
+/// Reads and parses the scenario file at `path`.
+///
+/// # Errors
+/// [`FormatError`]; an unreadable file is reported as [`FormatError::Invalid`] on its path.
+pub fn read(path: &Path) -> Result<Scenario, FormatError> {
+    let text = std::fs::read_to_string(path).map_err(|e| {
+        FormatError::invalid(path.display().to_string(), format!("cannot read it: {e}"))
+    })?;
+    parse(&text, path.parent().unwrap_or(Path::new(".")))
+}

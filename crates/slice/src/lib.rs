@@ -1,0 +1,249 @@
+//! The vertical slice: terrain cut along the plane through the start s and the goal g,
+//! projected to (u, z) with u the horizontal distance from s toward g, and reduced to its
+//! upper envelope (what a hopper meets from above) between s and g.
+//!
+//! A height field is sliced by an exact walk along the cells the line crosses (cost in
+//! proportion to those cells, not the grid); a mesh by cutting every triangle with the plane,
+//! in f64 relative to s (no f32 anywhere, so UTM-sized coordinates keep their millimetres).
+//!
+//! ```
+//! use saltus_slice::{slice, SliceTolerances};
+//! use saltus_terrain::{Grid, Terrain};
+//!
+//! let heights = (0..5).flat_map(|_row| (0..5).map(|col| Some(0.5 * f64::from(col))));
+//! let terrain = Terrain::from_grid(Grid::new(5, 5, (0.0, 4.0), (1.0, 1.0), heights).unwrap());
+//! let s = slice(&terrain, [0.0, 2.0, 0.0], [4.0, 2.0, 2.0], &SliceTolerances::default()).unwrap();
+//! assert_eq!(s.chain_start().z, 0.0);
+//! assert!((s.length_m - 4.0).abs() < 1e-12);
+//! ```
+
+mod envelope;
+pub mod rules;
+mod walk;
+
+use saltus_geom::Point2;
+use saltus_terrain::Terrain;
+
+/// Tolerances of the slice.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SliceTolerances {
+    /// Slice vertices closer than this in u are merged, m.
+    pub merge_m: f64,
+    /// How far s or g may sit above or below the surface, m.
+    pub snap_m: f64,
+}
+
+impl Default for SliceTolerances {
+    fn default() -> Self {
+        Self { merge_m: 1e-6, snap_m: 1.0 }
+    }
+}
+
+/// Which end of the mission.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum End {
+    /// The start s.
+    Start,
+    /// The goal g.
+    Goal,
+}
+
+/// Why no slice could be made.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum SliceError {
+    /// A coordinate of s or g is not finite.
+    #[error("start and goal must be finite")]
+    NotFinite,
+    /// s and g share their horizontal position: no vertical plane through both.
+    #[error(
+        "start and goal are at the same horizontal position: no vertical plane passes through both"
+    )]
+    SameHorizontalPosition,
+    /// The line leaves the terrain.
+    #[error("the line from start to goal leaves the terrain at u = {u_m:.3} m from the start")]
+    OffTerrain {
+        /// Where, m from s along s -> g.
+        u_m: f64,
+    },
+    /// The line crosses a hole (no data).
+    #[error(
+        "the line from start to goal crosses a hole (no data) at u = {u_m:.3} m from the start"
+    )]
+    Hole {
+        /// Where, m from s along s -> g.
+        u_m: f64,
+    },
+    /// s or g is farther from the surface than the tolerance.
+    #[error(
+        "the {which:?} is {offset_m:.3} m off the surface (z {z_m:.3} m, surface {surface_m:.3} m), more than the snap tolerance {tolerance_m} m"
+    )]
+    Snap {
+        /// Which end.
+        which: End,
+        /// Its z minus the surface's, m.
+        offset_m: f64,
+        /// Its z, m.
+        z_m: f64,
+        /// The surface's z there, m.
+        surface_m: f64,
+        /// The tolerance, m.
+        tolerance_m: f64,
+    },
+}
+
+/// A slice: the chain vertices in (u, z), the material of each segment, and the frame that
+/// maps (u, z) back into the world.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Slice {
+    /// s as given, world frame, m.
+    pub start: [f64; 3],
+    /// g as given, world frame, m.
+    pub goal: [f64; 3],
+    /// Heading psi of s -> g in the world x-y plane, rad, atan2(dy, dx).
+    pub heading_rad: f64,
+    /// Horizontal distance from s to g, m.
+    pub length_m: f64,
+    /// Chain vertices (u, z), u from 0 at s to `length_m` at g, strictly increasing.
+    pub vertices: Vec<Point2>,
+    /// The material id of each segment (`None` for a height field or an unnamed face).
+    pub materials: Vec<Option<u32>>,
+    /// s's z minus the surface's, m.
+    pub start_offset_m: f64,
+    /// g's z minus the surface's, m.
+    pub goal_offset_m: f64,
+}
+
+impl Slice {
+    /// The world point of chain point (u, z).
+    #[must_use]
+    pub fn world(&self, p: Point2) -> [f64; 3] {
+        let (s, c) = self.heading_rad.sin_cos();
+        [self.start[0] + p.x * c, self.start[1] + p.x * s, p.z]
+    }
+
+    /// s snapped onto the surface, in chain coordinates.
+    #[must_use]
+    pub fn chain_start(&self) -> Point2 {
+        self.vertices[0]
+    }
+
+    /// g snapped onto the surface, in chain coordinates.
+    #[must_use]
+    pub fn chain_goal(&self) -> Point2 {
+        self.vertices[self.vertices.len() - 1]
+    }
+}
+
+/// Slices `terrain` along the vertical plane through `start` and `goal`.
+///
+/// # Errors
+/// [`SliceError`]: degenerate s and g, a line that leaves the terrain or crosses a hole (with
+/// its u), or s or g farther from the surface than `tol.snap_m`.
+pub fn slice(
+    terrain: &Terrain,
+    start: [f64; 3],
+    goal: [f64; 3],
+    tol: &SliceTolerances,
+) -> Result<Slice, SliceError> {
+    if !start.iter().chain(goal.iter()).all(|c| c.is_finite()) {
+        return Err(SliceError::NotFinite);
+    }
+    let (dx, dy) = (goal[0] - start[0], goal[1] - start[1]);
+    let length_m = dx.hypot(dy);
+    if !(length_m > tol.merge_m) {
+        return Err(SliceError::SameHorizontalPosition);
+    }
+    let heading_rad = dy.atan2(dx);
+    let (points, materials) = match terrain {
+        Terrain::Grid(g) => walk::walk(g, start, goal, length_m)?,
+        Terrain::Mesh(m) => envelope::cut(m, start, heading_rad, length_m, tol.merge_m)?,
+    };
+    let (vertices, materials) = merge(points, materials, tol.merge_m, length_m);
+    let mut out = Slice {
+        start,
+        goal,
+        heading_rad,
+        length_m,
+        start_offset_m: start[2] - vertices[0].z,
+        goal_offset_m: goal[2] - vertices[vertices.len() - 1].z,
+        vertices,
+        materials,
+    };
+    for (which, offset_m, z_m) in
+        [(End::Start, out.start_offset_m, start[2]), (End::Goal, out.goal_offset_m, goal[2])]
+    {
+        if !(offset_m.abs() <= tol.snap_m) {
+            return Err(SliceError::Snap {
+                which,
+                offset_m,
+                z_m,
+                surface_m: z_m - offset_m,
+                tolerance_m: tol.snap_m,
+            });
+        }
+    }
+    out.vertices.shrink_to_fit();
+    Ok(out)
+}
+
+/// Merges vertices closer than `merge_m` in u (keeping the first of a run, and the exact ends
+/// 0 and `length_m`), with `materials[i]` the material of the piece from point i to i + 1.
+fn merge(
+    points: Vec<Point2>,
+    materials: Vec<Option<u32>>,
+    merge_m: f64,
+    length_m: f64,
+) -> (Vec<Point2>, Vec<Option<u32>>) {
+    let mut vertices: Vec<Point2> = Vec::with_capacity(points.len());
+    let mut mats: Vec<Option<u32>> = Vec::with_capacity(points.len());
+    for (i, p) in points.iter().enumerate() {
+        match vertices.last() {
+            Some(last) if p.x - last.x <= merge_m => {}
+            _ => {
+                if !vertices.is_empty() {
+                    mats.push(materials.get(i - 1).copied().flatten());
+                }
+                vertices.push(*p);
+            }
+        }
+    }
+    // The goal end is exact: the last point replaces a vertex merged into it.
+    let several = vertices.len() > 1;
+    if let (Some(last), Some(end)) = (vertices.last_mut(), points.last())
+        && several
+        && end.x >= length_m - merge_m
+    {
+        *last = Point2::new(length_m, end.z);
+    }
+    if vertices.len() == 1
+        && let Some(end) = points.last()
+    {
+        vertices.push(Point2::new(length_m, end.z));
+        mats.push(materials.last().copied().flatten());
+    }
+    drop_collinear(vertices, mats, merge_m)
+}
+
+/// Drops every vertex within `tol_m` (vertically) of the line through its neighbours where
+/// both its segments have one material: it changes nothing a hop meets.
+fn drop_collinear(
+    vertices: Vec<Point2>,
+    mats: Vec<Option<u32>>,
+    tol_m: f64,
+) -> (Vec<Point2>, Vec<Option<u32>>) {
+    let mut kept: Vec<Point2> = Vec::with_capacity(vertices.len());
+    let mut kept_mats: Vec<Option<u32>> = Vec::with_capacity(mats.len());
+    for (i, &p) in vertices.iter().enumerate() {
+        if let (Some(&prev), Some(&next)) = (kept.last(), vertices.get(i + 1)) {
+            let on_line = prev.z + (p.x - prev.x) * (next.z - prev.z) / (next.x - prev.x);
+            if (p.z - on_line).abs() <= tol_m && mats.get(i - 1) == mats.get(i) {
+                continue;
+            }
+        }
+        if !kept.is_empty() {
+            kept_mats.push(mats.get(i - 1).copied().flatten());
+        }
+        kept.push(p);
+    }
+    (kept, kept_mats)
+}

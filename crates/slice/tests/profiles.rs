@@ -1,0 +1,252 @@
+//! Slices with known exact profiles, the exactness of the grid walk on random height fields,
+//! precision at UTM-sized coordinates, symmetry in the heading, and errors as data.
+
+#![allow(
+    clippy::unwrap_used,
+    clippy::float_cmp,
+    reason = "a failing test should stop loudly; values passed through unchanged compare exactly"
+)]
+
+use proptest::prelude::*;
+use saltus_slice::rules::{self, RuleSet, Rules};
+use saltus_slice::{Slice, SliceError, SliceTolerances, slice};
+use saltus_terrain::{Grid, Mesh, Terrain};
+
+fn grid(
+    cols: usize,
+    rows: usize,
+    origin: (f64, f64),
+    cell: f64,
+    z: impl Fn(f64, f64) -> Option<f64>,
+) -> Terrain {
+    let heights = (0..rows)
+        .flat_map(|r| (0..cols).map(move |c| (c, r)))
+        .map(|(c, r)| z(origin.0 + c as f64 * cell, origin.1 - r as f64 * cell));
+    let heights: Vec<Option<f64>> = heights.collect();
+    Terrain::from_grid(Grid::new(cols, rows, origin, (cell, cell), heights).unwrap())
+}
+
+fn tol() -> SliceTolerances {
+    SliceTolerances { merge_m: 1e-6, snap_m: 10.0 }
+}
+
+/// The chain interpolated at u.
+fn chain_z(s: &Slice, u: f64) -> f64 {
+    let v = &s.vertices;
+    let i = v.partition_point(|p| p.x <= u).clamp(1, v.len() - 1);
+    let (a, b) = (v[i - 1], v[i]);
+    a.z + (u - a.x) * (b.z - a.z) / (b.x - a.x)
+}
+
+#[test]
+fn a_plane_slices_flat() {
+    let t = grid(20, 20, (0.0, 19.0), 1.0, |_, _| Some(3.5));
+    let s = slice(&t, [1.2, 3.4, 3.5], [17.9, 15.1, 3.5], &tol()).unwrap();
+    assert!(s.vertices.iter().all(|p| (p.z - 3.5).abs() < 1e-12));
+    assert!(s.vertices.windows(2).all(|w| w[1].x > w[0].x));
+    assert!((s.vertices.last().unwrap().x - s.length_m).abs() < 1e-12);
+}
+
+#[test]
+fn a_ramp_slices_to_its_directional_slope() {
+    let (a, b) = (0.3, -0.2);
+    let t = grid(30, 30, (0.0, 29.0), 1.0, |x, y| Some(a * x + b * y + 7.0));
+    let (s0, g0) = ([2.5, 3.1], [26.2, 21.7]);
+    let z = |p: [f64; 2]| a * p[0] + b * p[1] + 7.0;
+    let s = slice(&t, [s0[0], s0[1], z(s0)], [g0[0], g0[1], z(g0)], &tol()).unwrap();
+    let slope = a * s.heading_rad.cos() + b * s.heading_rad.sin();
+    for p in &s.vertices {
+        assert!((p.z - (z(s0) + slope * p.x)).abs() < 1e-9, "{p:?}");
+    }
+    assert!(s.start_offset_m.abs() < 1e-9 && s.goal_offset_m.abs() < 1e-9);
+}
+
+proptest! {
+    /// On any height field, the chain is the triangulated surface itself along the line:
+    /// between its vertices it matches the surface at every sampled point.
+    #[test]
+    fn the_grid_walk_is_exact(
+        cols in 3usize..12, rows in 3usize..12, cell in 0.3..3.0f64,
+        seed in prop::collection::vec(-5.0..5.0f64, 144),
+        a in (0.0..1.0f64, 0.0..1.0f64), b in (0.0..1.0f64, 0.0..1.0f64),
+    ) {
+        let t = grid(cols, rows, (10.0, 50.0), cell, |x, y| {
+            let (c, r) = (((x - 10.0) / cell).round() as usize, ((50.0 - y) / cell).round() as usize);
+            Some(seed[(r * 12 + c) % 144])
+        });
+        let Terrain::Grid(g) = &t else { unreachable!() };
+        let span = |f: f64, n: usize| f * (n - 1) as f64 * cell;
+        let s3 = [10.0 + span(a.0, cols), 50.0 - span(a.1, rows)];
+        let g3 = [10.0 + span(b.0, cols), 50.0 - span(b.1, rows)];
+        prop_assume!((s3[0] - g3[0]).hypot(s3[1] - g3[1]) > 1e-3);
+        let zs = g.height_at(s3[0], s3[1]).unwrap();
+        let zg = g.height_at(g3[0], g3[1]).unwrap();
+        let s = slice(&t, [s3[0], s3[1], zs], [g3[0], g3[1], zg], &SliceTolerances { merge_m: 1e-9, snap_m: 1e-6 }).unwrap();
+        for k in 0..=400 {
+            let u = s.length_m * f64::from(k) / 400.0;
+            let w = s.world(saltus_geom::Point2::new(u, 0.0));
+            let surface = g.height_at(w[0], w[1]).unwrap();
+            prop_assert!((chain_z(&s, u) - surface).abs() < 1e-7, "u {u}: chain {} surface {surface}", chain_z(&s, u));
+        }
+    }
+}
+
+#[test]
+fn utm_sized_coordinates_slice_to_the_millimetre() {
+    let bowl = |x: f64, y: f64| Some(0.01 * (x * x + y * y) - 3.0);
+    let near = grid(60, 60, (-30.0, 30.0), 1.0, bowl);
+    let (e, n) = (500_000.0, 4_000_000.0);
+    let far = grid(60, 60, (e - 30.0, n + 30.0), 1.0, move |x, y| bowl(x - e, y - n));
+    let a = slice(&near, [-21.3, -7.7, 0.0], [18.4, 12.9, 0.0], &tol()).unwrap();
+    let b = slice(&far, [e - 21.3, n - 7.7, 0.0], [e + 18.4, n + 12.9, 0.0], &tol()).unwrap();
+    assert_eq!(a.vertices.len(), b.vertices.len());
+    for (p, q) in a.vertices.iter().zip(&b.vertices) {
+        assert!((p.x - q.x).abs() < 1e-3 && (p.z - q.z).abs() < 1e-3, "{p:?} vs {q:?}");
+    }
+}
+
+/// A cone of 64 sectors around the origin: symmetric under every 45 deg turn.
+fn cone_mesh() -> Terrain {
+    let sectors = 64;
+    let rings = [0.0, 5.0, 10.0, 20.0, 30.0];
+    let mut vertices = vec![[0.0, 0.0, 0.0]];
+    for &r in &rings[1..] {
+        for k in 0..sectors {
+            let a = std::f64::consts::TAU * f64::from(k) / f64::from(sectors);
+            vertices.push([r * a.cos(), r * a.sin(), 0.2 * r + 0.002 * r * r]);
+        }
+    }
+    let ring = |i: u32, k: u32| 1 + (i - 1) * sectors + k % sectors;
+    let mut triangles = Vec::new();
+    for k in 0..sectors {
+        triangles.push([0, ring(1, k), ring(1, k + 1)]);
+        for i in 1..(rings.len() as u32 - 1) {
+            triangles.push([ring(i, k), ring(i + 1, k), ring(i + 1, k + 1)]);
+            triangles.push([ring(i, k), ring(i + 1, k + 1), ring(i, k + 1)]);
+        }
+    }
+    let n = triangles.len();
+    Terrain::Mesh(Mesh::new(vertices, triangles, vec![None; n], Vec::new()).unwrap())
+}
+
+#[test]
+fn headings_in_all_eight_octants_give_the_same_chain() {
+    let t = cone_mesh();
+    let chains: Vec<Slice> = (0..8)
+        .map(|k| {
+            let a = std::f64::consts::FRAC_PI_4 * f64::from(k);
+            let (s, g) = ([2.0 * a.cos(), 2.0 * a.sin()], [25.0 * a.cos(), 25.0 * a.sin()]);
+            let zs = t.height_at(s[0], s[1]).unwrap();
+            let zg = t.height_at(g[0], g[1]).unwrap();
+            slice(&t, [s[0], s[1], zs], [g[0], g[1], zg], &tol()).unwrap()
+        })
+        .collect();
+    for c in &chains[1..] {
+        assert_eq!(c.vertices.len(), chains[0].vertices.len());
+        for (p, q) in c.vertices.iter().zip(&chains[0].vertices) {
+            assert!((p.x - q.x).abs() < 1e-9 && (p.z - q.z).abs() < 1e-9, "{p:?} vs {q:?}");
+        }
+    }
+}
+
+fn quad(
+    vertices: &mut Vec<[f64; 3]>,
+    tris: &mut Vec<[u32; 3]>,
+    mats: &mut Vec<Option<u32>>,
+    corners: [[f64; 3]; 4],
+    m: u32,
+) {
+    let b = vertices.len() as u32;
+    vertices.extend(corners);
+    tris.extend([[b, b + 1, b + 2], [b, b + 2, b + 3]]);
+    mats.extend([Some(m), Some(m)]);
+}
+
+#[test]
+fn a_pyramid_and_a_step_slice_exactly_with_materials() {
+    // Pyramid apex (10, 0, 4) over a 20 x 20 base; the x axis cuts it along two faces.
+    let apex = [10.0, 0.0, 4.0];
+    let corners = [[0.0, -10.0, 0.0], [20.0, -10.0, 0.0], [20.0, 10.0, 0.0], [0.0, 10.0, 0.0]];
+    let mut vertices = vec![apex];
+    vertices.extend(corners);
+    let triangles = vec![[0, 1, 2], [0, 2, 3], [0, 3, 4], [0, 4, 1]];
+    let p = Terrain::Mesh(Mesh::new(vertices, triangles, vec![None; 4], Vec::new()).unwrap());
+    let s = slice(&p, [0.0, 0.0, 0.0], [20.0, 0.0, 0.0], &tol()).unwrap();
+    for k in 0..=40 {
+        let u = 0.5 * f64::from(k);
+        assert!((chain_z(&s, u) - (4.0 - 0.4 * (u - 10.0).abs())).abs() < 1e-9, "u {u}");
+    }
+    // A step: flat sand at z = 0 up to x = 5, a vertical wall, flat rock at z = 1 beyond.
+    let (mut v, mut t, mut m) = (Vec::new(), Vec::new(), Vec::new());
+    quad(
+        &mut v,
+        &mut t,
+        &mut m,
+        [[0.0, -1.0, 0.0], [5.0, -1.0, 0.0], [5.0, 1.0, 0.0], [0.0, 1.0, 0.0]],
+        0,
+    );
+    quad(
+        &mut v,
+        &mut t,
+        &mut m,
+        [[5.0, -1.0, 0.0], [5.0, -1.0, 1.0], [5.0, 1.0, 1.0], [5.0, 1.0, 0.0]],
+        1,
+    );
+    quad(
+        &mut v,
+        &mut t,
+        &mut m,
+        [[5.0, -1.0, 1.0], [10.0, -1.0, 1.0], [10.0, 1.0, 1.0], [5.0, 1.0, 1.0]],
+        1,
+    );
+    let names = vec!["sand".to_owned(), "rock".to_owned()];
+    let step = Terrain::Mesh(Mesh::new(v, t, m, names.clone()).unwrap());
+    let s = slice(&step, [0.5, 0.0, 0.0], [9.5, 0.0, 1.0], &tol()).unwrap();
+    assert!((chain_z(&s, 4.0)).abs() < 1e-12 && (chain_z(&s, 6.0) - 1.0).abs() < 1e-12);
+    let wall = s.vertices.windows(2).position(|w| w[1].z - w[0].z > 0.5).unwrap();
+    assert!(s.vertices[wall + 1].x - s.vertices[wall].x < 1e-5, "the step is kept nearly vertical");
+    assert_eq!(s.materials.first().copied().flatten(), Some(0));
+    assert_eq!(s.materials.last().copied().flatten(), Some(1));
+    // Material rules reach the chain: sand lands slower than rock.
+    let forward = RuleSet {
+        takeoff_deg: Some([60.0, 90.0]),
+        landing_deg: Some([-90.0, -60.0]),
+        relative_to_slope: Some(true),
+        friction: None,
+        max_takeoff_speed: Some(10.0),
+        max_landing_speed: Some(10.0),
+    };
+    let sand = RuleSet { max_landing_speed: Some(6.0), ..RuleSet::default() };
+    let r = Rules { forward, reverse: None, materials: vec![("sand".to_owned(), sand)] };
+    let chain = rules::chain(&s, &r, &names, 3.711, 0.05).unwrap();
+    assert_eq!(chain.segments()[0].forward.max_landing_speed, 6.0);
+    assert_eq!(chain.segments().last().unwrap().forward.max_landing_speed, 10.0);
+    let bad = Rules { materials: vec![("ice".to_owned(), RuleSet::default())], ..r };
+    assert!(matches!(
+        rules::chain(&s, &bad, &names, 3.711, 0.05),
+        Err(rules::RuleError::UnknownMaterial { .. })
+    ));
+}
+
+#[test]
+fn leaving_the_terrain_or_crossing_a_hole_names_the_place() {
+    let t = grid(10, 10, (0.0, 9.0), 1.0, |x, y| {
+        if (4.0..=5.0).contains(&x) && y > 6.0 { None } else { Some(0.0) }
+    });
+    match slice(&t, [0.5, 8.0, 0.0], [8.5, 8.0, 0.0], &tol()) {
+        Err(SliceError::Hole { u_m }) => assert!((2.0..=4.6).contains(&u_m), "{u_m}"),
+        other => panic!("{other:?}"),
+    }
+    match slice(&t, [0.5, 1.0, 0.0], [12.5, 1.0, 0.0], &tol()) {
+        Err(SliceError::OffTerrain { u_m }) => assert!((8.0..=9.0).contains(&u_m), "{u_m}"),
+        other => panic!("{other:?}"),
+    }
+    assert!(matches!(
+        slice(&t, [1.0, 1.0, 0.0], [1.0, 1.0, 0.0], &tol()),
+        Err(SliceError::SameHorizontalPosition)
+    ));
+    assert!(matches!(
+        slice(&t, [1.0, 1.0, 3.0], [5.0, 1.0, 0.0], &SliceTolerances { snap_m: 1.0, ..tol() }),
+        Err(SliceError::Snap { .. })
+    ));
+}

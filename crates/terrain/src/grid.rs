@@ -1,0 +1,194 @@
+//! A regular grid of height samples: the common form of every raster DEM.
+
+use std::path::{Path, PathBuf};
+
+/// Why terrain could not be read or used.
+#[derive(Debug, thiserror::Error)]
+pub enum TerrainError {
+    /// The file could not be read.
+    #[error("{}: {source}", .path.display())]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// The I/O error.
+        source: std::io::Error,
+    },
+    /// The file is not what its format says, or uses a layout saltus does not read.
+    #[error("{}: {message}", .path.display())]
+    Format {
+        /// The file.
+        path: PathBuf,
+        /// What is wrong, and what was expected.
+        message: String,
+    },
+}
+
+impl TerrainError {
+    /// A [`TerrainError::Format`] for `path`.
+    pub fn format(path: &Path, message: impl Into<String>) -> Self {
+        Self::Format { path: path.to_owned(), message: message.into() }
+    }
+}
+
+/// Height samples on a regular grid, x east and y north, in metres.
+///
+/// Sample (row r, column c) stands at x = `x0_m + c * dx_m`, y = `y0_m - r * dy_m`: row 0 is the
+/// northern row, as in images and GeoTIFF. Holes (no data) are `None` through [`Grid::height`].
+#[derive(Clone, Debug, PartialEq)]
+pub struct Grid {
+    /// Columns, >= 2.
+    pub cols: usize,
+    /// Rows, >= 2.
+    pub rows: usize,
+    /// x of column 0, m.
+    pub x0_m: f64,
+    /// y of row 0 (the northern row), m.
+    pub y0_m: f64,
+    /// Column spacing, m, > 0.
+    pub dx_m: f64,
+    /// Row spacing, m, > 0 (y decreases by it from one row to the next).
+    pub dy_m: f64,
+    /// Heights, row-major, m; NaN marks a hole and never leaves this type.
+    heights_m: Vec<f64>,
+}
+
+impl Grid {
+    /// A grid of `cols` x `rows` samples; `heights_m` row-major with `None` for holes.
+    ///
+    /// # Errors
+    /// A message when the sizes do not match, the grid is smaller than 2 x 2, a spacing or
+    /// origin is not finite and positive, a height is not finite, or every sample is a hole.
+    pub fn new(
+        cols: usize,
+        rows: usize,
+        origin_m: (f64, f64),
+        spacing_m: (f64, f64),
+        heights_m: impl IntoIterator<Item = Option<f64>>,
+    ) -> Result<Self, String> {
+        let (x0_m, y0_m) = origin_m;
+        let (dx_m, dy_m) = spacing_m;
+        if cols < 2 || rows < 2 {
+            return Err(format!("a grid needs at least 2 x 2 samples, got {cols} x {rows}"));
+        }
+        if !(dx_m.is_finite() && dx_m > 0.0 && dy_m.is_finite() && dy_m > 0.0) {
+            return Err(format!("cell size must be finite and > 0, got {dx_m} x {dy_m}"));
+        }
+        if !(x0_m.is_finite() && y0_m.is_finite()) {
+            return Err(format!("origin must be finite, got ({x0_m}, {y0_m})"));
+        }
+        let mut z = Vec::with_capacity(cols * rows);
+        let mut any = false;
+        for (i, h) in heights_m.into_iter().enumerate() {
+            match h {
+                Some(v) if v.is_finite() => {
+                    any = true;
+                    z.push(v);
+                }
+                Some(v) => {
+                    return Err(format!(
+                        "sample at row {}, column {} is {v}, not a finite height",
+                        i / cols.max(1),
+                        i % cols.max(1)
+                    ));
+                }
+                None => z.push(f64::NAN),
+            }
+        }
+        if z.len() != cols * rows {
+            return Err(format!(
+                "{cols} x {rows} grid needs {} samples, got {}",
+                cols * rows,
+                z.len()
+            ));
+        }
+        if !any {
+            return Err("every sample is a hole (no data)".to_owned());
+        }
+        Ok(Self { cols, rows, x0_m, y0_m, dx_m, dy_m, heights_m: z })
+    }
+
+    /// The height at (column, row), `None` for a hole or outside the grid.
+    #[must_use]
+    pub fn height(&self, col: usize, row: usize) -> Option<f64> {
+        if col >= self.cols || row >= self.rows {
+            return None;
+        }
+        let z = self.heights_m[row * self.cols + col];
+        (!z.is_nan()).then_some(z)
+    }
+
+    /// The world (x, y) of sample (column, row).
+    #[must_use]
+    pub fn position(&self, col: usize, row: usize) -> (f64, f64) {
+        (self.x0_m + col as f64 * self.dx_m, self.y0_m - row as f64 * self.dy_m)
+    }
+}
+
+/// Slack, in cells, for a point on the outer edge of a grid to count as inside.
+const EDGE_SLACK_CELLS: f64 = 1e-9;
+
+impl Grid {
+    /// Fractional grid coordinates (column, row) of world (x, y).
+    #[must_use]
+    pub fn to_index(&self, x: f64, y: f64) -> (f64, f64) {
+        ((x - self.x0_m) / self.dx_m, (self.y0_m - y) / self.dy_m)
+    }
+
+    /// The cell (column, row) of its north-west corner holding fractional index (i, j), and
+    /// the fractions inside it; `None` outside the grid.
+    #[must_use]
+    pub fn cell_of(&self, i: f64, j: f64) -> Option<(usize, usize, f64, f64)> {
+        let (max_i, max_j) = ((self.cols - 1) as f64, (self.rows - 1) as f64);
+        let inside = |v: f64, max: f64| v >= -EDGE_SLACK_CELLS && v <= max + EDGE_SLACK_CELLS;
+        if !(inside(i, max_i) && inside(j, max_j)) {
+            return None;
+        }
+        let (i, j) = (i.clamp(0.0, max_i), j.clamp(0.0, max_j));
+        // In range by the clamp above; the last cell holds the far edges.
+        let c = (i.floor() as usize).min(self.cols - 2);
+        let r = (j.floor() as usize).min(self.rows - 2);
+        Some((c, r, i - c as f64, j - r as f64))
+    }
+
+    /// The height of the triangulated surface at fractional index (i, j). Each cell splits
+    /// along its north-west to south-east diagonal into the triangles (NW, SE, NE) and
+    /// (NW, SW, SE); `None` outside the grid or where a corner of the triangle is a hole.
+    #[must_use]
+    pub fn height_at_index(&self, i: f64, j: f64) -> Option<f64> {
+        let (c, r, fi, fj) = self.cell_of(i, j)?;
+        let nw = self.height(c, r)?;
+        let se = self.height(c + 1, r + 1)?;
+        if fi >= fj {
+            let ne = self.height(c + 1, r)?;
+            Some(nw + fi * (ne - nw) + fj * (se - ne))
+        } else {
+            let sw = self.height(c, r + 1)?;
+            Some(nw + fj * (sw - nw) + fi * (se - sw))
+        }
+    }
+
+    /// The height of the triangulated surface at world (x, y); see [`Grid::height_at_index`].
+    #[must_use]
+    pub fn height_at(&self, x: f64, y: f64) -> Option<f64> {
+        let (i, j) = self.to_index(x, y);
+        self.height_at_index(i, j)
+    }
+
+    /// The two triangles of cell (column, row), as world points, each `None` where a corner
+    /// is a hole: (NW, SE, NE) and (NW, SW, SE).
+    #[must_use]
+    pub fn cell_triangles(&self, col: usize, row: usize) -> [Option<[[f64; 3]; 3]>; 2] {
+        let corner = |c: usize, r: usize| {
+            self.height(c, r).map(|z| {
+                let (x, y) = self.position(c, r);
+                [x, y, z]
+            })
+        };
+        let (nw, ne) = (corner(col, row), corner(col + 1, row));
+        let (sw, se) = (corner(col, row + 1), corner(col + 1, row + 1));
+        [
+            nw.zip(se).zip(ne).map(|((a, b), c)| [a, b, c]),
+            nw.zip(sw).zip(se).map(|((a, b), c)| [a, b, c]),
+        ]
+    }
+}

@@ -1,0 +1,91 @@
+//! Terrain for saltus: triangle meshes from Wavefront OBJ (with per-face materials) and height
+//! fields from raster DEMs (GeoTIFF, ESRI ASCII grid, 16-bit PNG), in metres, world frame
+//! x east, y north, z up, in f64 throughout.
+//!
+//! ```
+//! use saltus_terrain::{Grid, Terrain};
+//!
+//! // A 3 x 3 ramp rising 1 m per metre eastward.
+//! let heights = (0..3).flat_map(|_row| (0..3).map(|col| Some(f64::from(col))));
+//! let grid = Grid::new(3, 3, (0.0, 2.0), (1.0, 1.0), heights).unwrap();
+//! let terrain = Terrain::from_grid(grid);
+//! assert_eq!(terrain.height_at(1.5, 0.5), Some(1.5));
+//! ```
+
+pub mod grid;
+pub mod mesh;
+pub mod raster;
+
+use std::path::Path;
+
+pub use grid::{Grid, TerrainError};
+pub use mesh::Mesh;
+
+/// A terrain surface: a height field or a triangle mesh.
+#[derive(Clone, Debug)]
+pub enum Terrain {
+    /// A raster DEM, triangulated two triangles per cell (see [`Grid`]).
+    Grid(Grid),
+    /// A triangle mesh.
+    Mesh(Mesh),
+}
+
+/// How a raster terrain file is read: PNG heightmaps need their scale, the others describe
+/// themselves.
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub struct LoadOptions {
+    /// Scale of a 16-bit PNG heightmap.
+    pub png: Option<raster::PngScale>,
+}
+
+impl Terrain {
+    /// Terrain from a height field.
+    #[must_use]
+    pub fn from_grid(grid: Grid) -> Self {
+        Self::Grid(grid)
+    }
+
+    /// Loads a terrain file by its extension: `.obj`, `.tif`/`.tiff`, `.asc`, `.png`.
+    ///
+    /// # Errors
+    /// [`TerrainError`] naming the file and what is wrong.
+    pub fn load(path: &Path, options: &LoadOptions) -> Result<Self, TerrainError> {
+        let ext = path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase);
+        match ext.as_deref() {
+            Some("obj") => Mesh::read_obj(path).map(Self::Mesh),
+            Some("tif" | "tiff") => raster::read_geotiff(path).map(Self::Grid),
+            Some("asc") => raster::read_asc(path).map(Self::Grid),
+            Some("png") => {
+                let scale = options.png.ok_or_else(|| {
+                    TerrainError::format(
+                        path,
+                        "a PNG heightmap needs its cell size, z scale and z offset ([raster] in the scenario)",
+                    )
+                })?;
+                raster::read_png(path, &scale).map(Self::Grid)
+            }
+            _ => Err(TerrainError::format(
+                path,
+                "unknown terrain format: expected .obj, .tif, .tiff, .asc or .png",
+            )),
+        }
+    }
+
+    /// The height of the top surface at (x, y), `None` off the terrain or over a hole.
+    #[must_use]
+    pub fn height_at(&self, x: f64, y: f64) -> Option<f64> {
+        match self {
+            Self::Grid(g) => g.height_at(x, y),
+            Self::Mesh(m) => m.height_at(x, y),
+        }
+    }
+
+    /// Names of the materials, indexed by material id.
+    #[must_use]
+    pub fn material_names(&self) -> &[String] {
+        match self {
+            Self::Grid(_) => &[],
+            Self::Mesh(m) => m.material_names(),
+        }
+    }
+}

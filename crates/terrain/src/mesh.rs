@@ -1,0 +1,169 @@
+//! Triangle meshes, from Wavefront OBJ through tobj (in f64), with per-face materials.
+
+use std::path::Path;
+
+use crate::TerrainError;
+
+/// A triangle mesh in the world frame, metres.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Mesh {
+    vertices: Vec<[f64; 3]>,
+    triangles: Vec<[u32; 3]>,
+    materials: Vec<Option<u32>>,
+    material_names: Vec<String>,
+}
+
+/// Twice the area of triangle `t` projected on the x-y plane, signed (counter-clockwise
+/// positive).
+fn xy_area2(t: &[[f64; 3]; 3]) -> f64 {
+    (t[1][0] - t[0][0]) * (t[2][1] - t[0][1]) - (t[2][0] - t[0][0]) * (t[1][1] - t[0][1])
+}
+
+impl Mesh {
+    /// A mesh from vertices, triangles (vertex indices), a material id per triangle and the
+    /// material names. Triangles with no area are dropped.
+    ///
+    /// # Errors
+    /// A message when there are no triangles, a vertex is not finite, an index is out of
+    /// range, or every triangle is degenerate.
+    pub fn new(
+        vertices: Vec<[f64; 3]>,
+        triangles: Vec<[u32; 3]>,
+        materials: Vec<Option<u32>>,
+        material_names: Vec<String>,
+    ) -> Result<Self, String> {
+        if triangles.is_empty() {
+            return Err("the mesh has no triangles".to_owned());
+        }
+        if let Some(i) = vertices.iter().position(|v| !v.iter().all(|c| c.is_finite())) {
+            return Err(format!("vertex {} is not finite: {:?}", i + 1, vertices[i]));
+        }
+        if materials.len() != triangles.len() {
+            return Err("one material entry per triangle is needed".to_owned());
+        }
+        let mut kept =
+            Self { vertices, triangles: Vec::new(), materials: Vec::new(), material_names };
+        for (t, m) in triangles.into_iter().zip(materials) {
+            if let Some(&bad) = t.iter().find(|&&i| i as usize >= kept.vertices.len()) {
+                return Err(format!(
+                    "a triangle uses vertex {}, past the {} vertices",
+                    bad + 1,
+                    kept.vertices.len()
+                ));
+            }
+            let p = t.map(|i| kept.vertices[i as usize]);
+            let (u, v) = (
+                [p[1][0] - p[0][0], p[1][1] - p[0][1], p[1][2] - p[0][2]],
+                [p[2][0] - p[0][0], p[2][1] - p[0][1], p[2][2] - p[0][2]],
+            );
+            let cross =
+                [u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]];
+            let area2 = (cross[0] * cross[0] + cross[1] * cross[1] + cross[2] * cross[2]).sqrt();
+            let scale = (u[0] * u[0] + u[1] * u[1] + u[2] * u[2])
+                .max(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
+            if area2 > 1e-12 * scale {
+                kept.triangles.push(t);
+                kept.materials.push(m);
+            }
+        }
+        if kept.triangles.is_empty() {
+            return Err("every triangle is degenerate (no area)".to_owned());
+        }
+        Ok(kept)
+    }
+
+    /// Reads every model of an OBJ file, triangulated, with the materials of its `mtllib`
+    /// kept as names per face (`usemtl`).
+    ///
+    /// # Errors
+    /// [`TerrainError`] naming the file and what is wrong.
+    pub fn read_obj(path: &Path) -> Result<Self, TerrainError> {
+        let options =
+            tobj::LoadOptions { triangulate: true, single_index: true, ..Default::default() };
+        let (models, materials) = tobj::load_obj(path, &options).map_err(|e| match e {
+            tobj::LoadError::OpenFileFailed => TerrainError::Io {
+                path: path.to_owned(),
+                source: std::io::Error::new(std::io::ErrorKind::NotFound, "cannot open the file"),
+            },
+            other => TerrainError::format(path, format!("not a valid OBJ file: {other}")),
+        })?;
+        let material_names = match materials {
+            Ok(m) => m.into_iter().map(|m| m.name).collect(),
+            Err(e) if models.iter().any(|m| m.mesh.material_id.is_some()) => {
+                return Err(TerrainError::format(
+                    path,
+                    format!("its materials (mtllib) could not be read: {e}"),
+                ));
+            }
+            Err(_) => Vec::new(),
+        };
+        let mut vertices = Vec::new();
+        let mut triangles = Vec::new();
+        let mut face_materials = Vec::new();
+        for model in &models {
+            let base = u32::try_from(vertices.len())
+                .map_err(|_| TerrainError::format(path, "more than 4 billion vertices"))?;
+            vertices.extend(model.mesh.positions.chunks_exact(3).map(|p| [p[0], p[1], p[2]]));
+            let material = model.mesh.material_id.and_then(|m| u32::try_from(m).ok());
+            for t in model.mesh.indices.chunks_exact(3) {
+                triangles.push([base + t[0], base + t[1], base + t[2]]);
+                face_materials.push(material);
+            }
+        }
+        Self::new(vertices, triangles, face_materials, material_names)
+            .map_err(|m| TerrainError::format(path, m))
+    }
+
+    /// The vertices, m.
+    #[must_use]
+    pub fn vertices(&self) -> &[[f64; 3]] {
+        &self.vertices
+    }
+
+    /// The triangles, as vertex indices.
+    #[must_use]
+    pub fn triangles(&self) -> &[[u32; 3]] {
+        &self.triangles
+    }
+
+    /// Triangle `i` as world points.
+    #[must_use]
+    pub fn triangle(&self, i: usize) -> [[f64; 3]; 3] {
+        self.triangles[i].map(|v| self.vertices[v as usize])
+    }
+
+    /// The material id of triangle `i` (an index into [`Mesh::material_names`]).
+    #[must_use]
+    pub fn material(&self, i: usize) -> Option<u32> {
+        self.materials[i]
+    }
+
+    /// Material names, by id.
+    #[must_use]
+    pub fn material_names(&self) -> &[String] {
+        &self.material_names
+    }
+
+    /// The highest point of the mesh above (x, y), `None` where no triangle covers it.
+    #[must_use]
+    pub fn height_at(&self, x: f64, y: f64) -> Option<f64> {
+        let mut best: Option<f64> = None;
+        for i in 0..self.triangles.len() {
+            let t = self.triangle(i);
+            let area = xy_area2(&t);
+            if area.abs() < 1e-300 {
+                continue;
+            }
+            let p = [x, y, 0.0];
+            let w0 = xy_area2(&[p, t[1], t[2]]) / area;
+            let w1 = xy_area2(&[t[0], p, t[2]]) / area;
+            let w2 = 1.0 - w0 - w1;
+            let slack = -1e-12;
+            if w0 >= slack && w1 >= slack && w2 >= slack {
+                let z = w0 * t[0][2] + w1 * t[1][2] + w2 * t[2][2];
+                best = Some(best.map_or(z, |b: f64| b.max(z)));
+            }
+        }
+        best
+    }
+}
