@@ -34,14 +34,7 @@ fn point3(text: &str) -> Result<[f64; 3], String> {
 
 /// The default rules without a scenario: the paper's Mars case.
 fn default_scenario(terrain: PathBuf, start: [f64; 3], goal: [f64; 3]) -> Scenario {
-    let forward = rules::RuleSet {
-        takeoff_deg: Some([60.0, 90.0]),
-        landing_deg: Some([-90.0, -60.0]),
-        relative_to_slope: Some(true),
-        friction: None,
-        max_takeoff_speed: Some(10.0),
-        max_landing_speed: Some(10.0),
-    };
+    let forward = rules::RuleSet::paper_mars();
     Scenario {
         name: "default".to_owned(),
         terrain,

@@ -42,45 +42,14 @@ use serde::Deserialize;
 
 use crate::FormatError;
 
-/// A rule, as in the file.
-#[derive(Clone, Debug, Default, PartialEq, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct RuleFile {
-    /// deg.
-    pub takeoff_deg: Option<[f64; 2]>,
-    /// deg.
-    pub landing_deg: Option<[f64; 2]>,
-    /// Offsets from the slope.
-    pub relative_to_slope: Option<bool>,
-    /// mu.
-    pub friction: Option<f64>,
-    /// m/s.
-    pub max_takeoff_speed: Option<f64>,
-    /// m/s.
-    pub max_landing_speed: Option<f64>,
-}
-
-impl From<&RuleFile> for RuleSet {
-    fn from(r: &RuleFile) -> Self {
-        Self {
-            takeoff_deg: r.takeoff_deg,
-            landing_deg: r.landing_deg,
-            relative_to_slope: r.relative_to_slope,
-            friction: r.friction,
-            max_takeoff_speed: r.max_takeoff_speed,
-            max_landing_speed: r.max_landing_speed,
-        }
-    }
-}
-
 /// `[rules]`, as in the file.
 #[derive(Clone, Debug, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct RulesFile {
     /// Toward +u.
-    pub forward: RuleFile,
+    pub forward: RuleSet,
     /// Toward -u.
-    pub reverse: Option<RuleFile>,
+    pub reverse: Option<RuleSet>,
 }
 
 /// `[raster]`, as in the file.
@@ -133,7 +102,7 @@ pub struct ScenarioFile {
     pub rules: RulesFile,
     /// Per-material overrides.
     #[serde(default)]
-    pub materials: BTreeMap<String, RuleFile>,
+    pub materials: BTreeMap<String, RuleSet>,
 }
 
 /// A valid scenario.
@@ -245,16 +214,16 @@ impl ScenarioFile {
                 },
             }),
         };
-        let forward = RuleSet::from(&self.rules.forward);
+        let forward = self.rules.forward.clone();
         let as_field = |e: saltus_slice::rules::RuleError| FormatError::invalid("", e.to_string());
         validate("rules.forward", &forward).map_err(as_field)?;
-        let reverse = self.rules.reverse.as_ref().map(RuleSet::from);
+        let reverse = self.rules.reverse.clone();
         if let Some(r) = &reverse {
             validate("rules.reverse", r).map_err(as_field)?;
         }
         let mut materials = Vec::new();
         for (name, rule) in &self.materials {
-            let over = RuleSet::from(rule);
+            let over = rule.clone();
             validate(&format!("materials.{name}"), &forward.overlay(&over)).map_err(as_field)?;
             materials.push((name.clone(), over));
         }

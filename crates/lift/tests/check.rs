@@ -4,10 +4,10 @@
 
 #![allow(clippy::unwrap_used, reason = "a failing test should stop loudly")]
 
-use saltus_chta::{plan, Options};
-use saltus_lift::{lift, CheckTolerances, Hop3d, LiftError, TerrainCheck};
-use saltus_slice::rules::{chain, RuleSet, Rules};
-use saltus_slice::{slice, SliceTolerances};
+use saltus_chta::{Options, plan};
+use saltus_lift::{CheckTolerances, Hop3d, LiftError, TerrainCheck, lift};
+use saltus_slice::rules::{RuleSet, Rules, chain};
+use saltus_slice::{SliceTolerances, slice};
 use saltus_terrain::{Grid, Terrain};
 
 /// 80 x 20 cells of 1 m with a 3 m hill around x = 40, rotated so that s -> g runs at 30 deg.
@@ -24,14 +24,7 @@ fn hill(bump_m: f64) -> Terrain {
 }
 
 fn mars_rules() -> Rules {
-    let forward = RuleSet {
-        takeoff_deg: Some([60.0, 90.0]),
-        landing_deg: Some([-90.0, -60.0]),
-        relative_to_slope: Some(true),
-        friction: None,
-        max_takeoff_speed: Some(10.0),
-        max_landing_speed: Some(10.0),
-    };
+    let forward = RuleSet::paper_mars();
     Rules { forward, reverse: None, materials: Vec::new() }
 }
 
@@ -60,11 +53,18 @@ fn planned_hops_pass_and_wrong_hops_fail() {
     }
 
     // A low hop straight through the hill, from one foot to the other: ballistic, ends right.
-    let (a, b) = (cut.world(saltus_geom::Point2::new(25.0, 0.0)), cut.world(saltus_geom::Point2::new(45.0, 0.0)));
-    let (a, b) = ([a[0], a[1], terrain.height_at(a[0], a[1]).unwrap()], [b[0], b[1], terrain.height_at(b[0], b[1]).unwrap()]);
+    let (a, b) = (
+        cut.world(saltus_geom::Point2::new(25.0, 0.0)),
+        cut.world(saltus_geom::Point2::new(45.0, 0.0)),
+    );
+    let (a, b) = (
+        [a[0], a[1], terrain.height_at(a[0], a[1]).unwrap()],
+        [b[0], b[1], terrain.height_at(b[0], b[1]).unwrap()],
+    );
     let theta = 15f64.to_radians();
     let d = 20.0;
-    let v = (3.711 * d * d / (2.0 * theta.cos().powi(2) * (d * theta.tan() - (b[2] - a[2])))).sqrt();
+    let v =
+        (3.711 * d * d / (2.0 * theta.cos().powi(2) * (d * theta.tan() - (b[2] - a[2])))).sqrt();
     let t = d / (v * theta.cos());
     let h = 30f64.to_radians();
     let through = Hop3d {
@@ -75,10 +75,16 @@ fn planned_hops_pass_and_wrong_hops_fail() {
         flight_time_s: t,
         gravity: 3.711,
     };
-    assert!(matches!(check.check(&[through], &CheckTolerances::default()), Err(LiftError::Collision { hop: 1, .. })));
+    assert!(matches!(
+        check.check(&[through], &CheckTolerances::default()),
+        Err(LiftError::Collision { hop: 1, .. })
+    ));
     let mut short = hops[0];
     short.takeoff_velocity = short.takeoff_velocity.map(|c| 0.9 * c);
-    assert!(matches!(check.check(&[short], &CheckTolerances::default()), Err(LiftError::MissesLanding { .. })));
+    assert!(matches!(
+        check.check(&[short], &CheckTolerances::default()),
+        Err(LiftError::MissesLanding { .. })
+    ));
 }
 
 #[test]
@@ -91,7 +97,8 @@ fn a_plan_made_on_a_wrong_slice_fails_on_the_real_terrain() {
     let p = plan(&ch, cut.chain_start(), cut.chain_goal(), &Options::default()).unwrap();
     let hops = lift(&p, &cut, 3.711);
     let real = hill(12.0);
-    let real_cut = slice(&real, s, g, &SliceTolerances { snap_m: 20.0, ..Default::default() }).unwrap();
+    let real_cut =
+        slice(&real, s, g, &SliceTolerances { snap_m: 20.0, ..Default::default() }).unwrap();
     let check = TerrainCheck::around(&real, &real_cut, 2.0).unwrap();
     assert!(check.check(&hops, &CheckTolerances::default()).is_err());
 }

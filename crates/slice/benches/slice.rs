@@ -5,14 +5,17 @@
 
 use std::hint::black_box;
 
-use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
-use saltus_slice::{slice, SliceTolerances};
+use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
+use saltus_slice::{SliceTolerances, slice};
 use saltus_terrain::{Grid, Terrain};
 
 fn dem(n: usize) -> Terrain {
     let heights = (0..n * n).map(|i| {
         let (c, r) = ((i % n) as f64, (i / n) as f64);
-        Some(20.0 * (c / 37.0).sin() * (r / 53.0).cos() + 0.3 * ((c * 12.9898 + r * 78.233).sin() * 43758.5453).fract())
+        Some(
+            20.0 * (c / 37.0).sin() * (r / 53.0).cos()
+                + 0.3 * ((c * 12.9898 + r * 78.233).sin() * 43758.5453).fract(),
+        )
     });
     Terrain::from_grid(Grid::new(n, n, (0.0, (n - 1) as f64), (1.0, 1.0), heights).unwrap())
 }
@@ -25,7 +28,9 @@ fn bench(c: &mut Criterion) {
         let a = 23f64.to_radians();
         let s = [100.3, 200.7, 0.0];
         let g = [s[0] + 300.0 * a.cos(), s[1] + 300.0 * a.sin(), 0.0];
-        group.bench_with_input(BenchmarkId::new("300m", n), &t, |b, t| b.iter(|| black_box(slice(t, s, g, &tol).unwrap())));
+        group.bench_with_input(BenchmarkId::new("300m", n), &t, |b, t| {
+            b.iter(|| black_box(slice(t, s, g, &tol).unwrap()))
+        });
         let far = [(n - 2) as f64 + 0.4, (n - 3) as f64 + 0.1, 0.0];
         group.bench_with_input(BenchmarkId::new("diagonal", n), &t, |b, t| {
             b.iter(|| black_box(slice(t, [0.6, 1.3, 0.0], far, &tol).unwrap()));

@@ -14,8 +14,10 @@ use saltus_geom::{Chain, Cone, HopLimits, Point2, SegmentLimits};
 
 use crate::Slice;
 
-/// One rule; every key optional so that rules can be layered (material over direction).
-#[derive(Clone, Debug, Default, PartialEq)]
+/// One rule; every key optional so that rules can be layered (material over direction). Its
+/// keys are those of a `[rules.forward]` or `[materials.NAME]` table of a scenario.
+#[derive(Clone, Debug, Default, PartialEq, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct RuleSet {
     /// Take-off cone [min, max], deg.
     pub takeoff_deg: Option<[f64; 2]>,
@@ -32,6 +34,20 @@ pub struct RuleSet {
 }
 
 impl RuleSet {
+    /// The paper's Mars case (Section V-B with ERRATA 8): take-off [alpha + 60, alpha + 90]
+    /// deg, landing [alpha - 90, alpha - 60] deg, 10 m/s both.
+    #[must_use]
+    pub fn paper_mars() -> Self {
+        Self {
+            takeoff_deg: Some([60.0, 90.0]),
+            landing_deg: Some([-90.0, -60.0]),
+            relative_to_slope: Some(true),
+            friction: None,
+            max_takeoff_speed: Some(10.0),
+            max_landing_speed: Some(10.0),
+        }
+    }
+
     /// `self` with every key `over` sets replaced.
     #[must_use]
     pub fn overlay(&self, over: &Self) -> Self {

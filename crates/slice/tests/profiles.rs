@@ -208,14 +208,7 @@ fn a_pyramid_and_a_step_slice_exactly_with_materials() {
     assert_eq!(s.materials.first().copied().flatten(), Some(0));
     assert_eq!(s.materials.last().copied().flatten(), Some(1));
     // Material rules reach the chain: sand lands slower than rock.
-    let forward = RuleSet {
-        takeoff_deg: Some([60.0, 90.0]),
-        landing_deg: Some([-90.0, -60.0]),
-        relative_to_slope: Some(true),
-        friction: None,
-        max_takeoff_speed: Some(10.0),
-        max_landing_speed: Some(10.0),
-    };
+    let forward = RuleSet::paper_mars();
     let sand = RuleSet { max_landing_speed: Some(6.0), ..RuleSet::default() };
     let r = Rules { forward, reverse: None, materials: vec![("sand".to_owned(), sand)] };
     let chain = rules::chain(&s, &r, &names, 3.711, 0.05).unwrap();
