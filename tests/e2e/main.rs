@@ -3,4 +3,6 @@
 #![allow(clippy::unwrap_used, reason = "a failing test or benchmark should stop loudly")]
 
 mod chta;
+mod mars;
+mod terrain;
 mod util;

@@ -28,6 +28,11 @@ impl Dir {
         Self { tmp: tempfile::tempdir().expect("temporary directory") }
     }
 
+    /// The path of `name` inside the directory.
+    pub fn file(&self, name: &str) -> PathBuf {
+        self.tmp.path().join(name)
+    }
+
     /// Writes `contents` to `name` inside the directory and returns its path.
     pub fn write(&self, name: &str, contents: &str) -> PathBuf {
         let p = self.tmp.path().join(name);

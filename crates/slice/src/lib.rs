@@ -48,6 +48,15 @@ pub enum End {
     Goal,
 }
 
+impl std::fmt::Display for End {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            Self::Start => "start",
+            Self::Goal => "goal",
+        })
+    }
+}
+
 /// Why no slice could be made.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 pub enum SliceError {
@@ -75,7 +84,7 @@ pub enum SliceError {
     },
     /// s or g is farther from the surface than the tolerance.
     #[error(
-        "the {which:?} is {offset_m:.3} m off the surface (z {z_m:.3} m, surface {surface_m:.3} m), more than the snap tolerance {tolerance_m} m"
+        "the {which} is {offset_m:.3} m off the surface (z {z_m:.3} m, surface {surface_m:.3} m), more than the snap tolerance {tolerance_m} m"
     )]
     Snap {
         /// Which end.

@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 #[derive(Debug, thiserror::Error)]
 pub enum TerrainError {
     /// The file could not be read.
-    #[error("{}: {source}", .path.display())]
+    #[error("{}: cannot read it", .path.display())]
     Io {
         /// The file.
         path: PathBuf,

@@ -83,13 +83,23 @@ impl Mesh {
         let (models, materials) = tobj::load_obj(path, &options).map_err(|e| match e {
             tobj::LoadError::OpenFileFailed => TerrainError::Io {
                 path: path.to_owned(),
-                source: std::io::Error::new(std::io::ErrorKind::NotFound, "cannot open the file"),
+                source: std::fs::File::open(path).err().unwrap_or_else(|| {
+                    std::io::Error::new(std::io::ErrorKind::InvalidData, "tobj could not open it")
+                }),
             },
             other => TerrainError::format(path, format!("not a valid OBJ file: {other}")),
         })?;
-        let material_names = match materials {
+        // tobj drops a `usemtl` it cannot resolve without a word, so the names are checked
+        // against the file's own lines.
+        let text = std::fs::read_to_string(path)
+            .map_err(|source| TerrainError::Io { path: path.to_owned(), source })?;
+        let keyword = |line: &str, key: &str| {
+            let rest = line.trim_start().strip_prefix(key)?;
+            rest.starts_with(char::is_whitespace).then(|| rest.trim().to_owned())
+        };
+        let material_names: Vec<String> = match materials {
             Ok(m) => m.into_iter().map(|m| m.name).collect(),
-            Err(e) if models.iter().any(|m| m.mesh.material_id.is_some()) => {
+            Err(e) if text.lines().any(|l| keyword(l, "mtllib").is_some()) => {
                 return Err(TerrainError::format(
                     path,
                     format!("its materials (mtllib) could not be read: {e}"),
@@ -97,6 +107,16 @@ impl Mesh {
             }
             Err(_) => Vec::new(),
         };
+        for (number, line) in text.lines().enumerate() {
+            if let Some(name) = keyword(line, "usemtl")
+                && !material_names.contains(&name)
+            {
+                return Err(TerrainError::format(
+                    path,
+                    format!("line {}: `usemtl {name}` names no material of its mtllib", number + 1),
+                ));
+            }
+        }
         let mut vertices = Vec::new();
         let mut triangles = Vec::new();
         let mut face_materials = Vec::new();
