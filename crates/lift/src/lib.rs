@@ -165,31 +165,27 @@ impl TerrainCheck {
                     .extend((0..m.triangles().len()).map(|i| m.triangle(i)).filter(|t| near(t)));
             }
             Terrain::Grid(g) => {
+                // Every cell within margin_m of the line: walk it in half-cell steps and take
+                // the square of cells around each step.
                 let (i0, j0) = g.to_index(slice.start[0], slice.start[1]);
                 let (i1, j1) = g.to_index(slice.goal[0], slice.goal[1]);
                 let steps = ((i1 - i0).abs().max((j1 - j0).abs()) * 2.0).ceil().max(1.0) as usize;
+                let reach = (margin_m / g.dx_m.min(g.dy_m)).ceil() as i64 + 1;
                 let mut cells = BTreeSet::new();
                 for k in 0..=steps {
                     let f = k as f64 / steps as f64;
                     let (i, j) = (i0 + f * (i1 - i0), j0 + f * (j1 - j0));
-                    for (di, dj) in [
-                        (-1.0, -1.0),
-                        (-1.0, 0.0),
-                        (-1.0, 1.0),
-                        (0.0, -1.0),
-                        (0.0, 0.0),
-                        (0.0, 1.0),
-                        (1.0, -1.0),
-                        (1.0, 0.0),
-                        (1.0, 1.0),
-                    ] {
-                        if let Some((c, r, _, _)) = g.cell_of(i + di, j + dj) {
-                            cells.insert((r, c));
+                    for di in -reach..=reach {
+                        for dj in -reach..=reach {
+                            if let Some((c, r, _, _)) = g.cell_of(i + di as f64, j + dj as f64) {
+                                cells.insert((r, c));
+                            }
                         }
                     }
                 }
                 for (r, c) in cells {
-                    triangles.extend(g.cell_triangles(c, r).into_iter().flatten());
+                    triangles
+                        .extend(g.cell_triangles(c, r).into_iter().flatten().filter(|t| near(t)));
                 }
             }
         }
