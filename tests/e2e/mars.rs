@@ -32,3 +32,49 @@ fn the_mars_scenario_takes_four_hops() {
     let svg = std::fs::read_to_string(dir.file("mars.svg")).unwrap();
     assert!(svg.starts_with("<svg") && svg.matches("<polyline").count() == 4);
 }
+
+/// `saltus run`: every output, the Monte-Carlo file's shape, and the same bytes whatever the
+/// number of threads; another seed gives another replay.
+#[test]
+fn the_main_job_replays_the_plan_deterministically() {
+    let dir = Dir::new();
+    let scenario = concat!(env!("CARGO_MANIFEST_DIR"), "/configs/mars.toml");
+    let once = |out: &str, seed: &str, threads: &str| {
+        let run = dir.run_with_env(
+            &["run", scenario, "--out", out, "--runs", "6", "--seed", seed],
+            &[("RAYON_NUM_THREADS", threads)],
+        );
+        assert_eq!(run.code, 0, "{}", run.stderr);
+        std::fs::read(dir.file(out).join("montecarlo.json")).unwrap()
+    };
+    let one = once("a", "7", "1");
+    let two = once("b", "7", "2");
+    assert!(one == two, "the same seed gives the same bytes with 1 and 2 threads");
+    assert!(once("c", "8", "2") != one, "another seed, another replay");
+    for f in ["plan.json", "plan.svg", "landing-errors.svg", "montecarlo.json"] {
+        assert!(dir.file("a").join(f).is_file(), "{f} written");
+    }
+    let mc: serde_json::Value = serde_json::from_slice(&one).unwrap();
+    assert_eq!(mc["seed"], 7);
+    assert_eq!(mc["runs"], 6);
+    let landings = mc["open_loop"]["landings"].as_array().unwrap();
+    assert_eq!(landings.len(), 4, "one entry per planned hop");
+    let medians: Vec<f64> =
+        landings.iter().map(|l| l["error_m"]["median"].as_f64().unwrap()).collect();
+    for l in landings {
+        let e = &l["error_m"];
+        let q = |k: &str| e[k].as_f64().unwrap();
+        assert!(
+            q("min") <= q("q1")
+                && q("q1") <= q("median")
+                && q("median") <= q("q3")
+                && q("q3") <= q("max"),
+            "{e}"
+        );
+        assert_eq!(l["trajectories"], 600);
+    }
+    assert!(medians[3] > medians[0], "open-loop errors grow hop after hop: {medians:?}");
+    let rate = mc["closed_loop"]["success_rate"].as_f64().unwrap();
+    assert!((0.0..=1.0).contains(&rate));
+    assert!(mc["robust"]["closed_loop"]["success_rate"].is_number());
+}

@@ -42,8 +42,14 @@ impl Dir {
 
     /// Runs `saltus ARGS...` in the directory.
     pub fn run(&self, args: &[&str]) -> Run {
+        self.run_with_env(args, &[])
+    }
+
+    /// Runs `saltus ARGS...` in the directory with extra environment variables.
+    pub fn run_with_env(&self, args: &[&str], env: &[(&str, &str)]) -> Run {
         let Output { status, stdout, stderr } = Command::new(env!("CARGO_BIN_EXE_saltus"))
             .args(args)
+            .envs(env.iter().copied())
             .current_dir(self.tmp.path())
             .output()
             .expect("run saltus");

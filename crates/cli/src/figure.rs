@@ -182,3 +182,73 @@ pub fn plan_svg(m: &Mission, plan: &Plan) -> Option<String> {
     let _ = writeln!(out, "</svg>");
     Some(out)
 }
+
+/// A box plot of the open-loop landing errors per hop (whiskers min to max, box q1 to q3,
+/// median line), like the paper's Fig. 6b.
+pub fn boxplot_svg(open: &saltus_montecarlo::OpenLoop) -> String {
+    let stats: Vec<_> = open.landings.iter().map(|l| (l.hop, l.error_m)).collect();
+    let top = stats.iter().filter_map(|(_, s)| s.map(|s| s.max)).fold(0.0, f64::max).max(1e-3);
+    let (w, h) = (160.0 + 90.0 * stats.len() as f64, 420.0);
+    let y = |v: f64| h - MARGIN - v / top * (h - 2.0 * MARGIN);
+    let mut out = String::new();
+    let _ = writeln!(
+        out,
+        r#"<svg xmlns="http://www.w3.org/2000/svg" width="{w}" height="{h}" viewBox="0 0 {w} {h}" font-family="sans-serif" font-size="12">"#
+    );
+    let _ = writeln!(
+        out,
+        r#"<rect width="100%" height="100%" fill="white"/><title>open-loop landing errors</title>"#
+    );
+    let t = tick(top);
+    let mut v = 0.0;
+    while v <= top + 1e-12 {
+        let _ = writeln!(
+            out,
+            r##"<line x1="{MARGIN}" y1="{:.1}" x2="{:.1}" y2="{:.1}" stroke="#ddd"/><text x="{:.1}" y="{:.1}" text-anchor="end">{v}</text>"##,
+            y(v),
+            w - 20.0,
+            y(v),
+            MARGIN - 6.0,
+            y(v) + 4.0
+        );
+        v += t;
+    }
+    let _ = writeln!(
+        out,
+        r#"<text x="14" y="{:.1}" transform="rotate(-90 14 {:.1})" text-anchor="middle">distance error (m)</text>"#,
+        h / 2.0,
+        h / 2.0
+    );
+    for (k, (hop, s)) in stats.iter().enumerate() {
+        let cx = MARGIN + 60.0 + 90.0 * k as f64;
+        let _ = writeln!(
+            out,
+            r#"<text x="{cx:.1}" y="{:.1}" text-anchor="middle">landing {hop}</text>"#,
+            h - MARGIN + 18.0
+        );
+        let Some(s) = s else { continue };
+        let _ = writeln!(
+            out,
+            r##"<line x1="{cx:.1}" y1="{:.1}" x2="{cx:.1}" y2="{:.1}" stroke="#333"/>"##,
+            y(s.min),
+            y(s.max)
+        );
+        let _ = writeln!(
+            out,
+            r##"<rect x="{:.1}" y="{:.1}" width="40" height="{:.1}" fill="#9ecae1" stroke="#333"/>"##,
+            cx - 20.0,
+            y(s.q3),
+            (y(s.q1) - y(s.q3)).max(0.5)
+        );
+        let _ = writeln!(
+            out,
+            r##"<line x1="{:.1}" y1="{:.1}" x2="{:.1}" y2="{:.1}" stroke="#d62728" stroke-width="2"/>"##,
+            cx - 20.0,
+            y(s.median),
+            cx + 20.0,
+            y(s.median)
+        );
+    }
+    let _ = writeln!(out, "</svg>");
+    out
+}

@@ -6,6 +6,7 @@
 mod chta;
 mod figure;
 mod mission;
+mod run;
 mod verify;
 
 use std::process::ExitCode;
@@ -34,6 +35,8 @@ enum Command {
     Slice(mission::SliceArgs),
     /// Plan a scenario on its terrain: slice, analyse, lift into 3-D and check on the terrain.
     Plan(mission::PlanArgs),
+    /// The main job: plan a scenario and replay it in Monte Carlo, writing every output.
+    Run(run::RunArgs),
 }
 
 /// A failure that is saltus's fault, not the input's.
@@ -54,6 +57,7 @@ fn run() -> anyhow::Result<ExitCode> {
         Command::Chta(args) => chta::run(&args),
         Command::Slice(args) => mission::run_slice(&args),
         Command::Plan(args) => mission::run_plan(&args),
+        Command::Run(args) => run::run(&args),
     }
 }
 

@@ -67,8 +67,17 @@ pub struct Mission {
 pub fn prepare(scenario: Scenario) -> anyhow::Result<Mission> {
     let terrain = Terrain::load(&scenario.terrain, &LoadOptions { png: scenario.png })
         .with_context(|| "cannot load the terrain".to_owned())?;
+    let (cut, chain) = slice_and_chain(&scenario, &terrain)?;
+    Ok(Mission { scenario, terrain, slice: cut, chain })
+}
+
+/// The slice of `terrain` from the scenario's start to its goal, and its chain.
+pub fn slice_and_chain(
+    scenario: &Scenario,
+    terrain: &Terrain,
+) -> anyhow::Result<(Slice, saltus_geom::Chain)> {
     let tol = SliceTolerances { snap_m: scenario.snap_tolerance_m, ..SliceTolerances::default() };
-    let cut = slice(&terrain, scenario.start, scenario.goal, &tol).with_context(|| {
+    let cut = slice(terrain, scenario.start, scenario.goal, &tol).with_context(|| {
         format!("cannot slice {} from start to goal", scenario.terrain.display())
     })?;
     let chain = rules::chain(
@@ -79,7 +88,16 @@ pub fn prepare(scenario: Scenario) -> anyhow::Result<Mission> {
         scenario.clearance,
     )
     .context("the scenario's rules do not give limits")?;
-    Ok(Mission { scenario, terrain, slice: cut, chain })
+    Ok((cut, chain))
+}
+
+/// The planning options of a scenario.
+pub fn options(scenario: &Scenario) -> Options {
+    let resolution = match scenario.points_per_segment {
+        Some(k) => Resolution::Fixed(k),
+        None => Options::default().resolution,
+    };
+    Options { resolution, split: scenario.split, ..Options::default() }
 }
 
 /// Arguments of `saltus slice`.
@@ -154,11 +172,7 @@ pub struct PlanArgs {
 
 /// Plans a prepared mission and checks the plan in 2-D and 3-D.
 pub fn plan_mission(m: &Mission) -> anyhow::Result<Plan> {
-    let resolution = match m.scenario.points_per_segment {
-        Some(k) => Resolution::Fixed(k),
-        None => Options::default().resolution,
-    };
-    let options = Options { resolution, split: m.scenario.split, ..Options::default() };
+    let options = options(&m.scenario);
     let plan = saltus_chta::plan(&m.chain, m.slice.chain_start(), m.slice.chain_goal(), &options)
         .context("cannot plan on the slice")?;
     check_plan(&m.chain, &plan)?;

@@ -221,6 +221,14 @@ impl TerrainCheck {
         )
     }
 
+    /// Where the straight segment from `a` to `b` (world, m) first meets the terrain, as a
+    /// fraction of the way from `a`; `None` when it does not.
+    #[must_use]
+    pub fn cast(&self, a: [f64; 3], b: [f64; 3]) -> Option<f64> {
+        let (pa, pb) = (self.local(a), self.local(b));
+        self.mesh.cast_local_ray(&Ray::new(pa, pb - pa), 1.0, false).map(f64::from)
+    }
+
     /// Checks that every arc reaches its landing point and meets the terrain only at its
     /// two ends.
     ///

@@ -48,6 +48,22 @@ impl RuleSet {
         }
     }
 
+    /// A stricter rule: both cones narrowed by `angle_deg` at each end (a friction cone by
+    /// that much in its half-angle) and both speed bounds scaled by `1 - speed_share`, so that
+    /// plans keep away from the limits. Keys `self` does not set stay unset.
+    #[must_use]
+    pub fn with_margin(&self, angle_deg: f64, speed_share: f64) -> Self {
+        let narrow = |c: Option<[f64; 2]>| c.map(|[lo, hi]| [lo + angle_deg, hi - angle_deg]);
+        Self {
+            takeoff_deg: narrow(self.takeoff_deg),
+            landing_deg: narrow(self.landing_deg),
+            relative_to_slope: self.relative_to_slope,
+            friction: self.friction.map(|mu| (mu.atan() - angle_deg.to_radians()).max(0.0).tan()),
+            max_takeoff_speed: self.max_takeoff_speed.map(|v| v * (1.0 - speed_share)),
+            max_landing_speed: self.max_landing_speed.map(|v| v * (1.0 - speed_share)),
+        }
+    }
+
     /// `self` with every key `over` sets replaced.
     #[must_use]
     pub fn overlay(&self, over: &Self) -> Self {
@@ -71,6 +87,22 @@ pub struct Rules {
     pub reverse: Option<RuleSet>,
     /// Per-material overrides, by material name.
     pub materials: Vec<(String, RuleSet)>,
+}
+
+impl Rules {
+    /// Every rule, material overrides included, with [`RuleSet::with_margin`].
+    #[must_use]
+    pub fn with_margin(&self, angle_deg: f64, speed_share: f64) -> Self {
+        Self {
+            forward: self.forward.with_margin(angle_deg, speed_share),
+            reverse: self.reverse.as_ref().map(|r| r.with_margin(angle_deg, speed_share)),
+            materials: self
+                .materials
+                .iter()
+                .map(|(n, r)| (n.clone(), r.with_margin(angle_deg, speed_share)))
+                .collect(),
+        }
+    }
 }
 
 /// A rule that cannot give limits.

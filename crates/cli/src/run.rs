@@ -1,0 +1,151 @@
+//! `saltus run SCENARIO.toml`: the main job. Plan, Monte-Carlo replay (open and closed
+//! loop), and every output in a folder.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use anyhow::Context as _;
+use saltus_lift::{TerrainCheck, lift};
+use saltus_montecarlo::{ClosedLoop, Config, OpenLoop, World, closed_loop, open_loop};
+use serde::Serialize;
+
+use crate::mission::{options, plan_file, plan_mission, prepare, slice_and_chain};
+use crate::{EXIT_INFEASIBLE, figure};
+
+/// Arguments of `saltus run`.
+#[derive(clap::Args)]
+pub struct RunArgs {
+    /// The scenario (TOML).
+    scenario: PathBuf,
+    /// Output folder; default out/<scenario name>/.
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Seed of the Monte-Carlo draws.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// Monte-Carlo runs.
+    #[arg(long, default_value_t = 100)]
+    runs: usize,
+}
+
+/// The robust hop choice: plans keep this far from the cone limits and speed bounds.
+const ROBUST_MARGIN_DEG: f64 = 5.0;
+/// The robust hop choice: share of each speed bound kept in reserve.
+const ROBUST_SPEED_SHARE: f64 = 0.05;
+
+#[derive(Serialize)]
+struct Robust<'a> {
+    cone_margin_deg: f64,
+    speed_margin_share: f64,
+    closed_loop: &'a ClosedLoop,
+}
+
+#[derive(Serialize)]
+struct MonteCarloFile<'a> {
+    seed: u64,
+    runs: usize,
+    noise: &'a saltus_montecarlo::Noise,
+    drift: &'a saltus_montecarlo::Drift,
+    open_loop: &'a OpenLoop,
+    closed_loop: &'a ClosedLoop,
+    robust: Robust<'a>,
+}
+
+fn write(path: &std::path::Path, text: &str) -> anyhow::Result<()> {
+    saltus_format::write_atomically(path, text.as_bytes())
+        .with_context(|| format!("cannot write {}", path.display()))
+}
+
+/// Runs `saltus run`.
+pub fn run(args: &RunArgs) -> anyhow::Result<ExitCode> {
+    let scenario = saltus_format::scenario::read(&args.scenario)
+        .with_context(|| format!("invalid scenario {}", args.scenario.display()))?;
+    let out = args.out.clone().unwrap_or_else(|| PathBuf::from("out").join(&scenario.name));
+    std::fs::create_dir_all(&out).with_context(|| format!("cannot create {}", out.display()))?;
+    let m = prepare(scenario)?;
+    let plan = plan_mission(&m)?;
+    write(&out.join("plan.json"), &plan_file(&m, &plan).to_json())?;
+    if let Some(svg) = figure::plan_svg(&m, &plan) {
+        write(&out.join("plan.svg"), &svg)?;
+    }
+    if !plan.is_feasible() {
+        print!("{}", crate::chta::table(&plan));
+        return Ok(ExitCode::from(EXIT_INFEASIBLE));
+    }
+    let hops = lift(&plan, &m.slice, m.chain.gravity());
+    // Trajectories drift metres off the plane: cast against the terrain 30 m around it.
+    let cast = TerrainCheck::around(&m.terrain, &m.slice, 30.0)
+        .map_err(|e| crate::Internal(e.to_string()))?;
+    let world = World {
+        terrain: &m.terrain,
+        cast: &cast,
+        gravity: m.chain.gravity(),
+        rule: &m.scenario.rules.forward,
+    };
+    let config = Config { seed: args.seed, runs: args.runs, ..Config::default() };
+    let open = open_loop(&world, &hops, &config);
+    let goal = m.slice.world(m.slice.chain_goal());
+    // Replanning from where the robot is, with the scenario's rules or stricter ones; the
+    // replay always judges landings by the scenario's own limits.
+    let replanner = |rules: saltus_slice::rules::Rules| {
+        let scenario = m.scenario.clone();
+        let terrain = &m.terrain;
+        move |at: [f64; 3]| {
+            let mut s = scenario.clone();
+            s.start = at;
+            s.rules.clone_from(&rules);
+            let (cut, chain) = slice_and_chain(&s, terrain).ok()?;
+            let p = saltus_chta::plan(&chain, cut.chain_start(), cut.chain_goal(), &options(&s))
+                .ok()?;
+            lift(&p, &cut, chain.gravity()).into_iter().next()
+        }
+    };
+    let start = hops[0].takeoff;
+    let closed = closed_loop(&world, start, goal, &replanner(m.scenario.rules.clone()), &config);
+    let strict = m.scenario.rules.with_margin(ROBUST_MARGIN_DEG, ROBUST_SPEED_SHARE);
+    let robust = closed_loop(&world, start, goal, &replanner(strict), &config);
+    let file = MonteCarloFile {
+        seed: args.seed,
+        runs: args.runs,
+        noise: &config.noise,
+        drift: &config.drift,
+        open_loop: &open,
+        closed_loop: &closed,
+        robust: Robust {
+            cone_margin_deg: ROBUST_MARGIN_DEG,
+            speed_margin_share: ROBUST_SPEED_SHARE,
+            closed_loop: &robust,
+        },
+    };
+    let mut json =
+        serde_json::to_string_pretty(&file).context("cannot encode the Monte-Carlo results")?;
+    json.push('\n');
+    write(&out.join("montecarlo.json"), &json)?;
+    write(&out.join("landing-errors.svg"), &figure::boxplot_svg(&open))?;
+    print!("{}", crate::chta::table(&plan));
+    println!(
+        "Monte Carlo: {} runs, seed {}, {} take-off draws per landing",
+        args.runs, args.seed, config.drift.samples
+    );
+    for l in &open.landings {
+        if let Some(e) = l.error_m {
+            println!(
+                "  open loop, landing {}: error median {:.2} m, q3 {:.2} m, max {:.2} m over {} trajectories",
+                l.hop, e.median, e.q3, e.max, l.trajectories
+            );
+        }
+    }
+    let hops_median = closed.hops.map_or(f64::NAN, |h| h.median);
+    println!(
+        "  closed loop: success {:.0} %, median hops {hops_median}, {} replans",
+        100.0 * closed.success_rate,
+        closed.replans
+    );
+    println!(
+        "  closed loop with {ROBUST_MARGIN_DEG} deg and {:.0} % margins: success {:.0} %",
+        100.0 * ROBUST_SPEED_SHARE,
+        100.0 * robust.success_rate
+    );
+    println!("wrote {}", out.display());
+    Ok(ExitCode::SUCCESS)
+}

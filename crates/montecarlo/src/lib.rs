@@ -1,0 +1,455 @@
+//! Monte-Carlo replay of a plan, as in the paper's Mars scenario (Section V-B), and past it.
+//!
+//! - **Process noise.** Zero-mean white Gaussian accelerations of power spectral density q
+//!   (m^2/s^3, the paper's "0.1 variance") act on x, y and z. Each integration step h draws the
+//!   exact increments of that continuous process: per axis, the velocity gains N(0, q h) and the
+//!   position gains the correlated N(0, q h^3 / 3) part, so the statistics do not depend on h.
+//! - **Flight.** Each hop flies its planned take-off velocity (angle, speed, heading) in 3-D until
+//!   a step's segment meets the terrain (a parry cast against the terrain's own triangles).
+//! - **Bounce and drift.** Around each landing, `samples` take-off points are drawn with
+//!   variances (1, 1, 0.1) m^2 and snapped onto the surface; the next hop is flown from each,
+//!   the farthest landing from the planned one (the worst) is kept and the replay goes on from
+//!   it (open loop).
+//! - **Closed loop.** After each noisy landing and drift, a caller-supplied planner replans from
+//!   where the robot is; the run succeeds when it lands within the goal tolerance.
+//! - **Failures by kind**: landing outside the landing cone, landing faster than the bound,
+//!   meeting the terrain mid-arc (before half the planned flight time), flying off the terrain
+//!   near the path, and (closed loop) no replan possible or too many hops.
+//!
+//! Every run draws from its own generator, seeded from (seed, run), and runs are combined in
+//! order: the result is the same whatever the number of threads.
+
+use rand::{Rng, SeedableRng, rngs::StdRng};
+use rand_distr::StandardNormal;
+use rayon::prelude::*;
+use saltus_lift::{Hop3d, TerrainCheck};
+use saltus_slice::rules::{self, RuleSet};
+use saltus_terrain::Terrain;
+use serde::Serialize;
+
+/// Process noise and integration.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct Noise {
+    /// Power spectral density q of the white acceleration noise on each axis, m^2/s^3.
+    pub accel_psd: f64,
+    /// Integration step, s.
+    pub step_s: f64,
+    /// Longest flight before a trajectory counts as lost, in planned flight times.
+    pub max_flight_factor: f64,
+}
+
+/// Bounce and drift around each landing.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct Drift {
+    /// Take-off points drawn around each landing.
+    pub samples: usize,
+    /// Variances of the draw in x, y and z, m^2.
+    pub variance_m2: [f64; 3],
+}
+
+/// A Monte-Carlo configuration.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct Config {
+    /// Seed of every draw.
+    pub seed: u64,
+    /// Runs.
+    pub runs: usize,
+    /// Process noise.
+    pub noise: Noise,
+    /// Bounce and drift.
+    pub drift: Drift,
+    /// Closed loop: a landing this close to the goal (horizontally) ends the run, m.
+    pub goal_tolerance_m: f64,
+    /// Closed loop: most hops a run may take.
+    pub max_hops: usize,
+}
+
+impl Default for Config {
+    fn default() -> Self {
+        Self {
+            seed: 1,
+            runs: 100,
+            // The noise is discretised exactly, so the step only sets how finely contacts are
+            // found: chords of 0.04 s sag g h^2 / 8 < 1 mm below the arc.
+            noise: Noise { accel_psd: 0.1, step_s: 0.04, max_flight_factor: 3.0 },
+            drift: Drift { samples: 100, variance_m2: [1.0, 1.0, 0.1] },
+            goal_tolerance_m: 1.0,
+            max_hops: 12,
+        }
+    }
+}
+
+/// How a trajectory or a run failed.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Failure {
+    /// Landed with its velocity outside the landing cone of the ground it met.
+    LandingCone,
+    /// Landed faster than the landing speed bound.
+    LandingSpeed,
+    /// Met the terrain before half its planned flight time.
+    MidArc,
+    /// Left the terrain near the path, or flew too long.
+    Lost,
+    /// Closed loop: no plan from where the robot was.
+    NoReplan,
+    /// Closed loop: more hops than allowed.
+    TooManyHops,
+}
+
+/// The terrain as a flight meets it.
+pub struct World<'a> {
+    /// The terrain (heights for snapping and local slopes).
+    pub terrain: &'a Terrain,
+    /// The terrain's triangles near the path, for casts.
+    pub cast: &'a TerrainCheck,
+    /// Gravity, m/s^2.
+    pub gravity: f64,
+    /// The forward rule: landing cones and speed bounds by local slope.
+    pub rule: &'a RuleSet,
+}
+
+/// Where a flight met the terrain.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Contact {
+    /// The contact point, m.
+    pub point: [f64; 3],
+    /// Velocity there, m/s.
+    pub velocity: [f64; 3],
+    /// Flight time, s.
+    pub time_s: f64,
+}
+
+fn dist(a: [f64; 3], b: [f64; 3]) -> f64 {
+    ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt()
+}
+
+/// Flies from `p0` with velocity `v0` under gravity and process noise until the trajectory
+/// meets the terrain; `None` when it leaves the terrain near the path or flies longer than
+/// `max_flight_factor` planned flight times.
+pub fn fly(
+    world: &World<'_>,
+    p0: [f64; 3],
+    v0: [f64; 3],
+    planned_time_s: f64,
+    noise: &Noise,
+    rng: &mut impl Rng,
+) -> Option<Contact> {
+    let h = noise.step_s;
+    let q = noise.accel_psd;
+    let (sv, sp) = ((q * h).sqrt(), (q * h * h * h / 12.0).sqrt());
+    // Leave the ground: the first cast starts 2 mm above the take-off point.
+    let (mut p, mut v) = ([p0[0], p0[1], p0[2] + 0.002], v0);
+    let mut t = 0.0;
+    let limit = noise.max_flight_factor * planned_time_s.max(h);
+    while t < limit {
+        let mut next_p = p;
+        let mut next_v = v;
+        for axis in 0..3 {
+            let a = if axis == 2 { -world.gravity } else { 0.0 };
+            let dv: f64 = sv * rng.sample::<f64, _>(StandardNormal);
+            let extra: f64 = sp * rng.sample::<f64, _>(StandardNormal);
+            next_p[axis] = p[axis] + v[axis] * h + 0.5 * a * h * h + 0.5 * h * dv + extra;
+            next_v[axis] = v[axis] + a * h + dv;
+        }
+        if let Some(f) = world.cast.cast(p, next_p) {
+            let point = [0, 1, 2].map(|i| p[i] + f * (next_p[i] - p[i]));
+            let velocity = [0, 1, 2].map(|i| v[i] + f * (next_v[i] - v[i]));
+            return Some(Contact { point, velocity, time_s: t + f * h });
+        }
+        world.terrain.height_at(next_p[0], next_p[1])?;
+        (p, v, t) = (next_p, next_v, t + h);
+    }
+    None
+}
+
+/// Judges a contact against the limits of the ground it met: the landing cone and speed of
+/// the forward rule at the local slope along the direction of motion.
+pub fn judge(world: &World<'_>, c: &Contact, planned_time_s: f64) -> Option<Failure> {
+    if c.time_s < 0.5 * planned_time_s {
+        return Some(Failure::MidArc);
+    }
+    let horizontal = c.velocity[0].hypot(c.velocity[1]);
+    let (dx, dy) = if horizontal > 0.0 {
+        (c.velocity[0] / horizontal, c.velocity[1] / horizontal)
+    } else {
+        (1.0, 0.0)
+    };
+    let z = |s: f64| world.terrain.height_at(c.point[0] + s * dx, c.point[1] + s * dy);
+    let alpha = match (z(-0.5), z(0.5)) {
+        (Some(a), Some(b)) => (b - a).atan2(1.0),
+        _ => 0.0,
+    };
+    let limits = rules::limits("rules.forward", world.rule, alpha).ok()?;
+    let angle = c.velocity[2].atan2(horizontal);
+    let speed = (horizontal * horizontal + c.velocity[2] * c.velocity[2]).sqrt();
+    if limits.landing.margin_rad(angle) < 0.0 {
+        Some(Failure::LandingCone)
+    } else if speed > limits.max_landing_speed {
+        Some(Failure::LandingSpeed)
+    } else {
+        None
+    }
+}
+
+/// A take-off point drawn around `p` with the drift variances, snapped onto the surface.
+fn drift_point(world: &World<'_>, p: [f64; 3], drift: &Drift, rng: &mut impl Rng) -> [f64; 3] {
+    let mut d = [0.0; 3];
+    for (k, slot) in d.iter_mut().enumerate() {
+        let n: f64 = rng.sample(StandardNormal);
+        *slot = n * drift.variance_m2[k].sqrt();
+    }
+    let (x, y) = (p[0] + d[0], p[1] + d[1]);
+    match world.terrain.height_at(x, y) {
+        Some(z) => [x, y, z],
+        None => p,
+    }
+}
+
+/// Order statistics of a sample.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct Stats {
+    /// Smallest.
+    pub min: f64,
+    /// First quartile.
+    pub q1: f64,
+    /// Median.
+    pub median: f64,
+    /// Third quartile.
+    pub q3: f64,
+    /// Largest.
+    pub max: f64,
+    /// Mean.
+    pub mean: f64,
+}
+
+impl Stats {
+    /// The statistics of `xs` (linear interpolation between order statistics); `None` when
+    /// empty.
+    #[must_use]
+    pub fn of(xs: &[f64]) -> Option<Self> {
+        if xs.is_empty() {
+            return None;
+        }
+        let mut v = xs.to_vec();
+        v.sort_by(f64::total_cmp);
+        let q = |f: f64| {
+            let x = f * (v.len() - 1) as f64;
+            let (i, frac) = (x.floor() as usize, x.fract());
+            if i + 1 < v.len() { v[i] + frac * (v[i + 1] - v[i]) } else { v[i] }
+        };
+        Some(Self {
+            min: v[0],
+            q1: q(0.25),
+            median: q(0.5),
+            q3: q(0.75),
+            max: v[v.len() - 1],
+            mean: v.iter().sum::<f64>() / v.len() as f64,
+        })
+    }
+}
+
+/// Failure counts by kind.
+pub type Failures = std::collections::BTreeMap<Failure, u64>;
+
+/// One planned hop's landings over all runs, open loop.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Landing {
+    /// Hop number, from 1.
+    pub hop: usize,
+    /// The planned landing, m.
+    pub planned: [f64; 3],
+    /// Distance of every trajectory's contact from the planned landing, m; `None` when no
+    /// trajectory met the terrain.
+    pub error_m: Option<Stats>,
+    /// Trajectories flown.
+    pub trajectories: usize,
+}
+
+/// The open-loop replay.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct OpenLoop {
+    /// One entry per planned hop, in order.
+    pub landings: Vec<Landing>,
+    /// Failures of all trajectories, by kind.
+    pub failures: Failures,
+    /// The worst landing of each hop in each run (the path the replay followed), m.
+    #[serde(skip)]
+    pub paths: Vec<Vec<[f64; 3]>>,
+}
+
+fn run_seed(seed: u64, run: usize) -> u64 {
+    // SplitMix64 of (seed, run): independent streams per run.
+    let mut z = seed ^ (run as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15);
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    z ^ (z >> 31)
+}
+
+/// The open-loop replay of `hops` (a lifted plan), `config.runs` times.
+#[must_use]
+pub fn open_loop(world: &World<'_>, hops: &[Hop3d], config: &Config) -> OpenLoop {
+    struct RunResult {
+        errors: Vec<Vec<f64>>,
+        failures: Failures,
+        path: Vec<[f64; 3]>,
+    }
+    let runs: Vec<RunResult> = (0..config.runs)
+        .into_par_iter()
+        .map(|run| {
+            let mut rng = StdRng::seed_from_u64(run_seed(config.seed, run));
+            let mut errors = vec![Vec::new(); hops.len()];
+            let mut failures = Failures::new();
+            let mut path = Vec::with_capacity(hops.len());
+            let mut from = hops.first().map_or([0.0; 3], |h| h.takeoff);
+            for (i, hop) in hops.iter().enumerate() {
+                let mut worst: Option<([f64; 3], f64)> = None;
+                for _ in 0..config.drift.samples.max(1) {
+                    let takeoff = if i == 0 {
+                        from
+                    } else {
+                        drift_point(world, from, &config.drift, &mut rng)
+                    };
+                    match fly(
+                        world,
+                        takeoff,
+                        hop.takeoff_velocity,
+                        hop.flight_time_s,
+                        &config.noise,
+                        &mut rng,
+                    ) {
+                        Some(c) => {
+                            if let Some(f) = judge(world, &c, hop.flight_time_s) {
+                                *failures.entry(f).or_default() += 1;
+                            }
+                            let e = dist(c.point, hop.landing);
+                            errors[i].push(e);
+                            if worst.is_none_or(|(_, w)| e > w) {
+                                worst = Some((c.point, e));
+                            }
+                        }
+                        None => *failures.entry(Failure::Lost).or_default() += 1,
+                    }
+                }
+                let Some((p, _)) = worst else { break };
+                path.push(p);
+                from = p;
+            }
+            RunResult { errors, failures, path }
+        })
+        .collect();
+    let mut failures = Failures::new();
+    let mut paths = Vec::with_capacity(runs.len());
+    let mut all: Vec<Vec<f64>> = vec![Vec::new(); hops.len()];
+    for r in runs {
+        for (k, n) in r.failures {
+            *failures.entry(k).or_default() += n;
+        }
+        for (i, e) in r.errors.into_iter().enumerate() {
+            all[i].extend(e);
+        }
+        paths.push(r.path);
+    }
+    let landings = hops
+        .iter()
+        .zip(all)
+        .enumerate()
+        .map(|(i, (h, e))| Landing {
+            hop: i + 1,
+            planned: h.landing,
+            error_m: Stats::of(&e),
+            trajectories: e.len(),
+        })
+        .collect();
+    OpenLoop { landings, failures, paths }
+}
+
+/// The closed-loop replay.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct ClosedLoop {
+    /// Share of runs that reached the goal.
+    pub success_rate: f64,
+    /// Hops of the runs that reached the goal.
+    pub hops: Option<Stats>,
+    /// Horizontal distance to the goal where each run ended, m.
+    pub final_error_m: Option<Stats>,
+    /// Why runs failed, by kind (one per failed run).
+    pub failures: Failures,
+    /// Replans made, over all runs.
+    pub replans: u64,
+}
+
+/// The closed-loop replay: from the start, fly the first hop of a fresh plan (`replan` from
+/// where the robot is: `None` when there is none), land with noise, drift once, and replan,
+/// until within the goal tolerance of `goal` or a limit.
+pub fn closed_loop(
+    world: &World<'_>,
+    start: [f64; 3],
+    goal: [f64; 3],
+    replan: &(dyn Fn([f64; 3]) -> Option<Hop3d> + Sync),
+    config: &Config,
+) -> ClosedLoop {
+    let results: Vec<(Option<usize>, f64, Option<Failure>, u64)> = (0..config.runs)
+        .into_par_iter()
+        .map(|run| {
+            let mut rng = StdRng::seed_from_u64(run_seed(config.seed ^ 0xC105_ED10_0000_0000, run));
+            let mut at = start;
+            let mut replans = 0;
+            for hops in 0..=config.max_hops {
+                let error = (at[0] - goal[0]).hypot(at[1] - goal[1]);
+                if error <= config.goal_tolerance_m {
+                    return (Some(hops), error, None, replans);
+                }
+                if hops == config.max_hops {
+                    return (None, error, Some(Failure::TooManyHops), replans);
+                }
+                replans += 1;
+                let Some(hop) = replan(at) else {
+                    return (None, error, Some(Failure::NoReplan), replans);
+                };
+                let Some(c) = fly(
+                    world,
+                    hop.takeoff,
+                    hop.takeoff_velocity,
+                    hop.flight_time_s,
+                    &config.noise,
+                    &mut rng,
+                ) else {
+                    return (None, error, Some(Failure::Lost), replans);
+                };
+                if let Some(f) = judge(world, &c, hop.flight_time_s) {
+                    return (
+                        None,
+                        (c.point[0] - goal[0]).hypot(c.point[1] - goal[1]),
+                        Some(f),
+                        replans,
+                    );
+                }
+                at = drift_point(world, c.point, &config.drift, &mut rng);
+            }
+            (None, f64::NAN, Some(Failure::TooManyHops), replans)
+        })
+        .collect();
+    let mut failures = Failures::new();
+    let (mut hops, mut finals, mut ok, mut replans) = (Vec::new(), Vec::new(), 0usize, 0u64);
+    for (h, e, f, r) in results {
+        replans += r;
+        if e.is_finite() {
+            finals.push(e);
+        }
+        if let Some(h) = h {
+            ok += 1;
+            hops.push(h as f64);
+        }
+        if let Some(f) = f {
+            *failures.entry(f).or_default() += 1;
+        }
+    }
+    ClosedLoop {
+        success_rate: if config.runs == 0 { 0.0 } else { ok as f64 / config.runs as f64 },
+        hops: Stats::of(&hops),
+        final_error_m: Stats::of(&finals),
+        failures,
+        replans,
+    }
+}
