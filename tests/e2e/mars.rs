@@ -78,3 +78,39 @@ fn the_main_job_replays_the_plan_deterministically() {
     assert!((0.0..=1.0).contains(&rate));
     assert!(mc["robust"]["closed_loop"]["success_rate"].is_number());
 }
+
+/// The scenario's `[montecarlo]` table sets the replay, the command line overrides it, and a
+/// bad value names its key.
+#[test]
+fn the_montecarlo_table_sets_the_replay() {
+    let dir = Dir::new();
+    let base =
+        std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/configs/mars.toml")).unwrap();
+    let tile = concat!(env!("CARGO_MANIFEST_DIR"), "/assets/mars/tile.png");
+    let base = base.replace("../assets/mars/tile.png", tile);
+    dir.write(
+        "mc.toml",
+        &format!("{base}\n[montecarlo]\nruns = 2\nseed = 5\ndrift_samples = 10\n"),
+    );
+    let run = dir.run(&["run", "mc.toml", "--out", "o"]);
+    assert_eq!(run.code, 0, "{}", run.stderr);
+    let mc: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(dir.file("o").join("montecarlo.json")).unwrap())
+            .unwrap();
+    assert_eq!((mc["runs"].as_u64(), mc["seed"].as_u64()), (Some(2), Some(5)));
+    assert_eq!(mc["open_loop"]["landings"][0]["trajectories"], 20);
+    let run = dir.run(&["run", "mc.toml", "--out", "p", "--runs", "3"]);
+    assert_eq!(run.code, 0, "{}", run.stderr);
+    let mc: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(dir.file("p").join("montecarlo.json")).unwrap())
+            .unwrap();
+    assert_eq!(mc["runs"], 3);
+    dir.write("bad.toml", &format!("{base}\n[montecarlo]\nstep_s = 0.0\n"));
+    let run = dir.run(&["run", "bad.toml"]);
+    assert_eq!(run.code, 2);
+    assert!(
+        run.stderr.contains("montecarlo.step_s") && run.stderr.contains("bad.toml"),
+        "{}",
+        run.stderr
+    );
+}

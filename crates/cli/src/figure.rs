@@ -252,3 +252,107 @@ pub fn boxplot_svg(open: &saltus_montecarlo::OpenLoop) -> String {
     let _ = writeln!(out, "</svg>");
     out
 }
+
+/// Which way a trajectory figure looks.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum View {
+    /// From above: world x east, y north.
+    Top,
+    /// From the side: distance along start -> goal, and z.
+    Side,
+}
+
+/// The replayed trajectories (the worst of each hop in every run, blue) over the plan (green),
+/// from above or from the side, axes in metres with equal scales.
+pub fn trajectories_svg(
+    m: &Mission,
+    planned: &[saltus_lift::Hop3d],
+    open: &saltus_montecarlo::OpenLoop,
+    view: View,
+) -> String {
+    let (sn, cs) = m.slice.heading_rad.sin_cos();
+    let s = m.slice.start;
+    let project = |p: &[f64; 3]| match view {
+        View::Top => (p[0], p[1]),
+        View::Side => ((p[0] - s[0]) * cs + (p[1] - s[1]) * sn, p[2]),
+    };
+    let planned_arcs: Vec<Vec<(f64, f64)>> =
+        planned.iter().map(|h| h.samples(48).iter().map(project).collect()).collect();
+    let traces: Vec<Vec<(f64, f64)>> =
+        open.traces.iter().flatten().map(|t| t.iter().map(project).collect()).collect();
+    let ground: Vec<(f64, f64)> = match view {
+        View::Side => m.chain.vertices().iter().map(|v| (v.x, v.z)).collect(),
+        View::Top => Vec::new(),
+    };
+    let all = || planned_arcs.iter().flatten().chain(traces.iter().flatten()).chain(ground.iter());
+    let (x0, x1) =
+        all().fold((f64::INFINITY, f64::NEG_INFINITY), |a, p| (a.0.min(p.0), a.1.max(p.0)));
+    let (y0, y1) =
+        all().fold((f64::INFINITY, f64::NEG_INFINITY), |a, p| (a.0.min(p.1), a.1.max(p.1)));
+    let (x0, x1, y0, y1) = (x0 - 1.0, x1 + 1.0, y0 - 1.0, y1 + 1.0);
+    let scale = ((WIDTH - 2.0 * MARGIN) / (x1 - x0)).min(700.0 / (y1 - y0));
+    let height = (y1 - y0) * scale + 2.0 * MARGIN;
+    let px = |x: f64| MARGIN + (x - x0) * scale;
+    let py = |y: f64| height - MARGIN - (y - y0) * scale;
+    let mut out = String::new();
+    let _ = writeln!(
+        out,
+        r#"<svg xmlns="http://www.w3.org/2000/svg" width="{WIDTH}" height="{height:.0}" viewBox="0 0 {WIDTH} {height:.0}" font-family="sans-serif" font-size="12">"#
+    );
+    let _ = writeln!(out, r#"<rect width="100%" height="100%" fill="white"/>"#);
+    let (xlabel, ylabel) = match view {
+        View::Top => ("x east (m)", "y north (m)"),
+        View::Side => ("distance from the start along start → goal (m)", "z (m)"),
+    };
+    let (tx, ty) = (tick(x1 - x0), tick(y1 - y0));
+    let mut x = (x0 / tx).ceil() * tx;
+    while x <= x1 {
+        let _ = writeln!(
+            out,
+            r##"<line x1="{:.1}" y1="{MARGIN}" x2="{:.1}" y2="{:.1}" stroke="#eee"/><text x="{:.1}" y="{:.1}" text-anchor="middle">{x}</text>"##,
+            px(x),
+            px(x),
+            height - MARGIN,
+            px(x),
+            height - MARGIN + 16.0
+        );
+        x += tx;
+    }
+    let mut y = (y0 / ty).ceil() * ty;
+    while y <= y1 {
+        let _ = writeln!(
+            out,
+            r##"<line x1="{MARGIN}" y1="{:.1}" x2="{:.1}" y2="{:.1}" stroke="#eee"/><text x="{:.1}" y="{:.1}" text-anchor="end">{y}</text>"##,
+            py(y),
+            WIDTH - MARGIN,
+            py(y),
+            MARGIN - 6.0,
+            py(y) + 4.0
+        );
+        y += ty;
+    }
+    let _ = writeln!(
+        out,
+        r#"<text x="{:.1}" y="{:.1}" text-anchor="middle">{xlabel}</text><text x="14" y="{:.1}" transform="rotate(-90 14 {:.1})" text-anchor="middle">{ylabel}</text>"#,
+        WIDTH / 2.0,
+        height - 12.0,
+        height / 2.0,
+        height / 2.0
+    );
+    let line = |out: &mut String, pts: &[(f64, f64)], style: &str| {
+        let p: Vec<String> =
+            pts.iter().map(|&(a, b)| format!("{:.2},{:.2}", px(a), py(b))).collect();
+        let _ = writeln!(out, r#"<polyline points="{}" fill="none" {style}/>"#, p.join(" "));
+    };
+    if !ground.is_empty() {
+        line(&mut out, &ground, r##"stroke="#555" stroke-width="2""##);
+    }
+    for t in &traces {
+        line(&mut out, t, r##"stroke="#1f77b4" stroke-opacity="0.25" stroke-width="1""##);
+    }
+    for a in &planned_arcs {
+        line(&mut out, a, r##"stroke="#2ca02c" stroke-width="2.5""##);
+    }
+    let _ = writeln!(out, "</svg>");
+    out
+}

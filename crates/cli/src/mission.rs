@@ -47,6 +47,7 @@ fn default_scenario(terrain: PathBuf, start: [f64; 3], goal: [f64; 3]) -> Scenar
         split: saltus_chta::Split::Equal,
         png: None,
         rules: rules::Rules { forward, reverse: None, materials: Vec::new() },
+        montecarlo: saltus_format::scenario::MonteCarloFile::default(),
     }
 }
 

@@ -20,17 +20,17 @@ pub struct RunArgs {
     /// Output folder; default out/<scenario name>/.
     #[arg(long)]
     out: Option<PathBuf>,
-    /// Seed of the Monte-Carlo draws.
-    #[arg(long, default_value_t = 1)]
-    seed: u64,
-    /// Monte-Carlo runs.
-    #[arg(long, default_value_t = 100)]
-    runs: usize,
+    /// Seed of the Monte-Carlo draws (default: the scenario's, else 1).
+    #[arg(long)]
+    seed: Option<u64>,
+    /// Monte-Carlo runs (default: the scenario's, else 100).
+    #[arg(long)]
+    runs: Option<usize>,
 }
 
-/// The robust hop choice: plans keep this far from the cone limits and speed bounds.
+/// The robust hop choice by default: plans keep this far from the cone limits.
 const ROBUST_MARGIN_DEG: f64 = 5.0;
-/// The robust hop choice: share of each speed bound kept in reserve.
+/// The robust hop choice by default: share of each speed bound kept in reserve.
 const ROBUST_SPEED_SHARE: f64 = 0.05;
 
 #[derive(Serialize)]
@@ -54,6 +54,21 @@ struct MonteCarloFile<'a> {
 fn write(path: &std::path::Path, text: &str) -> anyhow::Result<()> {
     saltus_format::write_atomically(path, text.as_bytes())
         .with_context(|| format!("cannot write {}", path.display()))
+}
+
+/// A progress bar with rate and ETA on stderr, hidden when stdout is not a terminal.
+fn progress_bar(len: u64) -> indicatif::ProgressBar {
+    use std::io::IsTerminal as _;
+    if !std::io::stdout().is_terminal() {
+        return indicatif::ProgressBar::hidden();
+    }
+    let bar = indicatif::ProgressBar::new(len);
+    if let Ok(style) = indicatif::ProgressStyle::with_template(
+        "{msg:20} {bar:40} {pos}/{len} runs, {per_sec}, ETA {eta}",
+    ) {
+        bar.set_style(style);
+    }
+    bar
 }
 
 /// Runs `saltus run`.
@@ -82,8 +97,29 @@ pub fn run(args: &RunArgs) -> anyhow::Result<ExitCode> {
         gravity: m.chain.gravity(),
         rule: &m.scenario.rules.forward,
     };
-    let config = Config { seed: args.seed, runs: args.runs, ..Config::default() };
-    let open = open_loop(&world, &hops, &config);
+    let mc = m.scenario.montecarlo;
+    let d = Config::default();
+    let config = Config {
+        seed: args.seed.or(mc.seed).unwrap_or(d.seed),
+        runs: args.runs.or(mc.runs).unwrap_or(d.runs),
+        noise: saltus_montecarlo::Noise {
+            accel_psd: mc.process_noise.unwrap_or(d.noise.accel_psd),
+            step_s: mc.step_s.unwrap_or(d.noise.step_s),
+            ..d.noise
+        },
+        drift: saltus_montecarlo::Drift {
+            samples: mc.drift_samples.unwrap_or(d.drift.samples),
+            variance_m2: mc.drift_variance.unwrap_or(d.drift.variance_m2),
+        },
+        goal_tolerance_m: mc.goal_tolerance.unwrap_or(d.goal_tolerance_m),
+        max_hops: mc.max_hops.unwrap_or(d.max_hops),
+    };
+    let margin_deg = mc.robust_cone_margin_deg.unwrap_or(ROBUST_MARGIN_DEG);
+    let speed_share = mc.robust_speed_margin.unwrap_or(ROBUST_SPEED_SHARE);
+    let bar = progress_bar(3 * config.runs as u64);
+    let tick = || bar.inc(1);
+    bar.set_message("open loop");
+    let open = open_loop(&world, &hops, &config, &tick);
     let goal = m.slice.world(m.slice.chain_goal());
     // Replanning from where the robot is, with the scenario's rules or stricter ones; the
     // replay always judges landings by the scenario's own limits.
@@ -101,19 +137,23 @@ pub fn run(args: &RunArgs) -> anyhow::Result<ExitCode> {
         }
     };
     let start = hops[0].takeoff;
-    let closed = closed_loop(&world, start, goal, &replanner(m.scenario.rules.clone()), &config);
-    let strict = m.scenario.rules.with_margin(ROBUST_MARGIN_DEG, ROBUST_SPEED_SHARE);
-    let robust = closed_loop(&world, start, goal, &replanner(strict), &config);
+    bar.set_message("closed loop");
+    let closed =
+        closed_loop(&world, (start, goal), &replanner(m.scenario.rules.clone()), &config, &tick);
+    let strict = m.scenario.rules.with_margin(margin_deg, speed_share);
+    bar.set_message("closed loop, robust");
+    let robust = closed_loop(&world, (start, goal), &replanner(strict), &config, &tick);
+    bar.finish_and_clear();
     let file = MonteCarloFile {
-        seed: args.seed,
-        runs: args.runs,
+        seed: config.seed,
+        runs: config.runs,
         noise: &config.noise,
         drift: &config.drift,
         open_loop: &open,
         closed_loop: &closed,
         robust: Robust {
-            cone_margin_deg: ROBUST_MARGIN_DEG,
-            speed_margin_share: ROBUST_SPEED_SHARE,
+            cone_margin_deg: margin_deg,
+            speed_margin_share: speed_share,
             closed_loop: &robust,
         },
     };
@@ -122,10 +162,18 @@ pub fn run(args: &RunArgs) -> anyhow::Result<ExitCode> {
     json.push('\n');
     write(&out.join("montecarlo.json"), &json)?;
     write(&out.join("landing-errors.svg"), &figure::boxplot_svg(&open))?;
+    write(
+        &out.join("trajectories-top.svg"),
+        &figure::trajectories_svg(&m, &hops, &open, figure::View::Top),
+    )?;
+    write(
+        &out.join("trajectories-side.svg"),
+        &figure::trajectories_svg(&m, &hops, &open, figure::View::Side),
+    )?;
     print!("{}", crate::chta::table(&plan));
     println!(
         "Monte Carlo: {} runs, seed {}, {} take-off draws per landing",
-        args.runs, args.seed, config.drift.samples
+        config.runs, config.seed, config.drift.samples
     );
     for l in &open.landings {
         if let Some(e) = l.error_m {
@@ -135,16 +183,19 @@ pub fn run(args: &RunArgs) -> anyhow::Result<ExitCode> {
             );
         }
     }
-    let hops_median = closed.hops.map_or(f64::NAN, |h| h.median);
+    let hops_median =
+        |c: &ClosedLoop| c.hops.map_or_else(|| "-".to_owned(), |h| format!("{}", h.median));
     println!(
-        "  closed loop: success {:.0} %, median hops {hops_median}, {} replans",
+        "  closed loop: success {:.0} %, median hops {}, {} replans",
         100.0 * closed.success_rate,
+        hops_median(&closed),
         closed.replans
     );
     println!(
-        "  closed loop with {ROBUST_MARGIN_DEG} deg and {:.0} % margins: success {:.0} %",
-        100.0 * ROBUST_SPEED_SHARE,
-        100.0 * robust.success_rate
+        "  closed loop with {margin_deg} deg and {:.0} % margins: success {:.0} %, median hops {}",
+        100.0 * speed_share,
+        100.0 * robust.success_rate,
+        hops_median(&robust)
     );
     println!("wrote {}", out.display());
     Ok(ExitCode::SUCCESS)

@@ -28,6 +28,18 @@
 //!
 //! [materials.sand]                         # optional per-material overrides of any rules key
 //! max_landing_speed = 6.0
+//!
+//! [montecarlo]                             # optional; every key optional (saltus run)
+//! runs = 100                               # --runs overrides
+//! seed = 1                                 # --seed overrides
+//! process_noise = 0.1                      # m^2/s^3, white acceleration noise per axis
+//! step_s = 0.04                            # s
+//! drift_samples = 100                      # take-off points drawn around each landing
+//! drift_variance = [1.0, 1.0, 0.1]         # m^2
+//! goal_tolerance = 1.0                     # m (closed loop)
+//! max_hops = 12                            # closed loop
+//! robust_cone_margin_deg = 5.0
+//! robust_speed_margin = 0.05
 //! ```
 //!
 //! Unknown keys are errors.
@@ -103,6 +115,34 @@ pub struct ScenarioFile {
     /// Per-material overrides.
     #[serde(default)]
     pub materials: BTreeMap<String, RuleSet>,
+    /// Monte-Carlo replay settings.
+    pub montecarlo: Option<MonteCarloFile>,
+}
+
+/// `[montecarlo]`: every key optional; absent keys take the defaults of `saltus run`.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MonteCarloFile {
+    /// Runs (`--runs` overrides).
+    pub runs: Option<usize>,
+    /// Seed (`--seed` overrides).
+    pub seed: Option<u64>,
+    /// Power spectral density of the white acceleration noise per axis, m^2/s^3.
+    pub process_noise: Option<f64>,
+    /// Integration step, s.
+    pub step_s: Option<f64>,
+    /// Take-off points drawn around each landing.
+    pub drift_samples: Option<usize>,
+    /// Variances of the drift in x, y, z, m^2.
+    pub drift_variance: Option<[f64; 3]>,
+    /// Closed loop: landing this close to the goal ends a run, m.
+    pub goal_tolerance: Option<f64>,
+    /// Closed loop: most hops a run may take.
+    pub max_hops: Option<usize>,
+    /// Robust hop choice: cones narrowed by this at each end, deg.
+    pub robust_cone_margin_deg: Option<f64>,
+    /// Robust hop choice: share of each speed bound kept in reserve, in [0, 1).
+    pub robust_speed_margin: Option<f64>,
 }
 
 /// A valid scenario.
@@ -130,6 +170,8 @@ pub struct Scenario {
     pub png: Option<PngScale>,
     /// Limit rules.
     pub rules: Rules,
+    /// Monte-Carlo settings, validated.
+    pub montecarlo: MonteCarloFile,
 }
 
 fn positive(field: &str, v: f64, allow_zero: bool) -> Result<f64, FormatError> {
@@ -227,6 +269,47 @@ impl ScenarioFile {
             validate(&format!("materials.{name}"), &forward.overlay(&over)).map_err(as_field)?;
             materials.push((name.clone(), over));
         }
+        let montecarlo = self.montecarlo.unwrap_or_default();
+        let check = |key: &str, ok: bool, expected: &str| {
+            if ok {
+                Ok(())
+            } else {
+                Err(FormatError::invalid(
+                    format!("montecarlo.{key}"),
+                    format!("expected {expected}"),
+                ))
+            }
+        };
+        let finite_at_least = |v: Option<f64>, lo: f64, strict: bool| {
+            v.is_none_or(|v| v.is_finite() && if strict { v > lo } else { v >= lo })
+        };
+        check(
+            "process_noise",
+            finite_at_least(montecarlo.process_noise, 0.0, false),
+            "a finite density >= 0 m^2/s^3",
+        )?;
+        check("step_s", finite_at_least(montecarlo.step_s, 0.0, true), "a finite step > 0 s")?;
+        check(
+            "goal_tolerance",
+            finite_at_least(montecarlo.goal_tolerance, 0.0, true),
+            "a finite distance > 0 m",
+        )?;
+        check(
+            "drift_variance",
+            montecarlo.drift_variance.is_none_or(|v| v.iter().all(|x| x.is_finite() && *x >= 0.0)),
+            "three finite variances >= 0 m^2",
+        )?;
+        check(
+            "robust_cone_margin_deg",
+            finite_at_least(montecarlo.robust_cone_margin_deg, 0.0, false),
+            "a finite angle >= 0 deg",
+        )?;
+        check(
+            "robust_speed_margin",
+            montecarlo.robust_speed_margin.is_none_or(|v| (0.0..1.0).contains(&v)),
+            "a share in [0, 1)",
+        )?;
+        check("drift_samples", montecarlo.drift_samples.is_none_or(|n| n >= 1), "at least 1")?;
         Ok(Scenario {
             name: self.name.clone(),
             terrain: dir.join(&self.terrain),
@@ -239,6 +322,7 @@ impl ScenarioFile {
             split,
             png,
             rules: Rules { forward, reverse, materials },
+            montecarlo,
         })
     }
 }

@@ -135,6 +135,36 @@ pub fn fly(
     noise: &Noise,
     rng: &mut impl Rng,
 ) -> Option<Contact> {
+    flight(world, (p0, v0), planned_time_s, noise, rng, |_| {})
+}
+
+/// [`fly`], also pushing every integration point (take-off and contact included) to `trace`.
+pub fn fly_traced(
+    world: &World<'_>,
+    p0: [f64; 3],
+    v0: [f64; 3],
+    planned_time_s: f64,
+    noise: &Noise,
+    rng: &mut impl Rng,
+    trace: &mut Vec<[f64; 3]>,
+) -> Option<Contact> {
+    trace.clear();
+    trace.push(p0);
+    let contact = flight(world, (p0, v0), planned_time_s, noise, rng, |p| trace.push(p));
+    if let Some(c) = contact {
+        trace.push(c.point);
+    }
+    contact
+}
+
+fn flight(
+    world: &World<'_>,
+    (p0, v0): ([f64; 3], [f64; 3]),
+    planned_time_s: f64,
+    noise: &Noise,
+    rng: &mut impl Rng,
+    mut on_step: impl FnMut([f64; 3]),
+) -> Option<Contact> {
     let h = noise.step_s;
     let q = noise.accel_psd;
     let (sv, sp) = ((q * h).sqrt(), (q * h * h * h / 12.0).sqrt());
@@ -158,6 +188,7 @@ pub fn fly(
             return Some(Contact { point, velocity, time_s: t + f * h });
         }
         world.terrain.height_at(next_p[0], next_p[1])?;
+        on_step(next_p);
         (p, v, t) = (next_p, next_v, t + h);
     }
     None
@@ -273,9 +304,9 @@ pub struct OpenLoop {
     pub landings: Vec<Landing>,
     /// Failures of all trajectories, by kind.
     pub failures: Failures,
-    /// The worst landing of each hop in each run (the path the replay followed), m.
+    /// The trajectories the replay followed (the worst of each hop), by run, then hop, m.
     #[serde(skip)]
-    pub paths: Vec<Vec<[f64; 3]>>,
+    pub traces: Vec<Vec<Vec<[f64; 3]>>>,
 }
 
 fn run_seed(seed: u64, run: usize) -> u64 {
@@ -286,13 +317,19 @@ fn run_seed(seed: u64, run: usize) -> u64 {
     z ^ (z >> 31)
 }
 
-/// The open-loop replay of `hops` (a lifted plan), `config.runs` times.
+/// The open-loop replay of `hops` (a lifted plan), `config.runs` times; `progress` is called
+/// once per finished run, from any thread.
 #[must_use]
-pub fn open_loop(world: &World<'_>, hops: &[Hop3d], config: &Config) -> OpenLoop {
+pub fn open_loop(
+    world: &World<'_>,
+    hops: &[Hop3d],
+    config: &Config,
+    progress: &(dyn Fn() + Sync),
+) -> OpenLoop {
     struct RunResult {
         errors: Vec<Vec<f64>>,
         failures: Failures,
-        path: Vec<[f64; 3]>,
+        traces: Vec<Vec<[f64; 3]>>,
     }
     let runs: Vec<RunResult> = (0..config.runs)
         .into_par_iter()
@@ -300,7 +337,8 @@ pub fn open_loop(world: &World<'_>, hops: &[Hop3d], config: &Config) -> OpenLoop
             let mut rng = StdRng::seed_from_u64(run_seed(config.seed, run));
             let mut errors = vec![Vec::new(); hops.len()];
             let mut failures = Failures::new();
-            let mut path = Vec::with_capacity(hops.len());
+            let mut traces = Vec::with_capacity(hops.len());
+            let (mut trace, mut worst_trace) = (Vec::new(), Vec::new());
             let mut from = hops.first().map_or([0.0; 3], |h| h.takeoff);
             for (i, hop) in hops.iter().enumerate() {
                 let mut worst: Option<([f64; 3], f64)> = None;
@@ -310,14 +348,9 @@ pub fn open_loop(world: &World<'_>, hops: &[Hop3d], config: &Config) -> OpenLoop
                     } else {
                         drift_point(world, from, &config.drift, &mut rng)
                     };
-                    match fly(
-                        world,
-                        takeoff,
-                        hop.takeoff_velocity,
-                        hop.flight_time_s,
-                        &config.noise,
-                        &mut rng,
-                    ) {
+                    let v0 = hop.takeoff_velocity;
+                    let t = hop.flight_time_s;
+                    match fly_traced(world, takeoff, v0, t, &config.noise, &mut rng, &mut trace) {
                         Some(c) => {
                             if let Some(f) = judge(world, &c, hop.flight_time_s) {
                                 *failures.entry(f).or_default() += 1;
@@ -326,20 +359,22 @@ pub fn open_loop(world: &World<'_>, hops: &[Hop3d], config: &Config) -> OpenLoop
                             errors[i].push(e);
                             if worst.is_none_or(|(_, w)| e > w) {
                                 worst = Some((c.point, e));
+                                std::mem::swap(&mut trace, &mut worst_trace);
                             }
                         }
                         None => *failures.entry(Failure::Lost).or_default() += 1,
                     }
                 }
                 let Some((p, _)) = worst else { break };
-                path.push(p);
+                traces.push(std::mem::take(&mut worst_trace));
                 from = p;
             }
-            RunResult { errors, failures, path }
+            progress();
+            RunResult { errors, failures, traces }
         })
         .collect();
     let mut failures = Failures::new();
-    let mut paths = Vec::with_capacity(runs.len());
+    let mut traces = Vec::with_capacity(runs.len());
     let mut all: Vec<Vec<f64>> = vec![Vec::new(); hops.len()];
     for r in runs {
         for (k, n) in r.failures {
@@ -348,7 +383,7 @@ pub fn open_loop(world: &World<'_>, hops: &[Hop3d], config: &Config) -> OpenLoop
         for (i, e) in r.errors.into_iter().enumerate() {
             all[i].extend(e);
         }
-        paths.push(r.path);
+        traces.push(r.traces);
     }
     let landings = hops
         .iter()
@@ -361,7 +396,7 @@ pub fn open_loop(world: &World<'_>, hops: &[Hop3d], config: &Config) -> OpenLoop
             trajectories: e.len(),
         })
         .collect();
-    OpenLoop { landings, failures, paths }
+    OpenLoop { landings, failures, traces }
 }
 
 /// The closed-loop replay.
@@ -381,55 +416,64 @@ pub struct ClosedLoop {
 
 /// The closed-loop replay: from the start, fly the first hop of a fresh plan (`replan` from
 /// where the robot is: `None` when there is none), land with noise, drift once, and replan,
-/// until within the goal tolerance of `goal` or a limit.
+/// until within the goal tolerance of `goal` or a limit; `progress` is called once per
+/// finished run, from any thread.
 pub fn closed_loop(
     world: &World<'_>,
-    start: [f64; 3],
-    goal: [f64; 3],
+    (start, goal): ([f64; 3], [f64; 3]),
     replan: &(dyn Fn([f64; 3]) -> Option<Hop3d> + Sync),
     config: &Config,
+    progress: &(dyn Fn() + Sync),
 ) -> ClosedLoop {
     let results: Vec<(Option<usize>, f64, Option<Failure>, u64)> = (0..config.runs)
         .into_par_iter()
         .map(|run| {
-            let mut rng = StdRng::seed_from_u64(run_seed(config.seed ^ 0xC105_ED10_0000_0000, run));
-            let mut at = start;
-            let mut replans = 0;
-            for hops in 0..=config.max_hops {
-                let error = (at[0] - goal[0]).hypot(at[1] - goal[1]);
-                if error <= config.goal_tolerance_m {
-                    return (Some(hops), error, None, replans);
-                }
-                if hops == config.max_hops {
-                    return (None, error, Some(Failure::TooManyHops), replans);
-                }
-                replans += 1;
-                let Some(hop) = replan(at) else {
-                    return (None, error, Some(Failure::NoReplan), replans);
-                };
-                let Some(c) = fly(
-                    world,
-                    hop.takeoff,
-                    hop.takeoff_velocity,
-                    hop.flight_time_s,
-                    &config.noise,
-                    &mut rng,
-                ) else {
-                    return (None, error, Some(Failure::Lost), replans);
-                };
-                if let Some(f) = judge(world, &c, hop.flight_time_s) {
-                    return (
-                        None,
-                        (c.point[0] - goal[0]).hypot(c.point[1] - goal[1]),
-                        Some(f),
-                        replans,
-                    );
-                }
-                at = drift_point(world, c.point, &config.drift, &mut rng);
-            }
-            (None, f64::NAN, Some(Failure::TooManyHops), replans)
+            let result = closed_run(world, (start, goal), replan, config, run);
+            progress();
+            result
         })
         .collect();
+    summarise(results, config.runs)
+}
+
+/// One closed-loop run: (hops when it reached the goal, final distance to the goal, failure,
+/// replans).
+fn closed_run(
+    world: &World<'_>,
+    (start, goal): ([f64; 3], [f64; 3]),
+    replan: &(dyn Fn([f64; 3]) -> Option<Hop3d> + Sync),
+    config: &Config,
+    run: usize,
+) -> (Option<usize>, f64, Option<Failure>, u64) {
+    let mut rng = StdRng::seed_from_u64(run_seed(config.seed ^ 0xC105_ED10_0000_0000, run));
+    let to_goal = |p: [f64; 3]| (p[0] - goal[0]).hypot(p[1] - goal[1]);
+    let mut at = start;
+    let mut hops = 0;
+    loop {
+        let error = to_goal(at);
+        if error <= config.goal_tolerance_m {
+            return (Some(hops), error, None, hops as u64);
+        }
+        if hops == config.max_hops {
+            return (None, error, Some(Failure::TooManyHops), hops as u64);
+        }
+        let replans = hops as u64 + 1;
+        let Some(hop) = replan(at) else {
+            return (None, error, Some(Failure::NoReplan), replans);
+        };
+        let (v0, t) = (hop.takeoff_velocity, hop.flight_time_s);
+        let Some(c) = fly(world, hop.takeoff, v0, t, &config.noise, &mut rng) else {
+            return (None, error, Some(Failure::Lost), replans);
+        };
+        if let Some(f) = judge(world, &c, t) {
+            return (None, to_goal(c.point), Some(f), replans);
+        }
+        at = drift_point(world, c.point, &config.drift, &mut rng);
+        hops += 1;
+    }
+}
+
+fn summarise(results: Vec<(Option<usize>, f64, Option<Failure>, u64)>, runs: usize) -> ClosedLoop {
     let mut failures = Failures::new();
     let (mut hops, mut finals, mut ok, mut replans) = (Vec::new(), Vec::new(), 0usize, 0u64);
     for (h, e, f, r) in results {
@@ -446,7 +490,7 @@ pub fn closed_loop(
         }
     }
     ClosedLoop {
-        success_rate: if config.runs == 0 { 0.0 } else { ok as f64 / config.runs as f64 },
+        success_rate: if runs == 0 { 0.0 } else { ok as f64 / runs as f64 },
         hops: Stats::of(&hops),
         final_error_m: Stats::of(&finals),
         failures,
