@@ -2,6 +2,7 @@
 
 #![allow(clippy::unwrap_used, reason = "a failing test or benchmark should stop loudly")]
 
+mod batch;
 mod chta;
 mod mars;
 mod terrain;

@@ -3,6 +3,7 @@
 //! Exit codes: 0 a path exists (or the job succeeded), 1 no path exists, 2 invalid input,
 //! 3 an internal error (a plan failed the independent check: a bug to report).
 
+mod batch;
 mod chta;
 mod figure;
 mod mission;
@@ -37,6 +38,10 @@ enum Command {
     Plan(mission::PlanArgs),
     /// The main job: plan a scenario and replay it in Monte Carlo, writing every output.
     Run(run::RunArgs),
+    /// Plan every mission of a manifest, in parallel, resumable and shardable.
+    Batch(batch::BatchArgs),
+    /// Merge shard outputs of `saltus batch` into the lines of one run, sorted by id.
+    Merge(batch::MergeArgs),
 }
 
 /// A failure that is saltus's fault, not the input's.
@@ -58,6 +63,8 @@ fn run() -> anyhow::Result<ExitCode> {
         Command::Slice(args) => mission::run_slice(&args),
         Command::Plan(args) => mission::run_plan(&args),
         Command::Run(args) => run::run(&args),
+        Command::Batch(args) => batch::run(&args),
+        Command::Merge(args) => batch::merge(&args),
     }
 }
 

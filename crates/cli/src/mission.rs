@@ -178,14 +178,18 @@ pub fn plan_mission(m: &Mission) -> anyhow::Result<Plan> {
         .context("cannot plan on the slice")?;
     check_plan(&m.chain, &plan)?;
     if plan.is_feasible() {
-        let hops = lift(&plan, &m.slice, m.chain.gravity());
-        let check =
-            TerrainCheck::around(&m.terrain, &m.slice, 2.0).map_err(|e| Internal(e.to_string()))?;
-        check
-            .check(&hops, &CheckTolerances::default())
-            .map_err(|e| Internal(format!("the plan failed the 3-D terrain check: {e}")))?;
+        check_3d(&m.terrain, &m.slice, &plan, m.chain.gravity())?;
     }
     Ok(plan)
+}
+
+/// The 3-D check of a feasible plan on the terrain itself.
+pub fn check_3d(terrain: &Terrain, cut: &Slice, plan: &Plan, gravity: f64) -> Result<(), Internal> {
+    let hops = lift(plan, cut, gravity);
+    let check = TerrainCheck::around(terrain, cut, 2.0).map_err(|e| Internal(e.to_string()))?;
+    check
+        .check(&hops, &CheckTolerances::default())
+        .map_err(|e| Internal(format!("the plan failed the 3-D terrain check: {e}")))
 }
 
 /// The plan file of a mission, with its 3-D points, headings, slice and chain.

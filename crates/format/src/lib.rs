@@ -24,6 +24,7 @@
 #![cfg_attr(test, allow(clippy::unwrap_used, reason = "a failing test should stop loudly"))]
 
 pub mod chain;
+pub mod manifest;
 pub mod plan;
 pub mod scenario;
 

@@ -89,3 +89,20 @@ impl Terrain {
         }
     }
 }
+
+impl Terrain {
+    /// The horizontal extent (x min, x max, y min, y max), m.
+    #[must_use]
+    pub fn extent(&self) -> (f64, f64, f64, f64) {
+        match self {
+            Self::Grid(g) => {
+                let (x1, y1) = g.position(g.cols - 1, g.rows - 1);
+                (g.x0_m, x1, y1, g.y0_m)
+            }
+            Self::Mesh(m) => m.vertices().iter().fold(
+                (f64::INFINITY, f64::NEG_INFINITY, f64::INFINITY, f64::NEG_INFINITY),
+                |e, v| (e.0.min(v[0]), e.1.max(v[0]), e.2.min(v[1]), e.3.max(v[1])),
+            ),
+        }
+    }
+}

@@ -1,0 +1,443 @@
+//! `saltus batch MANIFEST.toml --out RESULTS.jsonl [--jobs N] [--shard I/N] [--resume]` and
+//! `saltus merge OUT.jsonl SHARD...`.
+//!
+//! Each mission becomes one JSON line, written whole and flushed as the mission finishes; a
+//! run killed at any moment leaves at most one torn last line, which `--resume` cuts off
+//! before it skips every id already there.
+
+use std::collections::{BTreeMap, BTreeSet};
+use std::fmt::Write as _;
+use std::io::{IsTerminal as _, Write as _};
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+use std::sync::Mutex;
+use std::time::Instant;
+
+use anyhow::{Context as _, bail};
+use rand::{Rng, SeedableRng, rngs::StdRng};
+use rayon::prelude::*;
+use saltus_format::manifest::{self, Manifest};
+use saltus_format::scenario::Scenario;
+use saltus_terrain::{LoadOptions, Terrain, raster::PngScale};
+use serde::{Deserialize, Serialize};
+
+use crate::mission::{check_3d, options, slice_and_chain};
+
+/// Arguments of `saltus batch`.
+#[derive(clap::Args)]
+pub struct BatchArgs {
+    /// The manifest (TOML).
+    manifest: PathBuf,
+    /// The results, one JSON line per mission (appended).
+    #[arg(long)]
+    out: PathBuf,
+    /// Threads (default: all cores).
+    #[arg(long)]
+    jobs: Option<usize>,
+    /// Run shard I of N (0-based), a deterministic 1/N of the missions; default from
+    /// SLURM_ARRAY_TASK_ID/SLURM_ARRAY_TASK_COUNT or JOB_COMPLETION_INDEX/SALTUS_SHARDS.
+    #[arg(long, value_name = "I/N")]
+    shard: Option<String>,
+    /// Skip missions whose id the output already holds (after cutting a torn last line).
+    #[arg(long)]
+    resume: bool,
+}
+
+/// One mission to run.
+#[derive(Clone, Debug)]
+struct Mission {
+    id: String,
+    terrain: usize,
+    start: [f64; 3],
+    goal: [f64; 3],
+}
+
+/// One line of the results.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+struct Line {
+    id: String,
+    terrain: String,
+    start: [f64; 3],
+    goal: [f64; 3],
+    status: String,
+    hop_count: Option<usize>,
+    total_takeoff_speed: Option<f64>,
+    points_per_segment: Option<usize>,
+    time_s: f64,
+    #[serde(skip_serializing_if = "Option::is_none", default)]
+    reason: Option<String>,
+}
+
+/// Shard (index, count) from the argument or the environment of a cluster job array.
+fn shard(arg: Option<&str>) -> anyhow::Result<(usize, usize)> {
+    let env = |k: &str| std::env::var(k).ok().and_then(|v| v.trim().parse::<usize>().ok());
+    let (i, n) = if let Some(a) = arg {
+        let (i, n) =
+            a.split_once('/').with_context(|| format!("--shard: expected I/N, got {a:?}"))?;
+        let parse = |s: &str| {
+            s.trim()
+                .parse::<usize>()
+                .with_context(|| format!("--shard: {s:?} is not a whole number"))
+        };
+        (parse(i)?, parse(n)?)
+    } else if let (Some(id), Some(count)) =
+        (env("SLURM_ARRAY_TASK_ID"), env("SLURM_ARRAY_TASK_COUNT"))
+    {
+        (id - env("SLURM_ARRAY_TASK_MIN").unwrap_or(0).min(id), count)
+    } else if let (Some(id), Some(count)) = (env("JOB_COMPLETION_INDEX"), env("SALTUS_SHARDS")) {
+        (id, count)
+    } else {
+        (0, 1)
+    };
+    if n == 0 || i >= n {
+        bail!("shard {i}/{n}: expected 0 <= I < N");
+    }
+    Ok((i, n))
+}
+
+/// Every mission of the manifest in a stable order: explicit ones, then each [[generate]].
+fn missions(m: &Manifest, terrains: &[Terrain]) -> Vec<Mission> {
+    let index: BTreeMap<&str, usize> =
+        m.terrains.iter().enumerate().map(|(i, t)| (t.id.as_str(), i)).collect();
+    let mut out: Vec<Mission> = m
+        .missions
+        .iter()
+        .map(|e| Mission {
+            id: e.id.clone(),
+            terrain: index[e.terrain.as_str()],
+            start: e.start,
+            goal: e.goal,
+        })
+        .collect();
+    for g in &m.generate {
+        let t = index[g.terrain.as_str()];
+        let terrain = &terrains[t];
+        let (x0, x1, y0, y1) = terrain.extent();
+        let mut rng = StdRng::seed_from_u64(g.seed);
+        for n in 0..g.count {
+            let id = format!("{}-{}-{n}", g.terrain, g.seed);
+            // Draw until both ends lie on the surface; a terrain too small for the distances
+            // gives a mission off the terrain, reported as its line.
+            let mut pair = None;
+            for _ in 0..1000 {
+                let (sx, sy) = (rng.random_range(x0..=x1), rng.random_range(y0..=y1));
+                let d = rng.random_range(g.min_distance..=g.max_distance);
+                let a = rng.random_range(0.0..std::f64::consts::TAU);
+                let (gx, gy) = (sx + d * a.cos(), sy + d * a.sin());
+                if let (Some(sz), Some(gz)) = (terrain.height_at(sx, sy), terrain.height_at(gx, gy))
+                {
+                    pair = Some(([sx, sy, sz], [gx, gy, gz]));
+                    break;
+                }
+            }
+            let (start, goal) = pair.unwrap_or(([x0, y0, 0.0], [x0 - g.min_distance, y0, 0.0]));
+            out.push(Mission { id, terrain: t, start, goal });
+        }
+    }
+    out
+}
+
+/// Plans one mission: its line.
+fn run_one(
+    scenario: &Scenario,
+    terrain: &Terrain,
+    entry: &manifest::TerrainEntry,
+    m: &Mission,
+) -> Line {
+    let t0 = Instant::now();
+    let mut s = scenario.clone();
+    (s.start, s.goal) = (m.start, m.goal);
+    s.terrain.clone_from(&entry.path);
+    let result = (|| -> anyhow::Result<saltus_chta::Plan> {
+        let (cut, chain) = slice_and_chain(&s, terrain)?;
+        let plan = saltus_chta::plan(&chain, cut.chain_start(), cut.chain_goal(), &options(&s))?;
+        crate::verify::check_plan(&chain, &plan)?;
+        if plan.is_feasible() {
+            check_3d(terrain, &cut, &plan, chain.gravity())?;
+        }
+        Ok(plan)
+    })();
+    let mut line = Line {
+        id: m.id.clone(),
+        terrain: entry.id.clone(),
+        start: m.start,
+        goal: m.goal,
+        status: String::new(),
+        hop_count: None,
+        total_takeoff_speed: None,
+        points_per_segment: None,
+        time_s: 0.0,
+        reason: None,
+    };
+    match result {
+        Ok(plan) => {
+            line.points_per_segment = Some(plan.points_per_segment);
+            match &plan.outcome {
+                saltus_chta::Outcome::Feasible(h) => {
+                    line.status = "feasible".to_owned();
+                    line.hop_count = Some(h.len());
+                    line.total_takeoff_speed = Some(plan.total_takeoff_speed());
+                }
+                saltus_chta::Outcome::Infeasible(u) => {
+                    line.status = "infeasible".to_owned();
+                    line.reason = Some(saltus_format::plan::reason(u, plan.points_per_segment));
+                }
+            }
+        }
+        Err(e) => {
+            line.status = "error".to_owned();
+            line.reason = Some(format!("{e:#}"));
+        }
+    }
+    line.time_s = t0.elapsed().as_secs_f64();
+    line
+}
+
+/// The complete lines of `path` (a torn last line is ignored) and the byte length they span.
+fn complete_lines(path: &Path) -> anyhow::Result<(Vec<Line>, u64)> {
+    let bytes = match std::fs::read(path) {
+        Ok(b) => b,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok((Vec::new(), 0)),
+        Err(e) => return Err(e).with_context(|| format!("cannot read {}", path.display())),
+    };
+    let end = bytes.iter().rposition(|&b| b == b'\n').map_or(0, |i| i + 1);
+    let mut lines = Vec::new();
+    for (n, text) in bytes[..end].split(|&b| b == b'\n').enumerate() {
+        if text.is_empty() {
+            continue;
+        }
+        let line: Line = serde_json::from_slice(text)
+            .with_context(|| format!("{}: line {} is not a result line", path.display(), n + 1))?;
+        lines.push(line);
+    }
+    Ok((lines, end as u64))
+}
+
+fn load_terrains(m: &Manifest) -> anyhow::Result<Vec<Terrain>> {
+    m.terrains
+        .iter()
+        .map(|t| {
+            let png = t.raster.map(|r| PngScale {
+                cell_size_m: r.cell_size,
+                z_scale_m: r.z_scale,
+                z_offset_m: r.z_offset,
+            });
+            Terrain::load(&t.path, &LoadOptions { png })
+                .with_context(|| format!("terrain `{}`", t.id))
+        })
+        .collect()
+}
+
+/// Runs `saltus batch`.
+pub fn run(args: &BatchArgs) -> anyhow::Result<ExitCode> {
+    let m = manifest::read(&args.manifest)
+        .with_context(|| format!("invalid manifest {}", args.manifest.display()))?;
+    let (index, count) = shard(args.shard.as_deref())?;
+    let terrains = load_terrains(&m)?;
+    let all = missions(&m, &terrains);
+    let (done, keep) = if args.resume {
+        complete_lines(&args.out)?
+    } else {
+        if std::fs::metadata(&args.out).is_ok_and(|md| md.len() > 0) {
+            bail!("{} exists: use --resume to add to it, or another --out", args.out.display());
+        }
+        (Vec::new(), 0)
+    };
+    let seen: BTreeSet<&str> = done.iter().map(|l| l.id.as_str()).collect();
+    let todo: Vec<&Mission> = all
+        .iter()
+        .enumerate()
+        .filter(|(i, _)| i % count == index)
+        .map(|(_, x)| x)
+        .filter(|x| !seen.contains(x.id.as_str()))
+        .collect();
+    let file = std::fs::OpenOptions::new()
+        .create(true)
+        .append(true)
+        .open(&args.out)
+        .with_context(|| format!("cannot open {}", args.out.display()))?;
+    // Cut a torn last line left by a killed run.
+    file.set_len(keep).with_context(|| format!("cannot trim {}", args.out.display()))?;
+    let file = Mutex::new(file);
+    let bar = if std::io::stderr().is_terminal() {
+        let b = indicatif::ProgressBar::new(todo.len() as u64);
+        if let Ok(style) = indicatif::ProgressStyle::with_template(
+            "{bar:40} {pos}/{len} missions, {per_sec}, ETA {eta}",
+        ) {
+            b.set_style(style);
+        }
+        b
+    } else {
+        indicatif::ProgressBar::hidden()
+    };
+    let threads = args.jobs.unwrap_or(0);
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .context("cannot start the threads")?;
+    let written: Vec<anyhow::Result<Line>> = pool.install(|| {
+        todo.par_iter()
+            .map(|x| {
+                let line = run_one(&m.scenario, &terrains[x.terrain], &m.terrains[x.terrain], x);
+                let mut text = serde_json::to_string(&line).context("cannot encode a result")?;
+                text.push('\n');
+                let mut f = file.lock().map_err(|_| anyhow::anyhow!("a writer thread failed"))?;
+                f.write_all(text.as_bytes())
+                    .and_then(|()| f.flush())
+                    .context("cannot write a result")?;
+                bar.inc(1);
+                Ok(line)
+            })
+            .collect()
+    });
+    bar.finish_and_clear();
+    let mut lines = done;
+    for l in written {
+        lines.push(l?);
+    }
+    print!("{}", summary(&lines));
+    let svg = args.out.with_extension("svg");
+    saltus_format::write_atomically(&svg, summary_svg(&lines).as_bytes())
+        .with_context(|| format!("cannot write {}", svg.display()))?;
+    Ok(ExitCode::SUCCESS)
+}
+
+fn distance(l: &Line) -> f64 {
+    (l.goal[0] - l.start[0]).hypot(l.goal[1] - l.start[1])
+}
+
+/// 25 m distance bands: (band start, feasible, total).
+fn bands(lines: &[Line]) -> BTreeMap<u64, (usize, usize)> {
+    let mut b: BTreeMap<u64, (usize, usize)> = BTreeMap::new();
+    for l in lines {
+        let e = b.entry((distance(l) / 25.0).floor() as u64 * 25).or_default();
+        e.1 += 1;
+        if l.status == "feasible" {
+            e.0 += 1;
+        }
+    }
+    b
+}
+
+fn histogram(lines: &[Line]) -> BTreeMap<usize, usize> {
+    let mut h = BTreeMap::new();
+    for n in lines.iter().filter_map(|l| l.hop_count) {
+        *h.entry(n).or_default() += 1;
+    }
+    h
+}
+
+fn summary(lines: &[Line]) -> String {
+    let mut out = String::new();
+    let count = |s: &str| lines.iter().filter(|l| l.status == s).count();
+    let _ = writeln!(
+        out,
+        "{} missions: {} feasible, {} infeasible, {} errors",
+        lines.len(),
+        count("feasible"),
+        count("infeasible"),
+        count("error")
+    );
+    let _ = writeln!(out, "feasibility by distance:");
+    for (band, (ok, n)) in bands(lines) {
+        let _ = writeln!(
+            out,
+            "  {band:>5}-{:<5} m  {:>5.1} % of {n}",
+            band + 25,
+            100.0 * ok as f64 / n as f64
+        );
+    }
+    let _ = writeln!(out, "hops:");
+    for (h, n) in histogram(lines) {
+        let _ = writeln!(out, "  {h:>3} hops  {n}");
+    }
+    let mut slow: Vec<&Line> = lines.iter().collect();
+    slow.sort_by(|a, b| b.time_s.total_cmp(&a.time_s).then(a.id.cmp(&b.id)));
+    let _ = writeln!(out, "slowest:");
+    for l in slow.iter().take(5) {
+        let _ = writeln!(out, "  {} {:.3} s ({})", l.id, l.time_s, l.status);
+    }
+    out
+}
+
+/// Bars: feasibility rate per distance band (left), hop-count histogram (right).
+fn summary_svg(lines: &[Line]) -> String {
+    let (w, h, m) = (900.0, 360.0, 50.0);
+    let mut out = String::new();
+    let _ = writeln!(
+        out,
+        r#"<svg xmlns="http://www.w3.org/2000/svg" width="{w}" height="{h}" viewBox="0 0 {w} {h}" font-family="sans-serif" font-size="12"><rect width="100%" height="100%" fill="white"/>"#
+    );
+    let panel = |out: &mut String, x0: f64, title: &str, bars: Vec<(String, f64, String)>| {
+        let pw = w / 2.0 - 2.0 * m;
+        let bw = pw / bars.len().max(1) as f64;
+        let _ = writeln!(
+            out,
+            r#"<text x="{:.1}" y="24" text-anchor="middle">{title}</text>"#,
+            x0 + pw / 2.0
+        );
+        for (i, (label, f, text)) in bars.iter().enumerate() {
+            let bh = f * (h - 2.0 * m);
+            let x = x0 + i as f64 * bw;
+            let _ = writeln!(
+                out,
+                r##"<rect x="{:.1}" y="{:.1}" width="{:.1}" height="{bh:.1}" fill="#6baed6"/><text x="{:.1}" y="{:.1}" text-anchor="middle">{label}</text><text x="{:.1}" y="{:.1}" text-anchor="middle" font-size="10">{text}</text>"##,
+                x + 2.0,
+                h - m - bh,
+                bw - 4.0,
+                x + bw / 2.0,
+                h - m + 14.0,
+                x + bw / 2.0,
+                h - m - bh - 4.0
+            );
+        }
+    };
+    let rate: Vec<(String, f64, String)> = bands(lines)
+        .into_iter()
+        .map(|(b, (ok, n))| {
+            (format!("{b}"), ok as f64 / n as f64, format!("{:.0}%", 100.0 * ok as f64 / n as f64))
+        })
+        .collect();
+    panel(&mut out, m, "feasible share by distance (m)", rate);
+    let hist = histogram(lines);
+    let most = hist.values().copied().max().unwrap_or(1) as f64;
+    panel(
+        &mut out,
+        w / 2.0 + m,
+        "hop count of feasible missions",
+        hist.into_iter().map(|(k, n)| (format!("{k}"), n as f64 / most, format!("{n}"))).collect(),
+    );
+    out.push_str("</svg>\n");
+    out
+}
+
+/// Arguments of `saltus merge`.
+#[derive(clap::Args)]
+pub struct MergeArgs {
+    /// The merged results.
+    out: PathBuf,
+    /// Shard outputs.
+    #[arg(required = true)]
+    shards: Vec<PathBuf>,
+}
+
+/// Runs `saltus merge`: the lines of every shard, each id once, sorted by id.
+pub fn merge(args: &MergeArgs) -> anyhow::Result<ExitCode> {
+    let mut by_id: BTreeMap<String, String> = BTreeMap::new();
+    for path in &args.shards {
+        let (lines, _) = complete_lines(path)?;
+        for l in lines {
+            let text = serde_json::to_string(&l).context("cannot encode a result")?;
+            by_id.entry(l.id).or_insert(text);
+        }
+    }
+    let mut text = String::new();
+    for line in by_id.values() {
+        text.push_str(line);
+        text.push('\n');
+    }
+    saltus_format::write_atomically(&args.out, text.as_bytes())
+        .with_context(|| format!("cannot write {}", args.out.display()))?;
+    eprintln!("saltus: merged {} missions into {}", by_id.len(), args.out.display());
+    Ok(ExitCode::SUCCESS)
+}

@@ -1,0 +1,199 @@
+//! `saltus batch` and `saltus merge`: lines per mission, bad missions as lines, resuming after a
+//! kill, sharding (by flag and by job-array environment) and merging back.
+
+use std::collections::BTreeSet;
+
+use crate::util::Dir;
+
+fn manifest(dir: &Dir, count: usize) {
+    let root = env!("CARGO_MANIFEST_DIR");
+    dir.write(
+        "m.toml",
+        &format!(
+            r#"scenario = "{root}/configs/demo.toml"
+[[terrain]]
+id = "demo"
+path = "{root}/assets/terrain/demo.asc"
+[[mission]]
+id = "m-001"
+terrain = "demo"
+start = [5.5, 30.5, 0.09]
+goal = [115.5, 30.5, 3.43]
+[[mission]]
+id = "m-off"
+terrain = "demo"
+start = [5.5, 30.5, 0.09]
+goal = [215.5, 30.5, 3.43]
+[[generate]]
+terrain = "demo"
+count = {count}
+seed = 7
+min_distance = 20.0
+max_distance = 60.0
+"#
+        ),
+    );
+}
+
+fn lines(dir: &Dir, name: &str) -> Vec<serde_json::Value> {
+    std::fs::read_to_string(dir.file(name))
+        .unwrap()
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect()
+}
+
+fn ids(lines: &[serde_json::Value]) -> Vec<String> {
+    lines.iter().map(|l| l["id"].as_str().unwrap().to_owned()).collect()
+}
+
+#[test]
+fn every_mission_is_one_line_and_bad_ones_say_why() {
+    let dir = Dir::new();
+    manifest(&dir, 30);
+    let run = dir.run(&["batch", "m.toml", "--out", "r.jsonl", "--jobs", "2"]);
+    assert_eq!(run.code, 0, "{}", run.stderr);
+    let all = lines(&dir, "r.jsonl");
+    assert_eq!(all.len(), 32);
+    let unique: BTreeSet<String> = ids(&all).into_iter().collect();
+    assert_eq!(unique.len(), 32, "each id once");
+    assert!(unique.contains("demo-7-0") && unique.contains("demo-7-29"));
+    for l in &all {
+        for key in [
+            "id",
+            "terrain",
+            "start",
+            "goal",
+            "status",
+            "hop_count",
+            "total_takeoff_speed",
+            "points_per_segment",
+            "time_s",
+        ] {
+            assert!(l.get(key).is_some(), "{key} in {l}");
+        }
+        let d = (l["goal"][0].as_f64().unwrap() - l["start"][0].as_f64().unwrap())
+            .hypot(l["goal"][1].as_f64().unwrap() - l["start"][1].as_f64().unwrap());
+        if l["id"].as_str().unwrap().starts_with("demo-7-") {
+            assert!((20.0 - 1e-9..=60.0 + 1e-9).contains(&d), "generated distance {d}");
+        }
+    }
+    let off = all.iter().find(|l| l["id"] == "m-off").unwrap();
+    assert_eq!(off["status"], "error");
+    assert!(off["reason"].as_str().unwrap().contains("leaves the terrain"), "{off}");
+    let m1 = all.iter().find(|l| l["id"] == "m-001").unwrap();
+    assert_eq!((m1["status"].as_str(), m1["hop_count"].as_u64()), (Some("feasible"), Some(6)));
+    assert!(run.stdout.contains("32 missions") && run.stdout.contains("hops:"), "{}", run.stdout);
+    assert!(std::fs::read_to_string(dir.file("r.svg")).unwrap().starts_with("<svg"));
+    // Without --resume an existing output is refused rather than mixed into.
+    assert_eq!(dir.run(&["batch", "m.toml", "--out", "r.jsonl"]).code, 2);
+}
+
+#[test]
+fn resume_skips_what_is_done_and_cuts_a_torn_line() {
+    let dir = Dir::new();
+    manifest(&dir, 20);
+    assert_eq!(dir.run(&["batch", "m.toml", "--out", "full.jsonl"]).code, 0);
+    let full = std::fs::read_to_string(dir.file("full.jsonl")).unwrap();
+    // Keep 7 whole lines and half of the 8th, as a kill mid-write would.
+    let cut: usize = full.lines().take(7).map(|l| l.len() + 1).sum::<usize>() + 40;
+    std::fs::write(dir.file("part.jsonl"), &full[..cut]).unwrap();
+    let run = dir.run(&["batch", "m.toml", "--out", "part.jsonl", "--resume"]);
+    assert_eq!(run.code, 0, "{}", run.stderr);
+    let got = ids(&lines(&dir, "part.jsonl"));
+    let want: BTreeSet<String> = ids(&lines(&dir, "full.jsonl")).into_iter().collect();
+    assert_eq!(got.len(), want.len(), "every mission exactly once");
+    assert_eq!(got.into_iter().collect::<BTreeSet<_>>(), want);
+}
+
+#[test]
+fn a_kill_at_any_moment_then_resume_gives_every_mission_once() {
+    let dir = Dir::new();
+    manifest(&dir, 400);
+    let mut partial = 0;
+    for delay_ms in [60, 150, 300] {
+        let out = format!("k{delay_ms}.jsonl");
+        let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_saltus"))
+            .args(["batch", "m.toml", "--out", &out, "--jobs", "2"])
+            .current_dir(dir.file(""))
+            .stdout(std::process::Stdio::null())
+            .stderr(std::process::Stdio::null())
+            .spawn()
+            .unwrap();
+        std::thread::sleep(std::time::Duration::from_millis(delay_ms));
+        // SIGKILL: no chance to clean up.
+        child.kill().unwrap();
+        child.wait().unwrap();
+        let before = std::fs::read_to_string(dir.file(&out)).unwrap_or_default();
+        if !before.is_empty() && before.lines().count() < 402 {
+            partial += 1;
+        }
+        let run = dir.run(&["batch", "m.toml", "--out", &out, "--resume"]);
+        assert_eq!(run.code, 0, "{}", run.stderr);
+        let got = ids(&lines(&dir, &out));
+        let unique: BTreeSet<String> = got.iter().cloned().collect();
+        assert_eq!((got.len(), unique.len()), (402, 402), "after a kill at {delay_ms} ms");
+    }
+    assert!(partial > 0, "at least one kill landed mid-run");
+}
+
+#[test]
+fn shards_merge_into_the_unsharded_run() {
+    let dir = Dir::new();
+    manifest(&dir, 25);
+    assert_eq!(dir.run(&["batch", "m.toml", "--out", "all.jsonl"]).code, 0);
+    assert_eq!(dir.run(&["batch", "m.toml", "--out", "s0.jsonl", "--shard", "0/3"]).code, 0);
+    assert_eq!(dir.run(&["batch", "m.toml", "--out", "s1.jsonl", "--shard", "1/3"]).code, 0);
+    // The third shard from a Slurm job array's environment (1-based task ids).
+    let env = [
+        ("SLURM_ARRAY_TASK_ID", "3"),
+        ("SLURM_ARRAY_TASK_MIN", "1"),
+        ("SLURM_ARRAY_TASK_COUNT", "3"),
+    ];
+    assert_eq!(dir.run_with_env(&["batch", "m.toml", "--out", "s2.jsonl"], &env).code, 0);
+    let sizes: Vec<usize> =
+        ["s0.jsonl", "s1.jsonl", "s2.jsonl"].iter().map(|f| lines(&dir, f).len()).collect();
+    assert_eq!(sizes.iter().sum::<usize>(), 27);
+    assert!(sizes.iter().all(|&n| n == 9), "{sizes:?}");
+    let run = dir.run(&["merge", "merged.jsonl", "s0.jsonl", "s1.jsonl", "s2.jsonl"]);
+    assert_eq!(run.code, 0, "{}", run.stderr);
+    let merged = lines(&dir, "merged.jsonl");
+    let mut want = ids(&lines(&dir, "all.jsonl"));
+    want.sort();
+    assert_eq!(ids(&merged), want, "exactly the missions of one run, sorted by id");
+    let strip = |v: &serde_json::Value| {
+        let mut v = v.clone();
+        v.as_object_mut().unwrap().remove("time_s");
+        v
+    };
+    let mut all = lines(&dir, "all.jsonl");
+    all.sort_by(|a, b| a["id"].as_str().cmp(&b["id"].as_str()));
+    assert_eq!(
+        merged.iter().map(strip).collect::<Vec<_>>(),
+        all.iter().map(strip).collect::<Vec<_>>()
+    );
+}
+
+#[test]
+fn a_bad_manifest_stops_at_once_naming_the_key() {
+    let dir = Dir::new();
+    manifest(&dir, 5);
+    let text = std::fs::read_to_string(dir.file("m.toml")).unwrap();
+    for (name, bad, key) in [
+        ("unknown", text.replace("count = 5", "count = 5\ncolour = 1"), "colour"),
+        (
+            "terrain",
+            text.replacen("terrain = \"demo\"", "terrain = \"mars\"", 1),
+            "mission[0].terrain",
+        ),
+        ("distance", text.replace("min_distance = 20.0", "min_distance = 80.0"), "generate[0]"),
+        ("type", text.replace("count = 5", "count = \"five\""), "count"),
+    ] {
+        let file = format!("{name}.toml");
+        dir.write(&file, &bad);
+        let run = dir.run(&["batch", &file, "--out", "x.jsonl"]);
+        assert_eq!(run.code, 2, "{name}: {}", run.stderr);
+        assert!(run.stderr.contains(key) && run.stderr.contains(&file), "{name}: {}", run.stderr);
+    }
+    assert_eq!(dir.run(&["batch", "m.toml", "--out", "x.jsonl", "--shard", "3/3"]).code, 2);
+}
