@@ -110,6 +110,19 @@ pub(crate) fn to_frame(p: Point2, direction: Direction) -> Point2 {
     }
 }
 
+/// Appends `p` (at larger x than every point of `hull`) to an upper convex hull, dropping
+/// the points that fall on or under it.
+fn push_upper_hull(hull: &mut Vec<Point2>, p: Point2) {
+    while let [.., o, a] = hull[..] {
+        let cross = (a.x - o.x) * (p.z - o.z) - (a.z - o.z) * (p.x - o.x);
+        if cross < 0.0 {
+            break;
+        }
+        hull.pop();
+    }
+    hull.push(p);
+}
+
 /// The graph of one chain at one resolution, with its start and goal.
 #[derive(Debug)]
 pub struct HopGraph<'c> {
@@ -292,6 +305,20 @@ impl<'c> HopGraph<'c> {
     /// # Errors
     /// Why there is none, as data; `None` inside when a side has no limits in that direction.
     pub fn edge(&self, a: usize, b: usize) -> Result<Edge, Option<Infeasible>> {
+        let direction = Direction::between(self.nodes[a].point, self.nodes[b].point)
+            .ok_or(Some(Infeasible::Coincident))?;
+        self.edge_over(a, b, self.between(a, b, direction))
+    }
+
+    /// [`HopGraph::edge`] with the obstacles given: the vertices between the nodes, or any
+    /// set whose upper convex hull is theirs (the arc is concave, so clearing the hull is
+    /// clearing them all).
+    fn edge_over(
+        &self,
+        a: usize,
+        b: usize,
+        obstacles: impl IntoIterator<Item = Point2>,
+    ) -> Result<Edge, Option<Infeasible>> {
         let (na, nb) = (&self.nodes[a], &self.nodes[b]);
         let direction =
             Direction::between(na.point, nb.point).ok_or(Some(Infeasible::Coincident))?;
@@ -319,7 +346,7 @@ impl<'c> HopGraph<'c> {
             limits,
             g,
             self.chain.clearance(),
-            self.between(a, b, direction),
+            obstacles,
             &self.tol,
         )
         .map_err(Some)?;
@@ -391,12 +418,12 @@ impl<'c> HopGraph<'c> {
                 path.reverse();
                 return (Search::Found { path, cost }, stats);
             }
-            let mut relax = |v: usize, stats: &mut SearchStats| {
+            let mut relax = |v: usize, hull: &[Point2], stats: &mut SearchStats| {
                 if settled[v] {
                     return;
                 }
                 stats.edges_evaluated += 1;
-                if let Ok(e) = self.edge(u, v) {
+                if let Ok(e) = self.edge_over(u, v, hull.iter().copied()) {
                     let c = Cost {
                         hops: cost.hops + u64::from(e.hops),
                         speed_sum: cost.speed_sum + e.speed_sum,
@@ -408,21 +435,36 @@ impl<'c> HopGraph<'c> {
                     }
                 }
             };
+            // The upper hull of the vertices strictly between u and the candidate, grown as
+            // the candidate moves away from u (in the hop's frame, x increasing).
+            let vertices = self.chain.vertices();
             let x = self.nodes[u].point.x;
+            let mut hull: Vec<Point2> = Vec::new();
             if let Some(reach) = self.reach_m(u, Direction::Forward) {
+                let mut next = self.nodes[u].vertices_through;
                 for v in u + 1..n {
                     if self.nodes[v].point.x - x > reach && self.common_segment(u, v).is_none() {
                         break;
                     }
-                    relax(v, &mut stats);
+                    while next < self.nodes[v].vertices_before {
+                        push_upper_hull(&mut hull, vertices[next]);
+                        next += 1;
+                    }
+                    relax(v, &hull, &mut stats);
                 }
             }
+            hull.clear();
             if let Some(reach) = self.reach_m(u, Direction::Reverse) {
+                let mut next = self.nodes[u].vertices_before;
                 for v in (0..u).rev() {
                     if x - self.nodes[v].point.x > reach && self.common_segment(u, v).is_none() {
                         break;
                     }
-                    relax(v, &mut stats);
+                    while next > self.nodes[v].vertices_through {
+                        next -= 1;
+                        push_upper_hull(&mut hull, vertices[next].mirrored_x());
+                    }
+                    relax(v, &hull, &mut stats);
                 }
             }
         }

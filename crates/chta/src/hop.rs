@@ -170,7 +170,8 @@ impl Los {
     /// [`Infeasible::Coincident`] or [`Infeasible::NotForward`].
     pub fn new(t: Point2, l: Point2, tol: &Tolerances) -> Result<Self, Infeasible> {
         let (dx, dz) = (l.x - t.x, l.z - t.z);
-        let range_m = dx.hypot(dz);
+        // Not hypot: metre-scale values cannot overflow, and hypot is several times slower.
+        let range_m = (dx * dx + dz * dz).sqrt();
         if range_m <= tol.length_m {
             return Err(Infeasible::Coincident);
         }
