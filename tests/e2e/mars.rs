@@ -105,6 +105,14 @@ fn the_montecarlo_table_sets_the_replay() {
         serde_json::from_slice(&std::fs::read(dir.file("p").join("montecarlo.json")).unwrap())
             .unwrap();
     assert_eq!(mc["runs"], 3);
+    let patience = base.replace(
+        "points_per_segment = \"auto\"",
+        "points_per_segment = \"auto\"\nresolution_patience = 0",
+    );
+    dir.write("patience.toml", &patience);
+    let run = dir.run(&["plan", "patience.toml"]);
+    assert_eq!(run.code, 2);
+    assert!(run.stderr.contains("resolution_patience"), "{}", run.stderr);
     dir.write("bad.toml", &format!("{base}\n[montecarlo]\nstep_s = 0.0\n"));
     let run = dir.run(&["run", "bad.toml"]);
     assert_eq!(run.code, 2);

@@ -341,15 +341,9 @@ impl<'c> HopGraph<'c> {
             self.frame_limits(ts, direction).ok_or(None)?,
             self.frame_limits(ls, direction).ok_or(None)?,
         );
-        let solution = hop::solve_prepared(
-            (pa, pb),
-            limits,
-            g,
-            self.chain.clearance(),
-            obstacles,
-            &self.tol,
-        )
-        .map_err(Some)?;
+        let solution =
+            hop::solve_prepared((pa, pb), limits, g, self.chain.clearance(), obstacles, &self.tol)
+                .map_err(Some)?;
         Ok(Edge {
             direction,
             hops: 1,

@@ -363,6 +363,11 @@ pub fn solve_prepared(
     let (takeoff, landing) = ends;
     let los = Los::new(takeoff, landing, tol)?;
     let g = gravity;
+    // The cones first: they need no square root, and an empty cone interval ends the search.
+    let mut interval = cone_interval(&los, limits.0, limits.1)?;
+    if interval.is_empty() {
+        return Err(Infeasible::Empty(interval));
+    }
     let (sb, _) = los.sin_cos_beta();
     let vt = limits.0.limits.max_takeoff_speed;
     let (ts_lo, ts_hi) = speed_interval(&los, g, vt * vt).ok_or(Infeasible::TakeoffSpeedReach {
@@ -378,7 +383,6 @@ pub fn solve_prepared(
             range_m: los.range_m,
             max_range_m: vl * vl / (g * (1.0 - sb)),
         })?;
-    let mut interval = cone_interval(&los, limits.0, limits.1)?;
     raise(&mut interval.lower, ts_lo, Constraint::TakeoffSpeed);
     lower(&mut interval.upper, ts_hi, Constraint::TakeoffSpeed);
     raise(&mut interval.lower, ls_lo, Constraint::LandingSpeed);

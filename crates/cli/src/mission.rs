@@ -44,6 +44,7 @@ fn default_scenario(terrain: PathBuf, start: [f64; 3], goal: [f64; 3]) -> Scenar
         clearance: 0.05,
         snap_tolerance_m: 1.0,
         points_per_segment: None,
+        resolution_patience: None,
         split: saltus_chta::Split::Equal,
         png: None,
         rules: rules::Rules { forward, reverse: None, materials: Vec::new() },
@@ -94,9 +95,16 @@ pub fn slice_and_chain(
 
 /// The planning options of a scenario.
 pub fn options(scenario: &Scenario) -> Options {
-    let resolution = match scenario.points_per_segment {
-        Some(k) => Resolution::Fixed(k),
-        None => Options::default().resolution,
+    let resolution = match (scenario.points_per_segment, Options::default().resolution) {
+        (Some(k), _) => Resolution::Fixed(k),
+        (None, Resolution::Auto { patience, max_rounds, max_pairs_along_segments }) => {
+            Resolution::Auto {
+                patience: scenario.resolution_patience.unwrap_or(patience),
+                max_rounds,
+                max_pairs_along_segments,
+            }
+        }
+        (None, fixed) => fixed,
     };
     Options { resolution, split: scenario.split, ..Options::default() }
 }

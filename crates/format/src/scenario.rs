@@ -10,6 +10,7 @@
 //! snap_tolerance = 1.0                     # m: how far s or g may sit off the surface
 //! points_per_segment = "auto"              # or an integer k
 //! split = "equal"                          # optional: "equal" or "paper"
+//! resolution_patience = 2                  # optional: auto rounds without fewer hops before stopping
 //!
 //! [raster]                                 # only for .png heightmaps
 //! cell_size = 1.0                          # m
@@ -106,6 +107,8 @@ pub struct ScenarioFile {
     pub snap_tolerance: f64,
     /// "auto" or k.
     pub points_per_segment: Option<ResolutionFile>,
+    /// Automatic resolution: rounds in a row without fewer hops before it stops (default 2).
+    pub resolution_patience: Option<usize>,
     /// "equal" or "paper".
     pub split: Option<String>,
     /// PNG heightmap scale.
@@ -164,6 +167,8 @@ pub struct Scenario {
     pub snap_tolerance_m: f64,
     /// k, `None` for automatic.
     pub points_per_segment: Option<usize>,
+    /// Automatic resolution: rounds in a row without fewer hops before it stops.
+    pub resolution_patience: Option<usize>,
     /// Split of hops along a segment.
     pub split: Split,
     /// PNG heightmap scale.
@@ -319,6 +324,15 @@ impl ScenarioFile {
             clearance,
             snap_tolerance_m: snap,
             points_per_segment,
+            resolution_patience: match self.resolution_patience {
+                Some(0) => {
+                    return Err(FormatError::invalid(
+                        "resolution_patience",
+                        "expected a whole number >= 1",
+                    ));
+                }
+                p => p,
+            },
             split,
             png,
             rules: Rules { forward, reverse, materials },
