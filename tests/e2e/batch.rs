@@ -197,3 +197,33 @@ fn a_bad_manifest_stops_at_once_naming_the_key() {
     }
     assert_eq!(dir.run(&["batch", "m.toml", "--out", "x.jsonl", "--shard", "3/3"]).code, 2);
 }
+
+#[test]
+fn montecarlo_when_asked_replays_every_feasible_mission() {
+    let dir = Dir::new();
+    manifest(&dir, 3);
+    let run = dir.run(&["batch", "m.toml", "--out", "mc.jsonl", "--montecarlo", "2"]);
+    assert_eq!(run.code, 0, "{}", run.stderr);
+    let all = lines(&dir, "mc.jsonl");
+    let mut replayed = 0;
+    for l in &all {
+        if l["status"] == "feasible" {
+            let mc = &l["montecarlo"];
+            assert_eq!(mc["runs"], 2, "{l}");
+            assert_eq!(
+                mc["median_error_m"].as_array().unwrap().len() as u64,
+                l["hop_count"].as_u64().unwrap()
+            );
+            // Null when every last-hop trajectory flew off the terrain near the path.
+            let last = &mc["final_error_m"];
+            assert!(last.is_null() || last["median"].as_f64().unwrap() >= 0.0, "{l}");
+            replayed += 1;
+        } else {
+            assert!(l.get("montecarlo").is_none(), "{l}");
+        }
+    }
+    assert!(replayed >= 3, "{replayed}");
+    let plain = dir.run(&["batch", "m.toml", "--out", "plain.jsonl"]);
+    assert_eq!(plain.code, 0);
+    assert!(lines(&dir, "plain.jsonl").iter().all(|l| l.get("montecarlo").is_none()));
+}

@@ -41,6 +41,22 @@ pub struct BatchArgs {
     /// Skip missions whose id the output already holds (after cutting a torn last line).
     #[arg(long)]
     resume: bool,
+    /// Also replay every feasible mission open loop this many times (the scenario's
+    /// [montecarlo] settings otherwise), adding `montecarlo` to its line.
+    #[arg(long, value_name = "RUNS")]
+    montecarlo: Option<usize>,
+}
+
+/// The open-loop replay of a mission, as its line gives it.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+struct MonteCarloSummary {
+    runs: usize,
+    seed: u64,
+    /// Median landing error of every hop, in order, m.
+    median_error_m: Vec<Option<f64>>,
+    /// The distribution of the last landing's error, m.
+    final_error_m: Option<saltus_montecarlo::Stats>,
+    failures: BTreeMap<String, u64>,
 }
 
 /// One mission to run.
@@ -66,6 +82,8 @@ struct Line {
     time_s: f64,
     #[serde(skip_serializing_if = "Option::is_none", default)]
     reason: Option<String>,
+    #[serde(skip_serializing_if = "Option::is_none", default)]
+    montecarlo: Option<MonteCarloSummary>,
 }
 
 /// Shard (index, count) from the argument or the environment of a cluster job array.
@@ -143,17 +161,22 @@ fn run_one(
     terrain: &Terrain,
     entry: &manifest::TerrainEntry,
     m: &Mission,
+    montecarlo: Option<usize>,
 ) -> Line {
     let t0 = Instant::now();
     let mut s = scenario.clone();
     (s.start, s.goal) = (m.start, m.goal);
     s.terrain.clone_from(&entry.path);
+    let mut summary = None;
     let result = (|| -> anyhow::Result<saltus_chta::Plan> {
         let (cut, chain) = slice_and_chain(&s, terrain)?;
         let plan = saltus_chta::plan(&chain, cut.chain_start(), cut.chain_goal(), &options(&s))?;
         crate::verify::check_plan(&chain, &plan)?;
         if plan.is_feasible() {
             check_3d(terrain, &cut, &plan, chain.gravity())?;
+            if let Some(runs) = montecarlo {
+                summary = Some(replay(&s, terrain, &cut, &plan, runs)?);
+            }
         }
         Ok(plan)
     })();
@@ -168,6 +191,7 @@ fn run_one(
         points_per_segment: None,
         time_s: 0.0,
         reason: None,
+        montecarlo: None,
     };
     match result {
         Ok(plan) => {
@@ -189,8 +213,49 @@ fn run_one(
             line.reason = Some(format!("{e:#}"));
         }
     }
+    line.montecarlo = summary;
     line.time_s = t0.elapsed().as_secs_f64();
     line
+}
+
+/// The open-loop replay of one mission's plan.
+fn replay(
+    s: &Scenario,
+    terrain: &Terrain,
+    cut: &saltus_slice::Slice,
+    plan: &saltus_chta::Plan,
+    runs: usize,
+) -> anyhow::Result<MonteCarloSummary> {
+    let config = crate::run::config(s, None, Some(runs));
+    let hops = saltus_lift::lift(plan, cut, s.gravity);
+    let cast = saltus_lift::TerrainCheck::around(terrain, cut, 30.0)?;
+    let world = saltus_montecarlo::World {
+        terrain,
+        cast: &cast,
+        gravity: s.gravity,
+        rule: &s.rules.forward,
+    };
+    let open = saltus_montecarlo::open_loop(&world, &hops, &config, &|| {});
+    let failures = open
+        .failures
+        .iter()
+        .map(|(k, n)| {
+            (
+                serde_json::to_value(k)
+                    .ok()
+                    .and_then(|v| v.as_str().map(str::to_owned))
+                    .unwrap_or_default(),
+                *n,
+            )
+        })
+        .collect();
+    Ok(MonteCarloSummary {
+        runs,
+        seed: config.seed,
+        median_error_m: open.landings.iter().map(|l| l.error_m.map(|e| e.median)).collect(),
+        final_error_m: open.landings.last().and_then(|l| l.error_m),
+        failures,
+    })
 }
 
 /// The complete lines of `path` (a torn last line is ignored) and the byte length they span.
@@ -278,7 +343,13 @@ pub fn run(args: &BatchArgs) -> anyhow::Result<ExitCode> {
     let written: Vec<anyhow::Result<Line>> = pool.install(|| {
         todo.par_iter()
             .map(|x| {
-                let line = run_one(&m.scenario, &terrains[x.terrain], &m.terrains[x.terrain], x);
+                let line = run_one(
+                    &m.scenario,
+                    &terrains[x.terrain],
+                    &m.terrains[x.terrain],
+                    x,
+                    args.montecarlo,
+                );
                 let mut text = serde_json::to_string(&line).context("cannot encode a result")?;
                 text.push('\n');
                 let mut f = file.lock().map_err(|_| anyhow::anyhow!("a writer thread failed"))?;

@@ -56,6 +56,32 @@ fn write(path: &std::path::Path, text: &str) -> anyhow::Result<()> {
         .with_context(|| format!("cannot write {}", path.display()))
 }
 
+/// The Monte-Carlo configuration of a scenario's `[montecarlo]` table, with `seed` and `runs`
+/// overriding it.
+pub fn config(
+    scenario: &saltus_format::scenario::Scenario,
+    seed: Option<u64>,
+    runs: Option<usize>,
+) -> Config {
+    let mc = scenario.montecarlo;
+    let d = Config::default();
+    Config {
+        seed: seed.or(mc.seed).unwrap_or(d.seed),
+        runs: runs.or(mc.runs).unwrap_or(d.runs),
+        noise: saltus_montecarlo::Noise {
+            accel_psd: mc.process_noise.unwrap_or(d.noise.accel_psd),
+            step_s: mc.step_s.unwrap_or(d.noise.step_s),
+            ..d.noise
+        },
+        drift: saltus_montecarlo::Drift {
+            samples: mc.drift_samples.unwrap_or(d.drift.samples),
+            variance_m2: mc.drift_variance.unwrap_or(d.drift.variance_m2),
+        },
+        goal_tolerance_m: mc.goal_tolerance.unwrap_or(d.goal_tolerance_m),
+        max_hops: mc.max_hops.unwrap_or(d.max_hops),
+    }
+}
+
 /// A progress bar with rate and ETA on stderr, hidden when stdout is not a terminal.
 fn progress_bar(len: u64) -> indicatif::ProgressBar {
     use std::io::IsTerminal as _;
@@ -98,22 +124,7 @@ pub fn run(args: &RunArgs) -> anyhow::Result<ExitCode> {
         rule: &m.scenario.rules.forward,
     };
     let mc = m.scenario.montecarlo;
-    let d = Config::default();
-    let config = Config {
-        seed: args.seed.or(mc.seed).unwrap_or(d.seed),
-        runs: args.runs.or(mc.runs).unwrap_or(d.runs),
-        noise: saltus_montecarlo::Noise {
-            accel_psd: mc.process_noise.unwrap_or(d.noise.accel_psd),
-            step_s: mc.step_s.unwrap_or(d.noise.step_s),
-            ..d.noise
-        },
-        drift: saltus_montecarlo::Drift {
-            samples: mc.drift_samples.unwrap_or(d.drift.samples),
-            variance_m2: mc.drift_variance.unwrap_or(d.drift.variance_m2),
-        },
-        goal_tolerance_m: mc.goal_tolerance.unwrap_or(d.goal_tolerance_m),
-        max_hops: mc.max_hops.unwrap_or(d.max_hops),
-    };
+    let config = config(&m.scenario, args.seed, args.runs);
     let margin_deg = mc.robust_cone_margin_deg.unwrap_or(ROBUST_MARGIN_DEG);
     let speed_share = mc.robust_speed_margin.unwrap_or(ROBUST_SPEED_SHARE);
     let bar = progress_bar(3 * config.runs as u64);

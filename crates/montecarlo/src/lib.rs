@@ -238,7 +238,7 @@ fn drift_point(world: &World<'_>, p: [f64; 3], drift: &Drift, rng: &mut impl Rng
 }
 
 /// Order statistics of a sample.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, serde::Deserialize)]
 pub struct Stats {
     /// Smallest.
     pub min: f64,
