@@ -161,6 +161,35 @@ fn shards_merge_into_the_unsharded_run() {
     let mut want = ids(&lines(&dir, "all.jsonl"));
     want.sort();
     assert_eq!(ids(&merged), want, "exactly the missions of one run, sorted by id");
+    // Merging copies lines byte for byte: one file merged is its own lines sorted by id.
+    assert_eq!(dir.run(&["merge", "self.jsonl", "all.jsonl"]).code, 0);
+    let mut own: Vec<String> = std::fs::read_to_string(dir.file("all.jsonl"))
+        .unwrap()
+        .lines()
+        .map(str::to_owned)
+        .collect();
+    own.sort_by_key(|l| {
+        serde_json::from_str::<serde_json::Value>(l).unwrap()["id"].as_str().unwrap().to_owned()
+    });
+    let merged_self: Vec<String> = std::fs::read_to_string(dir.file("self.jsonl"))
+        .unwrap()
+        .lines()
+        .map(str::to_owned)
+        .collect();
+    assert_eq!(merged_self, own);
+    // A Slurm array with a step: task 4 of 0-4:2 is shard 2 of 3.
+    let env = [
+        ("SLURM_ARRAY_TASK_ID", "4"),
+        ("SLURM_ARRAY_TASK_MIN", "0"),
+        ("SLURM_ARRAY_TASK_STEP", "2"),
+        ("SLURM_ARRAY_TASK_COUNT", "3"),
+    ];
+    assert_eq!(dir.run_with_env(&["batch", "m.toml", "--out", "step.jsonl"], &env).code, 0);
+    let mut a = ids(&lines(&dir, "step.jsonl"));
+    let mut b = ids(&lines(&dir, "s2.jsonl"));
+    a.sort();
+    b.sort();
+    assert_eq!(a, b);
     let strip = |v: &serde_json::Value| {
         let mut v = v.clone();
         v.as_object_mut().unwrap().remove("time_s");
@@ -196,6 +225,11 @@ fn a_bad_manifest_stops_at_once_naming_the_key() {
         assert!(run.stderr.contains(key) && run.stderr.contains(&file), "{name}: {}", run.stderr);
     }
     assert_eq!(dir.run(&["batch", "m.toml", "--out", "x.jsonl", "--shard", "3/3"]).code, 2);
+    // An explicit id that a [[generate]] also makes.
+    dir.write("dup.toml", &text.replace("id = \"m-001\"", "id = \"demo-7-3\""));
+    let run = dir.run(&["batch", "dup.toml", "--out", "d.jsonl"]);
+    assert_eq!(run.code, 2);
+    assert!(run.stderr.contains("demo-7-3") && run.stderr.contains("twice"), "{}", run.stderr);
 }
 
 #[test]

@@ -144,3 +144,23 @@ fn reverse_hops_report_global_angles() {
         assert!(h["landing"][0].as_f64().unwrap() < h["takeoff"][0].as_f64().unwrap());
     }
 }
+
+#[test]
+fn vertices_closer_than_the_tolerance_are_refused() {
+    let dir = Dir::new();
+    let wall = r#"{"gravity": 3.711, "clearance": 0.05,
+ "vertices": [[0.0, 0.0], [5.0, 0.0], [5.0000000001, 3.0], [10.0, 3.0]],
+ "segments": [
+  {"forward": {"takeoff_deg": [1, 89], "max_takeoff_speed": 10, "landing_deg": [-89, -1], "max_landing_speed": 10}},
+  {"forward": {"takeoff_deg": [1, 89], "max_takeoff_speed": 10, "landing_deg": [-89, -1], "max_landing_speed": 10}},
+  {"forward": {"takeoff_deg": [1, 89], "max_takeoff_speed": 10, "landing_deg": [-89, -1], "max_landing_speed": 10}}],
+ "start": [0.0, 0.0], "goal": [10.0, 3.0], "points_per_segment": 3}"#;
+    dir.write("wall.json", wall);
+    let run = dir.run(&["chta", "wall.json"]);
+    assert_eq!(run.code, 2, "{}", run.stderr);
+    assert!(
+        run.stderr.contains("vertices 1 and 2") && run.stderr.contains("wall.json"),
+        "{}",
+        run.stderr
+    );
+}

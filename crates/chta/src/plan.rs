@@ -147,6 +147,17 @@ pub enum PlanError {
     /// The goal is not on the chain.
     #[error("the goal is not on the chain: {0}")]
     Goal(OffChain),
+    /// Two consecutive vertices are closer in x than the length tolerance: a wall the
+    /// analysis cannot resolve.
+    #[error("vertices {index} and {} are {gap_m} m apart in x, closer than the length tolerance {tolerance_m} m", index + 1)]
+    VerticesTooClose {
+        /// The first vertex.
+        index: usize,
+        /// Their x gap, m.
+        gap_m: f64,
+        /// The tolerance, m.
+        tolerance_m: f64,
+    },
     /// A fixed resolution asks for more nodes than the limit.
     #[error(
         "{points_per_segment} points per segment make {nodes} nodes, more than the limit of {max_nodes}"
@@ -423,6 +434,16 @@ pub fn plan(
     goal: Point2,
     options: &Options,
 ) -> Result<Plan, PlanError> {
+    let length = options.tolerances.length_m;
+    if let Some((index, w)) =
+        chain.vertices().windows(2).enumerate().find(|(_, w)| !(w[1].x - w[0].x > length))
+    {
+        return Err(PlanError::VerticesTooClose {
+            index,
+            gap_m: w[1].x - w[0].x,
+            tolerance_m: length,
+        });
+    }
     let tol = options.on_chain_tolerance_m;
     let start_place = chain.locate(start, tol).map_err(PlanError::Start)?;
     let goal_place = chain.locate(goal, tol).map_err(PlanError::Goal)?;

@@ -101,7 +101,14 @@ fn shard(arg: Option<&str>) -> anyhow::Result<(usize, usize)> {
     } else if let (Some(id), Some(count)) =
         (env("SLURM_ARRAY_TASK_ID"), env("SLURM_ARRAY_TASK_COUNT"))
     {
-        (id - env("SLURM_ARRAY_TASK_MIN").unwrap_or(0).min(id), count)
+        let min = env("SLURM_ARRAY_TASK_MIN").unwrap_or(0);
+        let step = env("SLURM_ARRAY_TASK_STEP").unwrap_or(1).max(1);
+        if id < min || (id - min) % step != 0 {
+            bail!(
+                "Slurm task {id} is not on the array's range {min} + k * {step}: a sparse array needs --shard I/N"
+            );
+        }
+        ((id - min) / step, count)
     } else if let (Some(id), Some(count)) = (env("JOB_COMPLETION_INDEX"), env("SALTUS_SHARDS")) {
         (id, count)
     } else {
@@ -258,6 +265,29 @@ fn replay(
     })
 }
 
+/// The id of a result line, its text kept as it is.
+#[derive(Deserialize)]
+struct IdOnly {
+    id: String,
+}
+
+/// The complete lines of `path` as (id, text), and whether a torn last line followed them.
+fn raw_lines(path: &Path) -> anyhow::Result<(Vec<(String, String)>, bool)> {
+    let text =
+        std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
+    let end = text.rfind('\n').map_or(0, |i| i + 1);
+    let mut out = Vec::new();
+    for (n, line) in text[..end].lines().enumerate() {
+        if line.is_empty() {
+            continue;
+        }
+        let id: IdOnly = serde_json::from_str(line)
+            .with_context(|| format!("{}: line {} is not a result line", path.display(), n + 1))?;
+        out.push((id.id, line.to_owned()));
+    }
+    Ok((out, end < text.len()))
+}
+
 /// The complete lines of `path` (a torn last line is ignored) and the byte length they span.
 fn complete_lines(path: &Path) -> anyhow::Result<(Vec<Line>, u64)> {
     let bytes = match std::fs::read(path) {
@@ -300,6 +330,14 @@ pub fn run(args: &BatchArgs) -> anyhow::Result<ExitCode> {
     let (index, count) = shard(args.shard.as_deref())?;
     let terrains = load_terrains(&m)?;
     let all = missions(&m, &terrains);
+    let mut unique = BTreeSet::new();
+    if let Some(dup) = all.iter().find(|x| !unique.insert(x.id.as_str())) {
+        bail!(
+            "invalid manifest {}: mission id `{}` appears twice (explicit and generated ids must differ)",
+            args.manifest.display(),
+            dup.id
+        );
+    }
     let (done, keep) = if args.resume {
         complete_lines(&args.out)?
     } else {
@@ -494,12 +532,18 @@ pub struct MergeArgs {
 
 /// Runs `saltus merge`: the lines of every shard, each id once, sorted by id.
 pub fn merge(args: &MergeArgs) -> anyhow::Result<ExitCode> {
+    // The lines are copied as they are: parsing and printing numbers again could change them.
     let mut by_id: BTreeMap<String, String> = BTreeMap::new();
     for path in &args.shards {
-        let (lines, _) = complete_lines(path)?;
-        for l in lines {
-            let text = serde_json::to_string(&l).context("cannot encode a result")?;
-            by_id.entry(l.id).or_insert(text);
+        let (lines, torn) = raw_lines(path)?;
+        if torn {
+            eprintln!(
+                "saltus: warning: {} ends in a torn line (a killed run?); its mission is missing: resume that shard",
+                path.display()
+            );
+        }
+        for (id, text) in lines {
+            by_id.entry(id).or_insert(text);
         }
     }
     let mut text = String::new();

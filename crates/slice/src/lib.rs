@@ -242,10 +242,17 @@ fn drop_collinear(
 ) -> (Vec<Point2>, Vec<Option<u32>>) {
     let mut kept: Vec<Point2> = Vec::with_capacity(vertices.len());
     let mut kept_mats: Vec<Option<u32>> = Vec::with_capacity(mats.len());
+    // Points dropped since the last kept one: each must stay within the tolerance of the
+    // chord that finally replaces them, not only of its own neighbours'.
+    let mut dropped: Vec<Point2> = Vec::new();
     for (i, &p) in vertices.iter().enumerate() {
         if let (Some(&prev), Some(&next)) = (kept.last(), vertices.get(i + 1)) {
-            let on_line = prev.z + (p.x - prev.x) * (next.z - prev.z) / (next.x - prev.x);
-            if (p.z - on_line).abs() <= tol_m && mats.get(i - 1) == mats.get(i) {
+            let near = |q: &Point2| {
+                let on_line = prev.z + (q.x - prev.x) * (next.z - prev.z) / (next.x - prev.x);
+                (q.z - on_line).abs() <= tol_m
+            };
+            if mats.get(i - 1) == mats.get(i) && near(&p) && dropped.iter().all(near) {
+                dropped.push(p);
                 continue;
             }
         }
@@ -253,6 +260,7 @@ fn drop_collinear(
             kept_mats.push(mats.get(i - 1).copied().flatten());
         }
         kept.push(p);
+        dropped.clear();
     }
     (kept, kept_mats)
 }
