@@ -101,7 +101,7 @@ pub(crate) fn cut(
     for w in us.windows(2) {
         let (a, b) = (w[0], w[1]);
         let inward = 0.25 * (b - a);
-        let (Some((za, ka)), Some((zb, kb))) = (top(a, inward), top(b, -inward)) else {
+        let (Some((za, ka)), Some((zb, _))) = (top(a, inward), top(b, -inward)) else {
             return Err(SliceError::OffTerrain { u_m: 0.5 * (a + b) });
         };
         match points.last() {
@@ -114,18 +114,37 @@ pub(crate) fn cut(
             }
             Some(_) => {}
         }
-        if ka != kb {
-            // Two pieces swap places on top inside (a, b): split at their crossing.
-            let (p, q) = (pieces[ka], pieces[kb]);
-            let (da, db) = (p.z_at(a) - q.z_at(a), p.z_at(b) - q.z_at(b));
-            if da > 0.0 && db < 0.0 {
-                let u = a + (b - a) * da / (da - db);
-                points.push(Point2::new(u, p.z_at(u)));
-                materials.push(p.material);
-            }
+        // Inside (a, b) every covering piece is a straight line: walk the upper envelope of
+        // those lines from the top one at a, switching at each crossing where another
+        // overtakes it, until b. Any number of pieces may take turns on top.
+        let covering: Vec<usize> = (0..pieces.len())
+            .filter(|&k| {
+                let p = &pieces[k];
+                p.u1 > p.u0 && p.u0 <= a + inward && b - inward <= p.u1
+            })
+            .collect();
+        let mut current = ka;
+        let mut u = a;
+        loop {
+            let c = pieces[current];
+            let next = covering
+                .iter()
+                .filter(|&&k| k != current)
+                .filter_map(|&k| {
+                    let q = pieces[k];
+                    // q overtakes c where q - c turns from below to above zero.
+                    let (d0, d1) = (q.z_at(u) - c.z_at(u), q.z_at(b) - c.z_at(b));
+                    (d0 <= 0.0 && d1 > 0.0).then(|| (u + (b - u) * (-d0) / (d1 - d0), k))
+                })
+                .filter(|&(x, _)| x > u && x < b)
+                .min_by(|p, q| p.0.total_cmp(&q.0));
+            let Some((x, k)) = next else { break };
+            points.push(Point2::new(x, c.z_at(x)));
+            materials.push(c.material);
+            (current, u) = (k, x);
         }
-        points.push(Point2::new(b, zb));
-        materials.push(pieces[kb].material);
+        points.push(Point2::new(b, zb.max(pieces[current].z_at(b))));
+        materials.push(pieces[current].material);
     }
     Ok((points, materials))
 }

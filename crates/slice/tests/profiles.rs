@@ -243,3 +243,37 @@ fn leaving_the_terrain_or_crossing_a_hole_names_the_place() {
         Err(SliceError::Snap { .. })
     ));
 }
+
+#[test]
+fn the_upper_envelope_of_three_crossing_layers() {
+    // Over [0, 2]: 1 - x, x - 1 and a flat 0.2, each a strip across y in [-1, 1].
+    let (mut v, mut t, mut m) = (Vec::new(), Vec::new(), Vec::new());
+    quad(
+        &mut v,
+        &mut t,
+        &mut m,
+        [[0.0, -1.0, 1.0], [2.0, -1.0, -1.0], [2.0, 1.0, -1.0], [0.0, 1.0, 1.0]],
+        0,
+    );
+    quad(
+        &mut v,
+        &mut t,
+        &mut m,
+        [[0.0, -1.0, -1.0], [2.0, -1.0, 1.0], [2.0, 1.0, 1.0], [0.0, 1.0, -1.0]],
+        0,
+    );
+    quad(
+        &mut v,
+        &mut t,
+        &mut m,
+        [[0.0, -1.0, 0.2], [2.0, -1.0, 0.2], [2.0, 1.0, 0.2], [0.0, 1.0, 0.2]],
+        0,
+    );
+    let layers = Terrain::Mesh(Mesh::new(v, t, m, vec!["rock".to_owned()]).unwrap());
+    let s = slice(&layers, [0.0, 0.0, 1.0], [2.0, 0.0, 1.0], &tol()).unwrap();
+    for k in 0..=40 {
+        let u = 0.05 * f64::from(k);
+        let want = (1.0 - u).max(u - 1.0).max(0.2);
+        assert!((chain_z(&s, u) - want).abs() < 1e-9, "u {u}: {} vs {want}", chain_z(&s, u));
+    }
+}
