@@ -271,41 +271,36 @@ struct IdOnly {
     id: String,
 }
 
-/// The complete lines of `path` as (id, text), and whether a torn last line followed them.
-fn raw_lines(path: &Path) -> anyhow::Result<(Vec<(String, String)>, bool)> {
-    let text =
-        std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
-    let end = text.rfind('\n').map_or(0, |i| i + 1);
-    let mut out = Vec::new();
-    for (n, line) in text[..end].lines().enumerate() {
-        if line.is_empty() {
-            continue;
-        }
-        let id: IdOnly = serde_json::from_str(line)
-            .with_context(|| format!("{}: line {} is not a result line", path.display(), n + 1))?;
-        out.push((id.id, line.to_owned()));
-    }
-    Ok((out, end < text.len()))
+/// The complete lines of a results file: (line number, text), where they end in bytes, and
+/// whether a torn last line follows them (a run killed mid-write).
+struct Complete {
+    lines: Vec<(usize, String)>,
+    end: u64,
+    torn: bool,
 }
 
-/// The complete lines of `path` (a torn last line is ignored) and the byte length they span.
-fn complete_lines(path: &Path) -> anyhow::Result<(Vec<Line>, u64)> {
-    let bytes = match std::fs::read(path) {
-        Ok(b) => b,
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok((Vec::new(), 0)),
-        Err(e) => return Err(e).with_context(|| format!("cannot read {}", path.display())),
-    };
+fn read_complete(path: &Path) -> anyhow::Result<Complete> {
+    let bytes = std::fs::read(path).with_context(|| format!("cannot read {}", path.display()))?;
+    // Bytes, not a string: a torn line may end inside a multi-byte character.
     let end = bytes.iter().rposition(|&b| b == b'\n').map_or(0, |i| i + 1);
-    let mut lines = Vec::new();
-    for (n, text) in bytes[..end].split(|&b| b == b'\n').enumerate() {
-        if text.is_empty() {
-            continue;
-        }
-        let line: Line = serde_json::from_slice(text)
-            .with_context(|| format!("{}: line {} is not a result line", path.display(), n + 1))?;
-        lines.push(line);
-    }
-    Ok((lines, end as u64))
+    let text = std::str::from_utf8(&bytes[..end])
+        .with_context(|| format!("{}: the results are not UTF-8", path.display()))?;
+    let lines = text
+        .lines()
+        .enumerate()
+        .filter(|(_, l)| !l.is_empty())
+        .map(|(n, l)| (n + 1, l.to_owned()))
+        .collect();
+    Ok(Complete { lines, end: end as u64, torn: end < bytes.len() })
+}
+
+/// Parses one complete line of `path`.
+fn parse<T: serde::de::DeserializeOwned>(
+    path: &Path,
+    (n, text): &(usize, String),
+) -> anyhow::Result<T> {
+    serde_json::from_str(text)
+        .with_context(|| format!("{}: line {n} is not a result line", path.display()))
 }
 
 fn load_terrains(m: &Manifest) -> anyhow::Result<Vec<Terrain>> {
@@ -338,10 +333,17 @@ pub fn run(args: &BatchArgs) -> anyhow::Result<ExitCode> {
             dup.id
         );
     }
-    let (done, keep) = if args.resume {
-        complete_lines(&args.out)?
+    let (done, keep) = if args.resume && args.out.exists() {
+        let c = read_complete(&args.out)?;
+        (
+            c.lines
+                .iter()
+                .map(|l| parse::<Line>(&args.out, l))
+                .collect::<anyhow::Result<Vec<_>>>()?,
+            c.end,
+        )
     } else {
-        if std::fs::metadata(&args.out).is_ok_and(|md| md.len() > 0) {
+        if !args.resume && std::fs::metadata(&args.out).is_ok_and(|md| md.len() > 0) {
             bail!("{} exists: use --resume to add to it, or another --out", args.out.display());
         }
         (Vec::new(), 0)
@@ -535,15 +537,16 @@ pub fn merge(args: &MergeArgs) -> anyhow::Result<ExitCode> {
     // The lines are copied as they are: parsing and printing numbers again could change them.
     let mut by_id: BTreeMap<String, String> = BTreeMap::new();
     for path in &args.shards {
-        let (lines, torn) = raw_lines(path)?;
-        if torn {
+        let c = read_complete(path)?;
+        if c.torn {
             eprintln!(
                 "saltus: warning: {} ends in a torn line (a killed run?); its mission is missing: resume that shard",
                 path.display()
             );
         }
-        for (id, text) in lines {
-            by_id.entry(id).or_insert(text);
+        for line in c.lines {
+            let IdOnly { id } = parse(path, &line)?;
+            by_id.entry(id).or_insert(line.1);
         }
     }
     let mut text = String::new();
