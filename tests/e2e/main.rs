@@ -5,5 +5,6 @@
 mod batch;
 mod chta;
 mod mars;
+mod recordings;
 mod terrain;
 mod util;

@@ -7,6 +7,7 @@ mod batch;
 mod chta;
 mod figure;
 mod mission;
+mod record;
 mod run;
 mod verify;
 

@@ -65,6 +65,26 @@ pub struct Mission {
     pub chain: saltus_geom::Chain,
 }
 
+impl Mission {
+    /// The mission as recorded, with `plan`, its lifted `hops` and a replay.
+    pub fn recorded<'a>(
+        &'a self,
+        plan: &'a Plan,
+        hops: &'a [saltus_lift::Hop3d],
+        replay: Option<saltus_record::Replay<'a>>,
+    ) -> saltus_record::Mission<'a> {
+        saltus_record::Mission {
+            name: &self.scenario.name,
+            terrain: &self.terrain,
+            slice: &self.slice,
+            chain: &self.chain,
+            plan,
+            hops,
+            replay,
+        }
+    }
+}
+
 /// Loads the terrain, slices it from `start` to `goal` and fills in the limits.
 pub fn prepare(scenario: Scenario) -> anyhow::Result<Mission> {
     let terrain = Terrain::load(&scenario.terrain, &LoadOptions { png: scenario.png })
@@ -177,6 +197,8 @@ pub struct PlanArgs {
     /// Also draw the plan as an SVG figure here.
     #[arg(long, value_name = "PLAN.svg")]
     svg: Option<PathBuf>,
+    #[command(flatten)]
+    record: crate::record::RecordArgs,
 }
 
 /// Plans a prepared mission and checks the plan in 2-D and 3-D.
@@ -235,8 +257,23 @@ pub fn run_plan(args: &PlanArgs) -> anyhow::Result<ExitCode> {
     if let Some(g) = args.goal {
         scenario.goal = g;
     }
+    let viewer = if args.record.spawn { Some(crate::record::viewer()?) } else { None };
     let m = prepare(scenario)?;
     let plan = plan_mission(&m)?;
+    let rrd = args
+        .record
+        .rrd
+        .clone()
+        .or_else(|| viewer.as_ref().map(|_| crate::record::spawn_target(&m.scenario.name)));
+    if rrd.is_some() || args.record.mcap.is_some() {
+        let hops = lift(&plan, &m.slice, m.chain.gravity());
+        crate::record::write(
+            &m.recorded(&plan, &hops, None),
+            rrd.as_deref(),
+            args.record.mcap.as_deref(),
+            viewer.as_deref(),
+        )?;
+    }
     if let Some(path) = &args.svg {
         let Some(svg) = crate::figure::plan_svg(&m, &plan) else { bail!("cannot draw the plan") };
         saltus_format::write_atomically(path, svg.as_bytes())

@@ -26,6 +26,11 @@ pub struct RunArgs {
     /// Monte-Carlo runs (default: the scenario's, else 100).
     #[arg(long)]
     runs: Option<usize>,
+    /// Write no recordings (by default recording.rrd and recording.mcap in the output folder).
+    #[arg(long, conflicts_with_all = ["rrd", "mcap", "spawn"])]
+    no_recordings: bool,
+    #[command(flatten)]
+    record: crate::record::RecordArgs,
 }
 
 /// The robust hop choice by default: plans keep this far from the cone limits.
@@ -103,17 +108,27 @@ pub fn run(args: &RunArgs) -> anyhow::Result<ExitCode> {
         .with_context(|| format!("invalid scenario {}", args.scenario.display()))?;
     let out = args.out.clone().unwrap_or_else(|| PathBuf::from("out").join(&scenario.name));
     std::fs::create_dir_all(&out).with_context(|| format!("cannot create {}", out.display()))?;
+    let viewer = if args.record.spawn { Some(crate::record::viewer()?) } else { None };
+    let recording = |default: &str, given: &Option<PathBuf>| {
+        (!args.no_recordings).then(|| given.clone().unwrap_or_else(|| out.join(default)))
+    };
+    let (rrd, mcap) = (
+        recording("recording.rrd", &args.record.rrd),
+        recording("recording.mcap", &args.record.mcap),
+    );
     let m = prepare(scenario)?;
     let plan = plan_mission(&m)?;
     write(&out.join("plan.json"), &plan_file(&m, &plan).to_json())?;
     if let Some(svg) = figure::plan_svg(&m, &plan) {
         write(&out.join("plan.svg"), &svg)?;
     }
+    let hops = lift(&plan, &m.slice, m.chain.gravity());
     if !plan.is_feasible() {
+        let mission = m.recorded(&plan, &hops, None);
+        crate::record::write(&mission, rrd.as_deref(), mcap.as_deref(), viewer.as_deref())?;
         print!("{}", crate::chta::table(&plan));
         return Ok(ExitCode::from(EXIT_INFEASIBLE));
     }
-    let hops = lift(&plan, &m.slice, m.chain.gravity());
     // Trajectories drift metres off the plane: cast against the terrain 30 m around it.
     let cast = TerrainCheck::around(&m.terrain, &m.slice, 30.0)
         .map_err(|e| crate::Internal(e.to_string()))?;
@@ -172,6 +187,9 @@ pub fn run(args: &RunArgs) -> anyhow::Result<ExitCode> {
         serde_json::to_string_pretty(&file).context("cannot encode the Monte-Carlo results")?;
     json.push('\n');
     write(&out.join("montecarlo.json"), &json)?;
+    let replay = saltus_record::Replay { config: &config, open_loop: &open, closed_loop: &closed };
+    let mission = m.recorded(&plan, &hops, Some(replay));
+    crate::record::write(&mission, rrd.as_deref(), mcap.as_deref(), viewer.as_deref())?;
     write(&out.join("landing-errors.svg"), &figure::boxplot_svg(&open))?;
     write(
         &out.join("trajectories-top.svg"),

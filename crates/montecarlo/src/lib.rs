@@ -97,6 +97,19 @@ pub enum Failure {
     TooManyHops,
 }
 
+impl std::fmt::Display for Failure {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            Self::LandingCone => "landing_cone",
+            Self::LandingSpeed => "landing_speed",
+            Self::MidArc => "mid_arc",
+            Self::Lost => "lost",
+            Self::NoReplan => "no_replan",
+            Self::TooManyHops => "too_many_hops",
+        })
+    }
+}
+
 /// The terrain as a flight meets it.
 pub struct World<'a> {
     /// The terrain (heights for snapping and local slopes).
@@ -307,6 +320,38 @@ pub struct OpenLoop {
     /// The trajectories the replay followed (the worst of each hop), by run, then hop, m.
     #[serde(skip)]
     pub traces: Vec<Vec<Vec<[f64; 3]>>>,
+    /// Every trajectory's contact with the terrain, by hop (runs in order): the landing clouds.
+    #[serde(skip)]
+    pub contacts: Vec<Vec<Touchdown>>,
+    /// Every failed trajectory, in run order.
+    #[serde(skip)]
+    pub events: Vec<Event>,
+}
+
+/// Where one trajectory of the open-loop replay met the terrain.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Touchdown {
+    /// The run, from 0.
+    pub run: usize,
+    /// The contact point, m.
+    pub point: [f64; 3],
+    /// Distance from the planned landing, m.
+    pub error_m: f64,
+    /// Why the landing failed its limits; `None` when it passed.
+    pub failure: Option<Failure>,
+}
+
+/// One failed trajectory of the open-loop replay, or the end of a failed closed-loop run.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Event {
+    /// The run, from 0.
+    pub run: usize,
+    /// The hop, from 1.
+    pub hop: usize,
+    /// How it failed.
+    pub failure: Failure,
+    /// Where the trajectory met the terrain, m; `None` when it never did.
+    pub point: Option<[f64; 3]>,
 }
 
 fn run_seed(seed: u64, run: usize) -> u64 {
@@ -328,7 +373,8 @@ pub fn open_loop(
 ) -> OpenLoop {
     struct RunResult {
         errors: Vec<Vec<f64>>,
-        failures: Failures,
+        contacts: Vec<Vec<Touchdown>>,
+        events: Vec<Event>,
         traces: Vec<Vec<[f64; 3]>>,
     }
     let runs: Vec<RunResult> = (0..config.runs)
@@ -336,7 +382,8 @@ pub fn open_loop(
         .map(|run| {
             let mut rng = StdRng::seed_from_u64(run_seed(config.seed, run));
             let mut errors = vec![Vec::new(); hops.len()];
-            let mut failures = Failures::new();
+            let mut contacts = vec![Vec::new(); hops.len()];
+            let mut events = Vec::new();
             let mut traces = Vec::with_capacity(hops.len());
             let (mut trace, mut worst_trace) = (Vec::new(), Vec::new());
             let mut from = hops.first().map_or([0.0; 3], |h| h.takeoff);
@@ -352,17 +399,36 @@ pub fn open_loop(
                     let t = hop.flight_time_s;
                     match fly_traced(world, takeoff, v0, t, &config.noise, &mut rng, &mut trace) {
                         Some(c) => {
-                            if let Some(f) = judge(world, &c, hop.flight_time_s) {
-                                *failures.entry(f).or_default() += 1;
+                            let failure = judge(world, &c, hop.flight_time_s);
+                            if let Some(failure) = failure {
+                                events.push(Event {
+                                    run,
+                                    hop: i + 1,
+                                    failure,
+                                    point: Some(c.point),
+                                });
                             }
                             let e = dist(c.point, hop.landing);
                             errors[i].push(e);
+                            contacts[i].push(Touchdown {
+                                run,
+                                point: c.point,
+                                error_m: e,
+                                failure,
+                            });
                             if worst.is_none_or(|(_, w)| e > w) {
                                 worst = Some((c.point, e));
                                 std::mem::swap(&mut trace, &mut worst_trace);
                             }
                         }
-                        None => *failures.entry(Failure::Lost).or_default() += 1,
+                        None => {
+                            events.push(Event {
+                                run,
+                                hop: i + 1,
+                                failure: Failure::Lost,
+                                point: None,
+                            });
+                        }
                     }
                 }
                 let Some((p, _)) = worst else { break };
@@ -370,18 +436,24 @@ pub fn open_loop(
                 from = p;
             }
             progress();
-            RunResult { errors, failures, traces }
+            RunResult { errors, contacts, events, traces }
         })
         .collect();
     let mut failures = Failures::new();
     let mut traces = Vec::with_capacity(runs.len());
+    let mut events = Vec::new();
     let mut all: Vec<Vec<f64>> = vec![Vec::new(); hops.len()];
+    let mut contacts: Vec<Vec<Touchdown>> = vec![Vec::new(); hops.len()];
     for r in runs {
-        for (k, n) in r.failures {
-            *failures.entry(k).or_default() += n;
+        for e in &r.events {
+            *failures.entry(e.failure).or_default() += 1;
         }
+        events.extend(r.events);
         for (i, e) in r.errors.into_iter().enumerate() {
             all[i].extend(e);
+        }
+        for (i, c) in r.contacts.into_iter().enumerate() {
+            contacts[i].extend(c);
         }
         traces.push(r.traces);
     }
@@ -396,7 +468,7 @@ pub fn open_loop(
             trajectories: e.len(),
         })
         .collect();
-    OpenLoop { landings, failures, traces }
+    OpenLoop { landings, failures, traces, contacts, events }
 }
 
 /// The closed-loop replay.
@@ -412,6 +484,30 @@ pub struct ClosedLoop {
     pub failures: Failures,
     /// Replans made, over all runs.
     pub replans: u64,
+    /// Every run, in order.
+    #[serde(skip)]
+    pub runs: Vec<ClosedRun>,
+}
+
+/// One closed-loop run.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ClosedRun {
+    /// Where the robot stood: at the start, then after each hop (landed and drifted), m.
+    pub path: Vec<[f64; 3]>,
+    /// Horizontal distance to the goal where the run ended, m.
+    pub final_error_m: f64,
+    /// Why the run failed; `None` when it reached the goal.
+    pub failure: Option<Failure>,
+    /// Replans made.
+    pub replans: u64,
+}
+
+impl ClosedRun {
+    /// Hops flown.
+    #[must_use]
+    pub fn hops(&self) -> usize {
+        self.path.len().saturating_sub(1)
+    }
 }
 
 /// The closed-loop replay: from the start, fly the first hop of a fresh plan (`replan` from
@@ -425,7 +521,7 @@ pub fn closed_loop(
     config: &Config,
     progress: &(dyn Fn() + Sync),
 ) -> ClosedLoop {
-    let results: Vec<(Option<usize>, f64, Option<Failure>, u64)> = (0..config.runs)
+    let runs: Vec<ClosedRun> = (0..config.runs)
         .into_par_iter()
         .map(|run| {
             let result = closed_run(world, (start, goal), replan, config, run);
@@ -433,67 +529,69 @@ pub fn closed_loop(
             result
         })
         .collect();
-    summarise(results, config.runs)
+    summarise(runs, config.runs)
 }
 
-/// One closed-loop run: (hops when it reached the goal, final distance to the goal, failure,
-/// replans).
 fn closed_run(
     world: &World<'_>,
     (start, goal): ([f64; 3], [f64; 3]),
     replan: &(dyn Fn([f64; 3]) -> Option<Hop3d> + Sync),
     config: &Config,
     run: usize,
-) -> (Option<usize>, f64, Option<Failure>, u64) {
+) -> ClosedRun {
     let mut rng = StdRng::seed_from_u64(run_seed(config.seed ^ 0xC105_ED10_0000_0000, run));
     let to_goal = |p: [f64; 3]| (p[0] - goal[0]).hypot(p[1] - goal[1]);
-    let mut at = start;
-    let mut hops = 0;
+    let mut path = vec![start];
+    let end = |path: Vec<[f64; 3]>, at: [f64; 3], failure: Option<Failure>, replans: u64| {
+        ClosedRun { path, final_error_m: to_goal(at), failure, replans }
+    };
     loop {
-        let error = to_goal(at);
-        if error <= config.goal_tolerance_m {
-            return (Some(hops), error, None, hops as u64);
+        let at = path[path.len() - 1];
+        let hops = path.len() - 1;
+        if to_goal(at) <= config.goal_tolerance_m {
+            return end(path, at, None, hops as u64);
         }
         if hops == config.max_hops {
-            return (None, error, Some(Failure::TooManyHops), hops as u64);
+            return end(path, at, Some(Failure::TooManyHops), hops as u64);
         }
         let replans = hops as u64 + 1;
         let Some(hop) = replan(at) else {
-            return (None, error, Some(Failure::NoReplan), replans);
+            return end(path, at, Some(Failure::NoReplan), replans);
         };
         let (v0, t) = (hop.takeoff_velocity, hop.flight_time_s);
         let Some(c) = fly(world, hop.takeoff, v0, t, &config.noise, &mut rng) else {
-            return (None, error, Some(Failure::Lost), replans);
+            return end(path, at, Some(Failure::Lost), replans);
         };
         if let Some(f) = judge(world, &c, t) {
-            return (None, to_goal(c.point), Some(f), replans);
+            path.push(c.point);
+            return end(path, c.point, Some(f), replans);
         }
-        at = drift_point(world, c.point, &config.drift, &mut rng);
-        hops += 1;
+        path.push(drift_point(world, c.point, &config.drift, &mut rng));
     }
 }
 
-fn summarise(results: Vec<(Option<usize>, f64, Option<Failure>, u64)>, runs: usize) -> ClosedLoop {
+fn summarise(runs: Vec<ClosedRun>, n: usize) -> ClosedLoop {
     let mut failures = Failures::new();
     let (mut hops, mut finals, mut ok, mut replans) = (Vec::new(), Vec::new(), 0usize, 0u64);
-    for (h, e, f, r) in results {
-        replans += r;
-        if e.is_finite() {
-            finals.push(e);
+    for r in &runs {
+        replans += r.replans;
+        if r.final_error_m.is_finite() {
+            finals.push(r.final_error_m);
         }
-        if let Some(h) = h {
-            ok += 1;
-            hops.push(h as f64);
-        }
-        if let Some(f) = f {
-            *failures.entry(f).or_default() += 1;
+        match r.failure {
+            None => {
+                ok += 1;
+                hops.push(r.hops() as f64);
+            }
+            Some(f) => *failures.entry(f).or_default() += 1,
         }
     }
     ClosedLoop {
-        success_rate: if runs == 0 { 0.0 } else { ok as f64 / runs as f64 },
+        success_rate: if n == 0 { 0.0 } else { ok as f64 / n as f64 },
         hops: Stats::of(&hops),
         final_error_m: Stats::of(&finals),
         failures,
         replans,
+        runs,
     }
 }

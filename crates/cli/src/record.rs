@@ -1,0 +1,88 @@
+//! `--rrd`, `--mcap` and `--spawn`: the recordings of `saltus plan` and `saltus run`.
+
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context as _, bail};
+use saltus_record::{Mission, RecordOptions, write_mcap, write_rrd};
+
+/// Recording flags.
+#[derive(clap::Args, Clone, Debug, Default)]
+pub struct RecordArgs {
+    /// Write a rerun recording here.
+    #[arg(long, value_name = "FILE.rrd")]
+    pub rrd: Option<PathBuf>,
+    /// Write an MCAP recording (for Foxglove) here.
+    #[arg(long, value_name = "FILE.mcap")]
+    pub mcap: Option<PathBuf>,
+    /// Open the rerun viewer on the .rrd once written (the `rerun` program must be on PATH).
+    #[arg(long)]
+    pub spawn: bool,
+}
+
+/// The `rerun` viewer on PATH.
+///
+/// # Errors
+/// When there is none, with how to get one.
+pub fn viewer() -> anyhow::Result<PathBuf> {
+    let name = if cfg!(windows) { "rerun.exe" } else { "rerun" };
+    let found = std::env::var_os("PATH")
+        .map(|p| std::env::split_paths(&p).map(|d| d.join(name)).collect::<Vec<_>>())
+        .unwrap_or_default()
+        .into_iter()
+        .find(|p| is_executable(p));
+    match found {
+        Some(p) => Ok(p),
+        None => bail!(
+            "--spawn opens the rerun viewer, but `rerun` is not on PATH; install the viewer of \
+             the same version with `pip install rerun-sdk==0.36.3` (or `cargo install rerun-cli \
+             --version 0.36.3 --locked`), or leave out --spawn and open the .rrd later with \
+             `rerun FILE.rrd`"
+        ),
+    }
+}
+
+fn is_executable(p: &Path) -> bool {
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::PermissionsExt as _;
+        p.metadata().is_ok_and(|m| m.is_file() && m.permissions().mode() & 0o111 != 0)
+    }
+    #[cfg(not(unix))]
+    {
+        p.is_file()
+    }
+}
+
+/// Where the .rrd goes with `--spawn` and no `--rrd`: the temporary directory.
+pub fn spawn_target(name: &str) -> PathBuf {
+    std::env::temp_dir().join(format!("saltus-{name}-{}.rrd", std::process::id()))
+}
+
+/// Writes the recordings asked for, then opens the viewer on the .rrd when `viewer` is set.
+pub fn write(
+    mission: &Mission<'_>,
+    rrd: Option<&Path>,
+    mcap: Option<&Path>,
+    viewer: Option<&Path>,
+) -> anyhow::Result<()> {
+    let options = RecordOptions::default();
+    if let Some(path) = rrd {
+        write_rrd(mission, path, &options)
+            .with_context(|| format!("cannot write the rerun recording {}", path.display()))?;
+    }
+    if let Some(path) = mcap {
+        write_mcap(mission, path, &options)
+            .with_context(|| format!("cannot write the MCAP recording {}", path.display()))?;
+    }
+    if let (Some(exe), Some(path)) = (viewer, rrd) {
+        std::process::Command::new(exe)
+            .arg(path)
+            .stdin(std::process::Stdio::null())
+            .stdout(std::process::Stdio::null())
+            .stderr(std::process::Stdio::null())
+            .spawn()
+            .with_context(|| format!("cannot start {}", exe.display()))?;
+        eprintln!("saltus: opened {} in {}", path.display(), exe.display());
+    }
+    Ok(())
+}

@@ -1,0 +1,63 @@
+//! Writing the recordings of the Mars scenario with a 100-run replay: the .rrd and the MCAP
+//! file, each whole (scene, encoding, compression, the atomic rename; the .rrd read back).
+
+#![allow(clippy::unwrap_used, reason = "a failing benchmark should stop loudly")]
+
+use std::path::Path;
+
+use criterion::{Criterion, criterion_group, criterion_main};
+use saltus_lift::{TerrainCheck, lift};
+use saltus_montecarlo::{Config, World, closed_loop, open_loop};
+use saltus_record::{Mission, RecordOptions, Replay, write_mcap, write_rrd};
+use saltus_terrain::{LoadOptions, Terrain};
+
+fn bench(c: &mut Criterion) {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let sc = saltus_format::scenario::read(&root.join("configs/mars.toml")).unwrap();
+    let terrain = Terrain::load(&sc.terrain, &LoadOptions { png: sc.png }).unwrap();
+    let tol = saltus_slice::SliceTolerances {
+        snap_m: sc.snap_tolerance_m,
+        ..saltus_slice::SliceTolerances::default()
+    };
+    let cut = saltus_slice::slice(&terrain, sc.start, sc.goal, &tol).unwrap();
+    let names = terrain.material_names();
+    let ch = saltus_slice::rules::chain(&cut, &sc.rules, names, sc.gravity, sc.clearance).unwrap();
+    let (s, g) = (cut.chain_start(), cut.chain_goal());
+    let p = saltus_chta::plan(&ch, s, g, &saltus_chta::Options::default()).unwrap();
+    let hops = lift(&p, &cut, ch.gravity());
+    let cast = TerrainCheck::around(&terrain, &cut, 30.0).unwrap();
+    let world =
+        World { terrain: &terrain, cast: &cast, gravity: ch.gravity(), rule: &sc.rules.forward };
+    let config = Config::default();
+    let open = open_loop(&world, &hops, &config, &|| {});
+    // The closed loop's paths are drawn too: fly the planned first hop again after each landing.
+    let first = hops[0];
+    let closed = closed_loop(&world, (first.takeoff, sc.goal), &|_| Some(first), &config, &|| {});
+    let mission = Mission {
+        name: "mars",
+        terrain: &terrain,
+        slice: &cut,
+        chain: &ch,
+        plan: &p,
+        hops: &hops,
+        replay: Some(Replay { config: &config, open_loop: &open, closed_loop: &closed }),
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let options = RecordOptions::default();
+    let mut group = c.benchmark_group("record");
+    group.sample_size(10);
+    group.bench_function("mars_100_runs_rrd", |b| {
+        b.iter(|| write_rrd(&mission, &dir.path().join("mars.rrd"), &options).unwrap());
+    });
+    group.bench_function("mars_100_runs_mcap", |b| {
+        b.iter(|| write_mcap(&mission, &dir.path().join("mars.mcap"), &options).unwrap());
+    });
+    group.finish();
+    for f in ["mars.rrd", "mars.mcap"] {
+        let bytes = std::fs::metadata(dir.path().join(f)).unwrap().len();
+        println!("{f}: {:.2} MB", bytes as f64 / 1e6);
+    }
+}
+
+criterion_group!(benches, bench);
+criterion_main!(benches);

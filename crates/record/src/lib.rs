@@ -1,0 +1,167 @@
+//! Recordings of saltus missions: a rerun `.rrd` and an MCAP file for Foxglove, from the same
+//! scene.
+//!
+//! Everything is drawn in the **mission frame**: the terrain's own x (east), y (north) and z
+//! (up), in metres, shifted so that s's (x, y) is the origin (z is kept). That keeps
+//! single-precision viewers exact to the millimetre on projected DEM coordinates. The shift is
+//! in the recordings: the `/tf` transform `world` -> `mission` and the `/saltus/plan` message
+//! of the MCAP file, the first `events` line of the .rrd.
+//!
+//! Both files are written atomically (a temporary file beside the target, renamed once
+//! complete), and an .rrd is decoded again, footer included, before it is renamed.
+//!
+//! ```
+//! use saltus_record::{Mission, RecordOptions, write_mcap};
+//! use saltus_slice::rules::{RuleSet, Rules, chain};
+//! # fn main() -> Result<(), Box<dyn std::error::Error>> {
+//! // A 40 m x 16 m ramp, 1 m cells.
+//! let heights = (0..16).flat_map(|_| (0..41).map(|c| Some(0.05 * f64::from(c))));
+//! let grid = saltus_terrain::Grid::new(41, 16, (0.0, 15.0), (1.0, 1.0), heights)?;
+//! let terrain = saltus_terrain::Terrain::from_grid(grid);
+//! let tol = saltus_slice::SliceTolerances::default();
+//! let slice = saltus_slice::slice(&terrain, [2.0, 7.0, 0.1], [38.0, 7.0, 1.9], &tol)?;
+//! let rules = Rules { forward: RuleSet::paper_mars(), reverse: None, materials: Vec::new() };
+//! let chain = chain(&slice, &rules, terrain.material_names(), 3.711, 0.05)?;
+//! let (s, g) = (slice.chain_start(), slice.chain_goal());
+//! let plan = saltus_chta::plan(&chain, s, g, &saltus_chta::Options::default())?;
+//! let hops = saltus_lift::lift(&plan, &slice, chain.gravity());
+//! let mission = Mission {
+//!     name: "ramp",
+//!     terrain: &terrain,
+//!     slice: &slice,
+//!     chain: &chain,
+//!     plan: &plan,
+//!     hops: &hops,
+//!     replay: None,
+//! };
+//! let dir = tempfile::tempdir()?;
+//! let path = dir.path().join("ramp.mcap");
+//! write_mcap(&mission, &path, &RecordOptions::default())?;
+//! let summary = saltus_record::inspect::mcap(&path, |_, _, _, _| {})?;
+//! assert_eq!(summary.channels["/saltus/hop"].messages, plan.hops().len() as u64);
+//! # Ok(())
+//! # }
+//! ```
+
+use std::path::{Path, PathBuf};
+
+use saltus_chta::Plan;
+use saltus_geom::Chain;
+use saltus_lift::Hop3d;
+use saltus_montecarlo::{ClosedLoop, Config, OpenLoop};
+use saltus_slice::Slice;
+use saltus_terrain::Terrain;
+
+mod foxglove;
+pub mod inspect;
+mod mcap_file;
+pub mod mesh;
+mod rrd;
+mod scene;
+mod schema;
+
+pub use mcap_file::{HOPPER_FRAME, MISSION_FRAME, TOPICS, WORLD_FRAME, schemas, write_mcap};
+pub use mesh::MeshOptions;
+pub use rrd::{HOP, SIM_TIME, write_rrd};
+
+/// A mission to record: the terrain, its slice and chain, the plan and, after a replay, the
+/// Monte-Carlo results.
+pub struct Mission<'a> {
+    /// The mission's name.
+    pub name: &'a str,
+    /// The terrain.
+    pub terrain: &'a Terrain,
+    /// The s-g slice.
+    pub slice: &'a Slice,
+    /// The chain (with the limits of every segment).
+    pub chain: &'a Chain,
+    /// The plan.
+    pub plan: &'a Plan,
+    /// The plan lifted into the world (empty when infeasible).
+    pub hops: &'a [Hop3d],
+    /// The Monte-Carlo replay, when one was run.
+    pub replay: Option<Replay<'a>>,
+}
+
+/// The Monte-Carlo replay of a mission.
+pub struct Replay<'a> {
+    /// Its configuration (seed, runs, noise).
+    pub config: &'a Config,
+    /// The open-loop replay.
+    pub open_loop: &'a OpenLoop,
+    /// The closed-loop replay.
+    pub closed_loop: &'a ClosedLoop,
+}
+
+/// What recordings show, and how finely.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RecordOptions {
+    /// The terrain mesh.
+    pub mesh: MeshOptions,
+    /// Step of the planned hopper's poses along the replay, s.
+    pub pose_step_s: f64,
+    /// Samples per planned arc.
+    pub arc_samples: usize,
+    /// Rays drawn per friction cone.
+    pub cone_rays: usize,
+    /// Length of those rays, m.
+    pub cone_length_m: f64,
+}
+
+impl Default for RecordOptions {
+    fn default() -> Self {
+        Self {
+            mesh: MeshOptions::default(),
+            pose_step_s: 0.04,
+            arc_samples: 64,
+            cone_rays: 7,
+            cone_length_m: 2.0,
+        }
+    }
+}
+
+/// Why a recording was not written.
+#[derive(Debug, thiserror::Error)]
+pub enum RecordError {
+    /// A file could not be written or read.
+    #[error("{}: {source}", path.display())]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// The cause.
+        source: std::io::Error,
+    },
+    /// The rerun SDK failed.
+    #[error("rerun: {0}")]
+    Rerun(String),
+    /// The MCAP writer failed.
+    #[error("mcap: {0}")]
+    Mcap(String),
+    /// A recording read back incomplete or invalid.
+    #[error("{}: incomplete recording: {reason}", path.display())]
+    Incomplete {
+        /// The file.
+        path: PathBuf,
+        /// What is wrong with it.
+        reason: String,
+    },
+}
+
+/// Runs `write` on a temporary file beside `path`, then renames it to `path`; the temporary
+/// file is removed when `write` fails.
+fn with_temporary(
+    path: &Path,
+    write: impl FnOnce(&Path) -> Result<(), RecordError>,
+) -> Result<(), RecordError> {
+    let name = path.file_name().map_or_else(|| "recording".into(), |n| n.to_string_lossy());
+    let tmp = path.with_file_name(format!(".{name}.{}.partial", std::process::id()));
+    let result = write(&tmp).and_then(|()| {
+        std::fs::rename(&tmp, path)
+            .map_err(|source| RecordError::Io { path: path.to_owned(), source })
+    });
+    if result.is_err() {
+        // The error being reported matters more than a failure to clean up.
+        let _ = std::fs::remove_file(&tmp);
+    }
+    result
+}

@@ -1,0 +1,267 @@
+//! The rerun recording (.rrd).
+
+use std::path::Path;
+
+use rerun::{
+    Color, LineStrips3D, Mesh3D, Points3D, RecordingStream, Scalars, TextLog, TextLogLevel,
+    ViewCoordinates,
+};
+
+use crate::mesh::slope_color;
+use crate::scene::Scene;
+use crate::{Mission, RecordError, RecordOptions, with_temporary};
+
+/// The timeline of the replay, planned schedule: each hop takes off when the last one lands.
+pub const SIM_TIME: &str = "sim_time";
+/// The timeline of per-hop statistics: hop number, from 1.
+pub const HOP: &str = "hop";
+
+const ARC_COLOR: [u8; 4] = [30, 110, 230, 255];
+const CHAIN_COLOR: [u8; 4] = [20, 20, 20, 255];
+const TAKEOFF_CONE_COLOR: [u8; 4] = [40, 170, 90, 255];
+const LANDING_CONE_COLOR: [u8; 4] = [230, 140, 20, 255];
+const TRAJECTORY_COLOR: [u8; 4] = [120, 120, 200, 90];
+const CONTACT_COLOR: [u8; 4] = [200, 40, 160, 255];
+const FAILURE_COLOR: [u8; 4] = [230, 20, 20, 255];
+
+fn f32s(p: [f64; 3]) -> [f32; 3] {
+    p.map(|c| c as f32)
+}
+
+fn strip(points: &[[f64; 3]]) -> Vec<[f32; 3]> {
+    points.iter().map(|&p| f32s(p)).collect()
+}
+
+fn rgba(c: [u8; 4]) -> Color {
+    Color::from_unmultiplied_rgba(c[0], c[1], c[2], c[3])
+}
+
+fn err(e: impl std::fmt::Display) -> RecordError {
+    RecordError::Rerun(e.to_string())
+}
+
+/// Writes the rerun recording of `mission` to `path`, atomically: it appears only complete,
+/// footer included.
+///
+/// # Errors
+/// [`RecordError`] when the file cannot be written, or the written file does not read back
+/// whole.
+pub fn write_rrd(
+    mission: &Mission<'_>,
+    path: &Path,
+    options: &RecordOptions,
+) -> Result<(), RecordError> {
+    let scene = Scene::new(mission, options);
+    with_temporary(path, |tmp| {
+        let rec = rerun::RecordingStreamBuilder::new("saltus")
+            .recording_id(format!("saltus-{}", mission.name))
+            .enabled(true)
+            .save(tmp)
+            .map_err(err)?;
+        log_all(&rec, mission, &scene).map_err(err)?;
+        rec.flush_blocking().map_err(err)?;
+        // The footer is written when the last handle goes.
+        drop(rec);
+        crate::inspect::rrd(tmp).map(|_| ())
+    })
+}
+
+fn log_all(
+    rec: &RecordingStream,
+    m: &Mission<'_>,
+    scene: &Scene,
+) -> rerun::RecordingStreamResult<()> {
+    let o = scene.origin;
+    rec.set_duration_secs(SIM_TIME, 0.0);
+    rec.log(
+        "events",
+        &TextLog::new(format!(
+            "mission {}: the mission frame is the world shifted by ({}, {}, {}) m",
+            m.name, -o[0], -o[1], -o[2]
+        ))
+        .with_level(TextLogLevel::INFO),
+    )?;
+    rec.reset_time();
+    log_static(rec, scene)?;
+    log_plan_stats(rec, m)?;
+    log_replay(rec, m, scene)?;
+    Ok(())
+}
+
+fn log_static(rec: &RecordingStream, scene: &Scene) -> rerun::RecordingStreamResult<()> {
+    rec.log_static("mission", &ViewCoordinates::RIGHT_HAND_Z_UP())?;
+    let mesh = &scene.mesh;
+    rec.log_static(
+        "mission/terrain",
+        &Mesh3D::new(mesh.positions.iter().copied())
+            .with_triangle_indices(
+                mesh.triangles.iter().map(|&[a, b, c]| rerun::datatypes::UVec3D::new(a, b, c)),
+            )
+            .with_vertex_colors(mesh.slope_rad.iter().map(|&s| rgba(slope_color(s)))),
+    )?;
+    rec.log_static(
+        "mission/chain",
+        &LineStrips3D::new([strip(&scene.chain)])
+            .with_colors([rgba(CHAIN_COLOR)])
+            .with_radii([0.05]),
+    )?;
+    rec.log_static(
+        "mission/ends",
+        &Points3D::new(scene.ends.map(f32s))
+            .with_labels(["s", "g"])
+            .with_radii([0.3])
+            .with_colors([rgba([20, 160, 60, 255]), rgba([200, 30, 30, 255])]),
+    )?;
+    if scene.hops.is_empty() {
+        return Ok(());
+    }
+    let labels: Vec<String> = (1..=scene.hops.len()).map(|i| format!("hop {i}")).collect();
+    rec.log_static(
+        "mission/plan/arcs",
+        &LineStrips3D::new(scene.hops.iter().map(|h| strip(&h.arc)))
+            .with_labels(labels)
+            .with_colors([rgba(ARC_COLOR)])
+            .with_radii([0.06]),
+    )?;
+    rec.log_static(
+        "mission/plan/landings",
+        &Points3D::new(scene.hops.iter().map(|h| f32s(h.hop.landing)))
+            .with_radii([0.2])
+            .with_colors([rgba(ARC_COLOR)]),
+    )?;
+    let rays = |f: &dyn Fn(&crate::scene::SceneHop) -> &Vec<[[f64; 3]; 2]>| {
+        scene.hops.iter().flat_map(|h| f(h).iter().map(|r| strip(r))).collect::<Vec<_>>()
+    };
+    rec.log_static(
+        "mission/plan/cones/takeoff",
+        &LineStrips3D::new(rays(&|h| &h.takeoff_fan))
+            .with_colors([rgba(TAKEOFF_CONE_COLOR)])
+            .with_radii([0.02]),
+    )?;
+    rec.log_static(
+        "mission/plan/cones/landing",
+        &LineStrips3D::new(rays(&|h| &h.landing_fan))
+            .with_colors([rgba(LANDING_CONE_COLOR)])
+            .with_radii([0.02]),
+    )?;
+    Ok(())
+}
+
+fn log_plan_stats(rec: &RecordingStream, m: &Mission<'_>) -> rerun::RecordingStreamResult<()> {
+    for (i, h) in m.plan.hops().iter().enumerate() {
+        rec.set_time_sequence(HOP, i as i64 + 1);
+        rec.log("stats/plan/takeoff_speed_mps", &Scalars::single(h.takeoff_speed))?;
+        rec.log("stats/plan/landing_speed_mps", &Scalars::single(h.landing_speed))?;
+        rec.log("stats/plan/flight_time_s", &Scalars::single(h.flight_time_s))?;
+    }
+    rec.reset_time();
+    Ok(())
+}
+
+fn log_replay(
+    rec: &RecordingStream,
+    m: &Mission<'_>,
+    scene: &Scene,
+) -> rerun::RecordingStreamResult<()> {
+    for &(t, p) in &scene.poses {
+        rec.set_duration_secs(SIM_TIME, t);
+        rec.log("mission/hopper", &Points3D::new([f32s(p)]).with_radii([0.25]))?;
+    }
+    let Some((replay, r)) = scene.replay.as_ref().zip(m.replay.as_ref()) else {
+        rec.reset_time();
+        return Ok(());
+    };
+    for (t, at) in &replay.robots {
+        rec.set_duration_secs(SIM_TIME, *t);
+        rec.log(
+            "mission/montecarlo/robots",
+            &Points3D::new(at.iter().map(|&p| f32s(p))).with_radii([0.12]),
+        )?;
+    }
+    for (i, h) in scene.hops.iter().enumerate() {
+        let hop = i + 1;
+        rec.set_duration_secs(SIM_TIME, h.takeoff_time_s);
+        rec.log(
+            format!("mission/montecarlo/hop_{hop}/trajectories"),
+            &LineStrips3D::new(replay.trajectories[i].iter().map(|t| strip(t)))
+                .with_colors([rgba(TRAJECTORY_COLOR)])
+                .with_radii([0.02]),
+        )?;
+        rec.set_duration_secs(SIM_TIME, h.takeoff_time_s + h.hop.flight_time_s);
+        let contacts = &replay.contacts[i];
+        rec.log(
+            format!("mission/montecarlo/hop_{hop}/landings"),
+            &Points3D::new(contacts.iter().map(|&(p, _)| f32s(p)))
+                .with_colors(
+                    contacts.iter().map(|&(_, failed)| {
+                        rgba(if failed { FAILURE_COLOR } else { CONTACT_COLOR })
+                    }),
+                )
+                .with_radii([0.05]),
+        )?;
+        // One line per hop: each failed trajectory is a red landing point (and an MCAP message).
+        let mut kinds: std::collections::BTreeMap<String, usize> =
+            std::collections::BTreeMap::new();
+        for e in r.open_loop.events.iter().filter(|e| e.hop == hop) {
+            *kinds.entry(e.failure.to_string()).or_default() += 1;
+        }
+        let failed: usize = kinds.values().sum();
+        let detail: Vec<String> = kinds.iter().map(|(k, n)| format!("{k} {n}")).collect();
+        let lost = kinds.get("lost").copied().unwrap_or(0);
+        let flown = r.open_loop.contacts.get(i).map_or(0, Vec::len) + lost;
+        rec.log(
+            "events",
+            &TextLog::new(format!(
+                "open loop, hop {hop}: {failed} of {flown} trajectories failed{}",
+                if detail.is_empty() { String::new() } else { format!(" ({})", detail.join(", ")) }
+            ))
+            .with_level(if failed == 0 {
+                TextLogLevel::INFO
+            } else {
+                TextLogLevel::WARN
+            }),
+        )?;
+    }
+    let end = scene.end_time_s();
+    rec.set_duration_secs(SIM_TIME, end);
+    rec.log(
+        "mission/closed_loop/paths",
+        &LineStrips3D::new(replay.closed_paths.iter().map(|p| strip(p)))
+            .with_colors([rgba([90, 90, 90, 160])])
+            .with_radii([0.03]),
+    )?;
+    for (k, run) in r.closed_loop.runs.iter().enumerate() {
+        let (level, what) = match run.failure {
+            None => (TextLogLevel::INFO, "reached the goal".to_owned()),
+            Some(f) => (TextLogLevel::WARN, format!("failed: {f}")),
+        };
+        rec.log(
+            "events",
+            &TextLog::new(format!(
+                "closed loop, run {k}: {what} after {} hops, {} replans, {:.2} m from the goal",
+                run.hops(),
+                run.replans,
+                run.final_error_m
+            ))
+            .with_level(level),
+        )?;
+    }
+    rec.reset_time();
+    for l in &r.open_loop.landings {
+        rec.set_time_sequence(HOP, l.hop as i64);
+        if let Some(e) = l.error_m {
+            for (name, v) in [
+                ("min", e.min),
+                ("q1", e.q1),
+                ("median", e.median),
+                ("q3", e.q3),
+                ("max", e.max),
+                ("mean", e.mean),
+            ] {
+                rec.log(format!("stats/landing_error_m/{name}"), &Scalars::single(v))?;
+            }
+        }
+    }
+    rec.reset_time();
+    Ok(())
+}

@@ -1,0 +1,186 @@
+//! What a recording shows, in the mission frame, computed once for both file formats.
+
+use saltus_geom::Cone;
+use saltus_lift::Hop3d;
+
+use crate::mesh::{DisplayMesh, display_mesh};
+use crate::{Mission, RecordOptions};
+
+/// One planned hop as drawn.
+pub(crate) struct SceneHop {
+    /// Planned take-off time on the replay's clock, s.
+    pub takeoff_time_s: f64,
+    /// The hop, shifted into the mission frame.
+    pub hop: Hop3d,
+    /// The arc, sampled evenly in time, m.
+    pub arc: Vec<[f64; 3]>,
+    /// The take-off cone: rays out of the take-off point along its allowed directions.
+    pub takeoff_fan: Vec<[[f64; 3]; 2]>,
+    /// The landing cone: rays out of the landing point against its allowed directions of
+    /// arrival (where the robot may come from).
+    pub landing_fan: Vec<[[f64; 3]; 2]>,
+}
+
+/// The Monte-Carlo replay as drawn.
+pub(crate) struct SceneReplay {
+    /// For each hop, the followed trajectory of every run that got that far, m.
+    pub trajectories: Vec<Vec<Vec<[f64; 3]>>>,
+    /// For each hop, every contact point, m, and whether it failed.
+    pub contacts: Vec<Vec<([f64; 3], bool)>>,
+    /// The position of every run along the replay's clock: (time, positions).
+    pub robots: Vec<(f64, Vec<[f64; 3]>)>,
+    /// Where each closed-loop run stood, start then after each hop, m.
+    pub closed_paths: Vec<Vec<[f64; 3]>>,
+}
+
+/// Everything drawn, in the mission frame: metres from `origin`.
+pub(crate) struct Scene {
+    /// World position of the mission frame's origin: s's (x, y), z = 0.
+    pub origin: [f64; 3],
+    pub mesh: DisplayMesh,
+    pub chain: Vec<[f64; 3]>,
+    /// s and g, snapped onto the surface.
+    pub ends: [[f64; 3]; 2],
+    pub hops: Vec<SceneHop>,
+    /// The planned replay: (time, position) every `pose_step_s`.
+    pub poses: Vec<(f64, [f64; 3])>,
+    pub replay: Option<SceneReplay>,
+}
+
+pub(crate) fn shift(p: [f64; 3], origin: [f64; 3]) -> [f64; 3] {
+    [p[0] - origin[0], p[1] - origin[1], p[2] - origin[2]]
+}
+
+/// Rays of length `length_m` from `apex` along `rays` directions spread evenly over `cone`, in
+/// the vertical plane of heading `heading_rad`; `sign` -1 points them against the directions.
+fn fan(
+    apex: [f64; 3],
+    cone: &Cone,
+    heading_rad: f64,
+    sign: f64,
+    (rays, length_m): (usize, f64),
+) -> Vec<[[f64; 3]; 2]> {
+    let (sp, cp) = heading_rad.sin_cos();
+    let n = rays.max(2);
+    (0..n)
+        .map(|k| {
+            let a = cone.min_rad() + cone.width_rad() * k as f64 / (n - 1) as f64;
+            let (sa, ca) = a.sin_cos();
+            let d = [ca * cp, ca * sp, sa].map(|c| sign * length_m * c);
+            [apex, [apex[0] + d[0], apex[1] + d[1], apex[2] + d[2]]]
+        })
+        .collect()
+}
+
+impl Scene {
+    pub(crate) fn new(m: &Mission<'_>, options: &RecordOptions) -> Self {
+        let s = m.slice;
+        let origin = [s.start[0], s.start[1], 0.0];
+        let mesh = display_mesh(m.terrain, (s.start, s.goal), origin, &options.mesh);
+        let chain = s.vertices.iter().map(|&p| shift(s.world(p), origin)).collect();
+        let ends = [s.chain_start(), s.chain_goal()].map(|p| shift(s.world(p), origin));
+        let mut t0 = 0.0;
+        let hops: Vec<SceneHop> = m
+            .plan
+            .hops()
+            .iter()
+            .zip(m.hops)
+            .map(|(h, h3)| {
+                let hop = Hop3d {
+                    takeoff: shift(h3.takeoff, origin),
+                    landing: shift(h3.landing, origin),
+                    ..*h3
+                };
+                let limits =
+                    |seg: usize| m.chain.segments().get(seg).and_then(|l| l.get(h.direction));
+                let fan_of = |seg: usize, apex: [f64; 3], landing: bool| {
+                    limits(seg).map_or_else(Vec::new, |l| {
+                        let (cone, sign) =
+                            if landing { (&l.landing, -1.0) } else { (&l.takeoff, 1.0) };
+                        fan(
+                            apex,
+                            cone,
+                            s.heading_rad,
+                            sign,
+                            (options.cone_rays, options.cone_length_m),
+                        )
+                    })
+                };
+                let scene_hop = SceneHop {
+                    takeoff_time_s: t0,
+                    arc: hop.samples(options.arc_samples),
+                    takeoff_fan: fan_of(h.takeoff_segment, hop.takeoff, false),
+                    landing_fan: fan_of(h.landing_segment, hop.landing, true),
+                    hop,
+                };
+                t0 += h3.flight_time_s;
+                scene_hop
+            })
+            .collect();
+        let end_s = t0;
+        let step = options.pose_step_s;
+        let steps = (end_s / step).ceil() as usize;
+        let times: Vec<f64> = (0..=steps).map(|k| (k as f64 * step).min(end_s)).collect();
+        let poses = times
+            .iter()
+            .filter_map(|&t| {
+                let h = hops.iter().rev().find(|h| h.takeoff_time_s <= t).or(hops.first())?;
+                Some((t, h.hop.at((t - h.takeoff_time_s).min(h.hop.flight_time_s))))
+            })
+            .collect();
+        let replay = m.replay.as_ref().map(|r| {
+            let open = r.open_loop;
+            let n = hops.len();
+            let mut trajectories = vec![Vec::new(); n];
+            for run in &open.traces {
+                for (i, trace) in run.iter().enumerate().take(n) {
+                    trajectories[i].push(trace.iter().map(|&p| shift(p, origin)).collect());
+                }
+            }
+            let contacts = open
+                .contacts
+                .iter()
+                .map(|c| c.iter().map(|t| (shift(t.point, origin), t.failure.is_some())).collect())
+                .collect();
+            let h = r.config.noise.step_s;
+            let robots = times
+                .iter()
+                .map(|&t| {
+                    let at = open
+                        .traces
+                        .iter()
+                        .filter_map(|run| {
+                            let i = hops.iter().rposition(|x| x.takeoff_time_s <= t).unwrap_or(0);
+                            let (trace, since) = match run.get(i) {
+                                Some(tr) => (tr, t - hops[i].takeoff_time_s),
+                                None => (run.last()?, f64::INFINITY),
+                            };
+                            let k = if since.is_finite() {
+                                (since / h).floor() as usize
+                            } else {
+                                usize::MAX
+                            };
+                            trace
+                                .get(k.min(trace.len().saturating_sub(1)))
+                                .map(|&p| shift(p, origin))
+                        })
+                        .collect();
+                    (t, at)
+                })
+                .collect();
+            let closed_paths = r
+                .closed_loop
+                .runs
+                .iter()
+                .map(|run| run.path.iter().map(|&p| shift(p, origin)).collect())
+                .collect();
+            SceneReplay { trajectories, contacts, robots, closed_paths }
+        });
+        Self { origin, mesh, chain, ends, hops, poses, replay }
+    }
+
+    /// The end of the replay's clock, s.
+    pub(crate) fn end_time_s(&self) -> f64 {
+        self.hops.last().map_or(0.0, |h| h.takeoff_time_s + h.hop.flight_time_s)
+    }
+}

@@ -1,0 +1,305 @@
+//! Every recording read back: the .rrd through rerun's decoder (entity paths, row counts,
+//! footer), the MCAP file through the mcap reader (schemas, channels, counts, every message
+//! valid against its declared JSON Schema).
+
+#![allow(clippy::unwrap_used, reason = "a failing test should stop loudly")]
+
+use std::collections::BTreeMap;
+use std::path::Path;
+
+use saltus_chta::Plan;
+use saltus_geom::Chain;
+use saltus_lift::{Hop3d, TerrainCheck, lift};
+use saltus_montecarlo::{ClosedLoop, Config, Drift, OpenLoop, World, closed_loop, open_loop};
+use saltus_record::{Mission, RecordOptions, Replay, TOPICS, inspect, write_mcap, write_rrd};
+use saltus_slice::rules::{RuleSet, Rules, chain};
+use saltus_slice::{Slice, SliceTolerances, slice};
+use saltus_terrain::{Grid, Terrain};
+
+struct Fixture {
+    terrain: Terrain,
+    slice: Slice,
+    chain: Chain,
+    plan: Plan,
+    hops: Vec<Hop3d>,
+    config: Config,
+    open: OpenLoop,
+    closed: ClosedLoop,
+}
+
+/// Gentle waves, 1 m cells, far from the origin (projected coordinates), 40 m of mission.
+fn fixture() -> Fixture {
+    let (cols, rows) = (81, 41);
+    let (x0, y0) = (500_000.0, 4_100_040.0);
+    let heights = (0..rows).flat_map(|r| {
+        (0..cols).map(move |c| {
+            let (x, y) = (f64::from(c), f64::from(r));
+            Some(100.0 + 0.3 * (x / 5.0).sin() + 0.2 * (y / 7.0).cos() + 0.02 * x)
+        })
+    });
+    let grid = Grid::new(cols as usize, rows as usize, (x0, y0), (1.0, 1.0), heights).unwrap();
+    let terrain = Terrain::from_grid(grid);
+    let (s, g) = ([x0 + 20.0, y0 - 20.0, 0.0], [x0 + 60.0, y0 - 20.0, 0.0]);
+    let at = |p: [f64; 3]| [p[0], p[1], terrain.height_at(p[0], p[1]).unwrap()];
+    let tol = SliceTolerances::default();
+    let cut = slice(&terrain, at(s), at(g), &tol).unwrap();
+    let rules = Rules { forward: RuleSet::paper_mars(), reverse: None, materials: Vec::new() };
+    let ch = chain(&cut, &rules, terrain.material_names(), 3.711, 0.05).unwrap();
+    let plan = saltus_chta::plan(
+        &ch,
+        cut.chain_start(),
+        cut.chain_goal(),
+        &saltus_chta::Options::default(),
+    )
+    .unwrap();
+    assert!(plan.is_feasible());
+    let hops = lift(&plan, &cut, ch.gravity());
+    let cast = TerrainCheck::around(&terrain, &cut, 10.0).unwrap();
+    let world = World { terrain: &terrain, cast: &cast, gravity: 3.711, rule: &rules.forward };
+    let config = Config {
+        runs: 6,
+        drift: Drift { samples: 5, ..Config::default().drift },
+        ..Config::default()
+    };
+    let open = open_loop(&world, &hops, &config, &|| {});
+    let goal = cut.world(cut.chain_goal());
+    let first = hops[0];
+    let replan = |_at: [f64; 3]| Some(first);
+    let closed = closed_loop(&world, (first.takeoff, goal), &replan, &config, &|| {});
+    Fixture { terrain, slice: cut, chain: ch, plan, hops, config, open, closed }
+}
+
+impl Fixture {
+    fn mission(&self, replay: bool) -> Mission<'_> {
+        Mission {
+            name: "waves",
+            terrain: &self.terrain,
+            slice: &self.slice,
+            chain: &self.chain,
+            plan: &self.plan,
+            hops: &self.hops,
+            replay: replay.then_some(Replay {
+                config: &self.config,
+                open_loop: &self.open,
+                closed_loop: &self.closed,
+            }),
+        }
+    }
+}
+
+fn no_partial_files(dir: &Path) {
+    let left: Vec<_> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|n| n.contains("partial"))
+        .collect();
+    assert!(left.is_empty(), "{left:?}");
+}
+
+#[test]
+fn rrd_reads_back_with_every_entity_and_its_footer() {
+    let f = fixture();
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("waves.rrd");
+    write_rrd(&f.mission(true), &path, &RecordOptions::default()).unwrap();
+    no_partial_files(dir.path());
+    let got = inspect::rrd(&path).unwrap();
+    assert_eq!(got.footers, 1);
+    let hops = f.plan.hops().len();
+    let flight_s: f64 = f.hops.iter().map(|h| h.flight_time_s).sum();
+    let poses = (flight_s / 0.04).ceil() as usize + 1;
+    let mut expected: BTreeMap<String, usize> = [
+        ("mission", 1),
+        ("mission/terrain", 1),
+        ("mission/chain", 1),
+        ("mission/ends", 1),
+        ("mission/plan/arcs", 1),
+        ("mission/plan/landings", 1),
+        ("mission/plan/cones/takeoff", 1),
+        ("mission/plan/cones/landing", 1),
+        ("mission/hopper", poses),
+        ("mission/montecarlo/robots", poses),
+        ("mission/closed_loop/paths", 1),
+        ("stats/plan/takeoff_speed_mps", hops),
+        ("stats/plan/landing_speed_mps", hops),
+        ("stats/plan/flight_time_s", hops),
+    ]
+    .into_iter()
+    .map(|(k, v)| (format!("/{k}"), v))
+    .collect();
+    for h in 1..=hops {
+        expected.insert(format!("/mission/montecarlo/hop_{h}/trajectories"), 1);
+        expected.insert(format!("/mission/montecarlo/hop_{h}/landings"), 1);
+    }
+    for s in ["min", "q1", "median", "q3", "max", "mean"] {
+        expected.insert(format!("/stats/landing_error_m/{s}"), hops);
+    }
+    let events = 1 + hops + f.closed.runs.len();
+    expected.insert("/events".to_owned(), events);
+    // The SDK adds its own entity for recording properties; everything else is ours.
+    let ours: BTreeMap<String, usize> = got
+        .rows
+        .iter()
+        .filter(|(k, _)| !k.starts_with("/__"))
+        .map(|(k, v)| (k.clone(), *v))
+        .collect();
+    assert_eq!(ours, expected);
+    for e in ["/mission/terrain", "/mission/chain", "/mission/plan/arcs"] {
+        assert_eq!(got.static_rows.get(e), Some(&1), "{e} is static");
+    }
+    assert!(got.timelines.contains_key(saltus_record::SIM_TIME), "{:?}", got.timelines);
+    assert!(got.timelines.contains_key(saltus_record::HOP), "{:?}", got.timelines);
+}
+
+#[test]
+fn a_truncated_rrd_is_rejected() {
+    let f = fixture();
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("waves.rrd");
+    write_rrd(&f.mission(false), &path, &RecordOptions::default()).unwrap();
+    let bytes = std::fs::read(&path).unwrap();
+    let cut = dir.path().join("cut.rrd");
+    std::fs::write(&cut, &bytes[..bytes.len() - 64]).unwrap();
+    assert!(inspect::rrd(&cut).is_err());
+    std::fs::write(&cut, b"not a recording at all").unwrap();
+    assert!(inspect::rrd(&cut).is_err());
+}
+
+fn validators() -> BTreeMap<&'static str, (String, jsonschema::Validator)> {
+    TOPICS
+        .iter()
+        .zip(saltus_record::schemas())
+        .map(|((topic, name), schema)| {
+            assert_eq!(schema["title"], *name);
+            let v = jsonschema::validator_for(&schema).unwrap();
+            (*topic, (serde_json::to_string(&schema).unwrap(), v))
+        })
+        .collect()
+}
+
+#[test]
+fn mcap_reads_back_indexed_compressed_and_valid_against_its_schemas() {
+    let f = fixture();
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("waves.mcap");
+    write_mcap(&f.mission(true), &path, &RecordOptions::default()).unwrap();
+    no_partial_files(dir.path());
+    let validators = validators();
+    let mut checked = 0u64;
+    let mut entity_keys = std::collections::BTreeSet::new();
+    let summary = inspect::mcap(&path, |topic, schema, data, _| {
+        let (declared, v) = &validators[topic];
+        assert_eq!(std::str::from_utf8(schema).unwrap(), declared);
+        let msg: serde_json::Value = serde_json::from_slice(data).unwrap();
+        if let Err(e) = v.validate(&msg) {
+            panic!("{topic}: {e}");
+        }
+        if topic == "/scene" {
+            for e in msg["entities"].as_array().unwrap() {
+                entity_keys.insert(e.as_object().unwrap().keys().cloned().collect::<Vec<_>>());
+            }
+        }
+        checked += 1;
+    })
+    .unwrap();
+    let hops = f.plan.hops().len() as u64;
+    let flight_s: f64 = f.hops.iter().map(|h| h.flight_time_s).sum();
+    let poses = (flight_s / 0.04).ceil() as u64 + 1;
+    let contacts: u64 = f.open.contacts.iter().map(|c| c.len() as u64).sum();
+    let expected: BTreeMap<&str, u64> = [
+        ("/scene", 1 + 2 * hops),
+        ("/tf", 1 + poses),
+        ("/saltus/plan", 1),
+        ("/saltus/hop", hops),
+        ("/saltus/montecarlo/landing", contacts),
+        ("/saltus/montecarlo/hop", hops),
+    ]
+    .into_iter()
+    .collect();
+    assert_eq!(summary.channels.len(), TOPICS.len());
+    for (topic, name) in TOPICS {
+        let c = &summary.channels[topic];
+        assert_eq!(c.schema, name);
+        assert_eq!(
+            (c.schema_encoding.as_str(), c.message_encoding.as_str()),
+            ("jsonschema", "json")
+        );
+        assert_eq!(c.messages, expected[topic], "{topic}");
+        assert_eq!(c.summary_messages, c.messages, "{topic}: statistics");
+    }
+    assert_eq!(checked, expected.values().sum::<u64>());
+    assert_eq!(summary.compressions, ["zstd"]);
+    assert!(summary.chunk_indexes >= 1);
+    assert!(summary.log_time_ordered);
+    // Every entity carries every field of foxglove.SceneEntity, in Foxglove's order.
+    let all: Vec<String> = [
+        "timestamp",
+        "frame_id",
+        "id",
+        "lifetime",
+        "frame_locked",
+        "metadata",
+        "arrows",
+        "cubes",
+        "spheres",
+        "cylinders",
+        "lines",
+        "triangles",
+        "texts",
+        "models",
+    ]
+    .map(str::to_owned)
+    .to_vec();
+    let mut sorted = all.clone();
+    sorted.sort();
+    assert_eq!(entity_keys.into_iter().collect::<Vec<_>>(), [sorted]);
+}
+
+#[test]
+fn mcap_bytes_are_reproducible_and_messages_keep_sim_time() {
+    let f = fixture();
+    let dir = tempfile::tempdir().unwrap();
+    let (a, b) = (dir.path().join("a.mcap"), dir.path().join("b.mcap"));
+    write_mcap(&f.mission(true), &a, &RecordOptions::default()).unwrap();
+    write_mcap(&f.mission(true), &b, &RecordOptions::default()).unwrap();
+    // The data section (every message, chunked and compressed) is the same bytes; the mcap
+    // crate lists the summary's channels in hash order, so only its content is compared.
+    let data_section = |p: &Path| {
+        let bytes = std::fs::read(p).unwrap();
+        let start = mcap::read::footer(&bytes).unwrap().summary_start as usize;
+        bytes[..start].to_vec()
+    };
+    assert!(data_section(&a) == data_section(&b), "the same data section twice");
+    let summary = |p: &Path| inspect::mcap(p, |_, _, _, _| {}).unwrap();
+    assert_eq!(summary(&a), summary(&b));
+    let flight_s: f64 = f.hops.iter().map(|h| h.flight_time_s).sum();
+    let mut last_tf = 0;
+    inspect::mcap(&a, |topic, _, data, log_time| {
+        let msg: serde_json::Value = serde_json::from_slice(data).unwrap();
+        if topic == "/tf" {
+            let t = msg["timestamp"]["sec"].as_u64().unwrap() * 1_000_000_000
+                + msg["timestamp"]["nsec"].as_u64().unwrap();
+            assert_eq!(t, log_time, "the stamp is the log time");
+            last_tf = last_tf.max(log_time);
+        }
+    })
+    .unwrap();
+    assert_eq!(last_tf, (flight_s * 1e9).round() as u64);
+}
+
+#[test]
+fn a_failed_write_leaves_nothing_behind() {
+    let f = fixture();
+    let dir = tempfile::tempdir().unwrap();
+    let missing = dir.path().join("no/such/dir/x.mcap");
+    assert!(write_mcap(&f.mission(false), &missing, &RecordOptions::default()).is_err());
+    let missing = dir.path().join("no/such/dir/x.rrd");
+    assert!(write_rrd(&f.mission(false), &missing, &RecordOptions::default()).is_err());
+    assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 0);
+    // Over an existing file: replaced whole.
+    let path = dir.path().join("x.mcap");
+    std::fs::write(&path, b"old").unwrap();
+    write_mcap(&f.mission(false), &path, &RecordOptions::default()).unwrap();
+    assert!(inspect::mcap(&path, |_, _, _, _| {}).is_ok());
+    no_partial_files(dir.path());
+}

@@ -1,0 +1,113 @@
+//! `--rrd`, `--mcap`, `--spawn`, and the recordings `saltus run` writes by default, read back.
+
+use crate::util::Dir;
+
+const DEMO: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/configs/demo.toml");
+const MARS: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/configs/mars.toml");
+
+fn hop_count(plan_json: &serde_json::Value) -> u64 {
+    plan_json["hop_count"].as_u64().unwrap()
+}
+
+/// `saltus plan --rrd --mcap`: both files, holding the plan that was printed.
+#[test]
+fn plan_writes_both_recordings() {
+    let dir = Dir::new();
+    let run = dir.run(&["plan", DEMO, "--json", "--rrd", "p.rrd", "--mcap", "p.mcap"]);
+    assert_eq!(run.code, 0, "{}", run.stderr);
+    let hops = hop_count(&run.json());
+    let rrd = saltus_record::inspect::rrd(&dir.file("p.rrd")).unwrap();
+    assert_eq!(rrd.footers, 1);
+    for e in ["/mission/terrain", "/mission/chain", "/mission/plan/arcs", "/mission/hopper"] {
+        assert!(rrd.rows.contains_key(e), "{e} in {:?}", rrd.rows.keys());
+    }
+    assert_eq!(rrd.rows["/stats/plan/takeoff_speed_mps"], hops as usize);
+    assert!(!rrd.rows.keys().any(|k| k.contains("montecarlo")), "no replay in a plan");
+    let mcap = saltus_record::inspect::mcap(&dir.file("p.mcap"), |_, _, _, _| {}).unwrap();
+    assert_eq!(mcap.channels["/saltus/hop"].messages, hops);
+    assert_eq!(mcap.channels["/saltus/plan"].messages, 1);
+    assert_eq!(mcap.channels["/saltus/montecarlo/landing"].messages, 0);
+}
+
+/// `saltus run` writes recording.rrd and recording.mcap into its folder unless told not to,
+/// with the replay in them.
+#[test]
+fn run_records_by_default() {
+    let dir = Dir::new();
+    let run = dir.run(&["run", MARS, "--out", "o", "--runs", "3"]);
+    assert_eq!(run.code, 0, "{}", run.stderr);
+    let rrd = saltus_record::inspect::rrd(&dir.file("o").join("recording.rrd")).unwrap();
+    for h in 1..=4 {
+        assert_eq!(rrd.rows[&format!("/mission/montecarlo/hop_{h}/landings")], 1);
+    }
+    assert_eq!(rrd.rows["/stats/landing_error_m/median"], 4);
+    let mut landings = 0;
+    let mcap = saltus_record::inspect::mcap(&dir.file("o").join("recording.mcap"), |t, _, _, _| {
+        landings += u64::from(t == "/saltus/montecarlo/landing");
+    })
+    .unwrap();
+    let mc: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(dir.file("o").join("montecarlo.json")).unwrap())
+            .unwrap();
+    let trajectories: u64 = mc["open_loop"]["landings"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|l| l["trajectories"].as_u64().unwrap())
+        .sum();
+    assert_eq!(landings, trajectories, "one landing message per trajectory that landed");
+    assert_eq!(mcap.channels["/saltus/hop"].messages, 4);
+    let run = dir.run(&["run", MARS, "--out", "q", "--runs", "2", "--no-recordings"]);
+    assert_eq!(run.code, 0, "{}", run.stderr);
+    assert!(dir.file("q").join("montecarlo.json").is_file());
+    assert!(!dir.file("q").join("recording.rrd").exists());
+    assert!(!dir.file("q").join("recording.mcap").exists());
+}
+
+/// `--spawn` without `rerun` on PATH: a clear error before any work, exit 2; with a `rerun`
+/// on PATH, it is started on the written file.
+#[cfg(unix)]
+#[test]
+fn spawn_needs_the_viewer_and_opens_the_file() {
+    use std::os::unix::fs::PermissionsExt as _;
+    let dir = Dir::new();
+    let empty = dir.file("empty-bin");
+    std::fs::create_dir(&empty).unwrap();
+    let path = empty.to_string_lossy().into_owned();
+    let run = dir.run_with_env(&["plan", DEMO, "--spawn", "--rrd", "s.rrd"], &[("PATH", &path)]);
+    assert_eq!(run.code, 2, "{}", run.stderr);
+    assert!(run.stderr.contains("`rerun` is not on PATH"), "{}", run.stderr);
+    assert!(run.stderr.contains("pip install rerun-sdk==0.36.3"), "{}", run.stderr);
+    assert!(!dir.file("s.rrd").exists());
+    // A stand-in viewer that notes what it was asked to open.
+    let bin = dir.file("bin");
+    std::fs::create_dir(&bin).unwrap();
+    let log = dir.file("viewer.log");
+    let script = format!("#!/bin/sh\necho \"$@\" > '{}'\n", log.display());
+    let fake = bin.join("rerun");
+    std::fs::write(&fake, script).unwrap();
+    std::fs::set_permissions(&fake, std::fs::Permissions::from_mode(0o755)).unwrap();
+    let path = format!("{}:/usr/bin:/bin", bin.display());
+    let run = dir.run_with_env(&["plan", DEMO, "--spawn", "--rrd", "s.rrd"], &[("PATH", &path)]);
+    assert_eq!(run.code, 0, "{}", run.stderr);
+    let mut opened = String::new();
+    for _ in 0..100 {
+        opened = std::fs::read_to_string(&log).unwrap_or_default();
+        if !opened.is_empty() {
+            break;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(50));
+    }
+    assert_eq!(opened.trim(), "s.rrd");
+    assert_eq!(saltus_record::inspect::rrd(&dir.file("s.rrd")).unwrap().footers, 1);
+}
+
+/// A recording that cannot be written is an error naming the file, exit 2, and leaves nothing.
+#[test]
+fn an_unwritable_recording_is_a_clear_error() {
+    let dir = Dir::new();
+    let run = dir.run(&["plan", DEMO, "--mcap", "missing/dir/p.mcap"]);
+    assert_eq!(run.code, 2, "{}", run.stderr);
+    assert!(run.stderr.contains("missing/dir/p.mcap"), "{}", run.stderr);
+    assert!(!dir.file("missing").exists());
+}

@@ -1,0 +1,163 @@
+#!/usr/bin/env python3
+"""Checks saltus recordings with the official Python clients.
+
+    check.py [--rrd FILE.rrd] [--mcap FILE.mcap] [--expect-hops N]
+
+- MCAP (the `mcap` package): a summary with statistics and chunk indexes, zstd chunks, every
+  channel's schema and encodings, every message valid against the JSON Schema its channel
+  declares, message counts matching the statistics, log times in order.
+- .rrd (`rerun-sdk`, whose wheel ships the `rerun` program): `rerun rrd verify` must say it
+  verified the file (it prints "0 files verified" rather than failing on junk, so its output
+  is read, not only its exit code), and `rerun rrd print` must list the entity paths saltus
+  documents.
+
+Exit 0 when every check passes, 1 otherwise; a line per check on stdout.
+"""
+
+import argparse
+import collections
+import json
+import os
+import re
+import shutil
+import subprocess
+import sys
+
+FOXGLOVE = {"/scene": "foxglove.SceneUpdate", "/tf": "foxglove.FrameTransform"}
+SALTUS = {
+    "/saltus/plan": "saltus.Plan",
+    "/saltus/hop": "saltus.Hop",
+    "/saltus/montecarlo/landing": "saltus.MonteCarloLanding",
+    "/saltus/montecarlo/hop": "saltus.MonteCarloHop",
+}
+ENTITY_FIELDS = {
+    "timestamp", "frame_id", "id", "lifetime", "frame_locked", "metadata", "arrows", "cubes",
+    "spheres", "cylinders", "lines", "triangles", "texts", "models",
+}
+RRD_ENTITIES = [
+    "/mission/terrain",
+    "/mission/chain",
+    "/mission/ends",
+    "/mission/plan/arcs",
+    "/mission/plan/landings",
+    "/mission/plan/cones/takeoff",
+    "/mission/plan/cones/landing",
+    "/mission/hopper",
+]
+
+failures = []
+
+
+def check(ok, what):
+    print(("ok   " if ok else "FAIL ") + what)
+    if not ok:
+        failures.append(what)
+
+
+def check_mcap(path, expect_hops):
+    import jsonschema
+    from mcap.reader import make_reader
+
+    with open(path, "rb") as f:
+        reader = make_reader(f)
+        summary = reader.get_summary()
+        check(summary is not None, f"{path}: has a summary")
+        if summary is None:
+            return
+        check(summary.statistics is not None, f"{path}: summary has statistics")
+        check(len(summary.chunk_indexes) > 0, f"{path}: has chunk indexes")
+        compressions = {c.compression for c in summary.chunk_indexes}
+        check(compressions == {"zstd"}, f"{path}: chunks are zstd ({sorted(compressions)})")
+        topics = {ch.topic: ch for ch in summary.channels.values()}
+        expected = {**FOXGLOVE, **SALTUS}
+        check(set(topics) == set(expected), f"{path}: topics {sorted(topics)}")
+        validators = {}
+        for topic, ch in topics.items():
+            schema = summary.schemas[ch.schema_id]
+            check(schema.name == expected.get(topic), f"{topic}: schema {schema.name}")
+            check(schema.encoding == "jsonschema" and ch.message_encoding == "json",
+                  f"{topic}: jsonschema / json encodings")
+            doc = json.loads(schema.data)
+            jsonschema.Draft202012Validator.check_schema(doc)
+            validators[ch.id] = jsonschema.Draft202012Validator(doc)
+        counts = collections.Counter()
+        invalid = collections.Counter()
+        entity_fields_ok = True
+        last = 0
+        ordered = True
+        f.seek(0)
+        for _schema, channel, message in make_reader(f).iter_messages(log_time_order=False):
+            counts[channel.topic] += 1
+            doc = json.loads(message.data)
+            if not validators[channel.id].is_valid(doc):
+                invalid[channel.topic] += 1
+            if channel.topic == "/scene":
+                for e in doc.get("entities", []):
+                    entity_fields_ok &= set(e) == ENTITY_FIELDS
+            ordered &= message.log_time >= last
+            last = message.log_time
+        for topic in sorted(topics):
+            stat = summary.statistics.channel_message_counts.get(topics[topic].id, 0)
+            check(counts[topic] == stat and stat > 0,
+                  f"{topic}: {counts[topic]} messages, statistics say {stat}")
+            check(invalid[topic] == 0, f"{topic}: every message valid against its schema")
+        check(entity_fields_ok, "/scene: every SceneEntity carries all its fields")
+        check(ordered, f"{path}: messages in log-time order")
+        if expect_hops is not None:
+            check(counts["/saltus/hop"] == expect_hops,
+                  f"/saltus/hop: {counts['/saltus/hop']} hops, expected {expect_hops}")
+
+
+def rerun_cli():
+    here = os.path.dirname(sys.executable)
+    for candidate in (os.path.join(here, "rerun"), shutil.which("rerun")):
+        if candidate and os.path.exists(candidate):
+            return candidate
+    return None
+
+
+def check_rrd(path):
+    import rerun as rr
+
+    check(rr.__version__.startswith("0.36."), f"rerun-sdk {rr.__version__} (0.36 expected)")
+    exe = rerun_cli()
+    check(exe is not None, "the rerun CLI is installed (rerun-sdk ships it)")
+    if exe is not None:
+        out = subprocess.run([exe, "rrd", "verify", path], capture_output=True, text=True)
+        text = out.stdout + out.stderr
+        verified = re.search(r"(\d+) files? verified", text)
+        n = int(verified.group(1)) if verified else 0
+        check(out.returncode == 0 and n == 1,
+              f"rerun rrd verify {path}: exit {out.returncode}, {n} file(s) verified")
+        if n != 1:
+            print(text.strip())
+    if exe is None:
+        return
+    # The official reader's listing of every chunk: "Chunk(...) with N rows (...) - /path - ...".
+    out = subprocess.run([exe, "rrd", "print", path], capture_output=True, text=True)
+    rows = collections.Counter()
+    for m in re.finditer(r"^Chunk\(\S+\) with (\d+) rows? \(.*?\) - (\S+)", out.stdout, re.M):
+        rows[m.group(2)] += int(m.group(1))
+    check(out.returncode == 0 and rows, f"rerun rrd print {path}: {sum(rows.values())} rows")
+    for e in RRD_ENTITIES:
+        check(rows[e] > 0, f"{path}: entity {e} ({rows[e]} rows)")
+
+
+def main():
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--rrd")
+    p.add_argument("--mcap")
+    p.add_argument("--expect-hops", type=int)
+    a = p.parse_args()
+    if not (a.rrd or a.mcap):
+        p.error("give --rrd, --mcap or both")
+    if a.mcap:
+        check_mcap(a.mcap, a.expect_hops)
+    if a.rrd:
+        check_rrd(a.rrd)
+    print(f"{len(failures)} check(s) failed" if failures else "all checks passed")
+    sys.exit(1 if failures else 0)
+
+
+if __name__ == "__main__":
+    main()
