@@ -47,9 +47,19 @@ fn the_main_job_replays_the_plan_deterministically() {
         assert_eq!(run.code, 0, "{}", run.stderr);
         std::fs::read(dir.file(out).join("montecarlo.json")).unwrap()
     };
+    let messages = |out: &str| {
+        let mut all = Vec::new();
+        let path = dir.file(out).join("recording.mcap");
+        saltus_record::inspect::mcap(&path, |topic, _, data, t| {
+            all.push((topic.to_owned(), data.to_vec(), t));
+        })
+        .unwrap();
+        all
+    };
     let one = once("a", "7", "1");
     let two = once("b", "7", "2");
     assert!(one == two, "the same seed gives the same bytes with 1 and 2 threads");
+    assert!(messages("a") == messages("b"), "and the same recorded messages");
     assert!(once("c", "8", "2") != one, "another seed, another replay");
     for f in ["plan.json", "plan.svg", "landing-errors.svg", "montecarlo.json"] {
         assert!(dir.file("a").join(f).is_file(), "{f} written");

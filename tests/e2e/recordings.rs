@@ -41,21 +41,27 @@ fn run_records_by_default() {
         assert_eq!(rrd.rows[&format!("/mission/montecarlo/hop_{h}/landings")], 1);
     }
     assert_eq!(rrd.rows["/stats/landing_error_m/median"], 4);
-    let mut landings = 0;
-    let mcap = saltus_record::inspect::mcap(&dir.file("o").join("recording.mcap"), |t, _, _, _| {
-        landings += u64::from(t == "/saltus/montecarlo/landing");
+    // Each landing message's error is its distance from its hop's planned landing.
+    let mut planned = std::collections::BTreeMap::new();
+    let mut landings = Vec::new();
+    let v = |p: &serde_json::Value| ["x", "y", "z"].map(|k| p[k].as_f64().unwrap());
+    let mcap = saltus_record::inspect::mcap(&dir.file("o").join("recording.mcap"), |t, _, d, _| {
+        let msg: serde_json::Value = serde_json::from_slice(d).unwrap();
+        match t {
+            "/saltus/montecarlo/hop" => {
+                planned.insert(msg["hop"].as_u64().unwrap(), v(&msg["planned_m"]));
+            }
+            "/saltus/montecarlo/landing" => landings.push(msg),
+            _ => {}
+        }
     })
     .unwrap();
-    let mc: serde_json::Value =
-        serde_json::from_slice(&std::fs::read(dir.file("o").join("montecarlo.json")).unwrap())
-            .unwrap();
-    let trajectories: u64 = mc["open_loop"]["landings"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|l| l["trajectories"].as_u64().unwrap())
-        .sum();
-    assert_eq!(landings, trajectories, "one landing message per trajectory that landed");
+    assert!(!landings.is_empty());
+    for l in &landings {
+        let (p, q) = (v(&l["point_m"]), planned[&l["hop"].as_u64().unwrap()]);
+        let d = ((p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2) + (p[2] - q[2]).powi(2)).sqrt();
+        assert!((d - l["error_m"].as_f64().unwrap()).abs() < 1e-9, "{l}");
+    }
     assert_eq!(mcap.channels["/saltus/hop"].messages, 4);
     let run = dir.run(&["run", MARS, "--out", "q", "--runs", "2", "--no-recordings"]);
     assert_eq!(run.code, 0, "{}", run.stderr);

@@ -5,7 +5,8 @@
 
 - MCAP (the `mcap` package): a summary with statistics and chunk indexes, zstd chunks, every
   channel's schema and encodings, every message valid against the JSON Schema its channel
-  declares, message counts matching the statistics, log times in order.
+  declares (and, with --foxglove-schemas, the Foxglove messages against Foxglove's own
+  schemas), message counts matching the statistics, log times in order.
 - .rrd (`rerun-sdk`, whose wheel ships the `rerun` program): `rerun rrd verify` must say it
   verified the file (it prints "0 files verified" rather than failing on junk, so its output
   is read, not only its exit code), and `rerun rrd print` must list the entity paths saltus
@@ -34,7 +35,10 @@ ENTITY_FIELDS = {
     "timestamp", "frame_id", "id", "lifetime", "frame_locked", "metadata", "arrows", "cubes",
     "spheres", "cylinders", "lines", "triangles", "texts", "models",
 }
+# Always present in a recording of a feasible plan; with --expect-hops N and a replay, the
+# Monte-Carlo paths too.
 RRD_ENTITIES = [
+    "/mission",
     "/mission/terrain",
     "/mission/chain",
     "/mission/ends",
@@ -43,6 +47,15 @@ RRD_ENTITIES = [
     "/mission/plan/cones/takeoff",
     "/mission/plan/cones/landing",
     "/mission/hopper",
+    "/stats/plan/takeoff_speed_mps",
+    "/stats/plan/landing_speed_mps",
+    "/stats/plan/flight_time_s",
+    "/events",
+]
+REPLAY_ENTITIES = [
+    "/mission/montecarlo/robots",
+    "/mission/closed_loop/paths",
+    "/stats/landing_error_m/median",
 ]
 
 failures = []
@@ -54,7 +67,20 @@ def check(ok, what):
         failures.append(what)
 
 
-def check_mcap(path, expect_hops):
+def official_validators(folder):
+    """Validators of Foxglove's own schemas (from npm @foxglove/schemas), by topic."""
+    import jsonschema
+
+    if not folder:
+        return {}
+    out = {}
+    for topic, name in FOXGLOVE.items():
+        with open(os.path.join(folder, name.split(".")[1] + ".json")) as f:
+            out[topic] = jsonschema.Draft202012Validator(json.load(f))
+    return out
+
+
+def check_mcap(path, expect_hops, foxglove_schemas):
     import jsonschema
     from mcap.reader import make_reader
 
@@ -82,6 +108,8 @@ def check_mcap(path, expect_hops):
             validators[ch.id] = jsonschema.Draft202012Validator(doc)
         counts = collections.Counter()
         invalid = collections.Counter()
+        official = official_validators(foxglove_schemas)
+        not_official = collections.Counter()
         entity_fields_ok = True
         last = 0
         ordered = True
@@ -91,6 +119,8 @@ def check_mcap(path, expect_hops):
             doc = json.loads(message.data)
             if not validators[channel.id].is_valid(doc):
                 invalid[channel.topic] += 1
+            if channel.topic in official and not official[channel.topic].is_valid(doc):
+                not_official[channel.topic] += 1
             if channel.topic == "/scene":
                 for e in doc.get("entities", []):
                     entity_fields_ok &= set(e) == ENTITY_FIELDS
@@ -98,9 +128,16 @@ def check_mcap(path, expect_hops):
             last = message.log_time
         for topic in sorted(topics):
             stat = summary.statistics.channel_message_counts.get(topics[topic].id, 0)
-            check(counts[topic] == stat and stat > 0,
+            # A plan without a replay has no Monte-Carlo messages, an infeasible one no hops.
+            needed = topic in ("/scene", "/tf", "/saltus/plan")
+            check(counts[topic] == stat and (stat > 0 or not needed),
                   f"{topic}: {counts[topic]} messages, statistics say {stat}")
             check(invalid[topic] == 0, f"{topic}: every message valid against its schema")
+        for topic in sorted(official):
+            check(not_official[topic] == 0,
+                  f"{topic}: every message valid against Foxglove's own schema (@foxglove/schemas)")
+        if not official:
+            print("skip Foxglove's own schemas: no --foxglove-schemas (check.sh fetches them with npm)")
         check(entity_fields_ok, "/scene: every SceneEntity carries all its fields")
         check(ordered, f"{path}: messages in log-time order")
         if expect_hops is not None:
@@ -116,7 +153,7 @@ def rerun_cli():
     return None
 
 
-def check_rrd(path):
+def check_rrd(path, expect_hops):
     import rerun as rr
 
     check(rr.__version__.startswith("0.36."), f"rerun-sdk {rr.__version__} (0.36 expected)")
@@ -139,7 +176,13 @@ def check_rrd(path):
     for m in re.finditer(r"^Chunk\(\S+\) with (\d+) rows? \(.*?\) - (\S+)", out.stdout, re.M):
         rows[m.group(2)] += int(m.group(1))
     check(out.returncode == 0 and rows, f"rerun rrd print {path}: {sum(rows.values())} rows")
-    for e in RRD_ENTITIES:
+    replay = any(e.startswith("/mission/montecarlo/") for e in rows)
+    expected = RRD_ENTITIES + (REPLAY_ENTITIES if replay else [])
+    if replay and expect_hops is not None:
+        for h in range(1, expect_hops + 1):
+            expected += [f"/mission/montecarlo/hop_{h}/trajectories",
+                         f"/mission/montecarlo/hop_{h}/landings"]
+    for e in expected:
         check(rows[e] > 0, f"{path}: entity {e} ({rows[e]} rows)")
 
 
@@ -148,13 +191,14 @@ def main():
     p.add_argument("--rrd")
     p.add_argument("--mcap")
     p.add_argument("--expect-hops", type=int)
+    p.add_argument("--foxglove-schemas", help="a folder with SceneUpdate.json and FrameTransform.json")
     a = p.parse_args()
     if not (a.rrd or a.mcap):
         p.error("give --rrd, --mcap or both")
     if a.mcap:
-        check_mcap(a.mcap, a.expect_hops)
+        check_mcap(a.mcap, a.expect_hops, a.foxglove_schemas)
     if a.rrd:
-        check_rrd(a.rrd)
+        check_rrd(a.rrd, a.expect_hops)
     print(f"{len(failures)} check(s) failed" if failures else "all checks passed")
     sys.exit(1 if failures else 0)
 

@@ -55,6 +55,8 @@ fn is_executable(p: &Path) -> bool {
 
 /// Where the .rrd goes with `--spawn` and no `--rrd`: the temporary directory.
 pub fn spawn_target(name: &str) -> PathBuf {
+    let name: String =
+        name.chars().map(|c| if c.is_ascii_alphanumeric() || c == '-' { c } else { '_' }).collect();
     std::env::temp_dir().join(format!("saltus-{name}-{}.rrd", std::process::id()))
 }
 

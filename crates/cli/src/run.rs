@@ -187,9 +187,6 @@ pub fn run(args: &RunArgs) -> anyhow::Result<ExitCode> {
         serde_json::to_string_pretty(&file).context("cannot encode the Monte-Carlo results")?;
     json.push('\n');
     write(&out.join("montecarlo.json"), &json)?;
-    let replay = saltus_record::Replay { config: &config, open_loop: &open, closed_loop: &closed };
-    let mission = m.recorded(&plan, &hops, Some(replay));
-    crate::record::write(&mission, rrd.as_deref(), mcap.as_deref(), viewer.as_deref())?;
     write(&out.join("landing-errors.svg"), &figure::boxplot_svg(&open))?;
     write(
         &out.join("trajectories-top.svg"),
@@ -199,6 +196,10 @@ pub fn run(args: &RunArgs) -> anyhow::Result<ExitCode> {
         &out.join("trajectories-side.svg"),
         &figure::trajectories_svg(&m, &hops, &open, figure::View::Side),
     )?;
+    // Last: a recording that cannot be written leaves every other output in place.
+    let replay = saltus_record::Replay { config: &config, open_loop: &open, closed_loop: &closed };
+    let mission = m.recorded(&plan, &hops, Some(replay));
+    crate::record::write(&mission, rrd.as_deref(), mcap.as_deref(), viewer.as_deref())?;
     print!("{}", crate::chta::table(&plan));
     println!(
         "Monte Carlo: {} runs, seed {}, {} take-off draws per landing",

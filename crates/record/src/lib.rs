@@ -108,6 +108,44 @@ pub struct RecordOptions {
     pub cone_length_m: f64,
 }
 
+impl RecordOptions {
+    /// Checks every option.
+    ///
+    /// # Errors
+    /// [`RecordError::Option`] naming the first option out of range.
+    pub fn validate(&self) -> Result<(), RecordError> {
+        let positive = |name: &'static str, v: f64| {
+            if v.is_finite() && v > 0.0 {
+                Ok(())
+            } else {
+                Err(RecordError::Option {
+                    name,
+                    reason: format!("must be finite and > 0, got {v}"),
+                })
+            }
+        };
+        positive("pose_step_s", self.pose_step_s)?;
+        positive("cone_length_m", self.cone_length_m)?;
+        positive("mesh.detail_ratio", self.mesh.detail_ratio)?;
+        if !(self.mesh.corridor_m.is_finite() && self.mesh.corridor_m >= 0.0) {
+            return Err(RecordError::Option {
+                name: "mesh.corridor_m",
+                reason: format!("must be finite and >= 0, got {}", self.mesh.corridor_m),
+            });
+        }
+        for (name, n) in [
+            ("arc_samples", self.arc_samples),
+            ("cone_rays", self.cone_rays),
+            ("mesh.max_triangles", self.mesh.max_triangles),
+        ] {
+            if n == 0 {
+                return Err(RecordError::Option { name, reason: "must be at least 1".to_owned() });
+            }
+        }
+        Ok(())
+    }
+}
+
 impl Default for RecordOptions {
     fn default() -> Self {
         Self {
@@ -137,6 +175,14 @@ pub enum RecordError {
     /// The MCAP writer failed.
     #[error("mcap: {0}")]
     Mcap(String),
+    /// A recording option is out of range.
+    #[error("recording option {name}: {reason}")]
+    Option {
+        /// The option.
+        name: &'static str,
+        /// What is wrong with it.
+        reason: String,
+    },
     /// A recording read back incomplete or invalid.
     #[error("{}: incomplete recording: {reason}", path.display())]
     Incomplete {
@@ -153,11 +199,14 @@ fn with_temporary(
     path: &Path,
     write: impl FnOnce(&Path) -> Result<(), RecordError>,
 ) -> Result<(), RecordError> {
+    static WRITES: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+    let n = WRITES.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
     let name = path.file_name().map_or_else(|| "recording".into(), |n| n.to_string_lossy());
-    let tmp = path.with_file_name(format!(".{name}.{}.partial", std::process::id()));
+    let tmp = path.with_file_name(format!(".{name}.{}-{n}.partial", std::process::id()));
+    let io = |source| RecordError::Io { path: path.to_owned(), source };
     let result = write(&tmp).and_then(|()| {
-        std::fs::rename(&tmp, path)
-            .map_err(|source| RecordError::Io { path: path.to_owned(), source })
+        std::fs::File::open(&tmp).and_then(|f| f.sync_all()).map_err(io)?;
+        std::fs::rename(&tmp, path).map_err(io)
     });
     if result.is_err() {
         // The error being reported matters more than a failure to clean up.

@@ -318,8 +318,11 @@ fn collect(m: &Mission<'_>, s: &Scene) -> Result<Outbox, RecordError> {
             MISSION_FRAME,
             &format!("montecarlo/hop_{hop}/trajectories"),
         );
-        tracks.lines = replay.trajectories[i]
-            .iter()
+        tracks.lines = replay
+            .trajectories
+            .get(i)
+            .into_iter()
+            .flatten()
             .map(|t| {
                 LinePrimitive::new(
                     LineType::Strip,
@@ -336,7 +339,7 @@ fn collect(m: &Mission<'_>, s: &Scene) -> Result<Outbox, RecordError> {
             &format!("montecarlo/hop_{hop}/landings"),
         );
         cloud.spheres = spheres(
-            replay.contacts[i].iter().map(|&(p, failed)| {
+            replay.contacts.get(i).into_iter().flatten().map(|&(p, failed)| {
                 (p, if failed { [230, 20, 20, 255] } else { [200, 40, 160, 255] })
             }),
             0.1,
@@ -388,6 +391,7 @@ pub fn write_mcap(
     path: &Path,
     options: &RecordOptions,
 ) -> Result<(), RecordError> {
+    options.validate()?;
     let scene = Scene::new(mission, options);
     let mut outbox = collect(mission, &scene)?;
     // Foxglove plays messages in log-time order; keep each topic's own order within a time.
@@ -433,10 +437,11 @@ pub fn write_mcap(
         w.finish().map_err(bad)?;
         let mut inner = w.into_inner();
         inner.flush().map_err(|source| RecordError::Io { path: tmp.to_owned(), source })?;
-        inner
-            .into_inner()
-            .map_err(|e| RecordError::Io { path: tmp.to_owned(), source: e.into_error() })?
-            .sync_all()
-            .map_err(|source| RecordError::Io { path: tmp.to_owned(), source })
+        drop(
+            inner
+                .into_inner()
+                .map_err(|e| RecordError::Io { path: tmp.to_owned(), source: e.into_error() })?,
+        );
+        crate::inspect::mcap(tmp, |_, _, _, _| {}).map(|_| ())
     })
 }

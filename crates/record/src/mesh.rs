@@ -162,9 +162,10 @@ fn grid_mesh(
     let (cells_x, cells_y) = (g.cols - 1, g.rows - 1);
     let source_triangles = 2 * cells_x * cells_y;
     let cell_m = g.dx_m.max(g.dy_m);
+    let holes = Holes::of(g);
     let mut stride = 1;
     loop {
-        let mesh = grid_mesh_at(g, (a, b), origin, options, stride, cell_m);
+        let mesh = grid_mesh_at(g, (a, b), origin, options, (stride, cell_m), &holes);
         let coarsest = stride >= cells_x.max(cells_y);
         if mesh.triangles.len() <= options.max_triangles || coarsest {
             return DisplayMesh {
@@ -179,13 +180,54 @@ fn grid_mesh(
     }
 }
 
+/// Counts of holes (no-data samples) over rectangles of a grid, by a summed-area table.
+struct Holes {
+    cols: usize,
+    /// (cols + 1) x (rows + 1) prefix sums; empty when the grid has no hole.
+    sums: Vec<u32>,
+}
+
+impl Holes {
+    fn of(g: &Grid) -> Self {
+        let w = g.cols + 1;
+        let any = (0..g.rows).any(|r| (0..g.cols).any(|c| g.height(c, r).is_none()));
+        if !any {
+            return Self { cols: g.cols, sums: Vec::new() };
+        }
+        let mut sums = vec![0u32; w * (g.rows + 1)];
+        for r in 0..g.rows {
+            for c in 0..g.cols {
+                let hole = u32::from(g.height(c, r).is_none());
+                sums[(r + 1) * w + c + 1] =
+                    hole + sums[r * w + c + 1] + sums[(r + 1) * w + c] - sums[r * w + c];
+            }
+        }
+        Self { cols: g.cols, sums }
+    }
+
+    /// Whether no sample of columns `cs` and rows `rs` is a hole.
+    fn none_in(
+        &self,
+        cs: std::ops::RangeInclusive<usize>,
+        rs: std::ops::RangeInclusive<usize>,
+    ) -> bool {
+        if self.sums.is_empty() {
+            return true;
+        }
+        let w = self.cols + 1;
+        let (c0, c1, r0, r1) = (*cs.start(), *cs.end() + 1, *rs.start(), *rs.end() + 1);
+        let s = |r: usize, c: usize| i64::from(self.sums[r * w + c]);
+        s(r1, c1) - s(r0, c1) - s(r1, c0) + s(r0, c0) == 0
+    }
+}
+
 fn grid_mesh_at(
     g: &Grid,
     (a, b): ([f64; 2], [f64; 2]),
     origin: [f64; 3],
     options: &MeshOptions,
-    stride: usize,
-    cell_m: f64,
+    (stride, cell_m): (usize, f64),
+    holes: &Holes,
 ) -> Builder<(usize, usize)> {
     let (cells_x, cells_y) = (g.cols - 1, g.rows - 1);
     let mut out = Builder::new();
@@ -208,9 +250,7 @@ fn grid_mesh_at(
         } else {
             d >= options.detail_ratio * size as f64 * cell_m
         };
-        let corners = [(c0, r0), (c1, r1), (c1, r0), (c0, r1)];
-        let whole = corners.iter().all(|&(c, r)| g.height(c, r).is_some());
-        if (coarse_enough && whole) || size == 1 {
+        if (coarse_enough && holes.none_in(c0..=c1, r0..=r1)) || size == 1 {
             let mut v = |c: usize, r: usize| {
                 g.height(c, r).map(|z| {
                     out.vertex((c, r), || {
@@ -367,6 +407,33 @@ mod tests {
             })
             .sum();
         assert!((area - 512.0 * 512.0).abs() < 1e-3, "{area}");
+    }
+
+    #[test]
+    fn coarse_blocks_keep_holes_open() {
+        // A 129 x 129 plane with one hole far from the corridor, inside what would be a
+        // coarse block: no triangle may touch it, and every other cell stays covered.
+        let (n, hole) = (129usize, (100usize, 20usize));
+        let heights = (0..n).flat_map(|r| (0..n).map(move |c| ((c, r) != hole).then_some(0.0)));
+        let g = Grid::new(n, n, (0.0, (n - 1) as f64), (1.0, 1.0), heights).unwrap();
+        let t = Terrain::from_grid(g);
+        let options = MeshOptions { corridor_m: 5.0, ..MeshOptions::default() };
+        let m = display_mesh(&t, ([0.0, 10.0, 0.0], [30.0, 10.0, 0.0]), [0.0; 3], &options);
+        let at_hole = [hole.0 as f32, (n - 1 - hole.1) as f32];
+        let near =
+            |p: &[f32; 3]| (p[0] - at_hole[0]).abs() < 1e-3 && (p[1] - at_hole[1]).abs() < 1e-3;
+        assert!(!m.positions.iter().any(near));
+        let area: f64 = m
+            .triangles
+            .iter()
+            .map(|t| {
+                let [p, q, r] = t.map(|i| m.positions[i as usize]);
+                0.5 * f64::from((q[0] - p[0]) * (r[1] - p[1]) - (q[1] - p[1]) * (r[0] - p[0]))
+            })
+            .sum();
+        // The four cells around the hole lose their six triangles touching it (3 cells' worth).
+        let full = ((n - 1) * (n - 1)) as f64;
+        assert!((area - (full - 3.0)).abs() < 1e-3, "{area} vs {full}");
     }
 
     #[test]

@@ -7,6 +7,8 @@ use rerun::{
     ViewCoordinates,
 };
 
+use saltus_montecarlo::Failure;
+
 use crate::mesh::slope_color;
 use crate::scene::Scene;
 use crate::{Mission, RecordError, RecordOptions, with_temporary};
@@ -51,13 +53,12 @@ pub fn write_rrd(
     path: &Path,
     options: &RecordOptions,
 ) -> Result<(), RecordError> {
+    options.validate()?;
     let scene = Scene::new(mission, options);
     with_temporary(path, |tmp| {
-        let rec = rerun::RecordingStreamBuilder::new("saltus")
-            .recording_id(format!("saltus-{}", mission.name))
-            .enabled(true)
-            .save(tmp)
-            .map_err(err)?;
+        // A fresh recording id for every file: rerun merges recordings that share one.
+        let rec =
+            rerun::RecordingStreamBuilder::new("saltus").enabled(true).save(tmp).map_err(err)?;
         log_all(&rec, mission, &scene).map_err(err)?;
         rec.flush_blocking().map_err(err)?;
         // The footer is written when the last handle goes.
@@ -183,12 +184,12 @@ fn log_replay(
         rec.set_duration_secs(SIM_TIME, h.takeoff_time_s);
         rec.log(
             format!("mission/montecarlo/hop_{hop}/trajectories"),
-            &LineStrips3D::new(replay.trajectories[i].iter().map(|t| strip(t)))
+            &LineStrips3D::new(replay.trajectories.get(i).into_iter().flatten().map(|t| strip(t)))
                 .with_colors([rgba(TRAJECTORY_COLOR)])
                 .with_radii([0.02]),
         )?;
         rec.set_duration_secs(SIM_TIME, h.takeoff_time_s + h.hop.flight_time_s);
-        let contacts = &replay.contacts[i];
+        let contacts = replay.contacts.get(i).map_or(&[][..], Vec::as_slice);
         rec.log(
             format!("mission/montecarlo/hop_{hop}/landings"),
             &Points3D::new(contacts.iter().map(|&(p, _)| f32s(p)))
@@ -231,6 +232,23 @@ fn log_replay(
             .with_radii([0.03]),
     )?;
     for (k, run) in r.closed_loop.runs.iter().enumerate() {
+        for (n, p) in run.path.iter().take(run.replans as usize).enumerate() {
+            let p = crate::scene::shift(*p, scene.origin);
+            let last = n + 1 == run.replans as usize;
+            let found = !(last && run.failure == Some(Failure::NoReplan));
+            rec.log(
+                "events",
+                &TextLog::new(format!(
+                    "closed loop, run {k}: replan {} from ({:.2}, {:.2}, {:.2}){}",
+                    n + 1,
+                    p[0],
+                    p[1],
+                    p[2],
+                    if found { "" } else { ": no plan" }
+                ))
+                .with_level(TextLogLevel::DEBUG),
+            )?;
+        }
         let (level, what) = match run.failure {
             None => (TextLogLevel::INFO, "reached the goal".to_owned()),
             Some(f) => (TextLogLevel::WARN, format!("failed: {f}")),

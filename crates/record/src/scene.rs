@@ -152,7 +152,7 @@ impl Scene {
                         .filter_map(|run| {
                             let i = hops.iter().rposition(|x| x.takeoff_time_s <= t).unwrap_or(0);
                             let (trace, since) = match run.get(i) {
-                                Some(tr) => (tr, t - hops[i].takeoff_time_s),
+                                Some(tr) => (tr, t - hops.get(i)?.takeoff_time_s),
                                 None => (run.last()?, f64::INFINITY),
                             };
                             let k = if since.is_finite() {

@@ -29,6 +29,22 @@ struct Fixture {
 
 /// Gentle waves, 1 m cells, far from the origin (projected coordinates), 40 m of mission.
 fn fixture() -> Fixture {
+    fixture_with(RuleSet::paper_mars(), 6)
+}
+
+/// Take-off cones pointing backward: no forward hop at all, so no plan.
+fn backward_takeoffs() -> RuleSet {
+    RuleSet {
+        takeoff_deg: Some([100.0, 110.0]),
+        relative_to_slope: Some(false),
+        landing_deg: Some([-90.0, -60.0]),
+        ..RuleSet::paper_mars()
+    }
+}
+
+/// The fixture with the `forward` rule, with `runs` replays.
+fn fixture_with(forward: RuleSet, runs: usize) -> Fixture {
+    let gravity = 3.711;
     let (cols, rows) = (81, 41);
     let (x0, y0) = (500_000.0, 4_100_040.0);
     let heights = (0..rows).flat_map(|r| {
@@ -43,8 +59,8 @@ fn fixture() -> Fixture {
     let at = |p: [f64; 3]| [p[0], p[1], terrain.height_at(p[0], p[1]).unwrap()];
     let tol = SliceTolerances::default();
     let cut = slice(&terrain, at(s), at(g), &tol).unwrap();
-    let rules = Rules { forward: RuleSet::paper_mars(), reverse: None, materials: Vec::new() };
-    let ch = chain(&cut, &rules, terrain.material_names(), 3.711, 0.05).unwrap();
+    let rules = Rules { forward, reverse: None, materials: Vec::new() };
+    let ch = chain(&cut, &rules, terrain.material_names(), gravity, 0.05).unwrap();
     let plan = saltus_chta::plan(
         &ch,
         cut.chain_start(),
@@ -52,20 +68,20 @@ fn fixture() -> Fixture {
         &saltus_chta::Options::default(),
     )
     .unwrap();
-    assert!(plan.is_feasible());
     let hops = lift(&plan, &cut, ch.gravity());
     let cast = TerrainCheck::around(&terrain, &cut, 10.0).unwrap();
-    let world = World { terrain: &terrain, cast: &cast, gravity: 3.711, rule: &rules.forward };
+    let world = World { terrain: &terrain, cast: &cast, gravity, rule: &rules.forward };
     let config = Config {
-        runs: 6,
+        runs,
         drift: Drift { samples: 5, ..Config::default().drift },
         ..Config::default()
     };
     let open = open_loop(&world, &hops, &config, &|| {});
     let goal = cut.world(cut.chain_goal());
-    let first = hops[0];
-    let replan = |_at: [f64; 3]| Some(first);
-    let closed = closed_loop(&world, (first.takeoff, goal), &replan, &config, &|| {});
+    let first = hops.first().copied();
+    let replan = |_at: [f64; 3]| first;
+    let start = cut.world(cut.chain_start());
+    let closed = closed_loop(&world, (start, goal), &replan, &config, &|| {});
     Fixture { terrain, slice: cut, chain: ch, plan, hops, config, open, closed }
 }
 
@@ -101,6 +117,7 @@ fn rrd_reads_back_with_every_entity_and_its_footer() {
     let f = fixture();
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("waves.rrd");
+    assert!(f.plan.is_feasible());
     write_rrd(&f.mission(true), &path, &RecordOptions::default()).unwrap();
     no_partial_files(dir.path());
     let got = inspect::rrd(&path).unwrap();
@@ -134,7 +151,8 @@ fn rrd_reads_back_with_every_entity_and_its_footer() {
     for s in ["min", "q1", "median", "q3", "max", "mean"] {
         expected.insert(format!("/stats/landing_error_m/{s}"), hops);
     }
-    let events = 1 + hops + f.closed.runs.len();
+    // The origin line, one line per hop, and per closed-loop run one per replan and its end.
+    let events = 1 + hops + f.closed.runs.len() + f.closed.replans as usize;
     expected.insert("/events".to_owned(), events);
     // The SDK adds its own entity for recording properties; everything else is ours.
     let ours: BTreeMap<String, usize> = got
@@ -302,4 +320,105 @@ fn a_failed_write_leaves_nothing_behind() {
     write_mcap(&f.mission(false), &path, &RecordOptions::default()).unwrap();
     assert!(inspect::mcap(&path, |_, _, _, _| {}).is_ok());
     no_partial_files(dir.path());
+}
+
+/// The mission frame is the world shifted to s's (x, y); the cone fans leave the take-off
+/// points upward and forward (Mars cones: 60 to 90 deg above the slope), and the landing fans
+/// point back up against the arrival (60 to 90 deg below the slope, reversed), 2 m long.
+#[test]
+fn mcap_geometry_is_in_the_mission_frame() {
+    let f = fixture();
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("waves.mcap");
+    write_mcap(&f.mission(false), &path, &RecordOptions::default()).unwrap();
+    let s = f.slice.start;
+    let (mut plan, mut cones) = (None, None);
+    inspect::mcap(&path, |topic, _, data, _| {
+        let msg: serde_json::Value = serde_json::from_slice(data).unwrap();
+        if topic == "/saltus/plan" {
+            plan = Some(msg);
+        } else if topic == "/scene" {
+            for e in msg["entities"].as_array().unwrap() {
+                if e["id"] == "plan/cones" {
+                    cones = Some(e.clone());
+                }
+            }
+        }
+    })
+    .unwrap();
+    let (plan, cones) = (plan.unwrap(), cones.unwrap());
+    let v = |p: &serde_json::Value| ["x", "y", "z"].map(|k| p[k].as_f64().unwrap());
+    let origin = v(&plan["origin_m"]);
+    assert!((0..3).all(|i| (origin[i] - [s[0], s[1], 0.0][i]).abs() < 1e-9), "{origin:?}");
+    let start = v(&plan["start_m"]);
+    assert!(start[0].abs() < 1e-9 && start[1].abs() < 1e-9, "{start:?}");
+    let takeoffs: Vec<[f64; 3]> =
+        f.hops.iter().map(|h| [h.takeoff[0] - s[0], h.takeoff[1] - s[1], h.takeoff[2]]).collect();
+    let heading = f.slice.heading_rad;
+    let rays = |k: usize| -> Vec<([f64; 3], [f64; 3])> {
+        let pts: Vec<[f64; 3]> =
+            cones["lines"][k]["points"].as_array().unwrap().iter().map(v).collect();
+        pts.chunks(2).map(|c| (c[0], c[1])).collect()
+    };
+    let angle_above_slope = |(p, q): ([f64; 3], [f64; 3])| {
+        let d = [q[0] - p[0], q[1] - p[1], q[2] - p[2]];
+        let along = d[0] * heading.cos() + d[1] * heading.sin();
+        let across = -d[0] * heading.sin() + d[1] * heading.cos();
+        assert!(across.abs() < 1e-9, "a fan lies in the vertical plane of the slice");
+        assert!(((along.hypot(d[2])) - 2.0).abs() < 1e-9, "rays are 2 m long");
+        d[2].atan2(along).to_degrees()
+    };
+    let steepest_slope_deg = 15.0;
+    for ray in rays(0) {
+        assert!(takeoffs.iter().any(|t| (0..3).all(|i| (t[i] - ray.0[i]).abs() < 1e-9)));
+        let a = angle_above_slope(ray);
+        assert!((60.0 - steepest_slope_deg..=90.0 + steepest_slope_deg).contains(&a), "{a}");
+    }
+    for ray in rays(1) {
+        // Reversed arrival directions of [-90, -60] deg about the slope: up and backward.
+        let a = angle_above_slope(ray);
+        assert!((90.0 - steepest_slope_deg..=120.0 + steepest_slope_deg).contains(&a), "{a}");
+    }
+}
+
+/// An infeasible plan and a replay of zero runs still record whole: terrain, chain, ends.
+#[test]
+fn infeasible_plans_and_empty_replays_record() {
+    for (rule, feasible) in [(backward_takeoffs(), false), (RuleSet::paper_mars(), true)] {
+        let f = fixture_with(rule, 0);
+        assert_eq!(f.plan.is_feasible(), feasible);
+        let dir = tempfile::tempdir().unwrap();
+        let (rrd, mcap) = (dir.path().join("x.rrd"), dir.path().join("x.mcap"));
+        let replay = f.plan.is_feasible();
+        write_rrd(&f.mission(replay), &rrd, &RecordOptions::default()).unwrap();
+        write_mcap(&f.mission(replay), &mcap, &RecordOptions::default()).unwrap();
+        let got = inspect::rrd(&rrd).unwrap();
+        for e in ["/mission/terrain", "/mission/chain", "/mission/ends"] {
+            assert_eq!(got.rows.get(e), Some(&1), "{e}");
+        }
+        let validators = validators();
+        let summary = inspect::mcap(&mcap, |topic, _, data, _| {
+            let msg: serde_json::Value = serde_json::from_slice(data).unwrap();
+            assert!(validators[topic].1.is_valid(&msg), "{topic}: {msg}");
+        })
+        .unwrap();
+        assert_eq!(summary.channels["/saltus/plan"].messages, 1);
+        assert_eq!(summary.channels["/saltus/hop"].messages, f.plan.hops().len() as u64);
+    }
+}
+
+#[test]
+fn bad_options_are_errors() {
+    let f = fixture();
+    let dir = tempfile::tempdir().unwrap();
+    for options in [
+        RecordOptions { pose_step_s: 0.0, ..RecordOptions::default() },
+        RecordOptions { pose_step_s: f64::NAN, ..RecordOptions::default() },
+        RecordOptions { arc_samples: 0, ..RecordOptions::default() },
+    ] {
+        let e = write_mcap(&f.mission(true), &dir.path().join("x.mcap"), &options).unwrap_err();
+        assert!(e.to_string().contains("recording option"), "{e}");
+        assert!(write_rrd(&f.mission(true), &dir.path().join("x.rrd"), &options).is_err());
+    }
+    assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 0);
 }
