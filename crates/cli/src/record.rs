@@ -3,7 +3,7 @@
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context as _, bail};
-use saltus_record::{Mission, RecordOptions, write_mcap, write_rrd};
+use saltus_record::{Mission, RecordOptions, Recording};
 
 /// Recording flags.
 #[derive(clap::Args, Clone, Debug, Default)]
@@ -67,13 +67,19 @@ pub fn write(
     mcap: Option<&Path>,
     viewer: Option<&Path>,
 ) -> anyhow::Result<()> {
-    let options = RecordOptions::default();
+    if rrd.is_none() && mcap.is_none() {
+        return Ok(());
+    }
+    let recording = Recording::new(mission, &RecordOptions::default())
+        .map_err(|e| crate::Internal(e.to_string()))?;
     if let Some(path) = rrd {
-        write_rrd(mission, path, &options)
+        recording
+            .write_rrd(path)
             .with_context(|| format!("cannot write the rerun recording {}", path.display()))?;
     }
     if let Some(path) = mcap {
-        write_mcap(mission, path, &options)
+        recording
+            .write_mcap(path)
             .with_context(|| format!("cannot write the MCAP recording {}", path.display()))?;
     }
     if let (Some(exe), Some(path)) = (viewer, rrd) {

@@ -8,7 +8,7 @@ use std::path::Path;
 use criterion::{Criterion, criterion_group, criterion_main};
 use saltus_lift::{TerrainCheck, lift};
 use saltus_montecarlo::{Config, World, closed_loop, open_loop};
-use saltus_record::{Mission, RecordOptions, Replay, write_mcap, write_rrd};
+use saltus_record::{Mission, RecordOptions, Recording, Replay};
 use saltus_terrain::{LoadOptions, Terrain};
 
 fn bench(c: &mut Criterion) {
@@ -47,10 +47,15 @@ fn bench(c: &mut Criterion) {
     let mut group = c.benchmark_group("record");
     group.sample_size(10);
     group.bench_function("mars_100_runs_rrd", |b| {
-        b.iter(|| write_rrd(&mission, &dir.path().join("mars.rrd"), &options).unwrap());
+        // Drawing the scene included, as each file alone costs.
+        b.iter(|| {
+            Recording::new(&mission, &options).unwrap().write_rrd(&dir.path().join("mars.rrd"))
+        });
     });
     group.bench_function("mars_100_runs_mcap", |b| {
-        b.iter(|| write_mcap(&mission, &dir.path().join("mars.mcap"), &options).unwrap());
+        b.iter(|| {
+            Recording::new(&mission, &options).unwrap().write_mcap(&dir.path().join("mars.mcap"))
+        });
     });
     group.finish();
     for f in ["mars.rrd", "mars.mcap"] {

@@ -11,7 +11,7 @@
 //! complete), and an .rrd is decoded again, footer included, before it is renamed.
 //!
 //! ```
-//! use saltus_record::{Mission, RecordOptions, write_mcap};
+//! use saltus_record::{Mission, RecordOptions, Recording};
 //! use saltus_slice::rules::{RuleSet, Rules, chain};
 //! # fn main() -> Result<(), Box<dyn std::error::Error>> {
 //! // A 40 m x 16 m ramp, 1 m cells.
@@ -36,7 +36,7 @@
 //! };
 //! let dir = tempfile::tempdir()?;
 //! let path = dir.path().join("ramp.mcap");
-//! write_mcap(&mission, &path, &RecordOptions::default())?;
+//! Recording::new(&mission, &RecordOptions::default())?.write_mcap(&path)?;
 //! let summary = saltus_record::inspect::mcap(&path, |_, _, _, _| {})?;
 //! assert_eq!(summary.channels["/saltus/hop"].messages, plan.hops().len() as u64);
 //! # Ok(())
@@ -60,9 +60,9 @@ mod rrd;
 mod scene;
 mod schema;
 
-pub use mcap_file::{HOPPER_FRAME, MISSION_FRAME, TOPICS, WORLD_FRAME, schemas, write_mcap};
+pub use mcap_file::{HOPPER_FRAME, MISSION_FRAME, TOPICS, WORLD_FRAME, schemas};
 pub use mesh::MeshOptions;
-pub use rrd::{HOP, SIM_TIME, write_rrd};
+pub use rrd::{HOP, SIM_TIME};
 
 /// A mission to record: the terrain, its slice and chain, the plan and, after a replay, the
 /// Monte-Carlo results.
@@ -91,6 +91,40 @@ pub struct Replay<'a> {
     pub open_loop: &'a OpenLoop,
     /// The closed-loop replay.
     pub closed_loop: &'a ClosedLoop,
+}
+
+/// A mission drawn once, ready to be written as either file.
+pub struct Recording<'a> {
+    mission: &'a Mission<'a>,
+    scene: scene::Scene,
+}
+
+impl<'a> Recording<'a> {
+    /// Draws `mission` (terrain mesh, arcs, cones, the replay) with `options`.
+    ///
+    /// # Errors
+    /// [`RecordError::Option`] when an option is out of range.
+    pub fn new(mission: &'a Mission<'a>, options: &RecordOptions) -> Result<Self, RecordError> {
+        options.validate()?;
+        Ok(Self { mission, scene: scene::Scene::new(mission, options) })
+    }
+
+    /// Writes the rerun recording to `path`, atomically: it appears only complete, footer
+    /// included.
+    ///
+    /// # Errors
+    /// [`RecordError`] when the file cannot be written, or does not read back whole.
+    pub fn write_rrd(&self, path: &Path) -> Result<(), RecordError> {
+        rrd::write(self.mission, &self.scene, path)
+    }
+
+    /// Writes the MCAP recording to `path`, atomically.
+    ///
+    /// # Errors
+    /// [`RecordError`] when the file cannot be written, or does not read back whole.
+    pub fn write_mcap(&self, path: &Path) -> Result<(), RecordError> {
+        mcap_file::write(self.mission, &self.scene, path)
+    }
 }
 
 /// What recordings show, and how finely.

@@ -17,7 +17,7 @@ use crate::scene::Scene;
 use crate::schema::{
     self, array, boolean, describe, nonnegative_integer, nullable, number, object, string,
 };
-use crate::{Mission, RecordError, RecordOptions, with_temporary};
+use crate::{Mission, RecordError, with_temporary};
 
 /// The topics of an MCAP recording, with their schema names.
 pub const TOPICS: [(&str, &str); 6] = [
@@ -359,10 +359,7 @@ fn collect(m: &Mission<'_>, s: &Scene) -> Result<Outbox, RecordError> {
             )?;
         }
         if let Some(l) = r.open_loop.landings.get(i) {
-            let mut failures: BTreeMap<String, u64> = BTreeMap::new();
-            for e in r.open_loop.events.iter().filter(|e| e.hop == hop) {
-                *failures.entry(e.failure.to_string()).or_default() += 1;
-            }
+            let failures = replay.failures.get(i).cloned().unwrap_or_default();
             out.push(
                 landed_s,
                 5,
@@ -382,18 +379,9 @@ fn collect(m: &Mission<'_>, s: &Scene) -> Result<Outbox, RecordError> {
     Ok(out)
 }
 
-/// Writes the MCAP recording of `mission` to `path`, atomically.
-///
-/// # Errors
-/// [`RecordError`] when the file cannot be written.
-pub fn write_mcap(
-    mission: &Mission<'_>,
-    path: &Path,
-    options: &RecordOptions,
-) -> Result<(), RecordError> {
-    options.validate()?;
-    let scene = Scene::new(mission, options);
-    let mut outbox = collect(mission, &scene)?;
+/// Writes the MCAP recording of `mission`, drawn as `scene`, to `path`, atomically.
+pub(crate) fn write(mission: &Mission<'_>, scene: &Scene, path: &Path) -> Result<(), RecordError> {
+    let mut outbox = collect(mission, scene)?;
     // Foxglove plays messages in log-time order; keep each topic's own order within a time.
     outbox.0.sort_by_key(|&(t, topic, _)| (t, topic));
     let bad = |e: mcap::McapError| RecordError::Mcap(e.to_string());

@@ -358,6 +358,17 @@ mod tests {
 
     use super::*;
 
+    /// The area of the mesh seen from above, m^2 (counter-clockwise triangles count positive).
+    fn plan_area(m: &DisplayMesh) -> f64 {
+        m.triangles
+            .iter()
+            .map(|t| {
+                let [p, q, r] = t.map(|i| m.positions[i as usize]);
+                0.5 * f64::from((q[0] - p[0]) * (r[1] - p[1]) - (q[1] - p[1]) * (r[0] - p[0]))
+            })
+            .sum()
+    }
+
     fn plane(cols: usize, rows: usize, slope: f64) -> Grid {
         let heights = (0..rows).flat_map(|_| (0..cols).map(move |c| Some(slope * c as f64)));
         Grid::new(cols, rows, (0.0, (rows - 1) as f64), (1.0, 1.0), heights).unwrap()
@@ -398,14 +409,7 @@ mod tests {
             }
         }
         // The mesh covers the whole grid: its area is that of the terrain's footprint.
-        let area: f64 = m
-            .triangles
-            .iter()
-            .map(|t| {
-                let [p, q, r] = t.map(|i| m.positions[i as usize]);
-                0.5 * f64::from((q[0] - p[0]) * (r[1] - p[1]) - (q[1] - p[1]) * (r[0] - p[0]))
-            })
-            .sum();
+        let area = plan_area(&m);
         assert!((area - 512.0 * 512.0).abs() < 1e-3, "{area}");
     }
 
@@ -423,14 +427,7 @@ mod tests {
         let near =
             |p: &[f32; 3]| (p[0] - at_hole[0]).abs() < 1e-3 && (p[1] - at_hole[1]).abs() < 1e-3;
         assert!(!m.positions.iter().any(near));
-        let area: f64 = m
-            .triangles
-            .iter()
-            .map(|t| {
-                let [p, q, r] = t.map(|i| m.positions[i as usize]);
-                0.5 * f64::from((q[0] - p[0]) * (r[1] - p[1]) - (q[1] - p[1]) * (r[0] - p[0]))
-            })
-            .sum();
+        let area = plan_area(&m);
         // The four cells around the hole lose their six triangles touching it (3 cells' worth).
         let full = ((n - 1) * (n - 1)) as f64;
         assert!((area - (full - 3.0)).abs() < 1e-3, "{area} vs {full}");

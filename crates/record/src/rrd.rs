@@ -11,7 +11,7 @@ use saltus_montecarlo::Failure;
 
 use crate::mesh::slope_color;
 use crate::scene::Scene;
-use crate::{Mission, RecordError, RecordOptions, with_temporary};
+use crate::{Mission, RecordError, with_temporary};
 
 /// The timeline of the replay, planned schedule: each hop takes off when the last one lands.
 pub const SIM_TIME: &str = "sim_time";
@@ -42,24 +42,14 @@ fn err(e: impl std::fmt::Display) -> RecordError {
     RecordError::Rerun(e.to_string())
 }
 
-/// Writes the rerun recording of `mission` to `path`, atomically: it appears only complete,
-/// footer included.
-///
-/// # Errors
-/// [`RecordError`] when the file cannot be written, or the written file does not read back
-/// whole.
-pub fn write_rrd(
-    mission: &Mission<'_>,
-    path: &Path,
-    options: &RecordOptions,
-) -> Result<(), RecordError> {
-    options.validate()?;
-    let scene = Scene::new(mission, options);
+/// Writes the rerun recording of `mission`, drawn as `scene`, to `path`, atomically: it
+/// appears only complete, footer included.
+pub(crate) fn write(mission: &Mission<'_>, scene: &Scene, path: &Path) -> Result<(), RecordError> {
     with_temporary(path, |tmp| {
         // A fresh recording id for every file: rerun merges recordings that share one.
         let rec =
             rerun::RecordingStreamBuilder::new("saltus").enabled(true).save(tmp).map_err(err)?;
-        log_all(&rec, mission, &scene).map_err(err)?;
+        log_all(&rec, mission, scene).map_err(err)?;
         rec.flush_blocking().map_err(err)?;
         // The footer is written when the last handle goes.
         drop(rec);
@@ -201,15 +191,11 @@ fn log_replay(
                 .with_radii([0.05]),
         )?;
         // One line per hop: each failed trajectory is a red landing point (and an MCAP message).
-        let mut kinds: std::collections::BTreeMap<String, usize> =
-            std::collections::BTreeMap::new();
-        for e in r.open_loop.events.iter().filter(|e| e.hop == hop) {
-            *kinds.entry(e.failure.to_string()).or_default() += 1;
-        }
-        let failed: usize = kinds.values().sum();
+        let kinds = replay.failures.get(i).cloned().unwrap_or_default();
+        let failed: u64 = kinds.values().sum();
         let detail: Vec<String> = kinds.iter().map(|(k, n)| format!("{k} {n}")).collect();
         let lost = kinds.get("lost").copied().unwrap_or(0);
-        let flown = r.open_loop.contacts.get(i).map_or(0, Vec::len) + lost;
+        let flown = contacts.len() as u64 + lost;
         rec.log(
             "events",
             &TextLog::new(format!(

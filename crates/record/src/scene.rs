@@ -1,5 +1,7 @@
 //! What a recording shows, in the mission frame, computed once for both file formats.
 
+use std::collections::BTreeMap;
+
 use saltus_geom::Cone;
 use saltus_lift::Hop3d;
 
@@ -31,6 +33,8 @@ pub(crate) struct SceneReplay {
     pub robots: Vec<(f64, Vec<[f64; 3]>)>,
     /// Where each closed-loop run stood, start then after each hop, m.
     pub closed_paths: Vec<Vec<[f64; 3]>>,
+    /// For each hop, its failed open-loop trajectories by kind.
+    pub failures: Vec<BTreeMap<String, u64>>,
 }
 
 /// Everything drawn, in the mission frame: metres from `origin`.
@@ -120,11 +124,17 @@ impl Scene {
         let end_s = t0;
         let step = options.pose_step_s;
         let steps = (end_s / step).ceil() as usize;
-        let times: Vec<f64> = (0..=steps).map(|k| (k as f64 * step).min(end_s)).collect();
+        // Each instant of the replay's clock with the hop flown then (the last one taken off).
+        let times: Vec<(f64, usize)> = (0..=steps)
+            .map(|k| {
+                let t = (k as f64 * step).min(end_s);
+                (t, hops.iter().rposition(|h| h.takeoff_time_s <= t).unwrap_or(0))
+            })
+            .collect();
         let poses = times
             .iter()
-            .filter_map(|&t| {
-                let h = hops.iter().rev().find(|h| h.takeoff_time_s <= t).or(hops.first())?;
+            .filter_map(|&(t, i)| {
+                let h = hops.get(i)?;
                 Some((t, h.hop.at((t - h.takeoff_time_s).min(h.hop.flight_time_s))))
             })
             .collect();
@@ -145,12 +155,11 @@ impl Scene {
             let h = r.config.noise.step_s;
             let robots = times
                 .iter()
-                .map(|&t| {
+                .map(|&(t, i)| {
                     let at = open
                         .traces
                         .iter()
                         .filter_map(|run| {
-                            let i = hops.iter().rposition(|x| x.takeoff_time_s <= t).unwrap_or(0);
                             let (trace, since) = match run.get(i) {
                                 Some(tr) => (tr, t - hops.get(i)?.takeoff_time_s),
                                 None => (run.last()?, f64::INFINITY),
@@ -174,7 +183,13 @@ impl Scene {
                 .iter()
                 .map(|run| run.path.iter().map(|&p| shift(p, origin)).collect())
                 .collect();
-            SceneReplay { trajectories, contacts, robots, closed_paths }
+            let mut failures = vec![BTreeMap::new(); n];
+            for e in &open.events {
+                if let Some(f) = failures.get_mut(e.hop.wrapping_sub(1)) {
+                    *f.entry(e.failure.to_string()).or_default() += 1;
+                }
+            }
+            SceneReplay { trajectories, contacts, robots, closed_paths, failures }
         });
         Self { origin, mesh, chain, ends, hops, poses, replay }
     }

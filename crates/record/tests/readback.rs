@@ -11,7 +11,7 @@ use saltus_chta::Plan;
 use saltus_geom::Chain;
 use saltus_lift::{Hop3d, TerrainCheck, lift};
 use saltus_montecarlo::{ClosedLoop, Config, Drift, OpenLoop, World, closed_loop, open_loop};
-use saltus_record::{Mission, RecordOptions, Replay, TOPICS, inspect, write_mcap, write_rrd};
+use saltus_record::{Mission, RecordOptions, Recording, Replay, TOPICS, inspect};
 use saltus_slice::rules::{RuleSet, Rules, chain};
 use saltus_slice::{Slice, SliceTolerances, slice};
 use saltus_terrain::{Grid, Terrain};
@@ -103,6 +103,16 @@ impl Fixture {
     }
 }
 
+impl Fixture {
+    fn rrd(&self, replay: bool, path: &Path) -> Result<(), saltus_record::RecordError> {
+        Recording::new(&self.mission(replay), &RecordOptions::default())?.write_rrd(path)
+    }
+
+    fn mcap(&self, replay: bool, path: &Path) -> Result<(), saltus_record::RecordError> {
+        Recording::new(&self.mission(replay), &RecordOptions::default())?.write_mcap(path)
+    }
+}
+
 fn no_partial_files(dir: &Path) {
     let left: Vec<_> = std::fs::read_dir(dir)
         .unwrap()
@@ -118,7 +128,7 @@ fn rrd_reads_back_with_every_entity_and_its_footer() {
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("waves.rrd");
     assert!(f.plan.is_feasible());
-    write_rrd(&f.mission(true), &path, &RecordOptions::default()).unwrap();
+    f.rrd(true, &path).unwrap();
     no_partial_files(dir.path());
     let got = inspect::rrd(&path).unwrap();
     assert_eq!(got.footers, 1);
@@ -174,7 +184,7 @@ fn a_truncated_rrd_is_rejected() {
     let f = fixture();
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("waves.rrd");
-    write_rrd(&f.mission(false), &path, &RecordOptions::default()).unwrap();
+    f.rrd(false, &path).unwrap();
     let bytes = std::fs::read(&path).unwrap();
     let cut = dir.path().join("cut.rrd");
     std::fs::write(&cut, &bytes[..bytes.len() - 64]).unwrap();
@@ -200,7 +210,7 @@ fn mcap_reads_back_indexed_compressed_and_valid_against_its_schemas() {
     let f = fixture();
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("waves.mcap");
-    write_mcap(&f.mission(true), &path, &RecordOptions::default()).unwrap();
+    f.mcap(true, &path).unwrap();
     no_partial_files(dir.path());
     let validators = validators();
     let mut checked = 0u64;
@@ -278,8 +288,8 @@ fn mcap_bytes_are_reproducible_and_messages_keep_sim_time() {
     let f = fixture();
     let dir = tempfile::tempdir().unwrap();
     let (a, b) = (dir.path().join("a.mcap"), dir.path().join("b.mcap"));
-    write_mcap(&f.mission(true), &a, &RecordOptions::default()).unwrap();
-    write_mcap(&f.mission(true), &b, &RecordOptions::default()).unwrap();
+    f.mcap(true, &a).unwrap();
+    f.mcap(true, &b).unwrap();
     // The data section (every message, chunked and compressed) is the same bytes; the mcap
     // crate lists the summary's channels in hash order, so only its content is compared.
     let data_section = |p: &Path| {
@@ -310,14 +320,14 @@ fn a_failed_write_leaves_nothing_behind() {
     let f = fixture();
     let dir = tempfile::tempdir().unwrap();
     let missing = dir.path().join("no/such/dir/x.mcap");
-    assert!(write_mcap(&f.mission(false), &missing, &RecordOptions::default()).is_err());
+    assert!(f.mcap(false, &missing).is_err());
     let missing = dir.path().join("no/such/dir/x.rrd");
-    assert!(write_rrd(&f.mission(false), &missing, &RecordOptions::default()).is_err());
+    assert!(f.rrd(false, &missing).is_err());
     assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 0);
     // Over an existing file: replaced whole.
     let path = dir.path().join("x.mcap");
     std::fs::write(&path, b"old").unwrap();
-    write_mcap(&f.mission(false), &path, &RecordOptions::default()).unwrap();
+    f.mcap(false, &path).unwrap();
     assert!(inspect::mcap(&path, |_, _, _, _| {}).is_ok());
     no_partial_files(dir.path());
 }
@@ -330,7 +340,7 @@ fn mcap_geometry_is_in_the_mission_frame() {
     let f = fixture();
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("waves.mcap");
-    write_mcap(&f.mission(false), &path, &RecordOptions::default()).unwrap();
+    f.mcap(false, &path).unwrap();
     let s = f.slice.start;
     let (mut plan, mut cones) = (None, None);
     inspect::mcap(&path, |topic, _, data, _| {
@@ -390,8 +400,8 @@ fn infeasible_plans_and_empty_replays_record() {
         let dir = tempfile::tempdir().unwrap();
         let (rrd, mcap) = (dir.path().join("x.rrd"), dir.path().join("x.mcap"));
         let replay = f.plan.is_feasible();
-        write_rrd(&f.mission(replay), &rrd, &RecordOptions::default()).unwrap();
-        write_mcap(&f.mission(replay), &mcap, &RecordOptions::default()).unwrap();
+        f.rrd(replay, &rrd).unwrap();
+        f.mcap(replay, &mcap).unwrap();
         let got = inspect::rrd(&rrd).unwrap();
         for e in ["/mission/terrain", "/mission/chain", "/mission/ends"] {
             assert_eq!(got.rows.get(e), Some(&1), "{e}");
@@ -416,9 +426,9 @@ fn bad_options_are_errors() {
         RecordOptions { pose_step_s: f64::NAN, ..RecordOptions::default() },
         RecordOptions { arc_samples: 0, ..RecordOptions::default() },
     ] {
-        let e = write_mcap(&f.mission(true), &dir.path().join("x.mcap"), &options).unwrap_err();
+        // Refused before either file is begun.
+        let Err(e) = Recording::new(&f.mission(true), &options) else { panic!("{options:?}") };
         assert!(e.to_string().contains("recording option"), "{e}");
-        assert!(write_rrd(&f.mission(true), &dir.path().join("x.rrd"), &options).is_err());
     }
     assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 0);
 }
