@@ -16,6 +16,17 @@ use saltus_geom::{Chain, ChainPlace, Direction, Point2};
 use crate::hop::{self, HopSolution, Infeasible, PreparedLimits, SegmentHops};
 use crate::{Split, Tolerances};
 
+/// Grid points on a segment stay at least this many length tolerances apart in x.
+pub const MIN_NODE_SPACING: f64 = 10.0;
+
+/// Which end of the mission a place is, while the nodes are built.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum End {
+    None,
+    Start,
+    Goal,
+}
+
 /// A node of the graph.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Node {
@@ -29,6 +40,13 @@ pub struct Node {
     vertices_through: usize,
     /// Vertices with index below this lie strictly left of the node.
     vertices_before: usize,
+}
+
+impl Node {
+    /// Whether the node lies on segment `segment` (inside it or at one of its vertices).
+    pub(crate) fn on_segment(&self, segment: usize) -> bool {
+        (self.first_segment..=self.last_segment).contains(&segment)
+    }
 }
 
 /// How an edge travels.
@@ -110,6 +128,21 @@ pub(crate) fn to_frame(p: Point2, direction: Direction) -> Point2 {
     }
 }
 
+/// The horizontal reach of the longest hop any limits of `chain` allow, m: the bound the
+/// search prunes with, max(vt^2, vl^2) / g over every segment and direction, padded by the
+/// length tolerance.
+#[must_use]
+pub fn max_reach_m(chain: &Chain, tol: &Tolerances) -> f64 {
+    let v = chain
+        .segments()
+        .iter()
+        .flat_map(|s| [Some(s.forward), s.reverse])
+        .flatten()
+        .map(|l| l.max_takeoff_speed.max(l.max_landing_speed))
+        .fold(0.0, f64::max);
+    v * v / chain.gravity() * (1.0 + 1e-12) + tol.length_m
+}
+
 /// Appends `p` (at larger x than every point of `hull`) to an upper convex hull, dropping
 /// the points that fall on or under it.
 fn push_upper_hull(hull: &mut Vec<Point2>, p: Point2) {
@@ -132,6 +165,8 @@ pub struct HopGraph<'c> {
     goal: usize,
     limits: Vec<FrameLimits>,
     max_landing_speed: [f64; 2],
+    points_per_segment: usize,
+    extra_nodes: usize,
     split: Split,
     tol: Tolerances,
 }
@@ -164,8 +199,12 @@ pub struct SearchStats {
 
 impl<'c> HopGraph<'c> {
     /// The graph with the chain vertices, `k` equidistant points inside every segment (at
-    /// fractions j/(k+1)), and the start and goal; places closer in x than the length
-    /// tolerance are one node.
+    /// fractions j/(k+1)), and the start and goal; places within the length tolerance of each
+    /// other (in the plane, not in x alone) are one node.
+    ///
+    /// A segment too narrow for k points, spaced at least [`MIN_NODE_SPACING`] length
+    /// tolerances apart in x and twice the vertex tolerance along the segment, gets (k + 1) / 2^m - 1 of them for the least m that fits (none when
+    /// that is not a whole number), so node sets still nest as k + 1 doubles.
     #[must_use]
     pub fn new(
         chain: &'c Chain,
@@ -175,27 +214,63 @@ impl<'c> HopGraph<'c> {
         split: Split,
         tol: Tolerances,
     ) -> Self {
+        Self::with_extra(chain, k, &[], start, goal, split, tol)
+    }
+
+    /// [`HopGraph::new`] with `extra` places as nodes too.
+    #[must_use]
+    pub fn with_extra(
+        chain: &'c Chain,
+        k: usize,
+        extra: &[ChainPlace],
+        start: ChainPlace,
+        goal: ChainPlace,
+        split: Split,
+        tol: Tolerances,
+    ) -> Self {
         let n_seg = chain.segments().len();
-        let mut places = Vec::with_capacity(chain.vertices().len() + n_seg * k + 2);
+        let vertices = chain.vertices();
+        let min_spacing = MIN_NODE_SPACING * tol.length_m;
+        let mut places = Vec::with_capacity(vertices.len() + n_seg * k + extra.len() + 2);
         for s in 0..n_seg {
-            places.push(ChainPlace::Vertex(s));
-            places.extend((1..=k).map(|j| ChainPlace::OnSegment {
-                segment: s,
-                fraction: j as f64 / (k + 1) as f64,
+            places.push((ChainPlace::Vertex(s), End::None));
+            let (dx, length) =
+                (vertices[s + 1].x - vertices[s].x, vertices[s + 1].distance(vertices[s]));
+            let mut parts = k + 1;
+            while parts > 1
+                && (dx / (parts as f64) < min_spacing
+                    || length / (parts as f64) < 2.0 * tol.vertex_m)
+            {
+                parts = if parts.is_multiple_of(2) { parts / 2 } else { 1 };
+            }
+            places.extend((1..parts).map(|j| {
+                let fraction = j as f64 / parts as f64;
+                (ChainPlace::OnSegment { segment: s, fraction }, End::None)
             }));
         }
-        places.push(ChainPlace::Vertex(n_seg));
-        places.push(start);
-        places.push(goal);
-        let mut located: Vec<(Point2, ChainPlace)> =
-            places.into_iter().map(|p| (chain.point(p), p)).collect();
-        // Stable: among places at one x, the vertex or grid point (pushed first) is kept.
+        places.push((ChainPlace::Vertex(n_seg), End::None));
+        places.extend(extra.iter().map(|&p| (p, End::None)));
+        places.push((start, End::Start));
+        places.push((goal, End::Goal));
+        let mut located: Vec<(Point2, ChainPlace, [bool; 2])> = places
+            .into_iter()
+            .map(|(p, end)| (chain.point(p), p, [end == End::Start, end == End::Goal]))
+            .collect();
+        // Stable: among places at one point, the vertex or grid point (pushed first) is kept.
         located.sort_by(|a, b| a.0.x.total_cmp(&b.0.x));
-        located.dedup_by(|later, kept| later.0.x - kept.0.x <= tol.length_m);
-        let vertices = chain.vertices();
+        located.dedup_by(|later, kept| {
+            let same = later.0.distance(kept.0) <= tol.length_m;
+            if same {
+                kept.2[0] |= later.2[0];
+                kept.2[1] |= later.2[1];
+            }
+            same
+        });
+        let index_of = |end: usize| located.iter().position(|l| l.2[end]).unwrap_or(0);
+        let (start, goal) = (index_of(0), index_of(1));
         let nodes: Vec<Node> = located
             .into_iter()
-            .map(|(point, place)| {
+            .map(|(point, place, _)| {
                 let (first_segment, last_segment) = match place {
                     ChainPlace::Vertex(i) => (i.saturating_sub(1), i.min(n_seg - 1)),
                     ChainPlace::OnSegment { segment, .. } => (segment, segment),
@@ -210,12 +285,6 @@ impl<'c> HopGraph<'c> {
                 }
             })
             .collect();
-        let index_of = |p: ChainPlace| {
-            let x = chain.point(p).x;
-            let i = nodes.partition_point(|n| n.point.x < x - tol.length_m);
-            i.min(nodes.len() - 1)
-        };
-        let (start, goal) = (index_of(start), index_of(goal));
         let limits = chain
             .segments()
             .iter()
@@ -235,7 +304,30 @@ impl<'c> HopGraph<'c> {
                 .fold(0.0, f64::max)
         };
         let max_landing_speed = [max_landing(Direction::Forward), max_landing(Direction::Reverse)];
-        Self { chain, nodes, start, goal, limits, max_landing_speed, split, tol }
+        Self {
+            chain,
+            nodes,
+            start,
+            goal,
+            limits,
+            max_landing_speed,
+            points_per_segment: k,
+            extra_nodes: extra.len(),
+            split,
+            tol,
+        }
+    }
+
+    /// Points per segment k of the grid.
+    #[must_use]
+    pub fn points_per_segment(&self) -> usize {
+        self.points_per_segment
+    }
+
+    /// Extra places given to [`HopGraph::with_extra`].
+    #[must_use]
+    pub fn extra_nodes(&self) -> usize {
+        self.extra_nodes
     }
 
     /// The nodes, in increasing x.
@@ -352,30 +444,57 @@ impl<'c> HopGraph<'c> {
         })
     }
 
-    /// The line-of-sight lengths of the hops of an edge along a segment, in order.
+    /// How the hops of an edge along a segment are split: `(count, range_m)` runs, in order.
+    ///
+    /// `Paper`: N - 1 hops of the longest range R_m, then the remainder. Two cases keep every
+    /// hop within R_m and of a checkable length: when the hop count was rounded down by the
+    /// relative slack (R / N a hair above R_m), every hop is R / N; when the remainder would
+    /// be shorter than a hundredth of R_m, the last two hops share R_m plus the remainder
+    /// equally.
     #[must_use]
-    pub fn along_ranges(&self, hops: &SegmentHops) -> Vec<f64> {
-        let n = hops.hops as usize;
+    pub fn along_split(&self, hops: &SegmentHops) -> [(u32, f64); 2] {
+        let n = hops.hops;
+        let range = hops.los.range_m;
+        let equal = [(n, range / f64::from(n)), (0, 0.0)];
         match self.split {
-            Split::Equal => vec![hops.los.range_m / n as f64; n],
+            Split::Equal => equal,
             Split::Paper => {
-                let mut r = vec![hops.max_hop_range_m; n - 1];
-                r.push((hops.los.range_m - (n - 1) as f64 * hops.max_hop_range_m).max(0.0));
-                r
+                let long = hops.max_hop_range_m;
+                if n == 1 || range / f64::from(n) >= long {
+                    return equal;
+                }
+                let rest = range - f64::from(n - 1) * long;
+                if rest >= 0.01 * long {
+                    [(n - 1, long), (1, rest)]
+                } else {
+                    [(n - 2, long), (2, 0.5 * (long + rest))]
+                }
             }
         }
     }
 
+    /// The line-of-sight lengths of the hops of an edge along a segment, in order.
+    #[must_use]
+    pub fn along_ranges(&self, hops: &SegmentHops) -> Vec<f64> {
+        self.along_split(hops)
+            .iter()
+            .flat_map(|&(count, r)| std::iter::repeat_n(r, count as usize))
+            .collect()
+    }
+
     fn along_speed_sum(&self, hops: &SegmentHops, g: f64) -> f64 {
-        let n = f64::from(hops.hops);
-        let speed = |r: f64| hops.los.speed_for(r, hops.tan_takeoff, g);
-        match self.split {
-            Split::Equal => n * speed(hops.los.range_m / n),
-            Split::Paper => {
-                let rest = (hops.los.range_m - (n - 1.0) * hops.max_hop_range_m).max(0.0);
-                (n - 1.0) * speed(hops.max_hop_range_m) + speed(rest)
-            }
-        }
+        self.along_split(hops)
+            .iter()
+            .filter(|(count, _)| *count > 0)
+            .map(|&(count, r)| f64::from(count) * hops.los.speed_for(r, hops.tan_takeoff, g))
+            .sum()
+    }
+
+    /// The horizontal reach of the longest hop any limits of the chain allow, m (see
+    /// [`max_reach_m`]).
+    #[must_use]
+    pub fn max_reach_m(&self) -> f64 {
+        max_reach_m(self.chain, &self.tol)
     }
 
     fn reach_m(&self, node: usize, direction: Direction) -> Option<f64> {

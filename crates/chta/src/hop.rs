@@ -306,6 +306,48 @@ pub fn cone_interval(
     Ok(AngleInterval { lower: lo, upper: hi })
 }
 
+/// Narrows `interval` to the take-off angles of a hop of line-of-sight length `range_m` in the
+/// direction of `los` that keep within the take-off speed bound of `limits.0` and the landing
+/// speed bound of `limits.1` (eqs. 15-18).
+///
+/// # Errors
+/// [`Infeasible::TakeoffSpeedReach`] or [`Infeasible::LandingSpeedReach`] when the hop is out
+/// of reach, [`Infeasible::Empty`] when the interval empties.
+pub fn apply_speed_bounds(
+    interval: &mut AngleInterval,
+    los: &Los,
+    range_m: f64,
+    limits: (&HopLimits, &HopLimits),
+    gravity: f64,
+) -> Result<(), Infeasible> {
+    let g = gravity;
+    let hop =
+        Los { dx: los.dx * range_m / los.range_m, dz: los.dz * range_m / los.range_m, range_m };
+    let (sb, _) = hop.sin_cos_beta();
+    let vt = limits.0.max_takeoff_speed;
+    let (ts_lo, ts_hi) = speed_interval(&hop, g, vt * vt).ok_or(Infeasible::TakeoffSpeedReach {
+        range_m,
+        max_range_m: vt * vt / (g * (1.0 + sb)),
+    })?;
+    let vl = limits.1.max_landing_speed;
+    // v_l^2 = v_t^2 - 2 g R sin(beta): the landing bound is a take-off bound of
+    // vl^2 + 2 g R sin(beta), none at all where that is not positive (a drop too deep).
+    let landing_sq = vl * vl + 2.0 * range_m * g * sb;
+    let (ls_lo, ls_hi) =
+        speed_interval(&hop, g, landing_sq).ok_or(Infeasible::LandingSpeedReach {
+            range_m,
+            max_range_m: vl * vl / (g * (1.0 - sb)),
+        })?;
+    raise(&mut interval.lower, ts_lo, Constraint::TakeoffSpeed);
+    lower(&mut interval.upper, ts_hi, Constraint::TakeoffSpeed);
+    raise(&mut interval.lower, ls_lo, Constraint::LandingSpeed);
+    lower(&mut interval.upper, ls_hi, Constraint::LandingSpeed);
+    if interval.is_empty() {
+        return Err(Infeasible::Empty(*interval));
+    }
+    Ok(())
+}
+
 /// A feasible single hop: its interval, the chosen (least-speed) angle and speed.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct HopSolution {
@@ -368,38 +410,18 @@ pub fn solve_prepared(
     if interval.is_empty() {
         return Err(Infeasible::Empty(interval));
     }
-    let (sb, _) = los.sin_cos_beta();
-    let vt = limits.0.limits.max_takeoff_speed;
-    let (ts_lo, ts_hi) = speed_interval(&los, g, vt * vt).ok_or(Infeasible::TakeoffSpeedReach {
-        range_m: los.range_m,
-        max_range_m: vt * vt / (g * (1.0 + sb)),
-    })?;
-    let vl = limits.1.limits.max_landing_speed;
-    // v_l^2 = v_t^2 - 2 g R sin(beta): the landing bound is a take-off bound of
-    // vl^2 + 2 g R sin(beta), none at all where that is not positive (a drop too deep).
-    let landing_sq = vl * vl + 2.0 * los.range_m * g * sb;
-    let (ls_lo, ls_hi) =
-        speed_interval(&los, g, landing_sq).ok_or(Infeasible::LandingSpeedReach {
-            range_m: los.range_m,
-            max_range_m: vl * vl / (g * (1.0 - sb)),
-        })?;
-    raise(&mut interval.lower, ts_lo, Constraint::TakeoffSpeed);
-    lower(&mut interval.upper, ts_hi, Constraint::TakeoffSpeed);
-    raise(&mut interval.lower, ls_lo, Constraint::LandingSpeed);
-    lower(&mut interval.upper, ls_hi, Constraint::LandingSpeed);
-    if interval.is_empty() {
-        return Err(Infeasible::Empty(interval));
-    }
+    apply_speed_bounds(&mut interval, &los, los.range_m, (&limits.0.limits, &limits.1.limits), g)?;
     // Clearance (eq. 14): the arc through both ends with tan(theta) = t stands above the line
     // of sight by (t - tan(beta)) d (D - d) / D at horizontal distance d; it must exceed the
     // vertex's height h above the line of sight plus eps.
     let tan_beta = los.tan_beta();
+    let required = clearance + tol.clearance_margin_m;
     for v in obstacles {
         let d = v.x - takeoff.x;
         if d <= tol.length_m || d >= los.dx - tol.length_m {
             continue;
         }
-        let h = v.z + clearance - takeoff.z - tan_beta * d;
+        let h = v.z + required - takeoff.z - tan_beta * d;
         raise(
             &mut interval.lower,
             tan_beta + h * los.dx / (d * (los.dx - d)),
@@ -415,6 +437,57 @@ pub fn solve_prepared(
         return Err(Infeasible::Degenerate);
     }
     Ok(HopSolution { los, interval, tan_takeoff, takeoff_speed })
+}
+
+/// How far one hop is from feasible, for the resolution search: the width of its feasible
+/// take-off-angle interval (the same constraints as [`solve_prepared`]), rad, and when that
+/// is empty how far the constraints miss each other (negative). A speed bound out of reach
+/// counts as a point interval at the best angle pushed past itself by S - 1 rad (S of eq. 16),
+/// so the slack stays continuous as a take-off point moves toward a narrow window.
+/// Minus infinity when no hop in this frame exists at all (coincident or backward ends, a
+/// cone with no forward direction).
+#[must_use]
+pub fn slack_rad(
+    ends: (Point2, Point2),
+    limits: (&PreparedLimits, &PreparedLimits),
+    gravity: f64,
+    clearance: f64,
+    obstacles: impl IntoIterator<Item = Point2>,
+    tol: &Tolerances,
+) -> f64 {
+    let (takeoff, _) = ends;
+    let Ok(los) = Los::new(ends.0, ends.1, tol) else { return f64::NEG_INFINITY };
+    let Ok(interval) = cone_interval(&los, limits.0, limits.1) else { return f64::NEG_INFINITY };
+    let (mut lo, mut hi) = (interval.lower.angle_rad(), interval.upper.angle_rad());
+    let best = los.tan_best().atan();
+    let (sb, cb) = los.sin_cos_beta();
+    let vt = limits.0.limits.max_takeoff_speed;
+    let vl = limits.1.limits.max_landing_speed;
+    for max_speed_sq in [vt * vt, vl * vl + 2.0 * los.range_m * gravity * sb] {
+        if let Some((a, b)) = speed_interval(&los, gravity, max_speed_sq) {
+            lo = lo.max(a.atan());
+            hi = hi.min(b.atan());
+        } else {
+            let s = if max_speed_sq > 0.0 {
+                los.range_m * gravity * cb * cb / max_speed_sq + sb
+            } else {
+                2.0
+            };
+            lo = lo.max(best + (s - 1.0));
+            hi = hi.min(best - (s - 1.0));
+        }
+    }
+    let tan_beta = los.tan_beta();
+    let required = clearance + tol.clearance_margin_m;
+    for v in obstacles {
+        let d = v.x - takeoff.x;
+        if d <= tol.length_m || d >= los.dx - tol.length_m {
+            continue;
+        }
+        let h = v.z + required - takeoff.z - tan_beta * d;
+        lo = lo.max((tan_beta + h * los.dx / (d * (los.dx - d))).atan());
+    }
+    hi - lo
 }
 
 /// Hops along one segment (Propositions 3-4, Algorithm 1): the least number of hops N of

@@ -42,10 +42,13 @@
 pub mod graph;
 pub mod hop;
 pub mod plan;
+mod window;
 
 pub use graph::HopGraph;
 pub use hop::{Constraint, Infeasible};
-pub use plan::{Hop, Margins, Outcome, Plan, PlanError, Round, Unreachable, plan};
+pub use plan::{
+    Hop, Infeasibility, Margins, Outcome, Plan, PlanError, Proof, Round, Stop, Unreachable, plan,
+};
 
 /// When a limit counts as binding: its margin within these, each in its own unit.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -65,10 +68,21 @@ pub struct Tolerances {
     /// hop is not between its ends, m.
     pub length_m: f64,
     /// Relative slack when R / R_m is rounded up to a hop count, so that an exact multiple
-    /// is not pushed to one hop more by rounding.
+    /// is not pushed to one hop more by rounding. Kept to a few thousand ulps: each hop of
+    /// R / N may exceed R_m by this much, far inside the independent check's 1e-9.
     pub hop_count_rel: f64,
     /// Most hops one edge along a segment may take (a nearly grazing cone needs millions).
     pub max_hops_per_edge: u32,
+    /// A point within this distance of a vertex is that vertex, as the independent check
+    /// locates points, m: grid and window nodes keep twice this away from every vertex so
+    /// that planner and checker use the same limits at every node.
+    pub vertex_m: f64,
+    /// How far above the required clearance a planned arc keeps over every vertex it passes,
+    /// m: an arc set by the clearance bound clears each vertex by eps plus this, so that it
+    /// never touches one within rounding (with eps = 0 it would pass through the vertex
+    /// itself). The independent check accepts arcs down to 1e-7 m below eps, so planner and
+    /// checker agree on what touching means.
+    pub clearance_margin_m: f64,
     /// When a limit counts as binding.
     pub binding: BindingTolerances,
 }
@@ -77,9 +91,12 @@ impl Default for Tolerances {
     fn default() -> Self {
         Self {
             length_m: 1e-9,
-            hop_count_rel: 1e-9,
+            hop_count_rel: 1e-12,
             max_hops_per_edge: 100_000,
-            binding: BindingTolerances { angle_rad: 1e-9, speed: 1e-9, length_m: 1e-7 },
+            vertex_m: 1e-6,
+            clearance_margin_m: 1e-6,
+            // Clearance binds within twice the margin the planner keeps above it.
+            binding: BindingTolerances { angle_rad: 1e-9, speed: 1e-9, length_m: 2e-6 },
         }
     }
 }

@@ -3,11 +3,13 @@
 
 use std::f64::consts::{PI, TAU};
 
+use std::f64::consts::FRAC_PI_2;
+
 use saltus_geom::{Chain, ChainPlace, Direction, HopLimits, OffChain, Point2};
 
 use crate::graph::{EdgeKind, HopGraph, Search, SearchStats, to_frame};
-use crate::hop::{AngleInterval, Constraint};
-use crate::{Options, Resolution, Split, Tolerances};
+use crate::hop::{AngleInterval, Constraint, apply_speed_bounds};
+use crate::{Options, Resolution, Split, Tolerances, hop, window};
 
 /// The margin of a hop to each of its limits: how far inside each one it stays.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -74,6 +76,68 @@ pub struct Unreachable {
     pub gap_to: Option<Point2>,
     /// How many nodes the start reaches (itself included).
     pub reachable_nodes: usize,
+    /// Which kind of "no" this is.
+    pub why: Infeasibility,
+}
+
+/// Which kind of "no path" a plan gives.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Infeasibility {
+    /// No hop sequence exists at any resolution.
+    Proven(Proof),
+    /// None was found up to the finest node set tried.
+    Resolution {
+        /// Points per segment of the finest node set tried.
+        points_per_segment: usize,
+        /// Its nodes, window nodes included.
+        nodes: usize,
+        /// What ended the refinement.
+        stopped_by: Stop,
+    },
+}
+
+/// Why no hop sequence exists at any resolution.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Proof {
+    /// No take-off cone at the start holds a direction of a hop either way.
+    NoTakeoffFromStart,
+    /// No landing cone at the goal holds a direction of a hop arriving either way.
+    NoLandingAtGoal,
+    /// Between start and goal a stretch holds no point where a hop may both land and take
+    /// off, and it is wider than the longest horizontal reach of any hop.
+    Gap {
+        /// Where the stretch begins, x, m.
+        from_x_m: f64,
+        /// Where it ends, x, m.
+        to_x_m: f64,
+        /// The longest reach, m.
+        reach_m: f64,
+    },
+}
+
+/// What ended the search over resolutions.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Stop {
+    /// The resolution was fixed by the caller.
+    FixedResolution,
+    /// Infeasibility was proven: nothing to refine.
+    Proven,
+    /// The plan reached the lower bound on the hop count.
+    LowerBound,
+    /// The hop count stopped falling (`patience` rounds with a path and no fewer hops, or a
+    /// window pass with a path and no fewer hops).
+    Patience,
+    /// The most rounds of uniform refinement.
+    MaxRounds(usize),
+    /// The next node set would exceed this many nodes.
+    MaxNodes(usize),
+    /// The next node set would exceed this many node pairs along segments (uniform rounds)
+    /// or window evaluations (a window pass).
+    MaxPairsAlongSegments(usize),
+    /// The most window passes.
+    WindowPasses(usize),
+    /// A window pass found no new window.
+    NoWindows,
 }
 
 /// The answer: a path or why there is none.
@@ -92,6 +156,8 @@ pub struct Round {
     pub points_per_segment: usize,
     /// Nodes of the graph.
     pub nodes: usize,
+    /// Of those, nodes placed inside windows (module `window`) rather than on the grid.
+    pub window_nodes: usize,
     /// Hops of the best path, `None` when there was none.
     pub hops: Option<u64>,
     /// Edges evaluated by the search.
@@ -113,6 +179,9 @@ pub struct Plan {
     pub outcome: Outcome,
     /// Every resolution tried, in order (one for a fixed k).
     pub rounds: Vec<Round>,
+    /// Hops any path from start to goal needs at least, from the longest reach of any hop; a
+    /// feasible plan with this many hops has provably the fewest.
+    pub lower_bound_hops: u64,
 }
 
 impl Plan {
@@ -158,6 +227,10 @@ pub enum PlanError {
         /// The tolerance, m.
         tolerance_m: f64,
     },
+    /// An edge the search accepted could not be rebuilt into hops: a bug in saltus, never a
+    /// property of the input.
+    #[error("internal inconsistency: {0}")]
+    Inconsistent(String),
     /// A fixed resolution asks for more nodes than the limit.
     #[error(
         "{points_per_segment} points per segment make {nodes} nodes, more than the limit of {max_nodes}"
@@ -274,23 +347,30 @@ fn describe(
     }
 }
 
-/// The hops of the edge from node `a` to node `b` (Algorithm 4).
-fn edge_hops(graph: &HopGraph<'_>, a: usize, b: usize) -> Vec<Hop> {
+/// The hops of the edge from node `a` to node `b` (Algorithm 4), an edge the search accepted.
+///
+/// # Errors
+/// [`PlanError::Inconsistent`] when the edge cannot be rebuilt: a bug, never the input.
+fn edge_hops(graph: &HopGraph<'_>, a: usize, b: usize) -> Result<Vec<Hop>, PlanError> {
     let chain = graph.chain();
-    let Ok(edge) = graph.edge(a, b) else { return Vec::new() };
+    let (na, nb) = (graph.nodes()[a], graph.nodes()[b]);
+    let inconsistent = |what: String| {
+        PlanError::Inconsistent(format!(
+            "the edge from {:?} to {:?} that the search took {what}",
+            na.point, nb.point
+        ))
+    };
+    let edge = graph.edge(a, b).map_err(|e| inconsistent(format!("is infeasible ({e:?})")))?;
     let direction = edge.direction;
-    let (pa, pb) =
-        (to_frame(graph.nodes()[a].point, direction), to_frame(graph.nodes()[b].point, direction));
+    let (pa, pb) = (to_frame(na.point, direction), to_frame(nb.point, direction));
     let (g, eps, tol) = (chain.gravity(), chain.clearance(), graph.tolerances());
+    let no_limits = || inconsistent("has no limits".to_owned());
     match edge.kind {
         EdgeKind::Single(solution) => {
-            let ts = chain.takeoff_limits(graph.nodes()[a].place, direction).map_or(0, |s| s.0);
-            let ls = chain.landing_limits(graph.nodes()[b].place, direction).map_or(0, |s| s.0);
-            let (Some(tl), Some(ll)) =
-                (graph.frame_limits(ts, direction), graph.frame_limits(ls, direction))
-            else {
-                return Vec::new();
-            };
+            let (ts, _) = chain.takeoff_limits(na.place, direction).ok_or_else(no_limits)?;
+            let (ls, _) = chain.landing_limits(nb.place, direction).ok_or_else(no_limits)?;
+            let tl = graph.frame_limits(ts, direction).ok_or_else(no_limits)?;
+            let ll = graph.frame_limits(ls, direction).ok_or_else(no_limits)?;
             let spec = HopSpec {
                 direction,
                 t: pa,
@@ -301,10 +381,10 @@ fn edge_hops(graph: &HopGraph<'_>, a: usize, b: usize) -> Vec<Hop> {
                 landing: (ls, &ll.limits),
                 interval: solution.interval,
             };
-            vec![describe(&spec, g, eps, graph.between(a, b, direction), tol)]
+            Ok(vec![describe(&spec, g, eps, graph.between(a, b, direction), tol)])
         }
         EdgeKind::Along { segment, hops } => {
-            let Some(limits) = graph.frame_limits(segment, direction) else { return Vec::new() };
+            let limits = graph.frame_limits(segment, direction).ok_or_else(no_limits)?;
             let (ux, uz) = ((pb.x - pa.x) / hops.los.range_m, (pb.z - pa.z) / hops.los.range_m);
             let mut travelled = 0.0;
             let ranges = graph.along_ranges(&hops);
@@ -321,6 +401,9 @@ fn edge_hops(graph: &HopGraph<'_>, a: usize, b: usize) -> Vec<Hop> {
                     } else {
                         Point2::new(pa.x + ux * travelled, pa.z + uz * travelled)
                     };
+                    let interval = along_interval(&hops, r, &limits.limits, g).map_err(|e| {
+                        inconsistent(format!("has hop {} out of bounds ({e})", i + 1))
+                    })?;
                     let spec = HopSpec {
                         direction,
                         t,
@@ -329,36 +412,79 @@ fn edge_hops(graph: &HopGraph<'_>, a: usize, b: usize) -> Vec<Hop> {
                         v: hops.los.speed_for(r, hops.tan_takeoff, g),
                         takeoff: (segment, &limits.limits),
                         landing: (segment, &limits.limits),
-                        interval: hops.interval,
+                        interval,
                     };
-                    describe(&spec, g, eps, std::iter::empty(), tol)
+                    Ok(describe(&spec, g, eps, std::iter::empty(), tol))
                 })
                 .collect()
         }
     }
 }
 
-fn plan_at(
-    chain: &Chain,
-    k: usize,
-    start: ChainPlace,
-    goal: ChainPlace,
-    options: &Options,
-) -> (Outcome, Round) {
-    let graph = HopGraph::new(chain, k, start, goal, options.split, options.tolerances);
+/// The take-off interval of one hop of line-of-sight length `range_m` along a segment: the
+/// segment's cone interval cut by the speed bounds at that range. The hop flies at theta*,
+/// inside the interval by construction (`range_m` is at most the longest hop there); at the
+/// longest hop the interval closes on theta* and its ends can round past it, so they are
+/// widened to theta* when within 1e-9 of it.
+fn along_interval(
+    hops: &hop::SegmentHops,
+    range_m: f64,
+    limits: &HopLimits,
+    gravity: f64,
+) -> Result<AngleInterval, String> {
+    let t = hops.tan_takeoff;
+    let mut interval = hops.interval;
+    match apply_speed_bounds(&mut interval, &hops.los, range_m, (limits, limits), gravity) {
+        Ok(()) | Err(hop::Infeasible::Empty(_)) => {}
+        Err(
+            hop::Infeasible::TakeoffSpeedReach { .. } | hop::Infeasible::LandingSpeedReach { .. },
+        ) if range_m <= hops.max_hop_range_m * (1.0 + 1e-9) => {
+            interval.lower = hop::AngleBound { tan: t, by: hops.limited_by };
+            interval.upper = hop::AngleBound { tan: t, by: hops.limited_by };
+        }
+        Err(e) => return Err(format!("{e:?}")),
+    }
+    let slack = 1e-9 * (1.0 + t.abs());
+    if !(interval.lower.tan <= t + slack && interval.upper.tan >= t - slack) {
+        return Err(format!("theta* = {t} outside {interval:?}"));
+    }
+    interval.lower.tan = interval.lower.tan.min(t);
+    interval.upper.tan = interval.upper.tan.max(t);
+    Ok(interval)
+}
+
+/// What one search at one node set gave.
+struct RoundResult {
+    outcome: Outcome,
+    round: Round,
+    /// Nodes of the path found, start first; empty when none.
+    path: Vec<usize>,
+    /// Nodes the start reaches (all settled ones when no path was found).
+    reached: Vec<bool>,
+}
+
+fn search_round(
+    graph: &HopGraph<'_>,
+    proof: Infeasibility,
+    extra_solves: u64,
+) -> Result<RoundResult, PlanError> {
     let (search, stats): (Search, SearchStats) = graph.search();
     let nodes = graph.nodes();
     let mut round = Round {
-        points_per_segment: k,
+        points_per_segment: graph.points_per_segment(),
         nodes: nodes.len(),
+        window_nodes: graph.extra_nodes(),
         hops: None,
-        edges_evaluated: stats.edges_evaluated,
+        edges_evaluated: stats.edges_evaluated + extra_solves,
     };
     match search {
         Search::Found { path, cost } => {
             round.hops = Some(cost.hops);
-            let hops = path.windows(2).flat_map(|w| edge_hops(&graph, w[0], w[1])).collect();
-            (Outcome::Feasible(hops), round)
+            let mut hops = Vec::new();
+            for w in path.windows(2) {
+                hops.extend(edge_hops(graph, w[0], w[1])?);
+            }
+            Ok(RoundResult { outcome: Outcome::Feasible(hops), round, path, reached: Vec::new() })
         }
         Search::Unreachable { reachable } => {
             let goal_x = nodes[graph.goal()].point.x;
@@ -374,16 +500,24 @@ fn plan_at(
             } else {
                 nearest.checked_sub(1)
             };
-            (
-                Outcome::Infeasible(Unreachable {
-                    nearest: nodes[nearest].point,
-                    nearest_place: nodes[nearest].place,
-                    distance_to_goal_m: (nodes[nearest].point.x - goal_x).abs(),
-                    gap_to: beyond.and_then(|i| nodes.get(i)).map(|n| n.point),
-                    reachable_nodes: reachable.len(),
-                }),
+            let mut reached = vec![false; nodes.len()];
+            for &r in &reachable {
+                reached[r] = true;
+            }
+            let unreachable = Unreachable {
+                nearest: nodes[nearest].point,
+                nearest_place: nodes[nearest].place,
+                distance_to_goal_m: (nodes[nearest].point.x - goal_x).abs(),
+                gap_to: beyond.and_then(|i| nodes.get(i)).map(|n| n.point),
+                reachable_nodes: reachable.len(),
+                why: proof,
+            };
+            Ok(RoundResult {
+                outcome: Outcome::Infeasible(unreachable),
                 round,
-            )
+                path: Vec::new(),
+                reached,
+            })
         }
     }
 }
@@ -417,17 +551,159 @@ pub fn initial_points_per_segment(chain: &Chain) -> usize {
     if k.is_finite() && k > 0.0 { k.min(1e9) as usize } else { 0 }
 }
 
-/// Plans from `start` to `goal` (Algorithms 3 and 4): the path with the fewest hops, then the
-/// least sum of take-off speeds, at the resolution of `options`.
+/// Whether `limits` (global frame) hold a direction of a hop in `direction` at `end`.
+fn cone_opens(limits: &HopLimits, direction: Direction, end: hop::End) -> bool {
+    let l = match direction {
+        Direction::Forward => *limits,
+        Direction::Reverse => limits.mirrored_x(),
+    };
+    let cone = match end {
+        hop::End::Takeoff => l.takeoff,
+        hop::End::Landing => l.landing,
+    };
+    cone.clip_to(-FRAC_PI_2, FRAC_PI_2).is_some_and(|(a, b)| a < FRAC_PI_2 && b > -FRAC_PI_2)
+}
+
+/// Whether a hop in some direction may take off from `place` (`Takeoff`) or land there.
+fn opens(chain: &Chain, place: ChainPlace, end: hop::End) -> bool {
+    [Direction::Forward, Direction::Reverse].into_iter().any(|d| {
+        let limits = match end {
+            hop::End::Takeoff => chain.takeoff_limits(place, d),
+            hop::End::Landing => chain.landing_limits(place, d),
+        };
+        limits.is_some_and(|(_, l)| cone_opens(l, d, end))
+    })
+}
+
+/// A proof that no hop sequence joins `start` to `goal` at any resolution, when one of the
+/// simple ones holds; `reach_m` bounds the horizontal length of any hop.
+fn prove_infeasible(
+    chain: &Chain,
+    start: ChainPlace,
+    goal: ChainPlace,
+    reach_m: f64,
+) -> Option<Proof> {
+    let (s, g) = (chain.point(start), chain.point(goal));
+    if s.distance(g) == 0.0 {
+        return None;
+    }
+    if !opens(chain, start, hop::End::Takeoff) {
+        return Some(Proof::NoTakeoffFromStart);
+    }
+    if !opens(chain, goal, hop::End::Landing) {
+        return Some(Proof::NoLandingAtGoal);
+    }
+    // Every landing on the way is a point where a hop may land and take off again; no hop
+    // crosses a stretch without one that is wider than any hop.
+    let usable =
+        |p: ChainPlace| opens(chain, p, hop::End::Takeoff) && opens(chain, p, hop::End::Landing);
+    let vertices = chain.vertices();
+    let mut spans: Vec<(f64, f64)> = vec![(s.x, s.x), (g.x, g.x)];
+    for i in 0..vertices.len() {
+        if usable(ChainPlace::Vertex(i)) {
+            spans.push((vertices[i].x, vertices[i].x));
+        }
+        if i + 1 < vertices.len() && usable(ChainPlace::OnSegment { segment: i, fraction: 0.5 }) {
+            spans.push((vertices[i].x, vertices[i + 1].x));
+        }
+    }
+    let (lo, hi) = (s.x.min(g.x), s.x.max(g.x));
+    spans.retain(|&(a, b)| b >= lo && a <= hi);
+    spans.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let mut covered = lo;
+    for (a, b) in spans {
+        if a - covered > reach_m {
+            return Some(Proof::Gap { from_x_m: covered, to_x_m: a, reach_m });
+        }
+        covered = covered.max(b);
+    }
+    None
+}
+
+/// Hops any path from `start` to `goal` needs at least: their horizontal distance over the
+/// longest horizontal reach of any hop, rounded up.
+fn hop_lower_bound(start: Point2, goal: Point2, reach_m: f64, tol: &Tolerances) -> u64 {
+    let d = (goal.x - start.x).abs();
+    if start.distance(goal) <= tol.length_m {
+        0
+    } else {
+        ((d - tol.length_m) / reach_m).ceil().max(1.0) as u64
+    }
+}
+
+/// One window pass from the search `from` on `graph` (the same node set): toward every node
+/// the start does not reach, on the segments it reaches, and from every node it reaches, onto
+/// the segments it does not, when no path was found; toward and from the nodes of the path
+/// found otherwise.
+fn refine_windows(graph: &HopGraph<'_>, from: &RoundResult, budget: u64) -> window::Found {
+    use window::Moving::{Landing, Takeoff};
+    let nodes = graph.nodes();
+    let segments = graph.chain().segments().len();
+    if from.path.is_empty() {
+        let reached = &from.reached;
+        // Per segment: whether it holds a node not reached, and whether it holds one reached.
+        let mut holds = vec![[false; 2]; segments];
+        for (n, &r) in nodes.iter().zip(reached) {
+            for (segment, slot) in holds.iter_mut().enumerate() {
+                if n.on_segment(segment) {
+                    slot[usize::from(r)] = true;
+                }
+            }
+        }
+        let holds = &holds;
+        let takeoffs = (0..nodes.len()).filter(|&i| !reached[i]).flat_map(move |b| {
+            (0..segments).filter(move |&s| holds[s][1]).map(move |s| (b, s, Takeoff))
+        });
+        let landings = (0..nodes.len()).filter(|&i| reached[i]).flat_map(move |a| {
+            (0..segments).filter(move |&s| holds[s][0]).map(move |s| (a, s, Landing))
+        });
+        window::refine(graph, takeoffs.chain(landings), budget)
+    } else {
+        // A window node on segment i shortens the path of H hops only if the hops it needs
+        // at least (from the reach) leave room: a take-off from i toward the path's j-th node
+        // needs lb(start, i) + 1 < j, a landing on i from the j-th node j + 1 + lb(i, goal) < H.
+        let path = &from.path;
+        let hops = path.len() - 1;
+        let reach = graph.max_reach_m();
+        let vertices = graph.chain().vertices();
+        let lb = |segment: usize, node: usize| {
+            let x = nodes[node].point.x;
+            let (a, b) = (vertices[segment].x, vertices[segment + 1].x);
+            let d = (a - x).max(x - b).max(0.0);
+            (d / reach).ceil() as usize
+        };
+        let (start, goal) = (graph.start(), graph.goal());
+        let takeoffs = (1..=hops).flat_map(move |j| {
+            (0..segments).filter(move |&s| lb(s, start) + 1 < j).map(move |s| (path[j], s, Takeoff))
+        });
+        let landings = (0..hops).flat_map(move |j| {
+            (0..segments)
+                .filter(move |&s| j + 1 + lb(s, goal) < hops)
+                .map(move |s| (path[j], s, Landing))
+        });
+        window::refine(graph, takeoffs.chain(landings), budget)
+    }
+}
+
+/// Most refinement passes of the automatic resolution after the uniform rounds.
+const MAX_WINDOW_PASSES: usize = 6;
+
+/// Plans from `start` to `goal` (Algorithms 3 and 4): the node path with the fewest hops,
+/// then the least sum of take-off speeds (each run of hops along a segment costed as it is
+/// split), at the resolution of `options`.
 ///
 /// With [`Resolution::Auto`], k starts at [`initial_points_per_segment`] and k + 1 doubles
-/// (so every node set contains the previous one and the hop count never rises) until the hop
-/// count has not fallen for `patience` rounds in a row or a limit is reached (rounds, nodes,
-/// pairs along segments); the plan of the first k with the fewest hops is returned (the
-/// start's k when none is feasible: its reason is the coarsest).
+/// (so every node set contains the previous one and the hop count never rises). A round
+/// that finds no path never counts toward `patience`: refinement goes on while no path is
+/// found, up to the limits (rounds, nodes, pairs along segments). Then, unless the plan is
+/// proven infeasible or already has [`Plan::lower_bound_hops`] hops, window passes add nodes
+/// inside the narrow take-off and landing windows (module `window`): toward every node the
+/// start does not reach and from every node it does when there is no path, around the path
+/// found when there is one. The plan of the first node set with the fewest hops is returned.
 ///
 /// # Errors
-/// [`PlanError`] when the start or goal is off the chain or a fixed k has too many nodes.
+/// [`PlanError`] when the start or goal is off the chain or a fixed k has too many nodes;
+/// [`PlanError::Inconsistent`] on a bug.
 pub fn plan(
     chain: &Chain,
     start: Point2,
@@ -447,15 +723,35 @@ pub fn plan(
     let tol = options.on_chain_tolerance_m;
     let start_place = chain.locate(start, tol).map_err(PlanError::Start)?;
     let goal_place = chain.locate(goal, tol).map_err(PlanError::Goal)?;
+    let (s, g) = (chain.point(start_place), chain.point(goal_place));
+    let graph_at = |k: usize, extra: &[ChainPlace]| {
+        HopGraph::with_extra(
+            chain,
+            k,
+            extra,
+            start_place,
+            goal_place,
+            options.split,
+            options.tolerances,
+        )
+    };
+    let reach_m = crate::graph::max_reach_m(chain, &options.tolerances);
+    let lower_bound_hops = hop_lower_bound(s, g, reach_m, &options.tolerances);
+    let proof = prove_infeasible(chain, start_place, goal_place, reach_m);
     let finish = |k, outcome, rounds| Plan {
-        start: chain.point(start_place),
-        goal: chain.point(goal_place),
+        start: s,
+        goal: g,
         points_per_segment: k,
         split: options.split,
         outcome,
         rounds,
+        lower_bound_hops,
     };
-    match options.resolution {
+    let why = |points_per_segment: usize, nodes: usize, stopped_by: Stop| match proof {
+        Some(p) => Infeasibility::Proven(p),
+        None => Infeasibility::Resolution { points_per_segment, nodes, stopped_by },
+    };
+    let (patience, max_rounds, max_pairs) = match options.resolution {
         Resolution::Fixed(k) => {
             let nodes = node_count(chain, k);
             if nodes > options.max_nodes {
@@ -465,49 +761,130 @@ pub fn plan(
                     max_nodes: options.max_nodes,
                 });
             }
-            let (outcome, round) = plan_at(chain, k, start_place, goal_place, options);
-            Ok(finish(k, outcome, vec![round]))
+            let graph = graph_at(k, &[]);
+            let n = graph.nodes().len();
+            let r = search_round(&graph, why(k, n, Stop::FixedResolution), 0)?;
+            return Ok(finish(k, r.outcome, vec![r.round]));
         }
         Resolution::Auto { patience, max_rounds, max_pairs_along_segments } => {
-            let within = |k: usize| {
-                node_count(chain, k) <= options.max_nodes
-                    && pairs_along_segments(chain, k) <= max_pairs_along_segments
-            };
-            let mut k = initial_points_per_segment(chain);
-            while k > 0 && !within(k) {
-                k /= 2;
+            (patience.max(1), max_rounds, max_pairs_along_segments)
+        }
+    };
+    let mut k = initial_points_per_segment(chain);
+    while k > 0
+        && !(node_count(chain, k) <= options.max_nodes
+            && pairs_along_segments(chain, k) <= max_pairs)
+    {
+        k /= 2;
+    }
+    let mut rounds = Vec::new();
+    // The first round with the fewest hops: its k and outcome.
+    let mut best: Option<(usize, Outcome, Option<u64>)> = None;
+    // Fewer hops than the best so far; while none has a path, the finer node set, whose
+    // nearest reachable node says the most.
+    let fewer = |hops: Option<u64>, best: &Option<(usize, Outcome, Option<u64>)>| match best {
+        None | Some((_, _, None)) => true,
+        Some((_, _, Some(b))) => hops.is_some_and(|h| h < *b),
+    };
+    let mut stale = 0;
+    let mut latest;
+    let mut stopped_by = loop {
+        let graph = graph_at(k, &[]);
+        let r = search_round(&graph, why(k, graph.nodes().len(), Stop::Proven), 0)?;
+        rounds.push(r.round);
+        if fewer(r.round.hops, &best) {
+            best = Some((k, r.outcome.clone(), r.round.hops));
+            stale = 0;
+        } else if r.round.hops.is_some() {
+            // Only a round with a path and no fewer hops counts toward the patience.
+            stale += 1;
+        }
+        latest = r;
+        if proof.is_some() {
+            break Stop::Proven;
+        }
+        if let Some((_, _, Some(h))) = best {
+            if h <= lower_bound_hops {
+                break Stop::LowerBound;
             }
-            let (outcome, round) = plan_at(chain, k, start_place, goal_place, options);
-            let mut rounds = vec![round];
-            let mut kept = (k, outcome);
-            let mut best_hops = round.hops;
-            let mut stale = 0;
-            loop {
-                let next = 2 * k + 1;
-                if rounds.len() >= max_rounds || !within(next) {
+            if stale >= patience {
+                break Stop::Patience;
+            }
+        }
+        let next = 2 * k + 1;
+        if rounds.len() >= max_rounds {
+            break Stop::MaxRounds(max_rounds);
+        }
+        if node_count(chain, next) > options.max_nodes {
+            break Stop::MaxNodes(options.max_nodes);
+        }
+        if pairs_along_segments(chain, next) > max_pairs {
+            break Stop::MaxPairsAlongSegments(max_pairs);
+        }
+        k = next;
+    };
+    if !matches!(stopped_by, Stop::Proven | Stop::LowerBound) {
+        // Window passes on the finest uniform node set, each from the search before it.
+        let mut extra: Vec<ChainPlace> = Vec::new();
+        for pass in 0..=MAX_WINDOW_PASSES {
+            if pass == MAX_WINDOW_PASSES {
+                stopped_by = Stop::WindowPasses(MAX_WINDOW_PASSES);
+                break;
+            }
+            let graph = graph_at(k, &extra);
+            let found = refine_windows(&graph, &latest, max_pairs as u64);
+            if found.places.is_empty() {
+                // A pass that finds no window is a round of its own: the same node set and
+                // hops, and the evaluations it spent.
+                rounds.push(Round {
+                    window_nodes: extra.len(),
+                    edges_evaluated: found.solves,
+                    ..latest.round
+                });
+                // A first pass that finds nothing leaves the uniform rounds' reason standing.
+                if found.out_of_budget {
+                    stopped_by = Stop::MaxPairsAlongSegments(max_pairs);
+                } else if pass > 0 {
+                    stopped_by = Stop::NoWindows;
+                }
+                break;
+            }
+            if graph.nodes().len() + found.places.len() > options.max_nodes {
+                stopped_by = Stop::MaxNodes(options.max_nodes);
+                break;
+            }
+            extra.extend(found.places);
+            let graph = graph_at(k, &extra);
+            let r = search_round(&graph, why(k, graph.nodes().len(), Stop::Proven), found.solves)?;
+            rounds.push(r.round);
+            let improved = fewer(r.round.hops, &best);
+            if improved {
+                best = Some((k, r.outcome.clone(), r.round.hops));
+            }
+            let has_path = r.round.hops.is_some();
+            latest = r;
+            if let Some((_, _, Some(h))) = best {
+                if h <= lower_bound_hops {
+                    stopped_by = Stop::LowerBound;
                     break;
                 }
-                k = next;
-                let (outcome, round) = plan_at(chain, k, start_place, goal_place, options);
-                rounds.push(round);
-                let fewer = match (round.hops, best_hops) {
-                    (Some(h), Some(b)) => h < b,
-                    (Some(_), None) => true,
-                    (None, _) => false,
-                };
-                if fewer {
-                    kept = (k, outcome);
-                    best_hops = round.hops;
-                    stale = 0;
-                } else {
-                    stale += 1;
-                    if stale >= patience.max(1) {
-                        break;
-                    }
+                if has_path && !improved {
+                    stopped_by = Stop::Patience;
+                    break;
                 }
             }
-            let (k, outcome) = kept;
-            Ok(finish(k, outcome, rounds))
         }
     }
+    let Some((best_k, outcome, _)) = best else {
+        return Err(PlanError::Inconsistent("no resolution round ran".to_owned()));
+    };
+    let outcome = match outcome {
+        Outcome::Infeasible(mut u) => {
+            let finest = rounds.iter().max_by_key(|r| r.nodes).copied().unwrap_or(latest.round);
+            u.why = why(finest.points_per_segment, finest.nodes, stopped_by);
+            Outcome::Infeasible(u)
+        }
+        feasible @ Outcome::Feasible(_) => feasible,
+    };
+    Ok(finish(best_k, outcome, rounds))
 }

@@ -11,7 +11,7 @@ use proptest::prelude::*;
 use saltus_chta::Tolerances;
 use saltus_chta::hop::{self, Constraint, ForwardHop, Infeasible, PreparedLimits};
 use saltus_geom::{Cone, HopLimits, Point2};
-use support::{cone_deg, deg, simulate_to_line};
+use support::{cone_deg, deg, direct, simulate_to_line};
 
 fn limits(takeoff: Cone, landing: Cone, vt: f64, vl: f64) -> HopLimits {
     HopLimits { takeoff, max_takeoff_speed: vt, landing, max_landing_speed: vl }
@@ -127,37 +127,6 @@ proptest! {
     }
 }
 
-/// Direct evaluation of one forward hop at take-off angle `theta` from the origin to `l`:
-/// the speed that lands on `l`, then every limit checked on the arc itself. `None` when no
-/// speed lands there at this angle or a limit is broken by more than `slack`.
-#[allow(clippy::too_many_arguments, reason = "a test helper that spells out the whole hop")]
-fn direct(
-    theta: f64,
-    l: Point2,
-    lim_t: &HopLimits,
-    lim_l: &HopLimits,
-    g: f64,
-    eps: f64,
-    obstacles: &[Point2],
-    slack: f64,
-) -> Option<f64> {
-    let (s, c) = theta.sin_cos();
-    let rise = l.x * s / c - l.z;
-    if c <= 0.0 || rise <= 0.0 {
-        return None;
-    }
-    let v = (g * l.x * l.x / (2.0 * c * c * rise)).sqrt();
-    let t = l.x / (v * c);
-    let (vx, vz) = (v * c, v * s - g * t);
-    let z = |x: f64| x * s / c - g * x * x / (2.0 * v * v * c * c);
-    let ok = lim_t.takeoff.margin_rad(theta) >= slack
-        && lim_l.landing.margin_rad(vz.atan2(vx)) >= slack
-        && v <= lim_t.max_takeoff_speed * (1.0 - slack)
-        && vx.hypot(vz) <= lim_l.max_landing_speed * (1.0 - slack)
-        && obstacles.iter().all(|o| z(o.x) >= o.z + eps + slack);
-    ok.then_some(v)
-}
-
 fn arb_cone(lo: std::ops::Range<f64>, width: std::ops::Range<f64>) -> impl Strategy<Value = Cone> {
     (lo, width).prop_map(|(a, w)| cone_deg(a, a + w))
 }
@@ -192,6 +161,8 @@ proptest! {
         let beta = dz.atan2(dx);
         let n = 4000;
         let step = (FRAC_PI_2 - beta) / f64::from(n);
+        // The planner keeps its stated margin above the clearance; so does the scan.
+        let eps = eps + Tolerances::default().clearance_margin_m;
         let scan: Vec<(f64, Option<f64>)> = (1..n)
             .map(|i| beta + f64::from(i) * step)
             .map(|th| (th, direct(th, l, &lim_t, &lim_l, g, eps, &obstacles, 1e-9)))

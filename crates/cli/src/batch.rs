@@ -211,7 +211,7 @@ fn run_one(
                 }
                 saltus_chta::Outcome::Infeasible(u) => {
                     line.status = "infeasible".to_owned();
-                    line.reason = Some(saltus_format::plan::reason(u, plan.points_per_segment));
+                    line.reason = Some(saltus_format::plan::reason(u));
                 }
             }
         }

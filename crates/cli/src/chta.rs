@@ -48,13 +48,15 @@ pub struct Args {
 pub fn table(plan: &Plan) -> String {
     let mut out = String::new();
     if let Outcome::Infeasible(u) = &plan.outcome {
-        let _ = writeln!(out, "infeasible: {}", reason(u, plan.points_per_segment));
+        let _ = writeln!(out, "infeasible: {}", reason(u));
         return out;
     }
     let _ = writeln!(
         out,
-        "feasible: {} hops, total take-off speed {:.3} m/s, {} points per segment, split {}",
+        "feasible: {} hops (at least {} by the reach), total take-off speed {:.3} m/s, {} points \
+         per segment, split {}",
         plan.hops().len(),
+        plan.lower_bound_hops,
         plan.total_takeoff_speed(),
         plan.points_per_segment,
         saltus_format::plan::split_name(plan.split),

@@ -74,7 +74,11 @@ fn main() -> ExitCode {
         Ok(code) => code,
         Err(err) => {
             eprintln!("saltus: error: {err:#}");
-            if err.downcast_ref::<Internal>().is_some() {
+            let inconsistent = matches!(
+                err.downcast_ref::<saltus_chta::PlanError>(),
+                Some(saltus_chta::PlanError::Inconsistent(_))
+            );
+            if err.downcast_ref::<Internal>().is_some() || inconsistent {
                 ExitCode::from(EXIT_INTERNAL)
             } else {
                 ExitCode::from(EXIT_INVALID)

@@ -19,7 +19,7 @@
 //! vertex. When no path exists: `"feasible": false`, `"hops": []`, a readable `"reason"` and
 //! `"nearest_reachable"` with the node and the gap beyond it.
 
-use saltus_chta::{Hop, Outcome, Plan, Split, Unreachable};
+use saltus_chta::{Hop, Infeasibility, Outcome, Plan, Proof, Split, Stop, Unreachable};
 use saltus_geom::{ChainPlace, Direction, Point2};
 use serde::{Deserialize, Serialize};
 
@@ -91,10 +91,43 @@ pub struct RoundFile {
     pub points_per_segment: usize,
     /// Graph nodes.
     pub nodes: usize,
+    /// Of those, nodes placed inside take-off or landing windows.
+    #[serde(default)]
+    pub window_nodes: usize,
     /// Hops of the best path; null when none.
     pub hops: Option<u64>,
     /// Edges the search evaluated.
     pub edges_evaluated: u64,
+}
+
+/// The finest node set an infeasible plan tried, as in the file.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct FinestFile {
+    /// Its points per segment.
+    pub points_per_segment: usize,
+    /// Its nodes, window nodes included.
+    pub nodes: usize,
+    /// What stopped the refinement: "fixed_resolution", "max_rounds", "max_nodes",
+    /// "max_pairs_along_segments", "window_passes", "no_windows", "patience".
+    pub stopped_by: String,
+    /// The limit that stopped it, where one did.
+    pub limit: Option<usize>,
+}
+
+/// The name of what stopped a resolution search, and its limit.
+#[must_use]
+pub fn stop_name(stop: Stop) -> (&'static str, Option<usize>) {
+    match stop {
+        Stop::FixedResolution => ("fixed_resolution", None),
+        Stop::Proven => ("proven", None),
+        Stop::LowerBound => ("lower_bound", None),
+        Stop::Patience => ("patience", None),
+        Stop::MaxRounds(n) => ("max_rounds", Some(n)),
+        Stop::MaxNodes(n) => ("max_nodes", Some(n)),
+        Stop::MaxPairsAlongSegments(n) => ("max_pairs_along_segments", Some(n)),
+        Stop::WindowPasses(n) => ("window_passes", Some(n)),
+        Stop::NoWindows => ("no_windows", None),
+    }
 }
 
 /// The nearest reachable node of an infeasible plan, as in the file.
@@ -133,6 +166,17 @@ pub struct PlanFile {
     pub hops: Vec<HopFile>,
     /// Every resolution tried.
     pub resolution: Vec<RoundFile>,
+    /// Hops any path needs at least (from the longest reach of any hop): a plan with this
+    /// many has provably the fewest.
+    #[serde(default)]
+    pub lower_bound_hops: u64,
+    /// "proven" (no hop sequence exists at any resolution) or "resolution" (none found up to
+    /// the finest node set tried); infeasible plans only.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub infeasible: Option<String>,
+    /// For "resolution": the finest node set tried and what stopped the refinement.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub finest: Option<FinestFile>,
     /// Why no path exists (infeasible plans only).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub reason: Option<String>,
@@ -230,33 +274,80 @@ impl HopFile {
     }
 }
 
-/// The readable reason of an infeasible plan.
+/// The readable reason of an infeasible plan: which kind of "no" it is, then where the
+/// search stopped.
 #[must_use]
-pub fn reason(u: &Unreachable, points_per_segment: usize) -> String {
+pub fn reason(u: &Unreachable) -> String {
     let gap = u.gap_to.map_or_else(String::new, |p| {
         format!(
             "; no hop reaches the next node toward the goal at [{:.3}, {:.3}] or beyond",
             p.x, p.z
         )
     });
-    format!(
-        "no constrained hopping path at {points_per_segment} points per segment: the reachable node nearest \
-         the goal is {} at [{:.3}, {:.3}], {:.3} m short of it{gap}",
+    let nearest = format!(
+        "the reachable node nearest the goal is {} at [{:.3}, {:.3}], {:.3} m short of it{gap}",
         place_name(u.nearest_place),
         u.nearest.x,
         u.nearest.z,
         u.distance_to_goal_m,
-    )
+    );
+    match u.why {
+        Infeasibility::Proven(proof) => {
+            let why = match proof {
+                Proof::NoTakeoffFromStart => {
+                    "no take-off cone at the start holds a direction of a hop either way".to_owned()
+                }
+                Proof::NoLandingAtGoal => {
+                    "no landing cone at the goal holds a direction of a hop arriving either way"
+                        .to_owned()
+                }
+                Proof::Gap { from_x_m, to_x_m, reach_m } => format!(
+                    "between x = {from_x_m:.3} and {to_x_m:.3} m no point admits both a landing \
+                     and a take-off, a stretch of {:.3} m, wider than the longest reach of any \
+                     hop, {reach_m:.3} m",
+                    to_x_m - from_x_m
+                ),
+            };
+            format!(
+                "no constrained hopping path exists at any resolution (proven): {why}; {nearest}"
+            )
+        }
+        Infeasibility::Resolution { points_per_segment, nodes, stopped_by } => {
+            let (name, limit) = stop_name(stopped_by);
+            let limit = limit.map_or_else(String::new, |l| format!(" ({l})"));
+            format!(
+                "no constrained hopping path found up to the finest node set tried, {nodes} nodes \
+                 ({points_per_segment} points per segment and the windows found), stopped by \
+                 {name}{limit}; a finer resolution may still find one: {nearest}"
+            )
+        }
+    }
 }
 
 impl PlanFile {
     /// The file form of a plan.
     #[must_use]
     pub fn from_plan(plan: &Plan) -> Self {
+        let (infeasible, finest) = match &plan.outcome {
+            Outcome::Feasible(_) => (None, None),
+            Outcome::Infeasible(u) => match u.why {
+                Infeasibility::Proven(_) => (Some("proven".to_owned()), None),
+                Infeasibility::Resolution { points_per_segment, nodes, stopped_by } => {
+                    let (name, limit) = stop_name(stopped_by);
+                    let finest = FinestFile {
+                        points_per_segment,
+                        nodes,
+                        stopped_by: name.to_owned(),
+                        limit,
+                    };
+                    (Some("resolution".to_owned()), Some(finest))
+                }
+            },
+        };
         let (reason, nearest_reachable) = match &plan.outcome {
             Outcome::Feasible(_) => (None, None),
             Outcome::Infeasible(u) => (
-                Some(reason(u, plan.points_per_segment)),
+                Some(reason(u)),
                 Some(NearestFile {
                     point: xz(u.nearest),
                     place: place_name(u.nearest_place),
@@ -281,10 +372,14 @@ impl PlanFile {
                 .map(|r| RoundFile {
                     points_per_segment: r.points_per_segment,
                     nodes: r.nodes,
+                    window_nodes: r.window_nodes,
                     hops: r.hops,
                     edges_evaluated: r.edges_evaluated,
                 })
                 .collect(),
+            lower_bound_hops: plan.lower_bound_hops,
+            infeasible,
+            finest,
             reason,
             nearest_reachable,
             slice: None,

@@ -160,3 +160,34 @@ pub fn simulate_to_line(theta: f64, speed: f64, beta: f64, g: f64, dt: f64) -> (
         assert!(t < 1e4, "the arc never came down");
     }
 }
+
+/// Direct evaluation of one forward hop at take-off angle `theta` from the origin to `l`:
+/// the speed that lands on `l`, then every limit checked on the arc itself. `None` when no
+/// speed lands there at this angle or a limit is broken by more than `slack`.
+#[allow(clippy::too_many_arguments, reason = "a test helper that spells out the whole hop")]
+pub fn direct(
+    theta: f64,
+    l: Point2,
+    lim_t: &HopLimits,
+    lim_l: &HopLimits,
+    g: f64,
+    eps: f64,
+    obstacles: &[Point2],
+    slack: f64,
+) -> Option<f64> {
+    let (s, c) = theta.sin_cos();
+    let rise = l.x * s / c - l.z;
+    if c <= 0.0 || rise <= 0.0 {
+        return None;
+    }
+    let v = (g * l.x * l.x / (2.0 * c * c * rise)).sqrt();
+    let t = l.x / (v * c);
+    let (vx, vz) = (v * c, v * s - g * t);
+    let z = |x: f64| x * s / c - g * x * x / (2.0 * v * v * c * c);
+    let ok = lim_t.takeoff.margin_rad(theta) >= slack
+        && lim_l.landing.margin_rad(vz.atan2(vx)) >= slack
+        && v <= lim_t.max_takeoff_speed * (1.0 - slack)
+        && vx.hypot(vz) <= lim_l.max_landing_speed * (1.0 - slack)
+        && obstacles.iter().all(|o| z(o.x) >= o.z + eps + slack);
+    ok.then_some(v)
+}

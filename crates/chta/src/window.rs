@@ -1,0 +1,204 @@
+//! Window refinement for the automatic resolution: nodes placed inside the narrow windows of
+//! take-off or landing positions that a uniform node set steps over.
+//!
+//! For a fixed node and a segment within reach, the hop between the node and a point moving
+//! along the segment is feasible on a set of positions that can be far narrower than the
+//! node spacing (a few millimetres of a 20 m segment). Its slack ([`slack_rad`]: the width of
+//! the feasible take-off-angle interval, negative by how much it misses) is sampled along the
+//! segment and maximised by golden-section search around the best sample; where the maximum
+//! is not negative and no node of the segment already makes the hop, the maximiser becomes a
+//! node. A heuristic placement, not a proof: a window the samples do not lead to is not found,
+//! which is why an infeasible plan after refinement says "resolution", not "proven".
+
+use saltus_geom::{ChainPlace, Direction, Point2};
+
+use crate::graph::{HopGraph, to_frame};
+use crate::hop::slack_rad;
+
+/// Slack samples along a segment before the golden-section search.
+const SAMPLES: usize = 16;
+/// Golden-section steps: 0.618^60 of two sample spacings is below 1e-13 of the segment.
+const STEPS: usize = 60;
+
+/// What the hop between a node and a point on a segment uses that point as.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum Moving {
+    /// The point on the segment takes off toward the node.
+    Takeoff,
+    /// The point on the segment is where a hop from the node lands.
+    Landing,
+}
+
+/// New nodes found by a refinement pass, and the hops it evaluated.
+#[derive(Debug, Default)]
+pub(crate) struct Found {
+    /// Places inside windows, one per window.
+    pub places: Vec<ChainPlace>,
+    /// Slack evaluations made (each costs about one edge).
+    pub solves: u64,
+    /// Whether the evaluation budget stopped the pass before it looked everywhere.
+    pub out_of_budget: bool,
+}
+
+/// One window search: the hop between node `node` and segment `segment` with the segment's
+/// point as `moving`.
+struct Probe<'g, 'c> {
+    graph: &'g HopGraph<'c>,
+    node: usize,
+    segment: usize,
+    moving: Moving,
+}
+
+impl Probe<'_, '_> {
+    /// The slack at fraction `s` of the segment and the ends of the hop, or `None` when no
+    /// hop between them is possible in a fixed direction (a side without limits, the segment
+    /// reaching past the node in x).
+    fn evaluator(&self) -> Option<impl Fn(f64) -> f64 + '_> {
+        let graph = self.graph;
+        let chain = graph.chain();
+        let tol = graph.tolerances();
+        let fixed = graph.nodes()[self.node];
+        let vertices = chain.vertices();
+        let (a, b) = (vertices[self.segment], vertices[self.segment + 1]);
+        let left_of_node = b.x < fixed.point.x - tol.length_m;
+        let right_of_node = a.x > fixed.point.x + tol.length_m;
+        let direction = match (self.moving, left_of_node, right_of_node) {
+            (Moving::Takeoff, true, _) | (Moving::Landing, _, true) => Direction::Forward,
+            (Moving::Takeoff, _, true) | (Moving::Landing, true, _) => Direction::Reverse,
+            _ => return None,
+        };
+        let on_segment = ChainPlace::OnSegment { segment: self.segment, fraction: 0.5 };
+        let (takeoff_place, landing_place) = match self.moving {
+            Moving::Takeoff => (on_segment, fixed.place),
+            Moving::Landing => (fixed.place, on_segment),
+        };
+        let (ts, _) = chain.takeoff_limits(takeoff_place, direction)?;
+        let (ls, _) = chain.landing_limits(landing_place, direction)?;
+        let limits = (graph.frame_limits(ts, direction)?, graph.frame_limits(ls, direction)?);
+        let (x_lo, x_hi) = (a.x.min(fixed.point.x), b.x.max(fixed.point.x));
+        let obstacles: Vec<Point2> = vertices
+            .iter()
+            .filter(|v| v.x > x_lo && v.x < x_hi)
+            .map(|&v| to_frame(v, direction))
+            .collect();
+        let (g, eps) = (chain.gravity(), chain.clearance());
+        let moving = self.moving;
+        let node_point = to_frame(fixed.point, direction);
+        Some(move |s: f64| {
+            let p = to_frame(Point2::new(a.x + s * (b.x - a.x), a.z + s * (b.z - a.z)), direction);
+            let ends = match moving {
+                Moving::Takeoff => (p, node_point),
+                Moving::Landing => (node_point, p),
+            };
+            slack_rad(ends, limits, g, eps, obstacles.iter().copied(), tol)
+        })
+    }
+
+    /// The fraction of the segment where the hop has the most slack, when that slack is not
+    /// negative and no node of the segment already has it; the evaluations spent.
+    fn search(&self) -> (Option<f64>, u64) {
+        let Some(slack) = self.evaluator() else { return (None, 0) };
+        let graph = self.graph;
+        let vertices = graph.chain().vertices();
+        let (a, b) = (vertices[self.segment], vertices[self.segment + 1]);
+        let reach = graph.max_reach_m();
+        let node_x = graph.nodes()[self.node].point.x;
+        // The fractions of the segment within horizontal reach of the node.
+        let dx = b.x - a.x;
+        let at = |x: f64| ((x - a.x) / dx).clamp(0.0, 1.0);
+        let (s0, s1) =
+            if b.x < node_x { (at(node_x - reach), 1.0) } else { (0.0, at(node_x + reach)) };
+        if !(s1 > s0) {
+            return (None, 0);
+        }
+        let solves = std::cell::Cell::new(0_u64);
+        let eval = |s: f64| {
+            solves.set(solves.get() + 1);
+            slack(s)
+        };
+        let step = (s1 - s0) / SAMPLES as f64;
+        let samples: Vec<f64> = (0..=SAMPLES).map(|j| eval(s0 + step * j as f64)).collect();
+        let (best, &best_slack) = samples
+            .iter()
+            .enumerate()
+            .max_by(|x, y| x.1.total_cmp(y.1))
+            .unwrap_or((0, &f64::NEG_INFINITY));
+        if best_slack == f64::NEG_INFINITY {
+            return (None, solves.get());
+        }
+        let (mut lo, mut hi) =
+            (s0 + step * best.saturating_sub(1) as f64, (s0 + step * (best + 1) as f64).min(s1));
+        let ratio = 0.5 * (5f64.sqrt() - 1.0);
+        let (mut c, mut d) = (hi - ratio * (hi - lo), lo + ratio * (hi - lo));
+        let (mut fc, mut fd) = (eval(c), eval(d));
+        for _ in 0..STEPS {
+            if fc >= fd {
+                hi = d;
+                (d, fd) = (c, fc);
+                c = hi - ratio * (hi - lo);
+                fc = eval(c);
+            } else {
+                lo = c;
+                (c, fc) = (d, fd);
+                d = lo + ratio * (hi - lo);
+                fd = eval(d);
+            }
+        }
+        let (s_best, f_best) = [(c, fc), (d, fd), (s0 + step * best as f64, best_slack)]
+            .into_iter()
+            .max_by(|x, y| x.1.total_cmp(&y.1))
+            .unwrap_or((c, fc));
+        if !(f_best >= 0.0) {
+            return (None, solves.get());
+        }
+        // A node of the segment next to the window that already makes the hop needs no twin.
+        let x_best = a.x + s_best * dx;
+        let nodes = graph.nodes();
+        let i = nodes.partition_point(|n| n.point.x < x_best);
+        for n in [i.checked_sub(1), Some(i)].into_iter().flatten().filter_map(|j| nodes.get(j)) {
+            if n.on_segment(self.segment) && n.point.x >= a.x && n.point.x <= b.x {
+                let s = (n.point.x - a.x) / dx;
+                if eval(s) >= 0.0 {
+                    return (None, solves.get());
+                }
+            }
+        }
+        // Grid points keep this far from the vertices; so does a window's node.
+        let tol = graph.tolerances();
+        let margin = (crate::graph::MIN_NODE_SPACING * tol.length_m / dx)
+            .max(2.0 * tol.vertex_m / a.distance(b));
+        if !(margin < 0.5) {
+            return (None, solves.get());
+        }
+        (Some(s_best.clamp(margin, 1.0 - margin)), solves.get())
+    }
+}
+
+/// One refinement pass over `jobs`: (node, segment, what the segment's point is to the
+/// hop), within `budget` slack evaluations.
+pub(crate) fn refine(
+    graph: &HopGraph<'_>,
+    jobs: impl IntoIterator<Item = (usize, usize, Moving)>,
+    budget: u64,
+) -> Found {
+    let mut found = Found::default();
+    let reach = graph.max_reach_m();
+    let vertices = graph.chain().vertices();
+    for (node, segment, moving) in jobs {
+        let x = graph.nodes()[node].point.x;
+        let (a, b) = (vertices[segment].x, vertices[segment + 1].x);
+        if graph.nodes()[node].on_segment(segment) || a - x > reach || x - b > reach {
+            continue;
+        }
+        if found.solves >= budget {
+            found.out_of_budget = true;
+            break;
+        }
+        let (place, solves) = Probe { graph, node, segment, moving }.search();
+        found.solves += solves;
+        if let Some(fraction) = place {
+            found.places.push(ChainPlace::OnSegment { segment, fraction });
+        }
+    }
+    found
+}

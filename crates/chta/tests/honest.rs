@@ -1,0 +1,249 @@
+//! Honest answers: narrow windows found by the automatic resolution (checked against a
+//! brute-force scan of take-off points), no plan that fails the independent check on any
+//! legal chain (zero clearance, walls, tiny and huge scales, both splits), a sound lower
+//! bound on the hop count and sound proofs of infeasibility.
+
+#![allow(clippy::unwrap_used, reason = "a failing test or benchmark should stop loudly")]
+
+mod support;
+
+use proptest::prelude::*;
+use saltus_chta::{Infeasibility, Options, Outcome, PlanError, Resolution, Split, plan};
+use saltus_geom::{Chain, HopLimits, Point2, SegmentLimits};
+use support::{RelativeLimits, arb_limits, cone_deg, deg, direct, verify};
+
+/// A chain whose only way to the goal is one hop from a window of take-off points of width
+/// `window_m` starting at x = `window_at_m` on a long flat segment: flat ground at a fixed
+/// take-off angle, then a wall up to the goal on its top vertex, whose landing cone admits
+/// only arrivals from take-off points at most as far as the window's near end. The speed
+/// bound sets the far end.
+struct Windowed {
+    chain: Chain,
+    goal: Point2,
+    theta: f64,
+    speed: f64,
+    /// The longest hop along the flat ground, m.
+    along_m: f64,
+}
+
+fn windowed(
+    g: f64,
+    theta_deg: f64,
+    height_share: f64,
+    window_at_m: f64,
+    window_m: f64,
+) -> Option<Windowed> {
+    let (theta, v) = (deg(theta_deg), 10.0);
+    let t = theta.tan();
+    let h = height_share * v * v * theta.sin().powi(2) / (2.0 * g);
+    // g (1 + t^2) D^2 - 2 v^2 t D + 2 v^2 H <= 0: the take-off speed bound, D in [d1, d2].
+    let (a, b, c) = (g * (1.0 + t * t), -2.0 * v * v * t, 2.0 * v * v * h);
+    let disc = b * b - 4.0 * a * c;
+    let d2 = (-b + disc.sqrt()) / (2.0 * a);
+    let d1 = c / (a * d2);
+    if !(window_m < 0.5 * (d2 - d1)) {
+        return None;
+    }
+    // tan(theta_l) = 2 H / D - t <= tan(theta_l_max) for D >= d2 - w.
+    let landing_max = (2.0 * h / (d2 - window_m) - t).atan();
+    let wall_dx = 0.17 * h;
+    let goal = Point2::new(window_at_m + d2, h);
+    let wall_foot = goal.x - wall_dx;
+    let flat = HopLimits {
+        takeoff: cone_deg(theta_deg, theta_deg),
+        max_takeoff_speed: v,
+        landing: cone_deg(-theta_deg - 5.0, -theta_deg + 5.0),
+        max_landing_speed: v,
+    };
+    let wall = HopLimits {
+        takeoff: cone_deg(95.0, 100.0),
+        max_takeoff_speed: v,
+        landing: super_cone(landing_max),
+        max_landing_speed: v,
+    };
+    let top = HopLimits { landing: cone_deg(95.0, 100.0), ..wall };
+    let chain = Chain::new(
+        g,
+        0.05,
+        vec![
+            Point2::new(0.0, 0.0),
+            Point2::new(wall_foot, 0.0),
+            goal,
+            Point2::new(goal.x + 1.0, h),
+        ],
+        [flat, wall, top]
+            .into_iter()
+            .map(|forward| SegmentLimits { forward, reverse: None })
+            .collect(),
+    )
+    .ok()?;
+    let along_m = v * v * (2.0 * theta).sin() / g;
+    Some(Windowed { chain, goal, theta, speed: v, along_m })
+}
+
+/// The landing cone [-90 deg, max].
+fn super_cone(max_rad: f64) -> saltus_geom::Cone {
+    saltus_geom::Cone::new(deg(-90.0), max_rad).unwrap()
+}
+
+/// The take-off points of the flat segment from which one hop at the fixed angle reaches the
+/// goal, found by evaluating arcs directly at `steps` points of [lo, hi].
+fn scan_window(w: &Windowed, lo: f64, hi: f64, steps: usize) -> Option<(f64, f64)> {
+    let limits = |s: usize| w.chain.segments()[s].forward;
+    let (flat, wall) = (limits(0), limits(1));
+    let foot = w.chain.vertices()[1];
+    let mut found: Option<(f64, f64)> = None;
+    for i in 0..=steps {
+        let x = lo + (hi - lo) * i as f64 / steps as f64;
+        let l = Point2::new(w.goal.x - x, w.goal.z);
+        let obstacles = [Point2::new(foot.x - x, foot.z)];
+        if direct(w.theta, l, &flat, &wall, w.chain.gravity(), 0.05, &obstacles, 0.0)
+            .is_some_and(|v| v <= w.speed)
+        {
+            found = Some(found.map_or((x, x), |(a, _)| (a, x)));
+        }
+    }
+    found
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(60))]
+
+    /// Windows from 1 mm to 1 m anywhere on segments up to 60 m long: the automatic resolution
+    /// finds the path through them with the fewest hops the brute-force scan allows.
+    #[test]
+    fn narrow_windows_anywhere_on_long_segments_are_found(
+        g in prop_oneof![Just(3.711), Just(9.81)],
+        theta_deg in 35.0..60.0f64,
+        height_share in 0.2..0.8f64,
+        log_window in -3.0..0.0f64,
+        place in 0.0..1.0f64,
+        hops_before in 0u32..4,
+    ) {
+        let window_m = 10f64.powf(log_window);
+        let along = 100.0 * (2.0 * deg(theta_deg)).sin() / g;
+        // The window within one run of along-segment hops, so that its near and far ends
+        // need the same number of them.
+        let room = along - window_m - 0.02;
+        prop_assume!(room > 0.0);
+        let at = f64::from(hops_before) * along + 0.01 + place * room;
+        let Some(w) = windowed(g, theta_deg, height_share, at, window_m) else {
+            return Err(TestCaseError::reject("no window of that width at this height"));
+        };
+        // The scan confirms the construction: feasible exactly on [at, at + window].
+        let step = window_m / 200.0;
+        let (lo, hi) = scan_window(&w, at - 20.0 * step, at + window_m + 20.0 * step, 240).unwrap();
+        prop_assert!((lo - at).abs() <= 2.0 * step && (hi - at - window_m).abs() <= 2.0 * step,
+            "scan found [{lo}, {hi}] for [{at}, {}]", at + window_m);
+        let p = plan(&w.chain, Point2::new(0.0, 0.0), w.goal, &Options::default()).unwrap();
+        prop_assert!(verify(&w.chain, &p).is_ok());
+        let expected = if at > 0.0 { (at / w.along_m).ceil() as usize } else { 0 } + 1;
+        prop_assert_eq!(p.hops().len(), expected, "window {} m at {} m: {:?}", window_m, at, p.rounds);
+        prop_assert!(p.lower_bound_hops as usize <= expected);
+    }
+}
+
+/// A random legal chain with what breaks careless planners: walls narrower than the node
+/// spacing, zero clearance, a scale from millimetres to kilometres.
+#[derive(Clone, Debug)]
+struct Hostile {
+    chain: Chain,
+    start: Point2,
+    goal: Point2,
+    k: Option<usize>,
+    split: Split,
+}
+
+fn arb_hostile() -> impl Strategy<Value = Hostile> {
+    let segment = prop_oneof![
+        3 => (0.3..9.0f64, -60.0..60.0f64).prop_map(|(dx, slope)| (dx, dx * deg(slope).tan())),
+        1 => (-9.0..-2.0f64, 0.2..5.0f64, any::<bool>())
+            .prop_map(|(e, dz, up)| (10f64.powf(e), if up { dz } else { -dz })),
+    ];
+    (
+        prop::collection::vec((segment, arb_limits()), 1..=6),
+        prop_oneof![Just(0.0), 0.0..0.1f64],
+        prop_oneof![Just(1e-3), Just(1.0), Just(1e3)],
+        prop_oneof![Just(None), (0usize..40).prop_map(Some), Just(Some(2500))],
+        any::<bool>(),
+        (0.0..1.0f64, 0.0..1.0f64),
+    )
+        .prop_filter_map("a legal chain", |(segs, eps, scale, k, paper, (fs, fg))| {
+            let mut vertices = vec![Point2::new(0.0, 0.0)];
+            let mut limits = Vec::new();
+            for ((dx, dz), l) in segs {
+                let last = *vertices.last()?;
+                vertices.push(Point2::new(last.x + dx * scale, last.z + dz * scale));
+                let alpha = dz.atan2(dx).to_degrees();
+                let l = RelativeLimits {
+                    max_takeoff_speed: l.max_takeoff_speed * scale.sqrt(),
+                    max_landing_speed: l.max_landing_speed * scale.sqrt(),
+                    ..l
+                };
+                limits.push(SegmentLimits {
+                    forward: l.forward(alpha),
+                    reverse: Some(l.reverse(alpha)),
+                });
+            }
+            let chain = Chain::new(9.81, eps * scale, vertices, limits).ok()?;
+            let at = |f: f64| {
+                let v = chain.vertices();
+                let x = v[0].x + f * (v[v.len() - 1].x - v[0].x);
+                let i = v.partition_point(|p| p.x <= x).clamp(1, v.len() - 1);
+                let (a, b) = (v[i - 1], v[i]);
+                let u = ((x - a.x) / (b.x - a.x)).clamp(0.0, 1.0);
+                Point2::new(a.x + u * (b.x - a.x), a.z + u * (b.z - a.z))
+            };
+            let (start, goal) = (at(fs), at(fg));
+            let split = if paper { Split::Paper } else { Split::Equal };
+            Some(Hostile { chain, start, goal, k, split })
+        })
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(600))]
+
+    /// On any legal chain a plan is a valid answer or an error of the input, never an
+    /// internal inconsistency, and every hop it prints passes the independent check.
+    #[test]
+    fn legal_chains_never_give_an_internal_error(m in arb_hostile()) {
+        let resolution = m.k.map_or(Options::default().resolution, Resolution::Fixed);
+        let options = Options { resolution, split: m.split, ..Options::default() };
+        match plan(&m.chain, m.start, m.goal, &options) {
+            Ok(p) => {
+                if let Err(v) = verify(&m.chain, &p) {
+                    return Err(TestCaseError::fail(format!("{v}\nplan: {:#?}", p.hops())));
+                }
+                if p.is_feasible() {
+                    prop_assert!(p.hops().len() as u64 >= p.lower_bound_hops);
+                }
+            }
+            Err(PlanError::Inconsistent(why)) => return Err(TestCaseError::fail(why)),
+            // Walls under the length tolerance and off-chain ends are input errors.
+            Err(_) => {}
+        }
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(400))]
+
+    /// A "proven" infeasible plan stays infeasible at a far finer resolution, and no feasible
+    /// plan at any resolution has fewer hops than the lower bound.
+    #[test]
+    fn proofs_and_lower_bounds_hold_at_finer_resolutions(
+        m in support::arb_mission(6, false),
+    ) {
+        let p = plan(&m.chain, m.start, m.goal, &Options::default()).unwrap();
+        let fine = Options { resolution: Resolution::Fixed(63), ..Options::default() };
+        let q = plan(&m.chain, m.start, m.goal, &fine).unwrap();
+        if let Outcome::Infeasible(u) = &p.outcome
+            && matches!(u.why, Infeasibility::Proven(_))
+        {
+            prop_assert!(!q.is_feasible(), "proven infeasible, yet k = 63 finds {:?}", q.hops());
+        }
+        if q.is_feasible() {
+            prop_assert!(q.hops().len() as u64 >= p.lower_bound_hops);
+        }
+    }
+}
