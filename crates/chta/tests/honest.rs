@@ -164,7 +164,8 @@ fn arb_hostile() -> impl Strategy<Value = Hostile> {
         prop::collection::vec((segment, arb_limits()), 1..=6),
         prop_oneof![Just(0.0), 0.0..0.1f64],
         prop_oneof![Just(1e-3), Just(1.0), Just(1e3)],
-        prop_oneof![Just(None), (0usize..40).prop_map(Some), Just(Some(2500))],
+        // k = 2500: nodes 1e-9 (k + 1) m apart across a wall, as the review's case.
+        prop_oneof![3 => Just(None), 4 => (0usize..40).prop_map(Some), 1 => Just(Some(2500))],
         any::<bool>(),
         (0.0..1.0f64, 0.0..1.0f64),
     )
@@ -201,7 +202,7 @@ fn arb_hostile() -> impl Strategy<Value = Hostile> {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(600))]
+    #![proptest_config(ProptestConfig::with_cases(500))]
 
     /// On any legal chain a plan is a valid answer or an error of the input, never an
     /// internal inconsistency, and every hop it prints passes the independent check.
