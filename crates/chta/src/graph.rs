@@ -318,6 +318,15 @@ impl<'c> HopGraph<'c> {
         }
     }
 
+    /// The node at `p` (within the length tolerance), if any.
+    #[must_use]
+    pub fn node_at(&self, p: Point2) -> Option<usize> {
+        let first = self.nodes.partition_point(|n| n.point.x < p.x - self.tol.length_m);
+        (first..self.nodes.len())
+            .take_while(|&i| self.nodes[i].point.x <= p.x + self.tol.length_m)
+            .find(|&i| self.nodes[i].point.distance(p) <= self.tol.length_m)
+    }
+
     /// Points per segment k of the grid.
     #[must_use]
     pub fn points_per_segment(&self) -> usize {
@@ -503,23 +512,68 @@ impl<'c> HopGraph<'c> {
         Some(v * v / self.chain.gravity() * (1.0 + 1e-12) + self.tol.length_m)
     }
 
-    /// Dijkstra from the start with the lexicographic cost, stopping when the goal is settled.
+    /// The path with the fewest hops, then the least sum of take-off speeds: A* from the start
+    /// with the lexicographic cost, stopping when the goal is settled.
+    ///
+    /// The heuristic adds to the hops so far the hops still needed at least, ceil(d / reach)
+    /// with d the node's horizontal distance to the goal and reach [`HopGraph::max_reach_m`]:
+    /// no edge of e hops covers more than e reaches, so it is admissible and consistent, the
+    /// order stays lexicographic (hops + bound, then speeds so far) and every node is settled
+    /// at its optimal cost. The answer is the same as [`HopGraph::search_dijkstra`]'s.
     #[must_use]
     pub fn search(&self) -> (Search, SearchStats) {
+        self.run_search(true, None)
+    }
+
+    /// [`HopGraph::search`] for paths of at most `max_hops` hops: no node is queued, and no
+    /// edge evaluated, whose hops so far plus the hops still needed exceed it.
+    /// [`Search::Unreachable`] then means no path within the bound, and its reachable set
+    /// holds only the nodes settled within it.
+    #[must_use]
+    pub fn search_within(&self, max_hops: u64) -> (Search, SearchStats) {
+        self.run_search(true, Some(max_hops))
+    }
+
+    /// The plain Dijkstra of earlier versions (no heuristic, no bound), kept as the reference
+    /// that tests and benchmarks compare [`HopGraph::search`] with.
+    #[must_use]
+    pub fn search_dijkstra(&self) -> (Search, SearchStats) {
+        self.run_search(false, None)
+    }
+
+    /// Hops still needed at least from each node to the goal.
+    fn hops_to_goal(&self) -> Vec<u64> {
+        let reach = self.max_reach_m();
+        let goal_x = self.nodes[self.goal].point.x;
+        self.nodes
+            .iter()
+            .map(|n| {
+                let d = (n.point.x - goal_x).abs() - self.tol.length_m;
+                if d > 0.0 { (d / reach).ceil() as u64 } else { 0 }
+            })
+            .collect()
+    }
+
+    fn run_search(&self, goal_directed: bool, max_hops: Option<u64>) -> (Search, SearchStats) {
         let n = self.nodes.len();
         let mut best = vec![Cost { hops: u64::MAX, speed_sum: f64::INFINITY }; n];
         let mut prev = vec![usize::MAX; n];
         let mut settled = vec![false; n];
         let mut stats = SearchStats::default();
         let mut heap = BinaryHeap::new();
+        let to_goal = if goal_directed { self.hops_to_goal() } else { vec![0; n] };
+        let bound = max_hops.unwrap_or(u64::MAX);
         best[self.start] = Cost { hops: 0, speed_sum: 0.0 };
-        heap.push(Queued(best[self.start], self.start));
-        while let Some(Queued(cost, u)) = heap.pop() {
+        if to_goal[self.start] <= bound {
+            heap.push(Queued(Cost { hops: to_goal[self.start], speed_sum: 0.0 }, self.start));
+        }
+        while let Some(Queued(_, u)) = heap.pop() {
             if settled[u] {
                 continue;
             }
             settled[u] = true;
             stats.nodes_settled += 1;
+            let cost = best[u];
             if u == self.goal {
                 let mut path = vec![u];
                 while let Some(&p) = path.last().map(|&i| &prev[i]) {
@@ -532,7 +586,8 @@ impl<'c> HopGraph<'c> {
                 return (Search::Found { path, cost }, stats);
             }
             let mut relax = |v: usize, hull: &[Point2], stats: &mut SearchStats| {
-                if settled[v] {
+                // An edge has at least one hop.
+                if settled[v] || cost.hops.saturating_add(1 + to_goal[v]) > bound {
                     return;
                 }
                 stats.edges_evaluated += 1;
@@ -541,10 +596,11 @@ impl<'c> HopGraph<'c> {
                         hops: cost.hops + u64::from(e.hops),
                         speed_sum: cost.speed_sum + e.speed_sum,
                     };
-                    if c.cmp_total(&best[v]) == Ordering::Less {
+                    let key = c.hops.saturating_add(to_goal[v]);
+                    if key <= bound && c.cmp_total(&best[v]) == Ordering::Less {
                         best[v] = c;
                         prev[v] = u;
-                        heap.push(Queued(c, v));
+                        heap.push(Queued(Cost { hops: key, speed_sum: c.speed_sum }, v));
                     }
                 }
             };

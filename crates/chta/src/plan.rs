@@ -158,6 +158,10 @@ pub struct Round {
     pub nodes: usize,
     /// Of those, nodes placed inside windows (module `window`) rather than on the grid.
     pub window_nodes: usize,
+    /// The round looked only for paths of fewer hops than this: a path with this many is
+    /// known from an earlier node set, which this one contains. `hops` is `None` when it
+    /// found none shorter.
+    pub fewer_than: Option<u64>,
     /// Hops of the best path, `None` when there was none.
     pub hops: Option<u64>,
     /// Edges evaluated by the search.
@@ -457,8 +461,8 @@ fn along_interval(
 struct RoundResult {
     outcome: Outcome,
     round: Round,
-    /// Nodes of the path found, start first; empty when none.
-    path: Vec<usize>,
+    /// Points of the nodes of the path found, start first; empty when none.
+    path: Vec<Point2>,
     /// Nodes the start reaches (all settled ones when no path was found).
     reached: Vec<bool>,
 }
@@ -467,13 +471,18 @@ fn search_round(
     graph: &HopGraph<'_>,
     proof: Infeasibility,
     extra_solves: u64,
+    fewer_than: Option<u64>,
 ) -> Result<RoundResult, PlanError> {
-    let (search, stats): (Search, SearchStats) = graph.search();
+    let (search, stats): (Search, SearchStats) = match fewer_than {
+        Some(h) => graph.search_within(h.saturating_sub(1)),
+        None => graph.search(),
+    };
     let nodes = graph.nodes();
     let mut round = Round {
         points_per_segment: graph.points_per_segment(),
         nodes: nodes.len(),
         window_nodes: graph.extra_nodes(),
+        fewer_than,
         hops: None,
         edges_evaluated: stats.edges_evaluated + extra_solves,
     };
@@ -484,6 +493,7 @@ fn search_round(
             for w in path.windows(2) {
                 hops.extend(edge_hops(graph, w[0], w[1])?);
             }
+            let path = path.iter().map(|&i| nodes[i].point).collect();
             Ok(RoundResult { outcome: Outcome::Feasible(hops), round, path, reached: Vec::new() })
         }
         Search::Unreachable { reachable } => {
@@ -635,11 +645,16 @@ fn hop_lower_bound(start: Point2, goal: Point2, reach_m: f64, tol: &Tolerances) 
 /// the start does not reach, on the segments it reaches, and from every node it reaches, onto
 /// the segments it does not, when no path was found; toward and from the nodes of the path
 /// found otherwise.
-fn refine_windows(graph: &HopGraph<'_>, from: &RoundResult, budget: u64) -> window::Found {
+fn refine_windows(
+    graph: &HopGraph<'_>,
+    from: &RoundResult,
+    best_path: &[Point2],
+    budget: u64,
+) -> window::Found {
     use window::Moving::{Landing, Takeoff};
     let nodes = graph.nodes();
     let segments = graph.chain().segments().len();
-    if from.path.is_empty() {
+    if best_path.is_empty() {
         let reached = &from.reached;
         // Per segment: whether it holds a node not reached, and whether it holds one reached.
         let mut holds = vec![[false; 2]; segments];
@@ -662,7 +677,12 @@ fn refine_windows(graph: &HopGraph<'_>, from: &RoundResult, budget: u64) -> wind
         // A window node on segment i shortens the path of H hops only if the hops it needs
         // at least (from the reach) leave room: a take-off from i toward the path's j-th node
         // needs lb(start, i) + 1 < j, a landing on i from the j-th node j + 1 + lb(i, goal) < H.
-        let path = &from.path;
+        // The path's nodes are nodes of this graph too: node sets only grow.
+        let path: Vec<usize> = best_path.iter().filter_map(|&p| graph.node_at(p)).collect();
+        if path.len() != best_path.len() {
+            return window::Found::default();
+        }
+        let path = &path;
         let hops = path.len() - 1;
         let reach = graph.max_reach_m();
         let vertices = graph.chain().vertices();
@@ -763,7 +783,7 @@ pub fn plan(
             }
             let graph = graph_at(k, &[]);
             let n = graph.nodes().len();
-            let r = search_round(&graph, why(k, n, Stop::FixedResolution), 0)?;
+            let r = search_round(&graph, why(k, n, Stop::FixedResolution), 0, None)?;
             return Ok(finish(k, r.outcome, vec![r.round]));
         }
         Resolution::Auto { patience, max_rounds, max_pairs_along_segments } => {
@@ -778,32 +798,41 @@ pub fn plan(
         k /= 2;
     }
     let mut rounds = Vec::new();
-    // The first round with the fewest hops: its k and outcome.
-    let mut best: Option<(usize, Outcome, Option<u64>)> = None;
-    // Fewer hops than the best so far; while none has a path, the finer node set, whose
-    // nearest reachable node says the most.
-    let fewer = |hops: Option<u64>, best: &Option<(usize, Outcome, Option<u64>)>| match best {
-        None | Some((_, _, None)) => true,
-        Some((_, _, Some(b))) => hops.is_some_and(|h| h < *b),
-    };
+    // The first round with the fewest hops, while none has a path the finest: its k, outcome
+    // and the points of its path. Once a path of H hops is known, later node sets contain its
+    // nodes, so their rounds look only for paths of fewer than H hops.
+    let mut best: Option<(usize, Outcome, Option<u64>, Vec<Point2>)> = None;
     let mut stale = 0;
     let mut latest;
+    let known =
+        |best: &Option<(usize, Outcome, Option<u64>, Vec<Point2>)>| best.as_ref().and_then(|b| b.2);
+    let consider = |k: usize, r: &RoundResult, best: &mut Option<_>| {
+        let improved = match known(best) {
+            Some(h) => r.round.hops.is_some_and(|f| f < h),
+            None => true,
+        };
+        if improved {
+            *best = Some((k, r.outcome.clone(), r.round.hops, r.path.clone()));
+        }
+        improved
+    };
     let mut stopped_by = loop {
         let graph = graph_at(k, &[]);
-        let r = search_round(&graph, why(k, graph.nodes().len(), Stop::Proven), 0)?;
+        let r = search_round(&graph, why(k, graph.nodes().len(), Stop::Proven), 0, known(&best))?;
         rounds.push(r.round);
-        if fewer(r.round.hops, &best) {
-            best = Some((k, r.outcome.clone(), r.round.hops));
+        let bounded = r.round.fewer_than.is_some();
+        if consider(k, &r, &mut best) {
             stale = 0;
-        } else if r.round.hops.is_some() {
-            // Only a round with a path and no fewer hops counts toward the patience.
+        } else if bounded {
+            // Only a round that knows a path and found none shorter counts toward the
+            // patience.
             stale += 1;
         }
         latest = r;
         if proof.is_some() {
             break Stop::Proven;
         }
-        if let Some((_, _, Some(h))) = best {
+        if let Some(h) = known(&best) {
             if h <= lower_bound_hops {
                 break Stop::LowerBound;
             }
@@ -832,10 +861,11 @@ pub fn plan(
                 break;
             }
             let graph = graph_at(k, &extra);
-            let found = refine_windows(&graph, &latest, max_pairs as u64);
+            let best_path = best.as_ref().map_or(&[][..], |b| &b.3[..]);
+            let found = refine_windows(&graph, &latest, best_path, max_pairs as u64);
             if found.places.is_empty() {
-                // A pass that finds no window is a round of its own: the same node set and
-                // hops, and the evaluations it spent.
+                // A pass that finds no window is a round of its own: the same node set, and
+                // the evaluations it spent.
                 rounds.push(Round {
                     window_nodes: extra.len(),
                     edges_evaluated: found.solves,
@@ -855,27 +885,28 @@ pub fn plan(
             }
             extra.extend(found.places);
             let graph = graph_at(k, &extra);
-            let r = search_round(&graph, why(k, graph.nodes().len(), Stop::Proven), found.solves)?;
+            let r = search_round(
+                &graph,
+                why(k, graph.nodes().len(), Stop::Proven),
+                found.solves,
+                known(&best),
+            )?;
             rounds.push(r.round);
-            let improved = fewer(r.round.hops, &best);
-            if improved {
-                best = Some((k, r.outcome.clone(), r.round.hops));
-            }
-            let has_path = r.round.hops.is_some();
+            let improved = consider(k, &r, &mut best);
             latest = r;
-            if let Some((_, _, Some(h))) = best {
+            if let Some(h) = known(&best) {
                 if h <= lower_bound_hops {
                     stopped_by = Stop::LowerBound;
                     break;
                 }
-                if has_path && !improved {
+                if !improved {
                     stopped_by = Stop::Patience;
                     break;
                 }
             }
         }
     }
-    let Some((best_k, outcome, _)) = best else {
+    let Some((best_k, outcome, _, _)) = best else {
         return Err(PlanError::Inconsistent("no resolution round ran".to_owned()));
     };
     let outcome = match outcome {

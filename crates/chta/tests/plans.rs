@@ -100,23 +100,42 @@ proptest! {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(1500))]
+    #![proptest_config(ProptestConfig::with_cases(2000))]
 
+    /// The goal-directed search (A*), with and without a hop bound, and the Dijkstra of
+    /// earlier versions, against the full unpruned graph: the same hops and total speeds.
     #[test]
-    fn the_pruned_lazy_search_equals_the_full_graph(m in arb_mission(6, true), paper in any::<bool>()) {
+    fn the_pruned_lazy_search_equals_the_full_graph(
+        m in prop_oneof![arb_mission(6, true), arb_mission(8, false)],
+        paper in any::<bool>(),
+    ) {
         let split = if paper { Split::Paper } else { Split::Equal };
         let start = m.chain.locate(m.start, 1e-6).unwrap();
         let goal = m.chain.locate(m.goal, 1e-6).unwrap();
         let graph = HopGraph::new(&m.chain, m.k, start, goal, split, Default::default());
-        let (found, _) = graph.search();
         let full = full_search(&graph);
-        match (found, full) {
-            (Search::Found { cost, .. }, Some(f)) => {
-                prop_assert_eq!(cost.hops, f.hops);
-                prop_assert!((cost.speed_sum - f.speed_sum).abs() <= 1e-9 * (1.0 + f.speed_sum));
+        let same = |found: Search, what: &str| -> Result<(), TestCaseError> {
+            match (found, full) {
+                (Search::Found { cost, .. }, Some(f)) => {
+                    prop_assert_eq!(cost.hops, f.hops, "{}", what);
+                    prop_assert!((cost.speed_sum - f.speed_sum).abs() <= 1e-9 * (1.0 + f.speed_sum), "{}", what);
+                }
+                (Search::Unreachable { .. }, None) => {}
+                (a, b) => prop_assert!(false, "{what} {a:?} vs full {b:?}"),
             }
-            (Search::Unreachable { .. }, None) => {}
-            (a, b) => prop_assert!(false, "lazy {a:?} vs full {b:?}"),
+            Ok(())
+        };
+        let (astar, _) = graph.search();
+        let (dijkstra, _) = graph.search_dijkstra();
+        same(astar, "A*")?;
+        same(dijkstra, "Dijkstra")?;
+        if let Some(f) = full {
+            // Bounded at the optimum it finds it; one below, nothing.
+            same(graph.search_within(f.hops).0, "A* within the optimum")?;
+            if f.hops > 0 {
+                let below = graph.search_within(f.hops - 1).0;
+                prop_assert!(matches!(below, Search::Unreachable { .. }), "{below:?}");
+            }
         }
     }
 

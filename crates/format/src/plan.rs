@@ -94,6 +94,10 @@ pub struct RoundFile {
     /// Of those, nodes placed inside take-off or landing windows.
     #[serde(default)]
     pub window_nodes: usize,
+    /// The round looked only for paths of fewer hops than this (one with this many is known
+    /// from an earlier node set); null for a search without a bound.
+    #[serde(default)]
+    pub fewer_than: Option<u64>,
     /// Hops of the best path; null when none.
     pub hops: Option<u64>,
     /// Edges the search evaluated.
@@ -373,6 +377,7 @@ impl PlanFile {
                     points_per_segment: r.points_per_segment,
                     nodes: r.nodes,
                     window_nodes: r.window_nodes,
+                    fewer_than: r.fewer_than,
                     hops: r.hops,
                     edges_evaluated: r.edges_evaluated,
                 })
