@@ -1,6 +1,10 @@
 //! Graph build plus search on chains of 10 to 100 000 nodes at a fixed node spacing (0.5 m:
-//! vertices every metre, one point inside each segment), next to a deliberately literal
-//! Algorithm 3 (every node pair, every vertex) kept here only as the baseline.
+//! vertices every metre, one point inside each segment): the goal-directed search (A*) next to
+//! the Dijkstra of earlier versions and a deliberately literal Algorithm 3 (every node pair,
+//! every vertex), kept here only as baselines. Then the whole automatic resolution on the
+//! Mars scenario's chain (`mars-chain.json`, sliced from `configs/mars.toml`) next to the
+//! rounds of earlier versions (k = 0, 1, 3, each a Dijkstra from nothing). Edges evaluated by
+//! each are printed before the timings.
 
 #![allow(clippy::unwrap_used, reason = "a failing test or benchmark should stop loudly")]
 
@@ -12,7 +16,7 @@ use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
 use rand::{Rng, SeedableRng, rngs::StdRng};
 use saltus_chta::graph::{HopGraph, Search};
 use saltus_chta::hop::{self, ForwardHop};
-use saltus_chta::{Split, Tolerances};
+use saltus_chta::{Options, Split, Tolerances};
 use saltus_geom::{Chain, ChainPlace, Cone, Direction, HopLimits, Point2, SegmentLimits};
 
 const G: f64 = 3.711;
@@ -53,13 +57,67 @@ fn ends(chain: &Chain) -> (ChainPlace, ChainPlace) {
     (ChainPlace::Vertex(0), ChainPlace::Vertex(chain.vertices().len() - 1))
 }
 
-fn fast(chain: &Chain) -> Option<u64> {
+/// Hops found and edges evaluated by A* (`dijkstra` false) or the Dijkstra baseline.
+fn fast(chain: &Chain, dijkstra: bool) -> (Option<u64>, u64) {
     let (s, g) = ends(chain);
     let graph = HopGraph::new(chain, 1, s, g, Split::Equal, Tolerances::default());
-    match graph.search().0 {
+    let (found, stats) = if dijkstra { graph.search_dijkstra() } else { graph.search() };
+    let hops = match found {
         Search::Found { cost, .. } => Some(cost.hops),
         Search::Unreachable { .. } => None,
-    }
+    };
+    (hops, stats.edges_evaluated)
+}
+
+/// The Mars scenario's chain, start and goal from the chain file.
+fn mars_chain() -> (Chain, Point2, Point2) {
+    let text = include_str!("mars-chain.json");
+    let v: serde_json::Value = serde_json::from_str(text).unwrap();
+    let num = |x: &serde_json::Value| x.as_f64().unwrap();
+    let point = |p: &serde_json::Value| Point2::new(num(&p[0]), num(&p[1]));
+    let limits = |l: &serde_json::Value| {
+        let cone = |c: &serde_json::Value| {
+            Cone::new(num(&c[0]).to_radians(), num(&c[1]).to_radians()).unwrap()
+        };
+        HopLimits {
+            takeoff: cone(&l["takeoff_deg"]),
+            max_takeoff_speed: num(&l["max_takeoff_speed"]),
+            landing: cone(&l["landing_deg"]),
+            max_landing_speed: num(&l["max_landing_speed"]),
+        }
+    };
+    let vertices = v["vertices"].as_array().unwrap().iter().map(point).collect();
+    let segments = v["segments"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|s| SegmentLimits {
+            forward: limits(&s["forward"]),
+            reverse: s.get("reverse").filter(|r| !r.is_null()).map(limits),
+        })
+        .collect();
+    let chain = Chain::new(num(&v["gravity"]), num(&v["clearance"]), vertices, segments).unwrap();
+    (chain, point(&v["start"]), point(&v["goal"]))
+}
+
+/// The automatic resolution of earlier versions on the Mars chain: k = 0, 1, 3, each a
+/// Dijkstra over a graph built from nothing. Returns the hops of each round and the edges.
+fn mars_rounds_before(chain: &Chain, s: Point2, g: Point2) -> (Vec<Option<u64>>, u64) {
+    let (s, g) = (chain.locate(s, 1e-6).unwrap(), chain.locate(g, 1e-6).unwrap());
+    let mut edges = 0;
+    let hops = [0, 1, 3]
+        .into_iter()
+        .map(|k| {
+            let graph = HopGraph::new(chain, k, s, g, Split::Equal, Tolerances::default());
+            let (found, stats) = graph.search_dijkstra();
+            edges += stats.edges_evaluated;
+            match found {
+                Search::Found { cost, .. } => Some(cost.hops),
+                Search::Unreachable { .. } => None,
+            }
+        })
+        .collect();
+    (hops, edges)
 }
 
 /// Algorithm 3 as written: NComp (Algorithm 2) for every node pair, the clearance of eq. (14)
@@ -142,10 +200,16 @@ fn bench(c: &mut Criterion) {
     group.sample_size(10);
     for nodes in [10, 100, 1_000, 10_000, 100_000] {
         let chain = chain(nodes);
-        let hops = fast(&chain);
+        let (hops, edges) = fast(&chain, false);
+        let (baseline_hops, baseline_edges) = fast(&chain, true);
         assert!(hops.is_some(), "the benchmark chain of {nodes} nodes is traversable");
+        assert_eq!(hops, baseline_hops, "A* and Dijkstra agree at {nodes} nodes");
+        eprintln!("{nodes} nodes: edges evaluated A* {edges}, Dijkstra {baseline_edges}");
         group.bench_with_input(BenchmarkId::new("saltus", nodes), &chain, |b, chain| {
-            b.iter(|| black_box(fast(chain)));
+            b.iter(|| black_box(fast(chain, false)));
+        });
+        group.bench_with_input(BenchmarkId::new("dijkstra_baseline", nodes), &chain, |b, chain| {
+            b.iter(|| black_box(fast(chain, true)));
         });
         if nodes <= 10_000 {
             assert_eq!(literal(&chain), hops, "the baseline agrees at {nodes} nodes");
@@ -158,6 +222,26 @@ fn bench(c: &mut Criterion) {
             );
         }
     }
+    group.finish();
+
+    let (chain, s, g) = mars_chain();
+    let plan = saltus_chta::plan(&chain, s, g, &Options::default()).unwrap();
+    let (before, before_edges) = mars_rounds_before(&chain, s, g);
+    let edges: u64 = plan.rounds.iter().map(|r| r.edges_evaluated).sum();
+    assert_eq!(before.iter().flatten().min().copied(), Some(plan.hops().len() as u64));
+    eprintln!(
+        "Mars chain: {} hops; edges evaluated {edges} in {} rounds ({:?}); before {before_edges}",
+        plan.hops().len(),
+        plan.rounds.len(),
+        plan.rounds.iter().map(|r| r.edges_evaluated).collect::<Vec<_>>(),
+    );
+    let mut group = c.benchmark_group("mars_plan");
+    group.bench_function("saltus", |b| {
+        b.iter(|| black_box(saltus_chta::plan(&chain, s, g, &Options::default()).unwrap()));
+    });
+    group.bench_function("rounds_before", |b| {
+        b.iter(|| black_box(mars_rounds_before(&chain, s, g)));
+    });
     group.finish();
 }
 

@@ -562,6 +562,7 @@ impl<'c> HopGraph<'c> {
         let mut stats = SearchStats::default();
         let mut heap = BinaryHeap::new();
         let to_goal = if goal_directed { self.hops_to_goal() } else { vec![0; n] };
+        let g = self.chain.gravity();
         let bound = max_hops.unwrap_or(u64::MAX);
         best[self.start] = Cost { hops: 0, speed_sum: 0.0 };
         if to_goal[self.start] <= bound {
@@ -589,6 +590,17 @@ impl<'c> HopGraph<'c> {
                 // An edge has at least one hop.
                 if settled[v] || cost.hops.saturating_add(1 + to_goal[v]) > bound {
                     return;
+                }
+                // Nor can it beat v's best so far when even its least possible cost does not:
+                // one hop at the least speed any arc from u to v needs, sqrt(g (R + dz)).
+                if goal_directed {
+                    let (pu, pv) = (self.nodes[u].point, self.nodes[v].point);
+                    let least =
+                        (g * (pu.distance(pv) + (pv.z - pu.z))).max(0.0).sqrt() * (1.0 - 1e-12);
+                    let floor = Cost { hops: cost.hops + 1, speed_sum: cost.speed_sum + least };
+                    if floor.cmp_total(&best[v]) != Ordering::Less {
+                        return;
+                    }
                 }
                 stats.edges_evaluated += 1;
                 if let Ok(e) = self.edge_over(u, v, hull.iter().copied()) {
