@@ -643,8 +643,8 @@ fn hop_lower_bound(start: Point2, goal: Point2, reach_m: f64, tol: &Tolerances) 
 
 /// One window pass from the search `from` on `graph` (the same node set): toward every node
 /// the start does not reach, on the segments it reaches, and from every node it reaches, onto
-/// the segments it does not, when no path was found; toward and from the nodes of the path
-/// found otherwise.
+/// the segments it does not, when no path was found; toward the goal and from the start of the
+/// best path otherwise.
 fn refine_windows(
     graph: &HopGraph<'_>,
     from: &RoundResult,
@@ -674,9 +674,10 @@ fn refine_windows(
         });
         window::refine(graph, takeoffs.chain(landings), budget)
     } else {
-        // A window node on segment i shortens the path of H hops only if the hops it needs
-        // at least (from the reach) leave room: a take-off from i toward the path's j-th node
-        // needs lb(start, i) + 1 < j, a landing on i from the j-th node j + 1 + lb(i, goal) < H.
+        // Take-off windows toward the goal and landing windows from the start: a window node
+        // on segment i shortens the path of H hops only if the hops it needs at least (from
+        // the reach) leave room, lb(start, i) + 1 < H for a take-off from i toward the goal,
+        // 1 + lb(i, goal) < H for a landing on i from the start.
         // The path's nodes are nodes of this graph too: node sets only grow.
         let path: Vec<usize> = best_path.iter().filter_map(|&p| graph.node_at(p)).collect();
         if path.len() != best_path.len() {
@@ -693,10 +694,10 @@ fn refine_windows(
             (d / reach).ceil() as usize
         };
         let (start, goal) = (graph.start(), graph.goal());
-        let takeoffs = (1..=hops).flat_map(move |j| {
+        let takeoffs = (hops..=hops).flat_map(move |j| {
             (0..segments).filter(move |&s| lb(s, start) + 1 < j).map(move |s| (path[j], s, Takeoff))
         });
-        let landings = (0..hops).flat_map(move |j| {
+        let landings = (0..1.min(hops)).flat_map(move |j| {
             (0..segments)
                 .filter(move |&s| j + 1 + lb(s, goal) < hops)
                 .map(move |s| (path[j], s, Landing))
@@ -718,8 +719,8 @@ const MAX_WINDOW_PASSES: usize = 6;
 /// found, up to the limits (rounds, nodes, pairs along segments). Then, unless the plan is
 /// proven infeasible or already has [`Plan::lower_bound_hops`] hops, window passes add nodes
 /// inside the narrow take-off and landing windows (module `window`): toward every node the
-/// start does not reach and from every node it does when there is no path, around the path
-/// found when there is one. The plan of the first node set with the fewest hops is returned.
+/// start does not reach and from every node it does when there is no path, toward the goal
+/// and from the start when there is one. The plan of the first node set with the fewest hops is returned.
 ///
 /// # Errors
 /// [`PlanError`] when the start or goal is off the chain or a fixed k has too many nodes;

@@ -16,9 +16,9 @@ use crate::graph::{HopGraph, to_frame};
 use crate::hop::slack_rad;
 
 /// Slack samples along a segment before the golden-section search.
-const SAMPLES: usize = 16;
-/// Golden-section steps: 0.618^60 of two sample spacings is below 1e-13 of the segment.
-const STEPS: usize = 60;
+const SAMPLES: usize = 12;
+/// Golden-section steps: 0.618^40 of two sample spacings is below 1e-8 of the segment.
+const STEPS: usize = 40;
 
 /// What the hop between a node and a point on a segment uses that point as.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
