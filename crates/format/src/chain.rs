@@ -260,6 +260,7 @@ mod tests {
         match parse(text).unwrap_err() {
             FormatError::Invalid { field, .. } => field,
             FormatError::Syntax { path, source } => format!("syntax {path} {source}"),
+            FormatError::Rule(e) => format!("rule {e}"),
         }
     }
 

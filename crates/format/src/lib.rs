@@ -50,6 +50,9 @@ pub enum FormatError {
         /// What is wrong and what was expected.
         message: String,
     },
+    /// The limit rules of a scenario do not give limits (the message names the table).
+    #[error(transparent)]
+    Rule(#[from] saltus_slice::rules::RuleError),
 }
 
 fn path_prefix(path: &str) -> String {

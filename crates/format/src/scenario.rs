@@ -27,8 +27,10 @@
 //!
 //! [rules.reverse]                          # optional; absent = the mirror image of rules.forward
 //!
-//! [materials.sand]                         # optional per-material overrides of any rules key
+//! [materials.sand]                         # optional per-material overrides, both directions
 //! max_landing_speed = 6.0
+//! [materials.sand.reverse]                 # optional: one direction only (also .forward)
+//! max_takeoff_speed = 8.0
 //!
 //! [montecarlo]                             # optional; every key optional (saltus run)
 //! runs = 100                               # --runs overrides
@@ -49,7 +51,7 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 use saltus_chta::Split;
-use saltus_slice::rules::{RuleSet, Rules, validate};
+use saltus_slice::rules::{MaterialRules, RuleSet, Rules};
 use saltus_terrain::raster::PngScale;
 use serde::Deserialize;
 
@@ -63,6 +65,19 @@ pub struct RulesFile {
     pub forward: RuleSet,
     /// Toward -u.
     pub reverse: Option<RuleSet>,
+}
+
+/// `[materials.NAME]`, as in the file: rule keys for both directions, and optional
+/// `[materials.NAME.forward]` and `[materials.NAME.reverse]` tables for one each.
+#[derive(Clone, Debug, PartialEq, Deserialize)]
+pub struct MaterialFile {
+    /// Toward +u, over the keys for both.
+    pub forward: Option<RuleSet>,
+    /// Toward -u, over the keys for both.
+    pub reverse: Option<RuleSet>,
+    /// The keys for both directions (checked as a [`RuleSet`] when validated).
+    #[serde(flatten)]
+    pub both: toml::Table,
 }
 
 /// `[raster]`, as in the file.
@@ -117,7 +132,7 @@ pub struct ScenarioFile {
     pub rules: RulesFile,
     /// Per-material overrides.
     #[serde(default)]
-    pub materials: BTreeMap<String, RuleSet>,
+    pub materials: BTreeMap<String, MaterialFile>,
     /// Monte-Carlo replay settings.
     pub montecarlo: Option<MonteCarloFile>,
 }
@@ -188,6 +203,26 @@ fn positive(field: &str, v: f64, allow_zero: bool) -> Result<f64, FormatError> {
     }
 }
 
+/// Checks that `name` can name a folder inside `out/`: a plain file name, not a path.
+fn plain_name(name: &str) -> Result<(), FormatError> {
+    let bad = name.is_empty()
+        || name == "."
+        || name == ".."
+        || name.chars().any(|c| c == '/' || c == '\\' || c.is_control());
+    if bad {
+        Err(FormatError::invalid(
+            "name",
+            format!(
+                "{name:?} is not a plain file name (it names the output folder out/<name>/): \
+                 expected a non-empty name without `/`, `\\` or control characters, \
+                 other than `.` and `..`"
+            ),
+        ))
+    } else {
+        Ok(())
+    }
+}
+
 /// Parses a scenario; relative paths in it are resolved against `dir` (the scenario's
 /// folder).
 ///
@@ -205,6 +240,7 @@ impl ScenarioFile {
     /// # Errors
     /// [`FormatError::Invalid`] naming the key.
     pub fn validate(&self, dir: &Path) -> Result<Scenario, FormatError> {
+        plain_name(&self.name)?;
         let gravity = positive("gravity", self.gravity, false)?;
         let clearance = positive("clearance", self.clearance, true)?;
         let snap = positive("snap_tolerance", self.snap_tolerance, true)?;
@@ -261,19 +297,25 @@ impl ScenarioFile {
                 },
             }),
         };
-        let forward = self.rules.forward.clone();
-        let as_field = |e: saltus_slice::rules::RuleError| FormatError::invalid("", e.to_string());
-        validate("rules.forward", &forward).map_err(as_field)?;
-        let reverse = self.rules.reverse.clone();
-        if let Some(r) = &reverse {
-            validate("rules.reverse", r).map_err(as_field)?;
-        }
         let mut materials = Vec::new();
-        for (name, rule) in &self.materials {
-            let over = rule.clone();
-            validate(&format!("materials.{name}"), &forward.overlay(&over)).map_err(as_field)?;
-            materials.push((name.clone(), over));
+        for (name, m) in &self.materials {
+            let both: RuleSet =
+                toml::Value::Table(m.both.clone()).try_into().map_err(|e: toml::de::Error| {
+                    FormatError::invalid(format!("materials.{name}"), e.message().to_owned())
+                })?;
+            materials.push(MaterialRules {
+                name: name.clone(),
+                both,
+                forward: m.forward.clone().unwrap_or_default(),
+                reverse: m.reverse.clone().unwrap_or_default(),
+            });
         }
+        let rules = Rules {
+            forward: self.rules.forward.clone(),
+            reverse: self.rules.reverse.clone(),
+            materials,
+        };
+        rules.validate()?;
         let montecarlo = self.montecarlo.unwrap_or_default();
         let check = |key: &str, ok: bool, expected: &str| {
             if ok {
@@ -335,7 +377,7 @@ impl ScenarioFile {
             },
             split,
             png,
-            rules: Rules { forward, reverse, materials },
+            rules,
             montecarlo,
         })
     }
@@ -350,4 +392,81 @@ pub fn read(path: &Path) -> Result<Scenario, FormatError> {
         FormatError::invalid(path.display().to_string(), format!("cannot read it: {e}"))
     })?;
     parse(&text, path.parent().unwrap_or(Path::new(".")))
+}
+
+#[cfg(test)]
+mod tests {
+    use saltus_slice::rules::RuleError;
+
+    use super::*;
+
+    const HEAD: &str = r#"name = "m1"
+terrain = "ground.obj"
+start = [1.0, 0.0, 0.0]
+goal = [19.0, 0.0, 0.0]
+gravity = 3.711
+clearance = 0.05
+snap_tolerance = 0.5
+"#;
+    const FRICTION: &str =
+        "[rules.forward]\nfriction = 0.5\nmax_takeoff_speed = 10.0\nmax_landing_speed = 10.0\n";
+
+    fn scenario(rest: &str) -> Result<Scenario, FormatError> {
+        parse(&format!("{HEAD}{rest}"), Path::new("."))
+    }
+
+    #[test]
+    fn friction_and_cones_in_one_table_is_a_rule_conflict_naming_it() {
+        let both = format!("{FRICTION}takeoff_deg = [30.0, 60.0]\n");
+        match scenario(&both) {
+            Err(FormatError::Rule(RuleError::Conflict { rule })) => {
+                assert_eq!(rule, "rules.forward")
+            }
+            other => panic!("{other:?}"),
+        }
+        let material =
+            format!("{FRICTION}[materials.rock]\nfriction = 0.2\nlanding_deg = [-60.0, -30.0]\n");
+        match scenario(&material) {
+            Err(FormatError::Rule(RuleError::Conflict { rule })) => {
+                assert_eq!(rule, "materials.rock")
+            }
+            other => panic!("{other:?}"),
+        }
+    }
+
+    #[test]
+    fn material_tables_for_both_and_each_direction_are_read() {
+        let text = format!(
+            "{FRICTION}[materials.rock]\ntakeoff_deg = [30.0, 60.0]\nlanding_deg = [-60.0, -30.0]\n\
+             [materials.rock.forward]\nmax_landing_speed = 3\n[materials.rock.reverse]\nfriction = 1.0\n"
+        );
+        let s = scenario(&text).unwrap();
+        let rock = &s.rules.materials[0];
+        assert_eq!(rock.name, "rock");
+        assert_eq!(rock.both.takeoff_deg, Some([30.0, 60.0]));
+        assert_eq!(rock.forward.max_landing_speed, Some(3.0));
+        assert_eq!(rock.reverse.friction, Some(1.0));
+        // Unknown keys are errors naming the table.
+        match scenario(&format!("{FRICTION}[materials.rock]\ncolour = 1\n")) {
+            Err(FormatError::Invalid { field, message }) => {
+                assert_eq!(field, "materials.rock");
+                assert!(message.contains("colour"), "{message}");
+            }
+            other => panic!("{other:?}"),
+        }
+        assert!(scenario(&format!("{FRICTION}[materials.rock.reverse]\ncolour = 1\n")).is_err());
+    }
+
+    #[test]
+    fn a_name_that_is_not_a_plain_file_name_is_refused() {
+        for bad in ["../../x", "a/b", "a\\\\b", "..", ".", ""] {
+            let text =
+                format!("{HEAD}{FRICTION}").replace("name = \"m1\"", &format!("name = \"{bad}\""));
+            match parse(&text, Path::new(".")) {
+                Err(FormatError::Invalid { field, .. }) => assert_eq!(field, "name", "{bad}"),
+                other => panic!("{bad}: {other:?}"),
+            }
+        }
+        assert_eq!(scenario(FRICTION).unwrap().name, "m1");
+    }
 }

@@ -210,11 +210,12 @@ fn a_pyramid_and_a_step_slice_exactly_with_materials() {
     // Material rules reach the chain: sand lands slower than rock.
     let forward = RuleSet::paper_mars();
     let sand = RuleSet { max_landing_speed: Some(6.0), ..RuleSet::default() };
-    let r = Rules { forward, reverse: None, materials: vec![("sand".to_owned(), sand)] };
+    let r =
+        Rules { forward, reverse: None, materials: vec![rules::MaterialRules::both("sand", sand)] };
     let chain = rules::chain(&s, &r, &names, 3.711, 0.05).unwrap();
     assert_eq!(chain.segments()[0].forward.max_landing_speed, 6.0);
     assert_eq!(chain.segments().last().unwrap().forward.max_landing_speed, 10.0);
-    let bad = Rules { materials: vec![("ice".to_owned(), RuleSet::default())], ..r };
+    let bad = Rules { materials: vec![rules::MaterialRules::both("ice", RuleSet::default())], ..r };
     assert!(matches!(
         rules::chain(&s, &bad, &names, 3.711, 0.05),
         Err(rules::RuleError::UnknownMaterial { .. })
