@@ -14,7 +14,11 @@
 //!   where the robot is; the run succeeds when it lands within the goal tolerance.
 //! - **Failures by kind**: landing outside the landing cone, landing faster than the bound,
 //!   meeting the terrain mid-arc (before half the planned flight time), flying off the terrain
-//!   near the path, and (closed loop) no replan possible or too many hops.
+//!   near the path, and (closed loop) no path from where the robot is, a replan that failed
+//!   (its message kept) or too many hops.
+//! - **No silent fallbacks.** A rule that gives no limits where a landing is judged, or a
+//!   replan that breaks saltus's own promise (a plan failing its checks), stops the replay
+//!   with a [`ReplayError`].
 //!
 //! Every run draws from its own generator, seeded from (seed, run), and runs are combined in
 //! order: the result is the same whatever the number of threads.
@@ -91,8 +95,11 @@ pub enum Failure {
     MidArc,
     /// Left the terrain near the path, or flew too long.
     Lost,
-    /// Closed loop: no plan from where the robot was.
+    /// Closed loop: no plan from where the robot was (the analysis found no path).
     NoReplan,
+    /// Closed loop: replanning from where the robot was failed (the slice from there left
+    /// the terrain, say); the run keeps the message.
+    ReplanError,
     /// Closed loop: more hops than allowed.
     TooManyHops,
 }
@@ -105,9 +112,53 @@ impl std::fmt::Display for Failure {
             Self::MidArc => "mid_arc",
             Self::Lost => "lost",
             Self::NoReplan => "no_replan",
+            Self::ReplanError => "replan_error",
             Self::TooManyHops => "too_many_hops",
         })
     }
+}
+
+/// Why a replan gave no hop, when it is not that no path exists.
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+pub enum ReplanError {
+    /// Replanning from there failed for a reason of the place (the slice leaves the terrain,
+    /// a plan finds no limits): the run fails with [`Failure::ReplanError`] and the message.
+    #[error("{0}")]
+    Failed(String),
+    /// saltus broke its own promise (a plan failed its independent check): the replay stops.
+    #[error("{0}")]
+    Internal(String),
+}
+
+/// What a replanner gives: the first hop of a plan from where the robot is, `Ok(None)` when
+/// the analysis finds no path from there.
+pub type Replanned = Result<Option<Hop3d>, ReplanError>;
+
+/// A replay that cannot go on: a bug of saltus, never a statistic.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum ReplayError {
+    /// The rule gives no limits where a landing is judged.
+    #[error("run {run}, hop {hop}: cannot judge the landing: {source}")]
+    Judge {
+        /// The run, from 0.
+        run: usize,
+        /// The hop, from 1.
+        hop: usize,
+        /// Why.
+        source: rules::RuleError,
+    },
+    /// A replan broke saltus's own promise.
+    #[error("closed loop, run {run}, replan {replan} from {at:?}: {message}")]
+    Replan {
+        /// The run, from 0.
+        run: usize,
+        /// The replan, from 1.
+        replan: u64,
+        /// Where the robot was, m.
+        at: [f64; 3],
+        /// What failed.
+        message: String,
+    },
 }
 
 /// The terrain as a flight meets it.
@@ -208,10 +259,18 @@ fn flight(
 }
 
 /// Judges a contact against the limits of the ground it met: the landing cone and speed of
-/// the forward rule at the local slope along the direction of motion.
-pub fn judge(world: &World<'_>, c: &Contact, planned_time_s: f64) -> Option<Failure> {
+/// the forward rule at the local slope along the direction of motion; `Ok(None)` when it
+/// passes.
+///
+/// # Errors
+/// The [`rules::RuleError`] of a rule that gives no limits there.
+pub fn judge(
+    world: &World<'_>,
+    c: &Contact,
+    planned_time_s: f64,
+) -> Result<Option<Failure>, rules::RuleError> {
     if c.time_s < 0.5 * planned_time_s {
-        return Some(Failure::MidArc);
+        return Ok(Some(Failure::MidArc));
     }
     let horizontal = c.velocity[0].hypot(c.velocity[1]);
     let (dx, dy) = if horizontal > 0.0 {
@@ -220,20 +279,24 @@ pub fn judge(world: &World<'_>, c: &Contact, planned_time_s: f64) -> Option<Fail
         (1.0, 0.0)
     };
     let z = |s: f64| world.terrain.height_at(c.point[0] + s * dx, c.point[1] + s * dy);
-    let alpha = match (z(-0.5), z(0.5)) {
-        (Some(a), Some(b)) => (b - a).atan2(1.0),
+    // The slope over 1 m centred on the contact; at the terrain's edge, over the half metre
+    // on the terrain's side; flat only where the terrain is narrower than that.
+    let alpha = match (z(-0.5), z(0.0), z(0.5)) {
+        (Some(a), _, Some(b)) => (b - a).atan2(1.0),
+        (Some(a), Some(m), None) => (m - a).atan2(0.5),
+        (None, Some(m), Some(b)) => (b - m).atan2(0.5),
         _ => 0.0,
     };
-    let limits = rules::limits("rules.forward", world.rule, alpha).ok()?;
+    let limits = rules::limits("rules.forward", world.rule, alpha)?;
     let angle = c.velocity[2].atan2(horizontal);
     let speed = (horizontal * horizontal + c.velocity[2] * c.velocity[2]).sqrt();
-    if limits.landing.margin_rad(angle) < 0.0 {
+    Ok(if limits.landing.margin_rad(angle) < 0.0 {
         Some(Failure::LandingCone)
     } else if speed > limits.max_landing_speed {
         Some(Failure::LandingSpeed)
     } else {
         None
-    }
+    })
 }
 
 /// A take-off point drawn around `p` with the drift variances, snapped onto the surface.
@@ -364,20 +427,22 @@ fn run_seed(seed: u64, run: usize) -> u64 {
 
 /// The open-loop replay of `hops` (a lifted plan), `config.runs` times; `progress` is called
 /// once per finished run, from any thread.
-#[must_use]
+///
+/// # Errors
+/// [`ReplayError::Judge`] of the first run (in run order) that could not judge a landing.
 pub fn open_loop(
     world: &World<'_>,
     hops: &[Hop3d],
     config: &Config,
     progress: &(dyn Fn() + Sync),
-) -> OpenLoop {
+) -> Result<OpenLoop, ReplayError> {
     struct RunResult {
         errors: Vec<Vec<f64>>,
         contacts: Vec<Vec<Touchdown>>,
         events: Vec<Event>,
         traces: Vec<Vec<[f64; 3]>>,
     }
-    let runs: Vec<RunResult> = (0..config.runs)
+    let runs: Vec<Result<RunResult, ReplayError>> = (0..config.runs)
         .into_par_iter()
         .map(|run| {
             let mut rng = StdRng::seed_from_u64(run_seed(config.seed, run));
@@ -399,7 +464,8 @@ pub fn open_loop(
                     let t = hop.flight_time_s;
                     match fly_traced(world, takeoff, v0, t, &config.noise, &mut rng, &mut trace) {
                         Some(c) => {
-                            let failure = judge(world, &c, hop.flight_time_s);
+                            let failure = judge(world, &c, hop.flight_time_s)
+                                .map_err(|source| ReplayError::Judge { run, hop: i + 1, source })?;
                             if let Some(failure) = failure {
                                 events.push(Event {
                                     run,
@@ -436,7 +502,7 @@ pub fn open_loop(
                 from = p;
             }
             progress();
-            RunResult { errors, contacts, events, traces }
+            Ok(RunResult { errors, contacts, events, traces })
         })
         .collect();
     let mut failures = Failures::new();
@@ -445,6 +511,7 @@ pub fn open_loop(
     let mut all: Vec<Vec<f64>> = vec![Vec::new(); hops.len()];
     let mut contacts: Vec<Vec<Touchdown>> = vec![Vec::new(); hops.len()];
     for r in runs {
+        let r = r?;
         for e in &r.events {
             *failures.entry(e.failure).or_default() += 1;
         }
@@ -468,7 +535,7 @@ pub fn open_loop(
             trajectories: e.len(),
         })
         .collect();
-    OpenLoop { landings, failures, traces, contacts, events }
+    Ok(OpenLoop { landings, failures, traces, contacts, events })
 }
 
 /// The closed-loop replay.
@@ -484,9 +551,25 @@ pub struct ClosedLoop {
     pub failures: Failures,
     /// Replans made, over all runs.
     pub replans: u64,
+    /// Every failed replan, in run order (present when there is one).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub replan_errors: Vec<FailedReplan>,
     /// Every run, in order.
     #[serde(skip)]
     pub runs: Vec<ClosedRun>,
+}
+
+/// A replan that failed ([`Failure::ReplanError`]).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct FailedReplan {
+    /// The run, from 0.
+    pub run: usize,
+    /// The replan, from 1.
+    pub replan: u64,
+    /// Where the robot was, m.
+    pub at: [f64; 3],
+    /// Why it failed.
+    pub message: String,
 }
 
 /// One closed-loop run.
@@ -498,6 +581,8 @@ pub struct ClosedRun {
     pub final_error_m: f64,
     /// Why the run failed; `None` when it reached the goal.
     pub failure: Option<Failure>,
+    /// The message of a [`Failure::ReplanError`].
+    pub message: Option<String>,
     /// Replans made.
     pub replans: u64,
 }
@@ -511,17 +596,22 @@ impl ClosedRun {
 }
 
 /// The closed-loop replay: from the start, fly the first hop of a fresh plan (`replan` from
-/// where the robot is: `None` when there is none), land with noise, drift once, and replan,
-/// until within the goal tolerance of `goal` or a limit; `progress` is called once per
-/// finished run, from any thread.
+/// where the robot is: [`Replanned`]), land with noise, drift once, and replan, until within
+/// the goal tolerance of `goal` or a limit; `progress` is called once per finished run, from
+/// any thread. A replan with [`ReplanError::Failed`] ends its run as
+/// [`Failure::ReplanError`], message kept.
+///
+/// # Errors
+/// The first [`ReplayError`] in run order: a landing that cannot be judged, or a replan with
+/// [`ReplanError::Internal`].
 pub fn closed_loop(
     world: &World<'_>,
     (start, goal): ([f64; 3], [f64; 3]),
-    replan: &(dyn Fn([f64; 3]) -> Option<Hop3d> + Sync),
+    replan: &(dyn Fn([f64; 3]) -> Replanned + Sync),
     config: &Config,
     progress: &(dyn Fn() + Sync),
-) -> ClosedLoop {
-    let runs: Vec<ClosedRun> = (0..config.runs)
+) -> Result<ClosedLoop, ReplayError> {
+    let runs: Vec<Result<ClosedRun, ReplayError>> = (0..config.runs)
         .into_par_iter()
         .map(|run| {
             let result = closed_run(world, (start, goal), replan, config, run);
@@ -529,21 +619,21 @@ pub fn closed_loop(
             result
         })
         .collect();
-    summarise(runs, config.runs)
+    Ok(summarise(runs.into_iter().collect::<Result<_, _>>()?, config.runs))
 }
 
 fn closed_run(
     world: &World<'_>,
     (start, goal): ([f64; 3], [f64; 3]),
-    replan: &(dyn Fn([f64; 3]) -> Option<Hop3d> + Sync),
+    replan: &(dyn Fn([f64; 3]) -> Replanned + Sync),
     config: &Config,
     run: usize,
-) -> ClosedRun {
+) -> Result<ClosedRun, ReplayError> {
     let mut rng = StdRng::seed_from_u64(run_seed(config.seed ^ 0xC105_ED10_0000_0000, run));
     let to_goal = |p: [f64; 3]| (p[0] - goal[0]).hypot(p[1] - goal[1]);
     let mut path = vec![start];
     let end = |path: Vec<[f64; 3]>, at: [f64; 3], failure: Option<Failure>, replans: u64| {
-        ClosedRun { path, final_error_m: to_goal(at), failure, replans }
+        Ok(ClosedRun { path, final_error_m: to_goal(at), failure, message: None, replans })
     };
     loop {
         let at = path[path.len() - 1];
@@ -555,14 +645,32 @@ fn closed_run(
             return end(path, at, Some(Failure::TooManyHops), hops as u64);
         }
         let replans = hops as u64 + 1;
-        let Some(hop) = replan(at) else {
-            return end(path, at, Some(Failure::NoReplan), replans);
+        let hop = match replan(at) {
+            Ok(Some(hop)) => hop,
+            Ok(None) => return end(path, at, Some(Failure::NoReplan), replans),
+            Err(ReplanError::Failed(message)) => {
+                return Ok(ClosedRun {
+                    final_error_m: to_goal(at),
+                    path,
+                    failure: Some(Failure::ReplanError),
+                    message: Some(message),
+                    replans,
+                });
+            }
+            Err(ReplanError::Internal(message)) => {
+                return Err(ReplayError::Replan { run, replan: replans, at, message });
+            }
         };
         let (v0, t) = (hop.takeoff_velocity, hop.flight_time_s);
         let Some(c) = fly(world, hop.takeoff, v0, t, &config.noise, &mut rng) else {
             return end(path, at, Some(Failure::Lost), replans);
         };
-        if let Some(f) = judge(world, &c, t) {
+        let judged = judge(world, &c, t).map_err(|source| ReplayError::Judge {
+            run,
+            hop: hops + 1,
+            source,
+        })?;
+        if let Some(f) = judged {
             path.push(c.point);
             return end(path, c.point, Some(f), replans);
         }
@@ -573,8 +681,19 @@ fn closed_run(
 fn summarise(runs: Vec<ClosedRun>, n: usize) -> ClosedLoop {
     let mut failures = Failures::new();
     let (mut hops, mut finals, mut ok, mut replans) = (Vec::new(), Vec::new(), 0usize, 0u64);
-    for r in &runs {
+    let mut replan_errors = Vec::new();
+    for (run, r) in runs.iter().enumerate() {
         replans += r.replans;
+        if let (Some(Failure::ReplanError), Some(message), Some(at)) =
+            (r.failure, &r.message, r.path.last())
+        {
+            replan_errors.push(FailedReplan {
+                run,
+                replan: r.replans,
+                at: *at,
+                message: message.clone(),
+            });
+        }
         if r.final_error_m.is_finite() {
             finals.push(r.final_error_m);
         }
@@ -592,6 +711,7 @@ fn summarise(runs: Vec<ClosedRun>, n: usize) -> ClosedLoop {
         final_error_m: Stats::of(&finals),
         failures,
         replans,
+        replan_errors,
         runs,
     }
 }

@@ -15,6 +15,13 @@ fn flat() -> Terrain {
     Terrain::from_grid(Grid::new(101, 101, (0.0, 100.0), (1.0, 1.0), heights).unwrap())
 }
 
+/// The terrain's triangles around the line y = 50 from x = 10 to 90.
+fn cast_along_x(terrain: &Terrain) -> TerrainCheck {
+    let cut =
+        slice(terrain, [10.0, 50.0, 0.0], [90.0, 50.0, 0.0], &SliceTolerances::default()).unwrap();
+    TerrainCheck::around(terrain, &cut, 20.0).unwrap()
+}
+
 fn hop(g: f64) -> Hop3d {
     // 60 deg at 9 m/s toward +x from (20, 50): range 81 sin(120 deg) / g.
     let (v, th) = (9.0, 60f64.to_radians());
@@ -47,9 +54,7 @@ fn spread(world: &World<'_>, h: &Hop3d, step_s: f64) -> (f64, f64) {
 fn noise_free_flights_land_as_planned_and_noise_is_step_independent() {
     let g = 3.711;
     let terrain = flat();
-    let cut =
-        slice(&terrain, [10.0, 50.0, 0.0], [90.0, 50.0, 0.0], &SliceTolerances::default()).unwrap();
-    let cast = TerrainCheck::around(&terrain, &cut, 20.0).unwrap();
+    let cast = cast_along_x(&terrain);
     let rule = RuleSet::paper_mars();
     let world = World { terrain: &terrain, cast: &cast, gravity: g, rule: &rule };
     let h = hop(g);
@@ -66,7 +71,7 @@ fn noise_free_flights_land_as_planned_and_noise_is_step_independent() {
     assert!((c.point[0] - h.landing[0]).abs() < 2e-3, "{:?} vs {:?}", c.point, h.landing);
     assert!((c.time_s - h.flight_time_s).abs() < 1e-3);
     assert_eq!(
-        judge(&world, &c, h.flight_time_s),
+        judge(&world, &c, h.flight_time_s).unwrap(),
         None,
         "lands at -60 deg and 9 m/s: within the Mars limits"
     );
@@ -90,7 +95,63 @@ fn noise_free_flights_land_as_planned_and_noise_is_step_independent() {
     )
     .unwrap();
     assert_eq!(
-        judge(&world, &c, fast.flight_time_s),
+        judge(&world, &c, fast.flight_time_s).unwrap(),
         Some(saltus_montecarlo::Failure::LandingSpeed)
     );
+    // A rule that gives no limits is an error, never a good landing.
+    let broken = RuleSet { max_landing_speed: None, ..RuleSet::paper_mars() };
+    let world = World { rule: &broken, ..world };
+    assert!(matches!(
+        judge(&world, &c, fast.flight_time_s),
+        Err(saltus_slice::rules::RuleError::Missing { key: "max_landing_speed", .. })
+    ));
+}
+
+/// A replan that fails ends its run as `replan_error` with the message kept; one that breaks
+/// saltus's promise stops the replay; neither is ever counted as `no_replan`.
+#[test]
+fn failed_replans_are_reported_not_hidden() {
+    use saltus_montecarlo::{Config, Drift, Failure, ReplanError, ReplayError, closed_loop};
+    let g = 3.711;
+    let terrain = flat();
+    let cast = cast_along_x(&terrain);
+    let rule = RuleSet::paper_mars();
+    let world = World { terrain: &terrain, cast: &cast, gravity: g, rule: &rule };
+    let config = Config {
+        runs: 4,
+        noise: Noise { accel_psd: 0.0, step_s: 0.01, max_flight_factor: 3.0 },
+        drift: Drift { samples: 1, variance_m2: [0.0; 3] },
+        ..Config::default()
+    };
+    let h = hop(g);
+    let (start, goal) = (h.takeoff, [95.0, 50.0, 0.0]);
+    // The first replan gives a hop, the second fails.
+    let failing = |at: [f64; 3]| {
+        if at[0] < 21.0 { Ok(Some(h)) } else { Err(ReplanError::Failed("off the terrain".into())) }
+    };
+    let c = closed_loop(&world, (start, goal), &failing, &config, &|| {}).unwrap();
+    assert_eq!(c.failures.get(&Failure::ReplanError), Some(&4));
+    assert_eq!(c.failures.get(&Failure::NoReplan), None);
+    assert_eq!(c.replan_errors.len(), 4);
+    assert!(c.replan_errors.iter().all(|e| e.message == "off the terrain" && e.replan == 2));
+    assert_eq!(c.runs[0].message.as_deref(), Some("off the terrain"));
+    let json = serde_json::to_value(&c).unwrap();
+    assert_eq!(json["failures"]["replan_error"], 4);
+    assert_eq!(json["replan_errors"][0]["message"], "off the terrain");
+    // No path from there is `no_replan`, and no error is listed.
+    let none = |_: [f64; 3]| Ok(None);
+    let c = closed_loop(&world, (start, goal), &none, &config, &|| {}).unwrap();
+    assert_eq!(c.failures.get(&Failure::NoReplan), Some(&4));
+    assert!(
+        c.replan_errors.is_empty()
+            && serde_json::to_value(&c).unwrap().get("replan_errors").is_none()
+    );
+    // A broken promise stops the replay, naming the first run.
+    let buggy = |_: [f64; 3]| Err(ReplanError::Internal("the plan failed the 3-D check".into()));
+    match closed_loop(&world, (start, goal), &buggy, &config, &|| {}) {
+        Err(ReplayError::Replan { run: 0, replan: 1, message, .. }) => {
+            assert!(message.contains("3-D check"));
+        }
+        other => panic!("expected the replay to stop: {other:?}"),
+    }
 }

@@ -29,10 +29,12 @@ fn bench(c: &mut Criterion) {
     let world =
         World { terrain: &terrain, cast: &cast, gravity: ch.gravity(), rule: &sc.rules.forward };
     let config = Config::default();
-    let open = open_loop(&world, &hops, &config, &|| {});
+    let open = open_loop(&world, &hops, &config, &|| {}).unwrap();
     // The closed loop's paths are drawn too: fly the planned first hop again after each landing.
     let first = hops[0];
-    let closed = closed_loop(&world, (first.takeoff, sc.goal), &|_| Some(first), &config, &|| {});
+    let closed =
+        closed_loop(&world, (first.takeoff, sc.goal), &|_| Ok(Some(first)), &config, &|| {})
+            .unwrap();
     let mission = Mission {
         name: "mars",
         terrain: &terrain,

@@ -221,7 +221,8 @@ fn log_replay(
         for (n, p) in run.path.iter().take(run.replans as usize).enumerate() {
             let p = crate::scene::shift(*p, scene.origin);
             let last = n + 1 == run.replans as usize;
-            let found = !(last && run.failure == Some(Failure::NoReplan));
+            let found =
+                !(last && matches!(run.failure, Some(Failure::NoReplan | Failure::ReplanError)));
             rec.log(
                 "events",
                 &TextLog::new(format!(
@@ -230,14 +231,24 @@ fn log_replay(
                     p[0],
                     p[1],
                     p[2],
-                    if found { "" } else { ": no plan" }
+                    match (found, &run.message) {
+                        (true, _) => String::new(),
+                        (false, Some(m)) => format!(": replan failed: {m}"),
+                        (false, None) => ": no plan".to_owned(),
+                    }
                 ))
                 .with_level(TextLogLevel::DEBUG),
             )?;
         }
         let (level, what) = match run.failure {
             None => (TextLogLevel::INFO, "reached the goal".to_owned()),
-            Some(f) => (TextLogLevel::WARN, format!("failed: {f}")),
+            Some(f) => (
+                TextLogLevel::WARN,
+                match &run.message {
+                    Some(m) => format!("failed: {f} ({m})"),
+                    None => format!("failed: {f}"),
+                },
+            ),
         };
         rec.log(
             "events",
