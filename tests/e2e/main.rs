@@ -4,6 +4,7 @@
 
 mod batch;
 mod chta;
+mod honest;
 mod mars;
 mod recordings;
 mod terrain;

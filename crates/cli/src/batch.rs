@@ -21,7 +21,7 @@ use saltus_format::scenario::Scenario;
 use saltus_terrain::{LoadOptions, Terrain, raster::PngScale};
 use serde::{Deserialize, Serialize};
 
-use crate::mission::{check_3d, options, slice_and_chain};
+use crate::mission::{plan_checked, slice_and_chain};
 
 /// Arguments of `saltus batch`.
 #[derive(clap::Args)]
@@ -88,7 +88,17 @@ struct Line {
 
 /// Shard (index, count) from the argument or the environment of a cluster job array.
 fn shard(arg: Option<&str>) -> anyhow::Result<(usize, usize)> {
-    let env = |k: &str| std::env::var(k).ok().and_then(|v| v.trim().parse::<usize>().ok());
+    // A variable that is set must hold a whole number: a typo would otherwise run every
+    // mission in every task.
+    let env = |k: &str| -> anyhow::Result<Option<usize>> {
+        match std::env::var(k) {
+            Ok(v) => v.trim().parse::<usize>().map(Some).with_context(|| {
+                format!("the environment variable {k} = {v:?} is not a whole number")
+            }),
+            Err(std::env::VarError::NotPresent) => Ok(None),
+            Err(e) => Err(e).with_context(|| format!("the environment variable {k}")),
+        }
+    };
     let (i, n) = if let Some(a) = arg {
         let (i, n) =
             a.split_once('/').with_context(|| format!("--shard: expected I/N, got {a:?}"))?;
@@ -99,17 +109,17 @@ fn shard(arg: Option<&str>) -> anyhow::Result<(usize, usize)> {
         };
         (parse(i)?, parse(n)?)
     } else if let (Some(id), Some(count)) =
-        (env("SLURM_ARRAY_TASK_ID"), env("SLURM_ARRAY_TASK_COUNT"))
+        (env("SLURM_ARRAY_TASK_ID")?, env("SLURM_ARRAY_TASK_COUNT")?)
     {
-        let min = env("SLURM_ARRAY_TASK_MIN").unwrap_or(0);
-        let step = env("SLURM_ARRAY_TASK_STEP").unwrap_or(1).max(1);
+        let min = env("SLURM_ARRAY_TASK_MIN")?.unwrap_or(0);
+        let step = env("SLURM_ARRAY_TASK_STEP")?.unwrap_or(1).max(1);
         if id < min || (id - min) % step != 0 {
             bail!(
                 "Slurm task {id} is not on the array's range {min} + k * {step}: a sparse array needs --shard I/N"
             );
         }
         ((id - min) / step, count)
-    } else if let (Some(id), Some(count)) = (env("JOB_COMPLETION_INDEX"), env("SALTUS_SHARDS")) {
+    } else if let (Some(id), Some(count)) = (env("JOB_COMPLETION_INDEX")?, env("SALTUS_SHARDS")?) {
         (id, count)
     } else {
         (0, 1)
@@ -121,7 +131,10 @@ fn shard(arg: Option<&str>) -> anyhow::Result<(usize, usize)> {
 }
 
 /// Every mission of the manifest in a stable order: explicit ones, then each [[generate]].
-fn missions(m: &Manifest, terrains: &[Terrain]) -> Vec<Mission> {
+///
+/// # Errors
+/// When a `[[generate]]` entry cannot draw a start and goal both on its terrain.
+fn missions(m: &Manifest, terrains: &[Terrain]) -> anyhow::Result<Vec<Mission>> {
     let index: BTreeMap<&str, usize> =
         m.terrains.iter().enumerate().map(|(i, t)| (t.id.as_str(), i)).collect();
     let mut out: Vec<Mission> = m
@@ -134,7 +147,7 @@ fn missions(m: &Manifest, terrains: &[Terrain]) -> Vec<Mission> {
             goal: e.goal,
         })
         .collect();
-    for g in &m.generate {
+    for (gi, g) in m.generate.iter().enumerate() {
         let t = index[g.terrain.as_str()];
         let terrain = &terrains[t];
         let (x0, x1, y0, y1) = terrain.extent();
@@ -142,7 +155,7 @@ fn missions(m: &Manifest, terrains: &[Terrain]) -> Vec<Mission> {
         for n in 0..g.count {
             let id = format!("{}-{}-{n}", g.terrain, g.seed);
             // Draw until both ends lie on the surface; a terrain too small for the distances
-            // gives a mission off the terrain, reported as its line.
+            // (or too full of holes) is an error of the manifest.
             let mut pair = None;
             for _ in 0..1000 {
                 let (sx, sy) = (rng.random_range(x0..=x1), rng.random_range(y0..=y1));
@@ -155,11 +168,20 @@ fn missions(m: &Manifest, terrains: &[Terrain]) -> Vec<Mission> {
                     break;
                 }
             }
-            let (start, goal) = pair.unwrap_or(([x0, y0, 0.0], [x0 - g.min_distance, y0, 0.0]));
+            let Some((start, goal)) = pair else {
+                bail!(
+                    "generate[{gi}] (terrain `{}`): mission {n} found no start and goal {} to {} m \
+                     apart both on the terrain in 1000 draws (it spans x {x0} to {x1} m, y {y0} to \
+                     {y1} m): shorten the distances or use a larger terrain",
+                    g.terrain,
+                    g.min_distance,
+                    g.max_distance
+                );
+            };
             out.push(Mission { id, terrain: t, start, goal });
         }
     }
-    out
+    Ok(out)
 }
 
 /// Plans one mission: its line.
@@ -177,10 +199,8 @@ fn run_one(
     let mut summary = None;
     let result = (|| -> anyhow::Result<saltus_chta::Plan> {
         let (cut, chain) = slice_and_chain(&s, terrain)?;
-        let plan = saltus_chta::plan(&chain, cut.chain_start(), cut.chain_goal(), &options(&s))?;
-        crate::verify::check_plan(&chain, &plan)?;
+        let plan = plan_checked(&s, terrain, &cut, &chain)?;
         if plan.is_feasible() {
-            check_3d(terrain, &cut, &plan, chain.gravity())?;
             if let Some(runs) = montecarlo {
                 summary = Some(replay(&s, terrain, &cut, &plan, runs)?);
             }
@@ -242,20 +262,9 @@ fn replay(
         gravity: s.gravity,
         rule: &s.rules.forward,
     };
-    let open = saltus_montecarlo::open_loop(&world, &hops, &config, &|| {});
-    let failures = open
-        .failures
-        .iter()
-        .map(|(k, n)| {
-            (
-                serde_json::to_value(k)
-                    .ok()
-                    .and_then(|v| v.as_str().map(str::to_owned))
-                    .unwrap_or_default(),
-                *n,
-            )
-        })
-        .collect();
+    let open = saltus_montecarlo::open_loop(&world, &hops, &config, &|| {})
+        .map_err(|e| crate::Internal(format!("open loop: {e}")))?;
+    let failures = open.failures.iter().map(|(k, n)| (k.to_string(), *n)).collect();
     Ok(MonteCarloSummary {
         runs,
         seed: config.seed,
@@ -324,7 +333,8 @@ pub fn run(args: &BatchArgs) -> anyhow::Result<ExitCode> {
         .with_context(|| format!("invalid manifest {}", args.manifest.display()))?;
     let (index, count) = shard(args.shard.as_deref())?;
     let terrains = load_terrains(&m)?;
-    let all = missions(&m, &terrains);
+    let all = missions(&m, &terrains)
+        .with_context(|| format!("invalid manifest {}", args.manifest.display()))?;
     let mut unique = BTreeSet::new();
     if let Some(dup) = all.iter().find(|x| !unique.insert(x.id.as_str())) {
         bail!(
@@ -356,13 +366,10 @@ pub fn run(args: &BatchArgs) -> anyhow::Result<ExitCode> {
         .map(|(_, x)| x)
         .filter(|x| !seen.contains(x.id.as_str()))
         .collect();
-    let file = std::fs::OpenOptions::new()
-        .create(true)
-        .append(true)
-        .open(&args.out)
-        .with_context(|| format!("cannot open {}", args.out.display()))?;
+    let io = |source| crate::Io { what: args.out.display().to_string(), source };
+    let file = std::fs::OpenOptions::new().create(true).append(true).open(&args.out).map_err(io)?;
     // Cut a torn last line left by a killed run.
-    file.set_len(keep).with_context(|| format!("cannot trim {}", args.out.display()))?;
+    file.set_len(keep).map_err(io)?;
     let file = Mutex::new(file);
     let bar = if std::io::stderr().is_terminal() {
         let b = indicatif::ProgressBar::new(todo.len() as u64);
@@ -390,12 +397,13 @@ pub fn run(args: &BatchArgs) -> anyhow::Result<ExitCode> {
                     x,
                     args.montecarlo,
                 );
-                let mut text = serde_json::to_string(&line).context("cannot encode a result")?;
+                let mut text = serde_json::to_string(&line)
+                    .map_err(|e| crate::Internal(format!("cannot encode a result: {e}")))?;
                 text.push('\n');
-                let mut f = file.lock().map_err(|_| anyhow::anyhow!("a writer thread failed"))?;
-                f.write_all(text.as_bytes())
-                    .and_then(|()| f.flush())
-                    .context("cannot write a result")?;
+                let mut f = file
+                    .lock()
+                    .map_err(|_| crate::Internal("a writer thread failed".to_owned()))?;
+                f.write_all(text.as_bytes()).and_then(|()| f.flush()).map_err(io)?;
                 bar.inc(1);
                 Ok(line)
             })
@@ -406,10 +414,8 @@ pub fn run(args: &BatchArgs) -> anyhow::Result<ExitCode> {
     for l in written {
         lines.push(l?);
     }
-    print!("{}", summary(&lines));
-    let svg = args.out.with_extension("svg");
-    saltus_format::write_atomically(&svg, summary_svg(&lines).as_bytes())
-        .with_context(|| format!("cannot write {}", svg.display()))?;
+    crate::print_out(&summary(&lines))?;
+    crate::write_output(&args.out.with_extension("svg"), summary_svg(&lines).as_bytes())?;
     Ok(ExitCode::SUCCESS)
 }
 
@@ -554,8 +560,7 @@ pub fn merge(args: &MergeArgs) -> anyhow::Result<ExitCode> {
         text.push_str(line);
         text.push('\n');
     }
-    saltus_format::write_atomically(&args.out, text.as_bytes())
-        .with_context(|| format!("cannot write {}", args.out.display()))?;
+    crate::write_output(&args.out, text.as_bytes())?;
     eprintln!("saltus: merged {} missions into {}", by_id.len(), args.out.display());
     Ok(ExitCode::SUCCESS)
 }

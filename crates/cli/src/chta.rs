@@ -98,9 +98,9 @@ pub fn run(args: &Args) -> anyhow::Result<ExitCode> {
         .with_context(|| format!("cannot plan on {}", path.display()))?;
     check_plan(&spec.chain, &plan)?;
     if args.json {
-        print!("{}", PlanFile::from_plan(&plan).to_json());
+        crate::print_out(&crate::plan_json(&PlanFile::from_plan(&plan))?)?;
     } else {
-        print!("{}", table(&plan));
+        crate::print_out(&table(&plan))?;
     }
     Ok(if plan.is_feasible() { ExitCode::SUCCESS } else { ExitCode::from(EXIT_INFEASIBLE) })
 }

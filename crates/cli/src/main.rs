@@ -1,7 +1,8 @@
 //! `saltus`: hopping mission planning on terrain.
 //!
 //! Exit codes: 0 a path exists (or the job succeeded), 1 no path exists, 2 invalid input,
-//! 3 an internal error (a plan failed the independent check: a bug to report).
+//! 3 an internal error (a plan failed the independent check: a bug to report), 4 an output
+//! could not be written (an unwritable place, a full disk).
 
 mod batch;
 mod chta;
@@ -21,6 +22,8 @@ const EXIT_INFEASIBLE: u8 = 1;
 const EXIT_INVALID: u8 = 2;
 /// Exit code: saltus broke its own promise (a printed plan failed the independent check).
 const EXIT_INTERNAL: u8 = 3;
+/// Exit code: an output could not be written.
+const EXIT_IO: u8 = 4;
 
 #[derive(Parser)]
 #[command(name = "saltus", version, about = "Constrained hopping mission planning on terrain")]
@@ -57,6 +60,53 @@ impl std::fmt::Display for Internal {
 
 impl std::error::Error for Internal {}
 
+/// An output saltus could not write: neither the input's fault nor saltus's.
+#[derive(Debug)]
+struct Io {
+    /// What, like `/out/plan.json` or `the rerun recording /out/recording.rrd`.
+    what: String,
+    source: std::io::Error,
+}
+
+impl std::fmt::Display for Io {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        // The source follows in the error chain.
+        write!(f, "cannot write {}", self.what)
+    }
+}
+
+impl std::error::Error for Io {
+    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
+        Some(&self.source)
+    }
+}
+
+/// Writes an output file atomically ([`saltus_format::write_atomically`]).
+fn write_output(path: &std::path::Path, bytes: &[u8]) -> Result<(), Io> {
+    saltus_format::write_atomically(path, bytes)
+        .map_err(|source| Io { what: path.display().to_string(), source })
+}
+
+/// Prints `text` on stdout: a closed or full stdout is an [`Io`] error, not a panic.
+fn print_out(text: &str) -> Result<(), Io> {
+    use std::io::Write as _;
+    let mut out = std::io::stdout().lock();
+    out.write_all(text.as_bytes())
+        .and_then(|()| out.flush())
+        .map_err(|source| Io { what: "the standard output".to_owned(), source })
+}
+
+/// The plan file as JSON; an encoding failure is a bug.
+fn plan_json(file: &saltus_format::plan::PlanFile) -> Result<String, Internal> {
+    file.to_json().map_err(|e| Internal(format!("cannot encode the plan: {e}")))
+}
+
+/// Creates an output folder and its parents.
+fn create_output_dir(path: &std::path::Path) -> Result<(), Io> {
+    std::fs::create_dir_all(path)
+        .map_err(|source| Io { what: format!("the folder {}", path.display()), source })
+}
+
 fn run() -> anyhow::Result<ExitCode> {
     let cli = Cli::parse();
     match cli.command {
@@ -76,6 +126,8 @@ fn main() -> ExitCode {
             eprintln!("saltus: error: {err:#}");
             if err.downcast_ref::<Internal>().is_some() {
                 ExitCode::from(EXIT_INTERNAL)
+            } else if err.downcast_ref::<Io>().is_some() {
+                ExitCode::from(EXIT_IO)
             } else {
                 ExitCode::from(EXIT_INVALID)
             }

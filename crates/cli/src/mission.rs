@@ -3,7 +3,7 @@
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
-use anyhow::{Context as _, bail};
+use anyhow::Context as _;
 use saltus_chta::{Options, Plan, Resolution};
 use saltus_format::chain::ChainFile;
 use saltus_format::plan::{PlanFile, SliceFile};
@@ -165,10 +165,10 @@ pub fn run_slice(args: &SliceArgs) -> anyhow::Result<ExitCode> {
         m.slice.chain_goal(),
         m.scenario.points_per_segment,
     );
-    let mut json = serde_json::to_string_pretty(&file).context("cannot encode the chain")?;
+    let mut json = serde_json::to_string_pretty(&file)
+        .map_err(|e| Internal(format!("cannot encode the chain: {e}")))?;
     json.push('\n');
-    saltus_format::write_atomically(&args.out, json.as_bytes())
-        .with_context(|| format!("cannot write {}", args.out.display()))?;
+    crate::write_output(&args.out, json.as_bytes())?;
     eprintln!(
         "saltus: wrote {} ({} vertices over {:.3} m; start {:+.3} m, goal {:+.3} m off the surface)",
         args.out.display(),
@@ -203,12 +203,23 @@ pub struct PlanArgs {
 
 /// Plans a prepared mission and checks the plan in 2-D and 3-D.
 pub fn plan_mission(m: &Mission) -> anyhow::Result<Plan> {
-    let options = options(&m.scenario);
-    let plan = saltus_chta::plan(&m.chain, m.slice.chain_start(), m.slice.chain_goal(), &options)
+    plan_checked(&m.scenario, &m.terrain, &m.slice, &m.chain)
+}
+
+/// Plans on the chain of a slice of `terrain` and checks the plan as every printed plan is
+/// checked: the independent 2-D check, and for a feasible plan the 3-D check on the terrain
+/// itself (either failing is an [`Internal`] error).
+pub fn plan_checked(
+    scenario: &Scenario,
+    terrain: &Terrain,
+    cut: &Slice,
+    chain: &saltus_geom::Chain,
+) -> anyhow::Result<Plan> {
+    let plan = saltus_chta::plan(chain, cut.chain_start(), cut.chain_goal(), &options(scenario))
         .context("cannot plan on the slice")?;
-    check_plan(&m.chain, &plan)?;
+    check_plan(chain, &plan)?;
     if plan.is_feasible() {
-        check_3d(&m.terrain, &m.slice, &plan, m.chain.gravity())?;
+        check_3d(terrain, cut, &plan, chain.gravity())?;
     }
     Ok(plan)
 }
@@ -248,6 +259,12 @@ pub fn plan_file(m: &Mission, plan: &Plan) -> PlanFile {
     file
 }
 
+/// The plan figure; a chain it cannot draw (no extent in u) is a bug.
+pub fn plan_svg(m: &Mission, plan: &Plan) -> Result<String, Internal> {
+    crate::figure::plan_svg(m, plan)
+        .ok_or_else(|| Internal("cannot draw the plan: the chain has no extent in u".to_owned()))
+}
+
 /// Runs `saltus plan`.
 pub fn run_plan(args: &PlanArgs) -> anyhow::Result<ExitCode> {
     let mut scenario = read_scenario(&args.scenario)?;
@@ -275,14 +292,12 @@ pub fn run_plan(args: &PlanArgs) -> anyhow::Result<ExitCode> {
         )?;
     }
     if let Some(path) = &args.svg {
-        let Some(svg) = crate::figure::plan_svg(&m, &plan) else { bail!("cannot draw the plan") };
-        saltus_format::write_atomically(path, svg.as_bytes())
-            .with_context(|| format!("cannot write {}", path.display()))?;
+        crate::write_output(path, plan_svg(&m, &plan)?.as_bytes())?;
     }
     if args.json {
-        print!("{}", plan_file(&m, &plan).to_json());
+        crate::print_out(&crate::plan_json(&plan_file(&m, &plan))?)?;
     } else {
-        print!("{}", table(&plan));
+        crate::print_out(&table(&plan))?;
     }
     Ok(if plan.is_feasible() { ExitCode::SUCCESS } else { ExitCode::from(EXIT_INFEASIBLE) })
 }

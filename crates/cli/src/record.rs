@@ -3,7 +3,7 @@
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context as _, bail};
-use saltus_record::{Mission, RecordOptions, Recording};
+use saltus_record::{Mission, RecordError, RecordOptions, Recording};
 
 /// Recording flags.
 #[derive(clap::Args, Clone, Debug, Default)]
@@ -60,6 +60,24 @@ pub fn spawn_target(name: &str) -> PathBuf {
     std::env::temp_dir().join(format!("saltus-{name}-{}.rrd", std::process::id()))
 }
 
+/// A recording that could not be written: an [`crate::Io`] error when a file could not be
+/// written, an [`crate::Internal`] one when saltus could not encode or read back its own
+/// recording.
+fn failed(kind: &str, path: &Path, e: RecordError) -> anyhow::Error {
+    match e {
+        RecordError::Io { path: file, source } => crate::Io {
+            what: format!("the {kind} recording {} ({})", path.display(), file.display()),
+            source,
+        }
+        .into(),
+        other => crate::Internal(format!(
+            "cannot write the {kind} recording {}: {other}",
+            path.display()
+        ))
+        .into(),
+    }
+}
+
 /// Writes the recordings asked for, then opens the viewer on the .rrd when `viewer` is set.
 pub fn write(
     mission: &Mission<'_>,
@@ -73,14 +91,10 @@ pub fn write(
     let recording = Recording::new(mission, &RecordOptions::default())
         .map_err(|e| crate::Internal(e.to_string()))?;
     if let Some(path) = rrd {
-        recording
-            .write_rrd(path)
-            .with_context(|| format!("cannot write the rerun recording {}", path.display()))?;
+        recording.write_rrd(path).map_err(|e| failed("rerun", path, e))?;
     }
     if let Some(path) = mcap {
-        recording
-            .write_mcap(path)
-            .with_context(|| format!("cannot write the MCAP recording {}", path.display()))?;
+        recording.write_mcap(path).map_err(|e| failed("MCAP", path, e))?;
     }
     if let (Some(exe), Some(path)) = (viewer, rrd) {
         std::process::Command::new(exe)

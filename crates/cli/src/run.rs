@@ -5,11 +5,16 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use anyhow::Context as _;
+use saltus_format::scenario::Scenario;
 use saltus_lift::{TerrainCheck, lift};
-use saltus_montecarlo::{ClosedLoop, Config, OpenLoop, World, closed_loop, open_loop};
+use saltus_montecarlo::{
+    ClosedLoop, Config, OpenLoop, ReplanError, Replanned, ReplayError, World, closed_loop,
+    open_loop,
+};
+use saltus_terrain::Terrain;
 use serde::Serialize;
 
-use crate::mission::{options, plan_file, plan_mission, prepare, slice_and_chain};
+use crate::mission::{plan_checked, plan_file, plan_mission, prepare, slice_and_chain};
 use crate::{EXIT_INFEASIBLE, figure};
 
 /// Arguments of `saltus run`.
@@ -56,18 +61,13 @@ struct MonteCarloFile<'a> {
     robust: Robust<'a>,
 }
 
-fn write(path: &std::path::Path, text: &str) -> anyhow::Result<()> {
-    saltus_format::write_atomically(path, text.as_bytes())
-        .with_context(|| format!("cannot write {}", path.display()))
+fn write(path: &std::path::Path, text: &str) -> Result<(), crate::Io> {
+    crate::write_output(path, text.as_bytes())
 }
 
 /// The Monte-Carlo configuration of a scenario's `[montecarlo]` table, with `seed` and `runs`
 /// overriding it.
-pub fn config(
-    scenario: &saltus_format::scenario::Scenario,
-    seed: Option<u64>,
-    runs: Option<usize>,
-) -> Config {
+pub fn config(scenario: &Scenario, seed: Option<u64>, runs: Option<usize>) -> Config {
     let mc = scenario.montecarlo;
     let d = Config::default();
     Config {
@@ -102,12 +102,73 @@ fn progress_bar(len: u64) -> indicatif::ProgressBar {
     bar
 }
 
+/// A replanner for the closed loop: from where the robot is to the scenario's goal with
+/// `rules`, planned and checked exactly as `saltus plan` plans and checks
+/// ([`plan_checked`]). No path is `Ok(None)`; a failed check (a bug) is
+/// [`ReplanError::Internal`]; any other error (the slice from there leaves the terrain, say)
+/// is [`ReplanError::Failed`] with its message.
+fn replanner<'a>(
+    scenario: &'a Scenario,
+    terrain: &'a Terrain,
+    rules: saltus_slice::rules::Rules,
+) -> impl Fn([f64; 3]) -> Replanned + Sync + 'a {
+    move |at: [f64; 3]| {
+        let mut s = scenario.clone();
+        s.start = at;
+        s.rules.clone_from(&rules);
+        let planned = slice_and_chain(&s, terrain).and_then(|(cut, chain)| {
+            let plan = plan_checked(&s, terrain, &cut, &chain)?;
+            Ok((cut, chain, plan))
+        });
+        match planned {
+            Ok((_, _, plan)) if !plan.is_feasible() => Ok(None),
+            Ok((cut, chain, plan)) => match lift(&plan, &cut, chain.gravity()).into_iter().next() {
+                Some(hop) => Ok(Some(hop)),
+                None => Err(ReplanError::Failed("the plan from there has no hop".to_owned())),
+            },
+            Err(e) if e.downcast_ref::<crate::Internal>().is_some() => {
+                Err(ReplanError::Internal(format!("{e:#}")))
+            }
+            Err(e) => Err(ReplanError::Failed(format!("{e:#}"))),
+        }
+    }
+}
+
+/// The robust rules: the scenario's narrowed by the margins.
+///
+/// # Errors
+/// When a margin leaves nothing of a cone, naming the key and the rule.
+fn robust_rules(
+    scenario: &Scenario,
+    margin_deg: f64,
+    speed_share: f64,
+) -> anyhow::Result<saltus_slice::rules::Rules> {
+    let given = scenario.montecarlo.robust_cone_margin_deg.is_some();
+    scenario.rules.with_margin(margin_deg, speed_share).with_context(|| {
+        format!(
+            "montecarlo.robust_cone_margin_deg = {margin_deg}{}: the robust closed loop's margin \
+             is too wide for a cone of the rules",
+            if given { "" } else { " (the default)" }
+        )
+    })
+}
+
+fn replay_failed(what: &str) -> impl FnOnce(ReplayError) -> crate::Internal + '_ {
+    move |e| crate::Internal(format!("{what}: {e}"))
+}
+
 /// Runs `saltus run`.
 pub fn run(args: &RunArgs) -> anyhow::Result<ExitCode> {
     let scenario = saltus_format::scenario::read(&args.scenario)
         .with_context(|| format!("invalid scenario {}", args.scenario.display()))?;
+    let mc = scenario.montecarlo;
+    let margin_deg = mc.robust_cone_margin_deg.unwrap_or(ROBUST_MARGIN_DEG);
+    let speed_share = mc.robust_speed_margin.unwrap_or(ROBUST_SPEED_SHARE);
+    // Before any work: a margin that empties a cone would make every robust replan fail.
+    let strict = robust_rules(&scenario, margin_deg, speed_share)
+        .with_context(|| format!("invalid scenario {}", args.scenario.display()))?;
     let out = args.out.clone().unwrap_or_else(|| PathBuf::from("out").join(&scenario.name));
-    std::fs::create_dir_all(&out).with_context(|| format!("cannot create {}", out.display()))?;
+    crate::create_output_dir(&out)?;
     let viewer = if args.record.spawn { Some(crate::record::viewer()?) } else { None };
     let recording = |default: &str, given: &Option<PathBuf>| {
         (!args.no_recordings).then(|| given.clone().unwrap_or_else(|| out.join(default)))
@@ -118,15 +179,13 @@ pub fn run(args: &RunArgs) -> anyhow::Result<ExitCode> {
     );
     let m = prepare(scenario)?;
     let plan = plan_mission(&m)?;
-    write(&out.join("plan.json"), &plan_file(&m, &plan).to_json())?;
-    if let Some(svg) = figure::plan_svg(&m, &plan) {
-        write(&out.join("plan.svg"), &svg)?;
-    }
+    write(&out.join("plan.json"), &crate::plan_json(&plan_file(&m, &plan))?)?;
+    write(&out.join("plan.svg"), &crate::mission::plan_svg(&m, &plan)?)?;
     let hops = lift(&plan, &m.slice, m.chain.gravity());
     if !plan.is_feasible() {
         let mission = m.recorded(&plan, &hops, None);
         crate::record::write(&mission, rrd.as_deref(), mcap.as_deref(), viewer.as_deref())?;
-        print!("{}", crate::chta::table(&plan));
+        crate::print_out(&crate::chta::table(&plan))?;
         return Ok(ExitCode::from(EXIT_INFEASIBLE));
     }
     // Trajectories drift metres off the plane: cast against the terrain 30 m around it.
@@ -138,37 +197,23 @@ pub fn run(args: &RunArgs) -> anyhow::Result<ExitCode> {
         gravity: m.chain.gravity(),
         rule: &m.scenario.rules.forward,
     };
-    let mc = m.scenario.montecarlo;
     let config = config(&m.scenario, args.seed, args.runs);
-    let margin_deg = mc.robust_cone_margin_deg.unwrap_or(ROBUST_MARGIN_DEG);
-    let speed_share = mc.robust_speed_margin.unwrap_or(ROBUST_SPEED_SHARE);
     let bar = progress_bar(3 * config.runs as u64);
     let tick = || bar.inc(1);
     bar.set_message("open loop");
-    let open = open_loop(&world, &hops, &config, &tick);
+    let open = open_loop(&world, &hops, &config, &tick).map_err(replay_failed("open loop"))?;
     let goal = m.slice.world(m.slice.chain_goal());
     // Replanning from where the robot is, with the scenario's rules or stricter ones; the
     // replay always judges landings by the scenario's own limits.
-    let replanner = |rules: saltus_slice::rules::Rules| {
-        let scenario = m.scenario.clone();
-        let terrain = &m.terrain;
-        move |at: [f64; 3]| {
-            let mut s = scenario.clone();
-            s.start = at;
-            s.rules.clone_from(&rules);
-            let (cut, chain) = slice_and_chain(&s, terrain).ok()?;
-            let p = saltus_chta::plan(&chain, cut.chain_start(), cut.chain_goal(), &options(&s))
-                .ok()?;
-            lift(&p, &cut, chain.gravity()).into_iter().next()
-        }
-    };
     let start = hops[0].takeoff;
     bar.set_message("closed loop");
-    let closed =
-        closed_loop(&world, (start, goal), &replanner(m.scenario.rules.clone()), &config, &tick);
-    let strict = m.scenario.rules.with_margin(margin_deg, speed_share);
+    let own = replanner(&m.scenario, &m.terrain, m.scenario.rules.clone());
+    let closed = closed_loop(&world, (start, goal), &own, &config, &tick)
+        .map_err(replay_failed("closed loop"))?;
     bar.set_message("closed loop, robust");
-    let robust = closed_loop(&world, (start, goal), &replanner(strict), &config, &tick);
+    let robust_replanner = replanner(&m.scenario, &m.terrain, strict);
+    let robust = closed_loop(&world, (start, goal), &robust_replanner, &config, &tick)
+        .map_err(replay_failed("robust closed loop"))?;
     bar.finish_and_clear();
     let file = MonteCarloFile {
         seed: config.seed,
@@ -183,8 +228,8 @@ pub fn run(args: &RunArgs) -> anyhow::Result<ExitCode> {
             closed_loop: &robust,
         },
     };
-    let mut json =
-        serde_json::to_string_pretty(&file).context("cannot encode the Monte-Carlo results")?;
+    let mut json = serde_json::to_string_pretty(&file)
+        .map_err(|e| crate::Internal(format!("cannot encode the Monte-Carlo results: {e}")))?;
     json.push('\n');
     write(&out.join("montecarlo.json"), &json)?;
     write(&out.join("landing-errors.svg"), &figure::boxplot_svg(&open))?;
@@ -200,14 +245,35 @@ pub fn run(args: &RunArgs) -> anyhow::Result<ExitCode> {
     let replay = saltus_record::Replay { config: &config, open_loop: &open, closed_loop: &closed };
     let mission = m.recorded(&plan, &hops, Some(replay));
     crate::record::write(&mission, rrd.as_deref(), mcap.as_deref(), viewer.as_deref())?;
-    print!("{}", crate::chta::table(&plan));
-    println!(
+    crate::print_out(&summary(
+        &plan,
+        &config,
+        (&open, &closed, &robust),
+        (margin_deg, speed_share),
+        &out,
+    ))?;
+    Ok(ExitCode::SUCCESS)
+}
+
+/// The summary `saltus run` prints.
+fn summary(
+    plan: &saltus_chta::Plan,
+    config: &Config,
+    (open, closed, robust): (&OpenLoop, &ClosedLoop, &ClosedLoop),
+    (margin_deg, speed_share): (f64, f64),
+    out: &std::path::Path,
+) -> String {
+    use std::fmt::Write as _;
+    let mut text = crate::chta::table(plan);
+    let _ = writeln!(
+        text,
         "Monte Carlo: {} runs, seed {}, {} take-off draws per landing",
         config.runs, config.seed, config.drift.samples
     );
     for l in &open.landings {
         if let Some(e) = l.error_m {
-            println!(
+            let _ = writeln!(
+                text,
                 "  open loop, landing {}: error median {:.2} m, q3 {:.2} m, max {:.2} m over {} trajectories",
                 l.hop, e.median, e.q3, e.max, l.trajectories
             );
@@ -215,18 +281,34 @@ pub fn run(args: &RunArgs) -> anyhow::Result<ExitCode> {
     }
     let hops_median =
         |c: &ClosedLoop| c.hops.map_or_else(|| "-".to_owned(), |h| format!("{}", h.median));
-    println!(
+    let errors = |text: &mut String, c: &ClosedLoop| {
+        if let Some(first) = c.replan_errors.first() {
+            let _ = writeln!(
+                text,
+                "    {} replans failed (replan_error); the first, run {} replan {}: {}",
+                c.replan_errors.len(),
+                first.run,
+                first.replan,
+                first.message
+            );
+        }
+    };
+    let _ = writeln!(
+        text,
         "  closed loop: success {:.0} %, median hops {}, {} replans",
         100.0 * closed.success_rate,
-        hops_median(&closed),
+        hops_median(closed),
         closed.replans
     );
-    println!(
+    errors(&mut text, closed);
+    let _ = writeln!(
+        text,
         "  closed loop with {margin_deg} deg and {:.0} % margins: success {:.0} %, median hops {}",
         100.0 * speed_share,
         100.0 * robust.success_rate,
-        hops_median(&robust)
+        hops_median(robust)
     );
-    println!("wrote {}", out.display());
-    Ok(ExitCode::SUCCESS)
+    errors(&mut text, robust);
+    let _ = writeln!(text, "wrote {}", out.display());
+    text
 }

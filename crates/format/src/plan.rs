@@ -293,12 +293,13 @@ impl PlanFile {
     }
 
     /// Pretty JSON with a final newline.
-    #[must_use]
-    pub fn to_json(&self) -> String {
-        // Serialising plain structs of numbers, strings and vectors cannot fail; non-finite
-        // numbers would become null.
-        let mut s = serde_json::to_string_pretty(self).unwrap_or_default();
+    ///
+    /// # Errors
+    /// The encoder's error. Plain structs of numbers, strings and vectors do not fail to
+    /// encode (non-finite numbers become null), so an error here is a bug, reported as one.
+    pub fn to_json(&self) -> Result<String, serde_json::Error> {
+        let mut s = serde_json::to_string_pretty(self)?;
         s.push('\n');
-        s
+        Ok(s)
     }
 }
