@@ -200,10 +200,8 @@ fn run_one(
     let result = (|| -> anyhow::Result<saltus_chta::Plan> {
         let (cut, chain) = slice_and_chain(&s, terrain)?;
         let plan = plan_checked(&s, terrain, &cut, &chain)?;
-        if plan.is_feasible() {
-            if let Some(runs) = montecarlo {
-                summary = Some(replay(&s, terrain, &cut, &plan, runs)?);
-            }
+        if let (true, Some(runs)) = (plan.is_feasible(), montecarlo) {
+            summary = Some(replay(&s, terrain, &cut, &plan, runs)?);
         }
         Ok(plan)
     })();

@@ -562,7 +562,11 @@ pub fn chain(
 }
 
 #[cfg(test)]
-#[allow(clippy::unwrap_used, reason = "a failing test should stop loudly")]
+#[allow(
+    clippy::unwrap_used,
+    clippy::float_cmp,
+    reason = "a failing test should stop loudly; the speeds are copied, exactly"
+)]
 mod tests {
     use super::*;
 
