@@ -108,12 +108,13 @@ fn spawn_needs_the_viewer_and_opens_the_file() {
     assert_eq!(saltus_record::inspect::rrd(&dir.file("s.rrd")).unwrap().footers, 1);
 }
 
-/// A recording that cannot be written is an error naming the file, exit 2, and leaves nothing.
+/// A recording that cannot be written is an error naming the file, exit 4 (an output, not
+/// invalid input), and leaves nothing.
 #[test]
 fn an_unwritable_recording_is_a_clear_error() {
     let dir = Dir::new();
     let run = dir.run(&["plan", DEMO, "--mcap", "missing/dir/p.mcap"]);
-    assert_eq!(run.code, 2, "{}", run.stderr);
+    assert_eq!(run.code, 4, "{}", run.stderr);
     assert!(run.stderr.contains("missing/dir/p.mcap"), "{}", run.stderr);
     assert!(!dir.file("missing").exists());
 }
