@@ -7,5 +7,6 @@ mod chta;
 mod honest;
 mod mars;
 mod recordings;
+mod rules;
 mod terrain;
 mod util;
