@@ -347,6 +347,23 @@ fn an_esri_grid_plans_and_a_goal_off_the_grid_is_refused() {
     close(u, expected, 1e-3, "where the line leaves the grid");
 }
 
+#[test]
+fn a_goal_a_million_kilometres_off_the_grid_is_refused_with_the_extent() {
+    // Once, the slice listed every grid crossing of the whole line first: 936 MB, SIGABRT.
+    let dir = Dir::new();
+    let (text, _) = bumps_asc(0.0, 0.0);
+    dir.write("bumps.asc", &text);
+    dir.write("bumps.toml", &scenario("bumps.asc", [2.0, 3.0, 0.3], [57.0, 7.0, 0.0], ""));
+    let run = dir.run(&["plan", "bumps.toml", "--goal", "1000000000,5,0"]);
+    refused(
+        &run,
+        "goal 1e9 m away",
+        &["bumps.asc", "the goal (1000000000, 5) is outside", "x from 0.5 to 59.5 m, y from 0.5 to 9.5 m"],
+    );
+    let run = dir.run(&["plan", "bumps.toml", "--start=-1e9,5,0"]);
+    refused(&run, "start 1e9 m away", &["the start (-1000000000, 5) is outside", "x from 0.5"]);
+}
+
 // ---------------------------------------------------------------------------------------------
 // 4. Materials
 // ---------------------------------------------------------------------------------------------

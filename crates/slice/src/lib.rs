@@ -22,7 +22,7 @@ pub mod rules;
 mod walk;
 
 use saltus_geom::Point2;
-use saltus_terrain::Terrain;
+use saltus_terrain::{Extent, Terrain};
 
 /// Tolerances of the slice.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -73,6 +73,29 @@ pub enum SliceError {
     OffTerrain {
         /// Where, m from s along s -> g.
         u_m: f64,
+    },
+    /// The start or the goal lies outside a height field's extent (checked before any walk,
+    /// so that a far-away end costs nothing).
+    #[error(
+        "the {which} ({x_m}, {y_m}) is outside the terrain, which spans {extent}{}",
+        match leaves_at_u_m {
+            Some(u) => format!(
+                ": the line from start to goal leaves the terrain at u = {u:.3} m from the start"
+            ),
+            None => String::new(),
+        }
+    )]
+    OutsideExtent {
+        /// Which end.
+        which: End,
+        /// Its x, m.
+        x_m: f64,
+        /// Its y, m.
+        y_m: f64,
+        /// Where the line from s leaves the terrain, m from s along s -> g (for the goal only).
+        leaves_at_u_m: Option<f64>,
+        /// The terrain's extent, in its own units.
+        extent: Extent,
     },
     /// The line crosses a hole (no data).
     #[error(
@@ -163,6 +186,9 @@ pub fn slice(
         return Err(SliceError::SameHorizontalPosition);
     }
     let heading_rad = dy.atan2(dx);
+    if let Terrain::Grid(g) = terrain {
+        check_extent(g, start, goal, length_m)?;
+    }
     let (points, materials) = match terrain {
         Terrain::Grid(g) => walk::walk(g, start, goal, length_m)?,
         Terrain::Mesh(m) => envelope::cut(m, start, heading_rad, length_m, tol.merge_m)?,
@@ -193,6 +219,29 @@ pub fn slice(
     }
     out.vertices.shrink_to_fit();
     Ok(out)
+}
+
+/// Both ends inside the grid, so that the walk crosses only the grid's cells; otherwise the
+/// end that is outside, with the grid's extent and where the line leaves it.
+fn check_extent(
+    grid: &saltus_terrain::Grid,
+    start: [f64; 3],
+    goal: [f64; 3],
+    length_m: f64,
+) -> Result<(), SliceError> {
+    let (s, g) = ((start[0], start[1]), (goal[0], goal[1]));
+    let outside = |which, p: (f64, f64), leaves_at_u_m| SliceError::OutsideExtent {
+        which,
+        x_m: p.0,
+        y_m: p.1,
+        leaves_at_u_m,
+        extent: grid.extent(),
+    };
+    match grid.exit_parameter(s, g) {
+        None => Err(outside(End::Start, s, None)),
+        Some(_) if grid.contains(g.0, g.1) => Ok(()),
+        Some(t) => Err(outside(End::Goal, g, Some(t * length_m))),
+    }
 }
 
 /// Merges vertices closer than `merge_m` in u (keeping the first of a run, and the exact ends

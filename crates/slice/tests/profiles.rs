@@ -9,7 +9,7 @@
 
 use proptest::prelude::*;
 use saltus_slice::rules::{self, RuleSet, Rules};
-use saltus_slice::{Slice, SliceError, SliceTolerances, slice};
+use saltus_slice::{End, Slice, SliceError, SliceTolerances, slice};
 use saltus_terrain::{Grid, Mesh, Terrain};
 
 fn grid(
@@ -231,7 +231,9 @@ fn leaving_the_terrain_or_crossing_a_hole_names_the_place() {
         other => panic!("{other:?}"),
     }
     match slice(&t, [0.5, 1.0, 0.0], [12.5, 1.0, 0.0], &tol()) {
-        Err(SliceError::OffTerrain { u_m }) => assert!((8.0..=9.0).contains(&u_m), "{u_m}"),
+        Err(SliceError::OutsideExtent { which: End::Goal, leaves_at_u_m: Some(u_m), .. }) => {
+            assert!((u_m - 8.5).abs() < 1e-9, "{u_m}");
+        }
         other => panic!("{other:?}"),
     }
     assert!(matches!(
@@ -242,6 +244,42 @@ fn leaving_the_terrain_or_crossing_a_hole_names_the_place() {
         slice(&t, [1.0, 1.0, 3.0], [5.0, 1.0, 0.0], &SliceTolerances { snap_m: 1.0, ..tol() }),
         Err(SliceError::Snap { .. })
     ));
+}
+
+#[test]
+fn an_end_far_outside_the_grid_is_refused_with_the_extent_before_any_walk() {
+    let t = grid(10, 10, (100.0, 209.0), 1.0, |_, _| Some(0.0));
+    let extent = saltus_terrain::Extent {
+        x_min_m: 100.0,
+        x_max_m: 109.0,
+        y_min_m: 200.0,
+        y_max_m: 209.0,
+    };
+    // 1e9 m and 1e300 m away: the walk would list ~1e9 crossings (or never end).
+    for far in [1e9, 1e300] {
+        let e = slice(&t, [101.0, 201.0, 0.0], [101.0 + far, 201.0, 0.0], &tol()).unwrap_err();
+        assert_eq!(
+            e,
+            SliceError::OutsideExtent {
+                which: End::Goal,
+                x_m: 101.0 + far,
+                y_m: 201.0,
+                leaves_at_u_m: Some(8.0),
+                extent,
+            }
+        );
+        let m = e.to_string();
+        assert!(m.contains("x from 100 to 109 m, y from 200 to 209 m"), "{m}");
+        assert!(m.contains("leaves the terrain at u = 8.000 m"), "{m}");
+        let e = slice(&t, [-far, 201.0, 0.0], [101.0, 201.0, 0.0], &tol()).unwrap_err();
+        assert!(
+            matches!(e, SliceError::OutsideExtent { which: End::Start, leaves_at_u_m: None, .. }),
+            "{e:?}"
+        );
+        assert!(e.to_string().starts_with("the start ("), "{e}");
+    }
+    // Both ends on the outer edge are inside.
+    assert!(slice(&t, [100.0, 200.0, 0.0], [109.0, 209.0, 0.0], &tol()).is_ok());
 }
 
 #[test]

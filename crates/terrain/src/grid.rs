@@ -124,6 +124,68 @@ impl Grid {
     }
 }
 
+/// The horizontal extent of a grid's samples, in the grid's own units (projected metres).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Extent {
+    /// x of the western column, m.
+    pub x_min_m: f64,
+    /// x of the eastern column, m.
+    pub x_max_m: f64,
+    /// y of the southern row, m.
+    pub y_min_m: f64,
+    /// y of the northern row, m.
+    pub y_max_m: f64,
+}
+
+impl std::fmt::Display for Extent {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "x from {} to {} m, y from {} to {} m",
+            self.x_min_m, self.x_max_m, self.y_min_m, self.y_max_m
+        )
+    }
+}
+
+impl Grid {
+    /// The extent of the samples: the first and last column's x, the last and first row's y.
+    #[must_use]
+    pub fn extent(&self) -> Extent {
+        let (x_max_m, y_min_m) = self.position(self.cols - 1, self.rows - 1);
+        Extent { x_min_m: self.x0_m, x_max_m, y_min_m, y_max_m: self.y0_m }
+    }
+
+    /// Whether world (x, y) is inside the grid (on its outer edge counts as inside).
+    #[must_use]
+    pub fn contains(&self, x: f64, y: f64) -> bool {
+        let (i, j) = self.to_index(x, y);
+        self.cell_of(i, j).is_some()
+    }
+
+    /// The largest t in [0, 1] such that the segment from world `a` to world `a + t (b - a)`
+    /// stays inside the grid's edges, for `a` inside; `None` when `a` is outside.
+    #[must_use]
+    pub fn exit_parameter(&self, a: (f64, f64), b: (f64, f64)) -> Option<f64> {
+        if !self.contains(a.0, a.1) {
+            return None;
+        }
+        let (i0, j0) = self.to_index(a.0, a.1);
+        let (i1, j1) = self.to_index(b.0, b.1);
+        let mut t_out = 1.0_f64;
+        for (v0, v1, max) in [(i0, i1, (self.cols - 1) as f64), (j0, j1, (self.rows - 1) as f64)] {
+            let d = v1 - v0;
+            // The exact edge: the slack only decides whether an end counts as inside.
+            let (lo, hi) = (0.0, max);
+            if d > 0.0 {
+                t_out = t_out.min((hi - v0) / d);
+            } else if d < 0.0 {
+                t_out = t_out.min((lo - v0) / d);
+            }
+        }
+        Some(t_out.clamp(0.0, 1.0))
+    }
+}
+
 /// Slack, in cells, for a point on the outer edge of a grid to count as inside.
 const EDGE_SLACK_CELLS: f64 = 1e-9;
 

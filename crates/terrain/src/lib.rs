@@ -18,7 +18,7 @@ pub mod raster;
 
 use std::path::Path;
 
-pub use grid::{Grid, TerrainError};
+pub use grid::{Extent, Grid, TerrainError};
 pub use mesh::Mesh;
 
 /// A terrain surface: a height field or a triangle mesh.
@@ -96,8 +96,8 @@ impl Terrain {
     pub fn extent(&self) -> (f64, f64, f64, f64) {
         match self {
             Self::Grid(g) => {
-                let (x1, y1) = g.position(g.cols - 1, g.rows - 1);
-                (g.x0_m, x1, y1, g.y0_m)
+                let e = g.extent();
+                (e.x_min_m, e.x_max_m, e.y_min_m, e.y_max_m)
             }
             Self::Mesh(m) => m.vertices().iter().fold(
                 (f64::INFINITY, f64::NEG_INFINITY, f64::INFINITY, f64::NEG_INFINITY),
