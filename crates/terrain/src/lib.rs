@@ -12,9 +12,12 @@
 //! assert_eq!(terrain.height_at(1.5, 0.5), Some(1.5));
 //! ```
 
+pub mod geotiff;
 pub mod grid;
 pub mod mesh;
 pub mod raster;
+#[cfg(test)]
+mod test_support;
 
 use std::path::Path;
 

@@ -1,0 +1,1045 @@
+//! GeoTIFF DEMs read into a [`Grid`].
+
+use std::fs::File;
+use std::io::{self, BufReader};
+use std::path::Path;
+
+use tiff::decoder::ifd::Value;
+use tiff::decoder::{Decoder, DecodingResult, Limits};
+use tiff::tags::Tag;
+
+use crate::grid::{Grid, TerrainError};
+use crate::raster::{MAX_SAMPLES, check_size, grid_error, io_error, same_text_value};
+
+/// GeoKey id of GTModelTypeGeoKey.
+const GT_MODEL_TYPE_GEO_KEY: u16 = 1024;
+/// GeoKey id of GTRasterTypeGeoKey.
+const GT_RASTER_TYPE_GEO_KEY: u16 = 1025;
+/// GDAL's metadata tag: XML with, among others, each band's scale and offset.
+const GDAL_METADATA: u16 = 42112;
+
+/// Numbers of a tag of any numeric type, `None` for text and other kinds.
+fn numbers(value: Value) -> Option<Vec<f64>> {
+    fn one(v: Value, out: &mut Vec<f64>) -> Option<()> {
+        out.push(match v {
+            Value::Double(x) => x,
+            Value::Float(x) => f64::from(x),
+            Value::Byte(x) => f64::from(x),
+            Value::Short(x) => f64::from(x),
+            Value::Unsigned(x) => f64::from(x),
+            Value::SignedByte(x) => f64::from(x),
+            Value::SignedShort(x) => f64::from(x),
+            Value::Signed(x) => f64::from(x),
+            Value::UnsignedBig(x) => x as f64,
+            Value::SignedBig(x) => x as f64,
+            _ => return None,
+        });
+        Some(())
+    }
+    let mut out = Vec::new();
+    match value {
+        Value::List(list) => {
+            for v in list {
+                one(v, &mut out)?;
+            }
+        }
+        v => one(v, &mut out)?,
+    }
+    Some(out)
+}
+
+/// Geo-referencing of a north-up raster: the position of sample (0, 0) and the spacing.
+struct GeoRef {
+    origin: (f64, f64),
+    spacing: (f64, f64),
+}
+
+/// Reads a single-band GeoTIFF DEM.
+///
+/// The band may hold 32 or 64-bit floats, or 8, 16, 32 or 64-bit signed or unsigned integers,
+/// in strips or tiles, uncompressed or compressed with LZW, Deflate, PackBits or ZSTD (with or
+/// without predictors). Other compressions (LERC, LZMA, WebP, JPEG, JPEG 2000) are refused by
+/// name with the `gdal_translate -co COMPRESS=DEFLATE` line that converts the file. Heights
+/// are the sample values times band 1's SCALE plus its OFFSET from GDAL's metadata tag
+/// (GDAL_METADATA, 42112; 1 and 0 when absent), in metres: the z scale of ModelPixelScaleTag
+/// is ignored, as GDAL does.
+///
+/// Geo-referencing comes from ModelPixelScaleTag plus a single ModelTiepointTag, or else from
+/// ModelTransformationTag (north-up only: rotated or sheared rasters are rejected). The
+/// GTRasterTypeGeoKey of the GeoKeyDirectoryTag says what the tie point refers to: PixelIsArea
+/// (1, the default when absent) ties the corner of a pixel, so sample (column c, row r) stands at
+/// x = X + (c - i + 0.5) sx, y = Y - (r - j + 0.5) sy, at the pixel centre; PixelIsPoint (2)
+/// ties the sample itself, without the half pixel. A file without geo-referencing tags is an
+/// error rather than silently placed at the origin. The projection is not interpreted, but a
+/// GTModelTypeGeoKey other than 1 (projected) is refused: a geographic DEM (2, longitude and
+/// latitude in degrees) would otherwise be read as if degrees were metres.
+///
+/// Samples whose raw value equals the GDAL_NODATA tag's value are holes: exactly for integer samples, within
+/// 1e-6 relative for floats (the text "-3.4028227e+38" is not exactly the float32 value it
+/// stands for). NaN samples are holes too.
+///
+/// # Errors
+/// [`TerrainError::Io`] when the file cannot be opened or read; [`TerrainError::Format`] when it
+/// is not a TIFF, is truncated or corrupt, uses a compression or layout the decoder does not
+/// read, has more than one sample per pixel, has no or bad geo-referencing, is rotated, or holds
+/// an infinite sample that is not no-data.
+pub fn read_geotiff(path: &Path) -> Result<Grid, TerrainError> {
+    let file = File::open(path).map_err(|e| io_error(path, e))?;
+    let tiff_error = |e: tiff::TiffError| match e {
+        tiff::TiffError::IoError(e) if e.kind() == io::ErrorKind::UnexpectedEof => {
+            TerrainError::format(path, "the TIFF file ends early (truncated)")
+        }
+        tiff::TiffError::IoError(e) => io_error(path, e),
+        e => TerrainError::format(path, format!("not a readable TIFF: {e}")),
+    };
+    let mut limits = Limits::default();
+    limits.decoding_buffer_size = MAX_SAMPLES * 8;
+    let mut decoder = Decoder::new(BufReader::new(file)).map_err(tiff_error)?.with_limits(limits);
+
+    let samples = decoder.find_tag_unsigned::<u16>(Tag::SamplesPerPixel).map_err(tiff_error)?;
+    let samples = samples.unwrap_or(1);
+    if samples != 1 {
+        return Err(TerrainError::format(
+            path,
+            format!(
+                "the TIFF has {samples} samples per pixel (bands); expected 1, a single-band DEM"
+            ),
+        ));
+    }
+    match decoder.colortype().map_err(tiff_error)? {
+        tiff::ColorType::Gray(8 | 16 | 32 | 64) => {}
+        tiff::ColorType::Gray(bits) => {
+            return Err(TerrainError::format(
+                path,
+                format!("the TIFF has {bits}-bit samples; expected 8, 16, 32 or 64-bit samples"),
+            ));
+        }
+        other => {
+            return Err(TerrainError::format(
+                path,
+                format!("the TIFF is {other:?}; expected a single-band (greyscale) DEM"),
+            ));
+        }
+    }
+    let photometric =
+        decoder.find_tag_unsigned::<u16>(Tag::PhotometricInterpretation).map_err(tiff_error)?;
+    if photometric == Some(0) {
+        return Err(TerrainError::format(
+            path,
+            "the TIFF's photometric interpretation is WhiteIsZero (inverted values); expected \
+             BlackIsZero for a DEM",
+        ));
+    }
+    let (width, height) = decoder.dimensions().map_err(tiff_error)?;
+    let (cols, rows) = (width as usize, height as usize);
+    let total = check_size(path, cols, rows)?;
+
+    let geo = georeference(path, &mut decoder, tiff_error)?;
+    let nodata = match decoder.find_tag(Tag::GdalNodata).map_err(tiff_error)? {
+        None => None,
+        Some(Value::Ascii(s)) => {
+            let text = s.trim_matches(|c: char| c == '\0' || c.is_whitespace());
+            Some(text.parse::<f64>().map_err(|_| {
+                TerrainError::format(
+                    path,
+                    format!("the GDAL_NODATA tag (42113) is '{text}'; expected a number"),
+                )
+            })?)
+        }
+        Some(_) => {
+            return Err(TerrainError::format(
+                path,
+                "the GDAL_NODATA tag (42113) is not text; expected an ASCII number",
+            ));
+        }
+    };
+
+    let (z_scale, z_offset) = match decoder.find_tag(Tag::Unknown(GDAL_METADATA)).map_err(tiff_error)? {
+        None => (1.0, 0.0),
+        Some(Value::Ascii(xml)) => gdal_scale_offset(path, &xml)?,
+        Some(_) => {
+            return Err(TerrainError::format(
+                path,
+                "the GDAL_METADATA tag (42112) is not text; expected GDAL's XML metadata",
+            ));
+        }
+    };
+    let compression = decoder.find_tag_unsigned::<u16>(Tag::Compression).map_err(tiff_error)?;
+    check_compression(path, compression)?;
+
+    let data = decoder.read_image().map_err(tiff_error)?;
+    let (origin, spacing) = (geo.origin, geo.spacing);
+    let float_hole = |z: f64| z.is_nan() || nodata.is_some_and(|nd| float_nodata(z, nd));
+    let int_hole = |z: f64| nodata.is_some_and(|nd| same_text_value(z, nd));
+    // One pass from the decoded samples into the grid, monomorphised per sample type.
+    macro_rules! convert {
+        ($v:expr, $hole:expr, $to_f64:expr) => {{
+            let v = $v;
+            if v.len() < total {
+                return Err(TerrainError::format(
+                    path,
+                    format!(
+                        "the TIFF decoder returned {} samples; expected {width} x {height} = \
+                         {total}",
+                        v.len()
+                    ),
+                ));
+            }
+            // No-data is a raw value; GDAL's scale and offset then give the height.
+            let heights = v[..total].iter().map(|&s| {
+                let z = $to_f64(s);
+                (!$hole(z)).then_some(z * z_scale + z_offset)
+            });
+            Grid::new(cols, rows, origin, spacing, heights).map_err(|m| grid_error(path, m))
+        }};
+    }
+    match data {
+        DecodingResult::F32(v) => convert!(v, float_hole, f64::from),
+        DecodingResult::F64(v) => convert!(v, float_hole, |s: f64| s),
+        DecodingResult::F16(v) => convert!(v, float_hole, f64::from),
+        DecodingResult::U8(v) => convert!(v, int_hole, f64::from),
+        DecodingResult::I8(v) => convert!(v, int_hole, f64::from),
+        DecodingResult::U16(v) => convert!(v, int_hole, f64::from),
+        DecodingResult::I16(v) => convert!(v, int_hole, f64::from),
+        DecodingResult::U32(v) => convert!(v, int_hole, f64::from),
+        DecodingResult::I32(v) => convert!(v, int_hole, f64::from),
+        DecodingResult::U64(v) => convert!(v, int_hole, |s: u64| s as f64),
+        DecodingResult::I64(v) => convert!(v, int_hole, |s: i64| s as f64),
+    }
+}
+
+/// Whether a float sample is the no-data value: equal, or within 1e-6 relative.
+#[expect(clippy::float_cmp, reason = "exact equality first, then the relative tolerance")]
+fn float_nodata(z: f64, nodata: f64) -> bool {
+    z == nodata || (nodata.is_finite() && (z - nodata).abs() <= 1e-6 * nodata.abs())
+}
+
+/// Position and spacing from the GeoTIFF tags.
+fn georeference<R: io::Read + io::Seek>(
+    path: &Path,
+    decoder: &mut Decoder<R>,
+    tiff_error: impl Fn(tiff::TiffError) -> TerrainError,
+) -> Result<GeoRef, TerrainError> {
+    let mut tag = |t: Tag, name: &str| -> Result<Option<Vec<f64>>, TerrainError> {
+        match decoder.find_tag(t).map_err(&tiff_error)? {
+            None => Ok(None),
+            Some(v) => numbers(v).map(Some).ok_or_else(|| {
+                TerrainError::format(path, format!("the {name} tag is not numeric"))
+            }),
+        }
+    };
+    let scale = tag(Tag::ModelPixelScaleTag, "ModelPixelScale (33550)")?;
+    let tiepoints = tag(Tag::ModelTiepointTag, "ModelTiepoint (33922)")?;
+    let transform = tag(Tag::ModelTransformationTag, "ModelTransformation (34264)")?;
+    let keys = match decoder.find_tag(Tag::GeoKeyDirectoryTag).map_err(&tiff_error)? {
+        None => None,
+        Some(v) => Some(v.into_u16_vec().map_err(|_| {
+            TerrainError::format(
+                path,
+                "the GeoKeyDirectory tag (34735) does not hold SHORT values; expected 16-bit keys",
+            )
+        })?),
+    };
+    check_model_type(path, keys.as_deref())?;
+    let point = pixel_is_point(path, keys.as_deref())?;
+    let half = if point { 0.0 } else { 0.5 };
+    let bad = |m: String| TerrainError::format(path, m);
+
+    // Tie point plus pixel scale.
+    if let (Some(scale), Some(tie)) = (&scale, &tiepoints) {
+        let &[sx, sy, ..] = scale.as_slice() else {
+            return Err(bad(format!(
+                "ModelPixelScale (33550) has {} values; expected 3 (sx, sy, sz)",
+                scale.len()
+            )));
+        };
+        if tie.len() != 6 {
+            return Err(bad(if tie.len() > 6 && tie.len() % 6 == 0 {
+                format!(
+                    "ModelTiepoint (33922) holds {} tie points (ground control points); expected \
+                     one tie point with ModelPixelScale",
+                    tie.len() / 6
+                )
+            } else {
+                format!(
+                    "ModelTiepoint (33922) has {} values; expected 6 (i, j, k, X, Y, Z)",
+                    tie.len()
+                )
+            }));
+        }
+        let (i, j, x, y) = (tie[0], tie[1], tie[3], tie[4]);
+        if !(sx.is_finite() && sx > 0.0 && sy.is_finite() && sy > 0.0) {
+            return Err(bad(format!(
+                "ModelPixelScale (33550) is sx = {sx}, sy = {sy}; expected both finite and > 0 \
+                 (a north-up raster)"
+            )));
+        }
+        if ![i, j, x, y].iter().all(|v| v.is_finite()) {
+            return Err(bad(format!(
+                "ModelTiepoint (33922) is pixel ({i}, {j}) at ({x}, {y}); expected finite values"
+            )));
+        }
+        return Ok(GeoRef {
+            origin: (x + (half - i) * sx, y - (half - j) * sy),
+            spacing: (sx, sy),
+        });
+    }
+
+    // Affine transformation.
+    if let Some(m) = &transform {
+        let &[a, b, _, d, e, f, _, h, ..] = m.as_slice() else {
+            return Err(bad(format!(
+                "ModelTransformation (34264) has {} values; expected 16 (a 4 x 4 matrix)",
+                m.len()
+            )));
+        };
+        if m.len() != 16 {
+            return Err(bad(format!(
+                "ModelTransformation (34264) has {} values; expected 16 (a 4 x 4 matrix)",
+                m.len()
+            )));
+        }
+        if ![a, b, d, e, f, h].iter().all(|v| v.is_finite()) {
+            return Err(bad("ModelTransformation (34264) holds non-finite values".to_owned()));
+        }
+        let tiny = 1e-10 * a.abs().max(f.abs());
+        if b.abs() > tiny || e.abs() > tiny {
+            return Err(bad(format!(
+                "ModelTransformation (34264) has rotation/shear terms ({b}, {e}): rotated or \
+                 sheared rasters are not supported"
+            )));
+        }
+        let (sx, sy) = (a, -f);
+        if !(sx > 0.0 && sy > 0.0) {
+            return Err(bad(format!(
+                "ModelTransformation (34264) has pixel sizes {a} (x) and {f} (y); expected x > 0 \
+                 and y < 0 (a north-up raster)"
+            )));
+        }
+        return Ok(GeoRef { origin: (d + half * sx, h - half * sy), spacing: (sx, sy) });
+    }
+
+    Err(bad(match (scale.is_some(), tiepoints.is_some()) {
+        (true, false) => {
+            "ModelPixelScale (33550) is present but ModelTiepoint (33922) is missing; \
+                          expected both, or ModelTransformation (34264)"
+                .to_owned()
+        }
+        (false, true) => {
+            "ModelTiepoint (33922) is present but ModelPixelScale (33550) is missing; \
+                          expected both, or ModelTransformation (34264)"
+                .to_owned()
+        }
+        _ => "no geo-referencing: expected ModelPixelScale (33550) and ModelTiepoint (33922), or \
+              ModelTransformation (34264)"
+            .to_owned(),
+    }))
+}
+
+/// The SHORT value of GeoKey `id` (named `name`) in a GeoKeyDirectory, `None` when absent.
+fn short_geo_key(
+    path: &Path,
+    dir: &[u16],
+    id: u16,
+    name: &str,
+) -> Result<Option<u16>, TerrainError> {
+    let bad = |m: String| TerrainError::format(path, format!("GeoKeyDirectory (34735): {m}"));
+    let &[_, _, _, count, ..] = dir else {
+        return Err(bad(format!("{} values; expected a 4-value header", dir.len())));
+    };
+    let count = usize::from(count);
+    let entries = dir.get(4..).unwrap_or_default();
+    if entries.len() < count.saturating_mul(4) {
+        return Err(bad(format!(
+            "the header announces {count} keys but only {} values follow; expected 4 per key",
+            entries.len()
+        )));
+    }
+    for key in entries.chunks_exact(4).take(count) {
+        let &[key_id, location, _, value] = key else { continue };
+        if key_id != id {
+            continue;
+        }
+        return match location {
+            0 => Ok(Some(value)),
+            34735 => dir.get(usize::from(value)).copied().map(Some).ok_or_else(|| {
+                bad(format!("{name} ({id}) points at value {value}, past the directory"))
+            }),
+            other => {
+                Err(bad(format!("{name} ({id}) is stored in tag {other}; expected a SHORT value")))
+            }
+        };
+    }
+    Ok(None)
+}
+
+/// Whether GTRasterTypeGeoKey says PixelIsPoint (`true`) or PixelIsArea (`false`, the default).
+fn pixel_is_point(path: &Path, keys: Option<&[u16]>) -> Result<bool, TerrainError> {
+    let Some(dir) = keys else { return Ok(false) };
+    match short_geo_key(path, dir, GT_RASTER_TYPE_GEO_KEY, "GTRasterTypeGeoKey")? {
+        None | Some(1) => Ok(false),
+        Some(2) => Ok(true),
+        Some(raster_type) => Err(TerrainError::format(
+            path,
+            format!(
+                "GeoKeyDirectory (34735): GTRasterTypeGeoKey (1025) is {raster_type}; expected 1 \
+                 (PixelIsArea) or 2 (PixelIsPoint)"
+            ),
+        )),
+    }
+}
+
+/// Refuses a GeoTIFF whose GTModelTypeGeoKey says its coordinates are not projected metres.
+fn check_model_type(path: &Path, keys: Option<&[u16]>) -> Result<(), TerrainError> {
+    let Some(dir) = keys else { return Ok(()) };
+    let refuse = |what: &str| {
+        Err(TerrainError::format(
+            path,
+            format!(
+                "GeoKeyDirectory (34735): GTModelTypeGeoKey (1024) is {what}, not metres; saltus \
+                 reads DEMs in projected metres: reproject it to a local projection first, e.g. \
+                 `gdalwarp -t_srs \"+proj=eqc +lat_ts=<latitude> +lon_0=<longitude> +R=<body \
+                 radius in m>\" in.tif out.tif` (3396190 m for Mars)"
+            ),
+        ))
+    };
+    match short_geo_key(path, dir, GT_MODEL_TYPE_GEO_KEY, "GTModelTypeGeoKey")? {
+        None | Some(1) => Ok(()),
+        Some(2) => refuse("2 (geographic: longitude and latitude in degrees)"),
+        Some(3) => refuse("3 (geocentric: x, y, z from the body's centre)"),
+        Some(other) => Err(TerrainError::format(
+            path,
+            format!(
+                "GeoKeyDirectory (34735): GTModelTypeGeoKey (1024) is {other}; expected 1 \
+                 (projected)"
+            ),
+        )),
+    }
+}
+
+/// Refuses compressions the decoder does not read, by name, before any image data is read.
+fn check_compression(path: &Path, compression: Option<u16>) -> Result<(), TerrainError> {
+    let convert = "convert it with `gdal_translate -co COMPRESS=DEFLATE in.tif out.tif`";
+    let name = match compression.unwrap_or(1) {
+        // None, LZW, Deflate (both codes), PackBits and ZSTD: read.
+        1 | 5 | 8 | 32946 | 32773 | 50000 => return Ok(()),
+        34887 => "LERC (34887, Esri's limited error raster compression)",
+        34925 => "LZMA (34925)",
+        50001 => "WebP (50001)",
+        6 | 7 => "JPEG (lossy, for images rather than heights)",
+        34712 => "JPEG 2000 (34712)",
+        2..=4 => "CCITT fax (for 1-bit images)",
+        _ => "",
+    };
+    let name = if name.is_empty() {
+        format!("code {}", compression.unwrap_or(1))
+    } else {
+        name.to_owned()
+    };
+    Err(TerrainError::format(
+        path,
+        format!("the TIFF's compression is {name}, which saltus does not read; {convert}"),
+    ))
+}
+
+/// The scale and offset of band 1 from GDAL's metadata tag: `<Item name="SCALE" sample="0"
+/// role="scale">0.5</Item>` and `<Item name="OFFSET" sample="0" role="offset">-100</Item>`.
+fn gdal_scale_offset(path: &Path, xml: &str) -> Result<(f64, f64), TerrainError> {
+    let (mut scale, mut offset) = (None, None);
+    let mut rest = xml;
+    while let Some(start) = rest.find("<Item") {
+        rest = &rest[start + 5..];
+        let Some(close) = rest.find('>') else { break };
+        let (attrs, after) = (&rest[..close], &rest[close + 1..]);
+        let Some(end) = after.find("</Item>") else { break };
+        let text = after[..end].trim();
+        rest = &after[end..];
+        let attr = |name: &str| -> Option<&str> {
+            let at = attrs.find(&format!("{name}=\""))? + name.len() + 2;
+            attrs[at..].split('"').next()
+        };
+        let item = attr("name").unwrap_or_default().to_ascii_uppercase();
+        if !matches!(item.as_str(), "SCALE" | "OFFSET") {
+            continue;
+        }
+        // Band-level items carry the band (sample, from 0); dataset-level ones do not.
+        match attr("sample") {
+            Some("0") => {}
+            Some(other) => {
+                return Err(TerrainError::format(
+                    path,
+                    format!(
+                        "GDAL_METADATA (42112) gives {item} for band sample=\"{other}\" of a \
+                         single-band TIFF; expected sample=\"0\""
+                    ),
+                ));
+            }
+            None => continue,
+        }
+        let v = text.parse::<f64>().ok().filter(|v| v.is_finite()).ok_or_else(|| {
+            TerrainError::format(
+                path,
+                format!("GDAL_METADATA (42112) item {item} is '{text}'; expected a number"),
+            )
+        })?;
+        let slot = if item == "SCALE" { &mut scale } else { &mut offset };
+        if slot.replace(v).is_some() {
+            return Err(TerrainError::format(
+                path,
+                format!("GDAL_METADATA (42112) gives {item} of band 1 twice"),
+            ));
+        }
+    }
+    let scale = scale.unwrap_or(1.0);
+    if scale == 0.0 {
+        return Err(TerrainError::format(
+            path,
+            "GDAL_METADATA (42112) item SCALE is 0; expected a non-zero scale",
+        ));
+    }
+    Ok((scale, offset.unwrap_or(0.0)))
+}
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used, reason = "a failing test should stop loudly")]
+    #![allow(clippy::float_cmp, reason = "the readers' positions and heights are exact")]
+
+    use std::io::Cursor;
+
+    use tiff::encoder::{TiffEncoder, colortype};
+
+    use super::*;
+    use crate::test_support::{dir, format_error, save};
+
+    /// Geo tags of a test GeoTIFF.
+    #[derive(Clone, Default)]
+    struct Geo<'a> {
+        scale: Option<&'a [f64]>,
+        tiepoint: Option<&'a [f64]>,
+        transform: Option<&'a [f64]>,
+        keys: Option<&'a [u16]>,
+        nodata: Option<&'a str>,
+        metadata: Option<&'a str>,
+    }
+
+    fn write_tiff<C>(w: u32, h: u32, data: &[C::Inner], geo: &Geo) -> Vec<u8>
+    where
+        C: colortype::ColorType,
+        [C::Inner]: tiff::encoder::TiffValue,
+    {
+        let mut out = Cursor::new(Vec::new());
+        {
+            let mut enc = TiffEncoder::new(&mut out).unwrap();
+            let mut image = enc.new_image::<C>(w, h).unwrap();
+            let e = image.encoder();
+            if let Some(s) = geo.scale {
+                e.write_tag(Tag::ModelPixelScaleTag, s).unwrap();
+            }
+            if let Some(t) = geo.tiepoint {
+                e.write_tag(Tag::ModelTiepointTag, t).unwrap();
+            }
+            if let Some(m) = geo.transform {
+                e.write_tag(Tag::ModelTransformationTag, m).unwrap();
+            }
+            if let Some(k) = geo.keys {
+                e.write_tag(Tag::GeoKeyDirectoryTag, k).unwrap();
+            }
+            if let Some(n) = geo.nodata {
+                e.write_tag(Tag::GdalNodata, n).unwrap();
+            }
+            if let Some(m) = geo.metadata {
+                e.write_tag(Tag::Unknown(GDAL_METADATA), m).unwrap();
+            }
+            image.write_data(data).unwrap();
+        }
+        out.into_inner()
+    }
+
+    const SCALE: &[f64] = &[2.0, 0.5, 0.0];
+    const TIE: &[f64] = &[0.0, 0.0, 0.0, 1000.0, 5000.0, 0.0];
+
+    fn geo() -> Geo<'static> {
+        Geo { scale: Some(SCALE), tiepoint: Some(TIE), ..Geo::default() }
+    }
+
+    /// A GeoKeyDirectory with GTModelTypeGeoKey = 1 and GTRasterTypeGeoKey = `raster_type`.
+    fn keys(raster_type: u16) -> [u16; 12] {
+        [1, 1, 0, 2, 1024, 0, 1, 1, 1025, 0, 1, raster_type]
+    }
+
+    const F32_3X2: [f32; 6] = [1.0, 2.0, 3.0, 4.5, -5.25, 6.0];
+
+    #[test]
+    fn geotiff_pixel_is_area_and_pixel_is_point_differ_by_half_a_pixel() {
+        let d = dir();
+        let area = save(&d, "a.tif", &write_tiff::<colortype::Gray32Float>(3, 2, &F32_3X2, &geo()));
+        let k = keys(1);
+        let area_keys = Geo { keys: Some(&k), ..geo() };
+        let area2 =
+            save(&d, "a2.tif", &write_tiff::<colortype::Gray32Float>(3, 2, &F32_3X2, &area_keys));
+        let k = keys(2);
+        let point_keys = Geo { keys: Some(&k), ..geo() };
+        let point =
+            save(&d, "p.tif", &write_tiff::<colortype::Gray32Float>(3, 2, &F32_3X2, &point_keys));
+
+        let a = read_geotiff(&area).unwrap();
+        assert_eq!((a.cols, a.rows, a.dx_m, a.dy_m), (3, 2, 2.0, 0.5));
+        assert_eq!(a.position(0, 0), (1001.0, 4999.75)); // centre of the tied corner pixel
+        assert_eq!(a.position(2, 1), (1005.0, 4999.25));
+        assert_eq!(read_geotiff(&area2).unwrap(), a); // PixelIsArea is the default
+        let p = read_geotiff(&point).unwrap();
+        assert_eq!(p.position(0, 0), (1000.0, 5000.0));
+        assert_eq!(p.position(2, 1), (1004.0, 4999.5));
+        for g in [&a, &p] {
+            assert_eq!((g.height(0, 0), g.height(2, 0)), (Some(1.0), Some(3.0)));
+            assert_eq!((g.height(0, 1), g.height(1, 1)), (Some(4.5), Some(-5.25)));
+        }
+    }
+
+    #[test]
+    fn geotiff_tiepoint_away_from_pixel_zero() {
+        let d = dir();
+        let tie = [10.0, 4.0, 0.0, 1000.0, 5000.0, 0.0];
+        let g = Geo { tiepoint: Some(&tie), ..geo() };
+        let path = save(&d, "t.tif", &write_tiff::<colortype::Gray32Float>(3, 2, &F32_3X2, &g));
+        let a = read_geotiff(&path).unwrap();
+        // Pixel (10, 4)'s corner is at (1000, 5000): pixel (0, 0)'s centre is 9.5 px west and
+        // 3.5 px north of it.
+        assert_eq!(a.position(0, 0), (1000.0 - 9.5 * 2.0, 5000.0 + 3.5 * 0.5));
+    }
+
+    #[test]
+    fn geotiff_integer_samples() {
+        let d = dir();
+        let u: [u16; 4] = [0, 1, 65535, 300];
+        let path = save(&d, "u16.tif", &write_tiff::<colortype::Gray16>(2, 2, &u, &geo()));
+        let g = read_geotiff(&path).unwrap();
+        assert_eq!(
+            (g.height(0, 0), g.height(0, 1), g.height(1, 1)),
+            (Some(0.0), Some(65535.0), Some(300.0))
+        );
+        let i: [i16; 4] = [-32768, -1, 32767, 5];
+        let nd = Geo { nodata: Some("-32768"), ..geo() };
+        let path = save(&d, "i16.tif", &write_tiff::<colortype::GrayI16>(2, 2, &i, &nd));
+        let g = read_geotiff(&path).unwrap();
+        assert_eq!(
+            (g.height(0, 0), g.height(1, 0), g.height(0, 1)),
+            (None, Some(-1.0), Some(32767.0))
+        );
+        let i: [i32; 4] = [-7, 1_000_000, 3, 4];
+        let path = save(&d, "i32.tif", &write_tiff::<colortype::GrayI32>(2, 2, &i, &geo()));
+        assert_eq!(read_geotiff(&path).unwrap().height(1, 0), Some(1_000_000.0));
+        let b: [u8; 4] = [9, 0, 255, 1];
+        let nd = Geo { nodata: Some("0"), ..geo() };
+        let path = save(&d, "u8.tif", &write_tiff::<colortype::Gray8>(2, 2, &b, &nd));
+        let g = read_geotiff(&path).unwrap();
+        assert_eq!(
+            (g.height(0, 0), g.height(1, 0), g.height(0, 1)),
+            (Some(9.0), None, Some(255.0))
+        );
+        let f: [f64; 4] = [0.125, -1e6, 3.0, 4.0];
+        let path = save(&d, "f64.tif", &write_tiff::<colortype::Gray64Float>(2, 2, &f, &geo()));
+        assert_eq!(read_geotiff(&path).unwrap().height(1, 0), Some(-1e6));
+    }
+
+    #[test]
+    fn geotiff_gdal_nodata_and_nan_are_holes() {
+        let d = dir();
+        let nd = -3.402_822_7e38_f32;
+        let data = [nd, 1.0, f32::NAN, 2.0, 3.0, f32::MIN];
+        for text in ["-3.4028227e+38", "-3.40282269999999997e+38", " -3.4028227e+38 "] {
+            let g = Geo { nodata: Some(text), ..geo() };
+            let path = save(&d, "nd.tif", &write_tiff::<colortype::Gray32Float>(3, 2, &data, &g));
+            let g = read_geotiff(&path).unwrap();
+            assert_eq!((g.height(0, 0), g.height(1, 0), g.height(2, 0)), (None, Some(1.0), None));
+            // f32::MIN (-3.4028235e38) is within 1e-6 relative of the no-data value too.
+            assert_eq!((g.height(0, 1), g.height(2, 1)), (Some(2.0), None));
+        }
+        // Without the tag, only NaN is a hole and the huge values are heights.
+        let path = save(&d, "no.tif", &write_tiff::<colortype::Gray32Float>(3, 2, &data, &geo()));
+        let g = read_geotiff(&path).unwrap();
+        assert_eq!((g.height(0, 0), g.height(2, 0)), (Some(f64::from(nd)), None));
+        // "nan" as the no-data value.
+        let g = Geo { nodata: Some("nan"), ..geo() };
+        let path = save(&d, "nan.tif", &write_tiff::<colortype::Gray32Float>(3, 2, &data, &g));
+        assert_eq!(read_geotiff(&path).unwrap().height(2, 0), None);
+        // A bad no-data value is an error.
+        let g = Geo { nodata: Some("none"), ..geo() };
+        let path = save(&d, "bad.tif", &write_tiff::<colortype::Gray32Float>(3, 2, &data, &g));
+        assert!(format_error(&path, read_geotiff(&path)).contains("GDAL_NODATA"));
+        // All holes is an error, not an empty grid.
+        let g = Geo { nodata: Some("7"), ..geo() };
+        let path = save(&d, "all.tif", &write_tiff::<colortype::Gray32Float>(2, 2, &[7.0; 4], &g));
+        assert!(format_error(&path, read_geotiff(&path)).contains("hole"));
+        // Infinity that is not no-data is an error.
+        let inf = [1.0, f32::INFINITY, 2.0, 3.0];
+        let path = save(&d, "inf.tif", &write_tiff::<colortype::Gray32Float>(2, 2, &inf, &geo()));
+        assert!(format_error(&path, read_geotiff(&path)).contains("inf"));
+    }
+
+    #[test]
+    fn geotiff_model_transformation() {
+        let d = dir();
+        #[rustfmt::skip]
+        let m = [
+            2.0, 0.0, 0.0, 1000.0,
+            0.0, -0.5, 0.0, 5000.0,
+            0.0, 0.0, 0.0, 0.0,
+            0.0, 0.0, 0.0, 1.0,
+        ];
+        let g = Geo { transform: Some(&m), ..Geo::default() };
+        let path = save(&d, "m.tif", &write_tiff::<colortype::Gray32Float>(3, 2, &F32_3X2, &g));
+        let a = read_geotiff(&path).unwrap();
+        assert_eq!((a.dx_m, a.dy_m), (2.0, 0.5));
+        assert_eq!(a.position(0, 0), (1001.0, 4999.75));
+        let k = keys(2);
+        let g = Geo { transform: Some(&m), keys: Some(&k), ..Geo::default() };
+        let path = save(&d, "mp.tif", &write_tiff::<colortype::Gray32Float>(3, 2, &F32_3X2, &g));
+        assert_eq!(read_geotiff(&path).unwrap().position(0, 0), (1000.0, 5000.0));
+
+        let mut rotated = m;
+        rotated[1] = 0.1;
+        let g = Geo { transform: Some(&rotated), ..Geo::default() };
+        let path = save(&d, "r.tif", &write_tiff::<colortype::Gray32Float>(3, 2, &F32_3X2, &g));
+        let msg = format_error(&path, read_geotiff(&path));
+        assert!(msg.contains("rotated or sheared rasters are not supported"), "{msg}");
+        let mut south_up = m;
+        south_up[5] = 0.5;
+        let g = Geo { transform: Some(&south_up), ..Geo::default() };
+        let path = save(&d, "s.tif", &write_tiff::<colortype::Gray32Float>(3, 2, &F32_3X2, &g));
+        assert!(format_error(&path, read_geotiff(&path)).contains("north-up"));
+        let g = Geo { transform: Some(&m[..12]), ..Geo::default() };
+        let path = save(&d, "12.tif", &write_tiff::<colortype::Gray32Float>(3, 2, &F32_3X2, &g));
+        assert!(format_error(&path, read_geotiff(&path)).contains("expected 16"));
+    }
+
+    #[test]
+    fn geotiff_missing_or_bad_georeferencing_is_an_error() {
+        let d = dir();
+        let none = Geo::default();
+        let path = save(&d, "n.tif", &write_tiff::<colortype::Gray32Float>(3, 2, &F32_3X2, &none));
+        let m = format_error(&path, read_geotiff(&path));
+        assert!(m.contains("ModelPixelScale") && m.contains("ModelTiepoint"), "{m}");
+        let only_scale = Geo { scale: Some(SCALE), ..Geo::default() };
+        let path =
+            save(&d, "s.tif", &write_tiff::<colortype::Gray32Float>(3, 2, &F32_3X2, &only_scale));
+        assert!(
+            format_error(&path, read_geotiff(&path)).contains("ModelTiepoint (33922) is missing")
+        );
+        let two = [0.0, 0.0, 0.0, 1.0, 2.0, 0.0, 2.0, 1.0, 0.0, 5.0, 6.0, 0.0];
+        let gcps = Geo { tiepoint: Some(&two), ..geo() };
+        let path = save(&d, "g.tif", &write_tiff::<colortype::Gray32Float>(3, 2, &F32_3X2, &gcps));
+        assert!(format_error(&path, read_geotiff(&path)).contains("2 tie points"));
+        let negative = Geo { scale: Some(&[1.0, -1.0, 0.0]), ..geo() };
+        let path =
+            save(&d, "neg.tif", &write_tiff::<colortype::Gray32Float>(3, 2, &F32_3X2, &negative));
+        assert!(format_error(&path, read_geotiff(&path)).contains("north-up"));
+        let k = keys(3);
+        let bad_type = Geo { keys: Some(&k), ..geo() };
+        let path =
+            save(&d, "k.tif", &write_tiff::<colortype::Gray32Float>(3, 2, &F32_3X2, &bad_type));
+        assert!(
+            format_error(&path, read_geotiff(&path)).contains("GTRasterTypeGeoKey (1025) is 3")
+        );
+        let short_keys = Geo { keys: Some(&[1, 1, 0, 5, 1025, 0, 1, 2]), ..geo() };
+        let path =
+            save(&d, "ks.tif", &write_tiff::<colortype::Gray32Float>(3, 2, &F32_3X2, &short_keys));
+        assert!(format_error(&path, read_geotiff(&path)).contains("announces 5 keys"));
+    }
+
+    #[test]
+    fn geotiff_utm_origin_keeps_positions_exact() {
+        let d = dir();
+        let tie = [0.0, 0.0, 0.0, 500_000.0, 4_000_000.0, 0.0];
+        let g = Geo { scale: Some(&[0.5, 0.5, 0.0]), tiepoint: Some(&tie), ..Geo::default() };
+        let path = save(&d, "utm.tif", &write_tiff::<colortype::Gray32Float>(3, 2, &F32_3X2, &g));
+        let a = read_geotiff(&path).unwrap();
+        assert_eq!(a.position(0, 0), (500_000.25, 3_999_999.75));
+        assert_eq!(a.position(2, 1), (500_001.25, 3_999_999.25));
+    }
+
+    #[test]
+    fn geotiff_with_three_samples_per_pixel_is_rejected() {
+        let d = dir();
+        let rgb = [1.0_f32; 3 * 2 * 2];
+        let path = save(&d, "rgb.tif", &write_tiff::<colortype::RGB32Float>(2, 2, &rgb, &geo()));
+        let m = format_error(&path, read_geotiff(&path));
+        assert!(m.contains("3 samples per pixel") && m.contains("expected 1"), "{m}");
+    }
+
+    #[test]
+    fn geotiff_truncated_or_corrupt_files_fail_without_panicking() {
+        let d = dir();
+        let data: Vec<f32> = (0..32 * 32).map(|i| i as f32 * 0.5).collect();
+        let k = keys(1);
+        let g = Geo { keys: Some(&k), nodata: Some("-9999"), ..geo() };
+        let full = write_tiff::<colortype::Gray32Float>(32, 32, &data, &g);
+        assert!(read_geotiff(&save(&d, "full.tif", &full)).is_ok());
+        let half = save(&d, "half.tif", &full[..full.len() / 2]);
+        let m = format_error(&half, read_geotiff(&half));
+        assert!(m.contains("TIFF"), "{m}");
+        // Every cut, and every single-byte corruption of the header and tags (the encoder puts
+        // the directory after the image data; the hand-written tiled file puts it first):
+        // errors or grids, never a panic.
+        let path = d.path().join("cut.tif");
+        for len in 0..full.len() {
+            std::fs::write(&path, &full[..len]).unwrap();
+            format_error(&path, read_geotiff(&path));
+        }
+        let image = 32 * 32 * 4;
+        let tiled = raw_tiff(32, 32, Some(16), &data);
+        let tags = [
+            (&full, (0..8).chain(8 + image..full.len())),
+            (&tiled, (0..tiled.len() - image).chain(0..0)),
+        ];
+        for (file, corrupt) in tags {
+            let mut bytes = file.clone();
+            for i in corrupt {
+                for flip in [0xff, 0x80, 0x01] {
+                    bytes[i] = file[i] ^ flip;
+                    std::fs::write(&path, &bytes).unwrap();
+                    let _ = read_geotiff(&path);
+                }
+                bytes[i] = file[i];
+            }
+        }
+        let text = save(&d, "text.tif", b"ncols 3\n");
+        assert!(format_error(&text, read_geotiff(&text)).contains("not a readable TIFF"));
+    }
+
+    /// A TIFF field: type, count and value bytes.
+    type Field = (u16, u32, Vec<u8>);
+
+    /// A little-endian float32 TIFF written by hand with its directory first (so a cut file
+    /// keeps its tags but loses image data), in strips of one row or in `tile` x `tile` tiles.
+    fn raw_tiff(w: u32, h: u32, tile: Option<u32>, data: &[f32]) -> Vec<u8> {
+        raw_tiff_compressed(w, h, tile, data, 1, &[])
+    }
+
+    /// [`raw_tiff`] with the Compression tag `compression` (its chunks compressed when it is
+    /// ZSTD, 50000) and `extra` tags.
+    fn raw_tiff_compressed(
+        w: u32,
+        h: u32,
+        tile: Option<u32>,
+        data: &[f32],
+        compression: u16,
+        extra: &[(u16, Field)],
+    ) -> Vec<u8> {
+        let (cw, ch) = tile.map_or((w, 1), |t| (t, t));
+        let (across, down) = (w.div_ceil(cw), h.div_ceil(ch));
+        let mut chunks = Vec::new();
+        for tr in 0..down {
+            for tc in 0..across {
+                let mut bytes = Vec::new();
+                for r in tr * ch..(tr + 1) * ch {
+                    for c in tc * cw..(tc + 1) * cw {
+                        let v = if r < h && c < w { data[(r * w + c) as usize] } else { 0.0 };
+                        bytes.extend_from_slice(&v.to_le_bytes());
+                    }
+                }
+                if compression == 50000 {
+                    bytes = zstd::bulk::compress(&bytes, 3).unwrap();
+                }
+                chunks.push(bytes);
+            }
+        }
+        let short = |v: u16| (3u16, 1u32, v.to_le_bytes().to_vec());
+        let long = |v: u32| (4u16, 1u32, v.to_le_bytes().to_vec());
+        let doubles =
+            |v: &[f64]| (12u16, v.len() as u32, v.iter().flat_map(|x| x.to_le_bytes()).collect());
+        let n = chunks.len() as u32;
+        let counts: Vec<u8> = chunks.iter().flat_map(|c| (c.len() as u32).to_le_bytes()).collect();
+        let mut entries: Vec<(u16, Field)> = vec![
+            (256, long(w)),
+            (257, long(h)),
+            (258, short(32)),
+            (259, short(compression)),
+            (262, short(1)),
+            (277, short(1)),
+            (339, short(3)),
+            (33550, doubles(SCALE)),
+            (33922, doubles(TIE)),
+        ];
+        let offsets_tag = if let Some(t) = tile {
+            entries.extend([(322, long(t)), (323, long(t)), (325, (4, n, counts))]);
+            324
+        } else {
+            entries.extend([(278, long(1)), (279, (4, n, counts))]);
+            273
+        };
+        entries.push((offsets_tag, (4, n, vec![0; 4 * n as usize])));
+        entries.extend(extra.iter().cloned());
+        entries.sort_by_key(|e| e.0);
+        let ifd_len = 2 + 12 * entries.len() + 4;
+        let values_len: usize = entries.iter().map(|e| e.1.2.len()).filter(|&l| l > 4).sum();
+        let mut at = (8 + ifd_len + values_len) as u32;
+        let offsets: Vec<u8> = chunks
+            .iter()
+            .flat_map(|c| {
+                let o = at;
+                at += c.len() as u32;
+                o.to_le_bytes()
+            })
+            .collect();
+        for e in &mut entries {
+            if e.0 == offsets_tag {
+                e.1.2 = offsets.clone();
+            }
+        }
+        let mut out = b"II*\0\x08\0\0\0".to_vec();
+        out.extend_from_slice(&(entries.len() as u16).to_le_bytes());
+        let mut values = Vec::new();
+        for (tag, (ty, count, bytes)) in &entries {
+            out.extend_from_slice(&tag.to_le_bytes());
+            out.extend_from_slice(&ty.to_le_bytes());
+            out.extend_from_slice(&count.to_le_bytes());
+            if bytes.len() <= 4 {
+                let mut inline = bytes.clone();
+                inline.resize(4, 0);
+                out.extend_from_slice(&inline);
+            } else {
+                out.extend_from_slice(&((8 + ifd_len + values.len()) as u32).to_le_bytes());
+                values.extend_from_slice(bytes);
+            }
+        }
+        out.extend_from_slice(&[0; 4]);
+        out.extend_from_slice(&values);
+        for c in &chunks {
+            out.extend_from_slice(c);
+        }
+        out
+    }
+
+    #[test]
+    fn geotiff_tiles_and_strips_read_the_same_grid() {
+        let d = dir();
+        let (w, h) = (40u32, 24u32);
+        let data: Vec<f32> = (0..w * h).map(|i| (i % w) as f32 + 0.25 * (i / w) as f32).collect();
+        let strips = read_geotiff(&save(&d, "s.tif", &raw_tiff(w, h, None, &data))).unwrap();
+        let tiles = read_geotiff(&save(&d, "t.tif", &raw_tiff(w, h, Some(16), &data))).unwrap();
+        assert_eq!(strips, tiles);
+        assert_eq!((tiles.cols, tiles.rows), (40, 24));
+        assert_eq!(tiles.height(39, 23), Some(39.0 + 0.25 * 23.0)); // in a partial edge tile
+        assert_eq!(tiles.height(17, 5), Some(17.0 + 1.25));
+        assert_eq!(tiles.position(0, 0), (1001.0, 4999.75));
+    }
+
+    #[test]
+    fn geotiff_with_tags_but_cut_image_data_is_a_truncation_error() {
+        let d = dir();
+        let data: Vec<f32> = (0..32 * 32).map(|i| i as f32).collect();
+        let path = d.path().join("cut.tif");
+        for tile in [None, Some(16)] {
+            let full = raw_tiff(32, 32, tile, &data);
+            assert!(read_geotiff(&save(&d, "ok.tif", &full)).is_ok());
+            let data_start = full.len() - 32 * 32 * 4;
+            for len in (data_start..full.len()).step_by(61).chain([full.len() / 2, full.len() - 1])
+            {
+                std::fs::write(&path, &full[..len]).unwrap();
+                let m = format_error(&path, read_geotiff(&path));
+                assert!(m.contains("truncated"), "{tile:?} cut at {len}: {m}");
+            }
+        }
+    }
+
+    /// GDAL_METADATA as GDAL 3.10 writes it for a band with scale and offset (and a
+    /// dataset-level item that must not be taken for the band's).
+    fn gdal_metadata(scale: &str, offset: &str) -> String {
+        format!(
+            "<GDALMetadata>\n  <Item name=\"AREA_OR_POINT\">Area</Item>\n  <Item name=\"SCALE\">9</Item>\n  \
+             <Item name=\"OFFSET\" sample=\"0\" role=\"offset\">{offset}</Item>\n  \
+             <Item name=\"SCALE\" sample=\"0\" role=\"scale\">{scale}</Item>\n</GDALMetadata>\n"
+        )
+    }
+
+    #[test]
+    fn geotiff_gdal_scale_and_offset_give_the_heights() {
+        let d = dir();
+        let raw: [i16; 6] = [-32768, 0, 1, -2, 32767, 100];
+        let meta = gdal_metadata("0.25", "-4100.5");
+        let g = Geo { nodata: Some("-32768"), metadata: Some(&meta), ..geo() };
+        let path = save(&d, "i16.tif", &write_tiff::<colortype::GrayI16>(3, 2, &raw, &g));
+        let grid = read_geotiff(&path).unwrap();
+        // No-data is the raw value; the others are raw * 0.25 - 4100.5.
+        let want = [None, Some(-4100.5), Some(-4100.25), Some(-4101.0), Some(4091.25), Some(-4075.5)];
+        for (k, w) in want.iter().enumerate() {
+            assert_eq!(grid.height(k % 3, k / 3), *w, "sample {k}");
+        }
+        // Offset alone, on floats.
+        let meta = "<GDALMetadata><Item name=\"OFFSET\" sample=\"0\" role=\"offset\">10</Item></GDALMetadata>";
+        let g = Geo { metadata: Some(meta), ..geo() };
+        let path = save(&d, "f.tif", &write_tiff::<colortype::Gray32Float>(3, 2, &F32_3X2, &g));
+        assert_eq!(read_geotiff(&path).unwrap().height(1, 1), Some(10.0 - 5.25));
+        // Bad items are named.
+        for (meta, needle) in [
+            (gdal_metadata("x", "0"), "item SCALE is 'x'"),
+            (gdal_metadata("0", "0"), "SCALE is 0"),
+            (gdal_metadata("1", "0").replace("sample=\"0\" role=\"scale\"", "sample=\"1\""), "sample=\"1\""),
+        ] {
+            let g = Geo { metadata: Some(&meta), ..geo() };
+            let path = save(&d, "bad.tif", &write_tiff::<colortype::GrayI16>(3, 2, &raw, &g));
+            let m = format_error(&path, read_geotiff(&path));
+            assert!(m.contains("GDAL_METADATA (42112)") && m.contains(needle), "{m}");
+        }
+    }
+
+    #[test]
+    fn geotiff_in_longitude_and_latitude_is_refused_naming_the_key() {
+        let d = dir();
+        // GTModelTypeGeoKey = 2 (geographic), GTRasterTypeGeoKey = 1, GeographicTypeGeoKey user.
+        let k = [1, 1, 0, 3, 1024, 0, 1, 2, 1025, 0, 1, 1, 2048, 0, 1, 32767];
+        let scale = [1e-5, 1e-5, 0.0];
+        let tie = [0.0, 0.0, 0.0, 137.4, -4.6, 0.0];
+        let g = Geo { scale: Some(&scale), tiepoint: Some(&tie), keys: Some(&k), ..Geo::default() };
+        let path = save(&d, "geo.tif", &write_tiff::<colortype::Gray32Float>(3, 2, &F32_3X2, &g));
+        let m = format_error(&path, read_geotiff(&path));
+        assert!(m.contains("GTModelTypeGeoKey (1024) is 2 (geographic"), "{m}");
+        assert!(m.contains("gdalwarp -t_srs"), "{m}");
+        let mut k3 = k;
+        k3[7] = 3;
+        let g = Geo { keys: Some(&k3), ..g };
+        let path = save(&d, "gc.tif", &write_tiff::<colortype::Gray32Float>(3, 2, &F32_3X2, &g));
+        assert!(format_error(&path, read_geotiff(&path)).contains("is 3 (geocentric"));
+        // Projected (1) reads.
+        let mut k1 = k;
+        k1[7] = 1;
+        let g = Geo { keys: Some(&k1), ..g };
+        let path = save(&d, "p.tif", &write_tiff::<colortype::Gray32Float>(3, 2, &F32_3X2, &g));
+        assert!(read_geotiff(&path).is_ok());
+    }
+
+    #[test]
+    fn geotiff_zstd_reads_and_lerc_is_refused_with_the_conversion() {
+        let d = dir();
+        let (w, h) = (40u32, 24u32);
+        let data: Vec<f32> = (0..w * h).map(|i| (i % w) as f32 * 0.5 - (i / w) as f32).collect();
+        let plain = read_geotiff(&save(&d, "p.tif", &raw_tiff(w, h, Some(16), &data))).unwrap();
+        for tile in [None, Some(16)] {
+            let zstd = raw_tiff_compressed(w, h, tile, &data, 50000, &[]);
+            let z = read_geotiff(&save(&d, "z.tif", &zstd)).unwrap();
+            assert_eq!(z, plain, "ZSTD {tile:?}");
+            // A cut ZSTD file fails cleanly.
+            for len in (0..zstd.len()).step_by(7) {
+                let path = save(&d, "zc.tif", &zstd[..len]);
+                format_error(&path, read_geotiff(&path));
+            }
+        }
+        let lerc = raw_tiff_compressed(w, h, None, &data, 34887, &[]);
+        let path = save(&d, "lerc.tif", &lerc);
+        let m = format_error(&path, read_geotiff(&path));
+        assert!(m.contains("LERC (34887"), "{m}");
+        assert!(m.contains("gdal_translate -co COMPRESS=DEFLATE in.tif out.tif"), "{m}");
+        let path = save(&d, "odd.tif", &raw_tiff_compressed(w, h, None, &data, 60000, &[]));
+        assert!(format_error(&path, read_geotiff(&path)).contains("compression is code 60000"));
+        // GDAL's metadata in a hand-written file: scale applies there too.
+        let meta = gdal_metadata("2", "1");
+        let mut text = meta.into_bytes();
+        text.push(0);
+        let extra = [(GDAL_METADATA, (2u16, text.len() as u32, text))];
+        let path = save(&d, "m.tif", &raw_tiff_compressed(w, h, None, &data, 50000, &extra));
+        let g = read_geotiff(&path).unwrap();
+        assert_eq!(g.height(3, 2), Some(f64::from(data[2 * 40 + 3]) * 2.0 + 1.0));
+    }
+}
