@@ -15,6 +15,8 @@
 pub mod geotiff;
 pub mod grid;
 pub mod mesh;
+pub mod odl;
+pub mod pds3;
 pub mod raster;
 #[cfg(test)]
 mod test_support;
@@ -48,7 +50,8 @@ impl Terrain {
         Self::Grid(grid)
     }
 
-    /// Loads a terrain file by its extension: `.obj`, `.tif`/`.tiff`, `.asc`, `.png`.
+    /// Loads a terrain file by its extension: `.obj`, `.tif`/`.tiff`, `.asc`, `.png`, and
+    /// `.img`/`.lbl` (PDS3).
     ///
     /// # Errors
     /// [`TerrainError`] naming the file and what is wrong.
@@ -58,6 +61,7 @@ impl Terrain {
             Some("obj") => Mesh::read_obj(path).map(Self::Mesh),
             Some("tif" | "tiff") => raster::read_geotiff(path).map(Self::Grid),
             Some("asc") => raster::read_asc(path).map(Self::Grid),
+            Some("img" | "lbl") => pds3::read_pds3(path).map(Self::Grid),
             Some("png") => {
                 let scale = options.png.ok_or_else(|| {
                     TerrainError::format(
@@ -67,9 +71,18 @@ impl Terrain {
                 })?;
                 raster::read_png(path, &scale).map(Self::Grid)
             }
+            Some(ext @ ("cub" | "xml")) => Err(TerrainError::format(
+                path,
+                format!(
+                    "{} are not read yet; convert it with `gdal_translate -of GTiff in.{ext} \
+                     out.tif`",
+                    if ext == "cub" { "ISIS3 cubes (.cub)" } else { "PDS4 products (.xml)" }
+                ),
+            )),
             _ => Err(TerrainError::format(
                 path,
-                "unknown terrain format: expected .obj, .tif, .tiff, .asc or .png",
+                "unknown terrain format: expected .obj, .tif, .tiff, .asc, .png, or .img or .lbl \
+                 (PDS3)",
             )),
         }
     }

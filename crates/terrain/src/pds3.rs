@@ -1,0 +1,815 @@
+//! PDS3 `.IMG` DEMs (HiRISE and CTX DTMs, LOLA polar products) read into a [`Grid`], with an
+//! attached label or a detached `.LBL`.
+//!
+//! The label is parsed by [`crate::odl`]; the reader then takes, from the first `IMAGE` object:
+//! `LINES`, `LINE_SAMPLES`, `BANDS` (1 if absent), `SAMPLE_TYPE`, `SAMPLE_BITS`,
+//! `SCALING_FACTOR` (1) and `OFFSET` (0), `MISSING_CONSTANT`, `VALID_MINIMUM`, `VALID_MAXIMUM`,
+//! `LINE_PREFIX_BYTES` and `LINE_SUFFIX_BYTES` (0); from the root, `^IMAGE` and
+//! `RECORD_BYTES`; and from the first `IMAGE_MAP_PROJECTION` object: `MAP_PROJECTION_TYPE`,
+//! `MAP_SCALE`, `LINE_PROJECTION_OFFSET`, `SAMPLE_PROJECTION_OFFSET`, `CENTER_LATITUDE`,
+//! `CENTER_LONGITUDE`, `A_AXIS_RADIUS` and `MAP_PROJECTION_ROTATION` (0).
+//!
+//! Positions are the product's projected metres (equirectangular or polar stereographic), as
+//! GDAL's PDS driver gives them: the centre of sample s of line l (both 0-based) stands at
+//! x = (s - `SAMPLE_PROJECTION_OFFSET`) * `MAP_SCALE`, y = (`LINE_PROJECTION_OFFSET` - l) *
+//! `MAP_SCALE`: the offsets are the projection origin's position in pixels from the centre of
+//! the first pixel. Heights are `raw * SCALING_FACTOR + OFFSET`, m.
+
+use std::fs::File;
+use std::io::{Read, Seek, SeekFrom};
+use std::path::{Path, PathBuf};
+
+use crate::grid::{Grid, TerrainError};
+use crate::odl::{self, Block, Value};
+use crate::raster::{check_size, grid_error, io_error};
+
+/// The most bytes read as a label: labels of real products are a few kilobytes.
+pub const MAX_LABEL_BYTES: usize = 1 << 20;
+
+/// How samples are stored.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum SampleKind {
+    /// IEEE 754 floats.
+    Real,
+    /// Two's complement integers.
+    Signed,
+    /// Unsigned integers.
+    Unsigned,
+}
+
+/// The layout of one sample: kind, bytes and byte order.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) struct SampleFormat {
+    pub(crate) kind: SampleKind,
+    pub(crate) bytes: usize,
+    pub(crate) little_endian: bool,
+}
+
+impl SampleFormat {
+    /// The sample at the start of `b` (at least `self.bytes` long), and whether it is an ISIS
+    /// special pixel value (null, low or high saturation).
+    pub(crate) fn decode(&self, b: &[u8]) -> Option<(f64, bool)> {
+        let le = self.little_endian;
+        Some(match (self.kind, self.bytes) {
+            (SampleKind::Real, 4) => {
+                let a: [u8; 4] = b.get(..4)?.try_into().ok()?;
+                let bits = if le { u32::from_le_bytes(a) } else { u32::from_be_bytes(a) };
+                // ISIS's 4-byte specials: NULL 0xFF7FFFFB to HRS 0xFF7FFFFF.
+                (f64::from(f32::from_bits(bits)), (0xFF7F_FFFB..=0xFF7F_FFFF).contains(&bits))
+            }
+            (SampleKind::Real, 8) => {
+                let a: [u8; 8] = b.get(..8)?.try_into().ok()?;
+                let bits = if le { u64::from_le_bytes(a) } else { u64::from_be_bytes(a) };
+                // ISIS's 8-byte specials: NULL 0xFFEFFFFFFFFFFFFB to HRS 0xFFEFFFFFFFFFFFFF.
+                (f64::from_bits(bits), (0xFFEF_FFFF_FFFF_FFFB..=0xFFEF_FFFF_FFFF_FFFF).contains(&bits))
+            }
+            (SampleKind::Signed, 1) => (f64::from(i8::from_ne_bytes([*b.first()?])), false),
+            (SampleKind::Unsigned, 1) => (f64::from(*b.first()?), false),
+            (SampleKind::Signed, 2) => {
+                let a: [u8; 2] = b.get(..2)?.try_into().ok()?;
+                (f64::from(if le { i16::from_le_bytes(a) } else { i16::from_be_bytes(a) }), false)
+            }
+            (SampleKind::Unsigned, 2) => {
+                let a: [u8; 2] = b.get(..2)?.try_into().ok()?;
+                (f64::from(if le { u16::from_le_bytes(a) } else { u16::from_be_bytes(a) }), false)
+            }
+            (SampleKind::Signed, 4) => {
+                let a: [u8; 4] = b.get(..4)?.try_into().ok()?;
+                (f64::from(if le { i32::from_le_bytes(a) } else { i32::from_be_bytes(a) }), false)
+            }
+            (SampleKind::Unsigned, 4) => {
+                let a: [u8; 4] = b.get(..4)?.try_into().ok()?;
+                (f64::from(if le { u32::from_le_bytes(a) } else { u32::from_be_bytes(a) }), false)
+            }
+            _ => return None,
+        })
+    }
+}
+
+/// The sample types of PDS3 (the Standards Reference, appendix C) and their layouts.
+fn sample_format(sample_type: &str, bits: i128) -> Option<SampleFormat> {
+    let t = sample_type.to_ascii_uppercase().replace(' ', "_");
+    let (kind, little_endian) = match t.as_str() {
+        "PC_REAL" => (SampleKind::Real, true),
+        "IEEE_REAL" | "REAL" | "MAC_REAL" | "SUN_REAL" | "FLOAT" => (SampleKind::Real, false),
+        "LSB_INTEGER" | "PC_INTEGER" | "VAX_INTEGER" | "LSB_SIGNED_INTEGER" => {
+            (SampleKind::Signed, true)
+        }
+        "MSB_INTEGER" | "INTEGER" | "MAC_INTEGER" | "SUN_INTEGER" | "MSB_SIGNED_INTEGER" => {
+            (SampleKind::Signed, false)
+        }
+        "LSB_UNSIGNED_INTEGER" | "PC_UNSIGNED_INTEGER" | "VAX_UNSIGNED_INTEGER" => {
+            (SampleKind::Unsigned, true)
+        }
+        "MSB_UNSIGNED_INTEGER" | "UNSIGNED_INTEGER" | "MAC_UNSIGNED_INTEGER"
+        | "SUN_UNSIGNED_INTEGER" => (SampleKind::Unsigned, false),
+        _ => return None,
+    };
+    let supported = match kind {
+        SampleKind::Real => matches!(bits, 32 | 64),
+        SampleKind::Signed | SampleKind::Unsigned => matches!(bits, 8 | 16 | 32),
+    };
+    let bytes = usize::try_from(bits / 8).ok().filter(|_| supported)?;
+    Some(SampleFormat { kind, bytes, little_endian })
+}
+
+/// A label, where it came from, and the errors that name its keywords.
+pub(crate) struct Ctx<'a> {
+    /// The label's file.
+    pub(crate) path: &'a Path,
+    /// What the label is, to start each message: "PDS3 label".
+    pub(crate) what: &'static str,
+}
+
+impl Ctx<'_> {
+    pub(crate) fn err(&self, message: impl Into<String>) -> TerrainError {
+        TerrainError::format(self.path, format!("{}: {}", self.what, message.into()))
+    }
+
+    /// `block.key`, which must be there.
+    pub(crate) fn need<'b>(&self, block: &'b Block, key: &str) -> Result<(&'b Value, usize), TerrainError> {
+        block.get(key).ok_or_else(|| {
+            let at = if block.name.is_empty() {
+                "the label".to_owned()
+            } else {
+                format!("{} {} (line {})", block.kind, block.name, block.line)
+            };
+            self.err(format!("{at} has no {key}; expected it"))
+        })
+    }
+
+    /// A number of `block.key`, with its unit.
+    pub(crate) fn number(
+        &self,
+        block: &Block,
+        key: &str,
+        value: &Value,
+        line: usize,
+    ) -> Result<(f64, Option<String>), TerrainError> {
+        match value.as_number() {
+            Some((v, unit)) if v.is_finite() => Ok((v, unit.map(str::to_owned))),
+            _ => Err(self.err(format!(
+                "line {line}: {}{key} is {value}; expected a number",
+                prefix(block)
+            ))),
+        }
+    }
+
+    pub(crate) fn need_number(&self, block: &Block, key: &str) -> Result<(f64, Option<String>), TerrainError> {
+        let (v, line) = self.need(block, key)?;
+        self.number(block, key, v, line)
+    }
+
+    pub(crate) fn opt_number(&self, block: &Block, key: &str) -> Result<Option<f64>, TerrainError> {
+        match block.get(key) {
+            None => Ok(None),
+            Some((v, line)) => self.number(block, key, v, line).map(|n| Some(n.0)),
+        }
+    }
+
+    /// A whole number of `block.key` in `min..=max`.
+    pub(crate) fn count(
+        &self,
+        block: &Block,
+        key: &str,
+        default: Option<i128>,
+        min: i128,
+    ) -> Result<usize, TerrainError> {
+        let (value, line) = match (block.get(key), default) {
+            (Some(v), _) => v,
+            (None, Some(d)) => return usize::try_from(d).map_err(|_| self.err("bad default")),
+            (None, None) => self.need(block, key)?,
+        };
+        let integer = match value {
+            Value::Number { integer: Some(i), radix: None, .. } => Some(*i),
+            _ => None,
+        };
+        match integer.filter(|&i| i >= min).and_then(|i| usize::try_from(i).ok()) {
+            Some(n) => Ok(n),
+            None => Err(self.err(format!(
+                "line {line}: {}{key} is {value}; expected a whole number >= {min}",
+                prefix(block)
+            ))),
+        }
+    }
+}
+
+/// `IMAGE.` for a key of the IMAGE object, nothing for the root.
+fn prefix(block: &Block) -> String {
+    if block.name.is_empty() { String::new() } else { format!("{}.", block.name) }
+}
+
+/// The first block named `name`, depth first.
+pub(crate) fn find<'a>(block: &'a Block, name: &str) -> Option<&'a Block> {
+    block.blocks().find_map(|b| {
+        if b.name.eq_ignore_ascii_case(name) { Some(b) } else { find(b, name) }
+    })
+}
+
+/// Whether `bytes` start like a PDS3 label.
+fn looks_like_label(bytes: &[u8]) -> bool {
+    let start = bytes.iter().position(|c| !c.is_ascii_whitespace()).unwrap_or(bytes.len());
+    bytes[start..].get(..14).is_some_and(|b| b.eq_ignore_ascii_case(b"PDS_VERSION_ID"))
+}
+
+/// Reads up to [`MAX_LABEL_BYTES`] from the start of `path`, and the file's length.
+pub(crate) fn read_head(path: &Path) -> Result<(Vec<u8>, u64), TerrainError> {
+    let file = File::open(path).map_err(|e| io_error(path, e))?;
+    let len = file.metadata().map_err(|e| io_error(path, e))?.len();
+    let mut head = Vec::new();
+    file.take(MAX_LABEL_BYTES as u64).read_to_end(&mut head).map_err(|e| io_error(path, e))?;
+    Ok((head, len))
+}
+
+/// The sibling of `path` with extension `ext` in either case, if it exists.
+fn sibling(path: &Path, ext: &str) -> Option<PathBuf> {
+    [ext.to_ascii_uppercase(), ext.to_ascii_lowercase()]
+        .into_iter()
+        .map(|e| path.with_extension(e))
+        .find(|p| p.is_file())
+}
+
+/// The file in the same directory as the label named `name`, matched case-insensitively when
+/// the exact name is absent (PDS3 names are upper case; downloads are often lower case).
+fn data_file(label: &Path, name: &str) -> PathBuf {
+    let dir = label.parent().unwrap_or_else(|| Path::new(""));
+    let exact = dir.join(name);
+    if exact.is_file() {
+        return exact;
+    }
+    if let Ok(entries) = std::fs::read_dir(dir) {
+        for e in entries.flatten() {
+            if e.file_name().to_string_lossy().eq_ignore_ascii_case(name) {
+                return e.path();
+            }
+        }
+    }
+    exact
+}
+
+/// Reads a PDS3 DEM: an `.IMG` with an attached label, an `.IMG` whose label is in a sibling
+/// `.LBL`, or the `.LBL` itself.
+///
+/// # Errors
+/// [`TerrainError::Io`] when a file cannot be read; [`TerrainError::Format`] naming the label
+/// keyword (and its line) that is missing or has a value saltus does not read: a sample type
+/// or size other than those above, several bands, compressed data (`ENCODING_TYPE`), a map
+/// projection other than equirectangular and polar stereographic, a rotated map, or an image
+/// that does not fit in the file.
+pub fn read_pds3(path: &Path) -> Result<Grid, TerrainError> {
+    let (head, _) = read_head(path)?;
+    let is_lbl = path.extension().is_some_and(|e| e.eq_ignore_ascii_case("lbl"));
+    let (label_path, head) = if !is_lbl && !looks_like_label(&head) {
+        match sibling(path, "lbl") {
+            Some(l) => {
+                let (h, _) = read_head(&l)?;
+                (l, h)
+            }
+            None => {
+                return Err(TerrainError::format(
+                    path,
+                    "not a PDS3 product: the file does not start with PDS_VERSION_ID (an \
+                     attached label) and there is no detached .LBL label beside it",
+                ));
+            }
+        }
+    } else {
+        (path.to_owned(), head)
+    };
+    let lp = label_path.as_path();
+    let ctx = Ctx { path: lp, what: "PDS3 label" };
+    let label = odl::parse(&head).map_err(|e| {
+        let cap = if head.len() == MAX_LABEL_BYTES {
+            format!(" (only the first {MAX_LABEL_BYTES} bytes are read as the label)")
+        } else {
+            String::new()
+        };
+        ctx.err(format!("{e}{cap}"))
+    })?;
+    let root = &label.root;
+    match root.get("PDS_VERSION_ID") {
+        Some((v, _)) if v.as_str().is_some_and(|s| s.eq_ignore_ascii_case("PDS3")) => {}
+        Some((v, line)) => {
+            return Err(ctx.err(format!("line {line}: PDS_VERSION_ID is {v}; expected PDS3")));
+        }
+        None => return Err(ctx.err("no PDS_VERSION_ID; expected PDS_VERSION_ID = PDS3")),
+    }
+
+    // Where the image is.
+    let (pointer, pointer_line) = ctx.need(root, "^IMAGE")?;
+    let record_bytes = |ctx: &Ctx| -> Result<u64, TerrainError> {
+        ctx.count(root, "RECORD_BYTES", None, 1).map(|n| n as u64).map_err(|e| match e {
+            TerrainError::Format { message, .. } => ctx.err(format!(
+                "{} (^IMAGE on line {pointer_line} counts records)",
+                message.trim_start_matches(ctx.what).trim_start_matches(": ")
+            )),
+            e @ TerrainError::Io { .. } => e,
+        })
+    };
+    let location = |v: &Value| -> Option<Result<u64, TerrainError>> {
+        match v {
+            Value::Number { integer: Some(n), radix: None, unit, .. } if *n >= 1 => {
+                let n = u64::try_from(*n).ok()?;
+                Some(match unit.as_deref() {
+                    Some(u) if u.eq_ignore_ascii_case("BYTES") => Ok(n - 1),
+                    None => record_bytes(&ctx).and_then(|rb| {
+                        (n - 1).checked_mul(rb).ok_or_else(|| ctx.err("^IMAGE is past any file"))
+                    }),
+                    Some(_) => return None,
+                })
+            }
+            _ => None,
+        }
+    };
+    let bad_pointer = || {
+        ctx.err(format!(
+            "line {pointer_line}: ^IMAGE is {pointer}; expected a record number (^IMAGE = 3), a \
+             byte (^IMAGE = 1025 <BYTES>), a file name (^IMAGE = \"X.IMG\") or both \
+             (^IMAGE = (\"X.IMG\", 3))"
+        ))
+    };
+    let (data_path, offset) = match pointer {
+        Value::Text(name) => (data_file(lp, name), 0),
+        Value::List(items) => match items.as_slice() {
+            [Value::Text(name)] => (data_file(lp, name), 0),
+            [Value::Text(name), at] => {
+                (data_file(lp, name), location(at).ok_or_else(bad_pointer)??)
+            }
+            _ => return Err(bad_pointer()),
+        },
+        v => {
+            let offset = location(v).ok_or_else(bad_pointer)??;
+            if is_lbl || lp != path {
+                // A detached label locates its data by file name; the .IMG beside it then.
+                let img = sibling(lp, "img").ok_or_else(|| {
+                    ctx.err(format!(
+                        "line {pointer_line}: ^IMAGE = {pointer} gives no file name, and there \
+                         is no .IMG beside the detached label"
+                    ))
+                })?;
+                (img, offset)
+            } else {
+                (lp.to_owned(), offset)
+            }
+        }
+    };
+
+    // The image.
+    let image = find(root, "IMAGE").ok_or_else(|| {
+        ctx.err("no IMAGE object; expected OBJECT = IMAGE ... END_OBJECT = IMAGE")
+    })?;
+    if let Some((v, line)) = image.get("ENCODING_TYPE")
+        && !v.as_str().is_some_and(|s| s.eq_ignore_ascii_case("N/A"))
+    {
+        return Err(ctx.err(format!(
+            "line {line}: IMAGE.ENCODING_TYPE is {v}: compressed images are not read; expected \
+             uncompressed samples (no ENCODING_TYPE)"
+        )));
+    }
+    let rows = ctx.count(image, "LINES", None, 1)?;
+    let cols = ctx.count(image, "LINE_SAMPLES", None, 1)?;
+    let bands = ctx.count(image, "BANDS", Some(1), 1)?;
+    if bands != 1 {
+        let line = image.get("BANDS").map_or(0, |b| b.1);
+        return Err(ctx.err(format!(
+            "line {line}: IMAGE.BANDS is {bands}; expected 1, a single-band DEM"
+        )));
+    }
+    let (type_value, type_line) = ctx.need(image, "SAMPLE_TYPE")?;
+    let (bits_value, bits_line) = ctx.need(image, "SAMPLE_BITS")?;
+    let bits = match bits_value {
+        Value::Number { integer: Some(b), radix: None, .. } => *b,
+        _ => {
+            return Err(ctx.err(format!(
+                "line {bits_line}: IMAGE.SAMPLE_BITS is {bits_value}; expected 8, 16, 32 or 64"
+            )));
+        }
+    };
+    let sample_type = type_value.as_str().unwrap_or_default();
+    let format = sample_format(sample_type, bits).ok_or_else(|| {
+        ctx.err(format!(
+            "line {type_line}: IMAGE.SAMPLE_TYPE {type_value} with SAMPLE_BITS {bits} (line \
+             {bits_line}) is not read; expected PC_REAL or IEEE_REAL with 32 or 64 bits, or \
+             LSB_INTEGER, MSB_INTEGER, LSB_UNSIGNED_INTEGER or MSB_UNSIGNED_INTEGER with 8, 16 \
+             or 32 bits"
+        ))
+    })?;
+    let prefix_bytes = ctx.count(image, "LINE_PREFIX_BYTES", Some(0), 0)?;
+    let suffix_bytes = ctx.count(image, "LINE_SUFFIX_BYTES", Some(0), 0)?;
+    let scale = ctx.opt_number(image, "SCALING_FACTOR")?.unwrap_or(1.0);
+    let add = ctx.opt_number(image, "OFFSET")?.unwrap_or(0.0);
+    if scale == 0.0 {
+        return Err(ctx.err("IMAGE.SCALING_FACTOR is 0; expected a non-zero factor"));
+    }
+    let special = Specials::from_label(&ctx, image, format)?;
+
+    let geo = map_projection(&ctx, root)?;
+    check_size(path, cols, rows)?;
+    let line_bytes = cols
+        .checked_mul(format.bytes)
+        .and_then(|n| n.checked_add(prefix_bytes)?.checked_add(suffix_bytes))
+        .ok_or_else(|| ctx.err("a line of the image does not fit in memory"))?;
+    let image_bytes = line_bytes
+        .checked_mul(rows)
+        .ok_or_else(|| ctx.err("the image does not fit in memory"))?;
+    let data = read_span(&data_path, offset, image_bytes as u64, || {
+        format!(
+            "a {cols} x {rows} image of {}-byte samples ({image_bytes} bytes) from byte {offset} \
+             (^IMAGE, line {pointer_line})",
+            format.bytes
+        )
+    })?;
+    let heights = data.chunks_exact(line_bytes).flat_map(|line| {
+        line[prefix_bytes..prefix_bytes + cols * format.bytes]
+            .chunks_exact(format.bytes)
+            .map(|b| {
+                let (raw, isis_special) = format.decode(b).unwrap_or((f64::NAN, true));
+                (!(isis_special || special.is_hole(raw))).then_some(raw * scale + add)
+            })
+    });
+    Grid::new(cols, rows, geo.origin, (geo.cell, geo.cell), heights)
+        .map_err(|m| grid_error(&data_path, m))
+}
+
+/// Reads `len` bytes from `offset` of `path`, after checking that the file holds them.
+pub(crate) fn read_span(
+    path: &Path,
+    offset: u64,
+    len: u64,
+    what: impl Fn() -> String,
+) -> Result<Vec<u8>, TerrainError> {
+    let mut file = File::open(path).map_err(|e| io_error(path, e))?;
+    let file_len = file.metadata().map_err(|e| io_error(path, e))?.len();
+    let end = offset.checked_add(len);
+    if end.is_none_or(|end| end > file_len) {
+        return Err(TerrainError::format(
+            path,
+            format!("the file has {file_len} bytes, too few for {}: it is truncated", what()),
+        ));
+    }
+    let mut data = vec![0u8; usize::try_from(len).map_err(|_| {
+        TerrainError::format(path, format!("{} does not fit in memory", what()))
+    })?];
+    file.seek(SeekFrom::Start(offset)).map_err(|e| io_error(path, e))?;
+    file.read_exact(&mut data).map_err(|e| io_error(path, e))?;
+    Ok(data)
+}
+
+/// The values of the label that mark holes.
+struct Specials {
+    missing: Option<f64>,
+    valid_min: Option<f64>,
+    valid_max: Option<f64>,
+}
+
+impl Specials {
+    fn from_label(ctx: &Ctx, image: &Block, format: SampleFormat) -> Result<Self, TerrainError> {
+        let value = |key: &str| -> Result<Option<f64>, TerrainError> {
+            let Some((v, line)) = image.get(key) else { return Ok(None) };
+            match v {
+                // A based integer is the bit pattern of the sample (16#FF7FFFFB# for HiRISE).
+                Value::Number { integer: Some(bits), radix: Some(_), .. } => {
+                    let bytes = bits.to_be_bytes();
+                    let sample = &bytes[16 - format.bytes..];
+                    let mut ordered = sample.to_vec();
+                    if format.little_endian {
+                        ordered.reverse();
+                    }
+                    match format.decode(&ordered) {
+                        Some((v, _)) if u128::try_from(*bits).is_ok_and(|b| b >> (8 * format.bytes) == 0) => {
+                            Ok(Some(v))
+                        }
+                        _ => Err(ctx.err(format!(
+                            "line {line}: IMAGE.{key} is {v}, wider than the {}-byte samples",
+                            format.bytes
+                        ))),
+                    }
+                }
+                _ => ctx.number(image, key, v, line).map(|n| Some(n.0)),
+            }
+        };
+        Ok(Self {
+            missing: value("MISSING_CONSTANT")?,
+            valid_min: value("VALID_MINIMUM")?,
+            valid_max: value("VALID_MAXIMUM")?,
+        })
+    }
+
+    fn is_hole(&self, raw: f64) -> bool {
+        raw.is_nan()
+            || self.missing.is_some_and(|m| same_sample(raw, m))
+            || self.valid_min.is_some_and(|m| raw < m)
+            || self.valid_max.is_some_and(|m| raw > m)
+    }
+}
+
+/// Whether a sample equals a label's constant: exactly, or within 1e-6 relative (a decimal
+/// constant is rarely the exact float32 it stands for).
+#[expect(clippy::float_cmp, reason = "exact equality first, then the relative tolerance")]
+fn same_sample(raw: f64, constant: f64) -> bool {
+    raw == constant || (constant.is_finite() && (raw - constant).abs() <= 1e-6 * constant.abs())
+}
+
+/// Where the grid stands: the first sample's centre and the spacing, m.
+struct MapGeo {
+    origin: (f64, f64),
+    cell: f64,
+}
+
+/// The geo-referencing of the `IMAGE_MAP_PROJECTION` object.
+fn map_projection(ctx: &Ctx, root: &Block) -> Result<MapGeo, TerrainError> {
+    let map = find(root, "IMAGE_MAP_PROJECTION").ok_or_else(|| {
+        ctx.err(
+            "no IMAGE_MAP_PROJECTION object: the DEM is not map-projected, so its samples have \
+             no positions; expected OBJECT = IMAGE_MAP_PROJECTION",
+        )
+    })?;
+    let (kind_value, kind_line) = ctx.need(map, "MAP_PROJECTION_TYPE")?;
+    let kind = kind_value.as_str().unwrap_or_default().to_ascii_uppercase().replace('_', " ");
+    let polar = match kind.trim() {
+        "EQUIRECTANGULAR" => false,
+        "POLAR STEREOGRAPHIC" => true,
+        _ => {
+            return Err(ctx.err(format!(
+                "line {kind_line}: IMAGE_MAP_PROJECTION.MAP_PROJECTION_TYPE is {kind_value}; \
+                 expected EQUIRECTANGULAR or POLAR STEREOGRAPHIC (reproject with gdalwarp to \
+                 one of them, or to a GeoTIFF)"
+            )));
+        }
+    };
+    let (scale, unit) = ctx.need_number(map, "MAP_SCALE")?;
+    let per_metre = match unit.as_deref().map(str::to_ascii_uppercase).as_deref() {
+        Some("M/PIXEL" | "M/PIX" | "METERS/PIXEL" | "METERS/PIX" | "METRES/PIXEL" | "M" | "METERS") => {
+            1.0
+        }
+        // KM/PIXEL is the data dictionary's unit of MAP_SCALE.
+        None | Some("KM/PIXEL" | "KM/PIX" | "KM" | "KILOMETERS/PIXEL") => 1000.0,
+        Some(other) => {
+            return Err(ctx.err(format!(
+                "IMAGE_MAP_PROJECTION.MAP_SCALE has unit <{other}>; expected <METERS/PIXEL> or \
+                 <KM/PIXEL>"
+            )));
+        }
+    };
+    let cell = scale * per_metre;
+    if !(cell > 0.0) {
+        return Err(ctx.err(format!(
+            "IMAGE_MAP_PROJECTION.MAP_SCALE is {scale}; expected a pixel size > 0"
+        )));
+    }
+    if let Some(rotation) = ctx.opt_number(map, "MAP_PROJECTION_ROTATION")?
+        && rotation != 0.0
+    {
+        return Err(ctx.err(format!(
+            "IMAGE_MAP_PROJECTION.MAP_PROJECTION_ROTATION is {rotation}: rotated maps are not \
+             read; expected 0"
+        )));
+    }
+    let (line_offset, _) = ctx.need_number(map, "LINE_PROJECTION_OFFSET")?;
+    let (sample_offset, _) = ctx.need_number(map, "SAMPLE_PROJECTION_OFFSET")?;
+    let (center_lat, _) = ctx.need_number(map, "CENTER_LATITUDE")?;
+    ctx.need_number(map, "CENTER_LONGITUDE")?;
+    let (radius, _) = ctx.need_number(map, "A_AXIS_RADIUS")?;
+    if !(radius > 0.0) {
+        return Err(ctx.err(format!(
+            "IMAGE_MAP_PROJECTION.A_AXIS_RADIUS is {radius}; expected the body's radius > 0"
+        )));
+    }
+    if polar && (center_lat.abs() - 90.0).abs() > 1e-9 {
+        return Err(ctx.err(format!(
+            "IMAGE_MAP_PROJECTION.CENTER_LATITUDE is {center_lat} in a POLAR STEREOGRAPHIC \
+             map; expected 90 or -90"
+        )));
+    }
+    Ok(MapGeo { origin: (-sample_offset * cell, line_offset * cell), cell })
+}
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used, reason = "a failing test should stop loudly")]
+    #![allow(clippy::float_cmp, reason = "the readers' positions and heights are exact")]
+
+    use super::*;
+    use crate::test_support::{dir, format_error, save};
+
+    /// An IMAGE_MAP_PROJECTION object.
+    fn map(kind: &str, scale: &str, line_off: f64, sample_off: f64, lat: f64) -> String {
+        format!(
+            "OBJECT = IMAGE_MAP_PROJECTION\r\n\
+             \x20 ^DATA_SET_MAP_PROJECTION = \"DSMAP.CAT\"\r\n\
+             \x20 MAP_PROJECTION_TYPE = \"{kind}\"\r\n\
+             \x20 A_AXIS_RADIUS = 3396.19 <KM>\r\n\
+             \x20 CENTER_LATITUDE = {lat:?} <DEG>\r\n\
+             \x20 CENTER_LONGITUDE = 180.0 <DEG>\r\n\
+             \x20 MAP_SCALE = {scale}\r\n\
+             \x20 MAP_PROJECTION_ROTATION = 0.0 <DEG>\r\n\
+             \x20 LINE_PROJECTION_OFFSET = {line_off:?} <PIXEL>\r\n\
+             \x20 SAMPLE_PROJECTION_OFFSET = {sample_off:?} <PIXEL>\r\n\
+             END_OBJECT = IMAGE_MAP_PROJECTION\r\n"
+        )
+    }
+
+    /// An IMAGE object.
+    fn image(lines: usize, samples: usize, sample_type: &str, bits: u32, extra: &str) -> String {
+        format!(
+            "OBJECT = IMAGE\r\n\
+             \x20 LINES = {lines}\r\n\
+             \x20 LINE_SAMPLES = {samples}\r\n\
+             \x20 BANDS = 1\r\n\
+             \x20 SAMPLE_TYPE = {sample_type}\r\n\
+             \x20 SAMPLE_BITS = {bits}\r\n\
+             \x20 UNIT = METER\r\n{extra}\
+             END_OBJECT = IMAGE\r\n"
+        )
+    }
+
+    /// A product with an attached label padded to whole records of `record` bytes, the image
+    /// starting at a record (^IMAGE by record), as HiRISE DTMs are.
+    fn attached(record: usize, body: &str, data: &[u8]) -> Vec<u8> {
+        // The label's own length fixes ^IMAGE; two digits suffice for these tests.
+        let mut label_records = 1;
+        loop {
+            let mut label = format!(
+                "PDS_VERSION_ID = PDS3\r\n/* HiRISE-style DTM written by the test */\r\n\
+                 RECORD_TYPE = FIXED_LENGTH\r\nRECORD_BYTES = {record}\r\n\
+                 LABEL_RECORDS = {label_records}\r\n^IMAGE = {}\r\n{body}END\r\n",
+                label_records + 1
+            );
+            if label.len() <= label_records * record {
+                while label.len() < label_records * record {
+                    label.push(' ');
+                }
+                let mut out = label.into_bytes();
+                out.extend_from_slice(data);
+                return out;
+            }
+            label_records += 1;
+        }
+    }
+
+    const HEIGHTS: [f32; 12] =
+        [-4100.25, -4100.5, -4101.0, -4099.75, -4102.0, -4100.0, -4098.5, -4097.25, -4096.0, -4100.125, -4101.5, -4103.0];
+
+    fn f32_le(v: &[f32]) -> Vec<u8> {
+        v.iter().flat_map(|x| x.to_le_bytes()).collect()
+    }
+
+    #[test]
+    fn a_hirise_style_attached_label_pc_real_dtm_reads_sample_for_sample() {
+        let d = dir();
+        let mut z = HEIGHTS;
+        z[5] = f32::from_bits(0xFF7F_FFFB); // the HiRISE MISSING_CONSTANT
+        z[7] = -5000.0; // below VALID_MINIMUM
+        let body = image(
+            3,
+            4,
+            "PC_REAL",
+            32,
+            "  OFFSET = 0.0\r\n  SCALING_FACTOR = 1.0\r\n  MISSING_CONSTANT = 16#FF7FFFFB#\r\n  \
+             VALID_MINIMUM = -4500.0\r\n  VALID_MAXIMUM = -3000.0\r\n",
+        ) + &map("EQUIRECTANGULAR", "1.0 <METERS/PIXEL>", -1_789_482.5, 10_000.5, -30.0);
+        let path = save(&d, "DTEEC_TEST.IMG", &attached(16, &body, &f32_le(&z)));
+        let g = read_pds3(&path).unwrap();
+        assert_eq!((g.cols, g.rows, g.dx_m, g.dy_m), (4, 3, 1.0, 1.0));
+        // The first sample's centre is SAMPLE_PROJECTION_OFFSET pixels west of the origin and
+        // LINE_PROJECTION_OFFSET pixels north of it.
+        assert_eq!(g.position(0, 0), (-10_000.5, -1_789_482.5));
+        assert_eq!(g.position(3, 2), (-9_997.5, -1_789_484.5));
+        for (k, &h) in z.iter().enumerate() {
+            let want = if k == 5 || k == 7 { None } else { Some(f64::from(h)) };
+            assert_eq!(g.height(k % 4, k / 4), want, "sample {k}");
+        }
+    }
+
+    #[test]
+    fn a_detached_label_with_byte_pointer_and_msb_integers_scales_heights() {
+        let d = dir();
+        let raw: [i16; 6] = [-32768, 0, 1, -2, 32767, 100];
+        let mut data = vec![0xAB; 7]; // bytes before the image
+        data.extend(raw.iter().flat_map(|v| v.to_be_bytes()));
+        save(&d, "dem.img", &data);
+        let label = format!(
+            "PDS_VERSION_ID = PDS3\nRECORD_TYPE = UNDEFINED\n^IMAGE = (\"DEM.IMG\", 8 <BYTES>)\n{}{}END\n",
+            image(
+                2,
+                3,
+                "MSB_INTEGER",
+                16,
+                "  SCALING_FACTOR = 0.5\n  OFFSET = -1000\n  MISSING_CONSTANT = -32768\n"
+            ),
+            map("POLAR_STEREOGRAPHIC", "0.02 <KM/PIXEL>", 2.5, -1.5, -90.0)
+        );
+        let lbl = save(&d, "dem.lbl", label.as_bytes());
+        let g = read_pds3(&lbl).unwrap();
+        assert_eq!((g.cols, g.rows, g.dx_m), (3, 2, 20.0));
+        assert_eq!(g.position(0, 0), (30.0, 50.0));
+        let want = [None, Some(-1000.0), Some(-999.5), Some(-1001.0), Some(15383.5), Some(-950.0)];
+        for (k, w) in want.iter().enumerate() {
+            assert_eq!(g.height(k % 3, k / 3), *w, "sample {k}");
+        }
+        // The .IMG without a label of its own finds its .LBL (Debug: NaN holes differ under ==).
+        let via_img = read_pds3(&d.path().join("dem.img")).unwrap();
+        assert_eq!(format!("{via_img:?}"), format!("{g:?}"));
+    }
+
+    #[test]
+    fn every_sample_type_reads_its_values() {
+        let d = dir();
+        let cases: Vec<(&str, u32, Vec<u8>, [f64; 4])> = vec![
+            ("IEEE_REAL", 32, [1.5f32, -2.0, 3.25, 4.0].iter().flat_map(|v| v.to_be_bytes()).collect(), [1.5, -2.0, 3.25, 4.0]),
+            ("PC_REAL", 64, [1e-3f64, -2.5, 1e6, 4.0].iter().flat_map(|v| v.to_le_bytes()).collect(), [1e-3, -2.5, 1e6, 4.0]),
+            ("LSB_INTEGER", 32, [-70_000i32, 1, 2, 3].iter().flat_map(|v| v.to_le_bytes()).collect(), [-70_000.0, 1.0, 2.0, 3.0]),
+            ("LSB_INTEGER", 16, [-7i16, 1, 2, 3].iter().flat_map(|v| v.to_le_bytes()).collect(), [-7.0, 1.0, 2.0, 3.0]),
+            ("MSB_UNSIGNED_INTEGER", 16, [65535u16, 1, 2, 3].iter().flat_map(|v| v.to_be_bytes()).collect(), [65535.0, 1.0, 2.0, 3.0]),
+            ("LSB_UNSIGNED_INTEGER", 8, vec![255, 0, 7, 9], [255.0, 0.0, 7.0, 9.0]),
+            ("MSB_INTEGER", 32, [i32::MIN + 1, 1, 2, 3].iter().flat_map(|v| v.to_be_bytes()).collect(), [f64::from(i32::MIN + 1), 1.0, 2.0, 3.0]),
+        ];
+        for (t, bits, data, want) in cases {
+            let body = image(2, 2, t, bits, "") + &map("EQUIRECTANGULAR", "2 <M/PIXEL>", 0.0, 0.0, 0.0);
+            let path = save(&d, "t.img", &attached(32, &body, &data));
+            let g = read_pds3(&path).unwrap_or_else(|e| panic!("{t} {bits}: {e}"));
+            assert_eq!([g.height(0, 0), g.height(1, 0), g.height(0, 1), g.height(1, 1)], want.map(Some), "{t} {bits}");
+        }
+    }
+
+    #[test]
+    fn bad_labels_name_the_keyword() {
+        let d = dir();
+        let good_map = map("EQUIRECTANGULAR", "1.0 <METERS/PIXEL>", 0.0, 0.0, 0.0);
+        let data = f32_le(&HEIGHTS);
+        let cases: Vec<(String, &str)> = vec![
+            (image(3, 4, "VAX_REAL", 32, "") + &good_map, "IMAGE.SAMPLE_TYPE VAX_REAL with SAMPLE_BITS 32"),
+            (image(3, 4, "PC_REAL", 16, "") + &good_map, "SAMPLE_BITS 16"),
+            (image(3, 4, "PC_REAL", 32, "  ENCODING_TYPE = \"DCT\"\r\n") + &good_map, "IMAGE.ENCODING_TYPE"),
+            (image(0, 4, "PC_REAL", 32, "") + &good_map, "IMAGE.LINES is 0"),
+            (image(3, 4, "PC_REAL", 32, "") .replace("BANDS = 1", "BANDS = 3") + &good_map, "IMAGE.BANDS is 3"),
+            (image(3, 4, "PC_REAL", 32, "").replace("  LINE_SAMPLES = 4\r\n", "") + &good_map, "has no LINE_SAMPLES"),
+            (image(3, 4, "PC_REAL", 32, "  SCALING_FACTOR = \"x\"\r\n") + &good_map, "IMAGE.SCALING_FACTOR is \"x\"; expected a number"),
+            (image(3, 4, "PC_REAL", 32, ""), "no IMAGE_MAP_PROJECTION"),
+            (image(3, 4, "PC_REAL", 32, "") + &map("SINUSOIDAL", "1 <M/PIXEL>", 0.0, 0.0, 0.0), "MAP_PROJECTION_TYPE is \"SINUSOIDAL\""),
+            (image(3, 4, "PC_REAL", 32, "") + &map("POLAR STEREOGRAPHIC", "1 <M/PIXEL>", 0.0, 0.0, 45.0), "CENTER_LATITUDE is 45"),
+            (image(3, 4, "PC_REAL", 32, "") + &map("EQUIRECTANGULAR", "1 <FURLONGS>", 0.0, 0.0, 0.0), "MAP_SCALE has unit <FURLONGS>"),
+            (image(3, 4, "PC_REAL", 32, "") + &map("EQUIRECTANGULAR", "-1 <M/PIXEL>", 0.0, 0.0, 0.0), "MAP_SCALE is -1"),
+            (image(3, 4, "PC_REAL", 32, "") + &good_map.replace("MAP_PROJECTION_ROTATION = 0.0", "MAP_PROJECTION_ROTATION = 90.0"), "MAP_PROJECTION_ROTATION is 90"),
+            (image(3, 4, "PC_REAL", 32, "") + &good_map.replace("  A_AXIS_RADIUS = 3396.19 <KM>\r\n", ""), "has no A_AXIS_RADIUS"),
+            (image(3, 4, "PC_REAL", 32, "  MISSING_CONSTANT = 16#FFFFFFFFFF#\r\n") + &good_map, "wider than the 4-byte samples"),
+            (image(30, 40, "PC_REAL", 32, "") + &good_map, "truncated"),
+            (image(3, 4, "PC_REAL", 32, "") + "OBJECT = X\r\n", "before the block opened on line"),
+        ];
+        for (i, (body, needle)) in cases.iter().enumerate() {
+            let path = save(&d, &format!("b{i}.IMG"), &attached(64, body, &data));
+            let m = format_error(&path, read_pds3(&path));
+            assert!(m.contains(needle), "case {i}: '{m}' should contain '{needle}'");
+            assert!(m.starts_with("PDS3 label") || m.contains("truncated"), "{m}");
+        }
+        // Labels that are not PDS3 at all.
+        let path = save(&d, "v.IMG", b"PDS_VERSION_ID = PDS4\r\nEND\r\n");
+        assert!(format_error(&path, read_pds3(&path)).contains("PDS_VERSION_ID is PDS4"));
+        let path = save(&d, "raw.IMG", &data);
+        assert!(format_error(&path, read_pds3(&path)).contains("no detached .LBL"));
+        let body = image(3, 4, "PC_REAL", 32, "") + &good_map;
+        let label = format!("PDS_VERSION_ID = PDS3\r\n^IMAGE = 3\r\n{body}END\r\n");
+        let path = save(&d, "nr.IMG", label.as_bytes());
+        let m = format_error(&path, read_pds3(&path));
+        assert!(m.contains("has no RECORD_BYTES") && m.contains("counts records"), "{m}");
+        let label = format!("PDS_VERSION_ID = PDS3\r\n^IMAGE = -3\r\n{body}END\r\n");
+        let path = save(&d, "np.IMG", label.as_bytes());
+        assert!(format_error(&path, read_pds3(&path)).contains("^IMAGE is -3"));
+        // A detached label whose data file is missing is an I/O error naming that file.
+        let label = format!("PDS_VERSION_ID = PDS3\r\n^IMAGE = \"GONE.IMG\"\r\n{body}END\r\n");
+        let path = save(&d, "gone.lbl", label.as_bytes());
+        let e = read_pds3(&path).unwrap_err();
+        assert!(matches!(e, TerrainError::Io { .. }) && e.to_string().contains("GONE.IMG"), "{e}");
+    }
+
+    #[test]
+    fn truncated_and_corrupted_products_never_panic() {
+        let d = dir();
+        let body = image(3, 4, "PC_REAL", 32, "  MISSING_CONSTANT = 16#FF7FFFFB#\r\n  VALID_MINIMUM = -4500\r\n")
+            + &map("EQUIRECTANGULAR", "1.0 <METERS/PIXEL>", -100.5, 20.5, 10.0);
+        let full = attached(64, &body, &f32_le(&HEIGHTS));
+        assert!(read_pds3(&save(&d, "ok.IMG", &full)).is_ok());
+        let path = d.path().join("cut.IMG");
+        for len in 0..full.len() {
+            std::fs::write(&path, &full[..len]).unwrap();
+            format_error(&path, read_pds3(&path));
+        }
+        let label_len = full.len() - HEIGHTS.len() * 4;
+        let mut bytes = full.clone();
+        for i in 0..label_len {
+            for flip in [0xff, 0x80, 0x20, 0x01] {
+                bytes[i] = full[i] ^ flip;
+                std::fs::write(&path, &bytes).unwrap();
+                let _ = read_pds3(&path);
+            }
+            bytes[i] = full[i];
+        }
+        // Huge sizes claimed by a short file are refused before any allocation.
+        let body = image(1 << 14, 1 << 14, "PC_REAL", 32, "") + &map("EQUIRECTANGULAR", "1 <M>", 0.0, 0.0, 0.0);
+        let path = save(&d, "huge.IMG", &attached(64, &body, &[0; 16]));
+        assert!(format_error(&path, read_pds3(&path)).contains("truncated"));
+        let body = image(1 << 40, 1 << 40, "PC_REAL", 32, "") + &map("EQUIRECTANGULAR", "1 <M>", 0.0, 0.0, 0.0);
+        let path = save(&d, "huger.IMG", &attached(64, &body, &[0; 16]));
+        assert!(format_error(&path, read_pds3(&path)).contains("at most"));
+    }
+}
