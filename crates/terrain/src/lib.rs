@@ -1,6 +1,6 @@
 //! Terrain for saltus: triangle meshes from Wavefront OBJ (with per-face materials) and height
-//! fields from raster DEMs (GeoTIFF, ESRI ASCII grid, 16-bit PNG), in metres, world frame
-//! x east, y north, z up, in f64 throughout.
+//! fields from raster DEMs (GeoTIFF, PDS3 `.IMG`, ISIS3 `.cub`, ESRI ASCII grid, PNG), in
+//! metres, world frame x east, y north, z up, in f64 throughout.
 //!
 //! ```
 //! use saltus_terrain::{Grid, Terrain};
@@ -14,6 +14,7 @@
 
 pub mod geotiff;
 pub mod grid;
+pub mod isis3;
 pub mod mesh;
 pub mod odl;
 pub mod pds3;
@@ -51,7 +52,7 @@ impl Terrain {
     }
 
     /// Loads a terrain file by its extension: `.obj`, `.tif`/`.tiff`, `.asc`, `.png`, and
-    /// `.img`/`.lbl` (PDS3).
+    /// `.img`/`.lbl` (PDS3), `.cub` (ISIS3).
     ///
     /// # Errors
     /// [`TerrainError`] naming the file and what is wrong.
@@ -71,18 +72,16 @@ impl Terrain {
                 })?;
                 raster::read_png(path, &scale).map(Self::Grid)
             }
-            Some(ext @ ("cub" | "xml")) => Err(TerrainError::format(
+            Some("cub") => isis3::read_isis3(path).map(Self::Grid),
+            Some("xml") => Err(TerrainError::format(
                 path,
-                format!(
-                    "{} are not read yet; convert it with `gdal_translate -of GTiff in.{ext} \
-                     out.tif`",
-                    if ext == "cub" { "ISIS3 cubes (.cub)" } else { "PDS4 products (.xml)" }
-                ),
+                "PDS4 products (.xml) are not read yet; convert the product with \
+                 `gdal_translate -of GTiff in.xml out.tif`",
             )),
             _ => Err(TerrainError::format(
                 path,
-                "unknown terrain format: expected .obj, .tif, .tiff, .asc, .png, or .img or .lbl \
-                 (PDS3)",
+                "unknown terrain format: expected .obj, .tif, .tiff, .asc, .png, .img or .lbl \
+                 (PDS3), or .cub (ISIS3)",
             )),
         }
     }

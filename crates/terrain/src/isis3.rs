@@ -1,0 +1,373 @@
+//! ISIS3 cubes (`.cub`, what the USGS ISIS pipelines produce) read into a [`Grid`].
+//!
+//! The label at the start of the cube is PVL, parsed by [`crate::odl`]. From
+//! `Object = IsisCube`, `Object = Core`: `StartByte` (1-based), `Format` (`BandSequential`, or
+//! `Tile` with `TileSamples` and `TileLines`: tiles of that size, row of tiles after row of
+//! tiles, the edge tiles padded to full size), `Group = Dimensions` (`Samples`, `Lines`,
+//! `Bands` = 1) and `Group = Pixels` (`Type` `Real`, `SignedWord` or `UnsignedByte`,
+//! `ByteOrder` `Lsb` or `Msb`, `Base`, `Multiplier`: height = Base + Multiplier * raw). ISIS's
+//! special pixel values (null, low and high saturation) are holes.
+//!
+//! Positions come from `Group = Mapping`: `ProjectionName` `Equirectangular` or
+//! `PolarStereographic`, in projected metres, `UpperLeftCornerX`/`UpperLeftCornerY` the outer
+//! corner of the first pixel and `PixelResolution` its size in metres, so the first sample's
+//! centre is half a pixel in from the corner; `EquatorialRadius` must be there and positive.
+
+use std::path::Path;
+
+use crate::grid::{Grid, TerrainError};
+use crate::odl::{self, Block};
+use crate::pds3::{Ctx, MAX_LABEL_BYTES, SampleFormat, SampleKind, find, read_head, read_span};
+use crate::raster::{check_size, grid_error};
+
+/// Whether raw sample `raw` of pixel type `kind` is one of ISIS's special pixel values.
+fn is_special(format: SampleFormat, raw: f64, special_bits: bool) -> bool {
+    match (format.kind, format.bytes) {
+        // NULL, LRS, LIS, HIS and HRS; the decoder tells them by their bit patterns.
+        (SampleKind::Real, _) => special_bits || raw.is_nan(),
+        // NULL2 -32768 to HRS2 -32764.
+        (SampleKind::Signed, 2) => raw <= -32764.0,
+        // NULL1 0 and HRS1 255.
+        (SampleKind::Unsigned, 1) => raw <= 0.0 || raw >= 255.0,
+        _ => false,
+    }
+}
+
+/// The text of `block.key`.
+fn text<'a>(ctx: &Ctx, block: &'a Block, key: &str) -> Result<&'a str, TerrainError> {
+    let (v, line) = ctx.need(block, key)?;
+    v.as_str().ok_or_else(|| {
+        ctx.err(format!("line {line}: {}.{key} is {v}; expected a name", block.name))
+    })
+}
+
+/// A length in metres: the number with no unit, or `<meters>`.
+fn metres(ctx: &Ctx, block: &Block, key: &str) -> Result<f64, TerrainError> {
+    let (v, unit) = ctx.need_number(block, key)?;
+    match unit.as_deref().map(str::to_ascii_lowercase).as_deref() {
+        None | Some("meters" | "meter" | "m" | "meters/pixel" | "meters/pix" | "m/pixel") => Ok(v),
+        Some(other) => Err(ctx.err(format!(
+            "{}.{key} has unit <{other}>; expected <meters> (or <meters/pixel>)",
+            block.name
+        ))),
+    }
+}
+
+/// Reads an ISIS3 cube DEM.
+///
+/// # Errors
+/// [`TerrainError::Io`] when the file cannot be read; [`TerrainError::Format`] naming the
+/// keyword (and its line) that is missing or has a value saltus does not read: a pixel type
+/// other than Real, SignedWord and UnsignedByte, several bands, a format other than
+/// BandSequential and Tile, a detached label (`^Core`), no Mapping group, a projection other
+/// than Equirectangular and PolarStereographic, or a cube that does not fit in its file.
+pub fn read_isis3(path: &Path) -> Result<Grid, TerrainError> {
+    let ctx = Ctx { path, what: "ISIS3 label" };
+    let (head, _) = read_head(path)?;
+    let label = odl::parse(&head).map_err(|e| {
+        let cap = if head.len() == MAX_LABEL_BYTES {
+            format!(" (only the first {MAX_LABEL_BYTES} bytes are read as the label)")
+        } else {
+            String::new()
+        };
+        ctx.err(format!("{e}{cap}"))
+    })?;
+    let root = &label.root;
+    let cube = root.block("IsisCube").ok_or_else(|| {
+        ctx.err("no Object = IsisCube; expected an ISIS3 cube label (is this an ISIS2 cube?)")
+    })?;
+    let core = cube
+        .block("Core")
+        .ok_or_else(|| ctx.err("Object = IsisCube has no Object = Core; expected it"))?;
+    if let Some((v, line)) = core.get("^Core") {
+        return Err(ctx.err(format!(
+            "line {line}: Core.^Core is {v}: cubes with detached data are not read; expected \
+             the data in the cube (cubeit or cp with the attached option)"
+        )));
+    }
+    let start = ctx.count(core, "StartByte", None, 1)? as u64 - 1;
+    let dims = find(core, "Dimensions")
+        .ok_or_else(|| ctx.err("Object = Core has no Group = Dimensions; expected it"))?;
+    let cols = ctx.count(dims, "Samples", None, 1)?;
+    let rows = ctx.count(dims, "Lines", None, 1)?;
+    let bands = ctx.count(dims, "Bands", Some(1), 1)?;
+    if bands != 1 {
+        return Err(ctx.err(format!("Dimensions.Bands is {bands}; expected 1, a single-band DEM")));
+    }
+    let pixels = find(core, "Pixels")
+        .ok_or_else(|| ctx.err("Object = Core has no Group = Pixels; expected it"))?;
+    let type_name = text(&ctx, pixels, "Type")?;
+    let (kind, bytes) = match type_name.to_ascii_lowercase().as_str() {
+        "real" => (SampleKind::Real, 4),
+        "signedword" => (SampleKind::Signed, 2),
+        "unsignedbyte" => (SampleKind::Unsigned, 1),
+        _ => {
+            let line = pixels.get("Type").map_or(0, |t| t.1);
+            return Err(ctx.err(format!(
+                "line {line}: Pixels.Type is {type_name}; expected Real, SignedWord or \
+                 UnsignedByte"
+            )));
+        }
+    };
+    let order = text(&ctx, pixels, "ByteOrder")?;
+    let little_endian = match order.to_ascii_lowercase().as_str() {
+        "lsb" => true,
+        "msb" => false,
+        _ => return Err(ctx.err(format!("Pixels.ByteOrder is {order}; expected Lsb or Msb"))),
+    };
+    let format = SampleFormat { kind, bytes, little_endian };
+    let base = ctx.opt_number(pixels, "Base")?.unwrap_or(0.0);
+    let multiplier = ctx.opt_number(pixels, "Multiplier")?.unwrap_or(1.0);
+    if multiplier == 0.0 {
+        return Err(ctx.err("Pixels.Multiplier is 0; expected a non-zero factor"));
+    }
+
+    let layout = text(&ctx, core, "Format")?;
+    let (tile_cols, tile_rows) = match layout.to_ascii_lowercase().as_str() {
+        "bandsequential" => (cols, 1),
+        "tile" => {
+            (ctx.count(core, "TileSamples", None, 1)?, ctx.count(core, "TileLines", None, 1)?)
+        }
+        _ => {
+            return Err(
+                ctx.err(format!("Core.Format is {layout}; expected BandSequential or Tile"))
+            );
+        }
+    };
+    let geo = mapping(&ctx, cube)?;
+    check_size(path, cols, rows)?;
+
+    let (across, down) = (cols.div_ceil(tile_cols), rows.div_ceil(tile_rows));
+    let tile_bytes = tile_cols
+        .checked_mul(tile_rows)
+        .and_then(|n| n.checked_mul(bytes))
+        .ok_or_else(|| ctx.err("a tile does not fit in memory"))?;
+    let total = across
+        .checked_mul(down)
+        .and_then(|n| n.checked_mul(tile_bytes))
+        .ok_or_else(|| ctx.err("the cube does not fit in memory"))?;
+    let data = read_span(path, start, total as u64, || {
+        format!(
+            "a {cols} x {rows} {layout} cube of {type_name} ({total} bytes) from StartByte {}",
+            start + 1
+        )
+    })?;
+    let sample = |c: usize, r: usize| -> Option<f64> {
+        let tile = (r / tile_rows) * across + c / tile_cols;
+        let within = (r % tile_rows) * tile_cols + c % tile_cols;
+        let at = tile * tile_bytes + within * bytes;
+        let (raw, special) = format.decode(data.get(at..at + bytes)?)?;
+        (!is_special(format, raw, special)).then_some(base + multiplier * raw)
+    };
+    let heights = (0..rows).flat_map(|r| (0..cols).map(move |c| (c, r))).map(|(c, r)| sample(c, r));
+    Grid::new(cols, rows, geo.0, (geo.1, geo.1), heights).map_err(|m| grid_error(path, m))
+}
+
+/// The first sample's centre and the pixel size, m, from the Mapping group.
+fn mapping(ctx: &Ctx, cube: &Block) -> Result<((f64, f64), f64), TerrainError> {
+    let map = find(cube, "Mapping").ok_or_else(|| {
+        ctx.err(
+            "no Group = Mapping: the cube is not map-projected, so its samples have no \
+             positions; expected a map-projected DEM (cam2map or the DTM pipeline's output)",
+        )
+    })?;
+    let name = text(ctx, map, "ProjectionName")?;
+    if !matches!(name.to_ascii_lowercase().as_str(), "equirectangular" | "polarstereographic") {
+        let line = map.get("ProjectionName").map_or(0, |t| t.1);
+        return Err(ctx.err(format!(
+            "line {line}: Mapping.ProjectionName is {name}; expected Equirectangular or \
+             PolarStereographic (reproject with map2map)"
+        )));
+    }
+    let radius = metres(ctx, map, "EquatorialRadius")?;
+    if !(radius > 0.0) {
+        return Err(ctx
+            .err(format!("Mapping.EquatorialRadius is {radius}; expected the body's radius > 0")));
+    }
+    let cell = metres(ctx, map, "PixelResolution")?;
+    if !(cell > 0.0) {
+        return Err(ctx.err(format!("Mapping.PixelResolution is {cell}; expected a size > 0")));
+    }
+    let x = metres(ctx, map, "UpperLeftCornerX")?;
+    let y = metres(ctx, map, "UpperLeftCornerY")?;
+    Ok(((x + cell / 2.0, y - cell / 2.0), cell))
+}
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used, reason = "a failing test should stop loudly")]
+    #![allow(clippy::float_cmp, reason = "the readers' positions and heights are exact")]
+
+    use super::*;
+    use crate::test_support::{dir, format_error, save};
+
+    const LABEL_BYTES: usize = 4096;
+
+    /// A cube label with its data at byte `LABEL_BYTES + 1`.
+    fn label(cols: usize, rows: usize, format: &str, pixel: &str, mapping: &str) -> String {
+        format!(
+            "Object = IsisCube\n  Object = Core\n    StartByte   = {}\n    {format}\n\n    \
+             Group = Dimensions\n      Samples = {cols}\n      Lines   = {rows}\n      Bands   \
+             = 1\n    End_Group\n\n    Group = Pixels\n      {pixel}\n    End_Group\n  \
+             End_Object\n\n{mapping}End_Object\n\nObject = Label\n  Bytes = {LABEL_BYTES}\n\
+             End_Object\nEnd\n",
+            LABEL_BYTES + 1
+        )
+    }
+
+    const REAL_LSB: &str = "Type       = Real\n      ByteOrder  = Lsb\n      Base       = 0.0\n      \
+                            Multiplier = 1.0";
+
+    fn mapping(projection: &str) -> String {
+        format!(
+            "  Group = Mapping\n    ProjectionName     = {projection}\n    CenterLongitude    = \
+             77.5\n    TargetName         = Mars\n    EquatorialRadius   = 3396190.0 <meters>\n    \
+             PolarRadius        = 3376200.0 <meters>\n    LatitudeType       = Planetocentric\n    \
+             UpperLeftCornerX   = 4000.0 <meters>\n    UpperLeftCornerY   = 1091000.0 <meters>\n    \
+             PixelResolution    = 2.0 <meters/pixel>\n    CenterLatitude     = 18.4\n  End_Group\n"
+        )
+    }
+
+    /// A cube: the label padded to `LABEL_BYTES`, then `data`.
+    fn cube(label: &str, data: &[u8]) -> Vec<u8> {
+        let mut out = label.as_bytes().to_vec();
+        assert!(out.len() <= LABEL_BYTES);
+        out.resize(LABEL_BYTES, 0);
+        out.extend_from_slice(data);
+        out
+    }
+
+    /// Height of sample (c, r) in the tests' 5 x 3 DEM.
+    fn height(c: usize, r: usize) -> f32 {
+        -2500.0 + c as f32 * 0.25 - r as f32 * 1.5
+    }
+
+    /// The 5 x 3 DEM as Real samples in 2 x 2 tiles (3 across, 2 down, edges padded).
+    fn tiled_reals(little: bool) -> Vec<u8> {
+        let mut out = Vec::new();
+        for tr in 0..2 {
+            for tc in 0..3 {
+                for r in tr * 2..tr * 2 + 2 {
+                    for c in tc * 2..tc * 2 + 2 {
+                        let v = if c < 5 && r < 3 {
+                            if (c, r) == (4, 1) {
+                                f32::from_bits(0xFF7F_FFFB)
+                            } else {
+                                height(c, r)
+                            }
+                        } else {
+                            f32::from_bits(0xFF7F_FFFB) // ISIS pads with NULL
+                        };
+                        out.extend(if little { v.to_le_bytes() } else { v.to_be_bytes() });
+                    }
+                }
+            }
+        }
+        out
+    }
+
+    #[test]
+    fn a_tiled_real_cube_reads_sample_for_sample() {
+        let d = dir();
+        let tile = "Format      = Tile\n    TileSamples = 2\n    TileLines   = 2";
+        for little in [true, false] {
+            let pixel = if little { REAL_LSB.to_owned() } else { REAL_LSB.replace("Lsb", "Msb") };
+            let l = label(5, 3, tile, &pixel, &mapping("Equirectangular"));
+            let path = save(&d, "dem.cub", &cube(&l, &tiled_reals(little)));
+            let g = read_isis3(&path).unwrap();
+            assert_eq!((g.cols, g.rows, g.dx_m, g.dy_m), (5, 3, 2.0, 2.0));
+            assert_eq!(g.position(0, 0), (4001.0, 1_090_999.0));
+            for r in 0..3 {
+                for c in 0..5 {
+                    let want = if (c, r) == (4, 1) { None } else { Some(f64::from(height(c, r))) };
+                    assert_eq!(g.height(c, r), want, "sample ({c}, {r}), little {little}");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn band_sequential_signed_words_and_bytes_use_base_multiplier_and_specials() {
+        let d = dir();
+        let words: [i16; 6] = [-32768, -32764, -32763, 0, 1, 32767];
+        let data: Vec<u8> = words.iter().flat_map(|v| v.to_le_bytes()).collect();
+        let pixel = "Type = SignedWord\n ByteOrder = Lsb\n Base = -4000.0\n Multiplier = 0.5";
+        let l = label(3, 2, "Format = BandSequential", pixel, &mapping("PolarStereographic"));
+        let g = read_isis3(&save(&d, "w.cub", &cube(&l, &data))).unwrap();
+        let want =
+            [None, None, Some(-4000.0 - 16381.5), Some(-4000.0), Some(-3999.5), Some(12383.5)];
+        for (k, w) in want.iter().enumerate() {
+            assert_eq!(g.height(k % 3, k / 3), *w, "word {k}");
+        }
+        let bytes = [0u8, 1, 254, 255, 7, 9];
+        let pixel = "Type = UnsignedByte\n ByteOrder = Msb\n Base = 10\n Multiplier = 2";
+        let l = label(3, 2, "Format = BandSequential", pixel, &mapping("Equirectangular"));
+        let g = read_isis3(&save(&d, "b.cub", &cube(&l, &bytes))).unwrap();
+        let want = [None, Some(12.0), Some(518.0), None, Some(24.0), Some(28.0)];
+        for (k, w) in want.iter().enumerate() {
+            assert_eq!(g.height(k % 3, k / 3), *w, "byte {k}");
+        }
+    }
+
+    #[test]
+    fn bad_cubes_name_the_keyword_and_never_panic() {
+        let d = dir();
+        let tile = "Format = Tile\n TileSamples = 2\n TileLines = 2";
+        let good = label(5, 3, tile, REAL_LSB, &mapping("Equirectangular"));
+        let data = tiled_reals(true);
+        let cases: Vec<(String, &str)> = vec![
+            (good.replace("Type       = Real", "Type = Double"), "Pixels.Type is Double"),
+            (good.replace("Bands   = 1", "Bands = 3"), "Dimensions.Bands is 3"),
+            (
+                good.replace("Format = Tile", "Format = BandInterleaved"),
+                "Core.Format is BandInterleaved",
+            ),
+            (good.replace(" TileLines = 2", ""), "has no TileLines"),
+            (good.replace("ByteOrder  = Lsb", "ByteOrder = Vax"), "Pixels.ByteOrder is Vax"),
+            (label(5, 3, tile, REAL_LSB, ""), "no Group = Mapping"),
+            (
+                label(5, 3, tile, REAL_LSB, &mapping("Sinusoidal")),
+                "Mapping.ProjectionName is Sinusoidal",
+            ),
+            (
+                good.replace("PixelResolution    = 2.0", "PixelResolution = -2.0"),
+                "PixelResolution is -2",
+            ),
+            (good.replace("<meters/pixel>", "<degrees/pixel>"), "unit <degrees/pixel>"),
+            (good.replace("Samples = 5", "Samples = 500"), "truncated"),
+            (good.replace("StartByte   = 4097", "StartByte = 0"), "StartByte is 0"),
+            (good.replace("Object = IsisCube", "Object = Cube"), "no Object = IsisCube"),
+            (
+                good.replace("End_Group\n\n    Group = Pixels", "\n    Group = Pixels"),
+                "expected END_GROUP",
+            ),
+        ];
+        for (i, (l, needle)) in cases.iter().enumerate() {
+            let path = save(&d, &format!("c{i}.cub"), &cube(l, &data));
+            let m = format_error(&path, read_isis3(&path));
+            assert!(m.contains(needle), "case {i}: '{m}' should contain '{needle}'");
+        }
+        // Truncations and flipped label bytes: errors or grids, never a panic.
+        let full = cube(&good, &data);
+        assert!(read_isis3(&save(&d, "ok.cub", &full)).is_ok());
+        let path = d.path().join("cut.cub");
+        for len in (0..full.len()).step_by(3) {
+            std::fs::write(&path, &full[..len]).unwrap();
+            format_error(&path, read_isis3(&path));
+        }
+        let mut bytes = full.clone();
+        for i in 0..good.len() {
+            for flip in [0xff, 0x80, 0x20, 0x01] {
+                bytes[i] = full[i] ^ flip;
+                std::fs::write(&path, &bytes).unwrap();
+                let _ = read_isis3(&path);
+            }
+            bytes[i] = full[i];
+        }
+        // A huge cube claimed by a short file is refused before any allocation.
+        let huge =
+            good.replace("Samples = 5", "Samples = 16384").replace("Lines   = 3", "Lines = 16384");
+        let path = save(&d, "huge.cub", &cube(&huge, &data));
+        assert!(format_error(&path, read_isis3(&path)).contains("truncated"));
+    }
+}
