@@ -358,7 +358,11 @@ fn a_goal_a_million_kilometres_off_the_grid_is_refused_with_the_extent() {
     refused(
         &run,
         "goal 1e9 m away",
-        &["bumps.asc", "the goal (1000000000, 5) is outside", "x from 0.5 to 59.5 m, y from 0.5 to 9.5 m"],
+        &[
+            "bumps.asc",
+            "the goal (1000000000, 5) is outside",
+            "x from 0.5 to 59.5 m, y from 0.5 to 9.5 m",
+        ],
     );
     let run = dir.run(&["plan", "bumps.toml", "--start=-1e9,5,0"]);
     refused(&run, "start 1e9 m away", &["the start (-1000000000, 5) is outside", "x from 0.5"]);

@@ -249,12 +249,8 @@ fn leaving_the_terrain_or_crossing_a_hole_names_the_place() {
 #[test]
 fn an_end_far_outside_the_grid_is_refused_with_the_extent_before_any_walk() {
     let t = grid(10, 10, (100.0, 209.0), 1.0, |_, _| Some(0.0));
-    let extent = saltus_terrain::Extent {
-        x_min_m: 100.0,
-        x_max_m: 109.0,
-        y_min_m: 200.0,
-        y_max_m: 209.0,
-    };
+    let extent =
+        saltus_terrain::Extent { x_min_m: 100.0, x_max_m: 109.0, y_min_m: 200.0, y_max_m: 209.0 };
     // 1e9 m and 1e300 m away: the walk would list ~1e9 crossings (or never end).
     for far in [1e9, 1e300] {
         let e = slice(&t, [101.0, 201.0, 0.0], [101.0 + far, 201.0, 0.0], &tol()).unwrap_err();

@@ -154,16 +154,17 @@ pub fn read_geotiff(path: &Path) -> Result<Grid, TerrainError> {
         }
     };
 
-    let (z_scale, z_offset) = match decoder.find_tag(Tag::Unknown(GDAL_METADATA)).map_err(tiff_error)? {
-        None => (1.0, 0.0),
-        Some(Value::Ascii(xml)) => gdal_scale_offset(path, &xml)?,
-        Some(_) => {
-            return Err(TerrainError::format(
-                path,
-                "the GDAL_METADATA tag (42112) is not text; expected GDAL's XML metadata",
-            ));
-        }
-    };
+    let (z_scale, z_offset) =
+        match decoder.find_tag(Tag::Unknown(GDAL_METADATA)).map_err(tiff_error)? {
+            None => (1.0, 0.0),
+            Some(Value::Ascii(xml)) => gdal_scale_offset(path, &xml)?,
+            Some(_) => {
+                return Err(TerrainError::format(
+                    path,
+                    "the GDAL_METADATA tag (42112) is not text; expected GDAL's XML metadata",
+                ));
+            }
+        };
     let compression = decoder.find_tag_unsigned::<u16>(Tag::Compression).map_err(tiff_error)?;
     check_compression(path, compression)?;
 
@@ -963,7 +964,8 @@ mod tests {
         let path = save(&d, "i16.tif", &write_tiff::<colortype::GrayI16>(3, 2, &raw, &g));
         let grid = read_geotiff(&path).unwrap();
         // No-data is the raw value; the others are raw * 0.25 - 4100.5.
-        let want = [None, Some(-4100.5), Some(-4100.25), Some(-4101.0), Some(4091.25), Some(-4075.5)];
+        let want =
+            [None, Some(-4100.5), Some(-4100.25), Some(-4101.0), Some(4091.25), Some(-4075.5)];
         for (k, w) in want.iter().enumerate() {
             assert_eq!(grid.height(k % 3, k / 3), *w, "sample {k}");
         }
@@ -976,7 +978,10 @@ mod tests {
         for (meta, needle) in [
             (gdal_metadata("x", "0"), "item SCALE is 'x'"),
             (gdal_metadata("0", "0"), "SCALE is 0"),
-            (gdal_metadata("1", "0").replace("sample=\"0\" role=\"scale\"", "sample=\"1\""), "sample=\"1\""),
+            (
+                gdal_metadata("1", "0").replace("sample=\"0\" role=\"scale\"", "sample=\"1\""),
+                "sample=\"1\"",
+            ),
         ] {
             let g = Geo { metadata: Some(&meta), ..geo() };
             let path = save(&d, "bad.tif", &write_tiff::<colortype::GrayI16>(3, 2, &raw, &g));

@@ -439,10 +439,9 @@ impl Parser<'_> {
             Some(_) => {
                 let Some(word) = self.word() else {
                     let c = self.peek().map_or('?', char::from);
-                    return Err(self.error(format!(
-                        "{key} = has no value: found '{}'",
-                        c.escape_default()
-                    )));
+                    return Err(
+                        self.error(format!("{key} = has no value: found '{}'", c.escape_default()))
+                    );
                 };
                 // A based integer: radix # digits #.
                 if self.peek() == Some(b'#')
@@ -478,15 +477,19 @@ impl Parser<'_> {
             None
         };
         let Some(mut integer) = parsed else {
-            return Err(self.error(format!(
-                "{key}: {word}#{digits}# is not a based integer (radix 2 to 16)"
-            )));
+            return Err(self
+                .error(format!("{key}: {word}#{digits}# is not a based integer (radix 2 to 16)")));
         };
         if word.starts_with('-') {
             integer = -integer;
         }
         let unit = self.unit(key)?;
-        Ok(Value::Number { value: integer as f64, integer: Some(integer), radix: Some(radix), unit })
+        Ok(Value::Number {
+            value: integer as f64,
+            integer: Some(integer),
+            radix: Some(radix),
+            unit,
+        })
     }
 
     /// An optional unit `<...>` after a number.
@@ -522,7 +525,8 @@ fn number(word: &str) -> Option<(f64, Option<i128>)> {
         return Some((i as f64, Some(i)));
     }
     // Reals: digits, an optional point, an optional exponent; nothing else (not dates).
-    let ok = digits.bytes().all(|c| c.is_ascii_digit() || matches!(c, b'.' | b'e' | b'E' | b'+' | b'-'));
+    let ok =
+        digits.bytes().all(|c| c.is_ascii_digit() || matches!(c, b'.' | b'e' | b'E' | b'+' | b'-'));
     if !ok {
         return None;
     }

@@ -61,7 +61,10 @@ impl SampleFormat {
                 let a: [u8; 8] = b.get(..8)?.try_into().ok()?;
                 let bits = if le { u64::from_le_bytes(a) } else { u64::from_be_bytes(a) };
                 // ISIS's 8-byte specials: NULL 0xFFEFFFFFFFFFFFFB to HRS 0xFFEFFFFFFFFFFFFF.
-                (f64::from_bits(bits), (0xFFEF_FFFF_FFFF_FFFB..=0xFFEF_FFFF_FFFF_FFFF).contains(&bits))
+                (
+                    f64::from_bits(bits),
+                    (0xFFEF_FFFF_FFFF_FFFB..=0xFFEF_FFFF_FFFF_FFFF).contains(&bits),
+                )
             }
             (SampleKind::Signed, 1) => (f64::from(i8::from_ne_bytes([*b.first()?])), false),
             (SampleKind::Unsigned, 1) => (f64::from(*b.first()?), false),
@@ -101,7 +104,9 @@ fn sample_format(sample_type: &str, bits: i128) -> Option<SampleFormat> {
         "LSB_UNSIGNED_INTEGER" | "PC_UNSIGNED_INTEGER" | "VAX_UNSIGNED_INTEGER" => {
             (SampleKind::Unsigned, true)
         }
-        "MSB_UNSIGNED_INTEGER" | "UNSIGNED_INTEGER" | "MAC_UNSIGNED_INTEGER"
+        "MSB_UNSIGNED_INTEGER"
+        | "UNSIGNED_INTEGER"
+        | "MAC_UNSIGNED_INTEGER"
         | "SUN_UNSIGNED_INTEGER" => (SampleKind::Unsigned, false),
         _ => return None,
     };
@@ -127,7 +132,11 @@ impl Ctx<'_> {
     }
 
     /// `block.key`, which must be there.
-    pub(crate) fn need<'b>(&self, block: &'b Block, key: &str) -> Result<(&'b Value, usize), TerrainError> {
+    pub(crate) fn need<'b>(
+        &self,
+        block: &'b Block,
+        key: &str,
+    ) -> Result<(&'b Value, usize), TerrainError> {
         block.get(key).ok_or_else(|| {
             let at = if block.name.is_empty() {
                 "the label".to_owned()
@@ -148,14 +157,16 @@ impl Ctx<'_> {
     ) -> Result<(f64, Option<String>), TerrainError> {
         match value.as_number() {
             Some((v, unit)) if v.is_finite() => Ok((v, unit.map(str::to_owned))),
-            _ => Err(self.err(format!(
-                "line {line}: {}{key} is {value}; expected a number",
-                prefix(block)
-            ))),
+            _ => Err(self
+                .err(format!("line {line}: {}{key} is {value}; expected a number", prefix(block)))),
         }
     }
 
-    pub(crate) fn need_number(&self, block: &Block, key: &str) -> Result<(f64, Option<String>), TerrainError> {
+    pub(crate) fn need_number(
+        &self,
+        block: &Block,
+        key: &str,
+    ) -> Result<(f64, Option<String>), TerrainError> {
         let (v, line) = self.need(block, key)?;
         self.number(block, key, v, line)
     }
@@ -201,9 +212,11 @@ fn prefix(block: &Block) -> String {
 
 /// The first block named `name`, depth first.
 pub(crate) fn find<'a>(block: &'a Block, name: &str) -> Option<&'a Block> {
-    block.blocks().find_map(|b| {
-        if b.name.eq_ignore_ascii_case(name) { Some(b) } else { find(b, name) }
-    })
+    block.blocks().find_map(
+        |b| {
+            if b.name.eq_ignore_ascii_case(name) { Some(b) } else { find(b, name) }
+        },
+    )
 }
 
 /// Whether `bytes` start like a PDS3 label.
@@ -371,9 +384,9 @@ pub fn read_pds3(path: &Path) -> Result<Grid, TerrainError> {
     let bands = ctx.count(image, "BANDS", Some(1), 1)?;
     if bands != 1 {
         let line = image.get("BANDS").map_or(0, |b| b.1);
-        return Err(ctx.err(format!(
-            "line {line}: IMAGE.BANDS is {bands}; expected 1, a single-band DEM"
-        )));
+        return Err(
+            ctx.err(format!("line {line}: IMAGE.BANDS is {bands}; expected 1, a single-band DEM"))
+        );
     }
     let (type_value, type_line) = ctx.need(image, "SAMPLE_TYPE")?;
     let (bits_value, bits_line) = ctx.need(image, "SAMPLE_BITS")?;
@@ -409,9 +422,8 @@ pub fn read_pds3(path: &Path) -> Result<Grid, TerrainError> {
         .checked_mul(format.bytes)
         .and_then(|n| n.checked_add(prefix_bytes)?.checked_add(suffix_bytes))
         .ok_or_else(|| ctx.err("a line of the image does not fit in memory"))?;
-    let image_bytes = line_bytes
-        .checked_mul(rows)
-        .ok_or_else(|| ctx.err("the image does not fit in memory"))?;
+    let image_bytes =
+        line_bytes.checked_mul(rows).ok_or_else(|| ctx.err("the image does not fit in memory"))?;
     let data = read_span(&data_path, offset, image_bytes as u64, || {
         format!(
             "a {cols} x {rows} image of {}-byte samples ({image_bytes} bytes) from byte {offset} \
@@ -420,12 +432,10 @@ pub fn read_pds3(path: &Path) -> Result<Grid, TerrainError> {
         )
     })?;
     let heights = data.chunks_exact(line_bytes).flat_map(|line| {
-        line[prefix_bytes..prefix_bytes + cols * format.bytes]
-            .chunks_exact(format.bytes)
-            .map(|b| {
-                let (raw, isis_special) = format.decode(b).unwrap_or((f64::NAN, true));
-                (!(isis_special || special.is_hole(raw))).then_some(raw * scale + add)
-            })
+        line[prefix_bytes..prefix_bytes + cols * format.bytes].chunks_exact(format.bytes).map(|b| {
+            let (raw, isis_special) = format.decode(b).unwrap_or((f64::NAN, true));
+            (!(isis_special || special.is_hole(raw))).then_some(raw * scale + add)
+        })
     });
     Grid::new(cols, rows, geo.origin, (geo.cell, geo.cell), heights)
         .map_err(|m| grid_error(&data_path, m))
@@ -447,9 +457,12 @@ pub(crate) fn read_span(
             format!("the file has {file_len} bytes, too few for {}: it is truncated", what()),
         ));
     }
-    let mut data = vec![0u8; usize::try_from(len).map_err(|_| {
-        TerrainError::format(path, format!("{} does not fit in memory", what()))
-    })?];
+    let mut data = vec![
+        0u8;
+        usize::try_from(len).map_err(|_| {
+            TerrainError::format(path, format!("{} does not fit in memory", what()))
+        })?
+    ];
     file.seek(SeekFrom::Start(offset)).map_err(|e| io_error(path, e))?;
     file.read_exact(&mut data).map_err(|e| io_error(path, e))?;
     Ok(data)
@@ -476,7 +489,10 @@ impl Specials {
                         ordered.reverse();
                     }
                     match format.decode(&ordered) {
-                        Some((v, _)) if u128::try_from(*bits).is_ok_and(|b| b >> (8 * format.bytes) == 0) => {
+                        Some((v, _))
+                            if u128::try_from(*bits)
+                                .is_ok_and(|b| b >> (8 * format.bytes) == 0) =>
+                        {
                             Ok(Some(v))
                         }
                         _ => Err(ctx.err(format!(
@@ -539,9 +555,9 @@ fn map_projection(ctx: &Ctx, root: &Block) -> Result<MapGeo, TerrainError> {
     };
     let (scale, unit) = ctx.need_number(map, "MAP_SCALE")?;
     let per_metre = match unit.as_deref().map(str::to_ascii_uppercase).as_deref() {
-        Some("M/PIXEL" | "M/PIX" | "METERS/PIXEL" | "METERS/PIX" | "METRES/PIXEL" | "M" | "METERS") => {
-            1.0
-        }
+        Some(
+            "M/PIXEL" | "M/PIX" | "METERS/PIXEL" | "METERS/PIX" | "METRES/PIXEL" | "M" | "METERS",
+        ) => 1.0,
         // KM/PIXEL is the data dictionary's unit of MAP_SCALE.
         None | Some("KM/PIXEL" | "KM/PIX" | "KM" | "KILOMETERS/PIXEL") => 1000.0,
         Some(other) => {
@@ -553,9 +569,8 @@ fn map_projection(ctx: &Ctx, root: &Block) -> Result<MapGeo, TerrainError> {
     };
     let cell = scale * per_metre;
     if !(cell > 0.0) {
-        return Err(ctx.err(format!(
-            "IMAGE_MAP_PROJECTION.MAP_SCALE is {scale}; expected a pixel size > 0"
-        )));
+        return Err(ctx
+            .err(format!("IMAGE_MAP_PROJECTION.MAP_SCALE is {scale}; expected a pixel size > 0")));
     }
     if let Some(rotation) = ctx.opt_number(map, "MAP_PROJECTION_ROTATION")?
         && rotation != 0.0
@@ -647,8 +662,10 @@ mod tests {
         }
     }
 
-    const HEIGHTS: [f32; 12] =
-        [-4100.25, -4100.5, -4101.0, -4099.75, -4102.0, -4100.0, -4098.5, -4097.25, -4096.0, -4100.125, -4101.5, -4103.0];
+    const HEIGHTS: [f32; 12] = [
+        -4100.25, -4100.5, -4101.0, -4099.75, -4102.0, -4100.0, -4098.5, -4097.25, -4096.0,
+        -4100.125, -4101.5, -4103.0,
+    ];
 
     fn f32_le(v: &[f32]) -> Vec<u8> {
         v.iter().flat_map(|x| x.to_le_bytes()).collect()
@@ -716,19 +733,54 @@ mod tests {
     fn every_sample_type_reads_its_values() {
         let d = dir();
         let cases: Vec<(&str, u32, Vec<u8>, [f64; 4])> = vec![
-            ("IEEE_REAL", 32, [1.5f32, -2.0, 3.25, 4.0].iter().flat_map(|v| v.to_be_bytes()).collect(), [1.5, -2.0, 3.25, 4.0]),
-            ("PC_REAL", 64, [1e-3f64, -2.5, 1e6, 4.0].iter().flat_map(|v| v.to_le_bytes()).collect(), [1e-3, -2.5, 1e6, 4.0]),
-            ("LSB_INTEGER", 32, [-70_000i32, 1, 2, 3].iter().flat_map(|v| v.to_le_bytes()).collect(), [-70_000.0, 1.0, 2.0, 3.0]),
-            ("LSB_INTEGER", 16, [-7i16, 1, 2, 3].iter().flat_map(|v| v.to_le_bytes()).collect(), [-7.0, 1.0, 2.0, 3.0]),
-            ("MSB_UNSIGNED_INTEGER", 16, [65535u16, 1, 2, 3].iter().flat_map(|v| v.to_be_bytes()).collect(), [65535.0, 1.0, 2.0, 3.0]),
+            (
+                "IEEE_REAL",
+                32,
+                [1.5f32, -2.0, 3.25, 4.0].iter().flat_map(|v| v.to_be_bytes()).collect(),
+                [1.5, -2.0, 3.25, 4.0],
+            ),
+            (
+                "PC_REAL",
+                64,
+                [1e-3f64, -2.5, 1e6, 4.0].iter().flat_map(|v| v.to_le_bytes()).collect(),
+                [1e-3, -2.5, 1e6, 4.0],
+            ),
+            (
+                "LSB_INTEGER",
+                32,
+                [-70_000i32, 1, 2, 3].iter().flat_map(|v| v.to_le_bytes()).collect(),
+                [-70_000.0, 1.0, 2.0, 3.0],
+            ),
+            (
+                "LSB_INTEGER",
+                16,
+                [-7i16, 1, 2, 3].iter().flat_map(|v| v.to_le_bytes()).collect(),
+                [-7.0, 1.0, 2.0, 3.0],
+            ),
+            (
+                "MSB_UNSIGNED_INTEGER",
+                16,
+                [65535u16, 1, 2, 3].iter().flat_map(|v| v.to_be_bytes()).collect(),
+                [65535.0, 1.0, 2.0, 3.0],
+            ),
             ("LSB_UNSIGNED_INTEGER", 8, vec![255, 0, 7, 9], [255.0, 0.0, 7.0, 9.0]),
-            ("MSB_INTEGER", 32, [i32::MIN + 1, 1, 2, 3].iter().flat_map(|v| v.to_be_bytes()).collect(), [f64::from(i32::MIN + 1), 1.0, 2.0, 3.0]),
+            (
+                "MSB_INTEGER",
+                32,
+                [i32::MIN + 1, 1, 2, 3].iter().flat_map(|v| v.to_be_bytes()).collect(),
+                [f64::from(i32::MIN + 1), 1.0, 2.0, 3.0],
+            ),
         ];
         for (t, bits, data, want) in cases {
-            let body = image(2, 2, t, bits, "") + &map("EQUIRECTANGULAR", "2 <M/PIXEL>", 0.0, 0.0, 0.0);
+            let body =
+                image(2, 2, t, bits, "") + &map("EQUIRECTANGULAR", "2 <M/PIXEL>", 0.0, 0.0, 0.0);
             let path = save(&d, "t.img", &attached(32, &body, &data));
             let g = read_pds3(&path).unwrap_or_else(|e| panic!("{t} {bits}: {e}"));
-            assert_eq!([g.height(0, 0), g.height(1, 0), g.height(0, 1), g.height(1, 1)], want.map(Some), "{t} {bits}");
+            assert_eq!(
+                [g.height(0, 0), g.height(1, 0), g.height(0, 1), g.height(1, 1)],
+                want.map(Some),
+                "{t} {bits}"
+            );
         }
     }
 
@@ -738,21 +790,63 @@ mod tests {
         let good_map = map("EQUIRECTANGULAR", "1.0 <METERS/PIXEL>", 0.0, 0.0, 0.0);
         let data = f32_le(&HEIGHTS);
         let cases: Vec<(String, &str)> = vec![
-            (image(3, 4, "VAX_REAL", 32, "") + &good_map, "IMAGE.SAMPLE_TYPE VAX_REAL with SAMPLE_BITS 32"),
+            (
+                image(3, 4, "VAX_REAL", 32, "") + &good_map,
+                "IMAGE.SAMPLE_TYPE VAX_REAL with SAMPLE_BITS 32",
+            ),
             (image(3, 4, "PC_REAL", 16, "") + &good_map, "SAMPLE_BITS 16"),
-            (image(3, 4, "PC_REAL", 32, "  ENCODING_TYPE = \"DCT\"\r\n") + &good_map, "IMAGE.ENCODING_TYPE"),
+            (
+                image(3, 4, "PC_REAL", 32, "  ENCODING_TYPE = \"DCT\"\r\n") + &good_map,
+                "IMAGE.ENCODING_TYPE",
+            ),
             (image(0, 4, "PC_REAL", 32, "") + &good_map, "IMAGE.LINES is 0"),
-            (image(3, 4, "PC_REAL", 32, "") .replace("BANDS = 1", "BANDS = 3") + &good_map, "IMAGE.BANDS is 3"),
-            (image(3, 4, "PC_REAL", 32, "").replace("  LINE_SAMPLES = 4\r\n", "") + &good_map, "has no LINE_SAMPLES"),
-            (image(3, 4, "PC_REAL", 32, "  SCALING_FACTOR = \"x\"\r\n") + &good_map, "IMAGE.SCALING_FACTOR is \"x\"; expected a number"),
+            (
+                image(3, 4, "PC_REAL", 32, "").replace("BANDS = 1", "BANDS = 3") + &good_map,
+                "IMAGE.BANDS is 3",
+            ),
+            (
+                image(3, 4, "PC_REAL", 32, "").replace("  LINE_SAMPLES = 4\r\n", "") + &good_map,
+                "has no LINE_SAMPLES",
+            ),
+            (
+                image(3, 4, "PC_REAL", 32, "  SCALING_FACTOR = \"x\"\r\n") + &good_map,
+                "IMAGE.SCALING_FACTOR is \"x\"; expected a number",
+            ),
             (image(3, 4, "PC_REAL", 32, ""), "no IMAGE_MAP_PROJECTION"),
-            (image(3, 4, "PC_REAL", 32, "") + &map("SINUSOIDAL", "1 <M/PIXEL>", 0.0, 0.0, 0.0), "MAP_PROJECTION_TYPE is \"SINUSOIDAL\""),
-            (image(3, 4, "PC_REAL", 32, "") + &map("POLAR STEREOGRAPHIC", "1 <M/PIXEL>", 0.0, 0.0, 45.0), "CENTER_LATITUDE is 45"),
-            (image(3, 4, "PC_REAL", 32, "") + &map("EQUIRECTANGULAR", "1 <FURLONGS>", 0.0, 0.0, 0.0), "MAP_SCALE has unit <FURLONGS>"),
-            (image(3, 4, "PC_REAL", 32, "") + &map("EQUIRECTANGULAR", "-1 <M/PIXEL>", 0.0, 0.0, 0.0), "MAP_SCALE is -1"),
-            (image(3, 4, "PC_REAL", 32, "") + &good_map.replace("MAP_PROJECTION_ROTATION = 0.0", "MAP_PROJECTION_ROTATION = 90.0"), "MAP_PROJECTION_ROTATION is 90"),
-            (image(3, 4, "PC_REAL", 32, "") + &good_map.replace("  A_AXIS_RADIUS = 3396.19 <KM>\r\n", ""), "has no A_AXIS_RADIUS"),
-            (image(3, 4, "PC_REAL", 32, "  MISSING_CONSTANT = 16#FFFFFFFFFF#\r\n") + &good_map, "wider than the 4-byte samples"),
+            (
+                image(3, 4, "PC_REAL", 32, "") + &map("SINUSOIDAL", "1 <M/PIXEL>", 0.0, 0.0, 0.0),
+                "MAP_PROJECTION_TYPE is \"SINUSOIDAL\"",
+            ),
+            (
+                image(3, 4, "PC_REAL", 32, "")
+                    + &map("POLAR STEREOGRAPHIC", "1 <M/PIXEL>", 0.0, 0.0, 45.0),
+                "CENTER_LATITUDE is 45",
+            ),
+            (
+                image(3, 4, "PC_REAL", 32, "")
+                    + &map("EQUIRECTANGULAR", "1 <FURLONGS>", 0.0, 0.0, 0.0),
+                "MAP_SCALE has unit <FURLONGS>",
+            ),
+            (
+                image(3, 4, "PC_REAL", 32, "")
+                    + &map("EQUIRECTANGULAR", "-1 <M/PIXEL>", 0.0, 0.0, 0.0),
+                "MAP_SCALE is -1",
+            ),
+            (
+                image(3, 4, "PC_REAL", 32, "")
+                    + &good_map
+                        .replace("MAP_PROJECTION_ROTATION = 0.0", "MAP_PROJECTION_ROTATION = 90.0"),
+                "MAP_PROJECTION_ROTATION is 90",
+            ),
+            (
+                image(3, 4, "PC_REAL", 32, "")
+                    + &good_map.replace("  A_AXIS_RADIUS = 3396.19 <KM>\r\n", ""),
+                "has no A_AXIS_RADIUS",
+            ),
+            (
+                image(3, 4, "PC_REAL", 32, "  MISSING_CONSTANT = 16#FFFFFFFFFF#\r\n") + &good_map,
+                "wider than the 4-byte samples",
+            ),
             (image(30, 40, "PC_REAL", 32, "") + &good_map, "truncated"),
             (image(3, 4, "PC_REAL", 32, "") + "OBJECT = X\r\n", "before the block opened on line"),
         ];
@@ -785,8 +879,13 @@ mod tests {
     #[test]
     fn truncated_and_corrupted_products_never_panic() {
         let d = dir();
-        let body = image(3, 4, "PC_REAL", 32, "  MISSING_CONSTANT = 16#FF7FFFFB#\r\n  VALID_MINIMUM = -4500\r\n")
-            + &map("EQUIRECTANGULAR", "1.0 <METERS/PIXEL>", -100.5, 20.5, 10.0);
+        let body = image(
+            3,
+            4,
+            "PC_REAL",
+            32,
+            "  MISSING_CONSTANT = 16#FF7FFFFB#\r\n  VALID_MINIMUM = -4500\r\n",
+        ) + &map("EQUIRECTANGULAR", "1.0 <METERS/PIXEL>", -100.5, 20.5, 10.0);
         let full = attached(64, &body, &f32_le(&HEIGHTS));
         assert!(read_pds3(&save(&d, "ok.IMG", &full)).is_ok());
         let path = d.path().join("cut.IMG");
@@ -805,10 +904,12 @@ mod tests {
             bytes[i] = full[i];
         }
         // Huge sizes claimed by a short file are refused before any allocation.
-        let body = image(1 << 14, 1 << 14, "PC_REAL", 32, "") + &map("EQUIRECTANGULAR", "1 <M>", 0.0, 0.0, 0.0);
+        let body = image(1 << 14, 1 << 14, "PC_REAL", 32, "")
+            + &map("EQUIRECTANGULAR", "1 <M>", 0.0, 0.0, 0.0);
         let path = save(&d, "huge.IMG", &attached(64, &body, &[0; 16]));
         assert!(format_error(&path, read_pds3(&path)).contains("truncated"));
-        let body = image(1 << 40, 1 << 40, "PC_REAL", 32, "") + &map("EQUIRECTANGULAR", "1 <M>", 0.0, 0.0, 0.0);
+        let body = image(1 << 40, 1 << 40, "PC_REAL", 32, "")
+            + &map("EQUIRECTANGULAR", "1 <M>", 0.0, 0.0, 0.0);
         let path = save(&d, "huger.IMG", &attached(64, &body, &[0; 16]));
         assert!(format_error(&path, read_pds3(&path)).contains("at most"));
     }
