@@ -16,8 +16,8 @@
 use std::path::Path;
 
 use crate::grid::{Grid, TerrainError};
-use crate::odl::{self, Block};
-use crate::pds3::{Ctx, MAX_LABEL_BYTES, SampleFormat, SampleKind, find, read_head, read_span};
+use crate::odl::Block;
+use crate::pds3::{Ctx, SampleFormat, SampleKind, find, read_head, read_span};
 use crate::raster::{check_size, grid_error};
 
 /// Whether raw sample `raw` of pixel type `kind` is one of ISIS's special pixel values.
@@ -64,14 +64,7 @@ fn metres(ctx: &Ctx, block: &Block, key: &str) -> Result<f64, TerrainError> {
 pub fn read_isis3(path: &Path) -> Result<Grid, TerrainError> {
     let ctx = Ctx { path, what: "ISIS3 label" };
     let (head, _) = read_head(path)?;
-    let label = odl::parse(&head).map_err(|e| {
-        let cap = if head.len() == MAX_LABEL_BYTES {
-            format!(" (only the first {MAX_LABEL_BYTES} bytes are read as the label)")
-        } else {
-            String::new()
-        };
-        ctx.err(format!("{e}{cap}"))
-    })?;
+    let label = ctx.parse(&head)?;
     let root = &label.root;
     let cube = root.block("IsisCube").ok_or_else(|| {
         ctx.err("no Object = IsisCube; expected an ISIS3 cube label (is this an ISIS2 cube?)")

@@ -131,6 +131,19 @@ impl Ctx<'_> {
         TerrainError::format(self.path, format!("{}: {}", self.what, message.into()))
     }
 
+    /// The label at the start of `head` (the first bytes of the file, up to
+    /// [`MAX_LABEL_BYTES`]).
+    pub(crate) fn parse(&self, head: &[u8]) -> Result<odl::Label, TerrainError> {
+        odl::parse(head).map_err(|e| {
+            let cap = if head.len() == MAX_LABEL_BYTES {
+                format!(" (only the first {MAX_LABEL_BYTES} bytes are read as the label)")
+            } else {
+                String::new()
+            };
+            self.err(format!("{e}{cap}"))
+        })
+    }
+
     /// `block.key`, which must be there.
     pub(crate) fn need<'b>(
         &self,
@@ -291,14 +304,7 @@ pub fn read_pds3(path: &Path) -> Result<Grid, TerrainError> {
     };
     let lp = label_path.as_path();
     let ctx = Ctx { path: lp, what: "PDS3 label" };
-    let label = odl::parse(&head).map_err(|e| {
-        let cap = if head.len() == MAX_LABEL_BYTES {
-            format!(" (only the first {MAX_LABEL_BYTES} bytes are read as the label)")
-        } else {
-            String::new()
-        };
-        ctx.err(format!("{e}{cap}"))
-    })?;
+    let label = ctx.parse(&head)?;
     let root = &label.root;
     match root.get("PDS_VERSION_ID") {
         Some((v, _)) if v.as_str().is_some_and(|s| s.eq_ignore_ascii_case("PDS3")) => {}
