@@ -1,5 +1,5 @@
 //! Terrain for saltus: triangle meshes from Wavefront OBJ (with per-face materials) and height
-//! fields from raster DEMs (GeoTIFF, PDS3 `.IMG`, ISIS3 `.cub`, ESRI ASCII grid, PNG), in
+//! fields from raster DEMs (GeoTIFF, PDS3 `.IMG`, ISIS3 `.cub`, PDS4, ESRI ASCII grid, PNG), in
 //! metres, world frame x east, y north, z up, in f64 throughout.
 //!
 //! ```
@@ -18,6 +18,7 @@ pub mod isis3;
 pub mod mesh;
 pub mod odl;
 pub mod pds3;
+pub mod pds4;
 pub mod raster;
 #[cfg(test)]
 mod test_support;
@@ -52,7 +53,7 @@ impl Terrain {
     }
 
     /// Loads a terrain file by its extension: `.obj`, `.tif`/`.tiff`, `.asc`, `.png`, and
-    /// `.img`/`.lbl` (PDS3), `.cub` (ISIS3).
+    /// `.img`/`.lbl` (PDS3), `.cub` (ISIS3), `.xml` (PDS4 label).
     ///
     /// # Errors
     /// [`TerrainError`] naming the file and what is wrong.
@@ -73,15 +74,11 @@ impl Terrain {
                 raster::read_png(path, &scale).map(Self::Grid)
             }
             Some("cub") => isis3::read_isis3(path).map(Self::Grid),
-            Some("xml") => Err(TerrainError::format(
-                path,
-                "PDS4 products (.xml) are not read yet; convert the product with \
-                 `gdal_translate -of GTiff in.xml out.tif`",
-            )),
+            Some("xml") => pds4::read_pds4(path).map(Self::Grid),
             _ => Err(TerrainError::format(
                 path,
                 "unknown terrain format: expected .obj, .tif, .tiff, .asc, .png, .img or .lbl \
-                 (PDS3), or .cub (ISIS3)",
+                 (PDS3), .cub (ISIS3), or .xml (a PDS4 label)",
             )),
         }
     }

@@ -257,7 +257,7 @@ fn sibling(path: &Path, ext: &str) -> Option<PathBuf> {
 
 /// The file in the same directory as the label named `name`, matched case-insensitively when
 /// the exact name is absent (PDS3 names are upper case; downloads are often lower case).
-fn data_file(label: &Path, name: &str) -> PathBuf {
+pub(crate) fn data_file(label: &Path, name: &str) -> PathBuf {
     let dir = label.parent().unwrap_or_else(|| Path::new(""));
     let exact = dir.join(name);
     if exact.is_file() {

@@ -1,0 +1,777 @@
+//! PDS4 products (an XML label, `.xml`, beside its data file) read into a [`Grid`].
+//!
+//! From the label, parsed as XML by `roxmltree`: the first `File_Area_Observational`, its
+//! `File/file_name` (the data file, beside the label) and its first `Array_2D_Image` (or
+//! `Array_2D_Map`): `offset` (bytes), `axes` = 2, `axis_index_order` = `Last Index Fastest`,
+//! two `Axis_Array`s (`axis_name` `Line` and `Sample`, `elements`, `sequence_number`),
+//! `Element_Array` (`data_type`: `IEEE754LSBSingle`, `IEEE754MSBSingle`, `IEEE754LSBDouble`,
+//! `IEEE754MSBDouble`, `SignedByte`, `UnsignedByte`, `SignedLSB2`/`MSB2`/`LSB4`/`MSB4`,
+//! `UnsignedLSB2`/`MSB2`/`LSB4`/`MSB4`; `scaling_factor` (1) and `value_offset` (0): height =
+//! raw * `scaling_factor` + `value_offset`) and `Special_Constants`: every constant in it
+//! (`missing_constant`, `invalid_constant`, `saturated_constant`, the high and low instrument
+//! and representation saturations) marks a hole, and so does a raw value outside
+//! `valid_minimum` .. `valid_maximum`; the constants are raw (stored) values.
+//!
+//! Positions come from the cartography class (`cart:Cartography`): under
+//! `Spatial_Reference_Information/Horizontal_Coordinate_System_Definition/Planar`,
+//! `Map_Projection/map_projection_name` `Equirectangular` or `Polar Stereographic`,
+//! `Planar_Coordinate_Information/Coordinate_Representation/pixel_resolution_x` (and `_y`, the
+//! same if absent) in m/pixel or km/pixel, and `Geo_Transformation/upperleft_corner_x` and
+//! `_y` in m or km: the outer corner of the first pixel, as GDAL's PDS4 driver reads it, so the
+//! first sample's centre is half a pixel in from it. `Geodetic_Model/a_axis_radius` (or
+//! `semi_major_radius`) must be there and positive.
+
+use std::path::Path;
+
+use roxmltree::{Document, Node};
+
+use crate::grid::{Grid, TerrainError};
+use crate::pds3::{MAX_LABEL_BYTES, SampleFormat, SampleKind, data_file, read_head, read_span};
+use crate::raster::{check_size, grid_error};
+
+/// The element path of `node` from the root: `Product_Observational/File_Area_Observational/…`.
+fn element_path(node: Node) -> String {
+    let mut names: Vec<&str> =
+        node.ancestors().filter(Node::is_element).map(|n| n.tag_name().name()).collect();
+    names.reverse();
+    names.join("/")
+}
+
+/// The label being read, to build errors that name its elements.
+struct Label<'a> {
+    path: &'a Path,
+}
+
+impl Label<'_> {
+    fn err(&self, message: impl Into<String>) -> TerrainError {
+        TerrainError::format(self.path, format!("PDS4 label: {}", message.into()))
+    }
+
+    /// The first child element of `node` named `name` (any namespace).
+    fn child<'a, 'i>(&self, node: Node<'a, 'i>, name: &str) -> Option<Node<'a, 'i>> {
+        node.children().find(|c| c.is_element() && c.tag_name().name() == name)
+    }
+
+    /// The child element `name` of `node`, or an error naming where it was expected.
+    fn need<'a, 'i>(&self, node: Node<'a, 'i>, name: &str) -> Result<Node<'a, 'i>, TerrainError> {
+        self.child(node, name)
+            .ok_or_else(|| self.err(format!("{} has no {name}; expected it", element_path(node))))
+    }
+
+    /// The trimmed text of element `node`.
+    fn text<'a>(&self, node: Node<'a, '_>) -> &'a str {
+        node.text().unwrap_or_default().trim()
+    }
+
+    /// The number in element `node`.
+    fn number(&self, node: Node) -> Result<f64, TerrainError> {
+        let t = self.text(node);
+        t.parse::<f64>().ok().filter(|v| v.is_finite()).ok_or_else(|| {
+            self.err(format!("{} is \"{t}\"; expected a finite number", element_path(node)))
+        })
+    }
+
+    /// The whole number in element `node`, at least `min`.
+    fn count(&self, node: Node, min: usize) -> Result<usize, TerrainError> {
+        let t = self.text(node);
+        t.parse::<usize>().ok().filter(|&n| n >= min).ok_or_else(|| {
+            self.err(format!("{} is \"{t}\"; expected a whole number >= {min}", element_path(node)))
+        })
+    }
+
+    /// The length in element `node` (attribute `unit` `m` or `km`, or `per_pixel` units
+    /// `m/pixel`, `km/pixel`), in metres.
+    fn metres(&self, node: Node, per_pixel: bool) -> Result<f64, TerrainError> {
+        let v = self.number(node)?;
+        let unit = node.attribute("unit").unwrap_or("m").trim().to_ascii_lowercase();
+        let unit = if per_pixel { unit.trim_end_matches("/pixel").to_owned() } else { unit };
+        let factor = match unit.as_str() {
+            "m" | "meters" | "metres" => 1.0,
+            "km" | "kilometers" | "kilometres" => 1000.0,
+            "deg" | "degrees" if per_pixel => {
+                return Err(self.err(format!(
+                    "{} has unit \"{}\": the product is in longitude and latitude degrees, \
+                     not metres, and saltus does not read geographic DEMs yet; reproject it \
+                     (gdalwarp -t_srs with an equirectangular or polar stereographic SRS)",
+                    element_path(node),
+                    node.attribute("unit").unwrap_or_default()
+                )));
+            }
+            _ => {
+                return Err(self.err(format!(
+                    "{} has unit \"{}\"; expected {}",
+                    element_path(node),
+                    node.attribute("unit").unwrap_or_default(),
+                    if per_pixel { "m/pixel or km/pixel" } else { "m or km" }
+                )));
+            }
+        };
+        Ok(v * factor)
+    }
+}
+
+/// The data types of the PDS4 `Element_Array` and their layouts.
+fn data_type(name: &str) -> Option<SampleFormat> {
+    use SampleKind::{Real, Signed, Unsigned};
+    let (kind, bytes, little_endian) = match name {
+        "IEEE754LSBSingle" => (Real, 4, true),
+        "IEEE754MSBSingle" => (Real, 4, false),
+        "IEEE754LSBDouble" => (Real, 8, true),
+        "IEEE754MSBDouble" => (Real, 8, false),
+        "SignedByte" => (Signed, 1, true),
+        "UnsignedByte" => (Unsigned, 1, true),
+        "SignedLSB2" => (Signed, 2, true),
+        "SignedMSB2" => (Signed, 2, false),
+        "UnsignedLSB2" => (Unsigned, 2, true),
+        "UnsignedMSB2" => (Unsigned, 2, false),
+        "SignedLSB4" => (Signed, 4, true),
+        "SignedMSB4" => (Signed, 4, false),
+        "UnsignedLSB4" => (Unsigned, 4, true),
+        "UnsignedMSB4" => (Unsigned, 4, false),
+        _ => return None,
+    };
+    Some(SampleFormat { kind, bytes, little_endian })
+}
+
+/// The `Special_Constants` elements that mark a single raw value as a hole.
+const HOLE_CONSTANTS: [&str; 7] = [
+    "missing_constant",
+    "invalid_constant",
+    "saturated_constant",
+    "high_instrument_saturation",
+    "high_representation_saturation",
+    "low_instrument_saturation",
+    "low_representation_saturation",
+];
+
+/// The raw values that are holes.
+struct Specials {
+    values: Vec<f64>,
+    valid_min: Option<f64>,
+    valid_max: Option<f64>,
+}
+
+impl Specials {
+    fn read(label: &Label, array: Node) -> Result<Self, TerrainError> {
+        let mut s = Self { values: Vec::new(), valid_min: None, valid_max: None };
+        let Some(sc) = label.child(array, "Special_Constants") else { return Ok(s) };
+        for name in HOLE_CONSTANTS {
+            if let Some(n) = label.child(sc, name) {
+                s.values.push(special_number(label, n)?);
+            }
+        }
+        s.valid_min =
+            label.child(sc, "valid_minimum").map(|n| special_number(label, n)).transpose()?;
+        s.valid_max =
+            label.child(sc, "valid_maximum").map(|n| special_number(label, n)).transpose()?;
+        Ok(s)
+    }
+
+    fn is_hole(&self, raw: f64) -> bool {
+        raw.is_nan()
+            || self.values.iter().any(|&v| same_value(raw, v))
+            || self.valid_min.is_some_and(|m| raw < m)
+            || self.valid_max.is_some_and(|m| raw > m)
+    }
+}
+
+/// A special constant: a decimal number, or a hexadecimal bit pattern of the sample
+/// (`0xFF7FFFFB` for a float), as the PDS4 schema allows.
+fn special_number(label: &Label, node: Node) -> Result<f64, TerrainError> {
+    let t = label.text(node);
+    if let Some(hex) = t.strip_prefix("0x").or_else(|| t.strip_prefix("0X")) {
+        return u64::from_str_radix(hex, 16)
+            .ok()
+            .map(|bits| match hex.len() {
+                // A 4-byte pattern is a float32; others are read as a float64's bits.
+                8 => u32::try_from(bits).map_or(f64::NAN, |b| f64::from(f32::from_bits(b))),
+                _ => f64::from_bits(bits),
+            })
+            .ok_or_else(|| {
+                label.err(format!(
+                    "{} is \"{t}\"; expected a number or a 0x bit pattern",
+                    element_path(node)
+                ))
+            });
+    }
+    label.number(node)
+}
+
+/// Whether a raw sample equals a label's constant: exactly, or within 1e-6 relative (a decimal
+/// constant is rarely the exact float32 it stands for).
+#[expect(clippy::float_cmp, reason = "exact equality first, then the relative tolerance")]
+fn same_value(raw: f64, constant: f64) -> bool {
+    raw == constant || (constant.is_finite() && (raw - constant).abs() <= 1e-6 * constant.abs())
+}
+
+/// Where the grid stands: the first sample's centre and the spacing, m.
+struct Geo {
+    origin: (f64, f64),
+    cell: (f64, f64),
+}
+
+/// The georeferencing of the cartography class.
+fn cartography(label: &Label, doc: &Document) -> Result<Geo, TerrainError> {
+    let cart = doc
+        .descendants()
+        .find(|n| n.is_element() && n.tag_name().name() == "Cartography")
+        .ok_or_else(|| {
+        label.err(
+            "no Cartography element (the cart namespace's class, in \
+                 Observation_Area/Discipline_Area): the DEM is not map-projected, so its \
+                 samples have no positions; expected cart:Cartography",
+        )
+    })?;
+    let sri = label.need(cart, "Spatial_Reference_Information")?;
+    let hcsd = label.need(sri, "Horizontal_Coordinate_System_Definition")?;
+    let planar = label.child(hcsd, "Planar").ok_or_else(|| {
+        let geographic = label.child(hcsd, "Geographic").is_some();
+        label.err(format!(
+            "{} has no Planar{}; expected a map-projected product (Planar with Map_Projection)",
+            element_path(hcsd),
+            if geographic {
+                " but Geographic: longitude and latitude degrees are not read yet"
+            } else {
+                ""
+            }
+        ))
+    })?;
+    let projection = label.need(planar, "Map_Projection")?;
+    let name_node = label.need(projection, "map_projection_name")?;
+    let name = label.text(name_node);
+    let polar = match name.to_ascii_lowercase().replace('_', " ").as_str() {
+        "equirectangular" => false,
+        "polar stereographic" => true,
+        _ => {
+            return Err(label.err(format!(
+                "{} is \"{name}\"; expected Equirectangular or Polar Stereographic (reproject \
+                 with gdalwarp to one of them, or to a GeoTIFF)",
+                element_path(name_node)
+            )));
+        }
+    };
+    if polar && let Some(ps) = label.child(projection, "Polar_Stereographic") {
+        let lat = label.need(ps, "latitude_of_projection_origin")?;
+        let v = label.number(lat)?;
+        if (v.abs() - 90.0).abs() > 1e-9 {
+            return Err(label.err(format!(
+                "{} is {v} in a Polar Stereographic map; expected 90 or -90",
+                element_path(lat)
+            )));
+        }
+    }
+    let pci = label.need(planar, "Planar_Coordinate_Information")?;
+    if let Some(m) = label.child(pci, "planar_coordinate_encoding_method")
+        && !label.text(m).eq_ignore_ascii_case("Coordinate Pair")
+    {
+        return Err(label.err(format!(
+            "{} is \"{}\"; expected Coordinate Pair",
+            element_path(m),
+            label.text(m)
+        )));
+    }
+    let rep = label.need(pci, "Coordinate_Representation")?;
+    let rx_node = label.need(rep, "pixel_resolution_x")?;
+    let rx = label.metres(rx_node, true)?;
+    let ry = match label.child(rep, "pixel_resolution_y") {
+        Some(n) => label.metres(n, true)?,
+        None => rx,
+    };
+    for (v, axis) in [(rx, "x"), (ry, "y")] {
+        if !(v > 0.0) {
+            return Err(label.err(format!(
+                "{}/pixel_resolution_{axis} is {v}; expected a pixel size > 0",
+                element_path(rep)
+            )));
+        }
+    }
+    let gt = label.need(planar, "Geo_Transformation")?;
+    let ulx = label.metres(label.need(gt, "upperleft_corner_x")?, false)?;
+    let uly = label.metres(label.need(gt, "upperleft_corner_y")?, false)?;
+    let model = label.need(hcsd, "Geodetic_Model")?;
+    let radius_node = label
+        .child(model, "a_axis_radius")
+        .or_else(|| label.child(model, "semi_major_radius"))
+        .ok_or_else(|| {
+            label.err(format!(
+                "{} has no a_axis_radius (or semi_major_radius); expected the body's radius",
+                element_path(model)
+            ))
+        })?;
+    let radius = label.metres(radius_node, false)?;
+    if !(radius > 0.0) {
+        return Err(label.err(format!(
+            "{} is {radius}; expected the body's radius > 0",
+            element_path(radius_node)
+        )));
+    }
+    Ok(Geo { origin: (ulx + rx / 2.0, uly - ry / 2.0), cell: (rx, ry) })
+}
+
+/// Reads a PDS4 DEM from its XML label (the data file is named in the label).
+///
+/// # Errors
+/// [`TerrainError::Io`] when a file cannot be read; [`TerrainError::Format`] naming the XML
+/// element (by its path from the root) that is missing or has a value saltus does not read: a
+/// label that is not XML or larger than 1 MiB, no 2-D image array, a data type other than those
+/// above, an axis order other than Last Index Fastest, a map projection other than
+/// equirectangular and polar stereographic, geographic coordinates, or an image that does not
+/// fit in its data file.
+pub fn read_pds4(path: &Path) -> Result<Grid, TerrainError> {
+    let label = Label { path };
+    let (head, len) = read_head(path)?;
+    if len > MAX_LABEL_BYTES as u64 {
+        return Err(label.err(format!(
+            "the label has {len} bytes; at most {MAX_LABEL_BYTES} are read (is this the data \
+             file? open the .xml label)"
+        )));
+    }
+    let xml = std::str::from_utf8(&head)
+        .map_err(|e| label.err(format!("not UTF-8 text ({e}); expected an XML label")))?;
+    let doc = Document::parse(xml).map_err(|e| label.err(format!("not well-formed XML: {e}")))?;
+    let root = doc.root_element();
+    if !root.tag_name().name().starts_with("Product_") {
+        return Err(label.err(format!(
+            "the root element is {}; expected a PDS4 product (Product_Observational)",
+            root.tag_name().name()
+        )));
+    }
+    let area = label.need(root, "File_Area_Observational")?;
+    let file = label.need(area, "File")?;
+    let name_node = label.need(file, "file_name")?;
+    let name = label.text(name_node);
+    if name.is_empty() || name.contains(['/', '\\']) {
+        return Err(label.err(format!(
+            "{} is \"{name}\"; expected the name of a file beside the label",
+            element_path(name_node)
+        )));
+    }
+    let data_path = data_file(path, name);
+    let array = ["Array_2D_Image", "Array_2D_Map", "Array_2D"]
+        .into_iter()
+        .find_map(|n| label.child(area, n))
+        .ok_or_else(|| {
+            let other = area
+                .children()
+                .find(|c| c.is_element() && c.tag_name().name().starts_with("Array"))
+                .map(|c| format!(" (it has {}, which is not read)", c.tag_name().name()))
+                .unwrap_or_default();
+            label.err(format!(
+                "{} has no Array_2D_Image{other}; expected a single-band 2-D image",
+                element_path(area)
+            ))
+        })?;
+    let offset = label.count(label.need(array, "offset")?, 0)? as u64;
+    let axes = label.need(array, "axes")?;
+    if label.count(axes, 0)? != 2 {
+        return Err(label.err(format!(
+            "{} is {}; expected 2",
+            element_path(axes),
+            label.text(axes)
+        )));
+    }
+    if let Some(order) = label.child(array, "axis_index_order")
+        && !label.text(order).eq_ignore_ascii_case("Last Index Fastest")
+    {
+        return Err(label.err(format!(
+            "{} is \"{}\"; expected Last Index Fastest",
+            element_path(order),
+            label.text(order)
+        )));
+    }
+    let (rows, cols) = axis_sizes(&label, array)?;
+    let element = label.need(array, "Element_Array")?;
+    let type_node = label.need(element, "data_type")?;
+    let format = data_type(label.text(type_node)).ok_or_else(|| {
+        label.err(format!(
+            "{} is \"{}\"; expected IEEE754LSBSingle, IEEE754MSBSingle, IEEE754LSBDouble, \
+             IEEE754MSBDouble, SignedByte, UnsignedByte, or Signed/Unsigned LSB2, MSB2, LSB4, \
+             MSB4",
+            element_path(type_node),
+            label.text(type_node)
+        ))
+    })?;
+    let scale = label.child(element, "scaling_factor").map(|n| label.number(n)).transpose()?;
+    let add = label.child(element, "value_offset").map(|n| label.number(n)).transpose()?;
+    let (scale, add) = (scale.unwrap_or(1.0), add.unwrap_or(0.0));
+    if scale == 0.0 {
+        return Err(label.err(format!(
+            "{}/scaling_factor is 0; expected a non-zero factor",
+            element_path(element)
+        )));
+    }
+    let special = Specials::read(&label, array)?;
+    let geo = cartography(&label, &doc)?;
+    check_size(path, cols, rows)?;
+    let bytes = (cols * rows)
+        .checked_mul(format.bytes)
+        .ok_or_else(|| label.err("the image does not fit in memory"))?;
+    let data = read_span(&data_path, offset, bytes as u64, || {
+        format!(
+            "a {cols} x {rows} image of {} ({bytes} bytes) from byte {offset} ({}/offset)",
+            label.text(type_node),
+            element_path(array)
+        )
+    })?;
+    let heights = data.chunks_exact(format.bytes).map(|b| {
+        // The ISIS special flag of `decode` is not PDS4's: Special_Constants says which values
+        // are holes.
+        let raw = format.decode(b).map_or(f64::NAN, |(v, _)| v);
+        (!special.is_hole(raw)).then_some(raw * scale + add)
+    });
+    Grid::new(cols, rows, geo.origin, geo.cell, heights).map_err(|m| grid_error(&data_path, m))
+}
+
+/// The (lines, samples) of the array's two `Axis_Array`s: `Line` first, `Sample` fastest.
+fn axis_sizes(label: &Label, array: Node) -> Result<(usize, usize), TerrainError> {
+    let mut line = None;
+    let mut sample = None;
+    for axis in array.children().filter(|c| c.is_element() && c.tag_name().name() == "Axis_Array") {
+        let name_node = label.need(axis, "axis_name")?;
+        let elements = label.count(label.need(axis, "elements")?, 1)?;
+        let seq_node = label.need(axis, "sequence_number")?;
+        let seq = label.count(seq_node, 1)?;
+        let (slot, want) = match label.text(name_node).to_ascii_lowercase().as_str() {
+            "line" => (&mut line, 1),
+            "sample" => (&mut sample, 2),
+            other => {
+                return Err(label.err(format!(
+                    "{} is \"{other}\"; expected Line or Sample",
+                    element_path(name_node)
+                )));
+            }
+        };
+        if seq != want {
+            return Err(label.err(format!(
+                "{} of axis {} is {seq}; expected {want} (lines first, samples fastest)",
+                element_path(seq_node),
+                label.text(name_node)
+            )));
+        }
+        *slot = Some(elements);
+    }
+    match (line, sample) {
+        (Some(l), Some(s)) => Ok((l, s)),
+        _ => Err(label.err(format!(
+            "{} needs an Axis_Array named Line and one named Sample",
+            element_path(array)
+        ))),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used, reason = "a failing test should stop loudly")]
+    #![allow(clippy::float_cmp, reason = "the readers' positions and heights are exact")]
+
+    use super::*;
+    use crate::test_support::{dir, format_error, save};
+
+    /// The cartography class of a map-projected product.
+    fn cart(projection: &str, res: &str, ulx: &str, uly: &str) -> String {
+        let params = if projection == "Polar Stereographic" {
+            "<cart:Polar_Stereographic><cart:straight_vertical_longitude_from_pole unit=\"deg\">0\
+             </cart:straight_vertical_longitude_from_pole><cart:latitude_of_projection_origin \
+             unit=\"deg\">-90</cart:latitude_of_projection_origin></cart:Polar_Stereographic>"
+        } else {
+            "<cart:Equirectangular><cart:standard_parallel_1 unit=\"deg\">0\
+             </cart:standard_parallel_1></cart:Equirectangular>"
+        };
+        format!(
+            "<Discipline_Area><cart:Cartography>\n\
+             <cart:Spatial_Domain><cart:Bounding_Coordinates/></cart:Spatial_Domain>\n\
+             <cart:Spatial_Reference_Information><cart:Horizontal_Coordinate_System_Definition>\n\
+             <cart:Planar><cart:Map_Projection>\n\
+             <cart:map_projection_name>{projection}</cart:map_projection_name>{params}\n\
+             </cart:Map_Projection><cart:Planar_Coordinate_Information>\n\
+             <cart:planar_coordinate_encoding_method>Coordinate Pair\
+             </cart:planar_coordinate_encoding_method>\n\
+             <cart:Coordinate_Representation>{res}</cart:Coordinate_Representation>\n\
+             </cart:Planar_Coordinate_Information><cart:Geo_Transformation>\n\
+             <cart:upperleft_corner_x unit=\"m\">{ulx}</cart:upperleft_corner_x>\n\
+             <cart:upperleft_corner_y unit=\"km\">{uly}</cart:upperleft_corner_y>\n\
+             </cart:Geo_Transformation></cart:Planar>\n\
+             <cart:Geodetic_Model><cart:latitude_type>Planetocentric</cart:latitude_type>\n\
+             <cart:a_axis_radius unit=\"km\">3396.19</cart:a_axis_radius></cart:Geodetic_Model>\n\
+             </cart:Horizontal_Coordinate_System_Definition></cart:Spatial_Reference_Information>\n\
+             </cart:Cartography></Discipline_Area>"
+        )
+    }
+
+    /// A PDS4 label for `lines` x `samples` samples of `data_type` at byte `offset` of
+    /// `file`, with `extra` inside the Array_2D_Image and `cartography` in the Observation_Area.
+    fn label(
+        file: &str,
+        offset: usize,
+        lines: usize,
+        samples: usize,
+        element: &str,
+        extra: &str,
+        cartography: &str,
+    ) -> String {
+        format!(
+            "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n\
+             <Product_Observational xmlns=\"http://pds.nasa.gov/pds4/pds/v1\" \
+             xmlns:cart=\"http://pds.nasa.gov/pds4/cart/v1\">\n\
+             <Identification_Area><logical_identifier>urn:nasa:pds:test:dem</logical_identifier>\
+             </Identification_Area>\n\
+             <Observation_Area>{cartography}</Observation_Area>\n\
+             <File_Area_Observational>\n\
+             <File><file_name>{file}</file_name></File>\n\
+             <Array_2D_Image>\n\
+             <offset unit=\"byte\">{offset}</offset>\n<axes>2</axes>\n\
+             <axis_index_order>Last Index Fastest</axis_index_order>\n\
+             <Element_Array>{element}</Element_Array>\n\
+             <Axis_Array><axis_name>Line</axis_name><elements>{lines}</elements>\
+             <sequence_number>1</sequence_number></Axis_Array>\n\
+             <Axis_Array><axis_name>Sample</axis_name><elements>{samples}</elements>\
+             <sequence_number>2</sequence_number></Axis_Array>\n{extra}\
+             </Array_2D_Image>\n</File_Area_Observational>\n</Product_Observational>\n"
+        )
+    }
+
+    const RES_1M: &str = "<cart:pixel_resolution_x unit=\"m/pixel\">1.0</cart:pixel_resolution_x>\
+         <cart:pixel_resolution_y unit=\"m/pixel\">1.0</cart:pixel_resolution_y>";
+
+    #[test]
+    fn an_lsb_single_product_reads_sample_for_sample_with_its_special_constants() {
+        let d = dir();
+        let z: [f32; 12] = [
+            -4100.25,
+            -4100.5,
+            -3.402_822_7e38,
+            -4099.75,
+            -4102.0,
+            -4100.0,
+            -4098.5,
+            -9999.0,
+            -4096.0,
+            -4100.125,
+            -4101.5,
+            -4103.0,
+        ];
+        let mut data = vec![0xEE; 5]; // bytes before the array
+        data.extend(z.iter().flat_map(|v| v.to_le_bytes()));
+        save(&d, "dem.img", &data);
+        let xml = label(
+            "dem.img",
+            5,
+            3,
+            4,
+            "<data_type>IEEE754LSBSingle</data_type><unit>m</unit>",
+            "<Special_Constants><missing_constant>-3.4028227e+38</missing_constant>\
+             <invalid_constant>-9999</invalid_constant></Special_Constants>\n",
+            &cart("Equirectangular", RES_1M, "-10001.0", "-1789.482"),
+        );
+        let path = save(&d, "dem.xml", xml.as_bytes());
+        let g = read_pds4(&path).unwrap();
+        assert_eq!((g.cols, g.rows, g.dx_m, g.dy_m), (4, 3, 1.0, 1.0));
+        // The upper-left corner is the first pixel's outer corner; its centre is half in.
+        assert_eq!(g.position(0, 0), (-10_000.5, -1_789_482.5));
+        assert_eq!(g.position(3, 2), (-9_997.5, -1_789_484.5));
+        for (k, &h) in z.iter().enumerate() {
+            let want = if k == 2 || k == 7 { None } else { Some(f64::from(h)) };
+            assert_eq!(g.height(k % 4, k / 4), want, "sample {k}");
+        }
+        // Loaded by extension too.
+        assert!(matches!(
+            crate::Terrain::load(&path, &crate::LoadOptions::default()),
+            Ok(crate::Terrain::Grid(_))
+        ));
+    }
+
+    #[test]
+    fn integer_and_double_types_are_scaled_and_polar_km_resolutions_read() {
+        let d = dir();
+        let raw: [i16; 6] = [-32768, 0, 1, -2, 32767, 100];
+        save(&d, "s.dat", &raw.iter().flat_map(|v| v.to_be_bytes()).collect::<Vec<_>>());
+        let res = "<cart:pixel_resolution_x unit=\"km/pixel\">0.02</cart:pixel_resolution_x>";
+        let xml = label(
+            "s.dat",
+            0,
+            2,
+            3,
+            "<data_type>SignedMSB2</data_type><scaling_factor>0.5</scaling_factor>\
+             <value_offset>-1000</value_offset>",
+            "<Special_Constants><missing_constant>-32768</missing_constant>\
+             <high_representation_saturation>32767</high_representation_saturation>\
+             </Special_Constants>\n",
+            &cart("Polar Stereographic", res, "-60", "0.04"),
+        );
+        let g = read_pds4(&save(&d, "s.xml", xml.as_bytes())).unwrap();
+        assert_eq!((g.dx_m, g.dy_m), (20.0, 20.0));
+        assert_eq!(g.position(0, 0), (-50.0, 30.0));
+        let want = [None, Some(-1000.0), Some(-999.5), Some(-1001.0), None, Some(-950.0)];
+        for (k, w) in want.iter().enumerate() {
+            assert_eq!(g.height(k % 3, k / 3), *w, "sample {k}");
+        }
+
+        for (name, bytes) in [
+            (
+                "IEEE754MSBDouble",
+                [1.5f64, -2.25, 3.0, 4.0].iter().flat_map(|v| v.to_be_bytes()).collect::<Vec<_>>(),
+            ),
+            (
+                "IEEE754LSBDouble",
+                [1.5f64, -2.25, 3.0, 4.0].iter().flat_map(|v| v.to_le_bytes()).collect(),
+            ),
+            (
+                "IEEE754MSBSingle",
+                [1.5f32, -2.25, 3.0, 4.0].iter().flat_map(|v| v.to_be_bytes()).collect(),
+            ),
+            ("SignedLSB2", [3i16, -2, 1, 4].iter().flat_map(|v| v.to_le_bytes()).collect()),
+            ("UnsignedMSB2", [3u16, 2, 1, 4].iter().flat_map(|v| v.to_be_bytes()).collect()),
+            ("SignedMSB4", [3i32, -2, 1, 4].iter().flat_map(|v| v.to_be_bytes()).collect()),
+            ("UnsignedByte", vec![3u8, 2, 1, 4]),
+            ("SignedByte", vec![3u8, 0xFE, 1, 4]),
+        ] {
+            save(&d, "t.img", &bytes);
+            let xml = label(
+                "t.img",
+                0,
+                2,
+                2,
+                &format!("<data_type>{name}</data_type>"),
+                "",
+                &cart("Equirectangular", RES_1M, "0", "0.002"),
+            );
+            let g = read_pds4(&save(&d, "t.xml", xml.as_bytes())).unwrap();
+            let first = if name.starts_with("IEEE") { 1.5 } else { 3.0 };
+            let second = match name {
+                "UnsignedMSB2" | "UnsignedByte" => 2.0,
+                n if n.starts_with("IEEE") => -2.25,
+                _ => -2.0,
+            };
+            assert_eq!(
+                (g.height(0, 0), g.height(1, 0), g.height(1, 1)),
+                (Some(first), Some(second), Some(4.0)),
+                "{name}"
+            );
+        }
+    }
+
+    #[test]
+    fn bad_labels_name_the_element() {
+        let d = dir();
+        save(&d, "b.img", &[0u8; 64]);
+        let good_cart = cart("Equirectangular", RES_1M, "0", "0.002");
+        let f32_type = "<data_type>IEEE754LSBSingle</data_type>";
+        let check = |xml: String, wants: &[&str]| {
+            let path = save(&d, "b.xml", xml.as_bytes());
+            let m = format_error(&path, read_pds4(&path));
+            for w in wants {
+                assert!(m.contains(w), "{m:?} should contain {w:?}");
+            }
+        };
+        check(
+            label("b.img", 0, 2, 2, "<data_type>ComplexLSB8</data_type>", "", &good_cart),
+            &[
+                "Product_Observational/File_Area_Observational/Array_2D_Image/Element_Array/data_type",
+                "ComplexLSB8",
+            ],
+        );
+        check(
+            label("b.img", 0, 2, 2, f32_type, "", &cart("Sinusoidal", RES_1M, "0", "0")),
+            &[
+                "Cartography/Spatial_Reference_Information/Horizontal_Coordinate_System_Definition/Planar/Map_Projection/map_projection_name",
+                "Sinusoidal",
+            ],
+        );
+        let deg = "<cart:pixel_resolution_x unit=\"deg/pixel\">0.01</cart:pixel_resolution_x>";
+        check(
+            label("b.img", 0, 2, 2, f32_type, "", &cart("Equirectangular", deg, "0", "0")),
+            &["Coordinate_Representation/pixel_resolution_x", "degrees"],
+        );
+        check(label("b.img", 0, 2, 2, f32_type, "", ""), &["no Cartography"]);
+        check(label("b.img", 0, 2, 2, "", "", &good_cart), &["Element_Array has no data_type"]);
+        check(
+            label(
+                "b.img",
+                0,
+                2,
+                2,
+                f32_type,
+                "<Special_Constants><missing_constant>lots</missing_constant></Special_Constants>",
+                &good_cart,
+            ),
+            &["Array_2D_Image/Special_Constants/missing_constant is \"lots\""],
+        );
+        check(
+            label("b.img", 0, 2, 2, f32_type, "", &good_cart)
+                .replace("Last Index Fastest", "First Index Fastest"),
+            &["axis_index_order"],
+        );
+        check(
+            label("b.img", 0, 2, 2, f32_type, "", &good_cart)
+                .replace("<axes>2</axes>", "<axes>3</axes>"),
+            &["Array_2D_Image/axes is 3"],
+        );
+        // A truncated data file: the error names the data file, and the label's element.
+        let path = save(&d, "b.xml", label("b.img", 60, 2, 2, f32_type, "", &good_cart).as_bytes());
+        let m = format_error(&d.path().join("b.img"), read_pds4(&path));
+        assert!(
+            m.contains("64 bytes")
+                && m.contains("truncated")
+                && m.contains("Array_2D_Image/offset"),
+            "{m}"
+        );
+        check("<Product_Observational><unclosed>".to_owned(), &["not well-formed XML"]);
+        check("<html/>".to_owned(), &["root element is html"]);
+    }
+
+    #[test]
+    fn a_huge_claimed_size_is_refused_before_allocating() {
+        let d = dir();
+        save(&d, "h.img", &[0u8; 16]);
+        let good_cart = cart("Equirectangular", RES_1M, "0", "0.002");
+        let f32_type = "<data_type>IEEE754LSBSingle</data_type>";
+        for (lines, samples, want) in
+            [(4_000_000_000usize, 4_000_000_000usize, "at most"), (16_000, 16_000, "truncated")]
+        {
+            let path = save(
+                &d,
+                "h.xml",
+                label("h.img", 0, lines, samples, f32_type, "", &good_cart).as_bytes(),
+            );
+            let named = if want == "truncated" { d.path().join("h.img") } else { path.clone() };
+            let m = format_error(&named, read_pds4(&path));
+            assert!(m.contains(want), "{m}");
+        }
+        let path = save(
+            &d,
+            "h.xml",
+            label("h.img", 0, 2, 2, f32_type, "", &good_cart)
+                .replace("<elements>2</elements>", "<elements>99999999999999999999999</elements>")
+                .as_bytes(),
+        );
+        assert!(format_error(&path, read_pds4(&path)).contains("elements"));
+    }
+
+    #[test]
+    fn truncated_and_corrupted_products_never_panic() {
+        let d = dir();
+        let z: Vec<u8> = (0..16u8).flat_map(|v| f32::from(v).to_le_bytes()).collect();
+        save(&d, "c.img", &z);
+        let xml = label(
+            "c.img",
+            0,
+            4,
+            4,
+            "<data_type>IEEE754LSBSingle</data_type>",
+            "<Special_Constants><missing_constant>0x7FC00000</missing_constant></Special_Constants>",
+            &cart("Equirectangular", RES_1M, "0", "0.004"),
+        );
+        let xml = xml.as_bytes();
+        assert!(read_pds4(&save(&d, "c.xml", xml)).is_ok());
+        for cut in (0..xml.len()).step_by(7) {
+            let _ = read_pds4(&save(&d, "c.xml", &xml[..cut]));
+        }
+        for i in 0..xml.len() {
+            let mut bad = xml.to_vec();
+            bad[i] ^= 0x5A;
+            let _ = read_pds4(&save(&d, "c.xml", &bad));
+        }
+        save(&d, "c.img", &z[..30]);
+        assert!(read_pds4(&save(&d, "c.xml", xml)).is_err());
+    }
+}
