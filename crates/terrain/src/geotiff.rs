@@ -8,7 +8,7 @@ use tiff::decoder::ifd::Value;
 use tiff::decoder::{Decoder, DecodingResult, Limits};
 use tiff::tags::Tag;
 
-use crate::grid::{Grid, TerrainError};
+use crate::grid::{Extent, Grid, TerrainError, sample_range};
 use crate::raster::{MAX_SAMPLES, check_size, grid_error, io_error, same_text_value};
 
 /// GeoKey id of GTModelTypeGeoKey.
@@ -84,6 +84,18 @@ struct GeoRef {
 /// read, has more than one sample per pixel, has no or bad geo-referencing, is rotated, or holds
 /// an infinite sample that is not no-data.
 pub fn read_geotiff(path: &Path) -> Result<Grid, TerrainError> {
+    read_geotiff_window(path, None)
+}
+
+/// Reads the part of a GeoTIFF DEM under `window` (the whole file when `None`), decoding only
+/// the tiles or strips that hold its samples: the grid holds the samples covering the window
+/// and one more on each side, clamped to the file, with their own positions. The size limit
+/// applies to that part, not to the file.
+///
+/// # Errors
+/// As [`read_geotiff`], and a [`TerrainError::Format`] giving the DEM's extent when the window
+/// misses the DEM.
+pub fn read_geotiff_window(path: &Path, window: Option<&Extent>) -> Result<Grid, TerrainError> {
     let file = File::open(path).map_err(|e| io_error(path, e))?;
     let tiff_error = |e: tiff::TiffError| match e {
         tiff::TiffError::IoError(e) if e.kind() == io::ErrorKind::UnexpectedEof => {
@@ -132,7 +144,12 @@ pub fn read_geotiff(path: &Path) -> Result<Grid, TerrainError> {
     }
     let (width, height) = decoder.dimensions().map_err(tiff_error)?;
     let (cols, rows) = (width as usize, height as usize);
-    let total = check_size(path, cols, rows)?;
+    if cols < 2 || rows < 2 {
+        return Err(grid_error(
+            path,
+            format!("a grid needs at least 2 x 2 samples, got {cols} x {rows}"),
+        ));
+    }
 
     let geo = georeference(path, &mut decoder, tiff_error)?;
     let nodata = match decoder.find_tag(Tag::GdalNodata).map_err(tiff_error)? {
@@ -168,44 +185,110 @@ pub fn read_geotiff(path: &Path) -> Result<Grid, TerrainError> {
     let compression = decoder.find_tag_unsigned::<u16>(Tag::Compression).map_err(tiff_error)?;
     check_compression(path, compression)?;
 
-    let data = decoder.read_image().map_err(tiff_error)?;
-    let (origin, spacing) = (geo.origin, geo.spacing);
-    let float_hole = |z: f64| z.is_nan() || nodata.is_some_and(|nd| float_nodata(z, nd));
-    let int_hole = |z: f64| nodata.is_some_and(|nd| same_text_value(z, nd));
-    // One pass from the decoded samples into the grid, monomorphised per sample type.
-    macro_rules! convert {
-        ($v:expr, $hole:expr, $to_f64:expr) => {{
-            let v = $v;
-            if v.len() < total {
+    let dem_extent = || Extent {
+        x_min_m: geo.origin.0,
+        x_max_m: geo.origin.0 + (cols - 1) as f64 * geo.spacing.0,
+        y_min_m: geo.origin.1 - (rows - 1) as f64 * geo.spacing.1,
+        y_max_m: geo.origin.1,
+    };
+    let (c_range, r_range) = match window {
+        None => ((0, cols - 1), (0, rows - 1)),
+        Some(w) => sample_range(cols, rows, geo.origin, geo.spacing, w).ok_or_else(|| {
+            TerrainError::format(
+                path,
+                format!("the mission's corridor ({w}) is outside the DEM ({})", dem_extent()),
+            )
+        })?,
+    };
+    let (wc, wr) = (c_range.1 - c_range.0 + 1, r_range.1 - r_range.0 + 1);
+    let dem = dem_extent();
+    if let Err(e) = check_size(path, wc, wr) {
+        return Err(match window {
+            None => e,
+            Some(w) => TerrainError::format(
+                path,
+                format!(
+                    "the mission's corridor ({w}) covers {wc} x {wr} samples of the DEM ({dem}); \
+                     at most {MAX_SAMPLES} samples are read: is the start or the goal outside \
+                     the DEM?"
+                ),
+            ),
+        });
+    }
+    let (cw, ch) = decoder.chunk_dimensions();
+    let (cw, ch) = (cw as usize, ch as usize);
+    if cw == 0 || ch == 0 {
+        return Err(TerrainError::format(path, "the TIFF's tiles or strips are empty"));
+    }
+    let across = cols.div_ceil(cw);
+    let hole = Holes { nodata };
+    let mut z = vec![f64::NAN; wc * wr];
+    // Only the tiles or strips that hold a sample of the window are read and decoded.
+    for ty in r_range.0 / ch..=r_range.1 / ch {
+        for tx in c_range.0 / cw..=c_range.1 / cw {
+            let index = u32::try_from(ty * across + tx)
+                .map_err(|_| TerrainError::format(path, "the TIFF has too many tiles"))?;
+            let chunk = chunk_values(decoder.read_chunk(index).map_err(tiff_error)?, &hole);
+            let (data_w, data_h) = (cw.min(cols - tx * cw), ch.min(rows - ty * ch));
+            let stride = if chunk.len() == data_w * data_h {
+                data_w
+            } else if chunk.len() == cw * ch {
+                cw
+            } else {
                 return Err(TerrainError::format(
                     path,
                     format!(
-                        "the TIFF decoder returned {} samples; expected {width} x {height} = \
-                         {total}",
-                        v.len()
+                        "the TIFF decoder returned {} samples for chunk {index}; expected \
+                         {data_w} x {data_h}",
+                        chunk.len()
                     ),
                 ));
+            };
+            for r in (ty * ch).max(r_range.0)..=(ty * ch + data_h - 1).min(r_range.1) {
+                let c_lo = (tx * cw).max(c_range.0);
+                let c_hi = (tx * cw + data_w - 1).min(c_range.1);
+                let from = (r - ty * ch) * stride + (c_lo - tx * cw);
+                let to = (r - r_range.0) * wc + (c_lo - c_range.0);
+                z[to..=to + (c_hi - c_lo)].copy_from_slice(&chunk[from..=from + (c_hi - c_lo)]);
             }
-            // No-data is a raw value; GDAL's scale and offset then give the height.
-            let heights = v[..total].iter().map(|&s| {
-                let z = $to_f64(s);
-                (!$hole(z)).then_some(z * z_scale + z_offset)
-            });
-            Grid::new(cols, rows, origin, spacing, heights).map_err(|m| grid_error(path, m))
-        }};
+        }
     }
+    let origin = (
+        geo.origin.0 + c_range.0 as f64 * geo.spacing.0,
+        geo.origin.1 - r_range.0 as f64 * geo.spacing.1,
+    );
+    // No-data is a raw value; GDAL's scale and offset then give the height.
+    let heights = z.into_iter().map(|v| (!v.is_nan()).then_some(v * z_scale + z_offset));
+    let grid = Grid::new(wc, wr, origin, geo.spacing, heights).map_err(|m| grid_error(path, m))?;
+    Ok(if window.is_some() { grid.cut_from(dem) } else { grid })
+}
+
+/// Which raw samples are holes: NaN, and the GDAL_NODATA value.
+struct Holes {
+    nodata: Option<f64>,
+}
+
+/// The raw samples of a decoded chunk as f64, NaN for holes.
+fn chunk_values(data: DecodingResult, hole: &Holes) -> Vec<f64> {
+    let float = |z: f64| {
+        if z.is_nan() || hole.nodata.is_some_and(|nd| float_nodata(z, nd)) { f64::NAN } else { z }
+    };
+    let int = |z: f64| {
+        if hole.nodata.is_some_and(|nd| same_text_value(z, nd)) { f64::NAN } else { z }
+    };
+    #[expect(clippy::cast_precision_loss, reason = "64-bit integer heights, as GDAL reads them")]
     match data {
-        DecodingResult::F32(v) => convert!(v, float_hole, f64::from),
-        DecodingResult::F64(v) => convert!(v, float_hole, |s: f64| s),
-        DecodingResult::F16(v) => convert!(v, float_hole, f64::from),
-        DecodingResult::U8(v) => convert!(v, int_hole, f64::from),
-        DecodingResult::I8(v) => convert!(v, int_hole, f64::from),
-        DecodingResult::U16(v) => convert!(v, int_hole, f64::from),
-        DecodingResult::I16(v) => convert!(v, int_hole, f64::from),
-        DecodingResult::U32(v) => convert!(v, int_hole, f64::from),
-        DecodingResult::I32(v) => convert!(v, int_hole, f64::from),
-        DecodingResult::U64(v) => convert!(v, int_hole, |s: u64| s as f64),
-        DecodingResult::I64(v) => convert!(v, int_hole, |s: i64| s as f64),
+        DecodingResult::F32(v) => v.into_iter().map(|s| float(f64::from(s))).collect(),
+        DecodingResult::F64(v) => v.into_iter().map(float).collect(),
+        DecodingResult::F16(v) => v.into_iter().map(|s| float(f64::from(s))).collect(),
+        DecodingResult::U8(v) => v.into_iter().map(|s| int(f64::from(s))).collect(),
+        DecodingResult::I8(v) => v.into_iter().map(|s| int(f64::from(s))).collect(),
+        DecodingResult::U16(v) => v.into_iter().map(|s| int(f64::from(s))).collect(),
+        DecodingResult::I16(v) => v.into_iter().map(|s| int(f64::from(s))).collect(),
+        DecodingResult::U32(v) => v.into_iter().map(|s| int(f64::from(s))).collect(),
+        DecodingResult::I32(v) => v.into_iter().map(|s| int(f64::from(s))).collect(),
+        DecodingResult::U64(v) => v.into_iter().map(|s| int(s as f64)).collect(),
+        DecodingResult::I64(v) => v.into_iter().map(|s| int(s as f64)).collect(),
     }
 }
 
@@ -511,7 +594,7 @@ mod tests {
     use tiff::encoder::{TiffEncoder, colortype};
 
     use super::*;
-    use crate::test_support::{dir, format_error, save};
+    use crate::test_support::{dir, format_error, message, save};
 
     /// Geo tags of a test GeoTIFF.
     #[derive(Clone, Default)]
@@ -925,6 +1008,55 @@ mod tests {
         assert_eq!(tiles.height(39, 23), Some(39.0 + 0.25 * 23.0)); // in a partial edge tile
         assert_eq!(tiles.height(17, 5), Some(17.0 + 1.25));
         assert_eq!(tiles.position(0, 0), (1001.0, 4999.75));
+    }
+
+    #[test]
+    fn a_windowed_read_gives_the_samples_of_the_whole_file_under_the_window() {
+        let d = dir();
+        let (w, h) = (40u32, 24u32);
+        let data: Vec<f32> = (0..w * h).map(|i| (i % w) as f32 + 0.25 * (i / w) as f32).collect();
+        let e = |x_min_m, x_max_m, y_min_m, y_max_m| Extent { x_min_m, x_max_m, y_min_m, y_max_m };
+        for (name, tile) in [("s.tif", None), ("t.tif", Some(16))] {
+            let path = save(&d, name, &raw_tiff(w, h, tile, &data));
+            let whole = read_geotiff(&path).unwrap();
+            assert_eq!(read_geotiff_window(&path, None).unwrap(), whole);
+            // Samples stand at x = 1001 .. 1079 (2 m), y = 4999.75 .. 4988.25 (0.5 m).
+            for win in [
+                e(1020.3, 1050.9, 4990.1, 4995.0),   // inside, across tile edges
+                e(1001.0, 1001.0, 4999.75, 4999.75), // one corner sample
+                e(900.0, 1010.0, 4995.0, 6000.0),    // over the north-west edges
+                e(1060.0, 2000.0, 0.0, 4990.0),      // over the south-east edges
+                e(0.0, 1e9, -1e9, 1e9),              // the whole file
+            ] {
+                let part = read_geotiff_window(&path, Some(&win)).unwrap();
+                assert_eq!(Some(&part), whole.window(&win).as_ref(), "{name} {win}");
+                assert!(part.cols * part.rows < 40 * 24 || win.x_max_m > 1e8, "{name} {win}");
+                // Every sample under the window is there, at its own position and height.
+                let (x0, y0) = part.position(0, 0);
+                let (x1, y1) = part.position(part.cols - 1, part.rows - 1);
+                assert!(x0 <= win.x_min_m.max(1001.0) && x1 >= win.x_max_m.min(1079.0), "{win}");
+                assert!(y0 >= win.y_max_m.min(4999.75) && y1 <= win.y_min_m.max(4988.25), "{win}");
+                for r in 0..part.rows {
+                    for c in 0..part.cols {
+                        let (x, y) = part.position(c, r);
+                        let wc = ((x - 1001.0) / 2.0).round() as usize;
+                        let wr = ((4999.75 - y) / 0.5).round() as usize;
+                        assert_eq!(part.height(c, r), whole.height(wc, wr));
+                        assert_eq!(whole.position(wc, wr), (x, y));
+                    }
+                }
+            }
+            // A window knows the DEM it was cut from, for errors about ends outside it.
+            let part =
+                read_geotiff_window(&path, Some(&e(1020.3, 1050.9, 4990.1, 4995.0))).unwrap();
+            assert_eq!(part.dem_extent(), whole.extent());
+            assert_ne!(part.extent(), whole.extent());
+            let m =
+                message(&read_geotiff_window(&path, Some(&e(0.0, 10.0, 0.0, 10.0))).unwrap_err());
+            assert!(m.contains("outside the DEM") && m.contains("x from 1001 to 1079 m"), "{m}");
+            let nan = e(f64::NAN, 1010.0, 4980.0, 4990.0);
+            assert!(read_geotiff_window(&path, Some(&nan)).is_err());
+        }
     }
 
     #[test]

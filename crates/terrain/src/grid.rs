@@ -50,6 +50,8 @@ pub struct Grid {
     pub dy_m: f64,
     /// Heights, row-major, m; NaN marks a hole and never leaves this type.
     heights_m: Vec<f64>,
+    /// The extent of the whole DEM when this grid is a window of it.
+    dem: Option<Extent>,
 }
 
 impl Grid {
@@ -104,7 +106,7 @@ impl Grid {
         if !any {
             return Err("every sample is a hole (no data)".to_owned());
         }
-        Ok(Self { cols, rows, x0_m, y0_m, dx_m, dy_m, heights_m: z })
+        Ok(Self { cols, rows, x0_m, y0_m, dx_m, dy_m, heights_m: z, dem: None })
     }
 
     /// The height at (column, row), `None` for a hole or outside the grid.
@@ -147,7 +149,68 @@ impl std::fmt::Display for Extent {
     }
 }
 
+/// The columns and rows (first, last) of the samples of a `cols` x `rows` grid (first sample at
+/// `origin`, spacing `spacing`, rows going south) that cover `w`, one sample beyond each side
+/// so that every cell under the window is whole, clamped to the grid; `None` when the window
+/// misses the grid (or is not finite).
+pub(crate) fn sample_range(
+    cols: usize,
+    rows: usize,
+    origin: (f64, f64),
+    spacing: (f64, f64),
+    w: &Extent,
+) -> Option<((usize, usize), (usize, usize))> {
+    let ((x0, y0), (dx, dy)) = (origin, spacing);
+    let c_lo = ((w.x_min_m - x0) / dx).floor() - 1.0;
+    let c_hi = ((w.x_max_m - x0) / dx).ceil() + 1.0;
+    let r_lo = ((y0 - w.y_max_m) / dy).floor() - 1.0;
+    let r_hi = ((y0 - w.y_min_m) / dy).ceil() + 1.0;
+    let (last_c, last_r) = (cols.checked_sub(1)? as f64, rows.checked_sub(1)? as f64);
+    // Written so that NaN fails every test.
+    if !(c_hi >= 0.0
+        && r_hi >= 0.0
+        && c_lo <= last_c
+        && r_lo <= last_r
+        && c_lo <= c_hi
+        && r_lo <= r_hi)
+    {
+        return None;
+    }
+    #[expect(clippy::cast_possible_truncation, clippy::cast_sign_loss, reason = "clamped")]
+    let clamp = |v: f64, last: f64| v.clamp(0.0, last) as usize;
+    Some(((clamp(c_lo, last_c), clamp(c_hi, last_c)), (clamp(r_lo, last_r), clamp(r_hi, last_r))))
+}
+
 impl Grid {
+    /// The part of the grid under `w`: the samples covering it and one more on each side,
+    /// clamped to the grid, with their own positions (what
+    /// [`crate::geotiff::read_geotiff_window`] reads from a file); `None` when `w` misses the
+    /// grid or the part holds only holes.
+    #[must_use]
+    pub fn window(&self, w: &Extent) -> Option<Self> {
+        let ((c0, c1), (r0, r1)) =
+            sample_range(self.cols, self.rows, (self.x0_m, self.y0_m), (self.dx_m, self.dy_m), w)?;
+        let heights =
+            (r0..=r1).flat_map(|r| (c0..=c1).map(move |c| (r, c))).map(|(r, c)| self.height(c, r));
+        let (x, y) = self.position(c0, r0);
+        let part = Self::new(c1 - c0 + 1, r1 - r0 + 1, (x, y), (self.dx_m, self.dy_m), heights);
+        Some(part.ok()?.cut_from(self.dem_extent()))
+    }
+
+    /// This grid as a window of a DEM whose samples span `dem`.
+    #[must_use]
+    pub(crate) fn cut_from(mut self, dem: Extent) -> Self {
+        self.dem = Some(dem);
+        self
+    }
+
+    /// The extent of the whole DEM this grid was read from: its own extent, or the DEM's when
+    /// the grid is a window of it (what errors about ends outside the terrain give).
+    #[must_use]
+    pub fn dem_extent(&self) -> Extent {
+        self.dem.unwrap_or_else(|| self.extent())
+    }
+
     /// The extent of the samples: the first and last column's x, the last and first row's y.
     #[must_use]
     pub fn extent(&self) -> Extent {

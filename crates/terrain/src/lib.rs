@@ -83,6 +83,27 @@ impl Terrain {
         }
     }
 
+    /// Loads a terrain file as [`Terrain::load`], but of a GeoTIFF only the part under
+    /// `window` (see [`geotiff::read_geotiff_window`]): only its tiles or strips are read, so a
+    /// DEM larger than memory can be planned on. Other formats are read whole.
+    ///
+    /// # Errors
+    /// As [`Terrain::load`], and a [`TerrainError::Format`] giving the DEM's extent when the
+    /// window misses a GeoTIFF.
+    pub fn load_window(
+        path: &Path,
+        options: &LoadOptions,
+        window: Option<&Extent>,
+    ) -> Result<Self, TerrainError> {
+        let ext = path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase);
+        match (ext.as_deref(), window) {
+            (Some("tif" | "tiff"), Some(w)) => {
+                geotiff::read_geotiff_window(path, Some(w)).map(Self::Grid)
+            }
+            _ => Self::load(path, options),
+        }
+    }
+
     /// The height of the top surface at (x, y), `None` off the terrain or over a hole.
     #[must_use]
     pub fn height_at(&self, x: f64, y: f64) -> Option<f64> {
