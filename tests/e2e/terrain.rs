@@ -593,6 +593,50 @@ fn the_tiff_builder_makes_a_terrain_saltus_reads() {
 }
 
 #[test]
+fn a_geotiff_read_by_its_corridor_slices_as_the_same_dem_read_whole() {
+    // `saltus slice` reads of a GeoTIFF only the mission's corridor (here about 175 of its 400
+    // columns and 125 of its 300 rows); the same heights as an ESRI grid are read whole.
+    let dir = Dir::new();
+    let (w, h) = (400u32, 300u32);
+    let z = |c: u32, r: u32| {
+        (0.7 * (f64::from(c) / 9.0).sin() + 0.4 * (f64::from(r) / 7.0).cos()) as f32
+    };
+    let tif = dir.write("wide.tif", "");
+    std::fs::write(&tif, tiff(w, h, 1, z)).unwrap();
+    let mut asc = format!("ncols {w}\nnrows {h}\nxllcorner 0\nyllcorner 0\ncellsize 1\n");
+    for r in 0..h {
+        let row: Vec<String> = (0..w).map(|c| format!("{}", f64::from(z(c, r)))).collect();
+        writeln!(asc, "{}", row.join(" ")).unwrap();
+    }
+    dir.write("wide.asc", &asc);
+    let mut chains = Vec::new();
+    for terrain in ["wide.tif", "wide.asc"] {
+        let out = format!("{terrain}.json");
+        let run = dir.run(&[
+            "slice",
+            "--terrain",
+            terrain,
+            "--start",
+            "10.2,150.5,0",
+            "--goal",
+            "60.9,139.7,0",
+            "--out",
+            &out,
+        ]);
+        assert_eq!(run.code, 0, "{terrain}: {}", run.stderr);
+        chains.push(read_json(&tif.with_file_name(&out)));
+    }
+    let (a, b) =
+        (chains[0]["vertices"].as_array().unwrap(), chains[1]["vertices"].as_array().unwrap());
+    assert_eq!(a.len(), b.len(), "the same vertices");
+    assert!(a.len() > 50, "the line crosses many cells: {}", a.len());
+    for (p, q) in a.iter().zip(b) {
+        close(num(&p[0]), num(&q[0]), 1e-9, "u");
+        close(num(&p[1]), num(&q[1]), 1e-9, "z");
+    }
+}
+
+#[test]
 fn bad_terrain_files_exit_2_naming_the_file() {
     let ramp = ramp_obj(1, 1);
     let cases: Vec<(&str, Vec<u8>, &str)> = vec![

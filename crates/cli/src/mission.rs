@@ -87,8 +87,14 @@ impl Mission {
 
 /// Loads the terrain, slices it from `start` to `goal` and fills in the limits.
 pub fn prepare(scenario: Scenario) -> anyhow::Result<Mission> {
-    let terrain = Terrain::load(&scenario.terrain, &LoadOptions { png: scenario.png })
-        .with_context(|| "cannot load the terrain".to_owned())?;
+    // Of a GeoTIFF only the mission's corridor is read: DEMs larger than memory plan too.
+    let corridor = saltus_slice::corridor(scenario.start, scenario.goal);
+    let terrain = Terrain::load_window(
+        &scenario.terrain,
+        &LoadOptions { png: scenario.png },
+        Some(&corridor),
+    )
+    .with_context(|| "cannot load the terrain".to_owned())?;
     let (cut, chain) = slice_and_chain(&scenario, &terrain)?;
     Ok(Mission { scenario, terrain, slice: cut, chain })
 }
@@ -132,7 +138,7 @@ pub fn options(scenario: &Scenario) -> Options {
 /// Arguments of `saltus slice`.
 #[derive(clap::Args)]
 pub struct SliceArgs {
-    /// The terrain: .obj, .tif/.tiff, .asc or .png (a PNG needs --config for its scale).
+    /// The terrain: .obj, .tif/.tiff, .asc, .png (a PNG needs --config for its scale), .img/.lbl (PDS3), .cub (ISIS3) or .xml (PDS4).
     #[arg(long)]
     terrain: PathBuf,
     /// The start X,Y,Z in metres, world frame.

@@ -166,6 +166,24 @@ impl Slice {
     }
 }
 
+/// How far beyond the s-g line's bounding box the terrain is loaded for a mission, m: room
+/// for the 3-D check of each arc and for Monte Carlo flights drifting off the plane.
+pub const CORRIDOR_MARGIN_M: f64 = 100.0;
+
+/// The region of the terrain a mission from `start` to `goal` uses: the bounding box of the
+/// s-g line grown by [`CORRIDOR_MARGIN_M`] plus a quarter of the line's length on each side
+/// (what `saltus plan` and `saltus run` load of a GeoTIFF).
+#[must_use]
+pub fn corridor(start: [f64; 3], goal: [f64; 3]) -> Extent {
+    let grow = CORRIDOR_MARGIN_M + 0.25 * (goal[0] - start[0]).hypot(goal[1] - start[1]);
+    Extent {
+        x_min_m: start[0].min(goal[0]) - grow,
+        x_max_m: start[0].max(goal[0]) + grow,
+        y_min_m: start[1].min(goal[1]) - grow,
+        y_max_m: start[1].max(goal[1]) + grow,
+    }
+}
+
 /// Slices `terrain` along the vertical plane through `start` and `goal`.
 ///
 /// # Errors
@@ -235,7 +253,7 @@ fn check_extent(
         x_m: p.0,
         y_m: p.1,
         leaves_at_u_m,
-        extent: grid.extent(),
+        extent: grid.dem_extent(),
     };
     match grid.exit_parameter(s, g) {
         None => Err(outside(End::Start, s, None)),

@@ -9,7 +9,7 @@
 
 use proptest::prelude::*;
 use saltus_slice::rules::{self, RuleSet, Rules};
-use saltus_slice::{End, Slice, SliceError, SliceTolerances, slice};
+use saltus_slice::{End, Slice, SliceError, SliceTolerances, corridor, slice};
 use saltus_terrain::{Grid, Mesh, Terrain};
 
 fn grid(
@@ -310,4 +310,56 @@ fn the_upper_envelope_of_three_crossing_layers() {
         let want = (1.0 - u).max(u - 1.0).max(0.2);
         assert!((chain_z(&s, u) - want).abs() < 1e-9, "u {u}: {} vs {want}", chain_z(&s, u));
     }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(64))]
+
+    /// The corridor's window of a grid (what `saltus plan` reads of a GeoTIFF) gives the same
+    /// slice as the whole grid: the same vertices and materials, each coordinate within 1e-9 m
+    /// (not to the bit: positions are reckoned from the window's own first sample, so they
+    /// round differently, by about 1e-14 m).
+    #[test]
+    fn the_corridor_window_slices_as_the_whole_grid(
+        seed in 0u64..1000,
+        sx in 0.0f64..400.0, sy in 0.0f64..400.0,
+        gx in 0.0f64..400.0, gy in 0.0f64..400.0,
+    ) {
+        prop_assume!((gx - sx).hypot(gy - sy) > 1.0);
+        let z = move |x: f64, y: f64| {
+            let h = (x * 0.37 + y * 0.11 + seed as f64).sin() * 3.0 + (x * y * 1e-4).cos();
+            Some(h)
+        };
+        let whole = grid(201, 201, (0.0, 400.0), 2.0, z);
+        let (start, goal) = ([sx, sy, z(sx, sy).unwrap()], [gx, gy, z(gx, gy).unwrap()]);
+        let Terrain::Grid(g) = &whole else { unreachable!() };
+        let part = Terrain::from_grid(g.window(&corridor(start, goal)).unwrap());
+        let a = slice(&whole, start, goal, &tol()).unwrap();
+        let b = slice(&part, start, goal, &tol()).unwrap();
+        prop_assert_eq!(a.vertices.len(), b.vertices.len());
+        prop_assert_eq!(&a.materials, &b.materials);
+        prop_assert_eq!((a.start, a.goal, a.heading_rad, a.length_m), (b.start, b.goal, b.heading_rad, b.length_m));
+        for (p, q) in a.vertices.iter().zip(&b.vertices) {
+            prop_assert!((p.x - q.x).abs() < 1e-9 && (p.z - q.z).abs() < 1e-9, "{p:?} vs {q:?}");
+        }
+        prop_assert!((a.start_offset_m - b.start_offset_m).abs() < 1e-9);
+        prop_assert!((a.goal_offset_m - b.goal_offset_m).abs() < 1e-9);
+    }
+}
+
+#[test]
+fn an_end_outside_a_windowed_grid_is_refused_with_the_whole_dem_extent() {
+    let whole = grid(101, 51, (0.0, 100.0), 2.0, |x, _| Some(x * 0.01));
+    let Terrain::Grid(g) = &whole else { unreachable!() };
+    let (start, goal) = ([150.0, 75.0, 1.5], [260.0, 75.0, 0.0]);
+    let part = Terrain::from_grid(g.window(&corridor(start, goal)).unwrap());
+    let Terrain::Grid(p) = &part else { unreachable!() };
+    assert!(p.extent().x_min_m > 0.0, "the window is a part of the grid");
+    let err = slice(&part, start, goal, &tol()).unwrap_err();
+    let SliceError::OutsideExtent { which, extent, leaves_at_u_m, .. } = err else {
+        panic!("{err}")
+    };
+    assert_eq!(which, End::Goal);
+    assert_eq!(extent, g.extent());
+    assert_eq!(leaves_at_u_m, Some(50.0));
 }
