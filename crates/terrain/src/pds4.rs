@@ -347,20 +347,20 @@ pub fn read_pds4(path: &Path) -> Result<Grid, TerrainError> {
         )));
     }
     let data_path = data_file(path, name);
-    let array = ["Array_2D_Image", "Array_2D_Map", "Array_2D"]
+    let array = ["Array_2D_Image", "Array_2D_Map"]
         .into_iter()
         .find_map(|n| label.child(area, n))
         .ok_or_else(|| {
-            let other = area
-                .children()
-                .find(|c| c.is_element() && c.tag_name().name().starts_with("Array"))
-                .map(|c| format!(" (it has {}, which is not read)", c.tag_name().name()))
-                .unwrap_or_default();
-            label.err(format!(
-                "{} has no Array_2D_Image{other}; expected a single-band 2-D image",
-                element_path(area)
-            ))
-        })?;
+        let other = area
+            .children()
+            .find(|c| c.is_element() && c.tag_name().name().starts_with("Array"))
+            .map(|c| format!(" (it has {}, which is not read)", c.tag_name().name()))
+            .unwrap_or_default();
+        label.err(format!(
+            "{} has no Array_2D_Image{other}; expected a single-band 2-D image",
+            element_path(area)
+        ))
+    })?;
     let offset = label.count(label.need(array, "offset")?, 0)? as u64;
     let axes = label.need(array, "axes")?;
     if label.count(axes, 0)? != 2 {
@@ -717,6 +717,13 @@ mod tests {
         );
         check("<Product_Observational><unclosed>".to_owned(), &["not well-formed XML"]);
         check("<html/>".to_owned(), &["root element is html"]);
+        check(
+            label("b.img", 0, 2, 2, f32_type, "", &good_cart)
+                .replace("Array_2D_Image", "Array_3D_Image"),
+            &[
+                "File_Area_Observational has no Array_2D_Image (it has Array_3D_Image, which is not read)",
+            ],
+        );
     }
 
     #[test]
