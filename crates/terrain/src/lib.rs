@@ -1,6 +1,6 @@
 //! Terrain for saltus: triangle meshes from Wavefront OBJ (with per-face materials) and height
-//! fields from raster DEMs (GeoTIFF, ESRI ASCII grid, 16-bit PNG), in metres, world frame
-//! x east, y north, z up, in f64 throughout.
+//! fields from raster DEMs (GeoTIFF, PDS3 `.IMG`, ISIS3 `.cub`, PDS4, ESRI ASCII grid, PNG), in
+//! metres, world frame x east, y north, z up, in f64 throughout.
 //!
 //! ```
 //! use saltus_terrain::{Grid, Terrain};
@@ -12,13 +12,20 @@
 //! assert_eq!(terrain.height_at(1.5, 0.5), Some(1.5));
 //! ```
 
+pub mod geotiff;
 pub mod grid;
+pub mod isis3;
 pub mod mesh;
+pub mod odl;
+pub mod pds3;
+pub mod pds4;
 pub mod raster;
+#[cfg(test)]
+mod test_support;
 
 use std::path::Path;
 
-pub use grid::{Grid, TerrainError};
+pub use grid::{Extent, Grid, TerrainError};
 pub use mesh::Mesh;
 
 /// A terrain surface: a height field or a triangle mesh.
@@ -45,7 +52,8 @@ impl Terrain {
         Self::Grid(grid)
     }
 
-    /// Loads a terrain file by its extension: `.obj`, `.tif`/`.tiff`, `.asc`, `.png`.
+    /// Loads a terrain file by its extension: `.obj`, `.tif`/`.tiff`, `.asc`, `.png`, and
+    /// `.img`/`.lbl` (PDS3), `.cub` (ISIS3), `.xml` (PDS4 label).
     ///
     /// # Errors
     /// [`TerrainError`] naming the file and what is wrong.
@@ -55,6 +63,7 @@ impl Terrain {
             Some("obj") => Mesh::read_obj(path).map(Self::Mesh),
             Some("tif" | "tiff") => raster::read_geotiff(path).map(Self::Grid),
             Some("asc") => raster::read_asc(path).map(Self::Grid),
+            Some("img" | "lbl") => pds3::read_pds3(path).map(Self::Grid),
             Some("png") => {
                 let scale = options.png.ok_or_else(|| {
                     TerrainError::format(
@@ -64,10 +73,34 @@ impl Terrain {
                 })?;
                 raster::read_png(path, &scale).map(Self::Grid)
             }
+            Some("cub") => isis3::read_isis3(path).map(Self::Grid),
+            Some("xml") => pds4::read_pds4(path).map(Self::Grid),
             _ => Err(TerrainError::format(
                 path,
-                "unknown terrain format: expected .obj, .tif, .tiff, .asc or .png",
+                "unknown terrain format: expected .obj, .tif, .tiff, .asc, .png, .img or .lbl \
+                 (PDS3), .cub (ISIS3), or .xml (a PDS4 label)",
             )),
+        }
+    }
+
+    /// Loads a terrain file as [`Terrain::load`], but of a GeoTIFF only the part under
+    /// `window` (see [`geotiff::read_geotiff_window`]): only its tiles or strips are read, so a
+    /// DEM larger than memory can be planned on. Other formats are read whole.
+    ///
+    /// # Errors
+    /// As [`Terrain::load`], and a [`TerrainError::Format`] giving the DEM's extent when the
+    /// window misses a GeoTIFF.
+    pub fn load_window(
+        path: &Path,
+        options: &LoadOptions,
+        window: Option<&Extent>,
+    ) -> Result<Self, TerrainError> {
+        let ext = path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase);
+        match (ext.as_deref(), window) {
+            (Some("tif" | "tiff"), Some(w)) => {
+                geotiff::read_geotiff_window(path, Some(w)).map(Self::Grid)
+            }
+            _ => Self::load(path, options),
         }
     }
 
@@ -96,8 +129,8 @@ impl Terrain {
     pub fn extent(&self) -> (f64, f64, f64, f64) {
         match self {
             Self::Grid(g) => {
-                let (x1, y1) = g.position(g.cols - 1, g.rows - 1);
-                (g.x0_m, x1, y1, g.y0_m)
+                let e = g.extent();
+                (e.x_min_m, e.x_max_m, e.y_min_m, e.y_max_m)
             }
             Self::Mesh(m) => m.vertices().iter().fold(
                 (f64::INFINITY, f64::NEG_INFINITY, f64::INFINITY, f64::NEG_INFINITY),
