@@ -126,9 +126,7 @@ fn replanner<'a>(
                 Some(hop) => Ok(Some(hop)),
                 None => Err(ReplanError::Failed("the plan from there has no hop".to_owned())),
             },
-            Err(e) if crate::is_internal(&e) => {
-                Err(ReplanError::Internal(format!("{e:#}")))
-            }
+            Err(e) if crate::is_internal(&e) => Err(ReplanError::Internal(format!("{e:#}"))),
             Err(e) => Err(ReplanError::Failed(format!("{e:#}"))),
         }
     }
