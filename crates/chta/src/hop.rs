@@ -348,6 +348,30 @@ pub fn apply_speed_bounds(
     Ok(())
 }
 
+/// The least tan(theta) that clears each obstacle strictly between the ends by the clearance
+/// plus the planner's margin (eq. 14): the arc through both ends with tan(theta) = t stands
+/// above the line of sight by (t - tan(beta)) d (D - d) / D at horizontal distance d; it must
+/// exceed the vertex's height h above the line of sight plus eps.
+fn clearance_bounds(
+    los: &Los,
+    takeoff: Point2,
+    clearance: f64,
+    obstacles: impl IntoIterator<Item = Point2>,
+    tol: &Tolerances,
+) -> impl Iterator<Item = f64> {
+    let tan_beta = los.tan_beta();
+    let required = clearance + tol.clearance_margin_m;
+    let (dx, length) = (los.dx, tol.length_m);
+    obstacles.into_iter().filter_map(move |v| {
+        let d = v.x - takeoff.x;
+        if d <= length || d >= dx - length {
+            return None;
+        }
+        let h = v.z + required - takeoff.z - tan_beta * d;
+        Some(tan_beta + h * dx / (d * (dx - d)))
+    })
+}
+
 /// A feasible single hop: its interval, the chosen (least-speed) angle and speed.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct HopSolution {
@@ -411,22 +435,8 @@ pub fn solve_prepared(
         return Err(Infeasible::Empty(interval));
     }
     apply_speed_bounds(&mut interval, &los, los.range_m, (&limits.0.limits, &limits.1.limits), g)?;
-    // Clearance (eq. 14): the arc through both ends with tan(theta) = t stands above the line
-    // of sight by (t - tan(beta)) d (D - d) / D at horizontal distance d; it must exceed the
-    // vertex's height h above the line of sight plus eps.
-    let tan_beta = los.tan_beta();
-    let required = clearance + tol.clearance_margin_m;
-    for v in obstacles {
-        let d = v.x - takeoff.x;
-        if d <= tol.length_m || d >= los.dx - tol.length_m {
-            continue;
-        }
-        let h = v.z + required - takeoff.z - tan_beta * d;
-        raise(
-            &mut interval.lower,
-            tan_beta + h * los.dx / (d * (los.dx - d)),
-            Constraint::Clearance,
-        );
+    for tan in clearance_bounds(&los, takeoff, clearance, obstacles, tol) {
+        raise(&mut interval.lower, tan, Constraint::Clearance);
         if interval.is_empty() {
             return Err(Infeasible::Empty(interval));
         }
@@ -477,15 +487,8 @@ pub fn slack_rad(
             hi = hi.min(best - (s - 1.0));
         }
     }
-    let tan_beta = los.tan_beta();
-    let required = clearance + tol.clearance_margin_m;
-    for v in obstacles {
-        let d = v.x - takeoff.x;
-        if d <= tol.length_m || d >= los.dx - tol.length_m {
-            continue;
-        }
-        let h = v.z + required - takeoff.z - tan_beta * d;
-        lo = lo.max((tan_beta + h * los.dx / (d * (los.dx - d))).atan());
+    for tan in clearance_bounds(&los, takeoff, clearance, obstacles, tol) {
+        lo = lo.max(tan.atan());
     }
     hi - lo
 }
