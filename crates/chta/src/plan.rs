@@ -817,6 +817,8 @@ pub fn plan(
         }
         improved
     };
+    // Each round's reason for no path names this node set; the plan's own, set at the end,
+    // names the finest one and what stopped the search.
     let mut stopped_by = loop {
         let graph = graph_at(k, &[]);
         let r = search_round(&graph, why(k, graph.nodes().len(), Stop::Proven), 0, known(&best))?;
