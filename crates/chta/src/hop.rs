@@ -468,29 +468,32 @@ pub fn slack_rad(
     let (takeoff, _) = ends;
     let Ok(los) = Los::new(ends.0, ends.1, tol) else { return f64::NEG_INFINITY };
     let Ok(interval) = cone_interval(&los, limits.0, limits.1) else { return f64::NEG_INFINITY };
-    let (mut lo, mut hi) = (interval.lower.angle_rad(), interval.upper.angle_rad());
+    // Bounds kept as tangents (monotone in the angle), one arctangent per end at the close; an
+    // out-of-reach speed bound adds an angle bound of its own.
+    let (mut lo_tan, mut hi_tan) = (interval.lower.tan, interval.upper.tan);
+    let (mut lo_rad, mut hi_rad) = (f64::NEG_INFINITY, f64::INFINITY);
     let best = los.tan_best().atan();
     let (sb, cb) = los.sin_cos_beta();
     let vt = limits.0.limits.max_takeoff_speed;
     let vl = limits.1.limits.max_landing_speed;
     for max_speed_sq in [vt * vt, vl * vl + 2.0 * los.range_m * gravity * sb] {
         if let Some((a, b)) = speed_interval(&los, gravity, max_speed_sq) {
-            lo = lo.max(a.atan());
-            hi = hi.min(b.atan());
+            lo_tan = lo_tan.max(a);
+            hi_tan = hi_tan.min(b);
         } else {
             let s = if max_speed_sq > 0.0 {
                 los.range_m * gravity * cb * cb / max_speed_sq + sb
             } else {
                 2.0
             };
-            lo = lo.max(best + (s - 1.0));
-            hi = hi.min(best - (s - 1.0));
+            lo_rad = lo_rad.max(best + (s - 1.0));
+            hi_rad = hi_rad.min(best - (s - 1.0));
         }
     }
     for tan in clearance_bounds(&los, takeoff, clearance, obstacles, tol) {
-        lo = lo.max(tan.atan());
+        lo_tan = lo_tan.max(tan);
     }
-    hi - lo
+    hi_tan.atan().min(hi_rad) - lo_tan.atan().max(lo_rad)
 }
 
 /// Hops along one segment (Propositions 3-4, Algorithm 1): the least number of hops N of
