@@ -645,12 +645,16 @@ fn hop_lower_bound(start: Point2, goal: Point2, reach_m: f64, tol: &Tolerances) 
 /// the start does not reach, on the segments it reaches, and from every node it reaches, onto
 /// the segments it does not, when no path was found; toward the goal and from the start of the
 /// best path otherwise.
+///
+/// # Errors
+/// [`PlanError::Inconsistent`] when a node of the best path is not in `graph` (node sets
+/// only grow, so that is a bug).
 fn refine_windows(
     graph: &HopGraph<'_>,
     from: &RoundResult,
     best_path: &[Point2],
     budget: u64,
-) -> window::Found {
+) -> Result<window::Found, PlanError> {
     use window::Moving::{Landing, Takeoff};
     let nodes = graph.nodes();
     let segments = graph.chain().segments().len();
@@ -672,17 +676,22 @@ fn refine_windows(
         let landings = (0..nodes.len()).filter(|&i| reached[i]).flat_map(move |a| {
             (0..segments).filter(move |&s| holds[s][0]).map(move |s| (a, s, Landing))
         });
-        window::refine(graph, takeoffs.chain(landings), budget)
+        Ok(window::refine(graph, takeoffs.chain(landings), budget))
     } else {
         // Take-off windows toward the goal and landing windows from the start: a window node
         // on segment i shortens the path of H hops only if the hops it needs at least (from
         // the reach) leave room, lb(start, i) + 1 < H for a take-off from i toward the goal,
         // 1 + lb(i, goal) < H for a landing on i from the start.
         // The path's nodes are nodes of this graph too: node sets only grow.
-        let path: Vec<usize> = best_path.iter().filter_map(|&p| graph.node_at(p)).collect();
-        if path.len() != best_path.len() {
-            return window::Found::default();
-        }
+        let path = best_path
+            .iter()
+            .map(|&p| graph.node_at(p))
+            .collect::<Option<Vec<usize>>>()
+            .ok_or_else(|| {
+                PlanError::Inconsistent(
+                    "a node of the best path is missing from a finer node set".to_owned(),
+                )
+            })?;
         let path = &path;
         let hops = path.len() - 1;
         let reach = graph.max_reach_m();
@@ -702,7 +711,7 @@ fn refine_windows(
                 .filter(move |&s| j + 1 + lb(s, goal) < hops)
                 .map(move |s| (path[j], s, Landing))
         });
-        window::refine(graph, takeoffs.chain(landings), budget)
+        Ok(window::refine(graph, takeoffs.chain(landings), budget))
     }
 }
 
@@ -865,7 +874,7 @@ pub fn plan(
             }
             let graph = graph_at(k, &extra);
             let best_path = best.as_ref().map_or(&[][..], |b| &b.3[..]);
-            let found = refine_windows(&graph, &latest, best_path, max_pairs as u64);
+            let found = refine_windows(&graph, &latest, best_path, max_pairs as u64)?;
             if found.places.is_empty() {
                 // A pass that finds no window is a round of its own: the same node set, and
                 // the evaluations it spent.
