@@ -715,6 +715,9 @@ fn refine_windows(
     }
 }
 
+/// The fewest slack evaluations a window pass may spend, whatever the uniform rounds cost.
+const WINDOW_MIN_BUDGET: u64 = 100_000;
+
 /// Most refinement passes of the automatic resolution after the uniform rounds.
 const MAX_WINDOW_PASSES: usize = 6;
 
@@ -874,7 +877,11 @@ pub fn plan(
             }
             let graph = graph_at(k, &extra);
             let best_path = best.as_ref().map_or(&[][..], |b| &b.3[..]);
-            let found = refine_windows(&graph, &latest, best_path, max_pairs as u64)?;
+            // A pass may cost as much as the finest uniform round, at least 100 000
+            // evaluations, at most the pair budget: refinement stays within a small multiple of
+            // the uniform rounds' work.
+            let budget = latest.round.edges_evaluated.max(WINDOW_MIN_BUDGET).min(max_pairs as u64);
+            let found = refine_windows(&graph, &latest, best_path, budget)?;
             if found.places.is_empty() {
                 // A pass that finds no window is a round of its own: the same node set, and
                 // the evaluations it spent.

@@ -190,7 +190,9 @@ pub(crate) fn refine(
         if graph.nodes()[node].on_segment(segment) || a - x > reach || x - b > reach {
             continue;
         }
-        if found.solves >= budget {
+        // Within the evaluations, and adding at most two nodes per segment in a pass: the
+        // windows toward many nodes of one stretch are mostly one window.
+        if found.solves >= budget || found.places.len() >= 2 * graph.chain().segments().len() {
             found.out_of_budget = true;
             break;
         }
