@@ -86,7 +86,24 @@ fn the_main_job_replays_the_plan_deterministically() {
     assert!(medians[3] > medians[0], "open-loop errors grow hop after hop: {medians:?}");
     let rate = mc["closed_loop"]["success_rate"].as_f64().unwrap();
     assert!((0.0..=1.0).contains(&rate));
-    assert!(mc["robust"]["closed_loop"]["success_rate"].is_number());
+    // The three closed loops, in order, each with its interval and the first plan's prediction.
+    let loops = mc["closed_loops"].as_array().unwrap();
+    let planners: Vec<&str> = loops.iter().map(|l| l["planner"].as_str().unwrap()).collect();
+    assert_eq!(planners, ["fewest_hops", "safest", "min_success"]);
+    assert_eq!(loops[0]["success_rate"], mc["closed_loop"]["success_rate"], "the deprecated key");
+    assert_eq!(loops[2]["min_success"], 0.95);
+    assert!(loops[0]["min_success"].is_null());
+    for l in loops {
+        let rate = l["success_rate"].as_f64().unwrap();
+        let [lo, hi] = [0, 1].map(|i| l["wilson95"][i].as_f64().unwrap());
+        assert!(lo <= rate && rate <= hi && (0.0..=1.0).contains(&lo) && hi <= 1.0, "{l}");
+        let p = l["predicted_success"].as_f64().unwrap();
+        assert!((0.0..=1.0).contains(&p), "{l}");
+        let failed: u64 =
+            l["failures"].as_object().unwrap().values().map(|v| v.as_u64().unwrap()).sum();
+        assert!((rate * 6.0 - (6 - failed) as f64).abs() < 1e-9, "{l}");
+    }
+    assert!(mc.get("robust").is_none(), "the margins' loop runs only when asked for");
 }
 
 /// The scenario's `[montecarlo]` table sets the replay, the command line overrides it, and a

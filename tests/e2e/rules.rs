@@ -175,7 +175,8 @@ fn demo(dir: &Dir, extra: &str, name: &str) -> String {
 #[test]
 fn a_robust_margin_that_empties_a_cone_is_an_error() {
     let dir = Dir::new();
-    let narrow = demo(&dir, "", "narrow");
+    // Only the speed margin given: the cone margin is the default 5 deg, too wide for 8 deg.
+    let narrow = demo(&dir, "[montecarlo]\nrobust_speed_margin = 0.05\n", "narrow");
     let text = std::fs::read_to_string(dir.file(&narrow)).unwrap();
     dir.write(&narrow, &text.replace("takeoff_deg = [60.0, 90.0]", "takeoff_deg = [60.0, 68.0]"));
     let run = dir.run(&["run", &narrow, "--out", "o", "--runs", "1"]);

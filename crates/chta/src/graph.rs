@@ -436,21 +436,50 @@ impl<'c> HopGraph<'c> {
                 kind: EdgeKind::Along { segment, hops },
             });
         }
-        let (ts, _) = self.chain.takeoff_limits(na.place, direction).ok_or(None)?;
-        let (ls, _) = self.chain.landing_limits(nb.place, direction).ok_or(None)?;
-        let limits = (
-            self.frame_limits(ts, direction).ok_or(None)?,
-            self.frame_limits(ls, direction).ok_or(None)?,
-        );
-        let solution =
-            hop::solve_prepared((pa, pb), limits, g, self.chain.clearance(), obstacles, &self.tol)
-                .map_err(Some)?;
+        let (solution, _) = self.single_over(a, b, direction, obstacles)?;
         Ok(Edge {
             direction,
             hops: 1,
             speed_sum: solution.takeoff_speed,
             kind: EdgeKind::Single(solution),
         })
+    }
+
+    /// One hop from node `a` to node `b` whatever segments they are on (a hop along a common
+    /// segment too): its direction, solution and the segments of its take-off and landing
+    /// limits; `None` when there is none.
+    #[must_use]
+    pub fn single_hop(
+        &self,
+        a: usize,
+        b: usize,
+    ) -> Option<(Direction, HopSolution, (usize, usize))> {
+        let direction = Direction::between(self.nodes[a].point, self.nodes[b].point)?;
+        let (solution, segments) =
+            self.single_over(a, b, direction, self.between(a, b, direction)).ok()?;
+        Some((direction, solution, segments))
+    }
+
+    fn single_over(
+        &self,
+        a: usize,
+        b: usize,
+        direction: Direction,
+        obstacles: impl IntoIterator<Item = Point2>,
+    ) -> Result<(HopSolution, (usize, usize)), Option<Infeasible>> {
+        let (na, nb) = (&self.nodes[a], &self.nodes[b]);
+        let (pa, pb) = (to_frame(na.point, direction), to_frame(nb.point, direction));
+        let (ts, _) = self.chain.takeoff_limits(na.place, direction).ok_or(None)?;
+        let (ls, _) = self.chain.landing_limits(nb.place, direction).ok_or(None)?;
+        let limits = (
+            self.frame_limits(ts, direction).ok_or(None)?,
+            self.frame_limits(ls, direction).ok_or(None)?,
+        );
+        let g = self.chain.gravity();
+        let solution =
+            hop::solve_prepared((pa, pb), limits, g, self.chain.clearance(), obstacles, &self.tol)
+                .map_err(Some)?;
+        Ok((solution, (ts, ls)))
     }
 
     /// How the hops of an edge along a segment are split: `(count, range_m)` runs, in order.

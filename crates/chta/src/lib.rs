@@ -42,6 +42,7 @@
 pub mod graph;
 pub mod hop;
 pub mod plan;
+pub mod risk;
 mod window;
 
 pub use graph::HopGraph;

@@ -60,6 +60,9 @@ pub struct Hop {
     /// rad, each with the constraint that sets it. For a reverse hop the lowest global angle
     /// is the mirror of the forward frame's upper bound.
     pub takeoff_interval: [(f64, Constraint); 2],
+    /// The probability that the hop succeeds under the noise, when planned with a success
+    /// model ([`crate::risk`]).
+    pub success_probability: Option<f64>,
 }
 
 /// Why no path exists at the resolution tried.
@@ -147,6 +150,8 @@ pub enum Outcome {
     Feasible(Vec<Hop>),
     /// No path.
     Infeasible(Unreachable),
+    /// Paths exist, but none within the hop budget reaches the predicted success asked for.
+    Unsafe(crate::risk::Unsafe),
 }
 
 /// One resolution tried.
@@ -186,6 +191,23 @@ pub struct Plan {
     /// Hops any path from start to goal needs at least, from the longest reach of any hop; a
     /// feasible plan with this many hops has provably the fewest.
     pub lower_bound_hops: u64,
+    /// The risk-aware part, for a plan made with a success model ([`crate::risk`]).
+    pub risk: Option<crate::risk::Risk>,
+}
+
+impl Hop {
+    /// The hop as the success model and the 3-D lift see it.
+    #[must_use]
+    pub fn candidate(&self) -> crate::risk::Candidate {
+        crate::risk::Candidate {
+            direction: self.direction,
+            takeoff: self.takeoff,
+            landing: self.landing,
+            takeoff_angle_rad: self.takeoff_angle_rad,
+            takeoff_speed: self.takeoff_speed,
+            flight_time_s: self.flight_time_s,
+        }
+    }
 }
 
 impl Plan {
@@ -194,7 +216,7 @@ impl Plan {
     pub fn hops(&self) -> &[Hop] {
         match &self.outcome {
             Outcome::Feasible(h) => h,
-            Outcome::Infeasible(_) => &[],
+            Outcome::Infeasible(_) | Outcome::Unsafe(_) => &[],
         }
     }
 
@@ -235,6 +257,9 @@ pub enum PlanError {
     /// property of the input.
     #[error("internal inconsistency: {0}")]
     Inconsistent(String),
+    /// The success model could not judge a hop.
+    #[error("the success model cannot judge a hop: {0}")]
+    Model(String),
     /// A fixed resolution asks for more nodes than the limit.
     #[error(
         "{points_per_segment} points per segment make {nodes} nodes, more than the limit of {max_nodes}"
@@ -264,18 +289,18 @@ fn from_frame_angle(angle: f64, direction: Direction) -> f64 {
 
 /// The hop that takes off from `t` toward `l` (forward frame) at `theta` with speed `v`,
 /// described in the global frame with its margins.
-struct HopSpec<'a> {
-    direction: Direction,
-    t: Point2,
-    l: Point2,
-    theta: f64,
-    v: f64,
-    takeoff: (usize, &'a HopLimits),
-    landing: (usize, &'a HopLimits),
-    interval: AngleInterval,
+pub(crate) struct HopSpec<'a> {
+    pub(crate) direction: Direction,
+    pub(crate) t: Point2,
+    pub(crate) l: Point2,
+    pub(crate) theta: f64,
+    pub(crate) v: f64,
+    pub(crate) takeoff: (usize, &'a HopLimits),
+    pub(crate) landing: (usize, &'a HopLimits),
+    pub(crate) interval: AngleInterval,
 }
 
-fn describe(
+pub(crate) fn describe(
     spec: &HopSpec<'_>,
     gravity: f64,
     clearance: f64,
@@ -337,6 +362,7 @@ fn describe(
         landing_segment: ls,
         binding,
         margins,
+        success_probability: None,
         takeoff_interval: {
             let (lo, hi) = (spec.interval.lower, spec.interval.upper);
             let (lo_rad, hi_rad) = (lo.angle_rad(), hi.angle_rad());
@@ -779,6 +805,7 @@ pub fn plan(
         outcome,
         rounds,
         lower_bound_hops,
+        risk: None,
     };
     let why = |points_per_segment: usize, nodes: usize, stopped_by: Stop| match proof {
         Some(p) => Infeasibility::Proven(p),
@@ -934,7 +961,7 @@ pub fn plan(
             u.why = why(finest.points_per_segment, finest.nodes, stopped_by);
             Outcome::Infeasible(u)
         }
-        feasible @ Outcome::Feasible(_) => feasible,
+        other @ (Outcome::Feasible(_) | Outcome::Unsafe(_)) => other,
     };
     Ok(finish(best_k, outcome, rounds))
 }

@@ -21,7 +21,7 @@ use saltus_format::scenario::Scenario;
 use saltus_terrain::{LoadOptions, Terrain, raster::PngScale};
 use serde::{Deserialize, Serialize};
 
-use crate::mission::{plan_checked, slice_and_chain};
+use crate::mission::{objective_risk, plan_checked, slice_and_chain};
 
 /// Arguments of `saltus batch`.
 #[derive(clap::Args)]
@@ -199,7 +199,7 @@ fn run_one(
     let mut summary = None;
     let result = (|| -> anyhow::Result<saltus_chta::Plan> {
         let (cut, chain) = slice_and_chain(&s, terrain)?;
-        let plan = plan_checked(&s, terrain, &cut, &chain)?;
+        let plan = plan_checked(&s, terrain, &cut, &chain, objective_risk(&s))?;
         if let (true, Some(runs)) = (plan.is_feasible(), montecarlo) {
             summary = Some(replay(&s, terrain, &cut, &plan, runs)?);
         }
@@ -230,6 +230,10 @@ fn run_one(
                 saltus_chta::Outcome::Infeasible(u) => {
                     line.status = "infeasible".to_owned();
                     line.reason = Some(saltus_format::plan::reason(u));
+                }
+                saltus_chta::Outcome::Unsafe(u) => {
+                    line.status = "infeasible".to_owned();
+                    line.reason = Some(saltus_format::plan::unsafe_reason(u));
                 }
             }
         }

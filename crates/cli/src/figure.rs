@@ -259,6 +259,66 @@ pub fn boxplot_svg(open: &OpenLoop) -> String {
     f.finish()
 }
 
+/// The frontier: the best predicted mission success for each hop budget (line and points), and
+/// each closed loop's observed success at its median hops with its 95 % interval.
+pub fn frontier_svg(
+    frontier: &[saltus_chta::risk::FrontierPoint],
+    observed: &[(&str, f64, [f64; 2], f64)],
+) -> String {
+    let hops = frontier.iter().map(|p| p.hops as f64).chain(observed.iter().map(|o| o.3));
+    let (lo, hi) = span(hops);
+    let (lo, hi) = if lo.is_finite() { (lo - 1.0, hi + 1.0) } else { (0.0, 1.0) };
+    let mut f =
+        Frame::new((lo, hi), (0.0, 1.0), (320.0, Scales::Fill), "predicted success by hops");
+    f.labels("hops (at most, for the prediction)", "mission success");
+    let points: Vec<(f64, f64)> =
+        frontier.iter().map(|p| (p.hops as f64, p.predicted_success)).collect();
+    f.polyline(&points, r##"stroke="#2ca02c" stroke-width="2""##);
+    for &(x, y) in &points {
+        f.polygon(
+            &[
+                (x - 0.06, y - 0.012),
+                (x + 0.06, y - 0.012),
+                (x + 0.06, y + 0.012),
+                (x - 0.06, y + 0.012),
+            ],
+            r##"fill="#2ca02c""##,
+        );
+    }
+    let colours = ["#1f77b4", "#d62728", "#9467bd", "#8c564b"];
+    for (k, &(name, rate, [a, b], at)) in observed.iter().enumerate() {
+        let colour = colours[k % colours.len()];
+        f.line(((at, a), (at, b)), &format!(r#"stroke="{colour}" stroke-width="2""#));
+        f.polygon(
+            &[(at - 0.1, rate), (at, rate + 0.02), (at + 0.1, rate), (at, rate - 0.02)],
+            &format!(r#"fill="{colour}""#),
+        );
+        let (px, py) = (f.px(at) + 8.0, f.py(rate) + 4.0);
+        let _ = writeln!(
+            f.out,
+            r#"<text x="{px:.1}" y="{py:.1}" fill="{colour}">{} (observed)</text>"#,
+            escape(name)
+        );
+    }
+    f.finish()
+}
+
+/// Text with the five XML special characters escaped.
+fn escape(text: &str) -> String {
+    let mut out = String::with_capacity(text.len());
+    for c in text.chars() {
+        match c {
+            '&' => out.push_str("&amp;"),
+            '<' => out.push_str("&lt;"),
+            '>' => out.push_str("&gt;"),
+            '"' => out.push_str("&quot;"),
+            '\'' => out.push_str("&apos;"),
+            c => out.push(c),
+        }
+    }
+    out
+}
+
 /// Which way a trajectory figure looks.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum View {

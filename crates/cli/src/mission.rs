@@ -4,11 +4,13 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 use anyhow::Context as _;
+use saltus_chta::risk::{Objective, RiskOptions};
 use saltus_chta::{Options, Plan, Resolution};
 use saltus_format::chain::ChainFile;
 use saltus_format::plan::{PlanFile, SliceFile};
 use saltus_format::scenario::Scenario;
 use saltus_lift::{CheckTolerances, TerrainCheck, lift};
+use saltus_montecarlo::success::{SliceModel, SuccessModel};
 use saltus_slice::{Slice, SliceTolerances, rules, slice};
 use saltus_terrain::{LoadOptions, Terrain};
 
@@ -46,6 +48,7 @@ fn default_scenario(terrain: PathBuf, start: [f64; 3], goal: [f64; 3]) -> Scenar
         points_per_segment: None,
         resolution_patience: None,
         split: saltus_chta::Split::Equal,
+        objective: saltus_chta::risk::Objective::FewestHops,
         png: None,
         rules: rules::Rules { forward, reverse: None, materials: Vec::new() },
         montecarlo: saltus_format::scenario::MonteCarloFile::default(),
@@ -203,26 +206,76 @@ pub struct PlanArgs {
     /// Also draw the plan as an SVG figure here.
     #[arg(long, value_name = "PLAN.svg")]
     svg: Option<PathBuf>,
+    /// Also find the best predicted mission success for each hop count from the fewest up to
+    /// six more ("frontier" in the JSON).
+    #[arg(long)]
+    frontier: bool,
     #[command(flatten)]
     record: crate::record::RecordArgs,
 }
 
-/// Plans a prepared mission and checks the plan in 2-D and 3-D.
-pub fn plan_mission(m: &Mission) -> anyhow::Result<Plan> {
-    plan_checked(&m.scenario, &m.terrain, &m.slice, &m.chain)
+/// Plans a prepared mission for its objective (with the frontier when asked) and checks the
+/// plan in 2-D and 3-D.
+pub fn plan_mission(m: &Mission, frontier: bool) -> anyhow::Result<Plan> {
+    let risk = risk_options(&m.scenario, frontier);
+    plan_checked(&m.scenario, &m.terrain, &m.slice, &m.chain, Some(risk))
+}
+
+/// The risk-aware options of a scenario: its objective, and the closed loop's hop budget
+/// (`montecarlo.max_hops`) as the budget of every plan.
+pub fn risk_options(scenario: &Scenario, frontier: bool) -> RiskOptions {
+    let max_hops =
+        scenario.montecarlo.max_hops.unwrap_or(saltus_montecarlo::Config::default().max_hops);
+    RiskOptions { objective: scenario.objective, max_hops: max_hops as u64, frontier }
+}
+
+/// [`risk_options`] where the scenario's objective needs the success model, `None` for the
+/// paper's fewest hops (whose plans then carry no success probabilities).
+pub fn objective_risk(scenario: &Scenario) -> Option<RiskOptions> {
+    (!matches!(scenario.objective, Objective::FewestHops)).then(|| risk_options(scenario, false))
+}
+
+/// The success model of a scenario on a slice of `terrain`.
+pub fn success_model<'a>(
+    scenario: &'a Scenario,
+    terrain: &'a Terrain,
+    cut: &'a Slice,
+) -> SliceModel<'a> {
+    let noise = scenario
+        .montecarlo
+        .process_noise
+        .unwrap_or(saltus_montecarlo::Config::default().noise.accel_psd);
+    SliceModel {
+        model: SuccessModel {
+            terrain,
+            rule: &scenario.rules.forward,
+            gravity: scenario.gravity,
+            accel_psd: noise,
+        },
+        slice: cut,
+    }
 }
 
 /// Plans on the chain of a slice of `terrain` and checks the plan as every printed plan is
 /// checked: the independent 2-D check, and for a feasible plan the 3-D check on the terrain
-/// itself (either failing is an [`Internal`] error).
+/// itself (either failing is an [`Internal`] error). With `risk`, the plan is made for its
+/// objective with the scenario's success model and carries success probabilities.
 pub fn plan_checked(
     scenario: &Scenario,
     terrain: &Terrain,
     cut: &Slice,
     chain: &saltus_geom::Chain,
+    risk: Option<RiskOptions>,
 ) -> anyhow::Result<Plan> {
-    let plan = saltus_chta::plan(chain, cut.chain_start(), cut.chain_goal(), &options(scenario))
-        .context("cannot plan on the slice")?;
+    let (s, g, options) = (cut.chain_start(), cut.chain_goal(), options(scenario));
+    let plan = match risk {
+        Some(r) => {
+            let model = success_model(scenario, terrain, cut);
+            saltus_chta::risk::plan_with_risk(chain, s, g, &options, &model, &r)
+        }
+        None => saltus_chta::plan(chain, s, g, &options),
+    };
+    let plan = plan.context("cannot plan on the slice")?;
     check_plan(chain, &plan)?;
     if plan.is_feasible() {
         check_3d(terrain, cut, &plan, chain.gravity())?;
@@ -282,7 +335,7 @@ pub fn run_plan(args: &PlanArgs) -> anyhow::Result<ExitCode> {
     }
     let viewer = if args.record.spawn { Some(crate::record::viewer()?) } else { None };
     let m = prepare(scenario)?;
-    let plan = plan_mission(&m)?;
+    let plan = plan_mission(&m, args.frontier)?;
     let rrd = args
         .record
         .rrd

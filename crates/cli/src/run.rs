@@ -5,16 +5,22 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use anyhow::Context as _;
+use saltus_chta::Plan;
+use saltus_chta::risk::{Objective, RiskOptions};
 use saltus_format::scenario::Scenario;
 use saltus_lift::{TerrainCheck, lift};
 use saltus_montecarlo::{
     ClosedLoop, Config, OpenLoop, ReplanError, Replanned, ReplayError, World, closed_loop,
-    open_loop,
+    open_loop, wilson95,
 };
 use saltus_terrain::Terrain;
 use serde::Serialize;
 
-use crate::mission::{plan_checked, plan_file, plan_mission, prepare, slice_and_chain};
+use std::sync::atomic::{AtomicU64, Ordering};
+
+use crate::mission::{
+    Mission, plan_checked, plan_file, plan_mission, prepare, risk_options, slice_and_chain,
+};
 use crate::{EXIT_INFEASIBLE, figure};
 
 /// Arguments of `saltus run`.
@@ -42,12 +48,35 @@ pub struct RunArgs {
 const ROBUST_MARGIN_DEG: f64 = 5.0;
 /// The robust hop choice by default: share of each speed bound kept in reserve.
 const ROBUST_SPEED_SHARE: f64 = 0.05;
+/// The threshold of the `min_success` closed loop when the scenario sets none.
+const DEFAULT_MIN_SUCCESS: f64 = 0.95;
 
 #[derive(Serialize)]
 struct Robust<'a> {
     cone_margin_deg: f64,
     speed_margin_share: f64,
     closed_loop: &'a ClosedLoop,
+}
+
+/// One closed loop of `closed_loops`, as in montecarlo.json.
+#[derive(Serialize)]
+struct ClosedLoopEntry<'a> {
+    planner: &'static str,
+    min_success: Option<f64>,
+    runs: usize,
+    success_rate: f64,
+    wilson95: [f64; 2],
+    /// The predicted mission success of the planner's first plan (from the start).
+    predicted_success: Option<f64>,
+    hops: Option<saltus_montecarlo::Stats>,
+    final_error_m: Option<saltus_montecarlo::Stats>,
+    failures: &'a saltus_montecarlo::Failures,
+    replans: u64,
+    /// min_success only: replans where no plan reached the threshold and the safest flew.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    replans_below_min_success: Option<u64>,
+    #[serde(skip_serializing_if = "<[_]>::is_empty")]
+    replan_errors: &'a [saltus_montecarlo::FailedReplan],
 }
 
 #[derive(Serialize)]
@@ -57,8 +86,12 @@ struct MonteCarloFile<'a> {
     noise: &'a saltus_montecarlo::Noise,
     drift: &'a saltus_montecarlo::Drift,
     open_loop: &'a OpenLoop,
+    closed_loops: Vec<ClosedLoopEntry<'a>>,
+    /// Deprecated: the fewest-hops entry of `closed_loops`.
     closed_loop: &'a ClosedLoop,
-    robust: Robust<'a>,
+    /// Deprecated: only when the scenario sets a robust margin.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    robust: Option<Robust<'a>>,
 }
 
 fn write(path: &std::path::Path, text: &str) -> Result<(), crate::Io> {
@@ -102,22 +135,65 @@ fn progress_bar(len: u64) -> indicatif::ProgressBar {
     bar
 }
 
+/// The planner a closed loop replans with.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Planner {
+    /// The paper's plan.
+    FewestHops,
+    /// The highest predicted success.
+    Safest,
+    /// The fewest hops reaching the threshold; the safest where none does.
+    MinSuccess(f64),
+}
+
+impl Planner {
+    fn name(self) -> &'static str {
+        match self {
+            Self::FewestHops => "fewest_hops",
+            Self::Safest => "safest",
+            Self::MinSuccess(_) => "min_success",
+        }
+    }
+
+    fn objective(self) -> Option<Objective> {
+        match self {
+            Self::FewestHops => None,
+            Self::Safest => Some(Objective::Safest),
+            Self::MinSuccess(p) => Some(Objective::MinSuccess(p)),
+        }
+    }
+}
+
 /// A replanner for the closed loop: from where the robot is to the scenario's goal with
-/// `rules`, planned and checked exactly as `saltus plan` plans and checks
-/// ([`plan_checked`]). No path is `Ok(None)`; a failed check (a bug) is
+/// `rules` and `planner`, within the hops left, planned and checked exactly as `saltus plan`
+/// plans and checks ([`plan_checked`]). No path is `Ok(None)`; a failed check (a bug) is
 /// [`ReplanError::Internal`]; any other error (the slice from there leaves the terrain, say)
-/// is [`ReplanError::Failed`] with its message.
+/// is [`ReplanError::Failed`] with its message. A `MinSuccess` replan that no plan meets
+/// flies the safest plan and counts in `below`.
 fn replanner<'a>(
     scenario: &'a Scenario,
     terrain: &'a Terrain,
     rules: saltus_slice::rules::Rules,
-) -> impl Fn([f64; 3]) -> Replanned + Sync + 'a {
-    move |at: [f64; 3]| {
+    planner: Planner,
+    below: &'a AtomicU64,
+) -> impl Fn([f64; 3], usize) -> Replanned + Sync + 'a {
+    move |at: [f64; 3], hops_left: usize| {
         let mut s = scenario.clone();
         s.start = at;
         s.rules.clone_from(&rules);
+        let risk = |objective: Option<Objective>| {
+            objective.map(|o| RiskOptions {
+                objective: o,
+                max_hops: hops_left as u64,
+                frontier: false,
+            })
+        };
         let planned = slice_and_chain(&s, terrain).and_then(|(cut, chain)| {
-            let plan = plan_checked(&s, terrain, &cut, &chain)?;
+            let mut plan = plan_checked(&s, terrain, &cut, &chain, risk(planner.objective()))?;
+            if matches!(plan.outcome, saltus_chta::Outcome::Unsafe(_)) {
+                below.fetch_add(1, Ordering::Relaxed);
+                plan = plan_checked(&s, terrain, &cut, &chain, risk(Some(Objective::Safest)))?;
+            }
             Ok((cut, chain, plan))
         });
         match planned {
@@ -160,10 +236,18 @@ pub fn run(args: &RunArgs) -> anyhow::Result<ExitCode> {
     let scenario = saltus_format::scenario::read(&args.scenario)
         .with_context(|| format!("invalid scenario {}", args.scenario.display()))?;
     let mc = scenario.montecarlo;
-    let margin_deg = mc.robust_cone_margin_deg.unwrap_or(ROBUST_MARGIN_DEG);
-    let speed_share = mc.robust_speed_margin.unwrap_or(ROBUST_SPEED_SHARE);
+    // The margins' closed loop runs only when the scenario asks for it (deprecated).
+    let margins =
+        (mc.robust_cone_margin_deg.is_some() || mc.robust_speed_margin.is_some()).then(|| {
+            (
+                mc.robust_cone_margin_deg.unwrap_or(ROBUST_MARGIN_DEG),
+                mc.robust_speed_margin.unwrap_or(ROBUST_SPEED_SHARE),
+            )
+        });
     // Before any work: a margin that empties a cone would make every robust replan fail.
-    let strict = robust_rules(&scenario, margin_deg, speed_share)
+    let strict = margins
+        .map(|(deg, share)| robust_rules(&scenario, deg, share))
+        .transpose()
         .with_context(|| format!("invalid scenario {}", args.scenario.display()))?;
     let out = args.out.clone().unwrap_or_else(|| PathBuf::from("out").join(&scenario.name));
     crate::create_output_dir(&out)?;
@@ -176,7 +260,7 @@ pub fn run(args: &RunArgs) -> anyhow::Result<ExitCode> {
         recording("recording.mcap", &args.record.mcap),
     );
     let m = prepare(scenario)?;
-    let plan = plan_mission(&m)?;
+    let plan = plan_mission(&m, true)?;
     write(&out.join("plan.json"), &crate::plan_json(&plan_file(&m, &plan))?)?;
     write(&out.join("plan.svg"), &crate::mission::plan_svg(&m, &plan)?)?;
     let hops = lift(&plan, &m.slice, m.chain.gravity());
@@ -196,35 +280,60 @@ pub fn run(args: &RunArgs) -> anyhow::Result<ExitCode> {
         rule: &m.scenario.rules.forward,
     };
     let config = config(&m.scenario, args.seed, args.runs);
-    let bar = progress_bar(3 * config.runs as u64);
+    let loops = 3 + usize::from(strict.is_some());
+    let bar = progress_bar(((1 + loops) * config.runs) as u64);
     let tick = || bar.inc(1);
     bar.set_message("open loop");
     let open = open_loop(&world, &hops, &config, &tick).map_err(replay_failed("open loop"))?;
     let goal = m.slice.world(m.slice.chain_goal());
-    // Replanning from where the robot is, with the scenario's rules or stricter ones; the
-    // replay always judges landings by the scenario's own limits.
     let start = hops[0].takeoff;
-    bar.set_message("closed loop");
-    let own = replanner(&m.scenario, &m.terrain, m.scenario.rules.clone());
-    let closed = closed_loop(&world, (start, goal), &own, &config, &tick)
-        .map_err(replay_failed("closed loop"))?;
-    bar.set_message("closed loop, robust");
-    let robust_replanner = replanner(&m.scenario, &m.terrain, strict);
-    let robust = closed_loop(&world, (start, goal), &robust_replanner, &config, &tick)
-        .map_err(replay_failed("robust closed loop"))?;
+    let threshold = match m.scenario.objective {
+        Objective::MinSuccess(p) => p,
+        _ => DEFAULT_MIN_SUCCESS,
+    };
+    // Replanning from where the robot is with each planner; the replay always judges landings
+    // by the scenario's own limits.
+    let mut closed = Vec::new();
+    for planner in [Planner::FewestHops, Planner::Safest, Planner::MinSuccess(threshold)] {
+        bar.set_message(format!("closed loop, {}", planner.name()));
+        let below = AtomicU64::new(0);
+        let replan = replanner(&m.scenario, &m.terrain, m.scenario.rules.clone(), planner, &below);
+        let result = closed_loop(&world, (start, goal), &replan, &config, &tick)
+            .map_err(replay_failed("closed loop"))?;
+        let first = first_prediction(&m, planner, &plan)?;
+        closed.push((planner, result, first, below.load(Ordering::Relaxed)));
+    }
+    let robust = match &strict {
+        Some(rules) => {
+            bar.set_message("closed loop, margins");
+            let below = AtomicU64::new(0);
+            let replan =
+                replanner(&m.scenario, &m.terrain, rules.clone(), Planner::FewestHops, &below);
+            Some(
+                closed_loop(&world, (start, goal), &replan, &config, &tick)
+                    .map_err(replay_failed("robust closed loop"))?,
+            )
+        }
+        None => None,
+    };
     bar.finish_and_clear();
+    let entries: Vec<ClosedLoopEntry<'_>> = closed
+        .iter()
+        .map(|(planner, c, first, below)| entry(*planner, c, *first, *below, config.runs))
+        .collect();
     let file = MonteCarloFile {
         seed: config.seed,
         runs: config.runs,
         noise: &config.noise,
         drift: &config.drift,
         open_loop: &open,
-        closed_loop: &closed,
-        robust: Robust {
-            cone_margin_deg: margin_deg,
-            speed_margin_share: speed_share,
-            closed_loop: &robust,
-        },
+        closed_loops: entries,
+        closed_loop: &closed[0].1,
+        robust: robust.as_ref().zip(margins).map(|(c, (deg, share))| Robust {
+            cone_margin_deg: deg,
+            speed_margin_share: share,
+            closed_loop: c,
+        }),
     };
     let mut json = serde_json::to_string_pretty(&file)
         .map_err(|e| crate::Internal(format!("cannot encode the Monte-Carlo results: {e}")))?;
@@ -239,30 +348,90 @@ pub fn run(args: &RunArgs) -> anyhow::Result<ExitCode> {
         &out.join("trajectories-side.svg"),
         &figure::trajectories_svg(&m, &hops, &open, figure::View::Side),
     )?;
+    let observed: Vec<(&str, f64, [f64; 2], f64)> = file
+        .closed_loops
+        .iter()
+        .filter_map(|e| e.hops.map(|h| (e.planner, e.success_rate, e.wilson95, h.median)))
+        .collect();
+    let frontier = plan.risk.as_ref().map_or(&[][..], |r| &r.frontier[..]);
+    write(&out.join("frontier.svg"), &figure::frontier_svg(frontier, &observed))?;
     // Last: a recording that cannot be written leaves every other output in place.
-    let replay = saltus_record::Replay { config: &config, open_loop: &open, closed_loop: &closed };
+    let replay =
+        saltus_record::Replay { config: &config, open_loop: &open, closed_loop: &closed[0].1 };
     let mission = m.recorded(&plan, &hops, Some(replay));
     crate::record::write(&mission, rrd.as_deref(), mcap.as_deref(), viewer.as_deref())?;
-    crate::print_out(&summary(
-        &plan,
-        &config,
-        (&open, &closed, &robust),
-        (margin_deg, speed_share),
-        &out,
-    ))?;
+    crate::print_out(&summary(&plan, &config, &open, &file, margins.zip(robust.as_ref()), &out))?;
     Ok(ExitCode::SUCCESS)
+}
+
+/// The predicted mission success of `planner`'s first plan: the main plan's when it was made
+/// for the same objective, else a plan from the start for it.
+fn first_prediction(m: &Mission, planner: Planner, main: &Plan) -> anyhow::Result<Option<f64>> {
+    let main_objective = main.risk.as_ref().map(|r| r.objective);
+    let objective = planner.objective().unwrap_or(Objective::FewestHops);
+    if main_objective == Some(objective) {
+        return Ok(main.risk.as_ref().map(|r| r.predicted_success));
+    }
+    let mut risk = risk_options(&m.scenario, false);
+    risk.objective = objective;
+    let plan = plan_checked(&m.scenario, &m.terrain, &m.slice, &m.chain, Some(risk))?;
+    Ok(plan.risk.map(|r| r.predicted_success))
+}
+
+fn entry(
+    planner: Planner,
+    c: &ClosedLoop,
+    predicted_success: Option<f64>,
+    below: u64,
+    runs: usize,
+) -> ClosedLoopEntry<'_> {
+    let failed: u64 = c.failures.values().sum();
+    let runs_u = runs as u64;
+    ClosedLoopEntry {
+        planner: planner.name(),
+        min_success: match planner {
+            Planner::MinSuccess(p) => Some(p),
+            _ => None,
+        },
+        runs,
+        success_rate: c.success_rate,
+        wilson95: wilson95(runs_u.saturating_sub(failed), runs_u),
+        predicted_success,
+        hops: c.hops,
+        final_error_m: c.final_error_m,
+        failures: &c.failures,
+        replans: c.replans,
+        replans_below_min_success: matches!(planner, Planner::MinSuccess(_)).then_some(below),
+        replan_errors: &c.replan_errors,
+    }
 }
 
 /// The summary `saltus run` prints.
 fn summary(
-    plan: &saltus_chta::Plan,
+    plan: &Plan,
     config: &Config,
-    (open, closed, robust): (&OpenLoop, &ClosedLoop, &ClosedLoop),
-    (margin_deg, speed_share): (f64, f64),
+    open: &OpenLoop,
+    file: &MonteCarloFile<'_>,
+    robust: Option<((f64, f64), &ClosedLoop)>,
     out: &std::path::Path,
 ) -> String {
     use std::fmt::Write as _;
     let mut text = crate::chta::table(plan);
+    if let Some(r) = &plan.risk {
+        let _ = writeln!(text, "predicted mission success {:.1} %", 100.0 * r.predicted_success);
+        if !r.frontier.is_empty() {
+            let points: Vec<String> = r
+                .frontier
+                .iter()
+                .map(|f| format!("{} hops {:.1} %", f.hops, 100.0 * f.predicted_success))
+                .collect();
+            let _ = writeln!(
+                text,
+                "frontier (best predicted success with at most): {}",
+                points.join(", ")
+            );
+        }
+    }
     let _ = writeln!(
         text,
         "Monte Carlo: {} runs, seed {}, {} take-off draws per landing",
@@ -277,36 +446,45 @@ fn summary(
             );
         }
     }
-    let hops_median =
-        |c: &ClosedLoop| c.hops.map_or_else(|| "-".to_owned(), |h| format!("{}", h.median));
-    let errors = |text: &mut String, c: &ClosedLoop| {
-        if let Some(first) = c.replan_errors.first() {
+    let _ = writeln!(
+        text,
+        "  closed loop      success   95 % interval    predicted  median hops  failures"
+    );
+    for e in &file.closed_loops {
+        let name = match e.min_success {
+            Some(p) => format!("{} {p}", e.planner),
+            None => e.planner.to_owned(),
+        };
+        let failures: Vec<String> = e.failures.iter().map(|(k, n)| format!("{k} {n}")).collect();
+        let _ = writeln!(
+            text,
+            "  {name:16} {:6.1} %   [{:5.1}, {:5.1}] %   {:>7}    {:>5}        {}",
+            100.0 * e.success_rate,
+            100.0 * e.wilson95[0],
+            100.0 * e.wilson95[1],
+            e.predicted_success.map_or_else(|| "-".to_owned(), |p| format!("{:.1} %", 100.0 * p)),
+            e.hops.map_or_else(|| "-".to_owned(), |h| format!("{}", h.median)),
+            if failures.is_empty() { "-".to_owned() } else { failures.join(", ") }
+        );
+        if let Some(first) = e.replan_errors.first() {
             let _ = writeln!(
                 text,
                 "    {} replans failed (replan_error); the first, run {} replan {}: {}",
-                c.replan_errors.len(),
+                e.replan_errors.len(),
                 first.run,
                 first.replan,
                 first.message
             );
         }
-    };
-    let _ = writeln!(
-        text,
-        "  closed loop: success {:.0} %, median hops {}, {} replans",
-        100.0 * closed.success_rate,
-        hops_median(closed),
-        closed.replans
-    );
-    errors(&mut text, closed);
-    let _ = writeln!(
-        text,
-        "  closed loop with {margin_deg} deg and {:.0} % margins: success {:.0} %, median hops {}",
-        100.0 * speed_share,
-        100.0 * robust.success_rate,
-        hops_median(robust)
-    );
-    errors(&mut text, robust);
+    }
+    if let Some(((deg, share), r)) = robust {
+        let _ = writeln!(
+            text,
+            "  closed loop with {deg} deg and {:.0} % margins (deprecated): success {:.0} %",
+            100.0 * share,
+            100.0 * r.success_rate
+        );
+    }
     let _ = writeln!(text, "wrote {}", out.display());
     text
 }

@@ -19,6 +19,7 @@
 //! vertex. When no path exists: `"feasible": false`, `"hops": []`, a readable `"reason"` and
 //! `"nearest_reachable"` with the node and the gap beyond it.
 
+use saltus_chta::risk::{Objective, Unsafe};
 use saltus_chta::{Hop, Infeasibility, Outcome, Plan, Proof, Split, Stop, Unreachable};
 use saltus_geom::{ChainPlace, Direction, Point2};
 use serde::{Deserialize, Serialize};
@@ -82,6 +83,10 @@ pub struct HopFile {
     /// Heading of the hop in the world X-Y plane, deg (plans lifted into 3-D only).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub heading_deg: Option<f64>,
+    /// The probability that the hop succeeds under the scenario's noise (plans made on
+    /// terrain, with its success model).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub success_probability: Option<f64>,
 }
 
 /// One resolution tried, as in the file.
@@ -193,6 +198,48 @@ pub struct PlanFile {
     /// The chain the plan was made on (plans made from terrain).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub chain: Option<ChainFile>,
+    /// "fewest_hops", "safest" or "min_success" (plans made with a success model).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub objective: Option<String>,
+    /// The threshold of "min_success".
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub min_success: Option<f64>,
+    /// The product of the hops' success probabilities; for a plan that misses its
+    /// min_success, the best found.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub predicted_success: Option<f64>,
+    /// The best predicted success with at most N hops, N from the fewest up to six more.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub frontier: Option<Vec<FrontierFile>>,
+}
+
+/// One point of the frontier, as in the file.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct FrontierFile {
+    /// Hops, at most.
+    pub hops: u64,
+    /// Best predicted mission success found with at most that many hops.
+    pub predicted_success: f64,
+}
+
+/// The name of an objective in files, and its threshold.
+#[must_use]
+pub fn objective_name(o: Objective) -> (&'static str, Option<f64>) {
+    match o {
+        Objective::FewestHops => ("fewest_hops", None),
+        Objective::Safest => ("safest", None),
+        Objective::MinSuccess(p) => ("min_success", Some(p)),
+    }
+}
+
+/// The readable reason of a plan whose paths all miss their min_success.
+#[must_use]
+pub fn unsafe_reason(u: &Unsafe) -> String {
+    format!(
+        "no plan of at most {} hops reaches the predicted success of {:.3} asked for \
+         (min_success); the best found has {} hops and {:.3}",
+        u.max_hops, u.min_success, u.best_hops, u.best_success
+    )
 }
 
 /// Where a plan made from terrain stands in the world.
@@ -274,6 +321,7 @@ impl HopFile {
             takeoff_3d: None,
             landing_3d: None,
             heading_deg: None,
+            success_probability: h.success_probability,
         }
     }
 }
@@ -334,6 +382,7 @@ impl PlanFile {
     pub fn from_plan(plan: &Plan) -> Self {
         let (infeasible, finest) = match &plan.outcome {
             Outcome::Feasible(_) => (None, None),
+            Outcome::Unsafe(_) => (Some("min_success".to_owned()), None),
             Outcome::Infeasible(u) => match u.why {
                 Infeasibility::Proven(_) => (Some("proven".to_owned()), None),
                 Infeasibility::Resolution { points_per_segment, nodes, stopped_by } => {
@@ -350,6 +399,7 @@ impl PlanFile {
         };
         let (reason, nearest_reachable) = match &plan.outcome {
             Outcome::Feasible(_) => (None, None),
+            Outcome::Unsafe(u) => (Some(unsafe_reason(u)), None),
             Outcome::Infeasible(u) => (
                 Some(reason(u)),
                 Some(NearestFile {
@@ -389,6 +439,15 @@ impl PlanFile {
             nearest_reachable,
             slice: None,
             chain: None,
+            objective: plan.risk.as_ref().map(|r| objective_name(r.objective).0.to_owned()),
+            min_success: plan.risk.as_ref().and_then(|r| objective_name(r.objective).1),
+            predicted_success: plan.risk.as_ref().map(|r| r.predicted_success),
+            frontier: plan.risk.as_ref().filter(|r| !r.frontier.is_empty()).map(|r| {
+                r.frontier
+                    .iter()
+                    .map(|f| FrontierFile { hops: f.hops, predicted_success: f.predicted_success })
+                    .collect()
+            }),
         }
     }
 

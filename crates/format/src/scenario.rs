@@ -11,6 +11,8 @@
 //! points_per_segment = "auto"              # or an integer k
 //! split = "equal"                          # optional: "equal" or "paper"
 //! resolution_patience = 2                  # optional: auto rounds without fewer hops before stopping
+//! objective = "fewest_hops"                # optional: "fewest_hops" (the paper's plan) or "safest"
+//! # min_success = 0.95                     # optional, in (0, 1): the fewest hops reaching it
 //!
 //! [raster]                                 # only for .png heightmaps
 //! cell_size = 1.0                          # m
@@ -51,6 +53,7 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 use saltus_chta::Split;
+use saltus_chta::risk::Objective;
 use saltus_slice::rules::{MaterialRules, RuleSet, Rules};
 use saltus_terrain::raster::PngScale;
 use serde::Deserialize;
@@ -126,6 +129,10 @@ pub struct ScenarioFile {
     pub resolution_patience: Option<usize>,
     /// "equal" or "paper".
     pub split: Option<String>,
+    /// "fewest_hops" or "safest".
+    pub objective: Option<String>,
+    /// With it, the fewest hops whose predicted success reaches it, in (0, 1).
+    pub min_success: Option<f64>,
     /// PNG heightmap scale.
     pub raster: Option<RasterFile>,
     /// Limit rules.
@@ -186,6 +193,8 @@ pub struct Scenario {
     pub resolution_patience: Option<usize>,
     /// Split of hops along a segment.
     pub split: Split,
+    /// What plans optimise.
+    pub objective: Objective,
     /// PNG heightmap scale.
     pub png: Option<PngScale>,
     /// Limit rules.
@@ -357,6 +366,30 @@ impl ScenarioFile {
             "a share in [0, 1)",
         )?;
         check("drift_samples", montecarlo.drift_samples.is_none_or(|n| n >= 1), "at least 1")?;
+        let objective = match (self.objective.as_deref(), self.min_success) {
+            (_, Some(p)) if !(p > 0.0 && p < 1.0) => {
+                return Err(FormatError::invalid(
+                    "min_success",
+                    format!("{p} is not a probability in (0, 1)"),
+                ));
+            }
+            (None | Some("fewest_hops"), Some(p)) => Objective::MinSuccess(p),
+            (None | Some("fewest_hops"), None) => Objective::FewestHops,
+            (Some("safest"), None) => Objective::Safest,
+            (Some("safest"), Some(_)) => {
+                return Err(FormatError::invalid(
+                    "objective",
+                    "\"safest\" with min_success: expected one of the two (min_success asks for \
+                     the fewest hops that reach it)",
+                ));
+            }
+            (Some(other), _) => {
+                return Err(FormatError::invalid(
+                    "objective",
+                    format!("unknown objective {other:?}; expected \"fewest_hops\" or \"safest\""),
+                ));
+            }
+        };
         Ok(Scenario {
             name: self.name.clone(),
             terrain: dir.join(&self.terrain),
@@ -376,6 +409,7 @@ impl ScenarioFile {
                 p => p,
             },
             split,
+            objective,
             png,
             rules,
             montecarlo,

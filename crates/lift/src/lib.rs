@@ -20,6 +20,7 @@ use parry3d::math::Vector;
 use parry3d::query::{Ray, RayCast};
 use parry3d::shape::TriMesh;
 use saltus_chta::Plan;
+use saltus_chta::risk::Candidate;
 use saltus_geom::Direction;
 use saltus_slice::Slice;
 use saltus_terrain::Terrain;
@@ -60,29 +61,36 @@ impl Hop3d {
 /// Lifts every hop of `plan`, made on the chain of `slice`, into the world.
 #[must_use]
 pub fn lift(plan: &Plan, slice: &Slice, gravity: f64) -> Vec<Hop3d> {
-    let (sp, cp) = slice.heading_rad.sin_cos();
     plan.hops()
         .iter()
         .map(|h| {
-            let (st, ct) = h.takeoff_angle_rad.sin_cos();
-            let heading_rad = match h.direction {
-                Direction::Forward => slice.heading_rad,
-                Direction::Reverse => slice.heading_rad + std::f64::consts::PI,
-            };
-            Hop3d {
-                takeoff: slice.world(h.takeoff),
-                landing: slice.world(h.landing),
-                takeoff_velocity: [
-                    h.takeoff_speed * ct * cp,
-                    h.takeoff_speed * ct * sp,
-                    h.takeoff_speed * st,
-                ],
-                heading_rad: heading_rad.sin().atan2(heading_rad.cos()),
-                flight_time_s: h.flight_time_s,
-                gravity,
-            }
+            let arc = h.candidate();
+            lift_arc(&arc, slice, gravity)
         })
         .collect()
+}
+
+/// One arc on the slice's plane (global chain frame) in the world.
+#[must_use]
+pub fn lift_arc(arc: &Candidate, slice: &Slice, gravity: f64) -> Hop3d {
+    let (sp, cp) = slice.heading_rad.sin_cos();
+    let (st, ct) = arc.takeoff_angle_rad.sin_cos();
+    let heading_rad = match arc.direction {
+        Direction::Forward => slice.heading_rad,
+        Direction::Reverse => slice.heading_rad + std::f64::consts::PI,
+    };
+    Hop3d {
+        takeoff: slice.world(arc.takeoff),
+        landing: slice.world(arc.landing),
+        takeoff_velocity: [
+            arc.takeoff_speed * ct * cp,
+            arc.takeoff_speed * ct * sp,
+            arc.takeoff_speed * st,
+        ],
+        heading_rad: heading_rad.sin().atan2(heading_rad.cos()),
+        flight_time_s: arc.flight_time_s,
+        gravity,
+    }
 }
 
 /// Tolerances of the 3-D check.

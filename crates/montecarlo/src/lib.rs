@@ -23,6 +23,8 @@
 //! Every run draws from its own generator, seeded from (seed, run), and runs are combined in
 //! order: the result is the same whatever the number of threads.
 
+pub mod success;
+
 use rand::{Rng, SeedableRng, rngs::StdRng};
 use rand_distr::StandardNormal;
 use rayon::prelude::*;
@@ -356,6 +358,23 @@ impl Stats {
     }
 }
 
+/// The 95 % Wilson score interval of a success rate of `successes` in `n` trials ([0, 1] when
+/// `n` is 0).
+#[must_use]
+pub fn wilson95(successes: u64, n: u64) -> [f64; 2] {
+    if n == 0 {
+        return [0.0, 1.0];
+    }
+    let z = 1.959_963_984_540_054;
+    let (k, n) = (successes as f64, n as f64);
+    let p = k / n;
+    let z2n = z * z / n;
+    let centre = (p + 0.5 * z2n) / (1.0 + z2n);
+    let half = z * (p * (1.0 - p) / n + z2n / (4.0 * n)).sqrt() / (1.0 + z2n);
+    // The interval holds the observed rate, also where rounding would put an end past it.
+    [(centre - half).clamp(0.0, p), (centre + half).clamp(p, 1.0)]
+}
+
 /// Failure counts by kind.
 pub type Failures = std::collections::BTreeMap<Failure, u64>;
 
@@ -596,8 +615,9 @@ impl ClosedRun {
 }
 
 /// The closed-loop replay: from the start, fly the first hop of a fresh plan (`replan` from
-/// where the robot is: [`Replanned`]), land with noise, drift once, and replan, until within
-/// the goal tolerance of `goal` or a limit; `progress` is called once per finished run, from
+/// where the robot is with the hops left of the budget: [`Replanned`]), land with noise, and
+/// unless that landing is within the goal tolerance of `goal` (success) drift once and replan,
+/// until the goal or a limit; `progress` is called once per finished run, from
 /// any thread. A replan with [`ReplanError::Failed`] ends its run as
 /// [`Failure::ReplanError`], message kept.
 ///
@@ -607,7 +627,7 @@ impl ClosedRun {
 pub fn closed_loop(
     world: &World<'_>,
     (start, goal): ([f64; 3], [f64; 3]),
-    replan: &(dyn Fn([f64; 3]) -> Replanned + Sync),
+    replan: &(dyn Fn([f64; 3], usize) -> Replanned + Sync),
     config: &Config,
     progress: &(dyn Fn() + Sync),
 ) -> Result<ClosedLoop, ReplayError> {
@@ -625,7 +645,7 @@ pub fn closed_loop(
 fn closed_run(
     world: &World<'_>,
     (start, goal): ([f64; 3], [f64; 3]),
-    replan: &(dyn Fn([f64; 3]) -> Replanned + Sync),
+    replan: &(dyn Fn([f64; 3], usize) -> Replanned + Sync),
     config: &Config,
     run: usize,
 ) -> Result<ClosedRun, ReplayError> {
@@ -638,14 +658,14 @@ fn closed_run(
     loop {
         let at = path[path.len() - 1];
         let hops = path.len() - 1;
-        if to_goal(at) <= config.goal_tolerance_m {
-            return end(path, at, None, hops as u64);
+        if hops == 0 && to_goal(at) <= config.goal_tolerance_m {
+            return end(path, at, None, 0);
         }
         if hops == config.max_hops {
             return end(path, at, Some(Failure::TooManyHops), hops as u64);
         }
         let replans = hops as u64 + 1;
-        let hop = match replan(at) {
+        let hop = match replan(at, config.max_hops - hops) {
             Ok(Some(hop)) => hop,
             Ok(None) => return end(path, at, Some(Failure::NoReplan), replans),
             Err(ReplanError::Failed(message)) => {
@@ -673,6 +693,12 @@ fn closed_run(
         if let Some(f) = judged {
             path.push(c.point);
             return end(path, c.point, Some(f), replans);
+        }
+        // A landing within the tolerance reaches the goal; the drift draws the take-off point
+        // of a next hop, and there is none.
+        if to_goal(c.point) <= config.goal_tolerance_m {
+            path.push(c.point);
+            return end(path, c.point, None, replans);
         }
         path.push(drift_point(world, c.point, &config.drift, &mut rng));
     }
@@ -713,5 +739,20 @@ fn summarise(runs: Vec<ClosedRun>, n: usize) -> ClosedLoop {
         replans,
         replan_errors,
         runs,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn the_wilson_interval_matches_its_closed_form() {
+        // 8 of 10: the textbook interval [0.4902, 0.9433].
+        let [lo, hi] = super::wilson95(8, 10);
+        assert!((lo - 0.4902).abs() < 1e-4 && (hi - 0.9433).abs() < 1e-4, "{lo} {hi}");
+        let [lo, hi] = super::wilson95(0, 0);
+        assert!(lo.abs() < 1e-15 && (hi - 1.0).abs() < 1e-15);
+        // All successes: the upper end is exactly 1 (the rate itself), the lower above 0.96.
+        let [lo, hi] = super::wilson95(100, 100);
+        assert!((hi - 1.0).abs() < 1e-15 && lo > 0.96, "{lo}");
     }
 }

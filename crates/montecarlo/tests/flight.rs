@@ -5,7 +5,7 @@
 
 use rand::{SeedableRng, rngs::StdRng};
 use saltus_lift::{Hop3d, TerrainCheck};
-use saltus_montecarlo::{Noise, World, fly, judge};
+use saltus_montecarlo::{Config, Drift, Noise, World, closed_loop, fly, judge};
 use saltus_slice::rules::RuleSet;
 use saltus_slice::{SliceTolerances, slice};
 use saltus_terrain::{Grid, Terrain};
@@ -20,6 +20,27 @@ fn cast_along_x(terrain: &Terrain) -> TerrainCheck {
     let cut =
         slice(terrain, [10.0, 50.0, 0.0], [90.0, 50.0, 0.0], &SliceTolerances::default()).unwrap();
     TerrainCheck::around(terrain, &cut, 20.0).unwrap()
+}
+
+const G: f64 = 3.711;
+
+/// The flat terrain, its triangles around y = 50 and the paper's Mars rule.
+struct Flat {
+    terrain: Terrain,
+    cast: TerrainCheck,
+    rule: RuleSet,
+}
+
+impl Flat {
+    fn new() -> Self {
+        let terrain = flat();
+        let cast = cast_along_x(&terrain);
+        Self { terrain, cast, rule: RuleSet::paper_mars() }
+    }
+
+    fn world(&self) -> World<'_> {
+        World { terrain: &self.terrain, cast: &self.cast, gravity: G, rule: &self.rule }
+    }
 }
 
 fn hop(g: f64) -> Hop3d {
@@ -52,11 +73,8 @@ fn spread(world: &World<'_>, h: &Hop3d, step_s: f64) -> (f64, f64) {
 
 #[test]
 fn noise_free_flights_land_as_planned_and_noise_is_step_independent() {
-    let g = 3.711;
-    let terrain = flat();
-    let cast = cast_along_x(&terrain);
-    let rule = RuleSet::paper_mars();
-    let world = World { terrain: &terrain, cast: &cast, gravity: g, rule: &rule };
+    let (g, fixture) = (G, Flat::new());
+    let world = fixture.world();
     let h = hop(g);
     let quiet = Noise { accel_psd: 0.0, step_s: 0.01, max_flight_factor: 3.0 };
     let c = fly(
@@ -111,12 +129,9 @@ fn noise_free_flights_land_as_planned_and_noise_is_step_independent() {
 /// saltus's promise stops the replay; neither is ever counted as `no_replan`.
 #[test]
 fn failed_replans_are_reported_not_hidden() {
-    use saltus_montecarlo::{Config, Drift, Failure, ReplanError, ReplayError, closed_loop};
-    let g = 3.711;
-    let terrain = flat();
-    let cast = cast_along_x(&terrain);
-    let rule = RuleSet::paper_mars();
-    let world = World { terrain: &terrain, cast: &cast, gravity: g, rule: &rule };
+    use saltus_montecarlo::{Failure, ReplanError, ReplayError};
+    let (g, fixture) = (G, Flat::new());
+    let world = fixture.world();
     let config = Config {
         runs: 4,
         noise: Noise { accel_psd: 0.0, step_s: 0.01, max_flight_factor: 3.0 },
@@ -126,7 +141,7 @@ fn failed_replans_are_reported_not_hidden() {
     let h = hop(g);
     let (start, goal) = (h.takeoff, [95.0, 50.0, 0.0]);
     // The first replan gives a hop, the second fails.
-    let failing = |at: [f64; 3]| {
+    let failing = |at: [f64; 3], _hops_left: usize| {
         if at[0] < 21.0 { Ok(Some(h)) } else { Err(ReplanError::Failed("off the terrain".into())) }
     };
     let c = closed_loop(&world, (start, goal), &failing, &config, &|| {}).unwrap();
@@ -139,7 +154,7 @@ fn failed_replans_are_reported_not_hidden() {
     assert_eq!(json["failures"]["replan_error"], 4);
     assert_eq!(json["replan_errors"][0]["message"], "off the terrain");
     // No path from there is `no_replan`, and no error is listed.
-    let none = |_: [f64; 3]| Ok(None);
+    let none = |_: [f64; 3], _: usize| Ok(None);
     let c = closed_loop(&world, (start, goal), &none, &config, &|| {}).unwrap();
     assert_eq!(c.failures.get(&Failure::NoReplan), Some(&4));
     assert!(
@@ -147,11 +162,38 @@ fn failed_replans_are_reported_not_hidden() {
             && serde_json::to_value(&c).unwrap().get("replan_errors").is_none()
     );
     // A broken promise stops the replay, naming the first run.
-    let buggy = |_: [f64; 3]| Err(ReplanError::Internal("the plan failed the 3-D check".into()));
+    let buggy =
+        |_: [f64; 3], _: usize| Err(ReplanError::Internal("the plan failed the 3-D check".into()));
     match closed_loop(&world, (start, goal), &buggy, &config, &|| {}) {
         Err(ReplayError::Replan { run: 0, replan: 1, message, .. }) => {
             assert!(message.contains("3-D check"));
         }
         other => panic!("expected the replay to stop: {other:?}"),
     }
+}
+
+#[test]
+fn a_landing_within_the_goal_tolerance_ends_the_run_before_any_drift() {
+    let (g, fixture) = (G, Flat::new());
+    let world = fixture.world();
+    let h = hop(g);
+    // No process noise, and a drift far wider than the tolerance: had the run judged the
+    // drifted point, almost every run would miss the goal.
+    let config = Config {
+        runs: 50,
+        noise: Noise { accel_psd: 0.0, step_s: 0.01, max_flight_factor: 3.0 },
+        drift: Drift { samples: 1, variance_m2: [25.0, 25.0, 0.0] },
+        max_hops: 1,
+        ..Config::default()
+    };
+    let seen = std::sync::Mutex::new(Vec::new());
+    let replan = |at: [f64; 3], hops_left: usize| {
+        seen.lock().unwrap().push(hops_left);
+        Ok(Some(Hop3d { takeoff: at, ..h }))
+    };
+    let c = closed_loop(&world, (h.takeoff, h.landing), &replan, &config, &|| {}).unwrap();
+    assert!(c.failures.is_empty(), "{:?}", c.failures);
+    assert!(c.runs.iter().all(|r| r.hops() == 1 && r.final_error_m < 2e-3));
+    // The replanner is told the hops left of the budget.
+    assert!(seen.lock().unwrap().iter().all(|&left| left == 1));
 }

@@ -33,7 +33,7 @@ fn bench(c: &mut Criterion) {
     // The closed loop's paths are drawn too: fly the planned first hop again after each landing.
     let first = hops[0];
     let closed =
-        closed_loop(&world, (first.takeoff, sc.goal), &|_| Ok(Some(first)), &config, &|| {})
+        closed_loop(&world, (first.takeoff, sc.goal), &|_, _| Ok(Some(first)), &config, &|| {})
             .unwrap();
     let mission = Mission {
         name: "mars",

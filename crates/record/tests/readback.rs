@@ -79,7 +79,7 @@ fn fixture_with(forward: RuleSet, runs: usize) -> Fixture {
     let open = open_loop(&world, &hops, &config, &|| {}).unwrap();
     let goal = cut.world(cut.chain_goal());
     let first = hops.first().copied();
-    let replan = |_at: [f64; 3]| Ok(first);
+    let replan = |_at: [f64; 3], _hops_left: usize| Ok(first);
     let start = cut.world(cut.chain_start());
     let closed = closed_loop(&world, (start, goal), &replan, &config, &|| {}).unwrap();
     Fixture { terrain, slice: cut, chain: ch, plan, hops, config, open, closed }

@@ -1,0 +1,543 @@
+//! Risk-aware planning: hops chosen for their probability of success under the noise, within a
+//! hop budget.
+//!
+//! The analysis stays exact: every hop is a single hop between two nodes of the fewest-hops
+//! plan's own node set (its hop ends included), flown at an angle inside its exact feasible
+//! interval ([`crate::hop::solve_prepared`]). What changes is the choice:
+//! - each candidate hop takes off at the angle in its interval that maximises the model's
+//!   quick estimate ([`SuccessModel::quick`], a sampled search then golden-section refinement);
+//! - a dynamic programme over hop counts finds, for every count up to the budget, the path
+//!   with the highest product of quick estimates;
+//! - each of those paths is scored by the full model ([`SuccessModel::success`]), and the
+//!   objective picks among them: the highest full-model product (`Safest`, fewer hops on a
+//!   tie), or the fewest hops whose product reaches a threshold (`MinSuccess`).
+//!
+//! The quick estimate ranks; the full model decides and is what a plan reports. A plan's
+//! predicted success is the product of its hops' probabilities (each hop flown from its
+//! planned take-off point).
+
+use saltus_geom::{Chain, ChainPlace, Direction, Point2};
+
+use crate::graph::{HopGraph, to_frame};
+use crate::hop::HopSolution;
+use crate::plan::{HopSpec, describe};
+use crate::{Hop, Options, Outcome, Plan, PlanError, plan};
+
+/// A hop to score, in the chain's global frame.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Candidate {
+    /// Forward (+x) or reverse.
+    pub direction: Direction,
+    /// Take-off point, m.
+    pub takeoff: Point2,
+    /// Landing point, m.
+    pub landing: Point2,
+    /// Take-off angle, rad, counter-clockwise from +x, global.
+    pub takeoff_angle_rad: f64,
+    /// Take-off speed, m/s.
+    pub takeoff_speed: f64,
+    /// Flight time, s.
+    pub flight_time_s: f64,
+}
+
+/// A model of a hop's success, supplied by the caller (the terrain and the noise live there).
+pub trait SuccessModel: Sync {
+    /// What the quick estimate keeps of the ground around one landing point.
+    type Ground: Copy;
+    /// The ground around `landing` for hops arriving in `direction`.
+    fn ground(&self, landing: Point2, direction: Direction) -> Self::Ground;
+    /// A fast estimate of the probability of success, for ranking.
+    fn quick(&self, hop: &Candidate, ground: &Self::Ground) -> f64;
+    /// The probability of success.
+    ///
+    /// # Errors
+    /// A message when the model cannot judge the hop (a rule without limits there).
+    fn success(&self, hop: &Candidate) -> Result<f64, String>;
+}
+
+/// What a plan optimises.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Objective {
+    /// The fewest hops, then the least total take-off speed (the paper's plan).
+    FewestHops,
+    /// The highest predicted mission success within the hop budget; fewer hops on a tie.
+    Safest,
+    /// The fewest hops whose predicted mission success reaches this probability.
+    MinSuccess(f64),
+}
+
+/// The best predicted mission success with at most `hops` hops.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FrontierPoint {
+    /// Hops, at most.
+    pub hops: u64,
+    /// The predicted mission success of the best path found with at most that many hops.
+    pub predicted_success: f64,
+}
+
+/// What a risk-aware plan adds.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Risk {
+    /// The objective planned for.
+    pub objective: Objective,
+    /// The probability of success of each hop, in order.
+    pub hop_success: Vec<f64>,
+    /// Their product; for a plan that misses its `MinSuccess`, the best found.
+    pub predicted_success: f64,
+    /// From the fewest hops up to six more (within the budget), when asked for.
+    pub frontier: Vec<FrontierPoint>,
+}
+
+/// No path within the hop budget reaches the `MinSuccess` asked for.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Unsafe {
+    /// The threshold.
+    pub min_success: f64,
+    /// The best predicted mission success found within the budget.
+    pub best_success: f64,
+    /// Its hops.
+    pub best_hops: u64,
+    /// The hop budget.
+    pub max_hops: u64,
+}
+
+/// Options of the risk-aware choice.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RiskOptions {
+    /// The objective.
+    pub objective: Objective,
+    /// Most hops a plan may take.
+    pub max_hops: u64,
+    /// Compute the frontier (the best success for each hop count from the fewest to six more).
+    pub frontier: bool,
+}
+
+/// Hop counts past the fewest that the frontier reports.
+pub const FRONTIER_EXTRA_HOPS: u64 = 6;
+/// Take-off angles sampled across an interval before refinement.
+const ANGLE_SAMPLES: usize = 5;
+/// Passes of refinement of the arcs the best paths use.
+const MAX_REFINE_PASSES: usize = 4;
+/// Golden-section steps of the arcs a path uses.
+const ANGLE_STEPS: usize = 8;
+
+/// One usable single hop between two nodes, with its best angle so far.
+#[derive(Clone, Copy)]
+struct Arc<G> {
+    from: usize,
+    to: usize,
+    log_quick: f64,
+    tan: f64,
+    speed: f64,
+    solution: HopSolution,
+    direction: Direction,
+    segments: (usize, usize),
+    ground: G,
+    /// The feasible angles (open ends kept out) and the sampling step; `None` once refined.
+    bracket: Option<(f64, f64, f64)>,
+}
+
+/// Plans on `chain` for `risk.objective` with `model`: the fewest-hops plan first (its node
+/// set, its proofs), then, unless that plan is infeasible, the risk-aware choice on its nodes.
+///
+/// # Errors
+/// The [`PlanError`] of the fewest-hops plan, [`PlanError::Model`] when the model cannot judge
+/// a hop, [`PlanError::Inconsistent`] on a bug.
+pub fn plan_with_risk<M: SuccessModel>(
+    chain: &Chain,
+    start: Point2,
+    goal: Point2,
+    options: &Options,
+    model: &M,
+    risk: &RiskOptions,
+) -> Result<Plan, PlanError> {
+    let mut base = plan(chain, start, goal, options)?;
+    if !base.is_feasible() {
+        return Ok(base);
+    }
+    let mut fewest = base.hops().len() as u64;
+    let budget = risk.max_hops.max(fewest);
+    // Paths of neighbouring counts share most hops: each is scored once.
+    let memo = std::cell::RefCell::new(std::collections::HashMap::new());
+    let scored = |mut hops: Vec<Hop>| -> Result<Scored, PlanError> {
+        let mut product = 1.0;
+        for h in &mut hops {
+            let c = h.candidate();
+            let key = [
+                c.takeoff.x,
+                c.takeoff.z,
+                c.landing.x,
+                c.landing.z,
+                c.takeoff_angle_rad,
+                c.takeoff_speed,
+            ]
+            .map(f64::to_bits);
+            let known = memo.borrow().get(&key).copied();
+            let p = match known {
+                Some(p) => p,
+                None => {
+                    let p = model.success(&c).map_err(PlanError::Model)?;
+                    memo.borrow_mut().insert(key, p);
+                    p
+                }
+            };
+            h.success_probability = Some(p);
+            product *= p;
+        }
+        Ok(Scored { hops_count: hops.len() as u64, product, hops })
+    };
+    // The fewest-hops plan is scored when it is the answer or a point of the frontier.
+    let mut found: Vec<Scored> = Vec::new();
+    if matches!(risk.objective, Objective::FewestHops) || risk.frontier {
+        found.push(scored(base.hops().to_vec())?);
+    }
+    let needs_search = risk.frontier || !matches!(risk.objective, Objective::FewestHops);
+    if needs_search && fewest > 0 {
+        let graph = risk_graph(chain, &base, options)?;
+        let mut arcs = arcs(&graph, model);
+        // By hop count, with the product of quick estimates; the arcs of the best paths are
+        // refined until the paths use refined arcs only.
+        let mut paths = best_paths(&graph, &arcs, budget);
+        for _ in 0..MAX_REFINE_PASSES {
+            let mut used: Vec<usize> = paths.iter().flat_map(|p| p.1.iter().copied()).collect();
+            used.retain(|&i| arcs[i].bracket.is_some());
+            if used.is_empty() {
+                break;
+            }
+            for i in used {
+                refine(&graph, model, &mut arcs[i]);
+            }
+            paths = best_paths(&graph, &arcs, budget);
+        }
+        // The hop ends of the base plan as nodes may allow fewer hops than it has.
+        fewest = paths.first().map_or(fewest, |p| p.0.min(fewest));
+        let frontier_top = fewest + FRONTIER_EXTRA_HOPS;
+        let mut chosen: Vec<usize> = Vec::new();
+        let mut done = vec![false; paths.len()];
+        if risk.frontier {
+            chosen.extend((0..paths.len()).filter(|&i| paths[i].0 <= frontier_top));
+        }
+        match risk.objective {
+            Objective::FewestHops => {}
+            Objective::Safest => {
+                // The full model decides among the counts the quick estimate ranks within
+                // SAFEST_BAND of its best, at most SAFEST_RESCORED of them.
+                let mut order: Vec<usize> = (0..paths.len()).collect();
+                order.sort_by(|&a, &b| {
+                    paths[b].2.total_cmp(&paths[a].2).then(paths[a].0.cmp(&paths[b].0))
+                });
+                let top = order.first().map_or(0.0, |&i| paths[i].2);
+                chosen.extend(
+                    order
+                        .into_iter()
+                        .filter(|&i| paths[i].2 >= top - SAFEST_BAND)
+                        .take(SAFEST_RESCORED),
+                );
+            }
+            Objective::MinSuccess(p) => {
+                // Counts in increasing order until one reaches the threshold.
+                for (i, path) in paths.iter().enumerate() {
+                    let s = scored(build(&graph, &arcs, &path.1)?)?;
+                    let reached = s.product >= p;
+                    found.push(s);
+                    done[i] = true;
+                    if reached {
+                        break;
+                    }
+                }
+            }
+        }
+        chosen.sort_unstable();
+        chosen.dedup();
+        for i in chosen {
+            if !done[i] {
+                found.push(scored(build(&graph, &arcs, &paths[i].1)?)?);
+            }
+        }
+    }
+    let frontier = if risk.frontier {
+        (fewest..=(fewest + FRONTIER_EXTRA_HOPS).min(budget))
+            .map(|k| FrontierPoint {
+                hops: k,
+                predicted_success: found
+                    .iter()
+                    .filter(|f| f.hops_count <= k)
+                    .map(|f| f.product)
+                    .fold(0.0, f64::max),
+            })
+            .collect()
+    } else {
+        Vec::new()
+    };
+    let safest = || {
+        found
+            .iter()
+            .max_by(|a, b| a.product.total_cmp(&b.product).then(b.hops_count.cmp(&a.hops_count)))
+    };
+    let chosen = match risk.objective {
+        Objective::FewestHops => found.first(),
+        Objective::Safest => safest(),
+        Objective::MinSuccess(p) => {
+            let ok = found.iter().filter(|f| f.product >= p).min_by(|a, b| {
+                a.hops_count.cmp(&b.hops_count).then(b.product.total_cmp(&a.product))
+            });
+            if ok.is_none() {
+                let (best_hops, best_success) =
+                    safest().map_or((fewest, 0.0), |b| (b.hops_count, b.product));
+                base.outcome = Outcome::Unsafe(Unsafe {
+                    min_success: p,
+                    best_success,
+                    best_hops,
+                    max_hops: budget,
+                });
+                base.risk = Some(Risk {
+                    objective: risk.objective,
+                    hop_success: Vec::new(),
+                    predicted_success: best_success,
+                    frontier,
+                });
+                return Ok(base);
+            }
+            ok
+        }
+    };
+    let chosen =
+        chosen.ok_or_else(|| PlanError::Inconsistent("no risk-aware candidate".to_owned()))?;
+    base.outcome = Outcome::Feasible(chosen.hops.clone());
+    base.risk = Some(Risk {
+        objective: risk.objective,
+        hop_success: chosen.hops.iter().map(|h| h.success_probability.unwrap_or(0.0)).collect(),
+        predicted_success: chosen.product,
+        frontier,
+    });
+    Ok(base)
+}
+
+/// Most hop counts the `Safest` objective scores with the full model.
+const SAFEST_RESCORED: usize = 6;
+/// The `Safest` objective scores with the full model every count whose best path the quick
+/// estimate puts within this of its best (the quick estimate ranks, it does not decide).
+const SAFEST_BAND: f64 = 0.03;
+
+/// A candidate plan scored by the full model.
+struct Scored {
+    hops_count: u64,
+    product: f64,
+    hops: Vec<Hop>,
+}
+
+/// The node set of the fewest-hops plan, with every end of its hops as a node.
+fn risk_graph<'c>(
+    chain: &'c Chain,
+    base: &Plan,
+    options: &Options,
+) -> Result<HopGraph<'c>, PlanError> {
+    let tol = options.on_chain_tolerance_m;
+    let locate = |p: Point2| chain.locate(p, tol).map_err(PlanError::Start);
+    let mut extra: Vec<ChainPlace> = Vec::new();
+    for h in base.hops() {
+        extra.push(locate(h.takeoff)?);
+        extra.push(locate(h.landing)?);
+    }
+    let start = chain.locate(base.start, tol).map_err(PlanError::Start)?;
+    let goal = chain.locate(base.goal, tol).map_err(PlanError::Goal)?;
+    Ok(HopGraph::with_extra(
+        chain,
+        base.points_per_segment,
+        &extra,
+        start,
+        goal,
+        options.split,
+        options.tolerances,
+    ))
+}
+
+/// Every single hop between two nodes within reach, at the best of a few angles of its
+/// interval by the quick estimate ([`refine`] finishes the ones a path uses).
+fn arcs<M: SuccessModel>(graph: &HopGraph<'_>, model: &M) -> Vec<Arc<M::Ground>> {
+    let nodes = graph.nodes();
+    let reach = graph.max_reach_m();
+    let mut grounds: [Vec<Option<M::Ground>>; 2] =
+        [vec![None; nodes.len()], vec![None; nodes.len()]];
+    let mut out = Vec::new();
+    for a in 0..nodes.len() {
+        for b in 0..nodes.len() {
+            if a == b || (nodes[a].point.x - nodes[b].point.x).abs() > reach {
+                continue;
+            }
+            let Some((direction, solution, segments)) = graph.single_hop(a, b) else { continue };
+            let slot = usize::from(direction == Direction::Reverse);
+            let ground =
+                *grounds[slot][b].get_or_insert_with(|| model.ground(nodes[b].point, direction));
+            let mut arc = Arc {
+                from: a,
+                to: b,
+                log_quick: f64::NEG_INFINITY,
+                tan: solution.tan_takeoff,
+                speed: solution.takeoff_speed,
+                solution,
+                direction,
+                segments,
+                ground,
+                bracket: None,
+            };
+            let lo = solution.interval.lower.tan.atan().max(solution.los.beta_rad() + 1e-6);
+            let hi = solution.interval.upper.tan.atan().min(std::f64::consts::FRAC_PI_2 - 1e-6);
+            if lo <= hi {
+                let step = (hi - lo) / (ANGLE_SAMPLES - 1) as f64;
+                for i in 0..ANGLE_SAMPLES {
+                    consider(graph, model, &mut arc, lo + step * i as f64);
+                }
+                arc.bracket = Some((lo, hi, step));
+            } else {
+                consider(graph, model, &mut arc, solution.tan_takeoff.atan());
+            }
+            if arc.log_quick.is_finite() {
+                out.push(arc);
+            }
+        }
+    }
+    out
+}
+
+/// The arc at take-off angle `theta` (its frame), kept when the quick estimate is better.
+fn consider<M: SuccessModel>(
+    graph: &HopGraph<'_>,
+    model: &M,
+    arc: &mut Arc<M::Ground>,
+    theta: f64,
+) {
+    let nodes = graph.nodes();
+    let d = arc.direction;
+    let (pa, pb) = (to_frame(nodes[arc.from].point, d), to_frame(nodes[arc.to].point, d));
+    let tan = theta.tan();
+    let speed = arc.solution.los.speed_for(arc.solution.los.range_m, tan, graph.chain().gravity());
+    if !speed.is_finite() {
+        return;
+    }
+    let p = model.quick(&frame_candidate(d, (pa, pb), theta, speed), &arc.ground);
+    if p > 0.0 && p.ln() > arc.log_quick {
+        (arc.log_quick, arc.tan, arc.speed) = (p.ln(), tan, speed);
+    }
+}
+
+/// Golden-section refinement of an arc's angle within one sampling step of its best sample.
+fn refine<M: SuccessModel>(graph: &HopGraph<'_>, model: &M, arc: &mut Arc<M::Ground>) {
+    let Some((lo, hi, step)) = arc.bracket.take() else { return };
+    let best = arc.tan.atan();
+    let (mut a, mut b) = ((best - step).max(lo), (best + step).min(hi));
+    let r = 0.5 * (5f64.sqrt() - 1.0);
+    for _ in 0..ANGLE_STEPS {
+        let (c, d) = (b - r * (b - a), a + r * (b - a));
+        let before = arc.log_quick;
+        consider(graph, model, arc, c);
+        let at_c = arc.log_quick;
+        arc.log_quick = before.max(at_c);
+        consider(graph, model, arc, d);
+        // Keep the half around the better of the two probes.
+        if at_c >= arc.log_quick {
+            b = d;
+        } else {
+            a = c;
+        }
+    }
+}
+
+/// The candidate of a hop in the frame of `direction` from `pa` to `pb` at `theta`.
+fn frame_candidate(
+    direction: Direction,
+    (pa, pb): (Point2, Point2),
+    theta: f64,
+    speed: f64,
+) -> Candidate {
+    let flight_time_s = (pb.x - pa.x) / (speed * theta.cos());
+    let global = match direction {
+        Direction::Forward => theta,
+        Direction::Reverse => std::f64::consts::PI - theta,
+    };
+    Candidate {
+        direction,
+        takeoff: to_frame(pa, direction),
+        landing: to_frame(pb, direction),
+        takeoff_angle_rad: global,
+        takeoff_speed: speed,
+        flight_time_s,
+    }
+}
+
+/// For every hop count up to `budget` at which the goal is reachable, the arcs of the path
+/// with the highest product of quick estimates with exactly that many hops, and that product.
+fn best_paths<G>(
+    graph: &HopGraph<'_>,
+    arcs: &[Arc<G>],
+    budget: u64,
+) -> Vec<(u64, Vec<usize>, f64)> {
+    let n = graph.nodes().len();
+    let (start, goal) = (graph.start(), graph.goal());
+    let mut value = vec![f64::NEG_INFINITY; n];
+    value[start] = 0.0;
+    // prev[k][v]: the arc that reaches v with k + 1 hops.
+    let mut prev: Vec<Vec<usize>> = Vec::new();
+    let mut out = Vec::new();
+    for k in 1..=budget {
+        let mut next = vec![f64::NEG_INFINITY; n];
+        let mut via = vec![usize::MAX; n];
+        for (i, arc) in arcs.iter().enumerate() {
+            let v = value[arc.from] + arc.log_quick;
+            if v > next[arc.to] {
+                next[arc.to] = v;
+                via[arc.to] = i;
+            }
+        }
+        prev.push(via);
+        value = next;
+        if value[goal].is_finite() {
+            let mut path = Vec::with_capacity(k as usize);
+            let mut at = goal;
+            for level in (0..k as usize).rev() {
+                let i = prev[level][at];
+                path.push(i);
+                at = arcs[i].from;
+            }
+            path.reverse();
+            out.push((k, path, value[goal].exp()));
+        }
+        if value.iter().all(|v| !v.is_finite()) {
+            break;
+        }
+    }
+    out
+}
+
+/// The hops of a path of arcs, each at its best angle.
+fn build<G>(graph: &HopGraph<'_>, arcs: &[Arc<G>], path: &[usize]) -> Result<Vec<Hop>, PlanError> {
+    let chain = graph.chain();
+    path.iter()
+        .map(|&i| {
+            let arc = &arcs[i];
+            let direction = arc.direction;
+            let (ts, ls) = arc.segments;
+            let missing = || {
+                PlanError::Inconsistent(format!(
+                    "the risk-aware hop from {:?} to {:?} has no limits",
+                    graph.nodes()[arc.from].point,
+                    graph.nodes()[arc.to].point
+                ))
+            };
+            let tl = graph.frame_limits(ts, direction).ok_or_else(missing)?;
+            let ll = graph.frame_limits(ls, direction).ok_or_else(missing)?;
+            let spec = HopSpec {
+                direction,
+                t: to_frame(graph.nodes()[arc.from].point, direction),
+                l: to_frame(graph.nodes()[arc.to].point, direction),
+                theta: arc.tan.atan(),
+                v: arc.speed,
+                takeoff: (ts, &tl.limits),
+                landing: (ls, &ll.limits),
+                interval: arc.solution.interval,
+            };
+            let obstacles = graph.between(arc.from, arc.to, direction);
+            Ok(describe(&spec, chain.gravity(), chain.clearance(), obstacles, graph.tolerances()))
+        })
+        .collect()
+}

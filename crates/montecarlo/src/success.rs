@@ -1,0 +1,632 @@
+//! The success model of one hop: the probability that a hop flown under the scenario's process
+//! noise passes the judge of [`crate::judge`] (no contact before half its flight time, a
+//! landing inside the landing cone of the ground it meets and within the landing speed bound).
+//!
+//! - **Flight, exact.** Under white acceleration noise of density q per axis the state at time
+//!   t is Gaussian about the noise-free arc, per axis with covariance
+//!   [[q t^3/3, q t^2/2], [q t^2/2, q t]] (the same process the Monte Carlo draws exactly).
+//! - **Contact, linearised.** The noise-free arc meets the terrain at time tau; about it the
+//!   ground is the plane fitted over the landing dispersion, so the contact time shifts by
+//!   -(dz - n . dxy) / (vz - n . vxy) and the landing point and velocity follow linearly: a
+//!   Gaussian of the landing point on the ground (2-D), the landing angle and the landing
+//!   speed.
+//! - **The ground, sampled.** The slope the judge uses (over 1 m along the motion) and the cone
+//!   it sets are read from the terrain itself at the nodes of a Gauss-Hermite rule over the
+//!   landing point's Gaussian; at each node the angle and speed are Gaussian given the point,
+//!   and the probability of the cone and the speed bound together is integrated exactly in
+//!   the angle (Gauss-Legendre in the angle of the speed bound's normal tail).
+//! - **Mid-arc contact**: the largest probability, over the first half of the flight, that the
+//!   vertical clearance of the arc falls below zero (a lower bound of the union, tight when
+//!   one place dominates).
+//!
+//! Neglected: the noise's effect on the heading of the slope measurement, contacts after half
+//! the flight time but before the landing (judged as landings by the Monte Carlo too), and the
+//! curvature of the ground within the dispersion beyond what the node slopes carry. The
+//! agreement with a Monte Carlo of 20 000 flights per hop is a test of this crate.
+
+use saltus_chta::risk::Candidate;
+use saltus_geom::{Direction, Point2};
+use saltus_lift::lift_arc;
+use saltus_slice::Slice;
+use saltus_slice::rules::{self, RuleSet};
+use saltus_terrain::Terrain;
+
+/// Nodes and weights of the 7-point Gauss-Hermite rule for a standard normal variable.
+const HERMITE: [(f64, f64); 7] = [
+    (-3.750_439_717_725_742, 0.000_548_268_855_972_217_3),
+    (-2.366_759_410_734_541, 0.030_757_123_967_586_5),
+    (-1.154_405_394_739_968, 0.240_123_178_605_012_7),
+    (0.0, 0.457_142_857_142_857_2),
+    (1.154_405_394_739_968, 0.240_123_178_605_012_7),
+    (2.366_759_410_734_541, 0.030_757_123_967_586_5),
+    (3.750_439_717_725_742, 0.000_548_268_855_972_217_3),
+];
+
+/// Nodes and weights of the 16-point Gauss-Hermite rule for a standard normal variable: the
+/// landing point's law (fewer nodes miss the terrain's slope field by up to 6 pp on rough
+/// ground, against the Monte Carlo).
+const HERMITE_16: [(f64, f64); 16] = [
+    (-6.630_878_198_393_129_5, 1.4978147231618293e-10),
+    (-5.472_225_705_949_343, 1.3094732162868184e-07),
+    (-4.492_955_302_520_012, 1.5300032162487265e-05),
+    (-3.600_873_624_171_548_7, 0.000_525_984_926_573_909_1),
+    (-2.760_245_047_630_702, 0.007_266_937_601_184_731_6),
+    (-1.951_980_345_716_333_6, 0.047_284_752_354_014_005),
+    (-1.163_829_100_554_964_8, 0.158_338_372_750_949_03),
+    (-0.386_760_604_500_557_4, 0.286_568_521_238_012),
+    (0.386_760_604_500_557_4, 0.286_568_521_238_012),
+    (1.163_829_100_554_964_8, 0.158_338_372_750_949_03),
+    (1.951_980_345_716_333_6, 0.047_284_752_354_014_005),
+    (2.760_245_047_630_702, 0.007_266_937_601_184_731_6),
+    (3.600_873_624_171_548_7, 0.000_525_984_926_573_909_1),
+    (4.492_955_302_520_012, 1.5300032162487265e-05),
+    (5.472_225_705_949_343, 1.3094732162868184e-07),
+    (6.630_878_198_393_129_5, 1.4978147231618293e-10),
+];
+
+/// Nodes and weights of the 8-point Gauss-Legendre rule on [-1, 1].
+const LEGENDRE: [(f64, f64); 8] = [
+    (-0.960_289_856_497_536_3, 0.101_228_536_290_376_3),
+    (-0.796_666_477_413_626_7, 0.222_381_034_453_374_5),
+    (-0.525_532_409_916_329, 0.313_706_645_877_887_3),
+    (-0.183_434_642_495_649_8, 0.362_683_783_378_362),
+    (0.183_434_642_495_649_8, 0.362_683_783_378_362),
+    (0.525_532_409_916_329, 0.313_706_645_877_887_3),
+    (0.796_666_477_413_626_7, 0.222_381_034_453_374_5),
+    (0.960_289_856_497_536_3, 0.101_228_536_290_376_3),
+];
+
+/// The hop success model of a terrain, a rule and a noise.
+#[derive(Clone, Copy)]
+pub struct SuccessModel<'a> {
+    /// The terrain the hop lands on.
+    pub terrain: &'a Terrain,
+    /// The rule that judges landings (the forward rule, along the motion).
+    pub rule: &'a RuleSet,
+    /// Gravity, m/s^2.
+    pub gravity: f64,
+    /// Power spectral density q of the white acceleration noise on each axis, m^2/s^3.
+    pub accel_psd: f64,
+}
+
+/// The predicted outcome of one hop.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Prediction {
+    /// Probability that the hop passes the judge.
+    pub success: f64,
+    /// Probability of a contact before half the planned flight time (at least).
+    pub mid_arc: f64,
+    /// Standard deviation of the landing point along the motion, m.
+    pub along_m: f64,
+    /// Standard deviation of the landing point across the motion, m.
+    pub across_m: f64,
+}
+
+impl Prediction {
+    fn failed() -> Self {
+        Self { success: 0.0, mid_arc: 0.0, along_m: 0.0, across_m: 0.0 }
+    }
+}
+
+/// Standard normal cumulative distribution.
+fn phi(x: f64) -> f64 {
+    0.5 * erfc(-x / std::f64::consts::SQRT_2)
+}
+
+/// The complementary error function: the Chebyshev fit of Numerical Recipes' `erfcc`,
+/// fractional error below 1.2e-7 everywhere.
+fn erfc(x: f64) -> f64 {
+    let z = x.abs();
+    let t = 1.0 / (1.0 + 0.5 * z);
+    let poly = -z * z - 1.265_512_23
+        + t * (1.000_023_68
+            + t * (0.374_091_96
+                + t * (0.096_784_18
+                    + t * (-0.186_288_06
+                        + t * (0.278_868_07
+                            + t * (-1.135_203_98
+                                + t * (1.488_515_87 + t * (-0.822_152_23 + t * 0.170_872_77))))))));
+    let r = t * poly.exp();
+    if x >= 0.0 { r } else { 2.0 - r }
+}
+
+fn wrap(a: f64) -> f64 {
+    let t = a.rem_euclid(std::f64::consts::TAU);
+    if t > std::f64::consts::PI { t - std::f64::consts::TAU } else { t }
+}
+
+/// A S A^T for A of R x C and S of C x C.
+fn congruence<const R: usize, const C: usize>(
+    a: &[[f64; C]; R],
+    s: &[[f64; C]; C],
+) -> [[f64; R]; R] {
+    let mut as_ = [[0.0; C]; R];
+    for i in 0..R {
+        for j in 0..C {
+            as_[i][j] = (0..C).map(|k| a[i][k] * s[k][j]).sum();
+        }
+    }
+    let mut out = [[0.0; R]; R];
+    for i in 0..R {
+        for j in 0..R {
+            out[i][j] = (0..C).map(|k| as_[i][k] * a[j][k]).sum();
+        }
+    }
+    out
+}
+
+impl SuccessModel<'_> {
+    /// Height of the ground at a horizontal point.
+    fn ground(&self, x: f64, y: f64) -> Option<f64> {
+        self.terrain.height_at(x, y)
+    }
+
+    /// The slope the judge measures at (x, y) along the unit horizontal direction `d`.
+    fn judged_slope(&self, x: f64, y: f64, d: [f64; 2]) -> f64 {
+        let z = |s: f64| self.ground(x + s * d[0], y + s * d[1]);
+        match (z(-0.5), z(0.0), z(0.5)) {
+            (Some(a), _, Some(b)) => (b - a).atan2(1.0),
+            (Some(a), Some(m), None) => (m - a).atan2(0.5),
+            (None, Some(m), Some(b)) => (b - m).atan2(0.5),
+            _ => 0.0,
+        }
+    }
+
+    /// The point where the line through the plane point `p` (plane of gradient `n` through
+    /// `c`) along the velocity `v` meets the terrain, horizontally; a few secant steps.
+    fn onto_ground(
+        &self,
+        p: [f64; 2],
+        c: [f64; 3],
+        n: [f64; 2],
+        v: [f64; 3],
+    ) -> Option<(f64, f64)> {
+        let z = c[2] + n[0] * (p[0] - c[0]) + n[1] * (p[1] - c[1]);
+        // Height above the terrain after moving s seconds along v from the plane point.
+        let gap = |s: f64| {
+            let (x, y) = (p[0] + v[0] * s, p[1] + v[1] * s);
+            self.ground(x, y).map(|h| z + v[2] * s - h)
+        };
+        let (mut s0, mut f0) = (0.0, gap(0.0)?);
+        let mut s1 = -f0 / (v[2] - n[0] * v[0] - n[1] * v[1]);
+        for _ in 0..6 {
+            let f1 = gap(s1)?;
+            if f1.abs() < 1e-6 || (f1 - f0).abs() < 1e-15 {
+                break;
+            }
+            let next = s1 - f1 * (s1 - s0) / (f1 - f0);
+            (s0, f0, s1) = (s1, f1, next);
+        }
+        Some((p[0] + v[0] * s1, p[1] + v[1] * s1))
+    }
+
+    /// The predicted outcome of the hop from `takeoff` with velocity `v0` that the plan lands
+    /// after `planned_time_s`; the flight starts 2 mm above the take-off point, as the Monte
+    /// Carlo's does.
+    ///
+    /// # Errors
+    /// The [`rules::RuleError`] of a rule that gives no limits where a landing may be judged.
+    pub fn predict(
+        &self,
+        takeoff: [f64; 3],
+        v0: [f64; 3],
+        planned_time_s: f64,
+    ) -> Result<Prediction, rules::RuleError> {
+        let g = self.gravity;
+        let q = self.accel_psd;
+        let p0 = [takeoff[0], takeoff[1], takeoff[2] + 0.002];
+        let at =
+            |t: f64| [p0[0] + v0[0] * t, p0[1] + v0[1] * t, p0[2] + v0[2] * t - 0.5 * g * t * t];
+        let clear = |t: f64| {
+            let p = at(t);
+            self.ground(p[0], p[1]).map(|h| p[2] - h)
+        };
+        // Mid-arc: the first half of the flight, against the noise's vertical spread there.
+        let half = 0.5 * planned_time_s;
+        let mut mid_arc: f64 = 0.0;
+        for k in 1..=24 {
+            let t = half * f64::from(k) / 24.0;
+            let Some(d) = clear(t) else { return Ok(Prediction::failed()) };
+            let sigma = (q * t * t * t / 3.0).sqrt();
+            let p = if sigma > 0.0 {
+                phi(-d / sigma)
+            } else if d > 0.0 {
+                0.0
+            } else {
+                1.0
+            };
+            mid_arc = mid_arc.max(p);
+        }
+        // The noise-free contact: the first sign change of the clearance after half the
+        // planned time, refined by bisection.
+        let step = planned_time_s / 64.0;
+        let (mut lo, mut hi) = (half, half);
+        let mut steps = 0;
+        loop {
+            let Some(d) = clear(hi) else { return Ok(Prediction::failed()) };
+            if d <= 0.0 {
+                break;
+            }
+            lo = hi;
+            hi += step;
+            steps += 1;
+            if hi > 3.0 * planned_time_s {
+                return Ok(Prediction::failed());
+            }
+        }
+        if steps == 0 {
+            // Below ground at half the flight: the noise-free hop fails mid-arc.
+            return Ok(Prediction { mid_arc: 1.0, ..Prediction::failed() });
+        }
+        for _ in 0..40 {
+            let m = 0.5 * (lo + hi);
+            match clear(m) {
+                Some(d) if d > 0.0 => lo = m,
+                Some(_) => hi = m,
+                None => return Ok(Prediction::failed()),
+            }
+        }
+        let tau = 0.5 * (lo + hi);
+        let c = at(tau);
+        let v = [v0[0], v0[1], v0[2] - g * tau];
+        let horizontal = v[0].hypot(v[1]);
+        if !(horizontal > 0.0) {
+            return Ok(Prediction::failed());
+        }
+        let d = [v[0] / horizontal, v[1] / horizontal];
+        let across = [-d[1], d[0]];
+        // Covariance of the state at tau, per axis.
+        let (spp, spv, svv) = (q * tau * tau * tau / 3.0, q * tau * tau / 2.0, q * tau);
+        // The ground plane over the dispersion: central differences at its scale.
+        let scale = spp.sqrt().max(0.5);
+        let slope = |dx: f64, dy: f64| match (
+            self.ground(c[0] + dx, c[1] + dy),
+            self.ground(c[0] - dx, c[1] - dy),
+        ) {
+            (Some(a), Some(b)) => (a - b) / (2.0 * scale),
+            _ => 0.0,
+        };
+        let n = [slope(scale, 0.0), slope(0.0, scale)];
+        let rate = v[2] - n[0] * v[0] - n[1] * v[1];
+        if !(rate < 0.0) {
+            return Ok(Prediction::failed());
+        }
+        // Noise e = (dpx, dpy, dpz, dvx, dvy, dvz); contact time shift dtau = k . e.
+        let k = [n[0] / rate, n[1] / rate, -1.0 / rate, 0.0, 0.0, 0.0];
+        // Landing features as rows over e: along, across, angle, speed.
+        // Landing features as rows over e: along, across, then the landing velocity.
+        let mut rows = [[0.0; 6]; 5];
+        for i in 0..6 {
+            let dp = |axis: usize| f64::from(u8::from(i == axis)) + v[axis] * k[i];
+            rows[0][i] = d[0] * dp(0) + d[1] * dp(1);
+            rows[1][i] = across[0] * dp(0) + across[1] * dp(1);
+            for axis in 0..3 {
+                rows[2 + axis][i] =
+                    f64::from(u8::from(i == axis + 3)) + if axis == 2 { -g * k[i] } else { 0.0 };
+            }
+        }
+        let mut s = [[0.0; 6]; 6];
+        for axis in 0..3 {
+            s[axis][axis] = spp;
+            s[axis][axis + 3] = spv;
+            s[axis + 3][axis] = spv;
+            s[axis + 3][axis + 3] = svv;
+        }
+        let f = congruence(&rows, &s);
+        // Cholesky of the landing point's covariance.
+        let l00 = f[0][0].sqrt();
+        if !(l00 > 0.0) {
+            return Ok(Prediction::failed());
+        }
+        let l10 = f[1][0] / l00;
+        let l11 = (f[1][1] - l10 * l10).max(0.0).sqrt();
+        let det = f[0][0] * f[1][1] - f[0][1] * f[0][1];
+        let inv = [[f[1][1] / det, -f[0][1] / det], [-f[0][1] / det, f[0][0] / det]];
+        // The landing velocity given the point: gain (3 x 2) and covariance (3 x 3).
+        let mut gain = [[0.0; 2]; 3];
+        for a in 0..3 {
+            for b in 0..2 {
+                gain[a][b] = f[a + 2][0] * inv[0][b] + f[a + 2][1] * inv[1][b];
+            }
+        }
+        let mut cond = [[0.0; 3]; 3];
+        for a in 0..3 {
+            for b in 0..3 {
+                cond[a][b] = f[a + 2][b + 2] - gain[a][0] * f[0][b + 2] - gain[a][1] * f[1][b + 2];
+            }
+        }
+        let columns = cholesky3(&cond);
+        let eps = 1e-3;
+        let at_alpha = |a: f64| rules::limits("rules.forward", self.rule, a);
+        let follow =
+            wrap(at_alpha(eps)?.landing.min_rad() - at_alpha(0.0)?.landing.min_rad()) / eps;
+        let mut landing = 0.0;
+        for &(z0, w0) in &HERMITE_16 {
+            for &(z1, w1) in &HERMITE_16 {
+                // Nodes of weight below 1e-6 carry less than 3e-4 of probability together.
+                if w0 * w1 < 1e-6 {
+                    continue;
+                }
+                let (u, w) = (l00 * z0, l10 * z0 + l11 * z1);
+                let (px, py) = (c[0] + u * d[0] + w * across[0], c[1] + u * d[1] + w * across[1]);
+                // From the fitted plane to the terrain itself, along the incoming motion.
+                let Some((x, y)) = self.onto_ground([px, py], c, n, v) else { continue };
+                let alpha = self.judged_slope(x, y, d);
+                let limits = rules::limits("rules.forward", self.rule, alpha)?;
+                // The judge measures the slope along the landing's own heading: a heading
+                // turned by psi sees tan(alpha) cos(psi) + tan(alpha_across) sin(psi), and the
+                // cone follows the slope at the rule's own rate.
+                let (ta, tc) = (alpha.tan(), self.judged_slope(x, y, across).tan());
+                let relative = |p: [f64; 3]| {
+                    let psi =
+                        (across[0] * p[0] + across[1] * p[1]).atan2(d[0] * p[0] + d[1] * p[1]);
+                    let seen = (ta * psi.cos() + tc * psi.sin()).atan();
+                    p[2].atan2(p[0].hypot(p[1])) - follow * (seen - alpha)
+                };
+                let mean = [0, 1, 2].map(|a| v[a] + gain[a][0] * u + gain[a][1] * w);
+                let (angle, speed, rho) = angle_and_speed(mean, &columns, relative);
+                let cone = limits.landing;
+                let centre = cone.min_rad() + 0.5 * cone.width_rad();
+                let centre = angle.0 + wrap(centre - angle.0);
+                let (a, b) = (centre - 0.5 * cone.width_rad(), centre + 0.5 * cone.width_rad());
+                landing +=
+                    w0 * w1 * cone_and_speed((a, b), limits.max_landing_speed, angle, speed, rho);
+            }
+        }
+        let success = ((1.0 - mid_arc) * landing).clamp(0.0, 1.0);
+        Ok(Prediction { success, mid_arc, along_m: l00, across_m: f[1][1].sqrt() })
+    }
+}
+
+/// The columns of the lower Cholesky factor of a 3 x 3 covariance (semi-definite parts
+/// clipped to zero).
+fn cholesky3(c: &[[f64; 3]; 3]) -> [[f64; 3]; 3] {
+    let mut l = [[0.0; 3]; 3];
+    for i in 0..3 {
+        for j in 0..=i {
+            let sum: f64 = (0..j).map(|k| l[i][k] * l[j][k]).sum();
+            if i == j {
+                l[i][i] = (c[i][i] - sum).max(0.0).sqrt();
+            } else if l[j][j] > 0.0 {
+                l[i][j] = (c[i][j] - sum) / l[j][j];
+            }
+        }
+    }
+    // Column j is (l[0][j], l[1][j], l[2][j]).
+    [0, 1, 2].map(|j| [l[0][j], l[1][j], l[2][j]])
+}
+
+/// The landing angle (as `angle` measures it) and speed of a Gaussian velocity (mean,
+/// Cholesky columns) by the unscented transform (six sigma points, exact to second order):
+/// ((mean, deviation) of the angle, of the speed, and their correlation).
+fn angle_and_speed(
+    mean: [f64; 3],
+    columns: &[[f64; 3]; 3],
+    angle: impl Fn([f64; 3]) -> f64,
+) -> ((f64, f64), (f64, f64), f64) {
+    let root3 = 3f64.sqrt();
+    let mut points = [(0.0, 0.0); 6];
+    for (j, col) in columns.iter().enumerate() {
+        for (k, sign) in [1.0, -1.0].into_iter().enumerate() {
+            let p = [0, 1, 2].map(|a| mean[a] + sign * root3 * col[a]);
+            points[2 * j + k] = (angle(p), p[0].hypot(p[1]).hypot(p[2]));
+        }
+    }
+    let n = points.len() as f64;
+    let ma = points.iter().map(|p| p.0).sum::<f64>() / n;
+    let ms = points.iter().map(|p| p.1).sum::<f64>() / n;
+    let va = points.iter().map(|p| (p.0 - ma).powi(2)).sum::<f64>() / n;
+    let vs = points.iter().map(|p| (p.1 - ms).powi(2)).sum::<f64>() / n;
+    let cv = points.iter().map(|p| (p.0 - ma) * (p.1 - ms)).sum::<f64>() / n;
+    let (sa, ss) = (va.max(1e-18).sqrt(), vs.max(1e-18).sqrt());
+    ((ma, sa), (ms, ss), (cv / (sa * ss)).clamp(-0.999_999, 0.999_999))
+}
+
+/// P(angle in [a, b] and speed <= max) for a bivariate normal (angle, speed) with means,
+/// deviations and correlation `rho`.
+fn cone_and_speed(
+    (a, b): (f64, f64),
+    max_speed: f64,
+    (ma, sa): (f64, f64),
+    (ms, ss): (f64, f64),
+    rho: f64,
+) -> f64 {
+    let (za, zb) = ((a - ma) / sa, (b - ma) / sa);
+    let zs = (max_speed - ms) / ss;
+    if zs > 7.0 {
+        return (phi(zb) - phi(za)).max(0.0);
+    }
+    if zs < -7.0 {
+        return 0.0;
+    }
+    // Integrate the angle's density times the conditional speed probability over [za, zb]
+    // clipped to +-7 deviations, where the density leaves less than 1e-11 outside.
+    let (lo, hi) = (za.max(-7.0), zb.min(7.0));
+    if !(lo < hi) {
+        return 0.0;
+    }
+    let root = (1.0 - rho * rho).sqrt();
+    // Eight Legendre nodes per two deviations of the angle (the integrand is smooth on that
+    // scale: error below 1e-7).
+    let pieces = ((0.5 * (hi - lo)).ceil() as usize).clamp(1, 7);
+    let width = (hi - lo) / pieces as f64;
+    let mut total = 0.0;
+    for piece in 0..pieces {
+        let start = lo + width * piece as f64;
+        for &(x, w) in &LEGENDRE {
+            let z = start + 0.5 * width * (x + 1.0);
+            let density = (-0.5 * z * z).exp() / (2.0 * std::f64::consts::PI).sqrt();
+            total += 0.5 * width * w * density * phi((zs - rho * z) / root);
+        }
+    }
+    total.max(0.0)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_normal_distribution_is_accurate() {
+        for (x, want) in [(0.0, 0.5), (1.0, 0.841_344_746_068_543), (-2.0, 0.022_750_131_948_179)] {
+            assert!((phi(x) - want).abs() < 2e-7, "{x}: {} vs {want}", phi(x));
+        }
+    }
+
+    #[test]
+    fn the_bivariate_rectangle_matches_its_independent_case() {
+        let p = cone_and_speed((-1.0, 1.0), 1.0, (0.0, 1.0), (0.0, 1.0), 0.0);
+        let want = (phi(1.0) - phi(-1.0)) * phi(1.0);
+        assert!((p - want).abs() < 1e-6, "{p} vs {want}");
+    }
+}
+
+/// The success model on a slice: hops of the slice's chain, lifted into the world by its
+/// heading, for the risk-aware planner ([`saltus_chta::risk`]).
+#[derive(Clone, Copy)]
+pub struct SliceModel<'a> {
+    /// The model.
+    pub model: SuccessModel<'a>,
+    /// The slice the chain was cut along.
+    pub slice: &'a Slice,
+}
+
+/// What the quick estimate keeps of the ground around a landing point, at each of
+/// [`QUICK_FOOTPRINTS_M`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LandingGround {
+    /// Slope of the ground along the motion (over 2 m), for the contact.
+    gradient: f64,
+    /// Per footprint; `None` when the rule gives no limits somewhere in it.
+    footprints: [Option<Footprint>; QUICK_FOOTPRINTS_M.len()],
+}
+
+/// The landing limits over one footprint: the cone at the mean judged slope and how it moves.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Footprint {
+    /// The cone's centre in (-pi, pi] and width, rad.
+    cone: (f64, f64),
+    /// The landing speed bound, m/s.
+    max_landing_speed: f64,
+    /// Standard deviation of the cone's position over the footprint, rad.
+    cone_sd_rad: f64,
+    /// How fast the cone turns with the landing's heading: the rule's rate times the RMS slope
+    /// across the motion (the judge measures along the real heading).
+    cone_per_heading: f64,
+}
+
+/// Standard deviations of the landing point the quick estimate keeps the ground for, m: it
+/// reads the one nearest the hop's own dispersion.
+const QUICK_FOOTPRINTS_M: [f64; 3] = [0.7, 1.4, 2.8];
+
+impl SliceModel<'_> {
+    fn footprint(&self, p: [f64; 3], d: [f64; 2], scale: f64) -> Option<Footprint> {
+        let m = &self.model;
+        let across = [-d[1], d[0]];
+        let (mut sum, mut sum2, mut across2, mut weight) = (0.0, 0.0, 0.0, 0.0);
+        for &(z0, w0) in &HERMITE[1..6] {
+            for &(z1, w1) in &HERMITE[1..6] {
+                let (u, w) = (scale * z0, scale * z1);
+                let (x, y) = (p[0] + u * d[0] + w * across[0], p[1] + u * d[1] + w * across[1]);
+                let a = m.judged_slope(x, y, d);
+                let c = m.judged_slope(x, y, across).tan();
+                sum += w0 * w1 * a;
+                sum2 += w0 * w1 * a * a;
+                across2 += w0 * w1 * c * c;
+                weight += w0 * w1;
+            }
+        }
+        let mean = sum / weight;
+        let sd = (sum2 / weight - mean * mean).max(0.0).sqrt();
+        let eps = 1e-3;
+        let l = rules::limits("rules.forward", m.rule, mean).ok()?;
+        let moved = rules::limits("rules.forward", m.rule, mean + eps).ok()?;
+        let follow = (wrap(moved.landing.min_rad() - l.landing.min_rad()) / eps).abs();
+        Some(Footprint {
+            cone: (wrap(l.landing.min_rad() + 0.5 * l.landing.width_rad()), l.landing.width_rad()),
+            max_landing_speed: l.max_landing_speed,
+            cone_sd_rad: follow * sd,
+            cone_per_heading: follow * (across2 / weight).sqrt() * mean.cos().powi(2),
+        })
+    }
+}
+
+impl saltus_chta::risk::SuccessModel for SliceModel<'_> {
+    type Ground = LandingGround;
+
+    fn ground(&self, landing: Point2, direction: Direction) -> LandingGround {
+        let m = &self.model;
+        let p = self.slice.world(landing);
+        let heading = match direction {
+            Direction::Forward => self.slice.heading_rad,
+            Direction::Reverse => self.slice.heading_rad + std::f64::consts::PI,
+        };
+        let d = [heading.cos(), heading.sin()];
+        let ahead = m.ground(p[0] + d[0], p[1] + d[1]);
+        let behind = m.ground(p[0] - d[0], p[1] - d[1]);
+        let gradient = match (ahead, behind) {
+            (Some(a), Some(b)) => 0.5 * (a - b),
+            _ => 0.0,
+        };
+        LandingGround { gradient, footprints: QUICK_FOOTPRINTS_M.map(|s| self.footprint(p, d, s)) }
+    }
+
+    fn quick(&self, hop: &Candidate, ground: &LandingGround) -> f64 {
+        let (g, q, t) = (self.model.gravity, self.model.accel_psd, hop.flight_time_s);
+        // The footprint nearest the hop's dispersion on a log scale: split at geometric means.
+        let spread2 = q * t * t * t / 3.0;
+        let f = QUICK_FOOTPRINTS_M;
+        let nearest = if spread2 < f[0] * f[1] {
+            0
+        } else if spread2 < f[1] * f[2] {
+            1
+        } else {
+            2
+        };
+        let Some(fp) = ground.footprints[nearest] else { return 0.0 };
+        let (st, ct) = hop.takeoff_angle_rad.sin_cos();
+        let h = hop.takeoff_speed * ct.abs();
+        let vz = hop.takeoff_speed * st - g * t;
+        let rate = vz - ground.gradient * h;
+        if !(rate < 0.0 && h > 0.0) {
+            return 0.0;
+        }
+        // The linear model's marginal law of the landing velocity (along, vertical).
+        let c = g / rate;
+        let n = ground.gradient;
+        let (pp, pv, vv) = (q * t * t * t / 3.0, q * t * t / 2.0, q * t);
+        let var_a = vv;
+        let var_z = vv + c * c * pp * (1.0 + n * n) + 2.0 * c * pv;
+        let cov = -c * n * pv;
+        let s2 = h * h + vz * vz;
+        let s = s2.sqrt();
+        // Second order: the across-track velocity adds to the horizontal speed and the speed.
+        let (h_mean, s_mean) = (h + 0.5 * vv / h, s + vv / s);
+        let angle = vz.atan2(h_mean);
+        let var_angle = (h * h * var_z + vz * vz * var_a - 2.0 * h * vz * cov) / (s2 * s2)
+            + fp.cone_sd_rad * fp.cone_sd_rad
+            + fp.cone_per_heading * fp.cone_per_heading * vv / (h * h);
+        let var_speed = (h * h * var_a + vz * vz * var_z + 2.0 * h * vz * cov) / s2;
+        let (centre, width) = fp.cone;
+        // The centre's branch nearest the angle (both lie in (-pi, pi]).
+        let mut off = centre - angle;
+        if off > std::f64::consts::PI {
+            off -= std::f64::consts::TAU;
+        } else if off < -std::f64::consts::PI {
+            off += std::f64::consts::TAU;
+        }
+        let sa = var_angle.max(1e-18).sqrt();
+        let cone = phi((off + 0.5 * width) / sa) - phi((off - 0.5 * width) / sa);
+        let z = (fp.max_landing_speed - s_mean) / var_speed.max(1e-18).sqrt();
+        let speed = if z > 7.0 { 1.0 } else { phi(z) };
+        (cone * speed).max(0.0)
+    }
+
+    fn success(&self, hop: &Candidate) -> Result<f64, String> {
+        let h = lift_arc(hop, self.slice, self.model.gravity);
+        self.model
+            .predict(h.takeoff, h.takeoff_velocity, h.flight_time_s)
+            .map(|p| p.success)
+            .map_err(|e| e.to_string())
+    }
+}
