@@ -47,6 +47,28 @@ fn ids(lines: &[serde_json::Value]) -> Vec<String> {
     lines.iter().map(|l| l["id"].as_str().unwrap().to_owned()).collect()
 }
 
+/// Asserts that the run's standard error says every one of `texts`.
+fn says(run: &crate::util::Run, texts: &[&str]) {
+    for t in texts {
+        assert!(run.stderr.contains(t), "expected {t:?} in:\n{}", run.stderr);
+    }
+}
+
+/// A sort key of an id in natural order: runs of digits as numbers.
+fn natural(id: &str) -> Vec<(String, u64)> {
+    let mut key = Vec::new();
+    let mut rest = id;
+    while !rest.is_empty() {
+        let text_end = rest.find(|c: char| c.is_ascii_digit()).unwrap_or(rest.len());
+        let (text, tail) = rest.split_at(text_end);
+        let num_end = tail.find(|c: char| !c.is_ascii_digit()).unwrap_or(tail.len());
+        let (num, tail) = tail.split_at(num_end);
+        key.push((text.to_owned(), num.parse().unwrap_or(0)));
+        rest = tail;
+    }
+    key
+}
+
 #[test]
 fn every_mission_is_one_line_and_bad_ones_say_why() {
     let dir = Dir::new();
@@ -159,8 +181,14 @@ fn shards_merge_into_the_unsharded_run() {
     assert_eq!(run.code, 0, "{}", run.stderr);
     let merged = lines(&dir, "merged.jsonl");
     let mut want = ids(&lines(&dir, "all.jsonl"));
-    want.sort();
-    assert_eq!(ids(&merged), want, "exactly the missions of one run, sorted by id");
+    want.sort_by_key(|id| natural(id));
+    assert_eq!(ids(&merged), want, "exactly the missions of one run, in natural order");
+    let order = ids(&merged);
+    let at = |id: &str| order.iter().position(|x| x == id).unwrap();
+    assert!(at("demo-7-2") < at("demo-7-10") && at("demo-7-9") < at("demo-7-10"), "{order:?}");
+    // The summary and figure of the merged batch, as an unsharded run has.
+    assert!(run.stdout.contains("27 missions") && run.stdout.contains("hops:"), "{}", run.stdout);
+    assert!(std::fs::read_to_string(dir.file("merged.svg")).unwrap().starts_with("<svg"));
     // Merging copies lines byte for byte: one file merged is its own lines sorted by id.
     assert_eq!(dir.run(&["merge", "self.jsonl", "all.jsonl"]).code, 0);
     let mut own: Vec<String> = std::fs::read_to_string(dir.file("all.jsonl"))
@@ -169,7 +197,7 @@ fn shards_merge_into_the_unsharded_run() {
         .map(str::to_owned)
         .collect();
     own.sort_by_key(|l| {
-        serde_json::from_str::<serde_json::Value>(l).unwrap()["id"].as_str().unwrap().to_owned()
+        natural(serde_json::from_str::<serde_json::Value>(l).unwrap()["id"].as_str().unwrap())
     });
     let merged_self: Vec<String> = std::fs::read_to_string(dir.file("self.jsonl"))
         .unwrap()
@@ -196,7 +224,7 @@ fn shards_merge_into_the_unsharded_run() {
         v
     };
     let mut all = lines(&dir, "all.jsonl");
-    all.sort_by(|a, b| a["id"].as_str().cmp(&b["id"].as_str()));
+    all.sort_by_key(|l| natural(l["id"].as_str().unwrap()));
     assert_eq!(
         merged.iter().map(strip).collect::<Vec<_>>(),
         all.iter().map(strip).collect::<Vec<_>>()
@@ -260,4 +288,120 @@ fn montecarlo_when_asked_replays_every_feasible_mission() {
     let plain = dir.run(&["batch", "m.toml", "--out", "plain.jsonl"]);
     assert_eq!(plain.code, 0);
     assert!(lines(&dir, "plain.jsonl").iter().all(|l| l.get("montecarlo").is_none()));
+}
+
+#[test]
+fn the_shard_count_belongs_to_the_batch() {
+    let dir = Dir::new();
+    manifest(&dir, 10);
+    // The output's folder is made; the log says the shard, its missions and how to resume it.
+    let run = dir.run(&["batch", "m.toml", "--out", "res/deep/s0.jsonl", "--shard", "0/3"]);
+    assert_eq!(run.code, 0, "{}", run.stderr);
+    says(
+        &run,
+        &[
+            "shard 0/3 (from --shard) of m.toml: 4 of its 12 missions, 0 already in res/deep/s0.jsonl, 4 to run",
+        ],
+    );
+    says(
+        &run,
+        &["to resume this run: saltus batch m.toml --out res/deep/s0.jsonl --shard 0/3 --resume"],
+    );
+    let record: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(dir.file("res/deep/saltus-batch.json")).unwrap(),
+    )
+    .unwrap();
+    assert_eq!((record["shards"].as_u64(), record["missions"].as_u64()), (Some(3), Some(12)));
+    assert!(record["manifest"].as_str().unwrap().ends_with("m.toml"), "{record}");
+    // Slurm task 2 re-run alone in an array of its own is task 0 of 1 to Slurm: refused, with
+    // the shard of this batch it means.
+    let alone = [
+        ("SLURM_ARRAY_TASK_ID", "2"),
+        ("SLURM_ARRAY_TASK_MIN", "2"),
+        ("SLURM_ARRAY_TASK_COUNT", "1"),
+    ];
+    let run = dir.run_with_env(&["batch", "m.toml", "--out", "res/deep/s2.jsonl"], &alone);
+    assert_eq!(run.code, 2, "{}", run.stderr);
+    says(&run, &["has 3 shards", "pass --shard 2/3"]);
+    assert!(!dir.file("res/deep/s2.jsonl").exists(), "nothing run");
+    let run = dir.run(&["batch", "m.toml", "--out", "res/deep/s1.jsonl", "--shard", "1/4"]);
+    assert_eq!(run.code, 2, "{}", run.stderr);
+    // A Kubernetes index without its count is an error, not every mission in every pod.
+    let run = dir.run_with_env(
+        &["batch", "m.toml", "--out", "res/deep/s1.jsonl"],
+        &[("JOB_COMPLETION_INDEX", "1")],
+    );
+    assert_eq!(run.code, 2, "{}", run.stderr);
+    says(&run, &["SALTUS_SHARDS"]);
+    let run = dir.run_with_env(
+        &["batch", "m.toml", "--out", "res/deep/s1.jsonl"],
+        &[("JOB_COMPLETION_INDEX", "1"), ("SALTUS_SHARDS", "3")],
+    );
+    assert_eq!(run.code, 0, "{}", run.stderr);
+    assert_eq!(lines(&dir, "res/deep/s1.jsonl").len(), 4);
+    // Another manifest into the same folder is another batch: refused.
+    let text = std::fs::read_to_string(dir.file("m.toml")).unwrap();
+    dir.write("other.toml", &text.replace("count = 10", "count = 11"));
+    let run = dir.run(&["batch", "other.toml", "--out", "res/deep/s2.jsonl", "--shard", "2/3"]);
+    assert_eq!(run.code, 2, "{}", run.stderr);
+    says(&run, &["saltus-batch.json", "m.toml"]);
+    // The same manifest grown since the batch started: refused too.
+    dir.write("m.toml", &text.replace("count = 10", "count = 11"));
+    let run = dir.run(&["batch", "m.toml", "--out", "res/deep/s2.jsonl", "--shard", "2/3"]);
+    assert_eq!(run.code, 2, "{}", run.stderr);
+    says(&run, &["had 12 missions", "13"]);
+}
+
+#[test]
+fn merge_names_the_shards_to_resume_and_writes_nothing_until_complete() {
+    let dir = Dir::new();
+    manifest(&dir, 25);
+    for i in 0..2 {
+        let out = format!("r/shard-{i}.jsonl");
+        let shard = format!("{i}/3");
+        assert_eq!(dir.run(&["batch", "m.toml", "--out", &out, "--shard", &shard]).code, 0);
+    }
+    // Shard 2 was cancelled before it ran; shard 1 was killed mid-line.
+    let full = std::fs::read_to_string(dir.file("r/shard-1.jsonl")).unwrap();
+    let cut: usize = full.lines().take(8).map(|l| l.len() + 1).sum::<usize>() + 30;
+    std::fs::write(dir.file("r/shard-1.jsonl"), &full[..cut]).unwrap();
+    let run = dir.run(&["merge", "r/all.jsonl", "r/shard-0.jsonl", "r/shard-1.jsonl"]);
+    assert_eq!(run.code, 2, "{}", run.stderr);
+    says(&run, &["10 of the 27 missions"]);
+    says(&run, &["shard 1/3: 1 of its 9 missions missing (r/shard-1.jsonl ends in a torn line)"]);
+    says(&run, &["shard 2/3: 9 of its 9 missions missing"]);
+    assert!(!dir.file("r/all.jsonl").exists(), "an incomplete merge writes nothing");
+    // The commands it prints resume exactly what is missing.
+    for line in run.stderr.lines().filter(|l| l.contains("missions missing")) {
+        let command = line.split_once(": saltus ").unwrap().1;
+        let args: Vec<&str> = command.split(' ').collect();
+        let resumed = dir.run(&args);
+        assert_eq!(resumed.code, 0, "{command}: {}", resumed.stderr);
+    }
+    let shards = ["r/shard-0.jsonl", "r/shard-1.jsonl", "r/shard-2.jsonl"];
+    let run = dir.run(&[&["merge", "r/all.jsonl"][..], &shards].concat());
+    assert_eq!(run.code, 0, "{}", run.stderr);
+    says(&run, &["every mission of"]);
+    assert_eq!(lines(&dir, "r/all.jsonl").len(), 27);
+    // A shard given twice is a mission twice.
+    let run =
+        dir.run(&["merge", "r/x.jsonl", "r/shard-0.jsonl", "r/shard-0.jsonl", "r/shard-1.jsonl"]);
+    assert_eq!(run.code, 2, "{}", run.stderr);
+    says(&run, &["is in both"]);
+    // Without the record, --manifest says what to expect; missions are named.
+    std::fs::remove_file(dir.file("r/saltus-batch.json")).unwrap();
+    let run = dir.run(&["merge", "--manifest", "m.toml", "r/y.jsonl", "r/shard-0.jsonl"]);
+    assert_eq!(run.code, 2, "{}", run.stderr);
+    says(&run, &["18 of the 27 missions", "missing: "]);
+    // The shards of another batch.
+    let text = std::fs::read_to_string(dir.file("m.toml")).unwrap();
+    dir.write("few.toml", &text.replace("count = 25", "count = 2"));
+    let run = dir.run(&[&["merge", "--manifest", "few.toml", "r/z.jsonl"][..], &shards].concat());
+    assert_eq!(run.code, 2, "{}", run.stderr);
+    says(&run, &["is not a mission of few.toml"]);
+    // Without a manifest or a record, a torn shard still fails.
+    std::fs::write(dir.file("r/torn.jsonl"), &full[..cut]).unwrap();
+    let run = dir.run(&["merge", "r/t.jsonl", "r/torn.jsonl"]);
+    assert_eq!(run.code, 2, "{}", run.stderr);
+    says(&run, &["torn line"]);
 }

@@ -1,5 +1,5 @@
-//! `saltus batch MANIFEST.toml --out RESULTS.jsonl [--jobs N] [--shard I/N] [--resume]` and
-//! `saltus merge OUT.jsonl SHARD...`.
+//! `saltus batch MANIFEST.toml --out RESULTS.jsonl [--jobs N] [--shard I/N] [--resume]` (the
+//! merge of its shards is `merge.rs`).
 //!
 //! Each mission becomes one JSON line, written whole and flushed as the mission finishes; a
 //! run killed at any moment leaves at most one torn last line, which `--resume` cuts off
@@ -16,6 +16,7 @@ use std::time::Instant;
 use anyhow::{Context as _, bail};
 use rand::{Rng, SeedableRng, rngs::StdRng};
 use rayon::prelude::*;
+use saltus_format::batch::{BatchRecord, RECORD_NAME};
 use saltus_format::manifest::{self, Manifest};
 use saltus_format::scenario::Scenario;
 use saltus_terrain::{LoadOptions, Terrain, raster::PngScale};
@@ -61,8 +62,8 @@ struct MonteCarloSummary {
 
 /// One mission to run.
 #[derive(Clone, Debug)]
-struct Mission {
-    id: String,
+pub(crate) struct Mission {
+    pub(crate) id: String,
     terrain: usize,
     start: [f64; 3],
     goal: [f64; 3],
@@ -70,8 +71,8 @@ struct Mission {
 
 /// One line of the results.
 #[derive(Clone, Debug, Serialize, Deserialize)]
-struct Line {
-    id: String,
+pub(crate) struct Line {
+    pub(crate) id: String,
     terrain: String,
     start: [f64; 3],
     goal: [f64; 3],
@@ -86,8 +87,18 @@ struct Line {
     montecarlo: Option<MonteCarloSummary>,
 }
 
-/// Shard (index, count) from the argument or the environment of a cluster job array.
-fn shard(arg: Option<&str>) -> anyhow::Result<(usize, usize)> {
+/// The shard a run does: `index` of `count`, and where that came from.
+#[derive(Clone, Copy, Debug)]
+struct Shard {
+    index: usize,
+    count: usize,
+    /// `--shard`, or the environment variables it was read from.
+    source: &'static str,
+}
+
+/// The shard from the argument or the environment of a cluster job array; `None` for a run of
+/// the whole batch.
+fn shard(arg: Option<&str>) -> anyhow::Result<Option<Shard>> {
     // A variable that is set must hold a whole number: a typo would otherwise run every
     // mission in every task.
     let env = |k: &str| -> anyhow::Result<Option<usize>> {
@@ -99,7 +110,7 @@ fn shard(arg: Option<&str>) -> anyhow::Result<(usize, usize)> {
             Err(e) => Err(e).with_context(|| format!("the environment variable {k}")),
         }
     };
-    let (i, n) = if let Some(a) = arg {
+    let (index, count, source) = if let Some(a) = arg {
         let (i, n) =
             a.split_once('/').with_context(|| format!("--shard: expected I/N, got {a:?}"))?;
         let parse = |s: &str| {
@@ -107,7 +118,7 @@ fn shard(arg: Option<&str>) -> anyhow::Result<(usize, usize)> {
                 .parse::<usize>()
                 .with_context(|| format!("--shard: {s:?} is not a whole number"))
         };
-        (parse(i)?, parse(n)?)
+        (parse(i)?, parse(n)?, "--shard")
     } else if let (Some(id), Some(count)) =
         (env("SLURM_ARRAY_TASK_ID")?, env("SLURM_ARRAY_TASK_COUNT")?)
     {
@@ -118,16 +129,23 @@ fn shard(arg: Option<&str>) -> anyhow::Result<(usize, usize)> {
                 "Slurm task {id} is not on the array's range {min} + k * {step}: a sparse array needs --shard I/N"
             );
         }
-        ((id - min) / step, count)
-    } else if let (Some(id), Some(count)) = (env("JOB_COMPLETION_INDEX")?, env("SALTUS_SHARDS")?) {
-        (id, count)
+        ((id - min) / step, count, "SLURM_ARRAY_TASK_ID and SLURM_ARRAY_TASK_COUNT")
+    } else if let Some(id) = env("JOB_COMPLETION_INDEX")? {
+        // Without the count every pod would run every mission.
+        let count = env("SALTUS_SHARDS")?.with_context(|| {
+            format!(
+                "JOB_COMPLETION_INDEX = {id} is set (a Kubernetes Indexed Job) but SALTUS_SHARDS \
+                 is not: set SALTUS_SHARDS to the Job's completions, or pass --shard I/N"
+            )
+        })?;
+        (id, count, "JOB_COMPLETION_INDEX and SALTUS_SHARDS")
     } else {
-        (0, 1)
+        return Ok(None);
     };
-    if n == 0 || i >= n {
-        bail!("shard {i}/{n}: expected 0 <= I < N");
+    if count == 0 || index >= count {
+        bail!("shard {index}/{count} (from {source}): expected 0 <= I < N");
     }
-    Ok((i, n))
+    Ok(Some(Shard { index, count, source }))
 }
 
 /// Every mission of the manifest in a stable order: explicit ones, then each [[generate]].
@@ -272,21 +290,15 @@ fn replay(
     })
 }
 
-/// The id of a result line, its text kept as it is.
-#[derive(Deserialize)]
-struct IdOnly {
-    id: String,
-}
-
 /// The complete lines of a results file: (line number, text), where they end in bytes, and
 /// whether a torn last line follows them (a run killed mid-write).
-struct Complete {
-    lines: Vec<(usize, String)>,
+pub(crate) struct Complete {
+    pub(crate) lines: Vec<(usize, String)>,
     end: u64,
-    torn: bool,
+    pub(crate) torn: bool,
 }
 
-fn read_complete(path: &Path) -> anyhow::Result<Complete> {
+pub(crate) fn read_complete(path: &Path) -> anyhow::Result<Complete> {
     let bytes = std::fs::read(path).with_context(|| format!("cannot read {}", path.display()))?;
     // Bytes, not a string: a torn line may end inside a multi-byte character.
     let end = bytes.iter().rposition(|&b| b == b'\n').map_or(0, |i| i + 1);
@@ -302,7 +314,7 @@ fn read_complete(path: &Path) -> anyhow::Result<Complete> {
 }
 
 /// Parses one complete line of `path`.
-fn parse<T: serde::de::DeserializeOwned>(
+pub(crate) fn parse<T: serde::de::DeserializeOwned>(
     path: &Path,
     (n, text): &(usize, String),
 ) -> anyhow::Result<T> {
@@ -325,22 +337,183 @@ fn load_terrains(m: &Manifest) -> anyhow::Result<Vec<Terrain>> {
         .collect()
 }
 
-/// Runs `saltus batch`.
-pub fn run(args: &BatchArgs) -> anyhow::Result<ExitCode> {
-    let m = manifest::read(&args.manifest)
-        .with_context(|| format!("invalid manifest {}", args.manifest.display()))?;
-    let (index, count) = shard(args.shard.as_deref())?;
+/// The manifest at `path`, its terrains and every mission it makes, each id once.
+pub(crate) fn load_batch(path: &Path) -> anyhow::Result<(Manifest, Vec<Terrain>, Vec<Mission>)> {
+    let m = manifest::read(path).with_context(|| format!("invalid manifest {}", path.display()))?;
     let terrains = load_terrains(&m)?;
-    let all = missions(&m, &terrains)
-        .with_context(|| format!("invalid manifest {}", args.manifest.display()))?;
+    let all =
+        missions(&m, &terrains).with_context(|| format!("invalid manifest {}", path.display()))?;
     let mut unique = BTreeSet::new();
     if let Some(dup) = all.iter().find(|x| !unique.insert(x.id.as_str())) {
         bail!(
             "invalid manifest {}: mission id `{}` appears twice (explicit and generated ids must differ)",
-            args.manifest.display(),
+            path.display(),
             dup.id
         );
     }
+    Ok((m, terrains, all))
+}
+
+/// A sharded run that does not belong to the batch recorded beside its output.
+#[derive(Debug, thiserror::Error)]
+enum RecordError {
+    #[error(
+        "{record}: the batch in this folder runs the manifest {recorded}, not {this}: give \
+         another batch another output folder"
+    )]
+    Manifest { record: String, recorded: String, this: String },
+    #[error(
+        "{record}: the batch of {manifest} in this folder has {recorded} shards, but this run is \
+         shard {index}/{count} (from {from}); {hint}"
+    )]
+    ShardCount {
+        record: String,
+        manifest: String,
+        recorded: usize,
+        index: usize,
+        count: usize,
+        from: &'static str,
+        hint: String,
+    },
+    #[error(
+        "{record}: the batch of {manifest} had {recorded} missions, the manifest now makes \
+         {now}: it changed since the batch started; give the new batch another output folder"
+    )]
+    Missions { record: String, manifest: String, recorded: usize, now: usize },
+}
+
+/// Reads the record at `path`, `None` when there is none.
+pub(crate) fn read_record(path: &Path) -> anyhow::Result<Option<BatchRecord>> {
+    match std::fs::read_to_string(path) {
+        Ok(text) => Ok(Some(
+            saltus_format::batch::parse(&text)
+                .with_context(|| format!("invalid batch record {}", path.display()))?,
+        )),
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(None),
+        Err(e) => Err(e).with_context(|| format!("cannot read {}", path.display())),
+    }
+}
+
+/// The record beside `out`: the one there, or `want` written there whole if there is none yet
+/// (shards that start together race for it; exactly one wins).
+fn record_beside(out: &Path, want: &BatchRecord) -> anyhow::Result<(PathBuf, BatchRecord)> {
+    let path = saltus_format::batch::record_path(out);
+    if let Some(r) = read_record(&path)? {
+        return Ok((path, r));
+    }
+    let io = |source| crate::Io { what: path.display().to_string(), source };
+    let tmp = path.with_file_name(format!(".{RECORD_NAME}.{}.tmp", std::process::id()));
+    crate::write_output(&tmp, want.to_json().as_bytes())?;
+    // A hard link never replaces a file: the first shard's record stays.
+    let linked = std::fs::hard_link(&tmp, &path);
+    let _ = std::fs::remove_file(&tmp);
+    match linked {
+        Ok(()) => Ok((path, want.clone())),
+        Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => {
+            let r = read_record(&path)?.with_context(|| format!("{} vanished", path.display()))?;
+            Ok((path, r))
+        }
+        Err(e) => Err(io(e).into()),
+    }
+}
+
+/// Checks that this shard belongs to the batch recorded beside its output (writing the record
+/// if this is the batch's first shard).
+fn agree_on_record(
+    manifest: &Path,
+    out: &Path,
+    sh: Shard,
+    missions: usize,
+) -> anyhow::Result<BatchRecord> {
+    let abs = std::fs::canonicalize(manifest)
+        .with_context(|| format!("cannot resolve {}", manifest.display()))?;
+    if abs.to_str().is_none() {
+        bail!("{}: a batch's manifest path must be UTF-8 to be recorded", abs.display());
+    }
+    let want = BatchRecord { manifest: abs, shards: sh.count, missions };
+    let (path, found) = record_beside(out, &want)?;
+    let record = path.display().to_string();
+    let manifest = found.manifest.display().to_string();
+    if found.manifest != want.manifest {
+        return Err(RecordError::Manifest {
+            record,
+            recorded: manifest,
+            this: want.manifest.display().to_string(),
+        }
+        .into());
+    }
+    if found.shards != want.shards {
+        // A Slurm task re-run alone is task 0 of an array of its own: its own id is the shard.
+        let task = std::env::var("SLURM_ARRAY_TASK_ID").ok().and_then(|v| v.trim().parse().ok());
+        let index = if sh.source == "--shard" { sh.index } else { task.unwrap_or(sh.index) };
+        let hint = if index < found.shards {
+            format!("pass --shard {index}/{} to run that shard of this batch", found.shards)
+        } else {
+            format!("this batch's shards are 0 to {}", found.shards - 1)
+        };
+        return Err(RecordError::ShardCount {
+            record,
+            manifest,
+            recorded: found.shards,
+            index: sh.index,
+            count: sh.count,
+            from: sh.source,
+            hint,
+        }
+        .into());
+    }
+    if found.missions != want.missions {
+        return Err(RecordError::Missions {
+            record,
+            manifest,
+            recorded: found.missions,
+            now: want.missions,
+        }
+        .into());
+    }
+    Ok(found)
+}
+
+/// `text` quoted for a POSIX shell where it needs to be.
+pub(crate) fn shell_word(text: &str) -> String {
+    let plain = !text.is_empty()
+        && text.chars().all(|c| c.is_ascii_alphanumeric() || "_./-=:,+@%".contains(c));
+    if plain { text.to_owned() } else { format!("'{}'", text.replace('\'', r"'\''")) }
+}
+
+/// The command that resumes a batch run (relative paths as given, from the same folder).
+pub(crate) fn resume_command(
+    manifest: &Path,
+    out: &Path,
+    shard: Option<(usize, usize)>,
+    montecarlo: Option<usize>,
+) -> String {
+    let mut c = format!(
+        "saltus batch {} --out {}",
+        shell_word(&manifest.to_string_lossy()),
+        shell_word(&out.to_string_lossy())
+    );
+    if let Some((i, n)) = shard {
+        let _ = write!(c, " --shard {i}/{n}");
+    }
+    if let Some(runs) = montecarlo {
+        let _ = write!(c, " --montecarlo {runs}");
+    }
+    c.push_str(" --resume");
+    c
+}
+
+/// Runs `saltus batch`.
+pub fn run(args: &BatchArgs) -> anyhow::Result<ExitCode> {
+    let (m, terrains, all) = load_batch(&args.manifest)?;
+    let shard = shard(args.shard.as_deref())?;
+    if let Some(dir) = args.out.parent().filter(|p| !p.as_os_str().is_empty()) {
+        crate::create_output_dir(dir)?;
+    }
+    if let Some(sh) = shard {
+        agree_on_record(&args.manifest, &args.out, sh, all.len())?;
+    }
+    let (index, count) = shard.map_or((0, 1), |s| (s.index, s.count));
     let (done, keep) = if args.resume && args.out.exists() {
         let c = read_complete(&args.out)?;
         (
@@ -357,13 +530,37 @@ pub fn run(args: &BatchArgs) -> anyhow::Result<ExitCode> {
         (Vec::new(), 0)
     };
     let seen: BTreeSet<&str> = done.iter().map(|l| l.id.as_str()).collect();
-    let todo: Vec<&Mission> = all
-        .iter()
-        .enumerate()
-        .filter(|(i, _)| i % count == index)
-        .map(|(_, x)| x)
-        .filter(|x| !seen.contains(x.id.as_str()))
-        .collect();
+    let mine: Vec<&Mission> =
+        all.iter().enumerate().filter(|(i, _)| i % count == index).map(|(_, x)| x).collect();
+    let todo: Vec<&Mission> =
+        mine.iter().copied().filter(|x| !seen.contains(x.id.as_str())).collect();
+    let what = shard.map_or_else(
+        || format!("the whole batch of {}", args.manifest.display()),
+        |s| {
+            format!(
+                "shard {}/{} (from {}) of {}",
+                s.index,
+                s.count,
+                s.source,
+                args.manifest.display()
+            )
+        },
+    );
+    eprintln!(
+        "saltus: {what}: {} of its {} missions, {} already in {}, {} to run\n\
+         saltus: to resume this run: {}",
+        mine.len(),
+        all.len(),
+        mine.len() - todo.len(),
+        args.out.display(),
+        todo.len(),
+        resume_command(
+            &args.manifest,
+            &args.out,
+            shard.map(|s| (s.index, s.count)),
+            args.montecarlo
+        )
+    );
     let io = |source| crate::Io { what: args.out.display().to_string(), source };
     let file = std::fs::OpenOptions::new().create(true).append(true).open(&args.out).map_err(io)?;
     // Cut a torn last line left by a killed run.
@@ -442,7 +639,7 @@ fn histogram(lines: &[Line]) -> BTreeMap<usize, usize> {
     h
 }
 
-fn summary(lines: &[Line]) -> String {
+pub(crate) fn summary(lines: &[Line]) -> String {
     let mut out = String::new();
     let count = |s: &str| lines.iter().filter(|l| l.status == s).count();
     let _ = writeln!(
@@ -476,7 +673,7 @@ fn summary(lines: &[Line]) -> String {
 }
 
 /// Bars: feasibility rate per distance band (left), hop-count histogram (right).
-fn summary_svg(lines: &[Line]) -> String {
+pub(crate) fn summary_svg(lines: &[Line]) -> String {
     let (w, h, m) = (900.0, 360.0, 50.0);
     let mut out = String::new();
     let _ = writeln!(
@@ -524,41 +721,4 @@ fn summary_svg(lines: &[Line]) -> String {
     );
     out.push_str("</svg>\n");
     out
-}
-
-/// Arguments of `saltus merge`.
-#[derive(clap::Args)]
-pub struct MergeArgs {
-    /// The merged results.
-    out: PathBuf,
-    /// Shard outputs.
-    #[arg(required = true)]
-    shards: Vec<PathBuf>,
-}
-
-/// Runs `saltus merge`: the lines of every shard, each id once, sorted by id.
-pub fn merge(args: &MergeArgs) -> anyhow::Result<ExitCode> {
-    // The lines are copied as they are: parsing and printing numbers again could change them.
-    let mut by_id: BTreeMap<String, String> = BTreeMap::new();
-    for path in &args.shards {
-        let c = read_complete(path)?;
-        if c.torn {
-            eprintln!(
-                "saltus: warning: {} ends in a torn line (a killed run?); its mission is missing: resume that shard",
-                path.display()
-            );
-        }
-        for line in c.lines {
-            let IdOnly { id } = parse(path, &line)?;
-            by_id.entry(id).or_insert(line.1);
-        }
-    }
-    let mut text = String::new();
-    for line in by_id.values() {
-        text.push_str(line);
-        text.push('\n');
-    }
-    crate::write_output(&args.out, text.as_bytes())?;
-    eprintln!("saltus: merged {} missions into {}", by_id.len(), args.out.display());
-    Ok(ExitCode::SUCCESS)
 }

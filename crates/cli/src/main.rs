@@ -7,6 +7,7 @@
 mod batch;
 mod chta;
 mod figure;
+mod merge;
 mod mission;
 mod record;
 mod run;
@@ -44,8 +45,9 @@ enum Command {
     Run(run::RunArgs),
     /// Plan every mission of a manifest, in parallel, resumable and shardable.
     Batch(batch::BatchArgs),
-    /// Merge shard outputs of `saltus batch` into the lines of one run, sorted by id.
-    Merge(batch::MergeArgs),
+    /// Merge shard outputs of `saltus batch` into the lines of one run, checked complete
+    /// against the manifest, in the natural order of the ids.
+    Merge(merge::MergeArgs),
 }
 
 /// A failure that is saltus's fault, not the input's.
@@ -115,7 +117,7 @@ fn run() -> anyhow::Result<ExitCode> {
         Command::Plan(args) => mission::run_plan(&args),
         Command::Run(args) => run::run(&args),
         Command::Batch(args) => batch::run(&args),
-        Command::Merge(args) => batch::merge(&args),
+        Command::Merge(args) => merge::merge(&args),
     }
 }
 

@@ -3,6 +3,7 @@
 //! - [`chain`]: the chain JSON (a polygonal chain with its limits, start and goal), read with
 //!   validation that names the offending field, and written back.
 //! - [`plan`]: the plan JSON.
+//! - [`batch`]: the record of a sharded batch beside its shard outputs.
 //! - [`write_atomically`]: every file saltus writes appears whole or not at all.
 //!
 //! Angles are degrees in files and radians in memory; the conversion happens here only.
@@ -23,6 +24,7 @@
 
 #![cfg_attr(test, allow(clippy::unwrap_used, reason = "a failing test should stop loudly"))]
 
+pub mod batch;
 pub mod chain;
 pub mod manifest;
 pub mod plan;
