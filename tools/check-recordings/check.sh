@@ -5,12 +5,9 @@
 set -euo pipefail
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
 venv="${SALTUS_CHECK_VENV:-$here/../../target/check-venv}"
-stamp="$venv/.requirements"
-if ! cmp -s "$here/requirements.txt" "$stamp" 2>/dev/null; then
-    python3 -m venv "$venv"
-    "$venv/bin/pip" install --quiet --disable-pip-version-check -r "$here/requirements.txt"
-    cp "$here/requirements.txt" "$stamp"
-fi
+# shellcheck source=../venv.sh
+. "$here/../venv.sh"
+make_venv "$venv" "$here/requirements.txt"
 # Foxglove's own JSON schemas (npm @foxglove/schemas), when npm is here: the MCAP messages are
 # then also validated against them, not only against the schemas the file declares.
 official="$venv/foxglove-schemas"
