@@ -245,7 +245,8 @@ fn an_unwritable_output_exits_4() {
     );
     manifest(&dir, "");
     check(dir.run(&["batch", "m.toml", "--out", "blocker/r.jsonl"]), "batch --out");
-    dir.write("s.jsonl", "{\"id\": \"a\"}\n");
+    // A real shard (merge reads every field, for the merged batch's summary).
+    assert_eq!(dir.run(&["batch", "m.toml", "--out", "s.jsonl"]).code, 0);
     check(dir.run(&["merge", "blocker/all.jsonl", "s.jsonl"]), "merge");
 }
 
