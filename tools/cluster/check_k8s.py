@@ -85,8 +85,7 @@ def main():
     shards = int(env.get("SALTUS_SHARDS", "0"))
     check(shards == spec["completions"], f"SALTUS_SHARDS = {shards} is the Job's completions")
     check(merge["spec"].get("backoffLimit") == 0, "the merge is not retried")
-    for key in ("image",):
-        check(container(batch)[key] == container(merge)[key], f"the two Jobs use the same {key}")
+    check(container(batch)["image"] == container(merge)["image"], "the two Jobs use the same image")
     pods = [j["spec"]["template"]["spec"] for j in (batch, merge)]
     check(pods[0]["volumes"] == pods[1]["volumes"], "the two Jobs mount the same claim")
     check(container(batch)["volumeMounts"] == container(merge)["volumeMounts"], "at the same place")

@@ -51,13 +51,13 @@ trap stop EXIT
 
 step "munge and a one-node Slurm in $tmp"
 mkdir -p "$tmp/munge" "$tmp/state" "$tmp/spool" "$tmp/logs"
-chmod 700 "$tmp/munge"
+chmod 755 "$tmp/munge"
 head -c 1024 /dev/urandom > "$tmp/munge/munge.key"
 chmod 400 "$tmp/munge/munge.key"
 socket=$tmp/munge/munge.socket
 munged --foreground --force --key-file="$tmp/munge/munge.key" --socket="$socket" \
   --pid-file="$tmp/munge/munged.pid" --seed-file="$tmp/munge/munged.seed" \
-  --log-file="$tmp/munged.log" &
+  --log-file="$tmp/munged.log" 2>>"$tmp/munged.log" &
 pids+=($!)
 host=$(hostname -s)
 export SLURM_CONF=$tmp/slurm.conf
