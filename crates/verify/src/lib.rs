@@ -380,10 +380,12 @@ pub fn check_hop(
     if v <= 0.0 {
         found.push(Violation::SpeedNotPositive { speed: v });
     }
+    // Any horizontal motion at all sets the direction: a nearly vertical hop of less than the
+    // position tolerance in x is still a hop, checked by its arc like any other.
     let dx = landing.x - takeoff.x;
-    let direction = if dx > pos {
+    let direction = if dx > 0.0 {
         Direction::Forward
-    } else if dx < -pos {
+    } else if dx < 0.0 {
         Direction::Reverse
     } else {
         found.push(Violation::NoHorizontalMotion);
