@@ -7,6 +7,7 @@ mod chta;
 mod honest;
 mod mars;
 mod recordings;
+mod risk;
 mod rules;
 mod terrain;
 mod util;

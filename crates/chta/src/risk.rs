@@ -126,7 +126,8 @@ const ANGLE_STEPS: usize = 8;
 struct Arc<G> {
     from: usize,
     to: usize,
-    log_quick: f64,
+    /// The best quick estimate found, with its angle and speed below.
+    quick: f64,
     tan: f64,
     speed: f64,
     solution: HopSolution,
@@ -372,7 +373,7 @@ fn arcs<M: SuccessModel>(graph: &HopGraph<'_>, model: &M) -> Vec<Arc<M::Ground>>
             let mut arc = Arc {
                 from: a,
                 to: b,
-                log_quick: f64::NEG_INFINITY,
+                quick: 0.0,
                 tan: solution.tan_takeoff,
                 speed: solution.takeoff_speed,
                 solution,
@@ -392,7 +393,7 @@ fn arcs<M: SuccessModel>(graph: &HopGraph<'_>, model: &M) -> Vec<Arc<M::Ground>>
             } else {
                 consider(graph, model, &mut arc, solution.tan_takeoff.atan());
             }
-            if arc.log_quick.is_finite() {
+            if arc.quick > 0.0 {
                 out.push(arc);
             }
         }
@@ -400,45 +401,55 @@ fn arcs<M: SuccessModel>(graph: &HopGraph<'_>, model: &M) -> Vec<Arc<M::Ground>>
     out
 }
 
-/// The arc at take-off angle `theta` (its frame), kept when the quick estimate is better.
-fn consider<M: SuccessModel>(
+/// The arc at take-off angle `theta` (its frame): the quick estimate, tan(theta) and the
+/// speed; `None` when the speed is not finite there.
+fn at_angle<M: SuccessModel>(
     graph: &HopGraph<'_>,
     model: &M,
-    arc: &mut Arc<M::Ground>,
+    arc: &Arc<M::Ground>,
     theta: f64,
-) {
+) -> Option<(f64, f64, f64)> {
     let nodes = graph.nodes();
     let d = arc.direction;
     let (pa, pb) = (to_frame(nodes[arc.from].point, d), to_frame(nodes[arc.to].point, d));
     let tan = theta.tan();
     let speed = arc.solution.los.speed_for(arc.solution.los.range_m, tan, graph.chain().gravity());
-    if !speed.is_finite() {
-        return;
-    }
-    let p = model.quick(&frame_candidate(d, (pa, pb), theta, speed), &arc.ground);
-    if p > 0.0 && p.ln() > arc.log_quick {
-        (arc.log_quick, arc.tan, arc.speed) = (p.ln(), tan, speed);
-    }
+    speed.is_finite().then(|| {
+        (model.quick(&frame_candidate(d, (pa, pb), theta, speed), &arc.ground), tan, speed)
+    })
 }
 
-/// Golden-section refinement of an arc's angle within one sampling step of its best sample.
+/// Keeps the arc at `theta` when its quick estimate is better; that estimate (0 when none).
+fn consider<M: SuccessModel>(
+    graph: &HopGraph<'_>,
+    model: &M,
+    arc: &mut Arc<M::Ground>,
+    theta: f64,
+) -> f64 {
+    let Some((p, tan, speed)) = at_angle(graph, model, arc, theta) else { return 0.0 };
+    if p > arc.quick {
+        (arc.quick, arc.tan, arc.speed) = (p, tan, speed);
+    }
+    p
+}
+
+/// Golden-section search of an arc's angle within one sampling step of its best sample.
 fn refine<M: SuccessModel>(graph: &HopGraph<'_>, model: &M, arc: &mut Arc<M::Ground>) {
     let Some((lo, hi, step)) = arc.bracket.take() else { return };
     let best = arc.tan.atan();
     let (mut a, mut b) = ((best - step).max(lo), (best + step).min(hi));
     let r = 0.5 * (5f64.sqrt() - 1.0);
+    let (mut c, mut d) = (b - r * (b - a), a + r * (b - a));
+    let (mut fc, mut fd) = (consider(graph, model, arc, c), consider(graph, model, arc, d));
     for _ in 0..ANGLE_STEPS {
-        let (c, d) = (b - r * (b - a), a + r * (b - a));
-        let before = arc.log_quick;
-        consider(graph, model, arc, c);
-        let at_c = arc.log_quick;
-        arc.log_quick = before.max(at_c);
-        consider(graph, model, arc, d);
-        // Keep the half around the better of the two probes.
-        if at_c >= arc.log_quick {
-            b = d;
+        if fc >= fd {
+            (b, d, fd) = (d, c, fc);
+            c = b - r * (b - a);
+            fc = consider(graph, model, arc, c);
         } else {
-            a = c;
+            (a, c, fc) = (c, d, fd);
+            d = a + r * (b - a);
+            fd = consider(graph, model, arc, d);
         }
     }
 }
@@ -479,11 +490,12 @@ fn best_paths<G>(
     // prev[k][v]: the arc that reaches v with k + 1 hops.
     let mut prev: Vec<Vec<usize>> = Vec::new();
     let mut out = Vec::new();
+    let logs: Vec<f64> = arcs.iter().map(|a| a.quick.ln()).collect();
     for k in 1..=budget {
         let mut next = vec![f64::NEG_INFINITY; n];
         let mut via = vec![usize::MAX; n];
         for (i, arc) in arcs.iter().enumerate() {
-            let v = value[arc.from] + arc.log_quick;
+            let v = value[arc.from] + logs[i];
             if v > next[arc.to] {
                 next[arc.to] = v;
                 via[arc.to] = i;

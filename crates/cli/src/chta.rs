@@ -47,9 +47,17 @@ pub struct Args {
 /// The plan as a readable table.
 pub fn table(plan: &Plan) -> String {
     let mut out = String::new();
-    if let Outcome::Infeasible(u) = &plan.outcome {
-        let _ = writeln!(out, "infeasible: {}", reason(u));
-        return out;
+    match &plan.outcome {
+        Outcome::Infeasible(u) => {
+            let _ = writeln!(out, "infeasible: {}", reason(u));
+            return out;
+        }
+        Outcome::Unsafe(u) => {
+            let _ = writeln!(out, "infeasible: {}", saltus_format::plan::unsafe_reason(u));
+            frontier(&mut out, plan);
+            return out;
+        }
+        Outcome::Feasible(_) => {}
     }
     let _ = writeln!(
         out,
@@ -63,13 +71,21 @@ pub fn table(plan: &Plan) -> String {
     );
     let _ = writeln!(
         out,
-        "{:>4}  {:>22}  {:>22}  {:>8}  {:>7}  {:>8}  {:>7}  {:>7}  binding",
-        "hop", "take-off [x, z] m", "landing [x, z] m", "angle°", "v m/s", "land°", "vl m/s", "t s"
+        "{:>4}  {:>22}  {:>22}  {:>8}  {:>7}  {:>8}  {:>7}  {:>7}  {:>7}  binding",
+        "hop",
+        "take-off [x, z] m",
+        "landing [x, z] m",
+        "angle°",
+        "v m/s",
+        "land°",
+        "vl m/s",
+        "t s",
+        "success"
     );
     for (i, h) in plan.hops().iter().enumerate() {
         let _ = writeln!(
             out,
-            "{:>4}  {:>22}  {:>22}  {:>8.3}  {:>7.3}  {:>8.3}  {:>7.3}  {:>7.3}  {}",
+            "{:>4}  {:>22}  {:>22}  {:>8.3}  {:>7.3}  {:>8.3}  {:>7.3}  {:>7.3}  {:>7}  {}",
             i + 1,
             format!("[{:.3}, {:.3}]", h.takeoff.x, h.takeoff.z),
             format!("[{:.3}, {:.3}]", h.landing.x, h.landing.z),
@@ -78,10 +94,32 @@ pub fn table(plan: &Plan) -> String {
             h.landing_angle_rad.to_degrees(),
             h.landing_speed,
             h.flight_time_s,
+            h.success_probability.map_or_else(|| "-".to_owned(), |p| format!("{:.1} %", 100.0 * p)),
             h.binding.iter().map(|c| c.name()).collect::<Vec<_>>().join(", "),
         );
     }
+    if let Some(r) = &plan.risk {
+        let (name, _) = saltus_format::plan::objective_name(r.objective);
+        let _ = writeln!(
+            out,
+            "objective {name}: predicted mission success {:.1} %",
+            100.0 * r.predicted_success
+        );
+    }
+    frontier(&mut out, plan);
     out
+}
+
+/// The frontier line, when the plan has one.
+fn frontier(out: &mut String, plan: &Plan) {
+    if let Some(r) = plan.risk.as_ref().filter(|r| !r.frontier.is_empty()) {
+        let points: Vec<String> = r
+            .frontier
+            .iter()
+            .map(|f| format!("{} hops {:.1} %", f.hops, 100.0 * f.predicted_success))
+            .collect();
+        let _ = writeln!(out, "best predicted success with at most: {}", points.join(", "));
+    }
 }
 
 /// Runs `saltus chta`.

@@ -417,21 +417,6 @@ fn summary(
 ) -> String {
     use std::fmt::Write as _;
     let mut text = crate::chta::table(plan);
-    if let Some(r) = &plan.risk {
-        let _ = writeln!(text, "predicted mission success {:.1} %", 100.0 * r.predicted_success);
-        if !r.frontier.is_empty() {
-            let points: Vec<String> = r
-                .frontier
-                .iter()
-                .map(|f| format!("{} hops {:.1} %", f.hops, 100.0 * f.predicted_success))
-                .collect();
-            let _ = writeln!(
-                text,
-                "frontier (best predicted success with at most): {}",
-                points.join(", ")
-            );
-        }
-    }
     let _ = writeln!(
         text,
         "Monte Carlo: {} runs, seed {}, {} take-off draws per landing",

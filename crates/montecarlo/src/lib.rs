@@ -280,15 +280,7 @@ pub fn judge(
     } else {
         (1.0, 0.0)
     };
-    let z = |s: f64| world.terrain.height_at(c.point[0] + s * dx, c.point[1] + s * dy);
-    // The slope over 1 m centred on the contact; at the terrain's edge, over the half metre
-    // on the terrain's side; flat only where the terrain is narrower than that.
-    let alpha = match (z(-0.5), z(0.0), z(0.5)) {
-        (Some(a), _, Some(b)) => (b - a).atan2(1.0),
-        (Some(a), Some(m), None) => (m - a).atan2(0.5),
-        (None, Some(m), Some(b)) => (b - m).atan2(0.5),
-        _ => 0.0,
-    };
+    let alpha = judged_slope_tan(world.terrain, (c.point[0], c.point[1]), [dx, dy]).atan();
     let limits = rules::limits("rules.forward", world.rule, alpha)?;
     let angle = c.velocity[2].atan2(horizontal);
     let speed = (horizontal * horizontal + c.velocity[2] * c.velocity[2]).sqrt();
@@ -299,6 +291,19 @@ pub fn judge(
     } else {
         None
     })
+}
+
+/// The slope the judge measures at `at` along the unit horizontal direction `d`, as a
+/// tangent: over 1 m centred on the point; at the terrain's edge, over the half metre on the
+/// terrain's side; flat only where the terrain is narrower than that.
+pub(crate) fn judged_slope_tan(terrain: &Terrain, (x, y): (f64, f64), d: [f64; 2]) -> f64 {
+    let z = |s: f64| terrain.height_at(x + s * d[0], y + s * d[1]);
+    match (z(-0.5), z(0.5)) {
+        (Some(a), Some(b)) => b - a,
+        (Some(a), None) => z(0.0).map_or(0.0, |m| 2.0 * (m - a)),
+        (None, Some(b)) => z(0.0).map_or(0.0, |m| 2.0 * (b - m)),
+        (None, None) => 0.0,
+    }
 }
 
 /// A take-off point drawn around `p` with the drift variances, snapped onto the surface.

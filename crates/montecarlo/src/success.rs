@@ -161,15 +161,9 @@ impl SuccessModel<'_> {
         self.terrain.height_at(x, y)
     }
 
-    /// The slope the judge measures at (x, y) along the unit horizontal direction `d`.
+    /// The slope the judge measures at (x, y) along the unit horizontal direction `d`, rad.
     fn judged_slope(&self, x: f64, y: f64, d: [f64; 2]) -> f64 {
-        let z = |s: f64| self.ground(x + s * d[0], y + s * d[1]);
-        match (z(-0.5), z(0.0), z(0.5)) {
-            (Some(a), _, Some(b)) => (b - a).atan2(1.0),
-            (Some(a), Some(m), None) => (m - a).atan2(0.5),
-            (None, Some(m), Some(b)) => (b - m).atan2(0.5),
-            _ => 0.0,
-        }
+        crate::judged_slope_tan(self.terrain, (x, y), d).atan()
     }
 
     /// The point where the line through the plane point `p` (plane of gradient `n` through
@@ -356,7 +350,8 @@ impl SuccessModel<'_> {
                 // The judge measures the slope along the landing's own heading: a heading
                 // turned by psi sees tan(alpha) cos(psi) + tan(alpha_across) sin(psi), and the
                 // cone follows the slope at the rule's own rate.
-                let (ta, tc) = (alpha.tan(), self.judged_slope(x, y, across).tan());
+                let ta = alpha.tan();
+                let tc = crate::judged_slope_tan(self.terrain, (x, y), across);
                 let relative = |p: [f64; 3]| {
                     let psi =
                         (across[0] * p[0] + across[1] * p[1]).atan2(d[0] * p[0] + d[1] * p[1]);
@@ -529,7 +524,7 @@ impl SliceModel<'_> {
                 let (u, w) = (scale * z0, scale * z1);
                 let (x, y) = (p[0] + u * d[0] + w * across[0], p[1] + u * d[1] + w * across[1]);
                 let a = m.judged_slope(x, y, d);
-                let c = m.judged_slope(x, y, across).tan();
+                let c = crate::judged_slope_tan(m.terrain, (x, y), across);
                 sum += w0 * w1 * a;
                 sum2 += w0 * w1 * a * a;
                 across2 += w0 * w1 * c * c;
@@ -602,7 +597,7 @@ impl saltus_chta::risk::SuccessModel for SliceModel<'_> {
         let s = s2.sqrt();
         // Second order: the across-track velocity adds to the horizontal speed and the speed.
         let (h_mean, s_mean) = (h + 0.5 * vv / h, s + vv / s);
-        let angle = vz.atan2(h_mean);
+        let angle = (vz / h_mean).atan();
         let var_angle = (h * h * var_z + vz * vz * var_a - 2.0 * h * vz * cov) / (s2 * s2)
             + fp.cone_sd_rad * fp.cone_sd_rad
             + fp.cone_per_heading * fp.cone_per_heading * vv / (h * h);

@@ -1,0 +1,107 @@
+//! Risk-aware planning through the CLI on the Mars scenario: the objectives, the frontier, the
+//! scenario keys and their errors, and the success model's prediction against the closed loop.
+
+use crate::util::Dir;
+
+/// configs/mars.toml with the tile's absolute path and `extra` after the top-level keys.
+fn mars(dir: &Dir, name: &str, extra: &str) -> String {
+    let base =
+        std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/configs/mars.toml")).unwrap();
+    let tile = concat!(env!("CARGO_MANIFEST_DIR"), "/assets/mars/tile.png");
+    let text = base.replace("../assets/mars/tile.png", tile).replace(
+        "points_per_segment = \"auto\"",
+        &format!("points_per_segment = \"auto\"\n{extra}"),
+    );
+    let file = format!("{name}.toml");
+    dir.write(&file, &text);
+    file
+}
+
+fn product(plan: &serde_json::Value) -> f64 {
+    plan["hops"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|h| h["success_probability"].as_f64().unwrap())
+        .product()
+}
+
+#[test]
+fn the_objectives_choose_as_documented_and_every_hop_checks() {
+    let dir = Dir::new();
+    // Exit 0 for each: every hop passed the 2-D and 3-D checks (a failure exits 3).
+    let fewest = dir.run(&["plan", &mars(&dir, "fewest", ""), "--json", "--frontier"]);
+    assert_eq!(fewest.code, 0, "{}", fewest.stderr);
+    let fewest = fewest.json();
+    assert_eq!(fewest["objective"], "fewest_hops");
+    assert_eq!(fewest["hop_count"], 4, "the paper's plan stays the default");
+    let p_fewest = fewest["predicted_success"].as_f64().unwrap();
+    assert!((product(&fewest) - p_fewest).abs() < 1e-12);
+    // The frontier: from the fewest hops up to six more, never decreasing.
+    let frontier = fewest["frontier"].as_array().unwrap();
+    assert_eq!(frontier.len(), 7);
+    let points: Vec<(u64, f64)> = frontier
+        .iter()
+        .map(|f| (f["hops"].as_u64().unwrap(), f["predicted_success"].as_f64().unwrap()))
+        .collect();
+    assert_eq!(points[0].0, 4);
+    assert!(points.windows(2).all(|w| w[1].0 == w[0].0 + 1 && w[1].1 >= w[0].1), "{points:?}");
+    assert!(points[0].1 >= p_fewest, "the frontier at 4 hops is at least the paper's plan");
+
+    let safest = dir.run(&["plan", &mars(&dir, "safest", "objective = \"safest\""), "--json"]);
+    assert_eq!(safest.code, 0, "{}", safest.stderr);
+    let safest = safest.json();
+    assert_eq!(safest["objective"], "safest");
+    let p_safest = safest["predicted_success"].as_f64().unwrap();
+    assert!((product(&safest) - p_safest).abs() < 1e-12);
+    let best = points.iter().map(|p| p.1).fold(0.0, f64::max);
+    assert!(p_safest >= best - 1e-12 && p_safest > p_fewest, "{p_safest} vs {points:?}");
+    assert!(safest["hop_count"].as_u64().unwrap() <= 12, "within montecarlo.max_hops");
+
+    // min_success: the fewest hops whose prediction reaches it, as the frontier says.
+    let threshold = 0.5 * (points[0].1 + best);
+    let min =
+        dir.run(&["plan", &mars(&dir, "min", &format!("min_success = {threshold}")), "--json"]);
+    assert_eq!(min.code, 0, "{}", min.stderr);
+    let min = min.json();
+    assert_eq!(
+        (min["objective"].as_str(), min["min_success"].as_f64()),
+        (Some("min_success"), Some(threshold))
+    );
+    let want = points.iter().find(|p| p.1 >= threshold).unwrap().0;
+    assert_eq!(min["hop_count"].as_u64(), Some(want));
+    assert!(min["predicted_success"].as_f64().unwrap() >= threshold);
+
+    // Out of reach: infeasible (exit 1), saying why and what the best is.
+    let high = dir.run(&["plan", &mars(&dir, "high", "min_success = 0.999999")]);
+    assert_eq!(high.code, 1, "{}", high.stderr);
+    assert!(
+        high.stdout.contains("min_success") && high.stdout.contains("best found"),
+        "{}",
+        high.stdout
+    );
+    let high = dir.run(&["plan", &mars(&dir, "high", "min_success = 0.999999"), "--json"]).json();
+    assert_eq!(
+        (high["feasible"].as_bool(), high["infeasible"].as_str()),
+        (Some(false), Some("min_success"))
+    );
+}
+
+#[test]
+fn bad_objectives_name_their_key() {
+    let dir = Dir::new();
+    for (extra, key) in [
+        ("objective = \"bravest\"", "objective"),
+        ("min_success = 1.5", "min_success"),
+        ("min_success = 0.0", "min_success"),
+        ("objective = \"safest\"\nmin_success = 0.9", "objective"),
+    ] {
+        let run = dir.run(&["plan", &mars(&dir, "bad", extra)]);
+        assert_eq!(run.code, 2, "{extra}: {}", run.stderr);
+        assert!(
+            run.stderr.contains(key) && run.stderr.contains("bad.toml"),
+            "{extra}: {}",
+            run.stderr
+        );
+    }
+}
