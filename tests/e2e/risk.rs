@@ -105,3 +105,31 @@ fn bad_objectives_name_their_key() {
         );
     }
 }
+
+/// The risk-aware closed loops on Mars reach g in about nine runs in ten, near what the first
+/// plan predicts; the paper's plan almost never does. 200 runs (seed 1; BENCHMARKS.md has
+/// 1 000): the bounds leave room for the binomial spread (about 2 pp).
+#[test]
+fn the_risk_aware_closed_loops_reach_the_goal_as_predicted() {
+    let dir = Dir::new();
+    let scenario = mars(&dir, "loops", "");
+    let run = dir.run(&["run", &scenario, "--out", "o", "--runs", "200", "--no-recordings"]);
+    assert_eq!(run.code, 0, "{}", run.stderr);
+    let mc: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(dir.file("o").join("montecarlo.json")).unwrap())
+            .unwrap();
+    let loops = mc["closed_loops"].as_array().unwrap();
+    let rate = |i: usize| loops[i]["success_rate"].as_f64().unwrap();
+    let predicted = |i: usize| loops[i]["predicted_success"].as_f64().unwrap();
+    assert!(rate(0) < 0.1, "the paper's plan rides the cone limits: {}", loops[0]);
+    for i in [1, 2] {
+        assert!(rate(i) >= 0.87, "{}", loops[i]);
+        assert!((rate(i) - predicted(i)).abs() <= 0.10, "{}", loops[i]);
+    }
+    // The summary prints the three side by side.
+    for name in ["fewest_hops", "safest", "min_success 0.95"] {
+        assert!(run.stdout.contains(name), "{}", run.stdout);
+    }
+    let svg = std::fs::read_to_string(dir.file("o").join("frontier.svg")).unwrap();
+    assert!(svg.contains("safest (observed)") && svg.contains("<polyline"), "{svg}");
+}
