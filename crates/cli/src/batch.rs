@@ -14,7 +14,8 @@ use std::sync::Mutex;
 use std::time::Instant;
 
 use anyhow::{Context as _, bail};
-use rand::{Rng, SeedableRng, rngs::StdRng};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha12Rng;
 use rayon::prelude::*;
 use saltus_format::batch::{BatchRecord, RECORD_NAME};
 use saltus_format::manifest::{self, Manifest};
@@ -169,7 +170,7 @@ fn missions(m: &Manifest, terrains: &[Terrain]) -> anyhow::Result<Vec<Mission>> 
         let t = index[g.terrain.as_str()];
         let terrain = &terrains[t];
         let (x0, x1, y0, y1) = terrain.extent();
-        let mut rng = StdRng::seed_from_u64(g.seed);
+        let mut rng = ChaCha12Rng::seed_from_u64(g.seed);
         for n in 0..g.count {
             let id = format!("{}-{}-{n}", g.terrain, g.seed);
             // Draw until both ends lie on the surface; a terrain too small for the distances

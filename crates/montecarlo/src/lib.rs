@@ -25,7 +25,8 @@
 
 pub mod success;
 
-use rand::{Rng, SeedableRng, rngs::StdRng};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha12Rng;
 use rand_distr::StandardNormal;
 use rayon::prelude::*;
 use saltus_lift::{Hop3d, TerrainCheck};
@@ -469,7 +470,7 @@ pub fn open_loop(
     let runs: Vec<Result<RunResult, ReplayError>> = (0..config.runs)
         .into_par_iter()
         .map(|run| {
-            let mut rng = StdRng::seed_from_u64(run_seed(config.seed, run));
+            let mut rng = ChaCha12Rng::seed_from_u64(run_seed(config.seed, run));
             let mut errors = vec![Vec::new(); hops.len()];
             let mut contacts = vec![Vec::new(); hops.len()];
             let mut events = Vec::new();
@@ -654,7 +655,7 @@ fn closed_run(
     config: &Config,
     run: usize,
 ) -> Result<ClosedRun, ReplayError> {
-    let mut rng = StdRng::seed_from_u64(run_seed(config.seed ^ 0xC105_ED10_0000_0000, run));
+    let mut rng = ChaCha12Rng::seed_from_u64(run_seed(config.seed ^ 0xC105_ED10_0000_0000, run));
     let to_goal = |p: [f64; 3]| (p[0] - goal[0]).hypot(p[1] - goal[1]);
     let mut path = vec![start];
     let end = |path: Vec<[f64; 3]>, at: [f64; 3], failure: Option<Failure>, replans: u64| {

@@ -17,7 +17,8 @@ use std::path::PathBuf;
 
 use anyhow::{Context as _, ensure};
 use clap::Parser;
-use rand::{Rng, SeedableRng, rngs::StdRng};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha12Rng;
 use serde::{Deserialize, Serialize};
 
 /// The generator's parameters.
@@ -125,7 +126,7 @@ fn value_noise(seed: u64, o: u32, x: f64, y: f64) -> f64 {
 /// Heights, row-major, row 0 north, before pinning.
 fn generate(p: &Params) -> Vec<f64> {
     let n = p.size;
-    let mut rng = StdRng::seed_from_u64(p.seed);
+    let mut rng = ChaCha12Rng::seed_from_u64(p.seed);
     let xy = |c: usize, r: usize| (c as f64 * p.cell_size, (n - 1 - r) as f64 * p.cell_size);
     // Fractal roughness: octaves from 64 m down to 2 m wavelength, amplitude ~ lambda^H.
     let octaves: Vec<(u32, f64)> = (0..6).map(|o| (o, 64.0 / f64::from(1u32 << o))).collect();
