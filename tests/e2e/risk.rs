@@ -133,3 +133,17 @@ fn the_risk_aware_closed_loops_reach_the_goal_as_predicted() {
     let svg = std::fs::read_to_string(dir.file("o").join("frontier.svg")).unwrap();
     assert!(svg.contains("safest (observed)") && svg.contains("<polyline"), "{svg}");
 }
+
+/// A scenario name with XML's special characters gives well-formed figures.
+#[test]
+fn figure_text_is_escaped() {
+    let dir = Dir::new();
+    let file = mars(&dir, "amp", "");
+    let text = std::fs::read_to_string(dir.file(&file)).unwrap();
+    dir.write(&file, &text.replace("name = \"mars\"", "name = \"a & <b>\""));
+    let run = dir.run(&["plan", &file, "--svg", "p.svg"]);
+    assert_eq!(run.code, 0, "{}", run.stderr);
+    let svg = std::fs::read_to_string(dir.file("p.svg")).unwrap();
+    assert!(svg.contains("a &amp; &lt;b&gt;") && !svg.contains("a & <b>"), "{svg}");
+    assert!(!svg.contains("0000000001"), "tick labels are not accumulated: {svg}");
+}

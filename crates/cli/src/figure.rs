@@ -19,6 +19,19 @@ fn tick(span: f64) -> f64 {
     [1.0, 2.0, 5.0, 10.0].into_iter().map(|m| m * p).find(|&t| t >= raw).unwrap_or(10.0 * p)
 }
 
+/// The multiples of `step` in [lo, hi], each computed from its index (never accumulated), with
+/// its label in as many decimals as the step needs.
+fn ticks(lo: f64, hi: f64, step: f64) -> Vec<(f64, String)> {
+    let decimals = (-step.log10().floor()).max(0.0) as usize;
+    let (first, last) = ((lo / step).ceil() as i64, (hi / step).floor() as i64);
+    (first..=last)
+        .map(|k| {
+            let v = k as f64 * step;
+            (v, format!("{v:.decimals$}"))
+        })
+        .collect()
+}
+
 /// The smallest and largest of `values`.
 fn span(values: impl Iterator<Item = f64>) -> (f64, f64) {
     values.fold((f64::INFINITY, f64::NEG_INFINITY), |a, v| (a.0.min(v), a.1.max(v)))
@@ -64,7 +77,8 @@ impl Frame {
         );
         let _ = writeln!(
             out,
-            r#"<rect width="100%" height="100%" fill="white"/><title>{title}</title>"#
+            r#"<rect width="100%" height="100%" fill="white"/><title>{}</title>"#,
+            escape(title)
         );
         let mut frame = Self { x0, y0, sx, sy, height, out };
         frame.axes((x0, x1), (y0, y1));
@@ -83,26 +97,22 @@ impl Frame {
     fn axes(&mut self, (x0, x1): (f64, f64), (y0, y1): (f64, f64)) {
         let (tx, ty) = (tick(x1 - x0), tick(y1 - y0));
         let (bottom, right) = (self.height - MARGIN, WIDTH - MARGIN);
-        let mut x = (x0 / tx).ceil() * tx;
-        while x <= x1 {
+        for (x, label) in ticks(x0, x1, tx) {
             let p = self.px(x);
             let _ = writeln!(
                 self.out,
-                r##"<line x1="{p:.1}" y1="{MARGIN}" x2="{p:.1}" y2="{bottom:.1}" stroke="#e4e4e4"/><text x="{p:.1}" y="{:.1}" text-anchor="middle">{x}</text>"##,
+                r##"<line x1="{p:.1}" y1="{MARGIN}" x2="{p:.1}" y2="{bottom:.1}" stroke="#e4e4e4"/><text x="{p:.1}" y="{:.1}" text-anchor="middle">{label}</text>"##,
                 bottom + 16.0
             );
-            x += tx;
         }
-        let mut y = (y0 / ty).ceil() * ty;
-        while y <= y1 {
+        for (y, label) in ticks(y0, y1, ty) {
             let p = self.py(y);
             let _ = writeln!(
                 self.out,
-                r##"<line x1="{MARGIN}" y1="{p:.1}" x2="{right:.1}" y2="{p:.1}" stroke="#e4e4e4"/><text x="{:.1}" y="{:.1}" text-anchor="end">{y}</text>"##,
+                r##"<line x1="{MARGIN}" y1="{p:.1}" x2="{right:.1}" y2="{p:.1}" stroke="#e4e4e4"/><text x="{:.1}" y="{:.1}" text-anchor="end">{label}</text>"##,
                 MARGIN - 6.0,
                 p + 4.0
             );
-            y += ty;
         }
     }
 
@@ -374,4 +384,23 @@ pub fn trajectories_svg(
         f.polyline(a, r##"stroke="#2ca02c" stroke-width="2.5""##);
     }
     f.finish()
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn tick_labels_are_computed_not_accumulated() {
+        let labels: Vec<String> = super::ticks(0.0, 1.0, 0.2).into_iter().map(|t| t.1).collect();
+        assert_eq!(labels, ["0.0", "0.2", "0.4", "0.6", "0.8", "1.0"]);
+        let labels: Vec<String> = super::ticks(-3.0, 11.0, 5.0).into_iter().map(|t| t.1).collect();
+        assert_eq!(labels, ["0", "5", "10"]);
+    }
+
+    #[test]
+    fn text_is_escaped() {
+        assert_eq!(
+            super::escape("a & <b> \"c\" 'd'"),
+            "a &amp; &lt;b&gt; &quot;c&quot; &apos;d&apos;"
+        );
+    }
 }
