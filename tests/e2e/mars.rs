@@ -149,3 +149,18 @@ fn the_montecarlo_table_sets_the_replay() {
         run.stderr
     );
 }
+
+/// The README's scenario example is configs/example.toml, word for word, and it plans.
+#[test]
+fn the_readme_scenario_example_is_a_file_that_plans() {
+    let root = env!("CARGO_MANIFEST_DIR");
+    let readme = std::fs::read_to_string(format!("{root}/README.md")).unwrap();
+    let file = std::fs::read_to_string(format!("{root}/configs/example.toml")).unwrap();
+    let start = readme.find("## Scenario file (TOML)\n\n```\n").unwrap();
+    let block = &readme[start..].split("```\n").nth(1).unwrap();
+    assert_eq!(*block, file, "README's block and configs/example.toml differ");
+    let dir = Dir::new();
+    let run = dir.run(&["plan", &format!("{root}/configs/example.toml"), "--json"]);
+    assert_eq!(run.code, 0, "{}", run.stderr);
+    assert_eq!(run.json()["hop_count"], 4);
+}

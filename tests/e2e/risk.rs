@@ -147,3 +147,31 @@ fn figure_text_is_escaped() {
     assert!(svg.contains("a &amp; &lt;b&gt;") && !svg.contains("a & <b>"), "{svg}");
     assert!(!svg.contains("0000000001"), "tick labels are not accumulated: {svg}");
 }
+
+/// Without noise and drift a landing is decided by the ground alone, and the model says so:
+/// each loop's first plan is predicted to succeed with probability 0 or 1 and the loop does
+/// exactly that. The paper's plan fails (its hops sit on the cone limits of the chain's
+/// segments, and the judge reads the slope over 1 m at the contact); the risk-aware plans
+/// reach g, landing where planned.
+#[test]
+fn without_noise_every_closed_loop_reaches_the_goal() {
+    let dir = Dir::new();
+    let file = mars(&dir, "quiet", "");
+    let text = std::fs::read_to_string(dir.file(&file)).unwrap();
+    dir.write(&file, &format!("{text}\n[montecarlo]\nprocess_noise = 0.0\ndrift_variance = [0.0, 0.0, 0.0]\ndrift_samples = 1\n"));
+    let run = dir.run(&["run", &file, "--out", "o", "--runs", "2", "--no-recordings"]);
+    assert_eq!(run.code, 0, "{}", run.stderr);
+    let mc: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(dir.file("o").join("montecarlo.json")).unwrap())
+            .unwrap();
+    let loops = mc["closed_loops"].as_array().unwrap();
+    for l in loops {
+        let (observed, predicted) =
+            (l["success_rate"].as_f64().unwrap(), l["predicted_success"].as_f64().unwrap());
+        assert!((observed - predicted).abs() < 0.01, "{l}");
+    }
+    for l in &loops[1..] {
+        assert_eq!(l["success_rate"], 1.0, "{l}");
+        assert!(l["final_error_m"]["max"].as_f64().unwrap() < 0.05, "{l}");
+    }
+}

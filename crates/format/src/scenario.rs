@@ -1,51 +1,6 @@
-//! The scenario TOML: terrain, start and goal, physics, resolution and limit rules.
-//!
-//! ```text
-//! name = "mars"
-//! terrain = "../assets/mars/tile.obj"      # relative to this file: .obj, .tif/.tiff, .asc, .png
-//! start = [923.0, 369.0, 54.61]            # m, world frame, z up
-//! goal = [923.0, 445.0, 59.24]
-//! gravity = 3.711                          # m/s^2
-//! clearance = 0.05                         # eps, m
-//! snap_tolerance = 1.0                     # m: how far s or g may sit off the surface
-//! points_per_segment = "auto"              # or an integer k
-//! split = "equal"                          # optional: "equal" or "paper"
-//! resolution_patience = 2                  # optional: auto rounds without fewer hops before stopping
-//! objective = "fewest_hops"                # optional: "fewest_hops" (the paper's plan) or "safest"
-//! # min_success = 0.95                     # optional, in (0, 1): the fewest hops reaching it
-//!
-//! [raster]                                 # only for .png heightmaps
-//! cell_size = 1.0                          # m
-//! z_scale = 0.000574                       # m per unit of the 16-bit value
-//! z_offset = -2583.9                       # m
-//!
-//! [rules.forward]                          # limits for hops toward +u
-//! takeoff_deg = [60.0, 90.0]
-//! landing_deg = [-90.0, -60.0]
-//! relative_to_slope = true                 # the cones are offsets from the segment slope alpha
-//! max_takeoff_speed = 10.0                 # m/s
-//! max_landing_speed = 10.0                 # m/s
-//! # friction = 0.8                         # instead of the cones: the normal +- atan(mu)
-//!
-//! [rules.reverse]                          # optional; absent = the mirror image of rules.forward
-//!
-//! [materials.sand]                         # optional per-material overrides, both directions
-//! max_landing_speed = 6.0
-//! [materials.sand.reverse]                 # optional: one direction only (also .forward)
-//! max_takeoff_speed = 8.0
-//!
-//! [montecarlo]                             # optional; every key optional (saltus run)
-//! runs = 100                               # --runs overrides
-//! seed = 1                                 # --seed overrides
-//! process_noise = 0.1                      # m^2/s^3, white acceleration noise per axis
-//! step_s = 0.04                            # s
-//! drift_samples = 100                      # take-off points drawn around each landing
-//! drift_variance = [1.0, 1.0, 0.1]         # m^2
-//! goal_tolerance = 1.0                     # m (closed loop)
-//! max_hops = 12                            # closed loop
-//! robust_cone_margin_deg = 5.0
-//! robust_speed_margin = 0.05
-//! ```
+//! The scenario TOML: terrain, start and goal, physics, resolution, objective, limit rules
+//! and the Monte-Carlo settings. Every key, commented, is in `configs/example.toml` (the
+//! README's example, checked word for word by a test).
 //!
 //! Unknown keys are errors.
 

@@ -309,8 +309,14 @@ impl SuccessModel<'_> {
         let f = congruence(&rows, &s);
         // Cholesky of the landing point's covariance.
         let l00 = f[0][0].sqrt();
-        if !(l00 > 0.0) {
-            return Ok(Prediction::failed());
+        if !(l00 > 1e-12) {
+            // No noise: the landing is the noise-free contact, judged as the replay judges it.
+            let alpha = self.judged_slope(c[0], c[1], d);
+            let limits = rules::limits("rules.forward", self.rule, alpha)?;
+            let passes = limits.landing.margin_rad(v[2].atan2(horizontal)) >= 0.0
+                && v[0].hypot(v[1]).hypot(v[2]) <= limits.max_landing_speed;
+            let success = if passes { 1.0 - mid_arc } else { 0.0 };
+            return Ok(Prediction { success, mid_arc, along_m: 0.0, across_m: 0.0 });
         }
         let l10 = f[1][0] / l00;
         let l11 = (f[1][1] - l10 * l10).max(0.0).sqrt();
