@@ -106,7 +106,8 @@ pub struct Unsafe {
 pub struct RiskOptions {
     /// The objective.
     pub objective: Objective,
-    /// Most hops a plan may take.
+    /// Most hops a plan may take; when even the fewest-hops plan needs more, its hop count is
+    /// the budget (a closed loop then ends at its own limit).
     pub max_hops: u64,
     /// Compute the frontier (the best success for each hop count from the fewest to six more).
     pub frontier: bool,

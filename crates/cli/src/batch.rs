@@ -23,7 +23,7 @@ use saltus_format::scenario::Scenario;
 use saltus_terrain::{LoadOptions, Terrain, raster::PngScale};
 use serde::{Deserialize, Serialize};
 
-use crate::mission::{objective_risk, plan_checked, slice_and_chain};
+use saltus_mission::{objective_risk, plan_checked, slice_and_chain};
 
 /// Arguments of `saltus batch`.
 #[derive(clap::Args)]

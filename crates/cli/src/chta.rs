@@ -8,7 +8,9 @@ use anyhow::Context as _;
 use saltus_chta::{Options, Outcome, Plan, Resolution, Split};
 use saltus_format::plan::{PlanFile, reason};
 
-use crate::{EXIT_INFEASIBLE, verify::check_plan};
+use saltus_mission::check_plan;
+
+use crate::EXIT_INFEASIBLE;
 
 /// How hops along one segment are split.
 #[derive(Clone, Copy, Debug, clap::ValueEnum)]

@@ -11,7 +11,6 @@ mod merge;
 mod mission;
 mod record;
 mod run;
-mod verify;
 
 use std::process::ExitCode;
 
@@ -125,6 +124,7 @@ fn run() -> anyhow::Result<ExitCode> {
 /// found in itself.
 fn is_internal(err: &anyhow::Error) -> bool {
     err.downcast_ref::<Internal>().is_some()
+        || err.downcast_ref::<saltus_mission::MissionError>().is_some_and(|e| e.is_internal())
         || matches!(
             err.downcast_ref::<saltus_chta::PlanError>(),
             Some(saltus_chta::PlanError::Inconsistent(_))

@@ -4,17 +4,15 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 use anyhow::Context as _;
-use saltus_chta::risk::{Objective, RiskOptions};
-use saltus_chta::{Options, Plan, Resolution};
+use saltus_chta::Plan;
 use saltus_format::chain::ChainFile;
 use saltus_format::plan::{PlanFile, SliceFile};
 use saltus_format::scenario::Scenario;
-use saltus_lift::{CheckTolerances, TerrainCheck, lift};
-use saltus_montecarlo::success::{SliceModel, SuccessModel};
-use saltus_slice::{Slice, SliceTolerances, rules, slice};
-use saltus_terrain::{LoadOptions, Terrain};
+use saltus_lift::lift;
+pub use saltus_mission::Mission;
+use saltus_slice::rules;
 
-use crate::{EXIT_INFEASIBLE, Internal, chta::table, verify::check_plan};
+use crate::{EXIT_INFEASIBLE, Internal, chta::table};
 
 /// A point "X,Y,Z" in metres.
 fn point3(text: &str) -> Result<[f64; 3], String> {
@@ -60,82 +58,22 @@ fn read_scenario(path: &Path) -> anyhow::Result<Scenario> {
         .with_context(|| format!("invalid scenario {}", path.display()))
 }
 
-/// A sliced mission: terrain, slice and chain.
-pub struct Mission {
-    pub scenario: Scenario,
-    pub terrain: Terrain,
-    pub slice: Slice,
-    pub chain: saltus_geom::Chain,
-}
-
-impl Mission {
-    /// The mission as recorded, with `plan`, its lifted `hops` and a replay.
-    pub fn recorded<'a>(
-        &'a self,
-        plan: &'a Plan,
-        hops: &'a [saltus_lift::Hop3d],
-        replay: Option<saltus_record::Replay<'a>>,
-    ) -> saltus_record::Mission<'a> {
-        saltus_record::Mission {
-            name: &self.scenario.name,
-            terrain: &self.terrain,
-            slice: &self.slice,
-            chain: &self.chain,
-            plan,
-            hops,
-            replay,
-        }
+/// The mission as recorded, with `plan`, its lifted `hops` and a replay.
+pub fn recorded<'a>(
+    m: &'a Mission,
+    plan: &'a Plan,
+    hops: &'a [saltus_lift::Hop3d],
+    replay: Option<saltus_record::Replay<'a>>,
+) -> saltus_record::Mission<'a> {
+    saltus_record::Mission {
+        name: &m.scenario.name,
+        terrain: &m.terrain,
+        slice: &m.slice,
+        chain: &m.chain,
+        plan,
+        hops,
+        replay,
     }
-}
-
-/// Loads the terrain, slices it from `start` to `goal` and fills in the limits.
-pub fn prepare(scenario: Scenario) -> anyhow::Result<Mission> {
-    // Of a GeoTIFF only the mission's corridor is read: DEMs larger than memory plan too.
-    let corridor = saltus_slice::corridor(scenario.start, scenario.goal);
-    let terrain = Terrain::load_window(
-        &scenario.terrain,
-        &LoadOptions { png: scenario.png },
-        Some(&corridor),
-    )
-    .with_context(|| "cannot load the terrain".to_owned())?;
-    let (cut, chain) = slice_and_chain(&scenario, &terrain)?;
-    Ok(Mission { scenario, terrain, slice: cut, chain })
-}
-
-/// The slice of `terrain` from the scenario's start to its goal, and its chain.
-pub fn slice_and_chain(
-    scenario: &Scenario,
-    terrain: &Terrain,
-) -> anyhow::Result<(Slice, saltus_geom::Chain)> {
-    let tol = SliceTolerances { snap_m: scenario.snap_tolerance_m, ..SliceTolerances::default() };
-    let cut = slice(terrain, scenario.start, scenario.goal, &tol).with_context(|| {
-        format!("cannot slice {} from start to goal", scenario.terrain.display())
-    })?;
-    let chain = rules::chain(
-        &cut,
-        &scenario.rules,
-        terrain.material_names(),
-        scenario.gravity,
-        scenario.clearance,
-    )
-    .context("the scenario's rules do not give limits")?;
-    Ok((cut, chain))
-}
-
-/// The planning options of a scenario.
-pub fn options(scenario: &Scenario) -> Options {
-    let resolution = match (scenario.points_per_segment, Options::default().resolution) {
-        (Some(k), _) => Resolution::Fixed(k),
-        (None, Resolution::Auto { patience, max_rounds, max_pairs_along_segments }) => {
-            Resolution::Auto {
-                patience: scenario.resolution_patience.unwrap_or(patience),
-                max_rounds,
-                max_pairs_along_segments,
-            }
-        }
-        (None, fixed) => fixed,
-    };
-    Options { resolution, split: scenario.split, ..Options::default() }
 }
 
 /// Arguments of `saltus slice`.
@@ -167,7 +105,7 @@ pub fn run_slice(args: &SliceArgs) -> anyhow::Result<ExitCode> {
     };
     scenario.terrain.clone_from(&args.terrain);
     (scenario.start, scenario.goal) = (args.start, args.goal);
-    let m = prepare(scenario)?;
+    let m = Mission::prepare(scenario)?;
     let file = ChainFile::from_chain(
         &m.chain,
         m.slice.chain_start(),
@@ -214,84 +152,6 @@ pub struct PlanArgs {
     record: crate::record::RecordArgs,
 }
 
-/// Plans a prepared mission for its objective (with the frontier when asked) and checks the
-/// plan in 2-D and 3-D.
-pub fn plan_mission(m: &Mission, frontier: bool) -> anyhow::Result<Plan> {
-    let risk = risk_options(&m.scenario, frontier);
-    plan_checked(&m.scenario, &m.terrain, &m.slice, &m.chain, Some(risk))
-}
-
-/// The risk-aware options of a scenario: its objective, and the closed loop's hop budget
-/// (`montecarlo.max_hops`) as the budget of every plan.
-pub fn risk_options(scenario: &Scenario, frontier: bool) -> RiskOptions {
-    let max_hops =
-        scenario.montecarlo.max_hops.unwrap_or(saltus_montecarlo::Config::default().max_hops);
-    RiskOptions { objective: scenario.objective, max_hops: max_hops as u64, frontier }
-}
-
-/// [`risk_options`] where the scenario's objective needs the success model, `None` for the
-/// paper's fewest hops (whose plans then carry no success probabilities).
-pub fn objective_risk(scenario: &Scenario) -> Option<RiskOptions> {
-    (!matches!(scenario.objective, Objective::FewestHops)).then(|| risk_options(scenario, false))
-}
-
-/// The success model of a scenario on a slice of `terrain`.
-pub fn success_model<'a>(
-    scenario: &'a Scenario,
-    terrain: &'a Terrain,
-    cut: &'a Slice,
-) -> SliceModel<'a> {
-    let noise = scenario
-        .montecarlo
-        .process_noise
-        .unwrap_or(saltus_montecarlo::Config::default().noise.accel_psd);
-    SliceModel {
-        model: SuccessModel {
-            terrain,
-            rule: &scenario.rules.forward,
-            gravity: scenario.gravity,
-            accel_psd: noise,
-        },
-        slice: cut,
-    }
-}
-
-/// Plans on the chain of a slice of `terrain` and checks the plan as every printed plan is
-/// checked: the independent 2-D check, and for a feasible plan the 3-D check on the terrain
-/// itself (either failing is an [`Internal`] error). With `risk`, the plan is made for its
-/// objective with the scenario's success model and carries success probabilities.
-pub fn plan_checked(
-    scenario: &Scenario,
-    terrain: &Terrain,
-    cut: &Slice,
-    chain: &saltus_geom::Chain,
-    risk: Option<RiskOptions>,
-) -> anyhow::Result<Plan> {
-    let (s, g, options) = (cut.chain_start(), cut.chain_goal(), options(scenario));
-    let plan = match risk {
-        Some(r) => {
-            let model = success_model(scenario, terrain, cut);
-            saltus_chta::risk::plan_with_risk(chain, s, g, &options, &model, &r)
-        }
-        None => saltus_chta::plan(chain, s, g, &options),
-    };
-    let plan = plan.context("cannot plan on the slice")?;
-    check_plan(chain, &plan)?;
-    if plan.is_feasible() {
-        check_3d(terrain, cut, &plan, chain.gravity())?;
-    }
-    Ok(plan)
-}
-
-/// The 3-D check of a feasible plan on the terrain itself.
-pub fn check_3d(terrain: &Terrain, cut: &Slice, plan: &Plan, gravity: f64) -> Result<(), Internal> {
-    let hops = lift(plan, cut, gravity);
-    let check = TerrainCheck::around(terrain, cut, 2.0).map_err(|e| Internal(e.to_string()))?;
-    check
-        .check(&hops, &CheckTolerances::default())
-        .map_err(|e| Internal(format!("the plan failed the 3-D terrain check: {e}")))
-}
-
 /// The plan file of a mission, with its 3-D points, headings, slice and chain.
 pub fn plan_file(m: &Mission, plan: &Plan) -> PlanFile {
     let mut file = PlanFile::from_plan(plan);
@@ -334,8 +194,8 @@ pub fn run_plan(args: &PlanArgs) -> anyhow::Result<ExitCode> {
         scenario.goal = g;
     }
     let viewer = if args.record.spawn { Some(crate::record::viewer()?) } else { None };
-    let m = prepare(scenario)?;
-    let plan = plan_mission(&m, args.frontier)?;
+    let m = Mission::prepare(scenario)?;
+    let plan = m.plan(args.frontier)?;
     let rrd = args
         .record
         .rrd
@@ -344,7 +204,7 @@ pub fn run_plan(args: &PlanArgs) -> anyhow::Result<ExitCode> {
     if rrd.is_some() || args.record.mcap.is_some() {
         let hops = lift(&plan, &m.slice, m.chain.gravity());
         crate::record::write(
-            &m.recorded(&plan, &hops, None),
+            &recorded(&m, &plan, &hops, None),
             rrd.as_deref(),
             args.record.mcap.as_deref(),
             viewer.as_deref(),

@@ -6,21 +6,17 @@ use std::process::ExitCode;
 
 use anyhow::Context as _;
 use saltus_chta::Plan;
-use saltus_chta::risk::{Objective, RiskOptions};
+use saltus_chta::risk::Objective;
 use saltus_format::scenario::Scenario;
 use saltus_lift::{TerrainCheck, lift};
 use saltus_montecarlo::{
-    ClosedLoop, Config, OpenLoop, ReplanError, Replanned, ReplayError, World, closed_loop,
-    open_loop, wilson95,
+    ClosedLoop, Config, OpenLoop, ReplayError, World, closed_loop, open_loop, wilson95,
 };
-use saltus_terrain::Terrain;
 use serde::Serialize;
 
-use std::sync::atomic::{AtomicU64, Ordering};
+use saltus_mission::{Mission, Planner, Replanner, plan_checked, risk_options};
 
-use crate::mission::{
-    Mission, plan_checked, plan_file, plan_mission, prepare, risk_options, slice_and_chain,
-};
+use crate::mission::{plan_file, recorded};
 use crate::{EXIT_INFEASIBLE, figure};
 
 /// Arguments of `saltus run`.
@@ -135,79 +131,6 @@ fn progress_bar(len: u64) -> indicatif::ProgressBar {
     bar
 }
 
-/// The planner a closed loop replans with.
-#[derive(Clone, Copy, Debug, PartialEq)]
-enum Planner {
-    /// The paper's plan.
-    FewestHops,
-    /// The highest predicted success.
-    Safest,
-    /// The fewest hops reaching the threshold; the safest where none does.
-    MinSuccess(f64),
-}
-
-impl Planner {
-    fn name(self) -> &'static str {
-        match self {
-            Self::FewestHops => "fewest_hops",
-            Self::Safest => "safest",
-            Self::MinSuccess(_) => "min_success",
-        }
-    }
-
-    fn objective(self) -> Option<Objective> {
-        match self {
-            Self::FewestHops => None,
-            Self::Safest => Some(Objective::Safest),
-            Self::MinSuccess(p) => Some(Objective::MinSuccess(p)),
-        }
-    }
-}
-
-/// A replanner for the closed loop: from where the robot is to the scenario's goal with
-/// `rules` and `planner`, within the hops left, planned and checked exactly as `saltus plan`
-/// plans and checks ([`plan_checked`]). No path is `Ok(None)`; a failed check (a bug) is
-/// [`ReplanError::Internal`]; any other error (the slice from there leaves the terrain, say)
-/// is [`ReplanError::Failed`] with its message. A `MinSuccess` replan that no plan meets
-/// flies the safest plan and counts in `below`.
-fn replanner<'a>(
-    scenario: &'a Scenario,
-    terrain: &'a Terrain,
-    rules: saltus_slice::rules::Rules,
-    planner: Planner,
-    below: &'a AtomicU64,
-) -> impl Fn([f64; 3], usize) -> Replanned + Sync + 'a {
-    move |at: [f64; 3], hops_left: usize| {
-        let mut s = scenario.clone();
-        s.start = at;
-        s.rules.clone_from(&rules);
-        let risk = |objective: Option<Objective>| {
-            objective.map(|o| RiskOptions {
-                objective: o,
-                max_hops: hops_left as u64,
-                frontier: false,
-            })
-        };
-        let planned = slice_and_chain(&s, terrain).and_then(|(cut, chain)| {
-            let mut plan = plan_checked(&s, terrain, &cut, &chain, risk(planner.objective()))?;
-            if matches!(plan.outcome, saltus_chta::Outcome::Unsafe(_)) {
-                below.fetch_add(1, Ordering::Relaxed);
-                plan = plan_checked(&s, terrain, &cut, &chain, risk(Some(Objective::Safest)))?;
-            }
-            Ok((cut, chain, plan))
-        });
-        match planned {
-            Ok((_, _, plan)) if !plan.is_feasible() => Ok(None),
-            Ok((cut, chain, plan)) => match lift(&plan, &cut, chain.gravity()).into_iter().next() {
-                Some(hop) => Ok(Some(hop)),
-                None => Err(ReplanError::Failed("the plan from there has no hop".to_owned())),
-            },
-            Err(e) if crate::is_internal(&e) => Err(ReplanError::Internal(format!("{e:#}"))),
-            Err(e) => Err(ReplanError::Failed(format!("{e:#}"))),
-        }
-    }
-}
-
 /// The robust rules: the scenario's narrowed by the margins.
 ///
 /// # Errors
@@ -259,13 +182,13 @@ pub fn run(args: &RunArgs) -> anyhow::Result<ExitCode> {
         recording("recording.rrd", &args.record.rrd),
         recording("recording.mcap", &args.record.mcap),
     );
-    let m = prepare(scenario)?;
-    let plan = plan_mission(&m, true)?;
+    let m = Mission::prepare(scenario)?;
+    let plan = m.plan(true)?;
     write(&out.join("plan.json"), &crate::plan_json(&plan_file(&m, &plan))?)?;
     write(&out.join("plan.svg"), &crate::mission::plan_svg(&m, &plan)?)?;
     let hops = lift(&plan, &m.slice, m.chain.gravity());
     if !plan.is_feasible() {
-        let mission = m.recorded(&plan, &hops, None);
+        let mission = recorded(&m, &plan, &hops, None);
         crate::record::write(&mission, rrd.as_deref(), mcap.as_deref(), viewer.as_deref())?;
         crate::print_out(&crate::chta::table(&plan))?;
         return Ok(ExitCode::from(EXIT_INFEASIBLE));
@@ -296,19 +219,19 @@ pub fn run(args: &RunArgs) -> anyhow::Result<ExitCode> {
     let mut closed = Vec::new();
     for planner in [Planner::FewestHops, Planner::Safest, Planner::MinSuccess(threshold)] {
         bar.set_message(format!("closed loop, {}", planner.name()));
-        let below = AtomicU64::new(0);
-        let replan = replanner(&m.scenario, &m.terrain, m.scenario.rules.clone(), planner, &below);
+        let replanner = Replanner::new(&m.scenario, &m.terrain, m.scenario.rules.clone(), planner);
+        let replan = |at: [f64; 3], left: usize| replanner.replan(at, left);
         let result = closed_loop(&world, (start, goal), &replan, &config, &tick)
             .map_err(replay_failed("closed loop"))?;
         let first = first_prediction(&m, planner, &plan)?;
-        closed.push((planner, result, first, below.load(Ordering::Relaxed)));
+        closed.push((planner, result, first, replanner.below_min_success()));
     }
     let robust = match &strict {
         Some(rules) => {
             bar.set_message("closed loop, margins");
-            let below = AtomicU64::new(0);
-            let replan =
-                replanner(&m.scenario, &m.terrain, rules.clone(), Planner::FewestHops, &below);
+            let replanner =
+                Replanner::new(&m.scenario, &m.terrain, rules.clone(), Planner::FewestHops);
+            let replan = |at: [f64; 3], left: usize| replanner.replan(at, left);
             Some(
                 closed_loop(&world, (start, goal), &replan, &config, &tick)
                     .map_err(replay_failed("robust closed loop"))?,
@@ -358,7 +281,7 @@ pub fn run(args: &RunArgs) -> anyhow::Result<ExitCode> {
     // Last: a recording that cannot be written leaves every other output in place.
     let replay =
         saltus_record::Replay { config: &config, open_loop: &open, closed_loop: &closed[0].1 };
-    let mission = m.recorded(&plan, &hops, Some(replay));
+    let mission = recorded(&m, &plan, &hops, Some(replay));
     crate::record::write(&mission, rrd.as_deref(), mcap.as_deref(), viewer.as_deref())?;
     crate::print_out(&summary(&plan, &config, &open, &file, margins.zip(robust.as_ref()), &out))?;
     Ok(ExitCode::SUCCESS)

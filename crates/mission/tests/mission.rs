@@ -1,0 +1,54 @@
+//! The mission library: the Mars mission in one call, its errors by variant, the replanner.
+
+#![allow(clippy::unwrap_used, reason = "a failing test should stop loudly")]
+
+use std::path::Path;
+
+use saltus_format::scenario::{Scenario, parse};
+use saltus_mission::{Mission, MissionError, Planner, Replanner};
+
+fn mars(edit: impl Fn(&str) -> String) -> Scenario {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let text = std::fs::read_to_string(root.join("configs/mars.toml")).unwrap();
+    parse(&edit(&text), &root.join("configs")).unwrap()
+}
+
+#[test]
+fn the_mars_mission_plans_checks_and_lifts_in_one_call() {
+    let mission = Mission::prepare(mars(str::to_owned)).unwrap();
+    let plan = mission.plan(true).unwrap();
+    assert_eq!(plan.hops().len(), 4, "the paper's plan");
+    let hops = mission.lift(&plan);
+    assert_eq!(hops.len(), 4);
+    assert!((hops[0].takeoff[1] - 369.0).abs() < 0.01 && (hops[3].landing[1] - 445.0).abs() < 0.01);
+    let risk = plan.risk.clone().unwrap();
+    assert!(risk.frontier.len() == 7 && risk.frontier[6].predicted_success > 0.9);
+    assert!(
+        plan.hops().iter().all(|h| h.success_probability.is_some_and(|p| (0.0..=1.0).contains(&p)))
+    );
+}
+
+#[test]
+fn errors_come_as_variants() {
+    let missing = mars(|t| t.replace("../assets/mars/tile.png", "../assets/mars/nothing.png"));
+    assert!(matches!(Mission::prepare(missing), Err(MissionError::Terrain(_))));
+    let outside =
+        mars(|t| t.replace("goal = [923.0, 445.0, 59.24]", "goal = [923.0, 5445.0, 59.24]"));
+    let e = Mission::prepare(outside).err().unwrap();
+    assert!(matches!(e, MissionError::Slice { .. }) && !e.is_internal(), "{e}");
+}
+
+#[test]
+fn the_replanner_gives_a_checked_first_hop_from_anywhere_on_the_way() {
+    let mission = Mission::prepare(mars(str::to_owned)).unwrap();
+    let rules = mission.scenario.rules.clone();
+    let safest = Replanner::new(&mission.scenario, &mission.terrain, rules, Planner::Safest);
+    let at = [923.0, 400.0, mission.terrain.height_at(923.0, 400.0).unwrap()];
+    let hop = safest.replan(at, 6).unwrap().unwrap();
+    assert!((hop.takeoff[1] - 400.0).abs() < 0.01 && hop.landing[1] > 400.0, "{hop:?}");
+    assert_eq!(safest.below_min_success(), 0);
+    // One hop left and 45 m to go: the budget becomes the fewest hops any plan needs (the
+    // closed loop itself then stops at its limit), and the hop still heads for the goal.
+    let bounded = safest.replan(at, 1).unwrap().unwrap();
+    assert!(bounded.landing[1] > 400.0, "{bounded:?}");
+}
