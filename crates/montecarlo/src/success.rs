@@ -166,6 +166,36 @@ impl SuccessModel<'_> {
         crate::judged_slope_tan(self.terrain, (x, y), d).atan()
     }
 
+    /// The covariance (x, y, z) of a take-off point drawn with horizontal variances
+    /// `drift_m2` around `p` and snapped onto the surface, and its mean rise: the height's
+    /// moments over the draw from 5 x 5 Gauss-Hermite nodes.
+    fn takeoff_drift(&self, p: [f64; 3], drift_m2: [f64; 2]) -> ([[f64; 3]; 3], f64) {
+        let (sx, sy) = (drift_m2[0].max(0.0).sqrt(), drift_m2[1].max(0.0).sqrt());
+        let none = ([[0.0; 3]; 3], 0.0);
+        if sx == 0.0 && sy == 0.0 {
+            return none;
+        }
+        let Some(h0) = self.ground(p[0], p[1]) else { return none };
+        // Moments of the height over the draw: E[dz dx], E[dz dy], E[dz^2].
+        let (mut zx, mut zy, mut zz, mut zm, mut w) = (0.0, 0.0, 0.0, 0.0, 0.0);
+        for &(a, wa) in &HERMITE[1..6] {
+            for &(b, wb) in &HERMITE[1..6] {
+                let (dx, dy) = (sx * a, sy * b);
+                let Some(h) = self.ground(p[0] + dx, p[1] + dy) else { continue };
+                let dz = h - h0;
+                let ww = wa * wb;
+                (zx, zy, zz, zm, w) =
+                    (zx + ww * dz * dx, zy + ww * dz * dy, zz + ww * dz * dz, zm + ww * dz, w + ww);
+            }
+        }
+        if !(w > 0.0) {
+            return none;
+        }
+        let (zx, zy, zm) = (zx / w, zy / w, zm / w);
+        let var_z = (zz / w - zm * zm).max(0.0);
+        ([[sx * sx, 0.0, zx], [0.0, sy * sy, zy], [zx, zy, var_z]], zm)
+    }
+
     /// The point where the line through the plane point `p` (plane of gradient `n` through
     /// `c`) along the velocity `v` meets the terrain, horizontally; a few secant steps.
     fn onto_ground(
@@ -206,9 +236,28 @@ impl SuccessModel<'_> {
         v0: [f64; 3],
         planned_time_s: f64,
     ) -> Result<Prediction, rules::RuleError> {
+        self.predict_drifted(takeoff, v0, planned_time_s, [0.0, 0.0])
+    }
+
+    /// [`SuccessModel::predict`] for a take-off point drawn around `takeoff` with horizontal
+    /// variances `drift_m2` (x, y) and snapped onto the surface, as the open-loop replay draws
+    /// the take-off of every hop after the first. The drift shifts the whole arc: it adds to the
+    /// position's covariance, its height through the ground's plane about the take-off and the
+    /// spread of the surface about that plane.
+    ///
+    /// # Errors
+    /// As [`SuccessModel::predict`].
+    pub fn predict_drifted(
+        &self,
+        takeoff: [f64; 3],
+        v0: [f64; 3],
+        planned_time_s: f64,
+        drift_m2: [f64; 2],
+    ) -> Result<Prediction, rules::RuleError> {
+        let (drift, rise) = self.takeoff_drift(takeoff, drift_m2);
         let g = self.gravity;
         let q = self.accel_psd;
-        let p0 = [takeoff[0], takeoff[1], takeoff[2] + 0.002];
+        let p0 = [takeoff[0], takeoff[1], takeoff[2] + rise + 0.002];
         let at =
             |t: f64| [p0[0] + v0[0] * t, p0[1] + v0[1] * t, p0[2] + v0[2] * t - 0.5 * g * t * t];
         let clear = |t: f64| {
@@ -305,6 +354,11 @@ impl SuccessModel<'_> {
             s[axis][axis + 3] = spv;
             s[axis + 3][axis] = spv;
             s[axis + 3][axis + 3] = svv;
+        }
+        for a in 0..3 {
+            for b in 0..3 {
+                s[a][b] += drift[a][b];
+            }
         }
         let f = congruence(&rows, &s);
         // Cholesky of the landing point's covariance.

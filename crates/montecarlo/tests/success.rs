@@ -7,8 +7,9 @@
 
 use std::path::Path;
 
-use rand::SeedableRng;
+use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
+use rand_distr::StandardNormal;
 use rayon::prelude::*;
 use saltus_lift::TerrainCheck;
 use saltus_montecarlo::success::SuccessModel;
@@ -137,6 +138,47 @@ fn predicted_success_agrees_with_a_monte_carlo_of_each_hop() {
         let observed = passed as f64 / FLIGHTS as f64;
         worst = worst.max((predicted - observed).abs());
         predictions.push(predicted);
+        lines.push(format!(
+            "{what:48} predicted {:5.1} %  observed {:5.1} %  ({:+.1} pp)",
+            100.0 * predicted,
+            100.0 * observed,
+            100.0 * (predicted - observed)
+        ));
+    }
+    // Open-loop hops after the first take off from a point drawn around the landing (the
+    // paper's drift, variances 1 and 1 m^2) and snapped onto the surface.
+    let drifted = [
+        (flat, 90.0, 8.0, 72.0, "flat, drifted take-off"),
+        (rough, 0.0, 8.0, 70.0, "rough, drifted take-off"),
+        (mission, 90.0, 23.0, 58.4, "the Mars plan's second hop, drifted"),
+    ];
+    for (case, &(place, heading, range, theta, what)) in drifted.iter().enumerate() {
+        let (p0, v0, t) = hop(&terrain, place, heading, range, theta);
+        let (lx, ly) = (p0[0] + v0[0] * t, p0[1] + v0[1] * t);
+        let landing = [lx, ly, terrain.height_at(lx, ly).unwrap()];
+        let cut = slice(&terrain, p0, landing, &SliceTolerances::default()).unwrap();
+        let cast = TerrainCheck::around(&terrain, &cut, 30.0).unwrap();
+        let world = World { terrain: &terrain, cast: &cast, gravity: G, rule: &rule };
+        let predicted = model.predict_drifted(p0, v0, t, [1.0, 1.0]).unwrap().success;
+        let passed: usize = (0..FLIGHTS / 500)
+            .into_par_iter()
+            .map(|chunk| {
+                let mut rng =
+                    ChaCha8Rng::seed_from_u64(900_000 + 1000 * case as u64 + chunk as u64);
+                (0..500)
+                    .filter(|_| {
+                        let (dx, dy): (f64, f64) =
+                            (rng.sample(StandardNormal), rng.sample(StandardNormal));
+                        let (x, y) = (p0[0] + dx, p0[1] + dy);
+                        let from = [x, y, terrain.height_at(x, y).unwrap()];
+                        fly(&world, from, v0, t, &noise, &mut rng)
+                            .is_some_and(|c| judge(&world, &c, t).unwrap().is_none())
+                    })
+                    .count()
+            })
+            .sum();
+        let observed = passed as f64 / FLIGHTS as f64;
+        worst = worst.max((predicted - observed).abs());
         lines.push(format!(
             "{what:48} predicted {:5.1} %  observed {:5.1} %  ({:+.1} pp)",
             100.0 * predicted,
