@@ -48,11 +48,13 @@ pub trait SuccessModel: Sync {
     fn ground(&self, landing: Point2, direction: Direction) -> Self::Ground;
     /// A fast estimate of the probability of success, for ranking.
     fn quick(&self, hop: &Candidate, ground: &Self::Ground) -> f64;
+    /// Why the model cannot judge a hop.
+    type Error: std::error::Error;
     /// The probability of success.
     ///
     /// # Errors
-    /// A message when the model cannot judge the hop (a rule without limits there).
-    fn success(&self, hop: &Candidate) -> Result<f64, String>;
+    /// When the model cannot judge the hop (a rule without limits there, say).
+    fn success(&self, hop: &Candidate) -> Result<f64, Self::Error>;
 }
 
 /// What a plan optimises.
@@ -178,7 +180,7 @@ pub fn plan_with_risk<M: SuccessModel>(
             let p = match known {
                 Some(p) => p,
                 None => {
-                    let p = model.success(&c).map_err(PlanError::Model)?;
+                    let p = model.success(&c).map_err(|e| PlanError::Model(e.to_string()))?;
                     memo.borrow_mut().insert(key, p);
                     p
                 }

@@ -32,7 +32,8 @@ impl SuccessModel for ByLanding {
     fn quick(&self, _: &Candidate, ground: &f64) -> f64 {
         *ground
     }
-    fn success(&self, hop: &Candidate) -> Result<f64, String> {
+    type Error = std::convert::Infallible;
+    fn success(&self, hop: &Candidate) -> Result<f64, Self::Error> {
         Ok(self.p(hop.landing))
     }
 }

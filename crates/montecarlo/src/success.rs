@@ -677,11 +677,10 @@ impl saltus_chta::risk::SuccessModel for SliceModel<'_> {
         (cone * speed).max(0.0)
     }
 
-    fn success(&self, hop: &Candidate) -> Result<f64, String> {
+    type Error = rules::RuleError;
+
+    fn success(&self, hop: &Candidate) -> Result<f64, rules::RuleError> {
         let h = lift_arc(hop, self.slice, self.model.gravity);
-        self.model
-            .predict(h.takeoff, h.takeoff_velocity, h.flight_time_s)
-            .map(|p| p.success)
-            .map_err(|e| e.to_string())
+        self.model.predict(h.takeoff, h.takeoff_velocity, h.flight_time_s).map(|p| p.success)
     }
 }
