@@ -5,7 +5,8 @@ use std::collections::BTreeSet;
 
 use crate::util::Dir;
 
-fn manifest(dir: &Dir, count: usize) {
+/// A manifest of `count` generated missions and two explicit ones on the demo terrain.
+pub(crate) fn manifest(dir: &Dir, count: usize) {
     let root = env!("CARGO_MANIFEST_DIR");
     dir.write(
         "m.toml",

@@ -4,6 +4,7 @@
 
 mod batch;
 mod chta;
+mod faults;
 mod honest;
 mod mars;
 mod recordings;

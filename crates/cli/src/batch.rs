@@ -11,6 +11,7 @@ use std::io::{IsTerminal as _, Write as _};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::sync::Mutex;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
 use anyhow::{Context as _, bail};
@@ -514,6 +515,8 @@ pub fn run(args: &BatchArgs) -> anyhow::Result<ExitCode> {
     if let Some(dir) = args.out.parent().filter(|p| !p.as_os_str().is_empty()) {
         crate::create_output_dir(dir)?;
     }
+    // Before the output is read: a second run on it stops here, naming the first.
+    let lock = crate::guard::OutputLock::take(&args.out)?;
     if let Some(sh) = shard {
         agree_on_record(&args.manifest, &args.out, sh, all.len())?;
     }
@@ -586,33 +589,66 @@ pub fn run(args: &BatchArgs) -> anyhow::Result<ExitCode> {
         .num_threads(threads)
         .build()
         .context("cannot start the threads")?;
-    let written: Vec<anyhow::Result<Line>> = pool.install(|| {
-        todo.par_iter()
-            .map(|x| {
-                let line = run_one(
-                    &m.scenario,
-                    &terrains[x.terrain],
-                    &m.terrains[x.terrain],
-                    x,
-                    args.montecarlo,
-                );
-                let mut text = serde_json::to_string(&line)
-                    .map_err(|e| crate::Internal(format!("cannot encode a result: {e}")))?;
-                text.push('\n');
-                let mut f = file
-                    .lock()
-                    .map_err(|_| crate::Internal("a writer thread failed".to_owned()))?;
-                f.write_all(text.as_bytes()).and_then(|()| f.flush()).map_err(io)?;
-                bar.inc(1);
-                Ok(line)
-            })
-            .collect()
+    let signals = crate::guard::Signals::catch()?;
+    let finished = AtomicBool::new(false);
+    let resume = resume_command(
+        &args.manifest,
+        &args.out,
+        shard.map(|s| (s.index, s.count)),
+        args.montecarlo,
+    );
+    let written: anyhow::Result<Vec<Line>> = std::thread::scope(|scope| {
+        // On SIGINT or SIGTERM: wait for the line being written (the file's mutex), then stop
+        // with every finished line whole in the file and the missions in flight dropped.
+        scope.spawn(|| {
+            while !finished.load(Ordering::SeqCst) {
+                if let Some(sig) = signals.caught() {
+                    let _writing = file.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
+                    bar.finish_and_clear();
+                    eprintln!(
+                        "saltus: interrupted by {}: {} holds every mission finished before it, \
+                         the ones in flight were dropped\nsaltus: to finish the batch: {resume}",
+                        crate::guard::signal_name(sig),
+                        args.out.display()
+                    );
+                    lock.remove();
+                    std::process::exit(
+                        crate::EXIT_INTERRUPTED_BASE + i32::try_from(sig).unwrap_or(0),
+                    );
+                }
+                std::thread::sleep(std::time::Duration::from_millis(10));
+            }
+        });
+        let written = pool.install(|| {
+            // Collected as one result: the first failed write (a full disk) stops the run.
+            todo.par_iter()
+                .map(|x| {
+                    let line = run_one(
+                        &m.scenario,
+                        &terrains[x.terrain],
+                        &m.terrains[x.terrain],
+                        x,
+                        args.montecarlo,
+                    );
+                    let mut text = serde_json::to_string(&line)
+                        .map_err(|e| crate::Internal(format!("cannot encode a result: {e}")))?;
+                    text.push('\n');
+                    let mut f = file
+                        .lock()
+                        .map_err(|_| crate::Internal("a writer thread failed".to_owned()))?;
+                    f.write_all(text.as_bytes()).and_then(|()| f.flush()).map_err(io)?;
+                    bar.inc(1);
+                    Ok(line)
+                })
+                .collect()
+        });
+        finished.store(true, Ordering::SeqCst);
+        written
     });
     bar.finish_and_clear();
+    drop(signals);
     let mut lines = done;
-    for l in written {
-        lines.push(l?);
-    }
+    lines.extend(written?);
     crate::print_out(&summary(&lines))?;
     crate::write_output(&args.out.with_extension("svg"), summary_svg(&lines).as_bytes())?;
     Ok(ExitCode::SUCCESS)

@@ -2,11 +2,14 @@
 //!
 //! Exit codes: 0 a path exists (or the job succeeded), 1 no path exists, 2 invalid input,
 //! 3 an internal error (a plan failed the independent check: a bug to report), 4 an output
-//! could not be written (an unwritable place, a full disk).
+//! could not be written (an unwritable place, a full disk), 128 + the signal (130 for SIGINT,
+//! 143 for SIGTERM) a `saltus batch` stopped by that signal, cleanly: every line in its output
+//! whole, `--resume` finishes it.
 
 mod batch;
 mod chta;
 mod figure;
+mod guard;
 mod merge;
 mod mission;
 mod record;
@@ -25,6 +28,8 @@ const EXIT_INVALID: u8 = 2;
 const EXIT_INTERNAL: u8 = 3;
 /// Exit code: an output could not be written.
 const EXIT_IO: u8 = 4;
+/// Exit code of a batch stopped by a signal, less the signal's number (the shell's convention).
+const EXIT_INTERRUPTED_BASE: i32 = 128;
 
 #[derive(Parser)]
 #[command(name = "saltus", version, about = "Constrained hopping mission planning on terrain")]

@@ -1,0 +1,122 @@
+//! Faults (issue 15): two batches on one output, SIGINT and SIGTERM mid-run.
+
+use std::collections::BTreeSet;
+use std::process::{Child, Command, Stdio};
+use std::time::{Duration, Instant};
+
+use crate::batch::manifest;
+use crate::util::Dir;
+
+/// A slow batch (each mission replayed 20 times, one thread, about 50 ms a mission) in the
+/// background.
+fn spawn_slow(dir: &Dir, out: &str) -> Child {
+    Command::new(env!("CARGO_BIN_EXE_saltus"))
+        .args(["batch", "m.toml", "--out", out, "--jobs", "1", "--montecarlo", "20"])
+        .current_dir(dir.file(""))
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap()
+}
+
+/// Waits until `ready` holds (at most 60 s).
+fn wait_for(what: &str, ready: impl Fn() -> bool) {
+    let t0 = Instant::now();
+    while !ready() {
+        assert!(t0.elapsed() < Duration::from_secs(60), "timed out waiting for {what}");
+        std::thread::sleep(Duration::from_millis(10));
+    }
+}
+
+/// The ids of the output's lines, each line checked whole JSON and the file checked to end
+/// with a newline.
+fn ids(dir: &Dir, out: &str) -> Vec<String> {
+    let text = std::fs::read_to_string(dir.file(out)).unwrap();
+    assert!(text.is_empty() || text.ends_with('\n'), "a torn last line in {out}");
+    text.lines()
+        .map(|l| {
+            let v: serde_json::Value = serde_json::from_str(l).unwrap();
+            v["id"].as_str().unwrap().to_owned()
+        })
+        .collect()
+}
+
+/// Asserts every one of `count` missions is in `out` exactly once.
+fn each_once(dir: &Dir, out: &str, count: usize) {
+    let got = ids(dir, out);
+    let unique: BTreeSet<&String> = got.iter().collect();
+    assert_eq!((got.len(), unique.len()), (count, count), "every mission exactly once");
+}
+
+fn stderr_of(child: Child) -> (i32, String) {
+    let out = child.wait_with_output().unwrap();
+    (out.status.code().unwrap_or(-1), String::from_utf8_lossy(&out.stderr).into_owned())
+}
+
+#[test]
+fn a_second_batch_on_the_same_output_stops_naming_the_first() {
+    let dir = Dir::new();
+    // 58 generated and 2 explicit missions.
+    manifest(&dir, 58);
+    let mut first = spawn_slow(&dir, "r.jsonl");
+    let pid = first.id();
+    let lock = dir.file("r.jsonl.lock");
+    wait_for("the first run's lock", || {
+        std::fs::read_to_string(&lock).is_ok_and(|t| t.trim() == pid.to_string())
+    });
+    for args in [
+        &["batch", "m.toml", "--out", "r.jsonl", "--resume"][..],
+        &["batch", "m.toml", "--out", "r.jsonl"],
+    ] {
+        let second = dir.run(args);
+        assert_eq!(second.code, 2, "{}", second.stderr);
+        let want = format!("r.jsonl is being written by another saltus batch (pid {pid}");
+        assert!(second.stderr.contains(&want), "{want:?} in:\n{}", second.stderr);
+        assert!(second.stderr.contains("--resume"), "{}", second.stderr);
+    }
+    assert!(first.try_wait().unwrap().is_none(), "the first run was left alone");
+    // SIGKILL leaves the lock file behind but not the lock: --resume goes on.
+    first.kill().unwrap();
+    first.wait().unwrap();
+    assert!(lock.exists());
+    let done = ids(&dir, "r.jsonl").len();
+    assert!(done < 60, "killed mid-run ({done} lines)");
+    let resumed = dir.run(&["batch", "m.toml", "--out", "r.jsonl", "--resume"]);
+    assert_eq!(resumed.code, 0, "{}", resumed.stderr);
+    each_once(&dir, "r.jsonl", 60);
+    assert!(!lock.exists(), "a finished run removes its lock file");
+}
+
+#[test]
+fn sigint_and_sigterm_stop_between_lines_and_resume_finishes() {
+    let dir = Dir::new();
+    // 58 generated and 2 explicit missions.
+    manifest(&dir, 58);
+    for (sig, name, code) in [("INT", "SIGINT", 130), ("TERM", "SIGTERM", 143)] {
+        let out = format!("{name}.jsonl");
+        let child = spawn_slow(&dir, &out);
+        wait_for("three lines", || {
+            std::fs::read_to_string(dir.file(&out)).is_ok_and(|t| t.lines().count() >= 3)
+        });
+        let sent = Command::new("kill").args(["-s", sig, &child.id().to_string()]).status();
+        assert!(sent.unwrap().success());
+        let (got, stderr) = stderr_of(child);
+        assert_eq!(got, code, "{stderr}");
+        assert!(stderr.contains(&format!("interrupted by {name}")), "{stderr}");
+        let resume = format!("saltus batch m.toml --out {out} --montecarlo 20 --resume");
+        assert!(stderr.contains(&resume), "{resume:?} in:\n{stderr}");
+        assert!(!stderr.contains("panicked"), "{stderr}");
+        let done = ids(&dir, &out);
+        assert!((3..60).contains(&done.len()), "{} lines after {name}", done.len());
+        assert!(!dir.file(&format!("{out}.lock")).exists());
+        let resumed =
+            dir.run(&["batch", "m.toml", "--out", &out, "--montecarlo", "20", "--resume"]);
+        assert_eq!(resumed.code, 0, "{}", resumed.stderr);
+        assert!(
+            resumed.stderr.contains(&format!("{} already in", done.len())),
+            "{}",
+            resumed.stderr
+        );
+        each_once(&dir, &out, 60);
+    }
+}
