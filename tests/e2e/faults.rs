@@ -1,4 +1,5 @@
-//! Faults (issue 15): two batches on one output, SIGINT and SIGTERM mid-run.
+//! Faults (issue 15): two batches on one output, SIGINT and SIGTERM mid-run, a file size limit
+//! on the output, hostile sizes under a memory limit.
 
 use std::collections::BTreeSet;
 use std::process::{Child, Command, Stdio};
@@ -119,4 +120,50 @@ fn sigint_and_sigterm_stop_between_lines_and_resume_finishes() {
         );
         each_once(&dir, &out, 60);
     }
+}
+
+/// Runs `saltus ARGS` in `dir` through `sh` with the shell commands `limits` first.
+fn run_limited(dir: &Dir, limits: &str, args: &[&str]) -> crate::util::Run {
+    let mut script = format!("{limits}; exec \"$0\"");
+    for i in 1..=args.len() {
+        script.push_str(&format!(" \"${{{i}}}\""));
+    }
+    let out = Command::new("sh")
+        .arg("-c")
+        .arg(script)
+        .arg(env!("CARGO_BIN_EXE_saltus"))
+        .args(args)
+        .current_dir(dir.file(""))
+        .output()
+        .unwrap();
+    crate::util::Run {
+        code: out.status.code().unwrap_or(-1),
+        stdout: String::from_utf8_lossy(&out.stdout).into_owned(),
+        stderr: String::from_utf8_lossy(&out.stderr).into_owned(),
+    }
+}
+
+#[test]
+fn a_full_output_stops_at_once_and_resume_completes_it() {
+    let dir = Dir::new();
+    manifest(&dir, 198);
+    // 16 blocks of 512 bytes: about 30 of the 200 lines fit. SIGXFSZ ignored, so the write
+    // that crosses the limit fails with EFBIG instead of killing the process.
+    let full = run_limited(
+        &dir,
+        "trap '' XFSZ; ulimit -f 16",
+        &["batch", "m.toml", "--out", "r.jsonl", "--jobs", "2"],
+    );
+    assert_eq!(full.code, 4, "{}", full.stderr);
+    assert!(full.stderr.contains("cannot write r.jsonl"), "{}", full.stderr);
+    assert!(full.stderr.contains("File too large"), "{}", full.stderr);
+    assert!(!full.stderr.contains("panicked"), "{}", full.stderr);
+    let size = std::fs::metadata(dir.file("r.jsonl")).unwrap().len();
+    assert!(size <= 16 * 512, "{size} bytes");
+    let done = ids(&dir, "r.jsonl");
+    assert!((10..200).contains(&done.len()), "{} lines before the limit", done.len());
+    let resumed = dir.run(&["batch", "m.toml", "--out", "r.jsonl", "--resume"]);
+    assert_eq!(resumed.code, 0, "{}", resumed.stderr);
+    assert!(resumed.stderr.contains(&format!("{} already in", done.len())), "{}", resumed.stderr);
+    each_once(&dir, "r.jsonl", 200);
 }

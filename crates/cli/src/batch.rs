@@ -636,7 +636,7 @@ pub fn run(args: &BatchArgs) -> anyhow::Result<ExitCode> {
                     let mut f = file
                         .lock()
                         .map_err(|_| crate::Internal("a writer thread failed".to_owned()))?;
-                    f.write_all(text.as_bytes()).and_then(|()| f.flush()).map_err(io)?;
+                    write_line(&mut f, text.as_bytes()).map_err(io)?;
                     bar.inc(1);
                     Ok(line)
                 })
@@ -652,6 +652,17 @@ pub fn run(args: &BatchArgs) -> anyhow::Result<ExitCode> {
     crate::print_out(&summary(&lines))?;
     crate::write_output(&args.out.with_extension("svg"), summary_svg(&lines).as_bytes())?;
     Ok(ExitCode::SUCCESS)
+}
+
+/// Writes one line whole, or not at all: a write that fails part-way (a full disk, a file size
+/// limit) is cut back, so the file ends with the last whole line.
+fn write_line(f: &mut std::fs::File, text: &[u8]) -> std::io::Result<()> {
+    let before = f.metadata()?.len();
+    let result = f.write_all(text).and_then(|()| f.flush());
+    if result.is_err() {
+        let _ = f.set_len(before);
+    }
+    result
 }
 
 fn distance(l: &Line) -> f64 {
