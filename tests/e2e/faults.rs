@@ -167,3 +167,75 @@ fn a_full_output_stops_at_once_and_resume_completes_it() {
     assert!(resumed.stderr.contains(&format!("{} already in", done.len())), "{}", resumed.stderr);
     each_once(&dir, "r.jsonl", 200);
 }
+
+/// A chain file on a 76 m flat segment, with `extra` keys.
+fn chain(extra: &str) -> String {
+    format!(
+        r#"{{"gravity": 3.711, "clearance": 0.05, "vertices": [[0.0, 0.0], [76.0, 0.0]],
+  "segments": [{{"forward": {{"takeoff_deg": [60, 90], "max_takeoff_speed": 10,
+                "landing_deg": [-90, -60], "max_landing_speed": 10}}}}],
+  "start": [0.0, 0.0], "goal": [76.0, 0.0]{extra}}}"#
+    )
+}
+
+#[test]
+fn hostile_sizes_are_errors_under_a_memory_limit() {
+    let dir = Dir::new();
+    let root = env!("CARGO_MANIFEST_DIR");
+    let demo = std::fs::read_to_string(format!("{root}/configs/demo.toml"))
+        .unwrap()
+        .replace("../assets/terrain/demo.asc", &format!("{root}/assets/terrain/demo.asc"));
+    let with = |key: &str, value: &str| {
+        let mut out: Vec<String> = demo
+            .lines()
+            .map(|l| {
+                if l.starts_with(&format!("{key} =")) {
+                    format!("{key} = {value}")
+                } else {
+                    l.to_owned()
+                }
+            })
+            .collect();
+        out.push(String::new());
+        out.join("\n")
+    };
+    dir.write("far.toml", &with("goal", "[1.0e9, 30.5, 3.43]"));
+    dir.write("far-start.toml", &with("start", "[-1.0e9, 30.5, 0.09]"));
+    dir.write("k.toml", &with("points_per_segment", "1000000000000"));
+    dir.write("huge.toml", &with("terrain", "\"huge.asc\""));
+    dir.write(
+        "huge.asc",
+        "ncols 1000000\nnrows 1000000\nxllcorner 0\nyllcorner 0\ncellsize 1\nNODATA_value -9999\n1 2 3\n",
+    );
+    dir.write("k.json", &chain(r#", "points_per_segment": 1000000000000"#));
+    // A chain file of 100 MB (sparse: the size is what is refused).
+    let big = std::fs::File::create(dir.file("big.json")).unwrap();
+    big.set_len(100 << 20).unwrap();
+    manifest(&dir, 1_000_000_000_000);
+    dir.write("demo.toml", &demo);
+    // 1 GiB of address space: the demo plans in it, no claim below fits in it.
+    let limit = "ulimit -v 1048576";
+    let fits = run_limited(&dir, limit, &["plan", "demo.toml"]);
+    assert_eq!(fits.code, 0, "{}", fits.stderr);
+    let cases: [(&[&str], &[&str]); 7] = [
+        (&["plan", "far.toml"], &["the goal (1000000000, 30.5) is outside the terrain"]),
+        (&["plan", "far-start.toml"], &["the start (-1000000000, 30.5) is outside the terrain"]),
+        (&["plan", "k.toml"], &["1000000000000 points per segment make", "more than the limit"]),
+        (&["plan", "huge.toml"], &["huge.asc", "ncols x nrows is 1000000 x 1000000", "at most"]),
+        (&["chta", "k.json"], &["k.json", "1000000000000 points per segment make"]),
+        (&["chta", "big.json"], &["big.json", "104857600 bytes; at most 67108864 are read"]),
+        (
+            &["batch", "m.toml", "--out", "r.jsonl"],
+            &["m.toml", "generate[0].count: 1000000000000 makes", "at most 10000000"],
+        ),
+    ];
+    for (args, says) in cases {
+        let run = run_limited(&dir, limit, args);
+        assert_eq!(run.code, 2, "{args:?}: {}", run.stderr);
+        for s in says {
+            assert!(run.stderr.contains(s), "{args:?}: {s:?} in:\n{}", run.stderr);
+        }
+        assert!(!run.stderr.contains("memory allocation"), "{args:?}: {}", run.stderr);
+    }
+    assert!(!dir.file("r.jsonl").exists(), "nothing written for a refused manifest");
+}

@@ -122,11 +122,35 @@ fn frontier(out: &mut String, plan: &Plan) {
     }
 }
 
+/// The most bytes of a chain file read: about 500 000 segments, a quarter of what the planner
+/// takes at its least resolution (its limit is 2 000 000 nodes). Parsing holds a few times the
+/// file's size, so a larger file is refused before it is read.
+const MAX_CHAIN_BYTES: u64 = 64 << 20;
+
+/// The text of the chain file at `path`, refused before it is read when it is too large to plan.
+fn read_chain_text(path: &std::path::Path) -> anyhow::Result<String> {
+    let cannot = || format!("cannot read the chain file {}", path.display());
+    let len = std::fs::metadata(path).with_context(cannot)?.len();
+    if len > MAX_CHAIN_BYTES {
+        anyhow::bail!(
+            "invalid chain file {}: it has {len} bytes; at most {MAX_CHAIN_BYTES} are read (about \
+             500 000 segments; the planner takes at most 2 000 000 nodes)",
+            path.display()
+        );
+    }
+    let mut text = String::new();
+    std::io::Read::read_to_string(
+        &mut std::io::Read::take(std::fs::File::open(path).with_context(cannot)?, MAX_CHAIN_BYTES),
+        &mut text,
+    )
+    .with_context(cannot)?;
+    Ok(text)
+}
+
 /// Runs `saltus chta`.
 pub fn run(args: &Args) -> anyhow::Result<ExitCode> {
     let path = &args.chain;
-    let text = std::fs::read_to_string(path)
-        .with_context(|| format!("cannot read the chain file {}", path.display()))?;
+    let text = read_chain_text(path)?;
     let spec = saltus_format::chain::parse(&text)
         .with_context(|| format!("invalid chain file {}", path.display()))?;
     let resolution = match args.points_per_segment.or(spec.points_per_segment) {

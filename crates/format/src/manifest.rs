@@ -29,6 +29,10 @@ use serde::Deserialize;
 use crate::FormatError;
 use crate::scenario::{RasterFile, Scenario};
 
+/// The most missions one manifest makes (explicit and generated): a batch holds them all, about
+/// 200 bytes each.
+pub const MAX_MISSIONS: usize = 10_000_000;
+
 /// `[[terrain]]`, as in the file.
 #[derive(Clone, Debug, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -151,8 +155,21 @@ pub fn read(path: &Path) -> Result<Manifest, FormatError> {
             }
         }
     }
+    let mut total = file.mission.len();
     for (i, g) in file.generate.iter().enumerate() {
         known(format!("generate[{i}].terrain"), &g.terrain)?;
+        // Before any mission is drawn: a batch holds every mission of its manifest.
+        total = total.saturating_add(g.count);
+        if total > MAX_MISSIONS {
+            return Err(FormatError::invalid(
+                format!("generate[{i}].count"),
+                format!(
+                    "{} makes {total} missions; a manifest makes at most {MAX_MISSIONS}: split \
+                     the batch into several manifests",
+                    g.count
+                ),
+            ));
+        }
         if !(g.min_distance.is_finite()
             && g.min_distance > 0.0
             && g.max_distance.is_finite()
