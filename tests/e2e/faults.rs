@@ -239,3 +239,18 @@ fn hostile_sizes_are_errors_under_a_memory_limit() {
     }
     assert!(!dir.file("r.jsonl").exists(), "nothing written for a refused manifest");
 }
+
+#[test]
+fn fuzz_regressions_stay_fixed() {
+    // tools/fuzz replays every input kept in tests/fuzz/regressions/TARGET/ through the command
+    // that reads it: no panic, no signal, no hang, only exit codes main.rs defines.
+    let root = env!("CARGO_MANIFEST_DIR");
+    let out = Command::new("python3")
+        .args([&format!("{root}/tools/fuzz"), "replay", "--bin", env!("CARGO_BIN_EXE_saltus")])
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success(), "{text}{}", String::from_utf8_lossy(&out.stderr));
+    assert!(text.contains("mtl/kd-two-numbers.mtl: exit 2"), "{text}");
+    assert!(text.contains(", 0 findings"), "{text}");
+}

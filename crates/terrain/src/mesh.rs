@@ -78,6 +78,7 @@ impl Mesh {
     /// # Errors
     /// [`TerrainError`] naming the file and what is wrong.
     pub fn read_obj(path: &Path) -> Result<Self, TerrainError> {
+        check_material_libraries(path)?;
         let options =
             tobj::LoadOptions { triangulate: true, single_index: true, ..Default::default() };
         let (models, materials) = tobj::load_obj(path, &options).map_err(|e| match e {
@@ -186,4 +187,33 @@ impl Mesh {
         }
         best
     }
+}
+
+/// Refuses the lines of an OBJ's material libraries that tobj 4.0 panics on instead of
+/// returning an error (found by `tools/fuzz mtl`): a colour (`Ka`, `Kd`, `Ks`, `Ke`) with fewer
+/// than three numbers. A library that cannot be read is left to tobj, which says so.
+fn check_material_libraries(obj: &Path) -> Result<(), TerrainError> {
+    let Ok(text) = std::fs::read_to_string(obj) else { return Ok(()) };
+    let dir = obj.parent().unwrap_or_else(|| Path::new(""));
+    for line in text.lines() {
+        if line.split_whitespace().next() != Some("mtllib") {
+            continue;
+        }
+        // As tobj takes it: everything after the first space, trimmed.
+        let name = line.split_once(' ').map_or("", |(_, rest)| rest.trim());
+        let mtl = dir.join(name);
+        let Ok(lib) = std::fs::read_to_string(&mtl) else { continue };
+        for (n, l) in lib.lines().enumerate() {
+            let mut words = l.split_whitespace();
+            if let Some(key @ ("Ka" | "Kd" | "Ks" | "Ke")) = words.next()
+                && words.count() < 3
+            {
+                return Err(TerrainError::format(
+                    &mtl,
+                    format!("line {}: `{key}` needs three numbers (r g b)", n + 1),
+                ));
+            }
+        }
+    }
+    Ok(())
 }
