@@ -78,7 +78,11 @@ proptest! {
         let chain = m.chain.clone();
         let model = ByLanding { phase };
         let base = plan(&chain, m.start, m.goal, &options()).unwrap();
-        prop_assume!(base.is_feasible() && !base.hops().is_empty());
+        // Infeasible missions and missions already at the goal have nothing to choose (not
+        // rejected: that would exhaust proptest's global rejects over 200 cases).
+        if !base.is_feasible() || base.hops().is_empty() {
+            return Ok(());
+        }
         let fewest = base.hops().len() as u64;
         let risk = RiskOptions { objective: Objective::Safest, max_hops: fewest + 3, frontier: true };
         let p = plan_with_risk(&chain, m.start, m.goal, &options(), &model, &risk).unwrap();
