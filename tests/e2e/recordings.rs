@@ -17,7 +17,7 @@ fn plan_writes_both_recordings() {
     assert_eq!(run.code, 0, "{}", run.stderr);
     let hops = hop_count(&run.json());
     let rrd = saltus_record::inspect::rrd(&dir.file("p.rrd")).unwrap();
-    assert_eq!(rrd.footers, 1);
+    assert_eq!(rrd.footers, 2, "the recording and its blueprint");
     for e in ["/mission/terrain", "/mission/chain", "/mission/plan/arcs", "/mission/hopper"] {
         assert!(rrd.rows.contains_key(e), "{e} in {:?}", rrd.rows.keys());
     }
@@ -105,7 +105,7 @@ fn spawn_needs_the_viewer_and_opens_the_file() {
         std::thread::sleep(std::time::Duration::from_millis(50));
     }
     assert_eq!(opened.trim(), "s.rrd");
-    assert_eq!(saltus_record::inspect::rrd(&dir.file("s.rrd")).unwrap().footers, 1);
+    assert_eq!(saltus_record::inspect::rrd(&dir.file("s.rrd")).unwrap().footers, 2);
 }
 
 /// A recording that cannot be written is an error naming the file, exit 4 (an output, not

@@ -54,7 +54,9 @@ RRD_ENTITIES = [
 ]
 REPLAY_ENTITIES = [
     "/mission/montecarlo/robots",
-    "/mission/closed_loop/paths",
+    "/mission/closed_loop/fewest_hops/paths",
+    "/mission/closed_loop/safest/paths",
+    "/mission/closed_loop/min_success/paths",
     "/stats/landing_error_m/median",
 ]
 

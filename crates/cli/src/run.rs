@@ -356,8 +356,11 @@ pub fn run(args: &RunArgs) -> anyhow::Result<ExitCode> {
     let frontier = plan.risk.as_ref().map_or(&[][..], |r| &r.frontier[..]);
     write(&out.join("frontier.svg"), &figure::frontier_svg(frontier, &observed))?;
     // Last: a recording that cannot be written leaves every other output in place.
-    let replay =
-        saltus_record::Replay { config: &config, open_loop: &open, closed_loop: &closed[0].1 };
+    let replay = saltus_record::Replay {
+        config: &config,
+        open_loop: &open,
+        closed_loops: closed.iter().map(|(p, c, _, _)| (p.name(), c)).collect(),
+    };
     let mission = m.recorded(&plan, &hops, Some(replay));
     crate::record::write(&mission, rrd.as_deref(), mcap.as_deref(), viewer.as_deref())?;
     crate::print_out(&summary(&plan, &config, &open, &file, margins.zip(robust.as_ref()), &out))?;

@@ -42,7 +42,11 @@ fn bench(c: &mut Criterion) {
         chain: &ch,
         plan: &p,
         hops: &hops,
-        replay: Some(Replay { config: &config, open_loop: &open, closed_loop: &closed }),
+        replay: Some(Replay {
+            config: &config,
+            open_loop: &open,
+            closed_loops: vec![("fewest_hops", &closed)],
+        }),
     };
     let dir = tempfile::tempdir().unwrap();
     let options = RecordOptions::default();

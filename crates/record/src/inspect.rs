@@ -1,12 +1,12 @@
 //! Reading recordings back: what a file holds, by rerun's own decoder and the mcap reader.
 
-use std::collections::BTreeMap;
+use std::collections::{BTreeMap, BTreeSet};
 use std::path::Path;
 
 use crate::RecordError;
 
-/// What an .rrd holds.
-#[derive(Clone, Debug, Default, PartialEq, Eq)]
+/// What an .rrd holds: the recording's data (`rows`...) and its blueprint apart.
+#[derive(Clone, Debug, Default, PartialEq)]
 pub struct RrdSummary {
     /// Rows logged, by entity path.
     pub rows: BTreeMap<String, usize>,
@@ -14,8 +14,23 @@ pub struct RrdSummary {
     pub static_rows: BTreeMap<String, usize>,
     /// Timelines met, with the rows logged on each.
     pub timelines: BTreeMap<String, usize>,
-    /// Footers (RRD manifests) read: 1 for a complete file from one recording.
+    /// Footers (RRD manifests) read: one per store, so 2 for a complete file of saltus (the
+    /// recording and its blueprint).
     pub footers: usize,
+    /// The timelines each entity's rows are on.
+    pub entity_timelines: BTreeMap<String, BTreeSet<String>>,
+    /// The components logged at each entity, e.g. `Mesh3D:vertex_normals`.
+    pub components: BTreeMap<String, BTreeSet<String>>,
+    /// For each entity with a `Mesh3D`, the extent of its vertices in the plane:
+    /// [x min, x max, y min, y max], m.
+    pub mesh_extents: BTreeMap<String, [f64; 4]>,
+    /// Entities of the blueprint (the viewer's layout), e.g. `/viewport`, `/view/<id>`.
+    pub blueprint_entities: BTreeSet<String>,
+    /// The view classes of the blueprint (`3D`, `TimeSeries`, `TextLog`...) with their
+    /// origins, as (class, origin), sorted.
+    pub blueprint_views: Vec<(String, String)>,
+    /// Whether the file asks the viewer to make its blueprint the active and default one.
+    pub blueprint_activated: bool,
 }
 
 fn incomplete(path: &Path, reason: impl Into<String>) -> RecordError {
@@ -37,11 +52,44 @@ pub fn rrd(path: &Path) -> Result<RrdSummary, RecordError> {
     let mut out = RrdSummary::default();
     for msg in messages.by_ref() {
         let msg = msg.map_err(|e| incomplete(path, format!("cannot decode: {e}")))?;
-        let LogMsg::ArrowMsg(_, arrow) = msg else { continue };
+        let (store, arrow) = match msg {
+            LogMsg::ArrowMsg(store, arrow) => (store, arrow),
+            LogMsg::BlueprintActivationCommand(cmd) => {
+                out.blueprint_activated |= cmd.make_active && cmd.make_default;
+                continue;
+            }
+            LogMsg::SetStoreInfo(_) => continue,
+        };
         let chunk = Chunk::from_arrow_msg(&arrow)
             .map_err(|e| incomplete(path, format!("bad chunk: {e}")))?;
         let entity = chunk.entity_path().to_string();
+        if store.kind() == rerun::StoreKind::Blueprint {
+            blueprint_chunk(&chunk, &mut out);
+            out.blueprint_entities.insert(entity);
+            continue;
+        }
         let rows = chunk.num_rows();
+        out.entity_timelines
+            .entry(entity.clone())
+            .or_default()
+            .extend(chunk.timelines().keys().map(ToString::to_string));
+        out.components
+            .entry(entity.clone())
+            .or_default()
+            .extend(chunk.component_descriptors().map(|d| d.component.to_string()));
+        let positions = rerun::Mesh3D::descriptor_vertex_positions().component;
+        for row in chunk.iter_component::<rerun::components::Position3D>(positions) {
+            let e = out.mesh_extents.entry(entity.clone()).or_insert([
+                f64::INFINITY,
+                f64::NEG_INFINITY,
+                f64::INFINITY,
+                f64::NEG_INFINITY,
+            ]);
+            for p in row.iter() {
+                let (x, y) = (f64::from(p.x()), f64::from(p.y()));
+                *e = [e[0].min(x), e[1].max(x), e[2].min(y), e[3].max(y)];
+            }
+        }
         if chunk.is_static() {
             *out.static_rows.entry(entity.clone()).or_default() += rows;
         }
@@ -59,6 +107,24 @@ pub fn rrd(path: &Path) -> Result<RrdSummary, RecordError> {
         return Err(incomplete(path, "no footer"));
     }
     Ok(out)
+}
+
+/// The views of a blueprint chunk: (class, origin) of each `ViewBlueprint` row.
+fn blueprint_chunk(chunk: &rerun::log::Chunk, out: &mut RrdSummary) {
+    use rerun::blueprint::components::{ViewClass, ViewOrigin};
+    use rerun::external::re_sdk_types::blueprint::archetypes::ViewBlueprint;
+    let classes: Vec<String> = chunk
+        .iter_component::<ViewClass>(ViewBlueprint::descriptor_class_identifier().component)
+        .flat_map(|row| row.iter().map(|c| c.0.to_string()).collect::<Vec<_>>())
+        .collect();
+    let origins: Vec<String> = chunk
+        .iter_component::<ViewOrigin>(ViewBlueprint::descriptor_space_origin().component)
+        .flat_map(|row| row.iter().map(|c| c.0.to_string()).collect::<Vec<_>>())
+        .collect();
+    for (class, origin) in classes.into_iter().zip(origins) {
+        out.blueprint_views.push((class, origin));
+    }
+    out.blueprint_views.sort();
 }
 
 /// One channel of an MCAP file.

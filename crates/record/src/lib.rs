@@ -62,7 +62,7 @@ mod schema;
 
 pub use mcap_file::{HOPPER_FRAME, MISSION_FRAME, TOPICS, WORLD_FRAME, schemas};
 pub use mesh::MeshOptions;
-pub use rrd::{HOP, SIM_TIME};
+pub use rrd::{CLOSED_LOOP_COLORS, HOP, SIM_TIME};
 
 /// A mission to record: the terrain, its slice and chain, the plan and, after a replay, the
 /// Monte-Carlo results.
@@ -89,8 +89,9 @@ pub struct Replay<'a> {
     pub config: &'a Config,
     /// The open-loop replay.
     pub open_loop: &'a OpenLoop,
-    /// The closed-loop replay.
-    pub closed_loop: &'a ClosedLoop,
+    /// The closed-loop replays, each with its planner's name (`fewest_hops`, `safest`,
+    /// `min_success`...), the first the one whose runs are logged replan by replan.
+    pub closed_loops: Vec<(&'a str, &'a ClosedLoop)>,
 }
 
 /// A mission drawn once, ready to be written as either file.
@@ -161,11 +162,16 @@ impl RecordOptions {
         positive("pose_step_s", self.pose_step_s)?;
         positive("cone_length_m", self.cone_length_m)?;
         positive("mesh.detail_ratio", self.mesh.detail_ratio)?;
-        if !(self.mesh.corridor_m.is_finite() && self.mesh.corridor_m >= 0.0) {
-            return Err(RecordError::Option {
-                name: "mesh.corridor_m",
-                reason: format!("must be finite and >= 0, got {}", self.mesh.corridor_m),
-            });
+        for (name, v) in [
+            ("mesh.corridor_m", self.mesh.corridor_m),
+            ("mesh.margin_ratio", self.mesh.margin_ratio),
+        ] {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(RecordError::Option {
+                    name,
+                    reason: format!("must be finite and >= 0, got {v}"),
+                });
+            }
         }
         for (name, n) in [
             ("arc_samples", self.arc_samples),

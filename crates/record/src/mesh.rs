@@ -16,11 +16,24 @@ pub struct MeshOptions {
     /// Largest number of triangles; detail is lowered (grids) or far triangles dropped (meshes)
     /// to stay within it.
     pub max_triangles: usize,
+    /// How far the drawn terrain reaches from the s-g line, past the corridor, as a share of the
+    /// mission's horizontal length: nothing farther than `corridor_m + margin_ratio * length`
+    /// (plus one cell) is drawn.
+    pub margin_ratio: f64,
 }
 
 impl Default for MeshOptions {
     fn default() -> Self {
-        Self { corridor_m: 30.0, detail_ratio: 4.0, max_triangles: 400_000 }
+        Self { corridor_m: 30.0, detail_ratio: 4.0, max_triangles: 400_000, margin_ratio: 0.5 }
+    }
+}
+
+impl MeshOptions {
+    /// The farthest the drawn terrain reaches from the s-g line for a mission `length_m` long
+    /// (horizontally), m.
+    #[must_use]
+    pub fn margin_m(&self, length_m: f64) -> f64 {
+        self.corridor_m + self.margin_ratio * length_m
     }
 }
 
@@ -33,6 +46,8 @@ pub struct DisplayMesh {
     pub triangles: Vec<[u32; 3]>,
     /// Slope of the terrain at each vertex, rad.
     pub slope_rad: Vec<f32>,
+    /// Unit normal of the terrain at each vertex, pointing up.
+    pub normals: Vec<[f32; 3]>,
     /// Grid cells per triangle edge inside the corridor (1: full detail); 1 for meshes.
     pub corridor_stride: usize,
     /// Triangles of the terrain itself, before decimation.
@@ -86,6 +101,16 @@ fn rect_segment_distance(rect: [f64; 4], a: [f64; 2], b: [f64; 2]) -> f64 {
         .fold(f64::INFINITY, f64::min)
 }
 
+/// The farthest any point of the rectangle [x0, x1] x [y0, y1] is from the segment a-b: the
+/// distance to a segment is convex, so it is greatest at a corner.
+fn rect_segment_farthest(rect: [f64; 4], a: [f64; 2], b: [f64; 2]) -> f64 {
+    let [x0, x1, y0, y1] = rect;
+    [[x0, y0], [x0, y1], [x1, y0], [x1, y1]]
+        .iter()
+        .map(|&c| rect_segment_distance([c[0], c[0], c[1], c[1]], a, b))
+        .fold(0.0, f64::max)
+}
+
 /// Builds the display mesh of `terrain` around the line `start`-`goal` (world frame), shifted
 /// by `-origin`.
 #[must_use]
@@ -107,6 +132,7 @@ struct Builder<K> {
     index: HashMap<K, u32>,
     positions: Vec<[f32; 3]>,
     slope_rad: Vec<f32>,
+    normals: Vec<[f32; 3]>,
     triangles: Vec<[u32; 3]>,
 }
 
@@ -116,18 +142,24 @@ impl<K: std::hash::Hash + Eq + Copy> Builder<K> {
             index: HashMap::new(),
             positions: Vec::new(),
             slope_rad: Vec::new(),
+            normals: Vec::new(),
             triangles: Vec::new(),
         }
     }
 
-    fn vertex(&mut self, key: K, make: impl FnOnce() -> ([f32; 3], f32)) -> u32 {
+    fn vertex(&mut self, key: K, make: impl FnOnce() -> ([f32; 3], [f64; 3])) -> u32 {
         if let Some(&i) = self.index.get(&key) {
             return i;
         }
         let i = u32::try_from(self.positions.len()).unwrap_or(u32::MAX);
-        let (p, s) = make();
+        let (p, n) = make();
+        // Upward unit normal; its tilt from the vertical is the slope.
+        let len = (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt();
+        let n = if len > 0.0 { n.map(|c| c / len) } else { [0.0, 0.0, 1.0] };
+        let n = if n[2] < 0.0 { n.map(|c| -c) } else { n };
         self.positions.push(p);
-        self.slope_rad.push(s);
+        self.slope_rad.push(n[0].hypot(n[1]).atan2(n[2]) as f32);
+        self.normals.push(n.map(|c| c as f32));
         self.index.insert(key, i);
         i
     }
@@ -137,9 +169,9 @@ fn local(p: [f64; 3], origin: [f64; 3]) -> [f32; 3] {
     [(p[0] - origin[0]) as f32, (p[1] - origin[1]) as f32, (p[2] - origin[2]) as f32]
 }
 
-/// The slope at sample (col, row) of a grid by central differences (one-sided at edges and
-/// beside holes), rad.
-fn grid_slope(g: &Grid, col: usize, row: usize) -> f32 {
+/// The upward normal (not unit) at sample (col, row) of a grid, by central differences
+/// (one-sided at edges and beside holes).
+fn grid_normal(g: &Grid, col: usize, row: usize) -> [f64; 3] {
     let h = |c: Option<usize>, r: Option<usize>| c.zip(r).and_then(|(c, r)| g.height(c, r));
     let diff = |lo: Option<f64>, mid: Option<f64>, hi: Option<f64>, step: f64| match (lo, hi) {
         (Some(l), Some(h)) => (h - l) / (2.0 * step),
@@ -150,7 +182,8 @@ fn grid_slope(g: &Grid, col: usize, row: usize) -> f32 {
     let mid = g.height(col, row);
     let gx = diff(h(col.checked_sub(1), Some(row)), mid, h(Some(col + 1), Some(row)), g.dx_m);
     let gy = diff(h(Some(col), row.checked_sub(1)), mid, h(Some(col), Some(row + 1)), g.dy_m);
-    gx.hypot(gy).atan() as f32
+    // Rows run south: dz/dy = -gy.
+    [-gx, gy, 1.0]
 }
 
 fn grid_mesh(
@@ -172,6 +205,7 @@ fn grid_mesh(
                 positions: mesh.positions,
                 triangles: mesh.triangles,
                 slope_rad: mesh.slope_rad,
+                normals: mesh.normals,
                 corridor_stride: stride,
                 source_triangles,
             };
@@ -221,6 +255,10 @@ impl Holes {
     }
 }
 
+/// The grid's blocks drawn: a quadtree of blocks of up to `stride` cells along the corridor,
+/// coarser away from it, none beyond the margin. Each block is triangulated to conform with its
+/// neighbours: where a smaller block's corner lies on its side, that vertex is on its boundary
+/// too (a fan from its centre), so that no T-junction opens a crack.
 fn grid_mesh_at(
     g: &Grid,
     (a, b): ([f64; 2], [f64; 2]),
@@ -230,12 +268,14 @@ fn grid_mesh_at(
     holes: &Holes,
 ) -> Builder<(usize, usize)> {
     let (cells_x, cells_y) = (g.cols - 1, g.rows - 1);
-    let mut out = Builder::new();
+    let length_m = (b[0] - a[0]).hypot(b[1] - a[1]).max(1.0);
+    let margin = options.margin_m(length_m);
     let mut top = stride;
     while top < cells_x.max(cells_y) {
         top *= 2;
     }
-    // Quadtree over blocks of `size` cells, from (c0, r0).
+    // Quadtree over blocks of `size` cells, from (c0, r0): the leaves, as (c0, r0, c1, r1).
+    let mut leaves = Vec::new();
     let mut stack = vec![(0usize, 0usize, top)];
     while let Some((c0, r0, size)) = stack.pop() {
         if c0 >= cells_x || r0 >= cells_y {
@@ -244,31 +284,72 @@ fn grid_mesh_at(
         let (c1, r1) = ((c0 + size).min(cells_x), (r0 + size).min(cells_y));
         let (xa, ya) = g.position(c0, r0);
         let (xb, yb) = g.position(c1, r1);
-        let d = rect_segment_distance([xa.min(xb), xa.max(xb), ya.min(yb), ya.max(yb)], a, b);
+        let rect = [xa.min(xb), xa.max(xb), ya.min(yb), ya.max(yb)];
+        let d = rect_segment_distance(rect, a, b);
+        if d > margin {
+            continue;
+        }
         let coarse_enough = if d <= options.corridor_m {
             size <= stride
         } else {
             d >= options.detail_ratio * size as f64 * cell_m
         };
-        if (coarse_enough && holes.none_in(c0..=c1, r0..=r1)) || size == 1 {
-            let mut v = |c: usize, r: usize| {
-                g.height(c, r).map(|z| {
-                    out.vertex((c, r), || {
-                        let (x, y) = g.position(c, r);
-                        (local([x, y, z], origin), grid_slope(g, c, r))
-                    })
-                })
-            };
-            let (nw, se, ne, sw) = (v(c0, r0), v(c1, r1), v(c1, r0), v(c0, r1));
+        // Blocks across the margin are cut down to the corridor's detail, so that the margin
+        // bounds the terrain drawn; thin blocks (at the grid's edge) cannot take a centre.
+        let within = size <= stride || rect_segment_farthest(rect, a, b) <= margin;
+        let thin = c1 - c0 < 2 || r1 - r0 < 2;
+        if size == 1 || (coarse_enough && within && !thin && holes.none_in(c0..=c1, r0..=r1)) {
+            leaves.push((c0, r0, c1, r1));
+        } else {
+            let half = size / 2;
+            for (dc, dr) in [(0, 0), (half, 0), (0, half), (half, half)] {
+                stack.push((c0 + dc, r0 + dr, half));
+            }
+        }
+    }
+    let corners: std::collections::HashSet<(usize, usize)> = leaves
+        .iter()
+        .flat_map(|&(c0, r0, c1, r1)| [(c0, r0), (c1, r0), (c0, r1), (c1, r1)])
+        .collect();
+    let mut out = Builder::new();
+    let v = |out: &mut Builder<(usize, usize)>, c: usize, r: usize| {
+        g.height(c, r).map(|z| {
+            out.vertex((c, r), || {
+                let (x, y) = g.position(c, r);
+                (local([x, y, z], origin), grid_normal(g, c, r))
+            })
+        })
+    };
+    for &(c0, r0, c1, r1) in &leaves {
+        // The boundary, counter-clockwise seen from above (rows run south): down the west
+        // side, along the south, up the east, back along the north.
+        let mut ring: Vec<(usize, usize)> = Vec::new();
+        ring.extend((r0..r1).map(|r| (c0, r)));
+        ring.extend((c0..c1).map(|c| (c, r1)));
+        ring.extend((r0 + 1..=r1).rev().map(|r| (c1, r)));
+        ring.extend((c0 + 1..=c1).rev().map(|c| (c, r0)));
+        let is_corner = |&(c, r): &(usize, usize)| (c == c0 || c == c1) && (r == r0 || r == r1);
+        ring.retain(|p| is_corner(p) || corners.contains(p));
+        if ring.len() == 4 {
+            let (nw, se, ne, sw) = (
+                v(&mut out, c0, r0),
+                v(&mut out, c1, r1),
+                v(&mut out, c1, r0),
+                v(&mut out, c0, r1),
+            );
             for tri in [[nw, se, ne], [nw, sw, se]] {
                 if let [Some(p), Some(q), Some(r)] = tri {
                     out.triangles.push([p, q, r]);
                 }
             }
         } else {
-            let half = size / 2;
-            for (dc, dr) in [(0, 0), (half, 0), (0, half), (half, half)] {
-                stack.push((c0 + dc, r0 + dr, half));
+            // A coarse block (no holes) with neighbours' vertices on its sides.
+            let centre = v(&mut out, (c0 + c1) / 2, (r0 + r1) / 2);
+            let ids: Vec<Option<u32>> = ring.iter().map(|&(c, r)| v(&mut out, c, r)).collect();
+            for k in 0..ids.len() {
+                if let (Some(o), Some(p), Some(q)) = (centre, ids[k], ids[(k + 1) % ids.len()]) {
+                    out.triangles.push([o, p, q]);
+                }
             }
         }
     }
@@ -282,6 +363,7 @@ fn mesh_mesh(
     options: &MeshOptions,
 ) -> DisplayMesh {
     let n = m.triangles().len();
+    let margin = options.margin_m((b[0] - a[0]).hypot(b[1] - a[1]).max(1.0));
     let mut order: Vec<(f64, usize)> = (0..n)
         .map(|i| {
             let t = m.triangle(i);
@@ -291,8 +373,9 @@ fn mesh_mesh(
             let hi = |v: [f64; 3]| v.iter().copied().fold(f64::NEG_INFINITY, f64::max);
             (rect_segment_distance([lo(xs), hi(xs), lo(ys), hi(ys)], a, b), i)
         })
+        .filter(|&(d, _)| d <= margin)
         .collect();
-    if n > options.max_triangles {
+    if order.len() > options.max_triangles {
         order.sort_by(|x, y| x.0.total_cmp(&y.0).then(x.1.cmp(&y.1)));
         order.truncate(options.max_triangles);
         order.sort_by_key(|x| x.1);
@@ -311,17 +394,13 @@ fn mesh_mesh(
             }
         }
     }
-    let slope = |k: usize| {
-        let [x, y, z] = normals[k];
-        x.hypot(y).atan2(z.abs()) as f32
-    };
     let mut out = Builder::new();
     for &(_, i) in &order {
         let tri = m.triangles()[i];
         let [p, q, r] = m.triangle(i);
         let ccw = (q[0] - p[0]) * (r[1] - p[1]) - (q[1] - p[1]) * (r[0] - p[0]) >= 0.0;
         let ids = tri.map(|k| {
-            out.vertex(k, || (local(m.vertices()[k as usize], origin), slope(k as usize)))
+            out.vertex(k, || (local(m.vertices()[k as usize], origin), normals[k as usize]))
         });
         out.triangles.push(if ccw { ids } else { [ids[0], ids[2], ids[1]] });
     }
@@ -329,6 +408,7 @@ fn mesh_mesh(
         positions: out.positions,
         triangles: out.triangles,
         slope_rad: out.slope_rad,
+        normals: out.normals,
         corridor_stride: 1,
         source_triangles: n,
     }
@@ -408,9 +488,95 @@ mod tests {
                 assert!(near.contains(&(x, y)), "({x}, {y}) missing");
             }
         }
-        // The mesh covers the whole grid: its area is that of the terrain's footprint.
+        // The mesh covers the corridor and its margin, no farther: its area lies between the
+        // stadium of the margin around the line and that of the margin plus a cell's diagonal.
+        let margin = options.margin_m(80.0);
+        let stadium = |r: f64| 2.0 * r * 80.0 + std::f64::consts::PI * r * r;
         let area = plan_area(&m);
-        assert!((area - 512.0 * 512.0).abs() < 1e-3, "{area}");
+        assert!(area >= stadium(margin) * 0.99, "{area} < {}", stadium(margin));
+        assert!(area <= stadium(margin + 2f64.sqrt()), "{area} > {}", stadium(margin + 1.5));
+        for p in &m.positions {
+            let d = rect_segment_distance(
+                [f64::from(p[0]), f64::from(p[0]), f64::from(p[1]), f64::from(p[1])],
+                [s[0], s[1]],
+                [e[0], e[1]],
+            );
+            assert!(d <= margin + 2f64.sqrt() + 1e-6, "{p:?} is {d} m from the line");
+        }
+    }
+
+    /// Every axis-aligned edge used by one triangle only (a boundary, or one side of a
+    /// T-junction) has no vertex strictly inside it: a T-junction would.
+    fn assert_conforming(m: &DisplayMesh) {
+        let mut uses: HashMap<(u32, u32), usize> = HashMap::new();
+        for t in &m.triangles {
+            for k in 0..3 {
+                let (a, b) = (t[k], t[(k + 1) % 3]);
+                *uses.entry((a.min(b), a.max(b))).or_default() += 1;
+            }
+        }
+        let key = |p: [f32; 3]| (p[0].round() as i64, p[1].round() as i64);
+        let at: std::collections::HashSet<(i64, i64)> =
+            m.positions.iter().map(|&p| key(p)).collect();
+        let mut checked = 0;
+        for (&(a, b), &n) in &uses {
+            assert!(n <= 2, "edge {a}-{b} in {n} triangles");
+            let (p, q) = (key(m.positions[a as usize]), key(m.positions[b as usize]));
+            if n == 2 || (p.0 != q.0 && p.1 != q.1) {
+                continue;
+            }
+            checked += 1;
+            let steps = (q.0 - p.0).abs().max((q.1 - p.1).abs());
+            let (dx, dy) = ((q.0 - p.0).signum(), (q.1 - p.1).signum());
+            for k in 1..steps {
+                let inner = (p.0 + k * dx, p.1 + k * dy);
+                assert!(!at.contains(&inner), "T-junction: {inner:?} inside edge {p:?}-{q:?}");
+            }
+        }
+        assert!(checked > 0);
+    }
+
+    #[test]
+    fn coarse_and_fine_blocks_meet_without_cracks() {
+        let heights = (0..257).flat_map(|r| {
+            (0..257).map(move |c| Some((f64::from(c) * 0.07).sin() * 3.0 + f64::from(r) * 0.02))
+        });
+        let g = Grid::new(257, 257, (0.0, 256.0), (1.0, 1.0), heights).unwrap();
+        let t = Terrain::from_grid(g);
+        let options = MeshOptions { corridor_m: 5.0, margin_ratio: 1.5, ..MeshOptions::default() };
+        let m = display_mesh(&t, ([100.0, 128.0, 0.0], [150.0, 128.0, 0.0]), [0.0; 3], &options);
+        // Coarse blocks are there (far fewer triangles than full detail) and conform.
+        assert!(m.triangles.len() < m.source_triangles / 4, "{}", m.triangles.len());
+        assert_conforming(&m);
+        let full = display_mesh(
+            &t,
+            ([100.0, 128.0, 0.0], [150.0, 128.0, 0.0]),
+            [0.0; 3],
+            &MeshOptions { detail_ratio: 1e-9, corridor_m: 1e6, ..options },
+        );
+        assert_conforming(&full);
+    }
+
+    #[test]
+    fn vertex_normals_are_unit_and_tilt_with_the_slope() {
+        // z = 0.5 x - 0.25 y (rows run south: y = 3 - row).
+        let heights =
+            (0..4).flat_map(|r| (0..5).map(move |c| Some(0.5 * c as f64 - 0.25 * (3 - r) as f64)));
+        let g = Grid::new(5, 4, (0.0, 3.0), (1.0, 1.0), heights).unwrap();
+        let m = display_mesh(
+            &Terrain::from_grid(g),
+            ([0.0, 1.5, 0.0], [4.0, 1.5, 0.0]),
+            [0.0; 3],
+            &MeshOptions::default(),
+        );
+        assert_eq!(m.normals.len(), m.positions.len());
+        let want = [-0.5_f32, 0.25, 1.0];
+        let len = want.iter().map(|c| c * c).sum::<f32>().sqrt();
+        for n in &m.normals {
+            for k in 0..3 {
+                assert!((n[k] - want[k] / len).abs() < 1e-6, "{n:?}");
+            }
+        }
     }
 
     #[test]
@@ -421,7 +587,8 @@ mod tests {
         let heights = (0..n).flat_map(|r| (0..n).map(move |c| ((c, r) != hole).then_some(0.0)));
         let g = Grid::new(n, n, (0.0, (n - 1) as f64), (1.0, 1.0), heights).unwrap();
         let t = Terrain::from_grid(g);
-        let options = MeshOptions { corridor_m: 5.0, ..MeshOptions::default() };
+        // A margin wide enough for the whole grid.
+        let options = MeshOptions { corridor_m: 5.0, margin_ratio: 10.0, ..MeshOptions::default() };
         let m = display_mesh(&t, ([0.0, 10.0, 0.0], [30.0, 10.0, 0.0]), [0.0; 3], &options);
         let at_hole = [hole.0 as f32, (n - 1 - hole.1) as f32];
         let near =
@@ -437,7 +604,12 @@ mod tests {
     fn the_budget_coarsens_the_corridor() {
         let g = plane(257, 257, 0.1);
         let t = Terrain::from_grid(g);
-        let options = MeshOptions { corridor_m: 50.0, detail_ratio: 4.0, max_triangles: 2_000 };
+        let options = MeshOptions {
+            corridor_m: 50.0,
+            detail_ratio: 4.0,
+            max_triangles: 2_000,
+            margin_ratio: 0.5,
+        };
         let m = display_mesh(&t, ([0.0, 128.0, 0.0], [256.0, 128.0, 0.0]), [0.0; 3], &options);
         assert!(m.triangles.len() <= 2_000, "{}", m.triangles.len());
         assert!(m.corridor_stride > 1);

@@ -25,6 +25,16 @@ const LANDING_CONE_COLOR: [u8; 4] = [230, 140, 20, 255];
 const TRAJECTORY_COLOR: [u8; 4] = [120, 120, 200, 90];
 const CONTACT_COLOR: [u8; 4] = [200, 40, 160, 255];
 const FAILURE_COLOR: [u8; 4] = [230, 20, 20, 255];
+const HOPPER_COLOR: [u8; 4] = [250, 200, 0, 255];
+
+/// The colours of the closed loops' paths, in the order of [`crate::Replay::closed_loops`]
+/// (cycled past the fourth): magenta, cyan, orange, violet, none of them the chain's, the
+/// arcs' or the slope colours'.
+pub const CLOSED_LOOP_COLORS: [[u8; 4]; 4] =
+    [[230, 40, 200, 255], [0, 200, 220, 255], [255, 120, 0, 255], [140, 80, 255, 255]];
+
+/// The colour's name, for the legend in the event log.
+const CLOSED_LOOP_COLOR_NAMES: [&str; 4] = ["magenta", "cyan", "orange", "violet"];
 
 fn f32s(p: [f64; 3]) -> [f32; 3] {
     p.map(|c| c as f32)
@@ -47,14 +57,55 @@ fn err(e: impl std::fmt::Display) -> RecordError {
 pub(crate) fn write(mission: &Mission<'_>, scene: &Scene, path: &Path) -> Result<(), RecordError> {
     with_temporary(path, |tmp| {
         // A fresh recording id for every file: rerun merges recordings that share one.
-        let rec =
-            rerun::RecordingStreamBuilder::new("saltus").enabled(true).save(tmp).map_err(err)?;
+        let rec = rerun::RecordingStreamBuilder::new("saltus")
+            .enabled(true)
+            .with_blueprint(blueprint(scene))
+            .save(tmp)
+            .map_err(err)?;
+        // The SDK's own wall-clock timeline would be a second, meaningless clock in the viewer.
+        rec.set_log_time_enabled(false);
         log_all(&rec, mission, scene).map_err(err)?;
         rec.flush_blocking().map_err(err)?;
         // The footer is written when the last handle goes.
         drop(rec);
         crate::inspect::rrd(tmp).map(|_| ())
     })
+}
+
+/// The default layout: the 3-D view of the mission beside the landing errors, the plan's
+/// figures and the event log, the time panel on `sim_time`.
+///
+/// The Rust SDK's `Spatial3DView` (0.36.3) has no setter for the view's eye
+/// (`EyeControls3D`; its `add_property` is crate-private), so the camera is the viewer's
+/// default, which frames the scene's bounding box: that is why the terrain is drawn only
+/// around the corridor (`MeshOptions::margin_m`), not over the whole tile.
+fn blueprint(scene: &Scene) -> rerun::blueprint::Blueprint {
+    use rerun::blueprint::{
+        Blueprint, BlueprintPanel, Horizontal, SelectionPanel, Spatial3DView, TextLogView,
+        TimePanel, TimeSeriesView, Vertical,
+    };
+    let view3d = Spatial3DView::new("mission").with_origin("/mission");
+    let errors = TimeSeriesView::new("open-loop landing error, m")
+        .with_origin("/stats/landing_error_m")
+        .with_contents(["$origin/**", "- $origin/mean"]);
+    let plan = TimeSeriesView::new("plan: take-off and landing speed, m/s; flight time, s")
+        .with_origin("/stats/plan");
+    let events = TextLogView::new("events").with_origin("/events");
+    let side = if scene.replay.is_some() {
+        Vertical::new([errors.into(), plan.into(), events.into()])
+    } else {
+        Vertical::new([plan.into(), events.into()])
+    };
+    Blueprint::new(Horizontal::new([view3d.into(), side.into()]).with_column_shares([0.62, 0.38]))
+        .with_auto_layout(false)
+        .with_auto_views(false)
+        .with_blueprint_panel(
+            BlueprintPanel::new().with_state(rerun::blueprint::components::PanelState::Collapsed),
+        )
+        .with_selection_panel(
+            SelectionPanel::new().with_state(rerun::blueprint::components::PanelState::Collapsed),
+        )
+        .with_time_panel(TimePanel::new().with_timeline(SIM_TIME))
 }
 
 fn log_all(
@@ -74,7 +125,7 @@ fn log_all(
     )?;
     rec.reset_time();
     log_static(rec, scene)?;
-    log_plan_stats(rec, m)?;
+    log_plan_stats(rec, m, scene)?;
     log_replay(rec, m, scene)?;
     Ok(())
 }
@@ -88,19 +139,20 @@ fn log_static(rec: &RecordingStream, scene: &Scene) -> rerun::RecordingStreamRes
             .with_triangle_indices(
                 mesh.triangles.iter().map(|&[a, b, c]| rerun::datatypes::UVec3D::new(a, b, c)),
             )
-            .with_vertex_colors(mesh.slope_rad.iter().map(|&s| rgba(slope_color(s)))),
+            .with_vertex_colors(mesh.slope_rad.iter().map(|&s| rgba(slope_color(s))))
+            .with_vertex_normals(mesh.normals.iter().copied()),
     )?;
     rec.log_static(
         "mission/chain",
         &LineStrips3D::new([strip(&scene.chain)])
             .with_colors([rgba(CHAIN_COLOR)])
-            .with_radii([0.05]),
+            .with_radii([scene.size(0.002)]),
     )?;
     rec.log_static(
         "mission/ends",
         &Points3D::new(scene.ends.map(f32s))
             .with_labels(["s", "g"])
-            .with_radii([0.3])
+            .with_radii([scene.size(0.012)])
             .with_colors([rgba([20, 160, 60, 255]), rgba([200, 30, 30, 255])]),
     )?;
     if scene.hops.is_empty() {
@@ -112,12 +164,12 @@ fn log_static(rec: &RecordingStream, scene: &Scene) -> rerun::RecordingStreamRes
         &LineStrips3D::new(scene.hops.iter().map(|h| strip(&h.arc)))
             .with_labels(labels)
             .with_colors([rgba(ARC_COLOR)])
-            .with_radii([0.06]),
+            .with_radii([scene.size(0.003)]),
     )?;
     rec.log_static(
         "mission/plan/landings",
         &Points3D::new(scene.hops.iter().map(|h| f32s(h.hop.landing)))
-            .with_radii([0.2])
+            .with_radii([scene.size(0.007)])
             .with_colors([rgba(ARC_COLOR)]),
     )?;
     let rays = |f: &dyn Fn(&crate::scene::SceneHop) -> &Vec<[[f64; 3]; 2]>| {
@@ -127,20 +179,27 @@ fn log_static(rec: &RecordingStream, scene: &Scene) -> rerun::RecordingStreamRes
         "mission/plan/cones/takeoff",
         &LineStrips3D::new(rays(&|h| &h.takeoff_fan))
             .with_colors([rgba(TAKEOFF_CONE_COLOR)])
-            .with_radii([0.02]),
+            .with_radii([scene.size(0.0015)]),
     )?;
     rec.log_static(
         "mission/plan/cones/landing",
         &LineStrips3D::new(rays(&|h| &h.landing_fan))
             .with_colors([rgba(LANDING_CONE_COLOR)])
-            .with_radii([0.02]),
+            .with_radii([scene.size(0.0015)]),
     )?;
     Ok(())
 }
 
-fn log_plan_stats(rec: &RecordingStream, m: &Mission<'_>) -> rerun::RecordingStreamResult<()> {
-    for (i, h) in m.plan.hops().iter().enumerate() {
+/// The plan's figures of hop N, on both timelines: `hop` = N and `sim_time` = its take-off, so
+/// that they show on the replay's clock too.
+fn log_plan_stats(
+    rec: &RecordingStream,
+    m: &Mission<'_>,
+    scene: &Scene,
+) -> rerun::RecordingStreamResult<()> {
+    for (i, (h, sh)) in m.plan.hops().iter().zip(&scene.hops).enumerate() {
         rec.set_time_sequence(HOP, i as i64 + 1);
+        rec.set_duration_secs(SIM_TIME, sh.takeoff_time_s);
         rec.log("stats/plan/takeoff_speed_mps", &Scalars::single(h.takeoff_speed))?;
         rec.log("stats/plan/landing_speed_mps", &Scalars::single(h.landing_speed))?;
         rec.log("stats/plan/flight_time_s", &Scalars::single(h.flight_time_s))?;
@@ -156,7 +215,12 @@ fn log_replay(
 ) -> rerun::RecordingStreamResult<()> {
     for &(t, p) in &scene.poses {
         rec.set_duration_secs(SIM_TIME, t);
-        rec.log("mission/hopper", &Points3D::new([f32s(p)]).with_radii([0.25]))?;
+        rec.log(
+            "mission/hopper",
+            &Points3D::new([f32s(p)])
+                .with_radii([scene.size(0.012)])
+                .with_colors([rgba(HOPPER_COLOR)]),
+        )?;
     }
     let Some((replay, r)) = scene.replay.as_ref().zip(m.replay.as_ref()) else {
         rec.reset_time();
@@ -166,7 +230,7 @@ fn log_replay(
         rec.set_duration_secs(SIM_TIME, *t);
         rec.log(
             "mission/montecarlo/robots",
-            &Points3D::new(at.iter().map(|&p| f32s(p))).with_radii([0.12]),
+            &Points3D::new(at.iter().map(|&p| f32s(p))).with_radii([scene.size(0.004)]),
         )?;
     }
     for (i, h) in scene.hops.iter().enumerate() {
@@ -176,7 +240,7 @@ fn log_replay(
             format!("mission/montecarlo/hop_{hop}/trajectories"),
             &LineStrips3D::new(replay.trajectories.get(i).into_iter().flatten().map(|t| strip(t)))
                 .with_colors([rgba(TRAJECTORY_COLOR)])
-                .with_radii([0.02]),
+                .with_radii([scene.size(0.0008)]),
         )?;
         rec.set_duration_secs(SIM_TIME, h.takeoff_time_s + h.hop.flight_time_s);
         let contacts = replay.contacts.get(i).map_or(&[][..], Vec::as_slice);
@@ -188,7 +252,7 @@ fn log_replay(
                         rgba(if failed { FAILURE_COLOR } else { CONTACT_COLOR })
                     }),
                 )
-                .with_radii([0.05]),
+                .with_radii([scene.size(0.002)]),
         )?;
         // One line per hop: each failed trajectory is a red landing point (and an MCAP message).
         let kinds = replay.failures.get(i).cloned().unwrap_or_default();
@@ -211,13 +275,32 @@ fn log_replay(
     }
     let end = scene.end_time_s();
     rec.set_duration_secs(SIM_TIME, end);
-    rec.log(
-        "mission/closed_loop/paths",
-        &LineStrips3D::new(replay.closed_paths.iter().map(|p| strip(p)))
-            .with_colors([rgba([90, 90, 90, 160])])
-            .with_radii([0.03]),
-    )?;
-    for (k, run) in r.closed_loop.runs.iter().enumerate() {
+    for (k, ((name, closed), paths)) in r.closed_loops.iter().zip(&replay.closed_paths).enumerate()
+    {
+        let color = CLOSED_LOOP_COLORS[k % CLOSED_LOOP_COLORS.len()];
+        rec.log(
+            format!("mission/closed_loop/{name}/paths"),
+            &LineStrips3D::new(paths.iter().map(|p| strip(p)))
+                .with_colors([rgba(color)])
+                .with_radii([scene.size(0.0025)]),
+        )?;
+        let reached = closed.runs.iter().filter(|run| run.failure.is_none()).count();
+        rec.log(
+            "events",
+            &TextLog::new(format!(
+                "legend: closed loop {name} in {} at /mission/closed_loop/{name}/paths \
+                 ({reached} of {} runs reached the goal)",
+                CLOSED_LOOP_COLOR_NAMES[k % CLOSED_LOOP_COLOR_NAMES.len()],
+                closed.runs.len()
+            ))
+            .with_level(TextLogLevel::INFO),
+        )?;
+    }
+    let Some((name, closed)) = r.closed_loops.first() else {
+        rec.reset_time();
+        return Ok(());
+    };
+    for (k, run) in closed.runs.iter().enumerate() {
         for (n, p) in run.path.iter().take(run.replans as usize).enumerate() {
             let p = crate::scene::shift(*p, scene.origin);
             let last = n + 1 == run.replans as usize;
@@ -226,7 +309,7 @@ fn log_replay(
             rec.log(
                 "events",
                 &TextLog::new(format!(
-                    "closed loop, run {k}: replan {} from ({:.2}, {:.2}, {:.2}){}",
+                    "closed loop {name}, run {k}: replan {} from ({:.2}, {:.2}, {:.2}){}",
                     n + 1,
                     p[0],
                     p[1],
@@ -253,7 +336,7 @@ fn log_replay(
         rec.log(
             "events",
             &TextLog::new(format!(
-                "closed loop, run {k}: {what} after {} hops, {} replans, {:.2} m from the goal",
+                "closed loop {name}, run {k}: {what} after {} hops, {} replans, {:.2} m from the goal",
                 run.hops(),
                 run.replans,
                 run.final_error_m
@@ -262,8 +345,12 @@ fn log_replay(
         )?;
     }
     rec.reset_time();
+    // Each hop's landing errors on both timelines: `hop` and `sim_time` = its planned landing.
     for l in &r.open_loop.landings {
         rec.set_time_sequence(HOP, l.hop as i64);
+        if let Some(h) = scene.hops.get(l.hop.wrapping_sub(1)) {
+            rec.set_duration_secs(SIM_TIME, h.takeoff_time_s + h.hop.flight_time_s);
+        }
         if let Some(e) = l.error_m {
             for (name, v) in [
                 ("min", e.min),

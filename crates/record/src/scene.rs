@@ -31,8 +31,8 @@ pub(crate) struct SceneReplay {
     pub contacts: Vec<Vec<([f64; 3], bool)>>,
     /// The position of every run along the replay's clock: (time, positions).
     pub robots: Vec<(f64, Vec<[f64; 3]>)>,
-    /// Where each closed-loop run stood, start then after each hop, m.
-    pub closed_paths: Vec<Vec<[f64; 3]>>,
+    /// For each closed loop, where each of its runs stood, start then after each hop, m.
+    pub closed_paths: Vec<Vec<Vec<[f64; 3]>>>,
     /// For each hop, its failed open-loop trajectories by kind.
     pub failures: Vec<BTreeMap<String, u64>>,
 }
@@ -49,6 +49,9 @@ pub(crate) struct Scene {
     /// The planned replay: (time, position) every `pose_step_s`.
     pub poses: Vec<(f64, [f64; 3])>,
     pub replay: Option<SceneReplay>,
+    /// The mission's length: the horizontal s-g distance, at least 1 m. Sizes of points,
+    /// lines and cones are fractions of it, so that they read the same on any mission.
+    pub length_m: f64,
 }
 
 pub(crate) fn shift(p: [f64; 3], origin: [f64; 3]) -> [f64; 3] {
@@ -80,6 +83,9 @@ impl Scene {
     pub(crate) fn new(m: &Mission<'_>, options: &RecordOptions) -> Self {
         let s = m.slice;
         let origin = [s.start[0], s.start[1], 0.0];
+        let length_m = (s.goal[0] - s.start[0]).hypot(s.goal[1] - s.start[1]).max(1.0);
+        // Cone rays: at least the option's length, and 4 % of the mission.
+        let cone_length_m = options.cone_length_m.max(0.04 * length_m);
         let mesh = display_mesh(m.terrain, (s.start, s.goal), origin, &options.mesh);
         let chain = s.vertices.iter().map(|&p| shift(s.world(p), origin)).collect();
         let ends = [s.chain_start(), s.chain_goal()].map(|p| shift(s.world(p), origin));
@@ -101,13 +107,7 @@ impl Scene {
                     limits(seg).map_or_else(Vec::new, |l| {
                         let (cone, sign) =
                             if landing { (&l.landing, -1.0) } else { (&l.takeoff, 1.0) };
-                        fan(
-                            apex,
-                            cone,
-                            s.heading_rad,
-                            sign,
-                            (options.cone_rays, options.cone_length_m),
-                        )
+                        fan(apex, cone, s.heading_rad, sign, (options.cone_rays, cone_length_m))
                     })
                 };
                 let scene_hop = SceneHop {
@@ -178,10 +178,14 @@ impl Scene {
                 })
                 .collect();
             let closed_paths = r
-                .closed_loop
-                .runs
+                .closed_loops
                 .iter()
-                .map(|run| run.path.iter().map(|&p| shift(p, origin)).collect())
+                .map(|(_, c)| {
+                    c.runs
+                        .iter()
+                        .map(|run| run.path.iter().map(|&p| shift(p, origin)).collect())
+                        .collect()
+                })
                 .collect();
             let mut failures = vec![BTreeMap::new(); n];
             for e in &open.events {
@@ -191,7 +195,12 @@ impl Scene {
             }
             SceneReplay { trajectories, contacts, robots, closed_paths, failures }
         });
-        Self { origin, mesh, chain, ends, hops, poses, replay }
+        Self { origin, mesh, chain, ends, hops, poses, replay, length_m }
+    }
+
+    /// A size (radius) of `share` of the mission's length, m.
+    pub(crate) fn size(&self, share: f64) -> f32 {
+        (share * self.length_m) as f32
     }
 
     /// The end of the replay's clock, s.

@@ -97,7 +97,7 @@ impl Fixture {
             replay: replay.then_some(Replay {
                 config: &self.config,
                 open_loop: &self.open,
-                closed_loop: &self.closed,
+                closed_loops: vec![("fewest_hops", &self.closed)],
             }),
         }
     }
@@ -131,7 +131,8 @@ fn rrd_reads_back_with_every_entity_and_its_footer() {
     f.rrd(true, &path).unwrap();
     no_partial_files(dir.path());
     let got = inspect::rrd(&path).unwrap();
-    assert_eq!(got.footers, 1);
+    // One footer per store: the recording and its blueprint.
+    assert_eq!(got.footers, 2);
     let hops = f.plan.hops().len();
     let flight_s: f64 = f.hops.iter().map(|h| h.flight_time_s).sum();
     let poses = (flight_s / 0.04).ceil() as usize + 1;
@@ -146,7 +147,7 @@ fn rrd_reads_back_with_every_entity_and_its_footer() {
         ("mission/plan/cones/landing", 1),
         ("mission/hopper", poses),
         ("mission/montecarlo/robots", poses),
-        ("mission/closed_loop/paths", 1),
+        ("mission/closed_loop/fewest_hops/paths", 1),
         ("stats/plan/takeoff_speed_mps", hops),
         ("stats/plan/landing_speed_mps", hops),
         ("stats/plan/flight_time_s", hops),
@@ -161,8 +162,9 @@ fn rrd_reads_back_with_every_entity_and_its_footer() {
     for s in ["min", "q1", "median", "q3", "max", "mean"] {
         expected.insert(format!("/stats/landing_error_m/{s}"), hops);
     }
-    // The origin line, one line per hop, and per closed-loop run one per replan and its end.
-    let events = 1 + hops + f.closed.runs.len() + f.closed.replans as usize;
+    // The origin line, one line per hop, the closed loop's legend, and per closed-loop run one
+    // per replan and its end.
+    let events = 1 + hops + 1 + f.closed.runs.len() + f.closed.replans as usize;
     expected.insert("/events".to_owned(), events);
     // The SDK adds its own entity for recording properties; everything else is ours.
     let ours: BTreeMap<String, usize> = got
@@ -177,6 +179,58 @@ fn rrd_reads_back_with_every_entity_and_its_footer() {
     }
     assert!(got.timelines.contains_key(saltus_record::SIM_TIME), "{:?}", got.timelines);
     assert!(got.timelines.contains_key(saltus_record::HOP), "{:?}", got.timelines);
+}
+
+#[test]
+fn rrd_holds_its_layout_a_bounded_shaded_terrain_and_stats_on_sim_time() {
+    let f = fixture();
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("waves.rrd");
+    // A margin of 5 + 0.25 x 40 = 15 m, well inside the 80 x 40 m terrain.
+    let mut options = RecordOptions::default();
+    options.mesh.corridor_m = 5.0;
+    options.mesh.margin_ratio = 0.25;
+    Recording::new(&f.mission(true), &options).unwrap().write_rrd(&path).unwrap();
+    let got = inspect::rrd(&path).unwrap();
+    // The blueprint: stored, made active and default, with the views the README lists.
+    assert!(got.blueprint_activated);
+    assert!(got.blueprint_entities.contains("/viewport"), "{:?}", got.blueprint_entities);
+    assert!(got.blueprint_entities.contains("/time_panel"), "{:?}", got.blueprint_entities);
+    let views: Vec<(&str, &str)> =
+        got.blueprint_views.iter().map(|(c, o)| (c.as_str(), o.as_str())).collect();
+    assert_eq!(
+        views,
+        [
+            ("3D", "/mission"),
+            ("TextLog", "/events"),
+            ("TimeSeries", "/stats/landing_error_m"),
+            ("TimeSeries", "/stats/plan"),
+        ]
+    );
+    // No wall-clock timeline of the SDK's.
+    assert!(!got.timelines.contains_key("log_time"), "{:?}", got.timelines);
+    // Every statistic is on sim_time (and on hop).
+    for (entity, timelines) in got.entity_timelines.iter().filter(|(e, _)| e.starts_with("/stats/"))
+    {
+        assert!(timelines.contains(saltus_record::SIM_TIME), "{entity}: {timelines:?}");
+        assert!(timelines.contains(saltus_record::HOP), "{entity}: {timelines:?}");
+    }
+    let stats = got.entity_timelines.keys().filter(|e| e.starts_with("/stats/")).count();
+    assert_eq!(stats, 9);
+    // The terrain has normals and reaches no farther than the margin around the s-g line.
+    let terrain = &got.components["/mission/terrain"];
+    assert!(terrain.contains("Mesh3D:vertex_normals"), "{terrain:?}");
+    let [x0, x1, y0, y1] = got.mesh_extents["/mission/terrain"];
+    let (s, g) = (f.slice.start, f.slice.goal);
+    let length = (g[0] - s[0]).hypot(g[1] - s[1]);
+    let margin = options.mesh.margin_m(length) + 2f64.sqrt();
+    assert!((margin - 15.0 - 2f64.sqrt()).abs() < 1e-9, "{margin}");
+    let (gx, gy) = (g[0] - s[0], g[1] - s[1]);
+    assert!(x0 >= gx.min(0.0) - margin && x1 <= gx.max(0.0) + margin, "x {x0}..{x1}");
+    assert!(y0 >= gy.min(0.0) - margin && y1 <= gy.max(0.0) + margin, "y {y0}..{y1}");
+    // And it is drawn out to that margin (less a cell), not shrunk to nothing.
+    assert!(x1 - x0 >= length + 2.0 * (margin - 2.5), "x {x0}..{x1}");
+    assert!(y1 - y0 >= 2.0 * (margin - 2.5), "y {y0}..{y1}");
 }
 
 #[test]
