@@ -52,6 +52,7 @@ fn default_scenario(terrain: PathBuf, start: [f64; 3], goal: [f64; 3]) -> Scenar
         png: None,
         rules: rules::Rules { forward, reverse: None, materials: Vec::new() },
         montecarlo: saltus_format::scenario::MonteCarloFile::default(),
+        epoch_unix_ns: saltus_record::DEFAULT_EPOCH_UNIX_NS,
     }
 }
 
@@ -84,6 +85,7 @@ impl Mission {
             plan,
             hops,
             replay,
+            epoch_unix_ns: self.scenario.epoch_unix_ns,
         }
     }
 }

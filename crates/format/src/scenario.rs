@@ -13,6 +13,7 @@
 //! resolution_patience = 2                  # optional: auto rounds without fewer hops before stopping
 //! objective = "fewest_hops"                # optional: "fewest_hops" (the paper's plan) or "safest"
 //! # min_success = 0.95                     # optional, in (0, 1): the fewest hops reaching it
+//! epoch = "2026-12-15T00:00:00Z"           # optional: the MCAP clock's zero (UTC); this default
 //!
 //! [raster]                                 # only for .png heightmaps
 //! cell_size = 1.0                          # m
@@ -133,6 +134,8 @@ pub struct ScenarioFile {
     pub objective: Option<String>,
     /// With it, the fewest hops whose predicted success reaches it, in (0, 1).
     pub min_success: Option<f64>,
+    /// The mission's epoch, UTC, `YYYY-MM-DDTHH:MM:SSZ`: where the recordings' clocks start.
+    pub epoch: Option<String>,
     /// PNG heightmap scale.
     pub raster: Option<RasterFile>,
     /// Limit rules.
@@ -201,6 +204,54 @@ pub struct Scenario {
     pub rules: Rules,
     /// Monte-Carlo settings, validated.
     pub montecarlo: MonteCarloFile,
+    /// The mission's epoch, ns since the Unix epoch ([`DEFAULT_EPOCH`] when the file sets none).
+    pub epoch_unix_ns: u64,
+}
+
+/// The epoch of a scenario that sets none: fixed, so that recordings stay byte-reproducible.
+pub const DEFAULT_EPOCH: &str = "2026-12-15T00:00:00Z";
+
+/// `YYYY-MM-DDTHH:MM:SSZ` (UTC, from 1970 on) as ns since the Unix epoch.
+///
+/// # Errors
+/// [`FormatError::Invalid`] naming `epoch` when the text is not such a time.
+pub fn parse_epoch(text: &str) -> Result<u64, FormatError> {
+    let bad = || {
+        FormatError::invalid(
+            "epoch",
+            format!("expected a UTC time like {DEFAULT_EPOCH:?} (from 1970 on), got {text:?}"),
+        )
+    };
+    let b = text.as_bytes();
+    let shape_ok = b.len() == 20
+        && b.iter().enumerate().all(|(i, &c)| match i {
+            4 | 7 => c == b'-',
+            10 => c == b'T',
+            13 | 16 => c == b':',
+            19 => c == b'Z',
+            _ => c.is_ascii_digit(),
+        });
+    if !shape_ok {
+        return Err(bad());
+    }
+    let num = |r: std::ops::Range<usize>| text[r].parse::<i64>().map_err(|_| bad());
+    let (y, mo, d) = (num(0..4)?, num(5..7)?, num(8..10)?);
+    let (h, mi, sec) = (num(11..13)?, num(14..16)?, num(17..19)?);
+    let leap = (y % 4 == 0 && y % 100 != 0) || y % 400 == 0;
+    let month_days = [31, if leap { 29 } else { 28 }, 31, 30, 31, 30, 31, 31, 30, 31, 30, 31];
+    let days_in = usize::try_from(mo - 1).ok().and_then(|m| month_days.get(m)).ok_or_else(bad)?;
+    if y < 1970 || d < 1 || d > *days_in || h > 23 || mi > 59 || sec > 59 {
+        return Err(bad());
+    }
+    // Days from 1970-01-01 to y-mo-d (Howard Hinnant's days_from_civil).
+    let (yy, mm) = if mo <= 2 { (y - 1, mo + 9) } else { (y, mo - 3) };
+    let era = yy.div_euclid(400);
+    let yoe = yy - era * 400;
+    let doy = (153 * mm + 2) / 5 + d - 1;
+    let doe = yoe * 365 + yoe / 4 - yoe / 100 + doy;
+    let days = era * 146_097 + doe - 719_468;
+    let secs = days * 86_400 + h * 3600 + mi * 60 + sec;
+    u64::try_from(secs).ok().and_then(|s| s.checked_mul(1_000_000_000)).ok_or_else(bad)
 }
 
 fn positive(field: &str, v: f64, allow_zero: bool) -> Result<f64, FormatError> {
@@ -413,6 +464,7 @@ impl ScenarioFile {
             png,
             rules,
             montecarlo,
+            epoch_unix_ns: parse_epoch(self.epoch.as_deref().unwrap_or(DEFAULT_EPOCH))?,
         })
     }
 }
@@ -433,6 +485,17 @@ mod tests {
     use saltus_slice::rules::RuleError;
 
     use super::*;
+
+    #[test]
+    fn epochs_parse_as_utc_and_bad_ones_name_the_key() {
+        assert_eq!(parse_epoch("1970-01-01T00:00:00Z").unwrap(), 0);
+        assert_eq!(parse_epoch(DEFAULT_EPOCH).unwrap(), 1_797_292_800_000_000_000);
+        assert_eq!(parse_epoch("2000-02-29T12:34:56Z").unwrap(), 951_827_696_000_000_000);
+        for bad in ["2026-02-29T00:00:00Z", "2026-12-15 00:00:00Z", "1969-12-31T23:59:59Z", "x"] {
+            let e = parse_epoch(bad).unwrap_err().to_string();
+            assert!(e.contains("epoch"), "{bad}: {e}");
+        }
+    }
 
     const HEAD: &str = r#"name = "m1"
 terrain = "ground.obj"

@@ -47,6 +47,7 @@ fn bench(c: &mut Criterion) {
             open_loop: &open,
             closed_loops: vec![("fewest_hops", &closed)],
         }),
+        epoch_unix_ns: saltus_record::DEFAULT_EPOCH_UNIX_NS,
     };
     let dir = tempfile::tempdir().unwrap();
     let options = RecordOptions::default();

@@ -33,6 +33,7 @@
 //!     plan: &plan,
 //!     hops: &hops,
 //!     replay: None,
+//!     epoch_unix_ns: saltus_record::DEFAULT_EPOCH_UNIX_NS,
 //! };
 //! let dir = tempfile::tempdir()?;
 //! let path = dir.path().join("ramp.mcap");
@@ -81,7 +82,13 @@ pub struct Mission<'a> {
     pub hops: &'a [Hop3d],
     /// The Monte-Carlo replay, when one was run.
     pub replay: Option<Replay<'a>>,
+    /// The mission's epoch, ns since the Unix epoch: the MCAP file's log and publish times are
+    /// this plus `sim_time` ([`DEFAULT_EPOCH_UNIX_NS`] unless the scenario sets `epoch`).
+    pub epoch_unix_ns: u64,
 }
+
+/// 2026-12-15T00:00:00Z, the epoch of a scenario that sets none, as ns since the Unix epoch.
+pub const DEFAULT_EPOCH_UNIX_NS: u64 = 1_797_292_800_000_000_000;
 
 /// The Monte-Carlo replay of a mission.
 pub struct Replay<'a> {

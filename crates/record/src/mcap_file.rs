@@ -36,8 +36,9 @@ pub const MISSION_FRAME: &str = "mission";
 /// The frame of the planned hopper along the replay.
 pub const HOPPER_FRAME: &str = "hopper";
 
-fn ns(t_s: f64) -> u64 {
-    (t_s.max(0.0) * 1e9).round() as u64
+/// `t_s` on the replay's clock as ns since the Unix epoch: the mission's epoch plus `t_s`.
+fn ns(epoch_ns: u64, t_s: f64) -> u64 {
+    epoch_ns.saturating_add((t_s.max(0.0) * 1e9).round() as u64)
 }
 
 fn vec3(p: [f64; 3]) -> Vector3 {
@@ -154,7 +155,11 @@ pub fn schemas() -> [Value; 6] {
 }
 
 /// Messages to write: (log time ns, topic index, JSON).
-struct Outbox(Vec<(u64, usize, Vec<u8>)>);
+struct Outbox {
+    /// The mission's epoch, ns since the Unix epoch: log times are this plus `sim_time`.
+    epoch_ns: u64,
+    messages: Vec<(u64, usize, Vec<u8>)>,
+}
 
 impl Outbox {
     fn push(
@@ -164,7 +169,7 @@ impl Outbox {
         message: &impl Serialize,
     ) -> Result<(), RecordError> {
         let bytes = serde_json::to_vec(message).map_err(|e| RecordError::Mcap(e.to_string()))?;
-        self.0.push((ns(t_s), topic, bytes));
+        self.messages.push((ns(self.epoch_ns, t_s), topic, bytes));
         Ok(())
     }
 }
@@ -183,8 +188,8 @@ fn spheres(points: impl Iterator<Item = ([f64; 3], [u8; 4])>, size_m: f64) -> Ve
         .collect()
 }
 
-fn static_entities(s: &Scene) -> Vec<SceneEntity> {
-    let t = Time::from_ns(0);
+fn static_entities(s: &Scene, epoch_ns: u64) -> Vec<SceneEntity> {
+    let t = Time::from_ns(epoch_ns);
     let mut terrain = SceneEntity::new(t, MISSION_FRAME, "terrain");
     let m = &s.mesh;
     terrain.triangles.push(TriangleListPrimitive {
@@ -253,10 +258,11 @@ fn deg(rad: f64) -> f64 {
 }
 
 fn collect(m: &Mission<'_>, s: &Scene) -> Result<Outbox, RecordError> {
-    let mut out = Outbox(Vec::new());
-    out.push(0.0, 0, &scene(static_entities(s)))?;
+    let epoch = m.epoch_unix_ns;
+    let mut out = Outbox { epoch_ns: epoch, messages: Vec::new() };
+    out.push(0.0, 0, &scene(static_entities(s, epoch)))?;
     let tf = |t_s: f64, parent: &str, child: &str, p: [f64; 3]| FrameTransform {
-        timestamp: Time::from_ns(ns(t_s)),
+        timestamp: Time::from_ns(ns(epoch, t_s)),
         parent_frame_id: parent.to_owned(),
         child_frame_id: child.to_owned(),
         translation: vec3(p),
@@ -314,7 +320,7 @@ fn collect(m: &Mission<'_>, s: &Scene) -> Result<Outbox, RecordError> {
         let hop = i + 1;
         let landed_s = sh.takeoff_time_s + sh.hop.flight_time_s;
         let mut tracks = SceneEntity::new(
-            Time::from_ns(ns(sh.takeoff_time_s)),
+            Time::from_ns(ns(epoch, sh.takeoff_time_s)),
             MISSION_FRAME,
             &format!("montecarlo/hop_{hop}/trajectories"),
         );
@@ -334,7 +340,7 @@ fn collect(m: &Mission<'_>, s: &Scene) -> Result<Outbox, RecordError> {
             .collect();
         out.push(sh.takeoff_time_s, 0, &scene(vec![tracks]))?;
         let mut cloud = SceneEntity::new(
-            Time::from_ns(ns(landed_s)),
+            Time::from_ns(ns(epoch, landed_s)),
             MISSION_FRAME,
             &format!("montecarlo/hop_{hop}/landings"),
         );
@@ -383,7 +389,7 @@ fn collect(m: &Mission<'_>, s: &Scene) -> Result<Outbox, RecordError> {
 pub(crate) fn write(mission: &Mission<'_>, scene: &Scene, path: &Path) -> Result<(), RecordError> {
     let mut outbox = collect(mission, scene)?;
     // Foxglove plays messages in log-time order; keep each topic's own order within a time.
-    outbox.0.sort_by_key(|&(t, topic, _)| (t, topic));
+    outbox.messages.sort_by_key(|&(t, topic, _)| (t, topic));
     let bad = |e: mcap::McapError| RecordError::Mcap(e.to_string());
     with_temporary(path, |tmp| {
         let file = std::fs::File::create(tmp)
@@ -405,6 +411,7 @@ pub(crate) fn write(mission: &Mission<'_>, scene: &Scene, path: &Path) -> Result
         let mut metadata = BTreeMap::new();
         metadata.insert("mission".to_owned(), mission.name.to_owned());
         metadata.insert("origin_m".to_owned(), format!("{:?}", scene.origin));
+        metadata.insert("epoch_unix_ns".to_owned(), mission.epoch_unix_ns.to_string());
         if let Some(r) = &mission.replay {
             metadata.insert("seed".to_owned(), r.config.seed.to_string());
             metadata.insert("runs".to_owned(), r.config.runs.to_string());
@@ -412,7 +419,7 @@ pub(crate) fn write(mission: &Mission<'_>, scene: &Scene, path: &Path) -> Result
         w.write_metadata(&mcap::records::Metadata { name: "saltus".to_owned(), metadata })
             .map_err(bad)?;
         let mut sequence = vec![0u32; channels.len()];
-        for (t, topic, data) in &outbox.0 {
+        for (t, topic, data) in &outbox.messages {
             sequence[*topic] += 1;
             let header = mcap::records::MessageHeader {
                 channel_id: channels[*topic],

@@ -99,6 +99,7 @@ impl Fixture {
                 open_loop: &self.open,
                 closed_loops: vec![("fewest_hops", &self.closed)],
             }),
+            epoch_unix_ns: saltus_record::DEFAULT_EPOCH_UNIX_NS,
         }
     }
 }
@@ -355,8 +356,12 @@ fn mcap_bytes_are_reproducible_and_messages_keep_sim_time() {
     let summary = |p: &Path| inspect::mcap(p, |_, _, _, _| {}).unwrap();
     assert_eq!(summary(&a), summary(&b));
     let flight_s: f64 = f.hops.iter().map(|h| h.flight_time_s).sum();
-    let mut last_tf = 0;
+    let epoch = saltus_record::DEFAULT_EPOCH_UNIX_NS;
+    let scenario_default = saltus_format::scenario::DEFAULT_EPOCH;
+    assert_eq!(saltus_format::scenario::parse_epoch(scenario_default).unwrap(), epoch);
+    let (mut first, mut last_tf) = (u64::MAX, 0);
     inspect::mcap(&a, |topic, _, data, log_time| {
+        first = first.min(log_time);
         let msg: serde_json::Value = serde_json::from_slice(data).unwrap();
         if topic == "/tf" {
             let t = msg["timestamp"]["sec"].as_u64().unwrap() * 1_000_000_000
@@ -366,7 +371,9 @@ fn mcap_bytes_are_reproducible_and_messages_keep_sim_time() {
         }
     })
     .unwrap();
-    assert_eq!(last_tf, (flight_s * 1e9).round() as u64);
+    // The clock starts at the mission's epoch, not 1970, and runs on sim_time from there.
+    assert_eq!(first, epoch);
+    assert_eq!(last_tf - epoch, (flight_s * 1e9).round() as u64);
 }
 
 #[test]
