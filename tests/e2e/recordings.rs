@@ -41,6 +41,16 @@ fn run_records_by_default() {
         assert_eq!(rrd.rows[&format!("/mission/montecarlo/hop_{h}/landings")], 1);
     }
     assert_eq!(rrd.rows["/stats/landing_error_m/median"], 4);
+    // Every closed loop of the run, in its own entity; the layout; the Foxglove layout beside
+    // the MCAP file.
+    for planner in ["fewest_hops", "safest", "min_success"] {
+        assert_eq!(rrd.rows[&format!("/mission/closed_loop/{planner}/paths")], 1, "{planner}");
+    }
+    assert!(rrd.blueprint_activated);
+    assert!(rrd.entity_timelines["/stats/landing_error_m/median"].contains("sim_time"));
+    let layout = std::fs::read_to_string(dir.file("o").join("recording.layout.json")).unwrap();
+    let layout: serde_json::Value = serde_json::from_str(&layout).unwrap();
+    assert_eq!(layout["configById"]["3D!mission"]["followTf"], "mission");
     // Each landing message's error is its distance from its hop's planned landing.
     let mut planned = std::collections::BTreeMap::new();
     let mut landings = Vec::new();
@@ -68,6 +78,7 @@ fn run_records_by_default() {
     assert!(dir.file("q").join("montecarlo.json").is_file());
     assert!(!dir.file("q").join("recording.rrd").exists());
     assert!(!dir.file("q").join("recording.mcap").exists());
+    assert!(!dir.file("q").join("recording.layout.json").exists());
 }
 
 /// `--spawn` without `rerun` on PATH: a clear error before any work, exit 2; with a `rerun`

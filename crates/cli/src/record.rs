@@ -95,6 +95,10 @@ pub fn write(
     }
     if let Some(path) = mcap {
         recording.write_mcap(path).map_err(|e| failed("MCAP", path, e))?;
+        let layout = saltus_record::foxglove_layout_path(path);
+        recording
+            .write_foxglove_layout(&layout)
+            .map_err(|e| failed("Foxglove layout", &layout, e))?;
     }
     if let (Some(exe), Some(path)) = (viewer, rrd) {
         std::process::Command::new(exe)

@@ -55,6 +55,7 @@ use saltus_terrain::Terrain;
 
 mod foxglove;
 pub mod inspect;
+mod layout;
 mod mcap_file;
 pub mod mesh;
 mod rrd;
@@ -133,6 +134,31 @@ impl<'a> Recording<'a> {
     pub fn write_mcap(&self, path: &Path) -> Result<(), RecordError> {
         mcap_file::write(self.mission, &self.scene, path)
     }
+
+    /// Writes a Foxglove layout for the MCAP file to `path` (by convention
+    /// [`foxglove_layout_path`] of the MCAP file), atomically: a 3-D panel in frame `mission`
+    /// aimed at the s-g corridor, a plot of the open-loop landing errors per hop
+    /// (min, q1, median, q3, max of `/saltus/montecarlo/hop`), the `/saltus/hop` messages.
+    ///
+    /// # Errors
+    /// [`RecordError::Io`] when the file cannot be written.
+    pub fn write_foxglove_layout(&self, path: &Path) -> Result<(), RecordError> {
+        let mut text = serde_json::to_string_pretty(&layout::foxglove(&self.scene))
+            .map_err(|e| RecordError::Mcap(e.to_string()))?;
+        text.push('\n');
+        with_temporary(path, |tmp| {
+            std::fs::write(tmp, text.as_bytes())
+                .map_err(|source| RecordError::Io { path: tmp.to_owned(), source })
+        })
+    }
+}
+
+/// Where the Foxglove layout of the MCAP file `mcap` goes: beside it, `NAME.layout.json` for
+/// `NAME.mcap`.
+#[must_use]
+pub fn foxglove_layout_path(mcap: &Path) -> PathBuf {
+    let stem = mcap.file_stem().map_or_else(|| "recording".into(), |s| s.to_string_lossy());
+    mcap.with_file_name(format!("{stem}.layout.json"))
 }
 
 /// What recordings show, and how finely.

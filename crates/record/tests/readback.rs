@@ -235,6 +235,48 @@ fn rrd_holds_its_layout_a_bounded_shaded_terrain_and_stats_on_sim_time() {
 }
 
 #[test]
+fn the_foxglove_layout_shows_the_mission_frame_the_errors_and_the_hops() {
+    let f = fixture();
+    let dir = tempfile::tempdir().unwrap();
+    let mcap = dir.path().join("waves.mcap");
+    let path = saltus_record::foxglove_layout_path(&mcap);
+    assert_eq!(path, dir.path().join("waves.layout.json"));
+    let mission = f.mission(true);
+    Recording::new(&mission, &RecordOptions::default())
+        .unwrap()
+        .write_foxglove_layout(&path)
+        .unwrap();
+    no_partial_files(dir.path());
+    let layout: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
+    let panels = layout["configById"].as_object().unwrap();
+    assert_eq!(panels["3D!mission"]["followTf"], saltus_record::MISSION_FRAME);
+    // The camera aims at the middle of s-g, in the mission frame (s at the origin).
+    let target = &panels["3D!mission"]["cameraState"]["targetOffset"];
+    let mid_x = 0.5 * (f.slice.goal[0] - f.slice.start[0]);
+    assert!((target[0].as_f64().unwrap() - mid_x).abs() < 1e-6, "{target}");
+    assert_eq!(panels["RawMessages!hops"]["topicPath"], "/saltus/hop");
+    // Every plotted path is a field of the MonteCarloHop schema, on a topic of the file.
+    let topics: Vec<&str> = TOPICS.iter().map(|(t, _)| *t).collect();
+    let schema = saltus_record::schemas()
+        [topics.iter().position(|t| *t == "/saltus/montecarlo/hop").unwrap()]
+    .clone();
+    let stats = &schema["properties"]["error_m"];
+    let paths = panels["Plot!landing-errors"]["paths"].as_array().unwrap();
+    assert_eq!(paths.len(), 5);
+    for p in paths {
+        let v = p["value"].as_str().unwrap();
+        let field = v.strip_prefix("/saltus/montecarlo/hop.error_m.").unwrap();
+        assert!(stats.to_string().contains(&format!("\"{field}\"")), "{field} not in {stats}");
+    }
+    // Every panel of the tree is configured.
+    let tree = layout["layout"].to_string();
+    for id in panels.keys() {
+        assert!(tree.contains(id.as_str()), "{id} not placed");
+    }
+}
+
+#[test]
 fn a_truncated_rrd_is_rejected() {
     let f = fixture();
     let dir = tempfile::tempdir().unwrap();
