@@ -47,6 +47,14 @@ fn run_records_by_default() {
         assert_eq!(rrd.rows[&format!("/mission/closed_loop/{planner}/paths")], 1, "{planner}");
     }
     assert!(rrd.blueprint_activated);
+    // The terrain: the 76 m mission due north plus a margin of 30 + 0.5 x 76 = 68 m (and a
+    // cell), not the 1 km tile; with normals.
+    let [x0, x1, y0, y1] = rrd.mesh_extents["/mission/terrain"];
+    eprintln!("terrain drawn over x {x0}..{x1}, y {y0}..{y1} m");
+    let m = 68.0 + 2f64.sqrt() + 1e-3;
+    assert!(x0 >= -m && x1 <= m && y0 >= -m && y1 <= 76.0 + m, "{x0}..{x1}, {y0}..{y1}");
+    assert!(x1 - x0 > 2.0 * 66.0 && y1 - y0 > 76.0 + 2.0 * 66.0, "{x0}..{x1}, {y0}..{y1}");
+    assert!(rrd.components["/mission/terrain"].contains("Mesh3D:vertex_normals"));
     assert!(rrd.entity_timelines["/stats/landing_error_m/median"].contains("sim_time"));
     let layout = std::fs::read_to_string(dir.file("o").join("recording.layout.json")).unwrap();
     let layout: serde_json::Value = serde_json::from_str(&layout).unwrap();
