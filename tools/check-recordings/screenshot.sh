@@ -26,17 +26,19 @@ free_port() { python3 -c 'import socket; s = socket.socket(); s.bind(("127.0.0.1
 web=$(free_port) grpc=$(free_port) devtools=$(free_port)
 scratch=$(mktemp -d)
 pids=()
+# Each server runs in a session of its own (setsid), stopped as a group by its own id: the
+# venv's `rerun` is a wrapper that starts the viewer binary as a child, and Chromium has helpers.
 cleanup() {
-    for p in "${pids[@]}"; do kill "$p" 2>/dev/null || true; done
+    for p in "${pids[@]}"; do kill -- "-$p" 2>/dev/null || true; done
     for p in "${pids[@]}"; do wait "$p" 2>/dev/null || true; done
     rm -rf "$scratch"
 }
 trap cleanup EXIT
 
-"$venv/bin/rerun" --serve-web --bind 127.0.0.1 --web-viewer-port "$web" --port "$grpc" \
+setsid "$venv/bin/rerun" --serve-web --bind 127.0.0.1 --web-viewer-port "$web" --port "$grpc" \
     "$rrd" >"$scratch/rerun.log" 2>&1 &
 pids+=($!)
-"$chromium" --headless=new --no-sandbox --use-angle=swiftshader --enable-unsafe-swiftshader \
+setsid "$chromium" --headless=new --no-sandbox --use-angle=swiftshader --enable-unsafe-swiftshader \
     --ignore-gpu-blocklist --window-size="${SALTUS_SCREENSHOT_SIZE:-1600,900}" \
     --remote-debugging-address=127.0.0.1 --remote-debugging-port="$devtools" \
     --user-data-dir="$scratch/profile" about:blank >"$scratch/chromium.log" 2>&1 &
