@@ -21,8 +21,10 @@ fn plan_writes_both_recordings() {
     for e in ["/mission/terrain", "/mission/chain", "/mission/plan/arcs", "/mission/hopper"] {
         assert!(rrd.rows.contains_key(e), "{e} in {:?}", rrd.rows.keys());
     }
-    assert_eq!(rrd.rows["/stats/plan/takeoff_speed_mps"], hops as usize);
+    // A value per hop, and the series' static name and colour.
+    assert_eq!(rrd.rows["/stats/plan/takeoff_speed_mps"], hops as usize + 1);
     assert!(!rrd.rows.keys().any(|k| k.contains("montecarlo")), "no replay in a plan");
+    assert!(!rrd.rows.keys().any(|k| k.contains("landing_error")), "no landing errors");
     let mcap = saltus_record::inspect::mcap(&dir.file("p.mcap"), |_, _, _, _| {}).unwrap();
     assert_eq!(mcap.channels["/saltus/hop"].messages, hops);
     assert_eq!(mcap.channels["/saltus/plan"].messages, 1);
@@ -40,7 +42,9 @@ fn run_records_by_default() {
     for h in 1..=4 {
         assert_eq!(rrd.rows[&format!("/mission/montecarlo/hop_{h}/landings")], 1);
     }
-    assert_eq!(rrd.rows["/stats/landing_error_m/median"], 4);
+    // A value per hop, and the series' static name and colour.
+    assert_eq!(rrd.rows["/stats/landing_error_m/median"], 4 + 1);
+    assert_eq!(rrd.static_rows["/stats/landing_error_m/median"], 1);
     // Every closed loop of the run, in its own entity; the layout; the Foxglove layout beside
     // the MCAP file.
     for planner in ["fewest_hops", "safest", "min_success"] {

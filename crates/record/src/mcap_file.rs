@@ -204,12 +204,12 @@ fn static_entities(s: &Scene, epoch_ns: u64) -> Vec<SceneEntity> {
         LineType::Strip,
         s.chain.iter().map(|&p| vec3(p)).collect(),
         [20, 20, 20, 255],
-        0.1,
+        s.size_m(0.004),
     ));
     let mut ends = SceneEntity::new(t, MISSION_FRAME, "ends");
     ends.spheres = spheres(
         [(s.ends[0], [20, 160, 60, 255]), (s.ends[1], [200, 30, 30, 255])].into_iter(),
-        0.6,
+        s.size_m(0.024),
     );
     let mut out = vec![terrain, chain, ends];
     if s.hops.is_empty() {
@@ -224,12 +224,13 @@ fn static_entities(s: &Scene, epoch_ns: u64) -> Vec<SceneEntity> {
                 LineType::Strip,
                 h.arc.iter().map(|&p| vec3(p)).collect(),
                 [30, 110, 230, 255],
-                0.12,
+                s.size_m(0.006),
             )
         })
         .collect();
     let mut landings = SceneEntity::new(t, MISSION_FRAME, "plan/landings");
-    landings.spheres = spheres(s.hops.iter().map(|h| (h.hop.landing, [30, 110, 230, 255])), 0.4);
+    landings.spheres =
+        spheres(s.hops.iter().map(|h| (h.hop.landing, [30, 110, 230, 255])), s.size_m(0.014));
     let mut cones = SceneEntity::new(t, MISSION_FRAME, "plan/cones");
     let rays = |f: fn(&crate::scene::SceneHop) -> &Vec<[[f64; 3]; 2]>| -> Vec<Vector3> {
         s.hops.iter().flat_map(|h| f(h).iter().flatten().map(|&p| vec3(p))).collect()
@@ -238,17 +239,17 @@ fn static_entities(s: &Scene, epoch_ns: u64) -> Vec<SceneEntity> {
         LineType::List,
         rays(|h| &h.takeoff_fan),
         [40, 170, 90, 255],
-        0.04,
+        s.size_m(0.003),
     ));
     cones.lines.push(LinePrimitive::new(
         LineType::List,
         rays(|h| &h.landing_fan),
         [230, 140, 20, 255],
-        0.04,
+        s.size_m(0.003),
     ));
     let mut hopper = SceneEntity::new(t, HOPPER_FRAME, "hopper");
     hopper.frame_locked = true;
-    hopper.spheres = spheres(std::iter::once(([0.0; 3], [250, 200, 0, 255])), 0.5);
+    hopper.spheres = spheres(std::iter::once(([0.0; 3], [250, 200, 0, 255])), s.size_m(0.024));
     out.extend([arcs, landings, cones, hopper]);
     out
 }
@@ -334,7 +335,7 @@ fn collect(m: &Mission<'_>, s: &Scene) -> Result<Outbox, RecordError> {
                     LineType::Strip,
                     t.iter().map(|&p| vec3(p)).collect(),
                     [120, 120, 200, 90],
-                    0.03,
+                    s.size_m(0.0016),
                 )
             })
             .collect();
@@ -348,7 +349,7 @@ fn collect(m: &Mission<'_>, s: &Scene) -> Result<Outbox, RecordError> {
             replay.contacts.get(i).into_iter().flatten().map(|&(p, failed)| {
                 (p, if failed { [230, 20, 20, 255] } else { [200, 40, 160, 255] })
             }),
-            0.1,
+            s.size_m(0.004),
         );
         out.push(landed_s, 0, &scene(vec![cloud]))?;
         for t in r.open_loop.contacts.get(i).into_iter().flatten() {

@@ -130,8 +130,37 @@ fn log_all(
     Ok(())
 }
 
+/// Each statistic's line in the plots: its name and a colour of its own (the viewer's automatic
+/// colours gave min and q3 nearly the same yellow).
+const SERIES: [(&str, &str, [u8; 4]); 9] = [
+    ("stats/landing_error_m/min", "min", [120, 180, 255, 255]),
+    ("stats/landing_error_m/q1", "q1", [30, 110, 230, 255]),
+    ("stats/landing_error_m/median", "median", [20, 20, 20, 255]),
+    ("stats/landing_error_m/q3", "q3", [255, 120, 0, 255]),
+    ("stats/landing_error_m/max", "max", [220, 30, 30, 255]),
+    ("stats/landing_error_m/mean", "mean", [140, 140, 140, 255]),
+    ("stats/plan/takeoff_speed_mps", "take-off speed, m/s", [40, 170, 90, 255]),
+    ("stats/plan/landing_speed_mps", "landing speed, m/s", [230, 140, 20, 255]),
+    ("stats/plan/flight_time_s", "flight time, s", [30, 110, 230, 255]),
+];
+
 fn log_static(rec: &RecordingStream, scene: &Scene) -> rerun::RecordingStreamResult<()> {
     rec.log_static("mission", &ViewCoordinates::RIGHT_HAND_Z_UP())?;
+    for (path, name, color) in SERIES {
+        // Only for statistics the file has: no landing errors without a replay.
+        let has = !scene.hops.is_empty()
+            && (scene.replay.is_some() || !path.starts_with("stats/landing_error_m"));
+        if !has {
+            continue;
+        }
+        rec.log_static(
+            path,
+            &rerun::SeriesLines::new()
+                .with_names([name])
+                .with_colors([rgba(color)])
+                .with_widths([2.0]),
+        )?;
+    }
     let mesh = &scene.mesh;
     rec.log_static(
         "mission/terrain",

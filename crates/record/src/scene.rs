@@ -198,9 +198,14 @@ impl Scene {
         Self { origin, mesh, chain, ends, hops, poses, replay, length_m }
     }
 
-    /// A size (radius) of `share` of the mission's length, m.
+    /// A size of `share` of the mission's length, m.
+    pub(crate) fn size_m(&self, share: f64) -> f64 {
+        share * self.length_m
+    }
+
+    /// A radius of `share` of the mission's length, m, as rerun takes it.
     pub(crate) fn size(&self, share: f64) -> f32 {
-        (share * self.length_m) as f32
+        self.size_m(share) as f32
     }
 
     /// The end of the replay's clock, s.

@@ -149,9 +149,10 @@ fn rrd_reads_back_with_every_entity_and_its_footer() {
         ("mission/hopper", poses),
         ("mission/montecarlo/robots", poses),
         ("mission/closed_loop/fewest_hops/paths", 1),
-        ("stats/plan/takeoff_speed_mps", hops),
-        ("stats/plan/landing_speed_mps", hops),
-        ("stats/plan/flight_time_s", hops),
+        // One value per hop and the series' static name and colour.
+        ("stats/plan/takeoff_speed_mps", hops + 1),
+        ("stats/plan/landing_speed_mps", hops + 1),
+        ("stats/plan/flight_time_s", hops + 1),
     ]
     .into_iter()
     .map(|(k, v)| (format!("/{k}"), v))
@@ -161,7 +162,7 @@ fn rrd_reads_back_with_every_entity_and_its_footer() {
         expected.insert(format!("/mission/montecarlo/hop_{h}/landings"), 1);
     }
     for s in ["min", "q1", "median", "q3", "max", "mean"] {
-        expected.insert(format!("/stats/landing_error_m/{s}"), hops);
+        expected.insert(format!("/stats/landing_error_m/{s}"), hops + 1);
     }
     // The origin line, one line per hop, the closed loop's legend, and per closed-loop run one
     // per replan and its end.
