@@ -17,12 +17,14 @@ fn plan_writes_both_recordings() {
     assert_eq!(run.code, 0, "{}", run.stderr);
     let hops = hop_count(&run.json());
     let rrd = saltus_record::inspect::rrd(&dir.file("p.rrd")).unwrap();
-    assert_eq!(rrd.footers, 1);
+    assert_eq!(rrd.footers, 2, "the recording and its blueprint");
     for e in ["/mission/terrain", "/mission/chain", "/mission/plan/arcs", "/mission/hopper"] {
         assert!(rrd.rows.contains_key(e), "{e} in {:?}", rrd.rows.keys());
     }
-    assert_eq!(rrd.rows["/stats/plan/takeoff_speed_mps"], hops as usize);
+    // A value per hop, and the series' static name and colour.
+    assert_eq!(rrd.rows["/stats/plan/takeoff_speed_mps"], hops as usize + 1);
     assert!(!rrd.rows.keys().any(|k| k.contains("montecarlo")), "no replay in a plan");
+    assert!(!rrd.rows.keys().any(|k| k.contains("landing_error")), "no landing errors");
     let mcap = saltus_record::inspect::mcap(&dir.file("p.mcap"), |_, _, _, _| {}).unwrap();
     assert_eq!(mcap.channels["/saltus/hop"].messages, hops);
     assert_eq!(mcap.channels["/saltus/plan"].messages, 1);
@@ -40,7 +42,27 @@ fn run_records_by_default() {
     for h in 1..=4 {
         assert_eq!(rrd.rows[&format!("/mission/montecarlo/hop_{h}/landings")], 1);
     }
-    assert_eq!(rrd.rows["/stats/landing_error_m/median"], 4);
+    // A value per hop, and the series' static name and colour.
+    assert_eq!(rrd.rows["/stats/landing_error_m/median"], 4 + 1);
+    assert_eq!(rrd.static_rows["/stats/landing_error_m/median"], 1);
+    // Every closed loop of the run, in its own entity; the layout; the Foxglove layout beside
+    // the MCAP file.
+    for planner in ["fewest_hops", "safest", "min_success"] {
+        assert_eq!(rrd.rows[&format!("/mission/closed_loop/{planner}/paths")], 1, "{planner}");
+    }
+    assert!(rrd.blueprint_activated);
+    // The terrain: the 76 m mission due north plus a margin of 30 + 0.5 x 76 = 68 m (and a
+    // cell), not the 1 km tile; with normals.
+    let [x0, x1, y0, y1] = rrd.mesh_extents["/mission/terrain"];
+    eprintln!("terrain drawn over x {x0}..{x1}, y {y0}..{y1} m");
+    let m = 68.0 + 2f64.sqrt() + 1e-3;
+    assert!(x0 >= -m && x1 <= m && y0 >= -m && y1 <= 76.0 + m, "{x0}..{x1}, {y0}..{y1}");
+    assert!(x1 - x0 > 2.0 * 66.0 && y1 - y0 > 76.0 + 2.0 * 66.0, "{x0}..{x1}, {y0}..{y1}");
+    assert!(rrd.components["/mission/terrain"].contains("Mesh3D:vertex_normals"));
+    assert!(rrd.entity_timelines["/stats/landing_error_m/median"].contains("sim_time"));
+    let layout = std::fs::read_to_string(dir.file("o").join("recording.layout.json")).unwrap();
+    let layout: serde_json::Value = serde_json::from_str(&layout).unwrap();
+    assert_eq!(layout["configById"]["3D!mission"]["followTf"], "mission");
     // Each landing message's error is its distance from its hop's planned landing.
     let mut planned = std::collections::BTreeMap::new();
     let mut landings = Vec::new();
@@ -68,6 +90,7 @@ fn run_records_by_default() {
     assert!(dir.file("q").join("montecarlo.json").is_file());
     assert!(!dir.file("q").join("recording.rrd").exists());
     assert!(!dir.file("q").join("recording.mcap").exists());
+    assert!(!dir.file("q").join("recording.layout.json").exists());
 }
 
 /// `--spawn` without `rerun` on PATH: a clear error before any work, exit 2; with a `rerun`
@@ -105,7 +128,7 @@ fn spawn_needs_the_viewer_and_opens_the_file() {
         std::thread::sleep(std::time::Duration::from_millis(50));
     }
     assert_eq!(opened.trim(), "s.rrd");
-    assert_eq!(saltus_record::inspect::rrd(&dir.file("s.rrd")).unwrap().footers, 1);
+    assert_eq!(saltus_record::inspect::rrd(&dir.file("s.rrd")).unwrap().footers, 2);
 }
 
 /// A recording that cannot be written is an error naming the file, exit 4 (an output, not

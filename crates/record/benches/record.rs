@@ -42,7 +42,12 @@ fn bench(c: &mut Criterion) {
         chain: &ch,
         plan: &p,
         hops: &hops,
-        replay: Some(Replay { config: &config, open_loop: &open, closed_loop: &closed }),
+        replay: Some(Replay {
+            config: &config,
+            open_loop: &open,
+            closed_loops: vec![("fewest_hops", &closed)],
+        }),
+        epoch_unix_ns: saltus_record::DEFAULT_EPOCH_UNIX_NS,
     };
     let dir = tempfile::tempdir().unwrap();
     let options = RecordOptions::default();

@@ -33,6 +33,7 @@
 //!     plan: &plan,
 //!     hops: &hops,
 //!     replay: None,
+//!     epoch_unix_ns: saltus_record::DEFAULT_EPOCH_UNIX_NS,
 //! };
 //! let dir = tempfile::tempdir()?;
 //! let path = dir.path().join("ramp.mcap");
@@ -54,6 +55,7 @@ use saltus_terrain::Terrain;
 
 mod foxglove;
 pub mod inspect;
+mod layout;
 mod mcap_file;
 pub mod mesh;
 mod rrd;
@@ -62,7 +64,7 @@ mod schema;
 
 pub use mcap_file::{HOPPER_FRAME, MISSION_FRAME, TOPICS, WORLD_FRAME, schemas};
 pub use mesh::MeshOptions;
-pub use rrd::{HOP, SIM_TIME};
+pub use rrd::{CLOSED_LOOP_COLORS, HOP, SIM_TIME};
 
 /// A mission to record: the terrain, its slice and chain, the plan and, after a replay, the
 /// Monte-Carlo results.
@@ -81,7 +83,13 @@ pub struct Mission<'a> {
     pub hops: &'a [Hop3d],
     /// The Monte-Carlo replay, when one was run.
     pub replay: Option<Replay<'a>>,
+    /// The mission's epoch, ns since the Unix epoch: the MCAP file's log and publish times are
+    /// this plus `sim_time` ([`DEFAULT_EPOCH_UNIX_NS`] unless the scenario sets `epoch`).
+    pub epoch_unix_ns: u64,
 }
+
+/// 2026-12-15T00:00:00Z, the epoch of a scenario that sets none, as ns since the Unix epoch.
+pub const DEFAULT_EPOCH_UNIX_NS: u64 = 1_797_292_800_000_000_000;
 
 /// The Monte-Carlo replay of a mission.
 pub struct Replay<'a> {
@@ -89,8 +97,9 @@ pub struct Replay<'a> {
     pub config: &'a Config,
     /// The open-loop replay.
     pub open_loop: &'a OpenLoop,
-    /// The closed-loop replay.
-    pub closed_loop: &'a ClosedLoop,
+    /// The closed-loop replays, each with its planner's name (`fewest_hops`, `safest`,
+    /// `min_success`...), the first the one whose runs are logged replan by replan.
+    pub closed_loops: Vec<(&'a str, &'a ClosedLoop)>,
 }
 
 /// A mission drawn once, ready to be written as either file.
@@ -125,6 +134,31 @@ impl<'a> Recording<'a> {
     pub fn write_mcap(&self, path: &Path) -> Result<(), RecordError> {
         mcap_file::write(self.mission, &self.scene, path)
     }
+
+    /// Writes a Foxglove layout for the MCAP file to `path` (by convention
+    /// [`foxglove_layout_path`] of the MCAP file), atomically: a 3-D panel in frame `mission`
+    /// aimed at the s-g corridor, a plot of the open-loop landing errors per hop
+    /// (min, q1, median, q3, max of `/saltus/montecarlo/hop`), the `/saltus/hop` messages.
+    ///
+    /// # Errors
+    /// [`RecordError::Io`] when the file cannot be written.
+    pub fn write_foxglove_layout(&self, path: &Path) -> Result<(), RecordError> {
+        let mut text = serde_json::to_string_pretty(&layout::foxglove(&self.scene))
+            .map_err(|e| RecordError::Mcap(e.to_string()))?;
+        text.push('\n');
+        with_temporary(path, |tmp| {
+            std::fs::write(tmp, text.as_bytes())
+                .map_err(|source| RecordError::Io { path: tmp.to_owned(), source })
+        })
+    }
+}
+
+/// Where the Foxglove layout of the MCAP file `mcap` goes: beside it, `NAME.layout.json` for
+/// `NAME.mcap`.
+#[must_use]
+pub fn foxglove_layout_path(mcap: &Path) -> PathBuf {
+    let stem = mcap.file_stem().map_or_else(|| "recording".into(), |s| s.to_string_lossy());
+    mcap.with_file_name(format!("{stem}.layout.json"))
 }
 
 /// What recordings show, and how finely.
@@ -161,11 +195,16 @@ impl RecordOptions {
         positive("pose_step_s", self.pose_step_s)?;
         positive("cone_length_m", self.cone_length_m)?;
         positive("mesh.detail_ratio", self.mesh.detail_ratio)?;
-        if !(self.mesh.corridor_m.is_finite() && self.mesh.corridor_m >= 0.0) {
-            return Err(RecordError::Option {
-                name: "mesh.corridor_m",
-                reason: format!("must be finite and >= 0, got {}", self.mesh.corridor_m),
-            });
+        for (name, v) in [
+            ("mesh.corridor_m", self.mesh.corridor_m),
+            ("mesh.margin_ratio", self.mesh.margin_ratio),
+        ] {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(RecordError::Option {
+                    name,
+                    reason: format!("must be finite and >= 0, got {v}"),
+                });
+            }
         }
         for (name, n) in [
             ("arc_samples", self.arc_samples),

@@ -97,8 +97,9 @@ impl Fixture {
             replay: replay.then_some(Replay {
                 config: &self.config,
                 open_loop: &self.open,
-                closed_loop: &self.closed,
+                closed_loops: vec![("fewest_hops", &self.closed)],
             }),
+            epoch_unix_ns: saltus_record::DEFAULT_EPOCH_UNIX_NS,
         }
     }
 }
@@ -131,7 +132,8 @@ fn rrd_reads_back_with_every_entity_and_its_footer() {
     f.rrd(true, &path).unwrap();
     no_partial_files(dir.path());
     let got = inspect::rrd(&path).unwrap();
-    assert_eq!(got.footers, 1);
+    // One footer per store: the recording and its blueprint.
+    assert_eq!(got.footers, 2);
     let hops = f.plan.hops().len();
     let flight_s: f64 = f.hops.iter().map(|h| h.flight_time_s).sum();
     let poses = (flight_s / 0.04).ceil() as usize + 1;
@@ -146,10 +148,11 @@ fn rrd_reads_back_with_every_entity_and_its_footer() {
         ("mission/plan/cones/landing", 1),
         ("mission/hopper", poses),
         ("mission/montecarlo/robots", poses),
-        ("mission/closed_loop/paths", 1),
-        ("stats/plan/takeoff_speed_mps", hops),
-        ("stats/plan/landing_speed_mps", hops),
-        ("stats/plan/flight_time_s", hops),
+        ("mission/closed_loop/fewest_hops/paths", 1),
+        // One value per hop and the series' static name and colour.
+        ("stats/plan/takeoff_speed_mps", hops + 1),
+        ("stats/plan/landing_speed_mps", hops + 1),
+        ("stats/plan/flight_time_s", hops + 1),
     ]
     .into_iter()
     .map(|(k, v)| (format!("/{k}"), v))
@@ -159,10 +162,11 @@ fn rrd_reads_back_with_every_entity_and_its_footer() {
         expected.insert(format!("/mission/montecarlo/hop_{h}/landings"), 1);
     }
     for s in ["min", "q1", "median", "q3", "max", "mean"] {
-        expected.insert(format!("/stats/landing_error_m/{s}"), hops);
+        expected.insert(format!("/stats/landing_error_m/{s}"), hops + 1);
     }
-    // The origin line, one line per hop, and per closed-loop run one per replan and its end.
-    let events = 1 + hops + f.closed.runs.len() + f.closed.replans as usize;
+    // The origin line, one line per hop, the closed loop's legend, and per closed-loop run one
+    // per replan and its end.
+    let events = 1 + hops + 1 + f.closed.runs.len() + f.closed.replans as usize;
     expected.insert("/events".to_owned(), events);
     // The SDK adds its own entity for recording properties; everything else is ours.
     let ours: BTreeMap<String, usize> = got
@@ -177,6 +181,100 @@ fn rrd_reads_back_with_every_entity_and_its_footer() {
     }
     assert!(got.timelines.contains_key(saltus_record::SIM_TIME), "{:?}", got.timelines);
     assert!(got.timelines.contains_key(saltus_record::HOP), "{:?}", got.timelines);
+}
+
+#[test]
+fn rrd_holds_its_layout_a_bounded_shaded_terrain_and_stats_on_sim_time() {
+    let f = fixture();
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("waves.rrd");
+    // A margin of 5 + 0.25 x 40 = 15 m, well inside the 80 x 40 m terrain.
+    let mut options = RecordOptions::default();
+    options.mesh.corridor_m = 5.0;
+    options.mesh.margin_ratio = 0.25;
+    Recording::new(&f.mission(true), &options).unwrap().write_rrd(&path).unwrap();
+    let got = inspect::rrd(&path).unwrap();
+    // The blueprint: stored, made active and default, with the views the README lists.
+    assert!(got.blueprint_activated);
+    assert!(got.blueprint_entities.contains("/viewport"), "{:?}", got.blueprint_entities);
+    assert!(got.blueprint_entities.contains("/time_panel"), "{:?}", got.blueprint_entities);
+    let views: Vec<(&str, &str)> =
+        got.blueprint_views.iter().map(|(c, o)| (c.as_str(), o.as_str())).collect();
+    assert_eq!(
+        views,
+        [
+            ("3D", "/mission"),
+            ("TextLog", "/events"),
+            ("TimeSeries", "/stats/landing_error_m"),
+            ("TimeSeries", "/stats/plan"),
+        ]
+    );
+    // No wall-clock timeline of the SDK's.
+    assert!(!got.timelines.contains_key("log_time"), "{:?}", got.timelines);
+    // Every statistic is on sim_time (and on hop).
+    for (entity, timelines) in got.entity_timelines.iter().filter(|(e, _)| e.starts_with("/stats/"))
+    {
+        assert!(timelines.contains(saltus_record::SIM_TIME), "{entity}: {timelines:?}");
+        assert!(timelines.contains(saltus_record::HOP), "{entity}: {timelines:?}");
+    }
+    let stats = got.entity_timelines.keys().filter(|e| e.starts_with("/stats/")).count();
+    assert_eq!(stats, 9);
+    // The terrain has normals and reaches no farther than the margin around the s-g line.
+    let terrain = &got.components["/mission/terrain"];
+    assert!(terrain.contains("Mesh3D:vertex_normals"), "{terrain:?}");
+    let [x0, x1, y0, y1] = got.mesh_extents["/mission/terrain"];
+    let (s, g) = (f.slice.start, f.slice.goal);
+    let length = (g[0] - s[0]).hypot(g[1] - s[1]);
+    let margin = options.mesh.margin_m(length) + 2f64.sqrt();
+    assert!((margin - 15.0 - 2f64.sqrt()).abs() < 1e-9, "{margin}");
+    let (gx, gy) = (g[0] - s[0], g[1] - s[1]);
+    assert!(x0 >= gx.min(0.0) - margin && x1 <= gx.max(0.0) + margin, "x {x0}..{x1}");
+    assert!(y0 >= gy.min(0.0) - margin && y1 <= gy.max(0.0) + margin, "y {y0}..{y1}");
+    // And it is drawn out to that margin (less a cell), not shrunk to nothing.
+    assert!(x1 - x0 >= length + 2.0 * (margin - 2.5), "x {x0}..{x1}");
+    assert!(y1 - y0 >= 2.0 * (margin - 2.5), "y {y0}..{y1}");
+}
+
+#[test]
+fn the_foxglove_layout_shows_the_mission_frame_the_errors_and_the_hops() {
+    let f = fixture();
+    let dir = tempfile::tempdir().unwrap();
+    let mcap = dir.path().join("waves.mcap");
+    let path = saltus_record::foxglove_layout_path(&mcap);
+    assert_eq!(path, dir.path().join("waves.layout.json"));
+    let mission = f.mission(true);
+    Recording::new(&mission, &RecordOptions::default())
+        .unwrap()
+        .write_foxglove_layout(&path)
+        .unwrap();
+    no_partial_files(dir.path());
+    let layout: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
+    let panels = layout["configById"].as_object().unwrap();
+    assert_eq!(panels["3D!mission"]["followTf"], saltus_record::MISSION_FRAME);
+    // The camera aims at the middle of s-g, in the mission frame (s at the origin).
+    let target = &panels["3D!mission"]["cameraState"]["targetOffset"];
+    let mid_x = 0.5 * (f.slice.goal[0] - f.slice.start[0]);
+    assert!((target[0].as_f64().unwrap() - mid_x).abs() < 1e-6, "{target}");
+    assert_eq!(panels["RawMessages!hops"]["topicPath"], "/saltus/hop");
+    // Every plotted path is a field of the MonteCarloHop schema, on a topic of the file.
+    let topics: Vec<&str> = TOPICS.iter().map(|(t, _)| *t).collect();
+    let schema = saltus_record::schemas()
+        [topics.iter().position(|t| *t == "/saltus/montecarlo/hop").unwrap()]
+    .clone();
+    let stats = &schema["properties"]["error_m"];
+    let paths = panels["Plot!landing-errors"]["paths"].as_array().unwrap();
+    assert_eq!(paths.len(), 5);
+    for p in paths {
+        let v = p["value"].as_str().unwrap();
+        let field = v.strip_prefix("/saltus/montecarlo/hop.error_m.").unwrap();
+        assert!(stats.to_string().contains(&format!("\"{field}\"")), "{field} not in {stats}");
+    }
+    // Every panel of the tree is configured.
+    let tree = layout["layout"].to_string();
+    for id in panels.keys() {
+        assert!(tree.contains(id.as_str()), "{id} not placed");
+    }
 }
 
 #[test]
@@ -301,8 +399,12 @@ fn mcap_bytes_are_reproducible_and_messages_keep_sim_time() {
     let summary = |p: &Path| inspect::mcap(p, |_, _, _, _| {}).unwrap();
     assert_eq!(summary(&a), summary(&b));
     let flight_s: f64 = f.hops.iter().map(|h| h.flight_time_s).sum();
-    let mut last_tf = 0;
+    let epoch = saltus_record::DEFAULT_EPOCH_UNIX_NS;
+    let scenario_default = saltus_format::scenario::DEFAULT_EPOCH;
+    assert_eq!(saltus_format::scenario::parse_epoch(scenario_default).unwrap(), epoch);
+    let (mut first, mut last_tf) = (u64::MAX, 0);
     inspect::mcap(&a, |topic, _, data, log_time| {
+        first = first.min(log_time);
         let msg: serde_json::Value = serde_json::from_slice(data).unwrap();
         if topic == "/tf" {
             let t = msg["timestamp"]["sec"].as_u64().unwrap() * 1_000_000_000
@@ -312,7 +414,9 @@ fn mcap_bytes_are_reproducible_and_messages_keep_sim_time() {
         }
     })
     .unwrap();
-    assert_eq!(last_tf, (flight_s * 1e9).round() as u64);
+    // The clock starts at the mission's epoch, not 1970, and runs on sim_time from there.
+    assert_eq!(first, epoch);
+    assert_eq!(last_tf - epoch, (flight_s * 1e9).round() as u64);
 }
 
 #[test]
