@@ -256,6 +256,16 @@ impl ScenarioFile {
     pub fn validate(&self, dir: &Path) -> Result<Scenario, FormatError> {
         plain_name(&self.name)?;
         let gravity = positive("gravity", self.gravity, false)?;
+        if !(saltus_geom::MIN_GRAVITY..=saltus_geom::MAX_GRAVITY).contains(&gravity) {
+            return Err(FormatError::invalid(
+                "gravity",
+                format!(
+                    "{gravity} m/s^2 is outside [{}, {}] m/s^2 (a 100 m asteroid pulls about 1e-5)",
+                    saltus_geom::MIN_GRAVITY,
+                    saltus_geom::MAX_GRAVITY
+                ),
+            ));
+        }
         let clearance = positive("clearance", self.clearance, true)?;
         let snap = positive("snap_tolerance", self.snap_tolerance, true)?;
         for (key, p) in [("start", self.start), ("goal", self.goal)] {

@@ -256,7 +256,9 @@ pub enum LimitField {
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 pub enum ChainError {
     /// Gravity is not a finite positive number.
-    #[error("gravity must be a finite number > 0 m/s^2, got {0}")]
+    #[error(
+        "gravity must be a finite number in [1e-6, 1e3] m/s^2 (a 100 m asteroid pulls about 1e-5), got {0}"
+    )]
     Gravity(f64),
     /// The clearance is not a finite non-negative number.
     #[error("clearance must be a finite number >= 0 m, got {0}")]
@@ -348,6 +350,11 @@ pub enum OffChain {
     },
 }
 
+/// The weakest gravity a chain may have, m/s^2 (a 100 m rubble-pile asteroid: about 1e-5).
+pub const MIN_GRAVITY: f64 = 1e-6;
+/// The strongest gravity a chain may have, m/s^2 (a hundred times the Earth's).
+pub const MAX_GRAVITY: f64 = 1e3;
+
 /// A polygonal chain in the vertical X-Z plane with its segment limits, gravity and clearance:
 /// everything the constrained hopping traversability analysis needs. Valid by construction.
 #[derive(Clone, Debug, PartialEq)]
@@ -359,7 +366,7 @@ pub struct Chain {
 }
 
 impl Chain {
-    /// A chain with `gravity` (m/s^2, > 0), terrain `clearance` eps (m, >= 0), `vertices` with
+    /// A chain with `gravity` (m/s^2, in [`MIN_GRAVITY`], [`MAX_GRAVITY`]), terrain `clearance` eps (m, >= 0), `vertices` with
     /// strictly increasing x, and one [`SegmentLimits`] per consecutive vertex pair.
     ///
     /// # Errors
@@ -370,7 +377,9 @@ impl Chain {
         vertices: Vec<Point2>,
         segments: Vec<SegmentLimits>,
     ) -> Result<Self, ChainError> {
-        if !(gravity.is_finite() && gravity > 0.0) {
+        // Outside the bodies a hopper can stand on, the closed forms lose their precision
+        // (at 5e-324 m/s^2 a hop's arc misses its landing by metres).
+        if !((MIN_GRAVITY..=MAX_GRAVITY).contains(&gravity)) {
             return Err(ChainError::Gravity(gravity));
         }
         if !(clearance.is_finite() && clearance >= 0.0) {
