@@ -44,8 +44,8 @@ pub struct Candidate {
 pub trait SuccessModel: Sync {
     /// What the quick estimate keeps of the ground around one landing point.
     type Ground: Copy;
-    /// The ground around `landing` for hops arriving in `direction`.
-    fn ground(&self, landing: Point2, direction: Direction) -> Self::Ground;
+    /// The ground around `landing` for hops arriving forward (+x) and in reverse, in that order.
+    fn ground(&self, landing: Point2) -> [Self::Ground; 2];
     /// A fast estimate of the probability of success, for ranking.
     fn quick(&self, hop: &Candidate, ground: &Self::Ground) -> f64;
     /// Why the model cannot judge a hop.
@@ -361,8 +361,7 @@ fn risk_graph<'c>(
 fn arcs<M: SuccessModel>(graph: &HopGraph<'_>, model: &M) -> Vec<Arc<M::Ground>> {
     let nodes = graph.nodes();
     let reach = graph.max_reach_m();
-    let mut grounds: [Vec<Option<M::Ground>>; 2] =
-        [vec![None; nodes.len()], vec![None; nodes.len()]];
+    let mut grounds: Vec<Option<[M::Ground; 2]>> = vec![None; nodes.len()];
     let mut out = Vec::new();
     for a in 0..nodes.len() {
         for b in 0..nodes.len() {
@@ -371,8 +370,7 @@ fn arcs<M: SuccessModel>(graph: &HopGraph<'_>, model: &M) -> Vec<Arc<M::Ground>>
             }
             let Some((direction, solution, segments)) = graph.single_hop(a, b) else { continue };
             let slot = usize::from(direction == Direction::Reverse);
-            let ground =
-                *grounds[slot][b].get_or_insert_with(|| model.ground(nodes[b].point, direction));
+            let ground = grounds[b].get_or_insert_with(|| model.ground(nodes[b].point))[slot];
             let mut arc = Arc {
                 from: a,
                 to: b,

@@ -26,8 +26,8 @@ impl ByLanding {
 
 impl SuccessModel for ByLanding {
     type Ground = f64;
-    fn ground(&self, landing: Point2, _: Direction) -> f64 {
-        self.p(landing)
+    fn ground(&self, landing: Point2) -> [f64; 2] {
+        [self.p(landing); 2]
     }
     fn quick(&self, _: &Candidate, ground: &f64) -> f64 {
         *ground

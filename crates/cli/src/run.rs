@@ -223,7 +223,13 @@ pub fn run(args: &RunArgs) -> anyhow::Result<ExitCode> {
         let replan = |at: [f64; 3], left: usize| replanner.replan(at, left);
         let result = closed_loop(&world, (start, goal), &replan, &config, &tick)
             .map_err(replay_failed("closed loop"))?;
-        let first = first_prediction(&m, planner, &plan)?;
+        let first = match planner.objective() {
+            // The risk-aware loops fly this plan first; the replanner made it already.
+            Some(_) => replanner.predicted_success(start, config.max_hops).map_err(|e| {
+                anyhow::anyhow!("closed loop, {}: the first plan: {e}", planner.name())
+            })?,
+            None => fewest_hops_prediction(&m, &plan)?,
+        };
         closed.push((planner, result, first, replanner.below_min_success()));
     }
     let robust = match &strict {
@@ -290,16 +296,14 @@ pub fn run(args: &RunArgs) -> anyhow::Result<ExitCode> {
     Ok(ExitCode::SUCCESS)
 }
 
-/// The predicted mission success of `planner`'s first plan: the main plan's when it was made
-/// for the same objective, else a plan from the start for it.
-fn first_prediction(m: &Mission, planner: Planner, main: &Plan) -> anyhow::Result<Option<f64>> {
-    let main_objective = main.risk.as_ref().map(|r| r.objective);
-    let objective = planner.objective().unwrap_or(Objective::FewestHops);
-    if main_objective == Some(objective) {
-        return Ok(main.risk.as_ref().map(|r| r.predicted_success));
+/// The predicted mission success of the paper's plan from the start: the main plan's when it
+/// was made for that objective, else a plan for it.
+fn fewest_hops_prediction(m: &Mission, main: &Plan) -> anyhow::Result<Option<f64>> {
+    if let Some(r) = main.risk.as_ref().filter(|r| r.objective == Objective::FewestHops) {
+        return Ok(Some(r.predicted_success));
     }
     let mut risk = risk_options(&m.scenario, false);
-    risk.objective = objective;
+    risk.objective = Objective::FewestHops;
     let plan = plan_checked(&m.scenario, &m.terrain, &m.slice, &m.chain, Some(risk))?;
     Ok(plan.risk.map(|r| r.predicted_success))
 }

@@ -16,7 +16,9 @@
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 
+use std::collections::HashMap;
 use std::path::PathBuf;
+use std::sync::Mutex;
 use std::sync::atomic::{AtomicU64, Ordering};
 
 use saltus_chta::risk::{Objective, RiskOptions};
@@ -306,6 +308,18 @@ pub struct Replanner<'a> {
     rules: Rules,
     planner: Planner,
     below: AtomicU64,
+    /// Replans already made, by place and hops left. A replan is a function of those two
+    /// alone, and every run of a closed loop starts with the same one: from s, with the whole
+    /// budget.
+    made: Mutex<HashMap<([u64; 3], usize), Made>>,
+}
+
+/// One replan: its first hop, whether it missed `MinSuccess`, and its predicted success.
+#[derive(Clone)]
+struct Made {
+    replanned: Replanned,
+    below_min_success: bool,
+    predicted_success: Option<f64>,
 }
 
 impl<'a> Replanner<'a> {
@@ -317,7 +331,14 @@ impl<'a> Replanner<'a> {
         rules: Rules,
         planner: Planner,
     ) -> Self {
-        Self { scenario, terrain, rules, planner, below: AtomicU64::new(0) }
+        Self {
+            scenario,
+            terrain,
+            rules,
+            planner,
+            below: AtomicU64::new(0),
+            made: Mutex::new(HashMap::new()),
+        }
     }
 
     /// The first hop of a plan from `at` within `hops_left` hops. No path is `Ok(None)`; a
@@ -329,6 +350,42 @@ impl<'a> Replanner<'a> {
     /// # Errors
     /// As above.
     pub fn replan(&self, at: [f64; 3], hops_left: usize) -> Replanned {
+        let made = self.made(at, hops_left);
+        if made.below_min_success {
+            self.below.fetch_add(1, Ordering::Relaxed);
+        }
+        made.replanned
+    }
+
+    /// The predicted mission success of the plan [`Replanner::replan`] makes from `at` within
+    /// `hops_left` hops (`None` for the paper's plan, or when there is none).
+    ///
+    /// # Errors
+    /// As [`Replanner::replan`].
+    pub fn predicted_success(
+        &self,
+        at: [f64; 3],
+        hops_left: usize,
+    ) -> Result<Option<f64>, ReplanError> {
+        let made = self.made(at, hops_left);
+        made.replanned.map(|_| made.predicted_success)
+    }
+
+    fn made(&self, at: [f64; 3], hops_left: usize) -> Made {
+        let key = (at.map(f64::to_bits), hops_left);
+        let known = self.made.lock().ok().and_then(|m| m.get(&key).cloned());
+        if let Some(made) = known {
+            return made;
+        }
+        let made = self.make(at, hops_left);
+        if let Ok(mut m) = self.made.lock() {
+            m.insert(key, made.clone());
+        }
+        made
+    }
+
+    fn make(&self, at: [f64; 3], hops_left: usize) -> Made {
+        let mut below_min_success = false;
         let mut s = self.scenario.clone();
         s.start = at;
         s.rules.clone_from(&self.rules);
@@ -343,7 +400,7 @@ impl<'a> Replanner<'a> {
             let mut plan =
                 plan_checked(&s, self.terrain, &cut, &chain, risk(self.planner.objective()))?;
             if matches!(plan.outcome, Outcome::Unsafe(_)) {
-                self.below.fetch_add(1, Ordering::Relaxed);
+                below_min_success = true;
                 plan = plan_checked(&s, self.terrain, &cut, &chain, risk(Some(Objective::Safest)))?;
             }
             Ok((cut, chain, plan))
@@ -357,7 +414,12 @@ impl<'a> Replanner<'a> {
             }
             text
         };
-        match planned {
+        let predicted_success = planned
+            .as_ref()
+            .ok()
+            .and_then(|(_, _, p)| p.risk.as_ref())
+            .map(|r| r.predicted_success);
+        let replanned = match planned {
             Ok((_, _, plan)) if !plan.is_feasible() => Ok(None),
             Ok((cut, chain, plan)) => match lift(&plan, &cut, chain.gravity()).into_iter().next() {
                 Some(hop) => Ok(Some(hop)),
@@ -365,7 +427,8 @@ impl<'a> Replanner<'a> {
             },
             Err(e) if e.is_internal() => Err(ReplanError::Internal(message(&e))),
             Err(e) => Err(ReplanError::Failed(message(&e))),
-        }
+        };
+        Made { replanned, below_min_success, predicted_success }
     }
 
     /// `MinSuccess` replans so far where no plan reached the threshold.

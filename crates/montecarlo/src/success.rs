@@ -25,7 +25,7 @@
 //! agreement with a Monte Carlo of 20 000 flights per hop is a test of this crate.
 
 use saltus_chta::risk::Candidate;
-use saltus_geom::{Direction, Point2};
+use saltus_geom::Point2;
 use saltus_lift::lift_arc;
 use saltus_slice::Slice;
 use saltus_slice::rules::{self, RuleSet};
@@ -575,7 +575,10 @@ struct Footprint {
 const QUICK_FOOTPRINTS_M: [f64; 3] = [0.7, 1.4, 2.8];
 
 impl SliceModel<'_> {
-    fn footprint(&self, p: [f64; 3], d: [f64; 2], scale: f64) -> Option<Footprint> {
+    /// The footprint of `scale` at `p` for landings along `d` and along -d: the judged slopes
+    /// over the footprint change sign with the direction (the nodes are symmetric), their
+    /// spread does not, so one pass serves both.
+    fn footprints(&self, p: [f64; 3], d: [f64; 2], scale: f64) -> [Option<Footprint>; 2] {
         let m = &self.model;
         let across = [-d[1], d[0]];
         let (mut sum, mut sum2, mut across2, mut weight) = (0.0, 0.0, 0.0, 0.0);
@@ -593,15 +596,21 @@ impl SliceModel<'_> {
         }
         let mean = sum / weight;
         let sd = (sum2 / weight - mean * mean).max(0.0).sqrt();
-        let eps = 1e-3;
-        let l = rules::limits("rules.forward", m.rule, mean).ok()?;
-        let moved = rules::limits("rules.forward", m.rule, mean + eps).ok()?;
-        let follow = (wrap(moved.landing.min_rad() - l.landing.min_rad()) / eps).abs();
-        Some(Footprint {
-            cone: (wrap(l.landing.min_rad() + 0.5 * l.landing.width_rad()), l.landing.width_rad()),
-            max_landing_speed: l.max_landing_speed,
-            cone_sd_rad: follow * sd,
-            cone_per_heading: follow * (across2 / weight).sqrt() * mean.cos().powi(2),
+        let rms_across = (across2 / weight).sqrt();
+        [mean, -mean].map(|slope| {
+            let eps = 1e-3;
+            let l = rules::limits("rules.forward", m.rule, slope).ok()?;
+            let moved = rules::limits("rules.forward", m.rule, slope + eps).ok()?;
+            let follow = (wrap(moved.landing.min_rad() - l.landing.min_rad()) / eps).abs();
+            Some(Footprint {
+                cone: (
+                    wrap(l.landing.min_rad() + 0.5 * l.landing.width_rad()),
+                    l.landing.width_rad(),
+                ),
+                max_landing_speed: l.max_landing_speed,
+                cone_sd_rad: follow * sd,
+                cone_per_heading: follow * rms_across * slope.cos().powi(2),
+            })
         })
     }
 }
@@ -609,21 +618,21 @@ impl SliceModel<'_> {
 impl saltus_chta::risk::SuccessModel for SliceModel<'_> {
     type Ground = LandingGround;
 
-    fn ground(&self, landing: Point2, direction: Direction) -> LandingGround {
+    fn ground(&self, landing: Point2) -> [LandingGround; 2] {
         let m = &self.model;
         let p = self.slice.world(landing);
-        let heading = match direction {
-            Direction::Forward => self.slice.heading_rad,
-            Direction::Reverse => self.slice.heading_rad + std::f64::consts::PI,
-        };
-        let d = [heading.cos(), heading.sin()];
+        let d = [self.slice.heading_rad.cos(), self.slice.heading_rad.sin()];
         let ahead = m.ground(p[0] + d[0], p[1] + d[1]);
         let behind = m.ground(p[0] - d[0], p[1] - d[1]);
         let gradient = match (ahead, behind) {
             (Some(a), Some(b)) => 0.5 * (a - b),
             _ => 0.0,
         };
-        LandingGround { gradient, footprints: QUICK_FOOTPRINTS_M.map(|s| self.footprint(p, d, s)) }
+        let f = QUICK_FOOTPRINTS_M.map(|s| self.footprints(p, d, s));
+        [
+            LandingGround { gradient, footprints: f.map(|[forward, _]| forward) },
+            LandingGround { gradient: -gradient, footprints: f.map(|[_, reverse]| reverse) },
+        ]
     }
 
     fn quick(&self, hop: &Candidate, ground: &LandingGround) -> f64 {
