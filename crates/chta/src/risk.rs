@@ -82,8 +82,6 @@ pub struct FrontierPoint {
 pub struct Risk {
     /// The objective planned for.
     pub objective: Objective,
-    /// The probability of success of each hop, in order.
-    pub hop_success: Vec<f64>,
     /// Their product; for a plan that misses its `MinSuccess`, the best found.
     pub predicted_success: f64,
     /// From the fewest hops up to six more (within the budget), when asked for.
@@ -155,12 +153,39 @@ pub fn plan_with_risk<M: SuccessModel>(
     model: &M,
     risk: &RiskOptions,
 ) -> Result<Plan, PlanError> {
-    let mut base = plan(chain, start, goal, options)?;
+    let mut plans = plan_with_risks(
+        chain,
+        start,
+        goal,
+        options,
+        model,
+        (risk.max_hops, risk.frontier),
+        &[risk.objective],
+    )?;
+    plans.pop().ok_or_else(|| PlanError::Inconsistent("no risk-aware plan".to_owned()))
+}
+
+/// One plan for each of `objectives`, within `max_hops` and with the frontier when asked, from
+/// one search: each is the plan [`plan_with_risk`] makes for that objective alone (the node
+/// set, the arcs and their refinement do not depend on the objective, only the choice does).
+///
+/// # Errors
+/// As [`plan_with_risk`].
+pub fn plan_with_risks<M: SuccessModel>(
+    chain: &Chain,
+    start: Point2,
+    goal: Point2,
+    options: &Options,
+    model: &M,
+    (max_hops, with_frontier): (u64, bool),
+    objectives: &[Objective],
+) -> Result<Vec<Plan>, PlanError> {
+    let base = plan(chain, start, goal, options)?;
     if !base.is_feasible() {
-        return Ok(base);
+        return Ok(vec![base; objectives.len()]);
     }
     let mut fewest = base.hops().len() as u64;
-    let budget = risk.max_hops.max(fewest);
+    let budget = max_hops.max(fewest);
     // Paths of neighbouring counts share most hops: each is scored once.
     let memo = std::cell::RefCell::new(std::collections::HashMap::new());
     let scored = |mut hops: Vec<Hop>| -> Result<Scored, PlanError> {
@@ -190,13 +215,9 @@ pub fn plan_with_risk<M: SuccessModel>(
         }
         Ok(Scored { hops_count: hops.len() as u64, product, hops })
     };
-    // The fewest-hops plan is scored when it is the answer or a point of the frontier.
-    let mut found: Vec<Scored> = Vec::new();
-    if matches!(risk.objective, Objective::FewestHops) || risk.frontier {
-        found.push(scored(base.hops().to_vec())?);
-    }
-    let needs_search = risk.frontier || !matches!(risk.objective, Objective::FewestHops);
-    if needs_search && fewest > 0 {
+    let needs_search =
+        with_frontier || objectives.iter().any(|o| !matches!(o, Objective::FewestHops));
+    let search = if needs_search && fewest > 0 {
         let graph = risk_graph(chain, &base, options)?;
         let mut arcs = arcs(&graph, model);
         // By hop count, with the product of quick estimates; the arcs of the best paths are
@@ -215,106 +236,111 @@ pub fn plan_with_risk<M: SuccessModel>(
         }
         // The hop ends of the base plan as nodes may allow fewer hops than it has.
         fewest = paths.first().map_or(fewest, |p| p.0.min(fewest));
-        let frontier_top = fewest + FRONTIER_EXTRA_HOPS;
-        let mut chosen: Vec<usize> = Vec::new();
-        let mut done = vec![false; paths.len()];
-        if risk.frontier {
-            chosen.extend((0..paths.len()).filter(|&i| paths[i].0 <= frontier_top));
+        Some((graph, arcs, paths))
+    } else {
+        None
+    };
+    let choose = |objective: Objective| -> Result<Plan, PlanError> {
+        let mut plan = base.clone();
+        // The fewest-hops plan is scored when it is the answer or a point of the frontier.
+        let mut found: Vec<Scored> = Vec::new();
+        if matches!(objective, Objective::FewestHops) || with_frontier {
+            found.push(scored(base.hops().to_vec())?);
         }
-        match risk.objective {
-            Objective::FewestHops => {}
-            Objective::Safest => {
-                // The full model decides among the counts the quick estimate ranks within
-                // SAFEST_BAND of its best, at most SAFEST_RESCORED of them.
-                let mut order: Vec<usize> = (0..paths.len()).collect();
-                order.sort_by(|&a, &b| {
-                    paths[b].2.total_cmp(&paths[a].2).then(paths[a].0.cmp(&paths[b].0))
-                });
-                let top = order.first().map_or(0.0, |&i| paths[i].2);
-                chosen.extend(
-                    order
-                        .into_iter()
-                        .filter(|&i| paths[i].2 >= top - SAFEST_BAND)
-                        .take(SAFEST_RESCORED),
-                );
+        let needs_search = with_frontier || !matches!(objective, Objective::FewestHops);
+        if let Some((graph, arcs, paths)) = search.as_ref().filter(|_| needs_search) {
+            let frontier_top = fewest + FRONTIER_EXTRA_HOPS;
+            let mut chosen: Vec<usize> = Vec::new();
+            let mut done = vec![false; paths.len()];
+            if with_frontier {
+                chosen.extend((0..paths.len()).filter(|&i| paths[i].0 <= frontier_top));
             }
-            Objective::MinSuccess(p) => {
-                // Counts in increasing order until one reaches the threshold.
-                for (i, path) in paths.iter().enumerate() {
-                    let s = scored(build(&graph, &arcs, &path.1)?)?;
-                    let reached = s.product >= p;
-                    found.push(s);
-                    done[i] = true;
-                    if reached {
-                        break;
+            match objective {
+                Objective::FewestHops => {}
+                Objective::Safest => {
+                    // The full model decides among the counts the quick estimate ranks within
+                    // SAFEST_BAND of its best, at most SAFEST_RESCORED of them.
+                    let mut order: Vec<usize> = (0..paths.len()).collect();
+                    order.sort_by(|&a, &b| {
+                        paths[b].2.total_cmp(&paths[a].2).then(paths[a].0.cmp(&paths[b].0))
+                    });
+                    let top = order.first().map_or(0.0, |&i| paths[i].2);
+                    chosen.extend(
+                        order
+                            .into_iter()
+                            .filter(|&i| paths[i].2 >= top - SAFEST_BAND)
+                            .take(SAFEST_RESCORED),
+                    );
+                }
+                Objective::MinSuccess(p) => {
+                    // Counts in increasing order until one reaches the threshold.
+                    for (i, path) in paths.iter().enumerate() {
+                        let s = scored(build(graph, arcs, &path.1)?)?;
+                        let reached = s.product >= p;
+                        found.push(s);
+                        done[i] = true;
+                        if reached {
+                            break;
+                        }
                     }
                 }
             }
-        }
-        chosen.sort_unstable();
-        chosen.dedup();
-        for i in chosen {
-            if !done[i] {
-                found.push(scored(build(&graph, &arcs, &paths[i].1)?)?);
+            chosen.sort_unstable();
+            chosen.dedup();
+            for i in chosen {
+                if !done[i] {
+                    found.push(scored(build(graph, arcs, &paths[i].1)?)?);
+                }
             }
         }
-    }
-    let frontier = if risk.frontier {
-        (fewest..=(fewest + FRONTIER_EXTRA_HOPS).min(budget))
-            .map(|k| FrontierPoint {
-                hops: k,
-                predicted_success: found
-                    .iter()
-                    .filter(|f| f.hops_count <= k)
-                    .map(|f| f.product)
-                    .fold(0.0, f64::max),
+        let frontier = if with_frontier {
+            (fewest..=(fewest + FRONTIER_EXTRA_HOPS).min(budget))
+                .map(|k| FrontierPoint {
+                    hops: k,
+                    predicted_success: found
+                        .iter()
+                        .filter(|f| f.hops_count <= k)
+                        .map(|f| f.product)
+                        .fold(0.0, f64::max),
+                })
+                .collect()
+        } else {
+            Vec::new()
+        };
+        let safest = || {
+            found.iter().max_by(|a, b| {
+                a.product.total_cmp(&b.product).then(b.hops_count.cmp(&a.hops_count))
             })
-            .collect()
-    } else {
-        Vec::new()
-    };
-    let safest = || {
-        found
-            .iter()
-            .max_by(|a, b| a.product.total_cmp(&b.product).then(b.hops_count.cmp(&a.hops_count)))
-    };
-    let chosen = match risk.objective {
-        Objective::FewestHops => found.first(),
-        Objective::Safest => safest(),
-        Objective::MinSuccess(p) => {
-            let ok = found.iter().filter(|f| f.product >= p).min_by(|a, b| {
-                a.hops_count.cmp(&b.hops_count).then(b.product.total_cmp(&a.product))
-            });
-            if ok.is_none() {
-                let (best_hops, best_success) =
-                    safest().map_or((fewest, 0.0), |b| (b.hops_count, b.product));
-                base.outcome = Outcome::Unsafe(Unsafe {
-                    min_success: p,
-                    best_success,
-                    best_hops,
-                    max_hops: budget,
+        };
+        let chosen = match objective {
+            Objective::FewestHops => found.first(),
+            Objective::Safest => safest(),
+            Objective::MinSuccess(p) => {
+                let ok = found.iter().filter(|f| f.product >= p).min_by(|a, b| {
+                    a.hops_count.cmp(&b.hops_count).then(b.product.total_cmp(&a.product))
                 });
-                base.risk = Some(Risk {
-                    objective: risk.objective,
-                    hop_success: Vec::new(),
-                    predicted_success: best_success,
-                    frontier,
-                });
-                return Ok(base);
+                if ok.is_none() {
+                    let (best_hops, best_success) =
+                        safest().map_or((fewest, 0.0), |b| (b.hops_count, b.product));
+                    plan.outcome = Outcome::Unsafe(Unsafe {
+                        min_success: p,
+                        best_success,
+                        best_hops,
+                        max_hops: budget,
+                    });
+                    plan.risk = Some(Risk { objective, predicted_success: best_success, frontier });
+                    return Ok(plan);
+                }
+                ok
             }
-            ok
-        }
+        };
+        let chosen =
+            chosen.ok_or_else(|| PlanError::Inconsistent("no risk-aware candidate".to_owned()))?;
+        plan.outcome = Outcome::Feasible(chosen.hops.clone());
+        plan.risk = Some(Risk { objective, predicted_success: chosen.product, frontier });
+        Ok(plan)
     };
-    let chosen =
-        chosen.ok_or_else(|| PlanError::Inconsistent("no risk-aware candidate".to_owned()))?;
-    base.outcome = Outcome::Feasible(chosen.hops.clone());
-    base.risk = Some(Risk {
-        objective: risk.objective,
-        hop_success: chosen.hops.iter().map(|h| h.success_probability.unwrap_or(0.0)).collect(),
-        predicted_success: chosen.product,
-        frontier,
-    });
-    Ok(base)
+    objectives.iter().map(|&o| choose(o)).collect()
 }
 
 /// Most hop counts the `Safest` objective scores with the full model.
@@ -337,7 +363,12 @@ fn risk_graph<'c>(
     options: &Options,
 ) -> Result<HopGraph<'c>, PlanError> {
     let tol = options.on_chain_tolerance_m;
-    let locate = |p: Point2| chain.locate(p, tol).map_err(PlanError::Start);
+    // The ends come from a plan on this chain: one off it is a bug, not a bad start.
+    let locate = |p: Point2| {
+        chain.locate(p, tol).map_err(|e| {
+            PlanError::Inconsistent(format!("a hop end of the plan is off its chain: {e}"))
+        })
+    };
     let mut extra: Vec<ChainPlace> = Vec::new();
     for h in base.hops() {
         extra.push(locate(h.takeoff)?);

@@ -8,7 +8,9 @@
 mod support;
 
 use proptest::prelude::*;
-use saltus_chta::risk::{Candidate, Objective, RiskOptions, SuccessModel, plan_with_risk};
+use saltus_chta::risk::{
+    Candidate, Objective, RiskOptions, SuccessModel, plan_with_risk, plan_with_risks,
+};
 use saltus_chta::{HopGraph, Options, Outcome, Resolution, plan};
 use saltus_geom::{Direction, Point2};
 use support::{arb_mission, verify};
@@ -139,6 +141,22 @@ proptest! {
                 prop_assert_eq!(x.max_hops, fewest + 3);
             }
             other => prop_assert!(false, "expected no plan to reach it: {:?}", other),
+        }
+        // Planned together, each objective gets the plan it gets alone.
+        let objectives = [
+            Objective::Safest,
+            Objective::MinSuccess(threshold),
+            Objective::MinSuccess(top + 1e-9),
+            Objective::FewestHops,
+        ];
+        let together = plan_with_risks(
+            &chain, m.start, m.goal, &options(), &model, (fewest + 3, true), &objectives,
+        )
+        .unwrap();
+        for (objective, joint) in objectives.into_iter().zip(&together) {
+            let alone = RiskOptions { objective, ..risk };
+            let single = plan_with_risk(&chain, m.start, m.goal, &options(), &model, &alone);
+            prop_assert_eq!(joint, &single.unwrap(), "{:?}", objective);
         }
     }
 }

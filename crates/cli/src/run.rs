@@ -216,28 +216,37 @@ pub fn run(args: &RunArgs) -> anyhow::Result<ExitCode> {
     };
     // Replanning from where the robot is with each planner; the replay always judges landings
     // by the scenario's own limits.
+    // The risk-aware planners share one replanner: they plan from one search, and their loops
+    // draw the same noise, so they often stand on the same spot.
     let mut closed = Vec::new();
+    let rules = &m.scenario.rules;
+    let paper = Replanner::new(&m.scenario, &m.terrain, rules.clone(), &[Planner::FewestHops]);
+    let risk_aware = [Planner::Safest, Planner::MinSuccess(threshold)];
+    let risk = Replanner::new(&m.scenario, &m.terrain, rules.clone(), &risk_aware);
     for planner in [Planner::FewestHops, Planner::Safest, Planner::MinSuccess(threshold)] {
         bar.set_message(format!("closed loop, {}", planner.name()));
-        let replanner = Replanner::new(&m.scenario, &m.terrain, m.scenario.rules.clone(), planner);
-        let replan = |at: [f64; 3], left: usize| replanner.replan(at, left);
+        let replanner = if planner.objective().is_some() { &risk } else { &paper };
+        let replan = |at: [f64; 3], left: usize| replanner.replan(planner, at, left);
         let result = closed_loop(&world, (start, goal), &replan, &config, &tick)
             .map_err(replay_failed("closed loop"))?;
         let first = match planner.objective() {
             // The risk-aware loops fly this plan first; the replanner made it already.
-            Some(_) => replanner.predicted_success(start, config.max_hops).map_err(|e| {
-                anyhow::anyhow!("closed loop, {}: the first plan: {e}", planner.name())
-            })?,
+            Some(_) => {
+                replanner.predicted_success(planner, start, config.max_hops).map_err(|e| {
+                    anyhow::anyhow!("closed loop, {}: the first plan: {e}", planner.name())
+                })?
+            }
             None => fewest_hops_prediction(&m, &plan)?,
         };
-        closed.push((planner, result, first, replanner.below_min_success()));
+        closed.push((planner, result, first, replanner.below_min_success(planner)));
     }
     let robust = match &strict {
         Some(rules) => {
             bar.set_message("closed loop, margins");
             let replanner =
-                Replanner::new(&m.scenario, &m.terrain, rules.clone(), Planner::FewestHops);
-            let replan = |at: [f64; 3], left: usize| replanner.replan(at, left);
+                Replanner::new(&m.scenario, &m.terrain, rules.clone(), &[Planner::FewestHops]);
+            let replan =
+                |at: [f64; 3], left: usize| replanner.replan(Planner::FewestHops, at, left);
             Some(
                 closed_loop(&world, (start, goal), &replan, &config, &tick)
                     .map_err(replay_failed("robust closed loop"))?,

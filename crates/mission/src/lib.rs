@@ -223,6 +223,51 @@ pub fn plan_checked(
     Ok(plan)
 }
 
+/// [`plan_checked`] for each of `objectives` at once, within `max_hops`: one risk-aware search
+/// ([`saltus_chta::risk::plan_with_risks`]), each plan the one `plan_checked` makes for its
+/// objective alone, each checked in 2-D and 3-D.
+///
+/// # Errors
+/// As [`plan_checked`].
+pub fn plans_checked(
+    scenario: &Scenario,
+    terrain: &Terrain,
+    cut: &Slice,
+    chain: &Chain,
+    max_hops: u64,
+    objectives: &[Objective],
+) -> Result<Vec<Plan>, MissionError> {
+    let (s, g, options) = (cut.chain_start(), cut.chain_goal(), options(scenario));
+    let model = success_model(scenario, terrain, cut);
+    let plans = saltus_chta::risk::plan_with_risks(
+        chain,
+        s,
+        g,
+        &options,
+        &model,
+        (max_hops, false),
+        objectives,
+    )
+    .map_err(MissionError::Plan)?;
+    let mut check = None;
+    for (i, plan) in plans.iter().enumerate() {
+        // Objectives often agree: the same hops are checked once.
+        if plans[..i].iter().any(|q| q.outcome == plan.outcome) {
+            continue;
+        }
+        check_plan(chain, plan)?;
+        if plan.is_feasible() {
+            if check.is_none() {
+                check = Some(terrain_check(terrain, cut)?);
+            }
+            if let Some(c) = &check {
+                check_lifted(c, cut, plan, chain.gravity())?;
+            }
+        }
+    }
+    Ok(plans)
+}
+
 /// Re-verifies `plan` by evaluating each arc directly (`saltus-verify`).
 ///
 /// # Errors
@@ -258,11 +303,22 @@ pub fn check_3d(
     plan: &Plan,
     gravity: f64,
 ) -> Result<(), MissionError> {
-    let hops = lift(plan, cut, gravity);
-    let check = TerrainCheck::around(terrain, cut, 2.0)
-        .map_err(|e| MissionError::Internal(e.to_string()))?;
+    check_lifted(&terrain_check(terrain, cut)?, cut, plan, gravity)
+}
+
+/// The terrain around `cut` that the 3-D check flies through.
+fn terrain_check(terrain: &Terrain, cut: &Slice) -> Result<TerrainCheck, MissionError> {
+    TerrainCheck::around(terrain, cut, 2.0).map_err(|e| MissionError::Internal(e.to_string()))
+}
+
+fn check_lifted(
+    check: &TerrainCheck,
+    cut: &Slice,
+    plan: &Plan,
+    gravity: f64,
+) -> Result<(), MissionError> {
     check
-        .check(&hops, &CheckTolerances::default())
+        .check(&lift(plan, cut, gravity), &CheckTolerances::default())
         .map_err(|e| MissionError::Internal(format!("the plan failed the 3-D terrain check: {e}")))
 }
 
@@ -299,22 +355,27 @@ impl Planner {
     }
 }
 
-/// The closed loop's replanner: from where the robot is to the scenario's goal with `rules`
-/// and a [`Planner`], within the hops left, planned and checked exactly as [`plan_checked`]
-/// plans and checks.
+/// The closed loops' replanner: from where the robot is to the scenario's goal with `rules`,
+/// for each of its [`Planner`]s, within the hops left, planned and checked exactly as
+/// [`plan_checked`] plans and checks.
+///
+/// The risk-aware planners are planned together, from one search ([`plans_checked`]), and
+/// every replan is kept by place and hops left: a replan is a function of those two alone,
+/// every run of a closed loop starts with the same one (from s, with the whole budget), and
+/// closed loops that draw the same noise fly the same hops for as long as their planners
+/// agree.
 pub struct Replanner<'a> {
     scenario: &'a Scenario,
     terrain: &'a Terrain,
     rules: Rules,
-    planner: Planner,
-    below: AtomicU64,
-    /// Replans already made, by place and hops left. A replan is a function of those two
-    /// alone, and every run of a closed loop starts with the same one: from s, with the whole
-    /// budget.
-    made: Mutex<HashMap<([u64; 3], usize), Made>>,
+    planners: Vec<Planner>,
+    /// Per planner: its `MinSuccess` replans that flew the safest plan instead.
+    below: Vec<AtomicU64>,
+    made: Mutex<HashMap<([u64; 3], usize), Vec<Made>>>,
 }
 
-/// One replan: its first hop, whether it missed `MinSuccess`, and its predicted success.
+/// One replan for one planner: its first hop, whether it missed `MinSuccess`, and its
+/// predicted success.
 #[derive(Clone)]
 struct Made {
     replanned: Replanned,
@@ -323,117 +384,179 @@ struct Made {
 }
 
 impl<'a> Replanner<'a> {
-    /// A replanner for `scenario` on `terrain` with `rules` (the scenario's, or stricter).
+    /// A replanner for `planners` on `scenario` and `terrain` with `rules` (the scenario's,
+    /// or stricter).
     #[must_use]
     pub fn new(
         scenario: &'a Scenario,
         terrain: &'a Terrain,
         rules: Rules,
-        planner: Planner,
+        planners: &[Planner],
     ) -> Self {
         Self {
             scenario,
             terrain,
             rules,
-            planner,
-            below: AtomicU64::new(0),
+            planners: planners.to_vec(),
+            below: planners.iter().map(|_| AtomicU64::new(0)).collect(),
             made: Mutex::new(HashMap::new()),
         }
     }
 
-    /// The first hop of a plan from `at` within `hops_left` hops. No path is `Ok(None)`; a
-    /// failed check (a bug) is [`ReplanError::Internal`]; any other error (the slice from
-    /// there leaves the terrain, say) is [`ReplanError::Failed`] with its message. A
+    /// The first hop of `planner`'s plan from `at` within `hops_left` hops. No path is
+    /// `Ok(None)`; a failed check (a bug) is [`ReplanError::Internal`]; any other error (the
+    /// slice from there leaves the terrain, say) is [`ReplanError::Failed`] with its message. A
     /// `MinSuccess` replan that no plan meets flies the safest plan and counts in
     /// [`Replanner::below_min_success`].
     ///
     /// # Errors
-    /// As above.
-    pub fn replan(&self, at: [f64; 3], hops_left: usize) -> Replanned {
-        let made = self.made(at, hops_left);
+    /// As above, and [`ReplanError::Internal`] for a planner this replanner was not made for.
+    pub fn replan(&self, planner: Planner, at: [f64; 3], hops_left: usize) -> Replanned {
+        let (i, made) = self.made(planner, at, hops_left)?;
         if made.below_min_success {
-            self.below.fetch_add(1, Ordering::Relaxed);
+            self.below[i].fetch_add(1, Ordering::Relaxed);
         }
         made.replanned
     }
 
-    /// The predicted mission success of the plan [`Replanner::replan`] makes from `at` within
-    /// `hops_left` hops (`None` for the paper's plan, or when there is none).
+    /// The predicted mission success of the plan [`Replanner::replan`] makes for `planner`
+    /// from `at` within `hops_left` hops (`None` for the paper's plan, or when there is none).
     ///
     /// # Errors
     /// As [`Replanner::replan`].
     pub fn predicted_success(
         &self,
+        planner: Planner,
         at: [f64; 3],
         hops_left: usize,
     ) -> Result<Option<f64>, ReplanError> {
-        let made = self.made(at, hops_left);
+        let (_, made) = self.made(planner, at, hops_left)?;
         made.replanned.map(|_| made.predicted_success)
     }
 
-    fn made(&self, at: [f64; 3], hops_left: usize) -> Made {
-        let key = (at.map(f64::to_bits), hops_left);
-        let known = self.made.lock().ok().and_then(|m| m.get(&key).cloned());
-        if let Some(made) = known {
-            return made;
-        }
-        let made = self.make(at, hops_left);
-        if let Ok(mut m) = self.made.lock() {
-            m.insert(key, made.clone());
-        }
-        made
+    /// `planner`'s `MinSuccess` replans so far where no plan reached the threshold.
+    #[must_use]
+    pub fn below_min_success(&self, planner: Planner) -> u64 {
+        self.planners
+            .iter()
+            .position(|&p| p == planner)
+            .map_or(0, |i| self.below[i].load(Ordering::Relaxed))
     }
 
-    fn make(&self, at: [f64; 3], hops_left: usize) -> Made {
-        let mut below_min_success = false;
+    fn made(
+        &self,
+        planner: Planner,
+        at: [f64; 3],
+        hops_left: usize,
+    ) -> Result<(usize, Made), ReplanError> {
+        let i = self.planners.iter().position(|&p| p == planner).ok_or_else(|| {
+            ReplanError::Internal(format!("no replanner was made for {}", planner.name()))
+        })?;
+        let key = (at.map(f64::to_bits), hops_left);
+        let known = self.made.lock().ok().and_then(|m| m.get(&key).map(|all| all[i].clone()));
+        if let Some(made) = known {
+            return Ok((i, made));
+        }
+        let all = self.make(at, hops_left);
+        let made = all[i].clone();
+        if let Ok(mut m) = self.made.lock() {
+            m.insert(key, all);
+        }
+        Ok((i, made))
+    }
+
+    /// Every planner's replan from `at`.
+    fn make(&self, at: [f64; 3], hops_left: usize) -> Vec<Made> {
         let mut s = self.scenario.clone();
         s.start = at;
         s.rules.clone_from(&self.rules);
-        let risk = |objective: Option<Objective>| {
-            objective.map(|o| RiskOptions {
-                objective: o,
-                max_hops: hops_left as u64,
-                frontier: false,
-            })
-        };
+        let mut objectives: Vec<Objective> =
+            self.planners.iter().filter_map(|p| p.objective()).collect();
+        let fallback = objectives.iter().any(|o| matches!(o, Objective::MinSuccess(_)));
+        if fallback && !objectives.contains(&Objective::Safest) {
+            objectives.push(Objective::Safest);
+        }
         let planned = slice_and_chain(&s, self.terrain).and_then(|(cut, chain)| {
-            let mut plan =
-                plan_checked(&s, self.terrain, &cut, &chain, risk(self.planner.objective()))?;
-            if matches!(plan.outcome, Outcome::Unsafe(_)) {
-                below_min_success = true;
-                plan = plan_checked(&s, self.terrain, &cut, &chain, risk(Some(Objective::Safest)))?;
-            }
-            Ok((cut, chain, plan))
+            let paper = if self.planners.contains(&Planner::FewestHops) {
+                Some(plan_checked(&s, self.terrain, &cut, &chain, None)?)
+            } else {
+                None
+            };
+            let risk = if objectives.is_empty() {
+                Vec::new()
+            } else {
+                plans_checked(&s, self.terrain, &cut, &chain, hops_left as u64, &objectives)?
+            };
+            Ok((cut, chain, paper, risk))
         });
-        let message = |e: &MissionError| {
-            let mut text = e.to_string();
-            let mut source = std::error::Error::source(e);
-            while let Some(s) = source {
-                text = format!("{text}: {s}");
-                source = s.source();
+        let first_hop = |plan: &Plan, cut: &Slice, chain: &Chain| -> Replanned {
+            if !plan.is_feasible() {
+                return Ok(None);
             }
-            text
-        };
-        let predicted_success = planned
-            .as_ref()
-            .ok()
-            .and_then(|(_, _, p)| p.risk.as_ref())
-            .map(|r| r.predicted_success);
-        let replanned = match planned {
-            Ok((_, _, plan)) if !plan.is_feasible() => Ok(None),
-            Ok((cut, chain, plan)) => match lift(&plan, &cut, chain.gravity()).into_iter().next() {
+            match lift(plan, cut, chain.gravity()).into_iter().next() {
                 Some(hop) => Ok(Some(hop)),
                 None => Err(ReplanError::Failed("the plan from there has no hop".to_owned())),
-            },
-            Err(e) if e.is_internal() => Err(ReplanError::Internal(message(&e))),
-            Err(e) => Err(ReplanError::Failed(message(&e))),
+            }
         };
-        Made { replanned, below_min_success, predicted_success }
+        let made = |plan: &Plan, below_min_success: bool, cut: &Slice, chain: &Chain| Made {
+            replanned: first_hop(plan, cut, chain),
+            below_min_success,
+            predicted_success: plan.risk.as_ref().map(|r| r.predicted_success),
+        };
+        match planned {
+            Ok((cut, chain, paper, risk)) => {
+                let of = |objective: Objective| {
+                    objectives.iter().position(|&o| o == objective).map(|k| &risk[k])
+                };
+                self.planners
+                    .iter()
+                    .map(|planner| {
+                        let plan = match planner.objective() {
+                            None => paper.as_ref(),
+                            Some(objective) => of(objective),
+                        };
+                        match plan {
+                            Some(p) if matches!(p.outcome, Outcome::Unsafe(_)) => {
+                                match of(Objective::Safest) {
+                                    Some(safest) => made(safest, true, &cut, &chain),
+                                    None => internal_made("no safest plan to fall back on"),
+                                }
+                            }
+                            Some(p) => made(p, false, &cut, &chain),
+                            None => internal_made("a planner without its plan"),
+                        }
+                    })
+                    .collect()
+            }
+            Err(e) => {
+                let replanned = Err(if e.is_internal() {
+                    ReplanError::Internal(message(&e))
+                } else {
+                    ReplanError::Failed(message(&e))
+                });
+                let made = Made { replanned, below_min_success: false, predicted_success: None };
+                vec![made; self.planners.len()]
+            }
+        }
     }
+}
 
-    /// `MinSuccess` replans so far where no plan reached the threshold.
-    #[must_use]
-    pub fn below_min_success(&self) -> u64 {
-        self.below.load(Ordering::Relaxed)
+/// A replan that cannot be made for a reason of saltus itself.
+fn internal_made(why: &str) -> Made {
+    Made {
+        replanned: Err(ReplanError::Internal(why.to_owned())),
+        below_min_success: false,
+        predicted_success: None,
     }
+}
+
+/// An error with its chain of sources, on one line.
+fn message(e: &MissionError) -> String {
+    let mut text = e.to_string();
+    let mut source = std::error::Error::source(e);
+    while let Some(s) = source {
+        text = format!("{text}: {s}");
+        source = s.source();
+    }
+    text
 }

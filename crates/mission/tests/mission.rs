@@ -42,13 +42,45 @@ fn errors_come_as_variants() {
 fn the_replanner_gives_a_checked_first_hop_from_anywhere_on_the_way() {
     let mission = Mission::prepare(mars(str::to_owned)).unwrap();
     let rules = mission.scenario.rules.clone();
-    let safest = Replanner::new(&mission.scenario, &mission.terrain, rules, Planner::Safest);
+    let safest = Replanner::new(&mission.scenario, &mission.terrain, rules, &[Planner::Safest]);
     let at = [923.0, 400.0, mission.terrain.height_at(923.0, 400.0).unwrap()];
-    let hop = safest.replan(at, 6).unwrap().unwrap();
+    let hop = safest.replan(Planner::Safest, at, 6).unwrap().unwrap();
     assert!((hop.takeoff[1] - 400.0).abs() < 0.01 && hop.landing[1] > 400.0, "{hop:?}");
-    assert_eq!(safest.below_min_success(), 0);
+    assert_eq!(safest.below_min_success(Planner::Safest), 0);
     // One hop left and 45 m to go: the budget becomes the fewest hops any plan needs (the
     // closed loop itself then stops at its limit), and the hop still heads for the goal.
-    let bounded = safest.replan(at, 1).unwrap().unwrap();
+    let bounded = safest.replan(Planner::Safest, at, 1).unwrap().unwrap();
     assert!(bounded.landing[1] > 400.0, "{bounded:?}");
+}
+
+#[test]
+fn risk_aware_planners_planned_together_fly_what_each_flies_alone() {
+    let mission = Mission::prepare(mars(str::to_owned)).unwrap();
+    let (scenario, terrain) = (&mission.scenario, &mission.terrain);
+    let rules = &scenario.rules;
+    // 0.999 is out of reach from s: the MinSuccess planner falls back on the safest plan.
+    let planners = [Planner::Safest, Planner::MinSuccess(0.95), Planner::MinSuccess(0.999)];
+    let together = Replanner::new(scenario, terrain, rules.clone(), &planners);
+    for y in [369.0, 390.0, 421.5] {
+        let at = [923.0, y, terrain.height_at(923.0, y).unwrap()];
+        for planner in planners {
+            let alone = Replanner::new(scenario, terrain, rules.clone(), &[planner]);
+            let before = together.below_min_success(planner);
+            assert_eq!(
+                together.replan(planner, at, 8),
+                alone.replan(planner, at, 8),
+                "{planner:?}"
+            );
+            assert_eq!(
+                together.predicted_success(planner, at, 8),
+                alone.predicted_success(planner, at, 8)
+            );
+            let below = together.below_min_success(planner) - before;
+            assert_eq!(below, alone.below_min_success(planner));
+        }
+    }
+    assert!(together.below_min_success(Planner::MinSuccess(0.999)) > 0);
+    assert_eq!(together.below_min_success(Planner::Safest), 0);
+    let other = together.replan(Planner::FewestHops, [923.0, 369.0, 54.61], 8);
+    assert!(matches!(other, Err(saltus_montecarlo::ReplanError::Internal(_))), "{other:?}");
 }
