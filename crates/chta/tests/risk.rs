@@ -12,7 +12,7 @@ use saltus_chta::risk::{
     Candidate, Objective, RiskOptions, SuccessModel, plan_with_risk, plan_with_risks,
 };
 use saltus_chta::{HopGraph, Options, Outcome, Resolution, plan};
-use saltus_geom::{Direction, Point2};
+use saltus_geom::Point2;
 use support::{arb_mission, verify};
 
 /// Success by landing place: a smooth bump of safety in x, the same for the quick estimate.

@@ -371,8 +371,11 @@ pub struct Replanner<'a> {
     planners: Vec<Planner>,
     /// Per planner: its `MinSuccess` replans that flew the safest plan instead.
     below: Vec<AtomicU64>,
-    made: Mutex<HashMap<([u64; 3], usize), Vec<Made>>>,
+    made: Mutex<HashMap<Place, Vec<Made>>>,
 }
+
+/// Where a replan starts (the bits of its point) and the hops it has left.
+type Place = ([u64; 3], usize);
 
 /// One replan for one planner: its first hop, whether it missed `MinSuccess`, and its
 /// predicted success.
