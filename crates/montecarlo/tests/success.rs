@@ -70,6 +70,52 @@ fn hop(
     ([x, y, z0], [vh * cp, vh * sp, vz], range / vh)
 }
 
+/// The predicted and the observed success of the hop of `place`, `heading_deg`, `range_m`
+/// and `theta_deg`, over `FLIGHTS` flights seeded from `seed`. With `drift` (variances, m^2),
+/// each flight takes off from a point drawn around the take-off and snapped onto the surface.
+fn compare(
+    terrain: &Terrain,
+    model: &SuccessModel<'_>,
+    ((x, y), heading_deg, range_m, theta_deg): ((f64, f64), f64, f64, f64),
+    drift: Option<[f64; 2]>,
+    seed: u64,
+) -> (f64, f64) {
+    let (p0, v0, t) = hop(terrain, (x, y), heading_deg, range_m, theta_deg);
+    let (lx, ly) = (p0[0] + v0[0] * t, p0[1] + v0[1] * t);
+    let landing = [lx, ly, terrain.height_at(lx, ly).unwrap()];
+    let cut = slice(terrain, p0, landing, &SliceTolerances::default()).unwrap();
+    let cast = TerrainCheck::around(terrain, &cut, 30.0).unwrap();
+    let world = World { terrain, cast: &cast, gravity: G, rule: model.rule };
+    let predicted = match drift {
+        Some(variance) => model.predict_drifted(p0, v0, t, variance),
+        None => model.predict(p0, v0, t),
+    };
+    let noise = Config::default().noise;
+    let passed: usize = (0..FLIGHTS / 500)
+        .into_par_iter()
+        .map(|chunk| {
+            let mut rng = ChaCha8Rng::seed_from_u64(seed + chunk as u64);
+            (0..500)
+                .filter(|_| {
+                    let from = match drift {
+                        Some(variance) => {
+                            let (dx, dy): (f64, f64) =
+                                (rng.sample(StandardNormal), rng.sample(StandardNormal));
+                            let (x, y) =
+                                (p0[0] + dx * variance[0].sqrt(), p0[1] + dy * variance[1].sqrt());
+                            [x, y, terrain.height_at(x, y).unwrap()]
+                        }
+                        None => p0,
+                    };
+                    fly(&world, from, v0, t, &noise, &mut rng)
+                        .is_some_and(|c| judge(&world, &c, t).unwrap().is_none())
+                })
+                .count()
+        })
+        .sum();
+    (predicted.unwrap().success, passed as f64 / FLIGHTS as f64)
+}
+
 #[test]
 fn predicted_success_agrees_with_a_monte_carlo_of_each_hop() {
     let terrain = tile();
@@ -111,40 +157,6 @@ fn predicted_success_agrees_with_a_monte_carlo_of_each_hop() {
         (mission, 270.0, 5.0, 80.0, "behind the start, reverse"),
         (mission, 45.0, 2.0, 72.0, "very short"),
     ];
-    let noise = Config::default().noise;
-    let mut lines = Vec::new();
-    let mut worst: f64 = 0.0;
-    let mut predictions = Vec::new();
-    for (case, &(place, heading, range, theta, what)) in cases.iter().enumerate() {
-        let (p0, v0, t) = hop(&terrain, place, heading, range, theta);
-        let (lx, ly) = (p0[0] + v0[0] * t, p0[1] + v0[1] * t);
-        let landing = [lx, ly, terrain.height_at(lx, ly).unwrap()];
-        let cut = slice(&terrain, p0, landing, &SliceTolerances::default()).unwrap();
-        let cast = TerrainCheck::around(&terrain, &cut, 30.0).unwrap();
-        let world = World { terrain: &terrain, cast: &cast, gravity: G, rule: &rule };
-        let predicted = model.predict(p0, v0, t).unwrap().success;
-        let passed: usize = (0..FLIGHTS / 500)
-            .into_par_iter()
-            .map(|chunk| {
-                let mut rng = ChaCha8Rng::seed_from_u64(1000 * case as u64 + chunk as u64);
-                (0..500)
-                    .filter(|_| {
-                        fly(&world, p0, v0, t, &noise, &mut rng)
-                            .is_some_and(|c| judge(&world, &c, t).unwrap().is_none())
-                    })
-                    .count()
-            })
-            .sum();
-        let observed = passed as f64 / FLIGHTS as f64;
-        worst = worst.max((predicted - observed).abs());
-        predictions.push(predicted);
-        lines.push(format!(
-            "{what:48} predicted {:5.1} %  observed {:5.1} %  ({:+.1} pp)",
-            100.0 * predicted,
-            100.0 * observed,
-            100.0 * (predicted - observed)
-        ));
-    }
     // Open-loop hops after the first take off from a point drawn around the landing (the
     // paper's drift, variances 1 and 1 m^2) and snapped onto the surface.
     let drifted = [
@@ -152,33 +164,22 @@ fn predicted_success_agrees_with_a_monte_carlo_of_each_hop() {
         (rough, 0.0, 8.0, 70.0, "rough, drifted take-off"),
         (mission, 90.0, 23.0, 58.4, "the Mars plan's second hop, drifted"),
     ];
-    for (case, &(place, heading, range, theta, what)) in drifted.iter().enumerate() {
-        let (p0, v0, t) = hop(&terrain, place, heading, range, theta);
-        let (lx, ly) = (p0[0] + v0[0] * t, p0[1] + v0[1] * t);
-        let landing = [lx, ly, terrain.height_at(lx, ly).unwrap()];
-        let cut = slice(&terrain, p0, landing, &SliceTolerances::default()).unwrap();
-        let cast = TerrainCheck::around(&terrain, &cut, 30.0).unwrap();
-        let world = World { terrain: &terrain, cast: &cast, gravity: G, rule: &rule };
-        let predicted = model.predict_drifted(p0, v0, t, [1.0, 1.0]).unwrap().success;
-        let passed: usize = (0..FLIGHTS / 500)
-            .into_par_iter()
-            .map(|chunk| {
-                let mut rng =
-                    ChaCha8Rng::seed_from_u64(900_000 + 1000 * case as u64 + chunk as u64);
-                (0..500)
-                    .filter(|_| {
-                        let (dx, dy): (f64, f64) =
-                            (rng.sample(StandardNormal), rng.sample(StandardNormal));
-                        let (x, y) = (p0[0] + dx, p0[1] + dy);
-                        let from = [x, y, terrain.height_at(x, y).unwrap()];
-                        fly(&world, from, v0, t, &noise, &mut rng)
-                            .is_some_and(|c| judge(&world, &c, t).unwrap().is_none())
-                    })
-                    .count()
-            })
-            .sum();
-        let observed = passed as f64 / FLIGHTS as f64;
+    let runs = cases.iter().enumerate().map(|(case, c)| (c, None, 1000 * case as u64)).chain(
+        drifted
+            .iter()
+            .enumerate()
+            .map(|(case, c)| (c, Some([1.0, 1.0]), 900_000 + 1000 * case as u64)),
+    );
+    let mut lines = Vec::new();
+    let mut worst: f64 = 0.0;
+    let mut predictions = Vec::new();
+    for (&(place, heading, range, theta, what), drift, seed) in runs {
+        let (predicted, observed) =
+            compare(&terrain, &model, (place, heading, range, theta), drift, seed);
         worst = worst.max((predicted - observed).abs());
+        if drift.is_none() {
+            predictions.push(predicted);
+        }
         lines.push(format!(
             "{what:48} predicted {:5.1} %  observed {:5.1} %  ({:+.1} pp)",
             100.0 * predicted,
