@@ -522,22 +522,23 @@ pub fn run(args: &BatchArgs) -> anyhow::Result<ExitCode> {
         agree_on_record(&args.manifest, &args.out, sh, all.len())?;
     }
     let (index, count) = shard.map_or((0, 1), |s| (s.index, s.count));
-    let (done, keep) = if args.resume && args.out.exists() {
+    // What the output holds already: its ids and their part of the summary.
+    let mut done = Tally::default();
+    let mut seen: BTreeSet<String> = BTreeSet::new();
+    let keep = if args.resume && args.out.exists() {
         let c = read_complete(&args.out)?;
-        (
-            c.lines
-                .iter()
-                .map(|l| parse::<Line>(&args.out, l))
-                .collect::<anyhow::Result<Vec<_>>>()?,
-            c.end,
-        )
+        for l in &c.lines {
+            let line = parse::<Line>(&args.out, l)?;
+            done.add(&line);
+            seen.insert(line.id);
+        }
+        c.end
     } else {
         if !args.resume && std::fs::metadata(&args.out).is_ok_and(|md| md.len() > 0) {
             bail!("{} exists: use --resume to add to it, or another --out", args.out.display());
         }
-        (Vec::new(), 0)
+        0
     };
-    let seen: BTreeSet<&str> = done.iter().map(|l| l.id.as_str()).collect();
     let mine: Vec<&Mission> =
         all.iter().enumerate().filter(|(i, _)| i % count == index).map(|(_, x)| x).collect();
     let todo: Vec<&Mission> =
@@ -598,7 +599,7 @@ pub fn run(args: &BatchArgs) -> anyhow::Result<ExitCode> {
         shard.map(|s| (s.index, s.count)),
         args.montecarlo,
     );
-    let written: anyhow::Result<Vec<Line>> = std::thread::scope(|scope| {
+    let written: anyhow::Result<Tally> = std::thread::scope(|scope| {
         // On SIGINT or SIGTERM: wait for the line being written (the file's mutex), then stop
         // with every finished line whole in the file and the missions in flight dropped.
         scope.spawn(|| {
@@ -621,9 +622,9 @@ pub fn run(args: &BatchArgs) -> anyhow::Result<ExitCode> {
             }
         });
         let written = pool.install(|| {
-            // Collected as one result: the first failed write (a full disk) stops the run.
+            // Added up as one result: the first failed write (a full disk) stops the run.
             todo.par_iter()
-                .map(|x| {
+                .try_fold(Tally::default, |mut tally, x| {
                     let line = run_one(
                         &m.scenario,
                         &terrains[x.terrain],
@@ -639,19 +640,19 @@ pub fn run(args: &BatchArgs) -> anyhow::Result<ExitCode> {
                         .map_err(|_| crate::Internal("a writer thread failed".to_owned()))?;
                     write_line(&mut f, text.as_bytes()).map_err(io)?;
                     bar.inc(1);
-                    Ok(line)
+                    tally.add(&line);
+                    Ok::<_, anyhow::Error>(tally)
                 })
-                .collect()
+                .try_reduce(Tally::default, |a, b| Ok(a.merged(b)))
         });
         finished.store(true, Ordering::SeqCst);
         written
     });
     bar.finish_and_clear();
     drop(signals);
-    let mut lines = done;
-    lines.extend(written?);
-    crate::print_out(&summary(&lines))?;
-    crate::write_output(&args.out.with_extension("svg"), summary_svg(&lines).as_bytes())?;
+    let tally = done.merged(written?);
+    crate::print_out(&summary(&tally))?;
+    crate::write_output(&args.out.with_extension("svg"), summary_svg(&tally).as_bytes())?;
     Ok(ExitCode::SUCCESS)
 }
 
@@ -670,62 +671,97 @@ fn distance(l: &Line) -> f64 {
     (l.goal[0] - l.start[0]).hypot(l.goal[1] - l.start[1])
 }
 
-/// 25 m distance bands: (band start, feasible, total).
-fn bands(lines: &[Line]) -> BTreeMap<u64, (usize, usize)> {
-    let mut b: BTreeMap<u64, (usize, usize)> = BTreeMap::new();
-    for l in lines {
-        let e = b.entry((distance(l) / 25.0).floor() as u64 * 25).or_default();
-        e.1 += 1;
+/// The slowest missions a summary names.
+const SLOWEST: usize = 5;
+
+/// What a batch's summary says, added up one line at a time: it does not grow with the batch
+/// (a batch of 10^6 missions holds no line once it is written).
+#[derive(Debug, Default)]
+pub(crate) struct Tally {
+    /// Lines by status.
+    statuses: BTreeMap<String, usize>,
+    /// 25 m distance bands: (band start, feasible, total).
+    bands: BTreeMap<u64, (usize, usize)>,
+    /// Missions by hop count.
+    hops: BTreeMap<usize, usize>,
+    /// The slowest, slowest first (ties by id): (time, id, status).
+    slowest: Vec<(f64, String, String)>,
+}
+
+impl Tally {
+    pub(crate) fn add(&mut self, l: &Line) {
+        *self.statuses.entry(l.status.clone()).or_default() += 1;
+        let band = self.bands.entry((distance(l) / 25.0).floor() as u64 * 25).or_default();
+        band.1 += 1;
         if l.status == "feasible" {
-            e.0 += 1;
+            band.0 += 1;
         }
+        if let Some(n) = l.hop_count {
+            *self.hops.entry(n).or_default() += 1;
+        }
+        self.slowest.push((l.time_s, l.id.clone(), l.status.clone()));
+        self.keep_slowest();
     }
-    b
+
+    /// Both tallies in one; the same whatever the order they were added in.
+    pub(crate) fn merged(mut self, other: Self) -> Self {
+        for (status, n) in other.statuses {
+            *self.statuses.entry(status).or_default() += n;
+        }
+        for (band, (ok, n)) in other.bands {
+            let b = self.bands.entry(band).or_default();
+            (b.0, b.1) = (b.0 + ok, b.1 + n);
+        }
+        for (h, n) in other.hops {
+            *self.hops.entry(h).or_default() += n;
+        }
+        self.slowest.extend(other.slowest);
+        self.keep_slowest();
+        self
+    }
+
+    fn keep_slowest(&mut self) {
+        self.slowest.sort_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)));
+        self.slowest.truncate(SLOWEST);
+    }
+
+    fn count(&self, status: &str) -> usize {
+        self.statuses.get(status).copied().unwrap_or(0)
+    }
 }
 
-fn histogram(lines: &[Line]) -> BTreeMap<usize, usize> {
-    let mut h = BTreeMap::new();
-    for n in lines.iter().filter_map(|l| l.hop_count) {
-        *h.entry(n).or_default() += 1;
-    }
-    h
-}
-
-pub(crate) fn summary(lines: &[Line]) -> String {
+pub(crate) fn summary(t: &Tally) -> String {
     let mut out = String::new();
-    let count = |s: &str| lines.iter().filter(|l| l.status == s).count();
     let _ = writeln!(
         out,
         "{} missions: {} feasible, {} infeasible, {} errors",
-        lines.len(),
-        count("feasible"),
-        count("infeasible"),
-        count("error")
+        t.statuses.values().sum::<usize>(),
+        t.count("feasible"),
+        t.count("infeasible"),
+        t.count("error")
     );
     let _ = writeln!(out, "feasibility by distance:");
-    for (band, (ok, n)) in bands(lines) {
+    for (band, (ok, n)) in &t.bands {
         let _ = writeln!(
             out,
             "  {band:>5}-{:<5} m  {:>5.1} % of {n}",
             band + 25,
-            100.0 * ok as f64 / n as f64
+            100.0 * *ok as f64 / *n as f64
         );
     }
     let _ = writeln!(out, "hops:");
-    for (h, n) in histogram(lines) {
+    for (h, n) in &t.hops {
         let _ = writeln!(out, "  {h:>3} hops  {n}");
     }
-    let mut slow: Vec<&Line> = lines.iter().collect();
-    slow.sort_by(|a, b| b.time_s.total_cmp(&a.time_s).then(a.id.cmp(&b.id)));
     let _ = writeln!(out, "slowest:");
-    for l in slow.iter().take(5) {
-        let _ = writeln!(out, "  {} {:.3} s ({})", l.id, l.time_s, l.status);
+    for (time_s, id, status) in &t.slowest {
+        let _ = writeln!(out, "  {id} {time_s:.3} s ({status})");
     }
     out
 }
 
 /// Bars: feasibility rate per distance band (left), hop-count histogram (right).
-pub(crate) fn summary_svg(lines: &[Line]) -> String {
+pub(crate) fn summary_svg(t: &Tally) -> String {
     let (w, h, m) = (900.0, 360.0, 50.0);
     let mut out = String::new();
     let _ = writeln!(
@@ -756,21 +792,79 @@ pub(crate) fn summary_svg(lines: &[Line]) -> String {
             );
         }
     };
-    let rate: Vec<(String, f64, String)> = bands(lines)
-        .into_iter()
-        .map(|(b, (ok, n))| {
+    let rate: Vec<(String, f64, String)> = t
+        .bands
+        .iter()
+        .map(|(b, &(ok, n))| {
             (format!("{b}"), ok as f64 / n as f64, format!("{:.0}%", 100.0 * ok as f64 / n as f64))
         })
         .collect();
     panel(&mut out, m, "feasible share by distance (m)", rate);
-    let hist = histogram(lines);
+    let hist = &t.hops;
     let most = hist.values().copied().max().unwrap_or(1) as f64;
     panel(
         &mut out,
         w / 2.0 + m,
         "hop count of feasible missions",
-        hist.into_iter().map(|(k, n)| (format!("{k}"), n as f64 / most, format!("{n}"))).collect(),
+        hist.iter().map(|(k, &n)| (format!("{k}"), n as f64 / most, format!("{n}"))).collect(),
     );
     out.push_str("</svg>\n");
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn line(id: &str, distance_m: f64, status: &str, hops: Option<usize>, time_s: f64) -> Line {
+        Line {
+            id: id.to_owned(),
+            terrain: "t".to_owned(),
+            start: [0.0; 3],
+            goal: [distance_m, 0.0, 0.0],
+            status: status.to_owned(),
+            hop_count: hops,
+            total_takeoff_speed: None,
+            points_per_segment: None,
+            time_s,
+            reason: None,
+            montecarlo: None,
+        }
+    }
+
+    #[test]
+    fn a_tally_is_the_same_whatever_the_order_and_keeps_only_the_slowest() {
+        let lines: Vec<Line> = (0..40)
+            .map(|i| {
+                let feasible = i % 3 != 0;
+                line(
+                    &format!("m-{i}"),
+                    f64::from(i) * 4.0,
+                    if feasible { "feasible" } else { "infeasible" },
+                    feasible.then_some(1 + i as usize % 4),
+                    // Ties in time: the ids decide.
+                    f64::from(i % 7),
+                )
+            })
+            .collect();
+        let mut one = Tally::default();
+        for l in &lines {
+            one.add(l);
+        }
+        // In two parts added in the other order, as the threads of a batch do.
+        let (mut a, mut b) = (Tally::default(), Tally::default());
+        for l in lines.iter().rev() {
+            if l.id.len() % 2 == 0 { &mut a } else { &mut b }.add(l);
+        }
+        let two = b.merged(a);
+        assert_eq!(summary(&one), summary(&two));
+        assert_eq!(summary_svg(&one), summary_svg(&two));
+        assert_eq!(one.slowest.len(), SLOWEST);
+        let slow: Vec<&str> = one.slowest.iter().map(|s| s.1.as_str()).collect();
+        assert_eq!(slow, ["m-13", "m-20", "m-27", "m-34", "m-6"]);
+        let text = summary(&one);
+        assert!(text.starts_with("40 missions: 26 feasible, 14 infeasible, 0 errors"), "{text}");
+        // 0-25 m: i = 0..=6, of which 0, 3 and 6 infeasible.
+        assert!(text.contains("    0-25    m   57.1 % of 7"), "{text}");
+    }
 }

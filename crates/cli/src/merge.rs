@@ -267,10 +267,13 @@ pub fn merge(args: &MergeArgs) -> anyhow::Result<ExitCode> {
         crate::create_output_dir(dir)?;
     }
     crate::write_output(&args.out, text.as_bytes())?;
-    let parsed: Vec<Line> = lines.iter().map(|f| f.line.clone()).collect();
-    crate::print_out(&crate::batch::summary(&parsed))?;
+    let mut tally = crate::batch::Tally::default();
+    for f in &lines {
+        tally.add(&f.line);
+    }
+    crate::print_out(&crate::batch::summary(&tally))?;
     let svg = args.out.with_extension("svg");
-    crate::write_output(&svg, crate::batch::summary_svg(&parsed).as_bytes())?;
+    crate::write_output(&svg, crate::batch::summary_svg(&tally).as_bytes())?;
     eprintln!(
         "saltus: merged {} missions{} into {} (figure {})",
         lines.len(),
