@@ -259,6 +259,29 @@ fn a_bad_manifest_stops_at_once_naming_the_key() {
     let run = dir.run(&["batch", "dup.toml", "--out", "d.jsonl"]);
     assert_eq!(run.code, 2);
     assert!(run.stderr.contains("demo-7-3") && run.stderr.contains("twice"), "{}", run.stderr);
+    // The ids are checked without making the missions: two explicit ones, two [[generate]]
+    // entries with one terrain and seed; and ids that only look generated are not duplicates.
+    let generate = &text[text.find("[[generate]]").unwrap()..];
+    let twice = [
+        ("explicit", text.replace("id = \"m-off\"", "id = \"m-001\""), "m-001"),
+        (
+            "generated",
+            format!("{text}\n{}", generate.replace("count = 5", "count = 2")),
+            "demo-7-0",
+        ),
+    ];
+    for (name, bad, id) in twice {
+        dir.write("dup.toml", &bad);
+        let run = dir.run(&["batch", "dup.toml", "--out", &format!("{name}.jsonl")]);
+        assert_eq!(run.code, 2, "{name}: {}", run.stderr);
+        assert!(run.stderr.contains(id) && run.stderr.contains("twice"), "{name}: {}", run.stderr);
+    }
+    for id in ["demo-7-5", "demo-7-03", "demo-8-3", "demo-7-3-1"] {
+        dir.write("ok.toml", &text.replace("id = \"m-001\"", &format!("id = \"{id}\"")));
+        let out = format!("{id}.jsonl");
+        assert_eq!(dir.run(&["batch", "ok.toml", "--out", &out]).code, 0, "{id}");
+        assert!(ids(&lines(&dir, &out)).contains(&id.to_owned()), "{id}");
+    }
 }
 
 #[test]

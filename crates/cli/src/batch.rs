@@ -150,58 +150,107 @@ fn shard(arg: Option<&str>) -> anyhow::Result<Option<Shard>> {
     Ok(Some(Shard { index, count, source }))
 }
 
-/// Every mission of the manifest in a stable order: explicit ones, then each [[generate]].
-///
-/// # Errors
-/// When a `[[generate]]` entry cannot draw a start and goal both on its terrain.
-fn missions(m: &Manifest, terrains: &[Terrain]) -> anyhow::Result<Vec<Mission>> {
-    let index: BTreeMap<&str, usize> =
-        m.terrains.iter().enumerate().map(|(i, t)| (t.id.as_str(), i)).collect();
-    let mut out: Vec<Mission> = m
-        .missions
-        .iter()
-        .map(|e| Mission {
-            id: e.id.clone(),
-            terrain: index[e.terrain.as_str()],
-            start: e.start,
-            goal: e.goal,
-        })
-        .collect();
-    for (gi, g) in m.generate.iter().enumerate() {
-        let t = index[g.terrain.as_str()];
-        let terrain = &terrains[t];
-        let (x0, x1, y0, y1) = terrain.extent();
-        let mut rng = ChaCha12Rng::seed_from_u64(g.seed);
-        for n in 0..g.count {
-            let id = format!("{}-{}-{n}", g.terrain, g.seed);
-            // Draw until both ends lie on the surface; a terrain too small for the distances
-            // (or too full of holes) is an error of the manifest.
-            let mut pair = None;
-            for _ in 0..1000 {
-                let (sx, sy) = (rng.random_range(x0..=x1), rng.random_range(y0..=y1));
-                let d = rng.random_range(g.min_distance..=g.max_distance);
-                let a = rng.random_range(0.0..std::f64::consts::TAU);
-                let (gx, gy) = (sx + d * a.cos(), sy + d * a.sin());
-                if let (Some(sz), Some(gz)) = (terrain.height_at(sx, sy), terrain.height_at(gx, gy))
-                {
-                    pair = Some(([sx, sy, sz], [gx, gy, gz]));
-                    break;
-                }
+/// The missions of a manifest in a stable order (explicit ones, then each `[[generate]]`),
+/// made one at a time as they are needed: a batch never holds them all.
+pub(crate) struct Missions<'a> {
+    manifest: &'a Manifest,
+    terrains: &'a [Terrain],
+    index: BTreeMap<&'a str, usize>,
+}
+
+impl<'a> Missions<'a> {
+    pub(crate) fn new(manifest: &'a Manifest, terrains: &'a [Terrain]) -> Self {
+        let index = manifest.terrains.iter().enumerate().map(|(i, t)| (t.id.as_str(), i)).collect();
+        Self { manifest, terrains, index }
+    }
+
+    pub(crate) fn len(&self) -> usize {
+        self.manifest.missions.len() + self.manifest.generate.iter().map(|g| g.count).sum::<usize>()
+    }
+
+    /// Every mission, in order.
+    ///
+    /// # Errors
+    /// (Per item) when a `[[generate]]` entry cannot draw a start and goal both on its terrain.
+    pub(crate) fn iter(&self) -> impl Iterator<Item = anyhow::Result<Mission>> + Send + '_ {
+        let explicit = self.manifest.missions.iter().map(|e| {
+            Ok(Mission {
+                id: e.id.clone(),
+                terrain: self.index[e.terrain.as_str()],
+                start: e.start,
+                goal: e.goal,
+            })
+        });
+        let generated = self.manifest.generate.iter().enumerate().flat_map(move |(gi, g)| {
+            let t = self.index[g.terrain.as_str()];
+            let mut rng = ChaCha12Rng::seed_from_u64(g.seed);
+            (0..g.count).map(move |n| draw(gi, g, (t, &self.terrains[t]), n, &mut rng))
+        });
+        explicit.chain(generated)
+    }
+
+    /// The first id that two missions share. Generated ids are `<terrain>-<seed>-<n>`, read
+    /// from the right (seed and n have no dashes): two `[[generate]]` entries share ids only
+    /// when they share terrain and seed, and an explicit id is generated when it reads as one
+    /// of theirs with n under the count.
+    fn duplicate(&self) -> Option<String> {
+        let mut explicit = BTreeSet::new();
+        if let Some(e) = self.manifest.missions.iter().find(|e| !explicit.insert(e.id.as_str())) {
+            return Some(e.id.clone());
+        }
+        let live: Vec<_> = self.manifest.generate.iter().filter(|g| g.count > 0).collect();
+        for (i, g) in live.iter().enumerate() {
+            if live[..i].iter().any(|h| h.terrain == g.terrain && h.seed == g.seed) {
+                return Some(format!("{}-{}-0", g.terrain, g.seed));
             }
-            let Some((start, goal)) = pair else {
-                bail!(
-                    "generate[{gi}] (terrain `{}`): mission {n} found no start and goal {} to {} m \
-                     apart both on the terrain in 1000 draws (it spans x {x0} to {x1} m, y {y0} to \
-                     {y1} m): shorten the distances or use a larger terrain",
-                    g.terrain,
-                    g.min_distance,
-                    g.max_distance
-                );
-            };
-            out.push(Mission { id, terrain: t, start, goal });
+        }
+        explicit
+            .into_iter()
+            .find(|id| {
+                let mut parts = id.rsplitn(3, '-');
+                let (Some(n), Some(seed), Some(terrain)) =
+                    (parts.next(), parts.next(), parts.next())
+                else {
+                    return false;
+                };
+                live.iter().any(|g| {
+                    g.terrain == terrain
+                        && g.seed.to_string() == seed
+                        && n.parse::<usize>().is_ok_and(|k| k < g.count && k.to_string() == n)
+                })
+            })
+            .map(str::to_owned)
+    }
+}
+
+/// Mission `n` of `[[generate]]` entry `gi`: draws until both ends lie on the surface; a
+/// terrain too small for the distances (or too full of holes) is an error of the manifest.
+fn draw(
+    gi: usize,
+    g: &manifest::GenerateEntry,
+    (t, terrain): (usize, &Terrain),
+    n: usize,
+    rng: &mut ChaCha12Rng,
+) -> anyhow::Result<Mission> {
+    let (x0, x1, y0, y1) = terrain.extent();
+    for _ in 0..1000 {
+        let (sx, sy) = (rng.random_range(x0..=x1), rng.random_range(y0..=y1));
+        let d = rng.random_range(g.min_distance..=g.max_distance);
+        let a = rng.random_range(0.0..std::f64::consts::TAU);
+        let (gx, gy) = (sx + d * a.cos(), sy + d * a.sin());
+        if let (Some(sz), Some(gz)) = (terrain.height_at(sx, sy), terrain.height_at(gx, gy)) {
+            let id = format!("{}-{}-{n}", g.terrain, g.seed);
+            return Ok(Mission { id, terrain: t, start: [sx, sy, sz], goal: [gx, gy, gz] });
         }
     }
-    Ok(out)
+    bail!(
+        "generate[{gi}] (terrain `{}`): mission {n} found no start and goal {} to {} m apart both \
+         on the terrain in 1000 draws (it spans x {x0} to {x1} m, y {y0} to {y1} m): shorten the \
+         distances or use a larger terrain",
+        g.terrain,
+        g.min_distance,
+        g.max_distance
+    )
 }
 
 /// Plans one mission: its line.
@@ -344,20 +393,21 @@ fn load_terrains(m: &Manifest) -> anyhow::Result<Vec<Terrain>> {
 }
 
 /// The manifest at `path`, its terrains and every mission it makes, each id once.
-pub(crate) fn load_batch(path: &Path) -> anyhow::Result<(Manifest, Vec<Terrain>, Vec<Mission>)> {
+pub(crate) fn load_batch(path: &Path) -> anyhow::Result<(Manifest, Vec<Terrain>)> {
     let m = manifest::read(path).with_context(|| format!("invalid manifest {}", path.display()))?;
     let terrains = load_terrains(&m)?;
-    let all =
-        missions(&m, &terrains).with_context(|| format!("invalid manifest {}", path.display()))?;
-    let mut unique = BTreeSet::new();
-    if let Some(dup) = all.iter().find(|x| !unique.insert(x.id.as_str())) {
+    let missions = Missions::new(&m, &terrains);
+    if let Some(dup) = missions.duplicate() {
         bail!(
-            "invalid manifest {}: mission id `{}` appears twice (explicit and generated ids must differ)",
+            "invalid manifest {}: mission id `{dup}` appears twice (explicit and generated ids must differ)",
             path.display(),
-            dup.id
         );
     }
-    Ok((m, terrains, all))
+    // Every draw once, before any mission runs: a bad [[generate]] stops the batch here.
+    for mission in missions.iter() {
+        mission.with_context(|| format!("invalid manifest {}", path.display()))?;
+    }
+    Ok((m, terrains))
 }
 
 /// A sharded run that does not belong to the batch recorded beside its output.
@@ -511,7 +561,9 @@ pub(crate) fn resume_command(
 
 /// Runs `saltus batch`.
 pub fn run(args: &BatchArgs) -> anyhow::Result<ExitCode> {
-    let (m, terrains, all) = load_batch(&args.manifest)?;
+    let (m, terrains) = load_batch(&args.manifest)?;
+    let missions = Missions::new(&m, &terrains);
+    let total = missions.len();
     let shard = shard(args.shard.as_deref())?;
     if let Some(dir) = args.out.parent().filter(|p| !p.as_os_str().is_empty()) {
         crate::create_output_dir(dir)?;
@@ -519,7 +571,7 @@ pub fn run(args: &BatchArgs) -> anyhow::Result<ExitCode> {
     // Before the output is read: a second run on it stops here, naming the first.
     let lock = crate::guard::OutputLock::take(&args.out)?;
     if let Some(sh) = shard {
-        agree_on_record(&args.manifest, &args.out, sh, all.len())?;
+        agree_on_record(&args.manifest, &args.out, sh, total)?;
     }
     let (index, count) = shard.map_or((0, 1), |s| (s.index, s.count));
     // What the output holds already: its ids and their part of the summary.
@@ -539,10 +591,18 @@ pub fn run(args: &BatchArgs) -> anyhow::Result<ExitCode> {
         }
         0
     };
-    let mine: Vec<&Mission> =
-        all.iter().enumerate().filter(|(i, _)| i % count == index).map(|(_, x)| x).collect();
-    let todo: Vec<&Mission> =
-        mine.iter().copied().filter(|x| !seen.contains(x.id.as_str())).collect();
+    // This shard's missions still to run, made again as they are run (load_batch drew each
+    // once already: a draw cannot fail here).
+    let todo = || {
+        missions
+            .iter()
+            .enumerate()
+            .filter(move |(i, _)| i % count == index)
+            .map(|(_, x)| x)
+            .filter(|x| x.as_ref().map_or(true, |x| !seen.contains(&x.id)))
+    };
+    let mine = (0..total).filter(|i| i % count == index).count();
+    let to_run = todo().count();
     let what = shard.map_or_else(
         || format!("the whole batch of {}", args.manifest.display()),
         |s| {
@@ -558,11 +618,11 @@ pub fn run(args: &BatchArgs) -> anyhow::Result<ExitCode> {
     eprintln!(
         "saltus: {what}: {} of its {} missions, {} already in {}, {} to run\n\
          saltus: to resume this run: {}",
-        mine.len(),
-        all.len(),
-        mine.len() - todo.len(),
+        mine,
+        total,
+        mine - to_run,
         args.out.display(),
-        todo.len(),
+        to_run,
         resume_command(
             &args.manifest,
             &args.out,
@@ -576,7 +636,7 @@ pub fn run(args: &BatchArgs) -> anyhow::Result<ExitCode> {
     file.set_len(keep).map_err(io)?;
     let file = Mutex::new(file);
     let bar = if std::io::stderr().is_terminal() {
-        let b = indicatif::ProgressBar::new(todo.len() as u64);
+        let b = indicatif::ProgressBar::new(to_run as u64);
         if let Ok(style) = indicatif::ProgressStyle::with_template(
             "{bar:40} {pos}/{len} missions, {per_sec}, ETA {eta}",
         ) {
@@ -623,13 +683,15 @@ pub fn run(args: &BatchArgs) -> anyhow::Result<ExitCode> {
         });
         let written = pool.install(|| {
             // Added up as one result: the first failed write (a full disk) stops the run.
-            todo.par_iter()
+            todo()
+                .par_bridge()
                 .try_fold(Tally::default, |mut tally, x| {
+                    let x = x?;
                     let line = run_one(
                         &m.scenario,
                         &terrains[x.terrain],
                         &m.terrains[x.terrain],
-                        x,
+                        &x,
                         args.montecarlo,
                     );
                     let mut text = serde_json::to_string(&line)

@@ -213,8 +213,13 @@ pub fn merge(args: &MergeArgs) -> anyhow::Result<ExitCode> {
     }
     let manifest = args.manifest.clone().or_else(|| record.as_ref().map(|r| r.manifest.clone()));
     if let Some(manifest) = &manifest {
-        let (_, _, all) = load_batch(manifest)?;
-        let ids: Vec<&str> = all.iter().map(|m| m.id.as_str()).collect();
+        let (m, terrains) = load_batch(manifest)?;
+        // A merge holds every line already; the ids of the manifest are no more.
+        let all: Vec<String> = crate::batch::Missions::new(&m, &terrains)
+            .iter()
+            .map(|x| x.map(|x| x.id))
+            .collect::<anyhow::Result<_>>()?;
+        let ids: Vec<&str> = all.iter().map(String::as_str).collect();
         let known: HashMap<&str, usize> = ids.iter().enumerate().map(|(i, id)| (*id, i)).collect();
         if let Some(f) = found.values().find(|f| !known.contains_key(f.line.id.as_str())) {
             return Err(MergeError::Unknown {
