@@ -463,10 +463,11 @@ pub fn check_hop(
     let (x_lo, x_hi) = (takeoff.x.min(landing.x), takeoff.x.max(landing.x));
     let required_m = chain.clearance();
     let mut min_vertex_clearance_m: Option<f64> = None;
-    for (vertex, p) in chain.vertices().iter().enumerate() {
-        if p.x <= x_lo + pos || p.x >= x_hi - pos {
-            continue;
-        }
+    // The chain's x increases strictly: the vertices passed are one run of them.
+    let vertices = chain.vertices();
+    let passed = vertices.partition_point(|p| p.x <= x_lo + pos)
+        ..vertices.partition_point(|p| p.x < x_hi - pos);
+    for (vertex, p) in vertices.iter().enumerate().take(passed.end).skip(passed.start) {
         let clearance_m = arc.z_at(p.x) - p.z;
         min_vertex_clearance_m =
             Some(min_vertex_clearance_m.map_or(clearance_m, |m| m.min(clearance_m)));
@@ -477,7 +478,11 @@ pub fn check_hop(
 
     // 6. The arc never goes through the ground between its ends.
     let is_contact = |x: f64| (x - takeoff.x).abs() <= pos || (x - landing.x).abs() <= pos;
-    for (segment, w) in chain.vertices().windows(2).enumerate() {
+    // The segments under the arc: from the last one that starts at or before x_lo to the last
+    // one that starts before x_hi (any other has no part in (x_lo, x_hi)).
+    let under = vertices.partition_point(|p| p.x <= x_lo).saturating_sub(1)
+        ..vertices.partition_point(|p| p.x < x_hi);
+    for (segment, w) in vertices.windows(2).enumerate().take(under.end).skip(under.start) {
         let (a, b) = (w[0], w[1]);
         let (lo, hi) = (a.x.max(x_lo), b.x.min(x_hi));
         if hi <= lo {

@@ -454,3 +454,46 @@ fn roots_of_the_clearance_quadratic() {
     // d = -1 - w^2: none.
     assert_eq!(concave_roots(-1.0, 0.0, 1.0), [None, None]);
 }
+
+/// A flat chain with a vertex every metre from -500 to 500 m, vertex `raised` (if any) lifted
+/// by `h`.
+fn long_flat(raised: Option<(usize, f64)>) -> Chain {
+    let vertices = (-500..=500)
+        .enumerate()
+        .map(|(i, x)| {
+            let z = raised.filter(|r| r.0 == i).map_or(0.0, |r| r.1);
+            Point2::new(f64::from(x), z)
+        })
+        .collect();
+    chain_with(vertices, SegmentLimits { forward: limits(), reverse: None }, 0.05)
+}
+
+#[test]
+fn on_a_long_chain_every_vertex_under_the_arc_is_read_and_no_other() {
+    // From the vertex at 0 m (index 500) to 23.3 m: vertices 1 to 23 m are under the arc.
+    let hop = hop_60(10.0);
+    assert!(check_hop(&long_flat(None), &hop, &tol()).is_ok());
+    for x in 1..=23 {
+        let i = 500 + x;
+        let low = arc_60_z(f64::from(x as u32)) - 0.03;
+        let v = check_hop(&long_flat(Some((i, low))), &hop, &tol()).unwrap_err();
+        assert!(
+            v.iter().any(|v| matches!(v, Violation::Clearance { vertex, .. } if *vertex == i)),
+            "{x} m: {v:?}"
+        );
+    }
+    // Through the arc over the last metre: both segments beside the vertex at 23 m cross it.
+    let v = check_hop(&long_flat(Some((523, 1.0))), &hop, &tol()).unwrap_err();
+    for segment in [522, 523] {
+        assert!(
+            v.iter().any(
+                |v| matches!(v, Violation::CrossesSegment { segment: s, .. } if *s == segment)
+            ),
+            "segment {segment}: {v:?}"
+        );
+    }
+    // Far from the arc, whatever its height, a vertex changes nothing.
+    for i in [0, 250, 498, 526, 1000] {
+        assert!(check_hop(&long_flat(Some((i, 50.0))), &hop, &tol()).is_ok(), "vertex {i}");
+    }
+}
