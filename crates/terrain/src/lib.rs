@@ -12,6 +12,7 @@
 //! assert_eq!(terrain.height_at(1.5, 0.5), Some(1.5));
 //! ```
 
+pub mod asc;
 pub mod geotiff;
 pub mod grid;
 pub mod isis3;
@@ -19,6 +20,7 @@ pub mod mesh;
 pub mod odl;
 pub mod pds3;
 pub mod pds4;
+pub mod png_heightmap;
 pub mod raster;
 #[cfg(test)]
 mod test_support;
