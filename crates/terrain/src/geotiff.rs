@@ -8,7 +8,7 @@ use tiff::decoder::ifd::Value;
 use tiff::decoder::{Decoder, DecodingResult, Limits};
 use tiff::tags::Tag;
 
-use crate::grid::{Extent, Grid, TerrainError, sample_range};
+use crate::grid::{Extent, Grid, GridError, TerrainError, sample_range};
 use crate::raster::{MAX_SAMPLES, check_size, grid_error, io_error, same_text_value};
 
 /// GeoKey id of GTModelTypeGeoKey.
@@ -145,10 +145,7 @@ pub fn read_geotiff_window(path: &Path, window: Option<&Extent>) -> Result<Grid,
     let (width, height) = decoder.dimensions().map_err(tiff_error)?;
     let (cols, rows) = (width as usize, height as usize);
     if cols < 2 || rows < 2 {
-        return Err(grid_error(
-            path,
-            format!("a grid needs at least 2 x 2 samples, got {cols} x {rows}"),
-        ));
+        return Err(grid_error(path, GridError::TooSmall { cols, rows }));
     }
 
     let geo = georeference(path, &mut decoder, tiff_error)?;

@@ -23,6 +23,58 @@ pub enum TerrainError {
     },
 }
 
+/// Why [`Grid::new`] refused its samples.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum GridError {
+    /// Fewer than 2 columns or 2 rows.
+    #[error("a grid needs at least 2 x 2 samples, got {cols} x {rows}")]
+    TooSmall {
+        /// Columns given.
+        cols: usize,
+        /// Rows given.
+        rows: usize,
+    },
+    /// A spacing is not finite or not > 0.
+    #[error("cell size must be finite and > 0, got {dx_m} x {dy_m}")]
+    Spacing {
+        /// Column spacing given, m.
+        dx_m: f64,
+        /// Row spacing given, m.
+        dy_m: f64,
+    },
+    /// The origin is not finite.
+    #[error("origin must be finite, got ({x0_m}, {y0_m})")]
+    Origin {
+        /// x of column 0 given, m.
+        x0_m: f64,
+        /// y of row 0 given, m.
+        y0_m: f64,
+    },
+    /// A sample is infinite or NaN (holes are `None`, not NaN).
+    #[error("sample at row {row}, column {col} is {value_m}, not a finite height")]
+    NotFinite {
+        /// Row of the sample.
+        row: usize,
+        /// Column of the sample.
+        col: usize,
+        /// The value, m.
+        value_m: f64,
+    },
+    /// The samples do not number `cols * rows`.
+    #[error("{cols} x {rows} grid needs {} samples, got {got}", cols.saturating_mul(*rows))]
+    SampleCount {
+        /// Columns.
+        cols: usize,
+        /// Rows.
+        rows: usize,
+        /// Samples given.
+        got: usize,
+    },
+    /// No sample has a height.
+    #[error("every sample is a hole (no data)")]
+    AllHoles,
+}
+
 impl TerrainError {
     /// A [`TerrainError::Format`] for `path`.
     pub fn format(path: &Path, message: impl Into<String>) -> Self {
@@ -58,7 +110,7 @@ impl Grid {
     /// A grid of `cols` x `rows` samples; `heights_m` row-major with `None` for holes.
     ///
     /// # Errors
-    /// A message when the sizes do not match, the grid is smaller than 2 x 2, a spacing or
+    /// [`GridError`] when the sizes do not match, the grid is smaller than 2 x 2, a spacing or
     /// origin is not finite and positive, a height is not finite, or every sample is a hole.
     pub fn new(
         cols: usize,
@@ -66,17 +118,17 @@ impl Grid {
         origin_m: (f64, f64),
         spacing_m: (f64, f64),
         heights_m: impl IntoIterator<Item = Option<f64>>,
-    ) -> Result<Self, String> {
+    ) -> Result<Self, GridError> {
         let (x0_m, y0_m) = origin_m;
         let (dx_m, dy_m) = spacing_m;
         if cols < 2 || rows < 2 {
-            return Err(format!("a grid needs at least 2 x 2 samples, got {cols} x {rows}"));
+            return Err(GridError::TooSmall { cols, rows });
         }
         if !(dx_m.is_finite() && dx_m > 0.0 && dy_m.is_finite() && dy_m > 0.0) {
-            return Err(format!("cell size must be finite and > 0, got {dx_m} x {dy_m}"));
+            return Err(GridError::Spacing { dx_m, dy_m });
         }
         if !(x0_m.is_finite() && y0_m.is_finite()) {
-            return Err(format!("origin must be finite, got ({x0_m}, {y0_m})"));
+            return Err(GridError::Origin { x0_m, y0_m });
         }
         let mut z = Vec::with_capacity(cols * rows);
         let mut any = false;
@@ -86,25 +138,17 @@ impl Grid {
                     any = true;
                     z.push(v);
                 }
-                Some(v) => {
-                    return Err(format!(
-                        "sample at row {}, column {} is {v}, not a finite height",
-                        i / cols.max(1),
-                        i % cols.max(1)
-                    ));
+                Some(value_m) => {
+                    return Err(GridError::NotFinite { row: i / cols, col: i % cols, value_m });
                 }
                 None => z.push(f64::NAN),
             }
         }
         if z.len() != cols * rows {
-            return Err(format!(
-                "{cols} x {rows} grid needs {} samples, got {}",
-                cols * rows,
-                z.len()
-            ));
+            return Err(GridError::SampleCount { cols, rows, got: z.len() });
         }
         if !any {
-            return Err("every sample is a hole (no data)".to_owned());
+            return Err(GridError::AllHoles);
         }
         Ok(Self { cols, rows, x0_m, y0_m, dx_m, dy_m, heights_m: z, dem: None })
     }
@@ -315,5 +359,48 @@ impl Grid {
             nw.zip(se).zip(ne).map(|((a, b), c)| [a, b, c]),
             nw.zip(sw).zip(se).map(|((a, b), c)| [a, b, c]),
         ]
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used, reason = "a failing test should stop loudly")]
+    #![allow(clippy::float_cmp, reason = "the values compared are the ones given")]
+
+    use super::*;
+
+    fn ramp(n: usize) -> impl Iterator<Item = Option<f64>> {
+        (0..n).map(|i| Some(i as f64))
+    }
+
+    #[test]
+    fn bad_grids_are_refused_by_variant() {
+        let new = |cols, rows, origin, spacing, z: Vec<Option<f64>>| {
+            Grid::new(cols, rows, origin, spacing, z).unwrap_err()
+        };
+        let z4: Vec<_> = ramp(4).collect();
+        assert_eq!(
+            new(1, 4, (0.0, 0.0), (1.0, 1.0), z4.clone()),
+            GridError::TooSmall { cols: 1, rows: 4 }
+        );
+        assert!(matches!(
+            new(2, 2, (0.0, 0.0), (0.0, 1.0), z4.clone()),
+            GridError::Spacing { dx_m, .. } if dx_m == 0.0
+        ));
+        assert!(matches!(
+            new(2, 2, (f64::NAN, 0.0), (1.0, 1.0), z4.clone()),
+            GridError::Origin { x0_m, .. } if x0_m.is_nan()
+        ));
+        let mut inf = z4.clone();
+        inf[3] = Some(f64::INFINITY);
+        assert!(matches!(
+            new(2, 2, (0.0, 0.0), (1.0, 1.0), inf),
+            GridError::NotFinite { row: 1, col: 1, value_m } if value_m == f64::INFINITY
+        ));
+        let e = new(2, 3, (0.0, 0.0), (1.0, 1.0), z4);
+        assert_eq!(e, GridError::SampleCount { cols: 2, rows: 3, got: 4 });
+        assert_eq!(e.to_string(), "2 x 3 grid needs 6 samples, got 4");
+        assert_eq!(new(2, 2, (0.0, 0.0), (1.0, 1.0), vec![None; 4]), GridError::AllHoles);
+        assert!(Grid::new(2, 2, (0.0, 0.0), (1.0, 1.0), ramp(4)).is_ok());
     }
 }

@@ -27,8 +27,8 @@ mod test_support;
 
 use std::path::Path;
 
-pub use grid::{Extent, Grid, TerrainError};
-pub use mesh::Mesh;
+pub use grid::{Extent, Grid, GridError, TerrainError};
+pub use mesh::{Mesh, MeshError};
 
 /// A terrain surface: a height field or a triangle mesh.
 #[derive(Clone, Debug)]

@@ -4,6 +4,41 @@ use std::path::Path;
 
 use crate::TerrainError;
 
+/// Why [`Mesh::new`] refused its triangles.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum MeshError {
+    /// No triangle at all.
+    #[error("the mesh has no triangles")]
+    NoTriangles,
+    /// A vertex has an infinite or NaN coordinate.
+    #[error("vertex {number} is not finite: {position_m:?}")]
+    VertexNotFinite {
+        /// The vertex, counted from 1 as in OBJ files.
+        number: usize,
+        /// Its coordinates, m.
+        position_m: [f64; 3],
+    },
+    /// The material ids do not number the triangles.
+    #[error("one material entry per triangle is needed")]
+    MaterialCount {
+        /// Triangles given.
+        triangles: usize,
+        /// Material entries given.
+        materials: usize,
+    },
+    /// A triangle names a vertex that does not exist.
+    #[error("a triangle uses vertex {number}, past the {vertices} vertices")]
+    VertexIndex {
+        /// The vertex named, counted from 1 as in OBJ files.
+        number: u64,
+        /// How many vertices there are.
+        vertices: usize,
+    },
+    /// Every triangle has no area.
+    #[error("every triangle is degenerate (no area)")]
+    AllDegenerate,
+}
+
 /// A triangle mesh in the world frame, metres.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Mesh {
@@ -24,32 +59,34 @@ impl Mesh {
     /// material names. Triangles with no area are dropped.
     ///
     /// # Errors
-    /// A message when there are no triangles, a vertex is not finite, an index is out of
-    /// range, or every triangle is degenerate.
+    /// [`MeshError`] when there are no triangles, a vertex is not finite, the material ids do
+    /// not number the triangles, an index is out of range, or every triangle is degenerate.
     pub fn new(
         vertices: Vec<[f64; 3]>,
         triangles: Vec<[u32; 3]>,
         materials: Vec<Option<u32>>,
         material_names: Vec<String>,
-    ) -> Result<Self, String> {
+    ) -> Result<Self, MeshError> {
         if triangles.is_empty() {
-            return Err("the mesh has no triangles".to_owned());
+            return Err(MeshError::NoTriangles);
         }
         if let Some(i) = vertices.iter().position(|v| !v.iter().all(|c| c.is_finite())) {
-            return Err(format!("vertex {} is not finite: {:?}", i + 1, vertices[i]));
+            return Err(MeshError::VertexNotFinite { number: i + 1, position_m: vertices[i] });
         }
         if materials.len() != triangles.len() {
-            return Err("one material entry per triangle is needed".to_owned());
+            return Err(MeshError::MaterialCount {
+                triangles: triangles.len(),
+                materials: materials.len(),
+            });
         }
         let mut kept =
             Self { vertices, triangles: Vec::new(), materials: Vec::new(), material_names };
         for (t, m) in triangles.into_iter().zip(materials) {
             if let Some(&bad) = t.iter().find(|&&i| i as usize >= kept.vertices.len()) {
-                return Err(format!(
-                    "a triangle uses vertex {}, past the {} vertices",
-                    bad + 1,
-                    kept.vertices.len()
-                ));
+                return Err(MeshError::VertexIndex {
+                    number: u64::from(bad) + 1,
+                    vertices: kept.vertices.len(),
+                });
             }
             let p = t.map(|i| kept.vertices[i as usize]);
             let (u, v) = (
@@ -67,7 +104,7 @@ impl Mesh {
             }
         }
         if kept.triangles.is_empty() {
-            return Err("every triangle is degenerate (no area)".to_owned());
+            return Err(MeshError::AllDegenerate);
         }
         Ok(kept)
     }
@@ -132,7 +169,7 @@ impl Mesh {
             }
         }
         Self::new(vertices, triangles, face_materials, material_names)
-            .map_err(|m| TerrainError::format(path, m))
+            .map_err(|e| TerrainError::format(path, e.to_string()))
     }
 
     /// The vertices, m.
@@ -216,4 +253,43 @@ fn check_material_libraries(obj: &Path) -> Result<(), TerrainError> {
         }
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used, reason = "a failing test should stop loudly")]
+    #![allow(clippy::float_cmp, reason = "the values compared are the ones given")]
+
+    use super::*;
+
+    const SQUARE: [[f64; 3]; 4] =
+        [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [1.0, 1.0, 0.0], [0.0, 1.0, 0.0]];
+
+    fn new(vertices: &[[f64; 3]], triangles: &[[u32; 3]]) -> Result<Mesh, MeshError> {
+        Mesh::new(vertices.to_vec(), triangles.to_vec(), vec![None; triangles.len()], Vec::new())
+    }
+
+    #[test]
+    fn bad_meshes_are_refused_by_variant() {
+        assert_eq!(new(&SQUARE, &[]).unwrap_err(), MeshError::NoTriangles);
+        let mut nan = SQUARE;
+        nan[2][1] = f64::NAN;
+        assert!(matches!(
+            new(&nan, &[[0, 1, 2]]).unwrap_err(),
+            MeshError::VertexNotFinite { number: 3, position_m } if position_m[1].is_nan()
+        ));
+        assert_eq!(
+            Mesh::new(SQUARE.to_vec(), vec![[0, 1, 2]], vec![None; 2], Vec::new()).unwrap_err(),
+            MeshError::MaterialCount { triangles: 1, materials: 2 }
+        );
+        let e = new(&SQUARE, &[[0, 1, 2], [0, 2, 4]]).unwrap_err();
+        assert_eq!(e, MeshError::VertexIndex { number: 5, vertices: 4 });
+        assert_eq!(e.to_string(), "a triangle uses vertex 5, past the 4 vertices");
+        // Collinear and repeated vertices have no area.
+        let line = [[0.0, 0.0, 0.0], [1.0, 1.0, 1.0], [2.0, 2.0, 2.0]];
+        assert_eq!(new(&line, &[[0, 1, 2], [0, 0, 1]]).unwrap_err(), MeshError::AllDegenerate);
+        // A degenerate triangle among good ones is dropped, not refused.
+        let mesh = new(&SQUARE, &[[0, 1, 2], [0, 0, 1], [0, 2, 3]]).unwrap();
+        assert_eq!(mesh.triangles(), &[[0, 1, 2], [0, 2, 3]]);
+    }
 }

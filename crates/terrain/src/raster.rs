@@ -17,7 +17,7 @@ use std::path::Path;
 
 pub use crate::asc::read_asc;
 pub use crate::geotiff::read_geotiff;
-use crate::grid::TerrainError;
+use crate::grid::{GridError, TerrainError};
 pub use crate::png_heightmap::{PngScale, read_png};
 
 /// The most samples (columns x rows) a raster may hold: 2^28, e.g. 16 384 x 16 384, which is
@@ -28,8 +28,8 @@ pub(crate) fn io_error(path: &Path, source: io::Error) -> TerrainError {
     TerrainError::Io { path: path.to_owned(), source }
 }
 
-pub(crate) fn grid_error(path: &Path, message: String) -> TerrainError {
-    TerrainError::format(path, format!("not a usable height grid: {message}"))
+pub(crate) fn grid_error(path: &Path, error: GridError) -> TerrainError {
+    TerrainError::format(path, format!("not a usable height grid: {error}"))
 }
 
 /// Whether `cols` x `rows` samples are within [`MAX_SAMPLES`].
