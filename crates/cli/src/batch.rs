@@ -726,51 +726,14 @@ pub(crate) fn summary(lines: &[Line]) -> String {
 
 /// Bars: feasibility rate per distance band (left), hop-count histogram (right).
 pub(crate) fn summary_svg(lines: &[Line]) -> String {
-    let (w, h, m) = (900.0, 360.0, 50.0);
-    let mut out = String::new();
-    let _ = writeln!(
-        out,
-        r#"<svg xmlns="http://www.w3.org/2000/svg" width="{w}" height="{h}" viewBox="0 0 {w} {h}" font-family="sans-serif" font-size="12"><rect width="100%" height="100%" fill="white"/>"#
-    );
-    let panel = |out: &mut String, x0: f64, title: &str, bars: Vec<(String, f64, String)>| {
-        let pw = w / 2.0 - 2.0 * m;
-        let bw = pw / bars.len().max(1) as f64;
-        let _ = writeln!(
-            out,
-            r#"<text x="{:.1}" y="24" text-anchor="middle">{title}</text>"#,
-            x0 + pw / 2.0
-        );
-        for (i, (label, f, text)) in bars.iter().enumerate() {
-            let bh = f * (h - 2.0 * m);
-            let x = x0 + i as f64 * bw;
-            let _ = writeln!(
-                out,
-                r##"<rect x="{:.1}" y="{:.1}" width="{:.1}" height="{bh:.1}" fill="#6baed6"/><text x="{:.1}" y="{:.1}" text-anchor="middle">{label}</text><text x="{:.1}" y="{:.1}" text-anchor="middle" font-size="10">{text}</text>"##,
-                x + 2.0,
-                h - m - bh,
-                bw - 4.0,
-                x + bw / 2.0,
-                h - m + 14.0,
-                x + bw / 2.0,
-                h - m - bh - 4.0
-            );
-        }
-    };
-    let rate: Vec<(String, f64, String)> = bands(lines)
+    let bands: Vec<saltus_figures::DistanceBand> = bands(lines)
         .into_iter()
-        .map(|(b, (ok, n))| {
-            (format!("{b}"), ok as f64 / n as f64, format!("{:.0}%", 100.0 * ok as f64 / n as f64))
+        .map(|(from_m, (feasible, missions))| saltus_figures::DistanceBand {
+            from_m,
+            feasible,
+            missions,
         })
         .collect();
-    panel(&mut out, m, "feasible share by distance (m)", rate);
-    let hist = histogram(lines);
-    let most = hist.values().copied().max().unwrap_or(1) as f64;
-    panel(
-        &mut out,
-        w / 2.0 + m,
-        "hop count of feasible missions",
-        hist.into_iter().map(|(k, n)| (format!("{k}"), n as f64 / most, format!("{n}"))).collect(),
-    );
-    out.push_str("</svg>\n");
-    out
+    let hops: Vec<(usize, usize)> = histogram(lines).into_iter().collect();
+    saltus_figures::batch_summary(&bands, &hops)
 }
