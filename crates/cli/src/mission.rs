@@ -10,7 +10,7 @@ use saltus_format::plan::{PlanFile, SliceFile};
 use saltus_format::scenario::Scenario;
 use saltus_lift::lift;
 pub use saltus_mission::Mission;
-use saltus_slice::rules;
+use saltus_rules as rules;
 
 use crate::{EXIT_INFEASIBLE, Internal, chta::table};
 

@@ -139,7 +139,7 @@ fn robust_rules(
     scenario: &Scenario,
     margin_deg: f64,
     speed_share: f64,
-) -> anyhow::Result<saltus_slice::rules::Rules> {
+) -> anyhow::Result<saltus_rules::Rules> {
     let given = scenario.montecarlo.robust_cone_margin_deg.is_some();
     scenario.rules.with_margin(margin_deg, speed_share).with_context(|| {
         format!(

@@ -54,7 +54,7 @@ pub enum FormatError {
     },
     /// The limit rules of a scenario do not give limits (the message names the table).
     #[error(transparent)]
-    Rule(#[from] saltus_slice::rules::RuleError),
+    Rule(#[from] saltus_rules::RuleError),
 }
 
 fn path_prefix(path: &str) -> String {

@@ -9,7 +9,7 @@ use std::path::{Path, PathBuf};
 
 use saltus_chta::Split;
 use saltus_chta::risk::Objective;
-use saltus_slice::rules::{MaterialRules, RuleSet, Rules};
+use saltus_rules::{MaterialRules, RuleSet, Rules};
 use saltus_terrain::raster::PngScale;
 use serde::Deserialize;
 
@@ -446,7 +446,7 @@ pub fn read(path: &Path) -> Result<Scenario, FormatError> {
 
 #[cfg(test)]
 mod tests {
-    use saltus_slice::rules::RuleError;
+    use saltus_rules::RuleError;
 
     use super::*;
 
