@@ -413,7 +413,7 @@ pub enum RuleError {
     },
     /// The chain could not be built.
     #[error("the slice does not make a valid chain: {0}")]
-    Chain(String),
+    Chain(#[from] saltus_geom::ChainError),
 }
 
 fn invalid(rule: &str, key: &'static str, message: String) -> RuleError {

@@ -38,5 +38,5 @@ pub fn chain(
         segments.push(rules.segment_limits(over, alpha)?);
     }
     let vertices: Vec<Point2> = slice.vertices.clone();
-    Chain::new(gravity, clearance, vertices, segments).map_err(|e| RuleError::Chain(e.to_string()))
+    Ok(Chain::new(gravity, clearance, vertices, segments)?)
 }

@@ -215,6 +215,10 @@ fn a_pyramid_and_a_step_slice_exactly_with_materials() {
     let chain = rules::chain(&s, &r, &names, 3.711, 0.05).unwrap();
     assert_eq!(chain.segments()[0].forward.max_landing_speed, 6.0);
     assert_eq!(chain.segments().last().unwrap().forward.max_landing_speed, 10.0);
+    // A chain the slice and rules cannot make says why, by the chain's own error.
+    let e = rules::chain(&s, &r, &names, 3.711, -0.05).unwrap_err();
+    assert_eq!(e, rules::RuleError::Chain(saltus_geom::ChainError::Clearance(-0.05)));
+    assert!(e.to_string().starts_with("the slice does not make a valid chain: clearance"), "{e}");
     let bad = Rules { materials: vec![rules::MaterialRules::both("ice", RuleSet::default())], ..r };
     assert!(matches!(
         rules::chain(&s, &bad, &names, 3.711, 0.05),
