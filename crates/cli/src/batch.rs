@@ -277,7 +277,7 @@ fn replay(
 ) -> anyhow::Result<MonteCarloSummary> {
     let config = crate::run::config(s, None, Some(runs));
     let hops = saltus_lift::lift(plan, cut, s.gravity);
-    let cast = saltus_lift::TerrainCheck::around(terrain, cut, 30.0)?;
+    let cast = saltus_collision::TerrainCheck::around(terrain, cut, 30.0)?;
     let world = saltus_montecarlo::World {
         terrain,
         cast: &cast,

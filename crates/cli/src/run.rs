@@ -7,8 +7,9 @@ use std::process::ExitCode;
 use anyhow::Context as _;
 use saltus_chta::Plan;
 use saltus_chta::risk::Objective;
+use saltus_collision::TerrainCheck;
 use saltus_format::scenario::Scenario;
-use saltus_lift::{TerrainCheck, lift};
+use saltus_lift::lift;
 use saltus_montecarlo::{
     ClosedLoop, Config, OpenLoop, ReplayError, World, closed_loop, open_loop, wilson95,
 };

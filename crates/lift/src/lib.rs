@@ -1,9 +1,6 @@
 //! The 3-D lift: a 2-D plan on the slice back into the world by the heading psi of s -> g
-//! (the paper's Remark 3), and a check of every 3-D arc against the real terrain with parry
-//! ray casts, independent of the 2-D chain, so that it catches slicing errors.
-//!
-//! parry works in f32: the terrain around the path is recentred on s before conversion, so
-//! UTM-sized coordinates lose nothing that matters (f32 resolves 0.1 mm at 1 km from s).
+//! (the paper's Remark 3), as [`Hop3d`] arcs in f64. The terrain those arcs are checked and
+//! flown against is `saltus-collision`'s.
 //!
 //! ```
 //! use saltus_lift::Hop3d;
@@ -14,16 +11,10 @@
 //! assert!((end[0] - 2.0).abs() < 1e-12 && end[2].abs() < 1e-12);
 //! ```
 
-use std::collections::BTreeSet;
-
-use parry3d::math::Vector;
-use parry3d::query::{Ray, RayCast};
-use parry3d::shape::TriMesh;
 use saltus_chta::Plan;
 use saltus_chta::risk::Candidate;
 use saltus_geom::Direction;
 use saltus_slice::Slice;
-use saltus_terrain::Terrain;
 
 /// One hop in the world frame.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -90,181 +81,5 @@ pub fn lift_arc(arc: &Candidate, slice: &Slice, gravity: f64) -> Hop3d {
         heading_rad: heading_rad.sin().atan2(heading_rad.cos()),
         flight_time_s: arc.flight_time_s,
         gravity,
-    }
-}
-
-/// Tolerances of the 3-D check.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct CheckTolerances {
-    /// A terrain contact this close to the take-off or the landing point is that contact, m.
-    pub end_m: f64,
-    /// Longest horizontal step between arc samples, m (chords of a concave arc lie under it,
-    /// so the check errs on the safe side by at most the chord's sagitta).
-    pub step_m: f64,
-}
-
-impl Default for CheckTolerances {
-    fn default() -> Self {
-        Self { end_m: 0.02, step_m: 0.25 }
-    }
-}
-
-/// Why a lifted plan fails the 3-D check.
-#[derive(Clone, Debug, PartialEq, thiserror::Error)]
-pub enum LiftError {
-    /// The terrain around the path has no triangles (it lies off the terrain).
-    #[error("no terrain around the path to check against")]
-    NoTerrain,
-    /// parry refused the corridor mesh.
-    #[error("the terrain around the path does not make a mesh: {0}")]
-    Mesh(String),
-    /// An arc meets the terrain between its ends.
-    #[error("hop {hop} meets the terrain mid-flight at [{:.3}, {:.3}, {:.3}] m", .point[0], .point[1], .point[2])]
-    Collision {
-        /// Hop number, from 1.
-        hop: usize,
-        /// Where, world frame, m.
-        point: [f64; 3],
-    },
-    /// An arc does not end where it says.
-    #[error("hop {hop} ends {miss_m:.4} m from its landing point")]
-    MissesLanding {
-        /// Hop number, from 1.
-        hop: usize,
-        /// Distance, m.
-        miss_m: f64,
-    },
-}
-
-/// The terrain near the vertical plane of a slice as a parry mesh, recentred on s.
-pub struct TerrainCheck {
-    mesh: TriMesh,
-    origin: [f64; 3],
-}
-
-impl TerrainCheck {
-    /// The triangles of `terrain` within `margin_m` of the s -> g line (horizontally).
-    ///
-    /// # Errors
-    /// [`LiftError`] when none are found or parry refuses them.
-    pub fn around(terrain: &Terrain, slice: &Slice, margin_m: f64) -> Result<Self, LiftError> {
-        let origin = slice.start;
-        let (sn, cs) = slice.heading_rad.sin_cos();
-        let near = |t: &[[f64; 3]; 3]| {
-            let local = t.map(|p| {
-                let (x, y) = (p[0] - origin[0], p[1] - origin[1]);
-                (x * cs + y * sn, -x * sn + y * cs)
-            });
-            let (ulo, uhi) = local
-                .iter()
-                .fold((f64::INFINITY, f64::NEG_INFINITY), |a, p| (a.0.min(p.0), a.1.max(p.0)));
-            let (wlo, whi) = local
-                .iter()
-                .fold((f64::INFINITY, f64::NEG_INFINITY), |a, p| (a.0.min(p.1), a.1.max(p.1)));
-            uhi >= -margin_m
-                && ulo <= slice.length_m + margin_m
-                && whi >= -margin_m
-                && wlo <= margin_m
-        };
-        let mut triangles: Vec<[[f64; 3]; 3]> = Vec::new();
-        match terrain {
-            Terrain::Mesh(m) => {
-                triangles
-                    .extend((0..m.triangles().len()).map(|i| m.triangle(i)).filter(|t| near(t)));
-            }
-            Terrain::Grid(g) => {
-                // Every cell within margin_m of the line: walk it in half-cell steps and take
-                // the square of cells around each step.
-                let (i0, j0) = g.to_index(slice.start[0], slice.start[1]);
-                let (i1, j1) = g.to_index(slice.goal[0], slice.goal[1]);
-                let steps = ((i1 - i0).abs().max((j1 - j0).abs()) * 2.0).ceil().max(1.0) as usize;
-                let reach = (margin_m / g.dx_m.min(g.dy_m)).ceil() as i64 + 1;
-                let mut cells = BTreeSet::new();
-                for k in 0..=steps {
-                    let f = k as f64 / steps as f64;
-                    let (i, j) = (i0 + f * (i1 - i0), j0 + f * (j1 - j0));
-                    for di in -reach..=reach {
-                        for dj in -reach..=reach {
-                            if let Some((c, r, _, _)) = g.cell_of(i + di as f64, j + dj as f64) {
-                                cells.insert((r, c));
-                            }
-                        }
-                    }
-                }
-                for (r, c) in cells {
-                    triangles
-                        .extend(g.cell_triangles(c, r).into_iter().flatten().filter(|t| near(t)));
-                }
-            }
-        }
-        if triangles.is_empty() {
-            return Err(LiftError::NoTerrain);
-        }
-        let to_local = |p: [f64; 3]| {
-            // Recentred on s: f32 keeps sub-millimetre detail within kilometres of it.
-            Vector::new(
-                (p[0] - origin[0]) as f32,
-                (p[1] - origin[1]) as f32,
-                (p[2] - origin[2]) as f32,
-            )
-        };
-        let vertices: Vec<Vector> = triangles.iter().flat_map(|t| t.map(to_local)).collect();
-        let indices: Vec<[u32; 3]> = (0..triangles.len())
-            .map(|i| {
-                // Each triangle owns three vertices; u32 holds a corridor of any real DEM.
-                let b = (3 * i) as u32;
-                [b, b + 1, b + 2]
-            })
-            .collect();
-        let mesh =
-            TriMesh::new(vertices, indices).map_err(|e| LiftError::Mesh(format!("{e:?}")))?;
-        Ok(Self { mesh, origin })
-    }
-
-    fn local(&self, p: [f64; 3]) -> Vector {
-        Vector::new(
-            (p[0] - self.origin[0]) as f32,
-            (p[1] - self.origin[1]) as f32,
-            (p[2] - self.origin[2]) as f32,
-        )
-    }
-
-    /// Where the straight segment from `a` to `b` (world, m) first meets the terrain, as a
-    /// fraction of the way from `a`; `None` when it does not.
-    #[must_use]
-    pub fn cast(&self, a: [f64; 3], b: [f64; 3]) -> Option<f64> {
-        let (pa, pb) = (self.local(a), self.local(b));
-        self.mesh.cast_local_ray(&Ray::new(pa, pb - pa), 1.0, false).map(f64::from)
-    }
-
-    /// Checks that every arc reaches its landing point and meets the terrain only at its
-    /// two ends.
-    ///
-    /// # Errors
-    /// The first [`LiftError::Collision`] or [`LiftError::MissesLanding`].
-    pub fn check(&self, hops: &[Hop3d], tol: &CheckTolerances) -> Result<(), LiftError> {
-        for (k, hop) in hops.iter().enumerate() {
-            let end = hop.at(hop.flight_time_s);
-            let miss_m = (0..3).map(|i| (end[i] - hop.landing[i]).powi(2)).sum::<f64>().sqrt();
-            if !(miss_m <= tol.end_m) {
-                return Err(LiftError::MissesLanding { hop: k + 1, miss_m });
-            }
-            let horizontal =
-                (hop.landing[0] - hop.takeoff[0]).hypot(hop.landing[1] - hop.takeoff[1]);
-            let n = ((horizontal / tol.step_m).ceil() as usize).clamp(16, 100_000);
-            let samples = hop.samples(n);
-            for w in samples.windows(2) {
-                let (a, b) = (self.local(w[0]), self.local(w[1]));
-                let ray = Ray::new(a, b - a);
-                let Some(toi) = self.mesh.cast_local_ray(&ray, 1.0, false) else { continue };
-                let f = f64::from(toi);
-                let q = [0, 1, 2].map(|i| w[0][i] + f * (w[1][i] - w[0][i]));
-                let dist = |p: [f64; 3]| (0..3).map(|i| (q[i] - p[i]).powi(2)).sum::<f64>().sqrt();
-                if dist(hop.takeoff) > tol.end_m && dist(hop.landing) > tol.end_m {
-                    return Err(LiftError::Collision { hop: k + 1, point: q });
-                }
-            }
-        }
-        Ok(())
     }
 }

@@ -21,9 +21,10 @@ use std::sync::atomic::{AtomicU64, Ordering};
 
 use saltus_chta::risk::{Objective, RiskOptions};
 use saltus_chta::{Options, Outcome, Plan, PlanError, Resolution};
+use saltus_collision::{CheckTolerances, TerrainCheck};
 use saltus_format::scenario::Scenario;
 use saltus_geom::Chain;
-use saltus_lift::{CheckTolerances, Hop3d, TerrainCheck, lift};
+use saltus_lift::{Hop3d, lift};
 use saltus_montecarlo::success::{SliceModel, SuccessModel};
 use saltus_montecarlo::{ReplanError, Replanned};
 use saltus_slice::rules::{RuleError, Rules};

@@ -4,7 +4,8 @@
 #![allow(clippy::unwrap_used, reason = "a failing test should stop loudly")]
 
 use rand::{SeedableRng, rngs::StdRng};
-use saltus_lift::{Hop3d, TerrainCheck};
+use saltus_collision::TerrainCheck;
+use saltus_lift::Hop3d;
 use saltus_montecarlo::{Config, Drift, Noise, World, closed_loop, fly, judge};
 use saltus_slice::rules::RuleSet;
 use saltus_slice::{SliceTolerances, slice};

@@ -11,7 +11,7 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rand_distr::StandardNormal;
 use rayon::prelude::*;
-use saltus_lift::TerrainCheck;
+use saltus_collision::TerrainCheck;
 use saltus_montecarlo::success::SuccessModel;
 use saltus_montecarlo::{Config, World, fly, judge};
 use saltus_slice::rules::RuleSet;

@@ -6,7 +6,8 @@
 use std::path::Path;
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use saltus_lift::{TerrainCheck, lift};
+use saltus_collision::TerrainCheck;
+use saltus_lift::lift;
 use saltus_montecarlo::{Config, World, closed_loop, open_loop};
 use saltus_record::{Mission, RecordOptions, Recording, Replay};
 use saltus_terrain::{LoadOptions, Terrain};

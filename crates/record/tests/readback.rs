@@ -8,8 +8,9 @@ use std::collections::BTreeMap;
 use std::path::Path;
 
 use saltus_chta::Plan;
+use saltus_collision::TerrainCheck;
 use saltus_geom::Chain;
-use saltus_lift::{Hop3d, TerrainCheck, lift};
+use saltus_lift::{Hop3d, lift};
 use saltus_montecarlo::{ClosedLoop, Config, Drift, OpenLoop, World, closed_loop, open_loop};
 use saltus_record::{Mission, RecordOptions, Recording, Replay, TOPICS, inspect};
 use saltus_slice::rules::{RuleSet, Rules, chain};

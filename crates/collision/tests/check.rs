@@ -5,7 +5,8 @@
 #![allow(clippy::unwrap_used, reason = "a failing test should stop loudly")]
 
 use saltus_chta::{Options, plan};
-use saltus_lift::{CheckTolerances, Hop3d, LiftError, TerrainCheck, lift};
+use saltus_collision::{CheckError, CheckTolerances, TerrainCheck};
+use saltus_lift::{Hop3d, lift};
 use saltus_slice::rules::{RuleSet, Rules, chain};
 use saltus_slice::{SliceTolerances, slice};
 use saltus_terrain::{Grid, Terrain};
@@ -77,13 +78,13 @@ fn planned_hops_pass_and_wrong_hops_fail() {
     };
     assert!(matches!(
         check.check(&[through], &CheckTolerances::default()),
-        Err(LiftError::Collision { hop: 1, .. })
+        Err(CheckError::Collision { hop: 1, .. })
     ));
     let mut short = hops[0];
     short.takeoff_velocity = short.takeoff_velocity.map(|c| 0.9 * c);
     assert!(matches!(
         check.check(&[short], &CheckTolerances::default()),
-        Err(LiftError::MissesLanding { .. })
+        Err(CheckError::MissesLanding { .. })
     ));
 }
 
