@@ -7,8 +7,9 @@ use std::process::ExitCode;
 use anyhow::Context as _;
 use saltus_chta::Plan;
 use saltus_chta::risk::Objective;
+use saltus_collision::TerrainCheck;
 use saltus_format::scenario::Scenario;
-use saltus_lift::{TerrainCheck, lift};
+use saltus_lift::lift;
 use saltus_montecarlo::{
     ClosedLoop, Config, OpenLoop, ReplayError, World, closed_loop, open_loop, wilson95,
 };
@@ -139,7 +140,7 @@ fn robust_rules(
     scenario: &Scenario,
     margin_deg: f64,
     speed_share: f64,
-) -> anyhow::Result<saltus_slice::rules::Rules> {
+) -> anyhow::Result<saltus_rules::Rules> {
     let given = scenario.montecarlo.robust_cone_margin_deg.is_some();
     scenario.rules.with_margin(margin_deg, speed_share).with_context(|| {
         format!(
