@@ -12,6 +12,9 @@ use std::cmp::Reverse;
 use std::collections::BinaryHeap;
 use std::hint::black_box;
 
+#[path = "../tests/support/chain_json.rs"]
+mod chain_json;
+
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
 use rand::{Rng, SeedableRng, rngs::StdRng};
 use saltus_chta::graph::{HopGraph, Search};
@@ -71,33 +74,7 @@ fn fast(chain: &Chain, dijkstra: bool) -> (Option<u64>, u64) {
 
 /// The Mars scenario's chain, start and goal from the chain file.
 fn mars_chain() -> (Chain, Point2, Point2) {
-    let text = include_str!("mars-chain.json");
-    let v: serde_json::Value = serde_json::from_str(text).unwrap();
-    let num = |x: &serde_json::Value| x.as_f64().unwrap();
-    let point = |p: &serde_json::Value| Point2::new(num(&p[0]), num(&p[1]));
-    let limits = |l: &serde_json::Value| {
-        let cone = |c: &serde_json::Value| {
-            Cone::new(num(&c[0]).to_radians(), num(&c[1]).to_radians()).unwrap()
-        };
-        HopLimits {
-            takeoff: cone(&l["takeoff_deg"]),
-            max_takeoff_speed: num(&l["max_takeoff_speed"]),
-            landing: cone(&l["landing_deg"]),
-            max_landing_speed: num(&l["max_landing_speed"]),
-        }
-    };
-    let vertices = v["vertices"].as_array().unwrap().iter().map(point).collect();
-    let segments = v["segments"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|s| SegmentLimits {
-            forward: limits(&s["forward"]),
-            reverse: s.get("reverse").filter(|r| !r.is_null()).map(limits),
-        })
-        .collect();
-    let chain = Chain::new(num(&v["gravity"]), num(&v["clearance"]), vertices, segments).unwrap();
-    (chain, point(&v["start"]), point(&v["goal"]))
+    chain_json::parse(include_str!("mars-chain.json"))
 }
 
 /// The automatic resolution of earlier versions on the Mars chain: k = 0, 1, 3, each a

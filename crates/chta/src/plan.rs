@@ -141,6 +141,9 @@ pub enum Stop {
     WindowPasses(usize),
     /// A window pass found no new window.
     NoWindows,
+    /// With no path, two rounds in a row reached no node of the round before them that it had
+    /// not reached: the finer nodes only filled in what was reached already.
+    NoProgress,
 }
 
 /// The answer: a path or why there is none.
@@ -287,6 +290,64 @@ fn from_frame_angle(angle: f64, direction: Direction) -> f64 {
     }
 }
 
+/// How far outside a cone the printed arc of a hop may be before [`describe`] moves its
+/// angle inward, rad: a tenth of the independent check's 1e-9, so that the rounding of the
+/// check's own evaluation (the same operations on the same printed numbers) stays inside it.
+const PRINTED_CONE_SLACK_RAD: f64 = 1e-10;
+
+/// A hop as it is printed and as the independent check evaluates it: the take-off angle in
+/// the global frame as an f64, the speed of the arc through the two printed points at that
+/// angle, and the touch-down velocity from the same operations as the check's (x'' = 0,
+/// z'' = -g from the take-off point). Near a vertical hop the landing angle is so sensitive
+/// to the angle's last bit and to the points' rounding that only this evaluation of the
+/// printed numbers says whether the hop is inside its cones.
+#[derive(Clone, Copy)]
+struct Printed {
+    /// Take-off angle, rad, forward frame.
+    theta: f64,
+    /// Take-off speed, m/s.
+    v: f64,
+    /// Horizontal velocity, forward frame, m/s.
+    vx: f64,
+    flight_time_s: f64,
+    /// Landing angle, rad, forward frame.
+    landing_angle: f64,
+    landing_speed: f64,
+    /// Margins inside the take-off and landing cones, rad.
+    margins: (f64, f64),
+}
+
+impl Printed {
+    fn of(spec: &HopSpec<'_>, theta: f64, gravity: f64, limits: (&HopLimits, &HopLimits)) -> Self {
+        let (t, l) = (to_frame(spec.t, spec.direction), to_frame(spec.l, spec.direction));
+        let global = from_frame_angle(theta, spec.direction);
+        let (s, c) = (global.sin(), global.cos());
+        let (dx, dz) = (l.x - t.x, l.z - t.z);
+        // z(x) = d tan(theta) - g d^2 / (2 v^2 cos^2(theta)) through both points.
+        let v_sq = gravity * dx * dx / (2.0 * c * (dx * s - dz * c));
+        let v = if v_sq.is_finite() && v_sq > 0.0 { v_sq.sqrt() } else { spec.v };
+        let (vx, vz0) = (v * c, v * s);
+        let flight_time_s = dx / vx;
+        let vz = vz0 - gravity * flight_time_s;
+        let landing_angle = from_frame_angle(vz.atan2(vx), spec.direction);
+        let margins =
+            (limits.0.takeoff.margin_rad(theta), limits.1.landing.margin_rad(landing_angle));
+        Self {
+            theta,
+            v,
+            vx: vx.abs(),
+            flight_time_s,
+            landing_angle,
+            landing_speed: vx.hypot(vz),
+            margins,
+        }
+    }
+
+    fn cone_margin_rad(&self) -> f64 {
+        self.margins.0.min(self.margins.1)
+    }
+}
+
 /// The hop that takes off from `t` toward `l` (forward frame) at `theta` with speed `v`,
 /// described in the global frame with its margins.
 pub(crate) struct HopSpec<'a> {
@@ -307,13 +368,26 @@ pub(crate) fn describe(
     obstacles: impl Iterator<Item = Point2>,
     tol: &Tolerances,
 ) -> Hop {
-    let (s, c) = spec.theta.sin_cos();
-    let (vx, vz0) = (spec.v * c, spec.v * s);
-    let dx = spec.l.x - spec.t.x;
-    let flight_time_s = dx / vx;
-    let vz = vz0 - gravity * flight_time_s;
-    let landing_angle = vz.atan2(vx);
-    let landing_speed = vx.hypot(vz);
+    let (ts, tl) = spec.takeoff;
+    let (ls, ll) = spec.landing;
+    let printed = |theta: f64| Printed::of(spec, theta, gravity, (tl, ll));
+    let mut arc = printed(spec.theta);
+    if arc.cone_margin_rad() < -PRINTED_CONE_SLACK_RAD {
+        // Rounding (of the angle to an f64, of points placed at large coordinates) took the
+        // printed arc outside a cone it binds: move the angle toward the middle of the hop's
+        // interval by the least share that brings it back, if any does.
+        let (lo, hi) = (spec.interval.lower.angle_rad(), spec.interval.upper.angle_rad());
+        let middle = 0.5 * (lo + hi);
+        if let Some(better) = (0..=52)
+            .map(|e| printed(spec.theta + (middle - spec.theta) * 0.5f64.powi(52 - e)))
+            .find(|a| a.cone_margin_rad() >= -PRINTED_CONE_SLACK_RAD)
+        {
+            arc = better;
+        }
+    }
+    let Printed { theta, v, vx, flight_time_s, landing_angle, landing_speed, margins: cones } = arc;
+    let (s, c) = theta.sin_cos();
+    let vz0 = v * s;
     let t_apex = (vz0 / gravity).clamp(0.0, flight_time_s);
     let apex = Point2::new(
         spec.t.x + vx * t_apex,
@@ -327,12 +401,10 @@ pub(crate) fn describe(
         .filter(|v| v.x - spec.t.x > tol.length_m && spec.l.x - v.x > tol.length_m)
         .map(|v| arc_z(v.x) - v.z - clearance)
         .reduce(f64::min);
-    let (ts, tl) = spec.takeoff;
-    let (ls, ll) = spec.landing;
     let margins = Margins {
-        takeoff_cone_rad: tl.takeoff.margin_rad(spec.theta),
-        landing_cone_rad: ll.landing.margin_rad(landing_angle),
-        takeoff_speed: tl.max_takeoff_speed - spec.v,
+        takeoff_cone_rad: cones.0,
+        landing_cone_rad: cones.1,
+        takeoff_speed: tl.max_takeoff_speed - v,
         landing_speed: ll.max_landing_speed - landing_speed,
         clearance_m,
     };
@@ -352,8 +424,8 @@ pub(crate) fn describe(
         direction: spec.direction,
         takeoff: back(spec.t),
         landing: back(spec.l),
-        takeoff_angle_rad: from_frame_angle(spec.theta, spec.direction),
-        takeoff_speed: spec.v,
+        takeoff_angle_rad: from_frame_angle(theta, spec.direction),
+        takeoff_speed: v,
         landing_angle_rad: from_frame_angle(landing_angle, spec.direction),
         landing_speed,
         flight_time_s,
@@ -416,21 +488,25 @@ fn edge_hops(graph: &HopGraph<'_>, a: usize, b: usize) -> Result<Vec<Hop>, PlanE
         EdgeKind::Along { segment, hops } => {
             let limits = graph.frame_limits(segment, direction).ok_or_else(no_limits)?;
             let (ux, uz) = ((pb.x - pa.x) / hops.los.range_m, (pb.z - pa.z) / hops.los.range_m);
-            let mut travelled = 0.0;
-            let ranges = graph.along_ranges(&hops);
-            let last = ranges.len() - 1;
-            ranges
-                .iter()
+            // Distance along the edge to the end of each hop, by multiplication within each
+            // run of equal hops: a running sum of thousands of hops drifts from the edge's
+            // length, and the last hop, which lands exactly on the end node, would absorb all
+            // of that drift.
+            let split = graph.along_split(&hops);
+            let ends: Vec<(f64, f64)> = (0..split[0].0)
+                .map(|i| (split[0].1, f64::from(i + 1) * split[0].1))
+                .chain((0..split[1].0).map(|i| {
+                    (split[1].1, f64::from(split[0].0) * split[0].1 + f64::from(i + 1) * split[1].1)
+                }))
+                .collect();
+            let last = ends.len() - 1;
+            let at = |d: f64| Point2::new(pa.x + ux * d, pa.z + uz * d);
+            ends.iter()
                 .enumerate()
-                .map(|(i, &r)| {
-                    let t = Point2::new(pa.x + ux * travelled, pa.z + uz * travelled);
-                    travelled += r;
+                .map(|(i, &(r, travelled))| {
+                    let t = if i == 0 { pa } else { at(ends[i - 1].1) };
                     // The last hop lands exactly on the edge's end node.
-                    let l = if i == last {
-                        pb
-                    } else {
-                        Point2::new(pa.x + ux * travelled, pa.z + uz * travelled)
-                    };
+                    let l = if i == last { pb } else { at(travelled) };
                     let interval = along_interval(&hops, r, &limits.limits, g).map_err(|e| {
                         inconsistent(format!("has hop {} out of bounds ({e})", i + 1))
                     })?;
@@ -450,6 +526,11 @@ fn edge_hops(graph: &HopGraph<'_>, a: usize, b: usize) -> Result<Vec<Hop>, PlanE
         }
     }
 }
+
+/// How far above its bound a hop's speed may be, relative, where the interval of a hop along a
+/// segment is too ill-conditioned to say (see [`along_interval`]): a tenth of the independent
+/// check's 1e-9.
+const SPEED_REL: f64 = 1e-10;
 
 /// The take-off interval of one hop of line-of-sight length `range_m` along a segment: the
 /// segment's cone interval cut by the speed bounds at that range. The hop flies at theta*,
@@ -476,11 +557,38 @@ fn along_interval(
     }
     let slack = 1e-9 * (1.0 + t.abs());
     if !(interval.lower.tan <= t + slack && interval.upper.tan >= t - slack) {
-        return Err(format!("theta* = {t} outside {interval:?}"));
+        // Within a few micro-radians of vertical the speed bounds' tangents lose most of their
+        // digits (1 - S^2 of eq. 16 cancels): the hop's own speeds, which do not, decide.
+        let (sb, _) = hops.los.sin_cos_beta();
+        let v = hops.los.speed_for(range_m, t, gravity);
+        let landing_sq = v * v - 2.0 * gravity * range_m * sb;
+        let (vt, vl) = (limits.max_takeoff_speed, limits.max_landing_speed);
+        if !(v <= vt * (1.0 + SPEED_REL) && landing_sq <= vl * vl * (1.0 + 2.0 * SPEED_REL)) {
+            return Err(format!("theta* = {t} outside {interval:?}"));
+        }
     }
     interval.lower.tan = interval.lower.tan.min(t);
     interval.upper.tan = interval.upper.tan.max(t);
     Ok(interval)
+}
+
+/// Rounds in a row with no path that reach no node of the round before them anew, before the
+/// uniform refinement stops (then window passes look for narrow windows). Two, not one: a
+/// path that a round of k = 3 finds can leave the rounds of k = 0 and 1 with the same reach.
+const NO_PROGRESS_ROUNDS: usize = 2;
+
+/// The nodes of `graph` by their exact coordinates (the bits of x and z, sorted), each with
+/// whether the start reaches it: node sets nest, so a node of one round is found again by its
+/// point in the next.
+fn reach_by_point(graph: &HopGraph<'_>, reached: &[bool]) -> Vec<((u64, u64), bool)> {
+    let mut out: Vec<((u64, u64), bool)> = graph
+        .nodes()
+        .iter()
+        .zip(reached)
+        .map(|(n, &on)| ((n.point.x.to_bits(), n.point.z.to_bits()), on))
+        .collect();
+    out.sort_unstable_by_key(|a| a.0);
+    out
 }
 
 /// What one search at one node set gave.
@@ -843,6 +951,10 @@ pub fn plan(
     // nodes, so their rounds look only for paths of fewer than H hops.
     let mut best: Option<(usize, Outcome, Option<u64>, Vec<Point2>)> = None;
     let mut stale = 0;
+    // With no path yet: the points of the previous round's nodes (sorted) with whether the
+    // start reached each, and the rounds in a row that reached none of them anew.
+    let mut previous_reach: Vec<((u64, u64), bool)> = Vec::new();
+    let mut stagnant = 0;
     let mut latest;
     let known =
         |best: &Option<(usize, Outcome, Option<u64>, Vec<Point2>)>| best.as_ref().and_then(|b| b.2);
@@ -870,9 +982,26 @@ pub fn plan(
             // patience.
             stale += 1;
         }
+        if known(&best).is_none() {
+            let reach = reach_by_point(&graph, &r.reached);
+            let gained = reach.iter().any(|(p, on)| {
+                *on && previous_reach
+                    .binary_search_by(|(q, _)| q.cmp(p))
+                    .is_ok_and(|i| !previous_reach[i].1)
+            });
+            if !previous_reach.is_empty() && !gained {
+                stagnant += 1;
+            } else {
+                stagnant = 0;
+            }
+            previous_reach = reach;
+        }
         latest = r;
         if proof.is_some() {
             break Stop::Proven;
+        }
+        if known(&best).is_none() && stagnant >= NO_PROGRESS_ROUNDS {
+            break Stop::NoProgress;
         }
         if let Some(h) = known(&best) {
             if h <= lower_bound_hops {
@@ -929,8 +1058,23 @@ pub fn plan(
                 stopped_by = Stop::MaxNodes(options.max_nodes);
                 break;
             }
+            let before = graph.nodes().len();
             extra.extend(found.places);
             let graph = graph_at(k, &extra);
+            if graph.nodes().len() == before {
+                // Every window found is a node already (found again by an earlier pass, or at
+                // a node of the grid): a search on the same node set would find what the last
+                // one did.
+                rounds.push(Round {
+                    window_nodes: extra.len(),
+                    edges_evaluated: found.solves,
+                    ..latest.round
+                });
+                if pass > 0 {
+                    stopped_by = Stop::NoWindows;
+                }
+                break;
+            }
             let r = search_round(
                 &graph,
                 why(k, graph.nodes().len(), Stop::Proven),

@@ -248,3 +248,87 @@ proptest! {
         }
     }
 }
+
+/// tools/fuzz's chain with a vertex at z = 65536 m (tests/fuzz/regressions/chain/): thousands
+/// of hops up a segment 6 m wide, each nearly vertical, one of which the checker found
+/// 8e-6 deg outside its landing cone.
+#[test]
+fn nearly_vertical_hops_up_a_tall_segment_pass_the_checker() {
+    let path = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../tests/fuzz/regressions/chain/landing-angle-8e-6-deg-outside-its-cone.json"
+    );
+    let (chain, start, goal) = support::chain_json::parse(&std::fs::read_to_string(path).unwrap());
+    let p = plan(&chain, start, goal, &Options::default()).unwrap();
+    assert!(p.is_feasible(), "{:?}", p.outcome);
+    let worst = p.hops().iter().map(|h| h.margins.landing_cone_rad).fold(f64::INFINITY, f64::min);
+    // The planner evaluates each printed hop as the check does, and keeps inside by 1e-10.
+    assert!(worst >= -1e-10, "least landing margin the planner reports: {worst:e} rad");
+    if let Err(v) = verify(&chain, &p) {
+        panic!(
+            "{v}\nhops: {}, least landing margin the planner reports: {worst:e} rad",
+            p.hops().len()
+        );
+    }
+}
+
+/// A wall of `height_m` over `width_m` between two short flat stretches, the whole chain
+/// shifted by `offset`: edges along the wall of thousands of nearly vertical hops, at
+/// coordinates where a metre has few bits to spare.
+fn tall_wall(
+    height_m: f64,
+    width_m: f64,
+    offset: (f64, f64),
+    limits: [RelativeLimits; 3],
+    up: bool,
+) -> Option<(Chain, Point2, Point2)> {
+    let (x0, z0) = offset;
+    let h = if up { height_m } else { -height_m };
+    let steps = [(1.0, 0.0), (width_m, h), (1.0, 0.0)];
+    let mut vertices = vec![Point2::new(x0, z0)];
+    let mut segments = Vec::new();
+    for (i, ((dx, dz), mut l)) in steps.into_iter().zip(limits).enumerate() {
+        if i == 1 {
+            // A take-off cone that reaches past the wall's own direction (the fuzzed case:
+            // [alpha - 27, alpha + 3] deg), else no hop climbs it.
+            l.takeoff_offset_deg -= 45.0;
+        }
+        let last = *vertices.last()?;
+        vertices.push(Point2::new(last.x + dx, last.z + dz));
+        let alpha = dz.atan2(dx).to_degrees();
+        segments.push(SegmentLimits { forward: l.forward(alpha), reverse: Some(l.reverse(alpha)) });
+    }
+    let chain = Chain::new(3.711, 0.05, vertices.clone(), segments).ok()?;
+    Some((chain, vertices[0], vertices[3]))
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(48))]
+
+    /// Every printed hop passes the independent check on walls up to 65 km high and chains far
+    /// from the origin, whatever the resolution (tests/fuzz/regressions/chain/landing-angle-*).
+    #[test]
+    fn hops_up_and_down_tall_walls_far_from_the_origin_pass_the_checker(
+        height_m in prop_oneof![1e2..1e3f64, 1e3..7e4f64],
+        width_m in 2.0..10.0f64,
+        offset in (prop_oneof![Just(0.0), 1e3..1e6f64], prop_oneof![Just(0.0), -1e4..1e4f64]),
+        limits in [arb_limits(), arb_limits(), arb_limits()],
+        up in any::<bool>(),
+        k in prop_oneof![Just(None), (0usize..4).prop_map(Some)],
+    ) {
+        let Some((chain, start, goal)) = tall_wall(height_m, width_m, offset, limits, up) else {
+            return Ok(());
+        };
+        let resolution = k.map_or(Options::default().resolution, Resolution::Fixed);
+        let options = Options { resolution, ..Options::default() };
+        match plan(&chain, start, goal, &options) {
+            Ok(p) => {
+                if let Err(v) = verify(&chain, &p) {
+                    return Err(TestCaseError::fail(format!("{v} ({} hops)", p.hops().len())));
+                }
+            }
+            Err(PlanError::Inconsistent(why)) => return Err(TestCaseError::fail(why)),
+            Err(_) => {}
+        }
+    }
+}

@@ -117,7 +117,7 @@ pub struct FinestFile {
     /// Its nodes, window nodes included.
     pub nodes: usize,
     /// What stopped the refinement: "fixed_resolution", "max_rounds", "max_nodes",
-    /// "max_pairs_along_segments", "window_passes", "no_windows", "patience".
+    /// "max_pairs_along_segments", "window_passes", "no_windows", "no_progress", "patience".
     pub stopped_by: String,
     /// The limit that stopped it, where one did.
     pub limit: Option<usize>,
@@ -136,6 +136,7 @@ pub fn stop_name(stop: Stop) -> (&'static str, Option<usize>) {
         Stop::MaxPairsAlongSegments(n) => ("max_pairs_along_segments", Some(n)),
         Stop::WindowPasses(n) => ("window_passes", Some(n)),
         Stop::NoWindows => ("no_windows", None),
+        Stop::NoProgress => ("no_progress", None),
     }
 }
 

@@ -3,6 +3,8 @@
 
 #![allow(dead_code, reason = "each test binary uses a different part of the support module")]
 
+pub mod chain_json;
+
 use proptest::prelude::*;
 use saltus_chta::Plan;
 use saltus_geom::{Chain, ChainPlace, Cone, HopLimits, Point2, SegmentLimits};
