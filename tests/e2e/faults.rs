@@ -71,10 +71,17 @@ fn a_second_batch_on_the_same_output_stops_naming_the_first() {
     ] {
         let second = dir.run(args);
         assert_eq!(second.code, 2, "{}", second.stderr);
-        let want = format!("r.jsonl is being written by another saltus batch (pid {pid}");
+        let want = format!("r.jsonl is being written by another saltus batch or merge (pid {pid}");
         assert!(second.stderr.contains(&want), "{want:?} in:\n{}", second.stderr);
         assert!(second.stderr.contains("--resume"), "{}", second.stderr);
     }
+    // A merge into the output a batch is writing would replace its lines.
+    dir.write("s.jsonl", "");
+    let merge = dir.run(&["merge", "r.jsonl", "s.jsonl"]);
+    assert_eq!(merge.code, 2, "{}", merge.stderr);
+    let want = format!("(pid {pid}, which holds the lock");
+    assert!(merge.stderr.contains(&want), "{want:?} in:\n{}", merge.stderr);
+    assert!(merge.stderr.contains("then merge"), "{}", merge.stderr);
     assert!(first.try_wait().unwrap().is_none(), "the first run was left alone");
     // SIGKILL leaves the lock file behind but not the lock: --resume goes on.
     first.kill().unwrap();

@@ -569,7 +569,10 @@ pub fn run(args: &BatchArgs) -> anyhow::Result<ExitCode> {
         crate::create_output_dir(dir)?;
     }
     // Before the output is read: a second run on it stops here, naming the first.
-    let lock = crate::guard::OutputLock::take(&args.out)?;
+    let lock = crate::guard::OutputLock::take(
+        &args.out,
+        "wait for it to finish, or stop it and run this batch again with --resume",
+    )?;
     if let Some(sh) = shard {
         agree_on_record(&args.manifest, &args.out, sh, total)?;
     }

@@ -12,13 +12,15 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 /// Another run holds the lock on the output.
 #[derive(Debug, thiserror::Error)]
 #[error(
-    "{out} is being written by another saltus batch ({holder}, which holds the lock {lock}): \
-     wait for it to finish, or stop it and run this batch again with --resume"
+    "{out} is being written by another saltus batch or merge ({holder}, which holds the lock \
+     {lock}): {then}"
 )]
 pub(crate) struct Held {
     out: String,
     lock: String,
     holder: String,
+    /// What to do about it.
+    then: &'static str,
 }
 
 /// The exclusive lock on a batch's output: `OUT.lock`, locked (an advisory `flock`) and holding
@@ -42,7 +44,7 @@ impl OutputLock {
     /// # Errors
     /// [`Held`] when another process holds it; an [`crate::Io`] error when the lock file cannot
     /// be written.
-    pub(crate) fn take(out: &Path) -> anyhow::Result<Self> {
+    pub(crate) fn take(out: &Path, then: &'static str) -> anyhow::Result<Self> {
         let path = lock_path(out);
         let io = |source| crate::Io { what: format!("the lock {}", path.display()), source };
         loop {
@@ -63,6 +65,7 @@ impl OutputLock {
                         out: out.display().to_string(),
                         lock: path.display().to_string(),
                         holder: pid.map_or_else(|| "a process".to_owned(), |p| format!("pid {p}")),
+                        then,
                     }
                     .into());
                 }

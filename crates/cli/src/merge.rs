@@ -271,6 +271,8 @@ pub fn merge(args: &MergeArgs) -> anyhow::Result<ExitCode> {
     if let Some(dir) = args.out.parent().filter(|p| !p.as_os_str().is_empty()) {
         crate::create_output_dir(dir)?;
     }
+    // A batch still appending to the same output (or another merge) would lose its lines.
+    let _lock = crate::guard::OutputLock::take(&args.out, "wait for it to finish, then merge")?;
     crate::write_output(&args.out, text.as_bytes())?;
     let mut tally = crate::batch::Tally::default();
     for f in &lines {
