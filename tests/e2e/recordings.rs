@@ -51,6 +51,27 @@ fn run_records_by_default() {
         assert_eq!(rrd.rows[&format!("/mission/closed_loop/{planner}/paths")], 1, "{planner}");
     }
     assert!(rrd.blueprint_activated);
+    assert_eq!(rrd.blueprint_eyes.len(), 1, "the 3-D view's eye is set");
+    // Predicted against observed success: each loop's last running rate is montecarlo.json's,
+    // and its prediction the first plan's.
+    let mc = std::fs::read_to_string(dir.file("o").join("montecarlo.json")).unwrap();
+    let mc: serde_json::Value = serde_json::from_str(&mc).unwrap();
+    for entry in mc["closed_loops"].as_array().unwrap() {
+        let planner = entry["planner"].as_str().unwrap();
+        let series = |name: &str, timeline: &str| {
+            rrd.scalars[&format!("/stats/success/{planner}/{name}")][timeline].clone()
+        };
+        let observed = series("observed", "run");
+        assert_eq!(observed.len(), 3, "{planner}: one value per run");
+        let rate = entry["success_rate"].as_f64().unwrap();
+        assert_eq!(observed[2].1, rate, "{planner}");
+        assert_eq!(series("observed", "sim_time").last().unwrap().1, rate, "{planner}");
+        let wilson = &entry["wilson95"];
+        assert_eq!(series("wilson95_low", "run")[2].1, wilson[0].as_f64().unwrap(), "{planner}");
+        assert_eq!(series("wilson95_high", "run")[2].1, wilson[1].as_f64().unwrap(), "{planner}");
+        let predicted = entry["predicted_success"].as_f64().unwrap();
+        assert!(series("predicted", "run").iter().all(|&(_, p)| p == predicted), "{planner}");
+    }
     // The terrain: the 76 m mission due north plus a margin of 30 + 0.5 x 76 = 68 m (and a
     // cell), not the 1 km tile; with normals.
     let [x0, x1, y0, y1] = rrd.mesh_extents["/mission/terrain"];

@@ -282,7 +282,14 @@ pub fn run(args: &RunArgs) -> anyhow::Result<ExitCode> {
     let replay = saltus_record::Replay {
         config: &config,
         open_loop: &open,
-        closed_loops: closed.iter().map(|(p, c, _, _)| (p.name(), c)).collect(),
+        closed_loops: closed
+            .iter()
+            .map(|(p, c, first, _)| saltus_record::ClosedLoopReplay {
+                planner: p.name(),
+                closed: c,
+                predicted_success: *first,
+            })
+            .collect(),
     };
     let mission = recorded(&m, &plan, &hops, Some(replay));
     crate::record::write(&mission, rrd.as_deref(), mcap.as_deref(), viewer.as_deref())?;

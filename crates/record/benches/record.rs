@@ -45,7 +45,11 @@ fn bench(c: &mut Criterion) {
         replay: Some(Replay {
             config: &config,
             open_loop: &open,
-            closed_loops: vec![("fewest_hops", &closed)],
+            closed_loops: vec![saltus_record::ClosedLoopReplay {
+                planner: "fewest_hops",
+                closed: &closed,
+                predicted_success: None,
+            }],
         }),
         epoch_unix_ns: saltus_record::DEFAULT_EPOCH_UNIX_NS,
     };

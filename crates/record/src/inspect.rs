@@ -31,6 +31,12 @@ pub struct RrdSummary {
     pub blueprint_views: Vec<(String, String)>,
     /// Whether the file asks the viewer to make its blueprint the active and default one.
     pub blueprint_activated: bool,
+    /// The eyes the blueprint sets (`EyeControls3D`), by property path
+    /// (`/view/<id>/EyeControls3D`): (position, look target), m.
+    pub blueprint_eyes: BTreeMap<String, ([f64; 3], [f64; 3])>,
+    /// The scalars logged, by entity then timeline: (time, value) in the order logged (time
+    /// as rerun stores it: ns for `sim_time`, the number for sequences).
+    pub scalars: BTreeMap<String, BTreeMap<String, Vec<(i64, f64)>>>,
 }
 
 fn incomplete(path: &Path, reason: impl Into<String>) -> RecordError {
@@ -65,6 +71,7 @@ pub fn rrd(path: &Path) -> Result<RrdSummary, RecordError> {
         let entity = chunk.entity_path().to_string();
         if store.kind() == rerun::StoreKind::Blueprint {
             blueprint_chunk(&chunk, &mut out);
+            blueprint_eye(&chunk, &mut out);
             out.blueprint_entities.insert(entity);
             continue;
         }
@@ -89,6 +96,20 @@ pub fn rrd(path: &Path) -> Result<RrdSummary, RecordError> {
                 let (x, y) = (f64::from(p.x()), f64::from(p.y()));
                 *e = [e[0].min(x), e[1].max(x), e[2].min(y), e[3].max(y)];
             }
+        }
+        let scalar = rerun::Scalars::descriptor_scalars().component;
+        if !chunk.is_static() {
+            for name in chunk.timelines().keys() {
+                let values = chunk
+                    .iter_component_indices(*name, scalar)
+                    .zip(chunk.iter_component::<rerun::components::Scalar>(scalar))
+                    .flat_map(|((t, _), row)| {
+                        row.iter().map(|v| (t.as_i64(), v.0.0)).collect::<Vec<_>>()
+                    });
+                let e = out.scalars.entry(entity.clone()).or_default();
+                e.entry(name.to_string()).or_default().extend(values);
+            }
+            out.scalars.retain(|_, by_timeline| by_timeline.values().any(|v| !v.is_empty()));
         }
         if chunk.is_static() {
             *out.static_rows.entry(entity.clone()).or_default() += rows;
@@ -125,6 +146,25 @@ fn blueprint_chunk(chunk: &rerun::log::Chunk, out: &mut RrdSummary) {
         out.blueprint_views.push((class, origin));
     }
     out.blueprint_views.sort();
+}
+
+/// The eye of a blueprint chunk at a view's `EyeControls3D` path, if it sets one.
+fn blueprint_eye(chunk: &rerun::log::Chunk, out: &mut RrdSummary) {
+    use rerun::components::Position3D;
+    use rerun::external::re_sdk_types::blueprint::archetypes::EyeControls3D;
+    let first = |component| {
+        chunk
+            .iter_component::<Position3D>(component)
+            .flat_map(|row| {
+                row.iter().map(|p| [p.x(), p.y(), p.z()].map(f64::from)).collect::<Vec<_>>()
+            })
+            .next()
+    };
+    let position = first(EyeControls3D::descriptor_position().component);
+    let target = first(EyeControls3D::descriptor_look_target().component);
+    if let Some(eye) = position.zip(target) {
+        out.blueprint_eyes.insert(chunk.entity_path().to_string(), eye);
+    }
 }
 
 /// One channel of an MCAP file.

@@ -64,7 +64,7 @@ mod schema;
 
 pub use mcap_file::{HOPPER_FRAME, MISSION_FRAME, TOPICS, WORLD_FRAME, schemas};
 pub use mesh::MeshOptions;
-pub use rrd::{CLOSED_LOOP_COLORS, HOP, SIM_TIME};
+pub use rrd::{CLOSED_LOOP_COLORS, HOP, RUN, SIM_TIME};
 
 /// A mission to record: the terrain, its slice and chain, the plan and, after a replay, the
 /// Monte-Carlo results.
@@ -97,9 +97,19 @@ pub struct Replay<'a> {
     pub config: &'a Config,
     /// The open-loop replay.
     pub open_loop: &'a OpenLoop,
-    /// The closed-loop replays, each with its planner's name (`fewest_hops`, `safest`,
-    /// `min_success`...), the first the one whose runs are logged replan by replan.
-    pub closed_loops: Vec<(&'a str, &'a ClosedLoop)>,
+    /// The closed-loop replays, the first the one whose runs are logged replan by replan.
+    pub closed_loops: Vec<ClosedLoopReplay<'a>>,
+}
+
+/// One closed-loop replay with its planner.
+pub struct ClosedLoopReplay<'a> {
+    /// The planner's name: `fewest_hops`, `safest`, `min_success`...
+    pub planner: &'a str,
+    /// The replay.
+    pub closed: &'a ClosedLoop,
+    /// The predicted mission success of the planner's first plan (from the start), when the
+    /// planner predicts one: plotted against the observed running success rate.
+    pub predicted_success: Option<f64>,
 }
 
 /// A mission drawn once, ready to be written as either file.

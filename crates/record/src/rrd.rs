@@ -17,6 +17,8 @@ use crate::{Mission, RecordError, with_temporary};
 pub const SIM_TIME: &str = "sim_time";
 /// The timeline of per-hop statistics: hop number, from 1.
 pub const HOP: &str = "hop";
+/// The timeline of the closed loops' running success rates: runs flown so far, from 1.
+pub const RUN: &str = "run";
 
 const ARC_COLOR: [u8; 4] = [30, 110, 230, 255];
 const CHAIN_COLOR: [u8; 4] = [20, 20, 20, 255];
@@ -57,11 +59,9 @@ fn err(e: impl std::fmt::Display) -> RecordError {
 pub(crate) fn write(mission: &Mission<'_>, scene: &Scene, path: &Path) -> Result<(), RecordError> {
     with_temporary(path, |tmp| {
         // A fresh recording id for every file: rerun merges recordings that share one.
-        let rec = rerun::RecordingStreamBuilder::new("saltus")
-            .enabled(true)
-            .with_blueprint(blueprint(scene))
-            .save(tmp)
-            .map_err(err)?;
+        let rec =
+            rerun::RecordingStreamBuilder::new("saltus").enabled(true).save(tmp).map_err(err)?;
+        send_blueprint(&rec, scene)?;
         // The SDK's own wall-clock timeline would be a second, meaningless clock in the viewer.
         rec.set_log_time_enabled(false);
         log_all(&rec, mission, scene).map_err(err)?;
@@ -73,39 +73,132 @@ pub(crate) fn write(mission: &Mission<'_>, scene: &Scene, path: &Path) -> Result
 }
 
 /// The default layout: the 3-D view of the mission beside the landing errors, the plan's
-/// figures and the event log, the time panel on `sim_time`.
+/// figures, the closed loops' success and the event log, the time panel on `sim_time`.
 ///
-/// The Rust SDK's `Spatial3DView` (0.36.3) has no setter for the view's eye
-/// (`EyeControls3D`; its `add_property` is crate-private), so the camera is the viewer's
-/// default, which frames the scene's bounding box: that is why the terrain is drawn only
-/// around the corridor (`MeshOptions::margin_m`), not over the whole tile.
-fn blueprint(scene: &Scene) -> rerun::blueprint::Blueprint {
+/// Returns the blueprint and the store path of its 3-D view.
+fn blueprint(scene: &Scene) -> (rerun::blueprint::Blueprint, Option<String>) {
     use rerun::blueprint::{
-        Blueprint, BlueprintPanel, Horizontal, SelectionPanel, Spatial3DView, TextLogView,
-        TimePanel, TimeSeriesView, Vertical,
+        Blueprint, BlueprintPanel, ContainerLike, Horizontal, SelectionPanel, Spatial3DView,
+        TextLogView, TimePanel, TimeSeriesView, Vertical,
     };
-    let view3d = Spatial3DView::new("mission").with_origin("/mission");
+    let view3d: ContainerLike = Spatial3DView::new("mission").with_origin("/mission").into();
+    let view3d_path = match &view3d {
+        ContainerLike::View(v) => Some(v.blueprint_path().to_string()),
+        _ => None,
+    };
     let errors = TimeSeriesView::new("open-loop landing error, m")
         .with_origin("/stats/landing_error_m")
         .with_contents(["$origin/**", "- $origin/mean"]);
     let plan = TimeSeriesView::new("plan: take-off and landing speed, m/s; flight time, s")
         .with_origin("/stats/plan");
+    let success = TimeSeriesView::new(
+        "closed loops: success, share of runs reaching g (timeline run: running rate)",
+    )
+    .with_origin("/stats/success");
     let events = TextLogView::new("events").with_origin("/events");
     let side = if scene.replay.is_some() {
-        Vertical::new([errors.into(), plan.into(), events.into()])
+        Vertical::new([errors.into(), plan.into(), success.into(), events.into()])
     } else {
         Vertical::new([plan.into(), events.into()])
     };
-    Blueprint::new(Horizontal::new([view3d.into(), side.into()]).with_column_shares([0.62, 0.38]))
-        .with_auto_layout(false)
-        .with_auto_views(false)
-        .with_blueprint_panel(
-            BlueprintPanel::new().with_state(rerun::blueprint::components::PanelState::Collapsed),
+    let bp =
+        Blueprint::new(Horizontal::new([view3d, side.into()]).with_column_shares([0.62, 0.38]))
+            .with_auto_layout(false)
+            .with_auto_views(false)
+            .with_blueprint_panel(
+                BlueprintPanel::new()
+                    .with_state(rerun::blueprint::components::PanelState::Collapsed),
+            )
+            .with_selection_panel(
+                SelectionPanel::new()
+                    .with_state(rerun::blueprint::components::PanelState::Collapsed),
+            )
+            .with_time_panel(TimePanel::new().with_timeline(SIM_TIME));
+    (bp, view3d_path)
+}
+
+/// Where the 3-D view's eye starts, in the mission frame: (position, look target), m.
+///
+/// It looks at the middle of s-g, half-way up the arcs, from the right of the direction of
+/// travel (s on the left, g on the right), raised 30 deg and drawn back towards s by a fifth of
+/// the mission, at 1.1 mission lengths: the whole s-g line and every apex in frame at the
+/// viewer's default field of view, terrain around them.
+fn eye(scene: &Scene) -> ([f64; 3], [f64; 3]) {
+    let [s, g] = scene.ends;
+    let (dx, dy) = (g[0] - s[0], g[1] - s[1]);
+    let l = dx.hypot(dy).max(1e-9);
+    let (ux, uy) = (dx / l, dy / l);
+    let ground = s[2].min(g[2]);
+    let apex =
+        scene.hops.iter().flat_map(|h| h.arc.iter().map(|p| p[2])).fold(s[2].max(g[2]), f64::max);
+    let target = [0.5 * (s[0] + g[0]), 0.5 * (s[1] + g[1]), 0.5 * (ground + apex)];
+    let distance = 1.1 * scene.length_m;
+    let (horizontal, up) =
+        (distance * 30f64.to_radians().cos(), distance * 30f64.to_radians().sin());
+    // The right of the direction of travel, turned back towards s.
+    let (back, side) = (
+        0.2 * scene.length_m,
+        (horizontal * horizontal - 0.04 * scene.length_m * scene.length_m).max(0.0).sqrt(),
+    );
+    let position =
+        [target[0] + side * uy - back * ux, target[1] - side * ux - back * uy, target[2] + up];
+    (position, target)
+}
+
+/// Sends the default layout to `rec`, made active and default.
+///
+/// The Rust SDK (0.36.3) builds views without their properties (`View::add_property` is
+/// crate-private, and `Spatial3DView` has no setter for `EyeControls3D`), so the eye is logged
+/// as the Python SDK's `Spatial3DView(eye_controls=...)` does: the `EyeControls3D` archetype at
+/// the view's path plus `/EyeControls3D`, in the same blueprint store, at blueprint time 0.
+fn send_blueprint(rec: &RecordingStream, scene: &Scene) -> Result<(), RecordError> {
+    use rerun::external::re_sdk_types::blueprint::archetypes::EyeControls3D;
+    use rerun::external::re_sdk_types::blueprint::components::Eye3DKind;
+    use rerun::log::LogMsg;
+    let (bp, view3d) = blueprint(scene);
+    let view3d = view3d.ok_or_else(|| RecordError::Rerun("the 3-D view has no path".to_owned()))?;
+    // The SDK's blueprint messages, caught in memory.
+    let (sink, storage) = rerun::RecordingStreamBuilder::new("saltus").memory().map_err(err)?;
+    bp.send(&sink, rerun::blueprint::BlueprintActivation { make_active: true, make_default: true })
+        .map_err(err)?;
+    let mut msgs = Vec::new();
+    let mut activation = None;
+    for msg in storage.take() {
+        match msg {
+            LogMsg::BlueprintActivationCommand(cmd) => activation = Some(cmd),
+            m if m.store_id().kind() == rerun::StoreKind::Blueprint => msgs.push(m),
+            _ => {}
+        }
+    }
+    let Some(activation) = activation else {
+        return Err(RecordError::Rerun("the blueprint came without its activation".to_owned()));
+    };
+    let id = activation.blueprint_id.clone();
+    let (eye_stream, eye_storage) = rerun::RecordingStreamBuilder::new(id.application_id().clone())
+        .recording_id(id.recording_id().clone())
+        .blueprint()
+        .memory()
+        .map_err(err)?;
+    eye_stream.set_time_sequence("blueprint", 0);
+    let (position, target) = eye(scene);
+    eye_stream
+        .log(
+            format!("{view3d}/EyeControls3D"),
+            &EyeControls3D::new()
+                .with_kind(Eye3DKind::Orbital)
+                .with_position(f32s(position))
+                .with_look_target(f32s(target))
+                .with_eye_up([0.0, 0.0, 1.0]),
         )
-        .with_selection_panel(
-            SelectionPanel::new().with_state(rerun::blueprint::components::PanelState::Collapsed),
-        )
-        .with_time_panel(TimePanel::new().with_timeline(SIM_TIME))
+        .map_err(err)?;
+    msgs.extend(
+        eye_storage
+            .take()
+            .into_iter()
+            .filter(|m| matches!(m, LogMsg::ArrowMsg(..)) && *m.store_id() == id),
+    );
+    rec.send_blueprint(msgs, activation);
+    Ok(())
 }
 
 fn log_all(
@@ -304,8 +397,8 @@ fn log_replay(
     }
     let end = scene.end_time_s();
     rec.set_duration_secs(SIM_TIME, end);
-    for (k, ((name, closed), paths)) in r.closed_loops.iter().zip(&replay.closed_paths).enumerate()
-    {
+    for (k, (l, paths)) in r.closed_loops.iter().zip(&replay.closed_paths).enumerate() {
+        let (name, closed) = (l.planner, l.closed);
         let color = CLOSED_LOOP_COLORS[k % CLOSED_LOOP_COLORS.len()];
         rec.log(
             format!("mission/closed_loop/{name}/paths"),
@@ -317,18 +410,22 @@ fn log_replay(
         rec.log(
             "events",
             &TextLog::new(format!(
-                "legend: closed loop {name} in {} at /mission/closed_loop/{name}/paths \
-                 ({reached} of {} runs reached the goal)",
+                "legend: closed loop {name} in {} at /mission/closed_loop/{name}/paths and \
+                 /stats/success/{name} ({reached} of {} runs reached the goal{})",
                 CLOSED_LOOP_COLOR_NAMES[k % CLOSED_LOOP_COLOR_NAMES.len()],
-                closed.runs.len()
+                closed.runs.len(),
+                l.predicted_success
+                    .map_or_else(String::new, |p| format!("; predicted {:.1} %", 100.0 * p))
             ))
             .with_level(TextLogLevel::INFO),
         )?;
     }
-    let Some((name, closed)) = r.closed_loops.first() else {
-        rec.reset_time();
+    rec.reset_time();
+    log_success(rec, r, scene)?;
+    let Some((name, closed)) = r.closed_loops.first().map(|l| (l.planner, l.closed)) else {
         return Ok(());
     };
+    rec.set_duration_secs(SIM_TIME, end);
     for (k, run) in closed.runs.iter().enumerate() {
         for (n, p) in run.path.iter().take(run.replans as usize).enumerate() {
             let p = crate::scene::shift(*p, scene.origin);
@@ -394,5 +491,72 @@ fn log_replay(
         }
     }
     rec.reset_time();
+    Ok(())
+}
+
+/// The series of one closed loop's success plot, under `/stats/success/<planner>/`: name,
+/// legend, and how it is drawn (width, px; share of the loop's colour's brightness; opacity).
+const SUCCESS_SERIES: [(&str, &str, f32, f32, u8); 4] = [
+    ("observed", "observed", 3.0, 1.0, 255),
+    ("wilson95_low", "observed, 95 % Wilson low", 1.0, 1.0, 150),
+    ("wilson95_high", "observed, 95 % Wilson high", 1.0, 1.0, 150),
+    ("predicted", "predicted (first plan)", 2.0, 0.55, 255),
+];
+
+/// Each closed loop's predicted success and observed success rate, in the loop's colour:
+/// - on `run` (runs flown so far, from 1), the running rate with its 95 % Wilson interval, and
+///   the first plan's prediction;
+/// - on `sim_time`, where the layout opens, the same over all runs as levels across the
+///   mission's clock (at its start and its end): the viewer plots a view against the time
+///   panel's timeline only, so this is what shows on open.
+fn log_success(
+    rec: &RecordingStream,
+    r: &crate::Replay<'_>,
+    scene: &Scene,
+) -> rerun::RecordingStreamResult<()> {
+    use saltus_montecarlo::wilson95;
+    for (k, l) in r.closed_loops.iter().enumerate() {
+        let runs = l.closed.runs.len();
+        if runs == 0 {
+            continue;
+        }
+        let base = format!("stats/success/{}", l.planner);
+        let c = CLOSED_LOOP_COLORS[k % CLOSED_LOOP_COLORS.len()];
+        for (series, legend, width, shade, alpha) in SUCCESS_SERIES {
+            if series == "predicted" && l.predicted_success.is_none() {
+                continue;
+            }
+            let rgb = [0, 1, 2].map(|i| (f32::from(c[i]) * shade).round() as u8);
+            rec.log_static(
+                format!("{base}/{series}"),
+                &rerun::SeriesLines::new()
+                    .with_names([format!("{}: {legend}", l.planner)])
+                    .with_colors([rgba([rgb[0], rgb[1], rgb[2], alpha])])
+                    .with_widths([width]),
+            )?;
+        }
+        let log = |ok: u64, n: u64| -> rerun::RecordingStreamResult<()> {
+            let [low, high] = wilson95(ok, n);
+            rec.log(format!("{base}/observed"), &Scalars::single(ok as f64 / n as f64))?;
+            rec.log(format!("{base}/wilson95_low"), &Scalars::single(low))?;
+            rec.log(format!("{base}/wilson95_high"), &Scalars::single(high))?;
+            if let Some(p) = l.predicted_success {
+                rec.log(format!("{base}/predicted"), &Scalars::single(p))?;
+            }
+            Ok(())
+        };
+        let mut ok = 0;
+        for (n, run) in (1..).zip(&l.closed.runs) {
+            ok += u64::from(run.failure.is_none());
+            rec.set_time_sequence(RUN, n as i64);
+            log(ok, n)?;
+        }
+        rec.reset_time();
+        for t in [0.0, scene.end_time_s()] {
+            rec.set_duration_secs(SIM_TIME, t);
+            log(ok, runs as u64)?;
+        }
+        rec.reset_time();
+    }
     Ok(())
 }

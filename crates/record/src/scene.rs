@@ -180,8 +180,9 @@ impl Scene {
             let closed_paths = r
                 .closed_loops
                 .iter()
-                .map(|(_, c)| {
-                    c.runs
+                .map(|l| {
+                    l.closed
+                        .runs
                         .iter()
                         .map(|run| run.path.iter().map(|&p| shift(p, origin)).collect())
                         .collect()

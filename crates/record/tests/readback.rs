@@ -11,7 +11,7 @@ use saltus_chta::Plan;
 use saltus_geom::Chain;
 use saltus_lift::{Hop3d, TerrainCheck, lift};
 use saltus_montecarlo::{ClosedLoop, Config, Drift, OpenLoop, World, closed_loop, open_loop};
-use saltus_record::{Mission, RecordOptions, Recording, Replay, TOPICS, inspect};
+use saltus_record::{ClosedLoopReplay, Mission, RecordOptions, Recording, Replay, TOPICS, inspect};
 use saltus_slice::rules::{RuleSet, Rules, chain};
 use saltus_slice::{Slice, SliceTolerances, slice};
 use saltus_terrain::{Grid, Terrain};
@@ -85,6 +85,10 @@ fn fixture_with(forward: RuleSet, runs: usize) -> Fixture {
     Fixture { terrain, slice: cut, chain: ch, plan, hops, config, open, closed }
 }
 
+/// The first plan's predicted success the fixture's closed loop is recorded with (the fixture
+/// plans without the success model, so the value is given, and must come back as given).
+const PREDICTED: f64 = 0.75;
+
 impl Fixture {
     fn mission(&self, replay: bool) -> Mission<'_> {
         Mission {
@@ -97,7 +101,11 @@ impl Fixture {
             replay: replay.then_some(Replay {
                 config: &self.config,
                 open_loop: &self.open,
-                closed_loops: vec![("fewest_hops", &self.closed)],
+                closed_loops: vec![ClosedLoopReplay {
+                    planner: "fewest_hops",
+                    closed: &self.closed,
+                    predicted_success: Some(PREDICTED),
+                }],
             }),
             epoch_unix_ns: saltus_record::DEFAULT_EPOCH_UNIX_NS,
         }
@@ -164,6 +172,10 @@ fn rrd_reads_back_with_every_entity_and_its_footer() {
     for s in ["min", "q1", "median", "q3", "max", "mean"] {
         expected.insert(format!("/stats/landing_error_m/{s}"), hops + 1);
     }
+    // One value per run on `run`, two levels on `sim_time`, the series' name and colour.
+    for s in ["observed", "wilson95_low", "wilson95_high", "predicted"] {
+        expected.insert(format!("/stats/success/fewest_hops/{s}"), f.closed.runs.len() + 2 + 1);
+    }
     // The origin line, one line per hop, the closed loop's legend, and per closed-loop run one
     // per replan and its end.
     let events = 1 + hops + 1 + f.closed.runs.len() + f.closed.replans as usize;
@@ -207,18 +219,24 @@ fn rrd_holds_its_layout_a_bounded_shaded_terrain_and_stats_on_sim_time() {
             ("TextLog", "/events"),
             ("TimeSeries", "/stats/landing_error_m"),
             ("TimeSeries", "/stats/plan"),
+            ("TimeSeries", "/stats/success"),
         ]
     );
     // No wall-clock timeline of the SDK's.
     assert!(!got.timelines.contains_key("log_time"), "{:?}", got.timelines);
-    // Every statistic is on sim_time (and on hop).
+    // Every statistic is on sim_time, and on hop, or on run for the closed loops' success.
     for (entity, timelines) in got.entity_timelines.iter().filter(|(e, _)| e.starts_with("/stats/"))
     {
+        let other = if entity.starts_with("/stats/success/") {
+            saltus_record::RUN
+        } else {
+            saltus_record::HOP
+        };
         assert!(timelines.contains(saltus_record::SIM_TIME), "{entity}: {timelines:?}");
-        assert!(timelines.contains(saltus_record::HOP), "{entity}: {timelines:?}");
+        assert!(timelines.contains(other), "{entity}: {timelines:?}");
     }
     let stats = got.entity_timelines.keys().filter(|e| e.starts_with("/stats/")).count();
-    assert_eq!(stats, 9);
+    assert_eq!(stats, 9 + 4);
     // The terrain has normals and reaches no farther than the margin around the s-g line.
     let terrain = &got.components["/mission/terrain"];
     assert!(terrain.contains("Mesh3D:vertex_normals"), "{terrain:?}");
@@ -233,6 +251,105 @@ fn rrd_holds_its_layout_a_bounded_shaded_terrain_and_stats_on_sim_time() {
     // And it is drawn out to that margin (less a cell), not shrunk to nothing.
     assert!(x1 - x0 >= length + 2.0 * (margin - 2.5), "x {x0}..{x1}");
     assert!(y1 - y0 >= 2.0 * (margin - 2.5), "y {y0}..{y1}");
+}
+
+/// The success plot: per run the running rate, inside its Wilson interval, ending on the
+/// closed loop's own rate; on sim_time the levels over all runs; the prediction as given.
+#[test]
+fn rrd_plots_predicted_against_observed_success() {
+    let f = fixture_with(RuleSet::paper_mars(), 40);
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("waves.rrd");
+    f.rrd(true, &path).unwrap();
+    let got = inspect::rrd(&path).unwrap();
+    let series = |name: &str, timeline: &str| -> Vec<(i64, f64)> {
+        got.scalars[&format!("/stats/success/fewest_hops/{name}")][timeline].clone()
+    };
+    let runs = f.closed.runs.len();
+    assert_eq!(runs, 40);
+    let observed = series("observed", saltus_record::RUN);
+    let (low, high) =
+        (series("wilson95_low", saltus_record::RUN), series("wilson95_high", saltus_record::RUN));
+    assert_eq!(observed.iter().map(|&(n, _)| n).collect::<Vec<_>>(), (1..=40).collect::<Vec<_>>());
+    let mut ok = 0;
+    for (i, run) in f.closed.runs.iter().enumerate() {
+        ok += u64::from(run.failure.is_none());
+        let rate = ok as f64 / (i + 1) as f64;
+        assert_eq!(observed[i].1, rate, "run {}", i + 1);
+        assert!(low[i].1 <= rate && rate <= high[i].1, "run {}: {low:?} {high:?}", i + 1);
+        assert!(high[i].1 - low[i].1 > 0.0, "run {}: an interval, not a point", i + 1);
+    }
+    // The last running value is the closed loop's rate, exactly (montecarlo.json's number).
+    assert_eq!(observed.last().unwrap().1, f.closed.success_rate);
+    let [l, h] = saltus_montecarlo::wilson95(ok, runs as u64);
+    assert_eq!((low.last().unwrap().1, high.last().unwrap().1), (l, h));
+    for (_, p) in series("predicted", saltus_record::RUN) {
+        assert_eq!(p, PREDICTED);
+    }
+    // On sim_time, where the layout opens: the levels at the mission clock's start and end.
+    let flight_s: f64 = f.hops.iter().map(|h| h.flight_time_s).sum();
+    let levels = series("observed", saltus_record::SIM_TIME);
+    assert_eq!(levels.len(), 2);
+    assert_eq!(levels[0], (0, f.closed.success_rate));
+    assert_eq!(levels[1].1, f.closed.success_rate);
+    assert!((levels[1].0 as f64 * 1e-9 - flight_s).abs() < 1e-6, "{levels:?} vs {flight_s} s");
+    assert_eq!(
+        series("predicted", saltus_record::SIM_TIME),
+        [(0, PREDICTED), (levels[1].0, PREDICTED)]
+    );
+}
+
+/// The 3-D view's eye: one, at the 3-D view, seeing s, g and every arc's apex inside a square
+/// view of rerun's default 55 deg field of view (the layout's 3-D view is wider than tall), from
+/// above and to the side of the line.
+#[test]
+fn the_3d_view_looks_at_the_whole_mission() {
+    let f = fixture();
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("waves.rrd");
+    f.rrd(true, &path).unwrap();
+    let got = inspect::rrd(&path).unwrap();
+    assert_eq!(got.blueprint_eyes.len(), 1, "{:?}", got.blueprint_eyes);
+    let (at, eye) = got.blueprint_eyes.iter().next().unwrap();
+    let view = at.strip_suffix("/EyeControls3D").unwrap();
+    assert!(got.blueprint_entities.contains(view), "{view} is a view of the blueprint");
+    let (position, target) = *eye;
+    let s = f.slice.start;
+    let shift = |p: [f64; 3]| [p[0] - s[0], p[1] - s[1], p[2]];
+    let ends = [f.slice.chain_start(), f.slice.chain_goal()].map(|p| shift(f.slice.world(p)));
+    let mut seen: Vec<[f64; 3]> = ends.to_vec();
+    for h in &f.hops {
+        seen.push(shift(
+            h.samples(64).into_iter().fold(h.takeoff, |a, p| if p[2] > a[2] { p } else { a }),
+        ));
+    }
+    let sub = |a: [f64; 3], b: [f64; 3]| [a[0] - b[0], a[1] - b[1], a[2] - b[2]];
+    let dot = |a: [f64; 3], b: [f64; 3]| a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+    let unit = |a: [f64; 3]| {
+        let n = dot(a, a).sqrt();
+        a.map(|c| c / n)
+    };
+    let cross = |a: [f64; 3], b: [f64; 3]| {
+        [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+    };
+    let forward = unit(sub(target, position));
+    let right = unit(cross(forward, [0.0, 0.0, 1.0]));
+    let up = cross(right, forward);
+    let half = (27.5f64).to_radians().tan();
+    for p in &seen {
+        let d = sub(*p, position);
+        let depth = dot(d, forward);
+        assert!(depth > 0.0, "{p:?} behind the eye");
+        let (x, y) = (dot(d, right) / depth, dot(d, up) / depth);
+        assert!(x.abs() < half && y.abs() < half, "{p:?} out of frame: {x:.3}, {y:.3}");
+    }
+    // Oblique: looking down at 20 to 40 deg, and across the line rather than along it.
+    let down = (-forward[2]).asin().to_degrees();
+    assert!((20.0..=40.0).contains(&down), "{down} deg down");
+    let line = unit(sub(ends[1], ends[0]));
+    assert!(dot(forward, [line[0], line[1], 0.0]).abs() < 0.5, "{forward:?} along {line:?}");
+    // s on the left, g on the right.
+    assert!(dot(sub(ends[0], position), right) < 0.0 && dot(sub(ends[1], position), right) > 0.0);
 }
 
 #[test]
