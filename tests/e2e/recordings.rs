@@ -34,6 +34,7 @@ fn plan_writes_both_recordings() {
 /// `saltus run` writes recording.rrd and recording.mcap into its folder unless told not to,
 /// with the replay in them.
 #[test]
+#[expect(clippy::float_cmp, reason = "the plotted rates are montecarlo.json's, bit for bit")]
 fn run_records_by_default() {
     let dir = Dir::new();
     let run = dir.run(&["run", MARS, "--out", "o", "--runs", "3"]);

@@ -256,6 +256,7 @@ fn rrd_holds_its_layout_a_bounded_shaded_terrain_and_stats_on_sim_time() {
 /// The success plot: per run the running rate, inside its Wilson interval, ending on the
 /// closed loop's own rate; on sim_time the levels over all runs; the prediction as given.
 #[test]
+#[expect(clippy::float_cmp, reason = "the plotted rates are the closed loop's, bit for bit")]
 fn rrd_plots_predicted_against_observed_success() {
     let f = fixture_with(RuleSet::paper_mars(), 40);
     let dir = tempfile::tempdir().unwrap();
