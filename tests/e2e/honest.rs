@@ -149,3 +149,23 @@ fn an_unreachable_goal_says_whether_the_no_is_proven() {
     let run = dir.run(&["chta", "step.json"]);
     assert!(run.stdout.contains("a finer resolution may still find one"), "{}", run.stdout);
 }
+
+#[test]
+fn a_window_pass_out_of_its_budget_says_so() {
+    // Clearance 65535 m: nothing plans, the window pass spends its own budget (100 000
+    // evaluations, as much as the finest uniform round or that floor) and finds no window; the
+    // answer names that budget, not the 4 000 000 pairs of the uniform rounds.
+    let root = env!("CARGO_MANIFEST_DIR");
+    let kept = std::fs::read_to_string(format!(
+        "{root}/tests/fuzz/regressions/scenario/slow-4s-clearance-65535.toml"
+    ))
+    .unwrap();
+    let dir = Dir::new();
+    dir.write("s.toml", &kept.replace("@ROOT@", root));
+    let run = dir.run(&["plan", "s.toml", "--json"]);
+    assert_eq!(run.code, 1, "{}", run.stderr);
+    let plan = run.json();
+    assert_eq!(plan["infeasible"], "resolution", "{plan}");
+    assert_eq!(plan["finest"]["stopped_by"], "window_budget", "{plan}");
+    assert_eq!(plan["finest"]["limit"], 100_000, "{plan}");
+}

@@ -137,6 +137,9 @@ pub enum Stop {
     /// The next node set would exceed this many node pairs along segments (uniform rounds)
     /// or window evaluations (a window pass).
     MaxPairsAlongSegments(usize),
+    /// A window pass spent its budget of this many evaluations without finding a window (its
+    /// budget is that of the finest uniform round, at least 100 000, at most the pair budget).
+    WindowBudget(u64),
     /// The most window passes.
     WindowPasses(usize),
     /// A window pass found no new window.
@@ -1048,7 +1051,7 @@ pub fn plan(
                 });
                 // A first pass that finds nothing leaves the uniform rounds' reason standing.
                 if found.out_of_budget {
-                    stopped_by = Stop::MaxPairsAlongSegments(max_pairs);
+                    stopped_by = Stop::WindowBudget(budget);
                 } else if pass > 0 {
                     stopped_by = Stop::NoWindows;
                 }

@@ -134,6 +134,7 @@ pub fn stop_name(stop: Stop) -> (&'static str, Option<usize>) {
         Stop::MaxRounds(n) => ("max_rounds", Some(n)),
         Stop::MaxNodes(n) => ("max_nodes", Some(n)),
         Stop::MaxPairsAlongSegments(n) => ("max_pairs_along_segments", Some(n)),
+        Stop::WindowBudget(n) => ("window_budget", usize::try_from(n).ok()),
         Stop::WindowPasses(n) => ("window_passes", Some(n)),
         Stop::NoWindows => ("no_windows", None),
         Stop::NoProgress => ("no_progress", None),
