@@ -152,9 +152,9 @@ fn an_unreachable_goal_says_whether_the_no_is_proven() {
 
 #[test]
 fn a_window_pass_out_of_its_budget_says_so() {
-    // Clearance 65535 m: nothing plans, the window pass spends its own budget (100 000
-    // evaluations, as much as the finest uniform round or that floor) and finds no window; the
-    // answer names that budget, not the 4 000 000 pairs of the uniform rounds.
+    // Clearance 65535 m: nothing plans, the window pass spends its own budget (as much as the
+    // finest uniform round, at least 100 000 evaluations) and finds no window; the answer names
+    // that budget, not the 4 000 000 pairs of the uniform rounds.
     let root = env!("CARGO_MANIFEST_DIR");
     let kept = std::fs::read_to_string(format!(
         "{root}/tests/fuzz/regressions/scenario/slow-4s-clearance-65535.toml"
@@ -167,5 +167,9 @@ fn a_window_pass_out_of_its_budget_says_so() {
     let plan = run.json();
     assert_eq!(plan["infeasible"], "resolution", "{plan}");
     assert_eq!(plan["finest"]["stopped_by"], "window_budget", "{plan}");
-    assert_eq!(plan["finest"]["limit"], 100_000, "{plan}");
+    let rounds = plan["resolution"].as_array().unwrap();
+    // The last round is the window pass; the one before it, the finest uniform round.
+    let finest_round = rounds[rounds.len() - 2]["edges_evaluated"].as_u64().unwrap();
+    assert_eq!(plan["finest"]["limit"], finest_round.max(100_000), "{plan}");
+    assert_ne!(plan["finest"]["limit"], 4_000_000, "{plan}");
 }

@@ -580,6 +580,20 @@ fn along_interval(
 /// path that a round of k = 3 finds can leave the rounds of k = 0 and 1 with the same reach.
 const NO_PROGRESS_ROUNDS: usize = 2;
 
+/// ... and only once nodes are at most this far apart on a segment of the chain's median
+/// length, m: coarser rounds that reach nothing new still miss windows a finer one hits (on
+/// 3 of 10 000 short Mars missions the path appeared at k = 7 and 15 after k = 1 and 3 had
+/// reached nothing new). The median, so that one huge spike does not keep it from applying.
+const NO_PROGRESS_SPACING_M: f64 = 0.05;
+
+/// The median length of the chain's segments, m.
+fn median_segment_m(chain: &Chain) -> f64 {
+    let mut lengths: Vec<f64> =
+        chain.vertices().windows(2).map(|w| (w[1].x - w[0].x).hypot(w[1].z - w[0].z)).collect();
+    lengths.sort_by(f64::total_cmp);
+    lengths.get(lengths.len() / 2).copied().unwrap_or(0.0)
+}
+
 /// The nodes of `graph` by their exact coordinates (the bits of x and z, sorted), each with
 /// whether the start reaches it: node sets nest, so a node of one round is found again by its
 /// point in the next.
@@ -958,6 +972,7 @@ pub fn plan(
     // start reached each, and the rounds in a row that reached none of them anew.
     let mut previous_reach: Vec<((u64, u64), bool)> = Vec::new();
     let mut stagnant = 0;
+    let median_m = median_segment_m(chain);
     let mut latest;
     let known =
         |best: &Option<(usize, Outcome, Option<u64>, Vec<Point2>)>| best.as_ref().and_then(|b| b.2);
@@ -1003,7 +1018,8 @@ pub fn plan(
         if proof.is_some() {
             break Stop::Proven;
         }
-        if known(&best).is_none() && stagnant >= NO_PROGRESS_ROUNDS {
+        let fine = median_m / (k + 1) as f64 <= NO_PROGRESS_SPACING_M;
+        if known(&best).is_none() && stagnant >= NO_PROGRESS_ROUNDS && fine {
             break Stop::NoProgress;
         }
         if let Some(h) = known(&best) {
