@@ -333,7 +333,7 @@ proptest! {
     // seed, is kept apart until it is fixed).
     #![proptest_config(ProptestConfig {
         cases: 48,
-        rng_seed: proptest::test_runner::RngSeed::Fixed(2026_12_15),
+        rng_seed: proptest::test_runner::RngSeed::Fixed(20_261_215),
         ..ProptestConfig::default()
     })]
 
