@@ -551,7 +551,7 @@ impl<'c> HopGraph<'c> {
     /// at its optimal cost. The answer is the same as [`HopGraph::search_dijkstra`]'s.
     #[must_use]
     pub fn search(&self) -> (Search, SearchStats) {
-        self.run_search(true, None)
+        self.run_search(true, None, &[])
     }
 
     /// [`HopGraph::search`] for paths of at most `max_hops` hops: no node is queued, and no
@@ -560,14 +560,26 @@ impl<'c> HopGraph<'c> {
     /// holds only the nodes settled within it.
     #[must_use]
     pub fn search_within(&self, max_hops: u64) -> (Search, SearchStats) {
-        self.run_search(true, Some(max_hops))
+        self.run_search(true, Some(max_hops), &[])
+    }
+
+    /// [`HopGraph::search`], bounded by `max_hops` when given, that takes none of the edges
+    /// `avoid` (from, to): a plan rebuilds its path without the edges whose hops cannot be
+    /// printed.
+    #[must_use]
+    pub fn search_avoiding(
+        &self,
+        max_hops: Option<u64>,
+        avoid: &[(usize, usize)],
+    ) -> (Search, SearchStats) {
+        self.run_search(true, max_hops, avoid)
     }
 
     /// The plain Dijkstra of earlier versions (no heuristic, no bound), kept as the reference
     /// that tests and benchmarks compare [`HopGraph::search`] with.
     #[must_use]
     pub fn search_dijkstra(&self) -> (Search, SearchStats) {
-        self.run_search(false, None)
+        self.run_search(false, None, &[])
     }
 
     /// Hops still needed at least from each node to the goal.
@@ -583,7 +595,12 @@ impl<'c> HopGraph<'c> {
             .collect()
     }
 
-    fn run_search(&self, goal_directed: bool, max_hops: Option<u64>) -> (Search, SearchStats) {
+    fn run_search(
+        &self,
+        goal_directed: bool,
+        max_hops: Option<u64>,
+        avoid: &[(usize, usize)],
+    ) -> (Search, SearchStats) {
         let n = self.nodes.len();
         let mut best = vec![Cost { hops: u64::MAX, speed_sum: f64::INFINITY }; n];
         let mut prev = vec![usize::MAX; n];
@@ -617,7 +634,10 @@ impl<'c> HopGraph<'c> {
             }
             let mut relax = |v: usize, hull: &[Point2], stats: &mut SearchStats| {
                 // An edge has at least one hop.
-                if settled[v] || cost.hops.saturating_add(1 + to_goal[v]) > bound {
+                if settled[v]
+                    || cost.hops.saturating_add(1 + to_goal[v]) > bound
+                    || avoid.contains(&(u, v))
+                {
                     return;
                 }
                 // Nor can it beat v's best so far when even its least possible cost does not:

@@ -7,7 +7,7 @@ use std::f64::consts::FRAC_PI_2;
 
 use saltus_geom::{Chain, ChainPlace, Direction, HopLimits, OffChain, Point2};
 
-use crate::graph::{EdgeKind, HopGraph, Search, SearchStats, to_frame};
+use crate::graph::{EdgeKind, HopGraph, Search, to_frame};
 use crate::hop::{AngleInterval, Constraint, apply_speed_bounds};
 use crate::{Options, Resolution, Split, Tolerances, hop, window};
 
@@ -177,6 +177,10 @@ pub struct Round {
     pub hops: Option<u64>,
     /// Edges evaluated by the search.
     pub edges_evaluated: u64,
+    /// Edges of paths found that the search set aside because a hop of theirs cannot be
+    /// printed inside its cones (see [`PlanError::Unprintable`]); the path is the best without
+    /// them.
+    pub unprintable_edges: usize,
 }
 
 /// A plan from start to goal.
@@ -263,6 +267,23 @@ pub enum PlanError {
     /// property of the input.
     #[error("internal inconsistency: {0}")]
     Inconsistent(String),
+    /// Every path the search found, after setting aside `edges - 1` edges, has a hop whose
+    /// printed arc leaves its cone by more than the independent check allows: the chain is
+    /// too ill-conditioned at this scale (a nearly vertical wall far from the origin) for any
+    /// f64 take-off angle. Nothing is printed.
+    #[error(
+        "no printable plan: {edges} edges of the paths found have a hop that no f64 take-off angle keeps inside its cones (the last, from {from:?} to {to:?}, by {margin_rad:e} rad)"
+    )]
+    Unprintable {
+        /// Edges set aside, this one included.
+        edges: usize,
+        /// The last edge's take-off node.
+        from: Point2,
+        /// Its landing node.
+        to: Point2,
+        /// Its printed arc's least cone margin, rad.
+        margin_rad: f64,
+    },
     /// The success model could not judge a hop.
     #[error("the success model cannot judge a hop: {0}")]
     Model(String),
@@ -297,6 +318,35 @@ fn from_frame_angle(angle: f64, direction: Direction) -> f64 {
 /// angle inward, rad: a tenth of the independent check's 1e-9, so that the rounding of the
 /// check's own evaluation (the same operations on the same printed numbers) stays inside it.
 const PRINTED_CONE_SLACK_RAD: f64 = 1e-10;
+
+/// How far outside a cone the printed arc of a hop may end, after [`describe`]'s move inward,
+/// before the hop is not printed at all, rad: half the independent check's 1e-9.
+const UNPRINTABLE_CONE_RAD: f64 = 5e-10;
+
+/// A hop that no f64 angle inside its interval prints inside its cones: its printed arc,
+/// evaluated as the independent check does, leaves a cone by more than
+/// [`UNPRINTABLE_CONE_RAD`]. On a nearly vertical line of sight one bit of the take-off angle
+/// can swing the landing angle by 3e-8 rad, more than a narrow cone's whole width there.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Unprintable {
+    /// The printed arc's least cone margin, rad (negative).
+    pub(crate) margin_rad: f64,
+}
+
+/// Why an edge the search took gave no hops.
+enum Rebuild {
+    /// A hop of it cannot be printed (see [`Unprintable`]): the search looks again without
+    /// the edge.
+    Unprintable(Unprintable),
+    /// Anything else: a bug.
+    Plan(PlanError),
+}
+
+impl From<PlanError> for Rebuild {
+    fn from(e: PlanError) -> Self {
+        Self::Plan(e)
+    }
+}
 
 /// A hop as it is printed and as the independent check evaluates it: the take-off angle in
 /// the global frame as an f64, the speed of the arc through the two printed points at that
@@ -370,7 +420,7 @@ pub(crate) fn describe(
     clearance: f64,
     obstacles: impl Iterator<Item = Point2>,
     tol: &Tolerances,
-) -> Hop {
+) -> Result<Hop, Unprintable> {
     let (ts, tl) = spec.takeoff;
     let (ls, ll) = spec.landing;
     let printed = |theta: f64| Printed::of(spec, theta, gravity, (tl, ll));
@@ -387,6 +437,9 @@ pub(crate) fn describe(
         {
             arc = better;
         }
+    }
+    if arc.cone_margin_rad() < -UNPRINTABLE_CONE_RAD {
+        return Err(Unprintable { margin_rad: arc.cone_margin_rad() });
     }
     let Printed { theta, v, vx, flight_time_s, landing_angle, landing_speed, margins: cones } = arc;
     let (s, c) = theta.sin_cos();
@@ -423,7 +476,7 @@ pub(crate) fn describe(
     .filter_map(|(c, on)| on.then_some(c))
     .collect();
     let back = |p: Point2| to_frame(p, spec.direction);
-    Hop {
+    Ok(Hop {
         direction: spec.direction,
         takeoff: back(spec.t),
         landing: back(spec.l),
@@ -449,14 +502,15 @@ pub(crate) fn describe(
                 ],
             }
         },
-    }
+    })
 }
 
 /// The hops of the edge from node `a` to node `b` (Algorithm 4), an edge the search accepted.
 ///
 /// # Errors
-/// [`PlanError::Inconsistent`] when the edge cannot be rebuilt: a bug, never the input.
-fn edge_hops(graph: &HopGraph<'_>, a: usize, b: usize) -> Result<Vec<Hop>, PlanError> {
+/// [`Rebuild::Unprintable`] when a hop of it cannot be printed; [`PlanError::Inconsistent`]
+/// when the edge cannot be rebuilt: a bug, never the input.
+fn edge_hops(graph: &HopGraph<'_>, a: usize, b: usize) -> Result<Vec<Hop>, Rebuild> {
     let chain = graph.chain();
     let (na, nb) = (graph.nodes()[a], graph.nodes()[b]);
     let inconsistent = |what: String| {
@@ -486,7 +540,9 @@ fn edge_hops(graph: &HopGraph<'_>, a: usize, b: usize) -> Result<Vec<Hop>, PlanE
                 landing: (ls, &ll.limits),
                 interval: solution.interval,
             };
-            Ok(vec![describe(&spec, g, eps, graph.between(a, b, direction), tol)])
+            let hop = describe(&spec, g, eps, graph.between(a, b, direction), tol)
+                .map_err(Rebuild::Unprintable)?;
+            Ok(vec![hop])
         }
         EdgeKind::Along { segment, hops } => {
             let limits = graph.frame_limits(segment, direction).ok_or_else(no_limits)?;
@@ -523,7 +579,7 @@ fn edge_hops(graph: &HopGraph<'_>, a: usize, b: usize) -> Result<Vec<Hop>, PlanE
                         landing: (segment, &limits.limits),
                         interval,
                     };
-                    Ok(describe(&spec, g, eps, std::iter::empty(), tol))
+                    describe(&spec, g, eps, std::iter::empty(), tol).map_err(Rebuild::Unprintable)
                 })
                 .collect()
         }
@@ -575,6 +631,10 @@ fn along_interval(
     Ok(interval)
 }
 
+/// Edges with a hop that cannot be printed (see [`Unprintable`]) one search round sets aside
+/// before it gives up with [`PlanError::Unprintable`].
+const MAX_UNPRINTABLE_EDGES: usize = 64;
+
 /// Rounds in a row with no path that reach no node of the round before them anew, before the
 /// uniform refinement stops (then window passes look for narrow windows). Two, not one: a
 /// path that a round of k = 3 finds can leave the rounds of k = 0 and 1 with the same reach.
@@ -624,10 +684,6 @@ fn search_round(
     extra_solves: u64,
     fewer_than: Option<u64>,
 ) -> Result<RoundResult, PlanError> {
-    let (search, stats): (Search, SearchStats) = match fewer_than {
-        Some(h) => graph.search_within(h.saturating_sub(1)),
-        None => graph.search(),
-    };
     let nodes = graph.nodes();
     let mut round = Round {
         points_per_segment: graph.points_per_segment(),
@@ -635,52 +691,75 @@ fn search_round(
         window_nodes: graph.extra_nodes(),
         fewer_than,
         hops: None,
-        edges_evaluated: stats.edges_evaluated + extra_solves,
+        edges_evaluated: extra_solves,
+        unprintable_edges: 0,
     };
-    match search {
-        Search::Found { path, cost } => {
-            round.hops = Some(cost.hops);
-            let mut hops = Vec::new();
-            for w in path.windows(2) {
-                hops.extend(edge_hops(graph, w[0], w[1])?);
+    // Edges of paths found whose hops cannot be printed: each search after the first takes
+    // none of them.
+    let mut unprintable: Vec<(usize, usize)> = Vec::new();
+    let reachable = 'search: loop {
+        let (search, stats) =
+            graph.search_avoiding(fewer_than.map(|h| h.saturating_sub(1)), &unprintable);
+        round.edges_evaluated += stats.edges_evaluated;
+        let (path, cost) = match search {
+            Search::Found { path, cost } => (path, cost),
+            Search::Unreachable { reachable } => break reachable,
+        };
+        let mut hops = Vec::new();
+        for w in path.windows(2) {
+            match edge_hops(graph, w[0], w[1]) {
+                Ok(edge) => hops.extend(edge),
+                Err(Rebuild::Plan(e)) => return Err(e),
+                Err(Rebuild::Unprintable(u)) if unprintable.len() >= MAX_UNPRINTABLE_EDGES => {
+                    return Err(PlanError::Unprintable {
+                        edges: unprintable.len() + 1,
+                        from: nodes[w[0]].point,
+                        to: nodes[w[1]].point,
+                        margin_rad: u.margin_rad,
+                    });
+                }
+                Err(Rebuild::Unprintable(_)) => {
+                    unprintable.push((w[0], w[1]));
+                    round.unprintable_edges = unprintable.len();
+                    continue 'search;
+                }
             }
-            let path = path.iter().map(|&i| nodes[i].point).collect();
-            Ok(RoundResult { outcome: Outcome::Feasible(hops), round, path, reached: Vec::new() })
         }
-        Search::Unreachable { reachable } => {
-            let goal_x = nodes[graph.goal()].point.x;
-            let nearest = reachable
-                .iter()
-                .copied()
-                .min_by(|&a, &b| {
-                    (nodes[a].point.x - goal_x).abs().total_cmp(&(nodes[b].point.x - goal_x).abs())
-                })
-                .unwrap_or(graph.start());
-            let beyond = if goal_x > nodes[nearest].point.x {
-                nearest.checked_add(1)
-            } else {
-                nearest.checked_sub(1)
-            };
-            let mut reached = vec![false; nodes.len()];
-            for &r in &reachable {
-                reached[r] = true;
-            }
-            let unreachable = Unreachable {
-                nearest: nodes[nearest].point,
-                nearest_place: nodes[nearest].place,
-                distance_to_goal_m: (nodes[nearest].point.x - goal_x).abs(),
-                gap_to: beyond.and_then(|i| nodes.get(i)).map(|n| n.point),
-                reachable_nodes: reachable.len(),
-                why: proof,
-            };
-            Ok(RoundResult {
-                outcome: Outcome::Infeasible(unreachable),
-                round,
-                path: Vec::new(),
-                reached,
-            })
-        }
+        round.hops = Some(cost.hops);
+        let path = path.iter().map(|&i| nodes[i].point).collect();
+        return Ok(RoundResult {
+            outcome: Outcome::Feasible(hops),
+            round,
+            path,
+            reached: Vec::new(),
+        });
+    };
+    let goal_x = nodes[graph.goal()].point.x;
+    let nearest = reachable
+        .iter()
+        .copied()
+        .min_by(|&a, &b| {
+            (nodes[a].point.x - goal_x).abs().total_cmp(&(nodes[b].point.x - goal_x).abs())
+        })
+        .unwrap_or(graph.start());
+    let beyond = if goal_x > nodes[nearest].point.x {
+        nearest.checked_add(1)
+    } else {
+        nearest.checked_sub(1)
+    };
+    let mut reached = vec![false; nodes.len()];
+    for &r in &reachable {
+        reached[r] = true;
     }
+    let unreachable = Unreachable {
+        nearest: nodes[nearest].point,
+        nearest_place: nodes[nearest].place,
+        distance_to_goal_m: (nodes[nearest].point.x - goal_x).abs(),
+        gap_to: beyond.and_then(|i| nodes.get(i)).map(|n| n.point),
+        reachable_nodes: reachable.len(),
+        why: proof,
+    };
+    Ok(RoundResult { outcome: Outcome::Infeasible(unreachable), round, path: Vec::new(), reached })
 }
 
 /// The number of nodes a resolution makes (before merging coincident places).

@@ -581,7 +581,13 @@ fn build<G>(graph: &HopGraph<'_>, arcs: &[Arc<G>], path: &[usize]) -> Result<Vec
                 interval: arc.solution.interval,
             };
             let obstacles = graph.between(arc.from, arc.to, direction);
-            Ok(describe(&spec, chain.gravity(), chain.clearance(), obstacles, graph.tolerances()))
+            describe(&spec, chain.gravity(), chain.clearance(), obstacles, graph.tolerances())
+                .map_err(|u| PlanError::Unprintable {
+                    edges: 1,
+                    from: graph.nodes()[arc.from].point,
+                    to: graph.nodes()[arc.to].point,
+                    margin_rad: u.margin_rad,
+                })
         })
         .collect()
 }

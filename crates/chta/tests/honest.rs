@@ -302,13 +302,13 @@ fn tall_wall(
     Some((chain, vertices[0], vertices[3]))
 }
 
-/// Open (issue 15): found by the property test below on 2026-12-15. The 111 693-hop plan up a
-/// 51 km wall has hop 1615 land 2e-6 deg outside its 2-deg landing cone; `describe`'s nudge
-/// toward the interval's middle finds no angle that brings the printed arc back inside, and
-/// the hop is printed anyway (`saltus chta` would exit 3).
+/// Found by the property test below on 2026-12-15 (issue 15): up a 51 km wall the
+/// line of sight is 0.009 deg from vertical, and one bit of the take-off angle swings the
+/// landing angle by 3e-8 rad, more than the 2-deg landing cone's width in take-off angles.
+/// The 111 693-hop plan had hop 1615 land 2e-6 deg outside its cone (`saltus chta` exited 3).
+/// The search now sets such an edge aside and plans without it.
 #[test]
-#[ignore = "open defect: a hop up a 51 km wall lands 2e-6 deg outside its cone"]
-fn a_hop_up_a_51_km_wall_that_leaves_its_cone() {
+fn a_hop_up_a_51_km_wall_that_no_angle_prints_is_planned_around() {
     let l = |o: f64, w: f64, drop: f64, lw: f64, vt: f64, vl: f64| RelativeLimits {
         takeoff_offset_deg: o,
         takeoff_width_deg: w,
@@ -326,11 +326,16 @@ fn a_hop_up_a_51_km_wall_that_leaves_its_cone() {
         tall_wall(51374.841289494056, 8.166009915310898, (0.0, 0.0), limits, true).unwrap();
     let p = plan(&chain, start, goal, &Options::default()).unwrap();
     verify(&chain, &p).unwrap();
+    assert!(
+        p.rounds.iter().any(|r| r.unprintable_edges > 0),
+        "the edge with the unprintable hop is no longer taken: {:?}",
+        p.rounds
+    );
 }
 
 proptest! {
-    // A fixed seed: CI tries the same 48 walls on every run (the one above, found with another
-    // seed, is kept apart until it is fixed).
+    // A fixed seed: CI tries the same 48 walls on every run (1 500 random ones passed on
+    // 2026-12-15, none unprintable).
     #![proptest_config(ProptestConfig {
         cases: 48,
         rng_seed: proptest::test_runner::RngSeed::Fixed(20_261_215),
@@ -338,11 +343,10 @@ proptest! {
     })]
 
     /// Every printed hop passes the independent check on walls up to 65 km high and chains far
-    /// from the origin, whatever the resolution (tests/fuzz/regressions/chain/landing-angle-*).
-    /// Fails today (issue 15, open): with this seed, hop 8563 of a 26 882-hop plan lands 2e-6
-    /// deg outside its cone; `cargo test --release -p saltus-chta --test honest -- --ignored`.
+    /// from the origin, whatever the resolution (tests/fuzz/regressions/chain/landing-angle-*),
+    /// and none needs more edges set aside than a round allows. With this seed, hop 8563 of a
+    /// 26 882-hop plan used to land 2e-6 deg outside its cone.
     #[test]
-    #[ignore = "open defect: on tall walls a printed hop can land 2e-6 deg outside its cone"]
     fn hops_up_and_down_tall_walls_far_from_the_origin_pass_the_checker(
         height_m in prop_oneof![1e2..1e3f64, 1e3..7e4f64],
         width_m in 2.0..10.0f64,
@@ -363,6 +367,7 @@ proptest! {
                 }
             }
             Err(PlanError::Inconsistent(why)) => return Err(TestCaseError::fail(why)),
+            Err(e @ PlanError::Unprintable { .. }) => return Err(TestCaseError::fail(e.to_string())),
             Err(_) => {}
         }
     }

@@ -107,6 +107,14 @@ pub struct RoundFile {
     pub hops: Option<u64>,
     /// Edges the search evaluated.
     pub edges_evaluated: u64,
+    /// Edges of paths found that were set aside because a hop of theirs cannot be printed
+    /// inside its cones; absent when none.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub unprintable_edges: usize,
+}
+
+fn is_zero(n: &usize) -> bool {
+    *n == 0
 }
 
 /// The finest node set an infeasible plan tried, as in the file.
@@ -432,6 +440,7 @@ impl PlanFile {
                     fewer_than: r.fewer_than,
                     hops: r.hops,
                     edges_evaluated: r.edges_evaluated,
+                    unprintable_edges: r.unprintable_edges,
                 })
                 .collect(),
             lower_bound_hops: plan.lower_bound_hops,
