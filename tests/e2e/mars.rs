@@ -31,6 +31,10 @@ fn the_mars_scenario_takes_four_hops() {
     }
     let svg = std::fs::read_to_string(dir.file("mars.svg")).unwrap();
     assert!(svg.starts_with("<svg") && svg.matches("<polyline").count() == 4);
+    // The whole plan as printed, every digit: a change to any hop, margin, interval, round or
+    // field shows as a diff to review (`INSTA_UPDATE=always` rewrites it on purpose).
+    let printed = run.stdout.replace(env!("CARGO_MANIFEST_DIR"), "[repo]");
+    insta::assert_snapshot!("mars_plan_json", printed);
 }
 
 /// `saltus run`: every output, the Monte-Carlo file's shape, and the same bytes whatever the

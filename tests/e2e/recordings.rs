@@ -107,6 +107,9 @@ fn run_records_by_default() {
         assert!((d - l["error_m"].as_f64().unwrap()).abs() < 1e-9, "{l}");
     }
     assert_eq!(mcap.channels["/saltus/hop"].messages, 4);
+    // What Foxglove lists of the file: every topic with its schema, encodings and message
+    // counts (read and in the summary's statistics), the chunks' compression and indexes.
+    insta::assert_snapshot!("mars_run_3_mcap_summary", format!("{mcap:#?}"));
     let run = dir.run(&["run", MARS, "--out", "q", "--runs", "2", "--no-recordings"]);
     assert_eq!(run.code, 0, "{}", run.stderr);
     assert!(dir.file("q").join("montecarlo.json").is_file());
