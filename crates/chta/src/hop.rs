@@ -266,6 +266,20 @@ impl PreparedLimits {
         };
         Self { takeoff_tan: clip(&limits.takeoff), landing_tan: clip(&limits.landing), limits }
     }
+
+    /// The take-off cone's part in the forward half-plane as tan of its ends, `None` when it
+    /// has none.
+    #[must_use]
+    pub(crate) fn takeoff_tan(&self) -> Option<(f64, f64)> {
+        self.takeoff_tan
+    }
+
+    /// The landing cone's part in the forward half-plane as tan of its ends, `None` when it
+    /// has none.
+    #[must_use]
+    pub(crate) fn landing_tan(&self) -> Option<(f64, f64)> {
+        self.landing_tan
+    }
 }
 
 /// Raises `bound` to `tan` when higher (ties keep the earlier constraint).

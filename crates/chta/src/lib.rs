@@ -42,6 +42,7 @@
 pub mod graph;
 pub mod hop;
 pub mod plan;
+mod proof;
 pub mod risk;
 mod window;
 

@@ -106,6 +106,14 @@ pub enum Proof {
     NoTakeoffFromStart,
     /// No landing cone at the goal holds a direction of a hop arriving either way.
     NoLandingAtGoal,
+    /// No hop lands at the goal from any point within reach that a hop may take off from
+    /// (the vertices, the start, and points inside segments as far from their ends as nodes
+    /// keep): the take-off and landing cones and the clearance over the vertices between
+    /// exclude every one (module `proof`).
+    NoHopIntoGoal {
+        /// The longest reach, m.
+        reach_m: f64,
+    },
     /// Between start and goal a stretch holds no point where a hop may both land and take
     /// off, and it is wider than the longest horizontal reach of any hop.
     Gap {
@@ -822,6 +830,7 @@ fn prove_infeasible(
     start: ChainPlace,
     goal: ChainPlace,
     reach_m: f64,
+    tol: &Tolerances,
 ) -> Option<Proof> {
     let (s, g) = (chain.point(start), chain.point(goal));
     if s.distance(g) == 0.0 {
@@ -832,6 +841,9 @@ fn prove_infeasible(
     }
     if !opens(chain, goal, hop::End::Landing) {
         return Some(Proof::NoLandingAtGoal);
+    }
+    if crate::proof::no_hop_lands_at(chain, goal, start, reach_m, tol) {
+        return Some(Proof::NoHopIntoGoal { reach_m });
     }
     // Every landing on the way is a point where a hop may land and take off again; no hop
     // crosses a stretch without one that is wider than any hop.
@@ -1000,7 +1012,7 @@ pub fn plan(
     };
     let reach_m = crate::graph::max_reach_m(chain, &options.tolerances);
     let lower_bound_hops = hop_lower_bound(s, g, reach_m, &options.tolerances);
-    let proof = prove_infeasible(chain, start_place, goal_place, reach_m);
+    let proof = prove_infeasible(chain, start_place, goal_place, reach_m, &options.tolerances);
     let finish = |k, outcome, rounds| Plan {
         start: s,
         goal: g,

@@ -372,3 +372,62 @@ proptest! {
         }
     }
 }
+
+/// Whether `p` was proven infeasible because no hop lands at its goal.
+fn no_hop_into_goal(p: &saltus_chta::Plan) -> bool {
+    matches!(
+        &p.outcome,
+        Outcome::Infeasible(u)
+            if matches!(u.why, Infeasibility::Proven(saltus_chta::Proof::NoHopIntoGoal { .. }))
+    )
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig {
+        cases: 3000,
+        rng_seed: proptest::test_runner::RngSeed::Fixed(20_261_216),
+        ..ProptestConfig::default()
+    })]
+
+    /// The proof that no hop lands at the goal (bounds over whole pieces of segments) against
+    /// the exact single-hop solver from every node of a node set 64 times finer than the
+    /// default's first: not one of them has a hop to the goal. The share of missions it
+    /// proves is checked apart ([`the_goal_proof_applies_to_some_random_missions`]).
+    #[test]
+    fn a_goal_proven_to_take_no_hop_takes_none_from_any_node_of_a_fine_set(
+        m in support::arb_mission(6, false),
+    ) {
+        let options = Options::default();
+        let p = plan(&m.chain, m.start, m.goal, &options).unwrap();
+        if no_hop_into_goal(&p) {
+            let tol = options.on_chain_tolerance_m;
+            let s = m.chain.locate(m.start, tol).unwrap();
+            let g = m.chain.locate(m.goal, tol).unwrap();
+            let graph = saltus_chta::HopGraph::with_extra(
+                &m.chain, 255, &[], s, g, Split::Equal, options.tolerances,
+            );
+            for a in 0..graph.nodes().len() {
+                prop_assert!(
+                    graph.single_hop(a, graph.goal()).is_none(),
+                    "node {:?} has a hop to the goal {:?}", graph.nodes()[a].point, m.goal
+                );
+            }
+        }
+    }
+}
+
+/// The goal proof is not vacuous on the generator above: it proves a tenth of 3 000 missions.
+#[test]
+fn the_goal_proof_applies_to_some_random_missions() {
+    use proptest::strategy::ValueTree;
+    let mut runner = proptest::test_runner::TestRunner::deterministic();
+    let strategy = support::arb_mission(6, false);
+    let proven = (0..3000)
+        .filter(|_| {
+            let m = strategy.new_tree(&mut runner).unwrap().current();
+            no_hop_into_goal(&plan(&m.chain, m.start, m.goal, &Options::default()).unwrap())
+        })
+        .count();
+    // 713 on 2026-12-15.
+    assert!(proven >= 300, "{proven} of 3000 missions proven to take no hop into the goal");
+}

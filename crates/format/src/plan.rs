@@ -363,6 +363,11 @@ pub fn reason(u: &Unreachable) -> String {
                     "no landing cone at the goal holds a direction of a hop arriving either way"
                         .to_owned()
                 }
+                Proof::NoHopIntoGoal { reach_m } => format!(
+                    "no hop lands at the goal from any point within reach ({reach_m:.3} m) that \
+                     a hop may take off from: the cones and the clearance over the vertices \
+                     between exclude each one"
+                ),
                 Proof::Gap { from_x_m, to_x_m, reach_m } => format!(
                     "between x = {from_x_m:.3} and {to_x_m:.3} m no point admits both a landing \
                      and a take-off, a stretch of {:.3} m, wider than the longest reach of any \
