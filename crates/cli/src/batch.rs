@@ -324,7 +324,7 @@ fn replay(
     plan: &saltus_chta::Plan,
     runs: usize,
 ) -> anyhow::Result<MonteCarloSummary> {
-    let config = crate::run::config(s, None, Some(runs));
+    let config = saltus_mission::montecarlo_config(s, None, Some(runs));
     let hops = saltus_lift::lift(plan, cut, s.gravity);
     let cast = saltus_collision::TerrainCheck::around(terrain, cut, 30.0)?;
     let world = saltus_montecarlo::World {

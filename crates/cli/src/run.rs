@@ -95,28 +95,6 @@ fn write(path: &std::path::Path, text: &str) -> Result<(), crate::Io> {
     crate::write_output(path, text.as_bytes())
 }
 
-/// The Monte-Carlo configuration of a scenario's `[montecarlo]` table, with `seed` and `runs`
-/// overriding it.
-pub fn config(scenario: &Scenario, seed: Option<u64>, runs: Option<usize>) -> Config {
-    let mc = scenario.montecarlo;
-    let d = Config::default();
-    Config {
-        seed: seed.or(mc.seed).unwrap_or(d.seed),
-        runs: runs.or(mc.runs).unwrap_or(d.runs),
-        noise: saltus_montecarlo::Noise {
-            accel_psd: mc.process_noise.unwrap_or(d.noise.accel_psd),
-            step_s: mc.step_s.unwrap_or(d.noise.step_s),
-            ..d.noise
-        },
-        drift: saltus_montecarlo::Drift {
-            samples: mc.drift_samples.unwrap_or(d.drift.samples),
-            variance_m2: mc.drift_variance.unwrap_or(d.drift.variance_m2),
-        },
-        goal_tolerance_m: mc.goal_tolerance.unwrap_or(d.goal_tolerance_m),
-        max_hops: mc.max_hops.unwrap_or(d.max_hops),
-    }
-}
-
 /// A progress bar with rate and ETA on stderr, hidden when stdout is not a terminal.
 fn progress_bar(len: u64) -> indicatif::ProgressBar {
     use std::io::IsTerminal as _;
@@ -203,7 +181,7 @@ pub fn run(args: &RunArgs) -> anyhow::Result<ExitCode> {
         gravity: m.chain.gravity(),
         rule: &m.scenario.rules.forward,
     };
-    let config = config(&m.scenario, args.seed, args.runs);
+    let config = saltus_mission::montecarlo_config(&m.scenario, args.seed, args.runs);
     let loops = 3 + usize::from(strict.is_some());
     let bar = progress_bar(((1 + loops) * config.runs) as u64);
     let tick = || bar.inc(1);

@@ -172,6 +172,33 @@ pub fn objective_risk(scenario: &Scenario) -> Option<RiskOptions> {
     (!matches!(scenario.objective, Objective::FewestHops)).then(|| risk_options(scenario, false))
 }
 
+/// The Monte-Carlo configuration of a scenario's `[montecarlo]` table, with `seed` and `runs`
+/// overriding it.
+#[must_use]
+pub fn montecarlo_config(
+    scenario: &Scenario,
+    seed: Option<u64>,
+    runs: Option<usize>,
+) -> saltus_montecarlo::Config {
+    let mc = scenario.montecarlo;
+    let d = saltus_montecarlo::Config::default();
+    saltus_montecarlo::Config {
+        seed: seed.or(mc.seed).unwrap_or(d.seed),
+        runs: runs.or(mc.runs).unwrap_or(d.runs),
+        noise: saltus_montecarlo::Noise {
+            accel_psd: mc.process_noise.unwrap_or(d.noise.accel_psd),
+            step_s: mc.step_s.unwrap_or(d.noise.step_s),
+            ..d.noise
+        },
+        drift: saltus_montecarlo::Drift {
+            samples: mc.drift_samples.unwrap_or(d.drift.samples),
+            variance_m2: mc.drift_variance.unwrap_or(d.drift.variance_m2),
+        },
+        goal_tolerance_m: mc.goal_tolerance.unwrap_or(d.goal_tolerance_m),
+        max_hops: mc.max_hops.unwrap_or(d.max_hops),
+    }
+}
+
 /// The success model of a scenario on a slice of `terrain`.
 #[must_use]
 pub fn success_model<'a>(
