@@ -129,6 +129,7 @@ fn run() -> anyhow::Result<ExitCode> {
 /// found in itself.
 fn is_internal(err: &anyhow::Error) -> bool {
     err.downcast_ref::<Internal>().is_some()
+        || err.downcast_ref::<saltus_batch::BatchError>().is_some_and(|e| e.is_internal())
         || err.downcast_ref::<saltus_mission::MissionError>().is_some_and(|e| e.is_internal())
         || matches!(
             err.downcast_ref::<saltus_chta::PlanError>(),
@@ -143,7 +144,9 @@ fn main() -> ExitCode {
             eprintln!("saltus: error: {err:#}");
             if is_internal(&err) {
                 ExitCode::from(EXIT_INTERNAL)
-            } else if err.downcast_ref::<Io>().is_some() {
+            } else if err.downcast_ref::<Io>().is_some()
+                || err.downcast_ref::<saltus_batch::BatchError>().is_some_and(|e| e.is_output())
+            {
                 ExitCode::from(EXIT_IO)
             } else {
                 ExitCode::from(EXIT_INVALID)

@@ -1,0 +1,42 @@
+//! Batches of missions, the way `saltus batch` and `saltus merge` run them: the missions of a
+//! manifest (explicit ones, then each `[[generate]]`, drawn from its seed), a deterministic
+//! share of them per shard, one JSON [`Line`] per mission, results files that a killed run
+//! leaves whole but for at most one torn last line (cut off on resume), the batch record beside
+//! a sharded output, the summary added up line by line, and the merge of shards into the lines
+//! of one run.
+//!
+//! ```no_run
+//! use saltus_batch::{Batch, Output, Shard, done};
+//!
+//! let batch = Batch::load("missions.toml".as_ref())?;
+//! let out = std::path::Path::new("results.jsonl");
+//! let shard = Shard::from_env(Some("0/4"))?;
+//! let before = done(out, false)?;
+//! let output = Output::open(out, &before)?;
+//! let tally = batch.run(batch.todo(shard, &before.ids), None, &output, &|| {})?;
+//! print!("{}", saltus_batch::summary(&before.tally.merged(tally)));
+//! # Ok::<(), saltus_batch::BatchError>(())
+//! ```
+//!
+//! The library prints nothing and never exits: progress is a callback, warnings are values,
+//! and every failure is a [`BatchError`] variant.
+
+mod command;
+mod error;
+mod line;
+mod merge;
+mod missions;
+mod record;
+mod results;
+mod shard;
+mod tally;
+
+pub use command::{resume_command, shell_word};
+pub use error::{BatchError, DrawError};
+pub use line::{Line, MonteCarloSummary, run_one};
+pub use merge::{MergeWarning, Merged, merge, natural_cmp};
+pub use missions::{Batch, Mission, Missions};
+pub use record::{agree_on_record, read_record};
+pub use results::{Complete, Done, Output, done, parse_line, read_complete};
+pub use shard::{Shard, ShardSource};
+pub use tally::{SLOWEST, Tally, summary};

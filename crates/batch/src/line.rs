@@ -1,0 +1,193 @@
+//! One mission run to its result line.
+
+use std::collections::BTreeMap;
+use std::time::Instant;
+
+use saltus_format::scenario::Scenario;
+use saltus_mission::{objective_risk, plan_checked, slice_and_chain};
+use saltus_terrain::Terrain;
+use serde::{Deserialize, Serialize};
+
+use crate::missions::{Batch, Mission};
+
+/// The open-loop replay of a mission, as its line gives it.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct MonteCarloSummary {
+    /// Flights per hop.
+    pub runs: usize,
+    /// The replay's seed.
+    pub seed: u64,
+    /// Median landing error of every hop, in order, m.
+    pub median_error_m: Vec<Option<f64>>,
+    /// The distribution of the last landing's error, m.
+    pub final_error_m: Option<saltus_montecarlo::Stats>,
+    /// Failed flights by kind.
+    pub failures: BTreeMap<String, u64>,
+}
+
+/// One line of the results: a mission and what came of it.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Line {
+    /// The mission's id.
+    pub id: String,
+    /// Its terrain's id.
+    pub terrain: String,
+    /// m, world.
+    pub start: [f64; 3],
+    /// m, world.
+    pub goal: [f64; 3],
+    /// `feasible`, `infeasible` or `error`.
+    pub status: String,
+    /// The plan's hops, when feasible.
+    pub hop_count: Option<usize>,
+    /// The sum of the plan's take-off speeds, m/s, when feasible.
+    pub total_takeoff_speed: Option<f64>,
+    /// The resolution the plan was found at.
+    pub points_per_segment: Option<usize>,
+    /// Wall time of the mission, s.
+    pub time_s: f64,
+    /// Why it is infeasible or an error.
+    #[serde(skip_serializing_if = "Option::is_none", default)]
+    pub reason: Option<String>,
+    /// The open-loop replay (`--montecarlo`), when feasible.
+    #[serde(skip_serializing_if = "Option::is_none", default)]
+    pub montecarlo: Option<MonteCarloSummary>,
+}
+
+impl Line {
+    /// The horizontal start-goal distance, m.
+    #[must_use]
+    pub fn distance_m(&self) -> f64 {
+        (self.goal[0] - self.start[0]).hypot(self.goal[1] - self.start[1])
+    }
+}
+
+/// Why one mission gave no plan: its line's `reason`.
+#[derive(Debug, thiserror::Error)]
+enum Failure {
+    #[error(transparent)]
+    Mission(#[from] saltus_mission::MissionError),
+    #[error(transparent)]
+    Terrain(#[from] saltus_collision::CheckError),
+    /// The replay's own fault; its cause is in the message, as the CLI's internal errors say it.
+    #[error("internal error (please report): open loop: {0}")]
+    OpenLoop(saltus_montecarlo::ReplayError),
+}
+
+/// `err` and its sources, each after `: `.
+fn chain(err: &dyn std::error::Error) -> String {
+    let mut text = err.to_string();
+    let mut source = err.source();
+    while let Some(s) = source {
+        text.push_str(": ");
+        text.push_str(&s.to_string());
+        source = s.source();
+    }
+    text
+}
+
+/// Plans mission `m` of `batch` (and replays it open loop `montecarlo` times when feasible):
+/// its line. A mission that fails is a line with status `error` and the reason, never an error
+/// of the batch.
+#[must_use]
+pub fn run_one(batch: &Batch, m: &Mission, montecarlo: Option<usize>) -> Line {
+    let t0 = Instant::now();
+    let entry = &batch.manifest.terrains[m.terrain];
+    let terrain = &batch.terrains[m.terrain];
+    let mut s = batch.manifest.scenario.clone();
+    (s.start, s.goal) = (m.start, m.goal);
+    s.terrain.clone_from(&entry.path);
+    let mut summary = None;
+    let result = (|| -> Result<saltus_chta::Plan, Failure> {
+        let (cut, chain) = slice_and_chain(&s, terrain)?;
+        let plan = plan_checked(&s, terrain, &cut, &chain, objective_risk(&s))?;
+        if let (true, Some(runs)) = (plan.is_feasible(), montecarlo) {
+            summary = Some(replay(&s, terrain, &cut, &plan, runs)?);
+        }
+        Ok(plan)
+    })();
+    let mut line = Line {
+        id: m.id.clone(),
+        terrain: entry.id.clone(),
+        start: m.start,
+        goal: m.goal,
+        status: String::new(),
+        hop_count: None,
+        total_takeoff_speed: None,
+        points_per_segment: None,
+        time_s: 0.0,
+        reason: None,
+        montecarlo: None,
+    };
+    match result {
+        Ok(plan) => {
+            line.points_per_segment = Some(plan.points_per_segment);
+            match &plan.outcome {
+                saltus_chta::Outcome::Feasible(h) => {
+                    line.status = "feasible".to_owned();
+                    line.hop_count = Some(h.len());
+                    line.total_takeoff_speed = Some(plan.total_takeoff_speed());
+                }
+                saltus_chta::Outcome::Infeasible(u) => {
+                    line.status = "infeasible".to_owned();
+                    line.reason = Some(saltus_format::plan::reason(u));
+                }
+                saltus_chta::Outcome::Unsafe(u) => {
+                    line.status = "infeasible".to_owned();
+                    line.reason = Some(saltus_format::plan::unsafe_reason(u));
+                }
+            }
+        }
+        Err(e) => {
+            line.status = "error".to_owned();
+            line.reason = Some(chain(&e));
+        }
+    }
+    line.montecarlo = summary;
+    line.time_s = t0.elapsed().as_secs_f64();
+    line
+}
+
+/// The open-loop replay of one mission's plan.
+fn replay(
+    s: &Scenario,
+    terrain: &Terrain,
+    cut: &saltus_slice::Slice,
+    plan: &saltus_chta::Plan,
+    runs: usize,
+) -> Result<MonteCarloSummary, Failure> {
+    let config = saltus_mission::montecarlo_config(s, None, Some(runs));
+    let hops = saltus_lift::lift(plan, cut, s.gravity);
+    let cast = saltus_collision::TerrainCheck::around(terrain, cut, 30.0)?;
+    let world = saltus_montecarlo::World {
+        terrain,
+        cast: &cast,
+        gravity: s.gravity,
+        rule: &s.rules.forward,
+    };
+    let open =
+        saltus_montecarlo::open_loop(&world, &hops, &config, &|| {}).map_err(Failure::OpenLoop)?;
+    let failures = open.failures.iter().map(|(k, n)| (k.to_string(), *n)).collect();
+    Ok(MonteCarloSummary {
+        runs,
+        seed: config.seed,
+        median_error_m: open.landings.iter().map(|l| l.error_m.map(|e| e.median)).collect(),
+        final_error_m: open.landings.last().and_then(|l| l.error_m),
+        failures,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[derive(Debug, thiserror::Error)]
+    #[error("outer")]
+    struct Outer(#[source] std::io::Error);
+
+    #[test]
+    fn a_reason_names_every_cause_as_the_cli_prints_errors() {
+        let e = Outer(std::io::Error::other("inner"));
+        assert_eq!(chain(&e), "outer: inner");
+    }
+}

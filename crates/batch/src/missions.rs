@@ -1,0 +1,251 @@
+//! The missions of a manifest: explicit ones, then each `[[generate]]` drawn from its seed, in a
+//! stable order, made one at a time as they are needed.
+
+use std::collections::{BTreeMap, BTreeSet};
+use std::path::{Path, PathBuf};
+
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha12Rng;
+use rayon::prelude::*;
+use saltus_format::manifest::{self, Manifest};
+use saltus_terrain::raster::PngScale;
+use saltus_terrain::{LoadOptions, Terrain};
+
+use crate::results::Output;
+use crate::shard::Shard;
+use crate::tally::Tally;
+use crate::{BatchError, DrawError};
+
+/// One mission to run.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Mission {
+    /// Its id: the manifest's, or `<terrain>-<seed>-<n>` for the n-th of a `[[generate]]`.
+    pub id: String,
+    /// Its terrain's index in the manifest.
+    pub terrain: usize,
+    /// m, world.
+    pub start: [f64; 3],
+    /// m, world.
+    pub goal: [f64; 3],
+}
+
+/// A batch: a valid manifest, read from its path, with its terrains loaded.
+#[derive(Debug)]
+pub struct Batch {
+    /// Where the manifest was read from, as given.
+    pub path: PathBuf,
+    /// The manifest.
+    pub manifest: Manifest,
+    /// Its terrains, in its order.
+    pub terrains: Vec<Terrain>,
+}
+
+impl Batch {
+    /// The manifest at `path`, its terrains and every mission it makes, each id once: every
+    /// mission is drawn once here, so a bad `[[generate]]` stops the batch before any runs.
+    ///
+    /// # Errors
+    /// [`BatchError::Manifest`], [`BatchError::Terrain`], [`BatchError::DuplicateId`],
+    /// [`BatchError::Draw`].
+    pub fn load(path: &Path) -> Result<Self, BatchError> {
+        let manifest = manifest::read(path)
+            .map_err(|source| BatchError::Manifest { path: path.to_owned(), source })?;
+        let terrains = manifest
+            .terrains
+            .iter()
+            .map(|t| {
+                let png = t.raster.map(|r| PngScale {
+                    cell_size_m: r.cell_size,
+                    z_scale_m: r.z_scale,
+                    z_offset_m: r.z_offset,
+                });
+                Terrain::load(&t.path, &LoadOptions { png })
+                    .map_err(|source| BatchError::Terrain { id: t.id.clone(), source })
+            })
+            .collect::<Result<_, _>>()?;
+        let batch = Self { path: path.to_owned(), manifest, terrains };
+        let missions = batch.missions();
+        if let Some(id) = missions.duplicate() {
+            return Err(BatchError::DuplicateId { path: path.to_owned(), id });
+        }
+        for mission in missions.iter() {
+            mission.map_err(|e| batch.draw_error(e))?;
+        }
+        Ok(batch)
+    }
+
+    /// Its missions.
+    #[must_use]
+    pub fn missions(&self) -> Missions<'_> {
+        Missions::new(&self.manifest, &self.terrains)
+    }
+
+    fn draw_error(&self, source: DrawError) -> BatchError {
+        BatchError::Draw { path: self.path.clone(), source }
+    }
+
+    /// The missions of `shard` (all without one) whose ids are not in `done`, in order, made
+    /// as they are taken.
+    pub fn todo<'a>(
+        &'a self,
+        shard: Option<Shard>,
+        done: &'a BTreeSet<String>,
+    ) -> impl Iterator<Item = Result<Mission, DrawError>> + Send + 'a {
+        self.missions()
+            .all()
+            .enumerate()
+            .filter(move |(i, _)| shard.is_none_or(|s| s.holds(*i)))
+            .map(|(_, x)| x)
+            .filter(|x| x.as_ref().map_or(true, |x| !done.contains(&x.id)))
+    }
+
+    /// Runs `todo` on the current rayon pool, writing each mission's line to `output` as it
+    /// finishes and calling `progress` after each; the tally of the lines written.
+    ///
+    /// # Errors
+    /// The first failed write ([`BatchError::Io`]) stops the run; a draw that fails
+    /// ([`BatchError::Draw`], not after [`Batch::load`]).
+    pub fn run(
+        &self,
+        todo: impl Iterator<Item = Result<Mission, DrawError>> + Send,
+        montecarlo: Option<usize>,
+        output: &Output,
+        progress: &(dyn Fn() + Sync),
+    ) -> Result<Tally, BatchError> {
+        // Added up as one result: the first failed write (a full disk) stops the run.
+        todo.par_bridge()
+            .try_fold(Tally::default, |mut tally, x| {
+                let x = x.map_err(|e| self.draw_error(e))?;
+                let line = crate::line::run_one(self, &x, montecarlo);
+                output.write(&line)?;
+                progress();
+                tally.add(&line);
+                Ok::<_, BatchError>(tally)
+            })
+            .try_reduce(Tally::default, |a, b| Ok(a.merged(b)))
+    }
+}
+
+/// The missions of a manifest in a stable order (explicit ones, then each `[[generate]]`),
+/// made one at a time as they are needed: a batch never holds them all.
+#[derive(Clone, Debug)]
+pub struct Missions<'a> {
+    manifest: &'a Manifest,
+    terrains: &'a [Terrain],
+    index: BTreeMap<&'a str, usize>,
+}
+
+impl<'a> Missions<'a> {
+    /// The missions of `manifest` on its `terrains` (loaded, in its order).
+    #[must_use]
+    pub fn new(manifest: &'a Manifest, terrains: &'a [Terrain]) -> Self {
+        let index = manifest.terrains.iter().enumerate().map(|(i, t)| (t.id.as_str(), i)).collect();
+        Self { manifest, terrains, index }
+    }
+
+    /// How many.
+    #[must_use]
+    pub fn len(&self) -> usize {
+        self.manifest.missions.len() + self.manifest.generate.iter().map(|g| g.count).sum::<usize>()
+    }
+
+    /// Whether there are none.
+    #[must_use]
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// Every mission, in order.
+    ///
+    /// # Errors
+    /// (Per item) when a `[[generate]]` entry cannot draw a start and goal both on its terrain.
+    pub fn iter(&self) -> impl Iterator<Item = Result<Mission, DrawError>> + Send + '_ {
+        self.clone().all()
+    }
+
+    /// Every mission, in order, owning its borrows of the manifest.
+    fn all(self) -> impl Iterator<Item = Result<Mission, DrawError>> + Send + 'a {
+        let Self { manifest, terrains, index } = self;
+        let explicit = manifest.missions.iter().map({
+            let index = index.clone();
+            move |e| {
+                Ok(Mission {
+                    id: e.id.clone(),
+                    terrain: index[e.terrain.as_str()],
+                    start: e.start,
+                    goal: e.goal,
+                })
+            }
+        });
+        let generated = manifest.generate.iter().enumerate().flat_map(move |(gi, g)| {
+            let t = index[g.terrain.as_str()];
+            let mut rng = ChaCha12Rng::seed_from_u64(g.seed);
+            (0..g.count).map(move |n| draw(gi, g, (t, &terrains[t]), n, &mut rng))
+        });
+        explicit.chain(generated)
+    }
+
+    /// The first id that two missions share. Generated ids are `<terrain>-<seed>-<n>`, read
+    /// from the right (seed and n have no dashes): two `[[generate]]` entries share ids only
+    /// when they share terrain and seed, and an explicit id is generated when it reads as one
+    /// of theirs with n under the count.
+    #[must_use]
+    pub fn duplicate(&self) -> Option<String> {
+        let mut explicit = BTreeSet::new();
+        if let Some(e) = self.manifest.missions.iter().find(|e| !explicit.insert(e.id.as_str())) {
+            return Some(e.id.clone());
+        }
+        let live: Vec<_> = self.manifest.generate.iter().filter(|g| g.count > 0).collect();
+        for (i, g) in live.iter().enumerate() {
+            if live[..i].iter().any(|h| h.terrain == g.terrain && h.seed == g.seed) {
+                return Some(format!("{}-{}-0", g.terrain, g.seed));
+            }
+        }
+        explicit
+            .into_iter()
+            .find(|id| {
+                let mut parts = id.rsplitn(3, '-');
+                let (Some(n), Some(seed), Some(terrain)) =
+                    (parts.next(), parts.next(), parts.next())
+                else {
+                    return false;
+                };
+                live.iter().any(|g| {
+                    g.terrain == terrain
+                        && g.seed.to_string() == seed
+                        && n.parse::<usize>().is_ok_and(|k| k < g.count && k.to_string() == n)
+                })
+            })
+            .map(str::to_owned)
+    }
+}
+
+/// Mission `n` of `[[generate]]` entry `gi`: draws until both ends lie on the surface; a
+/// terrain too small for the distances (or too full of holes) is an error of the manifest.
+fn draw(
+    gi: usize,
+    g: &manifest::GenerateEntry,
+    (t, terrain): (usize, &Terrain),
+    n: usize,
+    rng: &mut ChaCha12Rng,
+) -> Result<Mission, DrawError> {
+    let (x0, x1, y0, y1) = terrain.extent();
+    for _ in 0..1000 {
+        let (sx, sy) = (rng.random_range(x0..=x1), rng.random_range(y0..=y1));
+        let d = rng.random_range(g.min_distance..=g.max_distance);
+        let a = rng.random_range(0.0..std::f64::consts::TAU);
+        let (gx, gy) = (sx + d * a.cos(), sy + d * a.sin());
+        if let (Some(sz), Some(gz)) = (terrain.height_at(sx, sy), terrain.height_at(gx, gy)) {
+            let id = format!("{}-{}-{n}", g.terrain, g.seed);
+            return Ok(Mission { id, terrain: t, start: [sx, sy, sz], goal: [gx, gy, gz] });
+        }
+    }
+    Err(DrawError {
+        entry: gi,
+        terrain: g.terrain.clone(),
+        n,
+        min_distance: g.min_distance,
+        max_distance: g.max_distance,
+        extent: (x0, x1, y0, y1),
+    })
+}
