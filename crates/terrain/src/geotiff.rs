@@ -8,13 +8,27 @@ use tiff::decoder::ifd::Value;
 use tiff::decoder::{Decoder, DecodingResult, Limits};
 use tiff::tags::Tag;
 
+use crate::geographic::GeoExtent;
 use crate::grid::{Extent, Grid, GridError, TerrainError, sample_range};
 use crate::raster::{MAX_SAMPLES, check_size, grid_error, io_error, same_text_value};
+use crate::{Dem, DemWindow, Terrain};
 
 /// GeoKey id of GTModelTypeGeoKey.
 const GT_MODEL_TYPE_GEO_KEY: u16 = 1024;
 /// GeoKey id of GTRasterTypeGeoKey.
 const GT_RASTER_TYPE_GEO_KEY: u16 = 1025;
+/// GeoKey id of GeographicTypeGeoKey (the geographic coordinate system's EPSG code).
+const GEOGRAPHIC_TYPE_GEO_KEY: u16 = 2048;
+/// GeoKey id of GeogLinearUnitsGeoKey (the unit of the ellipsoid's axes).
+const GEOG_LINEAR_UNITS_GEO_KEY: u16 = 2052;
+/// GeoKey id of GeogAngularUnitsGeoKey (the unit of longitude and latitude).
+const GEOG_ANGULAR_UNITS_GEO_KEY: u16 = 2054;
+/// GeoKey id of GeogEllipsoidGeoKey (the ellipsoid's EPSG code).
+const GEOG_ELLIPSOID_GEO_KEY: u16 = 2056;
+/// GeoKey id of GeogSemiMajorAxisGeoKey (a DOUBLE in GeoDoubleParams).
+const GEOG_SEMI_MAJOR_AXIS_GEO_KEY: u16 = 2057;
+/// The tag of the GeoKeys' DOUBLE values.
+const GEO_DOUBLE_PARAMS: u16 = 34736;
 /// GDAL's metadata tag: XML with, among others, each band's scale and offset.
 const GDAL_METADATA: u16 = 42112;
 
@@ -48,10 +62,14 @@ fn numbers(value: Value) -> Option<Vec<f64>> {
     Some(out)
 }
 
-/// Geo-referencing of a north-up raster: the position of sample (0, 0) and the spacing.
+/// Geo-referencing of a north-up raster: the position of sample (0, 0) and the spacing, in
+/// projected metres, or for a geographic raster in degrees of longitude and latitude.
 struct GeoRef {
     origin: (f64, f64),
     spacing: (f64, f64),
+    /// For a geographic raster (GTModelTypeGeoKey = 2), the body's radius in metres, or why
+    /// the file does not give it.
+    geographic: Option<Result<f64, TerrainError>>,
 }
 
 /// Reads a single-band GeoTIFF DEM.
@@ -71,8 +89,9 @@ struct GeoRef {
 /// x = X + (c - i + 0.5) sx, y = Y - (r - j + 0.5) sy, at the pixel centre; PixelIsPoint (2)
 /// ties the sample itself, without the half pixel. A file without geo-referencing tags is an
 /// error rather than silently placed at the origin. The projection is not interpreted, but a
-/// GTModelTypeGeoKey other than 1 (projected) is refused: a geographic DEM (2, longitude and
-/// latitude in degrees) would otherwise be read as if degrees were metres.
+/// GTModelTypeGeoKey other than 1 (projected) is refused here: a geographic DEM (2, longitude
+/// and latitude in degrees) would otherwise be read as if degrees were metres; it is read by
+/// [`read_dem_window`] (and [`crate::Terrain::load_dem`]).
 ///
 /// Samples whose raw value equals the GDAL_NODATA tag's value are holes: exactly for integer samples, within
 /// 1e-6 relative for floats (the text "-3.4028227e+38" is not exactly the float32 value it
@@ -96,6 +115,60 @@ pub fn read_geotiff(path: &Path) -> Result<Grid, TerrainError> {
 /// As [`read_geotiff`], and a [`TerrainError::Format`] giving the DEM's extent when the window
 /// misses the DEM.
 pub fn read_geotiff_window(path: &Path, window: Option<&Extent>) -> Result<Grid, TerrainError> {
+    let (grid, _) = read_window(path, |geographic| match geographic {
+        None => Ok(window.copied()),
+        Some(_) => Err(refuse_geographic(path)),
+    })?;
+    Ok(grid)
+}
+
+/// Reads a GeoTIFF DEM in projected metres or, with GTModelTypeGeoKey = 2, in longitude and
+/// latitude degrees, of it only the part under `window` (the whole file when `None`): its
+/// [`DemWindow::projected`] for a projected DEM, its [`DemWindow::geographic`] of the body's
+/// radius for a geographic one.
+///
+/// The body's radius of a geographic DEM is GeogSemiMajorAxisGeoKey (2057, in the unit of
+/// GeogLinearUnitsGeoKey, 2052: metres or kilometres), or the semi-major axis of a known
+/// GeogEllipsoidGeoKey (2056: 7030 WGS 84, 7019 GRS 1980, 7043 WGS 72, 7035 the sphere of
+/// 6 371 000 m) or GeographicTypeGeoKey (2048: 4326, 4269, 4258, 4322). Angles must be in
+/// degrees (GeogAngularUnitsGeoKey, 2054, absent, 9102 or 9122).
+///
+/// # Errors
+/// As [`read_geotiff_window`], and for a geographic DEM a [`TerrainError::Format`] naming the
+/// key when the radius or the angular unit is missing or not usable.
+pub fn read_dem_window(path: &Path, window: Option<&DemWindow>) -> Result<Dem, TerrainError> {
+    let (grid, radius_m) = read_window(path, |geographic| {
+        Ok(match (geographic, window) {
+            (_, None) => None,
+            (None, Some(w)) => Some(w.projected),
+            (Some(r), Some(w)) => Some((w.geographic)(r).as_grid_extent()),
+        })
+    })?;
+    Ok(match radius_m {
+        None => Dem::Projected(Terrain::Grid(grid)),
+        Some(r) => Dem::Geographic(crate::geographic::dem(path, grid, r)),
+    })
+}
+
+/// The refusal of a geographic GeoTIFF where projected metres are needed.
+fn refuse_geographic(path: &Path) -> TerrainError {
+    TerrainError::format(
+        path,
+        "GeoKeyDirectory (34735): GTModelTypeGeoKey (1024) is 2 (geographic: longitude and \
+         latitude in degrees), not metres, where this reader needs projected metres: \
+         `saltus plan`, `saltus run` and `saltus slice` read geographic DEMs (in a local \
+         east-north-up frame), `saltus batch` does not yet; reproject it to a local projection \
+         first, e.g. `gdalwarp -t_srs \"+proj=eqc +lat_ts=<latitude> +lon_0=<longitude> \
+         +R=<body radius in m>\" in.tif out.tif` (3396190 m for Mars)",
+    )
+}
+
+/// Reads the part of a GeoTIFF under the window `window` gives for the file's model (`None`
+/// for projected metres, the body's radius in metres for a geographic DEM), and that radius.
+fn read_window(
+    path: &Path,
+    window: impl FnOnce(Option<f64>) -> Result<Option<Extent>, TerrainError>,
+) -> Result<(Grid, Option<f64>), TerrainError> {
     let file = File::open(path).map_err(|e| io_error(path, e))?;
     let tiff_error = |e: tiff::TiffError| match e {
         tiff::TiffError::IoError(e) if e.kind() == io::ErrorKind::UnexpectedEof => {
@@ -181,6 +254,13 @@ pub fn read_geotiff_window(path: &Path, window: Option<&Extent>) -> Result<Grid,
         };
     let compression = decoder.find_tag_unsigned::<u16>(Tag::Compression).map_err(tiff_error)?;
     check_compression(path, compression)?;
+    let radius_m = geo.geographic.transpose()?;
+    let window = window(radius_m)?;
+    let window = window.as_ref();
+    let describe = |e: &Extent| match radius_m {
+        None => e.to_string(),
+        Some(_) => GeoExtent::of_grid(e).to_string(),
+    };
 
     let dem_extent = || Extent {
         x_min_m: geo.origin.0,
@@ -193,7 +273,11 @@ pub fn read_geotiff_window(path: &Path, window: Option<&Extent>) -> Result<Grid,
         Some(w) => sample_range(cols, rows, geo.origin, geo.spacing, w).ok_or_else(|| {
             TerrainError::format(
                 path,
-                format!("the mission's corridor ({w}) is outside the DEM ({})", dem_extent()),
+                format!(
+                    "the mission's corridor ({}) is outside the DEM ({})",
+                    describe(w),
+                    describe(&dem_extent())
+                ),
             )
         })?,
     };
@@ -205,9 +289,11 @@ pub fn read_geotiff_window(path: &Path, window: Option<&Extent>) -> Result<Grid,
             Some(w) => TerrainError::format(
                 path,
                 format!(
-                    "the mission's corridor ({w}) covers {wc} x {wr} samples of the DEM ({dem}); \
+                    "the mission's corridor ({}) covers {wc} x {wr} samples of the DEM ({}); \
                      at most {MAX_SAMPLES} samples are read: is the start or the goal outside \
-                     the DEM?"
+                     the DEM?",
+                    describe(w),
+                    describe(&dem)
                 ),
             ),
         });
@@ -257,7 +343,7 @@ pub fn read_geotiff_window(path: &Path, window: Option<&Extent>) -> Result<Grid,
     // No-data is a raw value; GDAL's scale and offset then give the height.
     let heights = z.into_iter().map(|v| (!v.is_nan()).then_some(v * z_scale + z_offset));
     let grid = Grid::new(wc, wr, origin, geo.spacing, heights).map_err(|m| grid_error(path, m))?;
-    Ok(if window.is_some() { grid.cut_from(dem) } else { grid })
+    Ok((if window.is_some() { grid.cut_from(dem) } else { grid }, radius_m))
 }
 
 /// Which raw samples are holes: NaN, and the GDAL_NODATA value.
@@ -312,6 +398,7 @@ fn georeference<R: io::Read + io::Seek>(
     let scale = tag(Tag::ModelPixelScaleTag, "ModelPixelScale (33550)")?;
     let tiepoints = tag(Tag::ModelTiepointTag, "ModelTiepoint (33922)")?;
     let transform = tag(Tag::ModelTransformationTag, "ModelTransformation (34264)")?;
+    let doubles = tag(Tag::Unknown(GEO_DOUBLE_PARAMS), "GeoDoubleParams (34736)")?;
     let keys = match decoder.find_tag(Tag::GeoKeyDirectoryTag).map_err(&tiff_error)? {
         None => None,
         Some(v) => Some(v.into_u16_vec().map_err(|_| {
@@ -321,7 +408,10 @@ fn georeference<R: io::Read + io::Seek>(
             )
         })?),
     };
-    check_model_type(path, keys.as_deref())?;
+    let geographic = match keys.as_deref() {
+        Some(k) if model_type(path, k)? => Some(body_radius(path, k, doubles.as_deref())),
+        _ => None,
+    };
     let point = pixel_is_point(path, keys.as_deref())?;
     let half = if point { 0.0 } else { 0.5 };
     let bad = |m: String| TerrainError::format(path, m);
@@ -363,6 +453,7 @@ fn georeference<R: io::Read + io::Seek>(
         return Ok(GeoRef {
             origin: (x + (half - i) * sx, y - (half - j) * sy),
             spacing: (sx, sy),
+            geographic,
         });
     }
 
@@ -397,7 +488,11 @@ fn georeference<R: io::Read + io::Seek>(
                  and y < 0 (a north-up raster)"
             )));
         }
-        return Ok(GeoRef { origin: (d + half * sx, h - half * sy), spacing: (sx, sy) });
+        return Ok(GeoRef {
+            origin: (d + half * sx, h - half * sy),
+            spacing: (sx, sy),
+            geographic,
+        });
     }
 
     Err(bad(match (scale.is_some(), tiepoints.is_some()) {
@@ -417,13 +512,8 @@ fn georeference<R: io::Read + io::Seek>(
     }))
 }
 
-/// The SHORT value of GeoKey `id` (named `name`) in a GeoKeyDirectory, `None` when absent.
-fn short_geo_key(
-    path: &Path,
-    dir: &[u16],
-    id: u16,
-    name: &str,
-) -> Result<Option<u16>, TerrainError> {
+/// The entry (location, count, value) of GeoKey `id` in a GeoKeyDirectory, `None` when absent.
+fn geo_key(path: &Path, dir: &[u16], id: u16) -> Result<Option<[u16; 3]>, TerrainError> {
     let bad = |m: String| TerrainError::format(path, format!("GeoKeyDirectory (34735): {m}"));
     let &[_, _, _, count, ..] = dir else {
         return Err(bad(format!("{} values; expected a 4-value header", dir.len())));
@@ -436,22 +526,127 @@ fn short_geo_key(
             entries.len()
         )));
     }
-    for key in entries.chunks_exact(4).take(count) {
-        let &[key_id, location, _, value] = key else { continue };
-        if key_id != id {
-            continue;
-        }
-        return match location {
-            0 => Ok(Some(value)),
-            34735 => dir.get(usize::from(value)).copied().map(Some).ok_or_else(|| {
+    Ok(entries.chunks_exact(4).take(count).find_map(|key| match *key {
+        [key_id, location, n, value] if key_id == id => Some([location, n, value]),
+        _ => None,
+    }))
+}
+
+/// The SHORT value of GeoKey `id` (named `name`) in a GeoKeyDirectory, `None` when absent.
+fn short_geo_key(
+    path: &Path,
+    dir: &[u16],
+    id: u16,
+    name: &str,
+) -> Result<Option<u16>, TerrainError> {
+    let bad = |m: String| TerrainError::format(path, format!("GeoKeyDirectory (34735): {m}"));
+    match geo_key(path, dir, id)? {
+        None => Ok(None),
+        Some([0, _, value]) => Ok(Some(value)),
+        Some([34735, _, value]) => {
+            dir.get(usize::from(value)).copied().map(Some).ok_or_else(|| {
                 bad(format!("{name} ({id}) points at value {value}, past the directory"))
-            }),
-            other => {
-                Err(bad(format!("{name} ({id}) is stored in tag {other}; expected a SHORT value")))
+            })
+        }
+        Some([other, ..]) => {
+            Err(bad(format!("{name} ({id}) is stored in tag {other}; expected a SHORT value")))
+        }
+    }
+}
+
+/// The DOUBLE value of GeoKey `id` (named `name`), from GeoDoubleParams, `None` when absent.
+fn double_geo_key(
+    path: &Path,
+    dir: &[u16],
+    doubles: Option<&[f64]>,
+    id: u16,
+    name: &str,
+) -> Result<Option<f64>, TerrainError> {
+    let bad = |m: String| TerrainError::format(path, format!("GeoKeyDirectory (34735): {m}"));
+    match geo_key(path, dir, id)? {
+        None => Ok(None),
+        Some([GEO_DOUBLE_PARAMS, _, value]) => {
+            doubles.and_then(|d| d.get(usize::from(value))).copied().map(Some).ok_or_else(|| {
+                bad(format!(
+                    "{name} ({id}) points at value {value} of GeoDoubleParams (34736), which \
+                     the file does not hold"
+                ))
+            })
+        }
+        Some([other, ..]) => Err(bad(format!(
+            "{name} ({id}) is stored in tag {other}; expected a DOUBLE in GeoDoubleParams (34736)"
+        ))),
+    }
+}
+
+/// The semi-major axis, m, of the ellipsoids and geographic coordinate systems known by their
+/// EPSG code.
+fn known_radius_m(code: u16) -> Option<f64> {
+    match code {
+        // Ellipsoids WGS 84, GRS 1980, WGS 72, the sphere of 6 371 000 m.
+        7030 | 7019 => Some(6_378_137.0),
+        7043 => Some(6_378_135.0),
+        7035 => Some(6_371_000.0),
+        // Coordinate systems WGS 84, NAD83 and ETRS89 (GRS 1980), WGS 72.
+        4326 | 4269 | 4258 => Some(6_378_137.0),
+        4322 => Some(6_378_135.0),
+        _ => None,
+    }
+}
+
+/// The body's radius of a geographic GeoTIFF, m, from its GeoKeys (see [`read_dem_window`]).
+fn body_radius(path: &Path, dir: &[u16], doubles: Option<&[f64]>) -> Result<f64, TerrainError> {
+    let bad = |m: String| TerrainError::format(path, format!("GeoKeyDirectory (34735): {m}"));
+    let angular = short_geo_key(path, dir, GEOG_ANGULAR_UNITS_GEO_KEY, "GeogAngularUnitsGeoKey")?;
+    if let Some(unit) = angular.filter(|u| !matches!(u, 9102 | 9122)) {
+        return Err(bad(format!(
+            "GeogAngularUnitsGeoKey (2054) is {unit}; expected 9102 (degree): longitude and \
+             latitude are read in degrees"
+        )));
+    }
+    let axis = double_geo_key(
+        path,
+        dir,
+        doubles,
+        GEOG_SEMI_MAJOR_AXIS_GEO_KEY,
+        "GeogSemiMajorAxisGeoKey",
+    )?;
+    if let Some(a) = axis {
+        let unit = short_geo_key(path, dir, GEOG_LINEAR_UNITS_GEO_KEY, "GeogLinearUnitsGeoKey")?;
+        let factor = match unit {
+            None | Some(9001) => 1.0,
+            Some(9036) => 1000.0,
+            Some(other) => {
+                return Err(bad(format!(
+                    "GeogLinearUnitsGeoKey (2052) is {other}; expected 9001 (metre) or 9036 \
+                     (kilometre) for GeogSemiMajorAxisGeoKey (2057)"
+                )));
             }
         };
+        let radius = a * factor;
+        if !(radius.is_finite() && radius > 0.0) {
+            return Err(bad(format!(
+                "GeogSemiMajorAxisGeoKey (2057) is {a}; expected the body's radius > 0"
+            )));
+        }
+        return Ok(radius);
     }
-    Ok(None)
+    let ellipsoid = short_geo_key(path, dir, GEOG_ELLIPSOID_GEO_KEY, "GeogEllipsoidGeoKey")?;
+    let system = short_geo_key(path, dir, GEOGRAPHIC_TYPE_GEO_KEY, "GeographicTypeGeoKey")?;
+    if let Some(r) = ellipsoid.or(system).and_then(known_radius_m) {
+        return Ok(r);
+    }
+    let named = |key: &str, code: Option<u16>| {
+        code.map_or_else(String::new, |c| format!(", {key} is {c}, which saltus does not know"))
+    };
+    Err(bad(format!(
+        "the DEM is geographic (GTModelTypeGeoKey 2) but gives no body radius: \
+         GeogSemiMajorAxisGeoKey (2057) is missing{}{}; expected GeogSemiMajorAxisGeoKey in \
+         metres (GDAL writes it, e.g. 3396190 for Mars), or GeogEllipsoidGeoKey (2056) 7030, \
+         7019, 7043 or 7035, or GeographicTypeGeoKey (2048) 4326, 4269, 4258 or 4322",
+        named("GeogEllipsoidGeoKey (2056)", ellipsoid),
+        named("GeographicTypeGeoKey (2048)", system)
+    )))
 }
 
 /// Whether GTRasterTypeGeoKey says PixelIsPoint (`true`) or PixelIsArea (`false`, the default).
@@ -470,29 +665,24 @@ fn pixel_is_point(path: &Path, keys: Option<&[u16]>) -> Result<bool, TerrainErro
     }
 }
 
-/// Refuses a GeoTIFF whose GTModelTypeGeoKey says its coordinates are not projected metres.
-fn check_model_type(path: &Path, keys: Option<&[u16]>) -> Result<(), TerrainError> {
-    let Some(dir) = keys else { return Ok(()) };
-    let refuse = |what: &str| {
-        Err(TerrainError::format(
-            path,
-            format!(
-                "GeoKeyDirectory (34735): GTModelTypeGeoKey (1024) is {what}, not metres; saltus \
-                 reads DEMs in projected metres: reproject it to a local projection first, e.g. \
-                 `gdalwarp -t_srs \"+proj=eqc +lat_ts=<latitude> +lon_0=<longitude> +R=<body \
-                 radius in m>\" in.tif out.tif` (3396190 m for Mars)"
-            ),
-        ))
-    };
+/// Whether GTModelTypeGeoKey says the coordinates are geographic (`true`: longitude and
+/// latitude) or projected (`false`, also when absent); geocentric and other models are refused.
+fn model_type(path: &Path, dir: &[u16]) -> Result<bool, TerrainError> {
     match short_geo_key(path, dir, GT_MODEL_TYPE_GEO_KEY, "GTModelTypeGeoKey")? {
-        None | Some(1) => Ok(()),
-        Some(2) => refuse("2 (geographic: longitude and latitude in degrees)"),
-        Some(3) => refuse("3 (geocentric: x, y, z from the body's centre)"),
+        None | Some(1) => Ok(false),
+        Some(2) => Ok(true),
+        Some(3) => Err(TerrainError::format(
+            path,
+            "GeoKeyDirectory (34735): GTModelTypeGeoKey (1024) is 3 (geocentric: x, y, z from \
+             the body's centre), not metres on a map or degrees; reproject it to a local \
+             projection first, e.g. `gdalwarp -t_srs \"+proj=eqc +lat_ts=<latitude> \
+             +lon_0=<longitude> +R=<body radius in m>\" in.tif out.tif` (3396190 m for Mars)",
+        )),
         Some(other) => Err(TerrainError::format(
             path,
             format!(
                 "GeoKeyDirectory (34735): GTModelTypeGeoKey (1024) is {other}; expected 1 \
-                 (projected)"
+                 (projected) or 2 (geographic)"
             ),
         )),
     }
@@ -602,6 +792,7 @@ mod tests {
         keys: Option<&'a [u16]>,
         nodata: Option<&'a str>,
         metadata: Option<&'a str>,
+        doubles: Option<&'a [f64]>,
     }
 
     fn write_tiff<C>(w: u32, h: u32, data: &[C::Inner], geo: &Geo) -> Vec<u8>
@@ -625,6 +816,9 @@ mod tests {
             }
             if let Some(k) = geo.keys {
                 e.write_tag(Tag::GeoKeyDirectoryTag, k).unwrap();
+            }
+            if let Some(v) = geo.doubles {
+                e.write_tag(Tag::GeoDoubleParamsTag, v).unwrap();
             }
             if let Some(n) = geo.nodata {
                 e.write_tag(Tag::GdalNodata, n).unwrap();
@@ -1119,29 +1313,113 @@ mod tests {
         }
     }
 
+    /// GeoKeys of a geographic GeoTIFF: GTModelTypeGeoKey = 2, PixelIsArea, a user-defined
+    /// GeographicTypeGeoKey (32767) and `more` keys (4 values each).
+    fn geographic_keys(more: &[u16]) -> Vec<u16> {
+        let mut k = vec![1, 1, 0, 3 + (more.len() / 4) as u16];
+        k.extend([1024, 0, 1, 2, 1025, 0, 1, 1, 2048, 0, 1, 32767]);
+        k.extend_from_slice(more);
+        k
+    }
+
+    /// GeogSemiMajorAxisGeoKey at value 0 of GeoDoubleParams.
+    const SEMI_MAJOR: [u16; 4] = [2057, 34736, 1, 0];
+
     #[test]
-    fn geotiff_in_longitude_and_latitude_is_refused_naming_the_key() {
+    fn a_geographic_geotiff_reads_in_degrees_with_the_body_radius() {
         let d = dir();
-        // GTModelTypeGeoKey = 2 (geographic), GTRasterTypeGeoKey = 1, GeographicTypeGeoKey user.
-        let k = [1, 1, 0, 3, 1024, 0, 1, 2, 1025, 0, 1, 1, 2048, 0, 1, 32767];
-        let scale = [1e-5, 1e-5, 0.0];
-        let tie = [0.0, 0.0, 0.0, 137.4, -4.6, 0.0];
-        let g = Geo { scale: Some(&scale), tiepoint: Some(&tie), keys: Some(&k), ..Geo::default() };
-        let path = save(&d, "geo.tif", &write_tiff::<colortype::Gray32Float>(3, 2, &F32_3X2, &g));
+        let n = 11;
+        let (lon0, lat0) = (137.4, -4.6);
+        let (step, height) = crate::test_support::mars_slope(n, lon0);
+        let data = crate::test_support::samples(n, (lon0, lat0), step, &height);
+        // PixelIsArea: the tie point is the outer corner, half a pixel out.
+        let tie = [0.0, 0.0, 0.0, lon0 - step / 2.0, lat0 + step / 2.0, 0.0];
+        let scale = [step, step, 0.0];
+        let k = geographic_keys(&SEMI_MAJOR);
+        let g = Geo {
+            scale: Some(&scale),
+            tiepoint: Some(&tie),
+            keys: Some(&k),
+            doubles: Some(&[crate::test_support::MARS_M, 169.894_447_223_6]),
+            ..Geo::default()
+        };
+        let tif = |g: &Geo| write_tiff::<colortype::Gray32Float>(n as u32, n as u32, &data, g);
+        let path = save(&d, "geo.tif", &tif(&g));
+        let Ok(Dem::Geographic(dem)) = read_dem_window(&path, None) else { panic!() };
+        crate::test_support::check_geographic(&dem, (lon0, lat0), step, &height);
+        // The projected readers refuse it, naming the key and the commands that read it.
         let m = format_error(&path, read_geotiff(&path));
         assert!(m.contains("GTModelTypeGeoKey (1024) is 2 (geographic"), "{m}");
-        assert!(m.contains("gdalwarp -t_srs"), "{m}");
-        let mut k3 = k;
-        k3[7] = 3;
-        let g = Geo { keys: Some(&k3), ..g };
-        let path = save(&d, "gc.tif", &write_tiff::<colortype::Gray32Float>(3, 2, &F32_3X2, &g));
+        assert!(m.contains("saltus plan") && m.contains("gdalwarp -t_srs"), "{m}");
+        // A corridor in degrees reads its part; one off the DEM names the extent in degrees.
+        let corner = GeoExtent {
+            lon_min_deg: lon0,
+            lon_max_deg: lon0 + step,
+            lat_min_deg: lat0 - step,
+            lat_max_deg: lat0,
+        };
+        let window = |w: GeoExtent| {
+            read_dem_window(
+                &path,
+                Some(&DemWindow {
+                    projected: Extent { x_min_m: 0.0, x_max_m: 0.0, y_min_m: 0.0, y_max_m: 0.0 },
+                    geographic: &move |r| {
+                        assert_eq!(r, crate::test_support::MARS_M);
+                        w
+                    },
+                }),
+            )
+        };
+        let Ok(Dem::Geographic(part)) = window(corner) else { panic!() };
+        // The corner's 2 x 2 samples and one more on each side (rounding may add one).
+        assert!((3..=4).contains(&part.grid.cols) && (3..=4).contains(&part.grid.rows));
+        assert_eq!(part.grid.position(0, 0), dem.grid.position(0, 0));
+        assert_eq!(part.extent(), dem.extent());
+        let away = GeoExtent { lon_min_deg: 10.0, lon_max_deg: 11.0, ..corner };
+        let m = message(&window(away).unwrap_err());
+        assert!(m.contains("outside the DEM (longitude from 137.4 to"), "{m}");
+        assert!(m.contains("latitude from -4.6") && m.contains(" deg)"), "{m}");
+
+        // The radius in kilometres (GeogLinearUnitsGeoKey 9036), or from a known system.
+        let k = geographic_keys(&[2052, 0, 1, 9036, 2057, 34736, 1, 0]);
+        let km = Geo { keys: Some(&k), doubles: Some(&[3396.19]), ..g.clone() };
+        let Ok(Dem::Geographic(dem)) = read_dem_window(&save(&d, "km.tif", &tif(&km)), None) else {
+            panic!()
+        };
+        assert!((dem.radius_m - crate::test_support::MARS_M).abs() < 1e-6);
+        let k = [1, 1, 0, 2, 1024, 0, 1, 2, 2048, 0, 1, 4326];
+        let wgs = Geo { keys: Some(&k), doubles: None, ..g.clone() };
+        let Ok(Dem::Geographic(dem)) = read_dem_window(&save(&d, "w.tif", &tif(&wgs)), None) else {
+            panic!()
+        };
+        assert_eq!(dem.radius_m, 6_378_137.0);
+        // No radius, a bad one, or radians: errors naming the key.
+        for (more, doubles, want) in [
+            (vec![], None, "GeogSemiMajorAxisGeoKey (2057) is missing"),
+            (vec![2056, 0, 1, 7777], None, "GeogEllipsoidGeoKey (2056) is 7777"),
+            (SEMI_MAJOR.to_vec(), None, "GeogSemiMajorAxisGeoKey (2057) points at value 0"),
+            (SEMI_MAJOR.to_vec(), Some(-1.0), "GeogSemiMajorAxisGeoKey (2057) is -1"),
+            (vec![2054, 0, 1, 9101], None, "GeogAngularUnitsGeoKey (2054) is 9101"),
+            (vec![2052, 0, 1, 9002, 2057, 34736, 1, 0], Some(1.0), "GeogLinearUnitsGeoKey (2052)"),
+        ] {
+            let k = geographic_keys(&more);
+            let one = doubles.map(|v| [v]);
+            let bad = Geo { keys: Some(&k), doubles: one.as_ref().map(|v| &v[..]), ..g.clone() };
+            let path = save(&d, "bad.tif", &tif(&bad));
+            let m = format_error(&path, read_dem_window(&path, None).map(|_| dem.grid.clone()));
+            assert!(m.contains(want), "{want}: {m}");
+        }
+        // Geocentric is refused by every reader.
+        let k = [1, 1, 0, 1, 1024, 0, 1, 3];
+        let gc = Geo { keys: Some(&k), ..g.clone() };
+        let path = save(&d, "gc.tif", &tif(&gc));
         assert!(format_error(&path, read_geotiff(&path)).contains("is 3 (geocentric"));
+        let m = format_error(&path, read_dem_window(&path, None).map(|_| dem.grid.clone()));
+        assert!(m.contains("is 3 (geocentric"), "{m}");
         // Projected (1) reads.
-        let mut k1 = k;
-        k1[7] = 1;
-        let g = Geo { keys: Some(&k1), ..g };
-        let path = save(&d, "p.tif", &write_tiff::<colortype::Gray32Float>(3, 2, &F32_3X2, &g));
-        assert!(read_geotiff(&path).is_ok());
+        let k = [1, 1, 0, 1, 1024, 0, 1, 1];
+        let p = Geo { keys: Some(&k), ..g };
+        assert!(read_geotiff(&save(&d, "p.tif", &tif(&p))).is_ok());
     }
 
     #[test]

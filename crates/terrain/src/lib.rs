@@ -13,6 +13,7 @@
 //! ```
 
 pub mod asc;
+pub mod geographic;
 pub mod geotiff;
 pub mod grid;
 pub mod isis3;
@@ -27,6 +28,7 @@ mod test_support;
 
 use std::path::Path;
 
+pub use geographic::{EnuFrame, GeoExtent, GeographicDem};
 pub use grid::{Extent, Grid, GridError, TerrainError};
 pub use mesh::{Mesh, MeshError};
 
@@ -37,6 +39,23 @@ pub enum Terrain {
     Grid(Grid),
     /// A triangle mesh.
     Mesh(Mesh),
+}
+
+/// A DEM as read for a mission: terrain in metres, or a DEM in longitude and latitude.
+#[derive(Clone, Debug)]
+pub enum Dem {
+    /// Projected metres (or a mesh): the world frame as it is.
+    Projected(Terrain),
+    /// Longitude and latitude degrees on a sphere.
+    Geographic(GeographicDem),
+}
+
+/// The part of a DEM a mission needs, in the DEM's own coordinates.
+pub struct DemWindow<'a> {
+    /// For a DEM in projected metres.
+    pub projected: Extent,
+    /// For a DEM in degrees: the region, from the body's radius (m).
+    pub geographic: &'a dyn Fn(f64) -> GeoExtent,
 }
 
 /// How a raster terrain file is read: PNG heightmaps need their scale, the others describe
@@ -103,6 +122,38 @@ impl Terrain {
                 geotiff::read_geotiff_window(path, Some(w)).map(Self::Grid)
             }
             _ => Self::load(path, options),
+        }
+    }
+
+    /// Loads a DEM for one mission: as [`Terrain::load_window`] for projected terrain (of a
+    /// GeoTIFF only `window`'s [`DemWindow::projected`] part), and a DEM in longitude and
+    /// latitude degrees (a GeoTIFF with GTModelTypeGeoKey = 2, a PDS4 product with Geographic
+    /// coordinates or degrees per pixel) as a [`GeographicDem`] with its body's radius, of it
+    /// only the part under [`DemWindow::geographic`] of that radius.
+    ///
+    /// # Errors
+    /// As [`Terrain::load_window`]; for a geographic DEM, a [`TerrainError::Format`] naming
+    /// the key when the body's radius cannot be found, and giving the DEM's extent in degrees
+    /// when the window misses it.
+    pub fn load_dem(
+        path: &Path,
+        options: &LoadOptions,
+        window: Option<&DemWindow>,
+    ) -> Result<Dem, TerrainError> {
+        let ext = path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase);
+        match ext.as_deref() {
+            Some("tif" | "tiff") => geotiff::read_dem_window(path, window),
+            Some("xml") => match pds4::read_pds4_dem(path)? {
+                Dem::Geographic(d) => match window {
+                    Some(w) => {
+                        let region = (w.geographic)(d.radius_m);
+                        d.window(&region).map(Dem::Geographic)
+                    }
+                    None => Ok(Dem::Geographic(d)),
+                },
+                projected => Ok(projected),
+            },
+            _ => Self::load(path, options).map(Dem::Projected),
         }
     }
 

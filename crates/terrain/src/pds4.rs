@@ -25,6 +25,7 @@ use std::path::Path;
 
 use roxmltree::{Document, Node};
 
+use crate::Dem;
 use crate::grid::{Grid, TerrainError};
 use crate::pds3::{MAX_LABEL_BYTES, SampleFormat, SampleKind, data_file, read_head, read_span};
 use crate::raster::{check_size, grid_error};
@@ -88,15 +89,6 @@ impl Label<'_> {
         let factor = match unit.as_str() {
             "m" | "meters" | "metres" => 1.0,
             "km" | "kilometers" | "kilometres" => 1000.0,
-            "deg" | "degrees" if per_pixel => {
-                return Err(self.err(format!(
-                    "{} has unit \"{}\": the product is in longitude and latitude degrees, \
-                     not metres, and saltus does not read geographic DEMs yet; reproject it \
-                     (gdalwarp -t_srs with an equirectangular or polar stereographic SRS)",
-                    element_path(node),
-                    node.attribute("unit").unwrap_or_default()
-                )));
-            }
             _ => {
                 return Err(self.err(format!(
                     "{} has unit \"{}\"; expected {}",
@@ -108,6 +100,28 @@ impl Label<'_> {
         };
         Ok(v * factor)
     }
+
+    /// The angle in element `node` (attribute `unit` `deg`, or with `per_pixel` `deg/pixel`;
+    /// absent is degrees), in degrees.
+    fn degrees(&self, node: Node, per_pixel: bool) -> Result<f64, TerrainError> {
+        let v = self.number(node)?;
+        if is_degrees(node, per_pixel) || node.attribute("unit").is_none() {
+            return Ok(v);
+        }
+        Err(self.err(format!(
+            "{} has unit \"{}\"; expected {} (the product is in longitude and latitude)",
+            element_path(node),
+            node.attribute("unit").unwrap_or_default(),
+            if per_pixel { "deg/pixel" } else { "deg" }
+        )))
+    }
+}
+
+/// Whether element `node`'s unit is degrees (per pixel with `per_pixel`).
+fn is_degrees(node: Node, per_pixel: bool) -> bool {
+    let unit = node.attribute("unit").unwrap_or_default().trim().to_ascii_lowercase();
+    let unit = if per_pixel { unit.trim_end_matches("/pixel") } else { unit.as_str() };
+    matches!(unit, "deg" | "degree" | "degrees")
 }
 
 /// The data types of the PDS4 `Element_Array` and their layouts.
@@ -204,10 +218,14 @@ fn same_value(raw: f64, constant: f64) -> bool {
     raw == constant || (constant.is_finite() && (raw - constant).abs() <= 1e-6 * constant.abs())
 }
 
-/// Where the grid stands: the first sample's centre and the spacing, m.
+/// Where the grid stands: the first sample's centre and the spacing, m (degrees of longitude
+/// and latitude for a geographic product), and the body's radius, m.
 struct Geo {
     origin: (f64, f64),
     cell: (f64, f64),
+    radius_m: f64,
+    /// For a product in longitude and latitude degrees, the element that says so.
+    degrees: Option<String>,
 }
 
 /// The georeferencing of the cartography class.
@@ -224,18 +242,18 @@ fn cartography(label: &Label, doc: &Document) -> Result<Geo, TerrainError> {
     })?;
     let sri = label.need(cart, "Spatial_Reference_Information")?;
     let hcsd = label.need(sri, "Horizontal_Coordinate_System_Definition")?;
-    let planar = label.child(hcsd, "Planar").ok_or_else(|| {
-        let geographic = label.child(hcsd, "Geographic").is_some();
-        label.err(format!(
-            "{} has no Planar{}; expected a map-projected product (Planar with Map_Projection)",
-            element_path(hcsd),
-            if geographic {
-                " but Geographic: longitude and latitude degrees are not read yet"
-            } else {
-                ""
-            }
-        ))
-    })?;
+    let model = label.need(hcsd, "Geodetic_Model")?;
+    let radius_m = body_radius(label, model)?;
+    let Some(planar) = label.child(hcsd, "Planar") else {
+        let Some(geographic) = label.child(hcsd, "Geographic") else {
+            return Err(label.err(format!(
+                "{} has no Planar or Geographic; expected a map-projected product (Planar with \
+                 Map_Projection) or one in longitude and latitude (Geographic)",
+                element_path(hcsd)
+            )));
+        };
+        return geographic_cartography(label, cart, geographic, model, radius_m);
+    };
     let projection = label.need(planar, "Map_Projection")?;
     let name_node = label.need(projection, "map_projection_name")?;
     let name = label.text(name_node);
@@ -272,23 +290,53 @@ fn cartography(label: &Label, doc: &Document) -> Result<Geo, TerrainError> {
     }
     let rep = label.need(pci, "Coordinate_Representation")?;
     let rx_node = label.need(rep, "pixel_resolution_x")?;
-    let rx = label.metres(rx_node, true)?;
+    // Pixel sizes in degrees: the map is in longitude and latitude (a "projection" that is
+    // the identity), its corner in degrees too.
+    let in_degrees = is_degrees(rx_node, true);
+    let size = |n: Node, per_pixel: bool| {
+        if in_degrees { label.degrees(n, per_pixel) } else { label.metres(n, per_pixel) }
+    };
+    let rx = size(rx_node, true)?;
     let ry = match label.child(rep, "pixel_resolution_y") {
-        Some(n) => label.metres(n, true)?,
+        Some(n) => size(n, true)?,
         None => rx,
     };
-    for (v, axis) in [(rx, "x"), (ry, "y")] {
+    check_pixel_sizes(label, rep, "pixel_resolution", rx, ry)?;
+    let gt = label.need(planar, "Geo_Transformation")?;
+    let ulx = size(label.need(gt, "upperleft_corner_x")?, false)?;
+    let uly = size(label.need(gt, "upperleft_corner_y")?, false)?;
+    if in_degrees {
+        check_positive_east(label, model)?;
+    }
+    Ok(Geo {
+        origin: (ulx + rx / 2.0, uly - ry / 2.0),
+        cell: (rx, ry),
+        radius_m,
+        degrees: in_degrees.then(|| format!("{} in deg/pixel", element_path(rx_node))),
+    })
+}
+
+/// Both pixel sizes (`{prefix}_x`, `_y` of `node`) > 0.
+fn check_pixel_sizes(
+    label: &Label,
+    node: Node,
+    prefix: &str,
+    x: f64,
+    y: f64,
+) -> Result<(), TerrainError> {
+    for (v, axis) in [(x, "x"), (y, "y")] {
         if !(v > 0.0) {
             return Err(label.err(format!(
-                "{}/pixel_resolution_{axis} is {v}; expected a pixel size > 0",
-                element_path(rep)
+                "{}/{prefix}_{axis} is {v}; expected a pixel size > 0",
+                element_path(node)
             )));
         }
     }
-    let gt = label.need(planar, "Geo_Transformation")?;
-    let ulx = label.metres(label.need(gt, "upperleft_corner_x")?, false)?;
-    let uly = label.metres(label.need(gt, "upperleft_corner_y")?, false)?;
-    let model = label.need(hcsd, "Geodetic_Model")?;
+    Ok(())
+}
+
+/// The body's radius of `Geodetic_Model`, m: `a_axis_radius`, or `semi_major_radius`.
+fn body_radius(label: &Label, model: Node) -> Result<f64, TerrainError> {
     let radius_node = label
         .child(model, "a_axis_radius")
         .or_else(|| label.child(model, "semi_major_radius"))
@@ -305,7 +353,45 @@ fn cartography(label: &Label, doc: &Document) -> Result<Geo, TerrainError> {
             element_path(radius_node)
         )));
     }
-    Ok(Geo { origin: (ulx + rx / 2.0, uly - ry / 2.0), cell: (rx, ry) })
+    Ok(radius)
+}
+
+/// Longitudes must grow eastward (`longitude_direction` absent or Positive East).
+fn check_positive_east(label: &Label, model: Node) -> Result<(), TerrainError> {
+    match label.child(model, "longitude_direction") {
+        Some(n) if !label.text(n).eq_ignore_ascii_case("Positive East") => Err(label.err(format!(
+            "{} is \"{}\"; expected Positive East (longitudes growing eastward)",
+            element_path(n),
+            label.text(n)
+        ))),
+        _ => Ok(()),
+    }
+}
+
+/// The georeferencing of a `Geographic` product: `latitude_resolution` and
+/// `longitude_resolution` (deg per pixel), the first pixel's outer corner at the
+/// `Spatial_Domain/Bounding_Coordinates`' `west_bounding_coordinate` and
+/// `north_bounding_coordinate` (deg).
+fn geographic_cartography(
+    label: &Label,
+    cart: Node,
+    geographic: Node,
+    model: Node,
+    radius_m: f64,
+) -> Result<Geo, TerrainError> {
+    let lon_res = label.degrees(label.need(geographic, "longitude_resolution")?, false)?;
+    let lat_res = label.degrees(label.need(geographic, "latitude_resolution")?, false)?;
+    check_pixel_sizes(label, geographic, "resolution", lon_res, lat_res)?;
+    let bounds = label.need(label.need(cart, "Spatial_Domain")?, "Bounding_Coordinates")?;
+    let west = label.degrees(label.need(bounds, "west_bounding_coordinate")?, false)?;
+    let north = label.degrees(label.need(bounds, "north_bounding_coordinate")?, false)?;
+    check_positive_east(label, model)?;
+    Ok(Geo {
+        origin: (west + lon_res / 2.0, north - lat_res / 2.0),
+        cell: (lon_res, lat_res),
+        radius_m,
+        degrees: Some(element_path(geographic)),
+    })
 }
 
 /// Reads a PDS4 DEM from its XML label (the data file is named in the label).
@@ -318,6 +404,34 @@ fn cartography(label: &Label, doc: &Document) -> Result<Geo, TerrainError> {
 /// equirectangular and polar stereographic, geographic coordinates, or an image that does not
 /// fit in its data file.
 pub fn read_pds4(path: &Path) -> Result<Grid, TerrainError> {
+    let (grid, geo) = read(path)?;
+    match geo.degrees {
+        None => Ok(grid),
+        Some(why) => Err(Label { path }.err(format!(
+            "{why}: the product is in longitude and latitude degrees, not metres, where this \
+             reader needs projected metres: `saltus plan`, `saltus run` and `saltus slice` read \
+             geographic DEMs (in a local east-north-up frame), `saltus batch` does not yet; or \
+             reproject it (gdalwarp -t_srs with an equirectangular or polar stereographic SRS)"
+        ))),
+    }
+}
+
+/// Reads a PDS4 DEM in projected metres or in longitude and latitude degrees (a `Geographic`
+/// coordinate system, or a `Planar` one whose pixel sizes are in deg/pixel, its corner then in
+/// degrees too) with the body's radius of its `Geodetic_Model`.
+///
+/// # Errors
+/// As [`read_pds4`], except that degrees are read.
+pub fn read_pds4_dem(path: &Path) -> Result<Dem, TerrainError> {
+    let (grid, geo) = read(path)?;
+    Ok(match geo.degrees {
+        None => Dem::Projected(crate::Terrain::Grid(grid)),
+        Some(_) => Dem::Geographic(crate::geographic::dem(path, grid, geo.radius_m)),
+    })
+}
+
+/// The grid of a PDS4 product and its georeferencing.
+fn read(path: &Path) -> Result<(Grid, Geo), TerrainError> {
     let label = Label { path };
     let (head, len) = read_head(path)?;
     if len > MAX_LABEL_BYTES as u64 {
@@ -419,7 +533,9 @@ pub fn read_pds4(path: &Path) -> Result<Grid, TerrainError> {
         let raw = format.decode(b).map_or(f64::NAN, |(v, _)| v);
         (!special.is_hole(raw)).then_some(raw * scale + add)
     });
-    Grid::new(cols, rows, geo.origin, geo.cell, heights).map_err(|m| grid_error(&data_path, m))
+    let grid = Grid::new(cols, rows, geo.origin, geo.cell, heights)
+        .map_err(|m| grid_error(&data_path, m))?;
+    Ok((grid, geo))
 }
 
 /// The (lines, samples) of the array's two `Axis_Array`s: `Line` first, `Sample` fastest.
@@ -680,7 +796,7 @@ mod tests {
         let deg = "<cart:pixel_resolution_x unit=\"deg/pixel\">0.01</cart:pixel_resolution_x>";
         check(
             label("b.img", 0, 2, 2, f32_type, "", &cart("Equirectangular", deg, "0", "0")),
-            &["Coordinate_Representation/pixel_resolution_x", "degrees"],
+            &["Geo_Transformation/upperleft_corner_x has unit \"m\"; expected deg"],
         );
         check(label("b.img", 0, 2, 2, f32_type, "", ""), &["no Cartography"]);
         check(label("b.img", 0, 2, 2, "", "", &good_cart), &["Element_Array has no data_type"]);
@@ -724,6 +840,82 @@ mod tests {
                 "File_Area_Observational has no Array_2D_Image (it has Array_3D_Image, which is not read)",
             ],
         );
+    }
+
+    /// The cartography class of a product in longitude and latitude: `Geographic` with
+    /// resolutions of `step` deg, the outer corner at (`west`, `north`), and `model` inside the
+    /// Geodetic_Model.
+    fn geographic_cart(step: f64, (west, north): (f64, f64), model: &str) -> String {
+        format!(
+            "<Discipline_Area><cart:Cartography>\n\
+             <cart:Spatial_Domain><cart:Bounding_Coordinates>\n\
+             <cart:west_bounding_coordinate unit=\"deg\">{west:?}</cart:west_bounding_coordinate>\n\
+             <cart:north_bounding_coordinate unit=\"deg\">{north:?}</cart:north_bounding_coordinate>\n\
+             </cart:Bounding_Coordinates></cart:Spatial_Domain>\n\
+             <cart:Spatial_Reference_Information><cart:Horizontal_Coordinate_System_Definition>\n\
+             <cart:Geographic><cart:latitude_resolution unit=\"deg\">{step:?}</cart:latitude_resolution>\n\
+             <cart:longitude_resolution unit=\"deg\">{step:?}</cart:longitude_resolution>\n\
+             </cart:Geographic><cart:Geodetic_Model>{model}</cart:Geodetic_Model>\n\
+             </cart:Horizontal_Coordinate_System_Definition></cart:Spatial_Reference_Information>\n\
+             </cart:Cartography></Discipline_Area>"
+        )
+    }
+
+    #[test]
+    fn a_geographic_product_reads_in_degrees_with_the_body_radius() {
+        use crate::test_support::{MARS_M, check_geographic, mars_slope, message, samples};
+        let d = dir();
+        let n = 11;
+        let (lon0, lat0) = (137.4, -4.6);
+        let (step, height) = mars_slope(n, lon0);
+        let z = samples(n, (lon0, lat0), step, &height);
+        save(&d, "g.img", &z.iter().flat_map(|v| v.to_le_bytes()).collect::<Vec<_>>());
+        let f32_type = "<data_type>IEEE754LSBSingle</data_type>";
+        let corner = (lon0 - step / 2.0, lat0 + step / 2.0);
+        let radius = "<cart:a_axis_radius unit=\"km\">3396.19</cart:a_axis_radius>\
+                      <cart:longitude_direction>Positive East</cart:longitude_direction>";
+        // Geographic, and Planar with its pixel sizes and corner in degrees: the same grid.
+        let deg_res = format!(
+            "<cart:pixel_resolution_x unit=\"deg/pixel\">{step:?}</cart:pixel_resolution_x>"
+        );
+        let planar = cart("Equirectangular", &deg_res, &format!("{:?}", corner.0), "0")
+            .replace("unit=\"m\">", "unit=\"deg\">")
+            .replace(
+                "unit=\"km\">0</cart:upperleft_corner_y>",
+                &format!("unit=\"deg\">{:?}</cart:upperleft_corner_y>", corner.1),
+            );
+        for cartography in [geographic_cart(step, corner, radius), planar] {
+            let xml = label("g.img", 0, n, n, f32_type, "", &cartography);
+            let path = save(&d, "g.xml", xml.as_bytes());
+            let Ok(Dem::Geographic(dem)) = read_pds4_dem(&path) else { panic!("{xml}") };
+            assert!((dem.radius_m - MARS_M).abs() < 1e-6);
+            let dem = crate::GeographicDem { radius_m: MARS_M, ..dem };
+            check_geographic(&dem, (lon0, lat0), step, &height);
+            // The projected reader refuses it, naming why.
+            let m = format_error(&path, read_pds4(&path));
+            assert!(m.contains("longitude and latitude degrees") && m.contains("saltus plan"));
+            // Through the loader.
+            let loaded = crate::Terrain::load_dem(&path, &crate::LoadOptions::default(), None);
+            assert!(matches!(loaded, Ok(Dem::Geographic(_))));
+        }
+        // No radius, or longitudes growing westward: errors naming the element.
+        for (model, want) in [
+            (
+                "<cart:latitude_type>Planetocentric</cart:latitude_type>",
+                "Geodetic_Model has no \
+              a_axis_radius (or semi_major_radius)",
+            ),
+            (
+                "<cart:semi_major_radius unit=\"m\">3396190</cart:semi_major_radius>\
+                 <cart:longitude_direction>Positive West</cart:longitude_direction>",
+                "Geodetic_Model/longitude_direction is \"Positive West\"",
+            ),
+        ] {
+            let xml = label("g.img", 0, n, n, f32_type, "", &geographic_cart(step, corner, model));
+            let path = save(&d, "g.xml", xml.as_bytes());
+            let e = read_pds4_dem(&path).err().unwrap();
+            assert!(message(&e).contains(want), "{e}");
+        }
     }
 
     #[test]

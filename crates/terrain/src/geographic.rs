@@ -1,0 +1,349 @@
+//! Geographic DEMs (longitude and latitude in degrees, heights in metres above a sphere) and the
+//! local east-north-up (ENU) frame saltus plans them in.
+//!
+//! saltus plans in a flat frame with gravity along -z. For a geographic DEM that frame is the
+//! local ENU frame about an origin on the body's sphere (radius R, from the file): x east, y
+//! north, z up along the sphere's normal at the origin, metres. Each DEM sample (longitude
+//! lon, latitude lat, height h) is the point at radius R + h along the sphere's normal at
+//! (lon, lat), expressed in that frame exactly (no map projection, no small-angle series), so
+//! distances, heights and slopes near the mission are the sphere's own. Gravity stays along
+//! -z of the frame: at a distance d from the origin the true vertical is tilted from it by
+//! d / R rad (3e-5 rad, 0.0017 deg, 50 m from the origin on Mars, R = 3 396 190 m).
+//!
+//! Latitudes are taken as on the sphere of the file's semi-major radius: a DEM on an ellipsoid
+//! of flattening f is placed with scale errors of the order of f (0.6 % for Mars' IAU 2000
+//! ellipsoid, 0.3 % for Earth's WGS 84); Mars DEMs of PDS and USGS are usually on the sphere of
+//! 3 396 190 m, where this is exact.
+
+use std::path::{Path, PathBuf};
+
+use crate::grid::{Extent, Grid, TerrainError};
+use crate::mesh::Mesh;
+
+/// A region in longitude and latitude, degrees.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct GeoExtent {
+    /// Westernmost longitude, deg.
+    pub lon_min_deg: f64,
+    /// Easternmost longitude, deg.
+    pub lon_max_deg: f64,
+    /// Southernmost latitude, deg.
+    pub lat_min_deg: f64,
+    /// Northernmost latitude, deg.
+    pub lat_max_deg: f64,
+}
+
+impl std::fmt::Display for GeoExtent {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "longitude from {} to {} deg, latitude from {} to {} deg",
+            self.lon_min_deg, self.lon_max_deg, self.lat_min_deg, self.lat_max_deg
+        )
+    }
+}
+
+impl GeoExtent {
+    /// The extent of a grid whose x is the longitude and y the latitude, in degrees.
+    #[must_use]
+    pub fn of_grid(e: &Extent) -> Self {
+        Self {
+            lon_min_deg: e.x_min_m,
+            lon_max_deg: e.x_max_m,
+            lat_min_deg: e.y_min_m,
+            lat_max_deg: e.y_max_m,
+        }
+    }
+
+    /// The same region as an [`Extent`] of a grid in degrees (x the longitude, y the latitude).
+    #[must_use]
+    pub fn as_grid_extent(&self) -> Extent {
+        Extent {
+            x_min_m: self.lon_min_deg,
+            x_max_m: self.lon_max_deg,
+            y_min_m: self.lat_min_deg,
+            y_max_m: self.lat_max_deg,
+        }
+    }
+
+    /// Whether (longitude, latitude), degrees, is inside (on the edge counts as inside).
+    #[must_use]
+    pub fn contains(&self, lon_deg: f64, lat_deg: f64) -> bool {
+        (self.lon_min_deg..=self.lon_max_deg).contains(&lon_deg)
+            && (self.lat_min_deg..=self.lat_max_deg).contains(&lat_deg)
+    }
+}
+
+/// A DEM in longitude and latitude: its samples and the body's radius.
+#[derive(Clone, Debug, PartialEq)]
+pub struct GeographicDem {
+    /// The samples, x the longitude and y the latitude, both in **degrees** (the grid's `_m`
+    /// fields hold degrees here), heights in metres above the sphere of `radius_m`.
+    pub grid: Grid,
+    /// The body's radius, m (the semi-major axis the file gives).
+    pub radius_m: f64,
+    /// The file.
+    pub path: PathBuf,
+}
+
+impl GeographicDem {
+    /// The extent of the whole DEM (also when `grid` is a window of it), degrees.
+    #[must_use]
+    pub fn extent(&self) -> GeoExtent {
+        GeoExtent::of_grid(&self.grid.dem_extent())
+    }
+
+    /// The part of the DEM under `w` (the samples covering it and one more on each side).
+    ///
+    /// # Errors
+    /// A [`TerrainError::Format`] giving the DEM's extent when `w` misses it or holds only
+    /// holes.
+    pub fn window(self, w: &GeoExtent) -> Result<Self, TerrainError> {
+        let grid = self.grid.window(&w.as_grid_extent()).ok_or_else(|| {
+            TerrainError::format(
+                &self.path,
+                format!(
+                    "the mission's corridor ({w}) is outside the DEM ({}) or holds only holes",
+                    self.extent()
+                ),
+            )
+        })?;
+        Ok(Self { grid, ..self })
+    }
+
+    /// The DEM in the ENU frame `frame` as a triangle mesh: every sample converted exactly
+    /// ([`EnuFrame::to_enu`]), two triangles per cell split along the north-west to
+    /// south-east diagonal as a projected [`Grid`] is, none where a corner is a hole.
+    ///
+    /// # Errors
+    /// A [`TerrainError::Format`] naming the file when no triangle is left.
+    pub fn to_mesh(&self, frame: &EnuFrame) -> Result<Mesh, TerrainError> {
+        let g = &self.grid;
+        let mut index = vec![u32::MAX; g.cols * g.rows];
+        let mut vertices = Vec::new();
+        for r in 0..g.rows {
+            for c in 0..g.cols {
+                if let Some(h) = g.height(c, r) {
+                    let (lon, lat) = g.position(c, r);
+                    index[r * g.cols + c] = u32::try_from(vertices.len()).map_err(|_| {
+                        TerrainError::format(&self.path, "too many samples for a mesh")
+                    })?;
+                    vertices.push(frame.to_enu(lon.to_radians(), lat.to_radians(), h));
+                }
+            }
+        }
+        let mut triangles = Vec::new();
+        let at = |c: usize, r: usize| Some(index[r * g.cols + c]).filter(|&i| i != u32::MAX);
+        for r in 0..g.rows - 1 {
+            for c in 0..g.cols - 1 {
+                let (nw, ne, sw, se) = (at(c, r), at(c + 1, r), at(c, r + 1), at(c + 1, r + 1));
+                if let (Some(a), Some(b), Some(d)) = (nw, se, ne) {
+                    triangles.push([a, b, d]);
+                }
+                if let (Some(a), Some(b), Some(d)) = (nw, sw, se) {
+                    triangles.push([a, b, d]);
+                }
+            }
+        }
+        let materials = vec![None; triangles.len()];
+        Mesh::new(vertices, triangles, materials, Vec::new()).map_err(|e| {
+            TerrainError::format(&self.path, format!("the mission's corridor has no surface: {e}"))
+        })
+    }
+}
+
+/// A local east-north-up frame on a sphere: the origin on the sphere (height 0), x east, y
+/// north, z up, metres.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct EnuFrame {
+    /// The origin's longitude, rad.
+    pub origin_lon_rad: f64,
+    /// The origin's latitude, rad.
+    pub origin_lat_rad: f64,
+    /// The sphere's radius, m.
+    pub radius_m: f64,
+    east: [f64; 3],
+    north: [f64; 3],
+    up: [f64; 3],
+}
+
+/// The unit normal of the sphere at (lon, lat), rad, in body-fixed coordinates.
+fn normal(lon_rad: f64, lat_rad: f64) -> [f64; 3] {
+    let ((so, co), (sa, ca)) = (lon_rad.sin_cos(), lat_rad.sin_cos());
+    [ca * co, ca * so, sa]
+}
+
+fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
+    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+}
+
+impl EnuFrame {
+    /// The frame about (lon, lat), rad, on the sphere of `radius_m`.
+    #[must_use]
+    pub fn new(origin_lon_rad: f64, origin_lat_rad: f64, radius_m: f64) -> Self {
+        let ((so, co), (sa, ca)) = (origin_lon_rad.sin_cos(), origin_lat_rad.sin_cos());
+        Self {
+            origin_lon_rad,
+            origin_lat_rad,
+            radius_m,
+            east: [-so, co, 0.0],
+            north: [-sa * co, -sa * so, ca],
+            up: [ca * co, ca * so, sa],
+        }
+    }
+
+    /// The frame about the midpoint of `a` and `b` (longitude, latitude, rad) on the sphere:
+    /// the point halfway along the great circle between them; `None` when they are antipodal
+    /// or not finite. Its longitude is kept within 180 deg of `a`'s.
+    #[must_use]
+    pub fn about(a: (f64, f64), b: (f64, f64), radius_m: f64) -> Option<Self> {
+        let (na, nb) = (normal(a.0, a.1), normal(b.0, b.1));
+        let m = [na[0] + nb[0], na[1] + nb[1], na[2] + nb[2]];
+        let len = dot(m, m).sqrt();
+        if !(len > 1e-9) {
+            return None;
+        }
+        let lat = (m[2] / len).clamp(-1.0, 1.0).asin();
+        let lon = a.0 + wrap_pi(m[1].atan2(m[0]) - a.0);
+        Some(Self::new(lon, lat, radius_m))
+    }
+
+    /// The ENU point of (lon, lat) rad at height `h_m` above the sphere, m.
+    #[must_use]
+    pub fn to_enu(&self, lon_rad: f64, lat_rad: f64, h_m: f64) -> [f64; 3] {
+        let n = normal(lon_rad, lat_rad);
+        // (R + h) n - R up, written so that no 3e6 m coordinates cancel.
+        let r = self.radius_m + h_m;
+        let d = [
+            r * (n[0] - self.up[0]) + h_m * self.up[0],
+            r * (n[1] - self.up[1]) + h_m * self.up[1],
+            r * (n[2] - self.up[2]) + h_m * self.up[2],
+        ];
+        [dot(d, self.east), dot(d, self.north), dot(d, self.up)]
+    }
+
+    /// The longitude and latitude (rad) and height (m) of ENU point `p`; the longitude within
+    /// 180 deg of the origin's.
+    #[must_use]
+    pub fn to_geographic(&self, p: [f64; 3]) -> (f64, f64, f64) {
+        let z = self.radius_m + p[2];
+        let body = [
+            p[0] * self.east[0] + p[1] * self.north[0] + z * self.up[0],
+            p[0] * self.east[1] + p[1] * self.north[1] + z * self.up[1],
+            p[0] * self.east[2] + p[1] * self.north[2] + z * self.up[2],
+        ];
+        let horizontal = body[0].hypot(body[1]);
+        let lat = body[2].atan2(horizontal);
+        let lon = self.origin_lon_rad + wrap_pi(body[1].atan2(body[0]) - self.origin_lon_rad);
+        // |p + R up| - R, without cancelling R: (|q|^2 - R^2) / (|q| + R).
+        let q2 = dot(p, p) + 2.0 * self.radius_m * p[2];
+        let h = q2 / (dot(body, body).sqrt() + self.radius_m);
+        (lon, lat, h)
+    }
+
+    /// [`EnuFrame::to_enu`] of [longitude deg, latitude deg, height m].
+    #[must_use]
+    pub fn to_enu_deg(&self, p: [f64; 3]) -> [f64; 3] {
+        self.to_enu(p[0].to_radians(), p[1].to_radians(), p[2])
+    }
+
+    /// [`EnuFrame::to_geographic`] as [longitude deg, latitude deg, height m].
+    #[must_use]
+    pub fn to_geographic_deg(&self, p: [f64; 3]) -> [f64; 3] {
+        let (lon, lat, h) = self.to_geographic(p);
+        [lon.to_degrees(), lat.to_degrees(), h]
+    }
+}
+
+/// An angle brought into [-pi, pi).
+fn wrap_pi(a: f64) -> f64 {
+    (a + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU) - std::f64::consts::PI
+}
+
+/// A [`GeographicDem`] from a grid in degrees and the radius the file gives.
+pub(crate) fn dem(path: &Path, grid: Grid, radius_m: f64) -> GeographicDem {
+    GeographicDem { grid, radius_m, path: path.to_owned() }
+}
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used, reason = "a failing test should stop loudly")]
+
+    use super::*;
+
+    const MARS_M: f64 = 3_396_190.0;
+
+    fn dist(a: [f64; 3], b: [f64; 3]) -> f64 {
+        ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt()
+    }
+
+    #[test]
+    fn the_origin_is_zero_and_points_go_back_to_where_they_came_from() {
+        let f = EnuFrame::new(137.4_f64.to_radians(), (-4.6_f64).to_radians(), MARS_M);
+        let o = f.to_enu(f.origin_lon_rad, f.origin_lat_rad, 0.0);
+        assert!(o.iter().all(|v| v.abs() < 1e-9), "{o:?}");
+        let up = f.to_enu(f.origin_lon_rad, f.origin_lat_rad, -2500.0);
+        assert!(up[0].abs() < 1e-9 && up[1].abs() < 1e-9 && (up[2] + 2500.0).abs() < 1e-9);
+        for p in [[137.401, -4.6, 10.0], [137.399, -4.602, -3000.5], [137.4, -4.59, 0.0]] {
+            let back = f.to_geographic_deg(f.to_enu_deg(p));
+            assert!((back[0] - p[0]).abs() < 1e-12 && (back[1] - p[1]).abs() < 1e-12, "{back:?}");
+            assert!((back[2] - p[2]).abs() < 1e-8, "{back:?} vs {p:?}");
+        }
+        // East is +x and north +y.
+        let e = f.to_enu_deg([137.401, -4.6, 0.0]);
+        let n = f.to_enu_deg([137.4, -4.599, 0.0]);
+        assert!(e[0] > 50.0 && e[1].abs() < 1e-3 && n[1] > 50.0 && n[0].abs() < 1e-9);
+    }
+
+    #[test]
+    fn a_100_m_line_on_mars_is_r_times_its_central_angle() {
+        // Two points 100 m apart along a great circle, heading north-east, about their midpoint.
+        let angle = 100.0 / MARS_M;
+        let (lat0, lon0) = ((-4.6_f64).to_radians(), 137.4_f64.to_radians());
+        let along = |t: f64| {
+            let (dn, de) = (t * angle * 0.6, t * angle * 0.8);
+            (lon0 + de / lat0.cos(), lat0 + dn)
+        };
+        let (a, b) = (along(-0.5), along(0.5));
+        let f = EnuFrame::about(a, b, MARS_M).unwrap();
+        let (pa, pb) = (f.to_enu(a.0, a.1, 0.0), f.to_enu(b.0, b.1, 0.0));
+        // The central angle, by the haversine.
+        let hav = ((b.1 - a.1) / 2.0).sin().powi(2)
+            + a.1.cos() * b.1.cos() * ((b.0 - a.0) / 2.0).sin().powi(2);
+        let central = 2.0 * hav.sqrt().asin();
+        let arc = MARS_M * central;
+        assert!((dist(pa, pb) - arc).abs() <= 1e-6 * arc, "{} vs {arc}", dist(pa, pb));
+        // The ends are symmetric about the origin, both the sphere's drop below it.
+        let drop = MARS_M * (1.0 - (central / 2.0).cos());
+        for p in [pa, pb] {
+            assert!((p[2] + drop).abs() < 1e-9, "{p:?} {drop}");
+        }
+        assert!((pa[0] + pb[0]).abs() < 1e-8 && (pa[1] + pb[1]).abs() < 1e-8, "{pa:?} {pb:?}");
+        assert!(EnuFrame::about((0.0, 0.0), (std::f64::consts::PI, 0.0), MARS_M).is_none());
+    }
+
+    #[test]
+    fn a_dem_on_a_sphere_becomes_a_mesh_on_that_sphere() {
+        // 21 x 11 samples, 1e-4 deg apart, all 2000 m below the datum: the mesh's vertices are
+        // on the sphere of R - 2000 m, and the frame's up is the sphere's normal at the origin.
+        let (cols, rows) = (21, 11);
+        let g = Grid::new(cols, rows, (10.0, 45.0), (1e-4, 1e-4), vec![Some(-2000.0); 231]);
+        let d = dem(Path::new("sphere.tif"), g.unwrap(), MARS_M);
+        let f = EnuFrame::new(10.001_f64.to_radians(), 44.9995_f64.to_radians(), MARS_M);
+        let mesh = d.to_mesh(&f).unwrap();
+        assert_eq!(mesh.vertices().len(), cols * rows);
+        let centre = [0.0, 0.0, -MARS_M];
+        for v in mesh.vertices() {
+            assert!((dist(*v, centre) - (MARS_M - 2000.0)).abs() < 1e-8, "{v:?}");
+        }
+        let z = mesh.height_at(0.0, 0.0).unwrap();
+        // The chord of a 7 m cell sags under 2e-6 m below the sphere.
+        assert!((z + 2000.0).abs() < 1e-5, "{z}");
+        // A hole drops the triangles that touch it.
+        let mut h = vec![Some(0.0); 231];
+        h[cols + 1] = None;
+        let g = Grid::new(cols, rows, (10.0, 45.0), (1e-4, 1e-4), h).unwrap();
+        let holed = dem(Path::new("h.tif"), g, MARS_M).to_mesh(&f).unwrap();
+        assert_eq!(holed.triangles().len(), mesh.triangles().len() - 6);
+    }
+}
