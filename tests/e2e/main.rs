@@ -5,6 +5,7 @@
 mod batch;
 mod chta;
 mod faults;
+mod geographic;
 mod honest;
 mod mars;
 mod recordings;

@@ -10,21 +10,21 @@ use crate::util::{Dir, Run};
 /// The ramp's rise per metre in x.
 const RAMP_SLOPE: f64 = 0.05;
 
-fn num(v: &Value) -> f64 {
+pub fn num(v: &Value) -> f64 {
     v.as_f64().unwrap_or_else(|| panic!("not a number: {v}"))
 }
 
-fn xyz(v: &Value) -> [f64; 3] {
+pub fn xyz(v: &Value) -> [f64; 3] {
     [num(&v[0]), num(&v[1]), num(&v[2])]
 }
 
 #[track_caller]
-fn close(a: f64, b: f64, tol: f64, what: &str) {
+pub fn close(a: f64, b: f64, tol: f64, what: &str) {
     assert!((a - b).abs() <= tol, "{what}: {a} is not {b} (within {tol})");
 }
 
 #[track_caller]
-fn close3(a: [f64; 3], b: [f64; 3], tol: f64, what: &str) {
+pub fn close3(a: [f64; 3], b: [f64; 3], tol: f64, what: &str) {
     for k in 0..3 {
         close(a[k], b[k], tol, &format!("{what}[{k}]"));
     }
@@ -65,7 +65,7 @@ fn ramp_obj(nx: usize, ny: usize) -> String {
 }
 
 /// A scenario with the paper's Mars limits; `extra` is appended (material tables).
-fn scenario(terrain: &str, start: [f64; 3], goal: [f64; 3], extra: &str) -> String {
+pub fn scenario(terrain: &str, start: [f64; 3], goal: [f64; 3], extra: &str) -> String {
     format!(
         "name = \"e2e\"\n\
          terrain = \"{terrain}\"\n\
@@ -148,7 +148,7 @@ fn check_lifted_plan(plan: &Value, s: [f64; 3], g: [f64; 3], height: &dyn Fn(f64
 
 /// Exit 2, no plan on stdout, and every one of `needles` in stderr.
 #[track_caller]
-fn refused(run: &Run, case: &str, needles: &[&str]) {
+pub fn refused(run: &Run, case: &str, needles: &[&str]) {
     assert_eq!(run.code, 2, "{case}: exit code; stderr:\n{}", run.stderr);
     assert!(run.stdout.is_empty(), "{case}: prints nothing on stdout:\n{}", run.stdout);
     for n in needles {
@@ -502,6 +502,22 @@ fn an_obj_whose_material_library_is_missing_is_refused() {
 /// A little-endian TIFF of `w` x `h` pixels, `spp` 32-bit float samples per pixel, one strip,
 /// georeferenced by a 1 m pixel scale and a tie point at (0, `h`).
 fn tiff(w: u32, h: u32, spp: u16, value: impl Fn(u32, u32) -> f32) -> Vec<u8> {
+    let tie = [0.0, 0.0, 0.0, 0.0, f64::from(h), 0.0];
+    tiff_tagged(w, h, spp, value, (&[1.0, 1.0, 0.0], &tie), &[])
+}
+
+/// A TIFF tag: type, count and value bytes.
+pub type TiffField = (u16, u32, Vec<u8>);
+
+/// [`tiff`] with the pixel scale and tie point `georef` and the `extra` tags.
+pub fn tiff_tagged(
+    w: u32,
+    h: u32,
+    spp: u16,
+    value: impl Fn(u32, u32) -> f32,
+    georef: (&[f64], &[f64]),
+    extra: &[(u16, TiffField)],
+) -> Vec<u8> {
     let mut image = Vec::new();
     for r in 0..h {
         for c in 0..w {
@@ -530,9 +546,11 @@ fn tiff(w: u32, h: u32, spp: u16, value: impl Fn(u32, u32) -> f32) -> Vec<u8> {
         (278, long(h)),
         (279, long(image.len() as u32)),
         (339, shorts(&vec![3; n])),
-        (33550, doubles(&[1.0, 1.0, 0.0])),
-        (33922, doubles(&[0.0, 0.0, 0.0, 0.0, f64::from(h), 0.0])),
+        (33550, doubles(georef.0)),
+        (33922, doubles(georef.1)),
     ];
+    entries.extend(extra.iter().cloned());
+    entries.sort_by_key(|e| e.0);
     let ifd_len = 2 + 12 * entries.len() + 4;
     let external: usize = entries.iter().map(|e| e.1.2.len()).filter(|&l| l > 4).sum();
     let image_at = (8 + ifd_len + external) as u32;

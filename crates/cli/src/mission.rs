@@ -6,7 +6,7 @@ use std::process::ExitCode;
 use anyhow::Context as _;
 use saltus_chta::Plan;
 use saltus_format::chain::ChainFile;
-use saltus_format::plan::{PlanFile, SliceFile};
+use saltus_format::plan::{FrameFile, PlanFile, SliceFile};
 use saltus_format::scenario::Scenario;
 use saltus_lift::lift;
 pub use saltus_mission::Mission;
@@ -14,11 +14,15 @@ use saltus_rules as rules;
 
 use crate::{EXIT_INFEASIBLE, Internal, chta::table};
 
-/// A point "X,Y,Z" in metres.
+/// A point "X,Y,Z" in the terrain's own coordinates (metres; for a geographic DEM longitude
+/// and latitude in degrees and height in metres).
 fn point3(text: &str) -> Result<[f64; 3], String> {
     let parts: Vec<&str> = text.split(',').map(str::trim).collect();
     if parts.len() != 3 {
-        return Err(format!("expected X,Y,Z in metres, got {text:?}"));
+        return Err(format!(
+            "expected X,Y,Z in the terrain's coordinates (metres, or longitude deg, latitude \
+             deg, height m on a geographic DEM), got {text:?}"
+        ));
     }
     let mut p = [0.0; 3];
     for (slot, part) in p.iter_mut().zip(&parts) {
@@ -84,10 +88,11 @@ pub struct SliceArgs {
     /// The terrain: .obj, .tif/.tiff, .asc, .png (a PNG needs --config for its scale), .img/.lbl (PDS3), .cub (ISIS3) or .xml (PDS4).
     #[arg(long)]
     terrain: PathBuf,
-    /// The start X,Y,Z in metres, world frame.
+    /// The start X,Y,Z in the terrain's coordinates: metres, world frame (on a geographic DEM:
+    /// longitude deg, latitude deg, height m).
     #[arg(long, value_parser = point3, allow_hyphen_values = true)]
     start: [f64; 3],
-    /// The goal X,Y,Z in metres, world frame.
+    /// The goal X,Y,Z, as the start.
     #[arg(long, value_parser = point3, allow_hyphen_values = true)]
     goal: [f64; 3],
     /// A scenario whose gravity, clearance, snap tolerance, raster scale and rules fill in the
@@ -134,10 +139,11 @@ pub fn run_slice(args: &SliceArgs) -> anyhow::Result<ExitCode> {
 pub struct PlanArgs {
     /// The scenario (TOML).
     scenario: PathBuf,
-    /// Override the scenario's start, X,Y,Z in metres.
+    /// Override the scenario's start, X,Y,Z in the terrain's coordinates (metres, or
+    /// longitude deg, latitude deg, height m on a geographic DEM).
     #[arg(long, value_parser = point3, allow_hyphen_values = true)]
     start: Option<[f64; 3]>,
-    /// Override the scenario's goal, X,Y,Z in metres.
+    /// Override the scenario's goal, as the start.
     #[arg(long, value_parser = point3, allow_hyphen_values = true)]
     goal: Option<[f64; 3]>,
     /// Print the plan as JSON instead of a table.
@@ -162,6 +168,23 @@ pub fn plan_file(m: &Mission, plan: &Plan) -> PlanFile {
         h.landing_3d = Some(l.landing);
         h.heading_deg = Some(l.heading_rad.to_degrees());
     }
+    let geo = m.geographic.as_ref();
+    for (h, hop) in file.hops.iter_mut().zip(plan.hops()) {
+        if let Some(g) = geo {
+            let apex = m.slice.world(hop.apex);
+            h.apex_3d = Some(apex);
+            h.apex_geographic = Some(g.frame.to_geographic_deg(apex));
+            h.takeoff_geographic = h.takeoff_3d.map(|p| g.frame.to_geographic_deg(p));
+            h.landing_geographic = h.landing_3d.map(|p| g.frame.to_geographic_deg(p));
+        }
+    }
+    file.frame = geo.map(|g| FrameFile {
+        kind: "local ENU".to_owned(),
+        origin_lon_deg: g.frame.origin_lon_rad.to_degrees(),
+        origin_lat_deg: g.frame.origin_lat_rad.to_degrees(),
+        origin_height_m: 0.0,
+        body_radius_m: g.frame.radius_m,
+    });
     file.slice = Some(SliceFile {
         terrain: m.scenario.terrain.display().to_string(),
         start_3d: m.slice.start,
@@ -170,6 +193,9 @@ pub fn plan_file(m: &Mission, plan: &Plan) -> PlanFile {
         length_m: m.slice.length_m,
         start_offset_m: m.slice.start_offset_m,
         goal_offset_m: m.slice.goal_offset_m,
+        terrain_coordinates: geo.map(|_| "geographic".to_owned()),
+        start_geographic: geo.map(|g| g.start_geographic),
+        goal_geographic: geo.map(|g| g.goal_geographic),
     });
     file.chain = Some(ChainFile::from_chain(
         &m.chain,

@@ -83,6 +83,18 @@ pub struct HopFile {
     /// Heading of the hop in the world X-Y plane, deg (plans lifted into 3-D only).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub heading_deg: Option<f64>,
+    /// The apex in the 3-D world frame, m (plans on a geographic DEM only).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub apex_3d: Option<[f64; 3]>,
+    /// The take-off as [longitude deg, latitude deg, height m] (plans on a geographic DEM).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub takeoff_geographic: Option<[f64; 3]>,
+    /// The landing as [longitude deg, latitude deg, height m] (plans on a geographic DEM).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub landing_geographic: Option<[f64; 3]>,
+    /// The apex as [longitude deg, latitude deg, height m] (plans on a geographic DEM).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub apex_geographic: Option<[f64; 3]>,
     /// The probability that the hop succeeds under the scenario's noise (plans made on
     /// terrain, with its success model).
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -194,6 +206,10 @@ pub struct PlanFile {
     /// The reachable node nearest the goal (infeasible plans only).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub nearest_reachable: Option<NearestFile>,
+    /// The frame the plan's 3-D points are in, when it is not the DEM's own (plans on a
+    /// geographic DEM: the local ENU frame).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub frame: Option<FrameFile>,
     /// The slice the plan was made on (plans made from terrain).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub slice: Option<SliceFile>,
@@ -261,6 +277,31 @@ pub struct SliceFile {
     pub start_offset_m: f64,
     /// g's z minus the surface's, m.
     pub goal_offset_m: f64,
+    /// The terrain's coordinates when they are not projected metres: "geographic"
+    /// (longitude and latitude degrees, planned in the plan's `frame`); absent for metres.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub terrain_coordinates: Option<String>,
+    /// s as given, [longitude deg, latitude deg, height m] (geographic terrain only).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub start_geographic: Option<[f64; 3]>,
+    /// g as given, [longitude deg, latitude deg, height m] (geographic terrain only).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub goal_geographic: Option<[f64; 3]>,
+}
+
+/// The local frame of a plan on a geographic DEM.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct FrameFile {
+    /// "local ENU": x east, y north, z up along the sphere's normal at the origin, m.
+    pub kind: String,
+    /// The origin's longitude, deg.
+    pub origin_lon_deg: f64,
+    /// The origin's latitude, deg.
+    pub origin_lat_deg: f64,
+    /// The origin's height above the body's sphere, m.
+    pub origin_height_m: f64,
+    /// The body's radius, m.
+    pub body_radius_m: f64,
 }
 
 fn xz(p: Point2) -> [f64; 2] {
@@ -323,6 +364,10 @@ impl HopFile {
             takeoff_3d: None,
             landing_3d: None,
             heading_deg: None,
+            apex_3d: None,
+            takeoff_geographic: None,
+            landing_geographic: None,
+            apex_geographic: None,
             success_probability: h.success_probability,
         }
     }
@@ -439,6 +484,7 @@ impl PlanFile {
             finest,
             reason,
             nearest_reachable,
+            frame: None,
             slice: None,
             chain: None,
             objective: plan.risk.as_ref().map(|r| objective_name(r.objective).0.to_owned()),

@@ -1,5 +1,6 @@
 //! One mission from a scenario, the way `saltus plan` and `saltus run` make it: the terrain
-//! (only the mission's corridor of a large GeoTIFF), the slice along the s-g plane and its
+//! (only the mission's corridor of a large GeoTIFF; a DEM in longitude and latitude converted
+//! into a local east-north-up frame about the mission), the slice along the s-g plane and its
 //! chain with the scenario's limits, a plan for the scenario's objective that has passed the
 //! independent 2-D check and the 3-D terrain check, lifted into the world; and the closed
 //! loop's [`Replanner`], which plans and checks every replan the same way.
@@ -30,8 +31,8 @@ use saltus_lift::{Hop3d, lift};
 use saltus_montecarlo::success::{SliceModel, SuccessModel};
 use saltus_montecarlo::{ReplanError, Replanned};
 use saltus_slice::rules::{RuleError, Rules};
-use saltus_slice::{Slice, SliceError, SliceTolerances};
-use saltus_terrain::{LoadOptions, Terrain, TerrainError};
+use saltus_slice::{End, Slice, SliceError, SliceTolerances};
+use saltus_terrain::{Dem, DemWindow, EnuFrame, GeographicDem, LoadOptions, Terrain, TerrainError};
 use saltus_verify::{CheckTolerances as CheckTolerances2d, HopClaim, check_path};
 
 /// Why a mission could not be prepared or planned.
@@ -70,12 +71,28 @@ impl MissionError {
     }
 }
 
+/// The frame of a mission on a DEM in longitude and latitude.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Geographic {
+    /// The local east-north-up frame the mission is planned in, about the midpoint of s and g
+    /// on the body's sphere.
+    pub frame: EnuFrame,
+    /// s as the scenario gives it: [longitude deg, latitude deg, height m].
+    pub start_geographic: [f64; 3],
+    /// g as the scenario gives it: [longitude deg, latitude deg, height m].
+    pub goal_geographic: [f64; 3],
+}
+
 /// A prepared mission: the scenario, its terrain, the slice from start to goal and its chain.
 pub struct Mission {
-    /// The scenario.
+    /// The scenario, its start and goal in the frame the mission is planned in (for a
+    /// geographic DEM, the local ENU frame of `geographic`).
     pub scenario: Scenario,
-    /// The terrain (for a GeoTIFF, the mission's corridor of it).
+    /// The terrain (for a GeoTIFF, the mission's corridor of it; for a geographic DEM, its
+    /// corridor in the ENU frame as a mesh).
     pub terrain: Terrain,
+    /// For a DEM in longitude and latitude: the ENU frame, and s and g as given.
+    pub geographic: Option<Geographic>,
     /// The slice from the scenario's start to its goal.
     pub slice: Slice,
     /// The slice's chain with the scenario's limits.
@@ -87,17 +104,30 @@ impl Mission {
     ///
     /// # Errors
     /// [`MissionError::Terrain`], [`MissionError::Slice`] or [`MissionError::Rules`].
-    pub fn prepare(scenario: Scenario) -> Result<Self, MissionError> {
+    ///
+    /// On a DEM in longitude and latitude the scenario's start and goal are [longitude deg,
+    /// latitude deg, height m]: the DEM's corridor is converted into the local ENU frame about
+    /// their midpoint (a mesh), and the mission is planned there.
+    pub fn prepare(mut scenario: Scenario) -> Result<Self, MissionError> {
         // Of a GeoTIFF only the mission's corridor is read: DEMs larger than memory plan too.
-        let corridor = saltus_slice::corridor(scenario.start, scenario.goal);
-        let terrain = Terrain::load_window(
-            &scenario.terrain,
-            &LoadOptions { png: scenario.png },
-            Some(&corridor),
-        )
-        .map_err(MissionError::Terrain)?;
+        let (s, g) = (scenario.start, scenario.goal);
+        let in_degrees = |radius_m| saltus_slice::corridor_geographic(s, g, radius_m);
+        let window = DemWindow { projected: saltus_slice::corridor(s, g), geographic: &in_degrees };
+        let dem =
+            Terrain::load_dem(&scenario.terrain, &LoadOptions { png: scenario.png }, Some(&window))
+                .map_err(MissionError::Terrain)?;
+        let (terrain, geographic) = match dem {
+            Dem::Projected(terrain) => (terrain, None),
+            Dem::Geographic(dem) => {
+                let geo = geographic_frame(&scenario, &dem)?;
+                (scenario.start, scenario.goal) =
+                    (geo.frame.to_enu_deg(s), geo.frame.to_enu_deg(g));
+                let mesh = dem.to_mesh(&geo.frame).map_err(MissionError::Terrain)?;
+                (Terrain::Mesh(mesh), Some(geo))
+            }
+        };
         let (slice, chain) = slice_and_chain(&scenario, &terrain)?;
-        Ok(Self { scenario, terrain, slice, chain })
+        Ok(Self { scenario, terrain, geographic, slice, chain })
     }
 
     /// The plan for the scenario's objective (with the frontier when asked), its hops scored by
@@ -115,6 +145,26 @@ impl Mission {
     pub fn lift(&self, plan: &Plan) -> Vec<Hop3d> {
         lift(plan, &self.slice, self.chain.gravity())
     }
+}
+
+/// The ENU frame of a mission on a geographic DEM, once s and g are known to be on it.
+fn geographic_frame(scenario: &Scenario, dem: &GeographicDem) -> Result<Geographic, MissionError> {
+    let extent = dem.extent();
+    for (which, p) in [(End::Start, scenario.start), (End::Goal, scenario.goal)] {
+        if !extent.contains(p[0], p[1]) {
+            let source =
+                SliceError::OutsideGeographicExtent { which, lon_deg: p[0], lat_deg: p[1], extent };
+            return Err(MissionError::Slice { terrain: scenario.terrain.clone(), source });
+        }
+    }
+    let [s, g] = [scenario.start, scenario.goal].map(|p| (p[0].to_radians(), p[1].to_radians()));
+    let frame = EnuFrame::about(s, g, dem.radius_m).ok_or_else(|| {
+        MissionError::Terrain(TerrainError::format(
+            &dem.path,
+            "the start and goal are antipodal on the body: no midpoint for the mission's frame",
+        ))
+    })?;
+    Ok(Geographic { frame, start_geographic: scenario.start, goal_geographic: scenario.goal })
 }
 
 /// The slice of `terrain` from the scenario's start to its goal, and its chain.

@@ -22,7 +22,7 @@ pub mod rules;
 mod walk;
 
 use saltus_geom::Point2;
-use saltus_terrain::{Extent, Terrain};
+use saltus_terrain::{Extent, GeoExtent, Terrain};
 
 /// Tolerances of the slice.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -96,6 +96,20 @@ pub enum SliceError {
         leaves_at_u_m: Option<f64>,
         /// The terrain's extent, in its own units.
         extent: Extent,
+    },
+    /// The start or the goal lies outside a geographic DEM's extent (in its own degrees).
+    #[error(
+        "the {which} (longitude {lon_deg} deg, latitude {lat_deg} deg) is outside the terrain, which spans {extent}"
+    )]
+    OutsideGeographicExtent {
+        /// Which end.
+        which: End,
+        /// Its longitude, deg.
+        lon_deg: f64,
+        /// Its latitude, deg.
+        lat_deg: f64,
+        /// The DEM's extent, deg.
+        extent: GeoExtent,
     },
     /// The line crosses a hole (no data).
     #[error(
@@ -181,6 +195,34 @@ pub fn corridor(start: [f64; 3], goal: [f64; 3]) -> Extent {
         x_max_m: start[0].max(goal[0]) + grow,
         y_min_m: start[1].min(goal[1]) - grow,
         y_max_m: start[1].max(goal[1]) + grow,
+    }
+}
+
+/// [`corridor`] for a DEM in longitude and latitude on a sphere of `radius_m`: `start` and
+/// `goal` are [longitude deg, latitude deg, height m], and the bounding box of the two is
+/// grown by the same distance in metres, as degrees of latitude and of longitude at the
+/// latitude farthest from the equator it reaches (all longitudes when it reaches a pole).
+#[must_use]
+pub fn corridor_geographic(start: [f64; 3], goal: [f64; 3], radius_m: f64) -> GeoExtent {
+    let (lon_a, lat_a) = (start[0].to_radians(), start[1].to_radians());
+    let (lon_b, lat_b) = (goal[0].to_radians(), goal[1].to_radians());
+    let hav = ((lat_b - lat_a) / 2.0).sin().powi(2)
+        + lat_a.cos() * lat_b.cos() * ((lon_b - lon_a) / 2.0).sin().powi(2);
+    let length_m = 2.0 * radius_m * hav.sqrt().clamp(0.0, 1.0).asin();
+    let grow_rad = (CORRIDOR_MARGIN_M + 0.25 * length_m) / radius_m;
+    let lat_min_deg = start[1].min(goal[1]) - grow_rad.to_degrees();
+    let lat_max_deg = start[1].max(goal[1]) + grow_rad.to_degrees();
+    let widest_rad = lat_min_deg.abs().max(lat_max_deg.abs()).to_radians();
+    let grow_lon_deg = if widest_rad < std::f64::consts::FRAC_PI_2 {
+        (grow_rad / widest_rad.cos()).to_degrees()
+    } else {
+        f64::INFINITY
+    };
+    GeoExtent {
+        lon_min_deg: start[0].min(goal[0]) - grow_lon_deg,
+        lon_max_deg: start[0].max(goal[0]) + grow_lon_deg,
+        lat_min_deg,
+        lat_max_deg,
     }
 }
 

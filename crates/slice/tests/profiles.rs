@@ -9,7 +9,7 @@
 
 use proptest::prelude::*;
 use saltus_slice::rules::{self, RuleSet, Rules};
-use saltus_slice::{End, Slice, SliceError, SliceTolerances, corridor, slice};
+use saltus_slice::{End, Slice, SliceError, SliceTolerances, corridor, corridor_geographic, slice};
 use saltus_terrain::{Grid, Mesh, Terrain};
 
 fn grid(
@@ -367,4 +367,23 @@ fn an_end_outside_a_windowed_grid_is_refused_with_the_whole_dem_extent() {
     assert_eq!(which, End::Goal);
     assert_eq!(extent, g.extent());
     assert_eq!(leaves_at_u_m, Some(50.0));
+}
+
+#[test]
+fn the_geographic_corridor_grows_the_box_by_the_same_metres_in_degrees() {
+    let r = 3_396_190.0;
+    // About 59 m east along the parallel at 4.6 S on Mars.
+    let (s, g) = ([137.4, -4.6, 0.0], [137.401, -4.6, 10.0]);
+    let c = corridor_geographic(s, g, r);
+    let length = r * 0.001_f64.to_radians() * (-4.6_f64).to_radians().cos();
+    let grow = 100.0 + 0.25 * length;
+    assert!(((s[1] - c.lat_min_deg).to_radians() * r - grow).abs() < 1e-3, "{c}");
+    assert!(((c.lat_max_deg - s[1]).to_radians() * r - grow).abs() < 1e-3, "{c}");
+    // In longitude, the same metres at the latitude farthest from the equator.
+    let west_m = (s[0] - c.lon_min_deg).to_radians() * r * c.lat_min_deg.to_radians().cos();
+    let east_m = (c.lon_max_deg - g[0]).to_radians() * r * c.lat_min_deg.to_radians().cos();
+    assert!((west_m - grow).abs() < 1e-3 && (east_m - grow).abs() < 1e-3, "{c}");
+    // Reaching a pole, every longitude.
+    let p = corridor_geographic([0.0, 89.9999, 0.0], [10.0, 89.9999, 0.0], r);
+    assert!(p.lon_min_deg.is_infinite() && p.lon_max_deg.is_infinite() && p.lat_max_deg > 90.0);
 }

@@ -20,6 +20,13 @@
 //! `_y` in m or km: the outer corner of the first pixel, as GDAL's PDS4 driver reads it, so the
 //! first sample's centre is half a pixel in from it. `Geodetic_Model/a_axis_radius` (or
 //! `semi_major_radius`) must be there and positive.
+//!
+//! A product in longitude and latitude ([`read_pds4_dem`]): `Planar` with `pixel_resolution_x`
+//! in deg/pixel (the corner then in deg), or `Geographic` with `longitude_resolution` and
+//! `latitude_resolution` (deg) and the first pixel's outer corner at the cartography's
+//! `Spatial_Domain/Bounding_Coordinates/west_bounding_coordinate` and
+//! `north_bounding_coordinate`; `Geodetic_Model/longitude_direction`, when given, must be
+//! Positive East.
 
 use std::path::Path;
 

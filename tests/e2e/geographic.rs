@@ -1,0 +1,176 @@
+//! Geographic DEMs: a GeoTIFF in longitude and latitude planned in a local east-north-up frame.
+
+use serde_json::Value;
+
+use crate::terrain::{TiffField, close, close3, num, refused, scenario, tiff_tagged, xyz};
+use crate::util::Dir;
+
+/// Mars' radius, m (the IAU 2000 sphere).
+const R: f64 = 3_396_190.0;
+/// The north-west sample, deg.
+const LON0: f64 = 137.4;
+const LAT0: f64 = -4.6;
+/// Samples per side.
+const N: u32 = 300;
+
+/// One sample every metre of latitude, deg.
+fn step() -> f64 {
+    (1.0 / R).to_degrees()
+}
+
+/// The surface: a 5 % slope rising eastward from `LON0`, m above the sphere.
+fn height(lon: f64, lat: f64) -> f64 {
+    0.05 * R * lat.to_radians().cos() * (lon - LON0).to_radians()
+}
+
+/// A geographic GeoTIFF of the surface, PixelIsArea, with GeoKeys `keys` (after the model
+/// type, the raster type and a user-defined GeographicTypeGeoKey) and GeoDoubleParams
+/// `doubles`.
+fn geographic_tiff(keys: &[u16], doubles: &[f64]) -> Vec<u8> {
+    let s = step();
+    let mut dir: Vec<u16> = vec![1, 1, 0, 3 + (keys.len() / 4) as u16];
+    dir.extend([1024, 0, 1, 2, 1025, 0, 1, 1, 2048, 0, 1, 32767]);
+    dir.extend_from_slice(keys);
+    let shorts: TiffField =
+        (3, dir.len() as u32, dir.iter().flat_map(|v| v.to_le_bytes()).collect());
+    let mut extra = vec![(34735, shorts)];
+    if !doubles.is_empty() {
+        let bytes = doubles.iter().flat_map(|v| v.to_le_bytes()).collect();
+        extra.push((34736, (12, doubles.len() as u32, bytes)));
+    }
+    let value = |c: u32, r: u32| height(LON0 + f64::from(c) * s, LAT0 - f64::from(r) * s) as f32;
+    let tie = [0.0, 0.0, 0.0, LON0 - s / 2.0, LAT0 + s / 2.0, 0.0];
+    tiff_tagged(N, N, 1, value, (&[s, s, 0.0], &tie), &extra)
+}
+
+/// A point of the DEM, [lon deg, lat deg, h m], at (column, row) fractions of samples.
+fn on_dem(c: f64, r: f64) -> [f64; 3] {
+    let (lon, lat) = (LON0 + c * step(), LAT0 - r * step());
+    [lon, lat, height(lon, lat)]
+}
+
+/// [lon deg, lat deg, h m] in the ENU frame about (lon0, lat0) deg on the sphere of `r_m`,
+/// written here independently of saltus.
+fn enu(p: [f64; 3], (lon0, lat0): (f64, f64), r_m: f64) -> [f64; 3] {
+    let n = |lon: f64, lat: f64| {
+        let (lon, lat) = (lon.to_radians(), lat.to_radians());
+        [lat.cos() * lon.cos(), lat.cos() * lon.sin(), lat.sin()]
+    };
+    let (q, o) = (n(p[0], p[1]), n(lon0, lat0));
+    let d: Vec<f64> = (0..3).map(|k| (r_m + p[2]) * q[k] - r_m * o[k]).collect();
+    let (so, co) = lon0.to_radians().sin_cos();
+    let (sa, ca) = lat0.to_radians().sin_cos();
+    let dot = |a: [f64; 3]| a[0] * d[0] + a[1] * d[1] + a[2] * d[2];
+    [dot([-so, co, 0.0]), dot([-sa * co, -sa * so, ca]), dot(o)]
+}
+
+/// The great-circle distance between two [lon, lat, ...] points in degrees on the sphere of R.
+fn arc_m(a: [f64; 3], b: [f64; 3]) -> f64 {
+    let (la, lb) = (a[1].to_radians(), b[1].to_radians());
+    let hav = ((lb - la) / 2.0).sin().powi(2)
+        + la.cos() * lb.cos() * ((b[0] - a[0]).to_radians() / 2.0).sin().powi(2);
+    2.0 * R * hav.sqrt().asin()
+}
+
+#[test]
+fn a_mission_on_a_geographic_geotiff_is_planned_in_a_local_enu_frame() {
+    let dir = Dir::new();
+    let tif = dir.write("mars-geo.tif", "");
+    std::fs::write(&tif, geographic_tiff(&[2057, 34736, 1, 0], &[R])).unwrap();
+    // 30 m east and 25 m north, in the DEM's own coordinates.
+    let (s, g) = (on_dem(100.25, 150.5), on_dem(130.25, 125.5));
+    dir.write("geo.toml", &scenario("mars-geo.tif", s, g, ""));
+    let run = dir.run(&["plan", "geo.toml", "--json"]);
+    assert_eq!(run.code, 0, "{}", run.stderr);
+    let plan = run.json();
+    assert_eq!(plan["feasible"], true, "{plan}");
+
+    // The frame: local ENU about the midpoint of s and g on the sphere.
+    let frame = &plan["frame"];
+    assert_eq!(frame["kind"], "local ENU", "{frame}");
+    close(num(&frame["body_radius_m"]), R, 0.0, "the radius of the file");
+    close(num(&frame["origin_height_m"]), 0.0, 0.0, "the origin on the sphere");
+    let origin = (num(&frame["origin_lon_deg"]), num(&frame["origin_lat_deg"]));
+    close(origin.0, (s[0] + g[0]) / 2.0, 1e-9, "origin longitude");
+    close(origin.1, (s[1] + g[1]) / 2.0, 1e-9, "origin latitude");
+
+    // The slice says the terrain was geographic and gives s and g in both frames.
+    let slice = &plan["slice"];
+    assert_eq!(slice["terrain_coordinates"], "geographic", "{slice}");
+    close3(xyz(&slice["start_geographic"]), s, 0.0, "start as given");
+    close3(xyz(&slice["goal_geographic"]), g, 0.0, "goal as given");
+    close3(xyz(&slice["start_3d"]), enu(s, origin, R), 1e-6, "start in ENU");
+    close3(xyz(&slice["goal_3d"]), enu(g, origin, R), 1e-6, "goal in ENU");
+    // The horizontal length in ENU is the arc on the sphere at the ends' mean height, R + 5.7
+    // m (the 1.5 m rise along verticals tilted by 6e-6 rad from z changes it by 2e-7).
+    let arc = arc_m(s, g) * (R + (s[2] + g[2]) / 2.0) / R;
+    close(num(&slice["length_m"]), arc, 1e-6 * arc, "s-g length");
+    close(num(&slice["start_offset_m"]), 0.0, 1e-6, "s on the surface");
+
+    // Every hop's points in both frames, on the surface, from s to g.
+    let hops = plan["hops"].as_array().unwrap();
+    assert!(hops.len() >= 2, "{plan}");
+    for (n, h) in hops.iter().enumerate() {
+        for which in ["takeoff", "landing", "apex"] {
+            let (p3, geo) =
+                (xyz(&h[format!("{which}_3d")]), xyz(&h[format!("{which}_geographic")]));
+            close3(enu(geo, origin, R), p3, 1e-6, &format!("hop {n} {which}: the two frames"));
+            if which != "apex" {
+                close(geo[2], height(geo[0], geo[1]), 1e-4, &format!("hop {n} {which} height"));
+            }
+        }
+        let apex = xyz(&h["apex_geographic"]);
+        assert!(apex[2] > xyz(&h["takeoff_geographic"])[2], "hop {n} rises");
+    }
+    let first = xyz(&hops[0]["takeoff_geographic"]);
+    let last = xyz(&hops[hops.len() - 1]["landing_geographic"]);
+    close3(first, s, 1e-6, "the first hop takes off at s");
+    close3(last, g, 1e-6, "the last hop lands at g");
+
+    // `saltus slice` cuts the same chain.
+    let sliced = dir.run(&[
+        "slice",
+        "--terrain",
+        "mars-geo.tif",
+        "--start",
+        &format!("{},{},{}", s[0], s[1], s[2]),
+        "--goal",
+        &format!("{},{},{}", g[0], g[1], g[2]),
+        "--config",
+        "geo.toml",
+        "--out",
+        "chain.json",
+    ]);
+    assert_eq!(sliced.code, 0, "{}", sliced.stderr);
+    let chain: Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.file("chain.json")).unwrap()).unwrap();
+    assert_eq!(chain["vertices"], plan["chain"]["vertices"]);
+}
+
+#[test]
+fn a_geographic_dem_without_a_radius_or_a_goal_off_it_is_refused_in_degrees() {
+    let dir = Dir::new();
+    let (s, g) = (on_dem(100.0, 150.0), on_dem(130.0, 125.0));
+    let no_radius = dir.write("no-radius.tif", "");
+    std::fs::write(&no_radius, geographic_tiff(&[], &[])).unwrap();
+    dir.write("a.toml", &scenario("no-radius.tif", s, g, ""));
+    refused(
+        &dir.run(&["plan", "a.toml"]),
+        "no radius",
+        &["no-radius.tif", "GeogSemiMajorAxisGeoKey (2057) is missing"],
+    );
+    let good = dir.write("good.tif", "");
+    std::fs::write(&good, geographic_tiff(&[2057, 34736, 1, 0], &[R])).unwrap();
+    // 20 m past the DEM's eastern edge.
+    let off = on_dem(f64::from(N) + 19.0, 125.0);
+    dir.write("b.toml", &scenario("good.tif", s, off, ""));
+    refused(
+        &dir.run(&["plan", "b.toml"]),
+        "goal off the DEM",
+        &[
+            "the goal (longitude 137.40",
+            "is outside the terrain, which spans longitude from 137.4 to",
+            "latitude from -4.60",
+        ],
+    );
+}
