@@ -74,6 +74,10 @@ impl GeoExtent {
     }
 }
 
+/// The most samples of a geographic DEM converted into a mesh: 2^22 (2048 x 2048), about
+/// 0.5 GB of vertices, triangles and bins.
+pub const MAX_MESH_SAMPLES: usize = 1 << 22;
+
 /// A DEM in longitude and latitude: its samples and the body's radius.
 #[derive(Clone, Debug, PartialEq)]
 pub struct GeographicDem {
@@ -119,6 +123,20 @@ impl GeographicDem {
     /// A [`TerrainError::Format`] naming the file when no triangle is left.
     pub fn to_mesh(&self, frame: &EnuFrame) -> Result<Mesh, TerrainError> {
         let g = &self.grid;
+        if g.cols.saturating_mul(g.rows) > MAX_MESH_SAMPLES {
+            return Err(TerrainError::format(
+                &self.path,
+                format!(
+                    "the mission's corridor covers {} x {} samples of the geographic DEM ({}); \
+                     at most {MAX_MESH_SAMPLES} are converted into the mission's frame: is the \
+                     start or the goal outside the DEM, or the mission too long for its \
+                     resolution?",
+                    g.cols,
+                    g.rows,
+                    self.extent()
+                ),
+            ));
+        }
         let mut index = vec![u32::MAX; g.cols * g.rows];
         let mut vertices = Vec::new();
         for r in 0..g.rows {
@@ -345,5 +363,12 @@ mod tests {
         let g = Grid::new(cols, rows, (10.0, 45.0), (1e-4, 1e-4), h).unwrap();
         let holed = dem(Path::new("h.tif"), g, MARS_M).to_mesh(&f).unwrap();
         assert_eq!(holed.triangles().len(), mesh.triangles().len() - 6);
+        // A corridor too large to convert is refused before any allocation.
+        let g = Grid::new(2, 2, (10.0, 45.0), (1e-4, 1e-4), vec![Some(0.0); 4]).unwrap();
+        let mut big = dem(Path::new("big.tif"), g, MARS_M);
+        big.grid.cols = 4096;
+        big.grid.rows = 4096;
+        let e = big.to_mesh(&f).unwrap_err().to_string();
+        assert!(e.contains("big.tif") && e.contains("4096 x 4096 samples"), "{e}");
     }
 }

@@ -13,6 +13,7 @@
 //! ```
 
 pub mod asc;
+mod bins;
 pub mod geographic;
 pub mod geotiff;
 pub mod grid;

@@ -3,6 +3,7 @@
 use std::path::Path;
 
 use crate::TerrainError;
+use crate::bins::Bins;
 
 /// Why [`Mesh::new`] refused its triangles.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -46,6 +47,8 @@ pub struct Mesh {
     triangles: Vec<[u32; 3]>,
     materials: Vec<Option<u32>>,
     material_names: Vec<String>,
+    /// The triangles by x-y bin, for [`Mesh::height_at`].
+    bins: Bins,
 }
 
 /// Twice the area of triangle `t` projected on the x-y plane, signed (counter-clockwise
@@ -79,8 +82,13 @@ impl Mesh {
                 materials: materials.len(),
             });
         }
-        let mut kept =
-            Self { vertices, triangles: Vec::new(), materials: Vec::new(), material_names };
+        let mut kept = Self {
+            vertices,
+            triangles: Vec::new(),
+            materials: Vec::new(),
+            material_names,
+            bins: Bins::default(),
+        };
         for (t, m) in triangles.into_iter().zip(materials) {
             if let Some(&bad) = t.iter().find(|&&i| i as usize >= kept.vertices.len()) {
                 return Err(MeshError::VertexIndex {
@@ -106,6 +114,7 @@ impl Mesh {
         if kept.triangles.is_empty() {
             return Err(MeshError::AllDegenerate);
         }
+        kept.bins = Bins::build(kept.triangles.len(), |i| kept.triangle(i));
         Ok(kept)
     }
 
@@ -205,8 +214,13 @@ impl Mesh {
     /// The highest point of the mesh above (x, y), `None` where no triangle covers it.
     #[must_use]
     pub fn height_at(&self, x: f64, y: f64) -> Option<f64> {
+        self.height_among(x, y, self.bins.near(x, y).iter().map(|&i| i as usize))
+    }
+
+    /// The highest point above (x, y) of the triangles `candidates`.
+    fn height_among(&self, x: f64, y: f64, candidates: impl Iterator<Item = usize>) -> Option<f64> {
         let mut best: Option<f64> = None;
-        for i in 0..self.triangles.len() {
+        for i in candidates {
             let t = self.triangle(i);
             let area = xy_area2(&t);
             if area.abs() < 1e-300 {
@@ -291,5 +305,76 @@ mod tests {
         // A degenerate triangle among good ones is dropped, not refused.
         let mesh = new(&SQUARE, &[[0, 1, 2], [0, 0, 1], [0, 2, 3]]).unwrap();
         assert_eq!(mesh.triangles(), &[[0, 1, 2], [0, 2, 3]]);
+    }
+
+    #[test]
+    fn heights_from_the_bins_are_those_of_every_triangle() {
+        // A bumpy 30 x 20 height field, a huge tilted triangle under it, a vertical wall and a
+        // sliver: every point's height by the bins is the one a scan of all triangles gives.
+        let (nx, ny) = (30u32, 20u32);
+        let mut v: Vec<[f64; 3]> = (0..=ny)
+            .flat_map(|j| {
+                (0..=nx).map(move |i| {
+                    let (x, y) = (f64::from(i) * 0.7 + 3.0, f64::from(j) * 1.3 - 5.0);
+                    [x, y, (x * 0.9).sin() + (y * 0.4).cos()]
+                })
+            })
+            .collect();
+        let id = |i: u32, j: u32| j * (nx + 1) + i;
+        let mut t = Vec::new();
+        for j in 0..ny {
+            for i in 0..nx {
+                t.extend([
+                    [id(i, j), id(i + 1, j), id(i + 1, j + 1)],
+                    [id(i, j), id(i + 1, j + 1), id(i, j + 1)],
+                ]);
+            }
+        }
+        let k = v.len() as u32;
+        v.extend([[-50.0, -60.0, -9.0], [80.0, -40.0, -3.0], [0.0, 90.0, -1.0]]);
+        v.extend([[10.0, 1.0, 0.0], [14.0, 1.0, 0.0], [10.0, 1.0, 5.0]]);
+        v.extend([[5.0, 3.0, 2.0], [25.0, 3.000_001, 2.0], [5.0, 3.000_002, 2.5]]);
+        t.extend([[k, k + 1, k + 2], [k + 3, k + 4, k + 5], [k + 6, k + 7, k + 8]]);
+        let mesh = new(&v, &t).unwrap();
+        let mut seed = 12_345u64;
+        let mut unit = || {
+            seed = seed
+                .wrapping_mul(6_364_136_223_846_793_005)
+                .wrapping_add(1_442_695_040_888_963_407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let all = 0..mesh.triangles().len();
+        let mut covered = 0;
+        for _ in 0..20_000 {
+            let (x, y) = (-60.0 + 150.0 * unit(), -70.0 + 170.0 * unit());
+            let want = mesh.height_among(x, y, all.clone());
+            assert_eq!(mesh.height_at(x, y), want, "({x}, {y})");
+            covered += usize::from(want.is_some());
+        }
+        // The grid's own vertices and edges, where the slack decides.
+        for &p in &v {
+            assert_eq!(mesh.height_at(p[0], p[1]), mesh.height_among(p[0], p[1], all.clone()));
+        }
+        assert!(covered > 5_000, "{covered}");
+        assert_eq!(mesh.height_at(f64::NAN, 0.0), None);
+        assert_eq!(mesh.height_at(1e9, 0.0), None);
+        // Thousands of triangles across the whole extent and one tiny one: the bins stay
+        // within their budget and still give every height.
+        let mut v = vec![[0.0, 0.0, 0.0], [1000.0, 0.0, 0.0], [0.0, 1000.0, 0.0]];
+        v.extend([[300.0, 300.0, 1.0], [300.001, 300.0, 1.0], [300.0, 300.001, 1.0]]);
+        let mut t = vec![[3, 4, 5]];
+        for k in 0..4000u32 {
+            let z = f64::from(k) * 1e-3;
+            v.extend([[0.0, 0.0, z], [1000.0, 0.0, z], [0.0, 1000.0, z]]);
+            t.push([6 + 3 * k, 7 + 3 * k, 8 + 3 * k]);
+        }
+        let wide = new(&v, &t).unwrap();
+        assert!(wide.bins.entries() <= 16 * t.len(), "{}", wide.bins.entries());
+        let every = 0..wide.triangles().len();
+        for (x, y) in [(300.0002, 300.0002), (100.0, 100.0), (999.0, 0.5), (600.0, 600.0)] {
+            let z = wide.height_at(x, y);
+            assert_eq!(z, wide.height_among(x, y, every.clone()), "({x}, {y})");
+            assert_eq!(z.map(|z| (z - 3.999).abs() < 1e-9), (x + y < 1000.0).then_some(true));
+        }
     }
 }
