@@ -912,7 +912,13 @@ fn refine_windows(
             }
         }
         let holds = &holds;
-        let takeoffs = (0..nodes.len()).filter(|&i| !reached[i]).flat_map(move |b| {
+        // The goal first: a pass may stop at its budget or its cap of nodes before it gets
+        // to the last node of the chain, and a window toward the goal is the one a path needs.
+        let goal = graph.goal();
+        let targets = std::iter::once(goal)
+            .chain((0..nodes.len()).filter(move |&i| i != goal))
+            .filter(|&i| !reached[i]);
+        let takeoffs = targets.flat_map(move |b| {
             (0..segments).filter(move |&s| holds[s][1]).map(move |s| (b, s, Takeoff))
         });
         let landings = (0..nodes.len()).filter(|&i| reached[i]).flat_map(move |a| {

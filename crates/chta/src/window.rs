@@ -108,6 +108,14 @@ impl Probe<'_, '_> {
         let at = |x: f64| ((x - a.x) / dx).clamp(0.0, 1.0);
         let (s0, s1) =
             if b.x < node_x { (at(node_x - reach), 1.0) } else { (0.0, at(node_x + reach)) };
+        // Grid points keep this far from the vertices; so does a window's node, and so do the
+        // samples: at a vertex itself the hop passes over no vertex there, and its slack can
+        // be that of a point no node may take (a window toward the goal 2e-6 m before a
+        // vertex the arc must clear by 5 cm, found at the vertex, was lost there).
+        let tol = graph.tolerances();
+        let margin = (crate::graph::MIN_NODE_SPACING * tol.length_m / dx)
+            .max(2.0 * tol.vertex_m / a.distance(b));
+        let (s0, s1) = (s0.max(margin), s1.min(1.0 - margin));
         if !(s1 > s0) {
             return (None, 0);
         }
@@ -151,26 +159,24 @@ impl Probe<'_, '_> {
         if !(f_best >= 0.0) {
             return (None, solves.get());
         }
-        // A node of the segment next to the window that already makes the hop needs no twin.
+        // A node inside the segment next to the window that already makes the hop needs no
+        // twin. Not one of its vertices: a vertex takes off and lands with the limits of the
+        // segment ahead or behind (Definition 2), and passes over no vertex there, so the
+        // slack here says nothing of its hop.
         let x_best = a.x + s_best * dx;
         let nodes = graph.nodes();
         let i = nodes.partition_point(|n| n.point.x < x_best);
         for n in [i.checked_sub(1), Some(i)].into_iter().flatten().filter_map(|j| nodes.get(j)) {
-            if n.on_segment(self.segment) && n.point.x >= a.x && n.point.x <= b.x {
+            let inside =
+                matches!(n.place, ChainPlace::OnSegment { segment, .. } if segment == self.segment);
+            if inside {
                 let s = (n.point.x - a.x) / dx;
                 if eval(s) >= 0.0 {
                     return (None, solves.get());
                 }
             }
         }
-        // Grid points keep this far from the vertices; so does a window's node.
-        let tol = graph.tolerances();
-        let margin = (crate::graph::MIN_NODE_SPACING * tol.length_m / dx)
-            .max(2.0 * tol.vertex_m / a.distance(b));
-        if !(margin < 0.5) {
-            return (None, solves.get());
-        }
-        (Some(s_best.clamp(margin, 1.0 - margin)), solves.get())
+        (Some(s_best), solves.get())
     }
 }
 

@@ -431,3 +431,23 @@ fn the_goal_proof_applies_to_some_random_missions() {
     // 713 on 2026-12-15.
     assert!(proven >= 300, "{proven} of 3000 missions proven to take no hop into the goal");
 }
+
+/// The last 9 m of a 10 000-mission batch's mission (t11-7-7736, tests/cases/): the goal takes
+/// hops only from the last 3.4 mm of segment 22, a nearly vertical hop (89.8 deg) that must
+/// clear vertex 23 by 5 cm, so no closer than 0.2 mm to it. The window search sampled the
+/// vertex itself, where no vertex is passed over, took that for the window, and called the
+/// goal unreachable up to k = 63; a node inside the window makes the path.
+#[test]
+fn a_window_just_before_a_vertex_the_arc_must_clear_is_found() {
+    let path =
+        concat!(env!("CARGO_MANIFEST_DIR"), "/../../tests/cases/window-before-a-vertex.json");
+    let (chain, start, goal) = support::chain_json::parse(&std::fs::read_to_string(path).unwrap());
+    let p = plan(&chain, start, goal, &Options::default()).unwrap();
+    assert!(p.is_feasible(), "{:?}", p.outcome);
+    verify(&chain, &p).unwrap();
+    let last = p.hops().last().unwrap();
+    let (a, b) = (chain.vertices()[22], chain.vertices()[23]);
+    let along = (last.takeoff.x - a.x) / (b.x - a.x);
+    assert!(last.takeoff_segment == 22 && along > 0.99 && along < 1.0, "{last:?}");
+    assert!((last.takeoff_angle_rad.to_degrees() - 89.79).abs() < 0.01, "{last:?}");
+}
