@@ -45,7 +45,12 @@ pub struct Node {
 impl Node {
     /// Whether the node lies on segment `segment` (inside it or at one of its vertices).
     pub(crate) fn on_segment(&self, segment: usize) -> bool {
-        (self.first_segment..=self.last_segment).contains(&segment)
+        self.segments().contains(&segment)
+    }
+
+    /// The segments the node lies on (inside one, or at a vertex the ones on either side).
+    pub(crate) fn segments(&self) -> std::ops::RangeInclusive<usize> {
+        self.first_segment..=self.last_segment
     }
 }
 

@@ -966,6 +966,32 @@ fn refine_windows(
 /// The fewest slack evaluations a window pass may spend, whatever the uniform rounds cost.
 const WINDOW_MIN_BUDGET: u64 = 100_000;
 
+/// Evaluations of the look for take-off windows toward the goal after a uniform round without
+/// a path: about 400 segments' searches.
+const GOAL_WINDOW_BUDGET: u64 = 20_000;
+
+/// The window searches of take-offs toward the goal from every segment holding a node the
+/// start reaches (`reached`, by node).
+fn toward_goal(
+    graph: &HopGraph<'_>,
+    reached: &[bool],
+) -> impl Iterator<Item = (usize, usize, window::Moving)> + use<> {
+    let mut holds = vec![false; graph.chain().segments().len()];
+    for (n, _) in graph.nodes().iter().zip(reached).filter(|(_, r)| **r) {
+        for segment in n.segments() {
+            if let Some(slot) = holds.get_mut(segment) {
+                *slot = true;
+            }
+        }
+    }
+    let goal = graph.goal();
+    holds
+        .into_iter()
+        .enumerate()
+        .filter(|(_, on)| *on)
+        .map(move |(s, _)| (goal, s, window::Moving::Takeoff))
+}
+
 /// Most refinement passes of the automatic resolution after the uniform rounds.
 const MAX_WINDOW_PASSES: usize = 6;
 
@@ -1085,19 +1111,52 @@ pub fn plan(
     };
     // Each round's reason for no path names this node set; the plan's own, set at the end,
     // names the finest one and what stopped the search.
+    // Take-off windows toward the goal found while no round had a path: every later node set
+    // holds them, so node sets still nest.
+    let mut goal_windows: Vec<ChainPlace> = Vec::new();
+    let mut uniform_rounds = 0;
+    // Whether this round's path came from its goal windows; whether any uniform round found
+    // a path.
+    let (mut by_window, mut uniform_path) = (false, false);
     let mut stopped_by = loop {
-        let graph = graph_at(k, &[]);
-        let r = search_round(&graph, why(k, graph.nodes().len(), Stop::Proven), 0, known(&best))?;
+        let graph = graph_at(k, &goal_windows);
+        let mut r =
+            search_round(&graph, why(k, graph.nodes().len(), Stop::Proven), 0, known(&best))?;
+        if known(&best).is_none() && r.path.is_empty() && proof.is_none() {
+            // No path yet: a window toward the goal from where the start reaches may be all
+            // that is missing, and finer uniform rounds would step over it for many rounds.
+            let found = window::refine(&graph, toward_goal(&graph, &r.reached), GOAL_WINDOW_BUDGET);
+            let before = graph.nodes().len();
+            let mut with = goal_windows.clone();
+            with.extend(found.places);
+            let finer = graph_at(k, &with);
+            if finer.nodes().len() > before && finer.nodes().len() <= options.max_nodes {
+                rounds.push(r.round);
+                goal_windows = with;
+                r = search_round(
+                    &finer,
+                    why(k, finer.nodes().len(), Stop::Proven),
+                    found.solves,
+                    None,
+                )?;
+                by_window = !r.path.is_empty();
+            }
+        }
         rounds.push(r.round);
         let bounded = r.round.fewer_than.is_some();
+        let fine = median_m / (k + 1) as f64 <= NO_PROGRESS_SPACING_M;
         if consider(k, &r, &mut best) {
             stale = 0;
-        } else if bounded {
+            uniform_path |= !by_window;
+        } else if bounded && (uniform_path || fine) {
             // Only a round that knows a path and found none shorter counts toward the
-            // patience.
+            // patience; while that path came through a window toward the goal, only once
+            // nodes are as close as `no_progress` asks: coarser uniform rounds that find no
+            // path still miss the ones a finer round finds, with fewer hops than the window's.
             stale += 1;
         }
-        if known(&best).is_none() {
+        by_window = false;
+        if !uniform_path {
             let reach = reach_by_point(&graph, &r.reached);
             let gained = reach.iter().any(|(p, on)| {
                 *on && previous_reach
@@ -1115,8 +1174,7 @@ pub fn plan(
         if proof.is_some() {
             break Stop::Proven;
         }
-        let fine = median_m / (k + 1) as f64 <= NO_PROGRESS_SPACING_M;
-        if known(&best).is_none() && stagnant >= NO_PROGRESS_ROUNDS && fine {
+        if !uniform_path && stagnant >= NO_PROGRESS_ROUNDS && fine {
             break Stop::NoProgress;
         }
         if let Some(h) = known(&best) {
@@ -1128,7 +1186,8 @@ pub fn plan(
             }
         }
         let next = 2 * k + 1;
-        if rounds.len() >= max_rounds {
+        uniform_rounds += 1;
+        if uniform_rounds >= max_rounds {
             break Stop::MaxRounds(max_rounds);
         }
         if node_count(chain, next) > options.max_nodes {
@@ -1141,7 +1200,7 @@ pub fn plan(
     };
     if !matches!(stopped_by, Stop::Proven | Stop::LowerBound) {
         // Window passes on the finest uniform node set, each from the search before it.
-        let mut extra: Vec<ChainPlace> = Vec::new();
+        let mut extra: Vec<ChainPlace> = goal_windows;
         for pass in 0..=MAX_WINDOW_PASSES {
             if pass == MAX_WINDOW_PASSES {
                 stopped_by = Stop::WindowPasses(MAX_WINDOW_PASSES);

@@ -436,7 +436,8 @@ fn the_goal_proof_applies_to_some_random_missions() {
 /// hops only from the last 3.4 mm of segment 22, a nearly vertical hop (89.8 deg) that must
 /// clear vertex 23 by 5 cm, so no closer than 0.2 mm to it. The window search sampled the
 /// vertex itself, where no vertex is passed over, took that for the window, and called the
-/// goal unreachable up to k = 63; a node inside the window makes the path.
+/// goal unreachable up to k = 63; a node inside the window makes the path, and the look for
+/// windows toward the goal after a round without a path finds it at k = 0.
 #[test]
 fn a_window_just_before_a_vertex_the_arc_must_clear_is_found() {
     let path =
@@ -450,4 +451,9 @@ fn a_window_just_before_a_vertex_the_arc_must_clear_is_found() {
     let along = (last.takeoff.x - a.x) / (b.x - a.x);
     assert!(last.takeoff_segment == 22 && along > 0.99 && along < 1.0, "{last:?}");
     assert!((last.takeoff_angle_rad.to_degrees() - 89.79).abs() < 0.01, "{last:?}");
+    // Found by the look toward the goal after the first round without a path, not after
+    // refining to k = 63.
+    let first = &p.rounds[1];
+    assert!(first.points_per_segment == 0 && first.window_nodes > 0, "{:?}", p.rounds);
+    assert_eq!(first.hops, Some(3), "{:?}", p.rounds);
 }
