@@ -80,13 +80,16 @@ fn none_in(
     let vertices: Vec<Point2> = chain.vertices().iter().map(|&v| to_frame(v, direction)).collect();
     let within = |p: Point2| p.x < g.x - tol.length_m && g.x - p.x <= reach_m;
     let between = |lo: f64| vertices.iter().copied().filter(move |v| v.x > lo && v.x < g.x);
-    // The start and every vertex: exactly, with the limits they take off with.
-    let places = (0..vertices.len()).map(ChainPlace::Vertex).chain(std::iter::once(start));
-    for place in places {
-        let p = to_frame(chain.point(place), direction);
-        if !within(p) {
-            continue;
-        }
+    // The start and every vertex within reach: exactly, with the limits they take off with,
+    // the nearest first (where a goal that takes hops most often takes one).
+    let mut places: Vec<(ChainPlace, Point2)> = (0..vertices.len())
+        .map(ChainPlace::Vertex)
+        .chain(std::iter::once(start))
+        .map(|place| (place, to_frame(chain.point(place), direction)))
+        .filter(|&(_, p)| within(p))
+        .collect();
+    places.sort_by(|a, b| b.1.x.total_cmp(&a.1.x));
+    for (place, p) in places {
         let Some((_, limits)) = chain.takeoff_limits(place, direction) else { continue };
         let takeoff = framed(limits, direction);
         let (gravity, clearance) = (chain.gravity(), chain.clearance());
