@@ -96,19 +96,10 @@ pub fn read_geotiff(path: &Path) -> Result<Grid, TerrainError> {
 /// As [`read_geotiff`], and a [`TerrainError::Format`] giving the DEM's extent when the window
 /// misses the DEM.
 pub fn read_geotiff_window(path: &Path, window: Option<&Extent>) -> Result<Grid, TerrainError> {
-    let file = File::open(path).map_err(|e| io_error(path, e))?;
-    let tiff_error = |e: tiff::TiffError| match e {
-        tiff::TiffError::IoError(e) if e.kind() == io::ErrorKind::UnexpectedEof => {
-            TerrainError::format(path, "the TIFF file ends early (truncated)")
-        }
-        tiff::TiffError::IoError(e) => io_error(path, e),
-        e => TerrainError::format(path, format!("not a readable TIFF: {e}")),
-    };
-    let mut limits = Limits::default();
-    limits.decoding_buffer_size = MAX_SAMPLES * 8;
-    let mut decoder = Decoder::new(BufReader::new(file)).map_err(tiff_error)?.with_limits(limits);
+    let tiff_error = tiff_error(path);
+    let mut decoder = open(path)?;
 
-    let samples = decoder.find_tag_unsigned::<u16>(Tag::SamplesPerPixel).map_err(tiff_error)?;
+    let samples = decoder.find_tag_unsigned::<u16>(Tag::SamplesPerPixel).map_err(&tiff_error)?;
     let samples = samples.unwrap_or(1);
     if samples != 1 {
         return Err(TerrainError::format(
@@ -118,7 +109,7 @@ pub fn read_geotiff_window(path: &Path, window: Option<&Extent>) -> Result<Grid,
             ),
         ));
     }
-    match decoder.colortype().map_err(tiff_error)? {
+    match decoder.colortype().map_err(&tiff_error)? {
         tiff::ColorType::Gray(8 | 16 | 32 | 64) => {}
         tiff::ColorType::Gray(bits) => {
             return Err(TerrainError::format(
@@ -134,7 +125,7 @@ pub fn read_geotiff_window(path: &Path, window: Option<&Extent>) -> Result<Grid,
         }
     }
     let photometric =
-        decoder.find_tag_unsigned::<u16>(Tag::PhotometricInterpretation).map_err(tiff_error)?;
+        decoder.find_tag_unsigned::<u16>(Tag::PhotometricInterpretation).map_err(&tiff_error)?;
     if photometric == Some(0) {
         return Err(TerrainError::format(
             path,
@@ -142,14 +133,14 @@ pub fn read_geotiff_window(path: &Path, window: Option<&Extent>) -> Result<Grid,
              BlackIsZero for a DEM",
         ));
     }
-    let (width, height) = decoder.dimensions().map_err(tiff_error)?;
+    let (width, height) = decoder.dimensions().map_err(&tiff_error)?;
     let (cols, rows) = (width as usize, height as usize);
     if cols < 2 || rows < 2 {
         return Err(grid_error(path, GridError::TooSmall { cols, rows }));
     }
 
-    let geo = georeference(path, &mut decoder, tiff_error)?;
-    let nodata = match decoder.find_tag(Tag::GdalNodata).map_err(tiff_error)? {
+    let geo = georeference(path, &mut decoder, &tiff_error)?;
+    let nodata = match decoder.find_tag(Tag::GdalNodata).map_err(&tiff_error)? {
         None => None,
         Some(Value::Ascii(s)) => {
             let text = s.trim_matches(|c: char| c == '\0' || c.is_whitespace());
@@ -169,7 +160,7 @@ pub fn read_geotiff_window(path: &Path, window: Option<&Extent>) -> Result<Grid,
     };
 
     let (z_scale, z_offset) =
-        match decoder.find_tag(Tag::Unknown(GDAL_METADATA)).map_err(tiff_error)? {
+        match decoder.find_tag(Tag::Unknown(GDAL_METADATA)).map_err(&tiff_error)? {
             None => (1.0, 0.0),
             Some(Value::Ascii(xml)) => gdal_scale_offset(path, &xml)?,
             Some(_) => {
@@ -179,15 +170,11 @@ pub fn read_geotiff_window(path: &Path, window: Option<&Extent>) -> Result<Grid,
                 ));
             }
         };
-    let compression = decoder.find_tag_unsigned::<u16>(Tag::Compression).map_err(tiff_error)?;
+    let compression = decoder.find_tag_unsigned::<u16>(Tag::Compression).map_err(&tiff_error)?;
     check_compression(path, compression)?;
 
-    let dem_extent = || Extent {
-        x_min_m: geo.origin.0,
-        x_max_m: geo.origin.0 + (cols - 1) as f64 * geo.spacing.0,
-        y_min_m: geo.origin.1 - (rows - 1) as f64 * geo.spacing.1,
-        y_max_m: geo.origin.1,
-    };
+    let dem_extent =
+        || GeoTiffHeader { cols, rows, origin_m: geo.origin, spacing_m: geo.spacing }.extent();
     let (c_range, r_range) = match window {
         None => ((0, cols - 1), (0, rows - 1)),
         Some(w) => sample_range(cols, rows, geo.origin, geo.spacing, w).ok_or_else(|| {
@@ -225,7 +212,7 @@ pub fn read_geotiff_window(path: &Path, window: Option<&Extent>) -> Result<Grid,
         for tx in c_range.0 / cw..=c_range.1 / cw {
             let index = u32::try_from(ty * across + tx)
                 .map_err(|_| TerrainError::format(path, "the TIFF has too many tiles"))?;
-            let chunk = chunk_values(decoder.read_chunk(index).map_err(tiff_error)?, &hole);
+            let chunk = chunk_values(decoder.read_chunk(index).map_err(&tiff_error)?, &hole);
             let (data_w, data_h) = (cw.min(cols - tx * cw), ch.min(rows - ty * ch));
             let stride = if chunk.len() == data_w * data_h {
                 data_w
@@ -258,6 +245,78 @@ pub fn read_geotiff_window(path: &Path, window: Option<&Extent>) -> Result<Grid,
     let heights = z.into_iter().map(|v| (!v.is_nan()).then_some(v * z_scale + z_offset));
     let grid = Grid::new(wc, wr, origin, geo.spacing, heights).map_err(|m| grid_error(path, m))?;
     Ok(if window.is_some() { grid.cut_from(dem) } else { grid })
+}
+
+/// What a TIFF error says about `path`.
+fn tiff_error(path: &Path) -> impl Fn(tiff::TiffError) -> TerrainError + '_ {
+    move |e| match e {
+        tiff::TiffError::IoError(e) if e.kind() == io::ErrorKind::UnexpectedEof => {
+            TerrainError::format(path, "the TIFF file ends early (truncated)")
+        }
+        tiff::TiffError::IoError(e) => io_error(path, e),
+        e => TerrainError::format(path, format!("not a readable TIFF: {e}")),
+    }
+}
+
+/// The TIFF decoder of `path`, its buffers limited to [`MAX_SAMPLES`] f64 samples.
+fn open(path: &Path) -> Result<Decoder<BufReader<File>>, TerrainError> {
+    let file = File::open(path).map_err(|e| io_error(path, e))?;
+    let mut limits = Limits::default();
+    limits.decoding_buffer_size = MAX_SAMPLES * 8;
+    Ok(Decoder::new(BufReader::new(file)).map_err(tiff_error(path))?.with_limits(limits))
+}
+
+/// The size and geo-referencing of a GeoTIFF DEM, from its header alone.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct GeoTiffHeader {
+    /// Columns of the whole raster.
+    pub cols: usize,
+    /// Rows of the whole raster.
+    pub rows: usize,
+    /// World (x, y) of sample (column 0, row 0), m: what [`read_geotiff`] gives its grid.
+    pub origin_m: (f64, f64),
+    /// Column and row spacing, m (y decreases by the row spacing from one row to the next).
+    pub spacing_m: (f64, f64),
+}
+
+impl GeoTiffHeader {
+    /// The samples of the whole raster (`cols * rows`, saturating).
+    #[must_use]
+    pub fn samples(&self) -> usize {
+        self.cols.saturating_mul(self.rows)
+    }
+
+    /// The extent of the whole raster's samples: what [`Grid::extent`] of [`read_geotiff`]'s
+    /// grid is, computed the same way.
+    #[must_use]
+    pub fn extent(&self) -> Extent {
+        let ((x0, y0), (dx, dy)) = (self.origin_m, self.spacing_m);
+        Extent {
+            x_min_m: x0,
+            x_max_m: x0 + (self.cols - 1) as f64 * dx,
+            y_min_m: y0 - (self.rows - 1) as f64 * dy,
+            y_max_m: y0,
+        }
+    }
+}
+
+/// The size and geo-referencing of the GeoTIFF DEM at `path`, read from its header (the IFD
+/// and its geo tags) without decoding a sample and without the size limit: how a caller learns
+/// the extent of a DEM too large to read whole. The samples' type, layout and compression are
+/// not checked here; [`read_geotiff_window`] checks them when it reads.
+///
+/// # Errors
+/// [`TerrainError::Io`] when the file cannot be opened or read; [`TerrainError::Format`] when it
+/// is not a TIFF, is smaller than 2 x 2 samples, or has no or bad geo-referencing.
+pub fn read_geotiff_header(path: &Path) -> Result<GeoTiffHeader, TerrainError> {
+    let mut decoder = open(path)?;
+    let (width, height) = decoder.dimensions().map_err(tiff_error(path))?;
+    let (cols, rows) = (width as usize, height as usize);
+    if cols < 2 || rows < 2 {
+        return Err(grid_error(path, GridError::TooSmall { cols, rows }));
+    }
+    let geo = georeference(path, &mut decoder, tiff_error(path))?;
+    Ok(GeoTiffHeader { cols, rows, origin_m: geo.origin, spacing_m: geo.spacing })
 }
 
 /// Which raw samples are holes: NaN, and the GDAL_NODATA value.
@@ -1175,5 +1234,36 @@ mod tests {
         let path = save(&d, "m.tif", &raw_tiff_compressed(w, h, None, &data, 50000, &extra));
         let g = read_geotiff(&path).unwrap();
         assert_eq!(g.height(3, 2), Some(f64::from(data[2 * 40 + 3]) * 2.0 + 1.0));
+    }
+
+    #[test]
+    fn the_header_alone_gives_the_size_and_extent_of_the_whole_read() {
+        let d = dir();
+        let (w, h) = (40u32, 24u32);
+        let data: Vec<f32> = (0..w * h).map(|i| (i % w) as f32).collect();
+        for (name, tile) in [("s.tif", None), ("t.tif", Some(16))] {
+            let path = save(&d, name, &raw_tiff(w, h, tile, &data));
+            let header = read_geotiff_header(&path).unwrap();
+            let whole = read_geotiff(&path).unwrap();
+            assert_eq!((header.cols, header.rows, header.samples()), (40, 24, 960));
+            assert_eq!(header.origin_m, (whole.x0_m, whole.y0_m));
+            assert_eq!(header.spacing_m, (whole.dx_m, whole.dy_m));
+            assert_eq!(header.extent(), whole.extent());
+        }
+        let k = keys(2);
+        let point = Geo { keys: Some(&k), ..geo() };
+        let path = save(&d, "p.tif", &write_tiff::<colortype::Gray32Float>(3, 2, &F32_3X2, &point));
+        assert_eq!(
+            read_geotiff_header(&path).unwrap().extent(),
+            read_geotiff(&path).unwrap().extent()
+        );
+        let bare = save(
+            &d,
+            "b.tif",
+            &write_tiff::<colortype::Gray32Float>(3, 2, &F32_3X2, &Geo::default()),
+        );
+        let e = read_geotiff_header(&bare).unwrap_err();
+        assert!(e.to_string().contains("b.tif"), "{e}");
+        assert!(message(&e).starts_with("no geo-referencing"), "{e}");
     }
 }
