@@ -288,14 +288,9 @@ impl BatchError {
     }
 }
 
-/// A `[[generate]]` entry that found no start and goal both on its terrain.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-#[error(
-    "generate[{entry}] (terrain `{terrain}`): mission {n} found no start and goal {min_distance} \
-     to {max_distance} m apart both on the terrain in 1000 draws (it spans x {} to {} m, y {} to \
-     {} m): shorten the distances or use a larger terrain",
-    extent.0, extent.1, extent.2, extent.3
-)]
+/// A `[[generate]]` entry that found no start and goal both on its terrain, or could not read
+/// the heights of a DEM read by its corridors at a drawn point.
+#[derive(Debug, Clone)]
 pub struct DrawError {
     /// The entry's index among the manifest's `[[generate]]`.
     pub entry: usize,
@@ -309,4 +304,30 @@ pub struct DrawError {
     pub max_distance: f64,
     /// The terrain's extent (x0, x1, y0, y1), m.
     pub extent: (f64, f64, f64, f64),
+    /// The read that failed, when one did (the terrain's file is named in it); `None` when the
+    /// 1000 draws found no place.
+    pub read: Option<std::sync::Arc<saltus_terrain::TerrainError>>,
+}
+
+impl std::fmt::Display for DrawError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let Self { entry, terrain, n, min_distance, max_distance, extent, read } = self;
+        write!(f, "generate[{entry}] (terrain `{terrain}`): mission {n} ")?;
+        if read.is_some() {
+            return write!(f, "could not read the terrain's heights at a drawn point");
+        }
+        write!(
+            f,
+            "found no start and goal {min_distance} to {max_distance} m apart both on the terrain \
+             in 1000 draws (it spans x {} to {} m, y {} to {} m): shorten the distances or use a \
+             larger terrain",
+            extent.0, extent.1, extent.2, extent.3
+        )
+    }
+}
+
+impl std::error::Error for DrawError {
+    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
+        self.read.as_deref().map(|e| e as &(dyn std::error::Error + 'static))
+    }
 }

@@ -30,6 +30,7 @@ mod record;
 mod results;
 mod shard;
 mod tally;
+mod terrain;
 
 pub use command::{resume_command, shell_word};
 pub use error::{BatchError, DrawError};
@@ -40,3 +41,4 @@ pub use record::{agree_on_record, read_record};
 pub use results::{Complete, Done, Output, done, parse_line, read_complete};
 pub use shard::{Shard, ShardSource};
 pub use tally::{SLOWEST, Tally, summary};
+pub use terrain::{BatchTerrain, CORRIDOR_ABOVE_SAMPLES, CorridorDem, Held, LoadRule};

@@ -93,16 +93,20 @@ fn chain(err: &dyn std::error::Error) -> String {
 pub fn run_one(batch: &Batch, m: &Mission, montecarlo: Option<usize>) -> Line {
     let t0 = Instant::now();
     let entry = &batch.manifest.terrains[m.terrain];
-    let terrain = &batch.terrains[m.terrain];
     let mut s = batch.manifest.scenario.clone();
     (s.start, s.goal) = (m.start, m.goal);
     s.terrain.clone_from(&entry.path);
     let mut summary = None;
     let result = (|| -> Result<saltus_chta::Plan, Failure> {
-        let (cut, chain) = slice_and_chain(&s, terrain)?;
-        let plan = plan_checked(&s, terrain, &cut, &chain, objective_risk(&s))?;
+        // The shared terrain, or this mission's corridor of a DEM read by corridors (dropped
+        // when the mission ends).
+        let terrain = batch.terrains[m.terrain]
+            .for_mission(m.start, m.goal)
+            .map_err(saltus_mission::MissionError::Terrain)?;
+        let (cut, chain) = slice_and_chain(&s, &terrain)?;
+        let plan = plan_checked(&s, &terrain, &cut, &chain, objective_risk(&s))?;
         if let (true, Some(runs)) = (plan.is_feasible(), montecarlo) {
-            summary = Some(replay(&s, terrain, &cut, &plan, runs)?);
+            summary = Some(replay(&s, &terrain, &cut, &plan, runs)?);
         }
         Ok(plan)
     })();

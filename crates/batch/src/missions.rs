@@ -3,17 +3,17 @@
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
 
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha12Rng;
 use rayon::prelude::*;
 use saltus_format::manifest::{self, Manifest};
-use saltus_terrain::raster::PngScale;
-use saltus_terrain::{LoadOptions, Terrain};
 
 use crate::results::Output;
 use crate::shard::Shard;
 use crate::tally::Tally;
+use crate::terrain::{BatchTerrain, LoadRule};
 use crate::{BatchError, DrawError};
 
 /// One mission to run.
@@ -29,7 +29,8 @@ pub struct Mission {
     pub goal: [f64; 3],
 }
 
-/// A batch: a valid manifest, read from its path, with its terrains loaded.
+/// A batch: a valid manifest, read from its path, with its terrains loaded (or, for a GeoTIFF
+/// over the [`LoadRule`], its header).
 #[derive(Debug)]
 pub struct Batch {
     /// Where the manifest was read from, as given.
@@ -37,29 +38,33 @@ pub struct Batch {
     /// The manifest.
     pub manifest: Manifest,
     /// Its terrains, in its order.
-    pub terrains: Vec<Terrain>,
+    pub terrains: Vec<BatchTerrain>,
 }
 
 impl Batch {
-    /// The manifest at `path`, its terrains and every mission it makes, each id once: every
-    /// mission is drawn once here, so a bad `[[generate]]` stops the batch before any runs.
+    /// The manifest at `path`, its terrains by the default [`LoadRule`] and every mission it
+    /// makes, each id once: every mission is drawn once here, so a bad `[[generate]]` stops
+    /// the batch before any runs.
     ///
     /// # Errors
     /// [`BatchError::Manifest`], [`BatchError::Terrain`], [`BatchError::DuplicateId`],
     /// [`BatchError::Draw`].
     pub fn load(path: &Path) -> Result<Self, BatchError> {
+        Self::load_with(path, &LoadRule::default())
+    }
+
+    /// [`Batch::load`] with the terrains loaded by `rule`.
+    ///
+    /// # Errors
+    /// As [`Batch::load`].
+    pub fn load_with(path: &Path, rule: &LoadRule) -> Result<Self, BatchError> {
         let manifest = manifest::read(path)
             .map_err(|source| BatchError::Manifest { path: path.to_owned(), source })?;
         let terrains = manifest
             .terrains
             .iter()
             .map(|t| {
-                let png = t.raster.map(|r| PngScale {
-                    cell_size_m: r.cell_size,
-                    z_scale_m: r.z_scale,
-                    z_offset_m: r.z_offset,
-                });
-                Terrain::load(&t.path, &LoadOptions { png })
+                BatchTerrain::load(t, rule)
                     .map_err(|source| BatchError::Terrain { id: t.id.clone(), source })
             })
             .collect::<Result<_, _>>()?;
@@ -131,14 +136,14 @@ impl Batch {
 #[derive(Clone, Debug)]
 pub struct Missions<'a> {
     manifest: &'a Manifest,
-    terrains: &'a [Terrain],
+    terrains: &'a [BatchTerrain],
     index: BTreeMap<&'a str, usize>,
 }
 
 impl<'a> Missions<'a> {
     /// The missions of `manifest` on its `terrains` (loaded, in its order).
     #[must_use]
-    pub fn new(manifest: &'a Manifest, terrains: &'a [Terrain]) -> Self {
+    pub fn new(manifest: &'a Manifest, terrains: &'a [BatchTerrain]) -> Self {
         let index = manifest.terrains.iter().enumerate().map(|(i, t)| (t.id.as_str(), i)).collect();
         Self { manifest, terrains, index }
     }
@@ -221,31 +226,37 @@ impl<'a> Missions<'a> {
 }
 
 /// Mission `n` of `[[generate]]` entry `gi`: draws until both ends lie on the surface; a
-/// terrain too small for the distances (or too full of holes) is an error of the manifest.
+/// terrain too small for the distances (or too full of holes) is an error of the manifest, and
+/// so is a corridor DEM whose heights cannot be read at a drawn point.
 fn draw(
     gi: usize,
     g: &manifest::GenerateEntry,
-    (t, terrain): (usize, &Terrain),
+    (t, terrain): (usize, &BatchTerrain),
     n: usize,
     rng: &mut ChaCha12Rng,
 ) -> Result<Mission, DrawError> {
     let (x0, x1, y0, y1) = terrain.extent();
-    for _ in 0..1000 {
-        let (sx, sy) = (rng.random_range(x0..=x1), rng.random_range(y0..=y1));
-        let d = rng.random_range(g.min_distance..=g.max_distance);
-        let a = rng.random_range(0.0..std::f64::consts::TAU);
-        let (gx, gy) = (sx + d * a.cos(), sy + d * a.sin());
-        if let (Some(sz), Some(gz)) = (terrain.height_at(sx, sy), terrain.height_at(gx, gy)) {
-            let id = format!("{}-{}-{n}", g.terrain, g.seed);
-            return Ok(Mission { id, terrain: t, start: [sx, sy, sz], goal: [gx, gy, gz] });
-        }
-    }
-    Err(DrawError {
+    let error = |read| DrawError {
         entry: gi,
         terrain: g.terrain.clone(),
         n,
         min_distance: g.min_distance,
         max_distance: g.max_distance,
         extent: (x0, x1, y0, y1),
-    })
+        read,
+    };
+    let height = |x, y| terrain.height_at(x, y).map_err(|e| error(Some(Arc::new(e))));
+    for _ in 0..1000 {
+        let (sx, sy) = (rng.random_range(x0..=x1), rng.random_range(y0..=y1));
+        let d = rng.random_range(g.min_distance..=g.max_distance);
+        let a = rng.random_range(0.0..std::f64::consts::TAU);
+        let (gx, gy) = (sx + d * a.cos(), sy + d * a.sin());
+        // The goal is looked up only for a start on the surface: the draws are the same.
+        let Some(sz) = height(sx, sy)? else { continue };
+        if let Some(gz) = height(gx, gy)? {
+            let id = format!("{}-{}-{n}", g.terrain, g.seed);
+            return Ok(Mission { id, terrain: t, start: [sx, sy, sz], goal: [gx, gy, gz] });
+        }
+    }
+    Err(error(None))
 }

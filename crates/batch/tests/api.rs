@@ -58,7 +58,9 @@ fn generated_missions_are_the_same_for_a_seed_and_differ_with_it() {
         let d = (m.goal[0] - m.start[0]).hypot(m.goal[1] - m.start[1]);
         assert!((20.0..=40.0).contains(&d), "{}: {d} m apart", m.id);
         let t = &a.terrains[m.terrain];
-        let on = |p: [f64; 3]| t.height_at(p[0], p[1]).is_some_and(|z| (z - p[2]).abs() < 1e-9);
+        let on = |p: [f64; 3]| {
+            t.height_at(p[0], p[1]).expect("read").is_some_and(|z| (z - p[2]).abs() < 1e-9)
+        };
         assert!(on(m.start) && on(m.goal), "{}: both ends on the surface", m.id);
     }
 }
