@@ -429,3 +429,49 @@ fn merge_names_the_shards_to_resume_and_writes_nothing_until_complete() {
     assert_eq!(run.code, 2, "{}", run.stderr);
     says(&run, &["torn line"]);
 }
+
+#[test]
+fn corridors_give_the_lines_of_a_whole_load() {
+    // `--corridors` reads every GeoTIFF by its missions' corridors (without it only one over
+    // the whole-read limit is): the same missions, statuses, hops and reasons as a whole load.
+    let dir = Dir::new();
+    let z = |c: u32, r: u32| {
+        let (x, y) = (f64::from(c), f64::from(r));
+        (2.0 * (x / 19.0).sin() * (y / 27.0).cos() + 0.6 * (x / 6.0 + y / 9.0).sin()) as f32
+    };
+    std::fs::write(dir.file("hills.tif"), crate::terrain::tiff(320, 240, 1, z)).unwrap();
+    let root = env!("CARGO_MANIFEST_DIR");
+    dir.write(
+        "m.toml",
+        &format!(
+            "scenario = \"{root}/configs/demo.toml\"\n\
+             terrain = [{{ id = \"hills\", path = \"hills.tif\" }}]\n\
+             generate = [{{ terrain = \"hills\", count = 16, seed = 5, min_distance = 20.0, \
+             max_distance = 70.0 }}]\n"
+        ),
+    );
+    let mut runs = Vec::new();
+    for (out, extra) in [("whole.jsonl", None), ("corridors.jsonl", Some("--corridors"))] {
+        let mut args = vec!["batch", "m.toml", "--out", out];
+        args.extend(extra);
+        let run = dir.run(&args);
+        assert_eq!(run.code, 0, "{}", run.stderr);
+        let mut l = lines(&dir, out);
+        l.sort_by_key(|l| natural(l["id"].as_str().unwrap()));
+        runs.push(l);
+    }
+    assert_eq!(ids(&runs[0]), ids(&runs[1]));
+    let mut feasible = 0;
+    for (a, b) in runs[0].iter().zip(&runs[1]) {
+        for key in ["start", "goal", "status", "hop_count", "points_per_segment", "reason"] {
+            assert_eq!(a.get(key), b.get(key), "{}: {key}", a["id"]);
+        }
+        if let (Some(x), Some(y)) =
+            (a["total_takeoff_speed"].as_f64(), b["total_takeoff_speed"].as_f64())
+        {
+            assert!((x - y).abs() <= 1e-9 * x, "{}: {x} and {y}", a["id"]);
+            feasible += 1;
+        }
+    }
+    assert!(feasible >= 5, "{feasible} feasible of 16: {:?}", runs[0]);
+}

@@ -501,7 +501,7 @@ fn an_obj_whose_material_library_is_missing_is_refused() {
 
 /// A little-endian TIFF of `w` x `h` pixels, `spp` 32-bit float samples per pixel, one strip,
 /// georeferenced by a 1 m pixel scale and a tie point at (0, `h`).
-fn tiff(w: u32, h: u32, spp: u16, value: impl Fn(u32, u32) -> f32) -> Vec<u8> {
+pub(crate) fn tiff(w: u32, h: u32, spp: u16, value: impl Fn(u32, u32) -> f32) -> Vec<u8> {
     let mut image = Vec::new();
     for r in 0..h {
         for c in 0..w {

@@ -226,6 +226,17 @@ fn a_dem_over_the_whole_load_limit_is_read_by_corridors() {
         }
         other => panic!("a whole load should be refused, got {other:?}"),
     }
+    // Its explicit mission's line is what `saltus plan` plans on the same mission.
+    let batch = Batch::load(&path).unwrap();
+    let m = &missions(&batch)[0];
+    let line = run_one(&batch, m, None);
+    let mut s = batch.manifest.scenario.clone();
+    (s.start, s.goal, s.terrain) = (m.start, m.goal, batch.manifest.terrains[0].path.clone());
+    let plan = saltus_mission::Mission::prepare(s).unwrap().plan(false).unwrap();
+    assert_eq!(line.status, "feasible", "{line:?}");
+    assert_eq!(line.hop_count, Some(plan.hops().len()));
+    assert_eq!(line.total_takeoff_speed, Some(plan.total_takeoff_speed()));
+    assert_eq!(line.points_per_segment, Some(plan.points_per_segment));
     // The memory-limited run of the same batch, in a child: this process's other tests would
     // share its address space.
     let exe = std::env::current_exe().unwrap();

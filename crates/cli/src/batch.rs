@@ -1,4 +1,5 @@
-//! `saltus batch MANIFEST.toml --out RESULTS.jsonl [--jobs N] [--shard I/N] [--resume]`: the
+//! `saltus batch MANIFEST.toml --out RESULTS.jsonl [--jobs N] [--shard I/N] [--resume]
+//! [--montecarlo RUNS] [--corridors]`: the
 //! arguments, what it says on stderr, its progress bar, the output's lock and the signals that
 //! stop it. The batch itself (shards, missions, lines, resuming, the record beside the output,
 //! the summary) is `saltus-batch`; the merge of its shards is `merge.rs`.
@@ -9,7 +10,9 @@ use std::process::ExitCode;
 use std::sync::atomic::{AtomicBool, Ordering};
 
 use anyhow::Context as _;
-use saltus_batch::{Batch, Output, Shard, Tally, agree_on_record, done, resume_command, summary};
+use saltus_batch::{
+    Batch, LoadRule, Output, Shard, Tally, agree_on_record, done, resume_command, summary,
+};
 
 /// Arguments of `saltus batch`.
 #[derive(clap::Args)]
@@ -33,11 +36,17 @@ pub struct BatchArgs {
     /// [montecarlo] settings otherwise), adding `montecarlo` to its line.
     #[arg(long, value_name = "RUNS")]
     montecarlo: Option<usize>,
+    /// Read every GeoTIFF of the manifest by its missions' corridors, not only those over
+    /// the whole-read limit (2^28 samples): memory bounded by the corridors in flight.
+    #[arg(long)]
+    corridors: bool,
 }
 
 /// Runs `saltus batch`.
 pub fn run(args: &BatchArgs) -> anyhow::Result<ExitCode> {
-    let batch = Batch::load(&args.manifest)?;
+    let rule =
+        if args.corridors { LoadRule { corridor_above_samples: 0 } } else { LoadRule::default() };
+    let batch = Batch::load_with(&args.manifest, &rule)?;
     let total = batch.missions().len();
     let shard = Shard::from_env(args.shard.as_deref())?;
     if let Some(dir) = args.out.parent().filter(|p| !p.as_os_str().is_empty()) {
