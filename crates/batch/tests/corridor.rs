@@ -194,7 +194,7 @@ fn corridors_give_the_missions_and_lines_of_a_whole_load() {
 
 /// A 20 000 x 20 000 float32 DEM (4 x 10^8 samples, over the 2^28 a whole read holds; 3.2 GB
 /// as f64) whose tiles all share one 256 x 256 tile of a swell periodic in the tile: a
-/// continuous surface in a file of 0.4 MB.
+/// continuous surface in a file of 0.3 MB.
 fn huge_dem(dir: &Path) -> PathBuf {
     let tau = std::f64::consts::TAU;
     let z = |c: u32, r: u32| {
@@ -251,6 +251,7 @@ fn a_dem_over_the_whole_load_limit_is_read_by_corridors() {
     let stdout = String::from_utf8_lossy(&out.stdout);
     assert!(out.status.success(), "{stdout}\n{}", String::from_utf8_lossy(&out.stderr));
     assert!(stdout.contains("41 lines, 41 feasible"), "{stdout}");
+    println!("{}", stdout.lines().find(|l| l.contains("VmHWM")).unwrap_or_default());
 }
 
 #[test]
