@@ -60,8 +60,11 @@ impl BatchTerrain {
         let path = &entry.path;
         let ext = path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase);
         if matches!(ext.as_deref(), Some("tif" | "tiff")) {
-            let header = read_geotiff_header(path)?;
-            if header.samples() > rule.corridor_above_samples {
+            // A file whose header cannot be read is refused by the whole read below, with the
+            // message `saltus plan` and earlier batches give for it.
+            if let Ok(header) = read_geotiff_header(path)
+                && header.samples() > rule.corridor_above_samples
+            {
                 let e = header.extent();
                 let (x, y) = (0.5 * (e.x_min_m + e.x_max_m), 0.5 * (e.y_min_m + e.y_max_m));
                 let centre = Extent { x_min_m: x, x_max_m: x, y_min_m: y, y_max_m: y };

@@ -269,3 +269,28 @@ fn huge_batch_in_a_child() {
         println!("{l}");
     }
 }
+
+#[test]
+fn a_geotiff_saltus_cannot_read_is_refused_as_a_whole_load_refuses_it() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = huge_dem(dir.path());
+    let bytes = std::fs::read(&path).unwrap();
+    let cut = dir.path().join("cut.tif");
+    std::fs::write(&cut, &bytes[..bytes.len() - 100]).unwrap();
+    let manifest = manifest(dir.path(), "cut.tif", "", "");
+    let say = |rule: &LoadRule| match Batch::load_with(&manifest, rule) {
+        Err(e @ BatchError::Terrain { .. }) => {
+            let mut text = e.to_string();
+            let mut source = std::error::Error::source(&e);
+            while let Some(s) = source {
+                text = format!("{text}: {s}");
+                source = s.source();
+            }
+            text
+        }
+        other => panic!("cut.tif should be refused, got {other:?}"),
+    };
+    let whole = say(&NONE);
+    assert!(whole.contains("cut.tif"), "{whole}");
+    assert_eq!(say(&EVERY_GEOTIFF), whole);
+}
