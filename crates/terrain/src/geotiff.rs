@@ -169,17 +169,9 @@ fn read_window(
     path: &Path,
     window: impl FnOnce(Option<f64>) -> Result<Option<Extent>, TerrainError>,
 ) -> Result<(Grid, Option<f64>), TerrainError> {
-    let file = File::open(path).map_err(|e| io_error(path, e))?;
-    let tiff_error = |e: tiff::TiffError| match e {
-        tiff::TiffError::IoError(e) if e.kind() == io::ErrorKind::UnexpectedEof => {
-            TerrainError::format(path, "the TIFF file ends early (truncated)")
-        }
-        tiff::TiffError::IoError(e) => io_error(path, e),
-        e => TerrainError::format(path, format!("not a readable TIFF: {e}")),
-    };
-    let mut limits = Limits::default();
-    limits.decoding_buffer_size = MAX_SAMPLES * 8;
-    let mut decoder = Decoder::new(BufReader::new(file)).map_err(tiff_error)?.with_limits(limits);
+    let tiff_error = tiff_error(path);
+    let tiff_error = &tiff_error;
+    let mut decoder = open(path)?;
 
     let samples = decoder.find_tag_unsigned::<u16>(Tag::SamplesPerPixel).map_err(tiff_error)?;
     let samples = samples.unwrap_or(1);
@@ -344,6 +336,78 @@ fn read_window(
     let heights = z.into_iter().map(|v| (!v.is_nan()).then_some(v * z_scale + z_offset));
     let grid = Grid::new(wc, wr, origin, geo.spacing, heights).map_err(|m| grid_error(path, m))?;
     Ok((if window.is_some() { grid.cut_from(dem) } else { grid }, radius_m))
+}
+
+/// What a TIFF error says about `path`.
+fn tiff_error(path: &Path) -> impl Fn(tiff::TiffError) -> TerrainError + '_ {
+    move |e| match e {
+        tiff::TiffError::IoError(e) if e.kind() == io::ErrorKind::UnexpectedEof => {
+            TerrainError::format(path, "the TIFF file ends early (truncated)")
+        }
+        tiff::TiffError::IoError(e) => io_error(path, e),
+        e => TerrainError::format(path, format!("not a readable TIFF: {e}")),
+    }
+}
+
+/// The TIFF decoder of `path`, its buffers limited to [`MAX_SAMPLES`] f64 samples.
+fn open(path: &Path) -> Result<Decoder<BufReader<File>>, TerrainError> {
+    let file = File::open(path).map_err(|e| io_error(path, e))?;
+    let mut limits = Limits::default();
+    limits.decoding_buffer_size = MAX_SAMPLES * 8;
+    Ok(Decoder::new(BufReader::new(file)).map_err(tiff_error(path))?.with_limits(limits))
+}
+
+/// The size and geo-referencing of a GeoTIFF DEM, from its header alone.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct GeoTiffHeader {
+    /// Columns of the whole raster.
+    pub cols: usize,
+    /// Rows of the whole raster.
+    pub rows: usize,
+    /// World (x, y) of sample (column 0, row 0), m: what [`read_geotiff`] gives its grid.
+    pub origin_m: (f64, f64),
+    /// Column and row spacing, m (y decreases by the row spacing from one row to the next).
+    pub spacing_m: (f64, f64),
+}
+
+impl GeoTiffHeader {
+    /// The samples of the whole raster (`cols * rows`, saturating).
+    #[must_use]
+    pub fn samples(&self) -> usize {
+        self.cols.saturating_mul(self.rows)
+    }
+
+    /// The extent of the whole raster's samples: what [`Grid::extent`] of [`read_geotiff`]'s
+    /// grid is, computed the same way.
+    #[must_use]
+    pub fn extent(&self) -> Extent {
+        let ((x0, y0), (dx, dy)) = (self.origin_m, self.spacing_m);
+        Extent {
+            x_min_m: x0,
+            x_max_m: x0 + (self.cols - 1) as f64 * dx,
+            y_min_m: y0 - (self.rows - 1) as f64 * dy,
+            y_max_m: y0,
+        }
+    }
+}
+
+/// The size and geo-referencing of the GeoTIFF DEM at `path`, read from its header (the IFD
+/// and its geo tags) without decoding a sample and without the size limit: how a caller learns
+/// the extent of a DEM too large to read whole. The samples' type, layout and compression are
+/// not checked here; [`read_geotiff_window`] checks them when it reads.
+///
+/// # Errors
+/// [`TerrainError::Io`] when the file cannot be opened or read; [`TerrainError::Format`] when it
+/// is not a TIFF, is smaller than 2 x 2 samples, or has no or bad geo-referencing.
+pub fn read_geotiff_header(path: &Path) -> Result<GeoTiffHeader, TerrainError> {
+    let mut decoder = open(path)?;
+    let (width, height) = decoder.dimensions().map_err(tiff_error(path))?;
+    let (cols, rows) = (width as usize, height as usize);
+    if cols < 2 || rows < 2 {
+        return Err(grid_error(path, GridError::TooSmall { cols, rows }));
+    }
+    let geo = georeference(path, &mut decoder, tiff_error(path))?;
+    Ok(GeoTiffHeader { cols, rows, origin_m: geo.origin, spacing_m: geo.spacing })
 }
 
 /// Which raw samples are holes: NaN, and the GDAL_NODATA value.
