@@ -1122,6 +1122,22 @@ pub fn plan(
         let graph = graph_at(k, &goal_windows);
         let mut r =
             search_round(&graph, why(k, graph.nodes().len(), Stop::Proven), 0, known(&best))?;
+        // With no uniform path yet: whether this node set's search reached a node of the one
+        // before it anew (from this search, before any window toward the goal is added).
+        if !uniform_path && r.path.is_empty() {
+            let reach = reach_by_point(&graph, &r.reached);
+            let gained = reach.iter().any(|(p, on)| {
+                *on && previous_reach
+                    .binary_search_by(|(q, _)| q.cmp(p))
+                    .is_ok_and(|i| !previous_reach[i].1)
+            });
+            if !previous_reach.is_empty() && !gained {
+                stagnant += 1;
+            } else {
+                stagnant = 0;
+            }
+            previous_reach = reach;
+        }
         if known(&best).is_none() && r.path.is_empty() && proof.is_none() {
             // No path yet: a window toward the goal from where the start reaches may be all
             // that is missing, and finer uniform rounds would step over it for many rounds.
@@ -1147,7 +1163,7 @@ pub fn plan(
         let fine = median_m / (k + 1) as f64 <= NO_PROGRESS_SPACING_M;
         if consider(k, &r, &mut best) {
             stale = 0;
-            uniform_path |= !by_window;
+            uniform_path |= !by_window && !r.path.is_empty();
         } else if bounded && (uniform_path || fine) {
             // Only a round that knows a path and found none shorter counts toward the
             // patience; while that path came through a window toward the goal, only once
@@ -1156,20 +1172,6 @@ pub fn plan(
             stale += 1;
         }
         by_window = false;
-        if !uniform_path {
-            let reach = reach_by_point(&graph, &r.reached);
-            let gained = reach.iter().any(|(p, on)| {
-                *on && previous_reach
-                    .binary_search_by(|(q, _)| q.cmp(p))
-                    .is_ok_and(|i| !previous_reach[i].1)
-            });
-            if !previous_reach.is_empty() && !gained {
-                stagnant += 1;
-            } else {
-                stagnant = 0;
-            }
-            previous_reach = reach;
-        }
         latest = r;
         if proof.is_some() {
             break Stop::Proven;
