@@ -193,7 +193,7 @@ pub fn plan_file(m: &Mission, plan: &Plan) -> PlanFile {
         length_m: m.slice.length_m,
         start_offset_m: m.slice.start_offset_m,
         goal_offset_m: m.slice.goal_offset_m,
-        terrain_coordinates: geo.map(|_| "geographic".to_owned()),
+        terrain_coordinates: Some(if geo.is_some() { "geographic" } else { "metres" }.to_owned()),
         start_geographic: geo.map(|g| g.start_geographic),
         goal_geographic: geo.map(|g| g.goal_geographic),
     });

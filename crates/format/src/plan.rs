@@ -285,8 +285,9 @@ pub struct SliceFile {
     pub start_offset_m: f64,
     /// g's z minus the surface's, m.
     pub goal_offset_m: f64,
-    /// The terrain's coordinates when they are not projected metres: "geographic"
-    /// (longitude and latitude degrees, planned in the plan's `frame`); absent for metres.
+    /// The terrain's own coordinates: "metres" (a projected DEM or a mesh, x east, y north, z
+    /// up, the frame of every 3-D point) or "geographic" (longitude and latitude degrees,
+    /// planned in the plan's `frame`); absent in plans written before it was added.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub terrain_coordinates: Option<String>,
     /// s as given, [longitude deg, latitude deg, height m] (geographic terrain only).
