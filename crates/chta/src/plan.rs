@@ -902,16 +902,7 @@ fn refine_windows(
     let segments = graph.chain().segments().len();
     if best_path.is_empty() {
         let reached = &from.reached;
-        // Per segment: whether it holds a node not reached, and whether it holds one reached.
-        let mut holds = vec![[false; 2]; segments];
-        for (n, &r) in nodes.iter().zip(reached) {
-            for (segment, slot) in holds.iter_mut().enumerate() {
-                if n.on_segment(segment) {
-                    slot[usize::from(r)] = true;
-                }
-            }
-        }
-        let holds = &holds;
+        let holds = &segments_holding(graph, reached);
         // The goal first: a pass may stop at its budget or its cap of nodes before it gets
         // to the last node of the chain, and a window toward the goal is the one a path needs.
         let goal = graph.goal();
@@ -976,20 +967,26 @@ fn toward_goal(
     graph: &HopGraph<'_>,
     reached: &[bool],
 ) -> impl Iterator<Item = (usize, usize, window::Moving)> + use<> {
-    let mut holds = vec![false; graph.chain().segments().len()];
-    for (n, _) in graph.nodes().iter().zip(reached).filter(|(_, r)| **r) {
+    let goal = graph.goal();
+    segments_holding(graph, reached)
+        .into_iter()
+        .enumerate()
+        .filter(|(_, holds)| holds[1])
+        .map(move |(s, _)| (goal, s, window::Moving::Takeoff))
+}
+
+/// Per segment: whether it holds a node the start does not reach, and whether it holds one
+/// it reaches (`reached`, by node).
+fn segments_holding(graph: &HopGraph<'_>, reached: &[bool]) -> Vec<[bool; 2]> {
+    let mut holds = vec![[false; 2]; graph.chain().segments().len()];
+    for (n, &r) in graph.nodes().iter().zip(reached) {
         for segment in n.segments() {
             if let Some(slot) = holds.get_mut(segment) {
-                *slot = true;
+                slot[usize::from(r)] = true;
             }
         }
     }
-    let goal = graph.goal();
     holds
-        .into_iter()
-        .enumerate()
-        .filter(|(_, on)| *on)
-        .map(move |(s, _)| (goal, s, window::Moving::Takeoff))
 }
 
 /// Most refinement passes of the automatic resolution after the uniform rounds.
