@@ -129,6 +129,23 @@ pub enum BatchError {
         #[source]
         source: std::io::Error,
     },
+    /// Another run or merge holds the lock on the output.
+    #[error(
+        "{} is being written by another saltus batch or merge ({holder}, which holds the lock \
+         {}): {then}",
+        out.display(),
+        lock.display()
+    )]
+    OutputLocked {
+        /// The output.
+        out: PathBuf,
+        /// Its lock file.
+        lock: PathBuf,
+        /// Who holds it: `pid N`, or `a process` when the file does not say.
+        holder: String,
+        /// What to do about it.
+        then: &'static str,
+    },
     /// A results file that is not UTF-8.
     #[error("{}: the results are not UTF-8", path.display())]
     NotUtf8 {

@@ -24,6 +24,7 @@
 mod command;
 mod error;
 mod line;
+mod lock;
 mod merge;
 mod missions;
 mod record;
@@ -35,6 +36,7 @@ mod terrain;
 pub use command::{resume_command, shell_word};
 pub use error::{BatchError, DrawError};
 pub use line::{Line, MonteCarloSummary, run_one};
+pub use lock::{OutputLock, lock_path};
 pub use merge::{MergeWarning, Merged, merge, natural_cmp};
 pub use missions::{Batch, Mission, Missions};
 pub use record::{agree_on_record, read_record};

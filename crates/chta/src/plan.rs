@@ -5,7 +5,7 @@ use std::f64::consts::{PI, TAU};
 
 use std::f64::consts::FRAC_PI_2;
 
-use saltus_geom::{Chain, ChainPlace, Direction, HopLimits, OffChain, Point2};
+use saltus_geom::{Chain, ChainPlace, Direction, HopClaim, HopLimits, OffChain, Point2};
 
 use crate::graph::{EdgeKind, HopGraph, Search, to_frame};
 use crate::hop::{AngleInterval, Constraint, apply_speed_bounds};
@@ -224,6 +224,17 @@ impl Hop {
             takeoff_angle_rad: self.takeoff_angle_rad,
             takeoff_speed: self.takeoff_speed,
             flight_time_s: self.flight_time_s,
+        }
+    }
+
+    /// The hop as the independent checker takes it.
+    #[must_use]
+    pub fn claim(&self) -> HopClaim {
+        HopClaim {
+            takeoff: self.takeoff,
+            landing: self.landing,
+            takeoff_angle_rad: self.takeoff_angle_rad,
+            takeoff_speed: self.takeoff_speed,
         }
     }
 }

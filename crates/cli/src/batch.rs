@@ -53,7 +53,7 @@ pub fn run(args: &BatchArgs) -> anyhow::Result<ExitCode> {
         crate::create_output_dir(dir)?;
     }
     // Before the output is read: a second run on it stops here, naming the first.
-    let lock = crate::guard::OutputLock::take(
+    let lock = saltus_batch::OutputLock::take(
         &args.out,
         "wait for it to finish, or stop it and run this batch again with --resume",
     )?;

@@ -34,7 +34,7 @@ pub fn merge(args: &MergeArgs) -> anyhow::Result<ExitCode> {
         crate::create_output_dir(dir)?;
     }
     // A batch still appending to the same output (or another merge) would lose its lines.
-    let _lock = crate::guard::OutputLock::take(&args.out, "wait for it to finish, then merge")?;
+    let _lock = saltus_batch::OutputLock::take(&args.out, "wait for it to finish, then merge")?;
     crate::write_output(&args.out, merged.text.as_bytes())?;
     crate::print_out(&saltus_batch::summary(&merged.tally))?;
     let svg = args.out.with_extension("svg");

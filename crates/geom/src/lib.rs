@@ -192,6 +192,19 @@ impl Direction {
     }
 }
 
+/// One hop as a plan states it: what a planner claims and an independent checker evaluates.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct HopClaim {
+    /// Take-off point, on the chain.
+    pub takeoff: Point2,
+    /// Landing point, on the chain.
+    pub landing: Point2,
+    /// Global take-off angle, rad, counter-clockwise from +x.
+    pub takeoff_angle_rad: f64,
+    /// Take-off speed, m/s, > 0.
+    pub takeoff_speed: f64,
+}
+
 /// The limits of one direction of hops on a segment (the paper's E_f or E_r): take-off and
 /// landing friction cones in the global frame, and speed bounds.
 #[derive(Clone, Copy, Debug, PartialEq)]

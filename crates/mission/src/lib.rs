@@ -354,16 +354,7 @@ pub fn check_plan(chain: &Chain, plan: &Plan) -> Result<(), MissionError> {
     if !plan.is_feasible() {
         return Ok(());
     }
-    let claims: Vec<HopClaim> = plan
-        .hops()
-        .iter()
-        .map(|h| HopClaim {
-            takeoff: h.takeoff,
-            landing: h.landing,
-            takeoff_angle_rad: h.takeoff_angle_rad,
-            takeoff_speed: h.takeoff_speed,
-        })
-        .collect();
+    let claims: Vec<HopClaim> = plan.hops().iter().map(saltus_chta::Hop::claim).collect();
     check_path(chain, plan.start, plan.goal, &claims, &CheckTolerances2d::default())
         .map(|_| ())
         .map_err(|v| {

@@ -51,20 +51,8 @@
 use std::f64::consts::{PI, TAU};
 use std::fmt;
 
+pub use saltus_geom::HopClaim;
 use saltus_geom::{Chain, ChainPlace, Direction, Point2};
-
-/// One hop as a plan states it.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct HopClaim {
-    /// Take-off point, on the chain.
-    pub takeoff: Point2,
-    /// Landing point, on the chain.
-    pub landing: Point2,
-    /// Global take-off angle, rad, counter-clockwise from +x.
-    pub takeoff_angle_rad: f64,
-    /// Take-off speed, m/s, > 0.
-    pub takeoff_speed: f64,
-}
 
 /// Explicit tolerances of the checks.
 #[derive(Clone, Copy, Debug, PartialEq)]

@@ -121,16 +121,7 @@ pub fn verify(chain: &Chain, plan: &Plan) -> Result<(), PathViolation> {
     if !plan.is_feasible() {
         return Ok(());
     }
-    let claims: Vec<HopClaim> = plan
-        .hops()
-        .iter()
-        .map(|h| HopClaim {
-            takeoff: h.takeoff,
-            landing: h.landing,
-            takeoff_angle_rad: h.takeoff_angle_rad,
-            takeoff_speed: h.takeoff_speed,
-        })
-        .collect();
+    let claims: Vec<HopClaim> = plan.hops().iter().map(saltus_chta::Hop::claim).collect();
     check_path(chain, plan.start, plan.goal, &claims, &CheckTolerances::default()).map(|_| ())
 }
 
