@@ -6,7 +6,7 @@
 //! parry works in f32: the terrain around the path is recentred on s before conversion, so
 //! UTM-sized coordinates lose nothing that matters (f32 resolves 0.1 mm at 1 km from s).
 
-use std::collections::BTreeSet;
+use std::collections::BTreeMap;
 
 use parry3d::math::Vector;
 use parry3d::query::{Ray, RayCast};
@@ -71,54 +71,7 @@ impl TerrainCheck {
     /// [`CheckError`] when none are found or parry refuses them.
     pub fn around(terrain: &Terrain, slice: &Slice, margin_m: f64) -> Result<Self, CheckError> {
         let origin = slice.start;
-        let (sn, cs) = slice.heading_rad.sin_cos();
-        let near = |t: &[[f64; 3]; 3]| {
-            let local = t.map(|p| {
-                let (x, y) = (p[0] - origin[0], p[1] - origin[1]);
-                (x * cs + y * sn, -x * sn + y * cs)
-            });
-            let (ulo, uhi) = local
-                .iter()
-                .fold((f64::INFINITY, f64::NEG_INFINITY), |a, p| (a.0.min(p.0), a.1.max(p.0)));
-            let (wlo, whi) = local
-                .iter()
-                .fold((f64::INFINITY, f64::NEG_INFINITY), |a, p| (a.0.min(p.1), a.1.max(p.1)));
-            uhi >= -margin_m
-                && ulo <= slice.length_m + margin_m
-                && whi >= -margin_m
-                && wlo <= margin_m
-        };
-        let mut triangles: Vec<[[f64; 3]; 3]> = Vec::new();
-        match terrain {
-            Terrain::Mesh(m) => {
-                triangles
-                    .extend((0..m.triangles().len()).map(|i| m.triangle(i)).filter(|t| near(t)));
-            }
-            Terrain::Grid(g) => {
-                // Every cell within margin_m of the line: walk it in half-cell steps and take
-                // the square of cells around each step.
-                let (i0, j0) = g.to_index(slice.start[0], slice.start[1]);
-                let (i1, j1) = g.to_index(slice.goal[0], slice.goal[1]);
-                let steps = ((i1 - i0).abs().max((j1 - j0).abs()) * 2.0).ceil().max(1.0) as usize;
-                let reach = (margin_m / g.dx_m.min(g.dy_m)).ceil() as i64 + 1;
-                let mut cells = BTreeSet::new();
-                for k in 0..=steps {
-                    let f = k as f64 / steps as f64;
-                    let (i, j) = (i0 + f * (i1 - i0), j0 + f * (j1 - j0));
-                    for di in -reach..=reach {
-                        for dj in -reach..=reach {
-                            if let Some((c, r, _, _)) = g.cell_of(i + di as f64, j + dj as f64) {
-                                cells.insert((r, c));
-                            }
-                        }
-                    }
-                }
-                for (r, c) in cells {
-                    triangles
-                        .extend(g.cell_triangles(c, r).into_iter().flatten().filter(|t| near(t)));
-                }
-            }
-        }
+        let triangles = near_triangles(terrain, slice, margin_m);
         if triangles.is_empty() {
             return Err(CheckError::NoTerrain);
         }
@@ -188,5 +141,136 @@ impl TerrainCheck {
             }
         }
         Ok(())
+    }
+}
+
+/// The triangles of `terrain` whose horizontal bounding box, in the frame of the s -> g line,
+/// comes within `margin_m` of it; of a grid, those of every cell within `margin_m` plus a cell
+/// of the line, in order of row, then column.
+fn near_triangles(terrain: &Terrain, slice: &Slice, margin_m: f64) -> Vec<[[f64; 3]; 3]> {
+    let near = near_line(slice, margin_m);
+    let mut triangles: Vec<[[f64; 3]; 3]> = Vec::new();
+    match terrain {
+        Terrain::Mesh(m) => {
+            triangles.extend((0..m.triangles().len()).map(|i| m.triangle(i)).filter(|t| near(t)));
+        }
+        Terrain::Grid(g) => {
+            // Every cell within margin_m of the line: walk it in half-cell steps and take
+            // the square of cells around each step.
+            let (i0, j0) = g.to_index(slice.start[0], slice.start[1]);
+            let (i1, j1) = g.to_index(slice.goal[0], slice.goal[1]);
+            let steps = ((i1 - i0).abs().max((j1 - j0).abs()) * 2.0).ceil().max(1.0) as usize;
+            let reach = (margin_m / g.dx_m.min(g.dy_m)).ceil() as i64 + 1;
+            // The cell of (i + di, j + dj) is the column of i + di and the row of j + dj.
+            let mut columns_by_row: BTreeMap<usize, Vec<usize>> = BTreeMap::new();
+            for k in 0..=steps {
+                let f = k as f64 / steps as f64;
+                let (i, j) = (i0 + f * (i1 - i0), j0 + f * (j1 - j0));
+                let columns: Vec<usize> =
+                    (-reach..=reach).filter_map(|di| g.column_of(i + di as f64)).collect();
+                for r in (-reach..=reach).filter_map(|dj| g.row_of(j + dj as f64)) {
+                    columns_by_row.entry(r).or_default().extend_from_slice(&columns);
+                }
+            }
+            for (r, mut columns) in columns_by_row {
+                columns.sort_unstable();
+                columns.dedup();
+                for c in columns {
+                    triangles
+                        .extend(g.cell_triangles(c, r).into_iter().flatten().filter(|t| near(t)));
+                }
+            }
+        }
+    }
+    triangles
+}
+
+/// Whether a triangle's horizontal bounding box, in the frame of the s -> g line, comes within
+/// `margin_m` of the line.
+fn near_line(slice: &Slice, margin_m: f64) -> impl Fn(&[[f64; 3]; 3]) -> bool + '_ {
+    let origin = slice.start;
+    let (sn, cs) = slice.heading_rad.sin_cos();
+    move |t: &[[f64; 3]; 3]| {
+        let local = t.map(|p| {
+            let (x, y) = (p[0] - origin[0], p[1] - origin[1]);
+            (x * cs + y * sn, -x * sn + y * cs)
+        });
+        let (ulo, uhi) = local
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |a, p| (a.0.min(p.0), a.1.max(p.0)));
+        let (wlo, whi) = local
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |a, p| (a.0.min(p.1), a.1.max(p.1)));
+        uhi >= -margin_m && ulo <= slice.length_m + margin_m && whi >= -margin_m && wlo <= margin_m
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used, reason = "a failing test should stop loudly")]
+
+    use std::collections::BTreeSet;
+
+    use rand::{Rng as _, SeedableRng as _};
+    use saltus_slice::SliceTolerances;
+    use saltus_terrain::{Grid, Terrain};
+
+    use super::{near_line, near_triangles};
+
+    /// The cells of a grid's corridor as they were gathered before: every (row, column) of
+    /// `cell_of` at each offset of the square around each half-cell step, in a set.
+    fn cells_before(g: &Grid, slice: &saltus_slice::Slice, margin_m: f64) -> Vec<(usize, usize)> {
+        let (i0, j0) = g.to_index(slice.start[0], slice.start[1]);
+        let (i1, j1) = g.to_index(slice.goal[0], slice.goal[1]);
+        let steps = ((i1 - i0).abs().max((j1 - j0).abs()) * 2.0).ceil().max(1.0) as usize;
+        let reach = (margin_m / g.dx_m.min(g.dy_m)).ceil() as i64 + 1;
+        let mut cells = BTreeSet::new();
+        for k in 0..=steps {
+            let f = k as f64 / steps as f64;
+            let (i, j) = (i0 + f * (i1 - i0), j0 + f * (j1 - j0));
+            for di in -reach..=reach {
+                for dj in -reach..=reach {
+                    if let Some((c, r, _, _)) = g.cell_of(i + di as f64, j + dj as f64) {
+                        cells.insert((r, c));
+                    }
+                }
+            }
+        }
+        cells.into_iter().collect()
+    }
+
+    #[test]
+    fn a_grids_corridor_holds_the_triangles_it_always_held_in_the_same_order() {
+        let mut rng = rand_chacha::ChaCha12Rng::seed_from_u64(5);
+        let mut compared = 0;
+        for _ in 0..300 {
+            let (cols, rows) = (rng.random_range(3..60), rng.random_range(3..60));
+            let (dx, dy) = (rng.random_range(0.3..2.0), rng.random_range(0.3..2.0));
+            let z: Vec<Option<f64>> = (0..cols * rows)
+                .map(|_| rng.random_bool(0.998).then(|| rng.random_range(0.0..3.0)))
+                .collect();
+            let grid = Grid::new(cols, rows, (10.0, 50.0), (dx, dy), z).unwrap();
+            let (w, h) = ((cols - 1) as f64 * dx, (rows - 1) as f64 * dy);
+            let point = |rng: &mut rand_chacha::ChaCha12Rng| {
+                [10.0 + rng.random_range(0.0..w), 50.0 - rng.random_range(0.0..h), 0.0]
+            };
+            let terrain = Terrain::from_grid(grid.clone());
+            let (s, g) = (point(&mut rng), point(&mut rng));
+            let on_surface = |p: [f64; 3]| terrain.height_at(p[0], p[1]).map(|z| [p[0], p[1], z]);
+            let (Some(s), Some(g)) = (on_surface(s), on_surface(g)) else { continue };
+            let Ok(cut) = saltus_slice::slice(&terrain, s, g, &SliceTolerances::default()) else {
+                continue;
+            };
+            let margin_m = rng.random_range(0.5..6.0);
+            let near = near_line(&cut, margin_m);
+            let want: Vec<[[f64; 3]; 3]> = cells_before(&grid, &cut, margin_m)
+                .into_iter()
+                .flat_map(|(r, c)| grid.cell_triangles(c, r).into_iter().flatten())
+                .filter(|t| near(t))
+                .collect();
+            assert_eq!(near_triangles(&terrain, &cut, margin_m), want);
+            compared += 1;
+        }
+        assert!(compared > 200, "{compared} corridors compared");
     }
 }

@@ -296,6 +296,17 @@ impl Grid {
 /// Slack, in cells, for a point on the outer edge of a grid to count as inside.
 const EDGE_SLACK_CELLS: f64 = 1e-9;
 
+/// The cell, along an axis of `samples` samples, holding fractional index `v`: the last cell
+/// holds the far edge; `None` outside (beyond the slack) or for NaN.
+fn cell_on_axis(v: f64, samples: usize) -> Option<usize> {
+    let max = (samples - 1) as f64;
+    if !(v >= -EDGE_SLACK_CELLS && v <= max + EDGE_SLACK_CELLS) {
+        return None;
+    }
+    // In range by the clamp; the last cell holds the far edge.
+    Some((v.clamp(0.0, max).floor() as usize).min(samples - 2))
+}
+
 impl Grid {
     /// Fractional grid coordinates (column, row) of world (x, y).
     #[must_use]
@@ -307,16 +318,24 @@ impl Grid {
     /// the fractions inside it; `None` outside the grid.
     #[must_use]
     pub fn cell_of(&self, i: f64, j: f64) -> Option<(usize, usize, f64, f64)> {
-        let (max_i, max_j) = ((self.cols - 1) as f64, (self.rows - 1) as f64);
-        let inside = |v: f64, max: f64| v >= -EDGE_SLACK_CELLS && v <= max + EDGE_SLACK_CELLS;
-        if !(inside(i, max_i) && inside(j, max_j)) {
-            return None;
-        }
-        let (i, j) = (i.clamp(0.0, max_i), j.clamp(0.0, max_j));
-        // In range by the clamp above; the last cell holds the far edges.
-        let c = (i.floor() as usize).min(self.cols - 2);
-        let r = (j.floor() as usize).min(self.rows - 2);
+        let c = self.column_of(i)?;
+        let r = self.row_of(j)?;
+        let (i, j) = (i.clamp(0.0, (self.cols - 1) as f64), j.clamp(0.0, (self.rows - 1) as f64));
         Some((c, r, i - c as f64, j - r as f64))
+    }
+
+    /// The column of the cells holding fractional column index `i` ([`Grid::cell_of`]'s);
+    /// `None` outside the grid.
+    #[must_use]
+    pub fn column_of(&self, i: f64) -> Option<usize> {
+        cell_on_axis(i, self.cols)
+    }
+
+    /// The row of the cells holding fractional row index `j` ([`Grid::cell_of`]'s); `None`
+    /// outside the grid.
+    #[must_use]
+    pub fn row_of(&self, j: f64) -> Option<usize> {
+        cell_on_axis(j, self.rows)
     }
 
     /// The height of the triangulated surface at fractional index (i, j). Each cell splits
