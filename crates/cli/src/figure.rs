@@ -1,6 +1,7 @@
 //! The figures of `saltus plan` and `saltus run`: the mission's plan, replay and frontier as
 //! plain data for `saltus_figures`, which draws them.
 
+use nalgebra::Point3;
 use saltus_chta::Plan;
 use saltus_figures::{BoxStats, Observed, PlanFigure, PlanHop, Trajectories};
 use saltus_montecarlo::OpenLoop;
@@ -87,8 +88,11 @@ pub fn trajectories_svg(
     open: &OpenLoop,
     view: View,
 ) -> String {
-    let planned: Vec<Vec<[f64; 3]>> = planned.iter().map(|h| h.samples(48)).collect();
-    let flown: Vec<&[[f64; 3]]> = open.traces.iter().flatten().map(Vec::as_slice).collect();
+    // saltus-figures draws from plain arrays and depends on nothing.
+    let arrays = |points: &[Point3<f64>]| points.iter().map(|&p| p.into()).collect::<Vec<_>>();
+    let planned: Vec<Vec<[f64; 3]>> = planned.iter().map(|h| arrays(&h.samples(48))).collect();
+    let flown: Vec<Vec<[f64; 3]>> = open.traces.iter().flatten().map(|t| arrays(t)).collect();
+    let flown: Vec<&[[f64; 3]]> = flown.iter().map(Vec::as_slice).collect();
     let figure = Trajectories {
         start_m: m.slice.start,
         heading_rad: m.slice.heading_rad,

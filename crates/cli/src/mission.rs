@@ -164,8 +164,8 @@ pub struct PlanArgs {
 pub fn plan_file(m: &Mission, plan: &Plan) -> PlanFile {
     let mut file = PlanFile::from_plan(plan);
     for (h, l) in file.hops.iter_mut().zip(lift(plan, &m.slice, m.chain.gravity())) {
-        h.takeoff_3d = Some(l.takeoff);
-        h.landing_3d = Some(l.landing);
+        h.takeoff_3d = Some(l.takeoff.into());
+        h.landing_3d = Some(l.landing.into());
         h.heading_deg = Some(l.heading_rad.to_degrees());
     }
     let geo = m.geographic.as_ref();

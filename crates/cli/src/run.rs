@@ -5,6 +5,7 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use anyhow::Context as _;
+use nalgebra::Point3;
 use saltus_chta::Plan;
 use saltus_chta::risk::Objective;
 use saltus_collision::TerrainCheck;
@@ -187,7 +188,7 @@ pub fn run(args: &RunArgs) -> anyhow::Result<ExitCode> {
     let tick = || bar.inc(1);
     bar.set_message("open loop");
     let open = open_loop(&world, &hops, &config, &tick).map_err(replay_failed("open loop"))?;
-    let goal = m.slice.world(m.slice.chain_goal());
+    let goal = Point3::from(m.slice.world(m.slice.chain_goal()));
     let start = hops[0].takeoff;
     let threshold = match m.scenario.objective {
         Objective::MinSuccess(p) => p,
@@ -205,7 +206,7 @@ pub fn run(args: &RunArgs) -> anyhow::Result<ExitCode> {
     for planner in [Planner::FewestHops, Planner::Safest, Planner::MinSuccess(threshold)] {
         bar.set_message(format!("closed loop, {}", planner.name()));
         let replanner = if planner.objective().is_some() { &risk } else { &paper };
-        let replan = |at: [f64; 3], left: usize| replanner.replan(planner, at, left);
+        let replan = |at: Point3<f64>, left: usize| replanner.replan(planner, at, left);
         let result = closed_loop(&world, (start, goal), &replan, &config, &tick)
             .map_err(replay_failed("closed loop"))?;
         let first = match planner.objective() {
@@ -225,7 +226,7 @@ pub fn run(args: &RunArgs) -> anyhow::Result<ExitCode> {
             let replanner =
                 Replanner::new(&m.scenario, &m.terrain, rules.clone(), &[Planner::FewestHops]);
             let replan =
-                |at: [f64; 3], left: usize| replanner.replan(Planner::FewestHops, at, left);
+                |at: Point3<f64>, left: usize| replanner.replan(Planner::FewestHops, at, left);
             Some(
                 closed_loop(&world, (start, goal), &replan, &config, &tick)
                     .map_err(replay_failed("robust closed loop"))?,

@@ -8,6 +8,7 @@
 
 use std::collections::BTreeSet;
 
+use nalgebra::Point3;
 use parry3d::math::Vector;
 use parry3d::query::{Ray, RayCast};
 use parry3d::shape::TriMesh;
@@ -41,12 +42,12 @@ pub enum CheckError {
     #[error("the terrain around the path does not make a mesh: {0}")]
     Mesh(String),
     /// An arc meets the terrain between its ends.
-    #[error("hop {hop} meets the terrain mid-flight at [{:.3}, {:.3}, {:.3}] m", .point[0], .point[1], .point[2])]
+    #[error("hop {hop} meets the terrain mid-flight at [{:.3}, {:.3}, {:.3}] m", .point.x, .point.y, .point.z)]
     Collision {
         /// Hop number, from 1.
         hop: usize,
         /// Where, world frame, m.
-        point: [f64; 3],
+        point: Point3<f64>,
     },
     /// An arc does not end where it says.
     #[error("hop {hop} ends {miss_m:.4} m from its landing point")]
@@ -61,7 +62,13 @@ pub enum CheckError {
 /// The terrain near the vertical plane of a slice as a parry mesh, recentred on s.
 pub struct TerrainCheck {
     mesh: TriMesh,
-    origin: [f64; 3],
+    origin: Point3<f64>,
+}
+
+/// `p` relative to `origin` in parry's f32: the one place the world's f64 meets parry.
+fn parry_local(p: Point3<f64>, origin: Point3<f64>) -> Vector {
+    let local = p - origin;
+    Vector::new(local.x as f32, local.y as f32, local.z as f32)
 }
 
 impl TerrainCheck {
@@ -70,11 +77,11 @@ impl TerrainCheck {
     /// # Errors
     /// [`CheckError`] when none are found or parry refuses them.
     pub fn around(terrain: &Terrain, slice: &Slice, margin_m: f64) -> Result<Self, CheckError> {
-        let origin = slice.start;
+        let origin = Point3::from(slice.start);
         let (sn, cs) = slice.heading_rad.sin_cos();
         let near = |t: &[[f64; 3]; 3]| {
             let local = t.map(|p| {
-                let (x, y) = (p[0] - origin[0], p[1] - origin[1]);
+                let (x, y) = (p[0] - origin.x, p[1] - origin.y);
                 (x * cs + y * sn, -x * sn + y * cs)
             });
             let (ulo, uhi) = local
@@ -122,15 +129,11 @@ impl TerrainCheck {
         if triangles.is_empty() {
             return Err(CheckError::NoTerrain);
         }
-        let to_local = |p: [f64; 3]| {
-            // Recentred on s: f32 keeps sub-millimetre detail within kilometres of it.
-            Vector::new(
-                (p[0] - origin[0]) as f32,
-                (p[1] - origin[1]) as f32,
-                (p[2] - origin[2]) as f32,
-            )
-        };
-        let vertices: Vec<Vector> = triangles.iter().flat_map(|t| t.map(to_local)).collect();
+        // Recentred on s: f32 keeps sub-millimetre detail within kilometres of it.
+        let vertices: Vec<Vector> = triangles
+            .iter()
+            .flat_map(|t| t.map(|p| parry_local(Point3::from(p), origin)))
+            .collect();
         let indices: Vec<[u32; 3]> = (0..triangles.len())
             .map(|i| {
                 // Each triangle owns three vertices; u32 holds a corridor of any real DEM.
@@ -143,18 +146,14 @@ impl TerrainCheck {
         Ok(Self { mesh, origin })
     }
 
-    fn local(&self, p: [f64; 3]) -> Vector {
-        Vector::new(
-            (p[0] - self.origin[0]) as f32,
-            (p[1] - self.origin[1]) as f32,
-            (p[2] - self.origin[2]) as f32,
-        )
+    fn local(&self, p: Point3<f64>) -> Vector {
+        parry_local(p, self.origin)
     }
 
     /// Where the straight segment from `a` to `b` (world, m) first meets the terrain, as a
     /// fraction of the way from `a`; `None` when it does not.
     #[must_use]
-    pub fn cast(&self, a: [f64; 3], b: [f64; 3]) -> Option<f64> {
+    pub fn cast(&self, a: Point3<f64>, b: Point3<f64>) -> Option<f64> {
         let (pa, pb) = (self.local(a), self.local(b));
         self.mesh.cast_local_ray(&Ray::new(pa, pb - pa), 1.0, false).map(f64::from)
     }
@@ -167,12 +166,11 @@ impl TerrainCheck {
     pub fn check(&self, hops: &[Hop3d], tol: &CheckTolerances) -> Result<(), CheckError> {
         for (k, hop) in hops.iter().enumerate() {
             let end = hop.at(hop.flight_time_s);
-            let miss_m = (0..3).map(|i| (end[i] - hop.landing[i]).powi(2)).sum::<f64>().sqrt();
+            let miss_m = (end - hop.landing).norm();
             if !(miss_m <= tol.end_m) {
                 return Err(CheckError::MissesLanding { hop: k + 1, miss_m });
             }
-            let horizontal =
-                (hop.landing[0] - hop.takeoff[0]).hypot(hop.landing[1] - hop.takeoff[1]);
+            let horizontal = (hop.landing.x - hop.takeoff.x).hypot(hop.landing.y - hop.takeoff.y);
             let n = ((horizontal / tol.step_m).ceil() as usize).clamp(16, 100_000);
             let samples = hop.samples(n);
             for w in samples.windows(2) {
@@ -180,9 +178,8 @@ impl TerrainCheck {
                 let ray = Ray::new(a, b - a);
                 let Some(toi) = self.mesh.cast_local_ray(&ray, 1.0, false) else { continue };
                 let f = f64::from(toi);
-                let q = [0, 1, 2].map(|i| w[0][i] + f * (w[1][i] - w[0][i]));
-                let dist = |p: [f64; 3]| (0..3).map(|i| (q[i] - p[i]).powi(2)).sum::<f64>().sqrt();
-                if dist(hop.takeoff) > tol.end_m && dist(hop.landing) > tol.end_m {
+                let q = w[0] + (w[1] - w[0]) * f;
+                if (q - hop.takeoff).norm() > tol.end_m && (q - hop.landing).norm() > tol.end_m {
                     return Err(CheckError::Collision { hop: k + 1, point: q });
                 }
             }

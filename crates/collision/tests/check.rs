@@ -4,6 +4,7 @@
 
 #![allow(clippy::unwrap_used, reason = "a failing test should stop loudly")]
 
+use nalgebra::{Point3, Vector3};
 use saltus_chta::{Options, plan};
 use saltus_collision::{CheckError, CheckTolerances, TerrainCheck};
 use saltus_lift::{Hop3d, lift};
@@ -69,9 +70,13 @@ fn planned_hops_pass_and_wrong_hops_fail() {
     let t = d / (v * theta.cos());
     let h = 30f64.to_radians();
     let through = Hop3d {
-        takeoff: a,
-        landing: b,
-        takeoff_velocity: [v * theta.cos() * h.cos(), v * theta.cos() * h.sin(), v * theta.sin()],
+        takeoff: Point3::from(a),
+        landing: Point3::from(b),
+        takeoff_velocity: Vector3::new(
+            v * theta.cos() * h.cos(),
+            v * theta.cos() * h.sin(),
+            v * theta.sin(),
+        ),
         heading_rad: h,
         flight_time_s: t,
         gravity: 3.711,

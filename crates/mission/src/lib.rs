@@ -22,6 +22,7 @@ use std::path::PathBuf;
 use std::sync::Mutex;
 use std::sync::atomic::{AtomicU64, Ordering};
 
+use nalgebra::Point3;
 use saltus_chta::risk::{Objective, RiskOptions};
 use saltus_chta::{Options, Outcome, Plan, PlanError, Resolution};
 use saltus_collision::{CheckTolerances, TerrainCheck};
@@ -492,7 +493,7 @@ impl<'a> Replanner<'a> {
     ///
     /// # Errors
     /// As above, and [`ReplanError::Internal`] for a planner this replanner was not made for.
-    pub fn replan(&self, planner: Planner, at: [f64; 3], hops_left: usize) -> Replanned {
+    pub fn replan(&self, planner: Planner, at: Point3<f64>, hops_left: usize) -> Replanned {
         let (i, made) = self.made(planner, at, hops_left)?;
         if made.below_min_success {
             self.below[i].fetch_add(1, Ordering::Relaxed);
@@ -508,7 +509,7 @@ impl<'a> Replanner<'a> {
     pub fn predicted_success(
         &self,
         planner: Planner,
-        at: [f64; 3],
+        at: Point3<f64>,
         hops_left: usize,
     ) -> Result<Option<f64>, ReplanError> {
         let (_, made) = self.made(planner, at, hops_left)?;
@@ -527,13 +528,13 @@ impl<'a> Replanner<'a> {
     fn made(
         &self,
         planner: Planner,
-        at: [f64; 3],
+        at: Point3<f64>,
         hops_left: usize,
     ) -> Result<(usize, Made), ReplanError> {
         let i = self.planners.iter().position(|&p| p == planner).ok_or_else(|| {
             ReplanError::Internal(format!("no replanner was made for {}", planner.name()))
         })?;
-        let key = (at.map(f64::to_bits), hops_left);
+        let key = (<[f64; 3]>::from(at).map(f64::to_bits), hops_left);
         let known = self.made.lock().ok().and_then(|m| m.get(&key).map(|all| all[i].clone()));
         if let Some(made) = known {
             return Ok((i, made));
@@ -547,9 +548,9 @@ impl<'a> Replanner<'a> {
     }
 
     /// Every planner's replan from `at`.
-    fn make(&self, at: [f64; 3], hops_left: usize) -> Vec<Made> {
+    fn make(&self, at: Point3<f64>, hops_left: usize) -> Vec<Made> {
         let mut s = self.scenario.clone();
-        s.start = at;
+        s.start = at.into();
         s.rules.clone_from(&self.rules);
         let mut objectives: Vec<Objective> =
             self.planners.iter().filter_map(|p| p.objective()).collect();

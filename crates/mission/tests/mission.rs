@@ -4,6 +4,7 @@
 
 use std::path::Path;
 
+use nalgebra::Point3;
 use saltus_format::scenario::{Scenario, parse};
 use saltus_mission::{Mission, MissionError, Planner, Replanner};
 
@@ -43,7 +44,7 @@ fn the_replanner_gives_a_checked_first_hop_from_anywhere_on_the_way() {
     let mission = Mission::prepare(mars(str::to_owned)).unwrap();
     let rules = mission.scenario.rules.clone();
     let safest = Replanner::new(&mission.scenario, &mission.terrain, rules, &[Planner::Safest]);
-    let at = [923.0, 400.0, mission.terrain.height_at(923.0, 400.0).unwrap()];
+    let at = Point3::new(923.0, 400.0, mission.terrain.height_at(923.0, 400.0).unwrap());
     let hop = safest.replan(Planner::Safest, at, 6).unwrap().unwrap();
     assert!((hop.takeoff[1] - 400.0).abs() < 0.01 && hop.landing[1] > 400.0, "{hop:?}");
     assert_eq!(safest.below_min_success(Planner::Safest), 0);
@@ -62,7 +63,7 @@ fn risk_aware_planners_planned_together_fly_what_each_flies_alone() {
     let planners = [Planner::Safest, Planner::MinSuccess(0.95), Planner::MinSuccess(0.999)];
     let together = Replanner::new(scenario, terrain, rules.clone(), &planners);
     for y in [369.0, 390.0, 421.5] {
-        let at = [923.0, y, terrain.height_at(923.0, y).unwrap()];
+        let at = Point3::new(923.0, y, terrain.height_at(923.0, y).unwrap());
         for planner in planners {
             let alone = Replanner::new(scenario, terrain, rules.clone(), &[planner]);
             let before = together.below_min_success(planner);
@@ -81,6 +82,6 @@ fn risk_aware_planners_planned_together_fly_what_each_flies_alone() {
     }
     assert!(together.below_min_success(Planner::MinSuccess(0.999)) > 0);
     assert_eq!(together.below_min_success(Planner::Safest), 0);
-    let other = together.replan(Planner::FewestHops, [923.0, 369.0, 54.61], 8);
+    let other = together.replan(Planner::FewestHops, Point3::new(923.0, 369.0, 54.61), 8);
     assert!(matches!(other, Err(saltus_montecarlo::ReplanError::Internal(_))), "{other:?}");
 }

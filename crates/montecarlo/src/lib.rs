@@ -25,6 +25,7 @@
 
 pub mod success;
 
+use nalgebra::{Point3, Vector3};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha12Rng;
 use rand_distr::StandardNormal;
@@ -159,7 +160,7 @@ pub enum ReplayError {
         /// The replan, from 1.
         replan: u64,
         /// Where the robot was, m.
-        at: [f64; 3],
+        at: Point3<f64>,
         /// What failed.
         message: String,
     },
@@ -181,15 +182,11 @@ pub struct World<'a> {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Contact {
     /// The contact point, m.
-    pub point: [f64; 3],
+    pub point: Point3<f64>,
     /// Velocity there, m/s.
-    pub velocity: [f64; 3],
+    pub velocity: Vector3<f64>,
     /// Flight time, s.
     pub time_s: f64,
-}
-
-fn dist(a: [f64; 3], b: [f64; 3]) -> f64 {
-    ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt()
 }
 
 /// Flies from `p0` with velocity `v0` under gravity and process noise until the trajectory
@@ -197,8 +194,8 @@ fn dist(a: [f64; 3], b: [f64; 3]) -> f64 {
 /// `max_flight_factor` planned flight times.
 pub fn fly(
     world: &World<'_>,
-    p0: [f64; 3],
-    v0: [f64; 3],
+    p0: Point3<f64>,
+    v0: Vector3<f64>,
     planned_time_s: f64,
     noise: &Noise,
     rng: &mut impl Rng,
@@ -209,12 +206,12 @@ pub fn fly(
 /// [`fly`], also pushing every integration point (take-off and contact included) to `trace`.
 pub fn fly_traced(
     world: &World<'_>,
-    p0: [f64; 3],
-    v0: [f64; 3],
+    p0: Point3<f64>,
+    v0: Vector3<f64>,
     planned_time_s: f64,
     noise: &Noise,
     rng: &mut impl Rng,
-    trace: &mut Vec<[f64; 3]>,
+    trace: &mut Vec<Point3<f64>>,
 ) -> Option<Contact> {
     trace.clear();
     trace.push(p0);
@@ -227,17 +224,17 @@ pub fn fly_traced(
 
 fn flight(
     world: &World<'_>,
-    (p0, v0): ([f64; 3], [f64; 3]),
+    (p0, v0): (Point3<f64>, Vector3<f64>),
     planned_time_s: f64,
     noise: &Noise,
     rng: &mut impl Rng,
-    mut on_step: impl FnMut([f64; 3]),
+    mut on_step: impl FnMut(Point3<f64>),
 ) -> Option<Contact> {
     let h = noise.step_s;
     let q = noise.accel_psd;
     let (sv, sp) = ((q * h).sqrt(), (q * h * h * h / 12.0).sqrt());
     // Leave the ground: the first cast starts 2 mm above the take-off point.
-    let (mut p, mut v) = ([p0[0], p0[1], p0[2] + 0.002], v0);
+    let (mut p, mut v) = (Point3::new(p0.x, p0.y, p0.z + 0.002), v0);
     let mut t = 0.0;
     let limit = noise.max_flight_factor * planned_time_s.max(h);
     while t < limit {
@@ -251,11 +248,11 @@ fn flight(
             next_v[axis] = v[axis] + a * h + dv;
         }
         if let Some(f) = world.cast.cast(p, next_p) {
-            let point = [0, 1, 2].map(|i| p[i] + f * (next_p[i] - p[i]));
-            let velocity = [0, 1, 2].map(|i| v[i] + f * (next_v[i] - v[i]));
+            let point = p + (next_p - p) * f;
+            let velocity = v + (next_v - v) * f;
             return Some(Contact { point, velocity, time_s: t + f * h });
         }
-        world.terrain.height_at(next_p[0], next_p[1])?;
+        world.terrain.height_at(next_p.x, next_p.y)?;
         on_step(next_p);
         (p, v, t) = (next_p, next_v, t + h);
     }
@@ -276,16 +273,16 @@ pub fn judge(
     if c.time_s < 0.5 * planned_time_s {
         return Ok(Some(Failure::MidArc));
     }
-    let horizontal = c.velocity[0].hypot(c.velocity[1]);
+    let horizontal = c.velocity.x.hypot(c.velocity.y);
     let (dx, dy) = if horizontal > 0.0 {
-        (c.velocity[0] / horizontal, c.velocity[1] / horizontal)
+        (c.velocity.x / horizontal, c.velocity.y / horizontal)
     } else {
         (1.0, 0.0)
     };
-    let alpha = judged_slope_tan(world.terrain, (c.point[0], c.point[1]), [dx, dy]).atan();
+    let alpha = judged_slope_tan(world.terrain, (c.point.x, c.point.y), [dx, dy]).atan();
     let limits = rules::limits("rules.forward", world.rule, alpha)?;
-    let angle = c.velocity[2].atan2(horizontal);
-    let speed = (horizontal * horizontal + c.velocity[2] * c.velocity[2]).sqrt();
+    let angle = c.velocity.z.atan2(horizontal);
+    let speed = (horizontal * horizontal + c.velocity.z * c.velocity.z).sqrt();
     Ok(if limits.landing.margin_rad(angle) < 0.0 {
         Some(Failure::LandingCone)
     } else if speed > limits.max_landing_speed {
@@ -309,15 +306,20 @@ pub(crate) fn judged_slope_tan(terrain: &Terrain, (x, y): (f64, f64), d: [f64; 2
 }
 
 /// A take-off point drawn around `p` with the drift variances, snapped onto the surface.
-fn drift_point(world: &World<'_>, p: [f64; 3], drift: &Drift, rng: &mut impl Rng) -> [f64; 3] {
+fn drift_point(
+    world: &World<'_>,
+    p: Point3<f64>,
+    drift: &Drift,
+    rng: &mut impl Rng,
+) -> Point3<f64> {
     let mut d = [0.0; 3];
     for (k, slot) in d.iter_mut().enumerate() {
         let n: f64 = rng.sample(StandardNormal);
         *slot = n * drift.variance_m2[k].sqrt();
     }
-    let (x, y) = (p[0] + d[0], p[1] + d[1]);
+    let (x, y) = (p.x + d[0], p.y + d[1]);
     match world.terrain.height_at(x, y) {
-        Some(z) => [x, y, z],
+        Some(z) => Point3::new(x, y, z),
         None => p,
     }
 }
@@ -391,7 +393,8 @@ pub struct Landing {
     /// Hop number, from 1.
     pub hop: usize,
     /// The planned landing, m.
-    pub planned: [f64; 3],
+    #[serde(serialize_with = "serialize_point")]
+    pub planned: Point3<f64>,
     /// Distance of every trajectory's contact from the planned landing, m; `None` when no
     /// trajectory met the terrain.
     pub error_m: Option<Stats>,
@@ -408,7 +411,7 @@ pub struct OpenLoop {
     pub failures: Failures,
     /// The trajectories the replay followed (the worst of each hop), by run, then hop, m.
     #[serde(skip)]
-    pub traces: Vec<Vec<Vec<[f64; 3]>>>,
+    pub traces: Vec<Vec<Vec<Point3<f64>>>>,
     /// Every trajectory's contact with the terrain, by hop (runs in order): the landing clouds.
     #[serde(skip)]
     pub contacts: Vec<Vec<Touchdown>>,
@@ -423,7 +426,7 @@ pub struct Touchdown {
     /// The run, from 0.
     pub run: usize,
     /// The contact point, m.
-    pub point: [f64; 3],
+    pub point: Point3<f64>,
     /// Distance from the planned landing, m.
     pub error_m: f64,
     /// Why the landing failed its limits; `None` when it passed.
@@ -440,7 +443,12 @@ pub struct Event {
     /// How it failed.
     pub failure: Failure,
     /// Where the trajectory met the terrain, m; `None` when it never did.
-    pub point: Option<[f64; 3]>,
+    pub point: Option<Point3<f64>>,
+}
+
+/// A point as the JSON outputs have always written it: `[x, y, z]`.
+fn serialize_point<S: serde::Serializer>(p: &Point3<f64>, s: S) -> Result<S::Ok, S::Error> {
+    <[f64; 3]>::from(*p).serialize(s)
 }
 
 fn run_seed(seed: u64, run: usize) -> u64 {
@@ -466,7 +474,7 @@ pub fn open_loop(
         errors: Vec<Vec<f64>>,
         contacts: Vec<Vec<Touchdown>>,
         events: Vec<Event>,
-        traces: Vec<Vec<[f64; 3]>>,
+        traces: Vec<Vec<Point3<f64>>>,
     }
     let runs: Vec<Result<RunResult, ReplayError>> = (0..config.runs)
         .into_par_iter()
@@ -477,9 +485,9 @@ pub fn open_loop(
             let mut events = Vec::new();
             let mut traces = Vec::with_capacity(hops.len());
             let (mut trace, mut worst_trace) = (Vec::new(), Vec::new());
-            let mut from = hops.first().map_or([0.0; 3], |h| h.takeoff);
+            let mut from = hops.first().map_or(Point3::origin(), |h| h.takeoff);
             for (i, hop) in hops.iter().enumerate() {
-                let mut worst: Option<([f64; 3], f64)> = None;
+                let mut worst: Option<(Point3<f64>, f64)> = None;
                 for _ in 0..config.drift.samples.max(1) {
                     let takeoff = if i == 0 {
                         from
@@ -500,7 +508,7 @@ pub fn open_loop(
                                     point: Some(c.point),
                                 });
                             }
-                            let e = dist(c.point, hop.landing);
+                            let e = (c.point - hop.landing).norm();
                             errors[i].push(e);
                             contacts[i].push(Touchdown {
                                 run,
@@ -593,7 +601,8 @@ pub struct FailedReplan {
     /// The replan, from 1.
     pub replan: u64,
     /// Where the robot was, m.
-    pub at: [f64; 3],
+    #[serde(serialize_with = "serialize_point")]
+    pub at: Point3<f64>,
     /// Why it failed.
     pub message: String,
 }
@@ -602,7 +611,7 @@ pub struct FailedReplan {
 #[derive(Clone, Debug, PartialEq)]
 pub struct ClosedRun {
     /// Where the robot stood: at the start, then after each hop (landed and drifted), m.
-    pub path: Vec<[f64; 3]>,
+    pub path: Vec<Point3<f64>>,
     /// Horizontal distance to the goal where the run ended, m.
     pub final_error_m: f64,
     /// Why the run failed; `None` when it reached the goal.
@@ -633,8 +642,8 @@ impl ClosedRun {
 /// [`ReplanError::Internal`].
 pub fn closed_loop(
     world: &World<'_>,
-    (start, goal): ([f64; 3], [f64; 3]),
-    replan: &(dyn Fn([f64; 3], usize) -> Replanned + Sync),
+    (start, goal): (Point3<f64>, Point3<f64>),
+    replan: &(dyn Fn(Point3<f64>, usize) -> Replanned + Sync),
     config: &Config,
     progress: &(dyn Fn() + Sync),
 ) -> Result<ClosedLoop, ReplayError> {
@@ -651,15 +660,15 @@ pub fn closed_loop(
 
 fn closed_run(
     world: &World<'_>,
-    (start, goal): ([f64; 3], [f64; 3]),
-    replan: &(dyn Fn([f64; 3], usize) -> Replanned + Sync),
+    (start, goal): (Point3<f64>, Point3<f64>),
+    replan: &(dyn Fn(Point3<f64>, usize) -> Replanned + Sync),
     config: &Config,
     run: usize,
 ) -> Result<ClosedRun, ReplayError> {
     let mut rng = ChaCha12Rng::seed_from_u64(run_seed(config.seed ^ 0xC105_ED10_0000_0000, run));
-    let to_goal = |p: [f64; 3]| (p[0] - goal[0]).hypot(p[1] - goal[1]);
+    let to_goal = |p: Point3<f64>| (p.x - goal.x).hypot(p.y - goal.y);
     let mut path = vec![start];
-    let end = |path: Vec<[f64; 3]>, at: [f64; 3], failure: Option<Failure>, replans: u64| {
+    let end = |path: Vec<Point3<f64>>, at: Point3<f64>, failure: Option<Failure>, replans: u64| {
         Ok(ClosedRun { path, final_error_m: to_goal(at), failure, message: None, replans })
     };
     loop {

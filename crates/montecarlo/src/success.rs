@@ -24,6 +24,7 @@
 //! curvature of the ground within the dispersion beyond what the node slopes carry. The
 //! agreement with a Monte Carlo of 20 000 flights per hop is a test of this crate.
 
+use nalgebra::{Point3, Vector3};
 use saltus_chta::risk::Candidate;
 use saltus_geom::Point2;
 use saltus_lift::lift_arc;
@@ -169,19 +170,19 @@ impl SuccessModel<'_> {
     /// The covariance (x, y, z) of a take-off point drawn with horizontal variances
     /// `drift_m2` around `p` and snapped onto the surface, and its mean rise: the height's
     /// moments over the draw from 5 x 5 Gauss-Hermite nodes.
-    fn takeoff_drift(&self, p: [f64; 3], drift_m2: [f64; 2]) -> ([[f64; 3]; 3], f64) {
+    fn takeoff_drift(&self, p: Point3<f64>, drift_m2: [f64; 2]) -> ([[f64; 3]; 3], f64) {
         let (sx, sy) = (drift_m2[0].max(0.0).sqrt(), drift_m2[1].max(0.0).sqrt());
         let none = ([[0.0; 3]; 3], 0.0);
         if sx == 0.0 && sy == 0.0 {
             return none;
         }
-        let Some(h0) = self.ground(p[0], p[1]) else { return none };
+        let Some(h0) = self.ground(p.x, p.y) else { return none };
         // Moments of the height over the draw: E[dz dx], E[dz dy], E[dz^2].
         let (mut zx, mut zy, mut zz, mut zm, mut w) = (0.0, 0.0, 0.0, 0.0, 0.0);
         for &(a, wa) in &HERMITE[1..6] {
             for &(b, wb) in &HERMITE[1..6] {
                 let (dx, dy) = (sx * a, sy * b);
-                let Some(h) = self.ground(p[0] + dx, p[1] + dy) else { continue };
+                let Some(h) = self.ground(p.x + dx, p.y + dy) else { continue };
                 let dz = h - h0;
                 let ww = wa * wb;
                 (zx, zy, zz, zm, w) =
@@ -201,18 +202,18 @@ impl SuccessModel<'_> {
     fn onto_ground(
         &self,
         p: [f64; 2],
-        c: [f64; 3],
+        c: Point3<f64>,
         n: [f64; 2],
-        v: [f64; 3],
+        v: Vector3<f64>,
     ) -> Option<(f64, f64)> {
-        let z = c[2] + n[0] * (p[0] - c[0]) + n[1] * (p[1] - c[1]);
+        let z = c.z + n[0] * (p[0] - c.x) + n[1] * (p[1] - c.y);
         // Height above the terrain after moving s seconds along v from the plane point.
         let gap = |s: f64| {
-            let (x, y) = (p[0] + v[0] * s, p[1] + v[1] * s);
-            self.ground(x, y).map(|h| z + v[2] * s - h)
+            let (x, y) = (p[0] + v.x * s, p[1] + v.y * s);
+            self.ground(x, y).map(|h| z + v.z * s - h)
         };
         let (mut s0, mut f0) = (0.0, gap(0.0)?);
-        let mut s1 = -f0 / (v[2] - n[0] * v[0] - n[1] * v[1]);
+        let mut s1 = -f0 / (v.z - n[0] * v.x - n[1] * v.y);
         for _ in 0..6 {
             let f1 = gap(s1)?;
             if f1.abs() < 1e-6 || (f1 - f0).abs() < 1e-15 {
@@ -221,7 +222,7 @@ impl SuccessModel<'_> {
             let next = s1 - f1 * (s1 - s0) / (f1 - f0);
             (s0, f0, s1) = (s1, f1, next);
         }
-        Some((p[0] + v[0] * s1, p[1] + v[1] * s1))
+        Some((p[0] + v.x * s1, p[1] + v.y * s1))
     }
 
     /// The predicted outcome of the hop from `takeoff` with velocity `v0` that the plan lands
@@ -232,8 +233,8 @@ impl SuccessModel<'_> {
     /// The [`rules::RuleError`] of a rule that gives no limits where a landing may be judged.
     pub fn predict(
         &self,
-        takeoff: [f64; 3],
-        v0: [f64; 3],
+        takeoff: Point3<f64>,
+        v0: Vector3<f64>,
         planned_time_s: f64,
     ) -> Result<Prediction, rules::RuleError> {
         self.predict_drifted(takeoff, v0, planned_time_s, [0.0, 0.0])
@@ -249,20 +250,23 @@ impl SuccessModel<'_> {
     /// As [`SuccessModel::predict`].
     pub fn predict_drifted(
         &self,
-        takeoff: [f64; 3],
-        v0: [f64; 3],
+        takeoff: Point3<f64>,
+        v0: Vector3<f64>,
         planned_time_s: f64,
         drift_m2: [f64; 2],
     ) -> Result<Prediction, rules::RuleError> {
         let (drift, rise) = self.takeoff_drift(takeoff, drift_m2);
         let g = self.gravity;
         let q = self.accel_psd;
-        let p0 = [takeoff[0], takeoff[1], takeoff[2] + rise + 0.002];
-        let at =
-            |t: f64| [p0[0] + v0[0] * t, p0[1] + v0[1] * t, p0[2] + v0[2] * t - 0.5 * g * t * t];
+        let p0 = Point3::new(takeoff.x, takeoff.y, takeoff.z + rise + 0.002);
+        let at = |t: f64| {
+            let mut p = p0 + v0 * t;
+            p.z -= 0.5 * g * t * t;
+            p
+        };
         let clear = |t: f64| {
             let p = at(t);
-            self.ground(p[0], p[1]).map(|h| p[2] - h)
+            self.ground(p.x, p.y).map(|h| p.z - h)
         };
         // Mid-arc: the first half of the flight, against the noise's vertical spread there.
         let half = 0.5 * planned_time_s;
@@ -311,26 +315,26 @@ impl SuccessModel<'_> {
         }
         let tau = 0.5 * (lo + hi);
         let c = at(tau);
-        let v = [v0[0], v0[1], v0[2] - g * tau];
-        let horizontal = v[0].hypot(v[1]);
+        let v = Vector3::new(v0.x, v0.y, v0.z - g * tau);
+        let horizontal = v.x.hypot(v.y);
         if !(horizontal > 0.0) {
             return Ok(Prediction::failed());
         }
-        let d = [v[0] / horizontal, v[1] / horizontal];
+        let d = [v.x / horizontal, v.y / horizontal];
         let across = [-d[1], d[0]];
         // Covariance of the state at tau, per axis.
         let (spp, spv, svv) = (q * tau * tau * tau / 3.0, q * tau * tau / 2.0, q * tau);
         // The ground plane over the dispersion: central differences at its scale.
         let scale = spp.sqrt().max(0.5);
         let slope = |dx: f64, dy: f64| match (
-            self.ground(c[0] + dx, c[1] + dy),
-            self.ground(c[0] - dx, c[1] - dy),
+            self.ground(c.x + dx, c.y + dy),
+            self.ground(c.x - dx, c.y - dy),
         ) {
             (Some(a), Some(b)) => (a - b) / (2.0 * scale),
             _ => 0.0,
         };
         let n = [slope(scale, 0.0), slope(0.0, scale)];
-        let rate = v[2] - n[0] * v[0] - n[1] * v[1];
+        let rate = v.z - n[0] * v.x - n[1] * v.y;
         if !(rate < 0.0) {
             return Ok(Prediction::failed());
         }
@@ -365,10 +369,10 @@ impl SuccessModel<'_> {
         let l00 = f[0][0].sqrt();
         if !(l00 > 1e-12) {
             // No noise: the landing is the noise-free contact, judged as the replay judges it.
-            let alpha = self.judged_slope(c[0], c[1], d);
+            let alpha = self.judged_slope(c.x, c.y, d);
             let limits = rules::limits("rules.forward", self.rule, alpha)?;
-            let passes = limits.landing.margin_rad(v[2].atan2(horizontal)) >= 0.0
-                && v[0].hypot(v[1]).hypot(v[2]) <= limits.max_landing_speed;
+            let passes = limits.landing.margin_rad(v.z.atan2(horizontal)) >= 0.0
+                && v.x.hypot(v.y).hypot(v.z) <= limits.max_landing_speed;
             let success = if passes { 1.0 - mid_arc } else { 0.0 };
             return Ok(Prediction { success, mid_arc, along_m: 0.0, across_m: 0.0 });
         }
@@ -402,7 +406,7 @@ impl SuccessModel<'_> {
                     continue;
                 }
                 let (u, w) = (l00 * z0, l10 * z0 + l11 * z1);
-                let (px, py) = (c[0] + u * d[0] + w * across[0], c[1] + u * d[1] + w * across[1]);
+                let (px, py) = (c.x + u * d[0] + w * across[0], c.y + u * d[1] + w * across[1]);
                 // From the fitted plane to the terrain itself, along the incoming motion.
                 let Some((x, y)) = self.onto_ground([px, py], c, n, v) else { continue };
                 let alpha = self.judged_slope(x, y, d);

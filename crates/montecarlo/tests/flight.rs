@@ -3,6 +3,7 @@
 
 #![allow(clippy::unwrap_used, reason = "a failing test should stop loudly")]
 
+use nalgebra::{Point3, Vector3};
 use rand::{SeedableRng, rngs::StdRng};
 use saltus_collision::TerrainCheck;
 use saltus_lift::Hop3d;
@@ -49,9 +50,9 @@ fn hop(g: f64) -> Hop3d {
     let (v, th) = (9.0, 60f64.to_radians());
     let range = v * v * (2.0 * th).sin() / g;
     Hop3d {
-        takeoff: [20.0, 50.0, 0.0],
-        landing: [20.0 + range, 50.0, 0.0],
-        takeoff_velocity: [v * th.cos(), 0.0, v * th.sin()],
+        takeoff: Point3::new(20.0, 50.0, 0.0),
+        landing: Point3::new(20.0 + range, 50.0, 0.0),
+        takeoff_velocity: Vector3::new(v * th.cos(), 0.0, v * th.sin()),
         heading_rad: 0.0,
         flight_time_s: range / (v * th.cos()),
         gravity: g,
@@ -65,7 +66,8 @@ fn spread(world: &World<'_>, h: &Hop3d, step_s: f64) -> (f64, f64) {
         .map(|_| {
             fly(world, h.takeoff, h.takeoff_velocity, h.flight_time_s, &noise, &mut rng)
                 .unwrap()
-                .point[1]
+                .point
+                .y
         })
         .collect();
     let mean = xs.iter().sum::<f64>() / xs.len() as f64;
@@ -87,7 +89,7 @@ fn noise_free_flights_land_as_planned_and_noise_is_step_independent() {
         &mut StdRng::seed_from_u64(1),
     )
     .unwrap();
-    assert!((c.point[0] - h.landing[0]).abs() < 2e-3, "{:?} vs {:?}", c.point, h.landing);
+    assert!((c.point.x - h.landing.x).abs() < 2e-3, "{:?} vs {:?}", c.point, h.landing);
     assert!((c.time_s - h.flight_time_s).abs() < 1e-3);
     assert_eq!(
         judge(&world, &c, h.flight_time_s).unwrap(),
@@ -140,10 +142,10 @@ fn failed_replans_are_reported_not_hidden() {
         ..Config::default()
     };
     let h = hop(g);
-    let (start, goal) = (h.takeoff, [95.0, 50.0, 0.0]);
+    let (start, goal) = (h.takeoff, Point3::new(95.0, 50.0, 0.0));
     // The first replan gives a hop, the second fails.
-    let failing = |at: [f64; 3], _hops_left: usize| {
-        if at[0] < 21.0 { Ok(Some(h)) } else { Err(ReplanError::Failed("off the terrain".into())) }
+    let failing = |at: Point3<f64>, _hops_left: usize| {
+        if at.x < 21.0 { Ok(Some(h)) } else { Err(ReplanError::Failed("off the terrain".into())) }
     };
     let c = closed_loop(&world, (start, goal), &failing, &config, &|| {}).unwrap();
     assert_eq!(c.failures.get(&Failure::ReplanError), Some(&4));
@@ -155,7 +157,7 @@ fn failed_replans_are_reported_not_hidden() {
     assert_eq!(json["failures"]["replan_error"], 4);
     assert_eq!(json["replan_errors"][0]["message"], "off the terrain");
     // No path from there is `no_replan`, and no error is listed.
-    let none = |_: [f64; 3], _: usize| Ok(None);
+    let none = |_: Point3<f64>, _: usize| Ok(None);
     let c = closed_loop(&world, (start, goal), &none, &config, &|| {}).unwrap();
     assert_eq!(c.failures.get(&Failure::NoReplan), Some(&4));
     assert!(
@@ -163,8 +165,9 @@ fn failed_replans_are_reported_not_hidden() {
             && serde_json::to_value(&c).unwrap().get("replan_errors").is_none()
     );
     // A broken promise stops the replay, naming the first run.
-    let buggy =
-        |_: [f64; 3], _: usize| Err(ReplanError::Internal("the plan failed the 3-D check".into()));
+    let buggy = |_: Point3<f64>, _: usize| {
+        Err(ReplanError::Internal("the plan failed the 3-D check".into()))
+    };
     match closed_loop(&world, (start, goal), &buggy, &config, &|| {}) {
         Err(ReplayError::Replan { run: 0, replan: 1, message, .. }) => {
             assert!(message.contains("3-D check"));
@@ -188,7 +191,7 @@ fn a_landing_within_the_goal_tolerance_ends_the_run_before_any_drift() {
         ..Config::default()
     };
     let seen = std::sync::Mutex::new(Vec::new());
-    let replan = |at: [f64; 3], hops_left: usize| {
+    let replan = |at: Point3<f64>, hops_left: usize| {
         seen.lock().unwrap().push(hops_left);
         Ok(Some(Hop3d { takeoff: at, ..h }))
     };

@@ -7,6 +7,7 @@
 
 use std::path::Path;
 
+use nalgebra::{Point3, Vector3};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rand_distr::StandardNormal;
@@ -59,7 +60,7 @@ fn hop(
     heading_deg: f64,
     range: f64,
     theta_deg: f64,
-) -> ([f64; 3], [f64; 3], f64) {
+) -> (Point3<f64>, Vector3<f64>, f64) {
     let (sp, cp) = heading_deg.to_radians().sin_cos();
     let (lx, ly) = (x + range * cp, y + range * sp);
     let (z0, z1) = (terrain.height_at(x, y).unwrap(), terrain.height_at(lx, ly).unwrap());
@@ -67,7 +68,7 @@ fn hop(
     let dz = z1 - z0;
     let v = (G * range * range / (2.0 * th.cos().powi(2) * (range * th.tan() - dz))).sqrt();
     let (vh, vz) = (v * th.cos(), v * th.sin());
-    ([x, y, z0], [vh * cp, vh * sp, vz], range / vh)
+    (Point3::new(x, y, z0), Vector3::new(vh * cp, vh * sp, vz), range / vh)
 }
 
 /// The predicted and the observed success of the hop of `place`, `heading_deg`, `range_m`
@@ -81,9 +82,9 @@ fn compare(
     seed: u64,
 ) -> (f64, f64) {
     let (p0, v0, t) = hop(terrain, (x, y), heading_deg, range_m, theta_deg);
-    let (lx, ly) = (p0[0] + v0[0] * t, p0[1] + v0[1] * t);
+    let (lx, ly) = (p0.x + v0.x * t, p0.y + v0.y * t);
     let landing = [lx, ly, terrain.height_at(lx, ly).unwrap()];
-    let cut = slice(terrain, p0, landing, &SliceTolerances::default()).unwrap();
+    let cut = slice(terrain, p0.into(), landing, &SliceTolerances::default()).unwrap();
     let cast = TerrainCheck::around(terrain, &cut, 30.0).unwrap();
     let world = World { terrain, cast: &cast, gravity: G, rule: model.rule };
     let predicted = match drift {
@@ -102,8 +103,8 @@ fn compare(
                             let (dx, dy): (f64, f64) =
                                 (rng.sample(StandardNormal), rng.sample(StandardNormal));
                             let (x, y) =
-                                (p0[0] + dx * variance[0].sqrt(), p0[1] + dy * variance[1].sqrt());
-                            [x, y, terrain.height_at(x, y).unwrap()]
+                                (p0.x + dx * variance[0].sqrt(), p0.y + dy * variance[1].sqrt());
+                            Point3::new(x, y, terrain.height_at(x, y).unwrap())
                         }
                         None => p0,
                     };

@@ -33,8 +33,9 @@ fn bench(c: &mut Criterion) {
     let open = open_loop(&world, &hops, &config, &|| {}).unwrap();
     // The closed loop's paths are drawn too: fly the planned first hop again after each landing.
     let first = hops[0];
+    let goal = nalgebra::Point3::from(sc.goal);
     let closed =
-        closed_loop(&world, (first.takeoff, sc.goal), &|_, _| Ok(Some(first)), &config, &|| {})
+        closed_loop(&world, (first.takeoff, goal), &|_, _| Ok(Some(first)), &config, &|| {})
             .unwrap();
     let mission = Mission {
         name: "mars",

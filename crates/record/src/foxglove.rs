@@ -32,9 +32,9 @@ pub(crate) struct Vector3 {
     pub z: f64,
 }
 
-impl From<[f64; 3]> for Vector3 {
-    fn from(p: [f64; 3]) -> Self {
-        Self { x: p[0], y: p[1], z: p[2] }
+impl From<nalgebra::Point3<f64>> for Vector3 {
+    fn from(p: nalgebra::Point3<f64>) -> Self {
+        Self { x: p.x, y: p.y, z: p.z }
     }
 }
 
@@ -55,7 +55,7 @@ pub(crate) struct Pose {
 }
 
 impl Pose {
-    pub(crate) fn at(p: [f64; 3]) -> Self {
+    pub(crate) fn at(p: nalgebra::Point3<f64>) -> Self {
         Self { position: p.into(), orientation: IDENTITY }
     }
 }
@@ -126,7 +126,7 @@ impl LinePrimitive {
     ) -> Self {
         Self {
             kind,
-            pose: Pose::at([0.0; 3]),
+            pose: Pose::at(nalgebra::Point3::origin()),
             thickness,
             scale_invariant: false,
             points,

@@ -5,6 +5,7 @@ use std::collections::BTreeMap;
 use std::io::{BufWriter, Write as _};
 use std::path::Path;
 
+use nalgebra::Point3;
 use serde::Serialize;
 use serde_json::{Value, json};
 
@@ -41,7 +42,7 @@ fn ns(epoch_ns: u64, t_s: f64) -> u64 {
     epoch_ns.saturating_add((t_s.max(0.0) * 1e9).round() as u64)
 }
 
-fn vec3(p: [f64; 3]) -> Vector3 {
+fn vec3(p: Point3<f64>) -> Vector3 {
     p.into()
 }
 
@@ -178,7 +179,10 @@ fn scene(entities: Vec<SceneEntity>) -> SceneUpdate {
     SceneUpdate { deletions: Unused, entities }
 }
 
-fn spheres(points: impl Iterator<Item = ([f64; 3], [u8; 4])>, size_m: f64) -> Vec<SpherePrimitive> {
+fn spheres(
+    points: impl Iterator<Item = (Point3<f64>, [u8; 4])>,
+    size_m: f64,
+) -> Vec<SpherePrimitive> {
     points
         .map(|(p, c)| SpherePrimitive {
             pose: Pose::at(p),
@@ -193,8 +197,8 @@ fn static_entities(s: &Scene, epoch_ns: u64) -> Vec<SceneEntity> {
     let mut terrain = SceneEntity::new(t, MISSION_FRAME, "terrain");
     let m = &s.mesh;
     terrain.triangles.push(TriangleListPrimitive {
-        pose: Pose::at([0.0; 3]),
-        points: m.positions.iter().map(|p| vec3(p.map(f64::from))).collect(),
+        pose: Pose::at(Point3::origin()),
+        points: m.positions.iter().map(|p| vec3(Point3::from(p.map(f64::from)))).collect(),
         color: Color::from([128, 128, 128, 255]),
         colors: m.slope_rad.iter().map(|&a| slope_color(a).into()).collect(),
         indices: m.triangles.iter().flatten().copied().collect(),
@@ -232,7 +236,7 @@ fn static_entities(s: &Scene, epoch_ns: u64) -> Vec<SceneEntity> {
     landings.spheres =
         spheres(s.hops.iter().map(|h| (h.hop.landing, [30, 110, 230, 255])), s.size_m(0.014));
     let mut cones = SceneEntity::new(t, MISSION_FRAME, "plan/cones");
-    let rays = |f: fn(&crate::scene::SceneHop) -> &Vec<[[f64; 3]; 2]>| -> Vec<Vector3> {
+    let rays = |f: fn(&crate::scene::SceneHop) -> &Vec<[Point3<f64>; 2]>| -> Vec<Vector3> {
         s.hops.iter().flat_map(|h| f(h).iter().flatten().map(|&p| vec3(p))).collect()
     };
     cones.lines.push(LinePrimitive::new(
@@ -249,7 +253,8 @@ fn static_entities(s: &Scene, epoch_ns: u64) -> Vec<SceneEntity> {
     ));
     let mut hopper = SceneEntity::new(t, HOPPER_FRAME, "hopper");
     hopper.frame_locked = true;
-    hopper.spheres = spheres(std::iter::once(([0.0; 3], [250, 200, 0, 255])), s.size_m(0.024));
+    hopper.spheres =
+        spheres(std::iter::once((Point3::origin(), [250, 200, 0, 255])), s.size_m(0.024));
     out.extend([arcs, landings, cones, hopper]);
     out
 }
@@ -262,7 +267,7 @@ fn collect(m: &Mission<'_>, s: &Scene) -> Result<Outbox, RecordError> {
     let epoch = m.epoch_unix_ns;
     let mut out = Outbox { epoch_ns: epoch, messages: Vec::new() };
     out.push(0.0, 0, &scene(static_entities(s, epoch)))?;
-    let tf = |t_s: f64, parent: &str, child: &str, p: [f64; 3]| FrameTransform {
+    let tf = |t_s: f64, parent: &str, child: &str, p: Point3<f64>| FrameTransform {
         timestamp: Time::from_ns(ns(epoch, t_s)),
         parent_frame_id: parent.to_owned(),
         child_frame_id: child.to_owned(),
@@ -273,7 +278,7 @@ fn collect(m: &Mission<'_>, s: &Scene) -> Result<Outbox, RecordError> {
     for &(t, p) in &s.poses {
         out.push(t, 1, &tf(t, MISSION_FRAME, HOPPER_FRAME, p))?;
     }
-    let v = |p: [f64; 3]| json!({"x": p[0], "y": p[1], "z": p[2]});
+    let v = |p: Point3<f64>| json!({"x": p.x, "y": p.y, "z": p.z});
     out.push(
         0.0,
         2,

@@ -3,6 +3,7 @@
 
 use std::collections::HashMap;
 
+use nalgebra::{Point3, Unit, Vector3};
 use saltus_terrain::{Grid, Mesh, Terrain};
 
 /// How much terrain a recording shows, and where it keeps full detail.
@@ -117,7 +118,7 @@ fn rect_segment_farthest(rect: [f64; 4], a: [f64; 2], b: [f64; 2]) -> f64 {
 pub fn display_mesh(
     terrain: &Terrain,
     (start, goal): ([f64; 3], [f64; 3]),
-    origin: [f64; 3],
+    origin: Point3<f64>,
     options: &MeshOptions,
 ) -> DisplayMesh {
     let (a, b) = ([start[0], start[1]], [goal[0], goal[1]]);
@@ -147,31 +148,37 @@ impl<K: std::hash::Hash + Eq + Copy> Builder<K> {
         }
     }
 
-    fn vertex(&mut self, key: K, make: impl FnOnce() -> ([f32; 3], [f64; 3])) -> u32 {
+    fn vertex(&mut self, key: K, make: impl FnOnce() -> ([f32; 3], Vector3<f64>)) -> u32 {
         if let Some(&i) = self.index.get(&key) {
             return i;
         }
         let i = u32::try_from(self.positions.len()).unwrap_or(u32::MAX);
         let (p, n) = make();
         // Upward unit normal; its tilt from the vertical is the slope.
-        let len = (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt();
-        let n = if len > 0.0 { n.map(|c| c / len) } else { [0.0, 0.0, 1.0] };
-        let n = if n[2] < 0.0 { n.map(|c| -c) } else { n };
+        let len = n.norm();
+        let n = if len > 0.0 { Unit::new_unchecked(n / len) } else { Vector3::z_axis() };
+        let n = if n.z < 0.0 { -n } else { n };
         self.positions.push(p);
-        self.slope_rad.push(n[0].hypot(n[1]).atan2(n[2]) as f32);
-        self.normals.push(n.map(|c| c as f32));
+        self.slope_rad.push(n.x.hypot(n.y).atan2(n.z) as f32);
+        self.normals.push(viewer_f32(n.into_inner()));
         self.index.insert(key, i);
         i
     }
 }
 
-fn local(p: [f64; 3], origin: [f64; 3]) -> [f32; 3] {
-    [(p[0] - origin[0]) as f32, (p[1] - origin[1]) as f32, (p[2] - origin[2]) as f32]
+/// The f32 the viewers take.
+fn viewer_f32(v: Vector3<f64>) -> [f32; 3] {
+    [v.x as f32, v.y as f32, v.z as f32]
+}
+
+/// A terrain vertex, m, relative to `origin` in the viewers' f32.
+fn local(p: [f64; 3], origin: Point3<f64>) -> [f32; 3] {
+    viewer_f32(Point3::from(p) - origin)
 }
 
 /// The upward normal (not unit) at sample (col, row) of a grid, by central differences
 /// (one-sided at edges and beside holes).
-fn grid_normal(g: &Grid, col: usize, row: usize) -> [f64; 3] {
+fn grid_normal(g: &Grid, col: usize, row: usize) -> Vector3<f64> {
     let h = |c: Option<usize>, r: Option<usize>| c.zip(r).and_then(|(c, r)| g.height(c, r));
     let diff = |lo: Option<f64>, mid: Option<f64>, hi: Option<f64>, step: f64| match (lo, hi) {
         (Some(l), Some(h)) => (h - l) / (2.0 * step),
@@ -183,13 +190,13 @@ fn grid_normal(g: &Grid, col: usize, row: usize) -> [f64; 3] {
     let gx = diff(h(col.checked_sub(1), Some(row)), mid, h(Some(col + 1), Some(row)), g.dx_m);
     let gy = diff(h(Some(col), row.checked_sub(1)), mid, h(Some(col), Some(row + 1)), g.dy_m);
     // Rows run south: dz/dy = -gy.
-    [-gx, gy, 1.0]
+    Vector3::new(-gx, gy, 1.0)
 }
 
 fn grid_mesh(
     g: &Grid,
     (a, b): ([f64; 2], [f64; 2]),
-    origin: [f64; 3],
+    origin: Point3<f64>,
     options: &MeshOptions,
 ) -> DisplayMesh {
     let (cells_x, cells_y) = (g.cols - 1, g.rows - 1);
@@ -262,7 +269,7 @@ impl Holes {
 fn grid_mesh_at(
     g: &Grid,
     (a, b): ([f64; 2], [f64; 2]),
-    origin: [f64; 3],
+    origin: Point3<f64>,
     options: &MeshOptions,
     (stride, cell_m): (usize, f64),
     holes: &Holes,
@@ -359,7 +366,7 @@ fn grid_mesh_at(
 fn mesh_mesh(
     m: &Mesh,
     (a, b): ([f64; 2], [f64; 2]),
-    origin: [f64; 3],
+    origin: Point3<f64>,
     options: &MeshOptions,
 ) -> DisplayMesh {
     let n = m.triangles().len();
@@ -381,17 +388,14 @@ fn mesh_mesh(
         order.sort_by_key(|x| x.1);
     }
     // Area-weighted vertex normals of the whole mesh, for slopes.
-    let mut normals = vec![[0.0_f64; 3]; m.vertices().len()];
+    let mut normals = vec![Vector3::<f64>::zeros(); m.vertices().len()];
     for (i, tri) in m.triangles().iter().enumerate() {
-        let [p, q, r] = m.triangle(i);
-        let (u, v) = ([0, 1, 2].map(|k| q[k] - p[k]), [0, 1, 2].map(|k| r[k] - p[k]));
-        let nrm = [u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]];
+        let [p, q, r] = m.triangle(i).map(Point3::from);
+        let nrm = (q - p).cross(&(r - p));
         // Faces may be wound either way: orient every normal upward before summing.
-        let s = if nrm[2] < 0.0 { -1.0 } else { 1.0 };
+        let s = if nrm.z < 0.0 { -1.0 } else { 1.0 };
         for &k in tri {
-            for (acc, c) in normals[k as usize].iter_mut().zip(nrm) {
-                *acc += s * c;
-            }
+            normals[k as usize] += nrm * s;
         }
     }
     let mut out = Builder::new();
@@ -458,8 +462,12 @@ mod tests {
     fn small_grid_is_whole_and_counter_clockwise() {
         let g = plane(5, 4, 0.5);
         let t = Terrain::from_grid(g);
-        let m =
-            display_mesh(&t, ([0.0, 1.5, 0.0], [4.0, 1.5, 0.0]), [0.0; 3], &MeshOptions::default());
+        let m = display_mesh(
+            &t,
+            ([0.0, 1.5, 0.0], [4.0, 1.5, 0.0]),
+            Point3::origin(),
+            &MeshOptions::default(),
+        );
         assert_eq!(m.triangles.len(), 2 * 4 * 3);
         assert_eq!(m.positions.len(), 20);
         for tri in &m.triangles {
@@ -477,7 +485,7 @@ mod tests {
         let t = Terrain::from_grid(g);
         let options = MeshOptions { corridor_m: 10.0, ..MeshOptions::default() };
         let (s, e) = ([100.0, 250.0, 0.0], [180.0, 250.0, 0.0]);
-        let m = display_mesh(&t, (s, e), [0.0; 3], &options);
+        let m = display_mesh(&t, (s, e), Point3::origin(), &options);
         assert!(m.triangles.len() < m.source_triangles / 20, "{}", m.triangles.len());
         assert_eq!(m.corridor_stride, 1);
         // Every cell along the line is at full detail: a vertex at every sample there.
@@ -544,14 +552,19 @@ mod tests {
         let g = Grid::new(257, 257, (0.0, 256.0), (1.0, 1.0), heights).unwrap();
         let t = Terrain::from_grid(g);
         let options = MeshOptions { corridor_m: 5.0, margin_ratio: 1.5, ..MeshOptions::default() };
-        let m = display_mesh(&t, ([100.0, 128.0, 0.0], [150.0, 128.0, 0.0]), [0.0; 3], &options);
+        let m = display_mesh(
+            &t,
+            ([100.0, 128.0, 0.0], [150.0, 128.0, 0.0]),
+            Point3::origin(),
+            &options,
+        );
         // Coarse blocks are there (far fewer triangles than full detail) and conform.
         assert!(m.triangles.len() < m.source_triangles / 4, "{}", m.triangles.len());
         assert_conforming(&m);
         let full = display_mesh(
             &t,
             ([100.0, 128.0, 0.0], [150.0, 128.0, 0.0]),
-            [0.0; 3],
+            Point3::origin(),
             &MeshOptions { detail_ratio: 1e-9, corridor_m: 1e6, ..options },
         );
         assert_conforming(&full);
@@ -566,7 +579,7 @@ mod tests {
         let m = display_mesh(
             &Terrain::from_grid(g),
             ([0.0, 1.5, 0.0], [4.0, 1.5, 0.0]),
-            [0.0; 3],
+            Point3::origin(),
             &MeshOptions::default(),
         );
         assert_eq!(m.normals.len(), m.positions.len());
@@ -589,7 +602,7 @@ mod tests {
         let t = Terrain::from_grid(g);
         // A margin wide enough for the whole grid.
         let options = MeshOptions { corridor_m: 5.0, margin_ratio: 10.0, ..MeshOptions::default() };
-        let m = display_mesh(&t, ([0.0, 10.0, 0.0], [30.0, 10.0, 0.0]), [0.0; 3], &options);
+        let m = display_mesh(&t, ([0.0, 10.0, 0.0], [30.0, 10.0, 0.0]), Point3::origin(), &options);
         let at_hole = [hole.0 as f32, (n - 1 - hole.1) as f32];
         let near =
             |p: &[f32; 3]| (p[0] - at_hole[0]).abs() < 1e-3 && (p[1] - at_hole[1]).abs() < 1e-3;
@@ -610,7 +623,8 @@ mod tests {
             max_triangles: 2_000,
             margin_ratio: 0.5,
         };
-        let m = display_mesh(&t, ([0.0, 128.0, 0.0], [256.0, 128.0, 0.0]), [0.0; 3], &options);
+        let m =
+            display_mesh(&t, ([0.0, 128.0, 0.0], [256.0, 128.0, 0.0]), Point3::origin(), &options);
         assert!(m.triangles.len() <= 2_000, "{}", m.triangles.len());
         assert!(m.corridor_stride > 1);
     }

@@ -2,6 +2,7 @@
 
 use std::path::Path;
 
+use nalgebra::Point3;
 use rerun::{
     Color, LineStrips3D, Mesh3D, Points3D, RecordingStream, Scalars, TextLog, TextLogLevel,
     ViewCoordinates,
@@ -38,11 +39,12 @@ pub const CLOSED_LOOP_COLORS: [[u8; 4]; 4] =
 /// The colour's name, for the legend in the event log.
 const CLOSED_LOOP_COLOR_NAMES: [&str; 4] = ["magenta", "cyan", "orange", "violet"];
 
-fn f32s(p: [f64; 3]) -> [f32; 3] {
-    p.map(|c| c as f32)
+/// The f32 the viewer takes.
+fn f32s(p: Point3<f64>) -> [f32; 3] {
+    [p.x as f32, p.y as f32, p.z as f32]
 }
 
-fn strip(points: &[[f64; 3]]) -> Vec<[f32; 3]> {
+fn strip(points: &[Point3<f64>]) -> Vec<[f32; 3]> {
     points.iter().map(|&p| f32s(p)).collect()
 }
 
@@ -123,7 +125,7 @@ fn blueprint(scene: &Scene) -> (rerun::blueprint::Blueprint, Option<String>) {
 /// travel (s on the left, g on the right), raised 30 deg and drawn back towards s by a fifth of
 /// the mission, at 1.1 mission lengths: the whole s-g line and every apex in frame at the
 /// viewer's default field of view, terrain around them.
-fn eye(scene: &Scene) -> ([f64; 3], [f64; 3]) {
+fn eye(scene: &Scene) -> (Point3<f64>, Point3<f64>) {
     let [s, g] = scene.ends;
     let (dx, dy) = (g[0] - s[0], g[1] - s[1]);
     let l = dx.hypot(dy).max(1e-9);
@@ -131,7 +133,7 @@ fn eye(scene: &Scene) -> ([f64; 3], [f64; 3]) {
     let ground = s[2].min(g[2]);
     let apex =
         scene.hops.iter().flat_map(|h| h.arc.iter().map(|p| p[2])).fold(s[2].max(g[2]), f64::max);
-    let target = [0.5 * (s[0] + g[0]), 0.5 * (s[1] + g[1]), 0.5 * (ground + apex)];
+    let target = Point3::new(0.5 * (s.x + g.x), 0.5 * (s.y + g.y), 0.5 * (ground + apex));
     let distance = 1.1 * scene.length_m;
     let (horizontal, up) =
         (distance * 30f64.to_radians().cos(), distance * 30f64.to_radians().sin());
@@ -140,8 +142,11 @@ fn eye(scene: &Scene) -> ([f64; 3], [f64; 3]) {
         0.2 * scene.length_m,
         (horizontal * horizontal - 0.04 * scene.length_m * scene.length_m).max(0.0).sqrt(),
     );
-    let position =
-        [target[0] + side * uy - back * ux, target[1] - side * ux - back * uy, target[2] + up];
+    let position = Point3::new(
+        target.x + side * uy - back * ux,
+        target.y - side * ux - back * uy,
+        target.z + up,
+    );
     (position, target)
 }
 
@@ -212,7 +217,7 @@ fn log_all(
         "events",
         &TextLog::new(format!(
             "mission {}: the mission frame is the world shifted by ({}, {}, {}) m",
-            m.name, -o[0], -o[1], -o[2]
+            m.name, -o.x, -o.y, -o.z
         ))
         .with_level(TextLogLevel::INFO),
     )?;
@@ -294,7 +299,7 @@ fn log_static(rec: &RecordingStream, scene: &Scene) -> rerun::RecordingStreamRes
             .with_radii([scene.size(0.007)])
             .with_colors([rgba(ARC_COLOR)]),
     )?;
-    let rays = |f: &dyn Fn(&crate::scene::SceneHop) -> &Vec<[[f64; 3]; 2]>| {
+    let rays = |f: &dyn Fn(&crate::scene::SceneHop) -> &Vec<[Point3<f64>; 2]>| {
         scene.hops.iter().flat_map(|h| f(h).iter().map(|r| strip(r))).collect::<Vec<_>>()
     };
     rec.log_static(
@@ -437,9 +442,9 @@ fn log_replay(
                 &TextLog::new(format!(
                     "closed loop {name}, run {k}: replan {} from ({:.2}, {:.2}, {:.2}){}",
                     n + 1,
-                    p[0],
-                    p[1],
-                    p[2],
+                    p.x,
+                    p.y,
+                    p.z,
                     match (found, &run.message) {
                         (true, _) => String::new(),
                         (false, Some(m)) => format!(": replan failed: {m}"),

@@ -2,8 +2,9 @@
 
 use std::collections::BTreeMap;
 
+use nalgebra::{Point3, Unit, Vector3};
 use saltus_geom::Cone;
-use saltus_lift::Hop3d;
+use saltus_lift::{Hop3d, slice_heading};
 
 use crate::mesh::{DisplayMesh, display_mesh};
 use crate::{Mission, RecordOptions};
@@ -15,24 +16,24 @@ pub(crate) struct SceneHop {
     /// The hop, shifted into the mission frame.
     pub hop: Hop3d,
     /// The arc, sampled evenly in time, m.
-    pub arc: Vec<[f64; 3]>,
+    pub arc: Vec<Point3<f64>>,
     /// The take-off cone: rays out of the take-off point along its allowed directions.
-    pub takeoff_fan: Vec<[[f64; 3]; 2]>,
+    pub takeoff_fan: Vec<[Point3<f64>; 2]>,
     /// The landing cone: rays out of the landing point against its allowed directions of
     /// arrival (where the robot may come from).
-    pub landing_fan: Vec<[[f64; 3]; 2]>,
+    pub landing_fan: Vec<[Point3<f64>; 2]>,
 }
 
 /// The Monte-Carlo replay as drawn.
 pub(crate) struct SceneReplay {
     /// For each hop, the followed trajectory of every run that got that far, m.
-    pub trajectories: Vec<Vec<Vec<[f64; 3]>>>,
+    pub trajectories: Vec<Vec<Vec<Point3<f64>>>>,
     /// For each hop, every contact point, m, and whether it failed.
-    pub contacts: Vec<Vec<([f64; 3], bool)>>,
+    pub contacts: Vec<Vec<(Point3<f64>, bool)>>,
     /// The position of every run along the replay's clock: (time, positions).
-    pub robots: Vec<(f64, Vec<[f64; 3]>)>,
+    pub robots: Vec<(f64, Vec<Point3<f64>>)>,
     /// For each closed loop, where each of its runs stood, start then after each hop, m.
-    pub closed_paths: Vec<Vec<Vec<[f64; 3]>>>,
+    pub closed_paths: Vec<Vec<Vec<Point3<f64>>>>,
     /// For each hop, its failed open-loop trajectories by kind.
     pub failures: Vec<BTreeMap<String, u64>>,
 }
@@ -40,41 +41,41 @@ pub(crate) struct SceneReplay {
 /// Everything drawn, in the mission frame: metres from `origin`.
 pub(crate) struct Scene {
     /// World position of the mission frame's origin: s's (x, y), z = 0.
-    pub origin: [f64; 3],
+    pub origin: Point3<f64>,
     pub mesh: DisplayMesh,
-    pub chain: Vec<[f64; 3]>,
+    pub chain: Vec<Point3<f64>>,
     /// s and g, snapped onto the surface.
-    pub ends: [[f64; 3]; 2],
+    pub ends: [Point3<f64>; 2],
     pub hops: Vec<SceneHop>,
     /// The planned replay: (time, position) every `pose_step_s`.
-    pub poses: Vec<(f64, [f64; 3])>,
+    pub poses: Vec<(f64, Point3<f64>)>,
     pub replay: Option<SceneReplay>,
     /// The mission's length: the horizontal s-g distance, at least 1 m. Sizes of points,
     /// lines and cones are fractions of it, so that they read the same on any mission.
     pub length_m: f64,
 }
 
-pub(crate) fn shift(p: [f64; 3], origin: [f64; 3]) -> [f64; 3] {
-    [p[0] - origin[0], p[1] - origin[1], p[2] - origin[2]]
+pub(crate) fn shift(p: Point3<f64>, origin: Point3<f64>) -> Point3<f64> {
+    p - origin.coords
 }
 
 /// Rays of length `length_m` from `apex` along `rays` directions spread evenly over `cone`, in
-/// the vertical plane of heading `heading_rad`; `sign` -1 points them against the directions.
+/// the vertical plane of the horizontal direction `heading`; `sign` -1 points them against the
+/// directions.
 fn fan(
-    apex: [f64; 3],
+    apex: Point3<f64>,
     cone: &Cone,
-    heading_rad: f64,
+    heading: Unit<Vector3<f64>>,
     sign: f64,
     (rays, length_m): (usize, f64),
-) -> Vec<[[f64; 3]; 2]> {
-    let (sp, cp) = heading_rad.sin_cos();
+) -> Vec<[Point3<f64>; 2]> {
     let n = rays.max(2);
     (0..n)
         .map(|k| {
             let a = cone.min_rad() + cone.width_rad() * k as f64 / (n - 1) as f64;
             let (sa, ca) = a.sin_cos();
-            let d = [ca * cp, ca * sp, sa].map(|c| sign * length_m * c);
-            [apex, [apex[0] + d[0], apex[1] + d[1], apex[2] + d[2]]]
+            let direction = Vector3::new(ca * heading.x, ca * heading.y, sa);
+            [apex, apex + direction * (sign * length_m)]
         })
         .collect()
 }
@@ -82,13 +83,14 @@ fn fan(
 impl Scene {
     pub(crate) fn new(m: &Mission<'_>, options: &RecordOptions) -> Self {
         let s = m.slice;
-        let origin = [s.start[0], s.start[1], 0.0];
+        let origin = Point3::new(s.start[0], s.start[1], 0.0);
         let length_m = (s.goal[0] - s.start[0]).hypot(s.goal[1] - s.start[1]).max(1.0);
         // Cone rays: at least the option's length, and 4 % of the mission.
         let cone_length_m = options.cone_length_m.max(0.04 * length_m);
         let mesh = display_mesh(m.terrain, (s.start, s.goal), origin, &options.mesh);
-        let chain = s.vertices.iter().map(|&p| shift(s.world(p), origin)).collect();
-        let ends = [s.chain_start(), s.chain_goal()].map(|p| shift(s.world(p), origin));
+        let world = |p| shift(Point3::from(s.world(p)), origin);
+        let chain = s.vertices.iter().map(|&p| world(p)).collect();
+        let ends = [s.chain_start(), s.chain_goal()].map(world);
         let mut t0 = 0.0;
         let hops: Vec<SceneHop> = m
             .plan
@@ -103,11 +105,11 @@ impl Scene {
                 };
                 let limits =
                     |seg: usize| m.chain.segments().get(seg).and_then(|l| l.get(h.direction));
-                let fan_of = |seg: usize, apex: [f64; 3], landing: bool| {
+                let fan_of = |seg: usize, apex: Point3<f64>, landing: bool| {
                     limits(seg).map_or_else(Vec::new, |l| {
                         let (cone, sign) =
                             if landing { (&l.landing, -1.0) } else { (&l.takeoff, 1.0) };
-                        fan(apex, cone, s.heading_rad, sign, (options.cone_rays, cone_length_m))
+                        fan(apex, cone, slice_heading(s), sign, (options.cone_rays, cone_length_m))
                     })
                 };
                 let scene_hop = SceneHop {

@@ -7,6 +7,7 @@
 use std::collections::BTreeMap;
 use std::path::Path;
 
+use nalgebra::Point3;
 use saltus_chta::Plan;
 use saltus_collision::TerrainCheck;
 use saltus_geom::Chain;
@@ -78,10 +79,10 @@ fn fixture_with(forward: RuleSet, runs: usize) -> Fixture {
         ..Config::default()
     };
     let open = open_loop(&world, &hops, &config, &|| {}).unwrap();
-    let goal = cut.world(cut.chain_goal());
+    let goal = Point3::from(cut.world(cut.chain_goal()));
     let first = hops.first().copied();
-    let replan = |_at: [f64; 3], _hops_left: usize| Ok(first);
-    let start = cut.world(cut.chain_start());
+    let replan = |_at: Point3<f64>, _hops_left: usize| Ok(first);
+    let start = Point3::from(cut.world(cut.chain_start()));
     let closed = closed_loop(&world, (start, goal), &replan, &config, &|| {}).unwrap();
     Fixture { terrain, slice: cut, chain: ch, plan, hops, config, open, closed }
 }
@@ -322,7 +323,7 @@ fn the_3d_view_looks_at_the_whole_mission() {
     let mut seen: Vec<[f64; 3]> = ends.to_vec();
     for h in &f.hops {
         seen.push(shift(
-            h.samples(64).into_iter().fold(h.takeoff, |a, p| if p[2] > a[2] { p } else { a }),
+            h.samples(64).into_iter().fold(h.takeoff, |a, p| if p.z > a.z { p } else { a }).into(),
         ));
     }
     let sub = |a: [f64; 3], b: [f64; 3]| [a[0] - b[0], a[1] - b[1], a[2] - b[2]];
