@@ -7,7 +7,7 @@
 use std::collections::BTreeMap;
 use std::path::Path;
 
-use nalgebra::Point3;
+use nalgebra::{Point3, Vector3};
 use saltus_chta::Plan;
 use saltus_collision::TerrainCheck;
 use saltus_geom::Chain;
@@ -316,43 +316,36 @@ fn the_3d_view_looks_at_the_whole_mission() {
     let (at, eye) = got.blueprint_eyes.iter().next().unwrap();
     let view = at.strip_suffix("/EyeControls3D").unwrap();
     assert!(got.blueprint_entities.contains(view), "{view} is a view of the blueprint");
-    let (position, target) = *eye;
-    let s = f.slice.start;
-    let shift = |p: [f64; 3]| [p[0] - s[0], p[1] - s[1], p[2]];
-    let ends = [f.slice.chain_start(), f.slice.chain_goal()].map(|p| shift(f.slice.world(p)));
-    let mut seen: Vec<[f64; 3]> = ends.to_vec();
+    let (position, target) = (Point3::from(eye.0), Point3::from(eye.1));
+    let origin = Vector3::new(f.slice.start[0], f.slice.start[1], 0.0);
+    let ends = [f.slice.chain_start(), f.slice.chain_goal()]
+        .map(|p| Point3::from(f.slice.world(p)) - origin);
+    let mut seen: Vec<Point3<f64>> = ends.to_vec();
     for h in &f.hops {
-        seen.push(shift(
-            h.samples(64).into_iter().fold(h.takeoff, |a, p| if p.z > a.z { p } else { a }).into(),
-        ));
+        let apex = h.samples(64).into_iter().fold(h.takeoff, |a, p| if p.z > a.z { p } else { a });
+        seen.push(apex - origin);
     }
-    let sub = |a: [f64; 3], b: [f64; 3]| [a[0] - b[0], a[1] - b[1], a[2] - b[2]];
-    let dot = |a: [f64; 3], b: [f64; 3]| a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
-    let unit = |a: [f64; 3]| {
-        let n = dot(a, a).sqrt();
-        a.map(|c| c / n)
-    };
-    let cross = |a: [f64; 3], b: [f64; 3]| {
-        [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
-    };
-    let forward = unit(sub(target, position));
-    let right = unit(cross(forward, [0.0, 0.0, 1.0]));
-    let up = cross(right, forward);
+    let forward = (target - position).normalize();
+    let right = forward.cross(&Vector3::z()).normalize();
+    let up = right.cross(&forward);
     let half = (27.5f64).to_radians().tan();
     for p in &seen {
-        let d = sub(*p, position);
-        let depth = dot(d, forward);
+        let d = p - position;
+        let depth = d.dot(&forward);
         assert!(depth > 0.0, "{p:?} behind the eye");
-        let (x, y) = (dot(d, right) / depth, dot(d, up) / depth);
+        let (x, y) = (d.dot(&right) / depth, d.dot(&up) / depth);
         assert!(x.abs() < half && y.abs() < half, "{p:?} out of frame: {x:.3}, {y:.3}");
     }
     // Oblique: looking down at 20 to 40 deg, and across the line rather than along it.
-    let down = (-forward[2]).asin().to_degrees();
+    let down = (-forward.z).asin().to_degrees();
     assert!((20.0..=40.0).contains(&down), "{down} deg down");
-    let line = unit(sub(ends[1], ends[0]));
-    assert!(dot(forward, [line[0], line[1], 0.0]).abs() < 0.5, "{forward:?} along {line:?}");
+    let line = (ends[1] - ends[0]).normalize();
+    assert!(
+        forward.dot(&Vector3::new(line.x, line.y, 0.0)).abs() < 0.5,
+        "{forward:?} along {line:?}"
+    );
     // s on the left, g on the right.
-    assert!(dot(sub(ends[0], position), right) < 0.0 && dot(sub(ends[1], position), right) > 0.0);
+    assert!((ends[0] - position).dot(&right) < 0.0 && (ends[1] - position).dot(&right) > 0.0);
 }
 
 #[test]
