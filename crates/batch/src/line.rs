@@ -162,13 +162,8 @@ fn replay(
 ) -> Result<MonteCarloSummary, Failure> {
     let config = saltus_mission::montecarlo_config(s, None, Some(runs));
     let hops = saltus_lift::lift(plan, cut, s.gravity);
-    let cast = saltus_collision::TerrainCheck::around(terrain, cut, 30.0)?;
-    let world = saltus_montecarlo::World {
-        terrain,
-        cast: &cast,
-        gravity: s.gravity,
-        rule: &s.rules.forward,
-    };
+    let cast = saltus_mission::replay_cast(terrain, cut)?;
+    let world = saltus_mission::replay_world(s, terrain, &cast);
     let open =
         saltus_montecarlo::open_loop(&world, &hops, &config, &|| {}).map_err(Failure::OpenLoop)?;
     let failures = open.failures.iter().map(|(k, n)| (k.to_string(), *n)).collect();

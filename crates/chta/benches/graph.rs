@@ -16,7 +16,8 @@ use std::hint::black_box;
 mod chain_json;
 
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
-use rand::{Rng, SeedableRng, rngs::StdRng};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
 use saltus_chta::graph::{HopGraph, Search};
 use saltus_chta::hop::{self, ForwardHop};
 use saltus_chta::{Options, Split, Tolerances};
@@ -28,7 +29,7 @@ const G: f64 = 3.711;
 /// to the slope both ways.
 fn chain(nodes: usize) -> Chain {
     let segments = (nodes.max(3) - 1) / 2;
-    let mut rng = StdRng::seed_from_u64(7);
+    let mut rng = ChaCha8Rng::seed_from_u64(7);
     let mut vertices = vec![Point2::new(0.0, 0.0)];
     let mut slope: f64 = 0.0;
     for _ in 0..segments {

@@ -8,11 +8,10 @@ use anyhow::Context as _;
 use nalgebra::Point3;
 use saltus_chta::Plan;
 use saltus_chta::risk::Objective;
-use saltus_collision::TerrainCheck;
 use saltus_format::scenario::Scenario;
 use saltus_lift::lift;
 use saltus_montecarlo::{
-    ClosedLoop, Config, OpenLoop, ReplayError, World, closed_loop, open_loop, wilson95,
+    ClosedLoop, Config, OpenLoop, ReplayError, closed_loop, open_loop, wilson95,
 };
 use serde::Serialize;
 
@@ -173,15 +172,8 @@ pub fn run(args: &RunArgs) -> anyhow::Result<ExitCode> {
         crate::print_out(&crate::chta::table(&plan))?;
         return Ok(ExitCode::from(EXIT_INFEASIBLE));
     }
-    // Trajectories drift metres off the plane: cast against the terrain 30 m around it.
-    let cast = TerrainCheck::around(&m.terrain, &m.slice, 30.0)
-        .map_err(|e| crate::Internal(e.to_string()))?;
-    let world = World {
-        terrain: &m.terrain,
-        cast: &cast,
-        gravity: m.chain.gravity(),
-        rule: &m.scenario.rules.forward,
-    };
+    let cast = m.replay_cast().map_err(|e| crate::Internal(e.to_string()))?;
+    let world = m.replay_world(&cast);
     let config = saltus_mission::montecarlo_config(&m.scenario, args.seed, args.runs);
     let loops = 3 + usize::from(strict.is_some());
     let bar = progress_bar(((1 + loops) * config.runs) as u64);

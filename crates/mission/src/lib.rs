@@ -25,12 +25,12 @@ use std::sync::atomic::{AtomicU64, Ordering};
 use nalgebra::Point3;
 use saltus_chta::risk::{Objective, RiskOptions};
 use saltus_chta::{Options, Outcome, Plan, PlanError, Resolution};
-use saltus_collision::{CheckTolerances, TerrainCheck};
+use saltus_collision::{CheckError, CheckTolerances, TerrainCheck};
 use saltus_format::scenario::Scenario;
 use saltus_geom::Chain;
 use saltus_lift::{Hop3d, lift};
 use saltus_montecarlo::success::{SliceModel, SuccessModel};
-use saltus_montecarlo::{ReplanError, Replanned};
+use saltus_montecarlo::{ReplanError, Replanned, World};
 use saltus_slice::rules::{RuleError, Rules};
 use saltus_slice::{End, Slice, SliceError, SliceTolerances};
 use saltus_terrain::{Dem, DemWindow, EnuFrame, GeographicDem, LoadOptions, Terrain, TerrainError};
@@ -146,6 +146,21 @@ impl Mission {
     pub fn lift(&self, plan: &Plan) -> Vec<Hop3d> {
         lift(plan, &self.slice, self.chain.gravity())
     }
+
+    /// The terrain the replay's flights are cast against ([`replay_cast`]).
+    ///
+    /// # Errors
+    /// As [`replay_cast`].
+    pub fn replay_cast(&self) -> Result<TerrainCheck, CheckError> {
+        replay_cast(&self.terrain, &self.slice)
+    }
+
+    /// The world the replay flies in ([`replay_world`]), with `cast` from
+    /// [`Mission::replay_cast`].
+    #[must_use]
+    pub fn replay_world<'a>(&'a self, cast: &'a TerrainCheck) -> World<'a> {
+        replay_world(&self.scenario, &self.terrain, cast)
+    }
 }
 
 /// The ENU frame of a mission on a geographic DEM, once s and g are known to be on it.
@@ -248,6 +263,29 @@ pub fn montecarlo_config(
         goal_tolerance_m: mc.goal_tolerance.unwrap_or(d.goal_tolerance_m),
         max_hops: mc.max_hops.unwrap_or(d.max_hops),
     }
+}
+
+/// How far around the slice the replay's flights are cast against the terrain, m: noisy
+/// trajectories drift metres off the plane.
+pub const REPLAY_CORRIDOR_M: f64 = 30.0;
+
+/// The terrain the replay's flights are cast against: [`REPLAY_CORRIDOR_M`] around `cut`.
+///
+/// # Errors
+/// The [`CheckError`] of a corridor with no terrain or one parry refuses.
+pub fn replay_cast(terrain: &Terrain, cut: &Slice) -> Result<TerrainCheck, CheckError> {
+    TerrainCheck::around(terrain, cut, REPLAY_CORRIDOR_M)
+}
+
+/// The world a scenario's replay flies in: the terrain, the flights' cast, gravity and the rule
+/// that judges landings (the forward rule, along the motion).
+#[must_use]
+pub fn replay_world<'a>(
+    scenario: &'a Scenario,
+    terrain: &'a Terrain,
+    cast: &'a TerrainCheck,
+) -> World<'a> {
+    World { terrain, cast, gravity: scenario.gravity, rule: &scenario.rules.forward }
 }
 
 /// The success model of a scenario on a slice of `terrain`.

@@ -4,7 +4,8 @@
 #![allow(clippy::unwrap_used, reason = "a failing test should stop loudly")]
 
 use nalgebra::{Point3, Vector3};
-use rand::{SeedableRng, rngs::StdRng};
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
 use saltus_collision::TerrainCheck;
 use saltus_lift::Hop3d;
 use saltus_montecarlo::{Config, Drift, Noise, World, closed_loop, fly, judge};
@@ -61,7 +62,7 @@ fn hop(g: f64) -> Hop3d {
 
 fn spread(world: &World<'_>, h: &Hop3d, step_s: f64) -> (f64, f64) {
     let noise = Noise { accel_psd: 0.1, step_s, max_flight_factor: 3.0 };
-    let mut rng = StdRng::seed_from_u64(3);
+    let mut rng = ChaCha8Rng::seed_from_u64(3);
     let xs: Vec<f64> = (0..3000)
         .map(|_| {
             fly(world, h.takeoff, h.takeoff_velocity, h.flight_time_s, &noise, &mut rng)
@@ -86,7 +87,7 @@ fn noise_free_flights_land_as_planned_and_noise_is_step_independent() {
         h.takeoff_velocity,
         h.flight_time_s,
         &quiet,
-        &mut StdRng::seed_from_u64(1),
+        &mut ChaCha8Rng::seed_from_u64(1),
     )
     .unwrap();
     assert!((c.point.x - h.landing.x).abs() < 2e-3, "{:?} vs {:?}", c.point, h.landing);
@@ -112,7 +113,7 @@ fn noise_free_flights_land_as_planned_and_noise_is_step_independent() {
         fast.takeoff_velocity,
         fast.flight_time_s * 2.25,
         &quiet,
-        &mut StdRng::seed_from_u64(1),
+        &mut ChaCha8Rng::seed_from_u64(1),
     )
     .unwrap();
     assert_eq!(

@@ -6,42 +6,30 @@
 use std::path::Path;
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use saltus_collision::TerrainCheck;
-use saltus_lift::lift;
-use saltus_montecarlo::{Config, World, closed_loop, open_loop};
+use saltus_montecarlo::{Config, closed_loop, open_loop};
 use saltus_record::{Mission, RecordOptions, Recording, Replay};
-use saltus_terrain::{LoadOptions, Terrain};
 
 fn bench(c: &mut Criterion) {
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
     let sc = saltus_format::scenario::read(&root.join("configs/mars.toml")).unwrap();
-    let terrain = Terrain::load(&sc.terrain, &LoadOptions { png: sc.png }).unwrap();
-    let tol = saltus_slice::SliceTolerances {
-        snap_m: sc.snap_tolerance_m,
-        ..saltus_slice::SliceTolerances::default()
-    };
-    let cut = saltus_slice::slice(&terrain, sc.start, sc.goal, &tol).unwrap();
-    let names = terrain.material_names();
-    let ch = saltus_slice::rules::chain(&cut, &sc.rules, names, sc.gravity, sc.clearance).unwrap();
-    let (s, g) = (cut.chain_start(), cut.chain_goal());
-    let p = saltus_chta::plan(&ch, s, g, &saltus_chta::Options::default()).unwrap();
-    let hops = lift(&p, &cut, ch.gravity());
-    let cast = TerrainCheck::around(&terrain, &cut, 30.0).unwrap();
-    let world =
-        World { terrain: &terrain, cast: &cast, gravity: ch.gravity(), rule: &sc.rules.forward };
+    let m = saltus_mission::Mission::prepare(sc).unwrap();
+    let p = m.plan(false).unwrap();
+    let hops = m.lift(&p);
+    let cast = m.replay_cast().unwrap();
+    let world = m.replay_world(&cast);
     let config = Config::default();
     let open = open_loop(&world, &hops, &config, &|| {}).unwrap();
     // The closed loop's paths are drawn too: fly the planned first hop again after each landing.
     let first = hops[0];
-    let goal = nalgebra::Point3::from(sc.goal);
+    let goal = nalgebra::Point3::from(m.scenario.goal);
     let closed =
         closed_loop(&world, (first.takeoff, goal), &|_, _| Ok(Some(first)), &config, &|| {})
             .unwrap();
     let mission = Mission {
         name: "mars",
-        terrain: &terrain,
-        slice: &cut,
-        chain: &ch,
+        terrain: &m.terrain,
+        slice: &m.slice,
+        chain: &m.chain,
         plan: &p,
         hops: &hops,
         replay: Some(Replay {
