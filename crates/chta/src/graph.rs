@@ -137,7 +137,7 @@ pub(crate) fn to_frame(p: Point2, direction: Direction) -> Point2 {
 /// search prunes with, max(vt^2, vl^2) / g over every segment and direction, padded by the
 /// length tolerance.
 #[must_use]
-pub fn max_reach_m(chain: &Chain, tol: &Tolerances) -> f64 {
+pub(crate) fn max_reach_m(chain: &Chain, tol: &Tolerances) -> f64 {
     let v = chain
         .segments()
         .iter()
@@ -325,7 +325,7 @@ impl<'c> HopGraph<'c> {
 
     /// The node at `p` (within the length tolerance), if any.
     #[must_use]
-    pub fn node_at(&self, p: Point2) -> Option<usize> {
+    pub(crate) fn node_at(&self, p: Point2) -> Option<usize> {
         let first = self.nodes.partition_point(|n| n.point.x < p.x - self.tol.length_m);
         (first..self.nodes.len())
             .take_while(|&i| self.nodes[i].point.x <= p.x + self.tol.length_m)
@@ -340,7 +340,7 @@ impl<'c> HopGraph<'c> {
 
     /// Extra places given to [`HopGraph::with_extra`].
     #[must_use]
-    pub fn extra_nodes(&self) -> usize {
+    pub(crate) fn extra_nodes(&self) -> usize {
         self.extra_nodes
     }
 
@@ -495,7 +495,7 @@ impl<'c> HopGraph<'c> {
     /// be shorter than a hundredth of R_m, the last two hops share R_m plus the remainder
     /// equally.
     #[must_use]
-    pub fn along_split(&self, hops: &SegmentHops) -> [(u32, f64); 2] {
+    pub(crate) fn along_split(&self, hops: &SegmentHops) -> [(u32, f64); 2] {
         let n = hops.hops;
         let range = hops.los.range_m;
         let equal = [(n, range / f64::from(n)), (0, 0.0)];
@@ -516,15 +516,6 @@ impl<'c> HopGraph<'c> {
         }
     }
 
-    /// The line-of-sight lengths of the hops of an edge along a segment, in order.
-    #[must_use]
-    pub fn along_ranges(&self, hops: &SegmentHops) -> Vec<f64> {
-        self.along_split(hops)
-            .iter()
-            .flat_map(|&(count, r)| std::iter::repeat_n(r, count as usize))
-            .collect()
-    }
-
     fn along_speed_sum(&self, hops: &SegmentHops, g: f64) -> f64 {
         self.along_split(hops)
             .iter()
@@ -536,7 +527,7 @@ impl<'c> HopGraph<'c> {
     /// The horizontal reach of the longest hop any limits of the chain allow, m (see
     /// [`max_reach_m`]).
     #[must_use]
-    pub fn max_reach_m(&self) -> f64 {
+    pub(crate) fn max_reach_m(&self) -> f64 {
         max_reach_m(self.chain, &self.tol)
     }
 
@@ -550,8 +541,9 @@ impl<'c> HopGraph<'c> {
     /// with the lexicographic cost, stopping when the goal is settled.
     ///
     /// The heuristic adds to the hops so far the hops still needed at least, ceil(d / reach)
-    /// with d the node's horizontal distance to the goal and reach [`HopGraph::max_reach_m`]:
-    /// no edge of e hops covers more than e reaches, so it is admissible and consistent, the
+    /// with d the node's horizontal distance to the goal and reach the longest hop any limits
+    /// of the chain allow, max(vt, vl)^2 / g: no edge of e hops covers more than e reaches, so
+    /// it is admissible and consistent, the
     /// order stays lexicographic (hops + bound, then speeds so far) and every node is settled
     /// at its optimal cost. The answer is the same as [`HopGraph::search_dijkstra`]'s.
     #[must_use]
@@ -572,7 +564,7 @@ impl<'c> HopGraph<'c> {
     /// `avoid` (from, to): a plan rebuilds its path without the edges whose hops cannot be
     /// printed.
     #[must_use]
-    pub fn search_avoiding(
+    pub(crate) fn search_avoiding(
         &self,
         max_hops: Option<u64>,
         avoid: &[(usize, usize)],

@@ -303,7 +303,7 @@ fn lower(bound: &mut AngleBound, tan: f64, by: Constraint) {
 ///
 /// # Errors
 /// [`Infeasible::ConeOutsideHalfPlane`] when a cone holds no forward direction.
-pub fn cone_interval(
+pub(crate) fn cone_interval(
     los: &Los,
     takeoff: &PreparedLimits,
     landing: &PreparedLimits,
@@ -327,7 +327,7 @@ pub fn cone_interval(
 /// # Errors
 /// [`Infeasible::TakeoffSpeedReach`] or [`Infeasible::LandingSpeedReach`] when the hop is out
 /// of reach, [`Infeasible::Empty`] when the interval empties.
-pub fn apply_speed_bounds(
+pub(crate) fn apply_speed_bounds(
     interval: &mut AngleInterval,
     los: &Los,
     range_m: f64,
@@ -432,7 +432,7 @@ pub fn solve(
 ///
 /// # Errors
 /// The reason no hop exists, as data.
-pub fn solve_prepared(
+pub(crate) fn solve_prepared(
     ends: (Point2, Point2),
     limits: (&PreparedLimits, &PreparedLimits),
     gravity: f64,
@@ -471,7 +471,7 @@ pub fn solve_prepared(
 /// Minus infinity when no hop in this frame exists at all (coincident or backward ends, a
 /// cone with no forward direction).
 #[must_use]
-pub fn slack_rad(
+pub(crate) fn slack_rad(
     ends: (Point2, Point2),
     limits: (&PreparedLimits, &PreparedLimits),
     gravity: f64,
