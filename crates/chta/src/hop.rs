@@ -7,7 +7,7 @@
 
 use std::f64::consts::FRAC_PI_2;
 
-use saltus_geom::{HopLimits, Point2};
+use saltus_geom::{HopEnd, HopLimits, Point2};
 
 use crate::Tolerances;
 
@@ -88,15 +88,6 @@ impl AngleInterval {
     }
 }
 
-/// Which end of a hop.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum End {
-    /// The take-off.
-    Takeoff,
-    /// The landing.
-    Landing,
-}
-
 /// Why no single hop joins two points.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Infeasible {
@@ -122,7 +113,7 @@ pub enum Infeasible {
     },
     /// A cone holds no direction of a forward hop (take-off cone outside (-90, 90) deg, or
     /// landing cone outside it).
-    ConeOutsideHalfPlane(End),
+    ConeOutsideHalfPlane(HopEnd),
     /// The constraints leave no take-off angle: lower is above upper.
     Empty(AngleInterval),
     /// The line of sight is so close to vertical that the closed forms lose their precision
@@ -311,10 +302,10 @@ pub(crate) fn cone_interval(
     let tan_beta = los.tan_beta();
     let mut lo = AngleBound { tan: tan_beta, by: Constraint::LineOfSight };
     let mut hi = AngleBound { tan: f64::INFINITY, by: Constraint::Vertical };
-    let (a, b) = takeoff.takeoff_tan.ok_or(Infeasible::ConeOutsideHalfPlane(End::Takeoff))?;
+    let (a, b) = takeoff.takeoff_tan.ok_or(Infeasible::ConeOutsideHalfPlane(HopEnd::Takeoff))?;
     raise(&mut lo, a, Constraint::TakeoffCone);
     lower(&mut hi, b, Constraint::TakeoffCone);
-    let (c, d) = landing.landing_tan.ok_or(Infeasible::ConeOutsideHalfPlane(End::Landing))?;
+    let (c, d) = landing.landing_tan.ok_or(Infeasible::ConeOutsideHalfPlane(HopEnd::Landing))?;
     raise(&mut lo, 2.0 * tan_beta - d, Constraint::LandingCone);
     lower(&mut hi, 2.0 * tan_beta - c, Constraint::LandingCone);
     Ok(AngleInterval { lower: lo, upper: hi })

@@ -5,7 +5,7 @@ use std::f64::consts::{PI, TAU};
 
 use std::f64::consts::FRAC_PI_2;
 
-use saltus_geom::{Chain, ChainPlace, Direction, HopClaim, HopLimits, OffChain, Point2};
+use saltus_geom::{Chain, ChainPlace, Direction, HopClaim, HopEnd, HopLimits, OffChain, Point2};
 
 use crate::graph::{EdgeKind, HopGraph, Search, to_frame};
 use crate::hop::{AngleInterval, Constraint, apply_speed_bounds};
@@ -811,24 +811,24 @@ pub fn initial_points_per_segment(chain: &Chain) -> usize {
 }
 
 /// Whether `limits` (global frame) hold a direction of a hop in `direction` at `end`.
-fn cone_opens(limits: &HopLimits, direction: Direction, end: hop::End) -> bool {
+fn cone_opens(limits: &HopLimits, direction: Direction, end: HopEnd) -> bool {
     let l = match direction {
         Direction::Forward => *limits,
         Direction::Reverse => limits.mirrored_x(),
     };
     let cone = match end {
-        hop::End::Takeoff => l.takeoff,
-        hop::End::Landing => l.landing,
+        HopEnd::Takeoff => l.takeoff,
+        HopEnd::Landing => l.landing,
     };
     cone.clip_to(-FRAC_PI_2, FRAC_PI_2).is_some_and(|(a, b)| a < FRAC_PI_2 && b > -FRAC_PI_2)
 }
 
 /// Whether a hop in some direction may take off from `place` (`Takeoff`) or land there.
-fn opens(chain: &Chain, place: ChainPlace, end: hop::End) -> bool {
+fn opens(chain: &Chain, place: ChainPlace, end: HopEnd) -> bool {
     [Direction::Forward, Direction::Reverse].into_iter().any(|d| {
         let limits = match end {
-            hop::End::Takeoff => chain.takeoff_limits(place, d),
-            hop::End::Landing => chain.landing_limits(place, d),
+            HopEnd::Takeoff => chain.takeoff_limits(place, d),
+            HopEnd::Landing => chain.landing_limits(place, d),
         };
         limits.is_some_and(|(_, l)| cone_opens(l, d, end))
     })
@@ -847,10 +847,10 @@ fn prove_infeasible(
     if s.distance(g) == 0.0 {
         return None;
     }
-    if !opens(chain, start, hop::End::Takeoff) {
+    if !opens(chain, start, HopEnd::Takeoff) {
         return Some(Proof::NoTakeoffFromStart);
     }
-    if !opens(chain, goal, hop::End::Landing) {
+    if !opens(chain, goal, HopEnd::Landing) {
         return Some(Proof::NoLandingAtGoal);
     }
     if crate::proof::no_hop_lands_at(chain, goal, start, reach_m, tol) {
@@ -859,7 +859,7 @@ fn prove_infeasible(
     // Every landing on the way is a point where a hop may land and take off again; no hop
     // crosses a stretch without one that is wider than any hop.
     let usable =
-        |p: ChainPlace| opens(chain, p, hop::End::Takeoff) && opens(chain, p, hop::End::Landing);
+        |p: ChainPlace| opens(chain, p, HopEnd::Takeoff) && opens(chain, p, HopEnd::Landing);
     let vertices = chain.vertices();
     let mut spans: Vec<(f64, f64)> = vec![(s.x, s.x), (g.x, g.x)];
     for i in 0..vertices.len() {

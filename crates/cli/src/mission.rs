@@ -69,8 +69,8 @@ pub fn recorded<'a>(
     plan: &'a Plan,
     hops: &'a [saltus_lift::Hop3d],
     replay: Option<saltus_record::Replay<'a>>,
-) -> saltus_record::Mission<'a> {
-    saltus_record::Mission {
+) -> saltus_record::RecordedMission<'a> {
+    saltus_record::RecordedMission {
         name: &m.scenario.name,
         terrain: &m.terrain,
         slice: &m.slice,

@@ -3,7 +3,7 @@
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context as _, bail};
-use saltus_record::{Mission, RecordError, RecordOptions, Recording};
+use saltus_record::{RecordError, RecordOptions, RecordedMission, Recording};
 
 /// Recording flags.
 #[derive(clap::Args, Clone, Debug, Default)]
@@ -80,7 +80,7 @@ fn failed(kind: &str, path: &Path, e: RecordError) -> anyhow::Error {
 
 /// Writes the recordings asked for, then opens the viewer on the .rrd when `viewer` is set.
 pub fn write(
-    mission: &Mission<'_>,
+    mission: &RecordedMission<'_>,
     rrd: Option<&Path>,
     mcap: Option<&Path>,
     viewer: Option<&Path>,

@@ -18,7 +18,7 @@ use saltus_terrain::Terrain;
 
 /// Tolerances of the 3-D check.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct CheckTolerances {
+pub struct TerrainCheckTolerances {
     /// A terrain contact this close to the take-off or the landing point is that contact, m.
     pub end_m: f64,
     /// Longest horizontal step between arc samples, m (chords of a concave arc lie under it,
@@ -26,7 +26,7 @@ pub struct CheckTolerances {
     pub step_m: f64,
 }
 
-impl Default for CheckTolerances {
+impl Default for TerrainCheckTolerances {
     fn default() -> Self {
         Self { end_m: 0.02, step_m: 0.25 }
     }
@@ -116,7 +116,7 @@ impl TerrainCheck {
     ///
     /// # Errors
     /// The first [`CheckError::Collision`] or [`CheckError::MissesLanding`].
-    pub fn check(&self, hops: &[Hop3d], tol: &CheckTolerances) -> Result<(), CheckError> {
+    pub fn check(&self, hops: &[Hop3d], tol: &TerrainCheckTolerances) -> Result<(), CheckError> {
         for (k, hop) in hops.iter().enumerate() {
             let end = hop.at(hop.flight_time_s);
             let miss_m = (end - hop.landing).norm();

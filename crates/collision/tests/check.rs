@@ -6,7 +6,7 @@
 
 use nalgebra::{Point3, Vector3};
 use saltus_chta::{Options, plan};
-use saltus_collision::{CheckError, CheckTolerances, TerrainCheck};
+use saltus_collision::{CheckError, TerrainCheck, TerrainCheckTolerances};
 use saltus_lift::{Hop3d, lift};
 use saltus_slice::rules::{RuleSet, Rules, chain};
 use saltus_slice::{SliceTolerances, slice};
@@ -47,7 +47,7 @@ fn planned_hops_pass_and_wrong_hops_fail() {
     assert!(p.is_feasible());
     let hops = lift(&p, &cut, 3.711);
     let check = TerrainCheck::around(&terrain, &cut, 2.0).unwrap();
-    check.check(&hops, &CheckTolerances::default()).unwrap();
+    check.check(&hops, &TerrainCheckTolerances::default()).unwrap();
     for h in &hops {
         assert!((h.heading_rad - 30f64.to_radians()).abs() < 1e-12);
         let z = terrain.height_at(h.landing[0], h.landing[1]).unwrap();
@@ -82,13 +82,13 @@ fn planned_hops_pass_and_wrong_hops_fail() {
         gravity: 3.711,
     };
     assert!(matches!(
-        check.check(&[through], &CheckTolerances::default()),
+        check.check(&[through], &TerrainCheckTolerances::default()),
         Err(CheckError::Collision { hop: 1, .. })
     ));
     let mut short = hops[0];
     short.takeoff_velocity = short.takeoff_velocity.map(|c| 0.9 * c);
     assert!(matches!(
-        check.check(&[short], &CheckTolerances::default()),
+        check.check(&[short], &TerrainCheckTolerances::default()),
         Err(CheckError::MissesLanding { .. })
     ));
 }
@@ -106,5 +106,5 @@ fn a_plan_made_on_a_wrong_slice_fails_on_the_real_terrain() {
     let real_cut =
         slice(&real, s, g, &SliceTolerances { snap_m: 20.0, ..Default::default() }).unwrap();
     let check = TerrainCheck::around(&real, &real_cut, 2.0).unwrap();
-    assert!(check.check(&hops, &CheckTolerances::default()).is_err());
+    assert!(check.check(&hops, &TerrainCheckTolerances::default()).is_err());
 }

@@ -192,6 +192,24 @@ impl Direction {
     }
 }
 
+/// Which end of a hop.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum HopEnd {
+    /// The take-off.
+    Takeoff,
+    /// The landing.
+    Landing,
+}
+
+impl std::fmt::Display for HopEnd {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            Self::Takeoff => "take-off",
+            Self::Landing => "landing",
+        })
+    }
+}
+
 /// One hop as a plan states it: what a planner claims and an independent checker evaluates.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct HopClaim {

@@ -25,7 +25,7 @@ use std::sync::atomic::{AtomicU64, Ordering};
 use nalgebra::Point3;
 use saltus_chta::risk::{Objective, RiskOptions};
 use saltus_chta::{Options, Outcome, Plan, PlanError, Resolution};
-use saltus_collision::{CheckError, CheckTolerances, TerrainCheck};
+use saltus_collision::{CheckError, TerrainCheck, TerrainCheckTolerances};
 use saltus_format::scenario::Scenario;
 use saltus_geom::Chain;
 use saltus_lift::{Hop3d, lift};
@@ -34,7 +34,7 @@ use saltus_montecarlo::{ReplanError, Replanned, World};
 use saltus_slice::rules::{RuleError, Rules};
 use saltus_slice::{End, Slice, SliceError, SliceTolerances};
 use saltus_terrain::{Dem, DemWindow, EnuFrame, GeographicDem, LoadOptions, Terrain, TerrainError};
-use saltus_verify::{CheckTolerances as CheckTolerances2d, HopClaim, check_path};
+use saltus_verify::{CheckTolerances, HopClaim, check_path};
 
 /// Why a mission could not be prepared or planned.
 #[derive(Debug, thiserror::Error)]
@@ -394,7 +394,7 @@ pub fn check_plan(chain: &Chain, plan: &Plan) -> Result<(), MissionError> {
         return Ok(());
     }
     let claims: Vec<HopClaim> = plan.hops().iter().map(saltus_chta::Hop::claim).collect();
-    check_path(chain, plan.start, plan.goal, &claims, &CheckTolerances2d::default())
+    check_path(chain, plan.start, plan.goal, &claims, &CheckTolerances::default())
         .map(|_| ())
         .map_err(|v| {
             MissionError::Internal(format!("the plan failed the independent ballistic check: {v}"))
@@ -426,7 +426,7 @@ fn check_lifted(
     gravity: f64,
 ) -> Result<(), MissionError> {
     check
-        .check(&lift(plan, cut, gravity), &CheckTolerances::default())
+        .check(&lift(plan, cut, gravity), &TerrainCheckTolerances::default())
         .map_err(|e| MissionError::Internal(format!("the plan failed the 3-D terrain check: {e}")))
 }
 

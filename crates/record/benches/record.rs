@@ -7,7 +7,7 @@ use std::path::Path;
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use saltus_montecarlo::{Config, closed_loop, open_loop};
-use saltus_record::{Mission, RecordOptions, Recording, Replay};
+use saltus_record::{RecordOptions, RecordedMission, Recording, Replay};
 
 fn bench(c: &mut Criterion) {
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
@@ -25,7 +25,7 @@ fn bench(c: &mut Criterion) {
     let closed =
         closed_loop(&world, (first.takeoff, goal), &|_, _| Ok(Some(first)), &config, &|| {})
             .unwrap();
-    let mission = Mission {
+    let mission = RecordedMission {
         name: "mars",
         terrain: &m.terrain,
         slice: &m.slice,

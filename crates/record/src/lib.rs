@@ -11,7 +11,7 @@
 //! complete), and an .rrd is decoded again, footer included, before it is renamed.
 //!
 //! ```
-//! use saltus_record::{Mission, RecordOptions, Recording};
+//! use saltus_record::{RecordedMission, RecordOptions, Recording};
 //! use saltus_slice::rules::{RuleSet, Rules, chain};
 //! # fn main() -> Result<(), Box<dyn std::error::Error>> {
 //! // A 40 m x 16 m ramp, 1 m cells.
@@ -25,7 +25,7 @@
 //! let (s, g) = (slice.chain_start(), slice.chain_goal());
 //! let plan = saltus_chta::plan(&chain, s, g, &saltus_chta::Options::default())?;
 //! let hops = saltus_lift::lift(&plan, &slice, chain.gravity());
-//! let mission = Mission {
+//! let mission = RecordedMission {
 //!     name: "ramp",
 //!     terrain: &terrain,
 //!     slice: &slice,
@@ -68,7 +68,7 @@ pub use rrd::{CLOSED_LOOP_COLORS, HOP, RUN, SIM_TIME};
 
 /// A mission to record: the terrain, its slice and chain, the plan and, after a replay, the
 /// Monte-Carlo results.
-pub struct Mission<'a> {
+pub struct RecordedMission<'a> {
     /// The mission's name.
     pub name: &'a str,
     /// The terrain.
@@ -114,7 +114,7 @@ pub struct ClosedLoopReplay<'a> {
 
 /// A mission drawn once, ready to be written as either file.
 pub struct Recording<'a> {
-    mission: &'a Mission<'a>,
+    mission: &'a RecordedMission<'a>,
     scene: scene::Scene,
 }
 
@@ -123,7 +123,10 @@ impl<'a> Recording<'a> {
     ///
     /// # Errors
     /// [`RecordError::Option`] when an option is out of range.
-    pub fn new(mission: &'a Mission<'a>, options: &RecordOptions) -> Result<Self, RecordError> {
+    pub fn new(
+        mission: &'a RecordedMission<'a>,
+        options: &RecordOptions,
+    ) -> Result<Self, RecordError> {
         options.validate()?;
         Ok(Self { mission, scene: scene::Scene::new(mission, options) })
     }

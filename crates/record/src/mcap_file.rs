@@ -18,7 +18,7 @@ use crate::scene::Scene;
 use crate::schema::{
     self, array, boolean, describe, nonnegative_integer, nullable, number, object, string,
 };
-use crate::{Mission, RecordError, with_temporary};
+use crate::{RecordError, RecordedMission, with_temporary};
 
 /// The topics of an MCAP recording, with their schema names.
 pub const TOPICS: [(&str, &str); 6] = [
@@ -263,7 +263,7 @@ fn deg(rad: f64) -> f64 {
     rad.to_degrees()
 }
 
-fn collect(m: &Mission<'_>, s: &Scene) -> Result<Outbox, RecordError> {
+fn collect(m: &RecordedMission<'_>, s: &Scene) -> Result<Outbox, RecordError> {
     let epoch = m.epoch_unix_ns;
     let mut out = Outbox { epoch_ns: epoch, messages: Vec::new() };
     out.push(0.0, 0, &scene(static_entities(s, epoch)))?;
@@ -392,7 +392,11 @@ fn collect(m: &Mission<'_>, s: &Scene) -> Result<Outbox, RecordError> {
 }
 
 /// Writes the MCAP recording of `mission`, drawn as `scene`, to `path`, atomically.
-pub(crate) fn write(mission: &Mission<'_>, scene: &Scene, path: &Path) -> Result<(), RecordError> {
+pub(crate) fn write(
+    mission: &RecordedMission<'_>,
+    scene: &Scene,
+    path: &Path,
+) -> Result<(), RecordError> {
     let mut outbox = collect(mission, scene)?;
     // Foxglove plays messages in log-time order; keep each topic's own order within a time.
     outbox.messages.sort_by_key(|&(t, topic, _)| (t, topic));

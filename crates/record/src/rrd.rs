@@ -12,7 +12,7 @@ use saltus_montecarlo::Failure;
 
 use crate::mesh::slope_color;
 use crate::scene::Scene;
-use crate::{Mission, RecordError, with_temporary};
+use crate::{RecordError, RecordedMission, with_temporary};
 
 /// The timeline of the replay, planned schedule: each hop takes off when the last one lands.
 pub const SIM_TIME: &str = "sim_time";
@@ -58,7 +58,11 @@ fn err(e: impl std::fmt::Display) -> RecordError {
 
 /// Writes the rerun recording of `mission`, drawn as `scene`, to `path`, atomically: it
 /// appears only complete, footer included.
-pub(crate) fn write(mission: &Mission<'_>, scene: &Scene, path: &Path) -> Result<(), RecordError> {
+pub(crate) fn write(
+    mission: &RecordedMission<'_>,
+    scene: &Scene,
+    path: &Path,
+) -> Result<(), RecordError> {
     with_temporary(path, |tmp| {
         // A fresh recording id for every file: rerun merges recordings that share one.
         let rec =
@@ -208,7 +212,7 @@ fn send_blueprint(rec: &RecordingStream, scene: &Scene) -> Result<(), RecordErro
 
 fn log_all(
     rec: &RecordingStream,
-    m: &Mission<'_>,
+    m: &RecordedMission<'_>,
     scene: &Scene,
 ) -> rerun::RecordingStreamResult<()> {
     let o = scene.origin;
@@ -321,7 +325,7 @@ fn log_static(rec: &RecordingStream, scene: &Scene) -> rerun::RecordingStreamRes
 /// that they show on the replay's clock too.
 fn log_plan_stats(
     rec: &RecordingStream,
-    m: &Mission<'_>,
+    m: &RecordedMission<'_>,
     scene: &Scene,
 ) -> rerun::RecordingStreamResult<()> {
     for (i, (h, sh)) in m.plan.hops().iter().zip(&scene.hops).enumerate() {
@@ -337,7 +341,7 @@ fn log_plan_stats(
 
 fn log_replay(
     rec: &RecordingStream,
-    m: &Mission<'_>,
+    m: &RecordedMission<'_>,
     scene: &Scene,
 ) -> rerun::RecordingStreamResult<()> {
     for &(t, p) in &scene.poses {

@@ -7,7 +7,7 @@ use saltus_geom::Cone;
 use saltus_lift::{Hop3d, slice_heading};
 
 use crate::mesh::{DisplayMesh, display_mesh};
-use crate::{Mission, RecordOptions};
+use crate::{RecordOptions, RecordedMission};
 
 /// One planned hop as drawn.
 pub(crate) struct SceneHop {
@@ -81,7 +81,7 @@ fn fan(
 }
 
 impl Scene {
-    pub(crate) fn new(m: &Mission<'_>, options: &RecordOptions) -> Self {
+    pub(crate) fn new(m: &RecordedMission<'_>, options: &RecordOptions) -> Self {
         let s = m.slice;
         let origin = Point3::new(s.start[0], s.start[1], 0.0);
         let length_m = (s.goal[0] - s.start[0]).hypot(s.goal[1] - s.start[1]).max(1.0);

@@ -13,7 +13,9 @@ use saltus_collision::TerrainCheck;
 use saltus_geom::Chain;
 use saltus_lift::{Hop3d, lift};
 use saltus_montecarlo::{ClosedLoop, Config, Drift, OpenLoop, World, closed_loop, open_loop};
-use saltus_record::{ClosedLoopReplay, Mission, RecordOptions, Recording, Replay, TOPICS, inspect};
+use saltus_record::{
+    ClosedLoopReplay, RecordOptions, RecordedMission, Recording, Replay, TOPICS, inspect,
+};
 use saltus_slice::rules::{RuleSet, Rules, chain};
 use saltus_slice::{Slice, SliceTolerances, slice};
 use saltus_terrain::{Grid, Terrain};
@@ -92,8 +94,8 @@ fn fixture_with(forward: RuleSet, runs: usize) -> Fixture {
 const PREDICTED: f64 = 0.75;
 
 impl Fixture {
-    fn mission(&self, replay: bool) -> Mission<'_> {
-        Mission {
+    fn mission(&self, replay: bool) -> RecordedMission<'_> {
+        RecordedMission {
             name: "waves",
             terrain: &self.terrain,
             slice: &self.slice,

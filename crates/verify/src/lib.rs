@@ -49,10 +49,9 @@
 #![cfg_attr(test, allow(clippy::unwrap_used, reason = "a failing test should stop loudly"))]
 
 use std::f64::consts::{PI, TAU};
-use std::fmt;
 
-pub use saltus_geom::HopClaim;
 use saltus_geom::{Chain, ChainPlace, Direction, Point2};
+pub use saltus_geom::{HopClaim, HopEnd};
 
 /// Explicit tolerances of the checks.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -97,24 +96,6 @@ pub struct ArcReport {
     pub landing_segment: usize,
 }
 
-/// Which end of a hop a [`Violation`] is about.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-pub enum End {
-    /// The take-off point.
-    Takeoff,
-    /// The landing point.
-    Landing,
-}
-
-impl fmt::Display for End {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(match self {
-            Self::Takeoff => "take-off",
-            Self::Landing => "landing",
-        })
-    }
-}
-
 /// One way a hop is wrong. Values are those found for the hop and the limits they broke.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 pub enum Violation {
@@ -131,7 +112,7 @@ pub enum Violation {
     #[error("the {which} point is {distance_m} m from the chain")]
     NotOnChain {
         /// Which end.
-        which: End,
+        which: HopEnd,
         /// Its distance to the chain, m.
         distance_m: f64,
     },
@@ -153,7 +134,7 @@ pub enum Violation {
     #[error("no {direction:?} hop limits at the {which} point")]
     NoLimits {
         /// Which end.
-        which: End,
+        which: HopEnd,
         /// The hop's direction.
         direction: Direction,
     },
@@ -320,7 +301,7 @@ fn locate(
     chain: &Chain,
     p: Point2,
     tol: &CheckTolerances,
-    which: End,
+    which: HopEnd,
     found: &mut Vec<Violation>,
 ) -> Option<ChainPlace> {
     match chain.locate(p, tol.position_m) {
@@ -363,8 +344,8 @@ pub fn check_hop(
     }
     let pos = tol.position_m;
     let mut found = Vec::new();
-    let takeoff_place = locate(chain, takeoff, tol, End::Takeoff, &mut found);
-    let landing_place = locate(chain, landing, tol, End::Landing, &mut found);
+    let takeoff_place = locate(chain, takeoff, tol, HopEnd::Takeoff, &mut found);
+    let landing_place = locate(chain, landing, tol, HopEnd::Landing, &mut found);
     if v <= 0.0 {
         found.push(Violation::SpeedNotPositive { speed: v });
     }
@@ -413,7 +394,7 @@ pub fn check_hop(
     let mut takeoff_segment = None;
     if let Some(place) = takeoff_place {
         match chain.takeoff_limits(place, direction) {
-            None => found.push(Violation::NoLimits { which: End::Takeoff, direction }),
+            None => found.push(Violation::NoLimits { which: HopEnd::Takeoff, direction }),
             Some((segment, limits)) => {
                 takeoff_segment = Some(segment);
                 let margin_rad = limits.takeoff.margin_rad(theta);
@@ -429,7 +410,7 @@ pub fn check_hop(
     let mut landing_segment = None;
     if let Some(place) = landing_place {
         match chain.landing_limits(place, direction) {
-            None => found.push(Violation::NoLimits { which: End::Landing, direction }),
+            None => found.push(Violation::NoLimits { which: HopEnd::Landing, direction }),
             Some((segment, limits)) => {
                 landing_segment = Some(segment);
                 let margin_rad = limits.landing.margin_rad(landing_angle_rad);

@@ -224,9 +224,9 @@ fn a_mirrored_reverse_hop_passes_and_needs_reverse_limits() {
 
     let v = check_hop(&flat(40.0, None), &hop, &tol()).unwrap_err();
     assert!(has(&v, |v| *v
-        == Violation::NoLimits { which: End::Takeoff, direction: Direction::Reverse }));
+        == Violation::NoLimits { which: HopEnd::Takeoff, direction: Direction::Reverse }));
     assert!(has(&v, |v| *v
-        == Violation::NoLimits { which: End::Landing, direction: Direction::Reverse }));
+        == Violation::NoLimits { which: HopEnd::Landing, direction: Direction::Reverse }));
 
     // A forward angle toward a landing on the left goes the wrong way.
     let wrong = HopClaim { takeoff_angle_rad: deg(60.0), ..hop };
@@ -352,13 +352,13 @@ fn degenerate_claims_are_violations() {
     let v = check_hop(&chain, &off, &tol()).unwrap_err();
     assert!(has(
         &v,
-        |v| matches!(v, Violation::NotOnChain { which: End::Landing, distance_m } if close(*distance_m, 0.5, 1e-12))
+        |v| matches!(v, Violation::NotOnChain { which: HopEnd::Landing, distance_m } if close(*distance_m, 0.5, 1e-12))
     ));
     let outside = HopClaim { takeoff: Point2::new(-3.0, 4.0), ..base };
     let v = check_hop(&chain, &outside, &tol()).unwrap_err();
     assert!(has(
         &v,
-        |v| matches!(v, Violation::NotOnChain { which: End::Takeoff, distance_m } if close(*distance_m, 5.0, 1e-12))
+        |v| matches!(v, Violation::NotOnChain { which: HopEnd::Takeoff, distance_m } if close(*distance_m, 5.0, 1e-12))
     ));
 }
 
