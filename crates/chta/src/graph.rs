@@ -170,6 +170,8 @@ pub struct HopGraph<'c> {
     goal: usize,
     limits: Vec<FrameLimits>,
     max_landing_speed: [f64; 2],
+    /// [`max_reach_m`] of the chain, once.
+    max_reach_m: f64,
     points_per_segment: usize,
     extra_nodes: usize,
     split: Split,
@@ -316,6 +318,7 @@ impl<'c> HopGraph<'c> {
             goal,
             limits,
             max_landing_speed,
+            max_reach_m: max_reach_m(chain, &tol),
             points_per_segment: k,
             extra_nodes: extra.len(),
             split,
@@ -528,7 +531,7 @@ impl<'c> HopGraph<'c> {
     /// [`max_reach_m`]).
     #[must_use]
     pub(crate) fn max_reach_m(&self) -> f64 {
-        max_reach_m(self.chain, &self.tol)
+        self.max_reach_m
     }
 
     fn reach_m(&self, node: usize, direction: Direction) -> Option<f64> {
