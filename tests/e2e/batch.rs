@@ -431,9 +431,9 @@ fn merge_names_the_shards_to_resume_and_writes_nothing_until_complete() {
 }
 
 #[test]
-fn corridors_give_the_lines_of_a_whole_load() {
+fn corridors_give_the_lines_of_a_whole_load_to_the_bit() {
     // `--corridors` reads every GeoTIFF by its missions' corridors (without it only one over
-    // the whole-read limit is): the same missions, statuses, hops and reasons as a whole load.
+    // the whole-read limit is): every line as a whole load's, digit for digit, but the time.
     let dir = Dir::new();
     let z = |c: u32, r: u32| {
         let (x, y) = (f64::from(c), f64::from(r));
@@ -446,32 +446,27 @@ fn corridors_give_the_lines_of_a_whole_load() {
         &format!(
             "scenario = \"{root}/configs/demo.toml\"\n\
              terrain = [{{ id = \"hills\", path = \"hills.tif\" }}]\n\
-             generate = [{{ terrain = \"hills\", count = 16, seed = 5, min_distance = 20.0, \
+             generate = [{{ terrain = \"hills\", count = 40, seed = 5, min_distance = 20.0, \
              max_distance = 70.0 }}]\n"
         ),
     );
     let mut runs = Vec::new();
     for (out, extra) in [("whole.jsonl", None), ("corridors.jsonl", Some("--corridors"))] {
-        let mut args = vec!["batch", "m.toml", "--out", out];
+        let mut args = vec!["batch", "m.toml", "--out", out, "--montecarlo", "20"];
         args.extend(extra);
         let run = dir.run(&args);
         assert_eq!(run.code, 0, "{}", run.stderr);
         let mut l = lines(&dir, out);
         l.sort_by_key(|l| natural(l["id"].as_str().unwrap()));
+        for line in &mut l {
+            line.as_object_mut().unwrap().remove("time_s");
+        }
         runs.push(l);
     }
     assert_eq!(ids(&runs[0]), ids(&runs[1]));
-    let mut feasible = 0;
     for (a, b) in runs[0].iter().zip(&runs[1]) {
-        for key in ["start", "goal", "status", "hop_count", "points_per_segment", "reason"] {
-            assert_eq!(a.get(key), b.get(key), "{}: {key}", a["id"]);
-        }
-        if let (Some(x), Some(y)) =
-            (a["total_takeoff_speed"].as_f64(), b["total_takeoff_speed"].as_f64())
-        {
-            assert!((x - y).abs() <= 1e-9 * x, "{}: {x} and {y}", a["id"]);
-            feasible += 1;
-        }
+        assert_eq!(a, b, "{}", a["id"]);
     }
-    assert!(feasible >= 5, "{feasible} feasible of 16: {:?}", runs[0]);
+    let feasible = runs[0].iter().filter(|l| l["status"] == "feasible").count();
+    assert!(feasible >= 12, "{feasible} feasible of 40: {:?}", runs[0]);
 }

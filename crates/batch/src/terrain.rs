@@ -9,10 +9,8 @@ use saltus_terrain::raster::PngScale;
 use saltus_terrain::{Extent, LoadOptions, Terrain, TerrainError};
 
 /// A GeoTIFF of more samples than this is read by each mission's corridor, never whole: the
-/// limit of a whole read (2^28), so that a DEM a whole read holds keeps exactly the results it
-/// had. (A corridor's fractional indices are the whole grid's shifted by whole numbers, which
-/// rounds in other binades: the slice's heights, and so the plan's speeds, may differ from a
-/// whole load's in their last bits. Generated missions never do.)
+/// limit of a whole read (2^28). (A corridor keeps the whole grid's indices, so its lines are
+/// a whole load's byte for byte; a DEM a whole read holds is shared, not read per mission.)
 pub const CORRIDOR_ABOVE_SAMPLES: usize = saltus_terrain::raster::MAX_SAMPLES;
 
 /// Which terrains a batch reads by their missions' corridors.
@@ -20,8 +18,8 @@ pub const CORRIDOR_ABOVE_SAMPLES: usize = saltus_terrain::raster::MAX_SAMPLES;
 pub struct LoadRule {
     /// A GeoTIFF whose header counts more samples than this is read by corridors; every
     /// other terrain is loaded whole. `0`: every GeoTIFF by corridors (memory bounded by the
-    /// corridors in flight whatever the size; lines as `saltus plan`'s, and as a whole load's
-    /// but for the last bits of their speeds and errors); `usize::MAX`: none.
+    /// corridors in flight whatever the size; lines as `saltus plan`'s and a whole load's,
+    /// byte for byte); `usize::MAX`: none.
     pub corridor_above_samples: usize,
 }
 
@@ -126,10 +124,9 @@ impl BatchTerrain {
 }
 
 impl CorridorDem {
-    /// The height at (x, y) from the window of the cell that holds it. The fractional index
-    /// is computed against the whole raster's origin, as the whole grid computes it, and
-    /// shifted by the window's first sample (a whole number, so exactly): the cell, its
-    /// fractions and its four samples are those of the whole grid.
+    /// The height at (x, y) from the window of the cell that holds it: a window keeps the
+    /// whole grid's indices, so the cell, its fractions and its four samples are the whole
+    /// grid's.
     fn height_at(&self, x: f64, y: f64) -> Result<Option<f64>, TerrainError> {
         let h = &self.header;
         let ((x0, y0), (dx, dy)) = (h.origin_m, h.spacing_m);
@@ -147,10 +144,7 @@ impl CorridorDem {
             y_min_m: y0 - (r + 1.0) * dy,
             y_max_m: y0 - r * dy,
         };
-        let g = read_geotiff_window(&self.path, Some(&cell))?;
-        let c0 = ((g.x0_m - x0) / dx).round();
-        let r0 = ((y0 - g.y0_m) / dy).round();
-        Ok(g.height_at_index(i - c0, j - r0))
+        Ok(read_geotiff_window(&self.path, Some(&cell))?.height_at(x, y))
     }
 }
 

@@ -116,32 +116,6 @@ fn lines(batch: &Batch, montecarlo: Option<usize>) -> Vec<String> {
         .collect()
 }
 
-/// `a` and `b` are the same line: every key, text, count and status equal, every other
-/// number within 1e-9 relative (a window's fractional indices round in other binades than the
-/// whole grid's, so the slice's heights may differ in their last bits).
-fn same(a: &serde_json::Value, b: &serde_json::Value, at: &str) {
-    use serde_json::Value;
-    match (a, b) {
-        (Value::Number(x), Value::Number(y)) if x.is_f64() || y.is_f64() => {
-            let (x, y) = (x.as_f64().unwrap(), y.as_f64().unwrap());
-            assert!((x - y).abs() <= 1e-9 * x.abs().max(1.0), "{at}: {x} and {y}");
-        }
-        (Value::Object(x), Value::Object(y)) => {
-            assert_eq!(x.keys().collect::<Vec<_>>(), y.keys().collect::<Vec<_>>(), "{at}");
-            for (k, v) in x {
-                same(v, &y[k], &format!("{at}.{k}"));
-            }
-        }
-        (Value::Array(x), Value::Array(y)) => {
-            assert_eq!(x.len(), y.len(), "{at}");
-            for (i, (v, w)) in x.iter().zip(y).enumerate() {
-                same(v, w, &format!("{at}[{i}]"));
-            }
-        }
-        _ => assert_eq!(a, b, "{at}"),
-    }
-}
-
 const EVERY_GEOTIFF: LoadRule = LoadRule { corridor_above_samples: 0 };
 const NONE: LoadRule = LoadRule { corridor_above_samples: usize::MAX };
 
@@ -171,7 +145,7 @@ fn corridors_give_the_missions_and_lines_of_a_whole_load() {
             x + 5000.0,
         );
         let generate =
-            "{ terrain = \"dem\", count = 24, seed = 3, min_distance = 20.0, max_distance = 90.0 }";
+            "{ terrain = \"dem\", count = 50, seed = 3, min_distance = 20.0, max_distance = 90.0 }";
         let path = manifest(dir.path(), name, &explicit, generate);
         let whole = Batch::load_with(&path, &NONE).unwrap();
         let corridors = Batch::load_with(&path, &EVERY_GEOTIFF).unwrap();
@@ -179,15 +153,14 @@ fn corridors_give_the_missions_and_lines_of_a_whole_load() {
         assert!(matches!(corridors.terrains[0], BatchTerrain::Corridor(_)));
         assert_eq!(whole.terrains[0].extent(), corridors.terrains[0].extent(), "{name}");
         assert_eq!(missions(&whole), missions(&corridors), "{name}: the same missions drawn");
+        // Every line byte for byte: a window keeps the whole grid's indices.
         let (a, b) = (lines(&whole, Some(4)), lines(&corridors, Some(4)));
-        assert_eq!(a.len(), 26);
+        assert_eq!(a.len(), 52);
         for (p, q) in a.iter().zip(&b) {
-            let (p, q): (serde_json::Value, serde_json::Value) =
-                (serde_json::from_str(p).unwrap(), serde_json::from_str(q).unwrap());
-            same(&p, &q, &format!("{name}: {}", p["id"]));
+            assert_eq!(p, q, "{name}");
         }
         let feasible = a.iter().filter(|l| l.contains("\"status\":\"feasible\"")).count();
-        assert!(feasible >= 10, "{name}: {feasible} feasible of 26: {a:#?}");
+        assert!(feasible >= 20, "{name}: {feasible} feasible of 52: {a:#?}");
         assert!(a[1].contains("\"status\":\"error\""), "{}", a[1]);
     }
 }

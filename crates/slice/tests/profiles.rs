@@ -318,37 +318,45 @@ fn the_upper_envelope_of_three_crossing_layers() {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(64))]
+    #![proptest_config(ProptestConfig::with_cases(1000))]
 
-    /// The corridor's window of a grid (what `saltus plan` reads of a GeoTIFF) gives the same
-    /// slice as the whole grid: the same vertices and materials, each coordinate within 1e-9 m
-    /// (not to the bit: positions are reckoned from the window's own first sample, so they
-    /// round differently, by about 1e-14 m).
+    /// The corridor's window of a grid (what `saltus plan` reads of a GeoTIFF) gives the
+    /// slice of the whole grid bit for bit: a window keeps the whole grid's origin and
+    /// indices. On a grid far from the origin with a spacing that is not a power of two, where
+    /// positions reckoned from the window's own first sample round differently.
     #[test]
-    fn the_corridor_window_slices_as_the_whole_grid(
-        seed in 0u64..1000,
-        sx in 0.0f64..400.0, sy in 0.0f64..400.0,
-        gx in 0.0f64..400.0, gy in 0.0f64..400.0,
+    fn the_corridor_window_slices_as_the_whole_grid_to_the_bit(
+        sx in 0.0f64..600.0, sy in 0.0f64..600.0,
+        d in 1.0f64..150.0, a in 0.0f64..std::f64::consts::TAU,
     ) {
+        let (gx, gy) = ((sx + d * a.cos()).clamp(0.0, 600.0), (sy + d * a.sin()).clamp(0.0, 600.0));
         prop_assume!((gx - sx).hypot(gy - sy) > 1.0);
-        let z = move |x: f64, y: f64| {
-            let h = (x * 0.37 + y * 0.11 + seed as f64).sin() * 3.0 + (x * y * 1e-4).cos();
-            Some(h)
+        static WHOLE: std::sync::OnceLock<Terrain> = std::sync::OnceLock::new();
+        let (x0, y0, cell) = (612_345.37, 4_190_600.11, 0.3);
+        let whole = WHOLE.get_or_init(|| {
+            grid(2001, 2001, (x0, y0), cell, |x, y| {
+                let (x, y) = (x - x0, y - y0);
+                Some((x * 0.37 + y * 0.11).sin() * 3.0 + (x * y * 1e-4).cos())
+            })
+        });
+        let at = |u: f64, v: f64| {
+            let (x, y) = (x0 + u, y0 - v);
+            [x, y, whole.height_at(x, y).unwrap()]
         };
-        let whole = grid(201, 201, (0.0, 400.0), 2.0, z);
-        let (start, goal) = ([sx, sy, z(sx, sy).unwrap()], [gx, gy, z(gx, gy).unwrap()]);
-        let Terrain::Grid(g) = &whole else { unreachable!() };
+        let (start, goal) = (at(sx, sy), at(gx, gy));
+        let Terrain::Grid(g) = whole else { unreachable!() };
         let part = Terrain::from_grid(g.window(&corridor(start, goal)).unwrap());
-        let a = slice(&whole, start, goal, &tol()).unwrap();
+        let Terrain::Grid(p) = &part else { unreachable!() };
+        prop_assume!(p.cols < g.cols || p.rows < g.rows);
+        let a = slice(whole, start, goal, &tol()).unwrap();
         let b = slice(&part, start, goal, &tol()).unwrap();
-        prop_assert_eq!(a.vertices.len(), b.vertices.len());
+        let bits = |s: &Slice| {
+            let v: Vec<_> = s.vertices.iter().map(|p| (p.x.to_bits(), p.z.to_bits())).collect();
+            (v, s.start_offset_m.to_bits(), s.goal_offset_m.to_bits())
+        };
+        prop_assert_eq!(bits(&a), bits(&b));
         prop_assert_eq!(&a.materials, &b.materials);
         prop_assert_eq!((a.start, a.goal, a.heading_rad, a.length_m), (b.start, b.goal, b.heading_rad, b.length_m));
-        for (p, q) in a.vertices.iter().zip(&b.vertices) {
-            prop_assert!((p.x - q.x).abs() < 1e-9 && (p.z - q.z).abs() < 1e-9, "{p:?} vs {q:?}");
-        }
-        prop_assert!((a.start_offset_m - b.start_offset_m).abs() < 1e-9);
-        prop_assert!((a.goal_offset_m - b.goal_offset_m).abs() < 1e-9);
     }
 }
 

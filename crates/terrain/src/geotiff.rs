@@ -328,14 +328,18 @@ fn read_window(
             }
         }
     }
-    let origin = (
-        geo.origin.0 + c_range.0 as f64 * geo.spacing.0,
-        geo.origin.1 - r_range.0 as f64 * geo.spacing.1,
-    );
     // No-data is a raw value; GDAL's scale and offset then give the height.
     let heights = z.into_iter().map(|v| (!v.is_nan()).then_some(v * z_scale + z_offset));
-    let grid = Grid::new(wc, wr, origin, geo.spacing, heights).map_err(|m| grid_error(path, m))?;
-    Ok((if window.is_some() { grid.cut_from(dem) } else { grid }, radius_m))
+    let grid =
+        Grid::new(wc, wr, geo.origin, geo.spacing, heights).map_err(|m| grid_error(path, m))?;
+    Ok((
+        if window.is_some() {
+            grid.cut_from(dem, geo.origin, (c_range.0, r_range.0))
+        } else {
+            grid
+        },
+        radius_m,
+    ))
 }
 
 /// What a TIFF error says about `path`.

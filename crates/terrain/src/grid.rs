@@ -86,6 +86,11 @@ impl TerrainError {
 ///
 /// Sample (row r, column c) stands at x = `x0_m + c * dx_m`, y = `y0_m - r * dy_m`: row 0 is the
 /// northern row, as in images and GeoTIFF. Holes (no data) are `None` through [`Grid::height`].
+///
+/// A grid that is a window of a larger DEM ([`Grid::window`], a GeoTIFF's corridor) keeps the
+/// DEM's origin and its own first sample's index in it: its positions and its fractional
+/// indices ([`Grid::to_index`], of the DEM's samples) are computed by the same expressions as
+/// the DEM's, so a window gives the DEM's heights, slices and triangles bit for bit.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Grid {
     /// Columns, >= 2.
@@ -104,6 +109,10 @@ pub struct Grid {
     heights_m: Vec<f64>,
     /// The extent of the whole DEM when this grid is a window of it.
     dem: Option<Extent>,
+    /// The whole DEM's sample (0, 0), m (`(x0_m, y0_m)` unless this grid is a window).
+    dem_origin_m: (f64, f64),
+    /// This grid's sample (0, 0) as (column, row) of the whole DEM.
+    first: (usize, usize),
 }
 
 impl Grid {
@@ -150,7 +159,18 @@ impl Grid {
         if !any {
             return Err(GridError::AllHoles);
         }
-        Ok(Self { cols, rows, x0_m, y0_m, dx_m, dy_m, heights_m: z, dem: None })
+        Ok(Self {
+            cols,
+            rows,
+            x0_m,
+            y0_m,
+            dx_m,
+            dy_m,
+            heights_m: z,
+            dem: None,
+            dem_origin_m: (x0_m, y0_m),
+            first: (0, 0),
+        })
     }
 
     /// The height at (column, row), `None` for a hole or outside the grid.
@@ -163,10 +183,19 @@ impl Grid {
         (!z.is_nan()).then_some(z)
     }
 
-    /// The world (x, y) of sample (column, row).
+    /// The world (x, y) of sample (column, row), computed from the whole DEM's origin and the
+    /// sample's index in it.
     #[must_use]
     pub fn position(&self, col: usize, row: usize) -> (f64, f64) {
-        (self.x0_m + col as f64 * self.dx_m, self.y0_m - row as f64 * self.dy_m)
+        let (x0, y0) = self.dem_origin_m;
+        let (c, r) = (self.first.0 + col, self.first.1 + row);
+        (x0 + c as f64 * self.dx_m, y0 - r as f64 * self.dy_m)
+    }
+
+    /// This grid's sample (0, 0) as (column, row) of the whole DEM ((0, 0) unless a window).
+    #[must_use]
+    pub fn first_sample(&self) -> (usize, usize) {
+        self.first
     }
 }
 
@@ -204,15 +233,28 @@ pub(crate) fn sample_range(
     spacing: (f64, f64),
     w: &Extent,
 ) -> Option<((usize, usize), (usize, usize))> {
+    let last = (cols.checked_sub(1)?, rows.checked_sub(1)?);
+    sample_range_within(((0, last.0), (0, last.1)), origin, spacing, w)
+}
+
+/// [`sample_range`] clamped to the columns and rows `within` (first, last) of a DEM.
+fn sample_range_within(
+    within: ((usize, usize), (usize, usize)),
+    origin: (f64, f64),
+    spacing: (f64, f64),
+    w: &Extent,
+) -> Option<((usize, usize), (usize, usize))> {
     let ((x0, y0), (dx, dy)) = (origin, spacing);
     let c_lo = ((w.x_min_m - x0) / dx).floor() - 1.0;
     let c_hi = ((w.x_max_m - x0) / dx).ceil() + 1.0;
     let r_lo = ((y0 - w.y_max_m) / dy).floor() - 1.0;
     let r_hi = ((y0 - w.y_min_m) / dy).ceil() + 1.0;
-    let (last_c, last_r) = (cols.checked_sub(1)? as f64, rows.checked_sub(1)? as f64);
+    let ((first_c, last_c), (first_r, last_r)) = within;
+    let (first_c, last_c, first_r, last_r) =
+        (first_c as f64, last_c as f64, first_r as f64, last_r as f64);
     // Written so that NaN fails every test.
-    if !(c_hi >= 0.0
-        && r_hi >= 0.0
+    if !(c_hi >= first_c
+        && r_hi >= first_r
         && c_lo <= last_c
         && r_lo <= last_r
         && c_lo <= c_hi
@@ -221,30 +263,47 @@ pub(crate) fn sample_range(
         return None;
     }
     #[expect(clippy::cast_possible_truncation, clippy::cast_sign_loss, reason = "clamped")]
-    let clamp = |v: f64, last: f64| v.clamp(0.0, last) as usize;
-    Some(((clamp(c_lo, last_c), clamp(c_hi, last_c)), (clamp(r_lo, last_r), clamp(r_hi, last_r))))
+    let clamp = |v: f64, first: f64, last: f64| v.clamp(first, last) as usize;
+    Some((
+        (clamp(c_lo, first_c, last_c), clamp(c_hi, first_c, last_c)),
+        (clamp(r_lo, first_r, last_r), clamp(r_hi, first_r, last_r)),
+    ))
 }
 
 impl Grid {
     /// The part of the grid under `w`: the samples covering it and one more on each side,
-    /// clamped to the grid, with their own positions (what
-    /// [`crate::geotiff::read_geotiff_window`] reads from a file); `None` when `w` misses the
-    /// grid or the part holds only holes.
+    /// clamped to the grid, a window of the same DEM (what
+    /// [`crate::geotiff::read_geotiff_window`] reads from a file, the same samples with the
+    /// same positions); `None` when `w` misses the grid or the part holds only holes.
     #[must_use]
     pub fn window(&self, w: &Extent) -> Option<Self> {
-        let ((c0, c1), (r0, r1)) =
-            sample_range(self.cols, self.rows, (self.x0_m, self.y0_m), (self.dx_m, self.dy_m), w)?;
-        let heights =
-            (r0..=r1).flat_map(|r| (c0..=c1).map(move |c| (r, c))).map(|(r, c)| self.height(c, r));
-        let (x, y) = self.position(c0, r0);
-        let part = Self::new(c1 - c0 + 1, r1 - r0 + 1, (x, y), (self.dx_m, self.dy_m), heights);
-        Some(part.ok()?.cut_from(self.dem_extent()))
+        let (f, last) = (self.first, (self.first.0 + self.cols - 1, self.first.1 + self.rows - 1));
+        let ((c0, c1), (r0, r1)) = sample_range_within(
+            ((f.0, last.0), (f.1, last.1)),
+            self.dem_origin_m,
+            (self.dx_m, self.dy_m),
+            w,
+        )?;
+        let heights = (r0..=r1)
+            .flat_map(|r| (c0..=c1).map(move |c| (r - f.1, c - f.0)))
+            .map(|(r, c)| self.height(c, r));
+        let part = Self::new(c1 - c0 + 1, r1 - r0 + 1, (0.0, 0.0), (self.dx_m, self.dy_m), heights);
+        Some(part.ok()?.cut_from(self.dem_extent(), self.dem_origin_m, (c0, r0)))
     }
 
-    /// This grid as a window of a DEM whose samples span `dem`.
+    /// This grid as the window from sample `first` (column, row) of a DEM whose sample (0, 0)
+    /// is at `dem_origin_m` and whose samples span `dem`.
     #[must_use]
-    pub(crate) fn cut_from(mut self, dem: Extent) -> Self {
+    pub(crate) fn cut_from(
+        mut self,
+        dem: Extent,
+        dem_origin_m: (f64, f64),
+        first: (usize, usize),
+    ) -> Self {
         self.dem = Some(dem);
+        self.dem_origin_m = dem_origin_m;
+        self.first = first;
+        (self.x0_m, self.y0_m) = self.position(0, 0);
         self
     }
 
@@ -276,8 +335,8 @@ impl Grid {
         if !self.contains(a.0, a.1) {
             return None;
         }
-        let (i0, j0) = self.to_index(a.0, a.1);
-        let (i1, j1) = self.to_index(b.0, b.1);
+        let (i0, j0) = self.local_index(self.to_index(a.0, a.1));
+        let (i1, j1) = self.local_index(self.to_index(b.0, b.1));
         let mut t_out = 1.0_f64;
         for (v0, v1, max) in [(i0, i1, (self.cols - 1) as f64), (j0, j1, (self.rows - 1) as f64)] {
             let d = v1 - v0;
@@ -297,16 +356,27 @@ impl Grid {
 const EDGE_SLACK_CELLS: f64 = 1e-9;
 
 impl Grid {
-    /// Fractional grid coordinates (column, row) of world (x, y).
+    /// Fractional coordinates (column, row) of world (x, y) among the whole DEM's samples (of
+    /// a window too: the numbers the DEM gives). [`Grid::cell_of`] and
+    /// [`Grid::height_at_index`] take them.
     #[must_use]
     pub fn to_index(&self, x: f64, y: f64) -> (f64, f64) {
-        ((x - self.x0_m) / self.dx_m, (self.y0_m - y) / self.dy_m)
+        let (x0, y0) = self.dem_origin_m;
+        ((x - x0) / self.dx_m, (y0 - y) / self.dy_m)
     }
 
-    /// The cell (column, row) of its north-west corner holding fractional index (i, j), and
-    /// the fractions inside it; `None` outside the grid.
+    /// A fractional index of the DEM as one of this grid's: shifted by whole numbers, exactly
+    /// (for indices below 2^52).
+    fn local_index(&self, (i, j): (f64, f64)) -> (f64, f64) {
+        (i - self.first.0 as f64, j - self.first.1 as f64)
+    }
+
+    /// The cell (column, row of this grid) of its north-west corner holding fractional index
+    /// (i, j) of the DEM ([`Grid::to_index`]), and the fractions inside it; `None` outside the
+    /// grid.
     #[must_use]
     pub fn cell_of(&self, i: f64, j: f64) -> Option<(usize, usize, f64, f64)> {
+        let (i, j) = self.local_index((i, j));
         let (max_i, max_j) = ((self.cols - 1) as f64, (self.rows - 1) as f64);
         let inside = |v: f64, max: f64| v >= -EDGE_SLACK_CELLS && v <= max + EDGE_SLACK_CELLS;
         if !(inside(i, max_i) && inside(j, max_j)) {
@@ -319,7 +389,8 @@ impl Grid {
         Some((c, r, i - c as f64, j - r as f64))
     }
 
-    /// The height of the triangulated surface at fractional index (i, j). Each cell splits
+    /// The height of the triangulated surface at fractional index (i, j) of the DEM
+    /// ([`Grid::to_index`]). Each cell splits
     /// along its north-west to south-east diagonal into the triangles (NW, SE, NE) and
     /// (NW, SW, SE); `None` outside the grid or where a corner of the triangle is a hole.
     #[must_use]
