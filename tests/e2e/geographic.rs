@@ -43,6 +43,12 @@ fn geographic_tiff(keys: &[u16], doubles: &[f64]) -> Vec<u8> {
     tiff_tagged(N, N, 1, value, (&[s, s, 0.0], &tie), &extra)
 }
 
+/// The geographic GeoTIFF of the surface with Mars' radius, as `mars-geo.tif` in `dir`.
+fn mars_geo(dir: &Dir) {
+    let tif = dir.file("mars-geo.tif");
+    std::fs::write(tif, geographic_tiff(&[2057, 34736, 1, 0], &[R])).unwrap();
+}
+
 /// A point of the DEM, [lon deg, lat deg, h m], at (column, row) fractions of samples.
 fn on_dem(c: f64, r: f64) -> [f64; 3] {
     let (lon, lat) = (LON0 + c * step(), LAT0 - r * step());
@@ -75,8 +81,7 @@ fn arc_m(a: [f64; 3], b: [f64; 3]) -> f64 {
 #[test]
 fn a_mission_on_a_geographic_geotiff_is_planned_in_a_local_enu_frame() {
     let dir = Dir::new();
-    let tif = dir.write("mars-geo.tif", "");
-    std::fs::write(&tif, geographic_tiff(&[2057, 34736, 1, 0], &[R])).unwrap();
+    mars_geo(&dir);
     // 30 m east and 25 m north, in the DEM's own coordinates.
     let (s, g) = (on_dem(100.25, 150.5), on_dem(130.25, 125.5));
     dir.write("geo.toml", &scenario("mars-geo.tif", s, g, ""));
@@ -173,4 +178,101 @@ fn a_geographic_dem_without_a_radius_or_a_goal_off_it_is_refused_in_degrees() {
             "latitude from -4.60",
         ],
     );
+}
+
+/// The lines of a results file, sorted by id, each without its wall time.
+fn result_lines(dir: &Dir, name: &str) -> Vec<Value> {
+    let text = std::fs::read_to_string(dir.file(name)).unwrap();
+    let mut lines: Vec<Value> = text
+        .lines()
+        .map(|l| {
+            let mut v: Value = serde_json::from_str(l).unwrap();
+            v.as_object_mut().unwrap().remove("time_s");
+            v
+        })
+        .collect();
+    lines.sort_by_key(|l| l["id"].as_str().unwrap().to_owned());
+    lines
+}
+
+#[test]
+fn a_batch_on_a_geographic_geotiff_gives_each_mission_the_plan_of_saltus_plan() {
+    let dir = Dir::new();
+    mars_geo(&dir);
+    let (s, g) = (on_dem(100.25, 150.5), on_dem(130.25, 125.5));
+    dir.write("defaults.toml", &scenario("unused.tif", s, g, ""));
+    let point = |p: [f64; 3]| format!("[{:?}, {:?}, {:?}]", p[0], p[1], p[2]);
+    dir.write(
+        "m.toml",
+        &format!(
+            "scenario = \"defaults.toml\"\n\
+             terrain = [{{ id = \"geo\", path = \"mars-geo.tif\" }}]\n\
+             mission = [{{ id = \"a\", terrain = \"geo\", start = {}, goal = {} }},\n\
+             {{ id = \"off\", terrain = \"geo\", start = {}, goal = {} }}]\n\
+             generate = [{{ terrain = \"geo\", count = 8, seed = 11, min_distance = 15.0, \
+             max_distance = 40.0 }}]\n",
+            point(s),
+            point(g),
+            point(s),
+            point(on_dem(f64::from(N) + 19.0, 125.0)),
+        ),
+    );
+    let (mut runs, mut summary) = (Vec::new(), String::new());
+    for (out, extra) in [
+        ("whole.jsonl", &["--jobs", "2"][..]),
+        ("one-job.jsonl", &["--jobs", "1"][..]),
+        ("corridors.jsonl", &["--corridors"][..]),
+    ] {
+        let run = dir.run(&[&["batch", "m.toml", "--out", out][..], extra].concat());
+        assert_eq!(run.code, 0, "{out}: {}", run.stderr);
+        runs.push(result_lines(&dir, out));
+        summary = run.stdout;
+    }
+    // The same lines, byte for byte, whatever the jobs, and read by corridors.
+    assert_eq!(runs[0], runs[1], "--jobs 1");
+    assert_eq!(runs[0], runs[2], "--corridors");
+    let lines = &runs[0];
+    assert_eq!(lines.len(), 10);
+    let off = lines.iter().find(|l| l["id"] == "off").unwrap();
+    assert_eq!(off["status"], "error", "{off}");
+    assert!(off["reason"].as_str().unwrap().contains("outside the terrain"), "{off}");
+
+    let mut feasible = 0;
+    for l in lines.iter().filter(|l| l["id"] != "off") {
+        let frame = &l["frame"];
+        assert_eq!(frame["kind"], "local ENU", "{l}");
+        close(num(&frame["body_radius_m"]), R, 0.0, "the radius of the file");
+        let (a, b) = (xyz(&l["start"]), xyz(&l["goal"]));
+        if l["id"] != "a" {
+            // Drawn in degrees on the DEM, 15 to 40 m apart along the sphere.
+            let d = arc_m(a, b);
+            assert!((15.0 - 1e-6..=40.0 + 1e-6).contains(&d), "{d} m: {l}");
+            for p in [a, b] {
+                close(p[2], height(p[0], p[1]), 1e-6, "drawn on the surface");
+            }
+        }
+        // `saltus plan` of the same mission: the same frame, hops, speeds and resolution.
+        let name = format!("{}.toml", l["id"].as_str().unwrap());
+        dir.write(&name, &scenario("mars-geo.tif", a, b, ""));
+        let run = dir.run(&["plan", &name, "--json"]);
+        let plan = run.json();
+        assert_eq!(&plan["frame"], frame, "{l}");
+        match l["status"].as_str().unwrap() {
+            "feasible" => {
+                feasible += 1;
+                assert_eq!(run.code, 0, "{}", run.stderr);
+                assert_eq!(plan["hop_count"], l["hop_count"], "{l}");
+                assert_eq!(plan["total_takeoff_speed"], l["total_takeoff_speed"], "{l}");
+                assert_eq!(plan["points_per_segment"], l["points_per_segment"], "{l}");
+            }
+            other => {
+                assert_eq!(plan["feasible"], false, "{other}: {l} vs {plan}");
+                assert_eq!(plan["reason"], l["reason"], "{l}");
+            }
+        }
+    }
+    assert!(feasible >= 5, "{feasible} feasible: {lines:?}");
+
+    // The summary's distance bands are in metres along the surface, not degrees.
+    assert!(summary.contains("25-50") && summary.contains("200-225"), "{summary}");
 }

@@ -89,7 +89,7 @@ pub enum BatchError {
         path: PathBuf,
         /// The entry and mission.
         #[source]
-        source: DrawError,
+        source: Box<DrawError>,
     },
     /// Two missions of the manifest have one id.
     #[error(
@@ -302,8 +302,11 @@ pub struct DrawError {
     pub min_distance: f64,
     /// Its largest, m.
     pub max_distance: f64,
-    /// The terrain's extent (x0, x1, y0, y1), m.
+    /// The terrain's extent (x0, x1, y0, y1), m; on a geographic DEM (longitude min, max,
+    /// latitude min, max), deg.
     pub extent: (f64, f64, f64, f64),
+    /// Whether the terrain is a DEM in longitude and latitude.
+    pub geographic: bool,
     /// The read that failed, when one did (the terrain's file is named in it); `None` when the
     /// 1000 draws found no place.
     pub read: Option<std::sync::Arc<saltus_terrain::TerrainError>>,
@@ -311,16 +314,18 @@ pub struct DrawError {
 
 impl std::fmt::Display for DrawError {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        let Self { entry, terrain, n, min_distance, max_distance, extent, read } = self;
+        let Self { entry, terrain, n, min_distance, max_distance, extent, geographic, read } = self;
         write!(f, "generate[{entry}] (terrain `{terrain}`): mission {n} ")?;
         if read.is_some() {
             return write!(f, "could not read the terrain's heights at a drawn point");
         }
+        let (x, y, unit) =
+            if *geographic { ("longitude", "latitude", "deg") } else { ("x", "y", "m") };
         write!(
             f,
             "found no start and goal {min_distance} to {max_distance} m apart both on the terrain \
-             in 1000 draws (it spans x {} to {} m, y {} to {} m): shorten the distances or use a \
-             larger terrain",
+             in 1000 draws (it spans {x} {} to {} {unit}, {y} {} to {} {unit}): shorten the \
+             distances or use a larger terrain",
             extent.0, extent.1, extent.2, extent.3
         )
     }

@@ -34,11 +34,11 @@ mod terrain;
 
 pub use command::{resume_command, shell_word};
 pub use error::{BatchError, DrawError};
-pub use line::{Line, MonteCarloSummary, run_one};
+pub use line::{Line, MonteCarloSummary, great_circle_m, run_one};
 pub use merge::{MergeWarning, Merged, merge, natural_cmp};
-pub use missions::{Batch, Mission, Missions};
+pub use missions::{Batch, Mission, Missions, along_great_circle_deg};
 pub use record::{agree_on_record, read_record};
 pub use results::{Complete, Done, Output, done, parse_line, read_complete};
 pub use shard::{Shard, ShardSource};
 pub use tally::{SLOWEST, Tally, summary};
-pub use terrain::{BatchTerrain, CORRIDOR_ABOVE_SAMPLES, CorridorDem, Held, LoadRule};
+pub use terrain::{BatchTerrain, CORRIDOR_ABOVE_SAMPLES, CorridorDem, Held, LoadRule, Prepared};

@@ -3,9 +3,10 @@
 use std::collections::BTreeMap;
 use std::time::Instant;
 
+use saltus_format::plan::FrameFile;
 use saltus_format::scenario::Scenario;
-use saltus_mission::{objective_risk, plan_checked, slice_and_chain};
-use saltus_terrain::Terrain;
+use saltus_mission::{objective_risk, plan_checked};
+use saltus_terrain::{EnuFrame, Terrain};
 use serde::{Deserialize, Serialize};
 
 use crate::missions::{Batch, Mission};
@@ -32,10 +33,15 @@ pub struct Line {
     pub id: String,
     /// Its terrain's id.
     pub terrain: String,
-    /// m, world.
+    /// As the manifest gives it: m, world; on a geographic DEM [longitude deg, latitude deg,
+    /// height m].
     pub start: [f64; 3],
-    /// m, world.
+    /// As `start`.
     pub goal: [f64; 3],
+    /// On a geographic DEM, the local ENU frame the mission is planned in (about the midpoint
+    /// of s and g on the body's sphere), as the plan JSON's `frame`.
+    #[serde(skip_serializing_if = "Option::is_none", default)]
+    pub frame: Option<FrameFile>,
     /// `feasible`, `infeasible` or `error`.
     pub status: String,
     /// The plan's hops, when feasible.
@@ -55,11 +61,25 @@ pub struct Line {
 }
 
 impl Line {
-    /// The horizontal start-goal distance, m.
+    /// The horizontal start-goal distance, m: on a geographic DEM (a line with a `frame`) the
+    /// great-circle distance on the body's sphere.
     #[must_use]
     pub fn distance_m(&self) -> f64 {
-        (self.goal[0] - self.start[0]).hypot(self.goal[1] - self.start[1])
+        match &self.frame {
+            None => (self.goal[0] - self.start[0]).hypot(self.goal[1] - self.start[1]),
+            Some(f) => great_circle_m(self.start, self.goal, f.body_radius_m),
+        }
     }
+}
+
+/// The great-circle distance between [longitude deg, latitude deg, ..] points `a` and `b` on
+/// the sphere of `radius_m`, m (the haversine).
+#[must_use]
+pub fn great_circle_m(a: [f64; 3], b: [f64; 3], radius_m: f64) -> f64 {
+    let (lat_a, lat_b) = (a[1].to_radians(), b[1].to_radians());
+    let hav = ((lat_b - lat_a) / 2.0).sin().powi(2)
+        + lat_a.cos() * lat_b.cos() * ((b[0] - a[0]).to_radians() / 2.0).sin().powi(2);
+    2.0 * radius_m * hav.sqrt().clamp(0.0, 1.0).asin()
 }
 
 /// Why one mission gave no plan: its line's `reason`.
@@ -97,24 +117,30 @@ pub fn run_one(batch: &Batch, m: &Mission, montecarlo: Option<usize>) -> Line {
     (s.start, s.goal) = (m.start, m.goal);
     s.terrain.clone_from(&entry.path);
     let mut summary = None;
+    let mut frame = None;
     let result = (|| -> Result<saltus_chta::Plan, Failure> {
-        // The shared terrain, or this mission's corridor of a DEM read by corridors (dropped
-        // when the mission ends).
-        let terrain = batch.terrains[m.terrain]
-            .for_mission(m.start, m.goal)
-            .map_err(saltus_mission::MissionError::Terrain)?;
-        let (cut, chain) = slice_and_chain(&s, &terrain)?;
-        let plan = plan_checked(&s, &terrain, &cut, &chain, objective_risk(&s))?;
+        // The shared terrain, or this mission's corridor (dropped when the mission ends).
+        let p = batch.terrains[m.terrain].prepare(s)?;
+        frame = p.geographic.map(|g| FrameFile::local_enu(&g.frame));
+        let (s, terrain) = (&p.scenario, &*p.terrain);
+        let plan = plan_checked(s, terrain, &p.slice, &p.chain, objective_risk(s))?;
         if let (true, Some(runs)) = (plan.is_feasible(), montecarlo) {
-            summary = Some(replay(&s, &terrain, &cut, &plan, runs)?);
+            summary = Some(replay(s, terrain, &p.slice, &plan, runs)?);
         }
         Ok(plan)
     })();
+    let radius_m = batch.terrains[m.terrain].radius_m();
+    // A mission that fails before its frame is made still says where it would have been.
+    let frame = frame.or_else(|| {
+        let [a, b] = [m.start, m.goal].map(|p| (p[0].to_radians(), p[1].to_radians()));
+        radius_m.and_then(|r| EnuFrame::about(a, b, r)).map(|f| FrameFile::local_enu(&f))
+    });
     let mut line = Line {
         id: m.id.clone(),
         terrain: entry.id.clone(),
         start: m.start,
         goal: m.goal,
+        frame,
         status: String::new(),
         hop_count: None,
         total_takeoff_speed: None,

@@ -243,12 +243,10 @@ pub fn merge(
     if let Some(manifest) = &manifest {
         let batch = Batch::load(manifest)?;
         // A merge holds every line already; the ids of the manifest are no more.
-        let all: Vec<String> = batch
-            .missions()
-            .iter()
-            .map(|x| x.map(|x| x.id))
-            .collect::<Result<_, _>>()
-            .map_err(|source| BatchError::Draw { path: manifest.clone(), source })?;
+        let all: Vec<String> =
+            batch.missions().iter().map(|x| x.map(|x| x.id)).collect::<Result<_, _>>().map_err(
+                |source| BatchError::Draw { path: manifest.clone(), source: Box::new(source) },
+            )?;
         let ids: Vec<&str> = all.iter().map(String::as_str).collect();
         let known: HashMap<&str, usize> = ids.iter().enumerate().map(|(i, id)| (*id, i)).collect();
         if let Some(f) = found.values().find(|f| !known.contains_key(f.line.id.as_str())) {

@@ -86,7 +86,7 @@ impl Batch {
     }
 
     fn draw_error(&self, source: DrawError) -> BatchError {
-        BatchError::Draw { path: self.path.clone(), source }
+        BatchError::Draw { path: self.path.clone(), source: Box::new(source) }
     }
 
     /// The missions of `shard` (all without one) whose ids are not in `done`, in order, made
@@ -225,9 +225,31 @@ impl<'a> Missions<'a> {
     }
 }
 
+/// The point `angle_rad` along the great circle from (longitude, latitude) `from_deg` that
+/// leaves it at `heading_rad` counter-clockwise from east, (longitude, latitude) deg; the
+/// longitude continues `from_deg`'s across +-180 deg (179.9 and 0.2 deg east: 180.1).
+#[must_use]
+pub fn along_great_circle_deg(
+    from_deg: (f64, f64),
+    angle_rad: f64,
+    heading_rad: f64,
+) -> (f64, f64) {
+    let (lon, lat) = (from_deg.0.to_radians(), from_deg.1.to_radians());
+    let ((sd, cd), (sl, cl), (sh, ch)) =
+        (angle_rad.sin_cos(), lat.sin_cos(), heading_rad.sin_cos());
+    let lat_to = (sl * cd + cl * sd * sh).clamp(-1.0, 1.0).asin();
+    let lon_to = lon + (ch * sd * cl).atan2(cd - sl * lat_to.sin());
+    (lon_to.to_degrees(), lat_to.to_degrees())
+}
+
 /// Mission `n` of `[[generate]]` entry `gi`: draws until both ends lie on the surface; a
 /// terrain too small for the distances (or too full of holes) is an error of the manifest, and
 /// so is a corridor DEM whose heights cannot be read at a drawn point.
+///
+/// The start is uniform over the terrain's extent (on a geographic DEM uniform in longitude
+/// and latitude degrees), the distance uniform between the entry's, the heading uniform; on a
+/// geographic DEM the goal is that distance along the great circle of the body's sphere
+/// (height 0) from the start. The same draws from the seed on either kind of DEM.
 fn draw(
     gi: usize,
     g: &manifest::GenerateEntry,
@@ -236,6 +258,7 @@ fn draw(
     rng: &mut ChaCha12Rng,
 ) -> Result<Mission, DrawError> {
     let (x0, x1, y0, y1) = terrain.extent();
+    let radius_m = terrain.radius_m();
     let error = |read| DrawError {
         entry: gi,
         terrain: g.terrain.clone(),
@@ -243,6 +266,7 @@ fn draw(
         min_distance: g.min_distance,
         max_distance: g.max_distance,
         extent: (x0, x1, y0, y1),
+        geographic: radius_m.is_some(),
         read,
     };
     let height = |x, y| terrain.height_at(x, y).map_err(|e| error(Some(Arc::new(e))));
@@ -250,7 +274,10 @@ fn draw(
         let (sx, sy) = (rng.random_range(x0..=x1), rng.random_range(y0..=y1));
         let d = rng.random_range(g.min_distance..=g.max_distance);
         let a = rng.random_range(0.0..std::f64::consts::TAU);
-        let (gx, gy) = (sx + d * a.cos(), sy + d * a.sin());
+        let (gx, gy) = match radius_m {
+            None => (sx + d * a.cos(), sy + d * a.sin()),
+            Some(r) => along_great_circle_deg((sx, sy), d / r, a),
+        };
         // The goal is looked up only for a start on the surface: the draws are the same.
         let Some(sz) = height(sx, sy)? else { continue };
         if let Some(gz) = height(gx, gy)? {
@@ -259,4 +286,31 @@ fn draw(
         }
     }
     Err(error(None))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::line::great_circle_m;
+
+    #[test]
+    fn a_goal_along_a_great_circle_is_its_distance_away_and_continues_across_180_deg() {
+        let r = 3_396_190.0;
+        let mut rng = ChaCha12Rng::seed_from_u64(4);
+        for _ in 0..2000 {
+            let from = (rng.random_range(-180.0..180.0), rng.random_range(-89.9..89.9));
+            let d = rng.random_range(1.0..500.0);
+            let a = rng.random_range(0.0..std::f64::consts::TAU);
+            let to = along_great_circle_deg(from, d / r, a);
+            let got = great_circle_m([from.0, from.1, 0.0], [to.0, to.1, 0.0], r);
+            assert!((got - d).abs() < 1e-6, "{from:?} {d} {a}: {got}");
+            assert!((to.0 - from.0).abs() < 180.0, "{from:?} -> {to:?}: no wrap");
+        }
+        // East along the equator, across the antimeridian: 180.1, not -179.9.
+        let to = along_great_circle_deg((179.9, 0.0), 0.2_f64.to_radians(), 0.0);
+        assert!((to.0 - 180.1).abs() < 1e-9 && to.1.abs() < 1e-9, "{to:?}");
+        // North is a quarter turn from east.
+        let to = along_great_circle_deg((10.0, 20.0), 1e-3, std::f64::consts::FRAC_PI_2);
+        assert!((to.0 - 10.0).abs() < 1e-12 && to.1 > 20.0, "{to:?}");
+    }
 }

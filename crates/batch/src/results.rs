@@ -154,6 +154,7 @@ mod tests {
             terrain: "t".to_owned(),
             start: [0.0; 3],
             goal: [30.0, 40.0, 0.0],
+            frame: None,
             status: "feasible".to_owned(),
             hop_count: Some(2),
             total_takeoff_speed: Some(9.5),

@@ -128,6 +128,7 @@ mod tests {
             terrain: "t".to_owned(),
             start: [0.0; 3],
             goal: [distance_m, 0.0, 0.0],
+            frame: None,
             status: status.to_owned(),
             hop_count: hops,
             total_takeoff_speed: None,

@@ -1,12 +1,19 @@
 //! The terrains of a batch: each loaded once and shared by its missions, except a GeoTIFF too
-//! large to hold whole, which each mission reads by its own corridor.
+//! large to hold whole, which each mission reads by its own corridor; a DEM in longitude and
+//! latitude becomes, for each mission, its corridor in the local ENU frame about the mission.
 
 use std::path::PathBuf;
 
 use saltus_format::manifest::TerrainEntry;
-use saltus_terrain::geotiff::{GeoTiffHeader, read_geotiff_header, read_geotiff_window};
+use saltus_format::scenario::Scenario;
+use saltus_geom::Chain;
+use saltus_mission::{Geographic, MissionError, slice_and_chain};
+use saltus_slice::{Slice, corridor_geographic};
+use saltus_terrain::geotiff::{GeoTiffHeader, read_dem_window, read_geotiff_header};
 use saltus_terrain::raster::PngScale;
-use saltus_terrain::{Extent, LoadOptions, Terrain, TerrainError};
+use saltus_terrain::{
+    Dem, DemWindow, Extent, GeoExtent, GeographicDem, Grid, LoadOptions, Terrain, TerrainError,
+};
 
 /// A GeoTIFF of more samples than this is read by each mission's corridor, never whole: the
 /// limit of a whole read (2^28). (A corridor keeps the whole grid's indices, so its lines are
@@ -34,7 +41,8 @@ impl Default for LoadRule {
 pub struct CorridorDem {
     /// The file.
     pub path: PathBuf,
-    /// Its size and geo-referencing.
+    /// Its size and geo-referencing (in degrees, with the body's radius, for a geographic
+    /// GeoTIFF).
     pub header: GeoTiffHeader,
 }
 
@@ -45,6 +53,24 @@ pub enum BatchTerrain {
     Whole(Terrain),
     /// A GeoTIFF of which each mission reads only its corridor, as `saltus plan` does.
     Corridor(CorridorDem),
+    /// A DEM in longitude and latitude loaded whole (a geographic GeoTIFF under the rule, a
+    /// PDS4 product): each mission converts its corridor into the local ENU frame about it.
+    Geographic(GeographicDem),
+}
+
+/// A mission's terrain, slice and chain: what `saltus_mission::Mission::prepare` makes of
+/// it, on the batch's shared terrain where it has one.
+pub struct Prepared<'a> {
+    /// The scenario, its start and goal in the frame the mission is planned in.
+    pub scenario: Scenario,
+    /// The terrain it is planned on.
+    pub terrain: Held<'a>,
+    /// On a geographic DEM: the ENU frame, and s and g as given.
+    pub geographic: Option<Geographic>,
+    /// The slice from start to goal.
+    pub slice: Slice,
+    /// Its chain with the scenario's limits.
+    pub chain: Chain,
 }
 
 impl BatchTerrain {
@@ -63,11 +89,10 @@ impl BatchTerrain {
             if let Ok(header) = read_geotiff_header(path)
                 && header.samples() > rule.corridor_above_samples
             {
+                let c = CorridorDem { path: path.clone(), header };
                 let e = header.extent();
-                let (x, y) = (0.5 * (e.x_min_m + e.x_max_m), 0.5 * (e.y_min_m + e.y_max_m));
-                let centre = Extent { x_min_m: x, x_max_m: x, y_min_m: y, y_max_m: y };
-                read_geotiff_window(path, Some(&centre))?;
-                return Ok(Self::Corridor(CorridorDem { path: path.clone(), header }));
+                c.read_cell(0.5 * (e.x_min_m + e.x_max_m), 0.5 * (e.y_min_m + e.y_max_m))?;
+                return Ok(Self::Corridor(c));
             }
         }
         let png = entry.raster.map(|r| PngScale {
@@ -75,67 +100,89 @@ impl BatchTerrain {
             z_scale_m: r.z_scale,
             z_offset_m: r.z_offset,
         });
-        Terrain::load(path, &LoadOptions { png }).map(Self::Whole)
+        Ok(match Terrain::load_dem(path, &LoadOptions { png }, None)? {
+            Dem::Projected(t) => Self::Whole(t),
+            Dem::Geographic(d) => Self::Geographic(d),
+        })
     }
 
-    /// The horizontal extent (x min, x max, y min, y max), m: of a corridor DEM from its
-    /// header, the same numbers as the whole grid's.
+    /// The body's radius, m, of a DEM in longitude and latitude; `None` for one in metres.
     #[must_use]
-    pub fn extent(&self) -> (f64, f64, f64, f64) {
+    pub fn radius_m(&self) -> Option<f64> {
         match self {
-            Self::Whole(t) => t.extent(),
-            Self::Corridor(c) => {
-                let e = c.header.extent();
-                (e.x_min_m, e.x_max_m, e.y_min_m, e.y_max_m)
-            }
+            Self::Whole(_) => None,
+            Self::Corridor(c) => c.header.radius_m,
+            Self::Geographic(d) => Some(d.radius_m),
         }
     }
 
-    /// The height of the surface at (x, y), `None` off the terrain or over a hole: of a
-    /// corridor DEM from the few samples around the point, bit for bit what the whole grid
-    /// gives.
+    /// The horizontal extent (x min, x max, y min, y max), m, or for a geographic DEM
+    /// (longitude min, max, latitude min, max), deg: of a corridor DEM from its header, the
+    /// same numbers as the whole grid's.
+    #[must_use]
+    pub fn extent(&self) -> (f64, f64, f64, f64) {
+        let e = match self {
+            Self::Whole(t) => return t.extent(),
+            Self::Corridor(c) => c.header.extent(),
+            Self::Geographic(d) => d.grid.extent(),
+        };
+        (e.x_min_m, e.x_max_m, e.y_min_m, e.y_max_m)
+    }
+
+    /// The height of the surface at (x, y) (for a geographic DEM longitude and latitude, deg),
+    /// `None` off the terrain or over a hole: of a corridor DEM from the few samples around
+    /// the point, bit for bit what the whole grid gives.
     ///
     /// # Errors
     /// The [`TerrainError`] of a window that cannot be read.
     pub fn height_at(&self, x: f64, y: f64) -> Result<Option<f64>, TerrainError> {
         match self {
             Self::Whole(t) => Ok(t.height_at(x, y)),
-            Self::Corridor(c) => c.height_at(x, y),
+            Self::Corridor(c) => Ok(c.read_cell(x, y)?.height_at(x, y)),
+            Self::Geographic(d) => Ok(d.grid.height_at(x, y)),
         }
     }
 
-    /// The terrain a mission from `start` to `goal` plans on: the shared one, or a corridor
-    /// DEM's window under `saltus_slice::corridor(start, goal)`, exactly what
-    /// `saltus_mission::Mission::prepare` reads for `saltus plan`.
+    /// The terrain, slice and chain of the mission of `scenario` (its start and goal in the
+    /// terrain's coordinates), exactly what `saltus_mission::Mission::prepare` makes of it for
+    /// `saltus plan`: on the shared terrain; on a corridor DEM's window under the mission's
+    /// corridor, read for it; on a geographic DEM, its corridor converted into the local ENU
+    /// frame about the mission (the scenario's start and goal then in that frame).
     ///
     /// # Errors
-    /// The [`TerrainError`] of the window (one that misses the DEM gives its extent).
-    pub fn for_mission(&self, start: [f64; 3], goal: [f64; 3]) -> Result<Held<'_>, TerrainError> {
-        match self {
-            Self::Whole(t) => Ok(Held::Shared(t)),
-            Self::Corridor(c) => {
-                let corridor = saltus_slice::corridor(start, goal);
-                let window =
-                    Terrain::load_window(&c.path, &LoadOptions { png: None }, Some(&corridor))?;
-                Ok(Held::Own(window))
+    /// The [`MissionError`] of the window, the frame, the slice or the rules.
+    pub fn prepare(&self, mut scenario: Scenario) -> Result<Prepared<'_>, MissionError> {
+        let (terrain, geographic) = match self {
+            Self::Whole(t) => (Held::Shared(t), None),
+            Self::Corridor(_) => {
+                let m = saltus_mission::Mission::prepare(scenario)?;
+                let terrain = Held::Own(m.terrain);
+                let (scenario, geographic, slice, chain) =
+                    (m.scenario, m.geographic, m.slice, m.chain);
+                return Ok(Prepared { scenario, terrain, geographic, slice, chain });
             }
-        }
+            Self::Geographic(dem) => {
+                let w = corridor_geographic(scenario.start, scenario.goal, dem.radius_m);
+                let grid = dem.cut(&w).map_err(MissionError::Terrain)?;
+                let part = GeographicDem { grid, radius_m: dem.radius_m, path: dem.path.clone() };
+                let (mesh, geo) = saltus_mission::in_enu(&mut scenario, &part)?;
+                (Held::Own(mesh), Some(geo))
+            }
+        };
+        let (slice, chain) = slice_and_chain(&scenario, &terrain)?;
+        Ok(Prepared { scenario, terrain, geographic, slice, chain })
     }
 }
 
 impl CorridorDem {
-    /// The height at (x, y) from the window of the cell that holds it: a window keeps the
-    /// whole grid's indices, so the cell, its fractions and its four samples are the whole
-    /// grid's.
-    fn height_at(&self, x: f64, y: f64) -> Result<Option<f64>, TerrainError> {
+    /// The window of the cell that holds (x, y) (the whole grid's cell, clamped as it clamps:
+    /// far off the raster the window of its edge cell), which keeps the whole grid's indices:
+    /// its height at (x, y) is the whole grid's.
+    fn read_cell(&self, x: f64, y: f64) -> Result<Grid, TerrainError> {
         let h = &self.header;
         let ((x0, y0), (dx, dy)) = (h.origin_m, h.spacing_m);
         let (i, j) = ((x - x0) / dx, (y0 - y) / dy);
-        if !(i.is_finite() && j.is_finite()) {
-            return Ok(None);
-        }
-        // The cell the whole grid would use (clamped as it clamps); far off the raster the
-        // window of its edge cell answers None as the whole grid does.
+        let (i, j) = (if i.is_finite() { i } else { 0.0 }, if j.is_finite() { j } else { 0.0 });
         let c = i.floor().clamp(0.0, (h.cols - 2) as f64);
         let r = j.floor().clamp(0.0, (h.rows - 2) as f64);
         let cell = Extent {
@@ -144,7 +191,15 @@ impl CorridorDem {
             y_min_m: y0 - (r + 1.0) * dy,
             y_max_m: y0 - r * dy,
         };
-        Ok(read_geotiff_window(&self.path, Some(&cell))?.height_at(x, y))
+        let region = |_| GeoExtent::of_grid(&cell);
+        let window = DemWindow { projected: cell, geographic: &region };
+        Ok(match read_dem_window(&self.path, Some(&window))? {
+            Dem::Projected(Terrain::Grid(g)) => g,
+            Dem::Geographic(d) => d.grid,
+            Dem::Projected(Terrain::Mesh(_)) => {
+                return Err(TerrainError::format(&self.path, "a GeoTIFF read as a mesh"));
+            }
+        })
     }
 }
 

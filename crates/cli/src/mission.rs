@@ -178,13 +178,7 @@ pub fn plan_file(m: &Mission, plan: &Plan) -> PlanFile {
             h.landing_geographic = h.landing_3d.map(|p| g.frame.to_geographic_deg(p));
         }
     }
-    file.frame = geo.map(|g| FrameFile {
-        kind: "local ENU".to_owned(),
-        origin_lon_deg: g.frame.origin_lon_rad.to_degrees(),
-        origin_lat_deg: g.frame.origin_lat_rad.to_degrees(),
-        origin_height_m: 0.0,
-        body_radius_m: g.frame.radius_m,
-    });
+    file.frame = geo.map(|g| FrameFile::local_enu(&g.frame));
     file.slice = Some(SliceFile {
         terrain: m.scenario.terrain.display().to_string(),
         start_3d: m.slice.start,

@@ -313,6 +313,20 @@ pub struct FrameFile {
     pub body_radius_m: f64,
 }
 
+impl FrameFile {
+    /// The local ENU frame `frame` (its origin on the sphere), in degrees.
+    #[must_use]
+    pub fn local_enu(frame: &saltus_terrain::EnuFrame) -> Self {
+        Self {
+            kind: "local ENU".to_owned(),
+            origin_lon_deg: frame.origin_lon_rad.to_degrees(),
+            origin_lat_deg: frame.origin_lat_rad.to_degrees(),
+            origin_height_m: 0.0,
+            body_radius_m: frame.radius_m,
+        }
+    }
+}
+
 fn xz(p: Point2) -> [f64; 2] {
     [p.x, p.z]
 }

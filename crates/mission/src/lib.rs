@@ -119,11 +119,8 @@ impl Mission {
         let (terrain, geographic) = match dem {
             Dem::Projected(terrain) => (terrain, None),
             Dem::Geographic(dem) => {
-                let geo = geographic_frame(&scenario, &dem)?;
-                (scenario.start, scenario.goal) =
-                    (geo.frame.to_enu_deg(s), geo.frame.to_enu_deg(g));
-                let mesh = dem.to_mesh(&geo.frame).map_err(MissionError::Terrain)?;
-                (Terrain::Mesh(mesh), Some(geo))
+                let (mesh, geo) = in_enu(&mut scenario, &dem)?;
+                (mesh, Some(geo))
             }
         };
         let (slice, chain) = slice_and_chain(&scenario, &terrain)?;
@@ -145,6 +142,26 @@ impl Mission {
     pub fn lift(&self, plan: &Plan) -> Vec<Hop3d> {
         lift(plan, &self.slice, self.chain.gravity())
     }
+}
+
+/// A mission on a geographic DEM (of it, at least the mission's corridor under
+/// `saltus_slice::corridor_geographic`) in the local ENU frame about it: the scenario's start
+/// and goal, [longitude deg, latitude deg, height m], become ENU points, and the DEM a mesh in
+/// that frame. What [`Mission::prepare`] does with a geographic DEM, and `saltus batch` with
+/// each mission on one.
+///
+/// # Errors
+/// [`MissionError::Slice`] for an end outside the DEM, [`MissionError::Terrain`] for antipodal
+/// ends or a DEM that cannot be converted.
+pub fn in_enu(
+    scenario: &mut Scenario,
+    dem: &GeographicDem,
+) -> Result<(Terrain, Geographic), MissionError> {
+    let geo = geographic_frame(scenario, dem)?;
+    (scenario.start, scenario.goal) =
+        (geo.frame.to_enu_deg(scenario.start), geo.frame.to_enu_deg(scenario.goal));
+    let mesh = dem.to_mesh(&geo.frame).map_err(MissionError::Terrain)?;
+    Ok((Terrain::Mesh(mesh), geo))
 }
 
 /// The ENU frame of a mission on a geographic DEM, once s and g are known to be on it.

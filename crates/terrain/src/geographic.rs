@@ -103,7 +103,17 @@ impl GeographicDem {
     /// A [`TerrainError::Format`] giving the DEM's extent when `w` misses it or holds only
     /// holes.
     pub fn window(self, w: &GeoExtent) -> Result<Self, TerrainError> {
-        let grid = self.grid.window(&w.as_grid_extent()).ok_or_else(|| {
+        let grid = self.cut(w)?;
+        Ok(Self { grid, ..self })
+    }
+
+    /// [`GeographicDem::window`] of a DEM kept whole: the window's grid (a window of the same
+    /// DEM, its samples at the same positions, bit for bit).
+    ///
+    /// # Errors
+    /// As [`GeographicDem::window`].
+    pub fn cut(&self, w: &GeoExtent) -> Result<Grid, TerrainError> {
+        self.grid.window(&w.as_grid_extent()).ok_or_else(|| {
             TerrainError::format(
                 &self.path,
                 format!(
@@ -111,8 +121,7 @@ impl GeographicDem {
                     self.extent()
                 ),
             )
-        })?;
-        Ok(Self { grid, ..self })
+        })
     }
 
     /// The DEM in the ENU frame `frame` as a triangle mesh: every sample converted exactly

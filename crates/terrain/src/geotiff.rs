@@ -156,9 +156,9 @@ fn refuse_geographic(path: &Path) -> TerrainError {
         path,
         "GeoKeyDirectory (34735): GTModelTypeGeoKey (1024) is 2 (geographic: longitude and \
          latitude in degrees), not metres, where this reader needs projected metres: \
-         `saltus plan`, `saltus run` and `saltus slice` read geographic DEMs (in a local \
-         east-north-up frame), `saltus batch` does not yet; reproject it to a local projection \
-         first, e.g. `gdalwarp -t_srs \"+proj=eqc +lat_ts=<latitude> +lon_0=<longitude> \
+         `saltus plan`, `saltus run`, `saltus slice` and `saltus batch` read geographic DEMs \
+         (in a local east-north-up frame); elsewhere reproject it to a local projection first, \
+         e.g. `gdalwarp -t_srs \"+proj=eqc +lat_ts=<latitude> +lon_0=<longitude> \
          +R=<body radius in m>\" in.tif out.tif` (3396190 m for Mars)",
     )
 }
@@ -372,6 +372,9 @@ pub struct GeoTiffHeader {
     pub origin_m: (f64, f64),
     /// Column and row spacing, m (y decreases by the row spacing from one row to the next).
     pub spacing_m: (f64, f64),
+    /// For a geographic raster (GTModelTypeGeoKey = 2, whose `origin_m` and `spacing_m` are
+    /// then longitude and latitude degrees), the body's radius, m; `None` for projected metres.
+    pub radius_m: Option<f64>,
 }
 
 impl GeoTiffHeader {
@@ -402,7 +405,8 @@ impl GeoTiffHeader {
 ///
 /// # Errors
 /// [`TerrainError::Io`] when the file cannot be opened or read; [`TerrainError::Format`] when it
-/// is not a TIFF, is smaller than 2 x 2 samples, or has no or bad geo-referencing.
+/// is not a TIFF, is smaller than 2 x 2 samples, or has no or bad geo-referencing (for a
+/// geographic raster, no body radius).
 pub fn read_geotiff_header(path: &Path) -> Result<GeoTiffHeader, TerrainError> {
     let mut decoder = open(path)?;
     let (width, height) = decoder.dimensions().map_err(tiff_error(path))?;
@@ -411,7 +415,8 @@ pub fn read_geotiff_header(path: &Path) -> Result<GeoTiffHeader, TerrainError> {
         return Err(grid_error(path, GridError::TooSmall { cols, rows }));
     }
     let geo = georeference(path, &mut decoder, tiff_error(path))?;
-    Ok(GeoTiffHeader { cols, rows, origin_m: geo.origin, spacing_m: geo.spacing })
+    let radius_m = geo.geographic.transpose()?;
+    Ok(GeoTiffHeader { cols, rows, origin_m: geo.origin, spacing_m: geo.spacing, radius_m })
 }
 
 /// Which raw samples are holes: NaN, and the GDAL_NODATA value.

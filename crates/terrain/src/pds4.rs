@@ -416,8 +416,8 @@ pub fn read_pds4(path: &Path) -> Result<Grid, TerrainError> {
         None => Ok(grid),
         Some(why) => Err(Label { path }.err(format!(
             "{why}: the product is in longitude and latitude degrees, not metres, where this \
-             reader needs projected metres: `saltus plan`, `saltus run` and `saltus slice` read \
-             geographic DEMs (in a local east-north-up frame), `saltus batch` does not yet; or \
+             reader needs projected metres: `saltus plan`, `saltus run`, `saltus slice` and \
+             `saltus batch` read geographic DEMs (in a local east-north-up frame); elsewhere \
              reproject it (gdalwarp -t_srs with an equirectangular or polar stereographic SRS)"
         ))),
     }
