@@ -23,13 +23,23 @@ fn height(lon: f64, lat: f64) -> f64 {
     0.05 * R * lat.to_radians().cos() * (lon - LON0).to_radians()
 }
 
-/// A geographic GeoTIFF of the surface, PixelIsArea, with GeoKeys `keys` (after the model
-/// type, the raster type and a user-defined GeographicTypeGeoKey) and GeoDoubleParams
-/// `doubles`.
-fn geographic_tiff(keys: &[u16], doubles: &[f64]) -> Vec<u8> {
-    let s = step();
+/// A geographic DEM to write: `size` (columns, rows) samples from the north-west one at
+/// (longitude, latitude) `first`, deg, every `spacing` (longitude, latitude) deg, tied
+/// PixelIsArea or (`point`) PixelIsPoint, heights `z(lon, lat)` m.
+struct GeoDem<'a> {
+    size: (u32, u32),
+    first: (f64, f64),
+    spacing: (f64, f64),
+    point: bool,
+    z: &'a dyn Fn(f64, f64) -> f64,
+}
+
+/// The GeoTIFF of `d` with GeoKeys `keys` (after the model type, the raster type and a
+/// user-defined GeographicTypeGeoKey) and GeoDoubleParams `doubles`.
+fn geo_tiff(d: &GeoDem, keys: &[u16], doubles: &[f64]) -> Vec<u8> {
+    let ((lon0, lat0), (sx, sy)) = (d.first, d.spacing);
     let mut dir: Vec<u16> = vec![1, 1, 0, 3 + (keys.len() / 4) as u16];
-    dir.extend([1024, 0, 1, 2, 1025, 0, 1, 1, 2048, 0, 1, 32767]);
+    dir.extend([1024, 0, 1, 2, 1025, 0, 1, if d.point { 2 } else { 1 }, 2048, 0, 1, 32767]);
     dir.extend_from_slice(keys);
     let shorts: TiffField =
         (3, dir.len() as u32, dir.iter().flat_map(|v| v.to_le_bytes()).collect());
@@ -38,9 +48,23 @@ fn geographic_tiff(keys: &[u16], doubles: &[f64]) -> Vec<u8> {
         let bytes = doubles.iter().flat_map(|v| v.to_le_bytes()).collect();
         extra.push((34736, (12, doubles.len() as u32, bytes)));
     }
-    let value = |c: u32, r: u32| height(LON0 + f64::from(c) * s, LAT0 - f64::from(r) * s) as f32;
-    let tie = [0.0, 0.0, 0.0, LON0 - s / 2.0, LAT0 + s / 2.0, 0.0];
-    tiff_tagged(N, N, 1, value, (&[s, s, 0.0], &tie), &extra)
+    let value = |c: u32, r: u32| (d.z)(lon0 + f64::from(c) * sx, lat0 - f64::from(r) * sy) as f32;
+    let half = if d.point { 0.0 } else { 0.5 };
+    let tie = [0.0, 0.0, 0.0, lon0 - half * sx, lat0 + half * sy, 0.0];
+    tiff_tagged(d.size.0, d.size.1, 1, value, (&[sx, sy, 0.0], &tie), &extra)
+}
+
+/// A geographic GeoTIFF of the surface, PixelIsArea, with GeoKeys `keys` and GeoDoubleParams
+/// `doubles` (as [`geo_tiff`]).
+fn geographic_tiff(keys: &[u16], doubles: &[f64]) -> Vec<u8> {
+    let dem = GeoDem {
+        size: (N, N),
+        first: (LON0, LAT0),
+        spacing: (step(), step()),
+        point: false,
+        z: &height,
+    };
+    geo_tiff(&dem, keys, doubles)
 }
 
 /// The geographic GeoTIFF of the surface with Mars' radius, as `mars-geo.tif` in `dir`.
@@ -275,4 +299,117 @@ fn a_batch_on_a_geographic_geotiff_gives_each_mission_the_plan_of_saltus_plan() 
 
     // The summary's distance bands are in metres along the surface, not degrees.
     assert!(summary.contains("25-50") && summary.contains("200-225"), "{summary}");
+}
+
+/// Mars' radius as GeogSemiMajorAxisGeoKey.
+const RADIUS_KEY: [u16; 4] = [2057, 34736, 1, 0];
+
+/// A DEM of Mars' sphere itself (every height 0), PixelIsPoint, as `name` in `dir` (see
+/// [`GeoDem`] for the sizes).
+fn sphere_tiff(dir: &Dir, name: &str, size: (u32, u32), first: (f64, f64), spacing: (f64, f64)) {
+    let dem = GeoDem { size, first, spacing, point: true, z: &|_, _| 0.0 };
+    std::fs::write(dir.file(name), geo_tiff(&dem, &RADIUS_KEY, &[R])).unwrap();
+}
+
+#[test]
+#[expect(clippy::float_cmp, reason = "longitudes shifted by whole turns are exact")]
+fn a_dem_across_the_antimeridian_plans_with_longitudes_given_either_way() {
+    // 300 samples at 1 m from 179.9975 deg: the DEM spans 179.9975 to 180.0025 deg. A mission
+    // to 180.0017 deg plans the same, to the bit, with its goal given as -179.9983 deg.
+    let dir = Dir::new();
+    let lon0 = 179.9975;
+    let z = move |lon: f64, lat: f64| 0.05 * R * lat.to_radians().cos() * (lon - lon0).to_radians();
+    let at = |first: f64, c: f64, r: f64| {
+        let (lon, lat) = (first + c * step(), LAT0 - r * step());
+        [lon, lat, z(lon - first + lon0, lat)]
+    };
+    let tif = |first: f64| {
+        let ground = move |lon: f64, lat: f64| z(lon - first + lon0, lat);
+        let size = (N, N);
+        let dem = GeoDem {
+            size,
+            first: (first, LAT0),
+            spacing: (step(), step()),
+            point: false,
+            z: &ground,
+        };
+        geo_tiff(&dem, &RADIUS_KEY, &[R])
+    };
+    std::fs::write(dir.file("east.tif"), tif(lon0)).unwrap();
+    let (s, g) = (at(lon0, 100.25, 150.5), at(lon0, 250.25, 125.5));
+    assert!(s[0] < 180.0 && g[0] > 180.0, "{s:?} {g:?}");
+    let west = [g[0] - 360.0, g[1], g[2]];
+    assert_eq!(west[0] + 360.0, g[0], "the shift is exact");
+    let mut plans = Vec::new();
+    for (name, goal) in [("as-written.toml", g), ("west.toml", west)] {
+        dir.write(name, &scenario("east.tif", s, goal, ""));
+        let run = dir.run(&["plan", name, "--json"]);
+        assert_eq!(run.code, 0, "{name}: {}", run.stderr);
+        plans.push(run.json());
+    }
+    assert_eq!(plans[0]["feasible"], true, "{}", plans[0]);
+    for key in ["frame", "hops", "chain", "total_takeoff_speed", "hop_count"] {
+        assert_eq!(plans[0][key], plans[1][key], "{key}");
+    }
+    close(num(&plans[0]["frame"]["origin_lon_deg"]), 180.0, 2e-3, "the frame at 180 deg");
+    // The goal as given, in the plan: west of -179.99 deg.
+    assert_eq!(xyz(&plans[1]["slice"]["goal_geographic"]), west);
+
+    // The same ground written from -180.0025 deg: a mission given east of 179.99 deg plans.
+    let first = lon0 - 360.0;
+    std::fs::write(dir.file("west.tif"), tif(first)).unwrap();
+    let (s, g) = (at(first, 100.25, 150.5), at(first, 250.25, 125.5));
+    let east = [s[0] + 360.0, s[1], s[2]];
+    dir.write("east.toml", &scenario("west.tif", east, g, ""));
+    let run = dir.run(&["plan", "east.toml", "--json"]);
+    assert_eq!(run.code, 0, "{}", run.stderr);
+    let plan = run.json();
+    assert_eq!(plan["hop_count"], plans[0]["hop_count"], "{plan}");
+    let (a, b) = (num(&plan["total_takeoff_speed"]), num(&plans[0]["total_takeoff_speed"]));
+    close(a, b, 1e-9 * b, "the same ground, written 360 deg apart");
+}
+
+#[test]
+fn a_mission_the_long_way_round_a_dem_is_refused_naming_its_edge() {
+    // 1 deg samples from 0 to 359 deg: 358.5 -> 0.5 deg is 2 deg east across 0/360, where the
+    // DEM has no cell; within it, it is 358 deg west.
+    let dir = Dir::new();
+    sphere_tiff(&dir, "ring.tif", (360, 3), (0.0, 0.0), (1.0, 1.0));
+    dir.write("ring.toml", &scenario("ring.tif", [358.5, -1.0, 0.0], [0.5, -1.0, 0.0], ""));
+    refused(
+        &dir.run(&["plan", "ring.toml"]),
+        "across the edge",
+        &["ring.tif", "crosses the DEM's edge at longitude 359 deg", "longitude from 0 to 359 deg"],
+    );
+}
+
+#[test]
+fn missions_within_their_length_of_the_pole_plan_on_every_longitude() {
+    // A polar cap: latitude 90 down to 89.9961 deg every 1e-4 deg (6 m), longitude 0 to 360
+    // deg every 0.5 deg, on the sphere. The corridors reach the pole and take every longitude;
+    // "across" runs through the pole along the samples of longitudes 0 and 180 deg.
+    let dir = Dir::new();
+    sphere_tiff(&dir, "cap.tif", (721, 40), (0.0, 90.0), (0.5, 1e-4));
+    for (name, s, g) in [
+        ("across.toml", [0.0, 89.9995, 0.0], [180.0, 89.9995, 0.0]),
+        ("round.toml", [10.0, 89.9992, 0.0], [200.0, 89.9996, 0.0]),
+        ("by.toml", [350.0, 89.9993, 0.0], [80.0, 89.9990, 0.0]),
+    ] {
+        dir.write(name, &scenario("cap.tif", s, g, ""));
+        let run = dir.run(&["plan", name, "--json"]);
+        assert_eq!(run.code, 0, "{name}: {}", run.stderr);
+        let plan = run.json();
+        assert_eq!(plan["feasible"], true, "{name}: {plan}");
+        // The slice is the arc on the sphere; every hop stays on the cap.
+        let arc = arc_m(s, g);
+        close(num(&plan["slice"]["length_m"]), arc, 1e-6 * arc, name);
+        for h in plan["hops"].as_array().unwrap() {
+            for which in ["takeoff_geographic", "landing_geographic"] {
+                let p = xyz(&h[which]);
+                assert!(p[1] <= 90.0 && p[1] > 89.996 && p[2].abs() < 1e-3, "{name}: {p:?}");
+            }
+        }
+        let landed = xyz(&plan["hops"].as_array().unwrap().last().unwrap()["landing_geographic"]);
+        close(arc_m(landed, g), 0.0, 1e-6, "the last hop lands at g");
+    }
 }

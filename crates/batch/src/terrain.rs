@@ -8,7 +8,7 @@ use saltus_format::manifest::TerrainEntry;
 use saltus_format::scenario::Scenario;
 use saltus_geom::Chain;
 use saltus_mission::{Geographic, MissionError, slice_and_chain};
-use saltus_slice::{Slice, corridor_geographic};
+use saltus_slice::Slice;
 use saltus_terrain::geotiff::{GeoTiffHeader, read_dem_window, read_geotiff_header};
 use saltus_terrain::raster::PngScale;
 use saltus_terrain::{
@@ -162,7 +162,8 @@ impl BatchTerrain {
                 return Ok(Prepared { scenario, terrain, geographic, slice, chain });
             }
             Self::Geographic(dem) => {
-                let w = corridor_geographic(scenario.start, scenario.goal, dem.radius_m);
+                let (s, g, r) = (scenario.start, scenario.goal, dem.radius_m);
+                let w = saltus_mission::geographic_corridor(s, g, r, &dem.extent());
                 let grid = dem.cut(&w).map_err(MissionError::Terrain)?;
                 let part = GeographicDem { grid, radius_m: dem.radius_m, path: dem.path.clone() };
                 let (mesh, geo) = saltus_mission::in_enu(&mut scenario, &part)?;
@@ -191,7 +192,7 @@ impl CorridorDem {
             y_min_m: y0 - (r + 1.0) * dy,
             y_max_m: y0 - r * dy,
         };
-        let region = |_| GeoExtent::of_grid(&cell);
+        let region = |_: f64, _: &GeoExtent| GeoExtent::of_grid(&cell);
         let window = DemWindow { projected: cell, geographic: &region };
         Ok(match read_dem_window(&self.path, Some(&window))? {
             Dem::Projected(Terrain::Grid(g)) => g,

@@ -32,7 +32,9 @@ use saltus_montecarlo::success::{SliceModel, SuccessModel};
 use saltus_montecarlo::{ReplanError, Replanned};
 use saltus_slice::rules::{RuleError, Rules};
 use saltus_slice::{End, Slice, SliceError, SliceTolerances};
-use saltus_terrain::{Dem, DemWindow, EnuFrame, GeographicDem, LoadOptions, Terrain, TerrainError};
+use saltus_terrain::{
+    Dem, DemWindow, EnuFrame, GeoExtent, GeographicDem, LoadOptions, Terrain, TerrainError,
+};
 use saltus_verify::{CheckTolerances as CheckTolerances2d, HopClaim, check_path};
 
 /// Why a mission could not be prepared or planned.
@@ -111,7 +113,7 @@ impl Mission {
     pub fn prepare(mut scenario: Scenario) -> Result<Self, MissionError> {
         // Of a GeoTIFF only the mission's corridor is read: DEMs larger than memory plan too.
         let (s, g) = (scenario.start, scenario.goal);
-        let in_degrees = |radius_m| saltus_slice::corridor_geographic(s, g, radius_m);
+        let in_degrees = |radius_m, dem: &GeoExtent| geographic_corridor(s, g, radius_m, dem);
         let window = DemWindow { projected: saltus_slice::corridor(s, g), geographic: &in_degrees };
         let dem =
             Terrain::load_dem(&scenario.terrain, &LoadOptions { png: scenario.png }, Some(&window))
@@ -157,31 +159,92 @@ pub fn in_enu(
     scenario: &mut Scenario,
     dem: &GeographicDem,
 ) -> Result<(Terrain, Geographic), MissionError> {
-    let geo = geographic_frame(scenario, dem)?;
-    (scenario.start, scenario.goal) =
-        (geo.frame.to_enu_deg(scenario.start), geo.frame.to_enu_deg(scenario.goal));
+    let (geo, s, g) = geographic_frame(scenario, dem)?;
+    (scenario.start, scenario.goal) = (geo.frame.to_enu_deg(s), geo.frame.to_enu_deg(g));
     let mesh = dem.to_mesh(&geo.frame).map_err(MissionError::Terrain)?;
     Ok((Terrain::Mesh(mesh), geo))
 }
 
-/// The ENU frame of a mission on a geographic DEM, once s and g are known to be on it.
-fn geographic_frame(scenario: &Scenario, dem: &GeographicDem) -> Result<Geographic, MissionError> {
-    let extent = dem.extent();
-    for (which, p) in [(End::Start, scenario.start), (End::Goal, scenario.goal)] {
-        if !extent.contains(p[0], p[1]) {
-            let source =
-                SliceError::OutsideGeographicExtent { which, lon_deg: p[0], lat_deg: p[1], extent };
-            return Err(MissionError::Slice { terrain: scenario.terrain.clone(), source });
+/// The start and goal of a mission on a geographic DEM of `extent` (deg), on the sphere of
+/// `radius_m`, with their longitudes in the DEM's own numbers: each shifted by whole turns into
+/// the DEM's longitudes (-179.9 deg is 180.1 on a DEM from 179.5 to 180.5), so that the
+/// corridor in degrees and the DEM's indices need no wrapping.
+///
+/// # Errors
+/// [`SliceError::OutsideGeographicExtent`] for an end off the DEM (its longitude as given);
+/// [`SliceError::AcrossLongitudeEdge`] when both are on it but only the long way round (more
+/// than 180 deg apart in the DEM's longitudes), unless the corridor reaches a pole, where it
+/// takes every longitude of the DEM and the shorter way is inside it.
+pub fn on_dem_longitudes(
+    start: [f64; 3],
+    goal: [f64; 3],
+    extent: &GeoExtent,
+    radius_m: f64,
+) -> Result<([f64; 3], [f64; 3]), SliceError> {
+    let mut ends = [start, goal];
+    for (which, p) in [End::Start, End::Goal].into_iter().zip(&mut ends) {
+        let lon_deg = extent.wrap_lon_deg(p[0]);
+        if !extent.contains(lon_deg, p[1]) {
+            let (lon_deg, lat_deg, extent) = (p[0], p[1], *extent);
+            return Err(SliceError::OutsideGeographicExtent { which, lon_deg, lat_deg, extent });
         }
+        p[0] = lon_deg;
     }
-    let [s, g] = [scenario.start, scenario.goal].map(|p| (p[0].to_radians(), p[1].to_radians()));
+    let [s, g] = ends;
+    let reaches_pole =
+        || saltus_slice::corridor_geographic(s, g, radius_m).lon_min_deg == f64::NEG_INFINITY;
+    if (g[0] - s[0]).abs() > 180.0 && !reaches_pole() {
+        let edge_lon_deg = if g[0] > s[0] { extent.lon_min_deg } else { extent.lon_max_deg };
+        return Err(SliceError::AcrossLongitudeEdge {
+            start_lon_deg: s[0],
+            goal_lon_deg: g[0],
+            edge_lon_deg,
+            extent: *extent,
+        });
+    }
+    Ok((s, g))
+}
+
+/// The part of a geographic DEM (its extent `dem`, deg, on the sphere of `radius_m`) that a
+/// mission from `start` to `goal` reads: `saltus_slice::corridor_geographic` of the ends in
+/// the DEM's longitudes ([`on_dem_longitudes`]); for ends it refuses, the corridor of the ends
+/// as given (or, across the DEM's edge, of the start alone), so that the refusal comes after
+/// a small read, from [`in_enu`].
+#[must_use]
+pub fn geographic_corridor(
+    start: [f64; 3],
+    goal: [f64; 3],
+    radius_m: f64,
+    dem: &GeoExtent,
+) -> GeoExtent {
+    match on_dem_longitudes(start, goal, dem, radius_m) {
+        Ok((s, g)) => saltus_slice::corridor_geographic(s, g, radius_m),
+        Err(SliceError::AcrossLongitudeEdge { start_lon_deg, .. }) => {
+            let s = [start_lon_deg, start[1], start[2]];
+            saltus_slice::corridor_geographic(s, s, radius_m)
+        }
+        Err(_) => saltus_slice::corridor_geographic(start, goal, radius_m),
+    }
+}
+
+/// The ENU frame of a mission on a geographic DEM once s and g are known to be on it, and s
+/// and g in the DEM's longitudes.
+fn geographic_frame(
+    scenario: &Scenario,
+    dem: &GeographicDem,
+) -> Result<(Geographic, [f64; 3], [f64; 3]), MissionError> {
+    let (a, b) = on_dem_longitudes(scenario.start, scenario.goal, &dem.extent(), dem.radius_m)
+        .map_err(|source| MissionError::Slice { terrain: scenario.terrain.clone(), source })?;
+    let [s, g] = [a, b].map(|p| (p[0].to_radians(), p[1].to_radians()));
     let frame = EnuFrame::about(s, g, dem.radius_m).ok_or_else(|| {
         MissionError::Terrain(TerrainError::format(
             &dem.path,
             "the start and goal are antipodal on the body: no midpoint for the mission's frame",
         ))
     })?;
-    Ok(Geographic { frame, start_geographic: scenario.start, goal_geographic: scenario.goal })
+    let geo =
+        Geographic { frame, start_geographic: scenario.start, goal_geographic: scenario.goal };
+    Ok((geo, a, b))
 }
 
 /// The slice of `terrain` from the scenario's start to its goal, and its chain.

@@ -84,3 +84,35 @@ fn risk_aware_planners_planned_together_fly_what_each_flies_alone() {
     let other = together.replan(Planner::FewestHops, [923.0, 369.0, 54.61], 8);
     assert!(matches!(other, Err(saltus_montecarlo::ReplanError::Internal(_))), "{other:?}");
 }
+
+#[test]
+#[expect(clippy::float_cmp, reason = "longitudes shifted by whole turns are exact")]
+fn longitudes_are_taken_into_the_dems_own_and_the_long_way_round_is_refused() {
+    use saltus_mission::on_dem_longitudes;
+    use saltus_slice::{End, SliceError};
+    use saltus_terrain::GeoExtent;
+    let r = 3_396_190.0;
+    let across =
+        GeoExtent { lon_min_deg: 179.5, lon_max_deg: 180.5, lat_min_deg: 0.0, lat_max_deg: 1.0 };
+    // -179.8 deg is 180.2 on a DEM written from 179.5 to 180.5; ends already on it stay as given.
+    let (s, g) = on_dem_longitudes([179.9, 0.5, 0.0], [-179.8, 0.5, 0.0], &across, r).unwrap();
+    assert_eq!((s[0], g[0]), (179.9, -179.8 + 360.0));
+    let west = GeoExtent { lon_min_deg: -180.5, lon_max_deg: -179.5, ..across };
+    let (s, _) = on_dem_longitudes([179.9, 0.5, 0.0], [-179.8, 0.5, 0.0], &west, r).unwrap();
+    assert_eq!(s[0], 179.9 - 360.0);
+    assert!(matches!(
+        on_dem_longitudes([179.9, 0.5, 0.0], [178.0, 0.5, 0.0], &across, r),
+        Err(SliceError::OutsideGeographicExtent { which: End::Goal, lon_deg, .. }) if lon_deg == 178.0
+    ));
+    // Both ends on a DEM all round the body, but only the long way round.
+    let ring =
+        GeoExtent { lon_min_deg: 0.0, lon_max_deg: 359.0, lat_min_deg: -2.0, lat_max_deg: 0.0 };
+    assert!(matches!(
+        on_dem_longitudes([358.5, -1.0, 0.0], [0.5, -1.0, 0.0], &ring, r),
+        Err(SliceError::AcrossLongitudeEdge { edge_lon_deg, .. }) if edge_lon_deg == 359.0
+    ));
+    // Within the mission's length of a pole the corridor takes every longitude: no edge.
+    let cap =
+        GeoExtent { lon_min_deg: 0.0, lon_max_deg: 359.5, lat_min_deg: 89.99, lat_max_deg: 90.0 };
+    assert!(on_dem_longitudes([10.0, 89.9992, 0.0], [200.0, 89.9996, 0.0], &cap, r).is_ok());
+}

@@ -111,6 +111,24 @@ pub enum SliceError {
         /// The DEM's extent, deg.
         extent: GeoExtent,
     },
+    /// A mission on a geographic DEM whose ends are on it only the long way round: the
+    /// shorter way crosses the DEM's western or eastern edge (the seam of a DEM all round the
+    /// body), and the corridor cannot be cut across it.
+    #[error(
+        "the mission from longitude {start_lon_deg} deg to {goal_lon_deg} deg crosses the DEM's \
+         edge at longitude {edge_lon_deg} deg ({extent}): its shorter way round is off the DEM, \
+         and a corridor is cut from the DEM's longitudes without wrapping across its edges"
+    )]
+    AcrossLongitudeEdge {
+        /// The start's longitude in the DEM's range, deg.
+        start_lon_deg: f64,
+        /// The goal's, deg.
+        goal_lon_deg: f64,
+        /// The edge the shorter way crosses, deg.
+        edge_lon_deg: f64,
+        /// The DEM's extent, deg.
+        extent: GeoExtent,
+    },
     /// The line crosses a hole (no data).
     #[error(
         "the line from start to goal crosses a hole (no data) at u = {u_m:.3} m from the start"

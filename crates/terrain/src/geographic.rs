@@ -72,6 +72,19 @@ impl GeoExtent {
         (self.lon_min_deg..=self.lon_max_deg).contains(&lon_deg)
             && (self.lat_min_deg..=self.lat_max_deg).contains(&lat_deg)
     }
+
+    /// `lon_deg` shifted by whole turns into the extent's longitudes: itself when inside, else
+    /// the first of `lon_deg + 360 k` at or east of the western edge (a DEM written from 179.5
+    /// to 180.5 deg holds -179.8 deg as 180.2). Shifting by 360 deg is exact for longitudes
+    /// of a few turns at most.
+    #[must_use]
+    pub fn wrap_lon_deg(&self, lon_deg: f64) -> f64 {
+        if (self.lon_min_deg..=self.lon_max_deg).contains(&lon_deg) {
+            return lon_deg;
+        }
+        let turns = ((self.lon_min_deg - lon_deg) / 360.0).ceil();
+        if turns.is_finite() { lon_deg + 360.0 * turns } else { lon_deg }
+    }
 }
 
 /// The most samples of a geographic DEM converted into a mesh: 2^22 (2048 x 2048), about
@@ -152,6 +165,10 @@ impl GeographicDem {
             for c in 0..g.cols {
                 if let Some(h) = g.height(c, r) {
                     let (lon, lat) = g.position(c, r);
+                    // A pole is one point whatever the longitude: every sample of the row is
+                    // put there exactly, so that the cells around it close.
+                    #[expect(clippy::float_cmp, reason = "only a sample exactly at the pole")]
+                    let lon = if lat.abs() == 90.0 { 0.0 } else { lon };
                     index[r * g.cols + c] = u32::try_from(vertices.len()).map_err(|_| {
                         TerrainError::format(&self.path, "too many samples for a mesh")
                     })?;

@@ -115,7 +115,7 @@ pub fn read_geotiff(path: &Path) -> Result<Grid, TerrainError> {
 /// As [`read_geotiff`], and a [`TerrainError::Format`] giving the DEM's extent when the window
 /// misses the DEM.
 pub fn read_geotiff_window(path: &Path, window: Option<&Extent>) -> Result<Grid, TerrainError> {
-    let (grid, _) = read_window(path, |geographic| match geographic {
+    let (grid, _) = read_window(path, |geographic, _| match geographic {
         None => Ok(window.copied()),
         Some(_) => Err(refuse_geographic(path)),
     })?;
@@ -137,11 +137,13 @@ pub fn read_geotiff_window(path: &Path, window: Option<&Extent>) -> Result<Grid,
 /// As [`read_geotiff_window`], and for a geographic DEM a [`TerrainError::Format`] naming the
 /// key when the radius or the angular unit is missing or not usable.
 pub fn read_dem_window(path: &Path, window: Option<&DemWindow>) -> Result<Dem, TerrainError> {
-    let (grid, radius_m) = read_window(path, |geographic| {
+    let (grid, radius_m) = read_window(path, |geographic, dem| {
         Ok(match (geographic, window) {
             (_, None) => None,
             (None, Some(w)) => Some(w.projected),
-            (Some(r), Some(w)) => Some((w.geographic)(r).as_grid_extent()),
+            (Some(r), Some(w)) => {
+                Some((w.geographic)(r, &GeoExtent::of_grid(dem)).as_grid_extent())
+            }
         })
     })?;
     Ok(match radius_m {
@@ -167,7 +169,7 @@ fn refuse_geographic(path: &Path) -> TerrainError {
 /// for projected metres, the body's radius in metres for a geographic DEM), and that radius.
 fn read_window(
     path: &Path,
-    window: impl FnOnce(Option<f64>) -> Result<Option<Extent>, TerrainError>,
+    window: impl FnOnce(Option<f64>, &Extent) -> Result<Option<Extent>, TerrainError>,
 ) -> Result<(Grid, Option<f64>), TerrainError> {
     let tiff_error = tiff_error(path);
     let tiff_error = &tiff_error;
@@ -247,19 +249,19 @@ fn read_window(
     let compression = decoder.find_tag_unsigned::<u16>(Tag::Compression).map_err(tiff_error)?;
     check_compression(path, compression)?;
     let radius_m = geo.geographic.transpose()?;
-    let window = window(radius_m)?;
-    let window = window.as_ref();
-    let describe = |e: &Extent| match radius_m {
-        None => e.to_string(),
-        Some(_) => GeoExtent::of_grid(e).to_string(),
-    };
-
     let dem_extent = || Extent {
         x_min_m: geo.origin.0,
         x_max_m: geo.origin.0 + (cols - 1) as f64 * geo.spacing.0,
         y_min_m: geo.origin.1 - (rows - 1) as f64 * geo.spacing.1,
         y_max_m: geo.origin.1,
     };
+    let window = window(radius_m, &dem_extent())?;
+    let window = window.as_ref();
+    let describe = |e: &Extent| match radius_m {
+        None => e.to_string(),
+        Some(_) => GeoExtent::of_grid(e).to_string(),
+    };
+
     let (c_range, r_range) = match window {
         None => ((0, cols - 1), (0, rows - 1)),
         Some(w) => sample_range(cols, rows, geo.origin, geo.spacing, w).ok_or_else(|| {
@@ -1436,7 +1438,7 @@ mod tests {
                 &path,
                 Some(&DemWindow {
                     projected: Extent { x_min_m: 0.0, x_max_m: 0.0, y_min_m: 0.0, y_max_m: 0.0 },
-                    geographic: &move |r| {
+                    geographic: &move |r, _| {
                         assert_eq!(r, crate::test_support::MARS_M);
                         w
                     },

@@ -55,8 +55,9 @@ pub enum Dem {
 pub struct DemWindow<'a> {
     /// For a DEM in projected metres.
     pub projected: Extent,
-    /// For a DEM in degrees: the region, from the body's radius (m).
-    pub geographic: &'a dyn Fn(f64) -> GeoExtent,
+    /// For a DEM in degrees: the region, from the body's radius (m) and the whole DEM's
+    /// extent (deg).
+    pub geographic: &'a dyn Fn(f64, &GeoExtent) -> GeoExtent,
 }
 
 /// How a raster terrain file is read: PNG heightmaps need their scale, the others describe
@@ -147,7 +148,7 @@ impl Terrain {
             Some("xml") => match pds4::read_pds4_dem(path)? {
                 Dem::Geographic(d) => match window {
                     Some(w) => {
-                        let region = (w.geographic)(d.radius_m);
+                        let region = (w.geographic)(d.radius_m, &d.extent());
                         d.window(&region).map(Dem::Geographic)
                     }
                     None => Ok(Dem::Geographic(d)),
