@@ -145,16 +145,7 @@ impl Terrain {
         let ext = path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase);
         match ext.as_deref() {
             Some("tif" | "tiff") => geotiff::read_dem_window(path, window),
-            Some("xml") => match pds4::read_pds4_dem(path)? {
-                Dem::Geographic(d) => match window {
-                    Some(w) => {
-                        let region = (w.geographic)(d.radius_m, &d.extent());
-                        d.window(&region).map(Dem::Geographic)
-                    }
-                    None => Ok(Dem::Geographic(d)),
-                },
-                projected => Ok(projected),
-            },
+            Some("xml") => pds4::read_pds4_dem_window(path, window),
             _ => Self::load(path, options).map(Dem::Projected),
         }
     }

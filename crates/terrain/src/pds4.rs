@@ -32,10 +32,14 @@ use std::path::Path;
 
 use roxmltree::{Document, Node};
 
-use crate::Dem;
-use crate::grid::{Grid, TerrainError};
+use std::fs::File;
+use std::io::{Read, Seek, SeekFrom};
+
+use crate::geographic::GeoExtent;
+use crate::grid::{Extent, Grid, TerrainError, sample_range};
 use crate::pds3::{MAX_LABEL_BYTES, SampleFormat, SampleKind, data_file, read_head, read_span};
-use crate::raster::{check_size, grid_error};
+use crate::raster::{check_size, grid_error, io_error};
+use crate::{Dem, DemWindow};
 
 /// The element path of `node` from the root: `Product_Observational/File_Area_Observational/…`.
 fn element_path(node: Node) -> String {
@@ -411,7 +415,7 @@ fn geographic_cartography(
 /// equirectangular and polar stereographic, geographic coordinates, or an image that does not
 /// fit in its data file.
 pub fn read_pds4(path: &Path) -> Result<Grid, TerrainError> {
-    let (grid, geo) = read(path)?;
+    let (grid, geo) = read(path, |_, _| None)?;
     match geo.degrees {
         None => Ok(grid),
         Some(why) => Err(Label { path }.err(format!(
@@ -430,15 +434,36 @@ pub fn read_pds4(path: &Path) -> Result<Grid, TerrainError> {
 /// # Errors
 /// As [`read_pds4`], except that degrees are read.
 pub fn read_pds4_dem(path: &Path) -> Result<Dem, TerrainError> {
-    let (grid, geo) = read(path)?;
+    read_pds4_dem_window(path, None)
+}
+
+/// [`read_pds4_dem`] of only the part under `window`: its [`DemWindow::projected`] for a
+/// product in metres, its [`DemWindow::geographic`] for one in degrees. Only the image's rows
+/// under it are read, and of each only its columns (a window of the DEM, as a GeoTIFF's
+/// corridor is: the samples of the whole product at the same positions, bit for bit).
+///
+/// # Errors
+/// As [`read_pds4_dem`], and a [`TerrainError::Format`] giving the DEM's extent when the
+/// window misses it.
+pub fn read_pds4_dem_window(path: &Path, window: Option<&DemWindow>) -> Result<Dem, TerrainError> {
+    let (grid, geo) = read(path, |geo, dem| {
+        window.map(|w| match geo.degrees {
+            None => w.projected,
+            Some(_) => (w.geographic)(geo.radius_m, &GeoExtent::of_grid(dem)).as_grid_extent(),
+        })
+    })?;
     Ok(match geo.degrees {
         None => Dem::Projected(crate::Terrain::Grid(grid)),
         Some(_) => Dem::Geographic(crate::geographic::dem(path, grid, geo.radius_m)),
     })
 }
 
-/// The grid of a PDS4 product and its georeferencing.
-fn read(path: &Path) -> Result<(Grid, Geo), TerrainError> {
+/// The grid of a PDS4 product, or of the part of it under the window `window` gives for its
+/// georeferencing and the whole DEM's extent, and its georeferencing.
+fn read(
+    path: &Path,
+    window: impl FnOnce(&Geo, &Extent) -> Option<Extent>,
+) -> Result<(Grid, Geo), TerrainError> {
     let label = Label { path };
     let (head, len) = read_head(path)?;
     if len > MAX_LABEL_BYTES as u64 {
@@ -523,26 +548,92 @@ fn read(path: &Path) -> Result<(Grid, Geo), TerrainError> {
     }
     let special = Specials::read(&label, array)?;
     let geo = cartography(&label, &doc)?;
-    check_size(path, cols, rows)?;
-    let bytes = (cols * rows)
-        .checked_mul(format.bytes)
+    let dem = Extent {
+        x_min_m: geo.origin.0,
+        x_max_m: geo.origin.0 + (cols - 1) as f64 * geo.cell.0,
+        y_min_m: geo.origin.1 - (rows - 1) as f64 * geo.cell.1,
+        y_max_m: geo.origin.1,
+    };
+    let part = window(&geo, &dem);
+    let ((c0, c1), (r0, r1)) = match &part {
+        None => ((0, cols - 1), (0, rows - 1)),
+        Some(w) => sample_range(cols, rows, geo.origin, geo.cell, w).ok_or_else(|| {
+            let describe = |e: &Extent| match geo.degrees {
+                None => e.to_string(),
+                Some(_) => GeoExtent::of_grid(e).to_string(),
+            };
+            label.err(format!(
+                "the mission's corridor ({}) is outside the DEM ({})",
+                describe(w),
+                describe(&dem)
+            ))
+        })?,
+    };
+    let (wc, wr) = (c1 - c0 + 1, r1 - r0 + 1);
+    check_size(path, wc, wr)?;
+    // The whole image must be in the file, as a whole read needs it.
+    let bytes = cols
+        .checked_mul(rows)
+        .and_then(|n| n.checked_mul(format.bytes))
         .ok_or_else(|| label.err("the image does not fit in memory"))?;
-    let data = read_span(&data_path, offset, bytes as u64, || {
+    let what = || {
         format!(
             "a {cols} x {rows} image of {} ({bytes} bytes) from byte {offset} ({}/offset)",
             label.text(type_node),
             element_path(array)
         )
-    })?;
+    };
+    let data = if part.is_none() {
+        read_span(&data_path, offset, bytes as u64, what)?
+    } else {
+        read_rows(
+            &data_path,
+            (offset, bytes as u64),
+            cols * format.bytes,
+            (c0, wc),
+            (r0, wr),
+            format.bytes,
+            what,
+        )?
+    };
     let heights = data.chunks_exact(format.bytes).map(|b| {
         // The ISIS special flag of `decode` is not PDS4's: Special_Constants says which values
         // are holes.
         let raw = format.decode(b).map_or(f64::NAN, |(v, _)| v);
         (!special.is_hole(raw)).then_some(raw * scale + add)
     });
-    let grid = Grid::new(cols, rows, geo.origin, geo.cell, heights)
-        .map_err(|m| grid_error(&data_path, m))?;
-    Ok((grid, geo))
+    let grid =
+        Grid::new(wc, wr, geo.origin, geo.cell, heights).map_err(|m| grid_error(&data_path, m))?;
+    Ok((if part.is_some() { grid.cut_from(dem, geo.origin, (c0, r0)) } else { grid }, geo))
+}
+
+/// Columns `c0 .. c0 + wc` of rows `r0 .. r0 + wr` of an image of `row_bytes` per row at byte
+/// `image.0` of `path` (`image.1` bytes, all of which must be in the file), `sample` bytes a
+/// sample, row after row.
+fn read_rows(
+    path: &Path,
+    image: (u64, u64),
+    row_bytes: usize,
+    (c0, wc): (usize, usize),
+    (r0, wr): (usize, usize),
+    sample: usize,
+    what: impl Fn() -> String,
+) -> Result<Vec<u8>, TerrainError> {
+    let mut file = File::open(path).map_err(|e| io_error(path, e))?;
+    let file_len = file.metadata().map_err(|e| io_error(path, e))?.len();
+    if image.0.checked_add(image.1).is_none_or(|end| end > file_len) {
+        return Err(TerrainError::format(
+            path,
+            format!("the file has {file_len} bytes, too few for {}: it is truncated", what()),
+        ));
+    }
+    let mut data = vec![0u8; wc * wr * sample];
+    for (k, row) in data.chunks_exact_mut(wc * sample).enumerate() {
+        let at = image.0 + ((r0 + k) * row_bytes + c0 * sample) as u64;
+        file.seek(SeekFrom::Start(at)).map_err(|e| io_error(path, e))?;
+        file.read_exact(row).map_err(|e| io_error(path, e))?;
+    }
+    Ok(data)
 }
 
 /// The (lines, samples) of the array's two `Axis_Array`s: `Line` first, `Sample` fastest.
@@ -866,6 +957,73 @@ mod tests {
              </cart:Horizontal_Coordinate_System_Definition></cart:Spatial_Reference_Information>\n\
              </cart:Cartography></Discipline_Area>"
         )
+    }
+
+    #[test]
+    fn a_windowed_read_gives_the_window_of_the_whole_product_to_the_bit() {
+        use crate::test_support::{mars_slope, message, samples};
+        let d = dir();
+        let n = 41;
+        let (lon0, lat0) = (137.4, -4.6);
+        let (step, height) = mars_slope(n, lon0);
+        let z = samples(n, (lon0, lat0), step, &height);
+        let mut bytes = vec![7u8; 24];
+        bytes.extend(z.iter().flat_map(|v| v.to_le_bytes()));
+        save(&d, "w.img", &bytes);
+        let f32_type = "<data_type>IEEE754LSBSingle</data_type>";
+        let corner = (lon0 - step / 2.0, lat0 + step / 2.0);
+        let radius = "<cart:a_axis_radius unit=\"km\">3396.19</cart:a_axis_radius>\
+                      <cart:longitude_direction>Positive East</cart:longitude_direction>";
+        let geographic = geographic_cart(step, corner, radius);
+        let projected = cart("Equirectangular", RES_1M, "-10001.0", "-1789.482");
+        for cartography in [geographic, projected] {
+            let xml = label("w.img", 24, n, n, f32_type, "", &cartography);
+            let path = save(&d, "w.xml", xml.as_bytes());
+            let whole = match read_pds4_dem(&path).unwrap() {
+                Dem::Geographic(g) => g.grid,
+                Dem::Projected(crate::Terrain::Grid(g)) => g,
+                Dem::Projected(_) => panic!("a mesh"),
+            };
+            let e = whole.extent();
+            let (w, h) = (e.x_max_m - e.x_min_m, e.y_max_m - e.y_min_m);
+            for (fx, fy, fw, fh) in [
+                (0.3, 0.2, 0.2, 0.3),
+                (0.0, 0.0, 0.05, 0.05),
+                (-0.5, 0.7, 0.9, 0.9),
+                (-1.0, -1.0, 3.0, 3.0),
+            ] {
+                let part = Extent {
+                    x_min_m: e.x_min_m + fx * w,
+                    x_max_m: e.x_min_m + (fx + fw) * w,
+                    y_min_m: e.y_min_m + fy * h,
+                    y_max_m: e.y_min_m + (fy + fh) * h,
+                };
+                let region = move |_: f64, _: &GeoExtent| GeoExtent::of_grid(&part);
+                let window = DemWindow { projected: part, geographic: &region };
+                let got = match read_pds4_dem_window(&path, Some(&window)).unwrap() {
+                    Dem::Geographic(g) => g.grid,
+                    Dem::Projected(crate::Terrain::Grid(g)) => g,
+                    Dem::Projected(_) => panic!("a mesh"),
+                };
+                assert_eq!(Some(&got), whole.window(&part).as_ref(), "{part}");
+                assert_eq!(got.dem_extent(), whole.extent());
+            }
+            let away = Extent { x_min_m: e.x_max_m + w, x_max_m: e.x_max_m + 2.0 * w, ..e };
+            let region = move |_: f64, _: &GeoExtent| GeoExtent::of_grid(&away);
+            let window = DemWindow { projected: away, geographic: &region };
+            let Err(err) = read_pds4_dem_window(&path, Some(&window)) else { panic!("missed") };
+            assert!(message(&err).contains("is outside the DEM"), "{err}");
+        }
+        // A window of a truncated product is refused as a whole read refuses it.
+        save(&d, "w.img", &bytes[..bytes.len() - 4]);
+        let xml =
+            label("w.img", 24, n, n, f32_type, "", &cart("Equirectangular", RES_1M, "0", "0"));
+        let path = save(&d, "w.xml", xml.as_bytes());
+        let e = Extent { x_min_m: 0.0, x_max_m: 1.0, y_min_m: -1.0, y_max_m: 0.0 };
+        let region = move |_: f64, _: &GeoExtent| GeoExtent::of_grid(&e);
+        let window = DemWindow { projected: e, geographic: &region };
+        let Err(err) = read_pds4_dem_window(&path, Some(&window)) else { panic!("truncated") };
+        assert!(message(&err).contains("truncated"), "{err}");
     }
 
     #[test]
