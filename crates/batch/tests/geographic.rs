@@ -1,0 +1,100 @@
+//! A batch on a geographic PDS4 product: loaded whole and shared, each mission's line what
+//! `saltus plan` plans (which reads only the product's rows under the corridor).
+
+#![allow(clippy::unwrap_used, reason = "a failing test should stop loudly")]
+
+use saltus_batch::{Batch, BatchTerrain, run_one};
+
+/// Mars' radius, m.
+const R: f64 = 3_396_190.0;
+
+/// A PDS4 label of a `n` x `n` float32 image `img` in longitude and latitude from the
+/// north-west corner (`west`, `north`) deg, every `step` deg, on Mars.
+fn label(img: &str, n: usize, (west, north): (f64, f64), step: f64) -> String {
+    let el = |name: &str, body: &str| format!("<{name}>{body}</{name}>");
+    let deg = |name: &str, v: f64| format!("<cart:{name} unit=\"deg\">{v:?}</cart:{name}>");
+    let bounds = deg("west_bounding_coordinate", west) + &deg("north_bounding_coordinate", north);
+    let geographic = deg("latitude_resolution", step) + &deg("longitude_resolution", step);
+    let model = format!("<cart:a_axis_radius unit=\"m\">{R:?}</cart:a_axis_radius>")
+        + &el("cart:longitude_direction", "Positive East");
+    let system = el("cart:Geographic", &geographic) + &el("cart:Geodetic_Model", &model);
+    let cartography = el("cart:Spatial_Domain", &el("cart:Bounding_Coordinates", &bounds))
+        + &el(
+            "cart:Spatial_Reference_Information",
+            &el("cart:Horizontal_Coordinate_System_Definition", &system),
+        );
+    let axis = |name: &str, k: usize| {
+        el(
+            "Axis_Array",
+            &(el("axis_name", name)
+                + &el("elements", &n.to_string())
+                + &el("sequence_number", &k.to_string())),
+        )
+    };
+    let array = el("offset", "0")
+        + &el("axes", "2")
+        + &el("axis_index_order", "Last Index Fastest")
+        + &el("Element_Array", &el("data_type", "IEEE754LSBSingle"))
+        + &axis("Line", 1)
+        + &axis("Sample", 2);
+    let area = el("File", &el("file_name", img)) + &el("Array_2D_Image", &array);
+    let body = el("Identification_Area", &el("logical_identifier", "urn:nasa:pds:test:geo"))
+        + &el("Observation_Area", &el("Discipline_Area", &el("cart:Cartography", &cartography)))
+        + &el("File_Area_Observational", &area);
+    format!(
+        "<?xml version=\"1.0\"?><Product_Observational xmlns=\"http://pds.nasa.gov/pds4/pds/v1\" \
+         xmlns:cart=\"http://pds.nasa.gov/pds4/cart/v1\">{body}</Product_Observational>"
+    )
+}
+
+#[test]
+fn a_batch_on_a_geographic_pds4_product_plans_each_mission_as_saltus_plan() {
+    let dir = tempfile::tempdir().unwrap();
+    // 400 x 400 samples 1 m apart at Jezero, hills a few metres high.
+    let (n, step, west, north) = (400, (1.0 / R).to_degrees(), 77.4, 18.45);
+    let z = |c: usize, r: usize| {
+        let (x, y) = (c as f64, r as f64);
+        (-2500.0 + 2.0 * (x / 23.0).sin() * (y / 31.0).cos() + 0.8 * (x / 7.0 + y / 11.0).sin())
+            as f32
+    };
+    let bytes: Vec<u8> = (0..n * n).flat_map(|i| z(i % n, i / n).to_le_bytes()).collect();
+    std::fs::write(dir.path().join("geo.img"), bytes).unwrap();
+    std::fs::write(dir.path().join("geo.xml"), label("geo.img", n, (west, north), step)).unwrap();
+    let root = concat!(env!("CARGO_MANIFEST_DIR"), "/../..");
+    let manifest = dir.path().join("m.toml");
+    std::fs::write(
+        &manifest,
+        format!(
+            "scenario = \"{root}/configs/demo.toml\"\n\
+             terrain = [{{ id = \"geo\", path = \"geo.xml\" }}]\n\
+             generate = [{{ terrain = \"geo\", count = 12, seed = 2, min_distance = 20.0, \
+             max_distance = 80.0 }}]\n"
+        ),
+    )
+    .unwrap();
+    let batch = Batch::load(&manifest).unwrap();
+    assert!(matches!(batch.terrains[0], BatchTerrain::Geographic(_)));
+    let mut feasible = 0;
+    for m in batch.missions().iter().map(|m| m.unwrap()) {
+        let line = run_one(&batch, &m, None);
+        let mut s = batch.manifest.scenario.clone();
+        (s.start, s.goal, s.terrain) = (m.start, m.goal, batch.manifest.terrains[0].path.clone());
+        let mission = saltus_mission::Mission::prepare(s).unwrap();
+        let frame = line.frame.as_ref().unwrap();
+        let geo = mission.geographic.unwrap();
+        assert_eq!(frame, &saltus_format::plan::FrameFile::local_enu(&geo.frame), "{}", m.id);
+        let plan = mission.plan(false).unwrap();
+        if plan.is_feasible() {
+            feasible += 1;
+            assert_eq!(line.status, "feasible", "{line:?}");
+            assert_eq!(line.hop_count, Some(plan.hops().len()), "{}", m.id);
+            assert_eq!(line.total_takeoff_speed, Some(plan.total_takeoff_speed()), "{}", m.id);
+            assert_eq!(line.points_per_segment, Some(plan.points_per_segment), "{}", m.id);
+        } else {
+            assert_eq!(line.status, "infeasible", "{line:?}");
+        }
+        let d = line.distance_m();
+        assert!((20.0 - 1e-6..=80.0 + 1e-6).contains(&d), "{}: {d} m", m.id);
+    }
+    assert!(feasible >= 6, "{feasible} feasible of 12");
+}
