@@ -23,13 +23,23 @@ fn height(lon: f64, lat: f64) -> f64 {
     0.05 * R * lat.to_radians().cos() * (lon - LON0).to_radians()
 }
 
-/// A geographic GeoTIFF of the surface, PixelIsArea, with GeoKeys `keys` (after the model
-/// type, the raster type and a user-defined GeographicTypeGeoKey) and GeoDoubleParams
-/// `doubles`.
-fn geographic_tiff(keys: &[u16], doubles: &[f64]) -> Vec<u8> {
-    let s = step();
+/// A geographic DEM to write: `size` (columns, rows) samples from the north-west one at
+/// (longitude, latitude) `first`, deg, every `spacing` (longitude, latitude) deg, tied
+/// PixelIsArea or (`point`) PixelIsPoint, heights `z(lon, lat)` m.
+struct GeoDem<'a> {
+    size: (u32, u32),
+    first: (f64, f64),
+    spacing: (f64, f64),
+    point: bool,
+    z: &'a dyn Fn(f64, f64) -> f64,
+}
+
+/// The GeoTIFF of `d` with GeoKeys `keys` (after the model type, the raster type and a
+/// user-defined GeographicTypeGeoKey) and GeoDoubleParams `doubles`.
+fn geo_tiff(d: &GeoDem, keys: &[u16], doubles: &[f64]) -> Vec<u8> {
+    let ((lon0, lat0), (sx, sy)) = (d.first, d.spacing);
     let mut dir: Vec<u16> = vec![1, 1, 0, 3 + (keys.len() / 4) as u16];
-    dir.extend([1024, 0, 1, 2, 1025, 0, 1, 1, 2048, 0, 1, 32767]);
+    dir.extend([1024, 0, 1, 2, 1025, 0, 1, if d.point { 2 } else { 1 }, 2048, 0, 1, 32767]);
     dir.extend_from_slice(keys);
     let shorts: TiffField =
         (3, dir.len() as u32, dir.iter().flat_map(|v| v.to_le_bytes()).collect());
@@ -38,9 +48,29 @@ fn geographic_tiff(keys: &[u16], doubles: &[f64]) -> Vec<u8> {
         let bytes = doubles.iter().flat_map(|v| v.to_le_bytes()).collect();
         extra.push((34736, (12, doubles.len() as u32, bytes)));
     }
-    let value = |c: u32, r: u32| height(LON0 + f64::from(c) * s, LAT0 - f64::from(r) * s) as f32;
-    let tie = [0.0, 0.0, 0.0, LON0 - s / 2.0, LAT0 + s / 2.0, 0.0];
-    tiff_tagged(N, N, 1, value, (&[s, s, 0.0], &tie), &extra)
+    let value = |c: u32, r: u32| (d.z)(lon0 + f64::from(c) * sx, lat0 - f64::from(r) * sy) as f32;
+    let half = if d.point { 0.0 } else { 0.5 };
+    let tie = [0.0, 0.0, 0.0, lon0 - half * sx, lat0 + half * sy, 0.0];
+    tiff_tagged(d.size.0, d.size.1, 1, value, (&[sx, sy, 0.0], &tie), &extra)
+}
+
+/// A geographic GeoTIFF of the surface, PixelIsArea, with GeoKeys `keys` and GeoDoubleParams
+/// `doubles` (as [`geo_tiff`]).
+fn geographic_tiff(keys: &[u16], doubles: &[f64]) -> Vec<u8> {
+    let dem = GeoDem {
+        size: (N, N),
+        first: (LON0, LAT0),
+        spacing: (step(), step()),
+        point: false,
+        z: &height,
+    };
+    geo_tiff(&dem, keys, doubles)
+}
+
+/// The geographic GeoTIFF of the surface with Mars' radius, as `mars-geo.tif` in `dir`.
+fn mars_geo(dir: &Dir) {
+    let tif = dir.file("mars-geo.tif");
+    std::fs::write(tif, geographic_tiff(&[2057, 34736, 1, 0], &[R])).unwrap();
 }
 
 /// A point of the DEM, [lon deg, lat deg, h m], at (column, row) fractions of samples.
@@ -75,8 +105,7 @@ fn arc_m(a: [f64; 3], b: [f64; 3]) -> f64 {
 #[test]
 fn a_mission_on_a_geographic_geotiff_is_planned_in_a_local_enu_frame() {
     let dir = Dir::new();
-    let tif = dir.write("mars-geo.tif", "");
-    std::fs::write(&tif, geographic_tiff(&[2057, 34736, 1, 0], &[R])).unwrap();
+    mars_geo(&dir);
     // 30 m east and 25 m north, in the DEM's own coordinates.
     let (s, g) = (on_dem(100.25, 150.5), on_dem(130.25, 125.5));
     dir.write("geo.toml", &scenario("mars-geo.tif", s, g, ""));
@@ -173,4 +202,214 @@ fn a_geographic_dem_without_a_radius_or_a_goal_off_it_is_refused_in_degrees() {
             "latitude from -4.60",
         ],
     );
+}
+
+/// The lines of a results file, sorted by id, each without its wall time.
+fn result_lines(dir: &Dir, name: &str) -> Vec<Value> {
+    let text = std::fs::read_to_string(dir.file(name)).unwrap();
+    let mut lines: Vec<Value> = text
+        .lines()
+        .map(|l| {
+            let mut v: Value = serde_json::from_str(l).unwrap();
+            v.as_object_mut().unwrap().remove("time_s");
+            v
+        })
+        .collect();
+    lines.sort_by_key(|l| l["id"].as_str().unwrap().to_owned());
+    lines
+}
+
+#[test]
+fn a_batch_on_a_geographic_geotiff_gives_each_mission_the_plan_of_saltus_plan() {
+    let dir = Dir::new();
+    mars_geo(&dir);
+    let (s, g) = (on_dem(100.25, 150.5), on_dem(130.25, 125.5));
+    dir.write("defaults.toml", &scenario("unused.tif", s, g, ""));
+    let point = |p: [f64; 3]| format!("[{:?}, {:?}, {:?}]", p[0], p[1], p[2]);
+    dir.write(
+        "m.toml",
+        &format!(
+            "scenario = \"defaults.toml\"\n\
+             terrain = [{{ id = \"geo\", path = \"mars-geo.tif\" }}]\n\
+             mission = [{{ id = \"a\", terrain = \"geo\", start = {}, goal = {} }},\n\
+             {{ id = \"off\", terrain = \"geo\", start = {}, goal = {} }}]\n\
+             generate = [{{ terrain = \"geo\", count = 8, seed = 11, min_distance = 15.0, \
+             max_distance = 40.0 }}]\n",
+            point(s),
+            point(g),
+            point(s),
+            point(on_dem(f64::from(N) + 19.0, 125.0)),
+        ),
+    );
+    let (mut runs, mut summary) = (Vec::new(), String::new());
+    for (out, extra) in [
+        ("whole.jsonl", &["--jobs", "2"][..]),
+        ("one-job.jsonl", &["--jobs", "1"][..]),
+        ("corridors.jsonl", &["--corridors"][..]),
+    ] {
+        let run = dir.run(&[&["batch", "m.toml", "--out", out][..], extra].concat());
+        assert_eq!(run.code, 0, "{out}: {}", run.stderr);
+        runs.push(result_lines(&dir, out));
+        summary = run.stdout;
+    }
+    // The same lines, byte for byte, whatever the jobs, and read by corridors.
+    assert_eq!(runs[0], runs[1], "--jobs 1");
+    assert_eq!(runs[0], runs[2], "--corridors");
+    let lines = &runs[0];
+    assert_eq!(lines.len(), 10);
+    let off = lines.iter().find(|l| l["id"] == "off").unwrap();
+    assert_eq!(off["status"], "error", "{off}");
+    assert!(off["reason"].as_str().unwrap().contains("outside the terrain"), "{off}");
+
+    let mut feasible = 0;
+    for l in lines.iter().filter(|l| l["id"] != "off") {
+        let frame = &l["frame"];
+        assert_eq!(frame["kind"], "local ENU", "{l}");
+        close(num(&frame["body_radius_m"]), R, 0.0, "the radius of the file");
+        let (a, b) = (xyz(&l["start"]), xyz(&l["goal"]));
+        if l["id"] != "a" {
+            // Drawn in degrees on the DEM, 15 to 40 m apart along the sphere.
+            let d = arc_m(a, b);
+            assert!((15.0 - 1e-6..=40.0 + 1e-6).contains(&d), "{d} m: {l}");
+            for p in [a, b] {
+                close(p[2], height(p[0], p[1]), 1e-6, "drawn on the surface");
+            }
+        }
+        // `saltus plan` of the same mission: the same frame, hops, speeds and resolution.
+        let name = format!("{}.toml", l["id"].as_str().unwrap());
+        dir.write(&name, &scenario("mars-geo.tif", a, b, ""));
+        let run = dir.run(&["plan", &name, "--json"]);
+        let plan = run.json();
+        assert_eq!(&plan["frame"], frame, "{l}");
+        match l["status"].as_str().unwrap() {
+            "feasible" => {
+                feasible += 1;
+                assert_eq!(run.code, 0, "{}", run.stderr);
+                assert_eq!(plan["hop_count"], l["hop_count"], "{l}");
+                assert_eq!(plan["total_takeoff_speed"], l["total_takeoff_speed"], "{l}");
+                assert_eq!(plan["points_per_segment"], l["points_per_segment"], "{l}");
+            }
+            other => {
+                assert_eq!(plan["feasible"], false, "{other}: {l} vs {plan}");
+                assert_eq!(plan["reason"], l["reason"], "{l}");
+            }
+        }
+    }
+    assert!(feasible >= 5, "{feasible} feasible: {lines:?}");
+
+    // The summary's distance bands are in metres along the surface, not degrees.
+    assert!(summary.contains("25-50") && summary.contains("200-225"), "{summary}");
+}
+
+/// Mars' radius as GeogSemiMajorAxisGeoKey.
+const RADIUS_KEY: [u16; 4] = [2057, 34736, 1, 0];
+
+/// A DEM of Mars' sphere itself (every height 0), PixelIsPoint, as `name` in `dir` (see
+/// [`GeoDem`] for the sizes).
+fn sphere_tiff(dir: &Dir, name: &str, size: (u32, u32), first: (f64, f64), spacing: (f64, f64)) {
+    let dem = GeoDem { size, first, spacing, point: true, z: &|_, _| 0.0 };
+    std::fs::write(dir.file(name), geo_tiff(&dem, &RADIUS_KEY, &[R])).unwrap();
+}
+
+#[test]
+#[expect(clippy::float_cmp, reason = "longitudes shifted by whole turns are exact")]
+fn a_dem_across_the_antimeridian_plans_with_longitudes_given_either_way() {
+    // 300 samples at 1 m from 179.9975 deg: the DEM spans 179.9975 to 180.0025 deg. A mission
+    // to 180.0017 deg plans the same, to the bit, with its goal given as -179.9983 deg.
+    let dir = Dir::new();
+    let lon0 = 179.9975;
+    let z = move |lon: f64, lat: f64| 0.05 * R * lat.to_radians().cos() * (lon - lon0).to_radians();
+    let at = |first: f64, c: f64, r: f64| {
+        let (lon, lat) = (first + c * step(), LAT0 - r * step());
+        [lon, lat, z(lon - first + lon0, lat)]
+    };
+    let tif = |first: f64| {
+        let ground = move |lon: f64, lat: f64| z(lon - first + lon0, lat);
+        let size = (N, N);
+        let dem = GeoDem {
+            size,
+            first: (first, LAT0),
+            spacing: (step(), step()),
+            point: false,
+            z: &ground,
+        };
+        geo_tiff(&dem, &RADIUS_KEY, &[R])
+    };
+    std::fs::write(dir.file("east.tif"), tif(lon0)).unwrap();
+    let (s, g) = (at(lon0, 100.25, 150.5), at(lon0, 250.25, 125.5));
+    assert!(s[0] < 180.0 && g[0] > 180.0, "{s:?} {g:?}");
+    let west = [g[0] - 360.0, g[1], g[2]];
+    assert_eq!(west[0] + 360.0, g[0], "the shift is exact");
+    let mut plans = Vec::new();
+    for (name, goal) in [("as-written.toml", g), ("west.toml", west)] {
+        dir.write(name, &scenario("east.tif", s, goal, ""));
+        let run = dir.run(&["plan", name, "--json"]);
+        assert_eq!(run.code, 0, "{name}: {}", run.stderr);
+        plans.push(run.json());
+    }
+    assert_eq!(plans[0]["feasible"], true, "{}", plans[0]);
+    for key in ["frame", "hops", "chain", "total_takeoff_speed", "hop_count"] {
+        assert_eq!(plans[0][key], plans[1][key], "{key}");
+    }
+    close(num(&plans[0]["frame"]["origin_lon_deg"]), 180.0, 2e-3, "the frame at 180 deg");
+    // The goal as given, in the plan: west of -179.99 deg.
+    assert_eq!(xyz(&plans[1]["slice"]["goal_geographic"]), west);
+
+    // The same ground written from -180.0025 deg: a mission given east of 179.99 deg plans.
+    let first = lon0 - 360.0;
+    std::fs::write(dir.file("west.tif"), tif(first)).unwrap();
+    let (s, g) = (at(first, 100.25, 150.5), at(first, 250.25, 125.5));
+    let east = [s[0] + 360.0, s[1], s[2]];
+    dir.write("east.toml", &scenario("west.tif", east, g, ""));
+    let run = dir.run(&["plan", "east.toml", "--json"]);
+    assert_eq!(run.code, 0, "{}", run.stderr);
+    let plan = run.json();
+    assert_eq!(plan["hop_count"], plans[0]["hop_count"], "{plan}");
+    let (a, b) = (num(&plan["total_takeoff_speed"]), num(&plans[0]["total_takeoff_speed"]));
+    close(a, b, 1e-9 * b, "the same ground, written 360 deg apart");
+}
+
+#[test]
+fn a_mission_the_long_way_round_a_dem_is_refused_naming_its_edge() {
+    // 1 deg samples from 0 to 359 deg: 358.5 -> 0.5 deg is 2 deg east across 0/360, where the
+    // DEM has no cell; within it, it is 358 deg west.
+    let dir = Dir::new();
+    sphere_tiff(&dir, "ring.tif", (360, 3), (0.0, 0.0), (1.0, 1.0));
+    dir.write("ring.toml", &scenario("ring.tif", [358.5, -1.0, 0.0], [0.5, -1.0, 0.0], ""));
+    refused(
+        &dir.run(&["plan", "ring.toml"]),
+        "across the edge",
+        &["ring.tif", "crosses the DEM's edge at longitude 359 deg", "longitude from 0 to 359 deg"],
+    );
+}
+
+#[test]
+fn missions_within_their_length_of_the_pole_plan_on_every_longitude() {
+    // A polar cap: latitude 90 down to 89.9961 deg every 1e-4 deg (6 m), longitude 0 to 360
+    // deg every 0.5 deg, on the sphere. The corridors reach the pole and take every longitude;
+    // "across" runs through the pole along the samples of longitudes 0 and 180 deg.
+    let dir = Dir::new();
+    sphere_tiff(&dir, "cap.tif", (721, 40), (0.0, 90.0), (0.5, 1e-4));
+    for (name, s, g) in [
+        ("across.toml", [0.0, 89.9995, 0.0], [180.0, 89.9995, 0.0]),
+        ("round.toml", [10.0, 89.9992, 0.0], [200.0, 89.9996, 0.0]),
+        ("by.toml", [350.0, 89.9993, 0.0], [80.0, 89.9990, 0.0]),
+    ] {
+        dir.write(name, &scenario("cap.tif", s, g, ""));
+        let run = dir.run(&["plan", name, "--json"]);
+        assert_eq!(run.code, 0, "{name}: {}", run.stderr);
+        let plan = run.json();
+        assert_eq!(plan["feasible"], true, "{name}: {plan}");
+        // The slice is the arc on the sphere; every hop stays on the cap.
+        let arc = arc_m(s, g);
+        close(num(&plan["slice"]["length_m"]), arc, 1e-6 * arc, name);
+        for h in plan["hops"].as_array().unwrap() {
+            for which in ["takeoff_geographic", "landing_geographic"] {
+                let p = xyz(&h[which]);
+                assert!(p[1] <= 90.0 && p[1] > 89.996 && p[2].abs() < 1e-3, "{name}: {p:?}");
+            }
+        }
+        let landed = xyz(&plan["hops"].as_array().unwrap().last().unwrap()["landing_geographic"]);
+        close(arc_m(landed, g), 0.0, 1e-6, "the last hop lands at g");
+    }
 }

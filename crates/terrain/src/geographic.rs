@@ -72,6 +72,19 @@ impl GeoExtent {
         (self.lon_min_deg..=self.lon_max_deg).contains(&lon_deg)
             && (self.lat_min_deg..=self.lat_max_deg).contains(&lat_deg)
     }
+
+    /// `lon_deg` shifted by whole turns into the extent's longitudes: itself when inside, else
+    /// the first of `lon_deg + 360 k` at or east of the western edge (a DEM written from 179.5
+    /// to 180.5 deg holds -179.8 deg as 180.2). Shifting by 360 deg is exact for longitudes
+    /// of a few turns at most.
+    #[must_use]
+    pub fn wrap_lon_deg(&self, lon_deg: f64) -> f64 {
+        if (self.lon_min_deg..=self.lon_max_deg).contains(&lon_deg) {
+            return lon_deg;
+        }
+        let turns = ((self.lon_min_deg - lon_deg) / 360.0).ceil();
+        if turns.is_finite() { lon_deg + 360.0 * turns } else { lon_deg }
+    }
 }
 
 /// The most samples of a geographic DEM converted into a mesh: 2^22 (2048 x 2048), about
@@ -103,7 +116,17 @@ impl GeographicDem {
     /// A [`TerrainError::Format`] giving the DEM's extent when `w` misses it or holds only
     /// holes.
     pub fn window(self, w: &GeoExtent) -> Result<Self, TerrainError> {
-        let grid = self.grid.window(&w.as_grid_extent()).ok_or_else(|| {
+        let grid = self.cut(w)?;
+        Ok(Self { grid, ..self })
+    }
+
+    /// [`GeographicDem::window`] of a DEM kept whole: the window's grid (a window of the same
+    /// DEM, its samples at the same positions, bit for bit).
+    ///
+    /// # Errors
+    /// As [`GeographicDem::window`].
+    pub fn cut(&self, w: &GeoExtent) -> Result<Grid, TerrainError> {
+        self.grid.window(&w.as_grid_extent()).ok_or_else(|| {
             TerrainError::format(
                 &self.path,
                 format!(
@@ -111,8 +134,7 @@ impl GeographicDem {
                     self.extent()
                 ),
             )
-        })?;
-        Ok(Self { grid, ..self })
+        })
     }
 
     /// The DEM in the ENU frame `frame` as a triangle mesh: every sample converted exactly
@@ -143,6 +165,10 @@ impl GeographicDem {
             for c in 0..g.cols {
                 if let Some(h) = g.height(c, r) {
                     let (lon, lat) = g.position(c, r);
+                    // A pole is one point whatever the longitude: every sample of the row is
+                    // put there exactly, so that the cells around it close.
+                    #[expect(clippy::float_cmp, reason = "only a sample exactly at the pole")]
+                    let lon = if lat.abs() == 90.0 { 0.0 } else { lon };
                     index[r * g.cols + c] = u32::try_from(vertices.len()).map_err(|_| {
                         TerrainError::format(&self.path, "too many samples for a mesh")
                     })?;

@@ -115,7 +115,7 @@ pub fn read_geotiff(path: &Path) -> Result<Grid, TerrainError> {
 /// As [`read_geotiff`], and a [`TerrainError::Format`] giving the DEM's extent when the window
 /// misses the DEM.
 pub fn read_geotiff_window(path: &Path, window: Option<&Extent>) -> Result<Grid, TerrainError> {
-    let (grid, _) = read_window(path, |geographic| match geographic {
+    let (grid, _) = read_window(path, |geographic, _| match geographic {
         None => Ok(window.copied()),
         Some(_) => Err(refuse_geographic(path)),
     })?;
@@ -137,11 +137,13 @@ pub fn read_geotiff_window(path: &Path, window: Option<&Extent>) -> Result<Grid,
 /// As [`read_geotiff_window`], and for a geographic DEM a [`TerrainError::Format`] naming the
 /// key when the radius or the angular unit is missing or not usable.
 pub fn read_dem_window(path: &Path, window: Option<&DemWindow>) -> Result<Dem, TerrainError> {
-    let (grid, radius_m) = read_window(path, |geographic| {
+    let (grid, radius_m) = read_window(path, |geographic, dem| {
         Ok(match (geographic, window) {
             (_, None) => None,
             (None, Some(w)) => Some(w.projected),
-            (Some(r), Some(w)) => Some((w.geographic)(r).as_grid_extent()),
+            (Some(r), Some(w)) => {
+                Some((w.geographic)(r, &GeoExtent::of_grid(dem)).as_grid_extent())
+            }
         })
     })?;
     Ok(match radius_m {
@@ -156,9 +158,9 @@ fn refuse_geographic(path: &Path) -> TerrainError {
         path,
         "GeoKeyDirectory (34735): GTModelTypeGeoKey (1024) is 2 (geographic: longitude and \
          latitude in degrees), not metres, where this reader needs projected metres: \
-         `saltus plan`, `saltus run` and `saltus slice` read geographic DEMs (in a local \
-         east-north-up frame), `saltus batch` does not yet; reproject it to a local projection \
-         first, e.g. `gdalwarp -t_srs \"+proj=eqc +lat_ts=<latitude> +lon_0=<longitude> \
+         `saltus plan`, `saltus run`, `saltus slice` and `saltus batch` read geographic DEMs \
+         (in a local east-north-up frame); elsewhere reproject it to a local projection first, \
+         e.g. `gdalwarp -t_srs \"+proj=eqc +lat_ts=<latitude> +lon_0=<longitude> \
          +R=<body radius in m>\" in.tif out.tif` (3396190 m for Mars)",
     )
 }
@@ -167,7 +169,7 @@ fn refuse_geographic(path: &Path) -> TerrainError {
 /// for projected metres, the body's radius in metres for a geographic DEM), and that radius.
 fn read_window(
     path: &Path,
-    window: impl FnOnce(Option<f64>) -> Result<Option<Extent>, TerrainError>,
+    window: impl FnOnce(Option<f64>, &Extent) -> Result<Option<Extent>, TerrainError>,
 ) -> Result<(Grid, Option<f64>), TerrainError> {
     let tiff_error = tiff_error(path);
     let tiff_error = &tiff_error;
@@ -247,19 +249,19 @@ fn read_window(
     let compression = decoder.find_tag_unsigned::<u16>(Tag::Compression).map_err(tiff_error)?;
     check_compression(path, compression)?;
     let radius_m = geo.geographic.transpose()?;
-    let window = window(radius_m)?;
-    let window = window.as_ref();
-    let describe = |e: &Extent| match radius_m {
-        None => e.to_string(),
-        Some(_) => GeoExtent::of_grid(e).to_string(),
-    };
-
     let dem_extent = || Extent {
         x_min_m: geo.origin.0,
         x_max_m: geo.origin.0 + (cols - 1) as f64 * geo.spacing.0,
         y_min_m: geo.origin.1 - (rows - 1) as f64 * geo.spacing.1,
         y_max_m: geo.origin.1,
     };
+    let window = window(radius_m, &dem_extent())?;
+    let window = window.as_ref();
+    let describe = |e: &Extent| match radius_m {
+        None => e.to_string(),
+        Some(_) => GeoExtent::of_grid(e).to_string(),
+    };
+
     let (c_range, r_range) = match window {
         None => ((0, cols - 1), (0, rows - 1)),
         Some(w) => sample_range(cols, rows, geo.origin, geo.spacing, w).ok_or_else(|| {
@@ -328,14 +330,18 @@ fn read_window(
             }
         }
     }
-    let origin = (
-        geo.origin.0 + c_range.0 as f64 * geo.spacing.0,
-        geo.origin.1 - r_range.0 as f64 * geo.spacing.1,
-    );
     // No-data is a raw value; GDAL's scale and offset then give the height.
     let heights = z.into_iter().map(|v| (!v.is_nan()).then_some(v * z_scale + z_offset));
-    let grid = Grid::new(wc, wr, origin, geo.spacing, heights).map_err(|m| grid_error(path, m))?;
-    Ok((if window.is_some() { grid.cut_from(dem) } else { grid }, radius_m))
+    let grid =
+        Grid::new(wc, wr, geo.origin, geo.spacing, heights).map_err(|m| grid_error(path, m))?;
+    Ok((
+        if window.is_some() {
+            grid.cut_from(dem, geo.origin, (c_range.0, r_range.0))
+        } else {
+            grid
+        },
+        radius_m,
+    ))
 }
 
 /// What a TIFF error says about `path`.
@@ -368,6 +374,9 @@ pub struct GeoTiffHeader {
     pub origin_m: (f64, f64),
     /// Column and row spacing, m (y decreases by the row spacing from one row to the next).
     pub spacing_m: (f64, f64),
+    /// For a geographic raster (GTModelTypeGeoKey = 2, whose `origin_m` and `spacing_m` are
+    /// then longitude and latitude degrees), the body's radius, m; `None` for projected metres.
+    pub radius_m: Option<f64>,
 }
 
 impl GeoTiffHeader {
@@ -398,7 +407,8 @@ impl GeoTiffHeader {
 ///
 /// # Errors
 /// [`TerrainError::Io`] when the file cannot be opened or read; [`TerrainError::Format`] when it
-/// is not a TIFF, is smaller than 2 x 2 samples, or has no or bad geo-referencing.
+/// is not a TIFF, is smaller than 2 x 2 samples, or has no or bad geo-referencing (for a
+/// geographic raster, no body radius).
 pub fn read_geotiff_header(path: &Path) -> Result<GeoTiffHeader, TerrainError> {
     let mut decoder = open(path)?;
     let (width, height) = decoder.dimensions().map_err(tiff_error(path))?;
@@ -407,7 +417,8 @@ pub fn read_geotiff_header(path: &Path) -> Result<GeoTiffHeader, TerrainError> {
         return Err(grid_error(path, GridError::TooSmall { cols, rows }));
     }
     let geo = georeference(path, &mut decoder, tiff_error(path))?;
-    Ok(GeoTiffHeader { cols, rows, origin_m: geo.origin, spacing_m: geo.spacing })
+    let radius_m = geo.geographic.transpose()?;
+    Ok(GeoTiffHeader { cols, rows, origin_m: geo.origin, spacing_m: geo.spacing, radius_m })
 }
 
 /// Which raw samples are holes: NaN, and the GDAL_NODATA value.
@@ -1427,7 +1438,7 @@ mod tests {
                 &path,
                 Some(&DemWindow {
                     projected: Extent { x_min_m: 0.0, x_max_m: 0.0, y_min_m: 0.0, y_max_m: 0.0 },
-                    geographic: &move |r| {
+                    geographic: &move |r, _| {
                         assert_eq!(r, crate::test_support::MARS_M);
                         w
                     },

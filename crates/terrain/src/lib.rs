@@ -55,8 +55,9 @@ pub enum Dem {
 pub struct DemWindow<'a> {
     /// For a DEM in projected metres.
     pub projected: Extent,
-    /// For a DEM in degrees: the region, from the body's radius (m).
-    pub geographic: &'a dyn Fn(f64) -> GeoExtent,
+    /// For a DEM in degrees: the region, from the body's radius (m) and the whole DEM's
+    /// extent (deg).
+    pub geographic: &'a dyn Fn(f64, &GeoExtent) -> GeoExtent,
 }
 
 /// How a raster terrain file is read: PNG heightmaps need their scale, the others describe
@@ -144,16 +145,7 @@ impl Terrain {
         let ext = path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase);
         match ext.as_deref() {
             Some("tif" | "tiff") => geotiff::read_dem_window(path, window),
-            Some("xml") => match pds4::read_pds4_dem(path)? {
-                Dem::Geographic(d) => match window {
-                    Some(w) => {
-                        let region = (w.geographic)(d.radius_m);
-                        d.window(&region).map(Dem::Geographic)
-                    }
-                    None => Ok(Dem::Geographic(d)),
-                },
-                projected => Ok(projected),
-            },
+            Some("xml") => pds4::read_pds4_dem_window(path, window),
             _ => Self::load(path, options).map(Dem::Projected),
         }
     }
