@@ -38,7 +38,7 @@ pub use error::{BatchError, DrawError};
 pub use line::{Line, MonteCarloSummary, great_circle_m, run_one};
 pub use lock::{OutputLock, lock_path};
 pub use merge::{MergeWarning, Merged, merge, natural_cmp};
-pub use missions::{Batch, Mission, Missions, along_great_circle_deg};
+pub use missions::{Batch, MissionSpec, Missions, along_great_circle_deg};
 pub use record::{agree_on_record, read_record};
 pub use results::{Complete, Done, Output, done, parse_line, read_complete};
 pub use shard::{Shard, ShardSource};

@@ -9,7 +9,7 @@ use saltus_mission::{objective_risk, plan_checked};
 use saltus_terrain::{EnuFrame, Terrain};
 use serde::{Deserialize, Serialize};
 
-use crate::missions::{Batch, Mission};
+use crate::missions::{Batch, MissionSpec};
 
 /// The open-loop replay of a mission, as its line gives it.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -110,7 +110,7 @@ fn chain(err: &dyn std::error::Error) -> String {
 /// its line. A mission that fails is a line with status `error` and the reason, never an error
 /// of the batch.
 #[must_use]
-pub fn run_one(batch: &Batch, m: &Mission, montecarlo: Option<usize>) -> Line {
+pub fn run_one(batch: &Batch, m: &MissionSpec, montecarlo: Option<usize>) -> Line {
     let t0 = Instant::now();
     let entry = &batch.manifest.terrains[m.terrain];
     let mut s = batch.manifest.scenario.clone();

@@ -16,9 +16,10 @@ use crate::tally::Tally;
 use crate::terrain::{BatchTerrain, LoadRule};
 use crate::{BatchError, DrawError};
 
-/// One mission to run.
+/// One mission of a manifest to run: its id, terrain and ends (`saltus_mission::Mission` is
+/// one prepared).
 #[derive(Clone, Debug, PartialEq)]
-pub struct Mission {
+pub struct MissionSpec {
     /// Its id: the manifest's, or `<terrain>-<seed>-<n>` for the n-th of a `[[generate]]`.
     pub id: String,
     /// Its terrain's index in the manifest.
@@ -95,7 +96,7 @@ impl Batch {
         &'a self,
         shard: Option<Shard>,
         done: &'a BTreeSet<String>,
-    ) -> impl Iterator<Item = Result<Mission, DrawError>> + Send + 'a {
+    ) -> impl Iterator<Item = Result<MissionSpec, DrawError>> + Send + 'a {
         self.missions()
             .all()
             .enumerate()
@@ -112,7 +113,7 @@ impl Batch {
     /// ([`BatchError::Draw`], not after [`Batch::load`]).
     pub fn run(
         &self,
-        todo: impl Iterator<Item = Result<Mission, DrawError>> + Send,
+        todo: impl Iterator<Item = Result<MissionSpec, DrawError>> + Send,
         montecarlo: Option<usize>,
         output: &Output,
         progress: &(dyn Fn() + Sync),
@@ -164,17 +165,17 @@ impl<'a> Missions<'a> {
     ///
     /// # Errors
     /// (Per item) when a `[[generate]]` entry cannot draw a start and goal both on its terrain.
-    pub fn iter(&self) -> impl Iterator<Item = Result<Mission, DrawError>> + Send + '_ {
+    pub fn iter(&self) -> impl Iterator<Item = Result<MissionSpec, DrawError>> + Send + '_ {
         self.clone().all()
     }
 
     /// Every mission, in order, owning its borrows of the manifest.
-    fn all(self) -> impl Iterator<Item = Result<Mission, DrawError>> + Send + 'a {
+    fn all(self) -> impl Iterator<Item = Result<MissionSpec, DrawError>> + Send + 'a {
         let Self { manifest, terrains, index } = self;
         let explicit = manifest.missions.iter().map({
             let index = index.clone();
             move |e| {
-                Ok(Mission {
+                Ok(MissionSpec {
                     id: e.id.clone(),
                     terrain: index[e.terrain.as_str()],
                     start: e.start,
@@ -256,7 +257,7 @@ fn draw(
     (t, terrain): (usize, &BatchTerrain),
     n: usize,
     rng: &mut ChaCha12Rng,
-) -> Result<Mission, DrawError> {
+) -> Result<MissionSpec, DrawError> {
     let (x0, x1, y0, y1) = terrain.extent();
     let radius_m = terrain.radius_m();
     let error = |read| DrawError {
@@ -282,7 +283,7 @@ fn draw(
         let Some(sz) = height(sx, sy)? else { continue };
         if let Some(gz) = height(gx, gy)? {
             let id = format!("{}-{}-{n}", g.terrain, g.seed);
-            return Ok(Mission { id, terrain: t, start: [sx, sy, sz], goal: [gx, gy, gz] });
+            return Ok(MissionSpec { id, terrain: t, start: [sx, sy, sz], goal: [gx, gy, gz] });
         }
     }
     Err(error(None))

@@ -4,7 +4,9 @@
 use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
 
-use saltus_batch::{Batch, BatchError, Line, Mission, Output, Shard, done, merge, read_complete};
+use saltus_batch::{
+    Batch, BatchError, Line, MissionSpec, Output, Shard, done, merge, read_complete,
+};
 
 /// A manifest of two explicit missions (one off the terrain) and `count` generated with `seed`
 /// on the demo DEM, written into `dir`.
@@ -28,7 +30,7 @@ generate = [{{ terrain = "demo", count = {count}, seed = {seed}, min_distance = 
     path
 }
 
-fn missions(batch: &Batch) -> Vec<Mission> {
+fn missions(batch: &Batch) -> Vec<MissionSpec> {
     batch.missions().iter().map(|m| m.expect("drawn")).collect()
 }
 

@@ -6,7 +6,7 @@
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-use saltus_batch::{Batch, BatchError, BatchTerrain, LoadRule, Mission, run_one};
+use saltus_batch::{Batch, BatchError, BatchTerrain, LoadRule, MissionSpec, run_one};
 
 /// A little-endian tiled float32 GeoTIFF of `cols` x `rows` samples in square tiles of `tile`,
 /// PixelIsArea, the north-west corner tied at `corner` with pixel size `spacing`; tile k
@@ -100,7 +100,7 @@ fn manifest(dir: &Path, dem: &str, missions: &str, generate: &str) -> PathBuf {
     path
 }
 
-fn missions(batch: &Batch) -> Vec<Mission> {
+fn missions(batch: &Batch) -> Vec<MissionSpec> {
     batch.missions().iter().map(|m| m.unwrap()).collect()
 }
 

@@ -32,7 +32,7 @@ use saltus_lift::{Hop3d, lift};
 use saltus_montecarlo::success::{SliceModel, SuccessModel};
 use saltus_montecarlo::{ReplanError, Replanned, World};
 use saltus_slice::rules::{RuleError, Rules};
-use saltus_slice::{End, Slice, SliceError, SliceTolerances};
+use saltus_slice::{MissionEnd, Slice, SliceError, SliceTolerances};
 use saltus_terrain::{
     Dem, DemWindow, EnuFrame, GeoExtent, GeographicDem, LoadOptions, Terrain, TerrainError,
 };
@@ -198,7 +198,7 @@ pub fn on_dem_longitudes(
     radius_m: f64,
 ) -> Result<([f64; 3], [f64; 3]), SliceError> {
     let mut ends = [start, goal];
-    for (which, p) in [End::Start, End::Goal].into_iter().zip(&mut ends) {
+    for (which, p) in [MissionEnd::Start, MissionEnd::Goal].into_iter().zip(&mut ends) {
         let lon_deg = extent.wrap_lon_deg(p[0]);
         if !extent.contains(lon_deg, p[1]) {
             let (lon_deg, lat_deg, extent) = (p[0], p[1], *extent);

@@ -90,7 +90,7 @@ fn risk_aware_planners_planned_together_fly_what_each_flies_alone() {
 #[expect(clippy::float_cmp, reason = "longitudes shifted by whole turns are exact")]
 fn longitudes_are_taken_into_the_dems_own_and_the_long_way_round_is_refused() {
     use saltus_mission::on_dem_longitudes;
-    use saltus_slice::{End, SliceError};
+    use saltus_slice::{MissionEnd, SliceError};
     use saltus_terrain::GeoExtent;
     let r = 3_396_190.0;
     let across =
@@ -103,7 +103,7 @@ fn longitudes_are_taken_into_the_dems_own_and_the_long_way_round_is_refused() {
     assert_eq!(s[0], 179.9 - 360.0);
     assert!(matches!(
         on_dem_longitudes([179.9, 0.5, 0.0], [178.0, 0.5, 0.0], &across, r),
-        Err(SliceError::OutsideGeographicExtent { which: End::Goal, lon_deg, .. }) if lon_deg == 178.0
+        Err(SliceError::OutsideGeographicExtent { which: MissionEnd::Goal, lon_deg, .. }) if lon_deg == 178.0
     ));
     // Both ends on a DEM all round the body, but only the long way round.
     let ring =

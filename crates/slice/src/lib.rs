@@ -41,14 +41,14 @@ impl Default for SliceTolerances {
 
 /// Which end of the mission.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum End {
+pub enum MissionEnd {
     /// The start s.
     Start,
     /// The goal g.
     Goal,
 }
 
-impl std::fmt::Display for End {
+impl std::fmt::Display for MissionEnd {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.write_str(match self {
             Self::Start => "start",
@@ -87,7 +87,7 @@ pub enum SliceError {
     )]
     OutsideExtent {
         /// Which end.
-        which: End,
+        which: MissionEnd,
         /// Its x, m.
         x_m: f64,
         /// Its y, m.
@@ -103,7 +103,7 @@ pub enum SliceError {
     )]
     OutsideGeographicExtent {
         /// Which end.
-        which: End,
+        which: MissionEnd,
         /// Its longitude, deg.
         lon_deg: f64,
         /// Its latitude, deg.
@@ -143,7 +143,7 @@ pub enum SliceError {
     )]
     Snap {
         /// Which end.
-        which: End,
+        which: MissionEnd,
         /// Its z minus the surface's, m.
         offset_m: f64,
         /// Its z, m.
@@ -282,9 +282,10 @@ pub fn slice(
         vertices,
         materials,
     };
-    for (which, offset_m, z_m) in
-        [(End::Start, out.start_offset_m, start[2]), (End::Goal, out.goal_offset_m, goal[2])]
-    {
+    for (which, offset_m, z_m) in [
+        (MissionEnd::Start, out.start_offset_m, start[2]),
+        (MissionEnd::Goal, out.goal_offset_m, goal[2]),
+    ] {
         if !(offset_m.abs() <= tol.snap_m) {
             return Err(SliceError::Snap {
                 which,
@@ -316,9 +317,9 @@ fn check_extent(
         extent: grid.dem_extent(),
     };
     match grid.exit_parameter(s, g) {
-        None => Err(outside(End::Start, s, None)),
+        None => Err(outside(MissionEnd::Start, s, None)),
         Some(_) if grid.contains(g.0, g.1) => Ok(()),
-        Some(t) => Err(outside(End::Goal, g, Some(t * length_m))),
+        Some(t) => Err(outside(MissionEnd::Goal, g, Some(t * length_m))),
     }
 }
 

@@ -9,7 +9,9 @@
 
 use proptest::prelude::*;
 use saltus_slice::rules::{self, RuleSet, Rules};
-use saltus_slice::{End, Slice, SliceError, SliceTolerances, corridor, corridor_geographic, slice};
+use saltus_slice::{
+    MissionEnd, Slice, SliceError, SliceTolerances, corridor, corridor_geographic, slice,
+};
 use saltus_terrain::{Grid, Mesh, Terrain};
 
 fn grid(
@@ -236,7 +238,11 @@ fn leaving_the_terrain_or_crossing_a_hole_names_the_place() {
         other => panic!("{other:?}"),
     }
     match slice(&t, [0.5, 1.0, 0.0], [12.5, 1.0, 0.0], &tol()) {
-        Err(SliceError::OutsideExtent { which: End::Goal, leaves_at_u_m: Some(u_m), .. }) => {
+        Err(SliceError::OutsideExtent {
+            which: MissionEnd::Goal,
+            leaves_at_u_m: Some(u_m),
+            ..
+        }) => {
             assert!((u_m - 8.5).abs() < 1e-9, "{u_m}");
         }
         other => panic!("{other:?}"),
@@ -262,7 +268,7 @@ fn an_end_far_outside_the_grid_is_refused_with_the_extent_before_any_walk() {
         assert_eq!(
             e,
             SliceError::OutsideExtent {
-                which: End::Goal,
+                which: MissionEnd::Goal,
                 x_m: 101.0 + far,
                 y_m: 201.0,
                 leaves_at_u_m: Some(8.0),
@@ -274,7 +280,10 @@ fn an_end_far_outside_the_grid_is_refused_with_the_extent_before_any_walk() {
         assert!(m.contains("leaves the terrain at u = 8.000 m"), "{m}");
         let e = slice(&t, [-far, 201.0, 0.0], [101.0, 201.0, 0.0], &tol()).unwrap_err();
         assert!(
-            matches!(e, SliceError::OutsideExtent { which: End::Start, leaves_at_u_m: None, .. }),
+            matches!(
+                e,
+                SliceError::OutsideExtent { which: MissionEnd::Start, leaves_at_u_m: None, .. }
+            ),
             "{e:?}"
         );
         assert!(e.to_string().starts_with("the start ("), "{e}");
@@ -372,7 +381,7 @@ fn an_end_outside_a_windowed_grid_is_refused_with_the_whole_dem_extent() {
     let SliceError::OutsideExtent { which, extent, leaves_at_u_m, .. } = err else {
         panic!("{err}")
     };
-    assert_eq!(which, End::Goal);
+    assert_eq!(which, MissionEnd::Goal);
     assert_eq!(extent, g.extent());
     assert_eq!(leaves_at_u_m, Some(50.0));
 }
