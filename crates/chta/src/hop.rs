@@ -190,6 +190,12 @@ impl Los {
         (self.dz / self.range_m, self.dx / self.range_m)
     }
 
+    /// g r cos^2(beta), the numerator of K in eq. (16) over the speed bound squared.
+    #[must_use]
+    fn reach_term(&self, gravity: f64, cb: f64) -> f64 {
+        self.range_m * gravity * cb * cb
+    }
+
     /// tan(pi/4 + beta/2) = (1 + sin(beta)) / cos(beta): the angle of least take-off speed and
     /// greatest reach (eqs. 20 and 22).
     #[must_use]
@@ -207,16 +213,18 @@ impl Los {
     }
 }
 
-/// The tangents of the take-off angles whose speed along `los` stays within `max_speed_sq`
+/// The tangents of the take-off angles whose speed along a line of sight stays within `max_speed_sq`
 /// (m^2/s^2): eqs. (15) and (17). With t = tan(theta) and K = R g cos^2(beta) / vmax^2,
 /// v^2 <= vmax^2 is K t^2 - 2 cos(beta) t + (K + 2 sin(beta)) <= 0, whose discriminant is
 /// 1 - S^2 with S = K + sin(beta): reachable when S <= 1 (eq. 16). `None` when out of reach.
-fn speed_interval(los: &Los, gravity: f64, max_speed_sq: f64) -> Option<(f64, f64)> {
+///
+/// `(sb, cb)` is the line of sight's [`Los::sin_cos_beta`] and `reach` its
+/// [`Los::reach_term`], each computed once for both bounds of a hop.
+fn speed_interval((sb, cb): (f64, f64), reach: f64, max_speed_sq: f64) -> Option<(f64, f64)> {
     if !(max_speed_sq > 0.0) {
         return None;
     }
-    let (sb, cb) = los.sin_cos_beta();
-    let k = los.range_m * gravity * cb * cb / max_speed_sq;
+    let k = reach / max_speed_sq;
     let s = k + sb;
     if s > 1.0 {
         return None;
@@ -328,18 +336,20 @@ pub(crate) fn apply_speed_bounds(
     let g = gravity;
     let hop =
         Los { dx: los.dx * range_m / los.range_m, dz: los.dz * range_m / los.range_m, range_m };
-    let (sb, _) = hop.sin_cos_beta();
+    let (sb, cb) = hop.sin_cos_beta();
+    let reach = hop.reach_term(g, cb);
     let vt = limits.0.max_takeoff_speed;
-    let (ts_lo, ts_hi) = speed_interval(&hop, g, vt * vt).ok_or(Infeasible::TakeoffSpeedReach {
-        range_m,
-        max_range_m: vt * vt / (g * (1.0 + sb)),
-    })?;
+    let (ts_lo, ts_hi) =
+        speed_interval((sb, cb), reach, vt * vt).ok_or(Infeasible::TakeoffSpeedReach {
+            range_m,
+            max_range_m: vt * vt / (g * (1.0 + sb)),
+        })?;
     let vl = limits.1.max_landing_speed;
     // v_l^2 = v_t^2 - 2 g R sin(beta): the landing bound is a take-off bound of
     // vl^2 + 2 g R sin(beta), none at all where that is not positive (a drop too deep).
     let landing_sq = vl * vl + 2.0 * range_m * g * sb;
     let (ls_lo, ls_hi) =
-        speed_interval(&hop, g, landing_sq).ok_or(Infeasible::LandingSpeedReach {
+        speed_interval((sb, cb), reach, landing_sq).ok_or(Infeasible::LandingSpeedReach {
             range_m,
             max_range_m: vl * vl / (g * (1.0 - sb)),
         })?;
@@ -479,18 +489,15 @@ pub(crate) fn slack_rad(
     let (mut lo_rad, mut hi_rad) = (f64::NEG_INFINITY, f64::INFINITY);
     let best = los.tan_best().atan();
     let (sb, cb) = los.sin_cos_beta();
+    let reach = los.reach_term(gravity, cb);
     let vt = limits.0.limits.max_takeoff_speed;
     let vl = limits.1.limits.max_landing_speed;
     for max_speed_sq in [vt * vt, vl * vl + 2.0 * los.range_m * gravity * sb] {
-        if let Some((a, b)) = speed_interval(&los, gravity, max_speed_sq) {
+        if let Some((a, b)) = speed_interval((sb, cb), reach, max_speed_sq) {
             lo_tan = lo_tan.max(a);
             hi_tan = hi_tan.min(b);
         } else {
-            let s = if max_speed_sq > 0.0 {
-                los.range_m * gravity * cb * cb / max_speed_sq + sb
-            } else {
-                2.0
-            };
+            let s = if max_speed_sq > 0.0 { reach / max_speed_sq + sb } else { 2.0 };
             lo_rad = lo_rad.max(best + (s - 1.0));
             hi_rad = hi_rad.min(best - (s - 1.0));
         }
