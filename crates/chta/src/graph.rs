@@ -641,11 +641,14 @@ impl<'c> HopGraph<'c> {
                     return;
                 }
                 // Nor can it beat v's best so far when even its least possible cost does not:
-                // one hop at the least speed any arc from u to v needs, sqrt(g (R + dz)).
+                // one hop at the least speed any arc from u to v needs, sqrt(g (R + dz)). R
+                // without hypot (metre-scale values cannot overflow): its last bit is far
+                // inside the 1e-12 that keeps the bound below.
                 if goal_directed {
                     let (pu, pv) = (self.nodes[u].point, self.nodes[v].point);
-                    let least =
-                        (g * (pu.distance(pv) + (pv.z - pu.z))).max(0.0).sqrt() * (1.0 - 1e-12);
+                    let (dx, dz) = (pv.x - pu.x, pv.z - pu.z);
+                    let range_m = (dx * dx + dz * dz).sqrt();
+                    let least = (g * (range_m + dz)).max(0.0).sqrt() * (1.0 - 1e-12);
                     let floor = Cost { hops: cost.hops + 1, speed_sum: cost.speed_sum + least };
                     if floor.cmp_total(&best[v]) != Ordering::Less {
                         return;
