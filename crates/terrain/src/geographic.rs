@@ -309,6 +309,26 @@ pub(crate) fn dem(path: &Path, grid: Grid, radius_m: f64) -> GeographicDem {
     GeographicDem { grid, radius_m, path: path.to_owned() }
 }
 
+/// A [`crate::Dem`] of a grid read whole, in projected metres (`radius_m` `None`) or in
+/// degrees on the sphere of `radius_m`; of the latter only the part under `window`'s
+/// [`crate::DemWindow::geographic`] when given.
+pub(crate) fn read_whole(
+    path: &Path,
+    grid: Grid,
+    radius_m: Option<f64>,
+    window: Option<&crate::DemWindow>,
+) -> Result<crate::Dem, TerrainError> {
+    let Some(r) = radius_m else { return Ok(crate::Dem::Projected(crate::Terrain::Grid(grid))) };
+    let whole = dem(path, grid, r);
+    match window {
+        None => Ok(crate::Dem::Geographic(whole)),
+        Some(w) => {
+            let part = (w.geographic)(r, &whole.extent());
+            whole.window(&part).map(crate::Dem::Geographic)
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     #![allow(clippy::unwrap_used, reason = "a failing test should stop loudly")]

@@ -22,6 +22,7 @@ use std::path::{Path, PathBuf};
 use crate::grid::{Grid, TerrainError};
 use crate::odl::{self, Block, Value};
 use crate::raster::{check_size, grid_error, io_error};
+use crate::{Dem, DemWindow};
 
 /// The most bytes read as a label: labels of real products are a few kilobytes.
 pub const MAX_LABEL_BYTES: usize = 1 << 20;
@@ -283,6 +284,34 @@ pub(crate) fn data_file(label: &Path, name: &str) -> PathBuf {
 /// projection other than equirectangular and polar stereographic, a rotated map, or an image
 /// that does not fit in the file.
 pub fn read_pds3(path: &Path) -> Result<Grid, TerrainError> {
+    let (grid, geo, label_path) = read(path)?;
+    match geo.radius_m {
+        None => Ok(grid),
+        Some(_) => Err(Ctx { path: &label_path, what: "PDS3 label" }.err(
+            "IMAGE_MAP_PROJECTION.MAP_PROJECTION_TYPE is SIMPLE CYLINDRICAL: the product is in \
+             longitude and latitude degrees, not metres, where this reader needs projected \
+             metres: `saltus plan`, `saltus run`, `saltus slice` and `saltus batch` read \
+             geographic DEMs (in a local east-north-up frame); elsewhere reproject it \
+             (gdalwarp -t_srs with an equirectangular or polar stereographic SRS)",
+        )),
+    }
+}
+
+/// Reads a PDS3 DEM in projected metres (as [`read_pds3`]) or, for a `SIMPLE CYLINDRICAL`
+/// map, in longitude and latitude degrees with the body's radius (`A_AXIS_RADIUS`); of the
+/// latter only the part under `window`'s [`DemWindow::geographic`] when given (the whole
+/// image is read, then cut). Projected products are read whole.
+///
+/// # Errors
+/// As [`read_pds3`], except that simple cylindrical maps are read; a [`TerrainError::Format`]
+/// giving the DEM's extent when the window misses a geographic DEM.
+pub fn read_pds3_dem(path: &Path, window: Option<&DemWindow>) -> Result<Dem, TerrainError> {
+    let (grid, geo, label_path) = read(path)?;
+    crate::geographic::read_whole(&label_path, grid, geo.radius_m, window)
+}
+
+/// The grid of a PDS3 product, its georeferencing and its label's path.
+fn read(path: &Path) -> Result<(Grid, MapGeo, PathBuf), TerrainError> {
     let (head, _) = read_head(path)?;
     let is_lbl = path.extension().is_some_and(|e| e.eq_ignore_ascii_case("lbl"));
     let (label_path, head) = if !is_lbl && !looks_like_label(&head) {
@@ -443,8 +472,9 @@ pub fn read_pds3(path: &Path) -> Result<Grid, TerrainError> {
             (!(isis_special || special.is_hole(raw))).then_some(raw * scale + add)
         })
     });
-    Grid::new(cols, rows, geo.origin, (geo.cell, geo.cell), heights)
-        .map_err(|m| grid_error(&data_path, m))
+    let grid = Grid::new(cols, rows, geo.origin, (geo.cell, geo.cell), heights)
+        .map_err(|m| grid_error(&data_path, m))?;
+    Ok((grid, geo, label_path))
 }
 
 /// Reads `len` bytes from `offset` of `path`, after checking that the file holds them.
@@ -532,10 +562,12 @@ fn same_sample(raw: f64, constant: f64) -> bool {
     raw == constant || (constant.is_finite() && (raw - constant).abs() <= 1e-6 * constant.abs())
 }
 
-/// Where the grid stands: the first sample's centre and the spacing, m.
+/// Where the grid stands: the first sample's centre and the spacing, m (deg for a simple
+/// cylindrical map, which has the body's radius, m).
 struct MapGeo {
     origin: (f64, f64),
     cell: f64,
+    radius_m: Option<f64>,
 }
 
 /// The geo-referencing of the `IMAGE_MAP_PROJECTION` object.
@@ -551,11 +583,12 @@ fn map_projection(ctx: &Ctx, root: &Block) -> Result<MapGeo, TerrainError> {
     let polar = match kind.trim() {
         "EQUIRECTANGULAR" => false,
         "POLAR STEREOGRAPHIC" => true,
+        "SIMPLE CYLINDRICAL" => return simple_cylindrical(ctx, map),
         _ => {
             return Err(ctx.err(format!(
                 "line {kind_line}: IMAGE_MAP_PROJECTION.MAP_PROJECTION_TYPE is {kind_value}; \
-                 expected EQUIRECTANGULAR or POLAR STEREOGRAPHIC (reproject with gdalwarp to \
-                 one of them, or to a GeoTIFF)"
+                 expected EQUIRECTANGULAR, POLAR STEREOGRAPHIC or SIMPLE CYLINDRICAL \
+                 (reproject with gdalwarp to one of them, or to a GeoTIFF)"
             )));
         }
     };
@@ -578,14 +611,7 @@ fn map_projection(ctx: &Ctx, root: &Block) -> Result<MapGeo, TerrainError> {
         return Err(ctx
             .err(format!("IMAGE_MAP_PROJECTION.MAP_SCALE is {scale}; expected a pixel size > 0")));
     }
-    if let Some(rotation) = ctx.opt_number(map, "MAP_PROJECTION_ROTATION")?
-        && rotation != 0.0
-    {
-        return Err(ctx.err(format!(
-            "IMAGE_MAP_PROJECTION.MAP_PROJECTION_ROTATION is {rotation}: rotated maps are not \
-             read; expected 0"
-        )));
-    }
+    check_unrotated(ctx, map)?;
     let (line_offset, _) = ctx.need_number(map, "LINE_PROJECTION_OFFSET")?;
     let (sample_offset, _) = ctx.need_number(map, "SAMPLE_PROJECTION_OFFSET")?;
     let (center_lat, _) = ctx.need_number(map, "CENTER_LATITUDE")?;
@@ -602,7 +628,84 @@ fn map_projection(ctx: &Ctx, root: &Block) -> Result<MapGeo, TerrainError> {
              map; expected 90 or -90"
         )));
     }
-    Ok(MapGeo { origin: (-sample_offset * cell, line_offset * cell), cell })
+    Ok(MapGeo { origin: (-sample_offset * cell, line_offset * cell), cell, radius_m: None })
+}
+
+/// A map's rotation, which must be 0 when given.
+fn check_unrotated(ctx: &Ctx, map: &Block) -> Result<(), TerrainError> {
+    if let Some(rotation) = ctx.opt_number(map, "MAP_PROJECTION_ROTATION")?
+        && rotation != 0.0
+    {
+        return Err(ctx.err(format!(
+            "IMAGE_MAP_PROJECTION.MAP_PROJECTION_ROTATION is {rotation}: rotated maps are not \
+             read; expected 0"
+        )));
+    }
+    Ok(())
+}
+
+/// The geo-referencing of a `SIMPLE CYLINDRICAL` map, in degrees: as the PDS3 Standards'
+/// formulas (sample = `SAMPLE_PROJECTION_OFFSET` + `MAP_RESOLUTION` (lon -
+/// `CENTER_LONGITUDE`) + 1, line = `LINE_PROJECTION_OFFSET` - `MAP_RESOLUTION` lat + 1, the
+/// first sample and line 1 at their centres), the centre of sample s of line l (0-based) at
+/// lon = `CENTER_LONGITUDE` + (s - `SAMPLE_PROJECTION_OFFSET`) / `MAP_RESOLUTION`, lat =
+/// (`LINE_PROJECTION_OFFSET` - l) / `MAP_RESOLUTION`, degrees.
+fn simple_cylindrical(ctx: &Ctx, map: &Block) -> Result<MapGeo, TerrainError> {
+    if let Some((v, line)) = map.get("POSITIVE_LONGITUDE_DIRECTION")
+        && !v.as_str().is_some_and(|s| s.trim().eq_ignore_ascii_case("EAST"))
+    {
+        return Err(ctx.err(format!(
+            "line {line}: IMAGE_MAP_PROJECTION.POSITIVE_LONGITUDE_DIRECTION is {v}: west \
+             longitudes are not read; expected EAST"
+        )));
+    }
+    let (resolution, unit) = ctx.need_number(map, "MAP_RESOLUTION")?;
+    match unit.as_deref().map(str::to_ascii_uppercase).as_deref() {
+        None
+        | Some(
+            "PIX/DEG" | "PIXEL/DEG" | "PIXELS/DEG" | "PIX/DEGREE" | "PIXEL/DEGREE"
+            | "PIXELS/DEGREE",
+        ) => {}
+        Some(other) => {
+            return Err(ctx.err(format!(
+                "IMAGE_MAP_PROJECTION.MAP_RESOLUTION has unit <{other}>; expected <PIX/DEG>"
+            )));
+        }
+    }
+    if !(resolution > 0.0) {
+        return Err(ctx.err(format!(
+            "IMAGE_MAP_PROJECTION.MAP_RESOLUTION is {resolution}; expected pixels per degree > 0"
+        )));
+    }
+    check_unrotated(ctx, map)?;
+    let (line_offset, _) = ctx.need_number(map, "LINE_PROJECTION_OFFSET")?;
+    let (sample_offset, _) = ctx.need_number(map, "SAMPLE_PROJECTION_OFFSET")?;
+    let (center_lon, _) = ctx.need_number(map, "CENTER_LONGITUDE")?;
+    let (radius, unit) = ctx.need_number(map, "A_AXIS_RADIUS")?;
+    // KM is the data dictionary's unit of A_AXIS_RADIUS.
+    let per_metre = match unit.as_deref().map(str::to_ascii_uppercase).as_deref() {
+        None | Some("KM" | "KILOMETERS" | "KILOMETRES") => 1000.0,
+        Some("M" | "METERS" | "METRES") => 1.0,
+        Some(other) => {
+            return Err(ctx.err(format!(
+                "IMAGE_MAP_PROJECTION.A_AXIS_RADIUS has unit <{other}>; expected <KM>"
+            )));
+        }
+    };
+    let radius_m = radius * per_metre;
+    if !(radius_m > 0.0) {
+        return Err(ctx.err(format!(
+            "IMAGE_MAP_PROJECTION.A_AXIS_RADIUS is {radius}; expected the body's radius > 0"
+        )));
+    }
+    let origin = (center_lon - sample_offset / resolution, line_offset / resolution);
+    if !(origin.0.is_finite() && origin.1.is_finite()) {
+        return Err(ctx.err(
+            "IMAGE_MAP_PROJECTION's offsets and MAP_RESOLUTION put the first sample at no finite \
+             longitude and latitude",
+        ));
+    }
+    Ok(MapGeo { origin, cell: 1.0 / resolution, radius_m: Some(radius_m) })
 }
 
 #[cfg(test)]
@@ -880,6 +983,131 @@ mod tests {
         let path = save(&d, "gone.lbl", label.as_bytes());
         let e = read_pds3(&path).unwrap_err();
         assert!(matches!(e, TerrainError::Io { .. }) && e.to_string().contains("GONE.IMG"), "{e}");
+    }
+
+    /// A SIMPLE CYLINDRICAL IMAGE_MAP_PROJECTION object, as LOLA's and MOLA's global
+    /// products write it, with `extra` lines.
+    fn simple_map(
+        resolution: &str,
+        line_off: f64,
+        sample_off: f64,
+        lon: f64,
+        extra: &str,
+    ) -> String {
+        format!(
+            "OBJECT = IMAGE_MAP_PROJECTION\r\n\
+             \x20 MAP_PROJECTION_TYPE = \"SIMPLE CYLINDRICAL\"\r\n\
+             \x20 A_AXIS_RADIUS = 3396.19 <KM>\r\n\
+             \x20 CENTER_LATITUDE = 0.0 <DEG>\r\n\
+             \x20 CENTER_LONGITUDE = {lon:?} <DEG>\r\n\
+             \x20 MAP_RESOLUTION = {resolution}\r\n\
+             \x20 LINE_PROJECTION_OFFSET = {line_off:?} <PIXEL>\r\n\
+             \x20 SAMPLE_PROJECTION_OFFSET = {sample_off:?} <PIXEL>\r\n{extra}\
+             END_OBJECT = IMAGE_MAP_PROJECTION\r\n"
+        )
+    }
+
+    #[test]
+    fn a_simple_cylindrical_product_reads_in_degrees_with_the_body_radius() {
+        use crate::test_support::{check_geographic, mars_slope, samples};
+        let d = dir();
+        let n = 11;
+        let (lon0, lat0) = (137.4, -4.6);
+        let (step, height) = mars_slope(n, lon0);
+        let z = samples(n, (lon0, lat0), step, &height);
+        // The first sample's centre from the Standards' formulas: sample 1 at lon0, line 1 at
+        // lat0, about a centre longitude of 180 deg.
+        let res = 1.0 / step;
+        let (line_off, sample_off) = (lat0 * res, (180.0 - lon0) * res);
+        let east = "  POSITIVE_LONGITUDE_DIRECTION = \"EAST\"\r\n";
+        let body = image(n, n, "PC_REAL", 32, "")
+            + &simple_map(&format!("{res:?} <PIX/DEG>"), line_off, sample_off, 180.0, east);
+        let path = save(&d, "MEGDR_TEST.IMG", &attached(64, &body, &f32_le(&z)));
+        let options = crate::LoadOptions::default();
+        let Ok(Dem::Geographic(dem)) = crate::Terrain::load_dem(&path, &options, None) else {
+            panic!("{body}")
+        };
+        check_geographic(&dem, (lon0, lat0), step, &height);
+        // The projected reader refuses it, naming why.
+        let m = format_error(&path, read_pds3(&path));
+        assert!(m.contains("SIMPLE CYLINDRICAL") && m.contains("saltus plan"), "{m}");
+        // A window of it: the whole DEM's samples under the region.
+        let whole = dem.grid.clone();
+        let region = |_: f64, e: &crate::GeoExtent| crate::GeoExtent {
+            lon_max_deg: e.lon_min_deg + 2.5 * step,
+            lat_min_deg: e.lat_max_deg - 3.5 * step,
+            ..*e
+        };
+        let w = crate::DemWindow { projected: whole.extent(), geographic: &region };
+        let Ok(Dem::Geographic(part)) = crate::Terrain::load_dem(&path, &options, Some(&w)) else {
+            panic!("window")
+        };
+        // The samples covering it and one more on each side, clamped to the DEM.
+        assert_eq!((part.grid.cols, part.grid.rows), (5, 6));
+        assert_eq!(part.grid.position(0, 0), whole.position(0, 0));
+        assert_eq!(part.grid.height(3, 4), whole.height(3, 4));
+        // Equirectangular products stay projected through the loader.
+        let body =
+            image(3, 4, "PC_REAL", 32, "") + &map("EQUIRECTANGULAR", "1 <M/PIXEL>", 0.0, 0.0, 0.0);
+        let path = save(&d, "eq.IMG", &attached(64, &body, &f32_le(&HEIGHTS)));
+        assert!(matches!(
+            crate::Terrain::load_dem(&path, &options, None),
+            Ok(Dem::Projected(crate::Terrain::Grid(_)))
+        ));
+    }
+
+    #[test]
+    fn bad_simple_cylindrical_labels_name_the_keyword_and_never_panic() {
+        let d = dir();
+        let data = f32_le(&HEIGHTS);
+        let sc = |res: &str, extra: &str| {
+            image(3, 4, "PC_REAL", 32, "") + &simple_map(res, 359.5, 719.5, 180.0, extra)
+        };
+        let good = sc("4 <PIX/DEG>", "");
+        let cases: Vec<(String, &str)> = vec![
+            (
+                sc("4 <PIX/DEG>", "  POSITIVE_LONGITUDE_DIRECTION = \"WEST\"\r\n"),
+                "POSITIVE_LONGITUDE_DIRECTION is \"WEST\"",
+            ),
+            (sc("4 <KM/PIXEL>", ""), "MAP_RESOLUTION has unit <KM/PIXEL>"),
+            (sc("0 <PIX/DEG>", ""), "MAP_RESOLUTION is 0"),
+            (sc("-4 <PIX/DEG>", ""), "MAP_RESOLUTION is -4"),
+            (sc("\"x\"", ""), "MAP_RESOLUTION is \"x\"; expected a number"),
+            (good.replace("  MAP_RESOLUTION = 4 <PIX/DEG>\r\n", ""), "has no MAP_RESOLUTION"),
+            (good.replace("  CENTER_LONGITUDE = 180.0 <DEG>\r\n", ""), "has no CENTER_LONGITUDE"),
+            (good.replace("3396.19 <KM>", "0 <KM>"), "A_AXIS_RADIUS is 0"),
+            (good.replace("3396.19 <KM>", "3396.19 <FURLONGS>"), "A_AXIS_RADIUS has unit"),
+            (
+                sc("4 <PIX/DEG>", "  MAP_PROJECTION_ROTATION = 5.0\r\n"),
+                "MAP_PROJECTION_ROTATION is 5",
+            ),
+        ];
+        for (i, (body, needle)) in cases.iter().enumerate() {
+            let path = save(&d, &format!("s{i}.IMG"), &attached(64, body, &data));
+            let m = crate::test_support::load_dem_error(&path);
+            assert!(m.contains(needle), "case {i}: '{m}' should contain '{needle}'");
+            assert!(m.starts_with("PDS3 label"), "{m}");
+        }
+        // Truncations and flipped label bytes: errors or DEMs, never a panic.
+        let full = attached(64, &good, &data);
+        let path = d.path().join("cut.IMG");
+        let options = crate::LoadOptions::default();
+        std::fs::write(&path, &full).unwrap();
+        assert!(matches!(read_pds3_dem(&path, None), Ok(Dem::Geographic(_))));
+        for len in 0..full.len() {
+            std::fs::write(&path, &full[..len]).unwrap();
+            assert!(crate::Terrain::load_dem(&path, &options, None).is_err(), "{len}");
+        }
+        let label_len = full.len() - data.len();
+        let mut bytes = full.clone();
+        for i in 0..label_len {
+            for flip in [0xff, 0x80, 0x20, 0x01] {
+                bytes[i] = full[i] ^ flip;
+                std::fs::write(&path, &bytes).unwrap();
+                let _ = read_pds3_dem(&path, None);
+            }
+            bytes[i] = full[i];
+        }
     }
 
     #[test]

@@ -25,6 +25,14 @@ pub(crate) fn format_error(path: &Path, r: Result<Grid, TerrainError>) -> String
     message(&e)
 }
 
+/// The message of the format error, naming `path`, that [`crate::Terrain::load_dem`] must give.
+pub(crate) fn load_dem_error(path: &Path) -> String {
+    let r = crate::Terrain::load_dem(path, &crate::LoadOptions::default(), None);
+    let e = r.err().unwrap_or_else(|| panic!("{} should not load", path.display()));
+    assert!(e.to_string().contains(&*path.display().to_string()), "{e} should name the file");
+    message(&e)
+}
+
 /// Writes `bytes` to `name` in `d`.
 pub(crate) fn save(d: &tempfile::TempDir, name: &str, bytes: &[u8]) -> PathBuf {
     let path = d.path().join(name);
