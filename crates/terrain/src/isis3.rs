@@ -19,6 +19,7 @@ use crate::grid::{Grid, TerrainError};
 use crate::odl::Block;
 use crate::pds3::{Ctx, SampleFormat, SampleKind, find, read_head, read_span};
 use crate::raster::{check_size, grid_error};
+use crate::{Dem, DemWindow};
 
 /// Whether raw sample `raw` of pixel type `kind` is one of ISIS's special pixel values.
 fn is_special(format: SampleFormat, raw: f64, special_bits: bool) -> bool {
@@ -62,6 +63,35 @@ fn metres(ctx: &Ctx, block: &Block, key: &str) -> Result<f64, TerrainError> {
 /// BandSequential and Tile, a detached label (`^Core`), no Mapping group, a projection other
 /// than Equirectangular and PolarStereographic, or a cube that does not fit in its file.
 pub fn read_isis3(path: &Path) -> Result<Grid, TerrainError> {
+    let (grid, radius_m) = read(path)?;
+    match radius_m {
+        None => Ok(grid),
+        Some(_) => Err(Ctx { path, what: "ISIS3 label" }.err(
+            "Mapping.ProjectionName is SimpleCylindrical: the cube is in longitude and \
+             latitude degrees, not metres, where this reader needs projected metres: `saltus \
+             plan`, `saltus run`, `saltus slice` and `saltus batch` read geographic DEMs (in a \
+             local east-north-up frame); elsewhere reproject it (map2map to Equirectangular \
+             or PolarStereographic)",
+        )),
+    }
+}
+
+/// Reads an ISIS3 cube DEM in projected metres (as [`read_isis3`]) or, for a
+/// `SimpleCylindrical` one, in longitude and latitude degrees with the body's radius
+/// (`EquatorialRadius`); of the latter only the part under `window`'s
+/// [`DemWindow::geographic`] when given (the whole cube is read, then cut). Projected cubes
+/// are read whole.
+///
+/// # Errors
+/// As [`read_isis3`], except that simple cylindrical cubes are read; a
+/// [`TerrainError::Format`] giving the DEM's extent when the window misses a geographic DEM.
+pub fn read_isis3_dem(path: &Path, window: Option<&DemWindow>) -> Result<Dem, TerrainError> {
+    let (grid, radius_m) = read(path)?;
+    crate::geographic::read_whole(path, grid, radius_m, window)
+}
+
+/// The grid of a cube, and the body's radius, m, when the grid is in degrees.
+fn read(path: &Path) -> Result<(Grid, Option<f64>), TerrainError> {
     let ctx = Ctx { path, what: "ISIS3 label" };
     let (head, _) = read_head(path)?;
     let label = ctx.parse(&head)?;
@@ -153,11 +183,17 @@ pub fn read_isis3(path: &Path) -> Result<Grid, TerrainError> {
         (!is_special(format, raw, special)).then_some(base + multiplier * raw)
     };
     let heights = (0..rows).flat_map(|r| (0..cols).map(move |c| (c, r))).map(|(c, r)| sample(c, r));
-    Grid::new(cols, rows, geo.0, (geo.1, geo.1), heights).map_err(|m| grid_error(path, m))
+    let grid =
+        Grid::new(cols, rows, geo.0, (geo.1, geo.1), heights).map_err(|m| grid_error(path, m))?;
+    Ok((grid, geo.2))
 }
 
-/// The first sample's centre and the pixel size, m, from the Mapping group.
-fn mapping(ctx: &Ctx, cube: &Block) -> Result<((f64, f64), f64), TerrainError> {
+/// The first sample's centre, the pixel size, and the body's radius, m, when they are degrees.
+type Georef = ((f64, f64), f64, Option<f64>);
+
+/// The first sample's centre and the pixel size, m (deg for a SimpleCylindrical cube, which
+/// has the body's radius, m), from the Mapping group.
+fn mapping(ctx: &Ctx, cube: &Block) -> Result<Georef, TerrainError> {
     let map = find(cube, "Mapping").ok_or_else(|| {
         ctx.err(
             "no Group = Mapping: the cube is not map-projected, so its samples have no \
@@ -165,11 +201,14 @@ fn mapping(ctx: &Ctx, cube: &Block) -> Result<((f64, f64), f64), TerrainError> {
         )
     })?;
     let name = text(ctx, map, "ProjectionName")?;
-    if !matches!(name.to_ascii_lowercase().as_str(), "equirectangular" | "polarstereographic") {
+    let simple = name.eq_ignore_ascii_case("simplecylindrical");
+    if !simple
+        && !matches!(name.to_ascii_lowercase().as_str(), "equirectangular" | "polarstereographic")
+    {
         let line = map.get("ProjectionName").map_or(0, |t| t.1);
         return Err(ctx.err(format!(
-            "line {line}: Mapping.ProjectionName is {name}; expected Equirectangular or \
-             PolarStereographic (reproject with map2map)"
+            "line {line}: Mapping.ProjectionName is {name}; expected Equirectangular, \
+             PolarStereographic or SimpleCylindrical (reproject with map2map)"
         )));
     }
     let radius = metres(ctx, map, "EquatorialRadius")?;
@@ -177,13 +216,73 @@ fn mapping(ctx: &Ctx, cube: &Block) -> Result<((f64, f64), f64), TerrainError> {
         return Err(ctx
             .err(format!("Mapping.EquatorialRadius is {radius}; expected the body's radius > 0")));
     }
+    if simple {
+        return simple_cylindrical(ctx, map, radius);
+    }
     let cell = metres(ctx, map, "PixelResolution")?;
     if !(cell > 0.0) {
         return Err(ctx.err(format!("Mapping.PixelResolution is {cell}; expected a size > 0")));
     }
     let x = metres(ctx, map, "UpperLeftCornerX")?;
     let y = metres(ctx, map, "UpperLeftCornerY")?;
-    Ok(((x + cell / 2.0, y - cell / 2.0), cell))
+    Ok(((x + cell / 2.0, y - cell / 2.0), cell, None))
+}
+
+/// The georeferencing of a SimpleCylindrical cube, degrees, as ISIS projects it: x =
+/// `EquatorialRadius` (lon - `CenterLongitude`), y = `EquatorialRadius` lat (radians),
+/// `UpperLeftCornerX`/`Y` the first pixel's outer corner, m, and the pixel size
+/// `PixelResolution`, m (or, without it, 1 / `Scale`, pixels/degree). Longitudes must be
+/// `PositiveEast` and latitudes `Planetocentric` (when given).
+fn simple_cylindrical(ctx: &Ctx, map: &Block, radius: f64) -> Result<Georef, TerrainError> {
+    if let Some((v, line)) = map.get("LongitudeDirection")
+        && !v.as_str().is_some_and(|s| s.eq_ignore_ascii_case("PositiveEast"))
+    {
+        return Err(ctx.err(format!(
+            "line {line}: Mapping.LongitudeDirection is {v}: west longitudes are not read; \
+             expected PositiveEast"
+        )));
+    }
+    if let Some((v, line)) = map.get("LatitudeType")
+        && !v.as_str().is_some_and(|s| s.eq_ignore_ascii_case("Planetocentric"))
+    {
+        return Err(ctx.err(format!(
+            "line {line}: Mapping.LatitudeType is {v}: planetographic latitudes are not read; \
+             expected Planetocentric"
+        )));
+    }
+    let degrees = |m: f64| (m / radius).to_degrees();
+    let cell = if map.get("PixelResolution").is_some() {
+        let m = metres(ctx, map, "PixelResolution")?;
+        if !(m > 0.0) {
+            return Err(ctx.err(format!("Mapping.PixelResolution is {m}; expected a size > 0")));
+        }
+        degrees(m)
+    } else {
+        let (scale, unit) = ctx.need_number(map, "Scale")?;
+        match unit.as_deref().map(str::to_ascii_lowercase).as_deref() {
+            None | Some("pixels/degree" | "pixel/degree" | "pix/deg") => {}
+            Some(other) => {
+                return Err(
+                    ctx.err(format!("Mapping.Scale has unit <{other}>; expected <pixels/degree>"))
+                );
+            }
+        }
+        if !(scale > 0.0) {
+            return Err(ctx.err(format!("Mapping.Scale is {scale}; expected pixels/degree > 0")));
+        }
+        1.0 / scale
+    };
+    let (center_lon, _) = ctx.need_number(map, "CenterLongitude")?;
+    let x = metres(ctx, map, "UpperLeftCornerX")?;
+    let y = metres(ctx, map, "UpperLeftCornerY")?;
+    let origin = (center_lon + degrees(x) + cell / 2.0, degrees(y) - cell / 2.0);
+    if !(cell.is_finite() && origin.0.is_finite() && origin.1.is_finite()) {
+        return Err(ctx.err(
+            "Mapping's corner and pixel size put the first sample at no finite longitude and \
+             latitude",
+        ));
+    }
+    Ok((origin, cell, Some(radius)))
 }
 
 #[cfg(test)]
@@ -299,6 +398,134 @@ mod tests {
         let want = [None, Some(12.0), Some(518.0), None, Some(24.0), Some(28.0)];
         for (k, w) in want.iter().enumerate() {
             assert_eq!(g.height(k % 3, k / 3), *w, "byte {k}");
+        }
+    }
+
+    /// A SimpleCylindrical Mapping group whose first pixel's outer corner is at (`lon`,
+    /// `lat`), deg, its pixels `step` deg, about `CenterLongitude` 180, with `extra` lines.
+    fn simple_mapping(corner: (f64, f64), step: f64, extra: &str) -> String {
+        let r = crate::test_support::MARS_M;
+        let (x, y) = ((corner.0 - 180.0).to_radians() * r, corner.1.to_radians() * r);
+        let res = step.to_radians() * r;
+        format!(
+            "  Group = Mapping\n    ProjectionName     = SimpleCylindrical\n    \
+             CenterLongitude    = 180.0 <degrees>\n    TargetName         = Mars\n    \
+             EquatorialRadius   = 3396190.0 <meters>\n    PolarRadius        = 3376200.0 \
+             <meters>\n    LatitudeType       = Planetocentric\n    LongitudeDirection = \
+             PositiveEast\n    LongitudeDomain    = 360\n    UpperLeftCornerX   = {x:?} \
+             <meters>\n    UpperLeftCornerY   = {y:?} <meters>\n    PixelResolution    = \
+             {res:?} <meters/pixel>\n    Scale              = {:?} <pixels/degree>\n{extra}  \
+             End_Group\n",
+            1.0 / step
+        )
+    }
+
+    #[test]
+    fn a_simple_cylindrical_cube_reads_in_degrees_with_the_body_radius() {
+        use crate::test_support::{check_geographic, mars_slope, samples};
+        let d = dir();
+        let n = 11;
+        let (lon0, lat0) = (137.4, -4.6);
+        let (step, height) = mars_slope(n, lon0);
+        let z = samples(n, (lon0, lat0), step, &height);
+        let data: Vec<u8> = z.iter().flat_map(|v| v.to_le_bytes()).collect();
+        let corner = (lon0 - step / 2.0, lat0 + step / 2.0);
+        let options = crate::LoadOptions::default();
+        let good = simple_mapping(corner, step, "");
+        // By PixelResolution, and by Scale alone.
+        let scale_only = good
+            .lines()
+            .filter(|l| !l.contains("PixelResolution"))
+            .map(|l| format!("{l}\n"))
+            .collect::<String>();
+        for m in [good.clone(), scale_only] {
+            let l = label(n, n, "Format = BandSequential", REAL_LSB, &m);
+            let path = save(&d, "sc.cub", &cube(&l, &data));
+            let Ok(Dem::Geographic(dem)) = crate::Terrain::load_dem(&path, &options, None) else {
+                panic!("{l}")
+            };
+            check_geographic(&dem, (lon0, lat0), step, &height);
+            // The projected reader refuses it, naming why.
+            let e = format_error(&path, read_isis3(&path));
+            assert!(e.contains("SimpleCylindrical") && e.contains("saltus plan"), "{e}");
+        }
+        // Equirectangular cubes stay projected through the loader.
+        let l = label(5, 3, "Format = BandSequential", REAL_LSB, &mapping("Equirectangular"));
+        let path = save(&d, "eq.cub", &cube(&l, &[0; 60]));
+        assert!(matches!(
+            crate::Terrain::load_dem(&path, &options, None),
+            Ok(Dem::Projected(crate::Terrain::Grid(_)))
+        ));
+    }
+
+    #[test]
+    fn bad_simple_cylindrical_cubes_name_the_keyword_and_never_panic() {
+        let d = dir();
+        let step = 0.01;
+        let good_map = simple_mapping((137.0, -4.0), step, "");
+        let good = label(5, 3, "Format = BandSequential", REAL_LSB, &good_map);
+        let data = vec![0u8; 60];
+        let no_res = good
+            .lines()
+            .filter(|l| !l.contains("PixelResolution"))
+            .map(|l| format!("{l}\n"))
+            .collect::<String>();
+        let cases: Vec<(String, &str)> = vec![
+            (
+                good.replace("PositiveEast", "PositiveWest"),
+                "Mapping.LongitudeDirection is PositiveWest",
+            ),
+            (
+                good.replace("= Planetocentric", "= Planetographic"),
+                "Mapping.LatitudeType is Planetographic",
+            ),
+            (no_res.replace("<pixels/degree>", "<meters/pixel>"), "Mapping.Scale has unit"),
+            (no_res.replace("= 100.0 <pixels", "= 0.0 <pixels"), "Mapping.Scale is 0"),
+            (no_res.replace("= 100.0 <pixels", "= -100.0 <pixels"), "Mapping.Scale is -100"),
+            (
+                no_res.lines().filter(|l| !l.contains("Scale")).map(|l| format!("{l}\n")).collect(),
+                "has no Scale",
+            ),
+            (
+                good.lines()
+                    .map(|l| {
+                        if l.contains("PixelResolution") {
+                            "    PixelResolution = -5.0 <meters/pixel>\n".to_owned()
+                        } else {
+                            format!("{l}\n")
+                        }
+                    })
+                    .collect(),
+                "Mapping.PixelResolution is -5",
+            ),
+            (good.replace("CenterLongitude    = 180.0 <degrees>\n", ""), "has no CenterLongitude"),
+            (
+                good.replace("EquatorialRadius   = 3396190.0", "EquatorialRadius = 0"),
+                "EquatorialRadius is 0",
+            ),
+        ];
+        for (i, (l, needle)) in cases.iter().enumerate() {
+            let path = save(&d, &format!("s{i}.cub"), &cube(l, &data));
+            let m = crate::test_support::load_dem_error(&path);
+            assert!(m.contains(needle), "case {i}: '{m}' should contain '{needle}'");
+        }
+        // Truncations and flipped label bytes: errors or DEMs, never a panic.
+        let full = cube(&good, &data);
+        let path = d.path().join("cut.cub");
+        std::fs::write(&path, &full).unwrap();
+        assert!(matches!(read_isis3_dem(&path, None), Ok(Dem::Geographic(_))));
+        for len in (0..full.len()).step_by(3) {
+            std::fs::write(&path, &full[..len]).unwrap();
+            assert!(read_isis3_dem(&path, None).is_err(), "{len}");
+        }
+        let mut bytes = full.clone();
+        for i in 0..good.len() {
+            for flip in [0xff, 0x80, 0x20, 0x01] {
+                bytes[i] = full[i] ^ flip;
+                std::fs::write(&path, &bytes).unwrap();
+                let _ = read_isis3_dem(&path, None);
+            }
+            bytes[i] = full[i];
         }
     }
 

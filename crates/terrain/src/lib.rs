@@ -130,7 +130,7 @@ impl Terrain {
     /// Loads a DEM for one mission: as [`Terrain::load_window`] for projected terrain (of a
     /// GeoTIFF only `window`'s [`DemWindow::projected`] part), and a DEM in longitude and
     /// latitude degrees (a GeoTIFF with GTModelTypeGeoKey = 2, a PDS4 product with Geographic
-    /// coordinates or degrees per pixel, a PDS3 simple cylindrical map) as a [`GeographicDem`] with its body's radius, of it
+    /// coordinates or degrees per pixel, a PDS3 or ISIS3 simple cylindrical map) as a [`GeographicDem`] with its body's radius, of it
     /// only the part under [`DemWindow::geographic`] of that radius.
     ///
     /// # Errors
@@ -147,6 +147,7 @@ impl Terrain {
             Some("tif" | "tiff") => geotiff::read_dem_window(path, window),
             Some("xml") => pds4::read_pds4_dem_window(path, window),
             Some("img" | "lbl") => pds3::read_pds3_dem(path, window),
+            Some("cub") => isis3::read_isis3_dem(path, window),
             _ => Self::load(path, options).map(Dem::Projected),
         }
     }
