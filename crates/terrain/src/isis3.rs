@@ -12,6 +12,14 @@
 //! `PolarStereographic`, in projected metres, `UpperLeftCornerX`/`UpperLeftCornerY` the outer
 //! corner of the first pixel and `PixelResolution` its size in metres, so the first sample's
 //! centre is half a pixel in from the corner; `EquatorialRadius` must be there and positive.
+//!
+//! A `SimpleCylindrical` cube is in longitude and latitude degrees, read by [`read_isis3_dem`]
+//! (what [`crate::Terrain::load_dem`] uses) as a [`crate::Dem::Geographic`] on the sphere of
+//! `EquatorialRadius` R: ISIS projects it to x = R (lon - `CenterLongitude`), y = R lat
+//! (radians), so the corner is read back to degrees by those formulas and the pixel size is
+//! `PixelResolution` / R (or, without `PixelResolution`, 1 / `Scale` in pixels/degree).
+//! `LongitudeDirection`, when given, must be `PositiveEast` and `LatitudeType`
+//! `Planetocentric`. [`read_isis3`], which gives metres, refuses such a cube, naming why.
 
 use std::path::Path;
 
@@ -61,7 +69,8 @@ fn metres(ctx: &Ctx, block: &Block, key: &str) -> Result<f64, TerrainError> {
 /// keyword (and its line) that is missing or has a value saltus does not read: a pixel type
 /// other than Real, SignedWord and UnsignedByte, several bands, a format other than
 /// BandSequential and Tile, a detached label (`^Core`), no Mapping group, a projection other
-/// than Equirectangular and PolarStereographic, or a cube that does not fit in its file.
+/// than Equirectangular and PolarStereographic (a SimpleCylindrical cube, in degrees, is read
+/// by [`read_isis3_dem`]), or a cube that does not fit in its file.
 pub fn read_isis3(path: &Path) -> Result<Grid, TerrainError> {
     let (grid, radius_m) = read(path)?;
     match radius_m {

@@ -130,8 +130,10 @@ impl Terrain {
     /// Loads a DEM for one mission: as [`Terrain::load_window`] for projected terrain (of a
     /// GeoTIFF only `window`'s [`DemWindow::projected`] part), and a DEM in longitude and
     /// latitude degrees (a GeoTIFF with GTModelTypeGeoKey = 2, a PDS4 product with Geographic
-    /// coordinates or degrees per pixel, a PDS3 or ISIS3 simple cylindrical map) as a [`GeographicDem`] with its body's radius, of it
-    /// only the part under [`DemWindow::geographic`] of that radius.
+    /// coordinates or degrees per pixel, a PDS3 or ISIS3 simple cylindrical map) as a
+    /// [`GeographicDem`] with its body's radius, of it only the part under
+    /// [`DemWindow::geographic`] of that radius (a PDS3 or ISIS3 product is read whole, then
+    /// cut).
     ///
     /// # Errors
     /// As [`Terrain::load_window`]; for a geographic DEM, a [`TerrainError::Format`] naming

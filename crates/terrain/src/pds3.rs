@@ -14,6 +14,15 @@
 //! x = (s - `SAMPLE_PROJECTION_OFFSET`) * `MAP_SCALE`, y = (`LINE_PROJECTION_OFFSET` - l) *
 //! `MAP_SCALE`: the offsets are the projection origin's position in pixels from the centre of
 //! the first pixel. Heights are `raw * SCALING_FACTOR + OFFSET`, m.
+//!
+//! A `SIMPLE CYLINDRICAL` map (MOLA MEGDR, LOLA LDEM) is in longitude and latitude degrees,
+//! read by [`read_pds3_dem`] (what [`crate::Terrain::load_dem`] uses) as a
+//! [`crate::Dem::Geographic`] on the sphere of `A_AXIS_RADIUS` (`<KM>`, or `<M>`). The
+//! offsets count pixels from the first pixel's centre as above, so the centre of sample s of
+//! line l (0-based) stands at lon = `CENTER_LONGITUDE` + (s - `SAMPLE_PROJECTION_OFFSET`) /
+//! `MAP_RESOLUTION`, lat = (`LINE_PROJECTION_OFFSET` - l) / `MAP_RESOLUTION`, degrees, with
+//! `MAP_RESOLUTION` in `<PIX/DEG>` and positive. `POSITIVE_LONGITUDE_DIRECTION`, when given,
+//! must be `EAST`. [`read_pds3`], which gives metres, refuses such a map, naming why.
 
 use std::fs::File;
 use std::io::{Read, Seek, SeekFrom};
@@ -281,8 +290,9 @@ pub(crate) fn data_file(label: &Path, name: &str) -> PathBuf {
 /// [`TerrainError::Io`] when a file cannot be read; [`TerrainError::Format`] naming the label
 /// keyword (and its line) that is missing or has a value saltus does not read: a sample type
 /// or size other than those above, several bands, compressed data (`ENCODING_TYPE`), a map
-/// projection other than equirectangular and polar stereographic, a rotated map, or an image
-/// that does not fit in the file.
+/// projection other than equirectangular and polar stereographic (a simple cylindrical map,
+/// in degrees, is read by [`read_pds3_dem`]), a rotated map, or an image that does not fit in
+/// the file.
 pub fn read_pds3(path: &Path) -> Result<Grid, TerrainError> {
     let (grid, geo, label_path) = read(path)?;
     match geo.radius_m {
