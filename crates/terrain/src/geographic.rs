@@ -305,9 +305,29 @@ fn wrap_pi(a: f64) -> f64 {
 }
 
 /// A [`GeographicDem`] from a grid in degrees and the radius the file gives.
-pub(crate) fn dem(path: &Path, grid: Grid, radius_m: f64) -> GeographicDem {
-    GeographicDem { grid, radius_m, path: path.to_owned() }
+///
+/// # Errors
+/// A [`TerrainError::Format`] when a row of samples lies past a pole (a latitude beyond +-90 deg
+/// by more than [`POLE_SLACK_DEG`]): the file's geo-referencing is wrong, and no point there
+/// exists to plan on.
+pub(crate) fn dem(path: &Path, grid: Grid, radius_m: f64) -> Result<GeographicDem, TerrainError> {
+    let e = GeoExtent::of_grid(&grid.dem_extent());
+    if !(e.lat_min_deg >= -90.0 - POLE_SLACK_DEG && e.lat_max_deg <= 90.0 + POLE_SLACK_DEG) {
+        return Err(TerrainError::format(
+            path,
+            format!(
+                "its samples span latitudes {} to {} deg, past a pole: the geo-referencing \
+                 (pixel size or corner in degrees) puts rows where no latitude is",
+                e.lat_min_deg, e.lat_max_deg
+            ),
+        ));
+    }
+    Ok(GeographicDem { grid, radius_m, path: path.to_owned() })
 }
+
+/// How far past +-90 deg a row of samples may lie and still be taken as the pole's (the
+/// rounding of a corner and a pixel size in degrees), deg.
+pub const POLE_SLACK_DEG: f64 = 1e-9;
 
 /// A [`crate::Dem`] of a grid read whole, in projected metres (`radius_m` `None`) or in
 /// degrees on the sphere of `radius_m`; of the latter only the part under `window`'s
@@ -319,7 +339,7 @@ pub(crate) fn read_whole(
     window: Option<&crate::DemWindow>,
 ) -> Result<crate::Dem, TerrainError> {
     let Some(r) = radius_m else { return Ok(crate::Dem::Projected(crate::Terrain::Grid(grid))) };
-    let whole = dem(path, grid, r);
+    let whole = dem(path, grid, r)?;
     match window {
         None => Ok(crate::Dem::Geographic(whole)),
         Some(w) => {
@@ -387,12 +407,29 @@ mod tests {
     }
 
     #[test]
+    fn rows_past_a_pole_are_refused_and_the_pole_itself_is_not() {
+        // Rows 0.5 deg apart from 89 deg north: the third is the pole, the fourth past it.
+        let rows = |n: usize| {
+            Grid::new(2, n, (10.0, 89.0 + 0.5 * (n - 1) as f64), (0.5, 0.5), vec![Some(0.0); 2 * n])
+                .unwrap()
+        };
+        assert!(dem(Path::new("cap.img"), rows(3), MARS_M).is_ok());
+        let Err(TerrainError::Format { path, message }) =
+            dem(Path::new("cap.img"), rows(4), MARS_M)
+        else {
+            panic!("rows past the pole were taken");
+        };
+        assert_eq!(path, Path::new("cap.img"));
+        assert!(message.contains("latitudes 89 to 90.5 deg, past a pole"), "{message}");
+    }
+
+    #[test]
     fn a_dem_on_a_sphere_becomes_a_mesh_on_that_sphere() {
         // 21 x 11 samples, 1e-4 deg apart, all 2000 m below the datum: the mesh's vertices are
         // on the sphere of R - 2000 m, and the frame's up is the sphere's normal at the origin.
         let (cols, rows) = (21, 11);
         let g = Grid::new(cols, rows, (10.0, 45.0), (1e-4, 1e-4), vec![Some(-2000.0); 231]);
-        let d = dem(Path::new("sphere.tif"), g.unwrap(), MARS_M);
+        let d = dem(Path::new("sphere.tif"), g.unwrap(), MARS_M).unwrap();
         let f = EnuFrame::new(10.001_f64.to_radians(), 44.9995_f64.to_radians(), MARS_M);
         let mesh = d.to_mesh(&f).unwrap();
         assert_eq!(mesh.vertices().len(), cols * rows);
@@ -407,11 +444,11 @@ mod tests {
         let mut h = vec![Some(0.0); 231];
         h[cols + 1] = None;
         let g = Grid::new(cols, rows, (10.0, 45.0), (1e-4, 1e-4), h).unwrap();
-        let holed = dem(Path::new("h.tif"), g, MARS_M).to_mesh(&f).unwrap();
+        let holed = dem(Path::new("h.tif"), g, MARS_M).unwrap().to_mesh(&f).unwrap();
         assert_eq!(holed.triangles().len(), mesh.triangles().len() - 6);
         // A corridor too large to convert is refused before any allocation.
         let g = Grid::new(2, 2, (10.0, 45.0), (1e-4, 1e-4), vec![Some(0.0); 4]).unwrap();
-        let mut big = dem(Path::new("big.tif"), g, MARS_M);
+        let mut big = dem(Path::new("big.tif"), g, MARS_M).unwrap();
         big.grid.cols = 4096;
         big.grid.rows = 4096;
         let e = big.to_mesh(&f).unwrap_err().to_string();

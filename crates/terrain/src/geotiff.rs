@@ -148,7 +148,7 @@ pub fn read_dem_window(path: &Path, window: Option<&DemWindow>) -> Result<Dem, T
     })?;
     Ok(match radius_m {
         None => Dem::Projected(Terrain::Grid(grid)),
-        Some(r) => Dem::Geographic(crate::geographic::dem(path, grid, r)),
+        Some(r) => Dem::Geographic(crate::geographic::dem(path, grid, r)?),
     })
 }
 

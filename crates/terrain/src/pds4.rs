@@ -454,7 +454,7 @@ pub fn read_pds4_dem_window(path: &Path, window: Option<&DemWindow>) -> Result<D
     })?;
     Ok(match geo.degrees {
         None => Dem::Projected(crate::Terrain::Grid(grid)),
-        Some(_) => Dem::Geographic(crate::geographic::dem(path, grid, geo.radius_m)),
+        Some(_) => Dem::Geographic(crate::geographic::dem(path, grid, geo.radius_m)?),
     })
 }
 
