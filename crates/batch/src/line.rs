@@ -67,19 +67,9 @@ impl Line {
     pub fn distance_m(&self) -> f64 {
         match &self.frame {
             None => (self.goal[0] - self.start[0]).hypot(self.goal[1] - self.start[1]),
-            Some(f) => great_circle_m(self.start, self.goal, f.body_radius_m),
+            Some(f) => saltus_terrain::great_circle_m(self.start, self.goal, f.body_radius_m),
         }
     }
-}
-
-/// The great-circle distance between [longitude deg, latitude deg, ..] points `a` and `b` on
-/// the sphere of `radius_m`, m (the haversine).
-#[must_use]
-pub fn great_circle_m(a: [f64; 3], b: [f64; 3], radius_m: f64) -> f64 {
-    let (lat_a, lat_b) = (a[1].to_radians(), b[1].to_radians());
-    let hav = ((lat_b - lat_a) / 2.0).sin().powi(2)
-        + lat_a.cos() * lat_b.cos() * ((b[0] - a[0]).to_radians() / 2.0).sin().powi(2);
-    2.0 * radius_m * hav.sqrt().clamp(0.0, 1.0).asin()
 }
 
 /// Why one mission gave no plan: its line's `reason`.

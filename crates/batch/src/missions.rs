@@ -292,7 +292,7 @@ fn draw(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::line::great_circle_m;
+    use saltus_terrain::great_circle_m;
 
     #[test]
     fn a_goal_along_a_great_circle_is_its_distance_away_and_continues_across_180_deg() {

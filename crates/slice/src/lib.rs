@@ -22,7 +22,7 @@ pub mod rules;
 mod walk;
 
 use saltus_geom::Point2;
-use saltus_terrain::{Extent, GeoExtent, Terrain};
+use saltus_terrain::{Extent, GeoExtent, Terrain, great_circle_m};
 
 /// Tolerances of the slice.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -222,11 +222,7 @@ pub fn corridor(start: [f64; 3], goal: [f64; 3]) -> Extent {
 /// latitude farthest from the equator it reaches (all longitudes when it reaches a pole).
 #[must_use]
 pub fn corridor_geographic(start: [f64; 3], goal: [f64; 3], radius_m: f64) -> GeoExtent {
-    let (lon_a, lat_a) = (start[0].to_radians(), start[1].to_radians());
-    let (lon_b, lat_b) = (goal[0].to_radians(), goal[1].to_radians());
-    let hav = ((lat_b - lat_a) / 2.0).sin().powi(2)
-        + lat_a.cos() * lat_b.cos() * ((lon_b - lon_a) / 2.0).sin().powi(2);
-    let length_m = 2.0 * radius_m * hav.sqrt().clamp(0.0, 1.0).asin();
+    let length_m = great_circle_m(start, goal, radius_m);
     let grow_rad = (CORRIDOR_MARGIN_M + 0.25 * length_m) / radius_m;
     let lat_min_deg = start[1].min(goal[1]) - grow_rad.to_degrees();
     let lat_max_deg = start[1].max(goal[1]) + grow_rad.to_degrees();

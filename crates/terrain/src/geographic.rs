@@ -329,6 +329,17 @@ pub(crate) fn dem(path: &Path, grid: Grid, radius_m: f64) -> Result<GeographicDe
 /// rounding of a corner and a pixel size in degrees), deg.
 pub const POLE_SLACK_DEG: f64 = 1e-9;
 
+/// The great-circle distance between [longitude deg, latitude deg, ..] points `a` and `b` on
+/// the sphere of `radius_m`, m (the haversine).
+#[must_use]
+pub fn great_circle_m(a: [f64; 3], b: [f64; 3], radius_m: f64) -> f64 {
+    let (lon_a, lat_a) = (a[0].to_radians(), a[1].to_radians());
+    let (lon_b, lat_b) = (b[0].to_radians(), b[1].to_radians());
+    let hav = ((lat_b - lat_a) / 2.0).sin().powi(2)
+        + lat_a.cos() * lat_b.cos() * ((lon_b - lon_a) / 2.0).sin().powi(2);
+    2.0 * radius_m * hav.sqrt().clamp(0.0, 1.0).asin()
+}
+
 /// A [`crate::Dem`] of a grid read whole, in projected metres (`radius_m` `None`) or in
 /// degrees on the sphere of `radius_m`; of the latter only the part under `window`'s
 /// [`crate::DemWindow::geographic`] when given.
