@@ -429,6 +429,11 @@ mod tests {
         )
     }
 
+    /// `text` without its lines that hold `key`.
+    fn without_key(text: &str, key: &str) -> String {
+        text.lines().filter(|l| !l.contains(key)).map(|l| format!("{l}\n")).collect()
+    }
+
     #[test]
     fn a_simple_cylindrical_cube_reads_in_degrees_with_the_body_radius() {
         use crate::test_support::{check_geographic, mars_slope, samples};
@@ -442,11 +447,7 @@ mod tests {
         let options = crate::LoadOptions::default();
         let good = simple_mapping(corner, step, "");
         // By PixelResolution, and by Scale alone.
-        let scale_only = good
-            .lines()
-            .filter(|l| !l.contains("PixelResolution"))
-            .map(|l| format!("{l}\n"))
-            .collect::<String>();
+        let scale_only = without_key(&good, "PixelResolution");
         for m in [good.clone(), scale_only] {
             let l = label(n, n, "Format = BandSequential", REAL_LSB, &m);
             let path = save(&d, "sc.cub", &cube(&l, &data));
@@ -474,11 +475,7 @@ mod tests {
         let good_map = simple_mapping((137.0, -4.0), step, "");
         let good = label(5, 3, "Format = BandSequential", REAL_LSB, &good_map);
         let data = vec![0u8; 60];
-        let no_res = good
-            .lines()
-            .filter(|l| !l.contains("PixelResolution"))
-            .map(|l| format!("{l}\n"))
-            .collect::<String>();
+        let no_res = without_key(&good, "PixelResolution");
         let cases: Vec<(String, &str)> = vec![
             (
                 good.replace("PositiveEast", "PositiveWest"),
@@ -491,10 +488,7 @@ mod tests {
             (no_res.replace("<pixels/degree>", "<meters/pixel>"), "Mapping.Scale has unit"),
             (no_res.replace("= 100.0 <pixels", "= 0.0 <pixels"), "Mapping.Scale is 0"),
             (no_res.replace("= 100.0 <pixels", "= -100.0 <pixels"), "Mapping.Scale is -100"),
-            (
-                no_res.lines().filter(|l| !l.contains("Scale")).map(|l| format!("{l}\n")).collect(),
-                "has no Scale",
-            ),
+            (without_key(&no_res, "Scale"), "has no Scale"),
             (
                 good.lines()
                     .map(|l| {
