@@ -277,6 +277,19 @@ mod tests {
     }
 
     #[test]
+    fn a_value_of_the_wrong_type_is_named_by_its_path() {
+        let of = |text: &str| match parse(text).unwrap_err() {
+            FormatError::Syntax { path, .. } => path,
+            e => panic!("not a syntax error: {e}"),
+        };
+        assert_eq!(of(&GOOD.replace("[12.5, 1.2]", "[12.5, \"a\"]")), "vertices[1][1]");
+        assert_eq!(
+            of(&GOOD.replace("\"max_takeoff_speed\": 2.5,", "\"max_takeoff_speed\": [],")),
+            "segments[0].forward.max_takeoff_speed"
+        );
+    }
+
+    #[test]
     fn errors_name_the_field() {
         assert_eq!(
             field_of(&GOOD.replace("[95, 130]", "[130, 95]")),

@@ -72,6 +72,11 @@ impl FormatError {
 /// # Errors
 /// [`FormatError::Syntax`].
 pub(crate) fn from_json<T: serde::de::DeserializeOwned>(text: &str) -> Result<T, FormatError> {
+    // Tracking the path costs a tenth of reading a large chain: it is tracked only to name the
+    // place of an error, in a second pass over the text, which fails where the first did.
+    if let Ok(value) = T::deserialize(&mut serde_json::Deserializer::from_str(text)) {
+        return Ok(value);
+    }
     let de = &mut serde_json::Deserializer::from_str(text);
     serde_path_to_error::deserialize(de)
         .map_err(|e| FormatError::Syntax { path: e.path().to_string(), source: e.into_inner() })
