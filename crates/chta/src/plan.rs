@@ -620,7 +620,7 @@ fn along_interval(
     range_m: f64,
     limits: &HopLimits,
     gravity: f64,
-) -> Result<AngleInterval, String> {
+) -> Result<AngleInterval, AlongIntervalError> {
     let t = hops.tan_takeoff;
     let mut interval = hops.interval;
     match apply_speed_bounds(&mut interval, &hops.los, range_m, (limits, limits), gravity) {
@@ -631,7 +631,7 @@ fn along_interval(
             interval.lower = hop::AngleBound { tan: t, by: hops.limited_by };
             interval.upper = hop::AngleBound { tan: t, by: hops.limited_by };
         }
-        Err(e) => return Err(format!("{e:?}")),
+        Err(e) => return Err(AlongIntervalError::Speed(e)),
     }
     let slack = 1e-9 * (1.0 + t.abs());
     if !(interval.lower.tan <= t + slack && interval.upper.tan >= t - slack) {
@@ -642,12 +642,29 @@ fn along_interval(
         let landing_sq = v * v - 2.0 * gravity * range_m * sb;
         let (vt, vl) = (limits.max_takeoff_speed, limits.max_landing_speed);
         if !(v <= vt * (1.0 + SPEED_REL) && landing_sq <= vl * vl * (1.0 + 2.0 * SPEED_REL)) {
-            return Err(format!("theta* = {t} outside {interval:?}"));
+            return Err(AlongIntervalError::OutsideInterval { tan_takeoff: t, interval });
         }
     }
     interval.lower.tan = interval.lower.tan.min(t);
     interval.upper.tan = interval.upper.tan.max(t);
     Ok(interval)
+}
+
+/// Why a hop along a segment has no take-off interval holding its own angle: a bug, reported
+/// as [`PlanError::Inconsistent`].
+#[derive(Debug, thiserror::Error)]
+enum AlongIntervalError {
+    /// The speed bounds leave nothing at the hop's range.
+    #[error("the speed bounds at its range: {0:?}")]
+    Speed(hop::Infeasible),
+    /// theta* lies outside the interval the speed bounds leave.
+    #[error("theta* (tan {tan_takeoff}) outside {interval:?}")]
+    OutsideInterval {
+        /// tan(theta*).
+        tan_takeoff: f64,
+        /// The interval.
+        interval: AngleInterval,
+    },
 }
 
 /// Edges with a hop that cannot be printed (see [`Unprintable`]) one search round sets aside
@@ -1293,4 +1310,31 @@ pub fn plan(
         other @ (Outcome::Feasible(_) | Outcome::Unsafe(_)) => other,
     };
     Ok(finish(best_k, outcome, rounds))
+}
+
+#[cfg(test)]
+mod tests {
+    use saltus_geom::{Cone, HopLimits, Point2};
+
+    use super::{AlongIntervalError, along_interval};
+    use crate::hop::{self, PreparedLimits};
+
+    #[test]
+    fn a_hop_along_a_segment_past_its_longest_range_is_a_typed_inconsistency() {
+        let deg = f64::to_radians;
+        let limits = HopLimits {
+            takeoff: Cone::new(deg(60.0), deg(90.0)).unwrap(),
+            max_takeoff_speed: 10.0,
+            landing: Cone::new(deg(-90.0), deg(-60.0)).unwrap(),
+            max_landing_speed: 10.0,
+        };
+        let prepared = PreparedLimits::new(limits);
+        let (a, b) = (Point2::new(0.0, 0.0), Point2::new(76.0, 0.0));
+        let tol = crate::Tolerances::default();
+        let hops = hop::along_segment(a, b, &prepared, 3.711, &tol).unwrap();
+        let each = along_interval(&hops, 76.0 / f64::from(hops.hops), &limits, 3.711).unwrap();
+        assert!(each.lower.tan <= hops.tan_takeoff && hops.tan_takeoff <= each.upper.tan);
+        let past = along_interval(&hops, 2.0 * hops.max_hop_range_m, &limits, 3.711);
+        assert!(matches!(past, Err(AlongIntervalError::Speed(_))), "{past:?}");
+    }
 }
