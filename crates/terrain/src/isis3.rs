@@ -23,10 +23,11 @@
 
 use std::path::Path;
 
+use crate::geographic::GeoExtent;
 use crate::grid::{Grid, TerrainError};
 use crate::odl::Block;
-use crate::pds3::{Ctx, SampleFormat, SampleKind, find, read_head, read_span};
-use crate::raster::{check_size, grid_error};
+use crate::pds3::{Ctx, Image, Layout, SampleFormat, SampleKind, find, missed, read_head};
+use crate::raster::check_size;
 use crate::{Dem, DemWindow};
 
 /// Whether raw sample `raw` of pixel type `kind` is one of ISIS's special pixel values.
@@ -72,7 +73,7 @@ fn metres(ctx: &Ctx, block: &Block, key: &str) -> Result<f64, TerrainError> {
 /// than Equirectangular and PolarStereographic (a SimpleCylindrical cube, in degrees, is read
 /// by [`read_isis3_dem`]), or a cube that does not fit in its file.
 pub fn read_isis3(path: &Path) -> Result<Grid, TerrainError> {
-    let (grid, radius_m) = read(path)?;
+    let (grid, radius_m) = read(path, None)?;
     match radius_m {
         None => Ok(grid),
         Some(_) => Err(Ctx { path, what: "ISIS3 label" }.err(
@@ -87,20 +88,25 @@ pub fn read_isis3(path: &Path) -> Result<Grid, TerrainError> {
 
 /// Reads an ISIS3 cube DEM in projected metres (as [`read_isis3`]) or, for a
 /// `SimpleCylindrical` one, in longitude and latitude degrees with the body's radius
-/// (`EquatorialRadius`); of the latter only the part under `window`'s
-/// [`DemWindow::geographic`] when given (the whole cube is read, then cut). Projected cubes
-/// are read whole.
+/// (`EquatorialRadius`); with `window`, only the part under its [`DemWindow::projected`]
+/// (metres) or [`DemWindow::geographic`] (degrees): of a BandSequential cube only the lines
+/// under it are read, and of each only its samples; of a tiled cube only the tiles it
+/// touches, and of each only the samples under it (a window of the DEM, the samples of the
+/// whole cube at the same positions, bit for bit).
 ///
 /// # Errors
 /// As [`read_isis3`], except that simple cylindrical cubes are read; a
-/// [`TerrainError::Format`] giving the DEM's extent when the window misses a geographic DEM.
+/// [`TerrainError::Format`] giving the DEM's extent when the window misses the DEM or holds
+/// only holes.
 pub fn read_isis3_dem(path: &Path, window: Option<&DemWindow>) -> Result<Dem, TerrainError> {
-    let (grid, radius_m) = read(path)?;
-    crate::geographic::read_whole(path, grid, radius_m, window)
+    let (grid, radius_m) = read(path, window)?;
+    crate::geographic::read_whole(path, grid, radius_m, None)
 }
 
-/// The grid of a cube, and the body's radius, m, when the grid is in degrees.
-fn read(path: &Path) -> Result<(Grid, Option<f64>), TerrainError> {
+/// The grid of a cube (with `window`, of only the part under it: its
+/// [`DemWindow::projected`] for a cube in metres, its [`DemWindow::geographic`] for one in
+/// degrees), and the body's radius, m, when the grid is in degrees.
+fn read(path: &Path, window: Option<&DemWindow>) -> Result<(Grid, Option<f64>), TerrainError> {
     let ctx = Ctx { path, what: "ISIS3 label" };
     let (head, _) = read_head(path)?;
     let label = ctx.parse(&head)?;
@@ -167,33 +173,22 @@ fn read(path: &Path) -> Result<(Grid, Option<f64>), TerrainError> {
         }
     };
     let geo = mapping(&ctx, cube)?;
-    check_size(path, cols, rows)?;
-
-    let (across, down) = (cols.div_ceil(tile_cols), rows.div_ceil(tile_rows));
-    let tile_bytes = tile_cols
-        .checked_mul(tile_rows)
-        .and_then(|n| n.checked_mul(bytes))
+    if window.is_none() {
+        check_size(path, cols, rows)?;
+    }
+    let tiles = Layout::tiles(start, (cols, rows), bytes, (tile_cols, tile_rows))
         .ok_or_else(|| ctx.err("a tile does not fit in memory"))?;
-    let total = across
-        .checked_mul(down)
-        .and_then(|n| n.checked_mul(tile_bytes))
-        .ok_or_else(|| ctx.err("the cube does not fit in memory"))?;
-    let data = read_span(path, start, total as u64, || {
-        format!(
-            "a {cols} x {rows} {layout} cube of {type_name} ({total} bytes) from StartByte {}",
-            start + 1
-        )
-    })?;
-    let sample = |c: usize, r: usize| -> Option<f64> {
-        let tile = (r / tile_rows) * across + c / tile_cols;
-        let within = (r % tile_rows) * tile_cols + c % tile_cols;
-        let at = tile * tile_bytes + within * bytes;
-        let (raw, special) = format.decode(data.get(at..at + bytes)?)?;
+    let image = Image { label: path, path, layout: tiles, origin: geo.0, cell: (geo.1, geo.1) };
+    let what =
+        || format!("a {cols} x {rows} {layout} cube of {type_name} from StartByte {}", start + 1);
+    let part = window.map(|w| match geo.2 {
+        None => w.projected,
+        Some(r) => (w.geographic)(r, &GeoExtent::of_grid(&image.extent())).as_grid_extent(),
+    });
+    let grid = image.grid(part.as_ref(), &what, &|w, dem| ctx.err(missed(w, dem, geo.2)), |b| {
+        let (raw, special) = format.decode(b)?;
         (!is_special(format, raw, special)).then_some(base + multiplier * raw)
-    };
-    let heights = (0..rows).flat_map(|r| (0..cols).map(move |c| (c, r))).map(|(c, r)| sample(c, r));
-    let grid =
-        Grid::new(cols, rows, geo.0, (geo.1, geo.1), heights).map_err(|m| grid_error(path, m))?;
+    })?;
     Ok((grid, geo.2))
 }
 
@@ -466,6 +461,112 @@ mod tests {
             crate::Terrain::load_dem(&path, &options, None),
             Ok(Dem::Projected(crate::Terrain::Grid(_)))
         ));
+    }
+
+    /// A `cols` x `rows` image in tiles of `tile` samples (row of tiles after row of tiles,
+    /// the edge tiles padded with `pad`), each sample `encode(c, r)`.
+    fn tiled(
+        (cols, rows): (usize, usize),
+        tile: (usize, usize),
+        pad: &[u8],
+        encode: &dyn Fn(usize, usize) -> Vec<u8>,
+    ) -> Vec<u8> {
+        let mut out = Vec::new();
+        for tr in 0..rows.div_ceil(tile.1) {
+            for tc in 0..cols.div_ceil(tile.0) {
+                for r in tr * tile.1..(tr + 1) * tile.1 {
+                    for c in tc * tile.0..(tc + 1) * tile.0 {
+                        if c < cols && r < rows {
+                            out.extend(encode(c, r));
+                        } else {
+                            out.extend_from_slice(pad);
+                        }
+                    }
+                }
+            }
+        }
+        out
+    }
+
+    /// A sample's bytes from its (column, row).
+    type Encode<'a> = dyn Fn(usize, usize) -> Vec<u8> + 'a;
+
+    #[test]
+    fn windows_of_band_sequential_and_tiled_cubes_equal_the_whole_cube_cut() {
+        use crate::test_support::check_whole_and_windows;
+        let d = dir();
+        let (cols, rows) = (13, 11);
+        // Distinct per column and row, a NULL at a few.
+        let raw = |c: usize, r: usize| {
+            (!(c + 3 * r).is_multiple_of(7))
+                .then(|| ((c * 5 + r * 19) % 97) as f64 - 40.0 + 0.5 * c as f64)
+        };
+        let real = |c: usize, r: usize| match raw(c, r) {
+            Some(v) => (v as f32).to_le_bytes().to_vec(),
+            None => 0xFF7F_FFFBu32.to_le_bytes().to_vec(),
+        };
+        let word =
+            |c: usize, r: usize| raw(c, r).map_or(-32768, |v| v as i16).to_be_bytes().to_vec();
+        let word_pixel = "Type = SignedWord\n ByteOrder = Msb\n Base = -4000.0\n Multiplier = 0.5";
+        let maps = [simple_mapping((137.0, -4.0), 0.01, ""), mapping("Equirectangular")];
+        let mut hits = 0;
+        for (k, m) in maps.iter().enumerate() {
+            for (i, tile) in [(cols, 1), (4, 4), (5, 3), (16, 2)].into_iter().enumerate() {
+                let format = if tile == (cols, 1) {
+                    "Format = BandSequential".to_owned()
+                } else {
+                    format!("Format = Tile\n TileSamples = {}\n TileLines = {}", tile.0, tile.1)
+                };
+                let cases: [(&str, &[u8], &Encode<'_>); 2] =
+                    [(REAL_LSB, &[0xFF; 4], &real), (word_pixel, &[0x80, 0], &word)];
+                for (j, (pixel, pad, encode)) in cases.into_iter().enumerate() {
+                    let l = label(cols, rows, &format, pixel, m);
+                    let data = tiled((cols, rows), tile, pad, encode);
+                    let path = save(&d, &format!("w{k}{i}{j}.cub"), &cube(&l, &data));
+                    let height = |c: usize, r: usize| {
+                        raw(c, r).map(|v| if j == 0 { v } else { -4000.0 + 0.5 * v.trunc() })
+                    };
+                    let seed = 11 + (k * 8 + i * 2 + j) as u64;
+                    hits += check_whole_and_windows(&path, &height, 50, seed);
+                }
+            }
+        }
+        assert!(hits > 2 * 4 * 2 * 25, "{hits}");
+    }
+
+    #[test]
+    #[cfg(unix)]
+    fn a_corridor_of_a_large_tiled_cube_reads_its_tiles_only() {
+        use crate::test_support::check_corridor;
+        use std::os::unix::fs::FileExt;
+        let d = dir();
+        // 16384 x 16384 Real samples (1 GiB) in 128 x 128 tiles, the file sparse: only the
+        // corridor's tiles are written, with their samples' heights.
+        let (n, t) = (1usize << 14, 128usize);
+        let tile = format!("Format = Tile\n TileSamples = {t}\n TileLines = {t}");
+        let l = label(n, n, &tile, REAL_LSB, &simple_mapping((0.0, 60.0), 1.0 / 256.0, ""));
+        let path = d.path().join("big.cub");
+        let file = std::fs::File::create(&path).unwrap();
+        file.set_len((LABEL_BYTES + n * n * 4) as u64).unwrap();
+        file.write_all_at(&cube(&l, &[]), 0).unwrap();
+        let height = |c: usize, r: usize| (c as f32) * 0.25 - (r as f32) * 0.5;
+        // The corridor crosses the boundary of tile columns 39 and 40.
+        let (c0, r0) = (5115usize, 3000usize);
+        let across = n / t;
+        for (tc, tr) in [(c0 / t, r0 / t), ((c0 + 12) / t, r0 / t)] {
+            let bytes: Vec<u8> = (0..t * t)
+                .flat_map(|k| height(tc * t + k % t, tr * t + k / t).to_le_bytes())
+                .collect();
+            file.write_all_at(&bytes, (LABEL_BYTES + (tr * across + tc) * t * t * 4) as u64)
+                .unwrap();
+        }
+        // From halfway between samples c0 and c0 + 1 (lines r0 and r0 + 1) to halfway past
+        // c0 + 9 (r0 + 8): samples c0 - 1 ..= c0 + 11 of lines r0 - 1 ..= r0 + 10.
+        let at = |c: f64, r: f64| ((c + 0.5) / 256.0, 60.0 - (r + 0.5) / 256.0);
+        let (west, north) = at(c0 as f64 + 0.5, r0 as f64 + 0.5);
+        let (east, south) = at(c0 as f64 + 9.5, r0 as f64 + 8.5);
+        let part = crate::Extent { x_min_m: west, x_max_m: east, y_min_m: south, y_max_m: north };
+        check_corridor(&path, part, ((c0 - 1, r0 - 1), (13, 12)), &height);
     }
 
     #[test]

@@ -132,8 +132,9 @@ impl Terrain {
     /// latitude degrees (a GeoTIFF with GTModelTypeGeoKey = 2, a PDS4 product with Geographic
     /// coordinates or degrees per pixel, a PDS3 or ISIS3 simple cylindrical map) as a
     /// [`GeographicDem`] with its body's radius, of it only the part under
-    /// [`DemWindow::geographic`] of that radius (a PDS3 or ISIS3 product is read whole, then
-    /// cut).
+    /// [`DemWindow::geographic`] of that radius (of a PDS3, ISIS3 or PDS4 product only the
+    /// samples under the window are read, of any of them in metres only those under
+    /// [`DemWindow::projected`]).
     ///
     /// # Errors
     /// As [`Terrain::load_window`]; for a geographic DEM, a [`TerrainError::Format`] naming

@@ -28,7 +28,8 @@ use std::fs::File;
 use std::io::{Read, Seek, SeekFrom};
 use std::path::{Path, PathBuf};
 
-use crate::grid::{Grid, TerrainError};
+use crate::geographic::GeoExtent;
+use crate::grid::{Extent, Grid, GridError, TerrainError, sample_range};
 use crate::odl::{self, Block, Value};
 use crate::raster::{check_size, grid_error, io_error};
 use crate::{Dem, DemWindow};
@@ -294,7 +295,7 @@ pub(crate) fn data_file(label: &Path, name: &str) -> PathBuf {
 /// in degrees, is read by [`read_pds3_dem`]), a rotated map, or an image that does not fit in
 /// the file.
 pub fn read_pds3(path: &Path) -> Result<Grid, TerrainError> {
-    let (grid, geo, label_path) = read(path)?;
+    let (grid, geo, label_path) = read(path, None)?;
     match geo.radius_m {
         None => Ok(grid),
         Some(_) => Err(Ctx { path: &label_path, what: "PDS3 label" }.err(
@@ -308,20 +309,24 @@ pub fn read_pds3(path: &Path) -> Result<Grid, TerrainError> {
 }
 
 /// Reads a PDS3 DEM in projected metres (as [`read_pds3`]) or, for a `SIMPLE CYLINDRICAL`
-/// map, in longitude and latitude degrees with the body's radius (`A_AXIS_RADIUS`); of the
-/// latter only the part under `window`'s [`DemWindow::geographic`] when given (the whole
-/// image is read, then cut). Projected products are read whole.
+/// map, in longitude and latitude degrees with the body's radius (`A_AXIS_RADIUS`); with
+/// `window`, only the part under its [`DemWindow::projected`] (metres) or
+/// [`DemWindow::geographic`] (degrees): only the image's lines under it are read, and of each
+/// only its samples (a window of the DEM, the samples of the whole product at the same
+/// positions, bit for bit).
 ///
 /// # Errors
 /// As [`read_pds3`], except that simple cylindrical maps are read; a [`TerrainError::Format`]
-/// giving the DEM's extent when the window misses a geographic DEM.
+/// giving the DEM's extent when the window misses the DEM or holds only holes.
 pub fn read_pds3_dem(path: &Path, window: Option<&DemWindow>) -> Result<Dem, TerrainError> {
-    let (grid, geo, label_path) = read(path)?;
-    crate::geographic::read_whole(&label_path, grid, geo.radius_m, window)
+    let (grid, geo, label_path) = read(path, window)?;
+    crate::geographic::read_whole(&label_path, grid, geo.radius_m, None)
 }
 
-/// The grid of a PDS3 product, its georeferencing and its label's path.
-fn read(path: &Path) -> Result<(Grid, MapGeo, PathBuf), TerrainError> {
+/// The grid of a PDS3 product (with `window`, of only the part under it: its
+/// [`DemWindow::projected`] for a product in metres, its [`DemWindow::geographic`] for one in
+/// degrees), its georeferencing and its label's path.
+fn read(path: &Path, window: Option<&DemWindow>) -> Result<(Grid, MapGeo, PathBuf), TerrainError> {
     let (head, _) = read_head(path)?;
     let is_lbl = path.extension().is_some_and(|e| e.eq_ignore_ascii_case("lbl"));
     let (label_path, head) = if !is_lbl && !looks_like_label(&head) {
@@ -462,29 +467,48 @@ fn read(path: &Path) -> Result<(Grid, MapGeo, PathBuf), TerrainError> {
     let special = Specials::from_label(&ctx, image, format)?;
 
     let geo = map_projection(&ctx, root)?;
-    check_size(path, cols, rows)?;
-    let line_bytes = cols
-        .checked_mul(format.bytes)
-        .and_then(|n| n.checked_add(prefix_bytes)?.checked_add(suffix_bytes))
+    if window.is_none() {
+        check_size(path, cols, rows)?;
+    }
+    let layout = Layout::lines(offset, (cols, rows), format.bytes, (prefix_bytes, suffix_bytes))
         .ok_or_else(|| ctx.err("a line of the image does not fit in memory"))?;
-    let image_bytes =
-        line_bytes.checked_mul(rows).ok_or_else(|| ctx.err("the image does not fit in memory"))?;
-    let data = read_span(&data_path, offset, image_bytes as u64, || {
+    let image = Image {
+        label: lp,
+        path: &data_path,
+        layout,
+        origin: geo.origin,
+        cell: (geo.cell, geo.cell),
+    };
+    let what = || {
         format!(
-            "a {cols} x {rows} image of {}-byte samples ({image_bytes} bytes) from byte {offset} \
-             (^IMAGE, line {pointer_line})",
+            "a {cols} x {rows} image of {}-byte samples from byte {offset} (^IMAGE, line \
+             {pointer_line})",
             format.bytes
         )
-    })?;
-    let heights = data.chunks_exact(line_bytes).flat_map(|line| {
-        line[prefix_bytes..prefix_bytes + cols * format.bytes].chunks_exact(format.bytes).map(|b| {
+    };
+    let part = window.map(|w| match geo.radius_m {
+        None => w.projected,
+        Some(r) => (w.geographic)(r, &GeoExtent::of_grid(&image.extent())).as_grid_extent(),
+    });
+    let grid =
+        image.grid(part.as_ref(), &what, &|w, dem| ctx.err(missed(w, dem, geo.radius_m)), |b| {
             let (raw, isis_special) = format.decode(b).unwrap_or((f64::NAN, true));
             (!(isis_special || special.is_hole(raw))).then_some(raw * scale + add)
-        })
-    });
-    let grid = Grid::new(cols, rows, geo.origin, (geo.cell, geo.cell), heights)
-        .map_err(|m| grid_error(&data_path, m))?;
+        })?;
     Ok((grid, geo, label_path))
+}
+
+/// Why window `w` gives no grid of a DEM of extent `dem` (degrees when it has a radius).
+pub(crate) fn missed(w: &Extent, dem: &Extent, radius_m: Option<f64>) -> String {
+    let describe = |e: &Extent| match radius_m {
+        None => e.to_string(),
+        Some(_) => GeoExtent::of_grid(e).to_string(),
+    };
+    format!(
+        "the mission's corridor ({}) is outside the DEM ({}) or holds only holes",
+        describe(w),
+        describe(dem)
+    )
 }
 
 /// Reads `len` bytes from `offset` of `path`, after checking that the file holds them.
@@ -495,14 +519,7 @@ pub(crate) fn read_span(
     what: impl Fn() -> String,
 ) -> Result<Vec<u8>, TerrainError> {
     let mut file = File::open(path).map_err(|e| io_error(path, e))?;
-    let file_len = file.metadata().map_err(|e| io_error(path, e))?.len();
-    let end = offset.checked_add(len);
-    if end.is_none_or(|end| end > file_len) {
-        return Err(TerrainError::format(
-            path,
-            format!("the file has {file_len} bytes, too few for {}: it is truncated", what()),
-        ));
-    }
+    check_holds(path, &file, offset.checked_add(len), &what)?;
     let mut data = vec![
         0u8;
         usize::try_from(len).map_err(|_| {
@@ -512,6 +529,212 @@ pub(crate) fn read_span(
     file.seek(SeekFrom::Start(offset)).map_err(|e| io_error(path, e))?;
     file.read_exact(&mut data).map_err(|e| io_error(path, e))?;
     Ok(data)
+}
+
+/// That `file` (at `path`) reaches byte `end` (`None`: past any file).
+fn check_holds(
+    path: &Path,
+    file: &File,
+    end: Option<u64>,
+    what: &dyn Fn() -> String,
+) -> Result<(), TerrainError> {
+    let file_len = file.metadata().map_err(|e| io_error(path, e))?.len();
+    if end.is_none_or(|end| end > file_len) {
+        return Err(TerrainError::format(
+            path,
+            format!("the file has {file_len} bytes, too few for {}: it is truncated", what()),
+        ));
+    }
+    Ok(())
+}
+
+/// How an image's samples lie in its file: tiles of `tile` (columns, rows) samples from byte
+/// `start`, row of tiles after row of tiles, each tile row after row and `tile_bytes` long
+/// with `lead` bytes before its samples. Lines of a PDS3 image (with their prefix and suffix
+/// bytes) are tiles one line high and the image wide; the edge tiles of a tiled cube are
+/// padded to full size.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Layout {
+    pub(crate) start: u64,
+    pub(crate) cols: usize,
+    pub(crate) rows: usize,
+    pub(crate) sample: usize,
+    pub(crate) tile: (usize, usize),
+    pub(crate) tile_bytes: u64,
+    pub(crate) lead: u64,
+}
+
+impl Layout {
+    /// Lines one after the other, each `prefix` bytes, the samples, then `suffix` bytes;
+    /// `None` when a line's size overflows.
+    pub(crate) fn lines(
+        start: u64,
+        (cols, rows): (usize, usize),
+        sample: usize,
+        (prefix, suffix): (usize, usize),
+    ) -> Option<Self> {
+        let tile_bytes = cols.checked_mul(sample)?.checked_add(prefix)?.checked_add(suffix)?;
+        Some(Self {
+            start,
+            cols,
+            rows,
+            sample,
+            tile: (cols, 1),
+            tile_bytes: u64::try_from(tile_bytes).ok()?,
+            lead: u64::try_from(prefix).ok()?,
+        })
+    }
+
+    /// Tiles of `tile` samples; `None` when a tile's size overflows.
+    pub(crate) fn tiles(
+        start: u64,
+        (cols, rows): (usize, usize),
+        sample: usize,
+        tile: (usize, usize),
+    ) -> Option<Self> {
+        let tile_bytes = tile.0.checked_mul(tile.1)?.checked_mul(sample)?;
+        Some(Self {
+            start,
+            cols,
+            rows,
+            sample,
+            tile,
+            tile_bytes: u64::try_from(tile_bytes).ok()?,
+            lead: 0,
+        })
+    }
+
+    /// The bytes of the whole image, its padding included; `None` past any file.
+    fn bytes(&self) -> Option<u64> {
+        let across = self.cols.div_ceil(self.tile.0) as u64;
+        let down = self.rows.div_ceil(self.tile.1) as u64;
+        across.checked_mul(down)?.checked_mul(self.tile_bytes)
+    }
+
+    /// Where sample (column `c`, row `r`) starts, from `start` (within [`Layout::bytes`]).
+    fn at(&self, c: usize, r: usize) -> u64 {
+        let (tc, tr) = self.tile;
+        let tile = ((r / tr) * self.cols.div_ceil(tc) + c / tc) as u64;
+        let within = ((r % tr) * tc + c % tc) as u64;
+        tile * self.tile_bytes + self.lead + within * self.sample as u64
+    }
+
+    /// The runs of samples of columns `c0..=c1` of rows `r0..=r1` (one per row and tile
+    /// they touch): where each starts from `start`, where it goes in the window's samples
+    /// (row after row), and its length, bytes.
+    fn runs(
+        &self,
+        ((c0, c1), (r0, r1)): ((usize, usize), (usize, usize)),
+    ) -> impl Iterator<Item = (u64, usize, usize)> {
+        let (tc, wc, sample) = (self.tile.0, c1 - c0 + 1, self.sample);
+        (r0..=r1).flat_map(move |r| {
+            let firsts = std::iter::successors(Some(c0), move |&c| {
+                Some((c / tc + 1) * tc).filter(|&next| next <= c1)
+            });
+            firsts.map(move |c| {
+                let last = c1.min((c / tc + 1) * tc - 1);
+                (self.at(c, r), ((r - r0) * wc + c - c0) * sample, (last - c + 1) * sample)
+            })
+        })
+    }
+
+    /// The samples of columns `c0..=c1` of rows `r0..=r1`, row after row, `sample` bytes
+    /// each. The whole image must be in the file (as a whole read needs it); of a window
+    /// only its runs of samples are read.
+    fn read(
+        &self,
+        path: &Path,
+        range: ((usize, usize), (usize, usize)),
+        what: &dyn Fn() -> String,
+    ) -> Result<Vec<u8>, TerrainError> {
+        let ((c0, c1), (r0, r1)) = range;
+        let len = (c1 - c0 + 1) * (r1 - r0 + 1) * self.sample;
+        let bytes = self.bytes().ok_or_else(|| {
+            TerrainError::format(path, format!("{} does not fit in any file", what()))
+        })?;
+        let mut out = vec![0u8; len];
+        if (c1 - c0 + 1, r1 - r0 + 1) == (self.cols, self.rows) {
+            let mut data = read_span(path, self.start, bytes, what)?;
+            let row_major = self.tile.0 == self.cols
+                && self.lead == 0
+                && self.tile_bytes == (self.cols * self.tile.1 * self.sample) as u64;
+            if row_major {
+                data.truncate(len);
+                return Ok(data);
+            }
+            for (from, to, n) in self.runs(range) {
+                out[to..to + n].copy_from_slice(&data[from as usize..from as usize + n]);
+            }
+            return Ok(out);
+        }
+        let mut file = File::open(path).map_err(|e| io_error(path, e))?;
+        check_holds(path, &file, self.start.checked_add(bytes), what)?;
+        for (from, to, n) in self.runs(range) {
+            file.seek(SeekFrom::Start(self.start + from)).map_err(|e| io_error(path, e))?;
+            file.read_exact(&mut out[to..to + n]).map_err(|e| io_error(path, e))?;
+        }
+        Ok(out)
+    }
+}
+
+/// A DEM's image in its data file and where its samples stand: sample (0, 0)'s centre at
+/// `origin`, `cell` apart (x growing with the column, y falling with the row).
+pub(crate) struct Image<'a> {
+    /// The label, which a window too large to read names.
+    pub(crate) label: &'a Path,
+    /// The data file.
+    pub(crate) path: &'a Path,
+    pub(crate) layout: Layout,
+    pub(crate) origin: (f64, f64),
+    pub(crate) cell: (f64, f64),
+}
+
+impl Image<'_> {
+    /// The extent of the whole DEM's samples.
+    pub(crate) fn extent(&self) -> Extent {
+        let l = &self.layout;
+        Extent {
+            x_min_m: self.origin.0,
+            x_max_m: self.origin.0 + (l.cols - 1) as f64 * self.cell.0,
+            y_min_m: self.origin.1 - (l.rows - 1) as f64 * self.cell.1,
+            y_max_m: self.origin.1,
+        }
+    }
+
+    /// The DEM's grid, or with `window` only the part under it (the samples covering it and
+    /// one more on each side, a window of the same DEM: [`Grid::window`] of the whole grid,
+    /// bit for bit), reading only those samples; each decoded from its bytes by `height`
+    /// (`None` a hole). `missed` is the error when the window misses the DEM or holds only
+    /// holes, from the window and the DEM's extent; `what` describes the image for an error.
+    pub(crate) fn grid(
+        &self,
+        window: Option<&Extent>,
+        what: &dyn Fn() -> String,
+        missed: &dyn Fn(&Extent, &Extent) -> TerrainError,
+        height: impl Fn(&[u8]) -> Option<f64>,
+    ) -> Result<Grid, TerrainError> {
+        let (cols, rows) = (self.layout.cols, self.layout.rows);
+        let dem = self.extent();
+        let range = match window {
+            None => ((0, cols - 1), (0, rows - 1)),
+            Some(w) => sample_range(cols, rows, self.origin, self.cell, w)
+                .ok_or_else(|| missed(w, &dem))?,
+        };
+        let ((c0, c1), (r0, r1)) = range;
+        check_size(self.label, c1 - c0 + 1, r1 - r0 + 1)?;
+        let data = self.layout.read(self.path, range, what)?;
+        let heights = data.chunks_exact(self.layout.sample).map(height);
+        let grid = Grid::new(c1 - c0 + 1, r1 - r0 + 1, self.origin, self.cell, heights);
+        match (grid, window) {
+            (Ok(g), None) => Ok(g),
+            (Ok(g), Some(_)) => Ok(g.cut_from(dem, self.origin, (c0, r0))),
+            // As [`Grid::window`]: too few samples, or only holes, is no window.
+            (Err(GridError::AllHoles | GridError::TooSmall { .. }), Some(w)) => {
+                Err(missed(w, &dem))
+            }
+            (Err(e), _) => Err(grid_error(self.path, e)),
+        }
+    }
 }
 
 /// The values of the label that mark holes.
@@ -1064,6 +1287,117 @@ mod tests {
             crate::Terrain::load_dem(&path, &options, None),
             Ok(Dem::Projected(crate::Terrain::Grid(_)))
         ));
+    }
+
+    /// The raw sample (column `c`, line `r`) of the windows' test images: distinct per
+    /// column and line, 200 (the MISSING_CONSTANT) at a few.
+    fn raw_sample(c: usize, r: usize, real: bool) -> f64 {
+        if (c + 2 * r).is_multiple_of(11) {
+            return 200.0;
+        }
+        ((c * 3 + r * 17) % 120 + 1) as f64 + if real { 0.25 * (c % 4) as f64 } else { 0.0 }
+    }
+
+    #[test]
+    fn windows_read_only_their_samples_and_equal_the_whole_product_cut() {
+        use crate::test_support::check_whole_and_windows;
+        let d = dir();
+        let (cols, rows) = (13, 9);
+        type Encode = fn(f64) -> Vec<u8>;
+        let cases: [(&str, u32, Encode); 5] = [
+            ("PC_REAL", 32, |v| (v as f32).to_le_bytes().to_vec()),
+            ("IEEE_REAL", 64, |v| v.to_be_bytes().to_vec()),
+            ("MSB_INTEGER", 16, |v| (v as i16).to_be_bytes().to_vec()),
+            ("LSB_UNSIGNED_INTEGER", 8, |v| vec![v as u8]),
+            ("LSB_INTEGER", 32, |v| (v as i32).to_le_bytes().to_vec()),
+        ];
+        let geographic = simple_map("100.0 <PIX/DEG>", 460.0, -13_700.0, 0.0, "");
+        let projected = map("EQUIRECTANGULAR", "2 <M/PIXEL>", 1_000.5, -200.25, 0.0);
+        let mut hits = 0;
+        for (i, (t, bits, encode)) in cases.iter().enumerate() {
+            let real = t.ends_with("REAL");
+            // Lines with 2 prefix and 3 suffix bytes, which are not samples.
+            let data: Vec<u8> = (0..rows)
+                .flat_map(|r| {
+                    let samples = (0..cols).flat_map(move |c| encode(raw_sample(c, r, real)));
+                    [0xEE; 2].into_iter().chain(samples).chain([0xDD; 3])
+                })
+                .collect();
+            let extra = "  LINE_PREFIX_BYTES = 2\r\n  LINE_SUFFIX_BYTES = 3\r\n  \
+                         SCALING_FACTOR = 0.5\r\n  OFFSET = -1000.0\r\n  MISSING_CONSTANT = \
+                         200\r\n";
+            for (k, m) in [&geographic, &projected].into_iter().enumerate() {
+                let body = image(rows, cols, t, *bits, extra) + m;
+                let attached_path = save(&d, &format!("a{i}{k}.IMG"), &attached(48, &body, &data));
+                // A detached label: the image from byte 6 of its data file.
+                let mut detached_data = vec![0xAB; 5];
+                detached_data.extend_from_slice(&data);
+                save(&d, &format!("D{i}{k}.IMG"), &detached_data);
+                let label = format!(
+                    "PDS_VERSION_ID = PDS3\r\n^IMAGE = (\"D{i}{k}.IMG\", 6 <BYTES>)\r\n{body}END\r\n"
+                );
+                let detached_path = save(&d, &format!("d{i}{k}.lbl"), label.as_bytes());
+                for path in [attached_path, detached_path] {
+                    let height = |c: usize, r: usize| {
+                        let raw = raw_sample(c, r, real);
+                        (raw != 200.0).then_some(raw * 0.5 - 1000.0)
+                    };
+                    hits += check_whole_and_windows(&path, &height, 60, 7 + i as u64);
+                }
+            }
+        }
+        // Most windows hold samples; the others missed the DEM and were refused.
+        assert!(hits > 5 * 2 * 2 * 30, "{hits}");
+    }
+
+    /// The bytes-in-use high-water mark of this process (`VmHWM`), bytes.
+    #[cfg(target_os = "linux")]
+    fn peak_memory_bytes() -> u64 {
+        let status = std::fs::read_to_string("/proc/self/status").unwrap();
+        let line = status.lines().find(|l| l.starts_with("VmHWM:")).unwrap();
+        let kb: u64 =
+            line.trim_start_matches("VmHWM:").trim().trim_end_matches("kB").trim().parse().unwrap();
+        kb * 1024
+    }
+
+    #[test]
+    #[cfg(target_os = "linux")]
+    fn a_corridor_of_a_one_gigabyte_product_reads_only_the_corridor() {
+        use crate::test_support::check_corridor;
+        let d = dir();
+        // 16384 x 16384 float32 samples (1 GiB) at 128 pixels/degree, the file sparse: only
+        // the corridor's lines are written.
+        let n = 1usize << 14;
+        let body = image(n, n, "PC_REAL", 32, "")
+            + &simple_map("128.0 <PIX/DEG>", 64.0 * 128.0, 0.0, 0.0, "");
+        let head = attached(64, &body, &[]);
+        let path = d.path().join("BIG.IMG");
+        let file = std::fs::File::create(&path).unwrap();
+        file.set_len((head.len() + n * n * 4) as u64).unwrap();
+        use std::os::unix::fs::FileExt;
+        file.write_all_at(&head, 0).unwrap();
+        let (c0, r0) = (9000usize, 7000usize);
+        let height = |c: usize, r: usize| (c as f32) * 0.5 - (r as f32) * 0.25;
+        for r in r0 - 2..r0 + 12 {
+            let line: Vec<u8> =
+                (c0 - 2..c0 + 12).flat_map(|c| height(c, r).to_le_bytes()).collect();
+            file.write_all_at(&line, (head.len() + (r * n + c0 - 2) * 4) as u64).unwrap();
+        }
+        // The corridor: samples c0 ..= c0 + 9 of lines r0 ..= r0 + 9.
+        let at = |c: usize, r: usize| (c as f64 / 128.0, 64.0 - r as f64 / 128.0);
+        let (west, north) = at(c0, r0);
+        let (east, south) = at(c0 + 9, r0 + 9);
+        let part = Extent { x_min_m: west, x_max_m: east, y_min_m: south, y_max_m: north };
+        // The samples covering it and one more on each side.
+        let g = check_corridor(&path, part, ((c0 - 1, r0 - 1), (12, 12)), &height);
+        for r in 0..g.rows {
+            for c in 0..g.cols {
+                assert_eq!(g.position(c, r), at(c0 - 1 + c, r0 - 1 + r));
+            }
+        }
+        // Reading the whole image would have taken 1 GiB for its bytes alone.
+        let peak = peak_memory_bytes();
+        assert!(peak < 512 << 20, "peak memory {peak} bytes");
     }
 
     #[test]

@@ -32,13 +32,11 @@ use std::path::Path;
 
 use roxmltree::{Document, Node};
 
-use std::fs::File;
-use std::io::{Read, Seek, SeekFrom};
-
 use crate::geographic::GeoExtent;
-use crate::grid::{Extent, Grid, TerrainError, sample_range};
-use crate::pds3::{MAX_LABEL_BYTES, SampleFormat, SampleKind, data_file, read_head, read_span};
-use crate::raster::{check_size, grid_error, io_error};
+use crate::grid::{Extent, Grid, TerrainError};
+use crate::pds3::{
+    Image, Layout, MAX_LABEL_BYTES, SampleFormat, SampleKind, data_file, missed, read_head,
+};
 use crate::{Dem, DemWindow};
 
 /// The element path of `node` from the root: `Product_Observational/File_Area_Observational/…`.
@@ -548,92 +546,27 @@ fn read(
     }
     let special = Specials::read(&label, array)?;
     let geo = cartography(&label, &doc)?;
-    let dem = Extent {
-        x_min_m: geo.origin.0,
-        x_max_m: geo.origin.0 + (cols - 1) as f64 * geo.cell.0,
-        y_min_m: geo.origin.1 - (rows - 1) as f64 * geo.cell.1,
-        y_max_m: geo.origin.1,
-    };
-    let part = window(&geo, &dem);
-    let ((c0, c1), (r0, r1)) = match &part {
-        None => ((0, cols - 1), (0, rows - 1)),
-        Some(w) => sample_range(cols, rows, geo.origin, geo.cell, w).ok_or_else(|| {
-            let describe = |e: &Extent| match geo.degrees {
-                None => e.to_string(),
-                Some(_) => GeoExtent::of_grid(e).to_string(),
-            };
-            label.err(format!(
-                "the mission's corridor ({}) is outside the DEM ({})",
-                describe(w),
-                describe(&dem)
-            ))
-        })?,
-    };
-    let (wc, wr) = (c1 - c0 + 1, r1 - r0 + 1);
-    check_size(path, wc, wr)?;
-    // The whole image must be in the file, as a whole read needs it.
-    let bytes = cols
-        .checked_mul(rows)
-        .and_then(|n| n.checked_mul(format.bytes))
-        .ok_or_else(|| label.err("the image does not fit in memory"))?;
+    let lines = Layout::lines(offset, (cols, rows), format.bytes, (0, 0))
+        .ok_or_else(|| label.err("a line of the image does not fit in memory"))?;
+    let image =
+        Image { label: path, path: &data_path, layout: lines, origin: geo.origin, cell: geo.cell };
+    let part = window(&geo, &image.extent());
     let what = || {
         format!(
-            "a {cols} x {rows} image of {} ({bytes} bytes) from byte {offset} ({}/offset)",
+            "a {cols} x {rows} image of {} from byte {offset} ({}/offset)",
             label.text(type_node),
             element_path(array)
         )
     };
-    let data = if part.is_none() {
-        read_span(&data_path, offset, bytes as u64, what)?
-    } else {
-        read_rows(
-            &data_path,
-            (offset, bytes as u64),
-            cols * format.bytes,
-            (c0, wc),
-            (r0, wr),
-            format.bytes,
-            what,
-        )?
-    };
-    let heights = data.chunks_exact(format.bytes).map(|b| {
+    let radius = geo.degrees.as_ref().map(|_| geo.radius_m);
+    let missed = |w: &Extent, dem: &Extent| label.err(missed(w, dem, radius));
+    let grid = image.grid(part.as_ref(), &what, &missed, |b| {
         // The ISIS special flag of `decode` is not PDS4's: Special_Constants says which values
         // are holes.
         let raw = format.decode(b).map_or(f64::NAN, |(v, _)| v);
         (!special.is_hole(raw)).then_some(raw * scale + add)
-    });
-    let grid =
-        Grid::new(wc, wr, geo.origin, geo.cell, heights).map_err(|m| grid_error(&data_path, m))?;
-    Ok((if part.is_some() { grid.cut_from(dem, geo.origin, (c0, r0)) } else { grid }, geo))
-}
-
-/// Columns `c0 .. c0 + wc` of rows `r0 .. r0 + wr` of an image of `row_bytes` per row at byte
-/// `image.0` of `path` (`image.1` bytes, all of which must be in the file), `sample` bytes a
-/// sample, row after row.
-fn read_rows(
-    path: &Path,
-    image: (u64, u64),
-    row_bytes: usize,
-    (c0, wc): (usize, usize),
-    (r0, wr): (usize, usize),
-    sample: usize,
-    what: impl Fn() -> String,
-) -> Result<Vec<u8>, TerrainError> {
-    let mut file = File::open(path).map_err(|e| io_error(path, e))?;
-    let file_len = file.metadata().map_err(|e| io_error(path, e))?.len();
-    if image.0.checked_add(image.1).is_none_or(|end| end > file_len) {
-        return Err(TerrainError::format(
-            path,
-            format!("the file has {file_len} bytes, too few for {}: it is truncated", what()),
-        ));
-    }
-    let mut data = vec![0u8; wc * wr * sample];
-    for (k, row) in data.chunks_exact_mut(wc * sample).enumerate() {
-        let at = image.0 + ((r0 + k) * row_bytes + c0 * sample) as u64;
-        file.seek(SeekFrom::Start(at)).map_err(|e| io_error(path, e))?;
-        file.read_exact(row).map_err(|e| io_error(path, e))?;
-    }
-    Ok(data)
+    })?;
+    Ok((grid, geo))
 }
 
 /// The (lines, samples) of the array's two `Axis_Array`s: `Line` first, `Sample` fastest.

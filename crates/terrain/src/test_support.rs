@@ -108,3 +108,109 @@ pub(crate) fn samples(
         })
         .collect()
 }
+
+/// A xorshift64* generator: the tests' random windows, the same on every run.
+pub(crate) struct Rng(pub(crate) u64);
+
+impl Rng {
+    /// A number in [0, 1).
+    pub(crate) fn unit(&mut self) -> f64 {
+        self.0 ^= self.0 >> 12;
+        self.0 ^= self.0 << 25;
+        self.0 ^= self.0 >> 27;
+        (self.0.wrapping_mul(0x2545_F491_4F6C_DD1D) >> 11) as f64 / (1u64 << 53) as f64
+    }
+}
+
+/// The grid of a DEM read by [`crate::Terrain::load_dem`] with the window `part` (its
+/// projected and geographic region alike).
+pub(crate) fn load_window(path: &Path, part: crate::Extent) -> Result<Grid, TerrainError> {
+    let region = move |_: f64, _: &crate::GeoExtent| crate::GeoExtent::of_grid(&part);
+    let window = crate::DemWindow { projected: part, geographic: &region };
+    crate::Terrain::load_dem(path, &crate::LoadOptions::default(), Some(&window)).map(grid_of)
+}
+
+/// The grid of a DEM read from a raster.
+fn grid_of(dem: crate::Dem) -> Grid {
+    match dem {
+        crate::Dem::Geographic(g) => g.grid,
+        crate::Dem::Projected(crate::Terrain::Grid(g)) => g,
+        crate::Dem::Projected(_) => panic!("a raster read as a mesh"),
+    }
+}
+
+/// Reads the DEM at `path` whole, checks its sample (column c, row r) against `height(c, r)`
+/// (`None` a hole), then `n` random windows of it ([`check_random_windows`]); returns how
+/// many windows held samples.
+pub(crate) fn check_whole_and_windows(
+    path: &Path,
+    height: &dyn Fn(usize, usize) -> Option<f64>,
+    n: usize,
+    seed: u64,
+) -> usize {
+    let r = crate::Terrain::load_dem(path, &crate::LoadOptions::default(), None);
+    let whole = grid_of(r.unwrap_or_else(|e| panic!("{e}")));
+    for r in 0..whole.rows {
+        for c in 0..whole.cols {
+            assert_eq!(whole.height(c, r), height(c, r), "{} ({c}, {r})", path.display());
+        }
+    }
+    check_random_windows(path, &whole, n, seed)
+}
+
+/// Checks that `n` random windows of the DEM at `path` (regions from 30 % beyond its west
+/// and south edges to 30 % beyond its east and north ones) read as `whole` (its whole grid)
+/// cut to them, bit for bit (holes too), and that those missing it are refused; returns how
+/// many windows held samples.
+fn check_random_windows(path: &Path, whole: &Grid, n: usize, seed: u64) -> usize {
+    let e = whole.extent();
+    let (w, h) = (e.x_max_m - e.x_min_m, e.y_max_m - e.y_min_m);
+    let mut rng = Rng(seed);
+    let mut hits = 0;
+    for _ in 0..n {
+        let (x, y) =
+            (e.x_min_m + (rng.unit() * 1.6 - 0.3) * w, e.y_min_m + (rng.unit() * 1.6 - 0.3) * h);
+        let part = crate::Extent {
+            x_min_m: x,
+            x_max_m: x + rng.unit() * 0.7 * w,
+            y_min_m: y,
+            y_max_m: y + rng.unit() * 0.7 * h,
+        };
+        match (load_window(path, part), whole.window(&part)) {
+            (Ok(got), Some(want)) => {
+                // Debug prints every f64 so that it reads back to the same bits.
+                assert_eq!(format!("{got:?}"), format!("{want:?}"), "{part}");
+                for r in 0..got.rows {
+                    for c in 0..got.cols {
+                        let bits = |g: &Grid| g.height(c, r).map(f64::to_bits);
+                        assert_eq!(bits(&got), bits(&want), "({c}, {r}) of {part}");
+                    }
+                }
+                hits += 1;
+            }
+            (Err(e), None) => assert!(message(&e).contains("outside the DEM"), "{e}"),
+            (got, want) => panic!("{part}: read {got:?}, cut {want:?}"),
+        }
+    }
+    hits
+}
+
+/// Reads the window `part` of the large sparse DEM at `path` and checks that it holds
+/// `size` (columns, rows) samples from sample `first` of the DEM, each `height` of its
+/// (column, row) in the DEM; returns the window.
+pub(crate) fn check_corridor(
+    path: &Path,
+    part: crate::Extent,
+    (first, size): ((usize, usize), (usize, usize)),
+    height: &dyn Fn(usize, usize) -> f32,
+) -> Grid {
+    let g = load_window(path, part).unwrap();
+    assert_eq!((g.cols, g.rows, g.first_sample()), (size.0, size.1, first), "{part}");
+    for r in 0..g.rows {
+        for c in 0..g.cols {
+            let (dc, dr) = (first.0 + c, first.1 + r);
+            assert_eq!(g.height(c, r), Some(f64::from(height(dc, dr))), "({dc}, {dr})");
+        }
+    }
+    g
+}
