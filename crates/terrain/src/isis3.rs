@@ -18,15 +18,18 @@
 //! `EquatorialRadius` R: ISIS projects it to x = R (lon - `CenterLongitude`), y = R lat
 //! (radians), so the corner is read back to degrees by those formulas and the pixel size is
 //! `PixelResolution` / R (or, without `PixelResolution`, 1 / `Scale` in pixels/degree).
-//! `LongitudeDirection`, when given, must be `PositiveEast` and `LatitudeType`
-//! `Planetocentric`. [`read_isis3`], which gives metres, refuses such a cube, naming why.
+//! `LongitudeDirection` is `PositiveEast` (when absent too) or `PositiveWest` (then
+//! `CenterLongitude` is a west longitude, converted to east; the columns still run eastward),
+//! and `LatitudeType`, when given, must be `Planetocentric`. [`read_isis3`], which gives metres, refuses such a cube, naming why.
 
 use std::path::Path;
 
 use crate::geographic::GeoExtent;
 use crate::grid::{Grid, TerrainError};
 use crate::odl::Block;
-use crate::pds3::{Ctx, Image, Layout, SampleFormat, SampleKind, find, missed, read_head};
+use crate::pds3::{
+    Ctx, Image, Layout, SampleFormat, SampleKind, east_of_west, find, missed, read_head,
+};
 use crate::raster::check_size;
 use crate::{Dem, DemWindow};
 
@@ -235,17 +238,25 @@ fn mapping(ctx: &Ctx, cube: &Block) -> Result<Georef, TerrainError> {
 /// The georeferencing of a SimpleCylindrical cube, degrees, as ISIS projects it: x =
 /// `EquatorialRadius` (lon - `CenterLongitude`), y = `EquatorialRadius` lat (radians),
 /// `UpperLeftCornerX`/`Y` the first pixel's outer corner, m, and the pixel size
-/// `PixelResolution`, m (or, without it, 1 / `Scale`, pixels/degree). Longitudes must be
-/// `PositiveEast` and latitudes `Planetocentric` (when given).
+/// `PixelResolution`, m (or, without it, 1 / `Scale`, pixels/degree). Latitudes must be
+/// `Planetocentric` (when given). With `LongitudeDirection = PositiveWest`, `CenterLongitude`
+/// is a west longitude: ISIS then projects x = R (lon_east - centre_east) (it negates both), so
+/// the corner and the columns are east-positive already and only the centre is converted
+/// ([`east_of_west`]).
 fn simple_cylindrical(ctx: &Ctx, map: &Block, radius: f64) -> Result<Georef, TerrainError> {
-    if let Some((v, line)) = map.get("LongitudeDirection")
-        && !v.as_str().is_some_and(|s| s.eq_ignore_ascii_case("PositiveEast"))
-    {
-        return Err(ctx.err(format!(
-            "line {line}: Mapping.LongitudeDirection is {v}: west longitudes are not read; \
-             expected PositiveEast"
-        )));
-    }
+    let west = match map.get("LongitudeDirection") {
+        None => false,
+        Some((v, line)) => match v.as_str().map(str::to_ascii_lowercase).as_deref() {
+            Some("positiveeast") => false,
+            Some("positivewest") => true,
+            _ => {
+                return Err(ctx.err(format!(
+                    "line {line}: Mapping.LongitudeDirection is {v}; expected PositiveEast or \
+                     PositiveWest"
+                )));
+            }
+        },
+    };
     if let Some((v, line)) = map.get("LatitudeType")
         && !v.as_str().is_some_and(|s| s.eq_ignore_ascii_case("Planetocentric"))
     {
@@ -277,6 +288,7 @@ fn simple_cylindrical(ctx: &Ctx, map: &Block, radius: f64) -> Result<Georef, Ter
         1.0 / scale
     };
     let (center_lon, _) = ctx.need_number(map, "CenterLongitude")?;
+    let center_lon = if west { east_of_west(center_lon) } else { center_lon };
     let x = metres(ctx, map, "UpperLeftCornerX")?;
     let y = metres(ctx, map, "UpperLeftCornerY")?;
     let origin = (center_lon + degrees(x) + cell / 2.0, degrees(y) - cell / 2.0);
@@ -408,12 +420,17 @@ mod tests {
     /// A SimpleCylindrical Mapping group whose first pixel's outer corner is at (`lon`,
     /// `lat`), deg, its pixels `step` deg, about `CenterLongitude` 180, with `extra` lines.
     fn simple_mapping(corner: (f64, f64), step: f64, extra: &str) -> String {
+        simple_mapping_about(180.0, corner, step, extra)
+    }
+
+    /// [`simple_mapping`] about `CenterLongitude` `centre`, deg east.
+    fn simple_mapping_about(centre: f64, corner: (f64, f64), step: f64, extra: &str) -> String {
         let r = crate::test_support::MARS_M;
-        let (x, y) = ((corner.0 - 180.0).to_radians() * r, corner.1.to_radians() * r);
+        let (x, y) = ((corner.0 - centre).to_radians() * r, corner.1.to_radians() * r);
         let res = step.to_radians() * r;
         format!(
             "  Group = Mapping\n    ProjectionName     = SimpleCylindrical\n    \
-             CenterLongitude    = 180.0 <degrees>\n    TargetName         = Mars\n    \
+             CenterLongitude    = {centre:?} <degrees>\n    TargetName         = Mars\n    \
              EquatorialRadius   = 3396190.0 <meters>\n    PolarRadius        = 3376200.0 \
              <meters>\n    LatitudeType       = Planetocentric\n    LongitudeDirection = \
              PositiveEast\n    LongitudeDomain    = 360\n    UpperLeftCornerX   = {x:?} \
@@ -570,6 +587,27 @@ mod tests {
     }
 
     #[test]
+    fn a_positive_west_cube_reads_as_its_positive_east_twin() {
+        use crate::test_support::{TWIN_FIRST_DEG, check_west_twin};
+        let d = dir();
+        check_west_twin(&|z, step, west| {
+            let (lon0, lat0) = TWIN_FIRST_DEG;
+            let corner = (lon0 - step / 2.0, lat0 + step / 2.0);
+            let east_map = simple_mapping_about(90.0, corner, step, "");
+            let m = if west {
+                east_map
+                    .replace("CenterLongitude    = 90.0", "CenterLongitude    = 270.0")
+                    .replace("PositiveEast", "PositiveWest")
+            } else {
+                east_map
+            };
+            let data: Vec<u8> = z.iter().flat_map(|v| v.to_le_bytes()).collect();
+            let l = label(11, 11, "Format = BandSequential", REAL_LSB, &m);
+            save(&d, if west { "w.cub" } else { "e.cub" }, &cube(&l, &data))
+        });
+    }
+
+    #[test]
     fn bad_simple_cylindrical_cubes_name_the_keyword_and_never_panic() {
         let d = dir();
         let step = 0.01;
@@ -579,8 +617,8 @@ mod tests {
         let no_res = without_key(&good, "PixelResolution");
         let cases: Vec<(String, &str)> = vec![
             (
-                good.replace("PositiveEast", "PositiveWest"),
-                "Mapping.LongitudeDirection is PositiveWest",
+                good.replace("PositiveEast", "PositiveUp"),
+                "Mapping.LongitudeDirection is PositiveUp; expected PositiveEast or PositiveWest",
             ),
             (
                 good.replace("= Planetocentric", "= Planetographic"),

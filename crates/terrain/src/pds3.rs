@@ -21,8 +21,9 @@
 //! offsets count pixels from the first pixel's centre as above, so the centre of sample s of
 //! line l (0-based) stands at lon = `CENTER_LONGITUDE` + (s - `SAMPLE_PROJECTION_OFFSET`) /
 //! `MAP_RESOLUTION`, lat = (`LINE_PROJECTION_OFFSET` - l) / `MAP_RESOLUTION`, degrees, with
-//! `MAP_RESOLUTION` in `<PIX/DEG>` and positive. `POSITIVE_LONGITUDE_DIRECTION`, when given,
-//! must be `EAST`. [`read_pds3`], which gives metres, refuses such a map, naming why.
+//! `MAP_RESOLUTION` in `<PIX/DEG>` and positive. `POSITIVE_LONGITUDE_DIRECTION` is `EAST`
+//! (when absent too) or `WEST`: then `CENTER_LONGITUDE` is a west longitude, converted to east
+//! ([`east_of_west`]), and the samples still run eastward. [`read_pds3`], which gives metres, refuses such a map, naming why.
 
 use std::fs::File;
 use std::io::{Read, Seek, SeekFrom};
@@ -511,6 +512,17 @@ pub(crate) fn missed(w: &Extent, dem: &Extent, radius_m: Option<f64>) -> String 
     )
 }
 
+/// The east longitude, deg, in [0, 360), of west longitude `west_deg`: -`west_deg` mod 360.
+///
+/// Checked against ISIS's SimpleCylindrical (`isis/src/base/objs/SimpleCylindrical`): for
+/// `LongitudeDirection = PositiveWest` it negates both the centre longitude and every
+/// longitude before projecting, x = R (lon_east - centre_east), so x, and the sample index,
+/// grow eastward in either direction; GDAL's PDS3 driver does the same with
+/// `POSITIVE_LONGITUDE_DIRECTION = WEST`. Only the centre longitude changes sign then.
+pub(crate) fn east_of_west(west_deg: f64) -> f64 {
+    (-west_deg).rem_euclid(360.0)
+}
+
 /// Reads `len` bytes from `offset` of `path`, after checking that the file holds them.
 pub(crate) fn read_span(
     path: &Path,
@@ -883,15 +895,25 @@ fn check_unrotated(ctx: &Ctx, map: &Block) -> Result<(), TerrainError> {
 /// first sample and line 1 at their centres), the centre of sample s of line l (0-based) at
 /// lon = `CENTER_LONGITUDE` + (s - `SAMPLE_PROJECTION_OFFSET`) / `MAP_RESOLUTION`, lat =
 /// (`LINE_PROJECTION_OFFSET` - l) / `MAP_RESOLUTION`, degrees.
+///
+/// `POSITIVE_LONGITUDE_DIRECTION = WEST`: `CENTER_LONGITUDE` is a west longitude, read as the
+/// east longitude [`east_of_west`] of it, and the samples still run eastward from the offset:
+/// GDAL's PDS driver negates `CENTER_LONGITUDE` for WEST (its `dfLongitudeMulFactor`) and
+/// leaves the sample axis as is, as ISIS does (below); so no column is reversed.
 fn simple_cylindrical(ctx: &Ctx, map: &Block) -> Result<MapGeo, TerrainError> {
-    if let Some((v, line)) = map.get("POSITIVE_LONGITUDE_DIRECTION")
-        && !v.as_str().is_some_and(|s| s.trim().eq_ignore_ascii_case("EAST"))
-    {
-        return Err(ctx.err(format!(
-            "line {line}: IMAGE_MAP_PROJECTION.POSITIVE_LONGITUDE_DIRECTION is {v}: west \
-             longitudes are not read; expected EAST"
-        )));
-    }
+    let west = match map.get("POSITIVE_LONGITUDE_DIRECTION") {
+        None => false,
+        Some((v, line)) => match v.as_str().map(|s| s.trim().to_ascii_uppercase()).as_deref() {
+            Some("EAST") => false,
+            Some("WEST") => true,
+            _ => {
+                return Err(ctx.err(format!(
+                    "line {line}: IMAGE_MAP_PROJECTION.POSITIVE_LONGITUDE_DIRECTION is {v}; \
+                     expected EAST or WEST"
+                )));
+            }
+        },
+    };
     let (resolution, unit) = ctx.need_number(map, "MAP_RESOLUTION")?;
     match unit.as_deref().map(str::to_ascii_uppercase).as_deref() {
         None
@@ -914,6 +936,7 @@ fn simple_cylindrical(ctx: &Ctx, map: &Block) -> Result<MapGeo, TerrainError> {
     let (line_offset, _) = ctx.need_number(map, "LINE_PROJECTION_OFFSET")?;
     let (sample_offset, _) = ctx.need_number(map, "SAMPLE_PROJECTION_OFFSET")?;
     let (center_lon, _) = ctx.need_number(map, "CENTER_LONGITUDE")?;
+    let center_lon = if west { east_of_west(center_lon) } else { center_lon };
     let (radius, unit) = ctx.need_number(map, "A_AXIS_RADIUS")?;
     // KM is the data dictionary's unit of A_AXIS_RADIUS.
     let per_metre = match unit.as_deref().map(str::to_ascii_uppercase).as_deref() {
@@ -1401,6 +1424,22 @@ mod tests {
     }
 
     #[test]
+    fn a_west_positive_product_reads_as_its_east_positive_twin() {
+        use crate::test_support::{TWIN_FIRST_DEG, check_west_twin};
+        let d = dir();
+        check_west_twin(&|z, step, west| {
+            let (lon0, lat0) = TWIN_FIRST_DEG;
+            let res = 1.0 / step;
+            let (centre, direction) = if west { (270.0, "WEST") } else { (90.0, "EAST") };
+            let extra = format!("  POSITIVE_LONGITUDE_DIRECTION = \"{direction}\"\r\n");
+            let (line_off, sample_off) = (lat0 * res, (90.0 - lon0) * res);
+            let body = image(11, 11, "PC_REAL", 32, "")
+                + &simple_map(&format!("{res:?} <PIX/DEG>"), line_off, sample_off, centre, &extra);
+            save(&d, &format!("{direction}.IMG"), &attached(64, &body, &f32_le(z)))
+        });
+    }
+
+    #[test]
     fn bad_simple_cylindrical_labels_name_the_keyword_and_never_panic() {
         let d = dir();
         let data = f32_le(&HEIGHTS);
@@ -1410,8 +1449,8 @@ mod tests {
         let good = sc("4 <PIX/DEG>", "");
         let cases: Vec<(String, &str)> = vec![
             (
-                sc("4 <PIX/DEG>", "  POSITIVE_LONGITUDE_DIRECTION = \"WEST\"\r\n"),
-                "POSITIVE_LONGITUDE_DIRECTION is \"WEST\"",
+                sc("4 <PIX/DEG>", "  POSITIVE_LONGITUDE_DIRECTION = \"NORTH\"\r\n"),
+                "POSITIVE_LONGITUDE_DIRECTION is \"NORTH\"; expected EAST or WEST",
             ),
             (sc("4 <KM/PIXEL>", ""), "MAP_RESOLUTION has unit <KM/PIXEL>"),
             (sc("0 <PIX/DEG>", ""), "MAP_RESOLUTION is 0"),

@@ -214,3 +214,39 @@ pub(crate) fn check_corridor(
     }
     g
 }
+
+/// The first sample (north-west) of [`check_west_twin`]'s products, deg east and north.
+pub(crate) const TWIN_FIRST_DEG: (f64, f64) = (137.4, -4.6);
+
+/// Checks a reader's west-positive longitudes: `write(samples, step, west)` writes the 11 x 11
+/// float32 `samples` (row-major from [`TWIN_FIRST_DEG`], `step` deg apart, rows going south),
+/// about the meridian 90 deg east, written as 90 east-positive or, with `west`, as 270
+/// west-positive. The west-positive product must read at the same east longitudes, latitudes
+/// and heights ([`check_geographic`]; the heights grow eastward, so reversed columns would
+/// show) and equal its east-positive twin to the bit, whole and windowed.
+pub(crate) fn check_west_twin(write: &dyn Fn(&[f32], f64, bool) -> PathBuf) {
+    let n = 11;
+    let (step, height) = mars_slope(n, TWIN_FIRST_DEG.0);
+    let z = samples(n, TWIN_FIRST_DEG, step, &height);
+    let (east, west) = (write(&z, step, false), write(&z, step, true));
+    let whole =
+        |path: &Path| match crate::Terrain::load_dem(path, &crate::LoadOptions::default(), None)
+            .unwrap()
+        {
+            crate::Dem::Geographic(g) => g,
+            crate::Dem::Projected(_) => panic!("{} read as projected", path.display()),
+        };
+    let west_dem = whole(&west);
+    check_geographic(&west_dem, TWIN_FIRST_DEG, step, &height);
+    assert_eq!(format!("{:?}", west_dem.grid), format!("{:?}", whole(&east).grid));
+    let e = west_dem.grid.extent();
+    let part = crate::Extent {
+        x_min_m: e.x_min_m + 2.5 * step,
+        x_max_m: e.x_min_m + 6.5 * step,
+        y_min_m: e.y_min_m + 1.5 * step,
+        y_max_m: e.y_min_m + 4.5 * step,
+    };
+    let (a, b) = (load_window(&west, part).unwrap(), load_window(&east, part).unwrap());
+    assert_eq!((a.cols, a.rows, a.first_sample()), (8, 7, (1, 4)));
+    assert_eq!(format!("{a:?}"), format!("{b:?}"));
+}
