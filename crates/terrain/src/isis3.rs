@@ -235,6 +235,44 @@ fn mapping(ctx: &Ctx, cube: &Block) -> Result<Georef, TerrainError> {
     Ok(((x + cell / 2.0, y - cell / 2.0), cell, None))
 }
 
+/// How far, relative, a SimpleCylindrical cube's `PixelResolution` (m/pixel) may differ from
+/// the one its `Scale` (pixels/degree) gives on the equatorial radius R, 2 pi R / 360 / `Scale`
+/// (ISIS writes both from one another, to 15 digits or more).
+pub const SCALE_AGREEMENT: f64 = 1e-6;
+
+/// `Mapping.Scale`, pixels/degree, > 0.
+fn pixels_per_degree(ctx: &Ctx, map: &Block) -> Result<f64, TerrainError> {
+    let (scale, unit) = ctx.need_number(map, "Scale")?;
+    match unit.as_deref().map(str::to_ascii_lowercase).as_deref() {
+        None | Some("pixels/degree" | "pixel/degree" | "pix/deg") => {}
+        Some(other) => {
+            return Err(
+                ctx.err(format!("Mapping.Scale has unit <{other}>; expected <pixels/degree>"))
+            );
+        }
+    }
+    if !(scale > 0.0) {
+        return Err(ctx.err(format!("Mapping.Scale is {scale}; expected pixels/degree > 0")));
+    }
+    Ok(scale)
+}
+
+/// That `PixelResolution` `m` (m/pixel) and `Scale` `scale` (pixels/degree) agree on the
+/// sphere of `radius` (m) within [`SCALE_AGREEMENT`].
+fn check_scale_agrees(ctx: &Ctx, m: f64, scale: f64, radius: f64) -> Result<(), TerrainError> {
+    let from_scale_m = std::f64::consts::TAU * radius / 360.0 / scale;
+    let relative = (m - from_scale_m).abs() / m;
+    if relative <= SCALE_AGREEMENT {
+        return Ok(());
+    }
+    Err(ctx.err(format!(
+        "Mapping.PixelResolution is {m} m/pixel and Mapping.Scale {scale} pixels/degree, which \
+         on the EquatorialRadius of {radius} m is {from_scale_m} m/pixel: they differ by \
+         {relative:e} of it, more than {SCALE_AGREEMENT:e}; expected PixelResolution = 2 pi \
+         EquatorialRadius / 360 / Scale"
+    )))
+}
+
 /// The georeferencing of a SimpleCylindrical cube, degrees, as ISIS projects it: x =
 /// `EquatorialRadius` (lon - `CenterLongitude`), y = `EquatorialRadius` lat (radians),
 /// `UpperLeftCornerX`/`Y` the first pixel's outer corner, m, and the pixel size
@@ -266,26 +304,24 @@ fn simple_cylindrical(ctx: &Ctx, map: &Block, radius: f64) -> Result<Georef, Ter
         )));
     }
     let degrees = |m: f64| (m / radius).to_degrees();
-    let cell = if map.get("PixelResolution").is_some() {
-        let m = metres(ctx, map, "PixelResolution")?;
-        if !(m > 0.0) {
-            return Err(ctx.err(format!("Mapping.PixelResolution is {m}; expected a size > 0")));
-        }
-        degrees(m)
-    } else {
-        let (scale, unit) = ctx.need_number(map, "Scale")?;
-        match unit.as_deref().map(str::to_ascii_lowercase).as_deref() {
-            None | Some("pixels/degree" | "pixel/degree" | "pix/deg") => {}
-            Some(other) => {
-                return Err(
-                    ctx.err(format!("Mapping.Scale has unit <{other}>; expected <pixels/degree>"))
-                );
+    let resolution_m = match map.get("PixelResolution") {
+        None => None,
+        Some(_) => {
+            let m = metres(ctx, map, "PixelResolution")?;
+            if !(m > 0.0) {
+                return Err(ctx.err(format!("Mapping.PixelResolution is {m}; expected a size > 0")));
             }
+            Some(m)
         }
-        if !(scale > 0.0) {
-            return Err(ctx.err(format!("Mapping.Scale is {scale}; expected pixels/degree > 0")));
+    };
+    let cell = match resolution_m {
+        None => 1.0 / pixels_per_degree(ctx, map)?,
+        Some(m) => {
+            if map.get("Scale").is_some() {
+                check_scale_agrees(ctx, m, pixels_per_degree(ctx, map)?, radius)?;
+            }
+            degrees(m)
         }
-        1.0 / scale
     };
     let (center_lon, _) = ctx.need_number(map, "CenterLongitude")?;
     let center_lon = if west { east_of_west(center_lon) } else { center_lon };
@@ -605,6 +641,42 @@ mod tests {
             let l = label(11, 11, "Format = BandSequential", REAL_LSB, &m);
             save(&d, if west { "w.cub" } else { "e.cub" }, &cube(&l, &data))
         });
+    }
+
+    #[test]
+    fn pixel_resolution_and_scale_must_agree_on_the_equatorial_radius() {
+        let d = dir();
+        let step = 0.01;
+        let data = vec![0u8; 60];
+        let good = simple_mapping((137.0, -4.0), step, "");
+        let with_scale = |scale: f64| {
+            let m: String = good
+                .lines()
+                .map(|l| {
+                    if l.contains("Scale") {
+                        format!("    Scale = {scale:?} <pixels/degree>\n")
+                    } else {
+                        format!("{l}\n")
+                    }
+                })
+                .collect();
+            label(5, 3, "Format = BandSequential", REAL_LSB, &m)
+        };
+        // 1e-7 apart: taken, the pixel size PixelResolution's.
+        let path = save(&d, "near.cub", &cube(&with_scale(100.0 * (1.0 + 1e-7)), &data));
+        let Ok(Dem::Geographic(dem)) = read_isis3_dem(&path, None) else { panic!("refused") };
+        let from_resolution = (step.to_radians() * crate::test_support::MARS_M
+            / crate::test_support::MARS_M)
+            .to_degrees();
+        assert_eq!(dem.grid.dx_m, from_resolution);
+        // 1e-5 apart: refused, naming both keywords and values.
+        for scale in [100.0 * (1.0 + 1e-5), 100.0 * (1.0 - 1e-5), 50.0] {
+            let path = save(&d, "far.cub", &cube(&with_scale(scale), &data));
+            let m = crate::test_support::load_dem_error(&path);
+            let want = format!("Mapping.Scale {scale} pixels/degree");
+            assert!(m.contains("Mapping.PixelResolution is") && m.contains(&want), "{m}");
+            assert!(m.contains("more than 1e-6"), "{m}");
+        }
     }
 
     #[test]
