@@ -17,10 +17,12 @@
 //! (what [`crate::Terrain::load_dem`] uses) as a [`crate::Dem::Geographic`] on the sphere of
 //! `EquatorialRadius` R: ISIS projects it to x = R (lon - `CenterLongitude`), y = R lat
 //! (radians), so the corner is read back to degrees by those formulas and the pixel size is
-//! `PixelResolution` / R (or, without `PixelResolution`, 1 / `Scale` in pixels/degree).
+//! `PixelResolution` / R (or, without `PixelResolution`, 1 / `Scale` in pixels/degree; with
+//! both, they must agree within [`SCALE_AGREEMENT`]).
 //! `LongitudeDirection` is `PositiveEast` (when absent too) or `PositiveWest` (then
 //! `CenterLongitude` is a west longitude, converted to east; the columns still run eastward),
-//! and `LatitudeType`, when given, must be `Planetocentric`. [`read_isis3`], which gives metres, refuses such a cube, naming why.
+//! and `LatitudeType`, when given, must be `Planetocentric`. [`read_isis3`], which gives
+//! metres, refuses such a cube, naming why.
 
 use std::path::Path;
 

@@ -22,8 +22,9 @@
 //! line l (0-based) stands at lon = `CENTER_LONGITUDE` + (s - `SAMPLE_PROJECTION_OFFSET`) /
 //! `MAP_RESOLUTION`, lat = (`LINE_PROJECTION_OFFSET` - l) / `MAP_RESOLUTION`, degrees, with
 //! `MAP_RESOLUTION` in `<PIX/DEG>` and positive. `POSITIVE_LONGITUDE_DIRECTION` is `EAST`
-//! (when absent too) or `WEST`: then `CENTER_LONGITUDE` is a west longitude, converted to east
-//! ([`east_of_west`]), and the samples still run eastward. [`read_pds3`], which gives metres, refuses such a map, naming why.
+//! (when absent too) or `WEST`: then `CENTER_LONGITUDE` is a west longitude, converted to the
+//! east longitude -`CENTER_LONGITUDE` mod 360, and the samples still run eastward.
+//! [`read_pds3`], which gives metres, refuses such a map, naming why.
 
 use std::fs::File;
 use std::io::{Read, Seek, SeekFrom};
@@ -1356,9 +1357,8 @@ mod tests {
                 let mut detached_data = vec![0xAB; 5];
                 detached_data.extend_from_slice(&data);
                 save(&d, &format!("D{i}{k}.IMG"), &detached_data);
-                let label = format!(
-                    "PDS_VERSION_ID = PDS3\r\n^IMAGE = (\"D{i}{k}.IMG\", 6 <BYTES>)\r\n{body}END\r\n"
-                );
+                let pointer = format!("^IMAGE = (\"D{i}{k}.IMG\", 6 <BYTES>)");
+                let label = format!("PDS_VERSION_ID = PDS3\r\n{pointer}\r\n{body}END\r\n");
                 let detached_path = save(&d, &format!("d{i}{k}.lbl"), label.as_bytes());
                 for path in [attached_path, detached_path] {
                     let height = |c: usize, r: usize| {
