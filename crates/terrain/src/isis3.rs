@@ -17,16 +17,22 @@
 //! (what [`crate::Terrain::load_dem`] uses) as a [`crate::Dem::Geographic`] on the sphere of
 //! `EquatorialRadius` R: ISIS projects it to x = R (lon - `CenterLongitude`), y = R lat
 //! (radians), so the corner is read back to degrees by those formulas and the pixel size is
-//! `PixelResolution` / R (or, without `PixelResolution`, 1 / `Scale` in pixels/degree).
-//! `LongitudeDirection`, when given, must be `PositiveEast` and `LatitudeType`
-//! `Planetocentric`. [`read_isis3`], which gives metres, refuses such a cube, naming why.
+//! `PixelResolution` / R (or, without `PixelResolution`, 1 / `Scale` in pixels/degree; with
+//! both, they must agree within [`SCALE_AGREEMENT`]).
+//! `LongitudeDirection` is `PositiveEast` (when absent too) or `PositiveWest` (then
+//! `CenterLongitude` is a west longitude, converted to east; the columns still run eastward),
+//! and `LatitudeType`, when given, must be `Planetocentric`. [`read_isis3`], which gives
+//! metres, refuses such a cube, naming why.
 
 use std::path::Path;
 
+use crate::geographic::GeoExtent;
 use crate::grid::{Grid, TerrainError};
 use crate::odl::Block;
-use crate::pds3::{Ctx, SampleFormat, SampleKind, find, read_head, read_span};
-use crate::raster::{check_size, grid_error};
+use crate::pds3::{
+    Ctx, Image, Layout, SampleFormat, SampleKind, east_of_west, find, missed, read_head,
+};
+use crate::raster::check_size;
 use crate::{Dem, DemWindow};
 
 /// Whether raw sample `raw` of pixel type `kind` is one of ISIS's special pixel values.
@@ -72,7 +78,7 @@ fn metres(ctx: &Ctx, block: &Block, key: &str) -> Result<f64, TerrainError> {
 /// than Equirectangular and PolarStereographic (a SimpleCylindrical cube, in degrees, is read
 /// by [`read_isis3_dem`]), or a cube that does not fit in its file.
 pub fn read_isis3(path: &Path) -> Result<Grid, TerrainError> {
-    let (grid, radius_m) = read(path)?;
+    let (grid, radius_m) = read(path, None)?;
     match radius_m {
         None => Ok(grid),
         Some(_) => Err(Ctx { path, what: "ISIS3 label" }.err(
@@ -87,20 +93,25 @@ pub fn read_isis3(path: &Path) -> Result<Grid, TerrainError> {
 
 /// Reads an ISIS3 cube DEM in projected metres (as [`read_isis3`]) or, for a
 /// `SimpleCylindrical` one, in longitude and latitude degrees with the body's radius
-/// (`EquatorialRadius`); of the latter only the part under `window`'s
-/// [`DemWindow::geographic`] when given (the whole cube is read, then cut). Projected cubes
-/// are read whole.
+/// (`EquatorialRadius`); with `window`, only the part under its [`DemWindow::projected`]
+/// (metres) or [`DemWindow::geographic`] (degrees): of a BandSequential cube only the lines
+/// under it are read, and of each only its samples; of a tiled cube only the tiles it
+/// touches, and of each only the samples under it (a window of the DEM, the samples of the
+/// whole cube at the same positions, bit for bit).
 ///
 /// # Errors
 /// As [`read_isis3`], except that simple cylindrical cubes are read; a
-/// [`TerrainError::Format`] giving the DEM's extent when the window misses a geographic DEM.
+/// [`TerrainError::Format`] giving the DEM's extent when the window misses the DEM or holds
+/// only holes.
 pub fn read_isis3_dem(path: &Path, window: Option<&DemWindow>) -> Result<Dem, TerrainError> {
-    let (grid, radius_m) = read(path)?;
-    crate::geographic::read_whole(path, grid, radius_m, window)
+    let (grid, radius_m) = read(path, window)?;
+    crate::geographic::read_whole(path, grid, radius_m, None)
 }
 
-/// The grid of a cube, and the body's radius, m, when the grid is in degrees.
-fn read(path: &Path) -> Result<(Grid, Option<f64>), TerrainError> {
+/// The grid of a cube (with `window`, of only the part under it: its
+/// [`DemWindow::projected`] for a cube in metres, its [`DemWindow::geographic`] for one in
+/// degrees), and the body's radius, m, when the grid is in degrees.
+fn read(path: &Path, window: Option<&DemWindow>) -> Result<(Grid, Option<f64>), TerrainError> {
     let ctx = Ctx { path, what: "ISIS3 label" };
     let (head, _) = read_head(path)?;
     let label = ctx.parse(&head)?;
@@ -167,33 +178,22 @@ fn read(path: &Path) -> Result<(Grid, Option<f64>), TerrainError> {
         }
     };
     let geo = mapping(&ctx, cube)?;
-    check_size(path, cols, rows)?;
-
-    let (across, down) = (cols.div_ceil(tile_cols), rows.div_ceil(tile_rows));
-    let tile_bytes = tile_cols
-        .checked_mul(tile_rows)
-        .and_then(|n| n.checked_mul(bytes))
+    if window.is_none() {
+        check_size(path, cols, rows)?;
+    }
+    let tiles = Layout::tiles(start, (cols, rows), bytes, (tile_cols, tile_rows))
         .ok_or_else(|| ctx.err("a tile does not fit in memory"))?;
-    let total = across
-        .checked_mul(down)
-        .and_then(|n| n.checked_mul(tile_bytes))
-        .ok_or_else(|| ctx.err("the cube does not fit in memory"))?;
-    let data = read_span(path, start, total as u64, || {
-        format!(
-            "a {cols} x {rows} {layout} cube of {type_name} ({total} bytes) from StartByte {}",
-            start + 1
-        )
-    })?;
-    let sample = |c: usize, r: usize| -> Option<f64> {
-        let tile = (r / tile_rows) * across + c / tile_cols;
-        let within = (r % tile_rows) * tile_cols + c % tile_cols;
-        let at = tile * tile_bytes + within * bytes;
-        let (raw, special) = format.decode(data.get(at..at + bytes)?)?;
+    let image = Image { label: path, path, layout: tiles, origin: geo.0, cell: (geo.1, geo.1) };
+    let what =
+        || format!("a {cols} x {rows} {layout} cube of {type_name} from StartByte {}", start + 1);
+    let part = window.map(|w| match geo.2 {
+        None => w.projected,
+        Some(r) => (w.geographic)(r, &GeoExtent::of_grid(&image.extent())).as_grid_extent(),
+    });
+    let grid = image.grid(part.as_ref(), &what, &|w, dem| ctx.err(missed(w, dem, geo.2)), |b| {
+        let (raw, special) = format.decode(b)?;
         (!is_special(format, raw, special)).then_some(base + multiplier * raw)
-    };
-    let heights = (0..rows).flat_map(|r| (0..cols).map(move |c| (c, r))).map(|(c, r)| sample(c, r));
-    let grid =
-        Grid::new(cols, rows, geo.0, (geo.1, geo.1), heights).map_err(|m| grid_error(path, m))?;
+    })?;
     Ok((grid, geo.2))
 }
 
@@ -237,20 +237,66 @@ fn mapping(ctx: &Ctx, cube: &Block) -> Result<Georef, TerrainError> {
     Ok(((x + cell / 2.0, y - cell / 2.0), cell, None))
 }
 
+/// How far, relative, a SimpleCylindrical cube's `PixelResolution` (m/pixel) may differ from
+/// the one its `Scale` (pixels/degree) gives on the equatorial radius R, 2 pi R / 360 / `Scale`
+/// (ISIS writes both from one another, to 15 digits or more).
+pub const SCALE_AGREEMENT: f64 = 1e-6;
+
+/// `Mapping.Scale`, pixels/degree, > 0.
+fn pixels_per_degree(ctx: &Ctx, map: &Block) -> Result<f64, TerrainError> {
+    let (scale, unit) = ctx.need_number(map, "Scale")?;
+    match unit.as_deref().map(str::to_ascii_lowercase).as_deref() {
+        None | Some("pixels/degree" | "pixel/degree" | "pix/deg") => {}
+        Some(other) => {
+            return Err(
+                ctx.err(format!("Mapping.Scale has unit <{other}>; expected <pixels/degree>"))
+            );
+        }
+    }
+    if !(scale > 0.0) {
+        return Err(ctx.err(format!("Mapping.Scale is {scale}; expected pixels/degree > 0")));
+    }
+    Ok(scale)
+}
+
+/// That `PixelResolution` `m` (m/pixel) and `Scale` `scale` (pixels/degree) agree on the
+/// sphere of `radius` (m) within [`SCALE_AGREEMENT`].
+fn check_scale_agrees(ctx: &Ctx, m: f64, scale: f64, radius: f64) -> Result<(), TerrainError> {
+    let from_scale_m = std::f64::consts::TAU * radius / 360.0 / scale;
+    let relative = (m - from_scale_m).abs() / m;
+    if relative <= SCALE_AGREEMENT {
+        return Ok(());
+    }
+    Err(ctx.err(format!(
+        "Mapping.PixelResolution is {m} m/pixel and Mapping.Scale {scale} pixels/degree, which \
+         on the EquatorialRadius of {radius} m is {from_scale_m} m/pixel: they differ by \
+         {relative:e} of it, more than {SCALE_AGREEMENT:e}; expected PixelResolution = 2 pi \
+         EquatorialRadius / 360 / Scale"
+    )))
+}
+
 /// The georeferencing of a SimpleCylindrical cube, degrees, as ISIS projects it: x =
 /// `EquatorialRadius` (lon - `CenterLongitude`), y = `EquatorialRadius` lat (radians),
 /// `UpperLeftCornerX`/`Y` the first pixel's outer corner, m, and the pixel size
-/// `PixelResolution`, m (or, without it, 1 / `Scale`, pixels/degree). Longitudes must be
-/// `PositiveEast` and latitudes `Planetocentric` (when given).
+/// `PixelResolution`, m (or, without it, 1 / `Scale`, pixels/degree). Latitudes must be
+/// `Planetocentric` (when given). With `LongitudeDirection = PositiveWest`, `CenterLongitude`
+/// is a west longitude: ISIS then projects x = R (lon_east - centre_east) (it negates both), so
+/// the corner and the columns are east-positive already and only the centre is converted
+/// ([`east_of_west`]).
 fn simple_cylindrical(ctx: &Ctx, map: &Block, radius: f64) -> Result<Georef, TerrainError> {
-    if let Some((v, line)) = map.get("LongitudeDirection")
-        && !v.as_str().is_some_and(|s| s.eq_ignore_ascii_case("PositiveEast"))
-    {
-        return Err(ctx.err(format!(
-            "line {line}: Mapping.LongitudeDirection is {v}: west longitudes are not read; \
-             expected PositiveEast"
-        )));
-    }
+    let west = match map.get("LongitudeDirection") {
+        None => false,
+        Some((v, line)) => match v.as_str().map(str::to_ascii_lowercase).as_deref() {
+            Some("positiveeast") => false,
+            Some("positivewest") => true,
+            _ => {
+                return Err(ctx.err(format!(
+                    "line {line}: Mapping.LongitudeDirection is {v}; expected PositiveEast or \
+                     PositiveWest"
+                )));
+            }
+        },
+    };
     if let Some((v, line)) = map.get("LatitudeType")
         && !v.as_str().is_some_and(|s| s.eq_ignore_ascii_case("Planetocentric"))
     {
@@ -260,28 +306,27 @@ fn simple_cylindrical(ctx: &Ctx, map: &Block, radius: f64) -> Result<Georef, Ter
         )));
     }
     let degrees = |m: f64| (m / radius).to_degrees();
-    let cell = if map.get("PixelResolution").is_some() {
-        let m = metres(ctx, map, "PixelResolution")?;
-        if !(m > 0.0) {
-            return Err(ctx.err(format!("Mapping.PixelResolution is {m}; expected a size > 0")));
-        }
-        degrees(m)
-    } else {
-        let (scale, unit) = ctx.need_number(map, "Scale")?;
-        match unit.as_deref().map(str::to_ascii_lowercase).as_deref() {
-            None | Some("pixels/degree" | "pixel/degree" | "pix/deg") => {}
-            Some(other) => {
-                return Err(
-                    ctx.err(format!("Mapping.Scale has unit <{other}>; expected <pixels/degree>"))
-                );
+    let resolution_m = match map.get("PixelResolution") {
+        None => None,
+        Some(_) => {
+            let m = metres(ctx, map, "PixelResolution")?;
+            if !(m > 0.0) {
+                return Err(ctx.err(format!("Mapping.PixelResolution is {m}; expected a size > 0")));
             }
+            Some(m)
         }
-        if !(scale > 0.0) {
-            return Err(ctx.err(format!("Mapping.Scale is {scale}; expected pixels/degree > 0")));
+    };
+    let cell = match resolution_m {
+        None => 1.0 / pixels_per_degree(ctx, map)?,
+        Some(m) => {
+            if map.get("Scale").is_some() {
+                check_scale_agrees(ctx, m, pixels_per_degree(ctx, map)?, radius)?;
+            }
+            degrees(m)
         }
-        1.0 / scale
     };
     let (center_lon, _) = ctx.need_number(map, "CenterLongitude")?;
+    let center_lon = if west { east_of_west(center_lon) } else { center_lon };
     let x = metres(ctx, map, "UpperLeftCornerX")?;
     let y = metres(ctx, map, "UpperLeftCornerY")?;
     let origin = (center_lon + degrees(x) + cell / 2.0, degrees(y) - cell / 2.0);
@@ -413,12 +458,17 @@ mod tests {
     /// A SimpleCylindrical Mapping group whose first pixel's outer corner is at (`lon`,
     /// `lat`), deg, its pixels `step` deg, about `CenterLongitude` 180, with `extra` lines.
     fn simple_mapping(corner: (f64, f64), step: f64, extra: &str) -> String {
+        simple_mapping_about(180.0, corner, step, extra)
+    }
+
+    /// [`simple_mapping`] about `CenterLongitude` `centre`, deg east.
+    fn simple_mapping_about(centre: f64, corner: (f64, f64), step: f64, extra: &str) -> String {
         let r = crate::test_support::MARS_M;
-        let (x, y) = ((corner.0 - 180.0).to_radians() * r, corner.1.to_radians() * r);
+        let (x, y) = ((corner.0 - centre).to_radians() * r, corner.1.to_radians() * r);
         let res = step.to_radians() * r;
         format!(
             "  Group = Mapping\n    ProjectionName     = SimpleCylindrical\n    \
-             CenterLongitude    = 180.0 <degrees>\n    TargetName         = Mars\n    \
+             CenterLongitude    = {centre:?} <degrees>\n    TargetName         = Mars\n    \
              EquatorialRadius   = 3396190.0 <meters>\n    PolarRadius        = 3376200.0 \
              <meters>\n    LatitudeType       = Planetocentric\n    LongitudeDirection = \
              PositiveEast\n    LongitudeDomain    = 360\n    UpperLeftCornerX   = {x:?} \
@@ -468,6 +518,169 @@ mod tests {
         ));
     }
 
+    /// A `cols` x `rows` image in tiles of `tile` samples (row of tiles after row of tiles,
+    /// the edge tiles padded with `pad`), each sample `encode(c, r)`.
+    fn tiled(
+        (cols, rows): (usize, usize),
+        tile: (usize, usize),
+        pad: &[u8],
+        encode: &dyn Fn(usize, usize) -> Vec<u8>,
+    ) -> Vec<u8> {
+        let mut out = Vec::new();
+        for tr in 0..rows.div_ceil(tile.1) {
+            for tc in 0..cols.div_ceil(tile.0) {
+                for r in tr * tile.1..(tr + 1) * tile.1 {
+                    for c in tc * tile.0..(tc + 1) * tile.0 {
+                        if c < cols && r < rows {
+                            out.extend(encode(c, r));
+                        } else {
+                            out.extend_from_slice(pad);
+                        }
+                    }
+                }
+            }
+        }
+        out
+    }
+
+    /// A sample's bytes from its (column, row).
+    type Encode<'a> = dyn Fn(usize, usize) -> Vec<u8> + 'a;
+
+    #[test]
+    fn windows_of_band_sequential_and_tiled_cubes_equal_the_whole_cube_cut() {
+        use crate::test_support::check_whole_and_windows;
+        let d = dir();
+        let (cols, rows) = (13, 11);
+        // Distinct per column and row, a NULL at a few.
+        let raw = |c: usize, r: usize| {
+            (!(c + 3 * r).is_multiple_of(7))
+                .then(|| ((c * 5 + r * 19) % 97) as f64 - 40.0 + 0.5 * c as f64)
+        };
+        let real = |c: usize, r: usize| match raw(c, r) {
+            Some(v) => (v as f32).to_le_bytes().to_vec(),
+            None => 0xFF7F_FFFBu32.to_le_bytes().to_vec(),
+        };
+        let word =
+            |c: usize, r: usize| raw(c, r).map_or(-32768, |v| v as i16).to_be_bytes().to_vec();
+        let word_pixel = "Type = SignedWord\n ByteOrder = Msb\n Base = -4000.0\n Multiplier = 0.5";
+        let maps = [simple_mapping((137.0, -4.0), 0.01, ""), mapping("Equirectangular")];
+        let mut hits = 0;
+        for (k, m) in maps.iter().enumerate() {
+            for (i, tile) in [(cols, 1), (4, 4), (5, 3), (16, 2)].into_iter().enumerate() {
+                let format = if tile == (cols, 1) {
+                    "Format = BandSequential".to_owned()
+                } else {
+                    format!("Format = Tile\n TileSamples = {}\n TileLines = {}", tile.0, tile.1)
+                };
+                let cases: [(&str, &[u8], &Encode<'_>); 2] =
+                    [(REAL_LSB, &[0xFF; 4], &real), (word_pixel, &[0x80, 0], &word)];
+                for (j, (pixel, pad, encode)) in cases.into_iter().enumerate() {
+                    let l = label(cols, rows, &format, pixel, m);
+                    let data = tiled((cols, rows), tile, pad, encode);
+                    let path = save(&d, &format!("w{k}{i}{j}.cub"), &cube(&l, &data));
+                    let height = |c: usize, r: usize| {
+                        raw(c, r).map(|v| if j == 0 { v } else { -4000.0 + 0.5 * v.trunc() })
+                    };
+                    let seed = 11 + (k * 8 + i * 2 + j) as u64;
+                    hits += check_whole_and_windows(&path, &height, 50, seed);
+                }
+            }
+        }
+        assert!(hits > 2 * 4 * 2 * 25, "{hits}");
+    }
+
+    #[test]
+    #[cfg(unix)]
+    fn a_corridor_of_a_large_tiled_cube_reads_its_tiles_only() {
+        use crate::test_support::check_corridor;
+        use std::os::unix::fs::FileExt;
+        let d = dir();
+        // 16384 x 16384 Real samples (1 GiB) in 128 x 128 tiles, the file sparse: only the
+        // corridor's tiles are written, with their samples' heights.
+        let (n, t) = (1usize << 14, 128usize);
+        let tile = format!("Format = Tile\n TileSamples = {t}\n TileLines = {t}");
+        let l = label(n, n, &tile, REAL_LSB, &simple_mapping((0.0, 60.0), 1.0 / 256.0, ""));
+        let path = d.path().join("big.cub");
+        let file = std::fs::File::create(&path).unwrap();
+        file.set_len((LABEL_BYTES + n * n * 4) as u64).unwrap();
+        file.write_all_at(&cube(&l, &[]), 0).unwrap();
+        let height = |c: usize, r: usize| (c as f32) * 0.25 - (r as f32) * 0.5;
+        // The corridor crosses the boundary of tile columns 39 and 40.
+        let (c0, r0) = (5115usize, 3000usize);
+        let across = n / t;
+        for (tc, tr) in [(c0 / t, r0 / t), ((c0 + 12) / t, r0 / t)] {
+            let bytes: Vec<u8> = (0..t * t)
+                .flat_map(|k| height(tc * t + k % t, tr * t + k / t).to_le_bytes())
+                .collect();
+            file.write_all_at(&bytes, (LABEL_BYTES + (tr * across + tc) * t * t * 4) as u64)
+                .unwrap();
+        }
+        // From halfway between samples c0 and c0 + 1 (lines r0 and r0 + 1) to halfway past
+        // c0 + 9 (r0 + 8): samples c0 - 1 ..= c0 + 11 of lines r0 - 1 ..= r0 + 10.
+        let at = |c: f64, r: f64| ((c + 0.5) / 256.0, 60.0 - (r + 0.5) / 256.0);
+        let (west, north) = at(c0 as f64 + 0.5, r0 as f64 + 0.5);
+        let (east, south) = at(c0 as f64 + 9.5, r0 as f64 + 8.5);
+        let part = crate::Extent { x_min_m: west, x_max_m: east, y_min_m: south, y_max_m: north };
+        check_corridor(&path, part, ((c0 - 1, r0 - 1), (13, 12)), &height);
+    }
+
+    #[test]
+    fn a_positive_west_cube_reads_as_its_positive_east_twin() {
+        use crate::test_support::{TWIN_FIRST_DEG, check_west_twin};
+        let d = dir();
+        check_west_twin(&|z, step, west| {
+            let (lon0, lat0) = TWIN_FIRST_DEG;
+            let corner = (lon0 - step / 2.0, lat0 + step / 2.0);
+            let east_map = simple_mapping_about(90.0, corner, step, "");
+            let m = if west {
+                east_map
+                    .replace("CenterLongitude    = 90.0", "CenterLongitude    = 270.0")
+                    .replace("PositiveEast", "PositiveWest")
+            } else {
+                east_map
+            };
+            let data: Vec<u8> = z.iter().flat_map(|v| v.to_le_bytes()).collect();
+            let l = label(11, 11, "Format = BandSequential", REAL_LSB, &m);
+            save(&d, if west { "w.cub" } else { "e.cub" }, &cube(&l, &data))
+        });
+    }
+
+    #[test]
+    fn pixel_resolution_and_scale_must_agree_on_the_equatorial_radius() {
+        let d = dir();
+        let step = 0.01;
+        let data = vec![0u8; 60];
+        let good = simple_mapping((137.0, -4.0), step, "");
+        let with_scale = |scale: f64| {
+            let m: String = good
+                .lines()
+                .map(|l| {
+                    if l.contains("Scale") {
+                        format!("    Scale = {scale:?} <pixels/degree>\n")
+                    } else {
+                        format!("{l}\n")
+                    }
+                })
+                .collect();
+            label(5, 3, "Format = BandSequential", REAL_LSB, &m)
+        };
+        // 1e-7 apart: taken, the pixel size PixelResolution's.
+        let path = save(&d, "near.cub", &cube(&with_scale(100.0 * (1.0 + 1e-7)), &data));
+        let Ok(Dem::Geographic(dem)) = read_isis3_dem(&path, None) else { panic!("refused") };
+        let from_resolution = (step.to_radians() * crate::test_support::MARS_M
+            / crate::test_support::MARS_M)
+            .to_degrees();
+        assert_eq!(dem.grid.dx_m, from_resolution);
+        // 1e-5 apart: refused, naming both keywords and values.
+        for scale in [100.0 * (1.0 + 1e-5), 100.0 * (1.0 - 1e-5), 50.0] {
+            let path = save(&d, "far.cub", &cube(&with_scale(scale), &data));
+            let m = crate::test_support::load_dem_error(&path);
+            let want = format!("Mapping.Scale {scale} pixels/degree");
+            assert!(m.contains("Mapping.PixelResolution is") && m.contains(&want), "{m}");
+            assert!(m.contains("more than 1e-6"), "{m}");
+        }
+    }
+
     #[test]
     fn bad_simple_cylindrical_cubes_name_the_keyword_and_never_panic() {
         let d = dir();
@@ -478,8 +691,8 @@ mod tests {
         let no_res = without_key(&good, "PixelResolution");
         let cases: Vec<(String, &str)> = vec![
             (
-                good.replace("PositiveEast", "PositiveWest"),
-                "Mapping.LongitudeDirection is PositiveWest",
+                good.replace("PositiveEast", "PositiveUp"),
+                "Mapping.LongitudeDirection is PositiveUp; expected PositiveEast or PositiveWest",
             ),
             (
                 good.replace("= Planetocentric", "= Planetographic"),
