@@ -96,10 +96,15 @@ fn enu(p: [f64; 3], (lon0, lat0): (f64, f64), r_m: f64) -> [f64; 3] {
 
 /// The great-circle distance between two [lon, lat, ...] points in degrees on the sphere of R.
 fn arc_m(a: [f64; 3], b: [f64; 3]) -> f64 {
+    arc_on_m(a, b, R)
+}
+
+/// [`arc_m`] on the sphere of `radius_m`.
+fn arc_on_m(a: [f64; 3], b: [f64; 3], radius_m: f64) -> f64 {
     let (la, lb) = (a[1].to_radians(), b[1].to_radians());
     let hav = ((lb - la) / 2.0).sin().powi(2)
         + la.cos() * lb.cos() * ((b[0] - a[0]).to_radians() / 2.0).sin().powi(2);
-    2.0 * R * hav.sqrt().asin()
+    2.0 * radius_m * hav.sqrt().asin()
 }
 
 #[test]
@@ -157,23 +162,19 @@ fn a_mission_on_a_geographic_geotiff_is_planned_in_a_local_enu_frame() {
     close3(last, g, 1e-6, "the last hop lands at g");
 
     // `saltus slice` cuts the same chain.
-    let sliced = dir.run(&[
-        "slice",
-        "--terrain",
-        "mars-geo.tif",
-        "--start",
-        &format!("{},{},{}", s[0], s[1], s[2]),
-        "--goal",
-        &format!("{},{},{}", g[0], g[1], g[2]),
-        "--config",
-        "geo.toml",
-        "--out",
-        "chain.json",
-    ]);
-    assert_eq!(sliced.code, 0, "{}", sliced.stderr);
-    let chain: Value =
-        serde_json::from_str(&std::fs::read_to_string(dir.file("chain.json")).unwrap()).unwrap();
+    let chain = sliced(&dir, "mars-geo.tif", (s, g), "geo.toml");
     assert_eq!(chain["vertices"], plan["chain"]["vertices"]);
+}
+
+/// The chain JSON `saltus slice` writes of `terrain` from s to g (`ends`, [lon deg, lat deg,
+/// h m]) with the scenario `config`.
+fn sliced(dir: &Dir, terrain: &str, (s, g): ([f64; 3], [f64; 3]), config: &str) -> Value {
+    let point = |p: [f64; 3]| format!("{},{},{}", p[0], p[1], p[2]);
+    let (s, g) = (point(s), point(g));
+    let args = ["slice", "--terrain", terrain, "--start", &s, "--goal", &g, "--config", config];
+    let run = dir.run(&[&args[..], &["--out", "chain.json"]].concat());
+    assert_eq!(run.code, 0, "{}", run.stderr);
+    serde_json::from_str(&std::fs::read_to_string(dir.file("chain.json")).unwrap()).unwrap()
 }
 
 #[test]
@@ -371,16 +372,119 @@ fn a_dem_across_the_antimeridian_plans_with_longitudes_given_either_way() {
 
 #[test]
 fn a_mission_the_long_way_round_a_dem_is_refused_naming_its_edge() {
-    // 1 deg samples from 0 to 359 deg: 358.5 -> 0.5 deg is 2 deg east across 0/360, where the
-    // DEM has no cell; within it, it is 358 deg west.
+    // 1 deg samples from 0 to 358 deg, one column short of a turn (not all round the body):
+    // 357.5 -> 0.5 deg is 3 deg east across 0/360, where the DEM has no cell; within it, it
+    // is 357 deg west.
     let dir = Dir::new();
-    sphere_tiff(&dir, "ring.tif", (360, 3), (0.0, 0.0), (1.0, 1.0));
-    dir.write("ring.toml", &scenario("ring.tif", [358.5, -1.0, 0.0], [0.5, -1.0, 0.0], ""));
+    sphere_tiff(&dir, "ring.tif", (359, 3), (0.0, 0.0), (1.0, 1.0));
+    dir.write("ring.toml", &scenario("ring.tif", [357.5, -1.0, 0.0], [0.5, -1.0, 0.0], ""));
     refused(
         &dir.run(&["plan", "ring.toml"]),
         "across the edge",
-        &["ring.tif", "crosses the DEM's edge at longitude 359 deg", "longitude from 0 to 359 deg"],
+        &["ring.tif", "crosses the DEM's edge at longitude 358 deg", "longitude from 0 to 358 deg"],
     );
+}
+
+/// A 2 km body's radius, m: a turn of longitude is 12.6 km, so a DEM all round it is small.
+const BODY_M: f64 = 2000.0;
+/// The ring DEMs' spacing, deg (a binary fraction, so that their longitudes are exact), and
+/// columns in one turn.
+const RING_STEP: f64 = 0.125;
+const RING_COLS: u32 = 2880;
+
+/// The ground all round the 2 km body at the centre of cell (`lon`, `lat`) deg of a ring DEM,
+/// by the cell's index from 0 deg east, m: the same sample however the DEM's longitudes run.
+fn ring_ground(lon: f64, lat: f64) -> f64 {
+    let j = (lon / RING_STEP - 0.5).round().rem_euclid(f64::from(RING_COLS));
+    let (a, b) = (std::f64::consts::TAU * j / 24.0, std::f64::consts::TAU * lat / 5.0);
+    1.5 * a.sin() * b.cos() + 0.3 * (3.0 * a).cos()
+}
+
+/// A PixelIsArea GeoTIFF of the ring, cells from longitude `west` deg and latitude 4 to -4
+/// deg, as `name` in `dir`.
+fn ring_tiff(dir: &Dir, name: &str, west: f64) {
+    let half = 0.5 * RING_STEP;
+    let dem = GeoDem {
+        size: (RING_COLS, 64),
+        first: (west + half, 4.0 - half),
+        spacing: (RING_STEP, RING_STEP),
+        point: false,
+        z: &ring_ground,
+    };
+    std::fs::write(dir.file(name), geo_tiff(&dem, &RADIUS_KEY, &[BODY_M])).unwrap();
+}
+
+#[test]
+fn a_mission_across_the_seam_of_a_dem_all_round_the_body_plans_as_on_the_dem_rotated() {
+    // The ring from 0 deg (its seam at 0/360) and from 180 deg (at 180/540): a mission from
+    // 359.4375 to 0.8125 deg is the same ground at the same longitudes on both, the goal
+    // 360.8125 deg on the second.
+    let dir = Dir::new();
+    ring_tiff(&dir, "from0.tif", 0.0);
+    ring_tiff(&dir, "from180.tif", 180.0);
+    let at = |lon: f64, lat: f64| [lon, lat, f64::from(ring_ground(lon, lat) as f32)];
+    let (s, g) = (at(359.4375, 0.0625), at(0.8125, -0.3125));
+    let mut plans = Vec::new();
+    for tif in ["from0.tif", "from180.tif"] {
+        let name = format!("{tif}.toml");
+        dir.write(&name, &scenario(tif, s, g, ""));
+        let run = dir.run(&["plan", &name, "--json"]);
+        assert_eq!(run.code, 0, "{tif}: {}", run.stderr);
+        plans.push(run.json());
+    }
+    assert_eq!(plans[0]["feasible"], true, "{}", plans[0]);
+    for plan in &mut plans {
+        plan["slice"].as_object_mut().unwrap().remove("terrain");
+    }
+    for key in ["frame", "hops", "chain", "total_takeoff_speed", "hop_count", "slice"] {
+        assert_eq!(plans[0][key], plans[1][key], "{key}");
+    }
+    close(num(&plans[0]["frame"]["origin_lon_deg"]), 360.125, 1e-4, "the frame past 360 deg");
+    let arc = arc_on_m(s, g, BODY_M);
+    assert!((40.0..60.0).contains(&arc), "{arc} m");
+    // The slice is the frame's horizontal distance: on a 2 km body, 1e-4 of it short of the arc.
+    close(num(&plans[0]["slice"]["length_m"]), arc, 2e-4 * arc, "the short way round");
+    // `saltus slice` and `saltus run` take it the short way too.
+    let chain = sliced(&dir, "from0.tif", (s, g), "from0.tif.toml");
+    assert_eq!(chain["vertices"], plans[0]["chain"]["vertices"]);
+    let run = dir.run(&["run", "from0.tif.toml", "--out", "mc", "--runs", "3"]);
+    assert_eq!(run.code, 0, "{}", run.stderr);
+
+    // A batch, the DEM loaded whole or read by corridors (two pieces a mission): each line
+    // what `saltus plan` plans.
+    let ends = [(s, g), (g, s), (at(0.1875, 1.0625), at(359.5625, 0.5625))];
+    let missions: Vec<String> = ends
+        .iter()
+        .enumerate()
+        .map(|(k, (a, b))| {
+            format!("{{ id = \"m{k}\", terrain = \"ring\", start = {a:?}, goal = {b:?} }}")
+        })
+        .collect();
+    dir.write(
+        "m.toml",
+        &format!(
+            "scenario = \"from0.tif.toml\"\n\
+             terrain = [{{ id = \"ring\", path = \"from0.tif\" }}]\n\
+             mission = [{}]\n",
+            missions.join(",\n")
+        ),
+    );
+    let mut runs = Vec::new();
+    for (out, extra) in [("whole.jsonl", None), ("corridors.jsonl", Some("--corridors"))] {
+        let args: Vec<&str> = ["batch", "m.toml", "--out", out].into_iter().chain(extra).collect();
+        let run = dir.run(&args);
+        assert_eq!(run.code, 0, "{out}: {}", run.stderr);
+        runs.push(result_lines(&dir, out));
+    }
+    assert_eq!(runs[0], runs[1], "--corridors");
+    for (l, (a, b)) in runs[0].iter().zip(ends) {
+        assert_eq!(l["status"], "feasible", "{l}");
+        dir.write("one.toml", &scenario("from0.tif", a, b, ""));
+        let plan = dir.run(&["plan", "one.toml", "--json"]).json();
+        for key in ["frame", "hop_count", "total_takeoff_speed", "points_per_segment"] {
+            assert_eq!(plan[key], l[key], "{key}: {l}");
+        }
+    }
 }
 
 #[test]

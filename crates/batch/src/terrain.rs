@@ -166,6 +166,7 @@ impl BatchTerrain {
                 let w = saltus_mission::geographic_corridor(s, g, r, &dem.extent());
                 let grid = dem.cut(&w).map_err(MissionError::Terrain)?;
                 let part = GeographicDem { grid, radius_m: dem.radius_m, path: dem.path.clone() };
+                let part = saltus_mission::across_seam(s, g, part, |west| dem.cut(west))?;
                 let (mesh, geo) = saltus_mission::in_enu(&mut scenario, &part)?;
                 (Held::Own(mesh), Some(geo))
             }

@@ -8,14 +8,20 @@ use saltus_batch::{Batch, BatchTerrain, run_one};
 /// Mars' radius, m.
 const R: f64 = 3_396_190.0;
 
-/// A PDS4 label of a `n` x `n` float32 image `img` in longitude and latitude from the
-/// north-west corner (`west`, `north`) deg, every `step` deg, on Mars.
-fn label(img: &str, n: usize, (west, north): (f64, f64), step: f64) -> String {
+/// A PDS4 label of a `cols` x `rows` float32 image `img` in longitude and latitude from the
+/// north-west corner (`west`, `north`) deg, every `step` deg, on the sphere of `radius_m`.
+fn label(
+    img: &str,
+    (cols, rows): (usize, usize),
+    (west, north): (f64, f64),
+    step: f64,
+    radius_m: f64,
+) -> String {
     let el = |name: &str, body: &str| format!("<{name}>{body}</{name}>");
     let deg = |name: &str, v: f64| format!("<cart:{name} unit=\"deg\">{v:?}</cart:{name}>");
     let bounds = deg("west_bounding_coordinate", west) + &deg("north_bounding_coordinate", north);
     let geographic = deg("latitude_resolution", step) + &deg("longitude_resolution", step);
-    let model = format!("<cart:a_axis_radius unit=\"m\">{R:?}</cart:a_axis_radius>")
+    let model = format!("<cart:a_axis_radius unit=\"m\">{radius_m:?}</cart:a_axis_radius>")
         + &el("cart:longitude_direction", "Positive East");
     let system = el("cart:Geographic", &geographic) + &el("cart:Geodetic_Model", &model);
     let cartography = el("cart:Spatial_Domain", &el("cart:Bounding_Coordinates", &bounds))
@@ -23,7 +29,7 @@ fn label(img: &str, n: usize, (west, north): (f64, f64), step: f64) -> String {
             "cart:Spatial_Reference_Information",
             &el("cart:Horizontal_Coordinate_System_Definition", &system),
         );
-    let axis = |name: &str, k: usize| {
+    let axis = |name: &str, n: usize, k: usize| {
         el(
             "Axis_Array",
             &(el("axis_name", name)
@@ -35,8 +41,8 @@ fn label(img: &str, n: usize, (west, north): (f64, f64), step: f64) -> String {
         + &el("axes", "2")
         + &el("axis_index_order", "Last Index Fastest")
         + &el("Element_Array", &el("data_type", "IEEE754LSBSingle"))
-        + &axis("Line", 1)
-        + &axis("Sample", 2);
+        + &axis("Line", rows, 1)
+        + &axis("Sample", cols, 2);
     let area = el("File", &el("file_name", img)) + &el("Array_2D_Image", &array);
     let body = el("Identification_Area", &el("logical_identifier", "urn:nasa:pds:test:geo"))
         + &el("Observation_Area", &el("Discipline_Area", &el("cart:Cartography", &cartography)))
@@ -59,7 +65,8 @@ fn a_batch_on_a_geographic_pds4_product_plans_each_mission_as_saltus_plan() {
     };
     let bytes: Vec<u8> = (0..n * n).flat_map(|i| z(i % n, i / n).to_le_bytes()).collect();
     std::fs::write(dir.path().join("geo.img"), bytes).unwrap();
-    std::fs::write(dir.path().join("geo.xml"), label("geo.img", n, (west, north), step)).unwrap();
+    std::fs::write(dir.path().join("geo.xml"), label("geo.img", (n, n), (west, north), step, R))
+        .unwrap();
     let root = concat!(env!("CARGO_MANIFEST_DIR"), "/../..");
     let manifest = dir.path().join("m.toml");
     std::fs::write(
@@ -97,4 +104,77 @@ fn a_batch_on_a_geographic_pds4_product_plans_each_mission_as_saltus_plan() {
         assert!((20.0 - 1e-6..=80.0 + 1e-6).contains(&d), "{}: {d} m", m.id);
     }
     assert!(feasible >= 6, "{feasible} feasible of 12");
+}
+
+/// The ground of a ring all round a 2 km body at column `j` (from 0 deg east, 8 a degree) and
+/// line `l` (from latitude 4 deg, 8 a degree), m.
+fn ring_height(j: usize, l: usize) -> f32 {
+    let (a, b) = (std::f64::consts::TAU * j as f64 / 24.0, std::f64::consts::TAU * l as f64 / 40.0);
+    (1.5 * a.sin() * b.cos() + 0.3 * (3.0 * a).cos()) as f32
+}
+
+#[test]
+fn a_batch_plans_missions_across_the_seam_of_a_dem_all_round_the_body_as_on_it_rotated() {
+    // The ring as two PDS4 products, from 0 deg (its seam at 0/360) and from 180 deg (seam at
+    // 180/540): 2880 x 64 samples at the centres of 0.125 deg cells, latitude 4 to -4 deg.
+    let dir = tempfile::tempdir().unwrap();
+    let (cols, rows, step, body_m) = (2880, 64, 0.125, 2000.0);
+    for (name, west) in [("from0", 0.0), ("from180", 180.0)] {
+        let shift = (west / step) as usize;
+        let bytes: Vec<u8> = (0..rows)
+            .flat_map(|l| (0..cols).map(move |i| ring_height((i + shift) % cols, l)))
+            .flat_map(f32::to_le_bytes)
+            .collect();
+        let img = format!("{name}.img");
+        std::fs::write(dir.path().join(&img), bytes).unwrap();
+        let xml = label(&img, (cols, rows), (west, 4.0), step, body_m);
+        std::fs::write(dir.path().join(format!("{name}.xml")), xml).unwrap();
+    }
+    let at = |j: usize, l: usize| {
+        [
+            (j as f64 + 0.5) * step % 360.0,
+            4.0 - (l as f64 + 0.5) * step,
+            f64::from(ring_height(j, l)),
+        ]
+    };
+    // Eastward and westward across 0 deg, along the seam's column and obliquely.
+    let ends = [(at(2875, 31), at(6, 31)), (at(3, 30), at(2874, 33)), (at(2877, 29), at(2, 33))];
+    let mut manifest = format!(
+        "scenario = \"{}/../../configs/demo.toml\"\n\
+         terrain = [{{ id = \"from0\", path = \"from0.xml\" }}, \
+         {{ id = \"from180\", path = \"from180.xml\" }}]\n",
+        env!("CARGO_MANIFEST_DIR")
+    );
+    for terrain in ["from0", "from180"] {
+        for (k, (s, g)) in ends.iter().enumerate() {
+            manifest += &format!(
+                "[[mission]]\nid = \"{terrain}-{k}\"\nterrain = \"{terrain}\"\n\
+                 start = {s:?}\ngoal = {g:?}\n"
+            );
+        }
+    }
+    let path = dir.path().join("m.toml");
+    std::fs::write(&path, manifest).unwrap();
+    let batch = Batch::load(&path).unwrap();
+    let lines: Vec<_> =
+        batch.missions().iter().map(|m| run_one(&batch, &m.unwrap(), None)).collect();
+    let (seam, rotated) = lines.split_at(ends.len());
+    for ((line, other), (s, g)) in seam.iter().zip(rotated).zip(ends) {
+        assert_eq!(line.status, "feasible", "{line:?}");
+        assert_eq!(line.frame, other.frame, "{}", line.id);
+        assert_eq!(line.hop_count, other.hop_count, "{}", line.id);
+        assert_eq!(line.total_takeoff_speed, other.total_takeoff_speed, "{}", line.id);
+        assert_eq!(line.points_per_segment, other.points_per_segment, "{}", line.id);
+        // What `saltus plan` plans, reading the two pieces of the corridor from the product.
+        let mut scenario = batch.manifest.scenario.clone();
+        (scenario.start, scenario.goal) = (s, g);
+        scenario.terrain = dir.path().join("from0.xml");
+        let mission = saltus_mission::Mission::prepare(scenario).unwrap();
+        let plan = mission.plan(false).unwrap();
+        assert_eq!(line.total_takeoff_speed, Some(plan.total_takeoff_speed()), "{}", line.id);
+        let frame = saltus_format::plan::FrameFile::local_enu(&mission.geographic.unwrap().frame);
+        assert_eq!(line.frame.as_ref(), Some(&frame), "{}", line.id);
+        let d = line.distance_m();
+        assert!((20.0..60.0).contains(&d), "{}: {d} m, the short way", line.id);
+    }
 }

@@ -34,7 +34,8 @@ use saltus_montecarlo::{ReplanError, Replanned, World};
 use saltus_slice::rules::{RuleError, Rules};
 use saltus_slice::{MissionEnd, Slice, SliceError, SliceTolerances};
 use saltus_terrain::{
-    Dem, DemWindow, EnuFrame, GeoExtent, GeographicDem, LoadOptions, Terrain, TerrainError,
+    Dem, DemWindow, EnuFrame, GeoExtent, GeographicDem, Grid, LoadOptions, Seam, Terrain,
+    TerrainError,
 };
 use saltus_verify::{CheckTolerances, HopClaim, check_path};
 
@@ -122,6 +123,20 @@ impl Mission {
         let (terrain, geographic) = match dem {
             Dem::Projected(terrain) => (terrain, None),
             Dem::Geographic(dem) => {
+                let (path, png) = (scenario.terrain.clone(), scenario.png);
+                let read_west = |w: &GeoExtent| {
+                    let region = |_: f64, _: &GeoExtent| *w;
+                    let projected = saltus_slice::corridor(s, g);
+                    let window = DemWindow { projected, geographic: &region };
+                    match Terrain::load_dem(&path, &LoadOptions { png }, Some(&window))? {
+                        Dem::Geographic(west) => Ok(west.grid),
+                        Dem::Projected(_) => Err(TerrainError::format(
+                            &path,
+                            "read once in degrees and once in projected metres",
+                        )),
+                    }
+                };
+                let dem = across_seam(s, g, dem, read_west)?;
                 let (mesh, geo) = in_enu(&mut scenario, &dem)?;
                 (mesh, Some(geo))
             }
@@ -221,11 +236,84 @@ pub fn on_dem_longitudes(
     Ok((s, g))
 }
 
+/// [`on_dem_longitudes`] on a DEM whose columns meet at `seam` when they cover every
+/// longitude: there, ends whose shorter way crosses the seam are taken that way, the western
+/// of the two (in the DEM's longitudes) 360 deg east of the eastern edge, so that the
+/// corridor runs past that edge onto the DEM's first columns continued there
+/// ([`across_seam`]).
+///
+/// # Errors
+/// As [`on_dem_longitudes`], except [`SliceError::AcrossLongitudeEdge`] on a DEM all round
+/// the body.
+pub fn on_dem_short_way(
+    start: [f64; 3],
+    goal: [f64; 3],
+    extent: &GeoExtent,
+    seam: Option<Seam>,
+    radius_m: f64,
+) -> Result<([f64; 3], [f64; 3]), SliceError> {
+    match on_dem_longitudes(start, goal, extent, radius_m) {
+        Err(SliceError::AcrossLongitudeEdge { start_lon_deg, goal_lon_deg, .. })
+            if seam.is_some() =>
+        {
+            Ok(east_of_seam(start, goal, start_lon_deg, goal_lon_deg))
+        }
+        ends => ends,
+    }
+}
+
+/// `start` and `goal` at longitudes `start_lon_deg` and `goal_lon_deg` (the DEM's, more than
+/// 180 deg apart), the western one shifted 360 deg east: the shorter way between them.
+fn east_of_seam(
+    start: [f64; 3],
+    goal: [f64; 3],
+    start_lon_deg: f64,
+    goal_lon_deg: f64,
+) -> ([f64; 3], [f64; 3]) {
+    let (mut s, mut g) = ([start_lon_deg, start[1], start[2]], [goal_lon_deg, goal[1], goal[2]]);
+    if s[0] < g[0] {
+        s[0] += 360.0;
+    } else {
+        g[0] += 360.0;
+    }
+    (s, g)
+}
+
+/// `dem`, the part of a DEM read for the mission from `start` to `goal` under
+/// [`geographic_corridor`], continued across the seam of a DEM all round the body when the
+/// mission's shorter way crosses it: `read_west` reads the rest of the corridor, 360 deg
+/// west, from the DEM's first columns, and [`GeographicDem::continued`] puts them past its
+/// eastern edge. Any other DEM or mission: `dem` itself.
+///
+/// # Errors
+/// [`MissionError::Terrain`] of the read or of the continuation.
+pub fn across_seam(
+    start: [f64; 3],
+    goal: [f64; 3],
+    dem: GeographicDem,
+    read_west: impl FnOnce(&GeoExtent) -> Result<Grid, TerrainError>,
+) -> Result<GeographicDem, MissionError> {
+    let crossing = on_dem_longitudes(start, goal, &dem.extent(), dem.radius_m);
+    let (Some(_), Err(SliceError::AcrossLongitudeEdge { start_lon_deg, goal_lon_deg, .. })) =
+        (dem.seam(), crossing)
+    else {
+        return Ok(dem);
+    };
+    let (s, g) = east_of_seam(start, goal, start_lon_deg, goal_lon_deg);
+    let c = saltus_slice::corridor_geographic(s, g, dem.radius_m);
+    let west =
+        GeoExtent { lon_min_deg: c.lon_min_deg - 360.0, lon_max_deg: c.lon_max_deg - 360.0, ..c };
+    let piece = read_west(&west).map_err(MissionError::Terrain)?;
+    dem.continued(&piece).map_err(MissionError::Terrain)
+}
+
 /// The part of a geographic DEM (its extent `dem`, deg, on the sphere of `radius_m`) that a
 /// mission from `start` to `goal` reads: `saltus_slice::corridor_geographic` of the ends in
-/// the DEM's longitudes ([`on_dem_longitudes`]); for ends it refuses, the corridor of the ends
-/// as given (or, across the DEM's edge, of the start alone), so that the refusal comes after
-/// a small read, from [`in_enu`].
+/// the DEM's longitudes ([`on_dem_longitudes`]); for ends whose shorter way crosses the DEM's
+/// edge, the corridor of that way ([`on_dem_short_way`]), of which a read holds the part on
+/// the DEM up to its eastern edge (the rest, on a DEM all round the body, is
+/// [`across_seam`]'s; on any other the mission is refused by [`in_enu`]); for ends off the
+/// DEM, the corridor of the ends as given, so that the refusal comes after a small read.
 #[must_use]
 pub fn geographic_corridor(
     start: [f64; 3],
@@ -235,9 +323,9 @@ pub fn geographic_corridor(
 ) -> GeoExtent {
     match on_dem_longitudes(start, goal, dem, radius_m) {
         Ok((s, g)) => saltus_slice::corridor_geographic(s, g, radius_m),
-        Err(SliceError::AcrossLongitudeEdge { start_lon_deg, .. }) => {
-            let s = [start_lon_deg, start[1], start[2]];
-            saltus_slice::corridor_geographic(s, s, radius_m)
+        Err(SliceError::AcrossLongitudeEdge { start_lon_deg, goal_lon_deg, .. }) => {
+            let (s, g) = east_of_seam(start, goal, start_lon_deg, goal_lon_deg);
+            saltus_slice::corridor_geographic(s, g, radius_m)
         }
         Err(_) => saltus_slice::corridor_geographic(start, goal, radius_m),
     }
@@ -249,7 +337,8 @@ fn geographic_frame(
     scenario: &Scenario,
     dem: &GeographicDem,
 ) -> Result<(Geographic, [f64; 3], [f64; 3]), MissionError> {
-    let (a, b) = on_dem_longitudes(scenario.start, scenario.goal, &dem.extent(), dem.radius_m)
+    let (start, goal, r) = (scenario.start, scenario.goal, dem.radius_m);
+    let (a, b) = on_dem_short_way(start, goal, &dem.extent(), dem.seam(), r)
         .map_err(|source| MissionError::Slice { terrain: scenario.terrain.clone(), source })?;
     let [s, g] = [a, b].map(|p| (p[0].to_radians(), p[1].to_radians()));
     let frame = EnuFrame::about(s, g, dem.radius_m).ok_or_else(|| {

@@ -7,6 +7,7 @@ use std::path::Path;
 use nalgebra::Point3;
 use saltus_format::scenario::{Scenario, parse};
 use saltus_mission::{Mission, MissionError, Planner, Replanner};
+use saltus_terrain::Terrain;
 
 fn mars(edit: impl Fn(&str) -> String) -> Scenario {
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
@@ -116,4 +117,103 @@ fn longitudes_are_taken_into_the_dems_own_and_the_long_way_round_is_refused() {
     let cap =
         GeoExtent { lon_min_deg: 0.0, lon_max_deg: 359.5, lat_min_deg: 89.99, lat_max_deg: 90.0 };
     assert!(on_dem_longitudes([10.0, 89.9992, 0.0], [200.0, 89.9996, 0.0], &cap, r).is_ok());
+}
+
+/// A small body's radius, m: a turn of longitude is 12.6 km, so a DEM all round it is small.
+const BODY_M: f64 = 2000.0;
+/// Columns per degree of the ring DEMs (a binary fraction of a degree apart, so that their
+/// longitudes are exact however they are written).
+const PER_DEG: f64 = 8.0;
+/// Columns in one turn, and lines (latitude 3.9375 to -3.9375 deg) of the ring DEMs.
+const TURN: usize = 2880;
+const LINES: usize = 64;
+
+/// The height of the ground at column `j` (from 0 deg east) and line `l` of the ring, m.
+fn ring_height(j: usize, l: usize) -> f64 {
+    let (a, b) = (std::f64::consts::TAU * j as f64 / 24.0, std::f64::consts::TAU * l as f64 / 40.0);
+    f64::from((1.5 * a.sin() * b.cos() + 0.3 * (3.0 * a).cos()) as f32)
+}
+
+/// A PDS3 simple cylindrical DEM of the ring as MOLA's MEGDRs are written (a detached label,
+/// float32 samples at the centres of cells from longitude `west_deg`), of its first `cols`
+/// columns, as `name`.lbl in `dir`.
+fn ring_dem(dir: &Path, name: &str, west_deg: f64, cols: usize) -> std::path::PathBuf {
+    let shift = (west_deg * PER_DEG) as usize;
+    let data: Vec<u8> = (0..LINES)
+        .flat_map(|l| (0..cols).map(move |i| ring_height((i + shift) % TURN, l) as f32))
+        .flat_map(f32::to_le_bytes)
+        .collect();
+    std::fs::write(dir.join(format!("{name}.img")), data).unwrap();
+    let label = format!(
+        "PDS_VERSION_ID = PDS3\r\nRECORD_TYPE = UNDEFINED\r\n^IMAGE = \"{name}.img\"\r\n\
+         OBJECT = IMAGE\r\n  LINES = {LINES}\r\n  LINE_SAMPLES = {cols}\r\n  BANDS = 1\r\n\
+         \x20 SAMPLE_TYPE = PC_REAL\r\n  SAMPLE_BITS = 32\r\nEND_OBJECT = IMAGE\r\n\
+         OBJECT = IMAGE_MAP_PROJECTION\r\n  MAP_PROJECTION_TYPE = \"SIMPLE CYLINDRICAL\"\r\n\
+         \x20 A_AXIS_RADIUS = {:?} <KM>\r\n  CENTER_LATITUDE = 0.0 <DEG>\r\n\
+         \x20 CENTER_LONGITUDE = {west_deg:?} <DEG>\r\n\
+         \x20 POSITIVE_LONGITUDE_DIRECTION = \"EAST\"\r\n  MAP_RESOLUTION = {PER_DEG:?} <PIX/DEG>\r\n\
+         \x20 LINE_PROJECTION_OFFSET = 31.5 <PIXEL>\r\n  SAMPLE_PROJECTION_OFFSET = -0.5 <PIXEL>\r\n\
+         END_OBJECT = IMAGE_MAP_PROJECTION\r\nEND\r\n",
+        BODY_M / 1000.0
+    );
+    let path = dir.join(format!("{name}.lbl"));
+    std::fs::write(&path, label).unwrap();
+    path
+}
+
+/// The demo scenario on `terrain`, from `start` to `goal`.
+fn demo_on(terrain: &Path, start: [f64; 3], goal: [f64; 3]) -> Scenario {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let text = std::fs::read_to_string(root.join("configs/demo.toml")).unwrap();
+    let ends = format!("start = {start:?}\ngoal = {goal:?}\n");
+    let text: String = text
+        .lines()
+        .filter(|l| !["terrain =", "start =", "goal ="].iter().any(|k| l.starts_with(k)))
+        .map(|l| format!("{l}\n"))
+        .collect();
+    parse(&format!("terrain = {terrain:?}\n{ends}{text}"), terrain.parent().unwrap()).unwrap()
+}
+
+#[test]
+fn a_mission_across_the_seam_of_a_dem_all_round_the_body_plans_as_on_the_dem_rotated() {
+    let dir = std::env::temp_dir().join(format!("saltus-seam-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    // The ring written from 0 deg (its seam at 0/360) and from 180 deg (its seam at 180/540):
+    // the same ground at the same longitudes, 359.4375 and 360.8125 deg, the second's 0.8125.
+    let from_0 = ring_dem(&dir, "from0", 0.0, TURN);
+    let from_180 = ring_dem(&dir, "from180", 180.0, TURN);
+    let at = |j: usize| [(j as f64 + 0.5) / PER_DEG % 360.0, 0.0625, ring_height(j, 31)];
+    let (west, east) = (at(2875), at(6));
+    assert!(west[0] > 359.0 && east[0] < 1.0, "{west:?} {east:?}");
+    for (s, g) in [(west, east), (east, west)] {
+        let seam = Mission::prepare(demo_on(&from_0, s, g)).unwrap();
+        let rotated = Mission::prepare(demo_on(&from_180, s, g)).unwrap();
+        assert_eq!(seam.geographic, rotated.geographic);
+        let (Terrain::Mesh(a), Terrain::Mesh(b)) = (&seam.terrain, &rotated.terrain) else {
+            panic!("a geographic DEM planned on as a mesh")
+        };
+        assert_eq!(a, b, "the corridor's mesh, both pieces of it");
+        assert_eq!(seam.slice, rotated.slice);
+        assert!((seam.slice.length_m - 48.0).abs() < 0.1, "{}", seam.slice.length_m);
+        assert_eq!(seam.chain, rotated.chain);
+        let plan = seam.plan(false).unwrap();
+        assert!(plan.is_feasible(), "{plan:?}");
+        assert_eq!(plan, rotated.plan(false).unwrap());
+        let frame = seam.geographic.unwrap().frame;
+        assert!((frame.origin_lon_rad.to_degrees() - 360.125).abs() < 1e-9, "{frame:?}");
+    }
+    // One column short of a turn, the same ends are on the DEM only the long way round.
+    let short = ring_dem(&dir, "short", 0.0, TURN - 1);
+    let e = Mission::prepare(demo_on(&short, west, east)).err().unwrap();
+    assert!(
+        matches!(
+            e,
+            MissionError::Slice {
+                source: saltus_slice::SliceError::AcrossLongitudeEdge { .. },
+                ..
+            }
+        ),
+        "{e}"
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
 }

@@ -87,6 +87,48 @@ impl GeoExtent {
     }
 }
 
+/// How far 360 deg may be from a whole number of a DEM's longitude spacings, in spacings, for
+/// its columns to be taken as a whole turn.
+pub const TURN_TOLERANCE_COLUMNS: f64 = 1e-6;
+
+/// Where the columns of a DEM covering every longitude meet (its seam), in one of the two
+/// ways such DEMs are written.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Seam {
+    /// The columns of one turn, 360 deg / the longitude spacing.
+    pub turn_columns: usize,
+    /// `false`: the DEM has `turn_columns` columns, its samples the centres of cells that
+    /// tile the turn (MOLA MEGDR, LOLA LDEM, a PixelIsArea GeoTIFF from 0 or -180 deg), and the
+    /// column after its last is its first, 360 deg east. `true`: it has one column more, the
+    /// last on the first's meridian 360 deg east (samples on the cells' corners, a PixelIsPoint
+    /// GeoTIFF from -180 to 180 deg), and the column after its last is its second.
+    pub last_repeats_first: bool,
+}
+
+impl Seam {
+    /// The seam of a DEM whose samples span `extent` every `lon_step_deg` of longitude: `None`
+    /// unless its columns make one turn in either way [`Seam`] describes, to within
+    /// [`TURN_TOLERANCE_COLUMNS`].
+    #[must_use]
+    pub fn of(extent: &GeoExtent, lon_step_deg: f64) -> Option<Self> {
+        let turn = 360.0 / lon_step_deg;
+        let spans = (extent.lon_max_deg - extent.lon_min_deg) / lon_step_deg;
+        let whole = turn.round();
+        if !((turn - whole).abs() <= TURN_TOLERANCE_COLUMNS && whole >= 2.0 && spans.is_finite()) {
+            return None;
+        }
+        let extra = spans.round() + 1.0 - whole;
+        #[expect(clippy::cast_possible_truncation, clippy::cast_sign_loss, reason = "checked >= 2")]
+        let turn_columns = whole as usize;
+        let last_repeats_first = match extra {
+            e if e.abs() < 0.5 => false,
+            e if (e - 1.0).abs() < 0.5 => true,
+            _ => return None,
+        };
+        Some(Self { turn_columns, last_repeats_first })
+    }
+}
+
 /// The most samples of a geographic DEM converted into a mesh: 2^22 (2048 x 2048), about
 /// 0.5 GB of vertices, triangles and bins.
 pub const MAX_MESH_SAMPLES: usize = 1 << 22;
@@ -135,6 +177,44 @@ impl GeographicDem {
                 ),
             )
         })
+    }
+
+    /// Where the DEM's columns meet, when they cover every longitude ([`Seam::of`]).
+    #[must_use]
+    pub fn seam(&self) -> Option<Seam> {
+        Seam::of(&self.extent(), self.grid.dx_m)
+    }
+
+    /// This window, which reaches the DEM's eastern edge, continued eastward across the seam
+    /// of a DEM all round the body by `west`, a window of the same DEM and rows from its first
+    /// column: `west`'s columns 360 deg east (the meridian a repeated last column holds only
+    /// once, from this window), at the DEM's origin plus their continued index times the
+    /// spacing, so that the corridor's mesh is continuous across the seam.
+    ///
+    /// # Errors
+    /// A [`TerrainError::Format`] naming the file when the DEM is not all round the body, this
+    /// window stops short of its eastern edge, or `west` does not start at its first column
+    /// of the same rows.
+    pub fn continued(self, west: &Grid) -> Result<Self, TerrainError> {
+        let last = self.grid.first_sample().0 + self.grid.cols - 1;
+        let joined = self.seam().and_then(|seam| {
+            let skip = (last + 1).checked_sub(seam.turn_columns)?;
+            let west_first = west.first_sample().0 == 0;
+            let at_edge = skip == usize::from(seam.last_repeats_first);
+            (west_first && at_edge).then(|| self.grid.followed_by(west, skip)).flatten()
+        });
+        let grid = joined.ok_or_else(|| {
+            TerrainError::format(
+                &self.path,
+                format!(
+                    "the mission's corridor cannot be continued across the DEM's seam ({}): \
+                     its columns do not make one turn of longitude, or the two pieces read \
+                     do not meet there",
+                    self.extent()
+                ),
+            )
+        })?;
+        Ok(Self { grid, ..self })
     }
 
     /// The DEM in the ENU frame `frame` as a triangle mesh: every sample converted exactly
@@ -432,6 +512,80 @@ mod tests {
         };
         assert_eq!(path, Path::new("cap.img"));
         assert!(message.contains("latitudes 89 to 90.5 deg, past a pole"), "{message}");
+    }
+
+    /// A DEM of `cols` x 3 samples from longitude `lon0_deg` every `step_deg`, latitude 1 to
+    /// -1 deg, each height 10 x its column plus its row.
+    fn band(cols: usize, lon0_deg: f64, step_deg: f64) -> GeographicDem {
+        let z = (0..3).flat_map(|r| (0..cols).map(move |c| Some((10 * c + r) as f64)));
+        let g = Grid::new(cols, 3, (lon0_deg, 1.0), (step_deg, 1.0), z).unwrap();
+        dem(Path::new("band.img"), g, MARS_M).unwrap()
+    }
+
+    #[test]
+    fn a_dem_all_round_the_body_is_known_by_its_columns_in_either_pixel_convention() {
+        let seam = |cols, lon0, step| band(cols, lon0, step).seam();
+        // Sample centres of cells tiling the turn (MEGDR), from 0 or from -180 deg.
+        let centres = Seam { turn_columns: 4, last_repeats_first: false };
+        assert_eq!(seam(4, 45.0, 90.0), Some(centres));
+        assert_eq!(seam(4, -135.0, 90.0), Some(centres));
+        assert_eq!(seam(1440, 0.125, 0.25), Some(Seam { turn_columns: 1440, ..centres }));
+        // Samples on the corners: the last column on the first's meridian.
+        assert_eq!(seam(5, -180.0, 90.0), Some(Seam { turn_columns: 4, last_repeats_first: true }));
+        // Short of a turn, past it by more than a column, or a spacing that does not divide it.
+        assert_eq!(seam(3, 45.0, 90.0), None);
+        assert_eq!(seam(6, 0.0, 90.0), None);
+        assert_eq!(seam(5, 0.0, 70.0), None);
+        assert_eq!(seam(4, 45.0, 90.0 + 1e-3), None);
+    }
+
+    #[test]
+    fn a_window_at_the_eastern_edge_is_continued_by_the_first_columns_360_deg_east() {
+        let cut = |d: &GeographicDem, lon: (f64, f64)| {
+            let w = GeoExtent {
+                lon_min_deg: lon.0,
+                lon_max_deg: lon.1,
+                lat_min_deg: -1.0,
+                lat_max_deg: 1.0,
+            };
+            d.cut(&w).unwrap()
+        };
+        // Centres at 45, 135, 225, 315 deg: columns 1 to 3 (a sample beyond the window on each
+        // side), then 0 and 1 at 405 and 495 deg.
+        let ring = band(4, 45.0, 90.0);
+        let east = GeographicDem { grid: cut(&ring, (300.0, 320.0)), ..ring.clone() };
+        assert_eq!(east.grid.first_sample().0, 1);
+        let west = cut(&ring, (-50.0, 0.0));
+        let joined = east.continued(&west).unwrap();
+        let g = &joined.grid;
+        assert_eq!((g.cols, g.rows), (5, 3));
+        for (c, (lon, from)) in
+            [(135.0, 1), (225.0, 2), (315.0, 3), (405.0, 0), (495.0, 1)].into_iter().enumerate()
+        {
+            for r in 0..3 {
+                assert_eq!(g.position(c, r), (lon, 1.0 - r as f64), "column {c}");
+                assert_eq!(g.height(c, r), ring.grid.height(from, r), "column {c}");
+            }
+        }
+        assert_eq!(joined.extent(), ring.extent());
+        // Corners at 0, 90, .., 360 deg: 360 deg is held once, from the last column.
+        let corners = band(5, 0.0, 90.0);
+        let east = GeographicDem { grid: cut(&corners, (300.0, 360.0)), ..corners.clone() };
+        let joined = east.continued(&cut(&corners, (-60.0, 0.0))).unwrap();
+        let lons: Vec<f64> = (0..joined.grid.cols).map(|c| joined.grid.position(c, 0).0).collect();
+        assert_eq!(lons, [180.0, 270.0, 360.0, 450.0]);
+        assert_eq!(joined.grid.height(2, 1), corners.grid.height(4, 1));
+        assert_eq!(joined.grid.height(3, 1), corners.grid.height(1, 1));
+        // A window short of the eastern edge, or a DEM not all round, is not continued.
+        let finer = band(8, 22.5, 45.0);
+        let inner = GeographicDem { grid: cut(&finer, (100.0, 150.0)), ..finer.clone() };
+        let e = inner.continued(&cut(&finer, (-50.0, 0.0))).unwrap_err().to_string();
+        assert!(
+            e.contains("band.img") && e.contains("cannot be continued across the DEM's seam"),
+            "{e}"
+        );
+        let part = band(3, 45.0, 90.0);
+        assert!(part.clone().continued(&part.grid).is_err());
     }
 
     #[test]

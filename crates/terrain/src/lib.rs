@@ -29,7 +29,7 @@ mod test_support;
 
 use std::path::Path;
 
-pub use geographic::{EnuFrame, GeoExtent, GeographicDem, great_circle_m};
+pub use geographic::{EnuFrame, GeoExtent, GeographicDem, Seam, great_circle_m};
 pub use grid::{Extent, Grid, GridError, TerrainError};
 pub use mesh::{Mesh, MeshError};
 
