@@ -33,9 +33,10 @@ use saltus_montecarlo::success::{SliceModel, SuccessModel};
 use saltus_montecarlo::{ReplanError, Replanned, World};
 use saltus_slice::rules::{RuleError, Rules};
 use saltus_slice::{MissionEnd, Slice, SliceError, SliceTolerances};
+use saltus_terrain::geographic::MAX_MESH_SAMPLES;
 use saltus_terrain::{
     Dem, DemWindow, EnuFrame, GeoExtent, GeographicDem, Grid, LoadOptions, Seam, Terrain,
-    TerrainError,
+    TerrainError, great_circle_m,
 };
 use saltus_verify::{CheckTolerances, HopClaim, check_path};
 
@@ -192,6 +193,7 @@ pub fn in_enu(
 ) -> Result<(Terrain, Geographic), MissionError> {
     let (geo, s, g) = geographic_frame(scenario, dem)?;
     (scenario.start, scenario.goal) = (geo.frame.to_enu_deg(s), geo.frame.to_enu_deg(g));
+    polar_corridor_fits(s, g, dem).map_err(MissionError::Terrain)?;
     let mesh = dem.to_mesh(&geo.frame).map_err(MissionError::Terrain)?;
     Ok((Terrain::Mesh(mesh), geo))
 }
@@ -234,6 +236,33 @@ pub fn on_dem_longitudes(
         });
     }
     Ok((s, g))
+}
+
+/// A corridor from `s` to `g` (in the DEM's longitudes) that reaches a pole takes every
+/// longitude of the DEM: when that is more than [`MAX_MESH_SAMPLES`], an error saying so, with
+/// the latitude it reaches and what to plan on instead.
+fn polar_corridor_fits(s: [f64; 3], g: [f64; 3], dem: &GeographicDem) -> Result<(), TerrainError> {
+    let c = saltus_slice::corridor_geographic(s, g, dem.radius_m);
+    let (cols, rows) = (dem.grid.cols, dem.grid.rows);
+    let samples = cols.saturating_mul(rows);
+    if !c.lon_min_deg.is_infinite() || samples <= MAX_MESH_SAMPLES {
+        return Ok(());
+    }
+    let (lat_deg, pole) =
+        if c.lat_max_deg >= 90.0 { (c.lat_max_deg, "north") } else { (c.lat_min_deg, "south") };
+    let grow_m = saltus_slice::corridor_grow_m(great_circle_m(s, g, dem.radius_m));
+    Err(TerrainError::format(
+        &dem.path,
+        format!(
+            "the mission's corridor (the box of its start and goal grown by {grow_m:.0} m) \
+             reaches latitude {lat_deg:.6} deg, past the {pole} pole, so it takes every \
+             longitude of the DEM ({}): {cols} x {rows} = {samples} samples, more than the \
+             {MAX_MESH_SAMPLES} converted into the mission's frame; plan a mission this near \
+             the pole on a polar stereographic DEM of the region (read in projected metres), or \
+             on a coarser geographic one",
+            dem.extent()
+        ),
+    ))
 }
 
 /// [`on_dem_longitudes`] on a DEM whose columns meet at `seam` when they cover every

@@ -217,3 +217,42 @@ fn a_mission_across_the_seam_of_a_dem_all_round_the_body_plans_as_on_the_dem_rot
     );
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn a_polar_corridor_over_the_mesh_limit_says_it_reaches_the_pole_and_what_to_plan_on() {
+    use saltus_terrain::GeographicDem;
+    use saltus_terrain::geographic::MAX_MESH_SAMPLES;
+    // A cap 0.1 deg a column and 1e-4 deg a line from the north pole, as a DEM's header
+    // gives it (the samples are never read: the limit is checked before the conversion).
+    let grid = saltus_terrain::Grid::new(2, 2, (0.0, 90.0), (0.1, 1e-4), [Some(0.0); 4]);
+    let mut dem =
+        GeographicDem { grid: grid.unwrap(), radius_m: 3_396_190.0, path: "cap.lbl".into() };
+    (dem.grid.cols, dem.grid.rows) = (3600, 1200);
+    const { assert!(3600 * 1200 > MAX_MESH_SAMPLES) };
+    let mut across = demo_on(Path::new("/cap.lbl"), [10.0, 89.9995, 0.0], [190.0, 89.9993, 0.0]);
+    let Err(MissionError::Terrain(e)) = saltus_mission::in_enu(&mut across, &dem) else {
+        panic!("a polar corridor over the limit was converted");
+    };
+    let e = e.to_string();
+    // Across the pole, 0.0005 + 0.0007 deg of arc: the corridor grows 100 m plus a quarter of
+    // that, from the northern end.
+    let grow_m = 100.0 + 0.25 * dem.radius_m * 0.0012_f64.to_radians();
+    let lat_deg = 89.9995 + (grow_m / dem.radius_m).to_degrees();
+    for needle in [
+        "cap.lbl".to_owned(),
+        format!("grown by {grow_m:.0} m"),
+        format!("reaches latitude {lat_deg:.6} deg, past the north pole"),
+        "so it takes every longitude".to_owned(),
+        "3600 x 1200 = 4320000 samples".to_owned(),
+        "polar stereographic".to_owned(),
+    ] {
+        assert!(e.contains(&needle), "{needle:?} in {e}");
+    }
+    // A corridor as large short of the pole is refused as any other too large.
+    let mut away = demo_on(Path::new("/cap.lbl"), [10.0, 89.95, 0.0], [10.01, 89.95, 0.0]);
+    let Err(MissionError::Terrain(e)) = saltus_mission::in_enu(&mut away, &dem) else {
+        panic!("a corridor over the limit was converted");
+    };
+    let e = e.to_string();
+    assert!(e.contains("3600 x 1200 samples") && !e.contains("pole"), "{e}");
+}

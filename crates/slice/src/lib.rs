@@ -202,12 +202,19 @@ impl Slice {
 /// for the 3-D check of each arc and for Monte Carlo flights drifting off the plane.
 pub const CORRIDOR_MARGIN_M: f64 = 100.0;
 
+/// How far a mission's corridor reaches beyond the bounding box of its s-g line of
+/// `length_m`, m: [`CORRIDOR_MARGIN_M`] plus a quarter of the length.
+#[must_use]
+pub fn corridor_grow_m(length_m: f64) -> f64 {
+    CORRIDOR_MARGIN_M + 0.25 * length_m
+}
+
 /// The region of the terrain a mission from `start` to `goal` uses: the bounding box of the
 /// s-g line grown by [`CORRIDOR_MARGIN_M`] plus a quarter of the line's length on each side
 /// (what `saltus plan` and `saltus run` load of a GeoTIFF).
 #[must_use]
 pub fn corridor(start: [f64; 3], goal: [f64; 3]) -> Extent {
-    let grow = CORRIDOR_MARGIN_M + 0.25 * (goal[0] - start[0]).hypot(goal[1] - start[1]);
+    let grow = corridor_grow_m((goal[0] - start[0]).hypot(goal[1] - start[1]));
     Extent {
         x_min_m: start[0].min(goal[0]) - grow,
         x_max_m: start[0].max(goal[0]) + grow,
@@ -222,8 +229,7 @@ pub fn corridor(start: [f64; 3], goal: [f64; 3]) -> Extent {
 /// latitude farthest from the equator it reaches (all longitudes when it reaches a pole).
 #[must_use]
 pub fn corridor_geographic(start: [f64; 3], goal: [f64; 3], radius_m: f64) -> GeoExtent {
-    let length_m = great_circle_m(start, goal, radius_m);
-    let grow_rad = (CORRIDOR_MARGIN_M + 0.25 * length_m) / radius_m;
+    let grow_rad = corridor_grow_m(great_circle_m(start, goal, radius_m)) / radius_m;
     let lat_min_deg = start[1].min(goal[1]) - grow_rad.to_degrees();
     let lat_max_deg = start[1].max(goal[1]) + grow_rad.to_degrees();
     let widest_rad = lat_min_deg.abs().max(lat_max_deg.abs()).to_radians();
