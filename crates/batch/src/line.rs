@@ -119,11 +119,13 @@ pub fn run_one(batch: &Batch, m: &MissionSpec, montecarlo: Option<usize>) -> Lin
         }
         Ok(plan)
     })();
-    let radius_m = batch.terrains[m.terrain].radius_m();
-    // A mission that fails before its frame is made still says where it would have been.
+    let terrain = &batch.terrains[m.terrain];
+    // A mission that fails before its frame is made still says where it would have been: about
+    // its ends in the DEM's longitudes, as the frame of one that does not fail.
     let frame = frame.or_else(|| {
-        let [a, b] = [m.start, m.goal].map(|p| (p[0].to_radians(), p[1].to_radians()));
-        radius_m.and_then(|r| EnuFrame::about(a, b, r)).map(|f| FrameFile::local_enu(&f))
+        let (s, g) = terrain.geographic_ends(m.start, m.goal)?;
+        let [a, b] = [s, g].map(|p| (p[0].to_radians(), p[1].to_radians()));
+        terrain.radius_m().and_then(|r| EnuFrame::about(a, b, r)).map(|f| FrameFile::local_enu(&f))
     });
     let mut line = Line {
         id: m.id.clone(),

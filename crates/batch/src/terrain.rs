@@ -12,7 +12,8 @@ use saltus_slice::Slice;
 use saltus_terrain::geotiff::{GeoTiffHeader, read_dem_window, read_geotiff_header};
 use saltus_terrain::raster::PngScale;
 use saltus_terrain::{
-    Dem, DemWindow, Extent, GeoExtent, GeographicDem, Grid, LoadOptions, Terrain, TerrainError,
+    Dem, DemWindow, Extent, GeoExtent, GeographicDem, Grid, LoadOptions, Seam, Terrain,
+    TerrainError,
 };
 
 /// A GeoTIFF of more samples than this is read by each mission's corridor, never whole: the
@@ -127,6 +128,26 @@ impl BatchTerrain {
             Self::Geographic(d) => d.grid.extent(),
         };
         (e.x_min_m, e.x_max_m, e.y_min_m, e.y_max_m)
+    }
+
+    /// Of a DEM in longitude and latitude, `start` and `goal` with their longitudes in the
+    /// DEM's own numbers as a mission on it takes them (`saltus_mission::on_dem_short_way`),
+    /// or, for ends it refuses, each shifted by whole turns into the DEM's longitudes; `None`
+    /// for a terrain in metres.
+    #[must_use]
+    pub fn geographic_ends(&self, start: [f64; 3], goal: [f64; 3]) -> Option<([f64; 3], [f64; 3])> {
+        let radius_m = self.radius_m()?;
+        let (extent, lon_step_deg) = match self {
+            Self::Whole(_) => return None,
+            Self::Corridor(c) => (GeoExtent::of_grid(&c.header.extent()), c.header.spacing_m.0),
+            Self::Geographic(d) => (d.extent(), d.grid.dx_m),
+        };
+        let seam = Seam::of(&extent, lon_step_deg);
+        let ends = saltus_mission::on_dem_short_way(start, goal, &extent, seam, radius_m);
+        Some(ends.unwrap_or_else(|_| {
+            let on_dem = |p: [f64; 3]| [extent.wrap_lon_deg(p[0]), p[1], p[2]];
+            (on_dem(start), on_dem(goal))
+        }))
     }
 
     /// The height of the surface at (x, y) (for a geographic DEM longitude and latitude, deg),

@@ -145,11 +145,16 @@ fn a_batch_plans_missions_across_the_seam_of_a_dem_all_round_the_body_as_on_it_r
          {{ id = \"from180\", path = \"from180.xml\" }}]\n",
         env!("CARGO_MANIFEST_DIR")
     );
+    // Each mission again with its goal 50 m above the ground: a line that fails once its
+    // ends are on the DEM.
+    let high = |(s, g): ([f64; 3], [f64; 3])| (s, [g[0], g[1], g[2] + 50.0]);
     for terrain in ["from0", "from180"] {
-        for (k, (s, g)) in ends.iter().enumerate() {
+        let missions = ends.iter().map(|e| ("", *e)).chain(ends.map(|e| ("-high", high(e))));
+        for (k, (kind, (s, g))) in missions.enumerate() {
             manifest += &format!(
-                "[[mission]]\nid = \"{terrain}-{k}\"\nterrain = \"{terrain}\"\n\
-                 start = {s:?}\ngoal = {g:?}\n"
+                "[[mission]]\nid = \"{terrain}-{}{kind}\"\nterrain = \"{terrain}\"\n\
+                 start = {s:?}\ngoal = {g:?}\n",
+                k % ends.len()
             );
         }
     }
@@ -158,7 +163,18 @@ fn a_batch_plans_missions_across_the_seam_of_a_dem_all_round_the_body_as_on_it_r
     let batch = Batch::load(&path).unwrap();
     let lines: Vec<_> =
         batch.missions().iter().map(|m| run_one(&batch, &m.unwrap(), None)).collect();
-    let (seam, rotated) = lines.split_at(ends.len());
+    let (seam, rotated) = lines.split_at(2 * ends.len());
+    // A failed line's frame is the frame of the same mission where it does not fail: about
+    // its ends in the DEM's longitudes (the western 360 deg east across the seam; a goal at
+    // 0.4375 deg on the DEM from 180 deg at 360.4375).
+    for lines in [seam, rotated] {
+        let (planned, failed) = lines.split_at(ends.len());
+        for (line, high) in planned.iter().zip(failed) {
+            assert_eq!(high.status, "error", "{high:?}");
+            assert!(high.reason.as_ref().unwrap().contains("off the surface"), "{high:?}");
+            assert_eq!(high.frame, line.frame, "{}", high.id);
+        }
+    }
     for ((line, other), (s, g)) in seam.iter().zip(rotated).zip(ends) {
         assert_eq!(line.status, "feasible", "{line:?}");
         assert_eq!(line.frame, other.frame, "{}", line.id);
