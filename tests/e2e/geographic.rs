@@ -494,11 +494,20 @@ fn missions_within_their_length_of_the_pole_plan_on_every_longitude() {
     // "across" runs through the pole along the samples of longitudes 0 and 180 deg.
     let dir = Dir::new();
     sphere_tiff(&dir, "cap.tif", (721, 40), (0.0, 90.0), (0.5, 1e-4));
-    for (name, s, g) in [
-        ("across.toml", [0.0, 89.9995, 0.0], [180.0, 89.9995, 0.0]),
-        ("round.toml", [10.0, 89.9992, 0.0], [200.0, 89.9996, 0.0]),
-        ("by.toml", [350.0, 89.9993, 0.0], [80.0, 89.9990, 0.0]),
-    ] {
+    plan_on_the_cap(
+        &dir,
+        &[
+            ("across.toml", [0.0, 89.9995, 0.0], [180.0, 89.9995, 0.0]),
+            ("round.toml", [10.0, 89.9992, 0.0], [200.0, 89.9996, 0.0]),
+            ("by.toml", [350.0, 89.9993, 0.0], [80.0, 89.9990, 0.0]),
+        ],
+    );
+}
+
+/// Plans each (scenario name, s, g) on `cap.tif` in `dir`, a cap of the sphere from the north
+/// pole to 89.996 deg: feasible, the slice the arc on the sphere, every hop on the cap.
+fn plan_on_the_cap(dir: &Dir, missions: &[(&str, [f64; 3], [f64; 3])]) {
+    for &(name, s, g) in missions {
         dir.write(name, &scenario("cap.tif", s, g, ""));
         let run = dir.run(&["plan", name, "--json"]);
         assert_eq!(run.code, 0, "{name}: {}", run.stderr);
@@ -516,4 +525,27 @@ fn missions_within_their_length_of_the_pole_plan_on_every_longitude() {
         let landed = xyz(&plan["hops"].as_array().unwrap().last().unwrap()["landing_geographic"]);
         close(arc_m(landed, g), 0.0, 1e-6, "the last hop lands at g");
     }
+}
+
+#[test]
+fn a_polar_cap_of_cell_centres_closes_across_its_seam() {
+    // The cap of the test above as the centres of 0.5 deg cells, longitude 0.25 to 359.75 deg
+    // (PixelIsArea from 0 deg): the cell between 359.75 and 0.25 deg closes the ring, so a
+    // mission across 0 deg beside the pole, or along it, plans.
+    let dir = Dir::new();
+    let dem = GeoDem {
+        size: (720, 40),
+        first: (0.25, 90.0),
+        spacing: (0.5, 1e-4),
+        point: false,
+        z: &|_, _| 0.0,
+    };
+    std::fs::write(dir.file("cap.tif"), geo_tiff(&dem, &RADIUS_KEY, &[R])).unwrap();
+    plan_on_the_cap(
+        &dir,
+        &[
+            ("by.toml", [350.0, 89.9993, 0.0], [80.0, 89.9990, 0.0]),
+            ("along.toml", [359.9, 89.9985, 0.0], [0.1, 89.9965, 0.0]),
+        ],
+    );
 }

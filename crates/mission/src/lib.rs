@@ -125,7 +125,7 @@ impl Mission {
             Dem::Projected(terrain) => (terrain, None),
             Dem::Geographic(dem) => {
                 let (path, png) = (scenario.terrain.clone(), scenario.png);
-                let read_west = |w: &GeoExtent| {
+                let read = |w: &GeoExtent| {
                     let region = |_: f64, _: &GeoExtent| *w;
                     let projected = saltus_slice::corridor(s, g);
                     let window = DemWindow { projected, geographic: &region };
@@ -137,7 +137,7 @@ impl Mission {
                         )),
                     }
                 };
-                let dem = across_seam(s, g, dem, read_west)?;
+                let dem = across_seam(s, g, dem, read)?;
                 let (mesh, geo) = in_enu(&mut scenario, &dem)?;
                 (mesh, Some(geo))
             }
@@ -266,14 +266,15 @@ fn polar_corridor_fits(s: [f64; 3], g: [f64; 3], dem: &GeographicDem) -> Result<
 }
 
 /// [`on_dem_longitudes`] on a DEM whose columns meet at `seam` when they cover every
-/// longitude: there, ends whose shorter way crosses the seam are taken that way, the western
-/// of the two (in the DEM's longitudes) 360 deg east of the eastern edge, so that the
-/// corridor runs past that edge onto the DEM's first columns continued there
-/// ([`across_seam`]).
+/// longitude: there every longitude is the DEM's (those between its last column and its
+/// first, 360 deg east, too), each end's taken within a turn east of the western edge, and
+/// ends whose shorter way crosses the seam are taken that way, the western of the two 360 deg
+/// east, so that the corridor runs past the eastern edge onto the DEM's first columns
+/// continued there ([`across_seam`]).
 ///
 /// # Errors
-/// As [`on_dem_longitudes`], except [`SliceError::AcrossLongitudeEdge`] on a DEM all round
-/// the body.
+/// As [`on_dem_longitudes`] (with the DEM's `extent`), except
+/// [`SliceError::AcrossLongitudeEdge`] on a DEM all round the body.
 pub fn on_dem_short_way(
     start: [f64; 3],
     goal: [f64; 3],
@@ -281,11 +282,16 @@ pub fn on_dem_short_way(
     seam: Option<Seam>,
     radius_m: f64,
 ) -> Result<([f64; 3], [f64; 3]), SliceError> {
-    match on_dem_longitudes(start, goal, extent, radius_m) {
-        Err(SliceError::AcrossLongitudeEdge { start_lon_deg, goal_lon_deg, .. })
-            if seam.is_some() =>
-        {
+    if seam.is_none() {
+        return on_dem_longitudes(start, goal, extent, radius_m);
+    }
+    let turn = GeoExtent { lon_max_deg: extent.lon_min_deg + 360.0, ..*extent };
+    match on_dem_longitudes(start, goal, &turn, radius_m) {
+        Err(SliceError::AcrossLongitudeEdge { start_lon_deg, goal_lon_deg, .. }) => {
             Ok(east_of_seam(start, goal, start_lon_deg, goal_lon_deg))
+        }
+        Err(SliceError::OutsideGeographicExtent { which, lon_deg, lat_deg, .. }) => {
+            Err(SliceError::OutsideGeographicExtent { which, lon_deg, lat_deg, extent: *extent })
         }
         ends => ends,
     }
@@ -310,30 +316,48 @@ fn east_of_seam(
 
 /// `dem`, the part of a DEM read for the mission from `start` to `goal` under
 /// [`geographic_corridor`], continued across the seam of a DEM all round the body when the
-/// mission's shorter way crosses it: `read_west` reads the rest of the corridor, 360 deg
-/// west, from the DEM's first columns, and [`GeographicDem::continued`] puts them past its
-/// eastern edge. Any other DEM or mission: `dem` itself.
+/// mission's corridor ([`on_dem_short_way`]) runs past its eastern edge: `read` reads that
+/// corridor's part on the DEM (unless `dem` is it already) and the rest, 360 deg west, from
+/// the DEM's first columns, which [`GeographicDem::continued`] puts past the eastern edge. A
+/// corridor that reaches a pole holds every column already; on a DEM of cell centres (whose
+/// last column is not on its first's meridian) its first column is put past the last, so
+/// that the cells between them close the ring around the pole. Any other DEM or mission:
+/// `dem` itself (a corridor past the western edge is cut there; the mission's own line is on
+/// the DEM).
 ///
 /// # Errors
-/// [`MissionError::Terrain`] of the read or of the continuation.
+/// [`MissionError::Terrain`] of a read or of the continuation.
 pub fn across_seam(
     start: [f64; 3],
     goal: [f64; 3],
     dem: GeographicDem,
-    read_west: impl FnOnce(&GeoExtent) -> Result<Grid, TerrainError>,
+    read: impl Fn(&GeoExtent) -> Result<Grid, TerrainError>,
 ) -> Result<GeographicDem, MissionError> {
-    let crossing = on_dem_longitudes(start, goal, &dem.extent(), dem.radius_m);
-    let (Some(_), Err(SliceError::AcrossLongitudeEdge { start_lon_deg, goal_lon_deg, .. })) =
-        (dem.seam(), crossing)
-    else {
+    let (extent, r) = (dem.extent(), dem.radius_m);
+    let Some(seam) = dem.seam() else { return Ok(dem) };
+    let Ok((s, g)) = on_dem_short_way(start, goal, &extent, Some(seam), r) else {
         return Ok(dem);
     };
-    let (s, g) = east_of_seam(start, goal, start_lon_deg, goal_lon_deg);
-    let c = saltus_slice::corridor_geographic(s, g, dem.radius_m);
-    let west =
-        GeoExtent { lon_min_deg: c.lon_min_deg - 360.0, lon_max_deg: c.lon_max_deg - 360.0, ..c };
-    let piece = read_west(&west).map_err(MissionError::Terrain)?;
-    dem.continued(&piece).map_err(MissionError::Terrain)
+    let c = saltus_slice::corridor_geographic(s, g, r);
+    let (dem, west, most_columns) = if c.lon_min_deg.is_infinite() {
+        if seam.last_repeats_first {
+            return Ok(dem);
+        }
+        let first = extent.lon_min_deg;
+        (dem, GeoExtent { lon_min_deg: first, lon_max_deg: first, ..c }, 1)
+    } else if c.lon_max_deg > extent.lon_max_deg {
+        let dem = if geographic_corridor(start, goal, r, &extent) == c {
+            dem
+        } else {
+            GeographicDem { grid: read(&c).map_err(MissionError::Terrain)?, ..dem }
+        };
+        let (lon_min_deg, lon_max_deg) = (c.lon_min_deg - 360.0, c.lon_max_deg - 360.0);
+        (dem, GeoExtent { lon_min_deg, lon_max_deg, ..c }, usize::MAX)
+    } else {
+        return Ok(dem);
+    };
+    let piece = read(&west).map_err(MissionError::Terrain)?;
+    dem.continued(&piece, most_columns).map_err(MissionError::Terrain)
 }
 
 /// The part of a geographic DEM (its extent `dem`, deg, on the sphere of `radius_m`) that a

@@ -185,7 +185,10 @@ fn a_mission_across_the_seam_of_a_dem_all_round_the_body_plans_as_on_the_dem_rot
     let at = |j: usize| [(j as f64 + 0.5) / PER_DEG % 360.0, 0.0625, ring_height(j, 31)];
     let (west, east) = (at(2875), at(6));
     assert!(west[0] > 359.0 && east[0] < 1.0, "{west:?} {east:?}");
-    for (s, g) in [(west, east), (east, west)] {
+    // An end between the last column and the first (359.97 deg, given as -0.03), on the
+    // cell across the seam: the mean of its two columns' heights, within the snap tolerance.
+    let between = [-0.03, 0.0625, 0.5 * (ring_height(TURN - 1, 31) + ring_height(0, 31))];
+    for (s, g) in [(west, east), (east, west), (at(2870), between)] {
         let seam = Mission::prepare(demo_on(&from_0, s, g)).unwrap();
         let rotated = Mission::prepare(demo_on(&from_180, s, g)).unwrap();
         assert_eq!(seam.geographic, rotated.geographic);
@@ -194,13 +197,15 @@ fn a_mission_across_the_seam_of_a_dem_all_round_the_body_plans_as_on_the_dem_rot
         };
         assert_eq!(a, b, "the corridor's mesh, both pieces of it");
         assert_eq!(seam.slice, rotated.slice);
-        assert!((seam.slice.length_m - 48.0).abs() < 0.1, "{}", seam.slice.length_m);
+        let length_m = seam.slice.length_m;
+        assert!((20.0..50.0).contains(&length_m), "{length_m} m, the short way");
         assert_eq!(seam.chain, rotated.chain);
         let plan = seam.plan(false).unwrap();
         assert!(plan.is_feasible(), "{plan:?}");
         assert_eq!(plan, rotated.plan(false).unwrap());
         let frame = seam.geographic.unwrap().frame;
-        assert!((frame.origin_lon_rad.to_degrees() - 360.125).abs() < 1e-9, "{frame:?}");
+        let lon_deg = frame.origin_lon_rad.to_degrees();
+        assert!((358.5..360.5).contains(&lon_deg), "{frame:?}");
     }
     // One column short of a turn, the same ends are on the DEM only the long way round.
     let short = ring_dem(&dir, "short", 0.0, TURN - 1);

@@ -187,21 +187,23 @@ impl GeographicDem {
 
     /// This window, which reaches the DEM's eastern edge, continued eastward across the seam
     /// of a DEM all round the body by `west`, a window of the same DEM and rows from its first
-    /// column: `west`'s columns 360 deg east (the meridian a repeated last column holds only
-    /// once, from this window), at the DEM's origin plus their continued index times the
-    /// spacing, so that the corridor's mesh is continuous across the seam.
+    /// column: at most `most_columns` of `west`'s columns 360 deg east (the meridian a
+    /// repeated last column holds only once, from this window), at the DEM's origin plus their
+    /// continued index times the spacing, so that the corridor's mesh is continuous across
+    /// the seam.
     ///
     /// # Errors
     /// A [`TerrainError::Format`] naming the file when the DEM is not all round the body, this
     /// window stops short of its eastern edge, or `west` does not start at its first column
     /// of the same rows.
-    pub fn continued(self, west: &Grid) -> Result<Self, TerrainError> {
+    pub fn continued(self, west: &Grid, most_columns: usize) -> Result<Self, TerrainError> {
         let last = self.grid.first_sample().0 + self.grid.cols - 1;
         let joined = self.seam().and_then(|seam| {
             let skip = (last + 1).checked_sub(seam.turn_columns)?;
             let west_first = west.first_sample().0 == 0;
             let at_edge = skip == usize::from(seam.last_repeats_first);
-            (west_first && at_edge).then(|| self.grid.followed_by(west, skip)).flatten()
+            let taken = skip..west.cols.min(skip.saturating_add(most_columns));
+            (west_first && at_edge).then(|| self.grid.followed_by(west, taken)).flatten()
         });
         let grid = joined.ok_or_else(|| {
             TerrainError::format(
@@ -556,7 +558,7 @@ mod tests {
         let east = GeographicDem { grid: cut(&ring, (300.0, 320.0)), ..ring.clone() };
         assert_eq!(east.grid.first_sample().0, 1);
         let west = cut(&ring, (-50.0, 0.0));
-        let joined = east.continued(&west).unwrap();
+        let joined = east.continued(&west, usize::MAX).unwrap();
         let g = &joined.grid;
         assert_eq!((g.cols, g.rows), (5, 3));
         for (c, (lon, from)) in
@@ -568,10 +570,15 @@ mod tests {
             }
         }
         assert_eq!(joined.extent(), ring.extent());
+        // At most one column: the first, 360 deg east.
+        let east = GeographicDem { grid: cut(&ring, (300.0, 320.0)), ..ring.clone() };
+        let one = east.continued(&cut(&ring, (-50.0, 100.0)), 1).unwrap();
+        assert_eq!(one.grid.cols, 4);
+        assert_eq!((one.grid.position(3, 2), one.grid.height(3, 2)), ((405.0, -1.0), Some(2.0)));
         // Corners at 0, 90, .., 360 deg: 360 deg is held once, from the last column.
         let corners = band(5, 0.0, 90.0);
         let east = GeographicDem { grid: cut(&corners, (300.0, 360.0)), ..corners.clone() };
-        let joined = east.continued(&cut(&corners, (-60.0, 0.0))).unwrap();
+        let joined = east.continued(&cut(&corners, (-60.0, 0.0)), usize::MAX).unwrap();
         let lons: Vec<f64> = (0..joined.grid.cols).map(|c| joined.grid.position(c, 0).0).collect();
         assert_eq!(lons, [180.0, 270.0, 360.0, 450.0]);
         assert_eq!(joined.grid.height(2, 1), corners.grid.height(4, 1));
@@ -579,13 +586,13 @@ mod tests {
         // A window short of the eastern edge, or a DEM not all round, is not continued.
         let finer = band(8, 22.5, 45.0);
         let inner = GeographicDem { grid: cut(&finer, (100.0, 150.0)), ..finer.clone() };
-        let e = inner.continued(&cut(&finer, (-50.0, 0.0))).unwrap_err().to_string();
+        let e = inner.continued(&cut(&finer, (-50.0, 0.0)), usize::MAX).unwrap_err().to_string();
         assert!(
             e.contains("band.img") && e.contains("cannot be continued across the DEM's seam"),
             "{e}"
         );
         let part = band(3, 45.0, 90.0);
-        assert!(part.clone().continued(&part.grid).is_err());
+        assert!(part.clone().continued(&part.grid, usize::MAX).is_err());
     }
 
     #[test]

@@ -307,21 +307,23 @@ impl Grid {
         self
     }
 
-    /// This window of a DEM followed to the east by the columns of `next` from its column
-    /// `skip` on, `next` being a window of the same rows: one window of the DEM continued past
-    /// this one's last column, every position from the DEM's origin and the continued column's
-    /// index (what a DEM all round the body continued across its seam by its first columns
-    /// is). `None` when `next` has other rows or no column from `skip` on.
-    pub(crate) fn followed_by(&self, next: &Self, skip: usize) -> Option<Self> {
-        if next.rows != self.rows || next.first.1 != self.first.1 || skip >= next.cols {
+    /// This window of a DEM followed to the east by the columns `taken` of `next`, a window of
+    /// the same rows: one window of the DEM continued past this one's last column, every
+    /// position from the DEM's origin and the continued column's index (what a DEM all round
+    /// the body continued across its seam by its first columns is). `None` when `next` has
+    /// other rows or `taken` is empty or not within its columns.
+    pub(crate) fn followed_by(&self, next: &Self, taken: std::ops::Range<usize>) -> Option<Self> {
+        let rows_match = next.rows == self.rows && next.first.1 == self.first.1;
+        if !(rows_match && taken.start < taken.end && taken.end <= next.cols) {
             return None;
         }
+        let cols = self.cols + taken.len();
         let heights = (0..self.rows).flat_map(|r| {
+            let taken = taken.clone();
             (0..self.cols)
                 .map(move |c| self.height(c, r))
-                .chain((skip..next.cols).map(move |c| next.height(c, r)))
+                .chain(taken.map(move |c| next.height(c, r)))
         });
-        let cols = self.cols + next.cols - skip;
         let joined =
             Self::new(cols, self.rows, (0.0, 0.0), (self.dx_m, self.dy_m), heights).ok()?;
         Some(joined.cut_from(self.dem_extent(), self.dem_origin_m, self.first))
