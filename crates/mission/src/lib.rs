@@ -33,8 +33,10 @@ use saltus_montecarlo::success::{SliceModel, SuccessModel};
 use saltus_montecarlo::{ReplanError, Replanned, World};
 use saltus_slice::rules::{RuleError, Rules};
 use saltus_slice::{MissionEnd, Slice, SliceError, SliceTolerances};
+use saltus_terrain::geographic::MAX_MESH_SAMPLES;
 use saltus_terrain::{
-    Dem, DemWindow, EnuFrame, GeoExtent, GeographicDem, LoadOptions, Terrain, TerrainError,
+    Dem, DemWindow, EnuFrame, GeoExtent, GeographicDem, Grid, LoadOptions, Seam, Terrain,
+    TerrainError, great_circle_m,
 };
 use saltus_verify::{CheckTolerances, HopClaim, check_path};
 
@@ -122,6 +124,20 @@ impl Mission {
         let (terrain, geographic) = match dem {
             Dem::Projected(terrain) => (terrain, None),
             Dem::Geographic(dem) => {
+                let (path, png) = (scenario.terrain.clone(), scenario.png);
+                let read = |w: &GeoExtent| {
+                    let region = |_: f64, _: &GeoExtent| *w;
+                    let projected = saltus_slice::corridor(s, g);
+                    let window = DemWindow { projected, geographic: &region };
+                    match Terrain::load_dem(&path, &LoadOptions { png }, Some(&window))? {
+                        Dem::Geographic(west) => Ok(west.grid),
+                        Dem::Projected(_) => Err(TerrainError::format(
+                            &path,
+                            "read once in degrees and once in projected metres",
+                        )),
+                    }
+                };
+                let dem = across_seam(s, g, dem, read)?;
                 let (mesh, geo) = in_enu(&mut scenario, &dem)?;
                 (mesh, Some(geo))
             }
@@ -177,6 +193,7 @@ pub fn in_enu(
 ) -> Result<(Terrain, Geographic), MissionError> {
     let (geo, s, g) = geographic_frame(scenario, dem)?;
     (scenario.start, scenario.goal) = (geo.frame.to_enu_deg(s), geo.frame.to_enu_deg(g));
+    polar_corridor_fits(s, g, dem).map_err(MissionError::Terrain)?;
     let mesh = dem.to_mesh(&geo.frame).map_err(MissionError::Terrain)?;
     Ok((Terrain::Mesh(mesh), geo))
 }
@@ -221,11 +238,135 @@ pub fn on_dem_longitudes(
     Ok((s, g))
 }
 
+/// A corridor from `s` to `g` (in the DEM's longitudes) that reaches a pole takes every
+/// longitude of the DEM: when that is more than [`MAX_MESH_SAMPLES`], an error saying so, with
+/// the latitude it reaches and what to plan on instead.
+fn polar_corridor_fits(s: [f64; 3], g: [f64; 3], dem: &GeographicDem) -> Result<(), TerrainError> {
+    let c = saltus_slice::corridor_geographic(s, g, dem.radius_m);
+    let (cols, rows) = (dem.grid.cols, dem.grid.rows);
+    let samples = cols.saturating_mul(rows);
+    if !c.lon_min_deg.is_infinite() || samples <= MAX_MESH_SAMPLES {
+        return Ok(());
+    }
+    let (lat_deg, pole) =
+        if c.lat_max_deg >= 90.0 { (c.lat_max_deg, "north") } else { (c.lat_min_deg, "south") };
+    let grow_m = saltus_slice::corridor_grow_m(great_circle_m(s, g, dem.radius_m));
+    Err(TerrainError::format(
+        &dem.path,
+        format!(
+            "the mission's corridor (the box of its start and goal grown by {grow_m:.0} m) \
+             reaches latitude {lat_deg:.6} deg, past the {pole} pole, so it takes every \
+             longitude of the DEM ({}): {cols} x {rows} = {samples} samples, more than the \
+             {MAX_MESH_SAMPLES} converted into the mission's frame; plan a mission this near \
+             the pole on a polar stereographic DEM of the region (read in projected metres), or \
+             on a coarser geographic one",
+            dem.extent()
+        ),
+    ))
+}
+
+/// [`on_dem_longitudes`] on a DEM whose columns meet at `seam` when they cover every
+/// longitude: there every longitude is the DEM's (those between its last column and its
+/// first, 360 deg east, too), each end's taken within a turn east of the western edge, and
+/// ends whose shorter way crosses the seam are taken that way, the western of the two 360 deg
+/// east, so that the corridor runs past the eastern edge onto the DEM's first columns
+/// continued there ([`across_seam`]).
+///
+/// # Errors
+/// As [`on_dem_longitudes`] (with the DEM's `extent`), except
+/// [`SliceError::AcrossLongitudeEdge`] on a DEM all round the body.
+pub fn on_dem_short_way(
+    start: [f64; 3],
+    goal: [f64; 3],
+    extent: &GeoExtent,
+    seam: Option<Seam>,
+    radius_m: f64,
+) -> Result<([f64; 3], [f64; 3]), SliceError> {
+    if seam.is_none() {
+        return on_dem_longitudes(start, goal, extent, radius_m);
+    }
+    let turn = GeoExtent { lon_max_deg: extent.lon_min_deg + 360.0, ..*extent };
+    match on_dem_longitudes(start, goal, &turn, radius_m) {
+        Err(SliceError::AcrossLongitudeEdge { start_lon_deg, goal_lon_deg, .. }) => {
+            Ok(east_of_seam(start, goal, start_lon_deg, goal_lon_deg))
+        }
+        Err(SliceError::OutsideGeographicExtent { which, lon_deg, lat_deg, .. }) => {
+            Err(SliceError::OutsideGeographicExtent { which, lon_deg, lat_deg, extent: *extent })
+        }
+        ends => ends,
+    }
+}
+
+/// `start` and `goal` at longitudes `start_lon_deg` and `goal_lon_deg` (the DEM's, more than
+/// 180 deg apart), the western one shifted 360 deg east: the shorter way between them.
+fn east_of_seam(
+    start: [f64; 3],
+    goal: [f64; 3],
+    start_lon_deg: f64,
+    goal_lon_deg: f64,
+) -> ([f64; 3], [f64; 3]) {
+    let (mut s, mut g) = ([start_lon_deg, start[1], start[2]], [goal_lon_deg, goal[1], goal[2]]);
+    if s[0] < g[0] {
+        s[0] += 360.0;
+    } else {
+        g[0] += 360.0;
+    }
+    (s, g)
+}
+
+/// `dem`, the part of a DEM read for the mission from `start` to `goal` under
+/// [`geographic_corridor`], continued across the seam of a DEM all round the body when the
+/// mission's corridor ([`on_dem_short_way`]) runs past its eastern edge: `read` reads that
+/// corridor's part on the DEM (unless `dem` is it already) and the rest, 360 deg west, from
+/// the DEM's first columns, which [`GeographicDem::continued`] puts past the eastern edge. A
+/// corridor that reaches a pole holds every column already; on a DEM of cell centres (whose
+/// last column is not on its first's meridian) its first column is put past the last, so
+/// that the cells between them close the ring around the pole. Any other DEM or mission:
+/// `dem` itself (a corridor past the western edge is cut there; the mission's own line is on
+/// the DEM).
+///
+/// # Errors
+/// [`MissionError::Terrain`] of a read or of the continuation.
+pub fn across_seam(
+    start: [f64; 3],
+    goal: [f64; 3],
+    dem: GeographicDem,
+    read: impl Fn(&GeoExtent) -> Result<Grid, TerrainError>,
+) -> Result<GeographicDem, MissionError> {
+    let (extent, r) = (dem.extent(), dem.radius_m);
+    let Some(seam) = dem.seam() else { return Ok(dem) };
+    let Ok((s, g)) = on_dem_short_way(start, goal, &extent, Some(seam), r) else {
+        return Ok(dem);
+    };
+    let c = saltus_slice::corridor_geographic(s, g, r);
+    let (dem, west, most_columns) = if c.lon_min_deg.is_infinite() {
+        if seam.last_repeats_first {
+            return Ok(dem);
+        }
+        let first = extent.lon_min_deg;
+        (dem, GeoExtent { lon_min_deg: first, lon_max_deg: first, ..c }, 1)
+    } else if c.lon_max_deg > extent.lon_max_deg {
+        let dem = if geographic_corridor(start, goal, r, &extent) == c {
+            dem
+        } else {
+            GeographicDem { grid: read(&c).map_err(MissionError::Terrain)?, ..dem }
+        };
+        let (lon_min_deg, lon_max_deg) = (c.lon_min_deg - 360.0, c.lon_max_deg - 360.0);
+        (dem, GeoExtent { lon_min_deg, lon_max_deg, ..c }, usize::MAX)
+    } else {
+        return Ok(dem);
+    };
+    let piece = read(&west).map_err(MissionError::Terrain)?;
+    dem.continued(&piece, most_columns).map_err(MissionError::Terrain)
+}
+
 /// The part of a geographic DEM (its extent `dem`, deg, on the sphere of `radius_m`) that a
 /// mission from `start` to `goal` reads: `saltus_slice::corridor_geographic` of the ends in
-/// the DEM's longitudes ([`on_dem_longitudes`]); for ends it refuses, the corridor of the ends
-/// as given (or, across the DEM's edge, of the start alone), so that the refusal comes after
-/// a small read, from [`in_enu`].
+/// the DEM's longitudes ([`on_dem_longitudes`]); for ends whose shorter way crosses the DEM's
+/// edge, the corridor of that way ([`on_dem_short_way`]), of which a read holds the part on
+/// the DEM up to its eastern edge (the rest, on a DEM all round the body, is
+/// [`across_seam`]'s; on any other the mission is refused by [`in_enu`]); for ends off the
+/// DEM, the corridor of the ends as given, so that the refusal comes after a small read.
 #[must_use]
 pub fn geographic_corridor(
     start: [f64; 3],
@@ -235,9 +376,9 @@ pub fn geographic_corridor(
 ) -> GeoExtent {
     match on_dem_longitudes(start, goal, dem, radius_m) {
         Ok((s, g)) => saltus_slice::corridor_geographic(s, g, radius_m),
-        Err(SliceError::AcrossLongitudeEdge { start_lon_deg, .. }) => {
-            let s = [start_lon_deg, start[1], start[2]];
-            saltus_slice::corridor_geographic(s, s, radius_m)
+        Err(SliceError::AcrossLongitudeEdge { start_lon_deg, goal_lon_deg, .. }) => {
+            let (s, g) = east_of_seam(start, goal, start_lon_deg, goal_lon_deg);
+            saltus_slice::corridor_geographic(s, g, radius_m)
         }
         Err(_) => saltus_slice::corridor_geographic(start, goal, radius_m),
     }
@@ -249,7 +390,8 @@ fn geographic_frame(
     scenario: &Scenario,
     dem: &GeographicDem,
 ) -> Result<(Geographic, [f64; 3], [f64; 3]), MissionError> {
-    let (a, b) = on_dem_longitudes(scenario.start, scenario.goal, &dem.extent(), dem.radius_m)
+    let (start, goal, r) = (scenario.start, scenario.goal, dem.radius_m);
+    let (a, b) = on_dem_short_way(start, goal, &dem.extent(), dem.seam(), r)
         .map_err(|source| MissionError::Slice { terrain: scenario.terrain.clone(), source })?;
     let [s, g] = [a, b].map(|p| (p[0].to_radians(), p[1].to_radians()));
     let frame = EnuFrame::about(s, g, dem.radius_m).ok_or_else(|| {
