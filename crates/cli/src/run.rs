@@ -6,7 +6,6 @@ use std::process::ExitCode;
 
 use anyhow::Context as _;
 use nalgebra::Point3;
-use rayon::prelude::*;
 use saltus_chta::Plan;
 use saltus_chta::risk::Objective;
 use saltus_format::scenario::Scenario;
@@ -179,6 +178,8 @@ pub fn run(args: &RunArgs) -> anyhow::Result<ExitCode> {
     let loops = 3 + usize::from(strict.is_some());
     let bar = progress_bar(((1 + loops) * config.runs) as u64);
     let tick = || bar.inc(1);
+    bar.set_message("open loop");
+    let open = open_loop(&world, &hops, &config, &tick).map_err(replay_failed("open loop"))?;
     let goal = Point3::from(m.slice.world(m.slice.chain_goal()));
     let start = hops[0].takeoff;
     let threshold = match m.scenario.objective {
@@ -189,35 +190,17 @@ pub fn run(args: &RunArgs) -> anyhow::Result<ExitCode> {
     // by the scenario's own limits.
     // The risk-aware planners share one replanner: they plan from one search, and their loops
     // draw the same noise, so they often stand on the same spot.
+    let mut closed = Vec::new();
     let rules = &m.scenario.rules;
     let paper = Replanner::new(&m.scenario, &m.terrain, rules.clone(), &[Planner::FewestHops]);
     let risk_aware = [Planner::Safest, Planner::MinSuccess(threshold)];
     let risk = Replanner::new(&m.scenario, &m.terrain, rules.clone(), &risk_aware);
-    let replanner_of =
-        |planner: Planner| if planner.objective().is_some() { &risk } else { &paper };
-    let planners = [Planner::FewestHops, Planner::Safest, Planner::MinSuccess(threshold)];
-    // The open loop and the closed loops run side by side: each run is a function of its seed
-    // alone, so the results do not depend on the order; the first error is reported in the
-    // order of the loops.
-    bar.set_message("open and closed loops");
-    let (open, loops) = rayon::join(
-        || open_loop(&world, &hops, &config, &tick),
-        || {
-            planners
-                .par_iter()
-                .map(|&planner| {
-                    let replanner = replanner_of(planner);
-                    let replan = |at: Point3<f64>, left: usize| replanner.replan(planner, at, left);
-                    closed_loop(&world, (start, goal), &replan, &config, &tick)
-                })
-                .collect::<Vec<_>>()
-        },
-    );
-    let open = open.map_err(replay_failed("open loop"))?;
-    let mut closed = Vec::new();
-    for (planner, result) in planners.into_iter().zip(loops) {
-        let result = result.map_err(replay_failed("closed loop"))?;
-        let replanner = replanner_of(planner);
+    for planner in [Planner::FewestHops, Planner::Safest, Planner::MinSuccess(threshold)] {
+        bar.set_message(format!("closed loop, {}", planner.name()));
+        let replanner = if planner.objective().is_some() { &risk } else { &paper };
+        let replan = |at: Point3<f64>, left: usize| replanner.replan(planner, at, left);
+        let result = closed_loop(&world, (start, goal), &replan, &config, &tick)
+            .map_err(replay_failed("closed loop"))?;
         let first = match planner.objective() {
             // The risk-aware loops fly this plan first; the replanner made it already.
             Some(_) => {

@@ -19,8 +19,8 @@
 
 use std::collections::HashMap;
 use std::path::PathBuf;
+use std::sync::Mutex;
 use std::sync::atomic::{AtomicU64, Ordering};
-use std::sync::{Arc, Mutex, OnceLock};
 
 use nalgebra::Point3;
 use saltus_chta::risk::{Objective, RiskOptions};
@@ -693,7 +693,7 @@ impl Planner {
 /// every replan is kept by place and hops left: a replan is a function of those two alone,
 /// every run of a closed loop starts with the same one (from s, with the whole budget), and
 /// closed loops that draw the same noise fly the same hops for as long as their planners
-/// agree. A replan asked for from two threads at once is made once: the second waits for it.
+/// agree.
 pub struct Replanner<'a> {
     scenario: &'a Scenario,
     terrain: &'a Terrain,
@@ -701,9 +701,7 @@ pub struct Replanner<'a> {
     planners: Vec<Planner>,
     /// Per planner: its `MinSuccess` replans that flew the safest plan instead.
     below: Vec<AtomicU64>,
-    made: Mutex<HashMap<Place, Arc<OnceLock<Vec<Made>>>>>,
-    /// Replans made (not found kept).
-    replans_made: AtomicU64,
+    made: Mutex<HashMap<Place, Vec<Made>>>,
 }
 
 /// Where a replan starts (the bits of its point) and the hops it has left.
@@ -735,7 +733,6 @@ impl<'a> Replanner<'a> {
             planners: planners.to_vec(),
             below: planners.iter().map(|_| AtomicU64::new(0)).collect(),
             made: Mutex::new(HashMap::new()),
-            replans_made: AtomicU64::new(0),
         }
     }
 
@@ -779,13 +776,6 @@ impl<'a> Replanner<'a> {
             .map_or(0, |i| self.below[i].load(Ordering::Relaxed))
     }
 
-    /// Replans made so far, each for every planner at once: one per place and hops left asked
-    /// for, however many threads asked.
-    #[must_use]
-    pub fn replans_made(&self) -> u64 {
-        self.replans_made.load(Ordering::Relaxed)
-    }
-
     fn made(
         &self,
         planner: Planner,
@@ -796,21 +786,20 @@ impl<'a> Replanner<'a> {
             ReplanError::Internal(format!("no replanner was made for {}", planner.name()))
         })?;
         let key = (<[f64; 3]>::from(at).map(f64::to_bits), hops_left);
-        // The lock is held only to find the slot; the replan is made outside it, once.
-        let slot = self
-            .made
-            .lock()
-            .map_err(|_| ReplanError::Internal("a replan panicked on another thread".to_owned()))?
-            .entry(key)
-            .or_default()
-            .clone();
-        let made = slot.get_or_init(|| self.make(at, hops_left))[i].clone();
+        let known = self.made.lock().ok().and_then(|m| m.get(&key).map(|all| all[i].clone()));
+        if let Some(made) = known {
+            return Ok((i, made));
+        }
+        let all = self.make(at, hops_left);
+        let made = all[i].clone();
+        if let Ok(mut m) = self.made.lock() {
+            m.insert(key, all);
+        }
         Ok((i, made))
     }
 
     /// Every planner's replan from `at`.
     fn make(&self, at: Point3<f64>, hops_left: usize) -> Vec<Made> {
-        self.replans_made.fetch_add(1, Ordering::Relaxed);
         let mut s = self.scenario.clone();
         s.start = at.into();
         s.rules.clone_from(&self.rules);

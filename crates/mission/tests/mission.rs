@@ -56,33 +56,6 @@ fn the_replanner_gives_a_checked_first_hop_from_anywhere_on_the_way() {
 }
 
 #[test]
-fn a_replan_asked_for_by_many_threads_at_once_is_made_once() {
-    let mission = Mission::prepare(mars(str::to_owned)).unwrap();
-    let rules = mission.scenario.rules.clone();
-    let planners = [Planner::Safest, Planner::MinSuccess(0.95)];
-    let replanner = Replanner::new(&mission.scenario, &mission.terrain, rules, &planners);
-    let at = Point3::new(923.0, 390.0, mission.terrain.height_at(923.0, 390.0).unwrap());
-    let start = std::sync::Barrier::new(4);
-    let hops: Vec<_> = std::thread::scope(|s| {
-        let asks: Vec<_> = (0..4)
-            .map(|k| {
-                let (replanner, start) = (&replanner, &start);
-                s.spawn(move || {
-                    start.wait();
-                    replanner.replan(planners[k % 2], at, 8)
-                })
-            })
-            .collect();
-        asks.into_iter().map(|a| a.join().unwrap()).collect()
-    });
-    assert_eq!(replanner.replans_made(), 1);
-    assert!(hops[0].as_ref().unwrap().is_some() && hops[0] == hops[2] && hops[1] == hops[3]);
-    // Another place or another budget is another replan.
-    let _ = replanner.replan(Planner::Safest, at, 7);
-    assert_eq!(replanner.replans_made(), 2);
-}
-
-#[test]
 fn risk_aware_planners_planned_together_fly_what_each_flies_alone() {
     let mission = Mission::prepare(mars(str::to_owned)).unwrap();
     let (scenario, terrain) = (&mission.scenario, &mission.terrain);
