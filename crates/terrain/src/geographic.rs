@@ -422,24 +422,20 @@ pub fn great_circle_m(a: [f64; 3], b: [f64; 3], radius_m: f64) -> f64 {
     2.0 * radius_m * hav.sqrt().clamp(0.0, 1.0).asin()
 }
 
-/// A [`crate::Dem`] of a grid read whole, in projected metres (`radius_m` `None`) or in
-/// degrees on the sphere of `radius_m`; of the latter only the part under `window`'s
-/// [`crate::DemWindow::geographic`] when given.
-pub(crate) fn read_whole(
+/// The [`crate::Dem`] of a grid a reader gave (the whole DEM or a window of it): in projected
+/// metres when `radius_m` is `None`, else in degrees on the sphere of `radius_m`.
+///
+/// # Errors
+/// As [`dem`], for a grid in degrees.
+pub(crate) fn as_dem(
     path: &Path,
     grid: Grid,
     radius_m: Option<f64>,
-    window: Option<&crate::DemWindow>,
 ) -> Result<crate::Dem, TerrainError> {
-    let Some(r) = radius_m else { return Ok(crate::Dem::Projected(crate::Terrain::Grid(grid))) };
-    let whole = dem(path, grid, r)?;
-    match window {
-        None => Ok(crate::Dem::Geographic(whole)),
-        Some(w) => {
-            let part = (w.geographic)(r, &whole.extent());
-            whole.window(&part).map(crate::Dem::Geographic)
-        }
-    }
+    Ok(match radius_m {
+        None => crate::Dem::Projected(crate::Terrain::Grid(grid)),
+        Some(r) => crate::Dem::Geographic(dem(path, grid, r)?),
+    })
 }
 
 #[cfg(test)]

@@ -105,7 +105,7 @@ pub fn read_isis3(path: &Path) -> Result<Grid, TerrainError> {
 /// only holes.
 pub fn read_isis3_dem(path: &Path, window: Option<&DemWindow>) -> Result<Dem, TerrainError> {
     let (grid, radius_m) = read(path, window)?;
-    crate::geographic::read_whole(path, grid, radius_m, None)
+    crate::geographic::as_dem(path, grid, radius_m)
 }
 
 /// The grid of a cube (with `window`, of only the part under it: its

@@ -322,7 +322,7 @@ pub fn read_pds3(path: &Path) -> Result<Grid, TerrainError> {
 /// giving the DEM's extent when the window misses the DEM or holds only holes.
 pub fn read_pds3_dem(path: &Path, window: Option<&DemWindow>) -> Result<Dem, TerrainError> {
     let (grid, geo, label_path) = read(path, window)?;
-    crate::geographic::read_whole(&label_path, grid, geo.radius_m, None)
+    crate::geographic::as_dem(&label_path, grid, geo.radius_m)
 }
 
 /// The grid of a PDS3 product (with `window`, of only the part under it: its
