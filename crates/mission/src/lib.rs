@@ -270,7 +270,9 @@ fn polar_corridor_fits(s: [f64; 3], g: [f64; 3], dem: &GeographicDem) -> Result<
 /// first, 360 deg east, too), each end's taken within a turn east of the western edge, and
 /// ends whose shorter way crosses the seam are taken that way, the western of the two 360 deg
 /// east, so that the corridor runs past the eastern edge onto the DEM's first columns
-/// continued there ([`across_seam`]).
+/// continued there ([`across_seam`]). Ends whose corridor reaches past the western edge
+/// without crossing it are both taken 360 deg east, so that their corridor too is continued
+/// past the eastern edge, not cut at the western.
 ///
 /// # Errors
 /// As [`on_dem_longitudes`] (with the DEM's `extent`), except
@@ -292,6 +294,15 @@ pub fn on_dem_short_way(
         }
         Err(SliceError::OutsideGeographicExtent { which, lon_deg, lat_deg, .. }) => {
             Err(SliceError::OutsideGeographicExtent { which, lon_deg, lat_deg, extent: *extent })
+        }
+        Ok((mut s, mut g)) => {
+            // A polar corridor takes every longitude already (its edges are infinite).
+            let c = saltus_slice::corridor_geographic(s, g, radius_m);
+            if c.lon_min_deg.is_finite() && c.lon_min_deg < extent.lon_min_deg {
+                s[0] += 360.0;
+                g[0] += 360.0;
+            }
+            Ok((s, g))
         }
         ends => ends,
     }

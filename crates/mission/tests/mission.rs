@@ -224,6 +224,30 @@ fn a_mission_across_the_seam_of_a_dem_all_round_the_body_plans_as_on_the_dem_rot
 }
 
 #[test]
+fn a_corridor_past_either_edge_of_a_dem_all_round_the_body_is_continued_across_its_seam() {
+    let dir = std::env::temp_dir().join(format!("saltus-seam-edge-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let from_0 = ring_dem(&dir, "from0", 0.0, TURN);
+    let from_180 = ring_dem(&dir, "from180", 180.0, TURN);
+    let at = |j: usize| [(j as f64 + 0.5) / PER_DEG, 0.0625, ring_height(j, 31)];
+    // 26 m missions 2.5 deg (87 m) inside the western and the eastern edge of the DEM from 0
+    // deg: their corridors (grown by over 100 m) reach past the edge without the mission
+    // crossing it; on the DEM from 180 deg they lie inside.
+    for (s, g) in [(at(20), at(26)), (at(26), at(20)), (at(2859), at(2853))] {
+        let edge = Mission::prepare(demo_on(&from_0, s, g)).unwrap();
+        let inside = Mission::prepare(demo_on(&from_180, s, g)).unwrap();
+        let (Terrain::Mesh(a), Terrain::Mesh(b)) = (&edge.terrain, &inside.terrain) else {
+            panic!("a geographic DEM planned on as a mesh")
+        };
+        assert!(a == b, "the corridor's mesh from {s:?} to {g:?}");
+        assert_eq!(edge.geographic, inside.geographic);
+        assert_eq!(edge.chain, inside.chain);
+        assert_eq!(edge.plan(false).unwrap(), inside.plan(false).unwrap());
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
 fn a_polar_corridor_over_the_mesh_limit_says_it_reaches_the_pole_and_what_to_plan_on() {
     use saltus_terrain::GeographicDem;
     use saltus_terrain::geographic::MAX_MESH_SAMPLES;
