@@ -174,14 +174,38 @@ fn demo_on(terrain: &Path, start: [f64; 3], goal: [f64; 3]) -> Scenario {
     parse(&format!("terrain = {terrain:?}\n{ends}{text}"), terrain.parent().unwrap()).unwrap()
 }
 
+/// The ring written from 0 deg (its seam at 0/360) and from 180 deg (its seam at 180/540),
+/// in a new directory named after `tag`: the same ground at the same longitudes.
+fn rings(tag: &str) -> (std::path::PathBuf, std::path::PathBuf, std::path::PathBuf) {
+    let dir = std::env::temp_dir().join(format!("saltus-{tag}-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let (from_0, from_180) =
+        (ring_dem(&dir, "from0", 0.0, TURN), ring_dem(&dir, "from180", 180.0, TURN));
+    (dir, from_0, from_180)
+}
+
+/// The mission from `s` to `g` on the ring from 0 deg, once checked to be the one on the ring
+/// from 180 deg: the same frame, corridor mesh, slice, chain and feasible plan, to the bit.
+fn planned_alike_on_both(from_0: &Path, from_180: &Path, s: [f64; 3], g: [f64; 3]) -> Mission {
+    let seam = Mission::prepare(demo_on(from_0, s, g)).unwrap();
+    let rotated = Mission::prepare(demo_on(from_180, s, g)).unwrap();
+    assert_eq!(seam.geographic, rotated.geographic);
+    let (Terrain::Mesh(a), Terrain::Mesh(b)) = (&seam.terrain, &rotated.terrain) else {
+        panic!("a geographic DEM planned on as a mesh")
+    };
+    assert!(a == b, "the corridor's mesh from {s:?} to {g:?}, both pieces of it");
+    assert_eq!(seam.slice, rotated.slice);
+    assert_eq!(seam.chain, rotated.chain);
+    let plan = seam.plan(false).unwrap();
+    assert!(plan.is_feasible(), "{plan:?}");
+    assert_eq!(plan, rotated.plan(false).unwrap());
+    seam
+}
+
 #[test]
 fn a_mission_across_the_seam_of_a_dem_all_round_the_body_plans_as_on_the_dem_rotated() {
-    let dir = std::env::temp_dir().join(format!("saltus-seam-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    // The ring written from 0 deg (its seam at 0/360) and from 180 deg (its seam at 180/540):
-    // the same ground at the same longitudes, 359.4375 and 360.8125 deg, the second's 0.8125.
-    let from_0 = ring_dem(&dir, "from0", 0.0, TURN);
-    let from_180 = ring_dem(&dir, "from180", 180.0, TURN);
+    // The same ground at 359.4375 and 360.8125 deg, the second ring's 0.8125.
+    let (dir, from_0, from_180) = rings("seam");
     let at = |j: usize| [(j as f64 + 0.5) / PER_DEG % 360.0, 0.0625, ring_height(j, 31)];
     let (west, east) = (at(2875), at(6));
     assert!(west[0] > 359.0 && east[0] < 1.0, "{west:?} {east:?}");
@@ -189,20 +213,9 @@ fn a_mission_across_the_seam_of_a_dem_all_round_the_body_plans_as_on_the_dem_rot
     // cell across the seam: the mean of its two columns' heights, within the snap tolerance.
     let between = [-0.03, 0.0625, 0.5 * (ring_height(TURN - 1, 31) + ring_height(0, 31))];
     for (s, g) in [(west, east), (east, west), (at(2870), between)] {
-        let seam = Mission::prepare(demo_on(&from_0, s, g)).unwrap();
-        let rotated = Mission::prepare(demo_on(&from_180, s, g)).unwrap();
-        assert_eq!(seam.geographic, rotated.geographic);
-        let (Terrain::Mesh(a), Terrain::Mesh(b)) = (&seam.terrain, &rotated.terrain) else {
-            panic!("a geographic DEM planned on as a mesh")
-        };
-        assert_eq!(a, b, "the corridor's mesh, both pieces of it");
-        assert_eq!(seam.slice, rotated.slice);
+        let seam = planned_alike_on_both(&from_0, &from_180, s, g);
         let length_m = seam.slice.length_m;
         assert!((20.0..50.0).contains(&length_m), "{length_m} m, the short way");
-        assert_eq!(seam.chain, rotated.chain);
-        let plan = seam.plan(false).unwrap();
-        assert!(plan.is_feasible(), "{plan:?}");
-        assert_eq!(plan, rotated.plan(false).unwrap());
         let frame = seam.geographic.unwrap().frame;
         let lon_deg = frame.origin_lon_rad.to_degrees();
         assert!((358.5..360.5).contains(&lon_deg), "{frame:?}");
@@ -225,24 +238,13 @@ fn a_mission_across_the_seam_of_a_dem_all_round_the_body_plans_as_on_the_dem_rot
 
 #[test]
 fn a_corridor_past_either_edge_of_a_dem_all_round_the_body_is_continued_across_its_seam() {
-    let dir = std::env::temp_dir().join(format!("saltus-seam-edge-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    let from_0 = ring_dem(&dir, "from0", 0.0, TURN);
-    let from_180 = ring_dem(&dir, "from180", 180.0, TURN);
+    let (dir, from_0, from_180) = rings("seam-edge");
     let at = |j: usize| [(j as f64 + 0.5) / PER_DEG, 0.0625, ring_height(j, 31)];
     // 26 m missions 2.5 deg (87 m) inside the western and the eastern edge of the DEM from 0
     // deg: their corridors (grown by over 100 m) reach past the edge without the mission
     // crossing it; on the DEM from 180 deg they lie inside.
     for (s, g) in [(at(20), at(26)), (at(26), at(20)), (at(2859), at(2853))] {
-        let edge = Mission::prepare(demo_on(&from_0, s, g)).unwrap();
-        let inside = Mission::prepare(demo_on(&from_180, s, g)).unwrap();
-        let (Terrain::Mesh(a), Terrain::Mesh(b)) = (&edge.terrain, &inside.terrain) else {
-            panic!("a geographic DEM planned on as a mesh")
-        };
-        assert!(a == b, "the corridor's mesh from {s:?} to {g:?}");
-        assert_eq!(edge.geographic, inside.geographic);
-        assert_eq!(edge.chain, inside.chain);
-        assert_eq!(edge.plan(false).unwrap(), inside.plan(false).unwrap());
+        planned_alike_on_both(&from_0, &from_180, s, g);
     }
     std::fs::remove_dir_all(&dir).unwrap();
 }
