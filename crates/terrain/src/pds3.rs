@@ -665,7 +665,6 @@ impl Layout {
         let bytes = self.bytes().ok_or_else(|| {
             TerrainError::format(path, format!("{} does not fit in any file", what()))
         })?;
-        let mut out = vec![0u8; len];
         if (c1 - c0 + 1, r1 - r0 + 1) == (self.cols, self.rows) {
             let mut data = read_span(path, self.start, bytes, what)?;
             let row_major = self.tile.0 == self.cols
@@ -675,6 +674,7 @@ impl Layout {
                 data.truncate(len);
                 return Ok(data);
             }
+            let mut out = vec![0u8; len];
             for (from, to, n) in self.runs(range) {
                 out[to..to + n].copy_from_slice(&data[from as usize..from as usize + n]);
             }
@@ -682,6 +682,7 @@ impl Layout {
         }
         let mut file = File::open(path).map_err(|e| io_error(path, e))?;
         check_holds(path, &file, self.start.checked_add(bytes), what)?;
+        let mut out = vec![0u8; len];
         for (from, to, n) in self.runs(range) {
             file.seek(SeekFrom::Start(self.start + from)).map_err(|e| io_error(path, e))?;
             file.read_exact(&mut out[to..to + n]).map_err(|e| io_error(path, e))?;
