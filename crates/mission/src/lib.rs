@@ -333,8 +333,8 @@ fn east_of_seam(
 /// corridor that reaches a pole holds every column already; on a DEM of cell centres (whose
 /// last column is not on its first's meridian) its first column is put past the last, so
 /// that the cells between them close the ring around the pole. Any other DEM or mission:
-/// `dem` itself (a corridor past the western edge is cut there; the mission's own line is on
-/// the DEM).
+/// `dem` itself (a corridor past the western edge runs past the eastern one here: the
+/// short way takes such ends 360 deg east).
 ///
 /// # Errors
 /// [`MissionError::Terrain`] of a read or of the continuation.
