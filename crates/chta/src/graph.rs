@@ -161,6 +161,47 @@ fn push_upper_hull(hull: &mut Vec<Point2>, p: Point2) {
     hull.push(p);
 }
 
+/// The upper hull of the chain vertices strictly between a node and a candidate, in the hop's
+/// frame (x increasing away from the node), grown as the candidate moves away from the node
+/// and only as far as the candidates whose edges are evaluated.
+struct Between<'a> {
+    vertices: &'a [Point2],
+    direction: Direction,
+    /// The next vertex to add: forward, the first not yet added; reverse, one past the last
+    /// not yet added.
+    next: usize,
+    hull: Vec<Point2>,
+}
+
+impl<'a> Between<'a> {
+    fn new(vertices: &'a [Point2], node: &Node, direction: Direction) -> Self {
+        let next = match direction {
+            Direction::Forward => node.vertices_through,
+            Direction::Reverse => node.vertices_before,
+        };
+        Self { vertices, direction, next, hull: Vec::new() }
+    }
+
+    /// The hull of the vertices strictly between the node and `candidate`.
+    fn through(&mut self, candidate: &Node) -> &[Point2] {
+        match self.direction {
+            Direction::Forward => {
+                while self.next < candidate.vertices_before {
+                    push_upper_hull(&mut self.hull, self.vertices[self.next]);
+                    self.next += 1;
+                }
+            }
+            Direction::Reverse => {
+                while self.next > candidate.vertices_through {
+                    self.next -= 1;
+                    push_upper_hull(&mut self.hull, self.vertices[self.next].mirrored_x());
+                }
+            }
+        }
+        &self.hull
+    }
+}
+
 /// The graph of one chain at one resolution, with its start and goal.
 #[derive(Debug)]
 pub struct HopGraph<'c> {
@@ -416,17 +457,19 @@ impl<'c> HopGraph<'c> {
     pub fn edge(&self, a: usize, b: usize) -> Result<Edge, Option<Infeasible>> {
         let direction = Direction::between(self.nodes[a].point, self.nodes[b].point)
             .ok_or(Some(Infeasible::Coincident))?;
-        self.edge_over(a, b, self.between(a, b, direction))
+        self.edge_over(a, b, self.between(a, b, direction), |_| false)
     }
 
     /// [`HopGraph::edge`] with the obstacles given: the vertices between the nodes, or any
     /// set whose upper convex hull is theirs (the arc is concave, so clearing the hull is
-    /// clearing them all).
+    /// clearing them all). A single hop is also `Err(None)` when `no_use` says its least
+    /// possible take-off speed ([`hop::Coned::least_speed`]) is of no use.
     fn edge_over(
         &self,
         a: usize,
         b: usize,
         obstacles: impl IntoIterator<Item = Point2>,
+        no_use: impl Fn(f64) -> bool,
     ) -> Result<Edge, Option<Infeasible>> {
         let (na, nb) = (&self.nodes[a], &self.nodes[b]);
         let direction =
@@ -444,7 +487,7 @@ impl<'c> HopGraph<'c> {
                 kind: EdgeKind::Along { segment, hops },
             });
         }
-        let (solution, _) = self.single_over(a, b, direction, obstacles)?;
+        let (solution, _) = self.single_over(a, b, direction, obstacles, no_use)?;
         Ok(Edge {
             direction,
             hops: 1,
@@ -464,7 +507,7 @@ impl<'c> HopGraph<'c> {
     ) -> Option<(Direction, HopSolution, (usize, usize))> {
         let direction = Direction::between(self.nodes[a].point, self.nodes[b].point)?;
         let (solution, segments) =
-            self.single_over(a, b, direction, self.between(a, b, direction)).ok()?;
+            self.single_over(a, b, direction, self.between(a, b, direction), |_| false).ok()?;
         Some((direction, solution, segments))
     }
 
@@ -474,6 +517,7 @@ impl<'c> HopGraph<'c> {
         b: usize,
         direction: Direction,
         obstacles: impl IntoIterator<Item = Point2>,
+        no_use: impl Fn(f64) -> bool,
     ) -> Result<(HopSolution, (usize, usize)), Option<Infeasible>> {
         let (na, nb) = (&self.nodes[a], &self.nodes[b]);
         let (pa, pb) = (to_frame(na.point, direction), to_frame(nb.point, direction));
@@ -484,9 +528,12 @@ impl<'c> HopGraph<'c> {
             self.frame_limits(ls, direction).ok_or(None)?,
         );
         let g = self.chain.gravity();
+        let coned = hop::Coned::new((pa, pb), limits, &self.tol).map_err(Some)?;
+        if no_use(coned.least_speed(g)) {
+            return Err(None);
+        }
         let solution =
-            hop::solve_prepared((pa, pb), limits, g, self.chain.clearance(), obstacles, &self.tol)
-                .map_err(Some)?;
+            coned.solve(g, self.chain.clearance(), obstacles, &self.tol).map_err(Some)?;
         Ok((solution, (ts, ls)))
     }
 
@@ -632,7 +679,7 @@ impl<'c> HopGraph<'c> {
                 path.reverse();
                 return (Search::Found { path, cost }, stats);
             }
-            let mut relax = |v: usize, hull: &[Point2], stats: &mut SearchStats| {
+            let mut relax = |v: usize, between: &mut Between<'_>, stats: &mut SearchStats| {
                 // An edge has at least one hop.
                 if settled[v]
                     || cost.hops.saturating_add(1 + to_goal[v]) > bound
@@ -641,21 +688,26 @@ impl<'c> HopGraph<'c> {
                     return;
                 }
                 // Nor can it beat v's best so far when even its least possible cost does not:
-                // one hop at the least speed any arc from u to v needs, sqrt(g (R + dz)). R
-                // without hypot (metre-scale values cannot overflow): its last bit is far
-                // inside the 1e-12 that keeps the bound below.
-                if goal_directed {
-                    let (pu, pv) = (self.nodes[u].point, self.nodes[v].point);
-                    let (dx, dz) = (pv.x - pu.x, pv.z - pu.z);
-                    let range_m = (dx * dx + dz * dz).sqrt();
-                    let least = (g * (range_m + dz)).max(0.0).sqrt() * (1.0 - 1e-12);
+                // one hop at the least speed any arc from u to v needs, sqrt(g (R + dz)), and
+                // once the cones are known, the least speed within them. R without hypot
+                // (metre-scale values cannot overflow): its last bit is far inside the 1e-12
+                // that keeps the bound below.
+                let best_v = best[v];
+                let no_use = |least: f64| {
                     let floor = Cost { hops: cost.hops + 1, speed_sum: cost.speed_sum + least };
-                    if floor.cmp_total(&best[v]) != Ordering::Less {
-                        return;
-                    }
+                    goal_directed && floor.cmp_total(&best_v) != Ordering::Less
+                };
+                let (pu, pv) = (self.nodes[u].point, self.nodes[v].point);
+                let (dx, dz) = (pv.x - pu.x, pv.z - pu.z);
+                let range_m = (dx * dx + dz * dz).sqrt();
+                if no_use((g * (range_m + dz)).max(0.0).sqrt() * (1.0 - 1e-12)) {
+                    return;
                 }
                 stats.edges_evaluated += 1;
-                if let Ok(e) = self.edge_over(u, v, hull.iter().copied()) {
+                let hull = between.through(&self.nodes[v]);
+                let edge = self
+                    .edge_over(u, v, hull.iter().copied(), |least| no_use(least * (1.0 - 1e-12)));
+                if let Ok(e) = edge {
                     let c = Cost {
                         hops: cost.hops + u64::from(e.hops),
                         speed_sum: cost.speed_sum + e.speed_sum,
@@ -668,36 +720,24 @@ impl<'c> HopGraph<'c> {
                     }
                 }
             };
-            // The upper hull of the vertices strictly between u and the candidate, grown as
-            // the candidate moves away from u (in the hop's frame, x increasing).
             let vertices = self.chain.vertices();
             let x = self.nodes[u].point.x;
-            let mut hull: Vec<Point2> = Vec::new();
             if let Some(reach) = self.reach_m(u, Direction::Forward) {
-                let mut next = self.nodes[u].vertices_through;
+                let mut between = Between::new(vertices, &self.nodes[u], Direction::Forward);
                 for v in u + 1..n {
                     if self.nodes[v].point.x - x > reach && self.common_segment(u, v).is_none() {
                         break;
                     }
-                    while next < self.nodes[v].vertices_before {
-                        push_upper_hull(&mut hull, vertices[next]);
-                        next += 1;
-                    }
-                    relax(v, &hull, &mut stats);
+                    relax(v, &mut between, &mut stats);
                 }
             }
-            hull.clear();
             if let Some(reach) = self.reach_m(u, Direction::Reverse) {
-                let mut next = self.nodes[u].vertices_before;
+                let mut between = Between::new(vertices, &self.nodes[u], Direction::Reverse);
                 for v in (0..u).rev() {
                     if x - self.nodes[v].point.x > reach && self.common_segment(u, v).is_none() {
                         break;
                     }
-                    while next > self.nodes[v].vertices_through {
-                        next -= 1;
-                        push_upper_hull(&mut hull, vertices[next].mirrored_x());
-                    }
-                    relax(v, &hull, &mut stats);
+                    relax(v, &mut between, &mut stats);
                 }
             }
         }

@@ -441,27 +441,81 @@ pub(crate) fn solve_prepared(
     obstacles: impl IntoIterator<Item = Point2>,
     tol: &Tolerances,
 ) -> Result<HopSolution, Infeasible> {
-    let (takeoff, landing) = ends;
-    let los = Los::new(takeoff, landing, tol)?;
-    let g = gravity;
-    // The cones first: they need no square root, and an empty cone interval ends the search.
-    let mut interval = cone_interval(&los, limits.0, limits.1)?;
-    if interval.is_empty() {
-        return Err(Infeasible::Empty(interval));
-    }
-    apply_speed_bounds(&mut interval, &los, los.range_m, (&limits.0.limits, &limits.1.limits), g)?;
-    for tan in clearance_bounds(&los, takeoff, clearance, obstacles, tol) {
-        raise(&mut interval.lower, tan, Constraint::Clearance);
+    Coned::new(ends, limits, tol)?.solve(gravity, clearance, obstacles, tol)
+}
+
+/// A hop with its cone interval known and the speed bounds and clearance still to apply:
+/// [`solve_prepared`] in two steps, so that a search can drop the hop between them when even
+/// its least possible take-off speed ([`Coned::least_speed`]) is of no use.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Coned<'l> {
+    takeoff: Point2,
+    limits: (&'l PreparedLimits, &'l PreparedLimits),
+    los: Los,
+    interval: AngleInterval,
+}
+
+impl<'l> Coned<'l> {
+    /// The line of sight and the cone interval (the cones need no square root, and an empty
+    /// cone interval ends the hop).
+    ///
+    /// # Errors
+    /// As [`solve_prepared`], for the line of sight and the cones.
+    pub(crate) fn new(
+        (takeoff, landing): (Point2, Point2),
+        limits: (&'l PreparedLimits, &'l PreparedLimits),
+        tol: &Tolerances,
+    ) -> Result<Self, Infeasible> {
+        let los = Los::new(takeoff, landing, tol)?;
+        let interval = cone_interval(&los, limits.0, limits.1)?;
         if interval.is_empty() {
             return Err(Infeasible::Empty(interval));
         }
+        Ok(Self { takeoff, limits, los, interval })
     }
-    let tan_takeoff = interval.clamp_tan(los.tan_best());
-    let takeoff_speed = los.speed_for(los.range_m, tan_takeoff, g);
-    if !(takeoff_speed.is_finite() && takeoff_speed > 0.0) {
-        return Err(Infeasible::Degenerate);
+
+    /// A lower bound of the take-off speed of the hop, m/s: the speed at the angle of least
+    /// speed clamped into the cone interval. The speed bounds and clearance only narrow the
+    /// interval, and the speed grows away from that angle on either side, so the solved
+    /// speed is not below it (it is the same float when nothing else binds).
+    pub(crate) fn least_speed(&self, gravity: f64) -> f64 {
+        let tan = self.interval.clamp_tan(self.los.tan_best());
+        self.los.speed_for(self.los.range_m, tan, gravity)
     }
-    Ok(HopSolution { los, interval, tan_takeoff, takeoff_speed })
+
+    /// The rest of [`solve_prepared`]: the speed bounds, clearance and the optimal angle.
+    ///
+    /// # Errors
+    /// As [`solve_prepared`].
+    pub(crate) fn solve(
+        self,
+        gravity: f64,
+        clearance: f64,
+        obstacles: impl IntoIterator<Item = Point2>,
+        tol: &Tolerances,
+    ) -> Result<HopSolution, Infeasible> {
+        let Self { takeoff, limits, los, mut interval } = self;
+        let g = gravity;
+        apply_speed_bounds(
+            &mut interval,
+            &los,
+            los.range_m,
+            (&limits.0.limits, &limits.1.limits),
+            g,
+        )?;
+        for tan in clearance_bounds(&los, takeoff, clearance, obstacles, tol) {
+            raise(&mut interval.lower, tan, Constraint::Clearance);
+            if interval.is_empty() {
+                return Err(Infeasible::Empty(interval));
+            }
+        }
+        let tan_takeoff = interval.clamp_tan(los.tan_best());
+        let takeoff_speed = los.speed_for(los.range_m, tan_takeoff, g);
+        if !(takeoff_speed.is_finite() && takeoff_speed > 0.0) {
+            return Err(Infeasible::Degenerate);
+        }
+        Ok(HopSolution { los, interval, tan_takeoff, takeoff_speed })
+    }
 }
 
 /// How far one hop is from feasible, for the resolution search: the width of its feasible
