@@ -681,10 +681,7 @@ impl<'c> HopGraph<'c> {
             }
             let mut relax = |v: usize, between: &mut Between<'_>, stats: &mut SearchStats| {
                 // An edge has at least one hop.
-                if settled[v]
-                    || cost.hops.saturating_add(1 + to_goal[v]) > bound
-                    || avoid.contains(&(u, v))
-                {
+                if cost.hops.saturating_add(1 + to_goal[v]) > bound || avoid.contains(&(u, v)) {
                     return;
                 }
                 // Nor can it beat v's best so far when even its least possible cost does not:
@@ -724,20 +721,24 @@ impl<'c> HopGraph<'c> {
             let x = self.nodes[u].point.x;
             if let Some(reach) = self.reach_m(u, Direction::Forward) {
                 let mut between = Between::new(vertices, &self.nodes[u], Direction::Forward);
-                for v in u + 1..n {
-                    if self.nodes[v].point.x - x > reach && self.common_segment(u, v).is_none() {
+                for (v, node) in self.nodes.iter().enumerate().skip(u + 1) {
+                    if node.point.x - x > reach && self.common_segment(u, v).is_none() {
                         break;
                     }
-                    relax(v, &mut between, &mut stats);
+                    if !settled[v] {
+                        relax(v, &mut between, &mut stats);
+                    }
                 }
             }
             if let Some(reach) = self.reach_m(u, Direction::Reverse) {
                 let mut between = Between::new(vertices, &self.nodes[u], Direction::Reverse);
-                for v in (0..u).rev() {
-                    if x - self.nodes[v].point.x > reach && self.common_segment(u, v).is_none() {
+                for (v, node) in self.nodes[..u].iter().enumerate().rev() {
+                    if x - node.point.x > reach && self.common_segment(u, v).is_none() {
                         break;
                     }
-                    relax(v, &mut between, &mut stats);
+                    if !settled[v] {
+                        relax(v, &mut between, &mut stats);
+                    }
                 }
             }
         }

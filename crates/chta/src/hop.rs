@@ -541,7 +541,8 @@ pub(crate) fn slack_rad(
     // out-of-reach speed bound adds an angle bound of its own.
     let (mut lo_tan, mut hi_tan) = (interval.lower.tan, interval.upper.tan);
     let (mut lo_rad, mut hi_rad) = (f64::NEG_INFINITY, f64::INFINITY);
-    let best = los.tan_best().atan();
+    // The best angle only where a speed bound is out of reach: one arctangent fewer elsewhere.
+    let best = || los.tan_best().atan();
     let (sb, cb) = los.sin_cos_beta();
     let reach = los.reach_term(gravity, cb);
     let vt = limits.0.limits.max_takeoff_speed;
@@ -552,6 +553,7 @@ pub(crate) fn slack_rad(
             hi_tan = hi_tan.min(b);
         } else {
             let s = if max_speed_sq > 0.0 { reach / max_speed_sq + sb } else { 2.0 };
+            let best = best();
             lo_rad = lo_rad.max(best + (s - 1.0));
             hi_rad = hi_rad.min(best - (s - 1.0));
         }
