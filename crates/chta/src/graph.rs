@@ -457,19 +457,21 @@ impl<'c> HopGraph<'c> {
     pub fn edge(&self, a: usize, b: usize) -> Result<Edge, Option<Infeasible>> {
         let direction = Direction::between(self.nodes[a].point, self.nodes[b].point)
             .ok_or(Some(Infeasible::Coincident))?;
-        self.edge_over(a, b, self.between(a, b, direction), |_| false)
+        self.edge_over(a, b, self.between(a, b, direction), None)
     }
 
     /// [`HopGraph::edge`] with the obstacles given: the vertices between the nodes, or any
     /// set whose upper convex hull is theirs (the arc is concave, so clearing the hull is
-    /// clearing them all). A single hop is also `Err(None)` when `no_use` says its least
-    /// possible take-off speed ([`hop::Coned::least_speed`]) is of no use.
+    /// clearing them all). With `drop`, the search's test of a single hop's least possible
+    /// take-off speed ([`hop::Coned::least_speed`]), a single hop it finds of no use or that
+    /// no angle of its cones keeps within its speed bounds is `Err(None)`, without its reason
+    /// and before its speed bounds and clearance are solved.
     fn edge_over(
         &self,
         a: usize,
         b: usize,
         obstacles: impl IntoIterator<Item = Point2>,
-        no_use: impl Fn(f64) -> bool,
+        drop: Option<&dyn Fn(f64) -> bool>,
     ) -> Result<Edge, Option<Infeasible>> {
         let (na, nb) = (&self.nodes[a], &self.nodes[b]);
         let direction =
@@ -487,7 +489,7 @@ impl<'c> HopGraph<'c> {
                 kind: EdgeKind::Along { segment, hops },
             });
         }
-        let (solution, _) = self.single_over(a, b, direction, obstacles, no_use)?;
+        let (solution, _) = self.single_over(a, b, direction, obstacles, drop)?;
         Ok(Edge {
             direction,
             hops: 1,
@@ -507,7 +509,7 @@ impl<'c> HopGraph<'c> {
     ) -> Option<(Direction, HopSolution, (usize, usize))> {
         let direction = Direction::between(self.nodes[a].point, self.nodes[b].point)?;
         let (solution, segments) =
-            self.single_over(a, b, direction, self.between(a, b, direction), |_| false).ok()?;
+            self.single_over(a, b, direction, self.between(a, b, direction), None).ok()?;
         Some((direction, solution, segments))
     }
 
@@ -517,7 +519,7 @@ impl<'c> HopGraph<'c> {
         b: usize,
         direction: Direction,
         obstacles: impl IntoIterator<Item = Point2>,
-        no_use: impl Fn(f64) -> bool,
+        drop: Option<&dyn Fn(f64) -> bool>,
     ) -> Result<(HopSolution, (usize, usize)), Option<Infeasible>> {
         let (na, nb) = (&self.nodes[a], &self.nodes[b]);
         let (pa, pb) = (to_frame(na.point, direction), to_frame(nb.point, direction));
@@ -529,8 +531,11 @@ impl<'c> HopGraph<'c> {
         );
         let g = self.chain.gravity();
         let coned = hop::Coned::new((pa, pb), limits, &self.tol).map_err(Some)?;
-        if no_use(coned.least_speed(g)) {
-            return Err(None);
+        if let Some(no_use) = drop {
+            let least = coned.least_speed(g);
+            if no_use(least) || coned.beyond_speed_bounds(least, g) {
+                return Err(None);
+            }
         }
         let solution =
             coned.solve(g, self.chain.clearance(), obstacles, &self.tol).map_err(Some)?;
@@ -702,8 +707,10 @@ impl<'c> HopGraph<'c> {
                 }
                 stats.edges_evaluated += 1;
                 let hull = between.through(&self.nodes[v]);
-                let edge = self
-                    .edge_over(u, v, hull.iter().copied(), |least| no_use(least * (1.0 - 1e-12)));
+                // The reference Dijkstra solves every edge in full.
+                let drop = |least: f64| no_use(least * (1.0 - 1e-12));
+                let drop = goal_directed.then_some(&drop as &dyn Fn(f64) -> bool);
+                let edge = self.edge_over(u, v, hull.iter().copied(), drop);
                 if let Ok(e) = edge {
                     let c = Cost {
                         hops: cost.hops + u64::from(e.hops),

@@ -483,6 +483,18 @@ impl<'l> Coned<'l> {
         self.los.speed_for(self.los.range_m, tan, gravity)
     }
 
+    /// Whether the hop breaks a speed bound even at `least`, its [`Coned::least_speed`], by
+    /// more than a relative 1e-9 (far above rounding): then no angle of its cones keeps within
+    /// both bounds, and [`Coned::solve`] would find it out of reach or empty. The landing
+    /// speed grows with the take-off speed (v_l^2 = v_t^2 - 2 g H), so both are least there.
+    pub(crate) fn beyond_speed_bounds(&self, least: f64, gravity: f64) -> bool {
+        let vt = self.limits.0.limits.max_takeoff_speed;
+        let vl = self.limits.1.limits.max_landing_speed;
+        let margin = 1.0 + 1e-9;
+        let least_sq = least * least;
+        least_sq > vt * vt * margin || least_sq > (vl * vl + 2.0 * gravity * self.los.dz) * margin
+    }
+
     /// The rest of [`solve_prepared`]: the speed bounds, clearance and the optimal angle.
     ///
     /// # Errors
@@ -640,4 +652,59 @@ pub fn along_segment(
         // Bounded by max_hops_per_edge, a u32, just above.
         hops: needed as u32,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used, reason = "a failing test should stop loudly")]
+
+    use rand::{Rng as _, SeedableRng as _};
+    use saltus_geom::{Cone, HopLimits, Point2};
+
+    use super::{Coned, PreparedLimits, solve_prepared};
+    use crate::Tolerances;
+
+    /// The two tests the search makes between the cones and the rest hold for every hop they
+    /// judge: the least speed never exceeds the solved speed, and a hop beyond its speed
+    /// bounds at that speed has no solution. Both tests fire often enough to be tested.
+    #[test]
+    fn the_least_speed_and_the_speed_bounds_test_never_drop_a_solvable_hop() {
+        let mut rng = rand_chacha::ChaCha12Rng::seed_from_u64(12);
+        let tol = Tolerances::default();
+        let (mut bounded, mut beyond) = (0, 0);
+        for _ in 0..400_000 {
+            let cone = |rng: &mut rand_chacha::ChaCha12Rng| {
+                let a = rng.random_range(-2.5..2.0);
+                Cone::new(a, a + rng.random_range(0.01..2.0)).unwrap()
+            };
+            let (takeoff_cone, landing_cone) = (cone(&mut rng), cone(&mut rng));
+            let limits = |takeoff: Cone, landing: Cone, vt: f64, vl: f64| {
+                PreparedLimits::new(HopLimits {
+                    takeoff,
+                    max_takeoff_speed: vt,
+                    landing,
+                    max_landing_speed: vl,
+                })
+            };
+            let t = limits(takeoff_cone, landing_cone, rng.random_range(1.0..8.0), 8.0);
+            let l = limits(cone(&mut rng), cone(&mut rng), 8.0, rng.random_range(1.0..8.0));
+            let ends = (
+                Point2::new(0.0, 0.0),
+                Point2::new(rng.random_range(0.05..12.0), rng.random_range(-6.0..6.0)),
+            );
+            let g = 3.71;
+            let obstacles = [Point2::new(0.5 * ends.1.x, rng.random_range(-6.0..3.0))];
+            let Ok(coned) = Coned::new(ends, (&t, &l), &tol) else { continue };
+            let least = coned.least_speed(g);
+            let solved = solve_prepared(ends, (&t, &l), g, 0.05, obstacles, &tol);
+            if coned.beyond_speed_bounds(least, g) {
+                beyond += 1;
+                assert!(solved.is_err(), "{ends:?}: beyond its bounds at {least} m/s: {solved:?}");
+            } else if let Ok(s) = solved {
+                bounded += 1;
+                assert!(least <= s.takeoff_speed, "{ends:?}: {least} > {}", s.takeoff_speed);
+            }
+        }
+        assert!(bounded > 5_000 && beyond > 5_000, "{bounded} solved, {beyond} beyond");
+    }
 }
