@@ -10,6 +10,7 @@
 
 use std::cmp::Ordering;
 use std::collections::BinaryHeap;
+use std::sync::Arc;
 
 use saltus_geom::{Chain, ChainPlace, Direction, Point2};
 
@@ -118,6 +119,48 @@ impl PartialOrd for Queued {
 #[derive(Clone, Copy, Debug)]
 struct FrameLimits([Option<PreparedLimits>; 2]);
 
+/// What the graphs of one chain share at every resolution: its segments' limits prepared in
+/// both frames (four tangents each), the largest landing speed in each direction and the
+/// longest reach. A plan builds it once for all its rounds and window passes.
+#[derive(Clone, Debug)]
+pub(crate) struct ChainLimits<'c> {
+    chain: &'c Chain,
+    limits: Arc<[FrameLimits]>,
+    max_landing_speed: [f64; 2],
+    max_reach_m: f64,
+    tol: Tolerances,
+}
+
+impl<'c> ChainLimits<'c> {
+    pub(crate) fn new(chain: &'c Chain, tol: Tolerances) -> Self {
+        let limits = chain
+            .segments()
+            .iter()
+            .map(|s| {
+                FrameLimits([
+                    Some(PreparedLimits::new(s.forward)),
+                    s.reverse.map(|r| PreparedLimits::new(r.mirrored_x())),
+                ])
+            })
+            .collect();
+        let max_landing = |d: Direction| {
+            chain
+                .segments()
+                .iter()
+                .filter_map(|s| s.get(d))
+                .map(|l| l.max_landing_speed)
+                .fold(0.0, f64::max)
+        };
+        Self {
+            chain,
+            limits,
+            max_landing_speed: [max_landing(Direction::Forward), max_landing(Direction::Reverse)],
+            max_reach_m: max_reach_m(chain, &tol),
+            tol,
+        }
+    }
+}
+
 fn slot(direction: Direction) -> usize {
     match direction {
         Direction::Forward => 0,
@@ -209,7 +252,7 @@ pub struct HopGraph<'c> {
     nodes: Vec<Node>,
     start: usize,
     goal: usize,
-    limits: Vec<FrameLimits>,
+    limits: Arc<[FrameLimits]>,
     max_landing_speed: [f64; 2],
     /// [`max_reach_m`] of the chain, once.
     max_reach_m: f64,
@@ -276,6 +319,19 @@ impl<'c> HopGraph<'c> {
         split: Split,
         tol: Tolerances,
     ) -> Self {
+        Self::with_limits(&ChainLimits::new(chain, tol), k, extra, start, goal, split)
+    }
+
+    /// [`HopGraph::with_extra`] on limits prepared once for the chain.
+    pub(crate) fn with_limits(
+        prepared: &ChainLimits<'c>,
+        k: usize,
+        extra: &[ChainPlace],
+        start: ChainPlace,
+        goal: ChainPlace,
+        split: Split,
+    ) -> Self {
+        let (chain, tol) = (prepared.chain, prepared.tol);
         let n_seg = chain.segments().len();
         let vertices = chain.vertices();
         let min_spacing = MIN_NODE_SPACING * tol.length_m;
@@ -333,33 +389,14 @@ impl<'c> HopGraph<'c> {
                 }
             })
             .collect();
-        let limits = chain
-            .segments()
-            .iter()
-            .map(|s| {
-                FrameLimits([
-                    Some(PreparedLimits::new(s.forward)),
-                    s.reverse.map(|r| PreparedLimits::new(r.mirrored_x())),
-                ])
-            })
-            .collect();
-        let max_landing = |d: Direction| {
-            chain
-                .segments()
-                .iter()
-                .filter_map(|s| s.get(d))
-                .map(|l| l.max_landing_speed)
-                .fold(0.0, f64::max)
-        };
-        let max_landing_speed = [max_landing(Direction::Forward), max_landing(Direction::Reverse)];
         Self {
             chain,
             nodes,
             start,
             goal,
-            limits,
-            max_landing_speed,
-            max_reach_m: max_reach_m(chain, &tol),
+            limits: Arc::clone(&prepared.limits),
+            max_landing_speed: prepared.max_landing_speed,
+            max_reach_m: prepared.max_reach_m,
             points_per_segment: k,
             extra_nodes: extra.len(),
             split,

@@ -7,7 +7,7 @@ use std::f64::consts::FRAC_PI_2;
 
 use saltus_geom::{Chain, ChainPlace, Direction, HopClaim, HopEnd, HopLimits, OffChain, Point2};
 
-use crate::graph::{EdgeKind, HopGraph, Search, to_frame};
+use crate::graph::{ChainLimits, EdgeKind, HopGraph, Search, to_frame};
 use crate::hop::{AngleInterval, Constraint, apply_speed_bounds};
 use crate::{Options, Resolution, Split, Tolerances, hop, window};
 
@@ -1056,16 +1056,9 @@ pub fn plan(
     let start_place = chain.locate(start, tol).map_err(PlanError::Start)?;
     let goal_place = chain.locate(goal, tol).map_err(PlanError::Goal)?;
     let (s, g) = (chain.point(start_place), chain.point(goal_place));
+    let prepared = ChainLimits::new(chain, options.tolerances);
     let graph_at = |k: usize, extra: &[ChainPlace]| {
-        HopGraph::with_extra(
-            chain,
-            k,
-            extra,
-            start_place,
-            goal_place,
-            options.split,
-            options.tolerances,
-        )
+        HopGraph::with_limits(&prepared, k, extra, start_place, goal_place, options.split)
     };
     let reach_m = crate::graph::max_reach_m(chain, &options.tolerances);
     let lower_bound_hops = hop_lower_bound(s, g, reach_m, &options.tolerances);
