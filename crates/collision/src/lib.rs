@@ -158,21 +158,24 @@ fn near_triangles(terrain: &Terrain, slice: &Slice, margin_m: f64) -> Vec<[[f64;
             let (i1, j1) = g.to_index(slice.goal[0], slice.goal[1]);
             let steps = ((i1 - i0).abs().max((j1 - j0).abs()) * 2.0).ceil().max(1.0) as usize;
             let reach = (margin_m / g.dx_m.min(g.dy_m)).ceil() as i64 + 1;
-            // The cell of (i + di, j + dj) is the column of i + di and the row of j + dj.
-            let mut columns_by_row: BTreeMap<usize, Vec<usize>> = BTreeMap::new();
+            // The cell of (i + di, j + dj) is the column of i + di and the row of j + dj. A
+            // step's columns are one run (column_of is monotone), and so are a row's over all
+            // steps: the steps that reach a row are consecutive, each run spans 2 reach + 1
+            // columns and the next is at most half a cell along, so consecutive runs overlap.
+            let mut columns_by_row: BTreeMap<usize, (usize, usize)> = BTreeMap::new();
             for k in 0..=steps {
                 let f = k as f64 / steps as f64;
                 let (i, j) = (i0 + f * (i1 - i0), j0 + f * (j1 - j0));
-                let columns: Vec<usize> =
-                    (-reach..=reach).filter_map(|di| g.column_of(i + di as f64)).collect();
+                let mut columns = (-reach..=reach).filter_map(|di| g.column_of(i + di as f64));
+                let Some(first) = columns.next() else { continue };
+                let run = (first, columns.next_back().unwrap_or(first));
                 for r in (-reach..=reach).filter_map(|dj| g.row_of(j + dj as f64)) {
-                    columns_by_row.entry(r).or_default().extend_from_slice(&columns);
+                    let e = columns_by_row.entry(r).or_insert(run);
+                    *e = (e.0.min(run.0), e.1.max(run.1));
                 }
             }
-            for (r, mut columns) in columns_by_row {
-                columns.sort_unstable();
-                columns.dedup();
-                for c in columns {
+            for (r, (first, last)) in columns_by_row {
+                for c in first..=last {
                     triangles
                         .extend(g.cell_triangles(c, r).into_iter().flatten().filter(|t| near(t)));
                 }
