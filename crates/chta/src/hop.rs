@@ -461,6 +461,7 @@ impl<'l> Coned<'l> {
     ///
     /// # Errors
     /// As [`solve_prepared`], for the line of sight and the cones.
+    #[inline]
     pub(crate) fn new(
         (takeoff, landing): (Point2, Point2),
         limits: (&'l PreparedLimits, &'l PreparedLimits),
