@@ -159,6 +159,7 @@ impl Los {
     ///
     /// # Errors
     /// [`Infeasible::Coincident`] or [`Infeasible::NotForward`].
+    #[inline]
     pub fn new(t: Point2, l: Point2, tol: &Tolerances) -> Result<Self, Infeasible> {
         let (dx, dz) = (l.x - t.x, l.z - t.z);
         // Not hypot: metre-scale values cannot overflow, and hypot is several times slower.
@@ -220,6 +221,7 @@ impl Los {
 ///
 /// `(sb, cb)` is the line of sight's [`Los::sin_cos_beta`] and `reach` its
 /// [`Los::reach_term`], each computed once for both bounds of a hop.
+#[inline]
 fn speed_interval((sb, cb): (f64, f64), reach: f64, max_speed_sq: f64) -> Option<(f64, f64)> {
     if !(max_speed_sq > 0.0) {
         return None;
@@ -302,6 +304,7 @@ fn lower(bound: &mut AngleBound, tan: f64, by: Constraint) {
 ///
 /// # Errors
 /// [`Infeasible::ConeOutsideHalfPlane`] when a cone holds no forward direction.
+#[inline]
 pub(crate) fn cone_interval(
     los: &Los,
     takeoff: &PreparedLimits,
