@@ -499,7 +499,7 @@ impl<'c> HopGraph<'c> {
 
     /// [`HopGraph::edge`] with the obstacles given: the vertices between the nodes, or any
     /// set whose upper convex hull is theirs (the arc is concave, so clearing the hull is
-    /// clearing them all). With `drop`, the search's test of a single hop's least possible
+    /// clearing them all). With `prune`, the search's test of a single hop's least possible
     /// take-off speed ([`hop::Coned::least_speed`]), a single hop it finds of no use or that
     /// no angle of its cones keeps within its speed bounds is `Err(None)`, without its reason
     /// and before its speed bounds and clearance are solved.
@@ -508,7 +508,7 @@ impl<'c> HopGraph<'c> {
         a: usize,
         b: usize,
         obstacles: impl IntoIterator<Item = Point2>,
-        drop: Option<&dyn Fn(f64) -> bool>,
+        prune: Option<&dyn Fn(f64) -> bool>,
     ) -> Result<Edge, Option<Infeasible>> {
         let (na, nb) = (&self.nodes[a], &self.nodes[b]);
         let direction =
@@ -526,7 +526,7 @@ impl<'c> HopGraph<'c> {
                 kind: EdgeKind::Along { segment, hops },
             });
         }
-        let (solution, _) = self.single_over(a, b, direction, obstacles, drop)?;
+        let (solution, _) = self.single_over(a, b, direction, obstacles, prune)?;
         Ok(Edge {
             direction,
             hops: 1,
@@ -556,7 +556,7 @@ impl<'c> HopGraph<'c> {
         b: usize,
         direction: Direction,
         obstacles: impl IntoIterator<Item = Point2>,
-        drop: Option<&dyn Fn(f64) -> bool>,
+        prune: Option<&dyn Fn(f64) -> bool>,
     ) -> Result<(HopSolution, (usize, usize)), Option<Infeasible>> {
         let (na, nb) = (&self.nodes[a], &self.nodes[b]);
         let (pa, pb) = (to_frame(na.point, direction), to_frame(nb.point, direction));
@@ -568,7 +568,7 @@ impl<'c> HopGraph<'c> {
         );
         let g = self.chain.gravity();
         let coned = hop::Coned::new((pa, pb), limits, &self.tol).map_err(Some)?;
-        if let Some(no_use) = drop {
+        if let Some(no_use) = prune {
             let least = coned.least_speed(g);
             if no_use(least) || coned.beyond_speed_bounds(least, g) {
                 return Err(None);
@@ -745,9 +745,9 @@ impl<'c> HopGraph<'c> {
                 stats.edges_evaluated += 1;
                 let hull = between.through(&self.nodes[v]);
                 // The reference Dijkstra solves every edge in full.
-                let drop = |least: f64| no_use(least * (1.0 - 1e-12));
-                let drop = goal_directed.then_some(&drop as &dyn Fn(f64) -> bool);
-                let edge = self.edge_over(u, v, hull.iter().copied(), drop);
+                let prune = |least: f64| no_use(least * (1.0 - 1e-12));
+                let prune = goal_directed.then_some(&prune as &dyn Fn(f64) -> bool);
+                let edge = self.edge_over(u, v, hull.iter().copied(), prune);
                 if let Ok(e) = edge {
                     let c = Cost {
                         hops: cost.hops + u64::from(e.hops),

@@ -459,8 +459,8 @@ pub(crate) struct Coned<'l> {
 }
 
 impl<'l> Coned<'l> {
-    /// The line of sight and the cone interval (the cones need no square root, and an empty
-    /// cone interval ends the hop).
+    /// The line of sight and the cone interval (the cones need no square root beyond the line
+    /// of sight's, and an empty cone interval ends the hop).
     ///
     /// # Errors
     /// As [`solve_prepared`], for the line of sight and the cones.
