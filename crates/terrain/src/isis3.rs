@@ -26,7 +26,6 @@
 
 use std::path::Path;
 
-use crate::geographic::GeoExtent;
 use crate::grid::{Grid, TerrainError};
 use crate::odl::Block;
 use crate::pds3::{
@@ -186,10 +185,7 @@ fn read(path: &Path, window: Option<&DemWindow>) -> Result<(Grid, Option<f64>), 
     let image = Image { label: path, path, layout: tiles, origin: geo.0, cell: (geo.1, geo.1) };
     let what =
         || format!("a {cols} x {rows} {layout} cube of {type_name} from StartByte {}", start + 1);
-    let part = window.map(|w| match geo.2 {
-        None => w.projected,
-        Some(r) => (w.geographic)(r, &GeoExtent::of_grid(&image.extent())).as_grid_extent(),
-    });
+    let part = image.part(window, geo.2);
     let grid = image.grid(part.as_ref(), &what, &|w, dem| ctx.err(missed(w, dem, geo.2)), |b| {
         let (raw, special) = format.decode(b)?;
         (!is_special(format, raw, special)).then_some(base + multiplier * raw)

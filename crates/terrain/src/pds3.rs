@@ -488,10 +488,7 @@ fn read(path: &Path, window: Option<&DemWindow>) -> Result<(Grid, MapGeo, PathBu
             format.bytes
         )
     };
-    let part = window.map(|w| match geo.radius_m {
-        None => w.projected,
-        Some(r) => (w.geographic)(r, &GeoExtent::of_grid(&image.extent())).as_grid_extent(),
-    });
+    let part = image.part(window, geo.radius_m);
     let grid =
         image.grid(part.as_ref(), &what, &|w, dem| ctx.err(missed(w, dem, geo.radius_m)), |b| {
             let (raw, isis_special) = format.decode(b).unwrap_or((f64::NAN, true));
@@ -704,6 +701,16 @@ pub(crate) struct Image<'a> {
 }
 
 impl Image<'_> {
+    /// The part of the image `window` asks for: its [`DemWindow::projected`] for an image in
+    /// metres (`radius_m` `None`), its [`DemWindow::geographic`] on the sphere of `radius_m`
+    /// for one in degrees.
+    pub(crate) fn part(&self, window: Option<&DemWindow>, radius_m: Option<f64>) -> Option<Extent> {
+        window.map(|w| match radius_m {
+            None => w.projected,
+            Some(r) => (w.geographic)(r, &GeoExtent::of_grid(&self.extent())).as_grid_extent(),
+        })
+    }
+
     /// The extent of the whole DEM's samples.
     pub(crate) fn extent(&self) -> Extent {
         let l = &self.layout;

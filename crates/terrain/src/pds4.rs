@@ -32,7 +32,6 @@ use std::path::Path;
 
 use roxmltree::{Document, Node};
 
-use crate::geographic::GeoExtent;
 use crate::grid::{Extent, Grid, TerrainError};
 use crate::pds3::{
     Image, Layout, MAX_LABEL_BYTES, SampleFormat, SampleKind, data_file, missed, read_head,
@@ -413,7 +412,7 @@ fn geographic_cartography(
 /// equirectangular and polar stereographic, geographic coordinates, or an image that does not
 /// fit in its data file.
 pub fn read_pds4(path: &Path) -> Result<Grid, TerrainError> {
-    let (grid, geo) = read(path, |_, _| None)?;
+    let (grid, geo) = read(path, None)?;
     match geo.degrees {
         None => Ok(grid),
         Some(why) => Err(Label { path }.err(format!(
@@ -444,24 +443,14 @@ pub fn read_pds4_dem(path: &Path) -> Result<Dem, TerrainError> {
 /// As [`read_pds4_dem`], and a [`TerrainError::Format`] giving the DEM's extent when the
 /// window misses it.
 pub fn read_pds4_dem_window(path: &Path, window: Option<&DemWindow>) -> Result<Dem, TerrainError> {
-    let (grid, geo) = read(path, |geo, dem| {
-        window.map(|w| match geo.degrees {
-            None => w.projected,
-            Some(_) => (w.geographic)(geo.radius_m, &GeoExtent::of_grid(dem)).as_grid_extent(),
-        })
-    })?;
-    Ok(match geo.degrees {
-        None => Dem::Projected(crate::Terrain::Grid(grid)),
-        Some(_) => Dem::Geographic(crate::geographic::dem(path, grid, geo.radius_m)?),
-    })
+    let (grid, geo) = read(path, window)?;
+    crate::geographic::as_dem(path, grid, geo.degrees.as_ref().map(|_| geo.radius_m))
 }
 
-/// The grid of a PDS4 product, or of the part of it under the window `window` gives for its
-/// georeferencing and the whole DEM's extent, and its georeferencing.
-fn read(
-    path: &Path,
-    window: impl FnOnce(&Geo, &Extent) -> Option<Extent>,
-) -> Result<(Grid, Geo), TerrainError> {
+/// The grid of a PDS4 product (with `window`, of only the part under it: its
+/// [`DemWindow::projected`] for a product in metres, its [`DemWindow::geographic`] for one in
+/// degrees), and its georeferencing.
+fn read(path: &Path, window: Option<&DemWindow>) -> Result<(Grid, Geo), TerrainError> {
     let label = Label { path };
     let (head, len) = read_head(path)?;
     if len > MAX_LABEL_BYTES as u64 {
@@ -550,7 +539,8 @@ fn read(
         .ok_or_else(|| label.err("a line of the image does not fit in memory"))?;
     let image =
         Image { label: path, path: &data_path, layout: lines, origin: geo.origin, cell: geo.cell };
-    let part = window(&geo, &image.extent());
+    let radius = geo.degrees.as_ref().map(|_| geo.radius_m);
+    let part = image.part(window, radius);
     let what = || {
         format!(
             "a {cols} x {rows} image of {} from byte {offset} ({}/offset)",
@@ -558,7 +548,6 @@ fn read(
             element_path(array)
         )
     };
-    let radius = geo.degrees.as_ref().map(|_| geo.radius_m);
     let missed = |w: &Extent, dem: &Extent| label.err(missed(w, dem, radius));
     let grid = image.grid(part.as_ref(), &what, &missed, |b| {
         // The ISIS special flag of `decode` is not PDS4's: Special_Constants says which values
@@ -612,6 +601,7 @@ mod tests {
     #![allow(clippy::float_cmp, reason = "the readers' positions and heights are exact")]
 
     use super::*;
+    use crate::geographic::GeoExtent;
     use crate::test_support::{dir, format_error, save};
 
     /// The cartography class of a map-projected product.
