@@ -159,6 +159,11 @@ impl<'c> ChainLimits<'c> {
             tol,
         }
     }
+
+    /// [`max_reach_m`] of the chain.
+    pub(crate) fn max_reach_m(&self) -> f64 {
+        self.max_reach_m
+    }
 }
 
 fn slot(direction: Direction) -> usize {

@@ -1060,7 +1060,7 @@ pub fn plan(
     let graph_at = |k: usize, extra: &[ChainPlace]| {
         HopGraph::with_limits(&prepared, k, extra, start_place, goal_place, options.split)
     };
-    let reach_m = crate::graph::max_reach_m(chain, &options.tolerances);
+    let reach_m = prepared.max_reach_m();
     let lower_bound_hops = hop_lower_bound(s, g, reach_m, &options.tolerances);
     let proof = prove_infeasible(chain, start_place, goal_place, reach_m, &options.tolerances);
     let finish = |k, outcome, rounds| Plan {
