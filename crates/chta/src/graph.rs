@@ -198,7 +198,7 @@ pub(crate) fn max_reach_m(chain: &Chain, tol: &Tolerances) -> f64 {
 
 /// Appends `p` (at larger x than every point of `hull`) to an upper convex hull, dropping
 /// the points that fall on or under it.
-fn push_upper_hull(hull: &mut Vec<Point2>, p: Point2) {
+pub(crate) fn push_upper_hull(hull: &mut Vec<Point2>, p: Point2) {
     while let [.., o, a] = hull[..] {
         let cross = (a.x - o.x) * (p.z - o.z) - (a.z - o.z) * (p.x - o.x);
         if cross < 0.0 {

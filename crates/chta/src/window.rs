@@ -12,7 +12,7 @@
 
 use saltus_geom::{ChainPlace, Direction, Point2};
 
-use crate::graph::{HopGraph, to_frame};
+use crate::graph::{HopGraph, push_upper_hull, to_frame};
 use crate::hop::slack_rad;
 
 /// Slack samples along a segment before the golden-section search.
@@ -76,11 +76,28 @@ impl Probe<'_, '_> {
         let (ls, _) = chain.landing_limits(landing_place, direction)?;
         let limits = (graph.frame_limits(ts, direction)?, graph.frame_limits(ls, direction)?);
         let (x_lo, x_hi) = (a.x.min(fixed.point.x), b.x.max(fixed.point.x));
-        let obstacles: Vec<Point2> = vertices
+        let mut between: Vec<Point2> = vertices
             .iter()
             .filter(|v| v.x > x_lo && v.x < x_hi)
             .map(|&v| to_frame(v, direction))
             .collect();
+        if direction == Direction::Reverse {
+            between.reverse();
+        }
+        // Every hop of the probe passes over the same vertices: those between the node and
+        // the segment's near end (the samples keep off that end). The arc is concave, so it
+        // clears them all when it clears their upper hull, unless one lies so close to the
+        // node that some hops leave it out (a node within 2 length tolerances of a vertex).
+        let node_x = to_frame(fixed.point, direction).x;
+        let obstacles = if between.iter().any(|v| (v.x - node_x).abs() <= 2.0 * tol.length_m) {
+            between
+        } else {
+            let mut hull = Vec::new();
+            for v in between {
+                push_upper_hull(&mut hull, v);
+            }
+            hull
+        };
         let (g, eps) = (chain.gravity(), chain.clearance());
         let moving = self.moving;
         let node_point = to_frame(fixed.point, direction);
@@ -209,4 +226,59 @@ pub(crate) fn refine(
         }
     }
     found
+}
+
+#[cfg(test)]
+mod tests {
+    use rand::{Rng as _, SeedableRng as _};
+    use saltus_geom::{Cone, HopLimits, Point2};
+
+    use crate::Tolerances;
+    use crate::graph::push_upper_hull;
+    use crate::hop::{PreparedLimits, slack_rad};
+
+    /// The probes pass the upper hull of the vertices a hop passes over instead of the
+    /// vertices: the slack is the same, on rough profiles where the clearance often binds.
+    #[test]
+    fn the_slack_over_the_upper_hull_is_the_slack_over_every_vertex() {
+        let mut rng = rand_chacha::ChaCha12Rng::seed_from_u64(21);
+        let tol = Tolerances::default();
+        let limits = PreparedLimits::new(HopLimits {
+            takeoff: Cone::new(0.9, 1.5).unwrap(),
+            max_takeoff_speed: 9.0,
+            landing: Cone::new(-1.6, -0.9).unwrap(),
+            max_landing_speed: 9.0,
+        });
+        let (mut binding, mut compared) = (0, 0);
+        for _ in 0..20_000 {
+            let count = rng.random_range(1..30);
+            let mut x = 0.0;
+            let vertices: Vec<Point2> = (0..count)
+                .map(|_| {
+                    x += rng.random_range(0.05..1.5);
+                    Point2::new(x, rng.random_range(-2.0..2.5))
+                })
+                .collect();
+            let landing = Point2::new(x + rng.random_range(0.05..3.0), rng.random_range(-2.0..2.0));
+            let ends = (Point2::new(0.0, 0.0), landing);
+            let mut hull = Vec::new();
+            for &v in &vertices {
+                push_upper_hull(&mut hull, v);
+            }
+            let slack = |obstacles: &[Point2]| {
+                slack_rad(ends, (&limits, &limits), 3.711, 0.05, obstacles.iter().copied(), &tol)
+            };
+            let (all, over_hull, clear) = (slack(&vertices), slack(&hull), slack(&[]));
+            if all == f64::NEG_INFINITY {
+                continue;
+            }
+            compared += 1;
+            binding += usize::from(all < clear - 1e-9);
+            assert!(
+                (all - over_hull).abs() <= 1e-12,
+                "{vertices:?} to {landing:?}: {all} {over_hull}"
+            );
+        }
+        assert!(compared > 15_000 && binding > 2_000, "{compared} compared, {binding} binding");
+    }
 }
