@@ -108,3 +108,45 @@ fn a_plan_made_on_a_wrong_slice_fails_on_the_real_terrain() {
     let check = TerrainCheck::around(&real, &real_cut, 2.0).unwrap();
     assert!(check.check(&hops, &TerrainCheckTolerances::default()).is_err());
 }
+
+/// Casts within the slice's vertical plane, as every lifted arc's are, meet the same terrain
+/// through a corridor of 0.5 m (the mission's) as through one of 4 m, at the same point: on
+/// rough ground, at headings across the cells, hits and misses both common.
+#[test]
+fn casts_in_the_slice_plane_see_the_same_terrain_through_a_narrow_corridor() {
+    use rand::{Rng as _, SeedableRng as _};
+    let mut rng = rand_chacha::ChaCha12Rng::seed_from_u64(5);
+    let (cols, rows) = (61, 61);
+    let heights: Vec<Option<f64>> =
+        (0..cols * rows).map(|_| Some(rng.random_range(0.0..1.5))).collect();
+    let terrain =
+        Terrain::from_grid(Grid::new(cols, rows, (0.0, 60.0), (1.0, 1.0), heights).unwrap());
+    let (mut hits, mut misses) = (0, 0);
+    for _ in 0..40 {
+        let heading = rng.random_range(0.0..std::f64::consts::TAU);
+        let on_ground = |x: f64, y: f64| [x, y, terrain.height_at(x, y).unwrap()];
+        let (s, g) = (
+            on_ground(30.0, 30.0),
+            on_ground(30.0 + 25.0 * heading.cos(), 30.0 + 25.0 * heading.sin()),
+        );
+        let cut = slice(&terrain, s, g, &SliceTolerances::default()).unwrap();
+        let narrow = TerrainCheck::around(&terrain, &cut, 0.5).unwrap();
+        let wide = TerrainCheck::around(&terrain, &cut, 4.0).unwrap();
+        for _ in 0..200 {
+            let mut end = || {
+                let x = rng.random_range(0.0..cut.length_m);
+                let p = cut.world(saltus_geom::Point2::new(x, rng.random_range(-0.5..2.5)));
+                Point3::new(p[0], p[1], p[2])
+            };
+            let (a, b) = (end(), end());
+            let found = narrow.cast(a, b);
+            assert_eq!(found, wide.cast(a, b), "{a:?} -> {b:?} at heading {heading}");
+            if found.is_some() {
+                hits += 1;
+            } else {
+                misses += 1;
+            }
+        }
+    }
+    assert!(hits > 1_000 && misses > 1_000, "{hits} hits, {misses} misses");
+}

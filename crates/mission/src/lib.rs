@@ -647,9 +647,16 @@ pub fn check_3d(
     check_lifted(&terrain_check(terrain, cut)?, cut, plan, gravity)
 }
 
+/// How far from the s -> g line the 3-D check keeps the terrain's triangles, m. The lifted
+/// arcs lie in the slice's vertical plane (to rounding far below a millimetre, in f32 within
+/// kilometres of s), so no triangle beyond it can meet them; the rest only slowed the building
+/// of the check's tree.
+const CHECK_CORRIDOR_M: f64 = 0.5;
+
 /// The terrain around `cut` that the 3-D check flies through.
 fn terrain_check(terrain: &Terrain, cut: &Slice) -> Result<TerrainCheck, MissionError> {
-    TerrainCheck::around(terrain, cut, 2.0).map_err(|e| MissionError::Internal(e.to_string()))
+    TerrainCheck::around(terrain, cut, CHECK_CORRIDOR_M)
+        .map_err(|e| MissionError::Internal(e.to_string()))
 }
 
 fn check_lifted(
