@@ -624,7 +624,7 @@ impl<'c> HopGraph<'c> {
     /// The horizontal reach of the longest hop any limits of the chain allow, m (see
     /// [`max_reach_m`]).
     #[must_use]
-    pub(crate) fn max_reach_m(&self) -> f64 {
+    pub fn max_reach_m(&self) -> f64 {
         self.max_reach_m
     }
 
@@ -704,6 +704,11 @@ impl<'c> HopGraph<'c> {
         let to_goal = if goal_directed { self.hops_to_goal() } else { vec![0; n] };
         let g = self.chain.gravity();
         let bound = max_hops.unwrap_or(u64::MAX);
+        if goal_directed && max_hops.is_some() {
+            if let Some(reachable) = self.unreachable_within(bound, avoid, &to_goal, &mut stats) {
+                return (Search::Unreachable { reachable }, stats);
+            }
+        }
         best[self.start] = Cost { hops: 0, speed_sum: 0.0 };
         if to_goal[self.start] <= bound {
             heap.push(Queued(Cost { hops: to_goal[self.start], speed_sum: 0.0 }, self.start));
@@ -766,32 +771,117 @@ impl<'c> HopGraph<'c> {
                     }
                 }
             };
-            let vertices = self.chain.vertices();
-            let x = self.nodes[u].point.x;
-            if let Some(reach) = self.reach_m(u, Direction::Forward) {
-                let mut between = Between::new(vertices, &self.nodes[u], Direction::Forward);
-                for (v, node) in self.nodes.iter().enumerate().skip(u + 1) {
-                    if node.point.x - x > reach && self.common_segment(u, v).is_none() {
-                        break;
-                    }
-                    if !settled[v] {
-                        relax(v, &mut between, &mut stats);
-                    }
-                }
-            }
-            if let Some(reach) = self.reach_m(u, Direction::Reverse) {
-                let mut between = Between::new(vertices, &self.nodes[u], Direction::Reverse);
-                for (v, node) in self.nodes[..u].iter().enumerate().rev() {
-                    if x - node.point.x > reach && self.common_segment(u, v).is_none() {
-                        break;
-                    }
-                    if !settled[v] {
-                        relax(v, &mut between, &mut stats);
-                    }
-                }
-            }
+            self.each_candidate(u, &settled, |v, between| relax(v, between, &mut stats));
         }
         let reachable = (0..n).filter(|&i| settled[i]).collect();
         (Search::Unreachable { reachable }, stats)
+    }
+
+    /// Calls `visit` with every node not `done` that a hop from `u` may reach (within its
+    /// reach, or on a common segment), forward then in reverse, each with the hull of the
+    /// vertices between.
+    fn each_candidate(
+        &self,
+        u: usize,
+        done: &[bool],
+        mut visit: impl FnMut(usize, &mut Between<'_>),
+    ) {
+        let vertices = self.chain.vertices();
+        let x = self.nodes[u].point.x;
+        if let Some(reach) = self.reach_m(u, Direction::Forward) {
+            let mut between = Between::new(vertices, &self.nodes[u], Direction::Forward);
+            for (v, node) in self.nodes.iter().enumerate().skip(u + 1) {
+                if node.point.x - x > reach && self.common_segment(u, v).is_none() {
+                    break;
+                }
+                if !done[v] {
+                    visit(v, &mut between);
+                }
+            }
+        }
+        if let Some(reach) = self.reach_m(u, Direction::Reverse) {
+            let mut between = Between::new(vertices, &self.nodes[u], Direction::Reverse);
+            for (v, node) in self.nodes[..u].iter().enumerate().rev() {
+                if x - node.point.x > reach && self.common_segment(u, v).is_none() {
+                    break;
+                }
+                if !done[v] {
+                    visit(v, &mut between);
+                }
+            }
+        }
+    }
+
+    /// The nodes reachable within `bound` hops when the goal is not, by hop counts alone;
+    /// `None` when the goal is. A breadth-first search in buckets of hops (an edge along a
+    /// segment may have several), with the A*'s bound on hops so far plus hops still needed.
+    ///
+    /// Its set is the bounded A*'s settled set: both hold the nodes whose fewest hops plus the
+    /// hops still needed stay within the bound (the bound on hops still needed is consistent,
+    /// so every node of such a node's fewest-hops path stays within it too). But one feasible
+    /// edge reaching a node with fewer hops is all it needs: no edge is evaluated toward a node
+    /// already reached with at most one hop more, where the A* evaluates them all for the
+    /// speeds. The rounds after the first of an automatic plan mostly search for fewer hops
+    /// than found and fail.
+    fn unreachable_within(
+        &self,
+        bound: u64,
+        avoid: &[(usize, usize)],
+        to_goal: &[u64],
+        stats: &mut SearchStats,
+    ) -> Option<Vec<usize>> {
+        let n = self.nodes.len();
+        let mut hops = vec![u64::MAX; n];
+        let mut done = vec![false; n];
+        // The search's test of the speed bounds alone: no speed so far to beat.
+        let never = |_: f64| false;
+        let mut buckets: Vec<Vec<usize>> = Vec::new();
+        let push = |buckets: &mut Vec<Vec<usize>>, h: u64, v: usize| {
+            let h = usize::try_from(h).unwrap_or(usize::MAX);
+            if buckets.len() <= h {
+                buckets.resize_with(h + 1, Vec::new);
+            }
+            buckets[h].push(v);
+        };
+        if to_goal[self.start] > bound {
+            return Some(Vec::new());
+        }
+        hops[self.start] = 0;
+        push(&mut buckets, 0, self.start);
+        let mut level = 0;
+        let mut found = Vec::new();
+        while level < buckets.len() {
+            let Some(u) = buckets[level].pop() else {
+                level += 1;
+                continue;
+            };
+            if done[u] {
+                continue;
+            }
+            done[u] = true;
+            stats.nodes_settled += 1;
+            if u == self.goal {
+                return None;
+            }
+            let here = hops[u];
+            self.each_candidate(u, &done, |v, between| {
+                if hops[v] <= here + 1 || here + 1 + to_goal[v] > bound || avoid.contains(&(u, v)) {
+                    return;
+                }
+                stats.edges_evaluated += 1;
+                let hull = between.through(&self.nodes[v]);
+                if let Ok(e) = self.edge_over(u, v, hull.iter().copied(), Some(&never)) {
+                    let h = here + u64::from(e.hops);
+                    if h + to_goal[v] <= bound && h < hops[v] {
+                        hops[v] = h;
+                        found.push((h, v));
+                    }
+                }
+            });
+            for (h, v) in found.drain(..) {
+                push(&mut buckets, h, v);
+            }
+        }
+        Some((0..n).filter(|&i| done[i]).collect())
     }
 }

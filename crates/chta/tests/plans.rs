@@ -23,8 +23,13 @@ fn hops_of(m: &Mission, chain: &Chain, k: usize) -> Option<usize> {
     p.is_feasible().then(|| p.hops().len())
 }
 
-/// Dijkstra over every node pair, no pruning, no laziness: the reference.
+/// Dijkstra over every node pair, no pruning, no laziness: the reference, the goal's cost.
 fn full_search(graph: &HopGraph<'_>) -> Option<Cost> {
+    full_costs(graph)[graph.goal()]
+}
+
+/// The reference's cost of every node.
+fn full_costs(graph: &HopGraph<'_>) -> Vec<Option<Cost>> {
     let n = graph.nodes().len();
     let edges: Vec<Vec<(usize, u32, f64)>> = (0..n)
         .map(|a| {
@@ -52,7 +57,22 @@ fn full_search(graph: &HopGraph<'_>) -> Option<Cost> {
             }
         }
     }
-    best[graph.goal()]
+    best
+}
+
+/// The nodes a search within `bound` hops reaches: those whose fewest hops (by the reference)
+/// plus the hops still needed at least, ceil((|x - x_goal| - length tolerance) / reach), stay
+/// within it.
+fn reachable_within(graph: &HopGraph<'_>, costs: &[Option<Cost>], bound: u64) -> Vec<usize> {
+    let goal_x = graph.nodes()[graph.goal()].point.x;
+    let (reach, length) = (graph.max_reach_m(), graph.tolerances().length_m);
+    (0..costs.len())
+        .filter(|&i| {
+            let d = (graph.nodes()[i].point.x - goal_x).abs() - length;
+            let needed = if d > 0.0 { (d / reach).ceil() as u64 } else { 0 };
+            costs[i].is_some_and(|c| c.hops + needed <= bound)
+        })
+        .collect()
 }
 
 fn with_limits(chain: &Chain, f: impl Fn(usize, &SegmentLimits) -> SegmentLimits) -> Chain {
@@ -132,9 +152,16 @@ proptest! {
         if let Some(f) = full {
             // Bounded at the optimum it finds it; one below, nothing.
             same(graph.search_within(f.hops).0, "A* within the optimum")?;
-            if f.hops > 0 {
-                let below = graph.search_within(f.hops - 1).0;
-                prop_assert!(matches!(below, Search::Unreachable { .. }), "{below:?}");
+        }
+        // Below the optimum (or with no path at all), a bounded search reaches exactly the
+        // nodes the bound allows.
+        let costs = full_costs(&graph);
+        for bound in 0..full.map_or(4, |f| f.hops) {
+            match graph.search_within(bound).0 {
+                Search::Unreachable { reachable } => {
+                    prop_assert_eq!(reachable, reachable_within(&graph, &costs, bound), "within {}", bound);
+                }
+                found => prop_assert!(false, "within {bound}: {found:?}"),
             }
         }
     }
