@@ -248,6 +248,27 @@ impl<'a> Between<'a> {
         }
         &self.hull
     }
+
+    /// [`Between::through`] when iterated, not before: an edge stopped before its clearance
+    /// is solved grows no hull.
+    fn lazily<'b>(&'b mut self, candidate: &'b Node) -> LazyHull<'b, 'a> {
+        LazyHull { between: self, candidate }
+    }
+}
+
+/// The hull [`Between::lazily`] grows once iterated.
+struct LazyHull<'b, 'a> {
+    between: &'b mut Between<'a>,
+    candidate: &'b Node,
+}
+
+impl<'b> IntoIterator for LazyHull<'b, '_> {
+    type Item = Point2;
+    type IntoIter = std::iter::Copied<std::slice::Iter<'b, Point2>>;
+
+    fn into_iter(self) -> Self::IntoIter {
+        self.between.through(self.candidate).iter().copied()
+    }
 }
 
 /// The graph of one chain at one resolution, with its start and goal.
@@ -753,11 +774,10 @@ impl<'c> HopGraph<'c> {
                     return;
                 }
                 stats.edges_evaluated += 1;
-                let hull = between.through(&self.nodes[v]);
                 // The reference Dijkstra solves every edge in full.
                 let prune = |least: f64| no_use(least * (1.0 - 1e-12));
                 let prune = goal_directed.then_some(&prune as &dyn Fn(f64) -> bool);
-                let edge = self.edge_over(u, v, hull.iter().copied(), prune);
+                let edge = self.edge_over(u, v, between.lazily(&self.nodes[v]), prune);
                 if let Ok(e) = edge {
                     let c = Cost {
                         hops: cost.hops + u64::from(e.hops),
@@ -869,8 +889,7 @@ impl<'c> HopGraph<'c> {
                     return;
                 }
                 stats.edges_evaluated += 1;
-                let hull = between.through(&self.nodes[v]);
-                if let Ok(e) = self.edge_over(u, v, hull.iter().copied(), Some(&never)) {
+                if let Ok(e) = self.edge_over(u, v, between.lazily(&self.nodes[v]), Some(&never)) {
                     let h = here + u64::from(e.hops);
                     if h + to_goal[v] <= bound && h < hops[v] {
                         hops[v] = h;
