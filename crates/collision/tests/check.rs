@@ -121,7 +121,7 @@ fn casts_in_the_slice_plane_see_the_same_terrain_through_a_narrow_corridor() {
         (0..cols * rows).map(|_| Some(rng.random_range(0.0..1.5))).collect();
     let terrain =
         Terrain::from_grid(Grid::new(cols, rows, (0.0, 60.0), (1.0, 1.0), heights).unwrap());
-    let (mut hits, mut misses) = (0, 0);
+    let (mut hits, mut misses, mut control_differs) = (0, 0, 0);
     for _ in 0..40 {
         let heading = rng.random_range(0.0..std::f64::consts::TAU);
         let on_ground = |x: f64, y: f64| [x, y, terrain.height_at(x, y).unwrap()];
@@ -132,6 +132,9 @@ fn casts_in_the_slice_plane_see_the_same_terrain_through_a_narrow_corridor() {
         let cut = slice(&terrain, s, g, &SliceTolerances::default()).unwrap();
         let narrow = TerrainCheck::around(&terrain, &cut, 0.5).unwrap();
         let wide = TerrainCheck::around(&terrain, &cut, 4.0).unwrap();
+        // The control: cut inside the line, the corridor misses what it crosses (at some
+        // headings it keeps no triangle at all).
+        let inside = TerrainCheck::around(&terrain, &cut, -0.3).ok();
         for _ in 0..200 {
             let mut end = || {
                 let x = rng.random_range(0.0..cut.length_m);
@@ -141,6 +144,7 @@ fn casts_in_the_slice_plane_see_the_same_terrain_through_a_narrow_corridor() {
             let (a, b) = (end(), end());
             let found = narrow.cast(a, b);
             assert_eq!(found, wide.cast(a, b), "{a:?} -> {b:?} at heading {heading}");
+            control_differs += usize::from(inside.as_ref().and_then(|c| c.cast(a, b)) != found);
             if found.is_some() {
                 hits += 1;
             } else {
@@ -149,4 +153,5 @@ fn casts_in_the_slice_plane_see_the_same_terrain_through_a_narrow_corridor() {
         }
     }
     assert!(hits > 1_000 && misses > 1_000, "{hits} hits, {misses} misses");
+    assert!(control_differs > 100, "the control differs in {control_differs} casts only");
 }
