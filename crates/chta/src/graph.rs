@@ -725,10 +725,11 @@ impl<'c> HopGraph<'c> {
         let to_goal = if goal_directed { self.hops_to_goal() } else { vec![0; n] };
         let g = self.chain.gravity();
         let bound = max_hops.unwrap_or(u64::MAX);
-        if goal_directed && max_hops.is_some() {
-            if let Some(reachable) = self.unreachable_within(bound, avoid, &to_goal, &mut stats) {
-                return (Search::Unreachable { reachable }, stats);
-            }
+        if goal_directed
+            && max_hops.is_some()
+            && let Some(reachable) = self.unreachable_within(bound, avoid, &to_goal, &mut stats)
+        {
+            return (Search::Unreachable { reachable }, stats);
         }
         best[self.start] = Cost { hops: 0, speed_sum: 0.0 };
         if to_goal[self.start] <= bound {
