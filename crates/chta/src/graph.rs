@@ -196,9 +196,18 @@ pub(crate) fn max_reach_m(chain: &Chain, tol: &Tolerances) -> f64 {
     v * v / chain.gravity() * (1.0 + 1e-12) + tol.length_m
 }
 
+/// The upper convex hull of `points`, given in increasing x.
+pub(crate) fn upper_hull(points: impl IntoIterator<Item = Point2>) -> Vec<Point2> {
+    let mut hull = Vec::new();
+    for p in points {
+        push_upper_hull(&mut hull, p);
+    }
+    hull
+}
+
 /// Appends `p` (at larger x than every point of `hull`) to an upper convex hull, dropping
 /// the points that fall on or under it.
-pub(crate) fn push_upper_hull(hull: &mut Vec<Point2>, p: Point2) {
+fn push_upper_hull(hull: &mut Vec<Point2>, p: Point2) {
     while let [.., o, a] = hull[..] {
         let cross = (a.x - o.x) * (p.z - o.z) - (a.z - o.z) * (p.x - o.x);
         if cross < 0.0 {
@@ -860,7 +869,7 @@ impl<'c> HopGraph<'c> {
         let push = |buckets: &mut Vec<Vec<usize>>, h: u64, v: usize| {
             let h = usize::try_from(h).unwrap_or(usize::MAX);
             if buckets.len() <= h {
-                buckets.resize_with(h + 1, Vec::new);
+                buckets.resize_with(h.saturating_add(1), Vec::new);
             }
             buckets[h].push(v);
         };

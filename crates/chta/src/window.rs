@@ -12,7 +12,7 @@
 
 use saltus_geom::{ChainPlace, Direction, Point2};
 
-use crate::graph::{HopGraph, push_upper_hull, to_frame};
+use crate::graph::{HopGraph, to_frame, upper_hull};
 use crate::hop::slack_rad;
 
 /// Slack samples along a segment before the golden-section search.
@@ -92,11 +92,7 @@ impl Probe<'_, '_> {
         let obstacles = if between.iter().any(|v| (v.x - node_x).abs() <= 2.0 * tol.length_m) {
             between
         } else {
-            let mut hull = Vec::new();
-            for v in between {
-                push_upper_hull(&mut hull, v);
-            }
-            hull
+            upper_hull(between)
         };
         let (g, eps) = (chain.gravity(), chain.clearance());
         let moving = self.moving;
@@ -234,7 +230,7 @@ mod tests {
     use saltus_geom::{Cone, HopLimits, Point2};
 
     use crate::Tolerances;
-    use crate::graph::push_upper_hull;
+    use crate::graph::upper_hull;
     use crate::hop::{PreparedLimits, slack_rad};
 
     /// The probes pass the upper hull of the vertices a hop passes over instead of the
@@ -261,10 +257,7 @@ mod tests {
                 .collect();
             let landing = Point2::new(x + rng.random_range(0.05..3.0), rng.random_range(-2.0..2.0));
             let ends = (Point2::new(0.0, 0.0), landing);
-            let mut hull = Vec::new();
-            for &v in &vertices {
-                push_upper_hull(&mut hull, v);
-            }
+            let hull = upper_hull(vertices.iter().copied());
             let slack = |obstacles: &[Point2]| {
                 slack_rad(ends, (&limits, &limits), 3.711, 0.05, obstacles.iter().copied(), &tol)
             };
