@@ -150,7 +150,7 @@ proptest! {
         same(astar, "A*")?;
         same(dijkstra, "Dijkstra")?;
         if let Some(f) = full {
-            // Bounded at the optimum it finds it; one below, nothing.
+            // Bounded at the optimum it finds it.
             same(graph.search_within(f.hops).0, "A* within the optimum")?;
         }
         // Below the optimum (or with no path at all), a bounded search reaches exactly the
