@@ -236,6 +236,14 @@ struct Geo {
     degrees: Option<String>,
 }
 
+impl Geo {
+    /// The body's radius for a product in degrees, m; `None` for one in metres (what the
+    /// shared image reader and `geographic::as_dem` take).
+    fn degrees_radius_m(&self) -> Option<f64> {
+        self.degrees.as_ref().map(|_| self.radius_m)
+    }
+}
+
 /// The georeferencing of the cartography class.
 fn cartography(label: &Label, doc: &Document) -> Result<Geo, TerrainError> {
     let cart = doc
@@ -444,7 +452,7 @@ pub fn read_pds4_dem(path: &Path) -> Result<Dem, TerrainError> {
 /// window misses it.
 pub fn read_pds4_dem_window(path: &Path, window: Option<&DemWindow>) -> Result<Dem, TerrainError> {
     let (grid, geo) = read(path, window)?;
-    crate::geographic::as_dem(path, grid, geo.degrees.as_ref().map(|_| geo.radius_m))
+    crate::geographic::as_dem(path, grid, geo.degrees_radius_m())
 }
 
 /// The grid of a PDS4 product (with `window`, of only the part under it: its
@@ -539,7 +547,7 @@ fn read(path: &Path, window: Option<&DemWindow>) -> Result<(Grid, Geo), TerrainE
         .ok_or_else(|| label.err("a line of the image does not fit in memory"))?;
     let image =
         Image { label: path, path: &data_path, layout: lines, origin: geo.origin, cell: geo.cell };
-    let radius = geo.degrees.as_ref().map(|_| geo.radius_m);
+    let radius = geo.degrees_radius_m();
     let part = image.part(window, radius);
     let what = || {
         format!(
