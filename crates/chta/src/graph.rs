@@ -280,6 +280,46 @@ impl<'b> IntoIterator for LazyHull<'b, '_> {
     }
 }
 
+/// The nodes a search may still take as candidates, by index: a closed node is passed over in
+/// runs, not visited again (a forest toward each end of the chain, with path halving).
+struct Open {
+    /// Leads from `i` to the first open node at or after it; `n`, past the last node, is open.
+    ahead: Vec<usize>,
+    /// Leads from `i` to one past the last open node before it; 0 when there is none.
+    behind: Vec<usize>,
+}
+
+impl Open {
+    fn new(n: usize) -> Self {
+        Self { ahead: (0..=n).collect(), behind: (0..=n).collect() }
+    }
+
+    /// The first open node at or after `i` (`n` when none is).
+    fn at_or_after(&mut self, mut i: usize) -> usize {
+        while self.ahead[i] != i {
+            let next = self.ahead[self.ahead[i]];
+            self.ahead[i] = next;
+            i = next;
+        }
+        i
+    }
+
+    /// The last open node before `i`.
+    fn before(&mut self, mut i: usize) -> Option<usize> {
+        while self.behind[i] != i {
+            let next = self.behind[self.behind[i]];
+            self.behind[i] = next;
+            i = next;
+        }
+        i.checked_sub(1)
+    }
+
+    fn close(&mut self, v: usize) {
+        self.ahead[v] = v + 1;
+        self.behind[v + 1] = v;
+    }
+}
+
 /// The graph of one chain at one resolution, with its start and goal.
 #[derive(Debug)]
 pub struct HopGraph<'c> {
@@ -729,6 +769,7 @@ impl<'c> HopGraph<'c> {
         let mut best = vec![Cost { hops: u64::MAX, speed_sum: f64::INFINITY }; n];
         let mut prev = vec![usize::MAX; n];
         let mut settled = vec![false; n];
+        let mut open = Open::new(n);
         let mut stats = SearchStats::default();
         let mut heap = BinaryHeap::new();
         let to_goal = if goal_directed { self.hops_to_goal() } else { vec![0; n] };
@@ -749,6 +790,7 @@ impl<'c> HopGraph<'c> {
                 continue;
             }
             settled[u] = true;
+            open.close(u);
             stats.nodes_settled += 1;
             let cost = best[u];
             if u == self.goal {
@@ -801,43 +843,49 @@ impl<'c> HopGraph<'c> {
                     }
                 }
             };
-            self.each_candidate(u, &settled, |v, between| relax(v, between, &mut stats));
+            self.each_candidate(u, &mut open, |v, between| {
+                relax(v, between, &mut stats);
+                true
+            });
         }
         let reachable = (0..n).filter(|&i| settled[i]).collect();
         (Search::Unreachable { reachable }, stats)
     }
 
-    /// Calls `visit` with every node not `done` that a hop from `u` may reach (within its
-    /// reach, or on a common segment), forward then in reverse, each with the hull of the
-    /// vertices between.
+    /// Calls `visit` with every `open` node that a hop from `u` may reach (within its reach, or
+    /// on a common segment), forward then in reverse, each with the hull of the vertices
+    /// between; a node `visit` returns `false` for is closed. A closed node is passed over
+    /// without a look, so a search closes only the nodes it would turn away from every later
+    /// `u` too. Once a node is beyond reach and off `u`'s segments, so is every node after it
+    /// (nodes go along the chain): the scan stops at the same place whichever nodes are closed.
     fn each_candidate(
         &self,
         u: usize,
-        done: &[bool],
-        mut visit: impl FnMut(usize, &mut Between<'_>),
+        open: &mut Open,
+        mut visit: impl FnMut(usize, &mut Between<'_>) -> bool,
     ) {
         let vertices = self.chain.vertices();
         let x = self.nodes[u].point.x;
+        let beyond =
+            |v: usize, dx_m: f64, reach: f64| dx_m > reach && self.common_segment(u, v).is_none();
         if let Some(reach) = self.reach_m(u, Direction::Forward) {
             let mut between = Between::new(vertices, &self.nodes[u], Direction::Forward);
-            for (v, node) in self.nodes.iter().enumerate().skip(u + 1) {
-                if node.point.x - x > reach && self.common_segment(u, v).is_none() {
-                    break;
+            let mut v = open.at_or_after(u + 1);
+            while v < self.nodes.len() && !beyond(v, self.nodes[v].point.x - x, reach) {
+                if !visit(v, &mut between) {
+                    open.close(v);
                 }
-                if !done[v] {
-                    visit(v, &mut between);
-                }
+                v = open.at_or_after(v + 1);
             }
         }
         if let Some(reach) = self.reach_m(u, Direction::Reverse) {
             let mut between = Between::new(vertices, &self.nodes[u], Direction::Reverse);
-            for (v, node) in self.nodes[..u].iter().enumerate().rev() {
-                if x - node.point.x > reach && self.common_segment(u, v).is_none() {
-                    break;
+            let mut next = open.before(u);
+            while let Some(v) = next.filter(|&v| !beyond(v, x - self.nodes[v].point.x, reach)) {
+                if !visit(v, &mut between) {
+                    open.close(v);
                 }
-                if !done[v] {
-                    visit(v, &mut between);
-                }
+                next = open.before(v);
             }
         }
     }
@@ -863,6 +911,7 @@ impl<'c> HopGraph<'c> {
         let n = self.nodes.len();
         let mut hops = vec![u64::MAX; n];
         let mut done = vec![false; n];
+        let mut open = Open::new(n);
         // The search's test of the speed bounds alone: no speed so far to beat.
         let never = |_: f64| false;
         let mut buckets: Vec<Vec<usize>> = Vec::new();
@@ -889,14 +938,20 @@ impl<'c> HopGraph<'c> {
                 continue;
             }
             done[u] = true;
+            open.close(u);
             stats.nodes_settled += 1;
             if u == self.goal {
                 return None;
             }
             let here = hops[u];
-            self.each_candidate(u, &done, |v, between| {
-                if hops[v] <= here + 1 || here + 1 + to_goal[v] > bound || avoid.contains(&(u, v)) {
-                    return;
+            // The levels only rise and a node's hops only fall, so a node turned away for its
+            // hops or the bound is turned away by every later node too: it is closed.
+            self.each_candidate(u, &mut open, |v, between| {
+                if hops[v] <= here + 1 || here + 1 + to_goal[v] > bound {
+                    return false;
+                }
+                if avoid.contains(&(u, v)) {
+                    return true;
                 }
                 stats.edges_evaluated += 1;
                 if let Ok(e) = self.edge_over(u, v, between.lazily(&self.nodes[v]), Some(&never)) {
@@ -906,11 +961,40 @@ impl<'c> HopGraph<'c> {
                         found.push((h, v));
                     }
                 }
+                hops[v] > here + 1
             });
             for (h, v) in found.drain(..) {
                 push(&mut buckets, h, v);
             }
         }
         Some((0..n).filter(|&i| done[i]).collect())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use rand::{Rng as _, SeedableRng as _};
+
+    use super::Open;
+
+    /// The open set's runs lead to the same nodes as a scan of the nodes not yet closed.
+    #[test]
+    fn the_open_set_finds_what_a_scan_finds() {
+        let mut rng = rand::rngs::StdRng::seed_from_u64(12);
+        for _ in 0..200 {
+            let n = rng.random_range(1..60);
+            let mut open = Open::new(n);
+            let mut closed = vec![false; n];
+            for _ in 0..3 * n {
+                let i = rng.random_range(0..=n);
+                let ahead = (i..n).find(|&j| !closed[j]).unwrap_or(n);
+                assert_eq!(open.at_or_after(i), ahead, "after {i} of {n}: {closed:?}");
+                let behind = (0..i).rev().find(|&j| !closed[j]);
+                assert_eq!(open.before(i), behind, "before {i} of {n}: {closed:?}");
+                let v = rng.random_range(0..n);
+                open.close(v);
+                closed[v] = true;
+            }
+        }
     }
 }
