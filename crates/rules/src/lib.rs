@@ -13,6 +13,7 @@
 //! This crate is the rule language only (the scenario's `[rules]` tables, serde, and the limits
 //! they give a segment of slope alpha); `saltus_slice::rules::chain` applies it to a slice.
 
+use std::borrow::Cow;
 use std::f64::consts::PI;
 
 use saltus_geom::{Cone, HopLimits, SegmentLimits};
@@ -199,10 +200,13 @@ pub struct Rules {
 
 /// `base` with the non-empty `layers` over it, in order, and the name of the result, like
 /// `materials.rock over rules.forward`.
-fn layered(base: (&str, &RuleSet), layers: &[(String, &RuleSet)]) -> (String, RuleSet) {
-    let (mut name, mut rule) = (base.0.to_owned(), base.1.clone());
+fn layered<'a>(
+    base: (&'a str, &RuleSet),
+    layers: &[(String, &RuleSet)],
+) -> (Cow<'a, str>, RuleSet) {
+    let (mut name, mut rule) = (Cow::Borrowed(base.0), base.1.clone());
     for (n, r) in layers.iter().filter(|(_, r)| !r.is_empty()) {
-        name = format!("{n} over {name}");
+        name = Cow::Owned(format!("{n} over {name}"));
         rule = rule.overlay(r);
     }
     (name, rule)
@@ -421,8 +425,11 @@ fn invalid(rule: &str, key: &'static str, message: String) -> RuleError {
 }
 
 fn speed(rule: &str, key: &'static str, v: Option<f64>) -> Result<f64, RuleError> {
-    let v =
-        v.ok_or(RuleError::Missing { rule: rule.to_owned(), key, expected: "a speed in m/s > 0" })?;
+    let v = v.ok_or_else(|| RuleError::Missing {
+        rule: rule.to_owned(),
+        key,
+        expected: "a speed in m/s > 0",
+    })?;
     if v.is_finite() && v > 0.0 {
         Ok(v)
     } else {
