@@ -126,6 +126,8 @@ struct FrameLimits([Option<PreparedLimits>; 2]);
 pub(crate) struct ChainLimits<'c> {
     chain: &'c Chain,
     limits: Arc<[FrameLimits]>,
+    /// Per segment, (horizontal extent, length), m.
+    extents_m: Vec<(f64, f64)>,
     max_landing_speed: [f64; 2],
     max_reach_m: f64,
     tol: Tolerances,
@@ -151,9 +153,12 @@ impl<'c> ChainLimits<'c> {
                 .map(|l| l.max_landing_speed)
                 .fold(0.0, f64::max)
         };
+        let extents_m =
+            chain.vertices().windows(2).map(|w| (w[1].x - w[0].x, w[1].distance(w[0]))).collect();
         Self {
             chain,
             limits,
+            extents_m,
             max_landing_speed: [max_landing(Direction::Forward), max_landing(Direction::Reverse)],
             max_reach_m: max_reach_m(chain, &tol),
             tol,
@@ -413,8 +418,7 @@ impl<'c> HopGraph<'c> {
         let mut places = Vec::with_capacity(vertices.len() + n_seg * k + extra.len() + 2);
         for s in 0..n_seg {
             places.push((ChainPlace::Vertex(s), End::None));
-            let (dx, length) =
-                (vertices[s + 1].x - vertices[s].x, vertices[s + 1].distance(vertices[s]));
+            let (dx, length) = prepared.extents_m[s];
             let mut parts = k + 1;
             while parts > 1
                 && (dx / (parts as f64) < min_spacing
@@ -438,7 +442,10 @@ impl<'c> HopGraph<'c> {
         // Stable: among places at one point, the vertex or grid point (pushed first) is kept.
         located.sort_by(|a, b| a.0.x.total_cmp(&b.0.x));
         located.dedup_by(|later, kept| {
-            let same = later.0.distance(kept.0) <= tol.length_m;
+            // Sorted by x: the distance is at least the gap in x, and no hypot is needed when
+            // that gap alone is over the tolerance.
+            let same =
+                later.0.x - kept.0.x <= tol.length_m && later.0.distance(kept.0) <= tol.length_m;
             if same {
                 kept.2[0] |= later.2[0];
                 kept.2[1] |= later.2[1];

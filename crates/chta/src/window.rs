@@ -76,11 +76,11 @@ impl Probe<'_, '_> {
         let (ls, _) = chain.landing_limits(landing_place, direction)?;
         let limits = (graph.frame_limits(ts, direction)?, graph.frame_limits(ls, direction)?);
         let (x_lo, x_hi) = (a.x.min(fixed.point.x), b.x.max(fixed.point.x));
-        let mut between: Vec<Point2> = vertices
-            .iter()
-            .filter(|v| v.x > x_lo && v.x < x_hi)
-            .map(|&v| to_frame(v, direction))
-            .collect();
+        // Vertices go in increasing x.
+        let (first, end) =
+            (vertices.partition_point(|v| v.x <= x_lo), vertices.partition_point(|v| v.x < x_hi));
+        let mut between: Vec<Point2> =
+            vertices[first..end.max(first)].iter().map(|&v| to_frame(v, direction)).collect();
         if direction == Direction::Reverse {
             between.reverse();
         }
