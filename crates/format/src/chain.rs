@@ -114,11 +114,12 @@ fn cone(deg: [f64; 2], field: impl Fn() -> String) -> Result<Cone, FormatError> 
     })
 }
 
-fn limits(file: &LimitsFile, at: &str) -> Result<HopLimits, FormatError> {
+/// The limits of `file`; `at` names its table, for an error only.
+fn limits(file: &LimitsFile, at: impl Fn() -> String) -> Result<HopLimits, FormatError> {
     Ok(HopLimits {
-        takeoff: cone(file.takeoff_deg, || format!("{at}.takeoff_deg"))?,
+        takeoff: cone(file.takeoff_deg, || format!("{}.takeoff_deg", at()))?,
         max_takeoff_speed: file.max_takeoff_speed,
-        landing: cone(file.landing_deg, || format!("{at}.landing_deg"))?,
+        landing: cone(file.landing_deg, || format!("{}.landing_deg", at()))?,
         max_landing_speed: file.max_landing_speed,
     })
 }
@@ -158,11 +159,11 @@ impl ChainFile {
         let mut segments = Vec::with_capacity(self.segments.len());
         for (i, s) in self.segments.iter().enumerate() {
             segments.push(SegmentLimits {
-                forward: limits(&s.forward, &format!("segments[{i}].forward"))?,
+                forward: limits(&s.forward, || format!("segments[{i}].forward"))?,
                 reverse: s
                     .reverse
                     .as_ref()
-                    .map(|r| limits(r, &format!("segments[{i}].reverse")))
+                    .map(|r| limits(r, || format!("segments[{i}].reverse")))
                     .transpose()?,
             });
         }
