@@ -1,17 +1,22 @@
-//! The collision world: the terrain near the vertical plane of a slice as a parry mesh, the
+//! The collision world: the terrain near the vertical plane of a slice as parry triangles, the
 //! world the 3-D check and the Monte Carlo's flights are cast against. [`TerrainCheck::check`]
 //! tests every lifted arc against the real terrain, independent of the 2-D chain, so that it
 //! catches slicing errors; [`TerrainCheck::cast`] is the ray cast a flight steps with.
 //!
 //! parry works in f32: the terrain around the path is recentred on s before conversion, so
 //! UTM-sized coordinates lose nothing that matters (f32 resolves 0.1 mm at 1 km from s).
+//!
+//! A wide corridor is cast against through parry's tree (a `TriMesh`); one at most
+//! [`STRIP_MAX_MARGIN_M`] wide each side, as the 3-D check's, through a strip of its triangles
+//! ordered along the line, which gives the same times of impact (tested) and costs a sort
+//! where the tree's build cost 8 % of a batch.
 
 use std::collections::BTreeMap;
 
 use nalgebra::Point3;
 use parry3d::math::Vector;
 use parry3d::query::{Ray, RayCast};
-use parry3d::shape::TriMesh;
+use parry3d::shape::{TriMesh, Triangle};
 use saltus_lift::Hop3d;
 use saltus_slice::Slice;
 use saltus_terrain::Terrain;
@@ -59,10 +64,87 @@ pub enum CheckError {
     },
 }
 
-/// The terrain near the vertical plane of a slice as a parry mesh, recentred on s.
+/// The terrain near the vertical plane of a slice as parry triangles, recentred on s.
 pub struct TerrainCheck {
-    mesh: TriMesh,
+    index: Index,
     origin: Point3<f64>,
+}
+
+/// Corridors this narrow or narrower, each side of the line, are looked up as a [`Strip`].
+pub const STRIP_MAX_MARGIN_M: f64 = 2.0;
+
+/// Where a segment's triangles are looked up.
+enum Index {
+    /// parry's tree, for a wide corridor: the replay's flights wander across it.
+    Tree(Box<TriMesh>),
+    /// A narrow corridor: parry's tree cost the batch 8 % of its instructions to build.
+    Strip(Strip),
+}
+
+/// The triangles of a narrow corridor in order of where they start along the s -> g line: a
+/// segment can meet only those whose stretch of the line overlaps its own.
+struct Strip {
+    /// By start: (start, end) along the line, (lowest, highest), m, and the triangle.
+    triangles: Vec<(f64, f64, (f64, f64), Triangle)>,
+    /// The longest stretch of a triangle along the line, m.
+    longest_m: f64,
+    /// cos, sin of the line's heading.
+    along: (f64, f64),
+}
+
+/// Added to each end of a segment's stretch along the line and in height, m: a hundred times
+/// the rounding of parry's f32 coordinates a kilometre from s, so that no triangle parry's
+/// own test could find hit is left out.
+const STRIP_SLACK_M: f64 = 1e-3;
+
+impl Strip {
+    fn new(triangles: &[[Vector; 3]], heading_rad: f64) -> Self {
+        let (sn, cs) = heading_rad.sin_cos();
+        let along = (cs, sn);
+        let range = |v: [f64; 3]| (v[0].min(v[1]).min(v[2]), v[0].max(v[1]).max(v[2]));
+        let mut triangles: Vec<(f64, f64, (f64, f64), Triangle)> = triangles
+            .iter()
+            .map(|&[a, b, c]| {
+                let (lo, hi) = range([a, b, c].map(|p| Self::position(along, p)));
+                let heights = range([a, b, c].map(|p| f64::from(p.z)));
+                (lo, hi, heights, Triangle::new(a, b, c))
+            })
+            .collect();
+        triangles.sort_by(|x, y| x.0.total_cmp(&y.0));
+        let longest_m = triangles.iter().map(|t| t.1 - t.0).fold(0.0, f64::max);
+        Self { triangles, longest_m, along }
+    }
+
+    fn position((cs, sn): (f64, f64), p: Vector) -> f64 {
+        f64::from(p.x) * cs + f64::from(p.y) * sn
+    }
+
+    /// What parry's tree gives for the same triangles: the least time of impact up to 1 of
+    /// any triangle the ray meets (each tested as the tree tests its leaves, with the best so
+    /// far as the limit), when it is under 1.
+    fn cast(&self, ray: &Ray) -> Option<f32> {
+        let (ua, ub) = (
+            Self::position(self.along, ray.origin),
+            Self::position(self.along, ray.origin + ray.dir),
+        );
+        let (lo, hi) = (ua.min(ub) - STRIP_SLACK_M, ua.max(ub) + STRIP_SLACK_M);
+        let first = self.triangles.partition_point(|t| t.0 < lo - self.longest_m);
+        let (za, zb) = (f64::from(ray.origin.z), f64::from(ray.origin.z + ray.dir.z));
+        let (low, high) = (za.min(zb) - STRIP_SLACK_M, za.max(zb) + STRIP_SLACK_M);
+        let mut best: Option<f32> = None;
+        for (start, end, heights, triangle) in &self.triangles[first..] {
+            if *start > hi {
+                break;
+            }
+            if *end < lo || heights.1 < low || heights.0 > high {
+                continue;
+            }
+            if let Some(toi) = triangle.cast_local_ray(ray, best.unwrap_or(1.0), false) {
+                best = Some(toi);
+            }
+        }
+        best.filter(|&toi| toi < 1.0)
+    }
 }
 
 /// `p` relative to `origin` in parry's f32: the one place the world's f64 meets parry.
@@ -77,17 +159,29 @@ impl TerrainCheck {
     /// # Errors
     /// [`CheckError`] when none are found or parry refuses them.
     pub fn around(terrain: &Terrain, slice: &Slice, margin_m: f64) -> Result<Self, CheckError> {
+        Self::indexed(terrain, slice, margin_m, margin_m <= STRIP_MAX_MARGIN_M)
+    }
+
+    /// [`TerrainCheck::around`], looked up as a strip or by parry's tree.
+    fn indexed(
+        terrain: &Terrain,
+        slice: &Slice,
+        margin_m: f64,
+        strip: bool,
+    ) -> Result<Self, CheckError> {
         let origin = Point3::from(slice.start);
         let triangles = near_triangles(terrain, slice, margin_m);
         if triangles.is_empty() {
             return Err(CheckError::NoTerrain);
         }
         // Recentred on s: f32 keeps sub-millimetre detail within kilometres of it.
-        let vertices: Vec<Vector> = triangles
-            .iter()
-            .flat_map(|t| t.map(|p| parry_local(Point3::from(p), origin)))
-            .collect();
-        let indices: Vec<[u32; 3]> = (0..triangles.len())
+        let local: Vec<[Vector; 3]> =
+            triangles.iter().map(|t| t.map(|p| parry_local(Point3::from(p), origin))).collect();
+        if strip {
+            return Ok(Self { index: Index::Strip(Strip::new(&local, slice.heading_rad)), origin });
+        }
+        let vertices: Vec<Vector> = local.iter().flatten().copied().collect();
+        let indices: Vec<[u32; 3]> = (0..local.len())
             .map(|i| {
                 // Each triangle owns three vertices; u32 holds a corridor of any real DEM.
                 let b = (3 * i) as u32;
@@ -96,7 +190,14 @@ impl TerrainCheck {
             .collect();
         let mesh =
             TriMesh::new(vertices, indices).map_err(|e| CheckError::Mesh(format!("{e:?}")))?;
-        Ok(Self { mesh, origin })
+        Ok(Self { index: Index::Tree(Box::new(mesh)), origin })
+    }
+
+    fn cast_local(&self, ray: &Ray) -> Option<f32> {
+        match &self.index {
+            Index::Tree(mesh) => mesh.cast_local_ray(ray, 1.0, false),
+            Index::Strip(strip) => strip.cast(ray),
+        }
     }
 
     fn local(&self, p: Point3<f64>) -> Vector {
@@ -108,7 +209,7 @@ impl TerrainCheck {
     #[must_use]
     pub fn cast(&self, a: Point3<f64>, b: Point3<f64>) -> Option<f64> {
         let (pa, pb) = (self.local(a), self.local(b));
-        self.mesh.cast_local_ray(&Ray::new(pa, pb - pa), 1.0, false).map(f64::from)
+        self.cast_local(&Ray::new(pa, pb - pa)).map(f64::from)
     }
 
     /// Checks that every arc reaches its landing point and meets the terrain only at its
@@ -129,7 +230,7 @@ impl TerrainCheck {
             for w in samples.windows(2) {
                 let (a, b) = (self.local(w[0]), self.local(w[1]));
                 let ray = Ray::new(a, b - a);
-                let Some(toi) = self.mesh.cast_local_ray(&ray, 1.0, false) else { continue };
+                let Some(toi) = self.cast_local(&ray) else { continue };
                 let f = f64::from(toi);
                 let q = w[0] + (w[1] - w[0]) * f;
                 if (q - hop.takeoff).norm() > tol.end_m && (q - hop.landing).norm() > tol.end_m {
@@ -215,7 +316,7 @@ mod tests {
     use saltus_slice::SliceTolerances;
     use saltus_terrain::{Grid, Terrain};
 
-    use super::{near_line, near_triangles};
+    use super::{TerrainCheck, near_line, near_triangles};
 
     /// The cells of a grid's corridor as they were gathered before: every (row, column) of
     /// `cell_of` at each offset of the square around each half-cell step, in a set.
@@ -272,5 +373,55 @@ mod tests {
             compared += 1;
         }
         assert!(compared > 200, "{compared} corridors compared");
+    }
+
+    /// A narrow corridor's strip gives every segment the time of impact parry's tree gives,
+    /// to the bit: segments along and across the line, from above the ground to under it,
+    /// over rough grids at many headings.
+    #[test]
+    fn the_strip_casts_as_the_tree_does() {
+        let mut rng = rand_chacha::ChaCha12Rng::seed_from_u64(16);
+        let (mut hits, mut casts) = (0, 0);
+        for _ in 0..60 {
+            let (cols, rows) = (rng.random_range(20..50), rng.random_range(20..50));
+            let (dx, dy) = (rng.random_range(0.4..1.5), rng.random_range(0.4..1.5));
+            let z: Vec<Option<f64>> =
+                (0..cols * rows).map(|_| Some(rng.random_range(0.0..2.0))).collect();
+            let grid = Grid::new(cols, rows, (10.0, 50.0), (dx, dy), z).unwrap();
+            let terrain = Terrain::from_grid(grid);
+            let (w, h) = ((cols - 1) as f64 * dx, (rows - 1) as f64 * dy);
+            let point = |rng: &mut rand_chacha::ChaCha12Rng| {
+                let (x, y) = (10.0 + rng.random_range(0.0..w), 50.0 - rng.random_range(0.0..h));
+                terrain.height_at(x, y).map(|z| [x, y, z])
+            };
+            let (Some(s), Some(g)) = (point(&mut rng), point(&mut rng)) else { continue };
+            let Ok(cut) = saltus_slice::slice(&terrain, s, g, &SliceTolerances::default()) else {
+                continue;
+            };
+            let margin_m = rng.random_range(0.1..2.0);
+            let strip = TerrainCheck::indexed(&terrain, &cut, margin_m, true).unwrap();
+            let tree = TerrainCheck::indexed(&terrain, &cut, margin_m, false).unwrap();
+            let (sn, cs) = cut.heading_rad.sin_cos();
+            for _ in 0..400 {
+                // Ends within the corridor, at heights around the ground's.
+                let end = |rng: &mut rand_chacha::ChaCha12Rng| {
+                    let u = rng.random_range(-0.5..cut.length_m + 0.5);
+                    let v = rng.random_range(-margin_m..margin_m);
+                    nalgebra::Point3::new(
+                        s[0] + u * cs - v * sn,
+                        s[1] + u * sn + v * cs,
+                        rng.random_range(-1.0..3.0),
+                    )
+                };
+                let (a, b) = (end(&mut rng), end(&mut rng));
+                // Short steps too, as the check and the flights take them.
+                let b = if rng.random_bool(0.5) { a + (b - a) * 0.05 } else { b };
+                let (x, y) = (strip.cast(a, b), tree.cast(a, b));
+                assert_eq!(x.map(f64::to_bits), y.map(f64::to_bits), "{a:?} -> {b:?}");
+                casts += 1;
+                hits += usize::from(y.is_some());
+            }
+        }
+        assert!(casts > 10_000 && hits > casts / 5, "{hits} hits of {casts} casts");
     }
 }
