@@ -987,7 +987,7 @@ mod tests {
     /// The open set's runs lead to the same nodes as a scan of the nodes not yet closed.
     #[test]
     fn the_open_set_finds_what_a_scan_finds() {
-        let mut rng = rand::rngs::StdRng::seed_from_u64(12);
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(12);
         for _ in 0..200 {
             let n = rng.random_range(1..60);
             let mut open = Open::new(n);

@@ -92,9 +92,9 @@ struct Strip {
     along: (f64, f64),
 }
 
-/// Added to each end of a segment's stretch along the line and in height, m: a hundred times
-/// the rounding of parry's f32 coordinates a kilometre from s, so that no triangle parry's
-/// own test could find hit is left out.
+/// Added to each end of a segment's stretch along the line and in height, m: over ten times
+/// the spacing of parry's f32 coordinates a kilometre from s (6e-5 m), so that no triangle
+/// that parry's own test, rounding included, could find hit is left out.
 const STRIP_SLACK_M: f64 = 1e-3;
 
 impl Strip {
