@@ -324,4 +324,15 @@ mod tests {
         let unknown = field_of(&GOOD.replace("\"clearance\"", "\"clearence\""));
         assert!(unknown.contains("clearence"), "{unknown}");
     }
+
+    /// Numbers are read as the nearest f64, as the standard library reads them: serde_json's
+    /// default (best effort) reads -9.217602628948965 as -9.217602628948963, two ulps off,
+    /// and so does this crate built alone without `float_roundtrip`.
+    #[test]
+    fn numbers_are_read_to_the_nearest_f64() {
+        let z = "-9.217602628948965";
+        let spec = parse(&GOOD.replace("[12.5, 1.2]", &format!("[12.5, {z}]"))).unwrap();
+        let nearest: f64 = z.parse().unwrap();
+        assert_eq!(spec.chain.vertices()[1].z.to_bits(), nearest.to_bits());
+    }
 }
