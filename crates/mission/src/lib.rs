@@ -649,9 +649,10 @@ pub fn check_3d(
 
 /// How far from the s -> g line the 3-D check keeps the terrain's triangles, m. The lifted
 /// arcs lie in the slice's vertical plane (to rounding far below a millimetre, in f32 within
-/// kilometres of s), so no triangle beyond it can meet them; the rest only slowed the building
-/// of the check's tree. saltus-collision's tests cast in the plane through this corridor and
-/// one of 4 m.
+/// kilometres of s), so no triangle beyond it can meet them; the rest only slowed the check.
+/// Being under `saltus_collision::STRIP_MAX_MARGIN_M`, it is looked up as a strip, not through
+/// parry's tree. saltus-collision's tests cast in the plane through this corridor and one of
+/// 4 m.
 const CHECK_CORRIDOR_M: f64 = 0.5;
 
 /// The terrain around `cut` that the 3-D check flies through.
