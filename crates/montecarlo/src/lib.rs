@@ -23,6 +23,7 @@
 //! Every run draws from its own generator, seeded from (seed, run), and runs are combined in
 //! order: the result is the same whatever the number of threads.
 
+mod normal;
 pub mod success;
 
 use nalgebra::{Point3, Vector3};

@@ -13,8 +13,8 @@
 //! - **The ground, sampled.** The slope the judge uses (over 1 m along the motion) and the cone
 //!   it sets are read from the terrain itself at the nodes of a Gauss-Hermite rule over the
 //!   landing point's Gaussian; at each node the angle and speed are Gaussian given the point,
-//!   and the probability of the cone and the speed bound together is integrated exactly in
-//!   the angle (Gauss-Legendre in the angle of the speed bound's normal tail).
+//!   and the probability of the cone and the speed bound together is a rectangle of their
+//!   bivariate normal, the difference of two of its quadrants (Genz's method, in `normal`).
 //! - **Mid-arc contact**: the largest probability, over the first half of the flight, that the
 //!   vertical clearance of the arc falls below zero (a lower bound of the union, tight when
 //!   one place dominates).
@@ -31,6 +31,8 @@ use saltus_lift::lift_arc;
 use saltus_slice::Slice;
 use saltus_slice::rules::{self, RuleSet};
 use saltus_terrain::Terrain;
+
+use crate::normal::{Bivariate, phi};
 
 /// Nodes and weights of the 7-point Gauss-Hermite rule for a standard normal variable.
 const HERMITE: [(f64, f64); 7] = [
@@ -65,18 +67,6 @@ const HERMITE_16: [(f64, f64); 16] = [
     (6.630_878_198_393_129_5, 1.4978147231618293e-10),
 ];
 
-/// Nodes and weights of the 8-point Gauss-Legendre rule on [-1, 1].
-const LEGENDRE: [(f64, f64); 8] = [
-    (-0.960_289_856_497_536_3, 0.101_228_536_290_376_3),
-    (-0.796_666_477_413_626_7, 0.222_381_034_453_374_5),
-    (-0.525_532_409_916_329, 0.313_706_645_877_887_3),
-    (-0.183_434_642_495_649_8, 0.362_683_783_378_362),
-    (0.183_434_642_495_649_8, 0.362_683_783_378_362),
-    (0.525_532_409_916_329, 0.313_706_645_877_887_3),
-    (0.796_666_477_413_626_7, 0.222_381_034_453_374_5),
-    (0.960_289_856_497_536_3, 0.101_228_536_290_376_3),
-];
-
 /// The hop success model of a terrain, a rule and a noise.
 #[derive(Clone, Copy)]
 pub struct SuccessModel<'a> {
@@ -107,28 +97,6 @@ impl Prediction {
     fn failed() -> Self {
         Self { success: 0.0, mid_arc: 0.0, along_m: 0.0, across_m: 0.0 }
     }
-}
-
-/// Standard normal cumulative distribution.
-fn phi(x: f64) -> f64 {
-    0.5 * erfc(-x / std::f64::consts::SQRT_2)
-}
-
-/// The complementary error function: the Chebyshev fit of Numerical Recipes' `erfcc`,
-/// fractional error below 1.2e-7 everywhere.
-fn erfc(x: f64) -> f64 {
-    let z = x.abs();
-    let t = 1.0 / (1.0 + 0.5 * z);
-    let poly = -z * z - 1.265_512_23
-        + t * (1.000_023_68
-            + t * (0.374_091_96
-                + t * (0.096_784_18
-                    + t * (-0.186_288_06
-                        + t * (0.278_868_07
-                            + t * (-1.135_203_98
-                                + t * (1.488_515_87 + t * (-0.822_152_23 + t * 0.170_872_77))))))));
-    let r = t * poly.exp();
-    if x >= 0.0 { r } else { 2.0 - r }
 }
 
 fn wrap(a: f64) -> f64 {
@@ -498,45 +466,58 @@ fn cone_and_speed(
     if zs < -7.0 {
         return 0.0;
     }
-    // Integrate the angle's density times the conditional speed probability over [za, zb]
-    // clipped to +-7 deviations, where the density leaves less than 1e-11 outside.
-    let (lo, hi) = (za.max(-7.0), zb.min(7.0));
-    if !(lo < hi) {
+    // Beyond 9 deviations the angle's tails hold less than 1e-18.
+    let (za, zb) = (za.max(-TAIL), zb.min(TAIL));
+    if !(za < zb) {
         return 0.0;
     }
-    let root = (1.0 - rho * rho).sqrt();
-    // Eight Legendre nodes per two deviations of the angle (the integrand is smooth on that
-    // scale: error below 1e-7).
-    let pieces = ((0.5 * (hi - lo)).ceil() as usize).clamp(1, 7);
-    let width = (hi - lo) / pieces as f64;
-    let mut total = 0.0;
-    for piece in 0..pieces {
-        let start = lo + width * piece as f64;
-        for &(x, w) in &LEGENDRE {
-            let z = start + 0.5 * width * (x + 1.0);
-            let density = (-0.5 * z * z).exp() / (2.0 * std::f64::consts::PI).sqrt();
-            total += 0.5 * width * w * density * phi((zs - rho * z) / root);
-        }
-    }
-    total.max(0.0)
+    let law = Bivariate::new(rho);
+    let below_a = if za > -TAIL { law.lower(za, zs) } else { 0.0 };
+    (law.lower(zb, zs) - below_a).max(0.0)
 }
+
+/// Deviations of the landing angle beyond which [`cone_and_speed`] counts no probability.
+const TAIL: f64 = 9.0;
 
 #[cfg(test)]
 mod tests {
     use super::*;
 
     #[test]
-    fn the_normal_distribution_is_accurate() {
-        for (x, want) in [(0.0, 0.5), (1.0, 0.841_344_746_068_543), (-2.0, 0.022_750_131_948_179)] {
-            assert!((phi(x) - want).abs() < 2e-7, "{x}: {} vs {want}", phi(x));
-        }
-    }
-
-    #[test]
     fn the_bivariate_rectangle_matches_its_independent_case() {
         let p = cone_and_speed((-1.0, 1.0), 1.0, (0.0, 1.0), (0.0, 1.0), 0.0);
         let want = (phi(1.0) - phi(-1.0)) * phi(1.0);
         assert!((p - want).abs() < 1e-6, "{p} vs {want}");
+    }
+
+    #[test]
+    fn the_bivariate_rectangle_matches_a_fine_integral_when_correlated() {
+        // The angle's density times the speed's conditional probability, by Simpson's rule on
+        // 20 000 steps over the clipped interval.
+        let fine = |(a, b): (f64, f64), s: f64, rho: f64| {
+            let root = (1.0 - rho * rho).sqrt();
+            let f = |z: f64| {
+                (-0.5 * z * z).exp() / std::f64::consts::TAU.sqrt() * phi((s - rho * z) / root)
+            };
+            let (a, b) = (a.max(-12.0), b.min(12.0));
+            let n = 20_000;
+            let h = (b - a) / f64::from(n);
+            let inner: f64 =
+                (1..n).map(|i| f(a + h * f64::from(i)) * if i % 2 == 1 { 4.0 } else { 2.0 }).sum();
+            (f(a) + f(b) + inner) * h / 3.0
+        };
+        for (cone, speed, rho) in [
+            ((-1.5, 0.4), 0.3, 0.2),
+            ((-0.2, 3.0), -1.0, -0.25),
+            ((-20.0, 1.0), 2.0, 0.6),
+            ((-1.0, 30.0), 0.0, -0.9),
+            ((0.5, 2.5), 1.5, 0.97),
+            ((-3.0, -1.0), -0.5, -0.999),
+        ] {
+            let p = cone_and_speed(cone, speed, (0.0, 1.0), (0.0, 1.0), rho);
+            let want = fine(cone, speed, rho);
+            assert!((p - want).abs() < 5e-7, "{cone:?} {speed} {rho}: {p} vs {want}");
+        }
     }
 }
 
