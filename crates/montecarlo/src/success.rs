@@ -377,18 +377,25 @@ impl SuccessModel<'_> {
                 let (px, py) = (c.x + u * d[0] + w * across[0], c.y + u * d[1] + w * across[1]);
                 // From the fitted plane to the terrain itself, along the incoming motion.
                 let Some((x, y)) = self.onto_ground([px, py], c, n, v) else { continue };
-                let alpha = self.judged_slope(x, y, d);
+                let ta = crate::judged_slope_tan(self.terrain, (x, y), d);
+                let alpha = ta.atan();
                 let limits = rules::limits("rules.forward", self.rule, alpha)?;
                 // The judge measures the slope along the landing's own heading: a heading
                 // turned by psi sees tan(alpha) cos(psi) + tan(alpha_across) sin(psi), and the
                 // cone follows the slope at the rule's own rate.
-                let ta = alpha.tan();
                 let tc = crate::judged_slope_tan(self.terrain, (x, y), across);
                 let relative = |p: [f64; 3]| {
-                    let psi =
-                        (across[0] * p[0] + across[1] * p[1]).atan2(d[0] * p[0] + d[1] * p[1]);
-                    let seen = (ta * psi.cos() + tc * psi.sin()).atan();
-                    p[2].atan2(p[0].hypot(p[1])) - follow * (seen - alpha)
+                    let (ahead, aside) =
+                        (d[0] * p[0] + d[1] * p[1], across[0] * p[0] + across[1] * p[1]);
+                    let horizontal = ahead.hypot(aside);
+                    // cos(psi) and sin(psi) are ahead and aside over the horizontal speed.
+                    let seen = if horizontal > 0.0 {
+                        (ta * ahead + tc * aside) / horizontal
+                    } else {
+                        ta
+                    };
+                    let angle = p[2].atan2(horizontal) - follow * (seen.atan() - alpha);
+                    (angle, horizontal.hypot(p[2]))
                 };
                 let mean = [0, 1, 2].map(|a| v[a] + gain[a][0] * u + gain[a][1] * w);
                 let (angle, speed, rho) = angle_and_speed(mean, &columns, relative);
@@ -423,20 +430,20 @@ fn cholesky3(c: &[[f64; 3]; 3]) -> [[f64; 3]; 3] {
     [0, 1, 2].map(|j| [l[0][j], l[1][j], l[2][j]])
 }
 
-/// The landing angle (as `angle` measures it) and speed of a Gaussian velocity (mean,
-/// Cholesky columns) by the unscented transform (six sigma points, exact to second order):
-/// ((mean, deviation) of the angle, of the speed, and their correlation).
+/// The landing angle and speed (as `angle_and_speed` measures them) of a Gaussian velocity
+/// (mean, Cholesky columns) by the unscented transform (six sigma points, exact to second
+/// order): ((mean, deviation) of the angle, of the speed, and their correlation).
 fn angle_and_speed(
     mean: [f64; 3],
     columns: &[[f64; 3]; 3],
-    angle: impl Fn([f64; 3]) -> f64,
+    angle_and_speed: impl Fn([f64; 3]) -> (f64, f64),
 ) -> ((f64, f64), (f64, f64), f64) {
     let root3 = 3f64.sqrt();
     let mut points = [(0.0, 0.0); 6];
     for (j, col) in columns.iter().enumerate() {
         for (k, sign) in [1.0, -1.0].into_iter().enumerate() {
             let p = [0, 1, 2].map(|a| mean[a] + sign * root3 * col[a]);
-            points[2 * j + k] = (angle(p), p[0].hypot(p[1]).hypot(p[2]));
+            points[2 * j + k] = angle_and_speed(p);
         }
     }
     let n = points.len() as f64;
