@@ -384,8 +384,9 @@ fn cell_on_axis(v: f64, samples: usize) -> Option<usize> {
     if !(v >= -EDGE_SLACK_CELLS && v <= max + EDGE_SLACK_CELLS) {
         return None;
     }
-    // In range by the clamp; the last cell holds the far edge.
-    Some((v.clamp(0.0, max).floor() as usize).min(samples - 2))
+    // In range by the clamp, and not negative, so the cast is the floor (a call to libm's
+    // `floor` where the target has no rounding instruction); the last cell holds the far edge.
+    Some((v.clamp(0.0, max) as usize).min(samples - 2))
 }
 
 impl Grid {
