@@ -444,10 +444,11 @@ fn at_angle<M: SuccessModel>(
     let nodes = graph.nodes();
     let d = arc.direction;
     let (pa, pb) = (to_frame(nodes[arc.from].point, d), to_frame(nodes[arc.to].point, d));
-    let tan = theta.tan();
+    let (sin, cos) = theta.sin_cos();
+    let tan = sin / cos;
     let speed = arc.solution.los.speed_for(arc.solution.los.range_m, tan, graph.chain().gravity());
     speed.is_finite().then(|| {
-        (model.quick(&frame_candidate(d, (pa, pb), theta, speed), &arc.ground), tan, speed)
+        (model.quick(&frame_candidate(d, (pa, pb), (theta, cos), speed), &arc.ground), tan, speed)
     })
 }
 
@@ -486,14 +487,15 @@ fn refine<M: SuccessModel>(graph: &HopGraph<'_>, model: &M, arc: &mut Arc<M::Gro
     }
 }
 
-/// The candidate of a hop in the frame of `direction` from `pa` to `pb` at `theta`.
+/// The candidate of a hop in the frame of `direction` from `pa` to `pb` at `theta`, of cosine
+/// `cos`.
 fn frame_candidate(
     direction: Direction,
     (pa, pb): (Point2, Point2),
-    theta: f64,
+    (theta, cos): (f64, f64),
     speed: f64,
 ) -> Candidate {
-    let flight_time_s = (pb.x - pa.x) / (speed * theta.cos());
+    let flight_time_s = (pb.x - pa.x) / (speed * cos);
     let global = match direction {
         Direction::Forward => theta,
         Direction::Reverse => std::f64::consts::PI - theta,
