@@ -34,6 +34,10 @@ use saltus_terrain::Terrain;
 
 use crate::normal::{Bivariate, phi};
 
+/// The least weight of a node of the landing point's 16 x 16 Gauss-Hermite rule that the full
+/// model evaluates: a prediction leaves out at most 3e-4 of the probability (0.03 pp).
+const LANDING_NODE_MIN_WEIGHT: f64 = 3e-5;
+
 /// Nodes and weights of the 7-point Gauss-Hermite rule for a standard normal variable.
 const HERMITE: [(f64, f64); 7] = [
     (-3.750_439_717_725_742, 0.000_548_268_855_972_217_3),
@@ -369,8 +373,9 @@ impl SuccessModel<'_> {
         let mut landing = 0.0;
         for &(z0, w0) in &HERMITE_16 {
             for &(z1, w1) in &HERMITE_16 {
-                // Nodes of weight below 1e-6 carry less than 3e-4 of probability together.
-                if w0 * w1 < 1e-6 {
+                // The 80 nodes kept carry all but 2.92e-4 of the probability (112 nodes of
+                // weight 1e-6 and more would carry all but 8.4e-6).
+                if w0 * w1 < LANDING_NODE_MIN_WEIGHT {
                     continue;
                 }
                 let (u, w) = (l00 * z0, l10 * z0 + l11 * z1);
@@ -389,11 +394,8 @@ impl SuccessModel<'_> {
                         (d[0] * p[0] + d[1] * p[1], across[0] * p[0] + across[1] * p[1]);
                     let horizontal = ahead.hypot(aside);
                     // cos(psi) and sin(psi) are ahead and aside over the horizontal speed.
-                    let seen = if horizontal > 0.0 {
-                        (ta * ahead + tc * aside) / horizontal
-                    } else {
-                        ta
-                    };
+                    let seen =
+                        if horizontal > 0.0 { (ta * ahead + tc * aside) / horizontal } else { ta };
                     let angle = p[2].atan2(horizontal) - follow * (seen.atan() - alpha);
                     (angle, horizontal.hypot(p[2]))
                 };
@@ -495,6 +497,22 @@ mod tests {
         let p = cone_and_speed((-1.0, 1.0), 1.0, (0.0, 1.0), (0.0, 1.0), 0.0);
         let want = (phi(1.0) - phi(-1.0)) * phi(1.0);
         assert!((p - want).abs() < 1e-6, "{p} vs {want}");
+    }
+
+    #[test]
+    fn the_landing_nodes_left_out_carry_what_the_model_says() {
+        let (mut kept, mut left) = (0, 0.0);
+        for &(_, w0) in &HERMITE_16 {
+            for &(_, w1) in &HERMITE_16 {
+                if w0 * w1 < LANDING_NODE_MIN_WEIGHT {
+                    left += w0 * w1;
+                } else {
+                    kept += 1;
+                }
+            }
+        }
+        assert_eq!(kept, 80);
+        assert!(left < 3e-4 && left > 2.9e-4, "{left}");
     }
 
     #[test]
