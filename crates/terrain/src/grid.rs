@@ -377,16 +377,18 @@ impl Grid {
 /// Slack, in cells, for a point on the outer edge of a grid to count as inside.
 const EDGE_SLACK_CELLS: f64 = 1e-9;
 
-/// The cell, along an axis of `samples` samples, holding fractional index `v`: the last cell
-/// holds the far edge; `None` outside (beyond the slack) or for NaN.
-fn cell_on_axis(v: f64, samples: usize) -> Option<usize> {
+/// The cell, along an axis of `samples` samples, holding fractional index `v`, and `v`
+/// clamped onto the axis: the last cell holds the far edge; `None` outside (beyond the slack)
+/// or for NaN.
+fn cell_on_axis(v: f64, samples: usize) -> Option<(usize, f64)> {
     let max = (samples - 1) as f64;
     if !(v >= -EDGE_SLACK_CELLS && v <= max + EDGE_SLACK_CELLS) {
         return None;
     }
-    // In range by the clamp, and not negative, so the cast is the floor (a call to libm's
-    // `floor` where the target has no rounding instruction); the last cell holds the far edge.
-    Some((v.clamp(0.0, max) as usize).min(samples - 2))
+    let v = v.clamp(0.0, max);
+    // Not negative, so the cast is the floor (a call to libm's `floor` where the target has no
+    // rounding instruction).
+    Some(((v as usize).min(samples - 2), v))
 }
 
 impl Grid {
@@ -411,9 +413,8 @@ impl Grid {
     #[must_use]
     pub fn cell_of(&self, i: f64, j: f64) -> Option<(usize, usize, f64, f64)> {
         let (i, j) = self.local_index((i, j));
-        let c = cell_on_axis(i, self.cols)?;
-        let r = cell_on_axis(j, self.rows)?;
-        let (i, j) = (i.clamp(0.0, (self.cols - 1) as f64), j.clamp(0.0, (self.rows - 1) as f64));
+        let (c, i) = cell_on_axis(i, self.cols)?;
+        let (r, j) = cell_on_axis(j, self.rows)?;
         Some((c, r, i - c as f64, j - r as f64))
     }
 
@@ -421,14 +422,14 @@ impl Grid {
     /// ([`Grid::cell_of`]'s); `None` outside the grid.
     #[must_use]
     pub fn column_of(&self, i: f64) -> Option<usize> {
-        cell_on_axis(self.local_index((i, 0.0)).0, self.cols)
+        cell_on_axis(self.local_index((i, 0.0)).0, self.cols).map(|(c, _)| c)
     }
 
     /// The row (of this grid) of the cells holding fractional row index `j` of the DEM
     /// ([`Grid::cell_of`]'s); `None` outside the grid.
     #[must_use]
     pub fn row_of(&self, j: f64) -> Option<usize> {
-        cell_on_axis(self.local_index((0.0, j)).1, self.rows)
+        cell_on_axis(self.local_index((0.0, j)).1, self.rows).map(|(r, _)| r)
     }
 
     /// The height of the triangulated surface at fractional index (i, j) of the DEM
@@ -438,13 +439,16 @@ impl Grid {
     #[must_use]
     pub fn height_at_index(&self, i: f64, j: f64) -> Option<f64> {
         let (c, r, fi, fj) = self.cell_of(i, j)?;
-        let nw = self.height(c, r)?;
-        let se = self.height(c + 1, r + 1)?;
+        // The cell's corners are samples: c + 1 < cols and r + 1 < rows.
+        let nw_at = r * self.cols + c;
+        let sample = |k: usize| Some(self.heights_m[k]).filter(|z| !z.is_nan());
+        let nw = sample(nw_at)?;
+        let se = sample(nw_at + self.cols + 1)?;
         if fi >= fj {
-            let ne = self.height(c + 1, r)?;
+            let ne = sample(nw_at + 1)?;
             Some(nw + fi * (ne - nw) + fj * (se - ne))
         } else {
-            let sw = self.height(c, r + 1)?;
+            let sw = sample(nw_at + self.cols)?;
             Some(nw + fj * (sw - nw) + fi * (se - sw))
         }
     }
