@@ -1,10 +1,10 @@
 //! The standard normal distribution and the standard bivariate normal's quadrants.
 
-use std::f64::consts::{SQRT_2, TAU};
+use std::f64::consts::{FRAC_1_SQRT_2, TAU};
 
 /// Standard normal cumulative distribution.
 pub(crate) fn phi(x: f64) -> f64 {
-    0.5 * erfc(-x / SQRT_2)
+    0.5 * erfc(-x * FRAC_1_SQRT_2)
 }
 
 /// The complementary error function: the Chebyshev fit of Numerical Recipes' `erfcc`,

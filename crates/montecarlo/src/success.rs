@@ -674,13 +674,15 @@ impl saltus_chta::risk::SuccessModel for SliceModel<'_> {
         let cov = -c * n * pv;
         let s2 = h * h + vz * vz;
         let s = s2.sqrt();
+        // Few divisions: their latency, not their count, is what this function costs.
+        let (per_h, per_s2) = (1.0 / h, 1.0 / s2);
         // Second order: the across-track velocity adds to the horizontal speed and the speed.
-        let (h_mean, s_mean) = (h + 0.5 * vv / h, s + vv / s);
+        let (h_mean, s_mean) = (h + 0.5 * vv * per_h, s + vv * s * per_s2);
         let angle = (vz / h_mean).atan();
-        let var_angle = (h * h * var_z + vz * vz * var_a - 2.0 * h * vz * cov) / (s2 * s2)
+        let var_angle = (h * h * var_z + vz * vz * var_a - 2.0 * h * vz * cov) * per_s2 * per_s2
             + fp.cone_sd_rad * fp.cone_sd_rad
-            + fp.cone_per_heading * fp.cone_per_heading * vv / (h * h);
-        let var_speed = (h * h * var_a + vz * vz * var_z + 2.0 * h * vz * cov) / s2;
+            + fp.cone_per_heading * fp.cone_per_heading * vv * per_h * per_h;
+        let var_speed = (h * h * var_a + vz * vz * var_z + 2.0 * h * vz * cov) * per_s2;
         let (centre, width) = fp.cone;
         // The centre's branch nearest the angle (both lie in (-pi, pi]).
         let mut off = centre - angle;
@@ -689,8 +691,8 @@ impl saltus_chta::risk::SuccessModel for SliceModel<'_> {
         } else if off < -std::f64::consts::PI {
             off += std::f64::consts::TAU;
         }
-        let sa = var_angle.max(1e-18).sqrt();
-        let cone = phi((off + 0.5 * width) / sa) - phi((off - 0.5 * width) / sa);
+        let per_sa = 1.0 / var_angle.max(1e-18).sqrt();
+        let cone = phi((off + 0.5 * width) * per_sa) - phi((off - 0.5 * width) * per_sa);
         let z = (fp.max_landing_speed - s_mean) / var_speed.max(1e-18).sqrt();
         let speed = if z > 7.0 { 1.0 } else { phi(z) };
         (cone * speed).max(0.0)
