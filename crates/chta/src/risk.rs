@@ -524,15 +524,17 @@ fn best_paths<G>(
     // prev[k][v]: the arc that reaches v with k + 1 hops.
     let mut prev: Vec<Vec<usize>> = Vec::new();
     let mut out = Vec::new();
-    let logs: Vec<f64> = arcs.iter().map(|a| a.quick.ln()).collect();
+    // Each level reads every arc: the few bytes it needs, packed (an arc is hundreds).
+    let steps: Vec<(usize, usize, f64)> =
+        arcs.iter().map(|a| (a.from, a.to, a.quick.ln())).collect();
     for k in 1..=budget {
         let mut next = vec![f64::NEG_INFINITY; n];
         let mut via = vec![usize::MAX; n];
-        for (i, arc) in arcs.iter().enumerate() {
-            let v = value[arc.from] + logs[i];
-            if v > next[arc.to] {
-                next[arc.to] = v;
-                via[arc.to] = i;
+        for (i, &(from, to, log)) in steps.iter().enumerate() {
+            let v = value[from] + log;
+            if v > next[to] {
+                next[to] = v;
+                via[to] = i;
             }
         }
         prev.push(via);
