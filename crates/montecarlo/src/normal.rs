@@ -201,16 +201,13 @@ mod tests {
         use rand::{Rng as _, SeedableRng as _};
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
         // Each side of the rules' switches, and correlations drawn over (-1, 1).
-        let fixed = [-0.9999, -0.926, -0.924, -0.751, -0.749, -0.301, -0.299, 0.0];
+        let fixed = [
+            0.0, -0.9999, 0.9999, -0.926, 0.926, -0.924, 0.924, -0.751, 0.751, -0.749, 0.749,
+            -0.301, 0.301, -0.299, 0.299, 0.3,
+        ];
         for i in 0..800 {
-            let r = match fixed.get(i % 16) {
-                Some(&r) => {
-                    if i % 32 < 16 {
-                        r
-                    } else {
-                        -r
-                    }
-                }
+            let r = match fixed.get(i % 32) {
+                Some(&r) => r,
                 None => rng.random_range(-0.999_999..0.999_999),
             };
             let (h, k) = (rng.random_range(-5.0..5.0), rng.random_range(-5.0..5.0));
