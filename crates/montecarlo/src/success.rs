@@ -658,9 +658,11 @@ impl saltus_chta::risk::SuccessModel for SliceModel<'_> {
             2
         };
         let Some(fp) = ground.footprints[nearest] else { return 0.0 };
-        let (st, ct) = hop.takeoff_angle_rad.sin_cos();
-        let h = hop.takeoff_speed * ct.abs();
-        let vz = hop.takeoff_speed * st - g * t;
+        // The arc's horizontal speed and vertical landing speed from its ends and its time
+        // (dx = h t and dz = vz0 t - g t^2 / 2), without the sine and cosine of its angle.
+        let per_t = 1.0 / t;
+        let h = (hop.landing.x - hop.takeoff.x).abs() * per_t;
+        let vz = (hop.landing.z - hop.takeoff.z) * per_t - 0.5 * g * t;
         let rate = vz - ground.gradient * h;
         if !(rate < 0.0 && h > 0.0) {
             return 0.0;
