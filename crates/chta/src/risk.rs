@@ -23,7 +23,9 @@ use crate::hop::HopSolution;
 use crate::plan::{HopSpec, describe};
 use crate::{Hop, Options, Outcome, Plan, PlanError, plan};
 
-/// A hop to score, in the chain's global frame.
+/// A hop to score, in the chain's global frame: one ballistic arc, which from `takeoff` at
+/// the angle and speed reaches `landing` after `flight_time_s` (a model may read it either
+/// way).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Candidate {
     /// Forward (+x) or reverse.
