@@ -179,7 +179,12 @@ impl Grid {
         if col >= self.cols || row >= self.rows {
             return None;
         }
-        let z = self.heights_m[row * self.cols + col];
+        self.sample(row * self.cols + col)
+    }
+
+    /// The height of the sample at `k` in row-major order, `None` for a hole (NaN).
+    fn sample(&self, k: usize) -> Option<f64> {
+        let z = self.heights_m[k];
         (!z.is_nan()).then_some(z)
     }
 
@@ -441,14 +446,13 @@ impl Grid {
         let (c, r, fi, fj) = self.cell_of(i, j)?;
         // The cell's corners are samples: c + 1 < cols and r + 1 < rows.
         let nw_at = r * self.cols + c;
-        let sample = |k: usize| Some(self.heights_m[k]).filter(|z| !z.is_nan());
-        let nw = sample(nw_at)?;
-        let se = sample(nw_at + self.cols + 1)?;
+        let nw = self.sample(nw_at)?;
+        let se = self.sample(nw_at + self.cols + 1)?;
         if fi >= fj {
-            let ne = sample(nw_at + 1)?;
+            let ne = self.sample(nw_at + 1)?;
             Some(nw + fi * (ne - nw) + fj * (se - ne))
         } else {
-            let sw = sample(nw_at + self.cols)?;
+            let sw = self.sample(nw_at + self.cols)?;
             Some(nw + fj * (sw - nw) + fi * (se - sw))
         }
     }
