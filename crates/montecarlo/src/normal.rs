@@ -167,7 +167,7 @@ impl Bivariate {
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
 
     #[test]
@@ -179,7 +179,7 @@ mod tests {
 
     /// P(X > h, Y > k) by 4 000 Gauss-Legendre pieces of the conditional form
     /// integral over x > h of density(x) P(Y > k | x), the step at x = k / r included.
-    fn reference(h: f64, k: f64, r: f64) -> f64 {
+    pub(crate) fn reference(h: f64, k: f64, r: f64) -> f64 {
         let root = (1.0 - r * r).sqrt();
         let (lo, hi) = (h.max(-12.0), 12.0);
         let pieces = 4000;

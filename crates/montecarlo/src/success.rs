@@ -517,19 +517,11 @@ mod tests {
 
     #[test]
     fn the_bivariate_rectangle_matches_a_fine_integral_when_correlated() {
-        // The angle's density times the speed's conditional probability, by Simpson's rule on
-        // 20 000 steps over the clipped interval.
+        // P(a < A <= b, S <= s) = P(A > a, S <= s) - P(A > b, S <= s), each quadrant by the
+        // fine quadrature the quadrants are tested against.
         let fine = |(a, b): (f64, f64), s: f64, rho: f64| {
-            let root = (1.0 - rho * rho).sqrt();
-            let f = |z: f64| {
-                (-0.5 * z * z).exp() / std::f64::consts::TAU.sqrt() * phi((s - rho * z) / root)
-            };
-            let (a, b) = (a.max(-12.0), b.min(12.0));
-            let n = 20_000;
-            let h = (b - a) / f64::from(n);
-            let inner: f64 =
-                (1..n).map(|i| f(a + h * f64::from(i)) * if i % 2 == 1 { 4.0 } else { 2.0 }).sum();
-            (f(a) + f(b) + inner) * h / 3.0
+            let below = |h: f64| phi(-h) - crate::normal::tests::reference(h, s, rho);
+            below(a) - below(b)
         };
         for (cone, speed, rho) in [
             ((-1.5, 0.4), 0.3, 0.2),
