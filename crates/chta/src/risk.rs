@@ -171,6 +171,11 @@ pub fn plan_with_risk<M: SuccessModel>(
 /// one search: each is the plan [`plan_with_risk`] makes for that objective alone (the node
 /// set, the arcs and their refinement do not depend on the objective, only the choice does).
 ///
+/// The full model scores a candidate path hop by hop and gives it up once its product falls
+/// below the best so far (`Safest`) or the threshold (`MinSuccess`): it could not be chosen.
+/// So a hop the model cannot judge fails the plan only on a path still in the running. With
+/// the frontier every candidate is scored in full.
+///
 /// # Errors
 /// As [`plan_with_risk`].
 pub fn plan_with_risks<M: SuccessModel>(
@@ -182,15 +187,46 @@ pub fn plan_with_risks<M: SuccessModel>(
     (max_hops, with_frontier): (u64, bool),
     objectives: &[Objective],
 ) -> Result<Vec<Plan>, PlanError> {
+    plans(chain, (start, goal), options, model, (max_hops, with_frontier), objectives, true)
+}
+
+/// [`plan_with_risks`] scoring every candidate path in full, as earlier versions did: the
+/// reference that tests compare the giving up with.
+///
+/// # Errors
+/// As [`plan_with_risk`].
+pub fn plan_with_risks_in_full<M: SuccessModel>(
+    chain: &Chain,
+    start: Point2,
+    goal: Point2,
+    options: &Options,
+    model: &M,
+    (max_hops, with_frontier): (u64, bool),
+    objectives: &[Objective],
+) -> Result<Vec<Plan>, PlanError> {
+    plans(chain, (start, goal), options, model, (max_hops, with_frontier), objectives, false)
+}
+
+fn plans<M: SuccessModel>(
+    chain: &Chain,
+    (start, goal): (Point2, Point2),
+    options: &Options,
+    model: &M,
+    (max_hops, with_frontier): (u64, bool),
+    objectives: &[Objective],
+    give_up: bool,
+) -> Result<Vec<Plan>, PlanError> {
     let base = plan(chain, start, goal, options)?;
     if !base.is_feasible() {
         return Ok(vec![base; objectives.len()]);
     }
     let mut fewest = base.hops().len() as u64;
     let budget = max_hops.max(fewest);
-    // Paths of neighbouring counts share most hops: each is scored once.
+    // Paths of neighbouring counts share most hops: each is scored once. A path is scored hop
+    // by hop and given up (`None`) once its product falls below `floor`: each probability is
+    // at most 1, so its later hops can only lower it.
     let memo = std::cell::RefCell::new(std::collections::HashMap::new());
-    let scored = |mut hops: Vec<Hop>| -> Result<Scored, PlanError> {
+    let scored_above = |mut hops: Vec<Hop>, floor: f64| -> Result<Option<Scored>, PlanError> {
         let mut product = 1.0;
         for h in &mut hops {
             let c = h.candidate();
@@ -214,9 +250,18 @@ pub fn plan_with_risks<M: SuccessModel>(
             };
             h.success_probability = Some(p);
             product *= p;
+            if product < floor {
+                return Ok(None);
+            }
         }
-        Ok(Scored { hops_count: hops.len() as u64, product, hops })
+        Ok(Some(Scored { hops_count: hops.len() as u64, product, hops }))
     };
+    let scored = |hops: Vec<Hop>| -> Result<Scored, PlanError> {
+        scored_above(hops, 0.0)?
+            .ok_or_else(|| PlanError::Inconsistent("a path given up without a floor".to_owned()))
+    };
+    // The frontier reports every count's product: no path is given up for it.
+    let floor = |f: f64| if give_up && !with_frontier { f } else { 0.0 };
     let needs_search =
         with_frontier || objectives.iter().any(|o| !matches!(o, Objective::FewestHops));
     let search = if needs_search && fewest > 0 {
@@ -267,22 +312,43 @@ pub fn plan_with_risks<M: SuccessModel>(
                         paths[b].2.total_cmp(&paths[a].2).then(paths[a].0.cmp(&paths[b].0))
                     });
                     let top = order.first().map_or(0.0, |&i| paths[i].2);
-                    chosen.extend(
-                        order
-                            .into_iter()
-                            .filter(|&i| paths[i].2 >= top - SAFEST_BAND)
-                            .take(SAFEST_RESCORED),
-                    );
+                    // The best by the quick estimate first: a path that falls below the best
+                    // product so far cannot be the safest (nor tie with it), and is given up.
+                    for i in order
+                        .into_iter()
+                        .filter(|&i| paths[i].2 >= top - SAFEST_BAND)
+                        .take(SAFEST_RESCORED)
+                    {
+                        let best = found.iter().map(|f| f.product).fold(0.0, f64::max);
+                        if let Some(s) =
+                            scored_above(build(graph, arcs, &paths[i].1)?, floor(best))?
+                        {
+                            found.push(s);
+                        }
+                        done[i] = true;
+                    }
                 }
                 Objective::MinSuccess(p) => {
-                    // Counts in increasing order until one reaches the threshold.
+                    // Counts in increasing order until one reaches the threshold. A path that
+                    // falls below it on the way is given up, and scored in full only when none
+                    // reaches it (the best found is then reported).
+                    let (mut reached, mut given_up) = (false, Vec::new());
                     for (i, path) in paths.iter().enumerate() {
-                        let s = scored(build(graph, arcs, &path.1)?)?;
-                        let reached = s.product >= p;
+                        let Some(s) = scored_above(build(graph, arcs, &path.1)?, floor(p))? else {
+                            given_up.push(i);
+                            continue;
+                        };
+                        reached = s.product >= p;
                         found.push(s);
                         done[i] = true;
                         if reached {
                             break;
+                        }
+                    }
+                    if !reached {
+                        for i in given_up {
+                            found.push(scored(build(graph, arcs, &paths[i].1)?)?);
+                            done[i] = true;
                         }
                     }
                 }
