@@ -406,6 +406,10 @@ pub(crate) fn write(
             .map_err(|source| RecordError::Io { path: tmp.to_owned(), source })?;
         let mut w = mcap::WriteOptions::new()
             .compression(Some(mcap::Compression::Zstd))
+            // Level 1, not the default 3: on the Mars main job's recording 0.2 G fewer
+            // instructions (of 2.2 G for both recordings) and a smaller file (4.93 MB against
+            // 5.46 MB).
+            .compression_level(1)
             // One thread: the same bytes on every machine.
             .compression_threads(0)
             .profile("")
