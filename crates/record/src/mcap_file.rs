@@ -175,6 +175,17 @@ impl Outbox {
     }
 }
 
+/// One open-loop landing of `/saltus/montecarlo/landing`, a typed message: there are tens of
+/// thousands. Its fields in the order of the other messages' keys (`json!` sorts them).
+#[derive(Serialize)]
+struct Landing {
+    error_m: f64,
+    failure: Option<String>,
+    hop: usize,
+    point_m: Vector3,
+    run: usize,
+}
+
 fn scene(entities: Vec<SceneEntity>) -> SceneUpdate {
     SceneUpdate { deletions: Unused, entities }
 }
@@ -358,17 +369,14 @@ fn collect(m: &RecordedMission<'_>, s: &Scene) -> Result<Outbox, RecordError> {
         );
         out.push(landed_s, 0, &scene(vec![cloud]))?;
         for t in r.open_loop.contacts.get(i).into_iter().flatten() {
-            out.push(
-                landed_s,
-                4,
-                &json!({
-                    "hop": hop,
-                    "run": t.run,
-                    "point_m": v(crate::scene::shift(t.point, s.origin)),
-                    "error_m": t.error_m,
-                    "failure": t.failure.map(|f| f.to_string()),
-                }),
-            )?;
+            let landing = Landing {
+                error_m: t.error_m,
+                failure: t.failure.map(|f| f.to_string()),
+                hop,
+                point_m: vec3(crate::scene::shift(t.point, s.origin)),
+                run: t.run,
+            };
+            out.push(landed_s, 4, &landing)?;
         }
         if let Some(l) = r.open_loop.landings.get(i) {
             let failures = replay.failures.get(i).cloned().unwrap_or_default();
