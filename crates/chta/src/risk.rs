@@ -190,23 +190,8 @@ pub fn plan_with_risks<M: SuccessModel>(
     plans(chain, (start, goal), options, model, (max_hops, with_frontier), objectives, true)
 }
 
-/// [`plan_with_risks`] scoring every candidate path in full, as earlier versions did: the
-/// reference that tests compare the giving up with.
-///
-/// # Errors
-/// As [`plan_with_risk`].
-pub fn plan_with_risks_in_full<M: SuccessModel>(
-    chain: &Chain,
-    start: Point2,
-    goal: Point2,
-    options: &Options,
-    model: &M,
-    (max_hops, with_frontier): (u64, bool),
-    objectives: &[Objective],
-) -> Result<Vec<Plan>, PlanError> {
-    plans(chain, (start, goal), options, model, (max_hops, with_frontier), objectives, false)
-}
-
+/// [`plan_with_risks`]; with `give_up` false every candidate path is scored in full, as
+/// earlier versions did (the reference of the tests).
 fn plans<M: SuccessModel>(
     chain: &Chain,
     (start, goal): (Point2, Point2),
@@ -662,4 +647,105 @@ fn build<G>(graph: &HopGraph<'_>, arcs: &[Arc<G>], path: &[usize]) -> Result<Vec
                 })
         })
         .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used, reason = "a failing test should stop loudly")]
+
+    use proptest::prelude::*;
+    use saltus_geom::{Chain, Cone, HopLimits, Point2, SegmentLimits};
+
+    use super::{Candidate, Objective, SuccessModel, plans};
+    use crate::{Options, Resolution, plan};
+
+    /// Success by landing place, hop length and take-off place: shorter hops are safer, so
+    /// more hops can pay, and the quick estimate does not see the take-off, so it ranks the
+    /// paths otherwise than the full model does.
+    struct Skewed {
+        landing_phase: f64,
+        takeoff_phase: f64,
+    }
+
+    impl SuccessModel for Skewed {
+        type Ground = ();
+        fn ground(&self, _: Point2) -> [(); 2] {
+            [(); 2]
+        }
+        fn quick(&self, hop: &Candidate, (): &()) -> f64 {
+            let dx = hop.landing.x - hop.takeoff.x;
+            (0.8 + 0.19 * (0.37 * hop.landing.x + self.landing_phase).sin())
+                * (-0.02 * dx * dx).exp()
+        }
+        type Error = std::convert::Infallible;
+        fn success(&self, hop: &Candidate) -> Result<f64, Self::Error> {
+            let takeoff = 0.85 + 0.15 * (0.23 * hop.takeoff.x + self.takeoff_phase).sin();
+            Ok(self.quick(hop, &()) * takeoff)
+        }
+    }
+
+    /// Gentle chains of 4 to 10 segments under wide cones, with their first and last vertex:
+    /// mostly several hops, with room for more.
+    fn arb_gentle() -> impl Strategy<Value = (Chain, Point2, Point2)> {
+        let segment = (1.5..6.0f64, -15.0..15.0f64, 0.0..10.0f64);
+        prop::collection::vec(segment, 4..=10).prop_map(|segments| {
+            let deg = f64::to_radians;
+            let mut vertices = vec![Point2::new(0.0, 0.0)];
+            let mut limits = Vec::new();
+            for (dx, slope, drop) in segments {
+                let last = vertices[vertices.len() - 1];
+                vertices.push(Point2::new(last.x + dx, last.z + dx * deg(slope).tan()));
+                let landing = slope - 90.0 - drop;
+                let forward = HopLimits {
+                    takeoff: Cone::new(deg(slope + 40.0), deg(slope + 85.0)).unwrap(),
+                    max_takeoff_speed: 6.0,
+                    landing: Cone::new(deg(landing), deg(landing + 60.0)).unwrap(),
+                    max_landing_speed: 6.0,
+                };
+                limits.push(SegmentLimits { forward, reverse: None });
+            }
+            let (start, goal) = (vertices[0], vertices[vertices.len() - 1]);
+            (Chain::new(3.711, 0.02, vertices, limits).unwrap(), start, goal)
+        })
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(200))]
+
+        /// Giving up on a path once its product falls below the best so far (`Safest`) or the
+        /// threshold (`MinSuccess`) chooses the plans that scoring every path in full chooses.
+        #[test]
+        fn giving_up_on_paths_changes_no_choice(
+            (chain, start, goal) in arb_gentle(),
+            landing_phase in 0.0f64..6.0,
+            takeoff_phase in 0.0f64..6.0,
+        ) {
+            let model = Skewed { landing_phase, takeoff_phase };
+            let options = Options { resolution: Resolution::Fixed(2), ..Options::default() };
+            let base = plan(&chain, start, goal, &options).unwrap();
+            prop_assume!(base.is_feasible());
+            let budget = base.hops().len() as u64 + 3;
+            let run = |objectives: &[Objective], frontier: bool, give_up: bool| {
+                let ends = (start, goal);
+                plans(&chain, ends, &options, &model, (budget, frontier), objectives, give_up)
+                    .unwrap()
+            };
+            // Thresholds at, between and above the frontier's points.
+            let with_frontier = run(&[Objective::Safest], true, true);
+            let points: Vec<f64> = with_frontier[0].risk.as_ref().unwrap().frontier.iter()
+                .map(|f| f.predicted_success).collect();
+            let mut objectives = vec![Objective::Safest, Objective::FewestHops];
+            for w in points.windows(2) {
+                objectives.push(Objective::MinSuccess(w[1]));
+                objectives.push(Objective::MinSuccess(0.5 * (w[0] + w[1])));
+            }
+            let top = points.iter().copied().fold(0.0, f64::max);
+            objectives.push(Objective::MinSuccess(top + 1e-9));
+            let given_up = run(&objectives, false, true);
+            let in_full = run(&objectives, false, false);
+            for ((objective, a), b) in objectives.iter().zip(&given_up).zip(&in_full) {
+                prop_assert_eq!(a, b, "{:?}", objective);
+            }
+        }
+    }
 }

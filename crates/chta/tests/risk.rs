@@ -1,7 +1,7 @@
 //! The risk-aware search against a brute force: with a model whose success depends only on
 //! where a hop lands (so the angle cannot matter), the best path of every hop count is the best
 //! product over all node paths of that count; every hop passes the independent checker; the
-//! objectives pick as documented; giving up on paths while scoring them changes no choice.
+//! objectives pick as documented.
 
 #![allow(clippy::unwrap_used, reason = "a failing test should stop loudly")]
 
@@ -10,11 +10,10 @@ mod support;
 use proptest::prelude::*;
 use saltus_chta::risk::{
     Candidate, Objective, RiskOptions, SuccessModel, plan_with_risk, plan_with_risks,
-    plan_with_risks_in_full,
 };
 use saltus_chta::{HopGraph, Options, Outcome, Resolution, plan};
-use saltus_geom::{Chain, Point2, SegmentLimits};
-use support::{Mission, RelativeLimits, arb_mission, verify};
+use saltus_geom::Point2;
+use support::{arb_mission, verify};
 
 /// Success by landing place: a smooth bump of safety in x, the same for the quick estimate.
 struct ByLanding {
@@ -39,62 +38,6 @@ impl SuccessModel for ByLanding {
     fn success(&self, hop: &Candidate) -> Result<f64, Self::Error> {
         Ok(self.p(hop.landing))
     }
-}
-
-/// Success by landing place, hop length and take-off place: shorter hops are safer, so more
-/// hops can pay, and the quick estimate does not see the take-off, so it ranks the paths
-/// otherwise than the full model does.
-struct Skewed {
-    landing: ByLanding,
-    phase: f64,
-}
-
-impl Skewed {
-    fn quick(&self, hop: &Candidate) -> f64 {
-        let dx = hop.landing.x - hop.takeoff.x;
-        self.landing.p(hop.landing) * (-0.02 * dx * dx).exp()
-    }
-}
-
-impl SuccessModel for Skewed {
-    type Ground = ();
-    fn ground(&self, _: Point2) -> [(); 2] {
-        [(); 2]
-    }
-    fn quick(&self, hop: &Candidate, (): &()) -> f64 {
-        Skewed::quick(self, hop)
-    }
-    type Error = std::convert::Infallible;
-    fn success(&self, hop: &Candidate) -> Result<f64, Self::Error> {
-        let takeoff = 0.85 + 0.15 * (0.23 * hop.takeoff.x + self.phase).sin();
-        Ok(Skewed::quick(self, hop) * takeoff)
-    }
-}
-
-/// Gentle chains of 4 to 10 segments under wide cones, from the first vertex to the last:
-/// mostly several hops, with room for more.
-fn arb_gentle() -> impl Strategy<Value = Mission> {
-    let segment = (1.5..6.0f64, -15.0..15.0f64, 0.0..10.0f64);
-    prop::collection::vec(segment, 4..=10).prop_map(|segments| {
-        let mut vertices = vec![Point2::new(0.0, 0.0)];
-        let mut limits = Vec::new();
-        for (dx, slope, drop) in segments {
-            let last = vertices[vertices.len() - 1];
-            vertices.push(Point2::new(last.x + dx, last.z + dx * slope.to_radians().tan()));
-            let l = RelativeLimits {
-                takeoff_offset_deg: 40.0,
-                takeoff_width_deg: 45.0,
-                landing_drop_deg: drop,
-                landing_width_deg: 60.0,
-                max_takeoff_speed: 6.0,
-                max_landing_speed: 6.0,
-            };
-            limits.push(SegmentLimits { forward: l.forward(slope), reverse: None });
-        }
-        let (start, goal) = (vertices[0], vertices[vertices.len() - 1]);
-        let chain = Chain::new(3.711, 0.02, vertices, limits).unwrap();
-        Mission { chain, start, goal, k: 2 }
-    })
 }
 
 fn options() -> Options {
@@ -214,44 +157,6 @@ proptest! {
             let alone = RiskOptions { objective, ..risk };
             let single = plan_with_risk(&chain, m.start, m.goal, &options(), &model, &alone);
             prop_assert_eq!(joint, &single.unwrap(), "{:?}", objective);
-        }
-    }
-
-    /// Giving up on a path once its product falls below the best so far (`Safest`) or the
-    /// threshold (`MinSuccess`) chooses the plans that scoring every path in full chooses.
-    #[test]
-    fn giving_up_on_paths_changes_no_choice(
-        m in arb_gentle(),
-        phase in 0.0f64..6.0,
-        skew in 0.0f64..6.0,
-    ) {
-        let model = Skewed { landing: ByLanding { phase }, phase: skew };
-        let options = Options { resolution: Resolution::Fixed(2), ..Options::default() };
-        let base = plan(&m.chain, m.start, m.goal, &options).unwrap();
-        prop_assume!(base.is_feasible());
-        let budget = (base.hops().len() as u64 + 3, false);
-        let args = (&m.chain, m.start, m.goal, &options, &model);
-        // Thresholds at, between and above the frontier's points.
-        let with_frontier = plan_with_risks(
-            args.0, args.1, args.2, args.3, args.4, (budget.0, true), &[Objective::Safest],
-        )
-        .unwrap();
-        let points: Vec<f64> = with_frontier[0].risk.as_ref().unwrap().frontier.iter()
-            .map(|f| f.predicted_success).collect();
-        let mut objectives = vec![Objective::Safest, Objective::FewestHops];
-        for w in points.windows(2) {
-            objectives.push(Objective::MinSuccess(w[1]));
-            objectives.push(Objective::MinSuccess(0.5 * (w[0] + w[1])));
-        }
-        let top = points.iter().copied().fold(0.0, f64::max);
-        objectives.push(Objective::MinSuccess(top + 1e-9));
-        let given_up =
-            plan_with_risks(args.0, args.1, args.2, args.3, args.4, budget, &objectives).unwrap();
-        let in_full =
-            plan_with_risks_in_full(args.0, args.1, args.2, args.3, args.4, budget, &objectives)
-                .unwrap();
-        for ((objective, a), b) in objectives.iter().zip(&given_up).zip(&in_full) {
-            prop_assert_eq!(a, b, "{:?}", objective);
         }
     }
 }

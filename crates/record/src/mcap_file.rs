@@ -175,8 +175,9 @@ impl Outbox {
     }
 }
 
-/// One open-loop landing of `/saltus/montecarlo/landing`, a typed message: there are tens of
-/// thousands. Its fields in the order of the other messages' keys (`json!` sorts them).
+/// One open-loop landing of `/saltus/montecarlo/landing`, typed rather than a `json!` map:
+/// there are tens of thousands. Its fields are in alphabetical order, as the other messages'
+/// `json!` maps write their keys.
 #[derive(Serialize)]
 struct Landing {
     error_m: f64,
