@@ -632,6 +632,41 @@ impl<'c> HopGraph<'c> {
         Some((direction, solution, segments))
     }
 
+    /// [`HopGraph::single_hop`] from node `a` to each other node that `keep` accepts, in
+    /// increasing order of that node, each as (node, direction, solution, segments). The
+    /// vertices between are cleared as their upper hull (the arc is concave), grown outward
+    /// from `a` once for all of them, as the search grows it.
+    pub(crate) fn single_hops_from(
+        &self,
+        a: usize,
+        keep: impl Fn(usize) -> bool,
+    ) -> Vec<(usize, Direction, HopSolution, (usize, usize))> {
+        let node = &self.nodes[a];
+        let one = |b: usize, between: &mut Between<'_>, outward: Direction| {
+            let direction = Direction::between(node.point, self.nodes[b].point)?;
+            // The hull grows along the chain; a node on the other side of `a` in x (where
+            // the chain folds back) takes the vertices between as they are.
+            let solved = if direction == outward {
+                self.single_over(a, b, direction, between.lazily(&self.nodes[b]), None)
+            } else {
+                self.single_over(a, b, direction, self.between(a, b, direction), None)
+            };
+            solved.ok().map(|(solution, segments)| (b, direction, solution, segments))
+        };
+        let vertices = self.chain.vertices();
+        let mut hops = Vec::new();
+        let mut between = Between::new(vertices, node, Direction::Reverse);
+        for b in (0..a).rev().filter(|&b| keep(b)) {
+            hops.extend(one(b, &mut between, Direction::Reverse));
+        }
+        hops.reverse();
+        let mut between = Between::new(vertices, node, Direction::Forward);
+        for b in (a + 1..self.nodes.len()).filter(|&b| keep(b)) {
+            hops.extend(one(b, &mut between, Direction::Forward));
+        }
+        hops
+    }
+
     fn single_over(
         &self,
         a: usize,
@@ -981,8 +1016,62 @@ impl<'c> HopGraph<'c> {
 #[cfg(test)]
 mod tests {
     use rand::{Rng as _, SeedableRng as _};
+    use saltus_geom::{Chain, ChainPlace, Cone, HopLimits, Point2, SegmentLimits};
 
-    use super::Open;
+    use super::{HopGraph, Open};
+    use crate::{Split, Tolerances};
+
+    /// The single hops from a node, cleared over the hull grown outward, are the ones found
+    /// pair by pair over every vertex between: the same nodes, the same solutions to the bit.
+    /// Bumpy chains (slopes to 70 deg, so clearance binds), reverse limits on some segments.
+    #[test]
+    fn single_hops_from_a_node_are_its_single_hops() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+        let deg = f64::to_radians;
+        let (mut pairs, mut found) = (0, 0);
+        for _ in 0..150 {
+            let n = rng.random_range(2..14);
+            let mut vertices = vec![Point2::new(0.0, 0.0)];
+            let mut limits = Vec::new();
+            for _ in 0..n {
+                let last = vertices[vertices.len() - 1];
+                let (dx, slope) = (rng.random_range(0.3..4.0), rng.random_range(-70.0..70.0));
+                vertices.push(Point2::new(last.x + dx, last.z + dx * deg(slope).tan()));
+                let lo = slope + rng.random_range(0.0..50.0);
+                let land = slope - 90.0 - rng.random_range(-20.0..20.0);
+                let forward = HopLimits {
+                    takeoff: Cone::new(deg(lo), deg(lo + rng.random_range(5.0..80.0))).unwrap(),
+                    max_takeoff_speed: rng.random_range(2.0..10.0),
+                    landing: Cone::new(deg(land), deg(land + rng.random_range(5.0..70.0))).unwrap(),
+                    max_landing_speed: rng.random_range(2.0..10.0),
+                };
+                let reverse = rng.random_bool(0.5).then(|| HopLimits {
+                    takeoff: Cone::new(deg(180.0 - lo - 60.0), deg(180.0 - lo)).unwrap(),
+                    landing: Cone::new(deg(-180.0 - land), deg(-120.0 - land)).unwrap(),
+                    ..forward
+                });
+                limits.push(SegmentLimits { forward, reverse });
+            }
+            let chain = Chain::new(3.711, 0.03, vertices, limits).unwrap();
+            let k = rng.random_range(0..4);
+            let (s, g) = (ChainPlace::Vertex(0), ChainPlace::Vertex(n));
+            let graph = HopGraph::new(&chain, k, s, g, Split::Equal, Tolerances::default());
+            let nodes = graph.nodes().len();
+            for a in 0..nodes {
+                let keep = |b: usize| b % 3 != a % 3 || b.is_multiple_of(2);
+                let from: Vec<_> = graph.single_hops_from(a, keep);
+                let pairwise: Vec<_> = (0..nodes)
+                    .filter(|&b| b != a && keep(b))
+                    .filter_map(|b| graph.single_hop(a, b).map(|(d, h, segs)| (b, d, h, segs)))
+                    .collect();
+                assert_eq!(from, pairwise, "from node {a} of {nodes}");
+                pairs += (0..nodes).filter(|&b| b != a && keep(b)).count();
+                found += from.len();
+            }
+        }
+        // Enough hops exist, and enough are refused, for the comparison to mean something.
+        assert!(found > 2_000 && pairs > 2 * found, "{found} hops of {pairs} pairs");
+    }
 
     /// The open set's runs lead to the same nodes as a scan of the nodes not yet closed.
     #[test]

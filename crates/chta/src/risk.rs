@@ -448,11 +448,8 @@ fn arcs<M: SuccessModel>(graph: &HopGraph<'_>, model: &M) -> Vec<Arc<M::Ground>>
     let mut grounds: Vec<Option<[M::Ground; 2]>> = vec![None; nodes.len()];
     let mut out = Vec::new();
     for a in 0..nodes.len() {
-        for b in 0..nodes.len() {
-            if a == b || (nodes[a].point.x - nodes[b].point.x).abs() > reach {
-                continue;
-            }
-            let Some((direction, solution, segments)) = graph.single_hop(a, b) else { continue };
+        let within = |b: usize| (nodes[a].point.x - nodes[b].point.x).abs() <= reach;
+        for (b, direction, solution, segments) in graph.single_hops_from(a, within) {
             let slot = usize::from(direction == Direction::Reverse);
             let ground = grounds[b].get_or_insert_with(|| model.ground(nodes[b].point))[slot];
             let mut arc = Arc {
