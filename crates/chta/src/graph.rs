@@ -642,27 +642,24 @@ impl<'c> HopGraph<'c> {
         keep: impl Fn(usize) -> bool,
     ) -> Vec<(usize, Direction, HopSolution, (usize, usize))> {
         let node = &self.nodes[a];
-        let one = |b: usize, between: &mut Between<'_>, outward: Direction| {
+        // Nodes go along the chain, whose x strictly increases: a node before `a` is behind
+        // it and one after it ahead (or on it: no hop), as the hull of each pass grows.
+        let one = |b: usize, between: &mut Between<'_>| {
             let direction = Direction::between(node.point, self.nodes[b].point)?;
-            // The hull grows along the chain; a node on the other side of `a` in x (where
-            // the chain folds back) takes the vertices between as they are.
-            let solved = if direction == outward {
-                self.single_over(a, b, direction, between.lazily(&self.nodes[b]), None)
-            } else {
-                self.single_over(a, b, direction, self.between(a, b, direction), None)
-            };
-            solved.ok().map(|(solution, segments)| (b, direction, solution, segments))
+            let obstacles = between.lazily(&self.nodes[b]);
+            let (solution, segments) = self.single_over(a, b, direction, obstacles, None).ok()?;
+            Some((b, direction, solution, segments))
         };
         let vertices = self.chain.vertices();
         let mut hops = Vec::new();
         let mut between = Between::new(vertices, node, Direction::Reverse);
         for b in (0..a).rev().filter(|&b| keep(b)) {
-            hops.extend(one(b, &mut between, Direction::Reverse));
+            hops.extend(one(b, &mut between));
         }
         hops.reverse();
         let mut between = Between::new(vertices, node, Direction::Forward);
         for b in (a + 1..self.nodes.len()).filter(|&b| keep(b)) {
-            hops.extend(one(b, &mut between, Direction::Forward));
+            hops.extend(one(b, &mut between));
         }
         hops
     }
