@@ -186,9 +186,10 @@ pub(crate) fn to_frame(p: Point2, direction: Direction) -> Point2 {
     }
 }
 
-/// The horizontal reach of the longest hop any limits of `chain` allow, m: the bound the
-/// search prunes with, max(vt^2, vl^2) / g over every segment and direction, padded by the
-/// length tolerance.
+/// The horizontal reach of the longest hop any limits of `chain` allow, m: the bound of the
+/// search's hops still needed, max(vt^2, vl^2) / g over every segment and direction, padded
+/// by the length tolerance. Each node's scan stops at its own, shorter reach
+/// ([`PreparedLimits::takeoff_reach_m`]).
 #[must_use]
 pub(crate) fn max_reach_m(chain: &Chain, tol: &Tolerances) -> f64 {
     let v = chain
@@ -737,10 +738,14 @@ impl<'c> HopGraph<'c> {
         self.max_reach_m
     }
 
+    /// How far in x a single hop from `node` may reach in `direction`
+    /// ([`PreparedLimits::takeoff_reach_m`] with the chain's largest landing speed), m;
+    /// `None` when no limits there allow a take-off that way.
     fn reach_m(&self, node: usize, direction: Direction) -> Option<f64> {
-        let (_, l) = self.chain.takeoff_limits(self.nodes[node].place, direction)?;
-        let v = l.max_takeoff_speed.max(self.max_landing_speed[slot(direction)]);
-        Some(v * v / self.chain.gravity() * (1.0 + 1e-12) + self.tol.length_m)
+        let (segment, _) = self.chain.takeoff_limits(self.nodes[node].place, direction)?;
+        let limits = self.frame_limits(segment, direction)?;
+        let vl = self.max_landing_speed[slot(direction)];
+        Some(limits.takeoff_reach_m(vl, self.chain.gravity()) + self.tol.length_m)
     }
 
     /// The path with the fewest hops, then the least sum of take-off speeds: A* from the start

@@ -5,7 +5,7 @@
 //! [`crate::graph`]. Everything is algebraic in t = tan(theta) on (-pi/2, pi/2), which is
 //! monotone there: no trigonometry in the hot path, and +-infinity stands for +-90 deg.
 
-use std::f64::consts::FRAC_PI_2;
+use std::f64::consts::{FRAC_1_SQRT_2, FRAC_PI_2};
 
 use saltus_geom::{HopEnd, HopLimits, Point2};
 
@@ -256,6 +256,9 @@ pub struct PreparedLimits {
     pub limits: HopLimits,
     takeoff_tan: Option<(f64, f64)>,
     landing_tan: Option<(f64, f64)>,
+    /// Over the take-off cone's part in the forward half-plane, the largest sin(2 theta) and
+    /// cos(theta), for [`PreparedLimits::takeoff_reach_m`].
+    takeoff_extent: Option<(f64, f64)>,
 }
 
 impl PreparedLimits {
@@ -265,7 +268,20 @@ impl PreparedLimits {
         let clip = |c: &saltus_geom::Cone| {
             c.clip_to(-FRAC_PI_2, FRAC_PI_2).map(|(a, b)| (tan_of(a), tan_of(b)))
         };
-        Self { takeoff_tan: clip(&limits.takeoff), landing_tan: clip(&limits.landing), limits }
+        let takeoff_tan = clip(&limits.takeoff);
+        // From the tangents, which rise with the angle on [-90, 90] deg:
+        // sin(2 theta) = 2 t / (1 + t^2) and cos(theta) = 1 / sqrt(1 + t^2), both 0 at +-90 deg.
+        let takeoff_extent = takeoff_tan.map(|(a, b)| {
+            let within = |t: f64| a <= t && t <= b;
+            let of = |t: f64, f: fn(f64) -> f64| if t.is_finite() { f(t) } else { 0.0 };
+            let sin_2 = |t: f64| of(t, |t| 2.0 * t / (1.0 + t * t));
+            let cos = |t: f64| of(t, |t| 1.0 / (1.0 + t * t).sqrt());
+            (
+                if within(1.0) { 1.0 } else { sin_2(a).max(sin_2(b)) },
+                if within(0.0) { 1.0 } else { cos(a).max(cos(b)) },
+            )
+        });
+        Self { takeoff_tan, landing_tan: clip(&limits.landing), takeoff_extent, limits }
     }
 
     /// The take-off cone's part in the forward half-plane as tan of its ends, `None` when it
@@ -280,6 +296,29 @@ impl PreparedLimits {
     #[must_use]
     pub(crate) fn landing_tan(&self) -> Option<(f64, f64)> {
         self.landing_tan
+    }
+
+    /// How far in x, m, any single hop taking off with these limits can reach when no landing
+    /// allows more than `max_landing_speed`: an upper bound, padded by a relative 1e-9 for
+    /// rounding.
+    ///
+    /// A hop leaving at speed v <= vt and angle theta in the take-off cone (its part in the
+    /// forward half-plane, [a, b]) keeps its horizontal speed vx = v cos(theta) and lands with
+    /// a vertical speed of at most sqrt(vl^2 - vx^2) downward, so it flies at most
+    /// (v sin(theta) + sqrt(vl^2 - vx^2)) / g and covers
+    /// dx <= (v^2 sin(2 theta) / 2 + vx sqrt(vl^2 - vx^2)) / g. Each term is bounded on its
+    /// own: the first by vt^2 max(0, max sin(2 theta)) / 2, the second, which grows with vx up
+    /// to vl / sqrt(2), at vx = min(vt max cos(theta), vl / sqrt(2)). With the cone open from
+    /// 0 to 45 deg this is (vt^2 + vl^2) / 2g, below max(vt, vl)^2 / g; a steep cone (on a
+    /// slope) reaches much less.
+    #[must_use]
+    pub(crate) fn takeoff_reach_m(&self, max_landing_speed: f64, gravity: f64) -> f64 {
+        let Some((sin_2, cos)) = self.takeoff_extent else { return 0.0 };
+        let (vt, vl) = (self.limits.max_takeoff_speed, max_landing_speed);
+        let vx = (vt * cos).min(vl * FRAC_1_SQRT_2);
+        let climb = 0.5 * vt * vt * sin_2.max(0.0);
+        let descent = vx * (vl * vl - vx * vx).max(0.0).sqrt();
+        (climb + descent) / gravity * (1.0 + 1e-9)
     }
 }
 
@@ -662,6 +701,8 @@ pub fn along_segment(
 mod tests {
     #![allow(clippy::unwrap_used, reason = "a failing test should stop loudly")]
 
+    use std::f64::consts::FRAC_PI_2;
+
     use rand::{Rng as _, SeedableRng as _};
     use saltus_geom::{Cone, HopLimits, Point2};
 
@@ -710,5 +751,61 @@ mod tests {
             }
         }
         assert!(bounded > 5_000 && beyond > 5_000, "{bounded} solved, {beyond} beyond");
+    }
+
+    /// No solved single hop reaches farther in x than its take-off limits'
+    /// `takeoff_reach_m` at the landing's speed bound, and hops flown at the take-off speed
+    /// bound come close to it: the bound the search stops its scan at loses no hop, and is
+    /// not loose. The hops are points of arcs flown within both cones and speed bounds, at
+    /// every cone the existing test draws, on flat ground and over drops.
+    #[test]
+    fn no_single_hop_reaches_past_its_takeoff_reach() {
+        let mut rng = rand_chacha::ChaCha12Rng::seed_from_u64(13);
+        let tol = Tolerances::default();
+        let g = 3.71;
+        let open = Cone::new(-FRAC_PI_2 + 1e-3, FRAC_PI_2 - 1e-3).unwrap();
+        let (mut solved, mut near) = (0, 0);
+        for _ in 0..200_000 {
+            let a = rng.random_range(-2.5..2.0);
+            let takeoff_cone = Cone::new(a, a + rng.random_range(0.01..2.0)).unwrap();
+            let Some((lo, hi)) = takeoff_cone.clip_to(-FRAC_PI_2, FRAC_PI_2) else { continue };
+            let (vt, vl) = (rng.random_range(1.0..8.0), rng.random_range(1.0..8.0));
+            let limits = |takeoff: Cone, vt: f64, vl: f64| {
+                PreparedLimits::new(HopLimits {
+                    takeoff,
+                    max_takeoff_speed: vt,
+                    landing: open,
+                    max_landing_speed: vl,
+                })
+            };
+            let t = limits(takeoff_cone, vt, 8.0);
+            let l = limits(open, 8.0, vl);
+            // An arc leaving within the cone at most at vt, stopped before it lands faster
+            // than vl; mostly at the bound and late, where the reach is.
+            let theta = match rng.random_range(0..3) {
+                0 => lo,
+                1 => hi,
+                _ => rng.random_range(lo..=hi),
+            };
+            let v = vt * rng.random_range(0.95..=1.0);
+            let (vx, vz) = (v * theta.cos(), v * theta.sin());
+            if vx >= vl {
+                continue;
+            }
+            let flight_s = (vz + (vl * vl - vx * vx).sqrt()) / g;
+            let time_s = flight_s * rng.random_range(0.5..1.0_f64).powf(0.2);
+            let ends = (
+                Point2::new(0.0, 0.0),
+                Point2::new(vx * time_s, vz * time_s - 0.5 * g * time_s * time_s),
+            );
+            let reach = t.takeoff_reach_m(vl, g);
+            if let Ok(s) = solve_prepared(ends, (&t, &l), g, 0.05, [], &tol) {
+                solved += 1;
+                let dx = ends.1.x;
+                assert!(dx <= reach, "{ends:?} at {s:?} reaches {dx} m, past {reach} m");
+                near += usize::from(dx > 0.97 * reach);
+            }
+        }
+        assert!(solved > 50_000 && near > 500, "{solved} solved, {near} within 3 % of the reach");
     }
 }
