@@ -97,21 +97,19 @@ impl Cost {
     }
 }
 
-#[derive(PartialEq)]
-struct Queued(Cost, usize);
+/// A queued node by its key: (hops, then speed bits, then node index), compared as integers
+/// in reverse, as `BinaryHeap` is a max-heap. A speed sum is a sum of positive speeds from
+/// +0.0, never negative nor NaN, so its bits order as the speeds do.
+#[derive(Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
+struct Queued(std::cmp::Reverse<(u64, u64, usize)>);
 
-impl Eq for Queued {}
-
-impl Ord for Queued {
-    fn cmp(&self, other: &Self) -> Ordering {
-        // Reversed: BinaryHeap is a max-heap.
-        other.0.cmp_total(&self.0).then(other.1.cmp(&self.1))
+impl Queued {
+    fn new(key: Cost, node: usize) -> Self {
+        Self(std::cmp::Reverse((key.hops, key.speed_sum.to_bits(), node)))
     }
-}
 
-impl PartialOrd for Queued {
-    fn partial_cmp(&self, other: &Self) -> Option<Ordering> {
-        Some(self.cmp(other))
+    fn node(self) -> usize {
+        self.0.0.2
     }
 }
 
@@ -827,9 +825,9 @@ impl<'c> HopGraph<'c> {
         }
         best[self.start] = Cost { hops: 0, speed_sum: 0.0 };
         if to_goal[self.start] <= bound {
-            heap.push(Queued(Cost { hops: to_goal[self.start], speed_sum: 0.0 }, self.start));
+            heap.push(Queued::new(Cost { hops: to_goal[self.start], speed_sum: 0.0 }, self.start));
         }
-        while let Some(Queued(_, u)) = heap.pop() {
+        while let Some(u) = heap.pop().map(Queued::node) {
             if settled[u] {
                 continue;
             }
@@ -883,7 +881,7 @@ impl<'c> HopGraph<'c> {
                     if key <= bound && c.cmp_total(&best[v]) == Ordering::Less {
                         best[v] = c;
                         prev[v] = u;
-                        heap.push(Queued(Cost { hops: key, speed_sum: c.speed_sum }, v));
+                        heap.push(Queued::new(Cost { hops: key, speed_sum: c.speed_sum }, v));
                     }
                 }
             };
