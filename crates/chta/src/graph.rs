@@ -453,9 +453,17 @@ impl<'c> HopGraph<'c> {
         });
         let index_of = |end: usize| located.iter().position(|l| l.2[end]).unwrap_or(0);
         let (start, goal) = (index_of(0), index_of(1));
+        // The nodes go in x, so the vertices through and before each only grow: one sweep.
+        let (mut through, mut before) = (0, 0);
         let nodes: Vec<Node> = located
             .into_iter()
             .map(|(point, place, _)| {
+                while vertices.get(through).is_some_and(|v| v.x <= point.x + tol.length_m) {
+                    through += 1;
+                }
+                while vertices.get(before).is_some_and(|v| v.x < point.x - tol.length_m) {
+                    before += 1;
+                }
                 let (first_segment, last_segment) = match place {
                     ChainPlace::Vertex(i) => (i.saturating_sub(1), i.min(n_seg - 1)),
                     ChainPlace::OnSegment { segment, .. } => (segment, segment),
@@ -465,8 +473,8 @@ impl<'c> HopGraph<'c> {
                     point,
                     first_segment,
                     last_segment,
-                    vertices_through: vertices.partition_point(|v| v.x <= point.x + tol.length_m),
-                    vertices_before: vertices.partition_point(|v| v.x < point.x - tol.length_m),
+                    vertices_through: through,
+                    vertices_before: before,
                 }
             })
             .collect();
