@@ -118,22 +118,25 @@ impl Queued {
 struct FrameLimits([Option<PreparedLimits>; 2]);
 
 /// What the graphs of one chain share at every resolution: its segments' limits prepared in
-/// both frames (four tangents each), the largest landing speed in each direction and the
-/// longest reach. A plan builds it once for all its rounds and window passes.
+/// both frames (four tangents each), the reach of a hop from each, and the longest reach. A
+/// plan builds it once for all its rounds and window passes.
 #[derive(Clone, Debug)]
 pub(crate) struct ChainLimits<'c> {
     chain: &'c Chain,
     limits: Arc<[FrameLimits]>,
+    /// Per segment and direction, the reach of a single hop taking off with its limits
+    /// ([`PreparedLimits::takeoff_reach_m`] at the chain's largest landing speed, padded by the
+    /// length tolerance), m; 0 without limits.
+    reach_m: Arc<[[f64; 2]]>,
     /// Per segment, (horizontal extent, length), m.
     extents_m: Vec<(f64, f64)>,
-    max_landing_speed: [f64; 2],
     max_reach_m: f64,
     tol: Tolerances,
 }
 
 impl<'c> ChainLimits<'c> {
     pub(crate) fn new(chain: &'c Chain, tol: Tolerances) -> Self {
-        let limits = chain
+        let limits: Arc<[FrameLimits]> = chain
             .segments()
             .iter()
             .map(|s| {
@@ -153,14 +156,19 @@ impl<'c> ChainLimits<'c> {
         };
         let extents_m =
             chain.vertices().windows(2).map(|w| (w[1].x - w[0].x, w[1].distance(w[0]))).collect();
-        Self {
-            chain,
-            limits,
-            extents_m,
-            max_landing_speed: [max_landing(Direction::Forward), max_landing(Direction::Reverse)],
-            max_reach_m: max_reach_m(chain, &tol),
-            tol,
-        }
+        let max_landing_speed = [max_landing(Direction::Forward), max_landing(Direction::Reverse)];
+        let reach_m = limits
+            .iter()
+            .map(|l| {
+                [Direction::Forward, Direction::Reverse].map(|d| {
+                    let vl = max_landing_speed[slot(d)];
+                    l.0[slot(d)]
+                        .as_ref()
+                        .map_or(0.0, |p| p.takeoff_reach_m(vl, chain.gravity()) + tol.length_m)
+                })
+            })
+            .collect();
+        Self { chain, limits, reach_m, extents_m, max_reach_m: max_reach_m(chain, &tol), tol }
     }
 
     /// [`max_reach_m`] of the chain.
@@ -332,7 +340,8 @@ pub struct HopGraph<'c> {
     start: usize,
     goal: usize,
     limits: Arc<[FrameLimits]>,
-    max_landing_speed: [f64; 2],
+    /// [`ChainLimits`]'s reach per segment and direction.
+    reach_m: Arc<[[f64; 2]]>,
     /// [`max_reach_m`] of the chain, once.
     max_reach_m: f64,
     points_per_segment: usize,
@@ -484,7 +493,7 @@ impl<'c> HopGraph<'c> {
             start,
             goal,
             limits: Arc::clone(&prepared.limits),
-            max_landing_speed: prepared.max_landing_speed,
+            reach_m: Arc::clone(&prepared.reach_m),
             max_reach_m: prepared.max_reach_m,
             points_per_segment: k,
             extra_nodes: extra.len(),
@@ -749,9 +758,7 @@ impl<'c> HopGraph<'c> {
     /// `None` when no limits there allow a take-off that way.
     fn reach_m(&self, node: usize, direction: Direction) -> Option<f64> {
         let (segment, _) = self.chain.takeoff_limits(self.nodes[node].place, direction)?;
-        let limits = self.frame_limits(segment, direction)?;
-        let vl = self.max_landing_speed[slot(direction)];
-        Some(limits.takeoff_reach_m(vl, self.chain.gravity()) + self.tol.length_m)
+        Some(self.reach_m[segment][slot(direction)])
     }
 
     /// The path with the fewest hops, then the least sum of take-off speeds: A* from the start

@@ -256,9 +256,6 @@ pub struct PreparedLimits {
     pub limits: HopLimits,
     takeoff_tan: Option<(f64, f64)>,
     landing_tan: Option<(f64, f64)>,
-    /// Over the take-off cone's part in the forward half-plane, the largest sin(2 theta) and
-    /// cos(theta), for [`PreparedLimits::takeoff_reach_m`].
-    takeoff_extent: Option<(f64, f64)>,
 }
 
 impl PreparedLimits {
@@ -268,20 +265,7 @@ impl PreparedLimits {
         let clip = |c: &saltus_geom::Cone| {
             c.clip_to(-FRAC_PI_2, FRAC_PI_2).map(|(a, b)| (tan_of(a), tan_of(b)))
         };
-        let takeoff_tan = clip(&limits.takeoff);
-        // From the tangents, which rise with the angle on [-90, 90] deg:
-        // sin(2 theta) = 2 t / (1 + t^2) and cos(theta) = 1 / sqrt(1 + t^2), both 0 at +-90 deg.
-        let takeoff_extent = takeoff_tan.map(|(a, b)| {
-            let within = |t: f64| a <= t && t <= b;
-            let of = |t: f64, f: fn(f64) -> f64| if t.is_finite() { f(t) } else { 0.0 };
-            let sin_2 = |t: f64| of(t, |t| 2.0 * t / (1.0 + t * t));
-            let cos = |t: f64| of(t, |t| 1.0 / (1.0 + t * t).sqrt());
-            (
-                if within(1.0) { 1.0 } else { sin_2(a).max(sin_2(b)) },
-                if within(0.0) { 1.0 } else { cos(a).max(cos(b)) },
-            )
-        });
-        Self { takeoff_tan, landing_tan: clip(&limits.landing), takeoff_extent, limits }
+        Self { takeoff_tan: clip(&limits.takeoff), landing_tan: clip(&limits.landing), limits }
     }
 
     /// The take-off cone's part in the forward half-plane as tan of its ends, `None` when it
@@ -313,7 +297,15 @@ impl PreparedLimits {
     /// slope) reaches much less.
     #[must_use]
     pub(crate) fn takeoff_reach_m(&self, max_landing_speed: f64, gravity: f64) -> f64 {
-        let Some((sin_2, cos)) = self.takeoff_extent else { return 0.0 };
+        let Some((a, b)) = self.takeoff_tan else { return 0.0 };
+        // From the tangents, which rise with the angle on [-90, 90] deg:
+        // sin(2 theta) = 2 t / (1 + t^2) and cos(theta) = 1 / sqrt(1 + t^2), both 0 at +-90 deg.
+        let within = |t: f64| a <= t && t <= b;
+        let of = |t: f64, f: fn(f64) -> f64| if t.is_finite() { f(t) } else { 0.0 };
+        let sin_2 = |t: f64| of(t, |t| 2.0 * t / (1.0 + t * t));
+        let cos = |t: f64| of(t, |t| 1.0 / (1.0 + t * t).sqrt());
+        let sin_2 = if within(1.0) { 1.0 } else { sin_2(a).max(sin_2(b)) };
+        let cos = if within(0.0) { 1.0 } else { cos(a).max(cos(b)) };
         let (vt, vl) = (self.limits.max_takeoff_speed, max_landing_speed);
         let vx = (vt * cos).min(vl * FRAC_1_SQRT_2);
         let climb = 0.5 * vt * vt * sin_2.max(0.0);
