@@ -666,15 +666,20 @@ impl<'c> HopGraph<'c> {
             let (solution, segments) = self.single_over(a, b, direction, obstacles, None).ok()?;
             Some((b, direction, solution, segments))
         };
+        // Each pass stops at the node's reach that way: no single hop goes farther.
+        let reach = |direction| self.reach_m(a, direction).unwrap_or(f64::NEG_INFINITY);
+        let within = |b: usize, reach: f64| (self.nodes[b].point.x - node.point.x).abs() <= reach;
         let vertices = self.chain.vertices();
         let mut hops = Vec::new();
-        let mut between = Between::new(vertices, node, Direction::Reverse);
-        for b in (0..a).rev().filter(|&b| keep(b)) {
+        let (mut between, back) =
+            (Between::new(vertices, node, Direction::Reverse), reach(Direction::Reverse));
+        for b in (0..a).rev().take_while(|&b| within(b, back)).filter(|&b| keep(b)) {
             hops.extend(one(b, &mut between));
         }
         hops.reverse();
-        let mut between = Between::new(vertices, node, Direction::Forward);
-        for b in (a + 1..self.nodes.len()).filter(|&b| keep(b)) {
+        let (mut between, ahead) =
+            (Between::new(vertices, node, Direction::Forward), reach(Direction::Forward));
+        for b in (a + 1..self.nodes.len()).take_while(|&b| within(b, ahead)).filter(|&b| keep(b)) {
             hops.extend(one(b, &mut between));
         }
         hops
