@@ -648,14 +648,13 @@ impl<'c> HopGraph<'c> {
         Some((direction, solution, segments))
     }
 
-    /// [`HopGraph::single_hop`] from node `a` to each other node that `keep` accepts, in
-    /// increasing order of that node, each as (node, direction, solution, segments). The
-    /// vertices between are cleared as their upper hull (the arc is concave), grown outward
-    /// from `a` once for all of them, as the search grows it.
+    /// [`HopGraph::single_hop`] from node `a` to every other node, in increasing order of
+    /// that node, each as (node, direction, solution, segments). The vertices between are
+    /// cleared as their upper hull (the arc is concave), grown outward from `a` once for all
+    /// of them, as the search grows it.
     pub(crate) fn single_hops_from(
         &self,
         a: usize,
-        keep: impl Fn(usize) -> bool,
     ) -> Vec<(usize, Direction, HopSolution, (usize, usize))> {
         let node = &self.nodes[a];
         // Nodes go along the chain, whose x strictly increases: a node before `a` is behind
@@ -673,13 +672,13 @@ impl<'c> HopGraph<'c> {
         let mut hops = Vec::new();
         let (mut between, back) =
             (Between::new(vertices, node, Direction::Reverse), reach(Direction::Reverse));
-        for b in (0..a).rev().take_while(|&b| within(b, back)).filter(|&b| keep(b)) {
+        for b in (0..a).rev().take_while(|&b| within(b, back)) {
             hops.extend(one(b, &mut between));
         }
         hops.reverse();
         let (mut between, ahead) =
             (Between::new(vertices, node, Direction::Forward), reach(Direction::Forward));
-        for b in (a + 1..self.nodes.len()).take_while(|&b| within(b, ahead)).filter(|&b| keep(b)) {
+        for b in (a + 1..self.nodes.len()).take_while(|&b| within(b, ahead)) {
             hops.extend(one(b, &mut between));
         }
         hops
@@ -1078,14 +1077,13 @@ mod tests {
             let graph = HopGraph::new(&chain, k, s, g, Split::Equal, Tolerances::default());
             let nodes = graph.nodes().len();
             for a in 0..nodes {
-                let keep = |b: usize| b % 3 != a % 3 || b.is_multiple_of(2);
-                let from: Vec<_> = graph.single_hops_from(a, keep);
+                let from: Vec<_> = graph.single_hops_from(a);
                 let pairwise: Vec<_> = (0..nodes)
-                    .filter(|&b| b != a && keep(b))
+                    .filter(|&b| b != a)
                     .filter_map(|b| graph.single_hop(a, b).map(|(d, h, segs)| (b, d, h, segs)))
                     .collect();
                 assert_eq!(from, pairwise, "from node {a} of {nodes}");
-                pairs += (0..nodes).filter(|&b| b != a && keep(b)).count();
+                pairs += nodes - 1;
                 found += from.len();
             }
         }

@@ -444,12 +444,10 @@ fn risk_graph<'c>(
 /// interval by the quick estimate ([`refine`] finishes the ones a path uses).
 fn arcs<M: SuccessModel>(graph: &HopGraph<'_>, model: &M) -> Vec<Arc<M::Ground>> {
     let nodes = graph.nodes();
-    let reach = graph.max_reach_m();
     let mut grounds: Vec<Option<[M::Ground; 2]>> = vec![None; nodes.len()];
     let mut out = Vec::new();
     for a in 0..nodes.len() {
-        let within = |b: usize| (nodes[a].point.x - nodes[b].point.x).abs() <= reach;
-        for (b, direction, solution, segments) in graph.single_hops_from(a, within) {
+        for (b, direction, solution, segments) in graph.single_hops_from(a) {
             let slot = usize::from(direction == Direction::Reverse);
             let ground = grounds[b].get_or_insert_with(|| model.ground(nodes[b].point))[slot];
             let mut arc = Arc {
