@@ -649,21 +649,18 @@ impl<'c> HopGraph<'c> {
     }
 
     /// [`HopGraph::single_hop`] from node `a` to every other node, in increasing order of
-    /// that node, each as (node, direction, solution, segments). The vertices between are
+    /// that node, each as (node, direction, solution). The vertices between are
     /// cleared as their upper hull (the arc is concave), grown outward from `a` once for all
     /// of them, as the search grows it.
-    pub(crate) fn single_hops_from(
-        &self,
-        a: usize,
-    ) -> Vec<(usize, Direction, HopSolution, (usize, usize))> {
+    pub(crate) fn single_hops_from(&self, a: usize) -> Vec<(usize, Direction, HopSolution)> {
         let node = &self.nodes[a];
         // Nodes go along the chain, whose x strictly increases: a node before `a` is behind
         // it and one after it ahead (or on it: no hop), as the hull of each pass grows.
         let one = |b: usize, between: &mut Between<'_>| {
             let direction = Direction::between(node.point, self.nodes[b].point)?;
             let obstacles = between.lazily(&self.nodes[b]);
-            let (solution, segments) = self.single_over(a, b, direction, obstacles, None).ok()?;
-            Some((b, direction, solution, segments))
+            let (solution, _) = self.single_over(a, b, direction, obstacles, None).ok()?;
+            Some((b, direction, solution))
         };
         // Each pass stops at the node's reach that way: no single hop goes farther.
         let reach = |direction| self.reach_m(a, direction).unwrap_or(f64::NEG_INFINITY);
@@ -1080,7 +1077,7 @@ mod tests {
                 let from: Vec<_> = graph.single_hops_from(a);
                 let pairwise: Vec<_> = (0..nodes)
                     .filter(|&b| b != a)
-                    .filter_map(|b| graph.single_hop(a, b).map(|(d, h, segs)| (b, d, h, segs)))
+                    .filter_map(|b| graph.single_hop(a, b).map(|(d, h, _)| (b, d, h)))
                     .collect();
                 assert_eq!(from, pairwise, "from node {a} of {nodes}");
                 pairs += nodes - 1;

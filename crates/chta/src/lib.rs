@@ -49,7 +49,8 @@ mod window;
 pub use graph::HopGraph;
 pub use hop::{Constraint, Infeasible};
 pub use plan::{
-    Hop, Infeasibility, Margins, Outcome, Plan, PlanError, Proof, Round, Stop, Unreachable, plan,
+    Hop, Infeasibility, Margins, Outcome, Plan, PlanError, Proof, Refusal, Round, Stop,
+    Unreachable, plan,
 };
 
 /// When a limit counts as binding: its margin within these, each in its own unit.

@@ -8,7 +8,7 @@ use std::f64::consts::FRAC_PI_2;
 use saltus_geom::{Chain, ChainPlace, Direction, HopClaim, HopEnd, HopLimits, OffChain, Point2};
 
 use crate::graph::{ChainLimits, EdgeKind, HopGraph, Search, to_frame};
-use crate::hop::{AngleInterval, Constraint, apply_speed_bounds};
+use crate::hop::{AngleInterval, Constraint, PreparedLimits, apply_speed_bounds};
 use crate::{Options, Resolution, Split, Tolerances, hop, window};
 
 /// The margin of a hop to each of its limits: how far inside each one it stays.
@@ -287,11 +287,14 @@ pub enum PlanError {
     #[error("internal inconsistency: {0}")]
     Inconsistent(String),
     /// Every path the search found, after setting aside `edges - 1` edges, has a hop whose
-    /// printed arc leaves its cone by more than the independent check allows: the chain is
-    /// too ill-conditioned at this scale (a nearly vertical wall far from the origin) for any
-    /// f64 take-off angle. Nothing is printed.
+    /// printed numbers the independent check would refuse: on a chain too ill-conditioned at
+    /// this scale for any f64 take-off angle (a nearly vertical wall far from the origin), or
+    /// with hops so short that one lands within [`Tolerances::vertex_m`] of a vertex, which
+    /// the check takes as the vertex and judges by the limits of the segment on its other
+    /// side. Nothing is printed.
     #[error(
-        "no printable plan: {edges} edges of the paths found have a hop that no f64 take-off angle keeps inside its cones (the last, from {from:?} to {to:?}, by {margin_rad:e} rad)"
+        "no printable plan: {edges} edges of the paths found have a hop the independent check would refuse (the last, from {from:?} to {to:?}: {refusal}{})",
+        taken_as_vertex.map_or(String::new(), |v| format!("; an end of it is so close to vertex {v} that the check takes it as that vertex"))
     )]
     Unprintable {
         /// Edges set aside, this one included.
@@ -300,8 +303,10 @@ pub enum PlanError {
         from: Point2,
         /// Its landing node.
         to: Point2,
-        /// Its printed arc's least cone margin, rad.
-        margin_rad: f64,
+        /// What the check would refuse in its hop.
+        refusal: Refusal,
+        /// The vertex the check takes an end of that hop as, when the end is not exactly on it.
+        taken_as_vertex: Option<usize>,
     },
     /// The success model could not judge a hop.
     #[error("the success model cannot judge a hop: {0}")]
@@ -342,18 +347,99 @@ const PRINTED_CONE_SLACK_RAD: f64 = 1e-10;
 /// before the hop is not printed at all, rad: half the independent check's 1e-9.
 const UNPRINTABLE_CONE_RAD: f64 = 5e-10;
 
-/// A hop that no f64 angle inside its interval prints inside its cones: its printed arc,
-/// evaluated as the independent check does, leaves a cone by more than
-/// [`UNPRINTABLE_CONE_RAD`]. On a nearly vertical line of sight one bit of the take-off angle
-/// can swing the landing angle by 3e-8 rad, more than a narrow cone's whole width there.
+/// What the independent check would refuse in a hop's printed numbers, evaluated as the
+/// check does. On a nearly vertical line of sight one bit of the take-off angle can swing the
+/// landing angle by 3e-8 rad, more than a narrow cone's whole width there.
+#[derive(Clone, Copy, Debug, PartialEq, thiserror::Error)]
+pub enum Refusal {
+    /// No f64 angle inside the hop's interval keeps its printed arc within half the check's
+    /// 1e-9 rad of its cones.
+    #[error("its printed arc leaves a cone by {} rad", -margin_rad)]
+    Cone {
+        /// The printed arc's least cone margin, rad (negative).
+        margin_rad: f64,
+    },
+    /// A speed is over its bound by more than half the check's 1e-9, relative.
+    #[error("its {end} speed {speed} m/s is over the bound {max} m/s")]
+    Speed {
+        /// Which end's speed.
+        end: HopEnd,
+        /// The printed arc's speed there, m/s.
+        speed: f64,
+        /// The bound, m/s.
+        max: f64,
+    },
+    /// The check takes an end of the hop as a vertex whose segment on that side has no limits
+    /// for the hop's direction.
+    #[error("the check finds no {end} limits for its direction where it takes that end to be")]
+    NoLimits {
+        /// Which end.
+        end: HopEnd,
+    },
+}
+
+/// How far over its bound, relative, the printed arc's speed may be before the hop is not
+/// printed: half the independent check's 1e-9.
+const UNPRINTABLE_SPEED_REL: f64 = 5e-10;
+
+/// A hop the independent check would refuse, and the vertex it takes an end of the hop as
+/// (when that end is not exactly on it): the search looks again without the hop's edge.
 #[derive(Clone, Copy, Debug)]
 pub(crate) struct Unprintable {
-    /// The printed arc's least cone margin, rad (negative).
-    pub(crate) margin_rad: f64,
+    pub(crate) refusal: Refusal,
+    pub(crate) taken_as_vertex: Option<usize>,
+}
+
+impl Unprintable {
+    pub(crate) fn into_error(self, edges: usize, from: Point2, to: Point2) -> PlanError {
+        PlanError::Unprintable {
+            edges,
+            from,
+            to,
+            refusal: self.refusal,
+            taken_as_vertex: self.taken_as_vertex,
+        }
+    }
+}
+
+/// The segment and limits the independent check takes for the `end` of a hop at `p` (in the
+/// hop's frame), and the vertex it takes `p` as when `p` is near one but not on it. The check
+/// locates points within [`Tolerances::vertex_m`]: a point that close to a vertex is the
+/// vertex, and a vertex takes off with the limits of the segment ahead of it and lands with
+/// those of the segment behind. Grid and window nodes keep twice that distance from every
+/// vertex, but the hops inside an edge along a segment shorter than it do not.
+fn checked_limits<'g>(
+    graph: &'g HopGraph<'_>,
+    p: Point2,
+    direction: Direction,
+    end: HopEnd,
+) -> Result<((usize, &'g PreparedLimits), Option<usize>), Rebuild> {
+    let chain = graph.chain();
+    let global = to_frame(p, direction);
+    let place = chain.locate(global, graph.tolerances().vertex_m).map_err(|e| {
+        PlanError::Inconsistent(format!(
+            "a {end} point of a hop, {global:?}, is off the chain: {e}"
+        ))
+    })?;
+    let taken_as_vertex = match place {
+        ChainPlace::Vertex(v) if chain.vertices()[v] != global => Some(v),
+        _ => None,
+    };
+    let unprintable = |refusal| Rebuild::Unprintable(Unprintable { refusal, taken_as_vertex });
+    let segment = match end {
+        HopEnd::Takeoff => chain.takeoff_limits(place, direction),
+        HopEnd::Landing => chain.landing_limits(place, direction),
+    }
+    .map(|(segment, _)| segment)
+    .ok_or_else(|| unprintable(Refusal::NoLimits { end }))?;
+    let limits = graph
+        .frame_limits(segment, direction)
+        .ok_or_else(|| unprintable(Refusal::NoLimits { end }))?;
+    Ok(((segment, limits), taken_as_vertex))
 }
 
 /// Why an edge the search took gave no hops.
-enum Rebuild {
+pub(crate) enum Rebuild {
     /// A hop of it cannot be printed (see [`Unprintable`]): the search looks again without
     /// the edge.
     Unprintable(Unprintable),
@@ -390,7 +476,7 @@ struct Printed {
 }
 
 impl Printed {
-    fn of(spec: &HopSpec<'_>, theta: f64, gravity: f64, limits: (&HopLimits, &HopLimits)) -> Self {
+    fn of(spec: &HopSpec, theta: f64, gravity: f64, limits: (&HopLimits, &HopLimits)) -> Self {
         let (t, l) = (to_frame(spec.t, spec.direction), to_frame(spec.l, spec.direction));
         let global = from_frame_angle(theta, spec.direction);
         let (s, c) = (global.sin(), global.cos());
@@ -420,28 +506,44 @@ impl Printed {
     }
 }
 
-/// The hop that takes off from `t` toward `l` (forward frame) at `theta` with speed `v`,
-/// described in the global frame with its margins.
-pub(crate) struct HopSpec<'a> {
+/// The hop that takes off from `t` toward `l` (forward frame) at `theta` with speed `v`.
+pub(crate) struct HopSpec {
     pub(crate) direction: Direction,
     pub(crate) t: Point2,
     pub(crate) l: Point2,
     pub(crate) theta: f64,
     pub(crate) v: f64,
-    pub(crate) takeoff: (usize, &'a HopLimits),
-    pub(crate) landing: (usize, &'a HopLimits),
     pub(crate) interval: AngleInterval,
 }
 
+/// The hop of `spec` as it is printed, in the global frame with its margins, judged by the
+/// limits the independent check takes at its ends ([`checked_limits`]) and evaluated as the
+/// check does ([`Printed`]); `obstacles` are the vertices it passes, in its frame.
+///
+/// # Errors
+/// [`Rebuild::Unprintable`] with what the check would refuse; [`PlanError::Inconsistent`]
+/// when an end of it is off the chain.
 pub(crate) fn describe(
-    spec: &HopSpec<'_>,
-    gravity: f64,
-    clearance: f64,
+    graph: &HopGraph<'_>,
+    spec: &HopSpec,
     obstacles: impl Iterator<Item = Point2>,
-    tol: &Tolerances,
-) -> Result<Hop, Unprintable> {
-    let (ts, tl) = spec.takeoff;
-    let (ls, ll) = spec.landing;
+) -> Result<Hop, Rebuild> {
+    let ((ts, tl), at_t) = checked_limits(graph, spec.t, spec.direction, HopEnd::Takeoff)?;
+    let ((ls, ll), at_l) = checked_limits(graph, spec.l, spec.direction, HopEnd::Landing)?;
+    judge(graph, spec, (ts, &tl.limits), (ls, &ll.limits), obstacles).map_err(|refusal| {
+        Rebuild::Unprintable(Unprintable { refusal, taken_as_vertex: at_t.or(at_l) })
+    })
+}
+
+fn judge(
+    graph: &HopGraph<'_>,
+    spec: &HopSpec,
+    (ts, tl): (usize, &HopLimits),
+    (ls, ll): (usize, &HopLimits),
+    obstacles: impl Iterator<Item = Point2>,
+) -> Result<Hop, Refusal> {
+    let (gravity, clearance) = (graph.chain().gravity(), graph.chain().clearance());
+    let tol = graph.tolerances();
     let printed = |theta: f64| Printed::of(spec, theta, gravity, (tl, ll));
     let mut arc = printed(spec.theta);
     if arc.cone_margin_rad() < -PRINTED_CONE_SLACK_RAD {
@@ -458,7 +560,19 @@ pub(crate) fn describe(
         }
     }
     if arc.cone_margin_rad() < -UNPRINTABLE_CONE_RAD {
-        return Err(Unprintable { margin_rad: arc.cone_margin_rad() });
+        return Err(Refusal::Cone { margin_rad: arc.cone_margin_rad() });
+    }
+    let over = |speed: f64, max: f64| speed > max * (1.0 + UNPRINTABLE_SPEED_REL);
+    if over(arc.v, tl.max_takeoff_speed) {
+        return Err(Refusal::Speed {
+            end: HopEnd::Takeoff,
+            speed: arc.v,
+            max: tl.max_takeoff_speed,
+        });
+    }
+    if over(arc.landing_speed, ll.max_landing_speed) {
+        let (speed, max) = (arc.landing_speed, ll.max_landing_speed);
+        return Err(Refusal::Speed { end: HopEnd::Landing, speed, max });
     }
     let Printed { theta, v, vx, flight_time_s, landing_angle, landing_speed, margins: cones } = arc;
     let (s, c) = theta.sin_cos();
@@ -530,7 +644,6 @@ pub(crate) fn describe(
 /// [`Rebuild::Unprintable`] when a hop of it cannot be printed; [`PlanError::Inconsistent`]
 /// when the edge cannot be rebuilt: a bug, never the input.
 fn edge_hops(graph: &HopGraph<'_>, a: usize, b: usize) -> Result<Vec<Hop>, Rebuild> {
-    let chain = graph.chain();
     let (na, nb) = (graph.nodes()[a], graph.nodes()[b]);
     let inconsistent = |what: String| {
         PlanError::Inconsistent(format!(
@@ -541,30 +654,23 @@ fn edge_hops(graph: &HopGraph<'_>, a: usize, b: usize) -> Result<Vec<Hop>, Rebui
     let edge = graph.edge(a, b).map_err(|e| inconsistent(format!("is infeasible ({e:?})")))?;
     let direction = edge.direction;
     let (pa, pb) = (to_frame(na.point, direction), to_frame(nb.point, direction));
-    let (g, eps, tol) = (chain.gravity(), chain.clearance(), graph.tolerances());
-    let no_limits = || inconsistent("has no limits".to_owned());
+    let g = graph.chain().gravity();
     match edge.kind {
         EdgeKind::Single(solution) => {
-            let (ts, _) = chain.takeoff_limits(na.place, direction).ok_or_else(no_limits)?;
-            let (ls, _) = chain.landing_limits(nb.place, direction).ok_or_else(no_limits)?;
-            let tl = graph.frame_limits(ts, direction).ok_or_else(no_limits)?;
-            let ll = graph.frame_limits(ls, direction).ok_or_else(no_limits)?;
             let spec = HopSpec {
                 direction,
                 t: pa,
                 l: pb,
                 theta: solution.takeoff_angle_rad(),
                 v: solution.takeoff_speed,
-                takeoff: (ts, &tl.limits),
-                landing: (ls, &ll.limits),
                 interval: solution.interval,
             };
-            let hop = describe(&spec, g, eps, graph.between(a, b, direction), tol)
-                .map_err(Rebuild::Unprintable)?;
-            Ok(vec![hop])
+            Ok(vec![describe(graph, &spec, graph.between(a, b, direction))?])
         }
         EdgeKind::Along { segment, hops } => {
-            let limits = graph.frame_limits(segment, direction).ok_or_else(no_limits)?;
+            let limits = graph
+                .frame_limits(segment, direction)
+                .ok_or_else(|| inconsistent("has no limits".to_owned()))?;
             let (ux, uz) = ((pb.x - pa.x) / hops.los.range_m, (pb.z - pa.z) / hops.los.range_m);
             // Distance along the edge to the end of each hop, by multiplication within each
             // run of equal hops: a running sum of thousands of hops drifts from the edge's
@@ -594,11 +700,9 @@ fn edge_hops(graph: &HopGraph<'_>, a: usize, b: usize) -> Result<Vec<Hop>, Rebui
                         l,
                         theta: hops.takeoff_angle_rad(),
                         v: hops.los.speed_for(r, hops.tan_takeoff, g),
-                        takeoff: (segment, &limits.limits),
-                        landing: (segment, &limits.limits),
                         interval,
                     };
-                    describe(&spec, g, eps, std::iter::empty(), tol).map_err(Rebuild::Unprintable)
+                    describe(graph, &spec, std::iter::empty())
                 })
                 .collect()
         }
@@ -747,12 +851,8 @@ fn search_round(
                 Ok(edge) => hops.extend(edge),
                 Err(Rebuild::Plan(e)) => return Err(e),
                 Err(Rebuild::Unprintable(u)) if unprintable.len() >= MAX_UNPRINTABLE_EDGES => {
-                    return Err(PlanError::Unprintable {
-                        edges: unprintable.len() + 1,
-                        from: nodes[w[0]].point,
-                        to: nodes[w[1]].point,
-                        margin_rad: u.margin_rad,
-                    });
+                    let (from, to) = (nodes[w[0]].point, nodes[w[1]].point);
+                    return Err(u.into_error(unprintable.len() + 1, from, to));
                 }
                 Err(Rebuild::Unprintable(_)) => {
                     unprintable.push((w[0], w[1]));

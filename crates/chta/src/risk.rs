@@ -20,7 +20,7 @@ use saltus_geom::{Chain, ChainPlace, Direction, Point2};
 
 use crate::graph::{HopGraph, to_frame};
 use crate::hop::HopSolution;
-use crate::plan::{HopSpec, describe};
+use crate::plan::{HopSpec, Rebuild, describe};
 use crate::{Hop, Options, Outcome, Plan, PlanError, plan};
 
 /// A hop to score, in the chain's global frame: one ballistic arc, which from `takeoff` at
@@ -135,7 +135,6 @@ struct Arc<G> {
     speed: f64,
     solution: HopSolution,
     direction: Direction,
-    segments: (usize, usize),
     ground: G,
     /// The feasible angles (open ends kept out) and the sampling step; `None` once refined.
     bracket: Option<(f64, f64, f64)>,
@@ -447,7 +446,7 @@ fn arcs<M: SuccessModel>(graph: &HopGraph<'_>, model: &M) -> Vec<Arc<M::Ground>>
     let mut grounds: Vec<Option<[M::Ground; 2]>> = vec![None; nodes.len()];
     let mut out = Vec::new();
     for a in 0..nodes.len() {
-        for (b, direction, solution, segments) in graph.single_hops_from(a) {
+        for (b, direction, solution) in graph.single_hops_from(a) {
             let slot = usize::from(direction == Direction::Reverse);
             let ground = grounds[b].get_or_insert_with(|| model.ground(nodes[b].point))[slot];
             let mut arc = Arc {
@@ -458,7 +457,6 @@ fn arcs<M: SuccessModel>(graph: &HopGraph<'_>, model: &M) -> Vec<Arc<M::Ground>>
                 speed: solution.takeoff_speed,
                 solution,
                 direction,
-                segments,
                 ground,
                 bracket: None,
             };
@@ -607,39 +605,26 @@ fn best_paths<G>(
 
 /// The hops of a path of arcs, each at its best angle.
 fn build<G>(graph: &HopGraph<'_>, arcs: &[Arc<G>], path: &[usize]) -> Result<Vec<Hop>, PlanError> {
-    let chain = graph.chain();
     path.iter()
         .map(|&i| {
             let arc = &arcs[i];
             let direction = arc.direction;
-            let (ts, ls) = arc.segments;
-            let missing = || {
-                PlanError::Inconsistent(format!(
-                    "the risk-aware hop from {:?} to {:?} has no limits",
-                    graph.nodes()[arc.from].point,
-                    graph.nodes()[arc.to].point
-                ))
-            };
-            let tl = graph.frame_limits(ts, direction).ok_or_else(missing)?;
-            let ll = graph.frame_limits(ls, direction).ok_or_else(missing)?;
             let spec = HopSpec {
                 direction,
                 t: to_frame(graph.nodes()[arc.from].point, direction),
                 l: to_frame(graph.nodes()[arc.to].point, direction),
                 theta: arc.tan.atan(),
                 v: arc.speed,
-                takeoff: (ts, &tl.limits),
-                landing: (ls, &ll.limits),
                 interval: arc.solution.interval,
             };
-            let obstacles = graph.between(arc.from, arc.to, direction);
-            describe(&spec, chain.gravity(), chain.clearance(), obstacles, graph.tolerances())
-                .map_err(|u| PlanError::Unprintable {
-                    edges: 1,
-                    from: graph.nodes()[arc.from].point,
-                    to: graph.nodes()[arc.to].point,
-                    margin_rad: u.margin_rad,
-                })
+            describe(graph, &spec, graph.between(arc.from, arc.to, direction)).map_err(
+                |e| match e {
+                    Rebuild::Unprintable(u) => {
+                        u.into_error(1, graph.nodes()[arc.from].point, graph.nodes()[arc.to].point)
+                    }
+                    Rebuild::Plan(e) => e,
+                },
+            )
         })
         .collect()
 }

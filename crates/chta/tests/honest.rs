@@ -8,8 +8,8 @@
 mod support;
 
 use proptest::prelude::*;
-use saltus_chta::{Infeasibility, Options, Outcome, PlanError, Resolution, Split, plan};
-use saltus_geom::{Chain, HopLimits, Point2, SegmentLimits};
+use saltus_chta::{Infeasibility, Options, Outcome, PlanError, Refusal, Resolution, Split, plan};
+use saltus_geom::{Chain, Cone, HopLimits, Point2, SegmentLimits};
 use support::{RelativeLimits, arb_limits, cone_deg, deg, direct, verify};
 
 /// A chain whose only way to the goal is one hop from a window of take-off points of width
@@ -331,6 +331,69 @@ fn a_hop_up_a_51_km_wall_that_no_angle_prints_is_planned_around() {
         "the edge with the unprintable hop is no longer taken: {:?}",
         p.rounds
     );
+}
+
+/// Found by `legal_chains_never_give_an_internal_error` on 2026-12-24: a chain under 7 mm
+/// long whose second segment lands forward hops only when they come down vertically, so each
+/// hop along it covers under 1e-7 m. The plan of 1 592 hops printed the first dozen from its
+/// first vertex landing within 1e-6 m of that vertex, where the independent check takes them
+/// as landing on the vertex, under the landing cone of the segment behind it, 15.8 deg away
+/// (`saltus chta` exited 3). No hop from that vertex can land farther, so there is no plan
+/// the check accepts, and the planner says so.
+#[test]
+fn hops_the_check_takes_as_landing_on_a_vertex_are_judged_by_its_limits() {
+    // The case as drawn (cones as their least angle and width, rad): rounder numbers leave
+    // no way to the goal at all.
+    let v = 0.03162277660168379;
+    let cone = |min_rad: f64, width_rad: f64| Cone::new(min_rad, min_rad + width_rad).unwrap();
+    let limits = |takeoff: (f64, f64), landing: (f64, f64)| HopLimits {
+        takeoff: cone(takeoff.0, takeoff.1),
+        max_takeoff_speed: v,
+        landing: cone(landing.0, landing.1),
+        max_landing_speed: v,
+    };
+    let segments = vec![
+        SegmentLimits {
+            forward: limits(
+                (0.6935449622002102, 0.49446003414883755),
+                (4.988585323110184, 0.10849090425422636),
+            ),
+            reverse: Some(limits(
+                (1.9535876572407453, 0.4944600341488379),
+                (4.327701733404968, 0.1084909042542268),
+            )),
+        },
+        SegmentLimits {
+            forward: limits(
+                (0.8854088169926014, 1.2868585921401525),
+                (3.9714952225924756, 0.7413032669224457),
+            ),
+            reverse: Some(limits(
+                (0.3203649298735849, 1.2868585921401527),
+                (4.063019156671004, 0.741303266922446),
+            )),
+        },
+    ];
+    let vertices = vec![
+        Point2::new(0.0, 0.0),
+        Point2::new(0.005600600254113012, 0.0),
+        Point2::new(0.0064813764795518015, -0.00029626581379593346),
+    ];
+    let chain = Chain::new(9.81, 0.0, vertices, segments).unwrap();
+    let (start, goal) =
+        (Point2::new(0.0, 0.0), Point2::new(0.005726873107683852, -4.2474272855017626e-5));
+    match plan(&chain, start, goal, &Options::default()) {
+        Ok(p) => panic!("{} hops, check: {:?}", p.hops().len(), verify(&chain, &p)),
+        Err(PlanError::Unprintable {
+            refusal: Refusal::Cone { margin_rad },
+            taken_as_vertex,
+            ..
+        }) => {
+            assert_eq!(taken_as_vertex, Some(1));
+            assert!(margin_rad < -0.1, "{margin_rad}");
+        }
+        Err(e) => panic!("{e}"),
+    }
 }
 
 proptest! {
