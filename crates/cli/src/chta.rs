@@ -155,6 +155,7 @@ pub fn run(args: &Args) -> anyhow::Result<ExitCode> {
     let text = read_chain_text(path)?;
     let spec = saltus_format::chain::parse(&text)
         .with_context(|| format!("invalid chain file {}", path.display()))?;
+    drop(text);
     let resolution = match args.points_per_segment.or(spec.points_per_segment) {
         Some(k) => Resolution::Fixed(k),
         None => Options::default().resolution,
