@@ -82,6 +82,69 @@ pub struct Edge {
     pub kind: EdgeKind,
 }
 
+/// Edges along one segment (and direction) that could not be printed before every edge
+/// along it takes one hop more, and those set aside are tried again: on a nearly vertical
+/// wall the fewest hops of almost every edge sit so near the longest hop, where the take-off
+/// interval closes on one angle, that none prints, and setting them aside one by one would
+/// search again for each. One hop more makes each hop shorter, with room for its angle.
+const UNPRINTABLE_ALONG_A_SEGMENT: u32 = 3;
+
+/// A segment and a direction along it.
+type Along = (usize, Direction);
+
+/// How the edges a plan could not print are changed for its next search.
+#[derive(Clone, Debug, Default)]
+pub(crate) struct Reprints {
+    /// Edges (from, to) the search takes no more, with the segment and direction of each
+    /// along one.
+    set_aside: Vec<((usize, usize), Option<Along>)>,
+    /// (segment, direction): edges along it set aside since its last change, and the hops
+    /// more than its fewest every edge along it takes.
+    segments: Vec<(Along, (u32, u32))>,
+}
+
+impl Reprints {
+    fn is_set_aside(&self, u: usize, v: usize) -> bool {
+        self.set_aside.iter().any(|(edge, _)| *edge == (u, v))
+    }
+
+    fn more_hops(&self, segment: usize, direction: Direction) -> u32 {
+        self.segments.iter().find(|(key, _)| *key == (segment, direction)).map_or(0, |s| s.1.1)
+    }
+
+    /// Records that a hop of the edge from node `a` to node `b`, as changed so far, could not
+    /// be printed: it is set aside, and once [`UNPRINTABLE_ALONG_A_SEGMENT`] edges along one
+    /// segment are, every edge along it takes one hop more and they are tried again.
+    pub(crate) fn unprintable(&mut self, graph: &HopGraph<'_>, a: usize, b: usize) {
+        let along = match graph.edge(a, b) {
+            Ok(Edge { direction, kind: EdgeKind::Along { segment, .. }, .. }) => {
+                Some((segment, direction))
+            }
+            _ => None,
+        };
+        let Some(key) = along else {
+            self.set_aside.push(((a, b), None));
+            return;
+        };
+        let at = match self.segments.iter().position(|(k, _)| *k == key) {
+            Some(at) => at,
+            None => {
+                self.segments.push((key, (0, 0)));
+                self.segments.len() - 1
+            }
+        };
+        let (failed, more) = &mut self.segments[at].1;
+        *failed += 1;
+        if *failed < UNPRINTABLE_ALONG_A_SEGMENT {
+            self.set_aside.push(((a, b), along));
+        } else {
+            *failed = 0;
+            *more += 1;
+            self.set_aside.retain(|(_, k)| *k != along);
+        }
+    }
+}
+
 /// Lexicographic path cost: hops first, then the sum of take-off speeds.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Cost {
@@ -592,7 +655,22 @@ impl<'c> HopGraph<'c> {
     pub fn edge(&self, a: usize, b: usize) -> Result<Edge, Option<Infeasible>> {
         let direction = Direction::between(self.nodes[a].point, self.nodes[b].point)
             .ok_or(Some(Infeasible::Coincident))?;
-        self.edge_over(a, b, self.between(a, b, direction), None)
+        self.edge_over(a, b, self.between(a, b, direction), None, &Reprints::default())
+    }
+
+    /// [`HopGraph::edge`] as a plan changed it: a set-aside edge is `Err(None)`.
+    pub(crate) fn reprinted_edge(
+        &self,
+        a: usize,
+        b: usize,
+        reprints: &Reprints,
+    ) -> Result<Edge, Option<Infeasible>> {
+        if reprints.is_set_aside(a, b) {
+            return Err(None);
+        }
+        let direction = Direction::between(self.nodes[a].point, self.nodes[b].point)
+            .ok_or(Some(Infeasible::Coincident))?;
+        self.edge_over(a, b, self.between(a, b, direction), None, reprints)
     }
 
     /// [`HopGraph::edge`] with the obstacles given: the vertices between the nodes, or any
@@ -600,13 +678,16 @@ impl<'c> HopGraph<'c> {
     /// clearing them all). With `prune`, the search's test of a single hop's least possible
     /// take-off speed ([`hop::Coned::least_speed`]), a single hop it finds of no use or that
     /// no angle of its cones keeps within its speed bounds is `Err(None)`, without its reason
-    /// and before its speed bounds and clearance are solved.
+    /// and before its speed bounds and clearance are solved. An edge along a segment takes
+    /// the hops more than its fewest that `reprints` asks of that segment (whether it is set
+    /// aside is for the caller to ask first).
     fn edge_over(
         &self,
         a: usize,
         b: usize,
         obstacles: impl IntoIterator<Item = Point2>,
         prune: Option<&dyn Fn(f64) -> bool>,
+        reprints: &Reprints,
     ) -> Result<Edge, Option<Infeasible>> {
         let (na, nb) = (&self.nodes[a], &self.nodes[b]);
         let direction =
@@ -615,7 +696,14 @@ impl<'c> HopGraph<'c> {
         let g = self.chain.gravity();
         if let Some(segment) = self.common_segment(a, b) {
             let limits = self.frame_limits(segment, direction).ok_or(None)?;
-            let hops = hop::along_segment(pa, pb, limits, g, &self.tol).map_err(Some)?;
+            let mut hops = hop::along_segment(pa, pb, limits, g, &self.tol).map_err(Some)?;
+            let more = reprints.more_hops(segment, direction);
+            if more > 0 {
+                let n = hops.hops.checked_add(more).filter(|&n| n <= self.tol.max_hops_per_edge);
+                let too_many =
+                    || Infeasible::TooManyHops { hops: u64::from(hops.hops) + u64::from(more) };
+                hops.hops = n.ok_or_else(too_many).map_err(Some)?;
+            }
             let speed_sum = self.along_speed_sum(&hops, g);
             return Ok(Edge {
                 direction,
@@ -773,7 +861,7 @@ impl<'c> HopGraph<'c> {
     /// at its optimal cost. The answer is the same as [`HopGraph::search_dijkstra`]'s.
     #[must_use]
     pub fn search(&self) -> (Search, SearchStats) {
-        self.run_search(true, None, &[])
+        self.run_search(true, None, &Reprints::default())
     }
 
     /// [`HopGraph::search`] for paths of at most `max_hops` hops: no node is queued, and no
@@ -782,26 +870,25 @@ impl<'c> HopGraph<'c> {
     /// holds only the nodes settled within it.
     #[must_use]
     pub fn search_within(&self, max_hops: u64) -> (Search, SearchStats) {
-        self.run_search(true, Some(max_hops), &[])
+        self.run_search(true, Some(max_hops), &Reprints::default())
     }
 
-    /// [`HopGraph::search`], bounded by `max_hops` when given, that takes none of the edges
-    /// `avoid` (from, to): a plan rebuilds its path without the edges whose hops cannot be
-    /// printed.
+    /// [`HopGraph::search`], bounded by `max_hops` when given, with the edges a plan could
+    /// not print changed as `reprints` says.
     #[must_use]
-    pub(crate) fn search_avoiding(
+    pub(crate) fn search_reprinted(
         &self,
         max_hops: Option<u64>,
-        avoid: &[(usize, usize)],
+        reprints: &Reprints,
     ) -> (Search, SearchStats) {
-        self.run_search(true, max_hops, avoid)
+        self.run_search(true, max_hops, reprints)
     }
 
     /// The plain Dijkstra of earlier versions (no heuristic, no bound), kept as the reference
     /// that tests and benchmarks compare [`HopGraph::search`] with.
     #[must_use]
     pub fn search_dijkstra(&self) -> (Search, SearchStats) {
-        self.run_search(false, None, &[])
+        self.run_search(false, None, &Reprints::default())
     }
 
     /// Hops still needed at least from each node to the goal.
@@ -821,7 +908,7 @@ impl<'c> HopGraph<'c> {
         &self,
         goal_directed: bool,
         max_hops: Option<u64>,
-        avoid: &[(usize, usize)],
+        reprints: &Reprints,
     ) -> (Search, SearchStats) {
         let n = self.nodes.len();
         let mut best = vec![Cost { hops: u64::MAX, speed_sum: f64::INFINITY }; n];
@@ -835,7 +922,7 @@ impl<'c> HopGraph<'c> {
         let bound = max_hops.unwrap_or(u64::MAX);
         if goal_directed
             && max_hops.is_some()
-            && let Some(reachable) = self.unreachable_within(bound, avoid, &to_goal, &mut stats)
+            && let Some(reachable) = self.unreachable_within(bound, reprints, &to_goal, &mut stats)
         {
             return (Search::Unreachable { reachable }, stats);
         }
@@ -864,7 +951,7 @@ impl<'c> HopGraph<'c> {
             }
             let mut relax = |v: usize, between: &mut Between<'_>, stats: &mut SearchStats| {
                 // An edge has at least one hop.
-                if cost.hops.saturating_add(1 + to_goal[v]) > bound || avoid.contains(&(u, v)) {
+                if cost.hops.saturating_add(1 + to_goal[v]) > bound || reprints.is_set_aside(u, v) {
                     return;
                 }
                 // Nor can it beat v's best so far when even its least possible cost does not:
@@ -887,7 +974,8 @@ impl<'c> HopGraph<'c> {
                 // The reference Dijkstra solves every edge in full.
                 let prune = |least: f64| no_use(least * (1.0 - 1e-12));
                 let prune = goal_directed.then_some(&prune as &dyn Fn(f64) -> bool);
-                let edge = self.edge_over(u, v, between.lazily(&self.nodes[v]), prune);
+                // More hops cost more: an edge pruned at its fewest stays pruned.
+                let edge = self.edge_over(u, v, between.lazily(&self.nodes[v]), prune, reprints);
                 if let Ok(e) = edge {
                     let c = Cost {
                         hops: cost.hops + u64::from(e.hops),
@@ -962,7 +1050,7 @@ impl<'c> HopGraph<'c> {
     fn unreachable_within(
         &self,
         bound: u64,
-        avoid: &[(usize, usize)],
+        reprints: &Reprints,
         to_goal: &[u64],
         stats: &mut SearchStats,
     ) -> Option<Vec<usize>> {
@@ -1008,11 +1096,12 @@ impl<'c> HopGraph<'c> {
                 if hops[v] <= here + 1 || here + 1 + to_goal[v] > bound {
                     return false;
                 }
-                if avoid.contains(&(u, v)) {
+                if reprints.is_set_aside(u, v) {
                     return true;
                 }
                 stats.edges_evaluated += 1;
-                if let Ok(e) = self.edge_over(u, v, between.lazily(&self.nodes[v]), Some(&never)) {
+                let lazily = between.lazily(&self.nodes[v]);
+                if let Ok(e) = self.edge_over(u, v, lazily, Some(&never), reprints) {
                     let h = here + u64::from(e.hops);
                     if h + to_goal[v] <= bound && h < hops[v] {
                         hops[v] = h;

@@ -7,7 +7,7 @@ use std::f64::consts::FRAC_PI_2;
 
 use saltus_geom::{Chain, ChainPlace, Direction, HopClaim, HopEnd, HopLimits, OffChain, Point2};
 
-use crate::graph::{ChainLimits, EdgeKind, HopGraph, Search, to_frame};
+use crate::graph::{ChainLimits, EdgeKind, HopGraph, Reprints, Search, to_frame};
 use crate::hop::{AngleInterval, Constraint, PreparedLimits, apply_speed_bounds};
 use crate::{Options, Resolution, Split, Tolerances, hop, window};
 
@@ -185,9 +185,11 @@ pub struct Round {
     pub hops: Option<u64>,
     /// Edges evaluated by the search.
     pub edges_evaluated: u64,
-    /// Edges of paths found that the search set aside because a hop of theirs cannot be
-    /// printed inside its cones (see [`PlanError::Unprintable`]); the path is the best without
-    /// them.
+    /// Edges of paths found with a hop the independent check would refuse as printed (see
+    /// [`PlanError::Unprintable`]), each of which made the search look again: it sets such an
+    /// edge aside, and once three edges along one segment could not be printed, every edge
+    /// along it takes one hop more than its fewest (the ones set aside are tried again). The
+    /// path is the best with those changes.
     pub unprintable_edges: usize,
 }
 
@@ -286,7 +288,8 @@ pub enum PlanError {
     /// property of the input.
     #[error("internal inconsistency: {0}")]
     Inconsistent(String),
-    /// Every path the search found, after setting aside `edges - 1` edges, has a hop whose
+    /// Every path the search found, after `edges - 1` changes of edges it could not print
+    /// ([`Round::unprintable_edges`]), has a hop whose
     /// printed numbers the independent check would refuse: on a chain too ill-conditioned at
     /// this scale for any f64 take-off angle (a nearly vertical wall far from the origin), or
     /// with hops so short that one lands within [`Tolerances::vertex_m`] of a vertex, which
@@ -297,7 +300,7 @@ pub enum PlanError {
         taken_as_vertex.map_or(String::new(), |v| format!("; an end of it is so close to vertex {v} that the check takes it as that vertex"))
     )]
     Unprintable {
-        /// Edges set aside, this one included.
+        /// Edges that could not be printed, this one included.
         edges: usize,
         /// The last edge's take-off node.
         from: Point2,
@@ -638,12 +641,17 @@ fn judge(
     })
 }
 
-/// The hops of the edge from node `a` to node `b` (Algorithm 4), an edge the search accepted.
+/// The hops of the edge from node `a` to node `b` (Algorithm 4), an edge the search accepted,
+/// as `reprints` changes it.
 ///
 /// # Errors
 /// [`Rebuild::Unprintable`] when a hop of it cannot be printed; [`PlanError::Inconsistent`]
 /// when the edge cannot be rebuilt: a bug, never the input.
-fn edge_hops(graph: &HopGraph<'_>, a: usize, b: usize) -> Result<Vec<Hop>, Rebuild> {
+fn edge_hops(
+    graph: &HopGraph<'_>,
+    (a, b): (usize, usize),
+    reprints: &Reprints,
+) -> Result<Vec<Hop>, Rebuild> {
     let (na, nb) = (graph.nodes()[a], graph.nodes()[b]);
     let inconsistent = |what: String| {
         PlanError::Inconsistent(format!(
@@ -651,7 +659,9 @@ fn edge_hops(graph: &HopGraph<'_>, a: usize, b: usize) -> Result<Vec<Hop>, Rebui
             na.point, nb.point
         ))
     };
-    let edge = graph.edge(a, b).map_err(|e| inconsistent(format!("is infeasible ({e:?})")))?;
+    let edge = graph
+        .reprinted_edge(a, b, reprints)
+        .map_err(|e| inconsistent(format!("is infeasible ({e:?})")))?;
     let direction = edge.direction;
     let (pa, pb) = (to_frame(na.point, direction), to_frame(nb.point, direction));
     let g = graph.chain().gravity();
@@ -771,8 +781,8 @@ enum AlongIntervalError {
     },
 }
 
-/// Edges with a hop that cannot be printed (see [`Unprintable`]) one search round sets aside
-/// before it gives up with [`PlanError::Unprintable`].
+/// Times one search round finds a hop it cannot print (see [`Unprintable`]) and changes its
+/// edge before it gives up with [`PlanError::Unprintable`].
 const MAX_UNPRINTABLE_EDGES: usize = 64;
 
 /// Rounds in a row with no path that reach no node of the round before them anew, before the
@@ -834,12 +844,11 @@ fn search_round(
         edges_evaluated: extra_solves,
         unprintable_edges: 0,
     };
-    // Edges of paths found whose hops cannot be printed: each search after the first takes
-    // none of them.
-    let mut unprintable: Vec<(usize, usize)> = Vec::new();
+    // Edges of paths found whose hops cannot be printed, and how each later search takes them.
+    let mut reprints = Reprints::default();
     let reachable = 'search: loop {
         let (search, stats) =
-            graph.search_avoiding(fewer_than.map(|h| h.saturating_sub(1)), &unprintable);
+            graph.search_reprinted(fewer_than.map(|h| h.saturating_sub(1)), &reprints);
         round.edges_evaluated += stats.edges_evaluated;
         let (path, cost) = match search {
             Search::Found { path, cost } => (path, cost),
@@ -847,16 +856,18 @@ fn search_round(
         };
         let mut hops = Vec::new();
         for w in path.windows(2) {
-            match edge_hops(graph, w[0], w[1]) {
+            match edge_hops(graph, (w[0], w[1]), &reprints) {
                 Ok(edge) => hops.extend(edge),
                 Err(Rebuild::Plan(e)) => return Err(e),
-                Err(Rebuild::Unprintable(u)) if unprintable.len() >= MAX_UNPRINTABLE_EDGES => {
+                Err(Rebuild::Unprintable(u))
+                    if round.unprintable_edges >= MAX_UNPRINTABLE_EDGES =>
+                {
                     let (from, to) = (nodes[w[0]].point, nodes[w[1]].point);
-                    return Err(u.into_error(unprintable.len() + 1, from, to));
+                    return Err(u.into_error(round.unprintable_edges + 1, from, to));
                 }
                 Err(Rebuild::Unprintable(_)) => {
-                    unprintable.push((w[0], w[1]));
-                    round.unprintable_edges = unprintable.len();
+                    reprints.unprintable(graph, w[0], w[1]);
+                    round.unprintable_edges += 1;
                     continue 'search;
                 }
             }

@@ -302,6 +302,19 @@ fn tall_wall(
     Some((chain, vertices[0], vertices[3]))
 }
 
+/// Limits relative to the slope: take-off offset and width, landing drop and width (deg),
+/// take-off and landing speed bounds (m/s), as the property test below draws them.
+fn relative(takeoff: [f64; 2], landing: [f64; 2], speeds: [f64; 2]) -> RelativeLimits {
+    RelativeLimits {
+        takeoff_offset_deg: takeoff[0],
+        takeoff_width_deg: takeoff[1],
+        landing_drop_deg: landing[0],
+        landing_width_deg: landing[1],
+        max_takeoff_speed: speeds[0],
+        max_landing_speed: speeds[1],
+    }
+}
+
 /// Found by the property test below on 2026-12-15 (issue 15): up a 51 km wall the
 /// line of sight is 0.009 deg from vertical, and one bit of the take-off angle swings the
 /// landing angle by 3e-8 rad, more than the 2-deg landing cone's width in take-off angles.
@@ -309,18 +322,22 @@ fn tall_wall(
 /// The search now sets such an edge aside and plans without it.
 #[test]
 fn a_hop_up_a_51_km_wall_that_no_angle_prints_is_planned_around() {
-    let l = |o: f64, w: f64, drop: f64, lw: f64, vt: f64, vl: f64| RelativeLimits {
-        takeoff_offset_deg: o,
-        takeoff_width_deg: w,
-        landing_drop_deg: drop,
-        landing_width_deg: lw,
-        max_takeoff_speed: vt,
-        max_landing_speed: vl,
-    };
     let limits = [
-        l(60.862801796272954, 65.52045561051277, 0.0, 2.0, 8.220623333362978, 2.3227916784983704),
-        l(0.0, 68.21199467073923, -18.862168673006522, 2.0, 1.8477824634410696, 2.1300819547849983),
-        l(56.462032624481644, 2.0, 0.0, 50.14157299010313, 4.554817635016251, 1.1559070441562966),
+        relative(
+            [60.862801796272954, 65.52045561051277],
+            [0.0, 2.0],
+            [8.220623333362978, 2.3227916784983704],
+        ),
+        relative(
+            [0.0, 68.21199467073923],
+            [-18.862168673006522, 2.0],
+            [1.8477824634410696, 2.1300819547849983],
+        ),
+        relative(
+            [56.462032624481644, 2.0],
+            [0.0, 50.14157299010313],
+            [4.554817635016251, 1.1559070441562966],
+        ),
     ];
     let (chain, start, goal) =
         tall_wall(51374.841289494056, 8.166009915310898, (0.0, 0.0), limits, true).unwrap();
@@ -331,6 +348,41 @@ fn a_hop_up_a_51_km_wall_that_no_angle_prints_is_planned_around() {
         "the edge with the unprintable hop is no longer taken: {:?}",
         p.rounds
     );
+}
+
+/// Found by the property test below with 5 000 cases on 2026-12-24: up a 61.6 km wall 2 m
+/// wide each edge climbs it in some 65 772 hops, each within 1e-8 of the longest, where the
+/// take-off interval closes on one angle; none of them printed inside its 2-deg landing
+/// cone, and after 64 edges set aside the plan failed with "no printable plan". Now once
+/// three edges along one segment could not be printed, every edge along it takes one hop
+/// more, and those hops print.
+#[test]
+fn edges_up_a_wall_whose_fewest_hops_do_not_print_take_one_more() {
+    let limits = [
+        relative(
+            [4.587649386374184, 15.384932585355703],
+            [0.0, 2.0],
+            [4.043462588841645, 5.689786340324516],
+        ),
+        relative(
+            [0.0, 69.19196414967185],
+            [-2.512367054406384, 2.0],
+            [1.5111069563133128, 5.211753320336994],
+        ),
+        relative(
+            [53.48048873776352, 29.54569731444471],
+            [0.0, 35.30126305737075],
+            [3.5800560437504694, 9.690466347978745],
+        ),
+    ];
+    let (chain, start, goal) =
+        tall_wall(61572.124013752255, 2.0, (0.0, 0.0), limits, true).unwrap();
+    let p = plan(&chain, start, goal, &Options::default()).unwrap();
+    assert!(p.is_feasible(), "{:?}", p.outcome);
+    verify(&chain, &p).unwrap();
+    let changed: Vec<usize> = p.rounds.iter().map(|r| r.unprintable_edges).collect();
+    // One search per change: a few, not one for each of the wall's edges.
+    assert!(changed.iter().any(|&n| n > 0) && changed.iter().all(|&n| n <= 6), "{changed:?}");
 }
 
 /// Found by `legal_chains_never_give_an_internal_error` on 2026-12-24: a chain under 7 mm

@@ -119,8 +119,8 @@ pub struct RoundFile {
     pub hops: Option<u64>,
     /// Edges the search evaluated.
     pub edges_evaluated: u64,
-    /// Edges of paths found that were set aside because a hop of theirs cannot be printed
-    /// inside its cones; absent when none.
+    /// Times the search looked again because a hop of an edge it took could not be printed
+    /// (see `saltus_chta::Round::unprintable_edges`); absent when none.
     #[serde(default, skip_serializing_if = "is_zero")]
     pub unprintable_edges: usize,
 }
