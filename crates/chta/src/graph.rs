@@ -769,6 +769,9 @@ impl<'c> HopGraph<'c> {
         hops
     }
 
+    // Inlined into `edge_over`, the search's hot path: left to the compiler it became a call
+    // once other code of the crate changed, 3 % more instructions on the 100 000-node chain.
+    #[inline(always)]
     fn single_over(
         &self,
         a: usize,

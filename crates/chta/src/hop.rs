@@ -513,6 +513,8 @@ impl<'l> Coned<'l> {
     /// speed clamped into the cone interval. The speed bounds and clearance only narrow the
     /// interval, and the speed grows away from that angle on either side, so the solved
     /// speed is not below it (it is the same float when nothing else binds).
+    // Inlined into the search's hot path, as `HopGraph::single_over` is (see there).
+    #[inline(always)]
     pub(crate) fn least_speed(&self, gravity: f64) -> f64 {
         let tan = self.interval.clamp_tan(self.los.tan_best());
         self.los.speed_for(self.los.range_m, tan, gravity)
