@@ -443,8 +443,8 @@ fn checked_limits<'g>(
 
 /// Why an edge the search took gave no hops.
 pub(crate) enum Rebuild {
-    /// A hop of it cannot be printed (see [`Unprintable`]): the search looks again without
-    /// the edge.
+    /// A hop of it cannot be printed (see [`Unprintable`]): the search looks again with the
+    /// edge changed ([`Reprints::unprintable`]).
     Unprintable(Unprintable),
     /// Anything else: a bug.
     Plan(PlanError),
