@@ -525,9 +525,21 @@ impl Chain {
         for s in segment.saturating_sub(1)..=(segment + 1).min(self.segments.len() - 1) {
             let (a, b) = (self.vertices[s], self.vertices[s + 1]);
             let (dx, dz) = (b.x - a.x, b.z - a.z);
-            let t = (((p.x - a.x) * dx + (p.z - a.z) * dz) / (dx * dx + dz * dz)).clamp(0.0, 1.0);
+            let length_sq = dx * dx + dz * dz;
+            let along = if length_sq.is_finite() {
+                ((p.x - a.x) * dx + (p.z - a.z) * dz) / length_sq
+            } else {
+                // A wall to z = -1e308 squares to infinity, and inf / inf would make its
+                // distance NaN, which no comparison turns away: project on its unit vector.
+                let length = dx.hypot(dz);
+                ((p.x - a.x) * (dx / length) + (p.z - a.z) * (dz / length)) / length
+            };
+            let t = along.clamp(0.0, 1.0);
             let q = Point2::new(a.x + t * dx, a.z + t * dz);
             let d = q.distance(p);
+            if d.is_nan() {
+                continue;
+            }
             if best.is_none_or(|(bd, _)| d < bd) {
                 best = Some((d, ChainPlace::OnSegment { segment: s, fraction: t }));
             }
@@ -678,6 +690,29 @@ mod tests {
             Chain::new(3.7, 0.0, v, s2),
             Err(ChainError::Speed { field: LimitField::MaxLandingSpeed, .. })
         ));
+    }
+
+    /// Found by `tools/fuzz chain` (seed 91): next to a wall down to z = -1e308 a point on
+    /// the segment beyond it was located on the wall, whose distance came out NaN, and the
+    /// check judged a hop landing there by the wall's limits (exit 3).
+    #[test]
+    fn a_point_beside_a_wall_of_1e308_m_is_on_its_own_segment() {
+        let v = vec![
+            Point2::new(36.0, 0.5),
+            Point2::new(36.8, -1e308),
+            Point2::new(37.6, 0.6),
+            Point2::new(43.0, 0.8),
+        ];
+        let both = SegmentLimits { forward: limits(), reverse: Some(limits()) };
+        let chain = Chain::new(3.7, 0.0, v, vec![both; 3]).unwrap();
+        let p = Point2::new(38.3907949790795, 0.6292887029288703);
+        match chain.locate(p, 1e-6).unwrap() {
+            ChainPlace::OnSegment { segment, fraction } => {
+                assert_eq!(segment, 2);
+                assert!((fraction - 0.79079497907950 / 5.4).abs() < 1e-9, "{fraction}");
+            }
+            other @ ChainPlace::Vertex(_) => panic!("{other:?}"),
+        }
     }
 
     #[test]
