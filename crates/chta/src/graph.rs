@@ -220,14 +220,16 @@ impl<'c> ChainLimits<'c> {
         let extents_m =
             chain.vertices().windows(2).map(|w| (w[1].x - w[0].x, w[1].distance(w[0]))).collect();
         let max_landing_speed = [max_landing(Direction::Forward), max_landing(Direction::Reverse)];
+        let drop_m = height_range_m(chain);
         let reach_m = limits
             .iter()
             .map(|l| {
                 [Direction::Forward, Direction::Reverse].map(|d| {
-                    let vl = max_landing_speed[slot(d)];
-                    l.0[slot(d)]
-                        .as_ref()
-                        .map_or(0.0, |p| p.takeoff_reach_m(vl, chain.gravity()) + tol.length_m)
+                    l.0[slot(d)].as_ref().map_or(0.0, |p| {
+                        let vt = p.limits.max_takeoff_speed;
+                        let vl = max_landing_speed[slot(d)].min(fastest_landing(chain, vt, drop_m));
+                        p.takeoff_reach_m(vl, chain.gravity()) + tol.length_m
+                    })
                 })
             })
             .collect();
@@ -261,14 +263,38 @@ pub(crate) fn to_frame(p: Point2, direction: Direction) -> Point2 {
 /// ([`PreparedLimits::takeoff_reach_m`]).
 #[must_use]
 pub(crate) fn max_reach_m(chain: &Chain, tol: &Tolerances) -> f64 {
+    let drop_m = height_range_m(chain);
     let v = chain
         .segments()
         .iter()
         .flat_map(|s| [Some(s.forward), s.reverse])
         .flatten()
-        .map(|l| l.max_takeoff_speed.max(l.max_landing_speed))
+        .map(|l| {
+            let vt = l.max_takeoff_speed;
+            vt.max(l.max_landing_speed.min(fastest_landing(chain, vt, drop_m)))
+        })
         .fold(0.0, f64::max);
     v * v / chain.gravity() * (1.0 + 1e-12) + tol.length_m
+}
+
+/// The chain's height range, max z - min z over its vertices, m: the farthest any hop from a
+/// point of it to another can fall.
+fn height_range_m(chain: &Chain) -> f64 {
+    let (lo, hi) = chain
+        .vertices()
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| (lo.min(v.z), hi.max(v.z)));
+    hi - lo
+}
+
+/// The fastest a hop taking off at no more than `max_takeoff_speed` can land on `chain`,
+/// whatever its landing bound allows: it falls at most `drop_m`, so
+/// v_l^2 <= v_t^2 + 2 g drop, padded by a relative 1e-9 for rounding. A bound of 2e9 m/s
+/// (`tools/fuzz`, seed 92) made every node of a 13 201-node graph within reach of every
+/// other.
+fn fastest_landing(chain: &Chain, max_takeoff_speed: f64, drop_m: f64) -> f64 {
+    let vt = max_takeoff_speed;
+    (vt * vt + 2.0 * chain.gravity() * drop_m).sqrt() * (1.0 + 1e-9)
 }
 
 /// The upper convex hull of `points`, given in increasing x.
@@ -1151,7 +1177,13 @@ mod tests {
                     takeoff: Cone::new(deg(lo), deg(lo + rng.random_range(5.0..80.0))).unwrap(),
                     max_takeoff_speed: rng.random_range(2.0..10.0),
                     landing: Cone::new(deg(land), deg(land + rng.random_range(5.0..70.0))).unwrap(),
-                    max_landing_speed: rng.random_range(2.0..10.0),
+                    // Sometimes far above what any fall on the chain reaches: the reach is
+                    // then bounded by the fall, not by this.
+                    max_landing_speed: if rng.random_bool(0.3) {
+                        rng.random_range(1e3..1e9)
+                    } else {
+                        rng.random_range(2.0..10.0)
+                    },
                 };
                 let reverse = rng.random_bool(0.5).then(|| HopLimits {
                     takeoff: Cone::new(deg(180.0 - lo - 60.0), deg(180.0 - lo)).unwrap(),
