@@ -256,6 +256,24 @@ impl Rules {
         Ok(())
     }
 
+    /// The largest take-off and landing speeds, m/s, any segment may have under these rules:
+    /// the bounds of both directions, without a material and on each material's faces (the
+    /// speeds do not depend on the slope). What bounds the reach of every hop on a terrain.
+    ///
+    /// # Errors
+    /// The first [`RuleError`] of [`Rules::segment_limits`].
+    pub fn fastest_m_s(&self) -> Result<(f64, f64), RuleError> {
+        let mut fastest = (0.0_f64, 0.0_f64);
+        let materials = std::iter::once(None).chain(self.materials.iter().map(Some));
+        for m in materials {
+            let l = self.segment_limits(m, 0.0)?;
+            for h in std::iter::once(&l.forward).chain(l.reverse.as_ref()) {
+                fastest = (fastest.0.max(h.max_takeoff_speed), fastest.1.max(h.max_landing_speed));
+            }
+        }
+        Ok(fastest)
+    }
+
     /// The limits on a segment of slope `alpha_rad` whose faces are of the material with
     /// overrides `material` (`None`: none).
     ///

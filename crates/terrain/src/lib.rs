@@ -164,6 +164,20 @@ impl Terrain {
         }
     }
 
+    /// The lowest and highest heights of the terrain, m (of its samples or its vertices; a
+    /// window of a DEM: of the window).
+    #[must_use]
+    pub fn height_range_m(&self) -> (f64, f64) {
+        let widen = |r: (f64, f64), z: f64| (r.0.min(z), r.1.max(z));
+        let empty = (f64::INFINITY, f64::NEG_INFINITY);
+        match self {
+            Self::Grid(g) => (0..g.rows)
+                .flat_map(|r| (0..g.cols).filter_map(move |c| g.height(c, r)))
+                .fold(empty, widen),
+            Self::Mesh(m) => m.vertices().iter().map(|v| v[2]).fold(empty, widen),
+        }
+    }
+
     /// Names of the materials, indexed by material id.
     #[must_use]
     pub fn material_names(&self) -> &[String] {
