@@ -99,6 +99,113 @@ pub struct ScenarioFile {
     pub materials: BTreeMap<String, MaterialFile>,
     /// Monte-Carlo replay settings.
     pub montecarlo: Option<MonteCarloFile>,
+    /// "line" (the s-g plane only) or "waypoints" (routes across the terrain).
+    pub routing: Option<String>,
+    /// The route search's corridor, lattice and budgets.
+    pub waypoints: Option<WaypointsFile>,
+}
+
+/// How a mission is routed from s to g.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Routing {
+    /// Along the vertical plane through s and g only (the paper's method).
+    #[default]
+    Line,
+    /// Across the terrain: legs, each planned on its own vertical slice, between waypoints.
+    Waypoints,
+}
+
+impl Routing {
+    /// The routing named `name` ("line" or "waypoints"), as in the scenario and on the command
+    /// line.
+    ///
+    /// # Errors
+    /// [`FormatError::Invalid`] naming `routing`.
+    pub fn from_name(name: &str) -> Result<Self, FormatError> {
+        match name {
+            "line" => Ok(Self::Line),
+            "waypoints" => Ok(Self::Waypoints),
+            other => Err(FormatError::invalid(
+                "routing",
+                format!("expected \"line\" or \"waypoints\", got {other:?}"),
+            )),
+        }
+    }
+
+    /// The name of the routing in files.
+    #[must_use]
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Line => "line",
+            Self::Waypoints => "waypoints",
+        }
+    }
+}
+
+/// `[waypoints]`: every key optional; absent keys take the route search's defaults (see
+/// `saltus_route::Budget`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct WaypointsFile {
+    /// Half-width of the first corridor around the s-g line the waypoints are placed in, m.
+    pub corridor_m: Option<f64>,
+    /// Half-width the corridor may widen to when no route is found, m.
+    pub max_corridor_m: Option<f64>,
+    /// Spacing of the waypoint lattice, m.
+    pub spacing_m: Option<f64>,
+    /// Most waypoints (s and g included) in one corridor.
+    pub max_nodes: Option<usize>,
+    /// Most legs solved in one route search.
+    pub max_legs: Option<usize>,
+}
+
+/// The largest corridor or spacing a scenario may ask for, m: far beyond any DEM's extent, a
+/// guard against a typo that would grow the search without bound.
+pub const MAX_WAYPOINT_DISTANCE_M: f64 = 1.0e6;
+/// The most waypoints a corridor may hold.
+pub const MAX_WAYPOINT_NODES: usize = 100_000;
+/// The most legs a route search may solve.
+pub const MAX_WAYPOINT_LEGS: usize = 10_000_000;
+
+impl WaypointsFile {
+    /// Checks every key on its own and the two widths together.
+    ///
+    /// # Errors
+    /// [`FormatError::Invalid`] naming the key, as `waypoints.KEY`.
+    pub fn validate(&self) -> Result<Self, FormatError> {
+        let distance = |key: &str, v: Option<f64>| match v {
+            Some(x) if !(x.is_finite() && x > 0.0 && x <= MAX_WAYPOINT_DISTANCE_M) => {
+                Err(FormatError::invalid(
+                    format!("waypoints.{key}"),
+                    format!(
+                        "expected a finite distance in (0, {MAX_WAYPOINT_DISTANCE_M}] m, got {x}"
+                    ),
+                ))
+            }
+            _ => Ok(()),
+        };
+        distance("corridor_m", self.corridor_m)?;
+        distance("max_corridor_m", self.max_corridor_m)?;
+        distance("spacing_m", self.spacing_m)?;
+        if let (Some(c), Some(m)) = (self.corridor_m, self.max_corridor_m)
+            && m < c
+        {
+            return Err(FormatError::invalid(
+                "waypoints.max_corridor_m",
+                format!("{m} m is narrower than waypoints.corridor_m ({c} m)"),
+            ));
+        }
+        let count = |key: &str, v: Option<usize>, lo: usize, hi: usize| match v {
+            Some(n) if !(lo..=hi).contains(&n) => Err(FormatError::invalid(
+                format!("waypoints.{key}"),
+                format!("expected a whole number in [{lo}, {hi}], got {n}"),
+            )),
+            _ => Ok(()),
+        };
+        count("max_nodes", self.max_nodes, 2, MAX_WAYPOINT_NODES)?;
+        count("max_legs", self.max_legs, 1, MAX_WAYPOINT_LEGS)?;
+        Ok(*self)
+    }
 }
 
 /// `[montecarlo]`: every key optional; absent keys take the defaults of `saltus run`.
@@ -160,6 +267,10 @@ pub struct Scenario {
     pub montecarlo: MonteCarloFile,
     /// The mission's epoch, ns since the Unix epoch ([`DEFAULT_EPOCH`] when the file sets none).
     pub epoch_unix_ns: u64,
+    /// How the mission is routed.
+    pub routing: Routing,
+    /// The route search's settings, validated (used with [`Routing::Waypoints`]).
+    pub waypoints: WaypointsFile,
 }
 
 /// The epoch of a scenario that sets none: fixed, so that recordings stay byte-reproducible.
@@ -429,6 +540,8 @@ impl ScenarioFile {
             rules,
             montecarlo,
             epoch_unix_ns: parse_epoch(self.epoch.as_deref().unwrap_or(DEFAULT_EPOCH))?,
+            routing: self.routing.as_deref().map_or(Ok(Routing::Line), Routing::from_name)?,
+            waypoints: self.waypoints.unwrap_or_default().validate()?,
         })
     }
 }
