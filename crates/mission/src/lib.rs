@@ -18,7 +18,7 @@
 //! ```
 
 use std::collections::HashMap;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::sync::Mutex;
 use std::sync::atomic::{AtomicU64, Ordering};
 
@@ -26,6 +26,8 @@ use nalgebra::Point3;
 use saltus_chta::risk::{Objective, RiskOptions};
 use saltus_chta::{Options, Outcome, Plan, PlanError, Resolution};
 use saltus_collision::{CheckError, TerrainCheck, TerrainCheckTolerances};
+use saltus_format::chain::ChainFile;
+use saltus_format::plan::{FrameFile, PlanFile, SliceFile};
 use saltus_format::scenario::Scenario;
 use saltus_geom::Chain;
 use saltus_lift::{Hop3d, lift};
@@ -670,6 +672,53 @@ fn check_lifted(
     check
         .check(&lift(plan, cut, gravity), &TerrainCheckTolerances::default())
         .map_err(|e| MissionError::Internal(format!("the plan failed the 3-D terrain check: {e}")))
+}
+
+/// The plan file of a plan made on the slice `cut` of the terrain file `terrain` (its chain
+/// `chain`): every hop with its 3-D points and heading (on a geographic DEM its apex and its
+/// points in degrees too, and the local frame), the slice and the chain.
+#[must_use]
+pub fn plan_file(
+    terrain: &Path,
+    cut: &Slice,
+    chain: &Chain,
+    plan: &Plan,
+    geo: Option<&Geographic>,
+) -> PlanFile {
+    let mut file = PlanFile::from_plan(plan);
+    for ((h, l), hop) in file.hops.iter_mut().zip(lift(plan, cut, chain.gravity())).zip(plan.hops())
+    {
+        h.takeoff_3d = Some(l.takeoff.into());
+        h.landing_3d = Some(l.landing.into());
+        h.heading_deg = Some(l.heading_rad.to_degrees());
+        if let Some(g) = geo {
+            let apex = cut.world(hop.apex);
+            h.apex_3d = Some(apex);
+            h.apex_geographic = Some(g.frame.to_geographic_deg(apex));
+            h.takeoff_geographic = h.takeoff_3d.map(|p| g.frame.to_geographic_deg(p));
+            h.landing_geographic = h.landing_3d.map(|p| g.frame.to_geographic_deg(p));
+        }
+    }
+    file.frame = geo.map(|g| FrameFile::local_enu(&g.frame));
+    file.slice = Some(SliceFile {
+        terrain: terrain.display().to_string(),
+        start_3d: cut.start,
+        goal_3d: cut.goal,
+        heading_deg: cut.heading_rad.to_degrees(),
+        length_m: cut.length_m,
+        start_offset_m: cut.start_offset_m,
+        goal_offset_m: cut.goal_offset_m,
+        terrain_coordinates: Some(if geo.is_some() { "geographic" } else { "metres" }.to_owned()),
+        start_geographic: geo.map(|g| g.start_geographic),
+        goal_geographic: geo.map(|g| g.goal_geographic),
+    });
+    file.chain = Some(ChainFile::from_chain(
+        chain,
+        cut.chain_start(),
+        cut.chain_goal(),
+        Some(plan.points_per_segment),
+    ));
+    file
 }
 
 /// The planner a closed loop replans with.
