@@ -3,6 +3,7 @@
 //! - [`chain`]: the chain JSON (a polygonal chain with its limits, start and goal), read with
 //!   validation that names the offending field, and written back.
 //! - [`plan`]: the plan JSON.
+//! - [`route`]: the route JSON (a plan through waypoints).
 //! - [`batch`]: the record of a sharded batch beside its shard outputs.
 //! - [`write_atomically`]: every file saltus writes appears whole or not at all.
 //!
@@ -28,6 +29,7 @@ pub mod batch;
 pub mod chain;
 pub mod manifest;
 pub mod plan;
+pub mod route;
 pub mod scenario;
 
 use std::io::Write;

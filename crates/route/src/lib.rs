@@ -1,0 +1,602 @@
+//! Routes across the terrain: from s to g through waypoints, each leg a CHTA plan on its own
+//! vertical slice.
+//!
+//! The nodes are s, g and the points of a lattice over a corridor around the s-g line (see
+//! [`Budget`]); the corridor widens while no route is found. A leg between two nodes is what
+//! `saltus plan` makes of those two ends: the slice, its chain, the plan for the fewest hops,
+//! checked in 2-D and 3-D. Legs are solved lazily by an A* over the nodes (`search`), with an
+//! admissible bound on each leg's hops: its horizontal length over the longest reach any hop
+//! can have on the terrain, the fall included ([`reach_m`]). The direct leg s -> g is solved
+//! first and bounds the search, so a route never has more hops than the line.
+//!
+//! ```no_run
+//! let scenario = saltus_format::scenario::read("configs/mars.toml".as_ref())?;
+//! let route = saltus_route::plan(&scenario)?;
+//! if let saltus_route::Outcome::Found(legs) = &route.outcome {
+//!     for leg in legs {
+//!         println!("{:?} -> {:?}: {} hops", leg.start, leg.goal, leg.plan.hops().len());
+//!     }
+//! }
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
+
+mod lattice;
+mod search;
+
+use std::collections::{HashMap, HashSet};
+
+use saltus_chta::risk::Objective;
+use saltus_chta::{Plan, PlanError, Resolution};
+use saltus_format::plan::{HopFile, RoundFile};
+use saltus_format::route::{CorridorFile, LegFile, RouteFile, RouteSearchFile};
+use saltus_format::scenario::{Scenario, WaypointsFile};
+use saltus_geom::Chain;
+use saltus_mission::{MissionError, plan_checked, slice_and_chain};
+use saltus_slice::Slice;
+use saltus_terrain::{Dem, DemWindow, Extent, LoadOptions, Terrain};
+
+pub use lattice::NodeKey;
+pub use search::Cost;
+use search::{Ended, Graph};
+
+/// Why no route could be planned at all (an infeasible route is an [`Outcome`], not this).
+#[derive(Debug, thiserror::Error)]
+pub enum RouteError {
+    /// The terrain, the slice of a leg's rules or a check failed as a mission would.
+    #[error(transparent)]
+    Mission(#[from] MissionError),
+    /// Routes are planned on projected DEMs and meshes; a DEM in longitude and latitude is
+    /// not routed yet.
+    #[error(
+        "routing = \"waypoints\" needs a terrain in metres (a projected DEM or a mesh); {} is in longitude and latitude",
+        .0.display()
+    )]
+    Geographic(std::path::PathBuf),
+    /// Routes are planned for the fewest hops only.
+    #[error(
+        "routing = \"waypoints\" plans for the fewest hops; objective {0:?} is planned along the line only (routing = \"line\")"
+    )]
+    Objective(&'static str),
+    /// s and g are at the same horizontal position: there is no line to route around.
+    #[error("start and goal are at the same horizontal position: no route to plan")]
+    SamePosition,
+}
+
+impl RouteError {
+    /// Whether this is saltus's fault (exit 3), not the input's.
+    #[must_use]
+    pub fn is_internal(&self) -> bool {
+        matches!(self, Self::Mission(e) if e.is_internal())
+    }
+}
+
+/// The route search's corridor, lattice and budgets, with the defaults filled in for one
+/// mission of horizontal length L.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Budget {
+    /// Half-width of the first corridor, m (default L / 4, at least the spacing).
+    pub corridor_m: f64,
+    /// Half-width the corridor widens to, doubling, while no route is found, m (default L,
+    /// at least the first corridor).
+    pub max_corridor_m: f64,
+    /// Lattice spacing, m (default L / 8).
+    pub spacing_m: f64,
+    /// Most nodes in one corridor, s and g included (default 1 000): a wider corridor with
+    /// more is not searched.
+    pub max_nodes: usize,
+    /// Most legs solved in one route search, over every corridor (default 2 000).
+    pub max_legs: usize,
+}
+
+/// Rounds of the automatic resolution a leg is planned with during the search (the legs of
+/// the route found are planned again at the scenario's resolution).
+pub const QUICK_ROUNDS: usize = 2;
+
+/// Default most nodes in one corridor.
+pub const DEFAULT_MAX_NODES: usize = 1_000;
+/// Default most legs solved in one route search.
+pub const DEFAULT_MAX_LEGS: usize = 2_000;
+
+impl Budget {
+    /// The scenario's `[waypoints]` settings for a mission of horizontal length `length_m`.
+    #[must_use]
+    pub fn new(file: &WaypointsFile, length_m: f64) -> Self {
+        let spacing_m = file.spacing_m.unwrap_or(length_m / 8.0);
+        let corridor_m = file.corridor_m.unwrap_or((length_m / 4.0).max(spacing_m));
+        let max_corridor_m = file.max_corridor_m.unwrap_or(length_m.max(corridor_m));
+        Self {
+            corridor_m,
+            max_corridor_m,
+            spacing_m,
+            max_nodes: file.max_nodes.unwrap_or(DEFAULT_MAX_NODES),
+            max_legs: file.max_legs.unwrap_or(DEFAULT_MAX_LEGS),
+        }
+    }
+
+    /// The corridors' half-widths: the first, doubling, the last the widest.
+    #[must_use]
+    pub fn corridors_m(&self) -> Vec<f64> {
+        let mut widths = vec![self.corridor_m];
+        while let Some(&w) = widths.last().filter(|&&w| w < self.max_corridor_m) {
+            widths.push((2.0 * w).min(self.max_corridor_m));
+        }
+        widths
+    }
+}
+
+/// The longest horizontal reach, m, of any hop on a terrain whose heights span `height_span_m`
+/// under take-off and landing speed bounds `vt`, `vl` (m/s) and gravity `gravity`: a hop that
+/// takes off at v and lands at v_l, a drop of h lower, reaches at most v v_l / g (the range of
+/// the best angle), with v <= vt and v_l <= min(vl, sqrt(vt^2 + 2 g h_max)).
+#[must_use]
+pub fn reach_m(vt: f64, vl: f64, gravity: f64, height_span_m: f64) -> f64 {
+    let fall = (vt * vt + 2.0 * gravity * height_span_m.max(0.0)).sqrt();
+    vt * vl.min(fall) / gravity
+}
+
+/// One leg of a route: a plan on the slice between two nodes.
+pub struct Leg {
+    /// Where the leg starts, m, world.
+    pub start: [f64; 3],
+    /// Where it ends, m, world.
+    pub goal: [f64; 3],
+    /// Its slice.
+    pub slice: Slice,
+    /// The slice's chain with the scenario's limits.
+    pub chain: Chain,
+    /// The plan, checked in 2-D and 3-D.
+    pub plan: Plan,
+}
+
+/// What one corridor's search did.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Corridor {
+    /// Its half-width, m.
+    pub half_width_m: f64,
+    /// Its nodes, s and g included (0 when it was over the node budget).
+    pub nodes: usize,
+    /// The legs solved in it (legs known from a narrower corridor not counted again).
+    pub legs_solved: usize,
+    /// How its search ended.
+    pub ended: CorridorEnd,
+}
+
+/// How one corridor's search ended.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum CorridorEnd {
+    /// A route with the fewest hops through its nodes.
+    Found,
+    /// Every leg that could lie on a route was solved: none through its nodes.
+    NoRoute,
+    /// The leg budget ran out.
+    LegBudget,
+    /// Its lattice holds more nodes than the budget allows: not searched.
+    NodeBudget,
+}
+
+impl CorridorEnd {
+    /// The name in files.
+    #[must_use]
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Found => "found",
+            Self::NoRoute => "no_route",
+            Self::LegBudget => "leg_budget",
+            Self::NodeBudget => "node_budget",
+        }
+    }
+}
+
+/// How the route search went, whatever it found.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Report {
+    /// The settings searched with.
+    pub budget: Budget,
+    /// The longest reach of any hop, m ([`reach_m`]).
+    pub reach_m: f64,
+    /// Hops any route needs at least: the s-g distance over the reach.
+    pub lower_bound_hops: u64,
+    /// The hops of the plan along the line (the direct leg), `None` when it has none.
+    pub line_hops: Option<u64>,
+    /// Each corridor searched, narrowest first.
+    pub corridors: Vec<Corridor>,
+    /// Legs solved in all.
+    pub legs_solved: usize,
+    /// Of them, the legs with a plan.
+    pub legs_with_plan: usize,
+}
+
+/// What the route search found.
+pub enum Outcome {
+    /// The legs of the route, in order.
+    Found(Vec<Leg>),
+    /// No route through the nodes of any corridor searched; the last corridor's end says why
+    /// the search stopped (every corridor searched, or a budget spent).
+    NotFound,
+}
+
+/// A route and how it was found.
+pub struct Route {
+    /// The route, or none.
+    pub outcome: Outcome,
+    /// How the search went.
+    pub report: Report,
+}
+
+/// Plans a route for `scenario`, loading the part of its terrain the widest corridor needs
+/// ([`load_terrain`]).
+///
+/// # Errors
+/// [`RouteError`].
+pub fn plan(scenario: &Scenario) -> Result<Route, RouteError> {
+    plan_on(scenario, &load_terrain(scenario)?)
+}
+
+/// The part of the scenario's terrain the widest corridor of its route search needs (with the
+/// replay's margin around it), as [`plan`] loads it.
+///
+/// # Errors
+/// [`RouteError::Mission`] for a terrain that cannot be loaded, [`RouteError::Geographic`]
+/// for a DEM in longitude and latitude.
+pub fn load_terrain(scenario: &Scenario) -> Result<Terrain, RouteError> {
+    let budget = Budget::new(&scenario.waypoints, horizontal_m(scenario.start, scenario.goal));
+    let grow = budget.max_corridor_m + budget.spacing_m + saltus_mission::REPLAY_CORRIDOR_M;
+    let (s, g) = (scenario.start, scenario.goal);
+    let region = Extent {
+        x_min_m: s[0].min(g[0]) - grow,
+        x_max_m: s[0].max(g[0]) + grow,
+        y_min_m: s[1].min(g[1]) - grow,
+        y_max_m: s[1].max(g[1]) + grow,
+    };
+    let in_degrees =
+        |radius_m, _: &saltus_terrain::GeoExtent| saltus_slice::corridor_geographic(s, g, radius_m);
+    let window = DemWindow { projected: region, geographic: &in_degrees };
+    let options = LoadOptions { png: scenario.png };
+    match Terrain::load_dem(&scenario.terrain, &options, Some(&window))
+        .map_err(MissionError::Terrain)?
+    {
+        Dem::Projected(terrain) => Ok(terrain),
+        Dem::Geographic(_) => Err(RouteError::Geographic(scenario.terrain.clone())),
+    }
+}
+
+fn horizontal_m(a: [f64; 3], b: [f64; 3]) -> f64 {
+    (b[0] - a[0]).hypot(b[1] - a[1])
+}
+
+/// Plans a route for `scenario` on `terrain` (which must hold the widest corridor).
+///
+/// # Errors
+/// [`RouteError`].
+pub fn plan_on(scenario: &Scenario, terrain: &Terrain) -> Result<Route, RouteError> {
+    if !matches!(scenario.objective, Objective::FewestHops) {
+        let (name, _) = saltus_format::plan::objective_name(scenario.objective);
+        return Err(RouteError::Objective(name));
+    }
+    let (s, g) = (scenario.start, scenario.goal);
+    let length_m = horizontal_m(s, g);
+    if length_m <= 0.0 {
+        return Err(RouteError::SamePosition);
+    }
+    let budget = Budget::new(&scenario.waypoints, length_m);
+    let (vt, vl) = scenario.rules.fastest_m_s().map_err(MissionError::Rules)?;
+    let (z_lo, z_hi) = terrain.height_range_m();
+    // The bound must never undercut a leg: its reach is rounded up a little.
+    let reach = reach_m(vt, vl, scenario.gravity, z_hi - z_lo) * (1.0 + 1e-9);
+    let mut legs = Legs { scenario, terrain, known: HashMap::new(), solved: 0, with_plan: 0 };
+    let mut report = Report {
+        budget,
+        reach_m: reach,
+        lower_bound_hops: hops_bound(length_m, reach),
+        line_hops: None,
+        corridors: Vec::new(),
+        legs_solved: 0,
+        legs_with_plan: 0,
+    };
+    let mut found = None;
+    for half_width_m in budget.corridors_m() {
+        let before = legs.solved;
+        let size = lattice::lattice_size(length_m, half_width_m, budget.spacing_m);
+        if size + 2 > budget.max_nodes as u128 {
+            report.corridors.push(Corridor {
+                half_width_m,
+                nodes: 0,
+                legs_solved: 0,
+                ended: CorridorEnd::NodeBudget,
+            });
+            break;
+        }
+        let nodes = lattice::nodes(terrain, s, g, half_width_m, budget.spacing_m);
+        let left = budget.max_legs.saturating_sub(legs.solved);
+        let ended = corridor_search(&nodes, &mut legs, reach, scenario, left)?;
+        if report.line_hops.is_none() {
+            report.line_hops = legs.cost(NodeKey::Start, NodeKey::Goal).map(|c| c.hops);
+        }
+        let (end, path) = match ended {
+            Ended::Found(f) => (CorridorEnd::Found, Some(f)),
+            Ended::NoPath => (CorridorEnd::NoRoute, None),
+            Ended::Budget(best) => (CorridorEnd::LegBudget, best),
+        };
+        report.corridors.push(Corridor {
+            half_width_m,
+            nodes: nodes.keys.len(),
+            legs_solved: legs.solved - before,
+            ended: end,
+        });
+        if let Some(f) = path {
+            found =
+                Some(f.path.iter().map(|&i| (nodes.keys[i], nodes.points[i])).collect::<Vec<_>>());
+        }
+        if found.is_some() || end == CorridorEnd::LegBudget {
+            break;
+        }
+    }
+    report.legs_solved = legs.solved;
+    report.legs_with_plan = legs.with_plan;
+    let outcome = match found {
+        Some(path) => Outcome::Found(
+            path.windows(2)
+                .map(|w| legs.leg(w[0].1, w[1].1)?.ok_or_else(|| leg_lost(w[0].0, w[1].0)))
+                .collect::<Result<_, _>>()?,
+        ),
+        None => Outcome::NotFound,
+    };
+    Ok(Route { outcome, report })
+}
+
+fn leg_lost(a: NodeKey, b: NodeKey) -> RouteError {
+    RouteError::Mission(MissionError::Internal(format!(
+        "the leg {a:?} -> {b:?} had a plan in the search and none when solved again"
+    )))
+}
+
+/// Hops a leg of horizontal length `d_m` needs at least, at least one.
+fn hops_bound(d_m: f64, reach_m: f64) -> u64 {
+    #[expect(clippy::cast_possible_truncation, clippy::cast_sign_loss, reason = "a hop count")]
+    let hops = (d_m / reach_m).ceil() as u64;
+    hops.max(1)
+}
+
+/// One corridor's search, with at most `max_legs` legs solved anew.
+fn corridor_search(
+    nodes: &lattice::Nodes,
+    legs: &mut Legs<'_>,
+    reach_m: f64,
+    scenario: &Scenario,
+    max_legs: usize,
+) -> Result<Ended, RouteError> {
+    let (points, keys) = (&nodes.points, &nodes.keys);
+    let gravity = scenario.gravity;
+    let snap = scenario.snap_tolerance_m;
+    // Each hop's speed v meets v^2 >= g (dz + R) over its rise dz and line of sight R, so a
+    // leg's speeds sum to at least sqrt(g (d + z_b - z_a)) (sqrt is subadditive), its ends'
+    // heights taken within the snap tolerance.
+    let bound = |a: usize, b: usize| {
+        let (p, q) = (points[a], points[b]);
+        let d = horizontal_m(p, q);
+        let rise = q[2] - p[2] - 2.0 * snap;
+        Cost { hops: hops_bound(d, reach_m), speed_sum: (gravity * (d + rise).max(0.0)).sqrt() }
+    };
+    // Legs known from a narrower corridor take nothing from the budget (within one corridor
+    // the search asks for each leg once).
+    let solved_before: HashSet<(NodeKey, NodeKey)> = legs.known.keys().copied().collect();
+    let mut graph = Graph {
+        nodes: keys.len(),
+        start: 0,
+        goal: 1,
+        bound,
+        solve: |a: usize, b: usize| legs.cost_solving(keys[a], keys[b], points[a], points[b]),
+        known: |a: usize, b: usize| solved_before.contains(&(keys[a], keys[b])),
+        least_speed: false,
+    };
+    Ok(graph.search(max_legs)?.0)
+}
+
+/// The legs solved so far, by their ends' keys.
+struct Legs<'a> {
+    scenario: &'a Scenario,
+    terrain: &'a Terrain,
+    known: HashMap<(NodeKey, NodeKey), Option<Cost>>,
+    solved: usize,
+    with_plan: usize,
+}
+
+impl Legs<'_> {
+    fn cost(&self, a: NodeKey, b: NodeKey) -> Option<Cost> {
+        self.known.get(&(a, b)).copied().flatten()
+    }
+
+    fn cost_solving(
+        &mut self,
+        a: NodeKey,
+        b: NodeKey,
+        pa: [f64; 3],
+        pb: [f64; 3],
+    ) -> Result<Option<Cost>, RouteError> {
+        if let Some(c) = self.known.get(&(a, b)) {
+            return Ok(*c);
+        }
+        // The direct leg is the line's own plan; every other leg is first planned quickly.
+        let plan = if (a, b) == (NodeKey::Start, NodeKey::Goal) {
+            self.leg(pa, pb)?.map(|leg| leg.plan)
+        } else {
+            self.quick(pa, pb)?
+        };
+        let cost = plan.map(|p| Cost {
+            hops: p.hops().len() as u64,
+            speed_sum: p.hops().iter().map(|h| h.takeoff_speed).sum(),
+        });
+        self.solved += 1;
+        self.with_plan += usize::from(cost.is_some());
+        self.known.insert((a, b), cost);
+        Ok(cost)
+    }
+
+    /// The scenario of the leg from `start` to `goal`, its slice and chain; `None` when the
+    /// slice cannot be cut (it leaves the terrain or crosses a hole).
+    fn cut(
+        &self,
+        start: [f64; 3],
+        goal: [f64; 3],
+    ) -> Result<Option<(Scenario, Slice, Chain)>, RouteError> {
+        let mut scenario = self.scenario.clone();
+        (scenario.start, scenario.goal) = (start, goal);
+        match slice_and_chain(&scenario, self.terrain) {
+            Ok((slice, chain)) => Ok(Some((scenario, slice, chain))),
+            Err(MissionError::Slice { .. }) => Ok(None),
+            Err(e) => Err(e.into()),
+        }
+    }
+
+    /// The leg from `start` to `goal` planned for the search: at most [`QUICK_ROUNDS`] rounds
+    /// of the automatic resolution (the scenario's k when it fixes one), unchecked. Its hops
+    /// are an upper bound on the leg's: the full resolution starts with the same rounds.
+    fn quick(&self, start: [f64; 3], goal: [f64; 3]) -> Result<Option<Plan>, RouteError> {
+        let Some((scenario, slice, chain)) = self.cut(start, goal)? else { return Ok(None) };
+        let mut options = saltus_mission::options(&scenario);
+        if let Resolution::Auto { max_pairs_along_segments, .. } = options.resolution {
+            let quick = Resolution::Auto {
+                patience: 1,
+                max_rounds: QUICK_ROUNDS,
+                max_pairs_along_segments,
+            };
+            options.resolution = quick;
+        }
+        match saltus_chta::plan(&chain, slice.chain_start(), slice.chain_goal(), &options) {
+            Ok(plan) => Ok(plan.is_feasible().then_some(plan)),
+            Err(PlanError::Inconsistent(e)) => {
+                Err(MissionError::Plan(PlanError::Inconsistent(e)).into())
+            }
+            Err(_) => Ok(None),
+        }
+    }
+
+    /// The leg from `start` to `goal` as `saltus plan` makes it: `None` when its slice cannot
+    /// be cut (it leaves the terrain or crosses a hole) or its chain has no plan.
+    fn leg(&self, start: [f64; 3], goal: [f64; 3]) -> Result<Option<Leg>, RouteError> {
+        let Some((scenario, slice, chain)) = self.cut(start, goal)? else { return Ok(None) };
+        // As `saltus plan` makes it: its hops scored by the success model.
+        let risk = Some(saltus_mission::risk_options(&scenario, false));
+        match plan_checked(&scenario, self.terrain, &slice, &chain, risk) {
+            Ok(plan) if plan.is_feasible() => Ok(Some(Leg { start, goal, slice, chain, plan })),
+            Ok(_) => Ok(None),
+            Err(e) if e.is_internal() => Err(e.into()),
+            Err(MissionError::Plan(_)) => Ok(None),
+            Err(e) => Err(e.into()),
+        }
+    }
+}
+
+impl Route {
+    /// The route as its file: the legs, every hop in order with its 3-D points, and the
+    /// search; `terrain` names the terrain file.
+    #[must_use]
+    pub fn to_file(&self, terrain: &std::path::Path) -> RouteFile {
+        let mut hops: Vec<HopFile> = Vec::new();
+        let mut legs = Vec::new();
+        if let Outcome::Found(found) = &self.outcome {
+            for leg in found {
+                let file =
+                    saltus_mission::plan_file(terrain, &leg.slice, &leg.chain, &leg.plan, None);
+                let first = hops.len();
+                hops.extend(file.hops);
+                legs.push(leg_file(leg, first..hops.len(), file.resolution, file.lower_bound_hops));
+            }
+        }
+        let r = &self.report;
+        let feasible = matches!(self.outcome, Outcome::Found(_));
+        let last_end = r.corridors.last().map(|c| c.ended);
+        RouteFile {
+            routing: "waypoints".to_owned(),
+            feasible,
+            hop_count: hops.len(),
+            total_takeoff_speed: hops.iter().map(|h| h.takeoff_speed).sum(),
+            objective: "fewest_hops".to_owned(),
+            lower_bound_hops: r.lower_bound_hops,
+            legs,
+            hops,
+            search: RouteSearchFile {
+                reach_m: r.reach_m,
+                spacing_m: r.budget.spacing_m,
+                max_corridor_m: r.budget.max_corridor_m,
+                max_nodes: r.budget.max_nodes,
+                max_legs: r.budget.max_legs,
+                line_hops: r.line_hops,
+                legs_solved: r.legs_solved,
+                legs_with_plan: r.legs_with_plan,
+                corridors: r
+                    .corridors
+                    .iter()
+                    .map(|c| CorridorFile {
+                        half_width_m: c.half_width_m,
+                        nodes: c.nodes,
+                        legs_solved: c.legs_solved,
+                        ended: c.ended.name().to_owned(),
+                    })
+                    .collect(),
+            },
+            infeasible: (!feasible).then(|| {
+                match last_end {
+                    Some(CorridorEnd::LegBudget | CorridorEnd::NodeBudget) => "budget",
+                    _ => "not_found",
+                }
+                .to_owned()
+            }),
+            reason: (!feasible).then(|| self.not_found_reason()),
+        }
+    }
+
+    /// Why no route was found, in words: what was searched and what stopped it.
+    #[must_use]
+    pub fn not_found_reason(&self) -> String {
+        let r = &self.report;
+        let widest = r.corridors.iter().rfind(|c| c.nodes > 0);
+        let searched = widest.map_or_else(
+            || "no corridor was searched".to_owned(),
+            |c| {
+                format!(
+                    "no route through {} nodes of the corridor {:.1} m either side of the line",
+                    c.nodes, c.half_width_m
+                )
+            },
+        );
+        let stop = match r.corridors.last().map(|c| c.ended) {
+            Some(CorridorEnd::LegBudget) => {
+                format!(
+                    "not found within the budget: {} legs solved (waypoints.max_legs)",
+                    r.legs_solved
+                )
+            }
+            Some(CorridorEnd::NodeBudget) => format!(
+                "not found within the budget: the next corridor would hold more than {} nodes (waypoints.max_nodes)",
+                r.budget.max_nodes
+            ),
+            _ => format!(
+                "every corridor up to waypoints.max_corridor_m = {:.1} m searched",
+                r.budget.max_corridor_m
+            ),
+        };
+        format!(
+            "{searched}; {stop}; {} legs solved, {} with a plan; any route needs at least {} hops (reach {:.3} m)",
+            r.legs_solved, r.legs_with_plan, r.lower_bound_hops, r.reach_m
+        )
+    }
+}
+
+fn leg_file(
+    leg: &Leg,
+    hops: std::ops::Range<usize>,
+    resolution: Vec<RoundFile>,
+    lower_bound_hops: u64,
+) -> LegFile {
+    LegFile {
+        start_3d: leg.start,
+        goal_3d: leg.goal,
+        heading_deg: leg.slice.heading_rad.to_degrees(),
+        length_m: leg.slice.length_m,
+        hops: hops.collect(),
+        points_per_segment: leg.plan.points_per_segment,
+        lower_bound_hops,
+        resolution,
+    }
+}
