@@ -10,6 +10,7 @@ mod honest;
 mod mars;
 mod recordings;
 mod risk;
+mod route;
 mod rules;
 mod terrain;
 mod util;

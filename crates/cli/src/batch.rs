@@ -47,6 +47,14 @@ pub fn run(args: &BatchArgs) -> anyhow::Result<ExitCode> {
     let rule =
         if args.corridors { LoadRule { corridor_above_samples: 0 } } else { LoadRule::default() };
     let batch = Batch::load_with(&args.manifest, &rule)?;
+    if args.montecarlo.is_some()
+        && batch.manifest.scenario.routing == saltus_format::scenario::Routing::Waypoints
+    {
+        anyhow::bail!(
+            "--montecarlo replays plans along the line; the manifest's scenario has routing = \
+             \"waypoints\", whose routes are not replayed by `saltus batch` so far"
+        );
+    }
     let total = batch.missions().len();
     let shard = Shard::from_env(args.shard.as_deref())?;
     if let Some(dir) = args.out.parent().filter(|p| !p.as_os_str().is_empty()) {

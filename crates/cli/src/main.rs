@@ -13,6 +13,7 @@ mod guard;
 mod merge;
 mod mission;
 mod record;
+mod route;
 mod run;
 
 use std::process::ExitCode;
@@ -131,6 +132,7 @@ fn is_internal(err: &anyhow::Error) -> bool {
     err.downcast_ref::<Internal>().is_some()
         || err.downcast_ref::<saltus_batch::BatchError>().is_some_and(|e| e.is_internal())
         || err.downcast_ref::<saltus_mission::MissionError>().is_some_and(|e| e.is_internal())
+        || err.downcast_ref::<saltus_route::RouteError>().is_some_and(|e| e.is_internal())
         || matches!(
             err.downcast_ref::<saltus_chta::PlanError>(),
             Some(saltus_chta::PlanError::Inconsistent(_))

@@ -6,8 +6,8 @@ use std::process::ExitCode;
 use anyhow::Context as _;
 use saltus_chta::Plan;
 use saltus_format::chain::ChainFile;
-use saltus_format::plan::{FrameFile, PlanFile, SliceFile};
-use saltus_format::scenario::Scenario;
+use saltus_format::plan::PlanFile;
+use saltus_format::scenario::{Routing, Scenario};
 use saltus_lift::lift;
 pub use saltus_mission::Mission;
 use saltus_rules as rules;
@@ -55,6 +55,8 @@ fn default_scenario(terrain: PathBuf, start: [f64; 3], goal: [f64; 3]) -> Scenar
         rules: rules::Rules { forward, reverse: None, materials: Vec::new() },
         montecarlo: saltus_format::scenario::MonteCarloFile::default(),
         epoch_unix_ns: saltus_record::DEFAULT_EPOCH_UNIX_NS,
+        routing: Routing::Line,
+        waypoints: saltus_format::scenario::WaypointsFile::default(),
     }
 }
 
@@ -134,6 +136,24 @@ pub fn run_slice(args: &SliceArgs) -> anyhow::Result<ExitCode> {
     Ok(ExitCode::SUCCESS)
 }
 
+/// How a mission is routed, on the command line.
+#[derive(Clone, Copy, Debug, clap::ValueEnum)]
+pub enum RoutingArg {
+    /// Along the vertical plane through s and g (the paper's method).
+    Line,
+    /// Through waypoints across the terrain, each leg on its own slice.
+    Waypoints,
+}
+
+impl From<RoutingArg> for Routing {
+    fn from(r: RoutingArg) -> Self {
+        match r {
+            RoutingArg::Line => Self::Line,
+            RoutingArg::Waypoints => Self::Waypoints,
+        }
+    }
+}
+
 /// Arguments of `saltus plan`.
 #[derive(clap::Args)]
 pub struct PlanArgs {
@@ -149,6 +169,10 @@ pub struct PlanArgs {
     /// Print the plan as JSON instead of a table.
     #[arg(long)]
     json: bool,
+    /// Override the scenario's routing: along the s-g line only, or through waypoints across
+    /// the terrain.
+    #[arg(long, value_enum)]
+    routing: Option<RoutingArg>,
     /// Also draw the plan as an SVG figure here.
     #[arg(long, value_name = "PLAN.svg")]
     svg: Option<PathBuf>,
@@ -162,42 +186,7 @@ pub struct PlanArgs {
 
 /// The plan file of a mission, with its 3-D points, headings, slice and chain.
 pub fn plan_file(m: &Mission, plan: &Plan) -> PlanFile {
-    let mut file = PlanFile::from_plan(plan);
-    for (h, l) in file.hops.iter_mut().zip(lift(plan, &m.slice, m.chain.gravity())) {
-        h.takeoff_3d = Some(l.takeoff.into());
-        h.landing_3d = Some(l.landing.into());
-        h.heading_deg = Some(l.heading_rad.to_degrees());
-    }
-    let geo = m.geographic.as_ref();
-    for (h, hop) in file.hops.iter_mut().zip(plan.hops()) {
-        if let Some(g) = geo {
-            let apex = m.slice.world(hop.apex);
-            h.apex_3d = Some(apex);
-            h.apex_geographic = Some(g.frame.to_geographic_deg(apex));
-            h.takeoff_geographic = h.takeoff_3d.map(|p| g.frame.to_geographic_deg(p));
-            h.landing_geographic = h.landing_3d.map(|p| g.frame.to_geographic_deg(p));
-        }
-    }
-    file.frame = geo.map(|g| FrameFile::local_enu(&g.frame));
-    file.slice = Some(SliceFile {
-        terrain: m.scenario.terrain.display().to_string(),
-        start_3d: m.slice.start,
-        goal_3d: m.slice.goal,
-        heading_deg: m.slice.heading_rad.to_degrees(),
-        length_m: m.slice.length_m,
-        start_offset_m: m.slice.start_offset_m,
-        goal_offset_m: m.slice.goal_offset_m,
-        terrain_coordinates: Some(if geo.is_some() { "geographic" } else { "metres" }.to_owned()),
-        start_geographic: geo.map(|g| g.start_geographic),
-        goal_geographic: geo.map(|g| g.goal_geographic),
-    });
-    file.chain = Some(ChainFile::from_chain(
-        &m.chain,
-        m.slice.chain_start(),
-        m.slice.chain_goal(),
-        Some(plan.points_per_segment),
-    ));
-    file
+    saltus_mission::plan_file(&m.scenario.terrain, &m.slice, &m.chain, plan, m.geographic.as_ref())
 }
 
 /// The plan figure; a chain it cannot draw (no extent in u) is a bug.
@@ -214,6 +203,18 @@ pub fn run_plan(args: &PlanArgs) -> anyhow::Result<ExitCode> {
     }
     if let Some(g) = args.goal {
         scenario.goal = g;
+    }
+    if let Some(r) = args.routing {
+        scenario.routing = r.into();
+    }
+    if scenario.routing == Routing::Waypoints {
+        if args.frontier || args.record.wants_any() {
+            anyhow::bail!(
+                "routing = \"waypoints\" prints the route (--json for its file, --svg for its \
+                 map); --frontier and the recordings are for plans along the line so far"
+            );
+        }
+        return crate::route::run_route(&scenario, args.json, args.svg.as_deref());
     }
     let viewer = if args.record.spawn { Some(crate::record::viewer()?) } else { None };
     let m = Mission::prepare(scenario)?;

@@ -19,6 +19,13 @@ pub struct RecordArgs {
     pub spawn: bool,
 }
 
+impl RecordArgs {
+    /// Whether any recording is asked for.
+    pub fn wants_any(&self) -> bool {
+        self.rrd.is_some() || self.mcap.is_some() || self.spawn
+    }
+}
+
 /// The `rerun` viewer on PATH.
 ///
 /// # Errors

@@ -137,6 +137,13 @@ fn replay_failed(what: &str) -> impl FnOnce(ReplayError) -> crate::Internal + '_
 pub fn run(args: &RunArgs) -> anyhow::Result<ExitCode> {
     let scenario = saltus_format::scenario::read(&args.scenario)
         .with_context(|| format!("invalid scenario {}", args.scenario.display()))?;
+    if scenario.routing == saltus_format::scenario::Routing::Waypoints {
+        anyhow::bail!(
+            "invalid scenario {}: routing = \"waypoints\" is planned by `saltus plan` so far; \
+             `saltus run` replays plans along the line (routing = \"line\")",
+            args.scenario.display()
+        );
+    }
     let mc = scenario.montecarlo;
     // The margins' closed loop runs only when the scenario asks for it (deprecated).
     let margins =

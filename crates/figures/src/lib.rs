@@ -319,3 +319,83 @@ pub fn batch_summary(bands: &[DistanceBand], hop_counts: &[(usize, usize)]) -> S
     panel(w / 2.0 + m, "hop count of feasible missions", hist);
     doc.finish()
 }
+
+/// A shaded relief of the ground under a map: `shade` row-major, `cols` x `rows` cells of
+/// `cell_m`, row 0 the southern row from `origin_m` (the south-west corner), each in [0, 1]
+/// (NaN: no ground).
+#[derive(Clone, Copy, Debug)]
+pub struct Relief<'a> {
+    /// Cells per row.
+    pub cols: usize,
+    /// Rows.
+    pub rows: usize,
+    /// The south-west corner (x, y), m.
+    pub origin_m: (f64, f64),
+    /// A cell's side, m.
+    pub cell_m: f64,
+    /// Brightness of each cell, in [0, 1].
+    pub shade: &'a [f64],
+}
+
+/// What the route map draws, from above, in the world frame (x east, y north), m.
+#[derive(Clone, Copy, Debug)]
+pub struct RouteMap<'a> {
+    /// The scenario's name, in the title.
+    pub name: &'a str,
+    /// The ground.
+    pub relief: Relief<'a>,
+    /// s and g.
+    pub ends_m: [(f64, f64); 2],
+    /// Each leg's take-off and landing points in order, from its start to its goal.
+    pub legs_m: &'a [Vec<(f64, f64)>],
+}
+
+/// Greys of the route map's relief, above black.
+const RELIEF_LEVELS: f64 = 16.0;
+
+/// The route over a hillshade of the ground: the straight line s-g dashed, each leg a line
+/// through its landings (dots), the waypoints ringed, s and g marked.
+#[must_use]
+pub fn route_map(map: &RouteMap<'_>) -> String {
+    let r = map.relief;
+    let (x0, y0) = r.origin_m;
+    let (x1, y1) = (x0 + r.cols as f64 * r.cell_m, y0 + r.rows as f64 * r.cell_m);
+    let hops: usize = map.legs_m.iter().map(|l| l.len().saturating_sub(1)).sum();
+    let title = format!("saltus route: {} — {} legs, {hops} hops", map.name, map.legs_m.len());
+    let mut f = Plot::new((x0, x1), (y0, y1), (700.0, Scales::Equal), &title);
+    f.labels("x east (m)", "y north (m)");
+    // One rectangle per run of cells of a row in the same one of RELIEF_LEVELS greys.
+    let level = |v: f64| v.is_finite().then(|| (v.clamp(0.0, 1.0) * RELIEF_LEVELS).round() as u8);
+    for row in 0..r.rows {
+        let shades = &r.shade[row * r.cols..(row + 1) * r.cols];
+        let mut col = 0;
+        while col < r.cols {
+            let here = level(shades[col]);
+            let run = shades[col..].iter().take_while(|&&v| level(v) == here).count();
+            if let Some(l) = here {
+                let grey = (40.0 + 200.0 * f64::from(l) / RELIEF_LEVELS) as u8;
+                let (ax, ay) = (x0 + col as f64 * r.cell_m, y0 + row as f64 * r.cell_m);
+                let (bx, by) = (ax + run as f64 * r.cell_m, ay + r.cell_m);
+                let cells = [(ax, ay), (bx, ay), (bx, by), (ax, by)];
+                f.polygon(&cells, &format!(r#"fill="rgb({grey},{grey},{grey})""#));
+            }
+            col += run;
+        }
+    }
+    let [s, g] = map.ends_m;
+    f.line((s, g), r##"stroke="#ff7f0e" stroke-width="1.5" stroke-dasharray="6 4""##);
+    for leg in map.legs_m {
+        f.polyline(leg, r##"stroke="#2ca02c" stroke-width="2.5""##);
+        for &p in leg {
+            f.circle(p, 2.5, r##"fill="#2ca02c""##);
+        }
+    }
+    for leg in map.legs_m.iter().skip(1) {
+        if let Some(&w) = leg.first() {
+            f.circle(w, 6.0, r##"fill="none" stroke="#1f77b4" stroke-width="2""##);
+        }
+    }
+    f.text(s, (6.0, -6.0), r##"fill="#d62728""##, "s");
+    f.text(g, (6.0, -6.0), r##"fill="#d62728""##, "g");
+    f.finish()
+}

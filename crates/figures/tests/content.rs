@@ -4,8 +4,8 @@
 #![allow(clippy::unwrap_used, reason = "a failing test should stop loudly")]
 
 use saltus_figures::{
-    BoxStats, DistanceBand, Observed, PlanFigure, PlanHop, Trajectories, View, batch_summary,
-    frontier, landing_errors, plan, trajectories,
+    BoxStats, DistanceBand, Observed, PlanFigure, PlanHop, Relief, RouteMap, Trajectories, View,
+    batch_summary, frontier, landing_errors, plan, route_map, trajectories,
 };
 
 /// The figure parsed; a figure that is not well-formed XML fails here.
@@ -196,4 +196,28 @@ fn the_batch_summary_has_a_bar_per_band_and_per_hop_count() {
         assert!(labels.iter().any(|l| l == expected), "no label {expected:?} in {labels:?}");
     }
     parse(&batch_summary(&[], &[]));
+}
+
+#[test]
+fn the_route_map_has_a_rectangle_per_run_of_one_grey_a_line_per_leg_and_the_ends() {
+    // Row 0 one grey, row 1 three greys around a cell without ground, row 2 two greys.
+    let shade = [0.5, 0.5, 0.5, 0.5, 0.0, 0.25, f64::NAN, 1.0, 0.3, 0.3, 0.9, 0.9];
+    let legs = vec![vec![(0.5, 0.5), (1.5, 1.0), (2.5, 2.5)], vec![(2.5, 2.5), (3.5, 2.0)]];
+    let svg = route_map(&RouteMap {
+        name: "a <route>",
+        relief: Relief { cols: 4, rows: 3, origin_m: (0.0, 0.0), cell_m: 1.0, shade: &shade },
+        ends_m: [(0.5, 0.5), (3.5, 2.0)],
+        legs_m: &legs,
+    });
+    let doc = parse(&svg);
+    assert_eq!(title(&doc), "saltus route: a <route> — 2 legs, 3 hops");
+    // A rectangle per run of one grey in a row, one polyline per leg.
+    assert_eq!(count(&doc, "polygon"), 1 + 3 + 2);
+    assert_eq!(count(&doc, "polyline"), 2);
+    // A dot per point of each leg, and one ring at the waypoint.
+    assert_eq!(count(&doc, "circle"), 5 + 1);
+    let labels: Vec<String> = texts(&doc).into_iter().map(|t| t.1).collect();
+    for want in ["s", "g", "x east (m)", "y north (m)"] {
+        assert!(labels.iter().any(|l| l == want), "{want} in {labels:?}");
+    }
 }
