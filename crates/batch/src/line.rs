@@ -4,12 +4,13 @@ use std::collections::BTreeMap;
 use std::time::Instant;
 
 use saltus_format::plan::FrameFile;
-use saltus_format::scenario::Scenario;
+use saltus_format::scenario::{Routing, Scenario};
 use saltus_mission::{objective_risk, plan_checked};
 use saltus_terrain::{EnuFrame, Terrain};
 use serde::{Deserialize, Serialize};
 
 use crate::missions::{Batch, MissionSpec};
+use crate::terrain::BatchTerrain;
 
 /// The open-loop replay of a mission, as its line gives it.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -58,6 +59,15 @@ pub struct Line {
     /// The open-loop replay (`--montecarlo`), when feasible.
     #[serde(skip_serializing_if = "Option::is_none", default)]
     pub montecarlo: Option<MonteCarloSummary>,
+    /// "waypoints" in a routed batch; absent along the line.
+    #[serde(skip_serializing_if = "Option::is_none", default)]
+    pub routing: Option<String>,
+    /// The route's legs, when feasible (routed batches).
+    #[serde(skip_serializing_if = "Option::is_none", default)]
+    pub legs: Option<usize>,
+    /// The hops of the plan along the line, when it has one (routed batches).
+    #[serde(skip_serializing_if = "Option::is_none", default)]
+    pub line_hop_count: Option<u64>,
 }
 
 impl Line {
@@ -99,6 +109,9 @@ fn chain(err: &dyn std::error::Error) -> String {
 /// Plans mission `m` of `batch` (and replays it open loop `montecarlo` times when feasible):
 /// its line. A mission that fails is a line with status `error` and the reason, never an error
 /// of the batch.
+///
+/// With `routing = "waypoints"` the mission is routed (no replay): its line gains `routing`,
+/// the number of `legs` and the hops of the line's own plan.
 #[must_use]
 pub fn run_one(batch: &Batch, m: &MissionSpec, montecarlo: Option<usize>) -> Line {
     let t0 = Instant::now();
@@ -106,6 +119,73 @@ pub fn run_one(batch: &Batch, m: &MissionSpec, montecarlo: Option<usize>) -> Lin
     let mut s = batch.manifest.scenario.clone();
     (s.start, s.goal) = (m.start, m.goal);
     s.terrain.clone_from(&entry.path);
+    let mut line = match s.routing {
+        Routing::Line => line_of_plan(batch, m, s, montecarlo),
+        Routing::Waypoints => line_of_route(batch, m, &s),
+    };
+    line.time_s = t0.elapsed().as_secs_f64();
+    line
+}
+
+impl Line {
+    /// The line of mission `m` on terrain `terrain` before anything came of it.
+    fn of(m: &MissionSpec, terrain: &str, frame: Option<FrameFile>) -> Self {
+        Self {
+            id: m.id.clone(),
+            terrain: terrain.to_owned(),
+            start: m.start,
+            goal: m.goal,
+            frame,
+            status: String::new(),
+            hop_count: None,
+            total_takeoff_speed: None,
+            points_per_segment: None,
+            time_s: 0.0,
+            reason: None,
+            montecarlo: None,
+            routing: None,
+            legs: None,
+            line_hop_count: None,
+        }
+    }
+}
+
+/// The line of a routed mission.
+fn line_of_route(batch: &Batch, m: &MissionSpec, s: &Scenario) -> Line {
+    let mut line = Line::of(m, &batch.manifest.terrains[m.terrain].id, None);
+    line.routing = Some(s.routing.name().to_owned());
+    let route = match &batch.terrains[m.terrain] {
+        BatchTerrain::Whole(t) => saltus_route::plan_on(s, t),
+        BatchTerrain::Corridor(_) | BatchTerrain::Geographic(_) => saltus_route::plan(s),
+    };
+    match route {
+        Ok(r) => {
+            line.line_hop_count = r.report.line_hops;
+            match &r.outcome {
+                saltus_route::Outcome::Found(legs) => {
+                    line.status = "feasible".to_owned();
+                    line.legs = Some(legs.len());
+                    line.hop_count = Some(legs.iter().map(|l| l.plan.hops().len()).sum());
+                    line.total_takeoff_speed =
+                        Some(legs.iter().map(|l| l.plan.total_takeoff_speed()).sum());
+                }
+                saltus_route::Outcome::NotFound => {
+                    line.status = "infeasible".to_owned();
+                    line.reason = Some(r.not_found_reason());
+                }
+            }
+        }
+        Err(e) => {
+            line.status = "error".to_owned();
+            line.reason = Some(chain(&e));
+        }
+    }
+    line
+}
+
+/// The line of a mission planned along the line (replayed `montecarlo` times when feasible).
+fn line_of_plan(batch: &Batch, m: &MissionSpec, s: Scenario, montecarlo: Option<usize>) -> Line {
+    let entry = &batch.manifest.terrains[m.terrain];
     let mut summary = None;
     let mut frame = None;
     let result = (|| -> Result<saltus_chta::Plan, Failure> {
@@ -127,20 +207,7 @@ pub fn run_one(batch: &Batch, m: &MissionSpec, montecarlo: Option<usize>) -> Lin
         let [a, b] = [s, g].map(|p| (p[0].to_radians(), p[1].to_radians()));
         terrain.radius_m().and_then(|r| EnuFrame::about(a, b, r)).map(|f| FrameFile::local_enu(&f))
     });
-    let mut line = Line {
-        id: m.id.clone(),
-        terrain: entry.id.clone(),
-        start: m.start,
-        goal: m.goal,
-        frame,
-        status: String::new(),
-        hop_count: None,
-        total_takeoff_speed: None,
-        points_per_segment: None,
-        time_s: 0.0,
-        reason: None,
-        montecarlo: None,
-    };
+    let mut line = Line::of(m, &entry.id, frame);
     match result {
         Ok(plan) => {
             line.points_per_segment = Some(plan.points_per_segment);
@@ -166,7 +233,6 @@ pub fn run_one(batch: &Batch, m: &MissionSpec, montecarlo: Option<usize>) -> Lin
         }
     }
     line.montecarlo = summary;
-    line.time_s = t0.elapsed().as_secs_f64();
     line
 }
 

@@ -162,6 +162,9 @@ mod tests {
             time_s: 0.25,
             reason: None,
             montecarlo: None,
+            routing: None,
+            legs: None,
+            line_hop_count: None,
         }
     }
 

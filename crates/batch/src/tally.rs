@@ -136,6 +136,9 @@ mod tests {
             time_s,
             reason: None,
             montecarlo: None,
+            routing: None,
+            legs: None,
+            line_hop_count: None,
         }
     }
 
