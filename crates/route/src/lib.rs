@@ -6,8 +6,12 @@
 //! `saltus plan` makes of those two ends: the slice, its chain, the plan for the fewest hops,
 //! checked in 2-D and 3-D. Legs are solved lazily by an A* over the nodes (`search`), with an
 //! admissible bound on each leg's hops: its horizontal length over the longest reach any hop
-//! can have on the terrain, the fall included ([`reach_m`]). The direct leg s -> g is solved
-//! first and bounds the search, so a route never has more hops than the line.
+//! can have on the terrain, the fall included ([`reach_m`]). The direct leg s -> g is the
+//! line's own plan, solved first: it bounds the search, so a route never has more hops than
+//! the line. Every other leg is planned for the search with one round at the automatic
+//! resolution's second k and no window passes; the legs of the route found are planned again
+//! as `saltus plan` plans them. The route has the fewest hops of any through the lattice's
+//! nodes with those search legs (among routes of as many hops, the first found).
 //!
 //! ```no_run
 //! let scenario = saltus_format::scenario::read("configs/mars.toml".as_ref())?;
@@ -87,10 +91,6 @@ pub struct Budget {
     /// Most legs solved in one route search, over every corridor (default 2 000).
     pub max_legs: usize,
 }
-
-/// Rounds of the automatic resolution a leg is planned with during the search (the legs of
-/// the route found are planned again at the scenario's resolution).
-pub const QUICK_ROUNDS: usize = 2;
 
 /// Default most nodes in one corridor.
 pub const DEFAULT_MAX_NODES: usize = 1_000;
@@ -333,15 +333,19 @@ pub fn plan_on(scenario: &Scenario, terrain: &Terrain) -> Result<Route, RouteErr
     }
     report.legs_solved = legs.solved;
     report.legs_with_plan = legs.with_plan;
-    let outcome = match found {
-        Some(path) => Outcome::Found(
-            path.windows(2)
-                .map(|w| legs.leg(w[0].1, w[1].1)?.ok_or_else(|| leg_lost(w[0].0, w[1].0)))
-                .collect::<Result<_, _>>()?,
-        ),
-        None => Outcome::NotFound,
-    };
-    Ok(Route { outcome, report })
+    let Some(path) = found else { return Ok(Route { outcome: Outcome::NotFound, report }) };
+    let mut route: Vec<Leg> = path
+        .windows(2)
+        .map(|w| legs.leg(w[0].1, w[1].1)?.ok_or_else(|| leg_lost(w[0].0, w[1].0)))
+        .collect::<Result<_, _>>()?;
+    // The legs planned again at the full resolution have at most the hops the search found,
+    // except where that resolution starts coarser (a chain over the node budget): the line
+    // itself is the route then, when it has fewer.
+    let hops: u64 = route.iter().map(|l| l.plan.hops().len() as u64).sum();
+    if report.line_hops.is_some_and(|h| h < hops) && path.len() > 2 {
+        route = vec![legs.leg(s, g)?.ok_or_else(|| leg_lost(NodeKey::Start, NodeKey::Goal))?];
+    }
+    Ok(Route { outcome: Outcome::Found(route), report })
 }
 
 fn leg_lost(a: NodeKey, b: NodeKey) -> RouteError {
@@ -448,19 +452,18 @@ impl Legs<'_> {
         }
     }
 
-    /// The leg from `start` to `goal` planned for the search: at most [`QUICK_ROUNDS`] rounds
-    /// of the automatic resolution (the scenario's k when it fixes one), unchecked. Its hops
-    /// are an upper bound on the leg's: the full resolution starts with the same rounds.
+    /// The leg from `start` to `goal` planned for the search, unchecked: one search at the k
+    /// of the automatic resolution's second round (the scenario's k when it fixes one), with
+    /// no window passes. Its hops are an upper bound on the leg's: the full resolution's
+    /// rounds hold these nodes.
     fn quick(&self, start: [f64; 3], goal: [f64; 3]) -> Result<Option<Plan>, RouteError> {
         let Some((scenario, slice, chain)) = self.cut(start, goal)? else { return Ok(None) };
         let mut options = saltus_mission::options(&scenario);
-        if let Resolution::Auto { max_pairs_along_segments, .. } = options.resolution {
-            let quick = Resolution::Auto {
-                patience: 1,
-                max_rounds: QUICK_ROUNDS,
-                max_pairs_along_segments,
-            };
-            options.resolution = quick;
+        if let Resolution::Auto { .. } = options.resolution {
+            let first = saltus_chta::plan::initial_points_per_segment(&chain);
+            let second = 2 * first + 1;
+            let fits = saltus_chta::plan::node_count(&chain, second) <= options.max_nodes;
+            options.resolution = Resolution::Fixed(if fits { second } else { first });
         }
         match saltus_chta::plan(&chain, slice.chain_start(), slice.chain_goal(), &options) {
             Ok(plan) => Ok(plan.is_feasible().then_some(plan)),
