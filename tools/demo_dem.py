@@ -27,14 +27,20 @@ def height(x, y):
     return z
 
 
-def main():
-    lines = [f"ncols {COLS}", f"nrows {ROWS}", "xllcorner 0.0", "yllcorner 0.0", f"cellsize {CELL}", "NODATA_value -9999"]
-    for r in range(ROWS):
-        y = (ROWS - 1 - r) * CELL + CELL / 2
-        lines.append(" ".join(f"{height(c * CELL + CELL / 2, y):.4f}" for c in range(COLS)))
-    out = pathlib.Path(__file__).resolve().parent.parent / "assets" / "terrain" / "demo.asc"
+def write_asc(name, cols, rows, cell, height):
+    """Writes assets/terrain/NAME: `height(x, y)` at the centres of cols x rows cells of `cell` m
+    from (0, 0), rounded to 0.1 mm."""
+    lines = [f"ncols {cols}", f"nrows {rows}", "xllcorner 0.0", "yllcorner 0.0", f"cellsize {cell}", "NODATA_value -9999"]
+    for r in range(rows):
+        y = (rows - 1 - r) * cell + cell / 2
+        lines.append(" ".join(f"{height(c * cell + cell / 2, y):.4f}" for c in range(cols)))
+    out = pathlib.Path(__file__).resolve().parent.parent / "assets" / "terrain" / name
     out.write_text("\n".join(lines) + "\n")
     print(f"wrote {out}")
+
+
+def main():
+    write_asc("demo.asc", COLS, ROWS, CELL, height)
 
 
 if __name__ == "__main__":

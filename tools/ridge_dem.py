@@ -7,7 +7,8 @@ from (20, 70) to (180, 70) has no plan; a route around the ridge's southern end 
 up, not measured; deterministic (no random numbers).
 """
 import math
-import pathlib
+
+from demo_dem import write_asc
 
 COLS, ROWS, CELL = 100, 60, 2.0
 RIDGE_X, RIDGE_HALF_WIDTH, RIDGE_HEIGHT, RIDGE_END_Y = 100.0, 5.0, 40.0, 35.0
@@ -21,13 +22,7 @@ def height(x, y):
 
 
 def main():
-    lines = [f"ncols {COLS}", f"nrows {ROWS}", "xllcorner 0.0", "yllcorner 0.0", f"cellsize {CELL}", "NODATA_value -9999"]
-    for r in range(ROWS):
-        y = (ROWS - 1 - r) * CELL + CELL / 2
-        lines.append(" ".join(f"{height(c * CELL + CELL / 2, y):.4f}" for c in range(COLS)))
-    out = pathlib.Path(__file__).resolve().parent.parent / "assets" / "terrain" / "ridge.asc"
-    out.write_text("\n".join(lines) + "\n")
-    print(f"wrote {out}")
+    write_asc("ridge.asc", COLS, ROWS, CELL, height)
 
 
 if __name__ == "__main__":
