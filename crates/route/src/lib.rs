@@ -239,15 +239,8 @@ pub fn plan(scenario: &Scenario) -> Result<Route, RouteError> {
 /// [`RouteError::Mission`] for a terrain that cannot be loaded, [`RouteError::Geographic`]
 /// for a DEM in longitude and latitude.
 pub fn load_terrain(scenario: &Scenario) -> Result<Terrain, RouteError> {
-    let budget = Budget::new(&scenario.waypoints, horizontal_m(scenario.start, scenario.goal));
-    let grow = budget.max_corridor_m + budget.spacing_m + saltus_mission::REPLAY_CORRIDOR_M;
     let (s, g) = (scenario.start, scenario.goal);
-    let region = Extent {
-        x_min_m: s[0].min(g[0]) - grow,
-        x_max_m: s[0].max(g[0]) + grow,
-        y_min_m: s[1].min(g[1]) - grow,
-        y_max_m: s[1].max(g[1]) + grow,
-    };
+    let region = region(scenario);
     let in_degrees =
         |radius_m, _: &saltus_terrain::GeoExtent| saltus_slice::corridor_geographic(s, g, radius_m);
     let window = DemWindow { projected: region, geographic: &in_degrees };
@@ -257,6 +250,25 @@ pub fn load_terrain(scenario: &Scenario) -> Result<Terrain, RouteError> {
     {
         Dem::Projected(terrain) => Ok(terrain),
         Dem::Geographic(_) => Err(RouteError::Geographic(scenario.terrain.clone())),
+    }
+}
+
+/// The part of the terrain a route search for `scenario` may use: the bounding box of s and g
+/// grown by what holds every lattice point of the widest corridor (at most sqrt(2) times its
+/// half-width from the box, along and across the line at once), a spacing and the replay's
+/// margin.
+#[must_use]
+pub fn region(scenario: &Scenario) -> Extent {
+    let budget = Budget::new(&scenario.waypoints, horizontal_m(scenario.start, scenario.goal));
+    let grow = std::f64::consts::SQRT_2 * budget.max_corridor_m
+        + budget.spacing_m
+        + saltus_mission::REPLAY_CORRIDOR_M;
+    let (s, g) = (scenario.start, scenario.goal);
+    Extent {
+        x_min_m: s[0].min(g[0]) - grow,
+        x_max_m: s[0].max(g[0]) + grow,
+        y_min_m: s[1].min(g[1]) - grow,
+        y_max_m: s[1].max(g[1]) + grow,
     }
 }
 
@@ -280,7 +292,9 @@ pub fn plan_on(scenario: &Scenario, terrain: &Terrain) -> Result<Route, RouteErr
     }
     let budget = Budget::new(&scenario.waypoints, length_m);
     let (vt, vl) = scenario.rules.fastest_m_s().map_err(MissionError::Rules)?;
-    let (z_lo, z_hi) = terrain.height_range_m();
+    // Heights within the search's region only: the same bound on a DEM read whole (a batch)
+    // as on the window `plan` reads of it.
+    let (z_lo, z_hi) = terrain.height_range_m(&region(scenario));
     // The bound must never undercut a leg: its reach is rounded up a little.
     let reach = reach_m(vt, vl, scenario.gravity, z_hi - z_lo) * (1.0 + 1e-9);
     let mut legs = Legs { scenario, terrain, known: HashMap::new(), solved: 0, with_plan: 0 };

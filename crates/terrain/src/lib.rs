@@ -164,17 +164,29 @@ impl Terrain {
         }
     }
 
-    /// The lowest and highest heights of the terrain, m (of its samples or its vertices; a
-    /// window of a DEM: of the window).
+    /// The lowest and highest heights, m, of the terrain's samples or vertices that lie in
+    /// `region` (the same whether the terrain is a DEM read whole or a window of it that holds
+    /// the region); (inf, -inf) when none does.
     #[must_use]
-    pub fn height_range_m(&self) -> (f64, f64) {
+    pub fn height_range_m(&self, region: &Extent) -> (f64, f64) {
         let widen = |r: (f64, f64), z: f64| (r.0.min(z), r.1.max(z));
         let empty = (f64::INFINITY, f64::NEG_INFINITY);
+        let inside = |x: f64, y: f64| {
+            (region.x_min_m..=region.x_max_m).contains(&x)
+                && (region.y_min_m..=region.y_max_m).contains(&y)
+        };
         match self {
             Self::Grid(g) => (0..g.rows)
-                .flat_map(|r| (0..g.cols).filter_map(move |c| g.height(c, r)))
+                .flat_map(|r| (0..g.cols).map(move |c| (c, r)))
+                .filter(|&(c, r)| {
+                    let (x, y) = g.position(c, r);
+                    inside(x, y)
+                })
+                .filter_map(|(c, r)| g.height(c, r))
                 .fold(empty, widen),
-            Self::Mesh(m) => m.vertices().iter().map(|v| v[2]).fold(empty, widen),
+            Self::Mesh(m) => {
+                m.vertices().iter().filter(|v| inside(v[0], v[1])).map(|v| v[2]).fold(empty, widen)
+            }
         }
     }
 
@@ -202,5 +214,31 @@ impl Terrain {
                 |e, v| (e.0.min(v[0]), e.1.max(v[0]), e.2.min(v[1]), e.3.max(v[1])),
             ),
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used, reason = "a failing test should stop loudly")]
+    #![allow(clippy::float_cmp, reason = "the heights compared are the samples themselves")]
+
+    use super::*;
+
+    #[test]
+    fn the_height_range_of_a_region_is_the_same_on_a_window_of_the_dem() {
+        // Heights x * y on 40 x 30 samples of 2 m: the region holds x in [10, 30], y in [5, 21].
+        let (cols, rows) = (40, 30);
+        let heights = (0..rows).flat_map(|r| {
+            (0..cols).map(move |c| Some(f64::from(c) * 2.0 * (f64::from(rows - 1 - r) * 2.0)))
+        });
+        let grid = Grid::new(40, 30, (0.0, 58.0), (2.0, 2.0), heights).unwrap();
+        let region = Extent { x_min_m: 9.0, x_max_m: 31.0, y_min_m: 5.0, y_max_m: 21.0 };
+        let whole = Terrain::from_grid(grid.clone());
+        assert_eq!(whole.height_range_m(&region), (10.0 * 6.0, 30.0 * 20.0));
+        let wide = Extent { x_min_m: 3.0, x_max_m: 40.0, y_min_m: 0.0, y_max_m: 30.0 };
+        let window = Terrain::from_grid(grid.window(&wide).unwrap());
+        assert_eq!(window.height_range_m(&region), whole.height_range_m(&region));
+        let nowhere = Extent { x_min_m: 500.0, x_max_m: 600.0, y_min_m: 0.0, y_max_m: 1.0 };
+        assert_eq!(whole.height_range_m(&nowhere), (f64::INFINITY, f64::NEG_INFINITY));
     }
 }
