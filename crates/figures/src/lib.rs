@@ -377,7 +377,8 @@ pub fn route_map(map: &RouteMap<'_>) -> String {
                 let (ax, ay) = (x0 + col as f64 * r.cell_m, y0 + row as f64 * r.cell_m);
                 let (bx, by) = (ax + run as f64 * r.cell_m, ay + r.cell_m);
                 let cells = [(ax, ay), (bx, ay), (bx, by), (ax, by)];
-                let style = format!(r#"fill="rgb({grey},{grey},{grey})" shape-rendering="crispEdges""#);
+                let style =
+                    format!(r#"fill="rgb({grey},{grey},{grey})" shape-rendering="crispEdges""#);
                 f.polygon(&cells, &style);
             }
             col += run;
