@@ -297,7 +297,8 @@ pub fn plan_on(scenario: &Scenario, terrain: &Terrain) -> Result<Route, RouteErr
     let (z_lo, z_hi) = terrain.height_range_m(&region(scenario));
     // The bound must never undercut a leg: its reach is rounded up a little.
     let reach = reach_m(vt, vl, scenario.gravity, z_hi - z_lo) * (1.0 + 1e-9);
-    let mut legs = Legs { scenario, terrain, known: HashMap::new(), solved: 0, with_plan: 0 };
+    let mut legs =
+        Legs { scenario, terrain, known: HashMap::new(), solved: 0, with_plan: 0, line: None };
     let mut report = Report {
         budget,
         reach_m: reach,
@@ -348,16 +349,14 @@ pub fn plan_on(scenario: &Scenario, terrain: &Terrain) -> Result<Route, RouteErr
     report.legs_solved = legs.solved;
     report.legs_with_plan = legs.with_plan;
     let Some(path) = found else { return Ok(Route { outcome: Outcome::NotFound, report }) };
-    let mut route: Vec<Leg> = path
-        .windows(2)
-        .map(|w| legs.leg(w[0].1, w[1].1)?.ok_or_else(|| leg_lost(w[0].0, w[1].0)))
-        .collect::<Result<_, _>>()?;
+    let mut route: Vec<Leg> =
+        path.windows(2).map(|w| legs.route_leg(w[0], w[1])).collect::<Result<_, _>>()?;
     // The legs planned again at the full resolution have at most the hops the search found,
     // except where that resolution starts coarser (a chain over the node budget): the line
     // itself is the route then, when it has fewer.
     let hops: u64 = route.iter().map(|l| l.plan.hops().len() as u64).sum();
     if report.line_hops.is_some_and(|h| h < hops) && path.len() > 2 {
-        route = vec![legs.leg(s, g)?.ok_or_else(|| leg_lost(NodeKey::Start, NodeKey::Goal))?];
+        route = vec![legs.route_leg((NodeKey::Start, s), (NodeKey::Goal, g))?];
     }
     Ok(Route { outcome: Outcome::Found(route), report })
 }
@@ -417,6 +416,8 @@ struct Legs<'a> {
     known: HashMap<(NodeKey, NodeKey), Option<Cost>>,
     solved: usize,
     with_plan: usize,
+    /// The direct leg, planned in full in the search, kept for the route when it is the line.
+    line: Option<Leg>,
 }
 
 impl Legs<'_> {
@@ -435,10 +436,13 @@ impl Legs<'_> {
             return Ok(*c);
         }
         // The direct leg is the line's own plan; every other leg is first planned quickly.
+        let quick;
         let plan = if (a, b) == (NodeKey::Start, NodeKey::Goal) {
-            self.leg(pa, pb)?.map(|leg| leg.plan)
+            self.line = self.leg(pa, pb)?;
+            self.line.as_ref().map(|leg| &leg.plan)
         } else {
-            self.quick(pa, pb)?
+            quick = self.quick(pa, pb)?;
+            quick.as_ref()
         };
         let cost = plan.map(|p| Cost {
             hops: p.hops().len() as u64,
@@ -448,6 +452,20 @@ impl Legs<'_> {
         self.with_plan += usize::from(cost.is_some());
         self.known.insert((a, b), cost);
         Ok(cost)
+    }
+
+    /// The leg of the route from node `a` to node `b` (key and point), planned as `saltus
+    /// plan` plans it: the direct leg as the search planned it, any other again.
+    fn route_leg(
+        &mut self,
+        (a, pa): (NodeKey, [f64; 3]),
+        (b, pb): (NodeKey, [f64; 3]),
+    ) -> Result<Leg, RouteError> {
+        let kept = if (a, b) == (NodeKey::Start, NodeKey::Goal) { self.line.take() } else { None };
+        match kept {
+            Some(leg) => Ok(leg),
+            None => self.leg(pa, pb)?.ok_or_else(|| leg_lost(a, b)),
+        }
     }
 
     /// The scenario of the leg from `start` to `goal`, its slice and chain; `None` when the
