@@ -444,10 +444,8 @@ impl Legs<'_> {
             quick = self.quick(pa, pb)?;
             quick.as_ref()
         };
-        let cost = plan.map(|p| Cost {
-            hops: p.hops().len() as u64,
-            speed_sum: p.hops().iter().map(|h| h.takeoff_speed).sum(),
-        });
+        let cost =
+            plan.map(|p| Cost { hops: p.hops().len() as u64, speed_sum: p.total_takeoff_speed() });
         self.solved += 1;
         self.with_plan += usize::from(cost.is_some());
         self.known.insert((a, b), cost);
