@@ -164,3 +164,45 @@ fn vertices_closer_than_the_tolerance_are_refused() {
         run.stderr
     );
 }
+
+/// A chain whose limits differ along it: a fast take-off at s, a slow landing bound there, and
+/// a fast landing bound far off. A hop takes off under one segment's limits and lands under
+/// another's, so the longest reach pairs the largest take-off bound with the largest landing
+/// bound (a bound that paired each segment's own two once gave 2 hops at least for a 1-hop
+/// plan, and a "proven" gap over ground that 11 hops cross).
+fn mixed_limits_chain(vertices: &str, middle: &[&str], goal_x: f64) -> String {
+    let fast = r#"{"forward": {"takeoff_deg": [0, 89], "max_takeoff_speed": 1.0, "landing_deg": [-89, 0], "max_landing_speed": 0.1}}"#;
+    let last = r#"{"forward": {"takeoff_deg": [0, 89], "max_takeoff_speed": 0.01, "landing_deg": [-89, 0], "max_landing_speed": 10.0}}"#;
+    let segments: Vec<&str> =
+        std::iter::once(fast).chain(middle.iter().copied()).chain([last]).collect();
+    format!(
+        r#"{{"gravity": 1.0, "clearance": 0.01, "vertices": {vertices}, "segments": [{}],
+            "start": [0.0, 0.5], "goal": [{goal_x}, 0.0]}}"#,
+        segments.join(",")
+    )
+}
+
+#[test]
+fn the_lower_bound_and_the_proofs_hold_when_limits_differ_along_the_chain() {
+    let dir = Dir::new();
+    let slow = r#"{"forward": {"takeoff_deg": [0, 89], "max_takeoff_speed": 0.01, "landing_deg": [-89, 0], "max_landing_speed": 0.1}}"#;
+    let one = mixed_limits_chain("[[0.0, 0.5], [0.2, 0.5], [0.21, 0.0], [3.0, 0.0]]", &[slow], 1.4);
+    dir.write("one.json", &one);
+    let p = dir.run(&["chta", "one.json", "--json"]).json();
+    assert_eq!(p["hop_count"], 1, "{p}");
+    assert!(p["lower_bound_hops"].as_u64().unwrap() <= 1, "{p}");
+
+    let upright = r#"{"forward": {"takeoff_deg": [90, 90], "max_takeoff_speed": 0.01, "landing_deg": [-90, -90], "max_landing_speed": 0.1}}"#;
+    let gap = mixed_limits_chain(
+        "[[0.0, 0.5], [0.2, 0.5], [0.21, 0.0], [1.3, 0.0], [3.0, 0.0]]",
+        &[upright, upright],
+        1.45,
+    );
+    dir.write("gap.json", &gap);
+    let coarse = dir.run(&["chta", "gap.json", "--points-per-segment", "0", "--json"]);
+    let fine = dir.run(&["chta", "gap.json", "--points-per-segment", "1", "--json"]);
+    assert_eq!(fine.code, 0, "k = 1 finds a path: {}", fine.stdout);
+    let c = coarse.json();
+    assert_ne!(c["infeasible"], "proven", "a path exists, so no proof may say none does: {c}");
+    assert!(c["lower_bound_hops"].as_u64().unwrap() <= fine.json()["hop_count"].as_u64().unwrap());
+}

@@ -1,10 +1,11 @@
-//! The hop graph of Algorithms 2-3: nodes on the chain, edges weighted by hop count, and a
-//! Dijkstra search with the lexicographic cost (hops, then the sum of take-off speeds).
+//! The hop graph of Algorithms 2-3: nodes on the chain, edges weighted by hop count, and an
+//! A* search with the lexicographic cost (hops, then the sum of take-off speeds) where the
+//! paper runs a Dijkstra; the same answer.
 //!
 //! Edges are evaluated lazily, when the search settles their tail, and only toward nodes
 //! that a hop can reach: a single hop covers at most max(vt^2, vl^2) / g horizontally
-//! (from eqs. 16 and 18: for beta >= 0 the take-off bound gives D = R cos(beta) <= vt^2 / g,
-//! for beta < 0 the landing bound gives D <= vl^2 / g), and beyond that only nodes on a common
+//! (a hop leaving at v_t and landing at v_l covers at most v_t v_l / g, with vt and vl the
+//! largest bounds of any segment), and beyond that only nodes on a common
 //! segment (hops along it) remain. Both prunings are exact: the search returns the same
 //! answer as the full graph.
 
@@ -258,22 +259,19 @@ pub(crate) fn to_frame(p: Point2, direction: Direction) -> Point2 {
 }
 
 /// The horizontal reach of the longest hop any limits of `chain` allow, m: the bound of the
-/// search's hops still needed, max(vt^2, vl^2) / g over every segment and direction, padded
-/// by the length tolerance. Each node's scan stops at its own, shorter reach
-/// ([`PreparedLimits::takeoff_reach_m`]).
+/// search's hops still needed, of the lower bound and of the proofs, max(vt, vl)^2 / g with
+/// vt the largest take-off bound and vl the largest landing bound of any segment and
+/// direction (a hop takes off under one segment's limits and lands under another's), vl no
+/// more than the fall allows; padded by the length tolerance. A hop leaving at v_t and landing
+/// at v_l covers at most v_t v_l / g, below this. Each node's scan stops at its own, shorter
+/// reach ([`PreparedLimits::takeoff_reach_m`]).
 #[must_use]
 pub(crate) fn max_reach_m(chain: &Chain, tol: &Tolerances) -> f64 {
     let drop_m = height_range_m(chain);
-    let v = chain
-        .segments()
-        .iter()
-        .flat_map(|s| [Some(s.forward), s.reverse])
-        .flatten()
-        .map(|l| {
-            let vt = l.max_takeoff_speed;
-            vt.max(l.max_landing_speed.min(fastest_landing(chain, vt, drop_m)))
-        })
-        .fold(0.0, f64::max);
+    let limits = || chain.segments().iter().flat_map(|s| [Some(s.forward), s.reverse]).flatten();
+    let vt = limits().map(|l| l.max_takeoff_speed).fold(0.0, f64::max);
+    let vl = limits().map(|l| l.max_landing_speed).fold(0.0, f64::max);
+    let v = vt.max(vl.min(fastest_landing(chain, vt, drop_m)));
     v * v / chain.gravity() * (1.0 + 1e-12) + tol.length_m
 }
 
@@ -465,6 +463,55 @@ pub struct SearchStats {
     pub nodes_settled: u64,
 }
 
+/// The path to node `u` by the predecessors `prev` (`usize::MAX` at the start), start first.
+fn path_to(prev: &[usize], u: usize) -> Vec<usize> {
+    let mut path = vec![u];
+    while let Some(&p) = path.last().map(|&i| &prev[i]) {
+        if p == usize::MAX {
+            break;
+        }
+        path.push(p);
+    }
+    path.reverse();
+    path
+}
+
+/// The places of the nodes of [`HopGraph::with_limits`] before merging coincident ones: each
+/// vertex and the `k` grid points after it on its segment (fewer where they would be closer
+/// than the spacing allows), then `extra`, the start and the goal.
+fn grid_places(
+    prepared: &ChainLimits<'_>,
+    k: usize,
+    extra: &[ChainPlace],
+    start: ChainPlace,
+    goal: ChainPlace,
+) -> Vec<(ChainPlace, End)> {
+    let (chain, tol) = (prepared.chain, prepared.tol);
+    let n_seg = chain.segments().len();
+    let vertices = chain.vertices();
+    let min_spacing = MIN_NODE_SPACING * tol.length_m;
+    let mut places = Vec::with_capacity(vertices.len() + n_seg * k + extra.len() + 2);
+    for s in 0..n_seg {
+        places.push((ChainPlace::Vertex(s), End::None));
+        let (dx, length) = prepared.extents_m[s];
+        let mut parts = k + 1;
+        while parts > 1
+            && (dx / (parts as f64) < min_spacing || length / (parts as f64) < 2.0 * tol.vertex_m)
+        {
+            parts = if parts.is_multiple_of(2) { parts / 2 } else { 1 };
+        }
+        places.extend((1..parts).map(|j| {
+            let fraction = j as f64 / parts as f64;
+            (ChainPlace::OnSegment { segment: s, fraction }, End::None)
+        }));
+    }
+    places.push((ChainPlace::Vertex(n_seg), End::None));
+    places.extend(extra.iter().map(|&p| (p, End::None)));
+    places.push((start, End::Start));
+    places.push((goal, End::Goal));
+    places
+}
+
 impl<'c> HopGraph<'c> {
     /// The graph with the chain vertices, `k` equidistant points inside every segment (at
     /// fractions j/(k+1)), and the start and goal; places within the length tolerance of each
@@ -511,27 +558,7 @@ impl<'c> HopGraph<'c> {
         let (chain, tol) = (prepared.chain, prepared.tol);
         let n_seg = chain.segments().len();
         let vertices = chain.vertices();
-        let min_spacing = MIN_NODE_SPACING * tol.length_m;
-        let mut places = Vec::with_capacity(vertices.len() + n_seg * k + extra.len() + 2);
-        for s in 0..n_seg {
-            places.push((ChainPlace::Vertex(s), End::None));
-            let (dx, length) = prepared.extents_m[s];
-            let mut parts = k + 1;
-            while parts > 1
-                && (dx / (parts as f64) < min_spacing
-                    || length / (parts as f64) < 2.0 * tol.vertex_m)
-            {
-                parts = if parts.is_multiple_of(2) { parts / 2 } else { 1 };
-            }
-            places.extend((1..parts).map(|j| {
-                let fraction = j as f64 / parts as f64;
-                (ChainPlace::OnSegment { segment: s, fraction }, End::None)
-            }));
-        }
-        places.push((ChainPlace::Vertex(n_seg), End::None));
-        places.extend(extra.iter().map(|&p| (p, End::None)));
-        places.push((start, End::Start));
-        places.push((goal, End::Goal));
+        let places = grid_places(prepared, k, extra, start, goal);
         let mut located: Vec<(Point2, ChainPlace, [bool; 2])> = places
             .into_iter()
             .map(|(p, end)| (chain.point(p), p, [end == End::Start, end == End::Goal]))
@@ -864,8 +891,9 @@ impl<'c> HopGraph<'c> {
             .sum()
     }
 
-    /// The horizontal reach of the longest hop any limits of the chain allow, m (see
-    /// [`max_reach_m`]).
+    /// The horizontal reach of the longest hop any limits of the chain allow, m: max(vt, vl)^2
+    /// / g with the largest take-off and landing bounds of any segment, vl no more than the
+    /// fall allows.
     #[must_use]
     pub fn max_reach_m(&self) -> f64 {
         self.max_reach_m
@@ -933,6 +961,16 @@ impl<'c> HopGraph<'c> {
             .collect()
     }
 
+    /// The least speed any arc from node `u` to node `v` needs under gravity `g`,
+    /// sqrt(g (R + dz)). R without hypot (metre-scale values cannot overflow): its last bit is
+    /// far inside the 1e-12 that keeps the bound below.
+    fn least_speed(&self, u: usize, v: usize, g: f64) -> f64 {
+        let (pu, pv) = (self.nodes[u].point, self.nodes[v].point);
+        let (dx, dz) = (pv.x - pu.x, pv.z - pu.z);
+        let range_m = (dx * dx + dz * dz).sqrt();
+        (g * (range_m + dz)).max(0.0).sqrt()
+    }
+
     fn run_search(
         &self,
         goal_directed: bool,
@@ -968,15 +1006,7 @@ impl<'c> HopGraph<'c> {
             stats.nodes_settled += 1;
             let cost = best[u];
             if u == self.goal {
-                let mut path = vec![u];
-                while let Some(&p) = path.last().map(|&i| &prev[i]) {
-                    if p == usize::MAX {
-                        break;
-                    }
-                    path.push(p);
-                }
-                path.reverse();
-                return (Search::Found { path, cost }, stats);
+                return (Search::Found { path: path_to(&prev, u), cost }, stats);
             }
             let mut relax = |v: usize, between: &mut Between<'_>, stats: &mut SearchStats| {
                 // An edge has at least one hop.
@@ -984,19 +1014,14 @@ impl<'c> HopGraph<'c> {
                     return;
                 }
                 // Nor can it beat v's best so far when even its least possible cost does not:
-                // one hop at the least speed any arc from u to v needs, sqrt(g (R + dz)), and
-                // once the cones are known, the least speed within them. R without hypot
-                // (metre-scale values cannot overflow): its last bit is far inside the 1e-12
-                // that keeps the bound below.
+                // one hop at the least speed any arc from u to v needs (`least_speed`), and
+                // once the cones are known, the least speed within them.
                 let best_v = best[v];
                 let no_use = |least: f64| {
                     let floor = Cost { hops: cost.hops + 1, speed_sum: cost.speed_sum + least };
                     goal_directed && floor.cmp_total(&best_v) != Ordering::Less
                 };
-                let (pu, pv) = (self.nodes[u].point, self.nodes[v].point);
-                let (dx, dz) = (pv.x - pu.x, pv.z - pu.z);
-                let range_m = (dx * dx + dz * dz).sqrt();
-                if no_use((g * (range_m + dz)).max(0.0).sqrt() * (1.0 - 1e-12)) {
+                if no_use(self.least_speed(u, v, g) * (1.0 - 1e-12)) {
                     return;
                 }
                 stats.edges_evaluated += 1;

@@ -1,13 +1,13 @@
 //! Constrained hopping traversability analysis (CHTA) on a polygonal chain, after Upadhyay and
 //! Aguiar, "Constrained Hopping Traversability Analysis on Non-Uniform Polygonal Chains", with
-//! the errata of `ERRATA.md`.
+//! the errata of `docs/ERRATA.md` in the repository (cited as "ERRATA N" in this crate).
 //!
 //! Pure and I/O-free: a [`saltus_geom::Chain`] in, a [`Plan`] out, in f64.
 //! - [`hop`]: one hop, exact. The feasible take-off-angle interval from the take-off cone,
 //!   the landing cone, both speed bounds and clearance over the chain vertices between, and
 //!   the least-speed angle theta*; hops along a segment (Algorithm 1).
 //! - [`graph`]: the hop graph (Algorithms 2-3), searched lazily with exact pruning.
-//! - [`plan`]: path generation (Algorithm 4) and the automatic resolution.
+//! - [`mod@plan`]: path generation (Algorithm 4) and the automatic resolution.
 //!
 //! Reverse hops are solved in a mirrored frame (x -> -x), so one set of formulas serves both
 //! directions; results are reported in the global frame.
@@ -44,6 +44,7 @@ pub mod hop;
 pub mod plan;
 mod proof;
 pub mod risk;
+mod scoring;
 mod window;
 
 pub use graph::HopGraph;
@@ -148,6 +149,10 @@ pub struct Options {
     pub on_chain_tolerance_m: f64,
     /// Most graph nodes a resolution may make.
     pub max_nodes: usize,
+    /// Plans of at most this many hops only: every round looks for paths within it, so a
+    /// plan that would need more is not looked for, and "no path" then means none within
+    /// it (a proof of infeasibility still holds whatever the hops). `None`: any hops.
+    pub max_hops: Option<u64>,
 }
 
 impl Default for Options {
@@ -162,6 +167,7 @@ impl Default for Options {
             tolerances: Tolerances::default(),
             on_chain_tolerance_m: 1e-6,
             max_nodes: 2_000_000,
+            max_hops: None,
         }
     }
 }

@@ -4,6 +4,7 @@
 use std::f64::consts::{PI, TAU};
 
 use std::f64::consts::FRAC_PI_2;
+use std::ops::ControlFlow;
 
 use saltus_geom::{Chain, ChainPlace, Direction, HopClaim, HopEnd, HopLimits, OffChain, Point2};
 
@@ -108,8 +109,8 @@ pub enum Proof {
     NoLandingAtGoal,
     /// No hop lands at the goal from any point within reach that a hop may take off from
     /// (the vertices, the start, and points inside segments as far from their ends as nodes
-    /// keep): the take-off and landing cones and the clearance over the vertices between
-    /// exclude every one (module `proof`).
+    /// keep): the take-off and landing cones, both speed bounds and the clearance over the
+    /// vertices between exclude every one (module `proof`).
     NoHopIntoGoal {
         /// The longest reach, m.
         reach_m: f64,
@@ -165,7 +166,7 @@ pub enum Outcome {
     /// No path.
     Infeasible(Unreachable),
     /// Paths exist, but none within the hop budget reaches the predicted success asked for.
-    Unsafe(crate::risk::Unsafe),
+    Unsafe(crate::scoring::Unsafe),
 }
 
 /// One resolution tried.
@@ -212,14 +213,14 @@ pub struct Plan {
     /// feasible plan with this many hops has provably the fewest.
     pub lower_bound_hops: u64,
     /// The risk-aware part, for a plan made with a success model ([`crate::risk`]).
-    pub risk: Option<crate::risk::Risk>,
+    pub risk: Option<crate::scoring::Risk>,
 }
 
 impl Hop {
     /// The hop as the success model and the 3-D lift see it.
     #[must_use]
-    pub fn candidate(&self) -> crate::risk::Candidate {
-        crate::risk::Candidate {
+    pub fn candidate(&self) -> crate::scoring::Candidate {
+        crate::scoring::Candidate {
             direction: self.direction,
             takeoff: self.takeoff,
             landing: self.landing,
@@ -538,15 +539,13 @@ pub(crate) fn describe(
     })
 }
 
-fn judge(
-    graph: &HopGraph<'_>,
+/// The hop of `spec` as printed ([`Printed`]), its angle moved when rounding took it outside
+/// a cone; the refusal of the check when it is still outside one, or over a speed bound.
+fn printable(
     spec: &HopSpec,
-    (ts, tl): (usize, &HopLimits),
-    (ls, ll): (usize, &HopLimits),
-    obstacles: impl Iterator<Item = Point2>,
-) -> Result<Hop, Refusal> {
-    let (gravity, clearance) = (graph.chain().gravity(), graph.chain().clearance());
-    let tol = graph.tolerances();
+    gravity: f64,
+    (tl, ll): (&HopLimits, &HopLimits),
+) -> Result<Printed, Refusal> {
     let printed = |theta: f64| Printed::of(spec, theta, gravity, (tl, ll));
     let mut arc = printed(spec.theta);
     if arc.cone_margin_rad() < -PRINTED_CONE_SLACK_RAD {
@@ -577,6 +576,19 @@ fn judge(
         let (speed, max) = (arc.landing_speed, ll.max_landing_speed);
         return Err(Refusal::Speed { end: HopEnd::Landing, speed, max });
     }
+    Ok(arc)
+}
+
+fn judge(
+    graph: &HopGraph<'_>,
+    spec: &HopSpec,
+    (ts, tl): (usize, &HopLimits),
+    (ls, ll): (usize, &HopLimits),
+    obstacles: impl Iterator<Item = Point2>,
+) -> Result<Hop, Refusal> {
+    let (gravity, clearance) = (graph.chain().gravity(), graph.chain().clearance());
+    let tol = graph.tolerances();
+    let arc = printable(spec, gravity, (tl, ll))?;
     let Printed { theta, v, vx, flight_time_s, landing_angle, landing_speed, margins: cones } = arc;
     let (s, c) = theta.sin_cos();
     let vz0 = v * s;
@@ -1128,6 +1140,423 @@ fn segments_holding(graph: &HopGraph<'_>, reached: &[bool]) -> Vec<[bool; 2]> {
     holds
 }
 
+/// What every resolution of [`plan`] works from: the prepared chain, the options, where start
+/// and goal are, and what holds at any resolution.
+struct Setup<'c> {
+    chain: &'c Chain,
+    options: &'c Options,
+    prepared: ChainLimits<'c>,
+    start_place: ChainPlace,
+    goal_place: ChainPlace,
+    /// The start and the goal as located on the chain.
+    start: Point2,
+    goal: Point2,
+    lower_bound_hops: u64,
+    /// Rounds look for fewer hops than this at most: the scenario's bound, or a path known.
+    cap: Option<u64>,
+    proof: Option<Proof>,
+}
+
+impl<'c> Setup<'c> {
+    fn new(
+        chain: &'c Chain,
+        start: Point2,
+        goal: Point2,
+        options: &'c Options,
+    ) -> Result<Self, PlanError> {
+        let length = options.tolerances.length_m;
+        if let Some((index, w)) =
+            chain.vertices().windows(2).enumerate().find(|(_, w)| !(w[1].x - w[0].x > length))
+        {
+            return Err(PlanError::VerticesTooClose {
+                index,
+                gap_m: w[1].x - w[0].x,
+                tolerance_m: length,
+            });
+        }
+        let tol = options.on_chain_tolerance_m;
+        let start_place = chain.locate(start, tol).map_err(PlanError::Start)?;
+        let goal_place = chain.locate(goal, tol).map_err(PlanError::Goal)?;
+        let (s, g) = (chain.point(start_place), chain.point(goal_place));
+        let prepared = ChainLimits::new(chain, options.tolerances);
+        let reach_m = prepared.max_reach_m();
+        let lower_bound_hops = hop_lower_bound(s, g, reach_m, &options.tolerances);
+        let cap = options.max_hops.map(|m| m.saturating_add(1));
+        let proof = prove_infeasible(chain, start_place, goal_place, reach_m, &options.tolerances);
+        Ok(Self {
+            chain,
+            options,
+            prepared,
+            start_place,
+            goal_place,
+            start: s,
+            goal: g,
+            lower_bound_hops,
+            cap,
+            proof,
+        })
+    }
+
+    /// The node set of `k` points per segment, with the nodes `extra` besides.
+    fn graph_at(&self, k: usize, extra: &[ChainPlace]) -> HopGraph<'c> {
+        let (start, goal, split) = (self.start_place, self.goal_place, self.options.split);
+        HopGraph::with_limits(&self.prepared, k, extra, start, goal, split)
+    }
+
+    fn why(&self, points_per_segment: usize, nodes: usize, stopped_by: Stop) -> Infeasibility {
+        match self.proof {
+            Some(p) => Infeasibility::Proven(p),
+            None => Infeasibility::Resolution { points_per_segment, nodes, stopped_by },
+        }
+    }
+
+    fn finish(&self, k: usize, outcome: Outcome, rounds: Vec<Round>) -> Plan {
+        Plan {
+            start: self.start,
+            goal: self.goal,
+            points_per_segment: k,
+            split: self.options.split,
+            outcome,
+            rounds,
+            lower_bound_hops: self.lower_bound_hops,
+            risk: None,
+        }
+    }
+
+    /// The plan of [`Resolution::Fixed`]: one round at `k`.
+    fn fixed(&self, k: usize) -> Result<Plan, PlanError> {
+        let nodes = node_count(self.chain, k);
+        if nodes > self.options.max_nodes {
+            return Err(PlanError::TooManyNodes {
+                points_per_segment: k,
+                nodes,
+                max_nodes: self.options.max_nodes,
+            });
+        }
+        let graph = self.graph_at(k, &[]);
+        let n = graph.nodes().len();
+        let r = search_round(&graph, self.why(k, n, Stop::FixedResolution), 0, self.cap)?;
+        Ok(self.finish(k, r.outcome, vec![r.round]))
+    }
+}
+
+/// The first round with the fewest hops, while none has a path the finest.
+struct Best {
+    k: usize,
+    outcome: Outcome,
+    hops: Option<u64>,
+    /// The points of its path.
+    path: Vec<Point2>,
+}
+
+/// The automatic resolution ([`Resolution::Auto`]) under way: uniform rounds of k points per
+/// segment, each with its look for take-off windows toward the goal, then window passes.
+///
+/// Each round's reason for no path names this node set; the plan's own, set at the end,
+/// names the finest one and what stopped the search.
+struct Auto<'s, 'c> {
+    setup: &'s Setup<'c>,
+    patience: usize,
+    max_rounds: usize,
+    max_pairs: usize,
+    k: usize,
+    median_m: f64,
+    rounds: Vec<Round>,
+    /// The first round with the fewest hops, while none has a path the finest: its k, outcome
+    /// and the points of its path. Once a path of H hops is known, later node sets contain its
+    /// nodes, so their rounds look only for paths of fewer than H hops.
+    best: Option<Best>,
+    stale: usize,
+    /// With no path yet: the points of the previous round's nodes (sorted) with whether the
+    /// start reached each, and the rounds in a row that reached none of them anew.
+    previous_reach: Vec<((u64, u64), bool)>,
+    stagnant: usize,
+    /// Take-off windows toward the goal found while no round had a path: every later node set
+    /// holds them, so node sets still nest.
+    goal_windows: Vec<ChainPlace>,
+    uniform_rounds: usize,
+    /// Whether any uniform round found a path.
+    uniform_path: bool,
+}
+
+impl<'s, 'c> Auto<'s, 'c> {
+    fn new(setup: &'s Setup<'c>, patience: usize, max_rounds: usize, max_pairs: usize) -> Self {
+        let (chain, max_nodes) = (setup.chain, setup.options.max_nodes);
+        let mut k = initial_points_per_segment(chain);
+        while k > 0
+            && !(node_count(chain, k) <= max_nodes && pairs_along_segments(chain, k) <= max_pairs)
+        {
+            k /= 2;
+        }
+        Self {
+            setup,
+            patience,
+            max_rounds,
+            max_pairs,
+            k,
+            median_m: median_segment_m(chain),
+            rounds: Vec::new(),
+            best: None,
+            stale: 0,
+            previous_reach: Vec::new(),
+            stagnant: 0,
+            goal_windows: Vec::new(),
+            uniform_rounds: 0,
+            uniform_path: false,
+        }
+    }
+
+    /// Hops of the best path known.
+    fn known(&self) -> Option<u64> {
+        self.best.as_ref().and_then(|b| b.hops)
+    }
+
+    fn fewer_than(&self) -> Option<u64> {
+        self.known().or(self.setup.cap)
+    }
+
+    /// Whether nodes are as close as `no_progress` asks.
+    fn fine(&self) -> bool {
+        self.median_m / (self.k + 1) as f64 <= NO_PROGRESS_SPACING_M
+    }
+
+    /// Takes `r` as the best when it has fewer hops than the best known (or none is known).
+    fn consider(&mut self, r: &RoundResult) -> bool {
+        let improved = match self.known() {
+            Some(h) => r.round.hops.is_some_and(|f| f < h),
+            None => true,
+        };
+        if improved {
+            self.best = Some(Best {
+                k: self.k,
+                outcome: r.outcome.clone(),
+                hops: r.round.hops,
+                path: r.path.clone(),
+            });
+        }
+        improved
+    }
+
+    /// The uniform rounds, until one of the limits stops them: what stopped them and the last
+    /// round's search.
+    fn uniform(&mut self) -> Result<(Stop, RoundResult), PlanError> {
+        loop {
+            let r = self.uniform_round()?;
+            if let Some(stop) = self.stop().or_else(|| self.advance()) {
+                return Ok((stop, r));
+            }
+        }
+    }
+
+    /// One uniform round at k (with the goal windows found so far), and the look for take-off
+    /// windows toward the goal when it has no path.
+    fn uniform_round(&mut self) -> Result<RoundResult, PlanError> {
+        let (setup, k) = (self.setup, self.k);
+        let graph = setup.graph_at(k, &self.goal_windows);
+        let mut r = search_round(
+            &graph,
+            setup.why(k, graph.nodes().len(), Stop::Proven),
+            0,
+            self.fewer_than(),
+        )?;
+        // With no uniform path yet: whether this node set's search reached a node of the one
+        // before it anew (from this search, before any window toward the goal is added).
+        if !self.uniform_path && r.path.is_empty() {
+            let reach = reach_by_point(&graph, &r.reached);
+            let gained = reach.iter().any(|(p, on)| {
+                *on && self
+                    .previous_reach
+                    .binary_search_by(|(q, _)| q.cmp(p))
+                    .is_ok_and(|i| !self.previous_reach[i].1)
+            });
+            if !self.previous_reach.is_empty() && !gained {
+                self.stagnant += 1;
+            } else {
+                self.stagnant = 0;
+            }
+            self.previous_reach = reach;
+        }
+        // Whether this round's path came from its goal windows.
+        let mut by_window = false;
+        if self.known().is_none() && r.path.is_empty() && setup.proof.is_none() {
+            (r, by_window) = self.toward_goal_round(&graph, r)?;
+        }
+        self.rounds.push(r.round);
+        let bounded = self.known().is_some();
+        let fine = self.fine();
+        if self.consider(&r) {
+            self.stale = 0;
+            self.uniform_path |= !by_window && !r.path.is_empty();
+        } else if bounded && (self.uniform_path || fine) {
+            // Only a round that knows a path and found none shorter counts toward the
+            // patience; while that path came through a window toward the goal, only once
+            // nodes are as close as `no_progress` asks: coarser uniform rounds that find no
+            // path still miss the ones a finer round finds, with fewer hops than the window's.
+            self.stale += 1;
+        }
+        Ok(r)
+    }
+
+    /// The goal-window attempt after the uniform search `r` on `graph` found no path: the
+    /// search on the node set with the take-off windows toward the goal added, and whether it
+    /// found a path; `r` itself (and `false`) when they add no node or too many.
+    fn toward_goal_round(
+        &mut self,
+        graph: &HopGraph<'_>,
+        r: RoundResult,
+    ) -> Result<(RoundResult, bool), PlanError> {
+        // No path yet: a window toward the goal from where the start reaches may be all
+        // that is missing, and finer uniform rounds would step over it for many rounds.
+        let setup = self.setup;
+        let found = window::refine(graph, toward_goal(graph, &r.reached), GOAL_WINDOW_BUDGET);
+        let before = graph.nodes().len();
+        let mut with = self.goal_windows.clone();
+        with.extend(found.places);
+        let finer = setup.graph_at(self.k, &with);
+        if finer.nodes().len() > before && finer.nodes().len() <= setup.options.max_nodes {
+            self.rounds.push(r.round);
+            self.goal_windows = with;
+            let why = setup.why(self.k, finer.nodes().len(), Stop::Proven);
+            let r = search_round(&finer, why, found.solves, setup.cap)?;
+            let by_window = !r.path.is_empty();
+            return Ok((r, by_window));
+        }
+        Ok((r, false))
+    }
+
+    /// What stops the uniform rounds after the one just done, if anything does.
+    fn stop(&self) -> Option<Stop> {
+        if self.setup.proof.is_some() {
+            return Some(Stop::Proven);
+        }
+        if !self.uniform_path && self.stagnant >= NO_PROGRESS_ROUNDS && self.fine() {
+            return Some(Stop::NoProgress);
+        }
+        if let Some(h) = self.known() {
+            if h <= self.setup.lower_bound_hops {
+                return Some(Stop::LowerBound);
+            }
+            if self.stale >= self.patience {
+                return Some(Stop::Patience);
+            }
+        }
+        None
+    }
+
+    /// Moves on to the next k, 2k + 1; the limit that keeps it from, if one does.
+    fn advance(&mut self) -> Option<Stop> {
+        let (chain, max_nodes) = (self.setup.chain, self.setup.options.max_nodes);
+        let next = 2 * self.k + 1;
+        self.uniform_rounds += 1;
+        if self.uniform_rounds >= self.max_rounds {
+            return Some(Stop::MaxRounds(self.max_rounds));
+        }
+        if node_count(chain, next) > max_nodes {
+            return Some(Stop::MaxNodes(max_nodes));
+        }
+        if pairs_along_segments(chain, next) > self.max_pairs {
+            return Some(Stop::MaxPairsAlongSegments(self.max_pairs));
+        }
+        self.k = next;
+        None
+    }
+
+    /// Window passes on the finest uniform node set, each from the search before it
+    /// (`latest`, the last uniform round's first): what stopped them (`stopped_by`, the
+    /// uniform rounds' reason, when the first pass finds nothing) and the last search.
+    fn window_passes(
+        &mut self,
+        stopped_by: Stop,
+        mut latest: RoundResult,
+    ) -> Result<(Stop, RoundResult), PlanError> {
+        let mut extra: Vec<ChainPlace> = std::mem::take(&mut self.goal_windows);
+        for pass in 0..MAX_WINDOW_PASSES {
+            if let ControlFlow::Break(stop) = self.window_pass(pass, &mut extra, &mut latest)? {
+                return Ok((stop.unwrap_or(stopped_by), latest));
+            }
+        }
+        Ok((Stop::WindowPasses(MAX_WINDOW_PASSES), latest))
+    }
+
+    /// Window pass `pass` on the node set of k and `extra`, from the search `latest`; it adds
+    /// the windows it finds to `extra` and sets `latest` to its search. Breaks with what ends
+    /// the passes (`None`: the reason standing).
+    fn window_pass(
+        &mut self,
+        pass: usize,
+        extra: &mut Vec<ChainPlace>,
+        latest: &mut RoundResult,
+    ) -> Result<ControlFlow<Option<Stop>>, PlanError> {
+        let (setup, k) = (self.setup, self.k);
+        let max_nodes = setup.options.max_nodes;
+        let graph = setup.graph_at(k, extra);
+        let best_path = self.best.as_ref().map_or(&[][..], |b| &b.path[..]);
+        // A pass may cost as much as the finest uniform round, at least 100 000
+        // evaluations, at most the pair budget: refinement stays within a small multiple of
+        // the uniform rounds' work.
+        let budget = latest.round.edges_evaluated.max(WINDOW_MIN_BUDGET).min(self.max_pairs as u64);
+        let found = refine_windows(&graph, latest, best_path, budget)?;
+        if found.places.is_empty() {
+            // A pass that finds no window is a round of its own: the same node set, and
+            // the evaluations it spent.
+            let edges_evaluated = found.solves;
+            self.rounds.push(Round { window_nodes: extra.len(), edges_evaluated, ..latest.round });
+            // A first pass that finds nothing leaves the uniform rounds' reason standing.
+            return Ok(ControlFlow::Break(if found.out_of_budget {
+                Some(Stop::WindowBudget(budget))
+            } else {
+                (pass > 0).then_some(Stop::NoWindows)
+            }));
+        }
+        if graph.nodes().len() + found.places.len() > max_nodes {
+            return Ok(ControlFlow::Break(Some(Stop::MaxNodes(max_nodes))));
+        }
+        let before = graph.nodes().len();
+        extra.extend(found.places);
+        let graph = setup.graph_at(k, extra);
+        if graph.nodes().len() == before {
+            // Every window found is a node already (found again by an earlier pass, or at
+            // a node of the grid): a search on the same node set would find what the last
+            // one did.
+            let edges_evaluated = found.solves;
+            self.rounds.push(Round { window_nodes: extra.len(), edges_evaluated, ..latest.round });
+            return Ok(ControlFlow::Break((pass > 0).then_some(Stop::NoWindows)));
+        }
+        let why = setup.why(k, graph.nodes().len(), Stop::Proven);
+        let r = search_round(&graph, why, found.solves, self.fewer_than())?;
+        self.rounds.push(r.round);
+        let improved = self.consider(&r);
+        *latest = r;
+        if let Some(h) = self.known() {
+            if h <= setup.lower_bound_hops {
+                return Ok(ControlFlow::Break(Some(Stop::LowerBound)));
+            }
+            if !improved {
+                return Ok(ControlFlow::Break(Some(Stop::Patience)));
+            }
+        }
+        Ok(ControlFlow::Continue(()))
+    }
+
+    /// The plan of the best round, its reason for no path naming the finest node set and
+    /// what stopped the search (`stopped_by`; `latest`, the last search).
+    fn into_plan(self, stopped_by: Stop, latest: &RoundResult) -> Result<Plan, PlanError> {
+        let Some(Best { k: best_k, outcome, .. }) = self.best else {
+            return Err(PlanError::Inconsistent("no resolution round ran".to_owned()));
+        };
+        let outcome = match outcome {
+            Outcome::Infeasible(mut u) => {
+                let finest =
+                    self.rounds.iter().max_by_key(|r| r.nodes).copied().unwrap_or(latest.round);
+                u.why = self.setup.why(finest.points_per_segment, finest.nodes, stopped_by);
+                Outcome::Infeasible(u)
+            }
+            other @ (Outcome::Feasible(_) | Outcome::Unsafe(_)) => other,
+        };
+        Ok(self.setup.finish(best_k, outcome, self.rounds))
+    }
+}
+
 /// Most refinement passes of the automatic resolution after the uniform rounds.
 const MAX_WINDOW_PASSES: usize = 6;
 
@@ -1153,267 +1582,19 @@ pub fn plan(
     goal: Point2,
     options: &Options,
 ) -> Result<Plan, PlanError> {
-    let length = options.tolerances.length_m;
-    if let Some((index, w)) =
-        chain.vertices().windows(2).enumerate().find(|(_, w)| !(w[1].x - w[0].x > length))
-    {
-        return Err(PlanError::VerticesTooClose {
-            index,
-            gap_m: w[1].x - w[0].x,
-            tolerance_m: length,
-        });
-    }
-    let tol = options.on_chain_tolerance_m;
-    let start_place = chain.locate(start, tol).map_err(PlanError::Start)?;
-    let goal_place = chain.locate(goal, tol).map_err(PlanError::Goal)?;
-    let (s, g) = (chain.point(start_place), chain.point(goal_place));
-    let prepared = ChainLimits::new(chain, options.tolerances);
-    let graph_at = |k: usize, extra: &[ChainPlace]| {
-        HopGraph::with_limits(&prepared, k, extra, start_place, goal_place, options.split)
-    };
-    let reach_m = prepared.max_reach_m();
-    let lower_bound_hops = hop_lower_bound(s, g, reach_m, &options.tolerances);
-    let proof = prove_infeasible(chain, start_place, goal_place, reach_m, &options.tolerances);
-    let finish = |k, outcome, rounds| Plan {
-        start: s,
-        goal: g,
-        points_per_segment: k,
-        split: options.split,
-        outcome,
-        rounds,
-        lower_bound_hops,
-        risk: None,
-    };
-    let why = |points_per_segment: usize, nodes: usize, stopped_by: Stop| match proof {
-        Some(p) => Infeasibility::Proven(p),
-        None => Infeasibility::Resolution { points_per_segment, nodes, stopped_by },
-    };
+    let setup = Setup::new(chain, start, goal, options)?;
     let (patience, max_rounds, max_pairs) = match options.resolution {
-        Resolution::Fixed(k) => {
-            let nodes = node_count(chain, k);
-            if nodes > options.max_nodes {
-                return Err(PlanError::TooManyNodes {
-                    points_per_segment: k,
-                    nodes,
-                    max_nodes: options.max_nodes,
-                });
-            }
-            let graph = graph_at(k, &[]);
-            let n = graph.nodes().len();
-            let r = search_round(&graph, why(k, n, Stop::FixedResolution), 0, None)?;
-            return Ok(finish(k, r.outcome, vec![r.round]));
-        }
+        Resolution::Fixed(k) => return setup.fixed(k),
         Resolution::Auto { patience, max_rounds, max_pairs_along_segments } => {
             (patience.max(1), max_rounds, max_pairs_along_segments)
         }
     };
-    let mut k = initial_points_per_segment(chain);
-    while k > 0
-        && !(node_count(chain, k) <= options.max_nodes
-            && pairs_along_segments(chain, k) <= max_pairs)
-    {
-        k /= 2;
-    }
-    let mut rounds = Vec::new();
-    // The first round with the fewest hops, while none has a path the finest: its k, outcome
-    // and the points of its path. Once a path of H hops is known, later node sets contain its
-    // nodes, so their rounds look only for paths of fewer than H hops.
-    let mut best: Option<(usize, Outcome, Option<u64>, Vec<Point2>)> = None;
-    let mut stale = 0;
-    // With no path yet: the points of the previous round's nodes (sorted) with whether the
-    // start reached each, and the rounds in a row that reached none of them anew.
-    let mut previous_reach: Vec<((u64, u64), bool)> = Vec::new();
-    let mut stagnant = 0;
-    let median_m = median_segment_m(chain);
-    let mut latest;
-    let known =
-        |best: &Option<(usize, Outcome, Option<u64>, Vec<Point2>)>| best.as_ref().and_then(|b| b.2);
-    let consider = |k: usize, r: &RoundResult, best: &mut Option<_>| {
-        let improved = match known(best) {
-            Some(h) => r.round.hops.is_some_and(|f| f < h),
-            None => true,
-        };
-        if improved {
-            *best = Some((k, r.outcome.clone(), r.round.hops, r.path.clone()));
-        }
-        improved
-    };
-    // Each round's reason for no path names this node set; the plan's own, set at the end,
-    // names the finest one and what stopped the search.
-    // Take-off windows toward the goal found while no round had a path: every later node set
-    // holds them, so node sets still nest.
-    let mut goal_windows: Vec<ChainPlace> = Vec::new();
-    let mut uniform_rounds = 0;
-    // Whether this round's path came from its goal windows; whether any uniform round found
-    // a path.
-    let (mut by_window, mut uniform_path) = (false, false);
-    let mut stopped_by = loop {
-        let graph = graph_at(k, &goal_windows);
-        let mut r =
-            search_round(&graph, why(k, graph.nodes().len(), Stop::Proven), 0, known(&best))?;
-        // With no uniform path yet: whether this node set's search reached a node of the one
-        // before it anew (from this search, before any window toward the goal is added).
-        if !uniform_path && r.path.is_empty() {
-            let reach = reach_by_point(&graph, &r.reached);
-            let gained = reach.iter().any(|(p, on)| {
-                *on && previous_reach
-                    .binary_search_by(|(q, _)| q.cmp(p))
-                    .is_ok_and(|i| !previous_reach[i].1)
-            });
-            if !previous_reach.is_empty() && !gained {
-                stagnant += 1;
-            } else {
-                stagnant = 0;
-            }
-            previous_reach = reach;
-        }
-        if known(&best).is_none() && r.path.is_empty() && proof.is_none() {
-            // No path yet: a window toward the goal from where the start reaches may be all
-            // that is missing, and finer uniform rounds would step over it for many rounds.
-            let found = window::refine(&graph, toward_goal(&graph, &r.reached), GOAL_WINDOW_BUDGET);
-            let before = graph.nodes().len();
-            let mut with = goal_windows.clone();
-            with.extend(found.places);
-            let finer = graph_at(k, &with);
-            if finer.nodes().len() > before && finer.nodes().len() <= options.max_nodes {
-                rounds.push(r.round);
-                goal_windows = with;
-                r = search_round(
-                    &finer,
-                    why(k, finer.nodes().len(), Stop::Proven),
-                    found.solves,
-                    None,
-                )?;
-                by_window = !r.path.is_empty();
-            }
-        }
-        rounds.push(r.round);
-        let bounded = r.round.fewer_than.is_some();
-        let fine = median_m / (k + 1) as f64 <= NO_PROGRESS_SPACING_M;
-        if consider(k, &r, &mut best) {
-            stale = 0;
-            uniform_path |= !by_window && !r.path.is_empty();
-        } else if bounded && (uniform_path || fine) {
-            // Only a round that knows a path and found none shorter counts toward the
-            // patience; while that path came through a window toward the goal, only once
-            // nodes are as close as `no_progress` asks: coarser uniform rounds that find no
-            // path still miss the ones a finer round finds, with fewer hops than the window's.
-            stale += 1;
-        }
-        by_window = false;
-        latest = r;
-        if proof.is_some() {
-            break Stop::Proven;
-        }
-        if !uniform_path && stagnant >= NO_PROGRESS_ROUNDS && fine {
-            break Stop::NoProgress;
-        }
-        if let Some(h) = known(&best) {
-            if h <= lower_bound_hops {
-                break Stop::LowerBound;
-            }
-            if stale >= patience {
-                break Stop::Patience;
-            }
-        }
-        let next = 2 * k + 1;
-        uniform_rounds += 1;
-        if uniform_rounds >= max_rounds {
-            break Stop::MaxRounds(max_rounds);
-        }
-        if node_count(chain, next) > options.max_nodes {
-            break Stop::MaxNodes(options.max_nodes);
-        }
-        if pairs_along_segments(chain, next) > max_pairs {
-            break Stop::MaxPairsAlongSegments(max_pairs);
-        }
-        k = next;
-    };
+    let mut auto = Auto::new(&setup, patience, max_rounds, max_pairs);
+    let (mut stopped_by, mut latest) = auto.uniform()?;
     if !matches!(stopped_by, Stop::Proven | Stop::LowerBound) {
-        // Window passes on the finest uniform node set, each from the search before it.
-        let mut extra: Vec<ChainPlace> = goal_windows;
-        for pass in 0..=MAX_WINDOW_PASSES {
-            if pass == MAX_WINDOW_PASSES {
-                stopped_by = Stop::WindowPasses(MAX_WINDOW_PASSES);
-                break;
-            }
-            let graph = graph_at(k, &extra);
-            let best_path = best.as_ref().map_or(&[][..], |b| &b.3[..]);
-            // A pass may cost as much as the finest uniform round, at least 100 000
-            // evaluations, at most the pair budget: refinement stays within a small multiple of
-            // the uniform rounds' work.
-            let budget = latest.round.edges_evaluated.max(WINDOW_MIN_BUDGET).min(max_pairs as u64);
-            let found = refine_windows(&graph, &latest, best_path, budget)?;
-            if found.places.is_empty() {
-                // A pass that finds no window is a round of its own: the same node set, and
-                // the evaluations it spent.
-                rounds.push(Round {
-                    window_nodes: extra.len(),
-                    edges_evaluated: found.solves,
-                    ..latest.round
-                });
-                // A first pass that finds nothing leaves the uniform rounds' reason standing.
-                if found.out_of_budget {
-                    stopped_by = Stop::WindowBudget(budget);
-                } else if pass > 0 {
-                    stopped_by = Stop::NoWindows;
-                }
-                break;
-            }
-            if graph.nodes().len() + found.places.len() > options.max_nodes {
-                stopped_by = Stop::MaxNodes(options.max_nodes);
-                break;
-            }
-            let before = graph.nodes().len();
-            extra.extend(found.places);
-            let graph = graph_at(k, &extra);
-            if graph.nodes().len() == before {
-                // Every window found is a node already (found again by an earlier pass, or at
-                // a node of the grid): a search on the same node set would find what the last
-                // one did.
-                rounds.push(Round {
-                    window_nodes: extra.len(),
-                    edges_evaluated: found.solves,
-                    ..latest.round
-                });
-                if pass > 0 {
-                    stopped_by = Stop::NoWindows;
-                }
-                break;
-            }
-            let r = search_round(
-                &graph,
-                why(k, graph.nodes().len(), Stop::Proven),
-                found.solves,
-                known(&best),
-            )?;
-            rounds.push(r.round);
-            let improved = consider(k, &r, &mut best);
-            latest = r;
-            if let Some(h) = known(&best) {
-                if h <= lower_bound_hops {
-                    stopped_by = Stop::LowerBound;
-                    break;
-                }
-                if !improved {
-                    stopped_by = Stop::Patience;
-                    break;
-                }
-            }
-        }
+        (stopped_by, latest) = auto.window_passes(stopped_by, latest)?;
     }
-    let Some((best_k, outcome, _, _)) = best else {
-        return Err(PlanError::Inconsistent("no resolution round ran".to_owned()));
-    };
-    let outcome = match outcome {
-        Outcome::Infeasible(mut u) => {
-            let finest = rounds.iter().max_by_key(|r| r.nodes).copied().unwrap_or(latest.round);
-            u.why = why(finest.points_per_segment, finest.nodes, stopped_by);
-            Outcome::Infeasible(u)
-        }
-        other @ (Outcome::Feasible(_) | Outcome::Unsafe(_)) => other,
-    };
-    Ok(finish(best_k, outcome, rounds))
+    auto.into_plan(stopped_by, &latest)
 }
 
 #[cfg(test)]

@@ -5,7 +5,7 @@
 //! inside segments at least twice [`Tolerances::vertex_m`] from both ends (grid and window
 //! nodes keep that far from every vertex); the last hop of an edge along the goal's own
 //! segment takes off anywhere on it. The vertices and the start are checked exactly
-//! ([`hop::solve_prepared`]). For the points inside a segment, three necessary conditions of a
+//! ([`hop::solve_prepared`]). For the points inside a segment, four necessary conditions of a
 //! hop from p to the goal G are bounded over a whole piece of the segment at once, in tan of
 //! the take-off angle T (forward frame, line of sight tan(beta) = (G.z - p.z) / (G.x - p.x)):
 //! - the take-off cone: T in its tan interval, and T > tan(beta);
@@ -21,7 +21,7 @@
 //! piece: their ranges are their values at the piece's ends. A piece where the least T the
 //! conditions allow exceeds the greatest is excluded; the others are halved, down to
 //! [`MAX_DEPTH`]. The proof gives
-//! up (no proof, not a claim of a path) as soon as the midpoint of a piece satisfies all three
+//! up (no proof, not a claim of a path) as soon as the midpoint of a piece satisfies all four
 //! conditions, or after [`MAX_PIECES`] pieces.
 
 use saltus_geom::{Chain, ChainPlace, Direction, HopLimits, Point2};

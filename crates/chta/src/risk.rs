@@ -21,26 +21,8 @@ use saltus_geom::{Chain, ChainPlace, Direction, Point2};
 use crate::graph::{HopGraph, to_frame};
 use crate::hop::HopSolution;
 use crate::plan::{HopSpec, Rebuild, describe};
+pub use crate::scoring::{Candidate, FrontierPoint, Objective, Risk, Unsafe};
 use crate::{Hop, Options, Outcome, Plan, PlanError, plan};
-
-/// A hop to score, in the chain's global frame: one ballistic arc, which from `takeoff` at
-/// the angle and speed reaches `landing` after `flight_time_s` (a model may read it either
-/// way).
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Candidate {
-    /// Forward (+x) or reverse.
-    pub direction: Direction,
-    /// Take-off point, m.
-    pub takeoff: Point2,
-    /// Landing point, m.
-    pub landing: Point2,
-    /// Take-off angle, rad, counter-clockwise from +x, global.
-    pub takeoff_angle_rad: f64,
-    /// Take-off speed, m/s.
-    pub takeoff_speed: f64,
-    /// Flight time, s.
-    pub flight_time_s: f64,
-}
 
 /// A model of a hop's success, supplied by the caller (the terrain and the noise live there).
 pub trait SuccessModel: Sync {
@@ -57,50 +39,6 @@ pub trait SuccessModel: Sync {
     /// # Errors
     /// When the model cannot judge the hop (a rule without limits there, say).
     fn success(&self, hop: &Candidate) -> Result<f64, Self::Error>;
-}
-
-/// What a plan optimises.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub enum Objective {
-    /// The fewest hops, then the least total take-off speed (the paper's plan).
-    FewestHops,
-    /// The highest predicted mission success within the hop budget; fewer hops on a tie.
-    Safest,
-    /// The fewest hops whose predicted mission success reaches this probability.
-    MinSuccess(f64),
-}
-
-/// The best predicted mission success with at most `hops` hops.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct FrontierPoint {
-    /// Hops, at most.
-    pub hops: u64,
-    /// The predicted mission success of the best path found with at most that many hops.
-    pub predicted_success: f64,
-}
-
-/// What a risk-aware plan adds.
-#[derive(Clone, Debug, PartialEq)]
-pub struct Risk {
-    /// The objective planned for.
-    pub objective: Objective,
-    /// Their product; for a plan that misses its `MinSuccess`, the best found.
-    pub predicted_success: f64,
-    /// From the fewest hops up to six more (within the budget), when asked for.
-    pub frontier: Vec<FrontierPoint>,
-}
-
-/// No path within the hop budget reaches the `MinSuccess` asked for.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Unsafe {
-    /// The threshold.
-    pub min_success: f64,
-    /// The best predicted mission success found within the budget.
-    pub best_success: f64,
-    /// Its hops.
-    pub best_hops: u64,
-    /// The hop budget.
-    pub max_hops: u64,
 }
 
 /// Options of the risk-aware choice.
@@ -206,11 +144,89 @@ fn plans<M: SuccessModel>(
     }
     let mut fewest = base.hops().len() as u64;
     let budget = max_hops.max(fewest);
-    // Paths of neighbouring counts share most hops: each is scored once. A path is scored hop
-    // by hop and given up (`None`) once its product falls below `floor`: each probability is
-    // at most 1, so its later hops can only lower it.
-    let memo = std::cell::RefCell::new(std::collections::HashMap::new());
-    let scored_above = |mut hops: Vec<Hop>, floor: f64| -> Result<Option<Scored>, PlanError> {
+    let needs_search =
+        with_frontier || objectives.iter().any(|o| !matches!(o, Objective::FewestHops));
+    let search = if needs_search && fewest > 0 {
+        let searched = search_paths(chain, &base, options, model, budget)?;
+        // The hop ends of the base plan as nodes may allow fewer hops than it has.
+        fewest = searched.paths.first().map_or(fewest, |p| p.0.min(fewest));
+        Some(searched)
+    } else {
+        None
+    };
+    let choice = Choice {
+        base: &base,
+        model,
+        with_frontier,
+        give_up,
+        fewest,
+        budget,
+        search,
+        memo: std::cell::RefCell::new(std::collections::HashMap::new()),
+    };
+    objectives.iter().map(|&o| choice.choose(o)).collect()
+}
+
+/// The node set of the fewest-hops plan with its arcs, and the best path of each hop count.
+struct Searched<'c, G> {
+    graph: HopGraph<'c>,
+    arcs: Vec<Arc<G>>,
+    /// By hop count, with the product of quick estimates (see [`best_paths`]).
+    paths: Vec<(u64, Vec<usize>, f64)>,
+}
+
+impl<G> Searched<'_, G> {
+    /// The hops of the path of arcs `path`.
+    fn build(&self, path: &[usize]) -> Result<Vec<Hop>, PlanError> {
+        build(&self.graph, &self.arcs, path)
+    }
+}
+
+/// The arcs on the node set of `base` and the best paths of each hop count up to `budget`.
+fn search_paths<'c, M: SuccessModel>(
+    chain: &'c Chain,
+    base: &Plan,
+    options: &Options,
+    model: &M,
+    budget: u64,
+) -> Result<Searched<'c, M::Ground>, PlanError> {
+    let graph = risk_graph(chain, base, options)?;
+    let mut arcs = arcs(&graph, model);
+    // By hop count, with the product of quick estimates; the arcs of the best paths are
+    // refined until the paths use refined arcs only.
+    let mut paths = best_paths(&graph, &arcs, budget);
+    for _ in 0..MAX_REFINE_PASSES {
+        let mut used: Vec<usize> = paths.iter().flat_map(|p| p.1.iter().copied()).collect();
+        used.retain(|&i| arcs[i].bracket.is_some());
+        if used.is_empty() {
+            break;
+        }
+        for i in used {
+            refine(&graph, model, &mut arcs[i]);
+        }
+        paths = best_paths(&graph, &arcs, budget);
+    }
+    Ok(Searched { graph, arcs, paths })
+}
+
+/// What [`plans`] chooses from for each objective: the fewest-hops plan, the paths searched,
+/// and the full model's scores so far.
+struct Choice<'a, 'c, M: SuccessModel> {
+    base: &'a Plan,
+    model: &'a M,
+    with_frontier: bool,
+    give_up: bool,
+    fewest: u64,
+    budget: u64,
+    search: Option<Searched<'c, M::Ground>>,
+    /// Paths of neighbouring counts share most hops: each is scored once.
+    memo: std::cell::RefCell<std::collections::HashMap<[u64; 6], f64>>,
+}
+
+impl<M: SuccessModel> Choice<'_, '_, M> {
+    /// `hops` scored by the full model, hop by hop, and given up (`None`) once its product
+    /// falls below `floor`: each probability is at most 1, so its later hops can only lower it.
+    fn scored_above(&self, mut hops: Vec<Hop>, floor: f64) -> Result<Option<Scored>, PlanError> {
         let mut product = 1.0;
         for h in &mut hops {
             let c = h.candidate();
@@ -223,12 +239,12 @@ fn plans<M: SuccessModel>(
                 c.takeoff_speed,
             ]
             .map(f64::to_bits);
-            let known = memo.borrow().get(&key).copied();
+            let known = self.memo.borrow().get(&key).copied();
             let p = match known {
                 Some(p) => p,
                 None => {
-                    let p = model.success(&c).map_err(|e| PlanError::Model(e.to_string()))?;
-                    memo.borrow_mut().insert(key, p);
+                    let p = self.model.success(&c).map_err(|e| PlanError::Model(e.to_string()))?;
+                    self.memo.borrow_mut().insert(key, p);
                     p
                 }
             };
@@ -239,126 +255,24 @@ fn plans<M: SuccessModel>(
             }
         }
         Ok(Some(Scored { hops_count: hops.len() as u64, product, hops }))
-    };
-    let scored = |hops: Vec<Hop>| -> Result<Scored, PlanError> {
-        scored_above(hops, 0.0)?
+    }
+
+    fn scored(&self, hops: Vec<Hop>) -> Result<Scored, PlanError> {
+        self.scored_above(hops, 0.0)?
             .ok_or_else(|| PlanError::Inconsistent("a path given up without a floor".to_owned()))
-    };
-    // The frontier reports every count's product: no path is given up for it.
-    let floor = |f: f64| if give_up && !with_frontier { f } else { 0.0 };
-    let needs_search =
-        with_frontier || objectives.iter().any(|o| !matches!(o, Objective::FewestHops));
-    let search = if needs_search && fewest > 0 {
-        let graph = risk_graph(chain, &base, options)?;
-        let mut arcs = arcs(&graph, model);
-        // By hop count, with the product of quick estimates; the arcs of the best paths are
-        // refined until the paths use refined arcs only.
-        let mut paths = best_paths(&graph, &arcs, budget);
-        for _ in 0..MAX_REFINE_PASSES {
-            let mut used: Vec<usize> = paths.iter().flat_map(|p| p.1.iter().copied()).collect();
-            used.retain(|&i| arcs[i].bracket.is_some());
-            if used.is_empty() {
-                break;
-            }
-            for i in used {
-                refine(&graph, model, &mut arcs[i]);
-            }
-            paths = best_paths(&graph, &arcs, budget);
-        }
-        // The hop ends of the base plan as nodes may allow fewer hops than it has.
-        fewest = paths.first().map_or(fewest, |p| p.0.min(fewest));
-        Some((graph, arcs, paths))
-    } else {
-        None
-    };
-    let choose = |objective: Objective| -> Result<Plan, PlanError> {
-        let mut plan = base.clone();
-        // The fewest-hops plan is scored when it is the answer or a point of the frontier.
-        let mut found: Vec<Scored> = Vec::new();
-        if matches!(objective, Objective::FewestHops) || with_frontier {
-            found.push(scored(base.hops().to_vec())?);
-        }
-        let needs_search = with_frontier || !matches!(objective, Objective::FewestHops);
-        if let Some((graph, arcs, paths)) = search.as_ref().filter(|_| needs_search) {
-            let frontier_top = fewest + FRONTIER_EXTRA_HOPS;
-            let mut chosen: Vec<usize> = Vec::new();
-            let mut done = vec![false; paths.len()];
-            if with_frontier {
-                chosen.extend((0..paths.len()).filter(|&i| paths[i].0 <= frontier_top));
-            }
-            match objective {
-                Objective::FewestHops => {}
-                Objective::Safest => {
-                    // The full model decides among the counts the quick estimate ranks within
-                    // SAFEST_BAND of its best, at most SAFEST_RESCORED of them.
-                    let mut order: Vec<usize> = (0..paths.len()).collect();
-                    order.sort_by(|&a, &b| {
-                        paths[b].2.total_cmp(&paths[a].2).then(paths[a].0.cmp(&paths[b].0))
-                    });
-                    let top = order.first().map_or(0.0, |&i| paths[i].2);
-                    // The best by the quick estimate first: a path that falls below the best
-                    // product so far cannot be the safest (nor tie with it), and is given up.
-                    for i in order
-                        .into_iter()
-                        .filter(|&i| paths[i].2 >= top - SAFEST_BAND)
-                        .take(SAFEST_RESCORED)
-                    {
-                        let best = found.iter().map(|f| f.product).fold(0.0, f64::max);
-                        if let Some(s) =
-                            scored_above(build(graph, arcs, &paths[i].1)?, floor(best))?
-                        {
-                            found.push(s);
-                        }
-                        done[i] = true;
-                    }
-                }
-                Objective::MinSuccess(p) => {
-                    // Counts in increasing order until one reaches the threshold. A path that
-                    // falls below it on the way is given up, and scored in full only when none
-                    // reaches it (the best found is then reported).
-                    let (mut reached, mut given_up) = (false, Vec::new());
-                    for (i, path) in paths.iter().enumerate() {
-                        let Some(s) = scored_above(build(graph, arcs, &path.1)?, floor(p))? else {
-                            given_up.push(i);
-                            continue;
-                        };
-                        reached = s.product >= p;
-                        found.push(s);
-                        done[i] = true;
-                        if reached {
-                            break;
-                        }
-                    }
-                    if !reached {
-                        for i in given_up {
-                            found.push(scored(build(graph, arcs, &paths[i].1)?)?);
-                            done[i] = true;
-                        }
-                    }
-                }
-            }
-            chosen.sort_unstable();
-            chosen.dedup();
-            for i in chosen {
-                if !done[i] {
-                    found.push(scored(build(graph, arcs, &paths[i].1)?)?);
-                }
-            }
-        }
-        let frontier = if with_frontier {
-            (fewest..=(fewest + FRONTIER_EXTRA_HOPS).min(budget))
-                .map(|k| FrontierPoint {
-                    hops: k,
-                    predicted_success: found
-                        .iter()
-                        .filter(|f| f.hops_count <= k)
-                        .map(|f| f.product)
-                        .fold(0.0, f64::max),
-                })
-                .collect()
-        } else {
-            Vec::new()
-        };
+    }
+
+    /// The floor below which a path is given up.
+    fn floor(&self, f: f64) -> f64 {
+        // The frontier reports every count's product: no path is given up for it.
+        if self.give_up && !self.with_frontier { f } else { 0.0 }
+    }
+
+    /// The plan for `objective`.
+    fn choose(&self, objective: Objective) -> Result<Plan, PlanError> {
+        let mut plan = self.base.clone();
+        let found = self.candidates(objective)?;
+        let frontier = self.frontier(&found);
         let safest = || {
             found.iter().max_by(|a, b| {
                 a.product.total_cmp(&b.product).then(b.hops_count.cmp(&a.hops_count))
@@ -373,12 +287,12 @@ fn plans<M: SuccessModel>(
                 });
                 if ok.is_none() {
                     let (best_hops, best_success) =
-                        safest().map_or((fewest, 0.0), |b| (b.hops_count, b.product));
+                        safest().map_or((self.fewest, 0.0), |b| (b.hops_count, b.product));
                     plan.outcome = Outcome::Unsafe(Unsafe {
                         min_success: p,
                         best_success,
                         best_hops,
-                        max_hops: budget,
+                        max_hops: self.budget,
                     });
                     plan.risk = Some(Risk { objective, predicted_success: best_success, frontier });
                     return Ok(plan);
@@ -391,8 +305,120 @@ fn plans<M: SuccessModel>(
         plan.outcome = Outcome::Feasible(chosen.hops.clone());
         plan.risk = Some(Risk { objective, predicted_success: chosen.product, frontier });
         Ok(plan)
-    };
-    objectives.iter().map(|&o| choose(o)).collect()
+    }
+
+    /// The candidates scored for `objective`, in the order scored.
+    fn candidates(&self, objective: Objective) -> Result<Vec<Scored>, PlanError> {
+        // The fewest-hops plan is scored when it is the answer or a point of the frontier.
+        let mut found: Vec<Scored> = Vec::new();
+        if matches!(objective, Objective::FewestHops) || self.with_frontier {
+            found.push(self.scored(self.base.hops().to_vec())?);
+        }
+        let needs_search = self.with_frontier || !matches!(objective, Objective::FewestHops);
+        let Some(searched) = self.search.as_ref().filter(|_| needs_search) else {
+            return Ok(found);
+        };
+        let paths = &searched.paths;
+        let frontier_top = self.fewest + FRONTIER_EXTRA_HOPS;
+        let mut chosen: Vec<usize> = Vec::new();
+        let mut done = vec![false; paths.len()];
+        if self.with_frontier {
+            chosen.extend((0..paths.len()).filter(|&i| paths[i].0 <= frontier_top));
+        }
+        match objective {
+            Objective::FewestHops => {}
+            Objective::Safest => self.score_safest(searched, &mut found, &mut done)?,
+            Objective::MinSuccess(p) => {
+                self.score_min_success(searched, p, &mut found, &mut done)?
+            }
+        }
+        chosen.sort_unstable();
+        chosen.dedup();
+        for i in chosen {
+            if !done[i] {
+                found.push(self.scored(searched.build(&paths[i].1)?)?);
+            }
+        }
+        Ok(found)
+    }
+
+    /// The paths of `searched` that `Safest` scores, added to `found` (each marked `done`).
+    fn score_safest(
+        &self,
+        searched: &Searched<'_, M::Ground>,
+        found: &mut Vec<Scored>,
+        done: &mut [bool],
+    ) -> Result<(), PlanError> {
+        let paths = &searched.paths;
+        // The full model decides among the counts the quick estimate ranks within
+        // SAFEST_BAND of its best, at most SAFEST_RESCORED of them.
+        let mut order: Vec<usize> = (0..paths.len()).collect();
+        order.sort_by(|&a, &b| paths[b].2.total_cmp(&paths[a].2).then(paths[a].0.cmp(&paths[b].0)));
+        let top = order.first().map_or(0.0, |&i| paths[i].2);
+        // The best by the quick estimate first: a path that falls below the best
+        // product so far cannot be the safest (nor tie with it), and is given up.
+        for i in
+            order.into_iter().filter(|&i| paths[i].2 >= top - SAFEST_BAND).take(SAFEST_RESCORED)
+        {
+            let best = found.iter().map(|f| f.product).fold(0.0, f64::max);
+            if let Some(s) = self.scored_above(searched.build(&paths[i].1)?, self.floor(best))? {
+                found.push(s);
+            }
+            done[i] = true;
+        }
+        Ok(())
+    }
+
+    /// The paths of `searched` that `MinSuccess(p)` scores, added to `found` (each marked
+    /// `done`).
+    fn score_min_success(
+        &self,
+        searched: &Searched<'_, M::Ground>,
+        p: f64,
+        found: &mut Vec<Scored>,
+        done: &mut [bool],
+    ) -> Result<(), PlanError> {
+        // Counts in increasing order until one reaches the threshold. A path that
+        // falls below it on the way is given up, and scored in full only when none
+        // reaches it (the best found is then reported).
+        let (mut reached, mut given_up) = (false, Vec::new());
+        for (i, path) in searched.paths.iter().enumerate() {
+            let Some(s) = self.scored_above(searched.build(&path.1)?, self.floor(p))? else {
+                given_up.push(i);
+                continue;
+            };
+            reached = s.product >= p;
+            found.push(s);
+            done[i] = true;
+            if reached {
+                break;
+            }
+        }
+        if !reached {
+            for i in given_up {
+                found.push(self.scored(searched.build(&searched.paths[i].1)?)?);
+                done[i] = true;
+            }
+        }
+        Ok(())
+    }
+
+    /// The frontier of `found`, when asked: the best product within each hop count.
+    fn frontier(&self, found: &[Scored]) -> Vec<FrontierPoint> {
+        if !self.with_frontier {
+            return Vec::new();
+        }
+        (self.fewest..=(self.fewest + FRONTIER_EXTRA_HOPS).min(self.budget))
+            .map(|k| FrontierPoint {
+                hops: k,
+                predicted_success: found
+                    .iter()
+                    .filter(|f| f.hops_count <= k)
+                    .map(|f| f.product)
+                    .fold(0.0, f64::max),
+            })
+            .collect()
+    }
 }
 
 /// Most hop counts the `Safest` objective scores with the full model.

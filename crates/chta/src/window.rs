@@ -147,24 +147,9 @@ impl Probe<'_, '_> {
         if best_slack == f64::NEG_INFINITY {
             return (None, solves.get());
         }
-        let (mut lo, mut hi) =
+        let around =
             (s0 + step * best.saturating_sub(1) as f64, (s0 + step * (best + 1) as f64).min(s1));
-        let ratio = 0.5 * (5f64.sqrt() - 1.0);
-        let (mut c, mut d) = (hi - ratio * (hi - lo), lo + ratio * (hi - lo));
-        let (mut fc, mut fd) = (eval(c), eval(d));
-        for _ in 0..STEPS {
-            if fc >= fd {
-                hi = d;
-                (d, fd) = (c, fc);
-                c = hi - ratio * (hi - lo);
-                fc = eval(c);
-            } else {
-                lo = c;
-                (c, fc) = (d, fd);
-                d = lo + ratio * (hi - lo);
-                fd = eval(d);
-            }
-        }
+        let [(c, fc), (d, fd)] = golden_section(eval, around);
         let (s_best, f_best) = [(c, fc), (d, fd), (s0 + step * best as f64, best_slack)]
             .into_iter()
             .max_by(|x, y| x.1.total_cmp(&y.1))
@@ -191,6 +176,28 @@ impl Probe<'_, '_> {
         }
         (Some(s_best), solves.get())
     }
+}
+
+/// [`STEPS`] golden-section steps toward the most of `eval` on (`lo`, `hi`): the last two
+/// points tried, each with its value.
+fn golden_section(eval: impl Fn(f64) -> f64, (mut lo, mut hi): (f64, f64)) -> [(f64, f64); 2] {
+    let ratio = 0.5 * (5f64.sqrt() - 1.0);
+    let (mut c, mut d) = (hi - ratio * (hi - lo), lo + ratio * (hi - lo));
+    let (mut fc, mut fd) = (eval(c), eval(d));
+    for _ in 0..STEPS {
+        if fc >= fd {
+            hi = d;
+            (d, fd) = (c, fc);
+            c = hi - ratio * (hi - lo);
+            fc = eval(c);
+        } else {
+            lo = c;
+            (c, fc) = (d, fd);
+            d = lo + ratio * (hi - lo);
+            fd = eval(d);
+        }
+    }
+    [(c, fc), (d, fd)]
 }
 
 /// One refinement pass over `jobs`: (node, segment, what the segment's point is to the

@@ -207,3 +207,39 @@ proptest! {
         prop_assert!(verify(&mirrored, &back).is_ok());
     }
 }
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(300))]
+
+    /// At a fixed k, `max_hops` at the plan's own hops or above gives the same hops and speeds,
+    /// and one below no plan: the same node set, searched within the bound. The automatic
+    /// resolution never answers more hops than the bound; its rounds go otherwise once a bound
+    /// hides the coarse paths (a round without a path looks for windows toward the goal), so
+    /// it may find fewer hops than without the bound (the seed of `c73b67fe` in the
+    /// regressions: 2 hops within 2, 3 without).
+    #[test]
+    fn a_hop_bound_keeps_the_plans_within_it_and_only_those(m in arb_mission(5, false)) {
+        for resolution in [Resolution::Fixed(m.k), Resolution::Fixed(2 * m.k + 1), Options::default().resolution] {
+            let free = Options { resolution, ..Options::default() };
+            let p = plan(&m.chain, m.start, m.goal, &free).unwrap();
+            let Outcome::Feasible(hops) = &p.outcome else { continue };
+            let n = hops.len() as u64;
+            let below = n.checked_sub(1).map(|b| (b, false));
+            for (max_hops, same) in [(n, true), (n + 3, true)].into_iter().chain(below) {
+                let bounded = Options { max_hops: Some(max_hops), ..free };
+                let q = plan(&m.chain, m.start, m.goal, &bounded).unwrap();
+                let at = format!("within {max_hops} at {resolution:?}, {n} without");
+                prop_assert!(q.hops().len() as u64 <= max_hops, "{} hops {at}", q.hops().len());
+                if !matches!(resolution, Resolution::Fixed(_)) {
+                    continue;
+                }
+                if same {
+                    prop_assert_eq!(q.hops().len(), hops.len(), "{}", at);
+                    prop_assert!((q.total_takeoff_speed() - p.total_takeoff_speed()).abs() <= 1e-9 * n as f64);
+                } else {
+                    prop_assert!(!q.is_feasible(), "{} hops {at}", q.hops().len());
+                }
+            }
+        }
+    }
+}
