@@ -24,7 +24,7 @@
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 
-mod lattice;
+pub mod lattice;
 mod search;
 
 use std::collections::{HashMap, HashSet};
@@ -396,24 +396,39 @@ fn corridor_search(
     };
     // Legs known from a narrower corridor take nothing from the budget (within one corridor
     // the search asks for each leg once).
-    let solved_before: HashSet<(NodeKey, NodeKey)> = legs.known.keys().copied().collect();
+    let solved_before: HashSet<(NodeKey, NodeKey)> = legs
+        .known
+        .iter()
+        .filter_map(|(k, v)| matches!(v, Known::Solved(_)).then_some(*k))
+        .collect();
     let mut graph = Graph {
         nodes: keys.len(),
         start: 0,
         goal: 1,
         bound,
-        solve: |a: usize, b: usize| legs.cost_solving(keys[a], keys[b], points[a], points[b]),
+        solve: |a: usize, b: usize, within: Option<u64>| {
+            legs.cost_solving((keys[a], points[a]), (keys[b], points[b]), within)
+        },
         known: |a: usize, b: usize| solved_before.contains(&(keys[a], keys[b])),
         least_speed: false,
     };
     Ok(graph.search(max_legs)?.0)
 }
 
+/// What the search knows of a leg.
+#[derive(Clone, Copy, Debug)]
+enum Known {
+    /// Planned for the search: its cost, `None` when it has no plan.
+    Solved(Option<Cost>),
+    /// No plan of at most this many hops at the search's resolution; one may have more.
+    NoneWithin(u64),
+}
+
 /// The legs solved so far, by their ends' keys.
 struct Legs<'a> {
     scenario: &'a Scenario,
     terrain: &'a Terrain,
-    known: HashMap<(NodeKey, NodeKey), Option<Cost>>,
+    known: HashMap<(NodeKey, NodeKey), Known>,
     solved: usize,
     with_plan: usize,
     /// The direct leg, planned in full in the search, kept for the route when it is the line.
@@ -422,18 +437,24 @@ struct Legs<'a> {
 
 impl Legs<'_> {
     fn cost(&self, a: NodeKey, b: NodeKey) -> Option<Cost> {
-        self.known.get(&(a, b)).copied().flatten()
+        match self.known.get(&(a, b)) {
+            Some(Known::Solved(c)) => *c,
+            Some(Known::NoneWithin(_)) | None => None,
+        }
     }
 
+    /// The cost of leg `a -> b` for the search, planned when not known; with `within`, only a
+    /// plan of at most that many hops is looked for.
     fn cost_solving(
         &mut self,
-        a: NodeKey,
-        b: NodeKey,
-        pa: [f64; 3],
-        pb: [f64; 3],
+        (a, pa): (NodeKey, [f64; 3]),
+        (b, pb): (NodeKey, [f64; 3]),
+        within: Option<u64>,
     ) -> Result<Option<Cost>, RouteError> {
-        if let Some(c) = self.known.get(&(a, b)) {
-            return Ok(*c);
+        match (self.known.get(&(a, b)), within) {
+            (Some(Known::Solved(c)), _) => return Ok(*c),
+            (Some(Known::NoneWithin(m)), Some(w)) if w <= *m => return Ok(None),
+            _ => {}
         }
         // The direct leg is the line's own plan; every other leg is first planned quickly.
         let quick;
@@ -441,14 +462,18 @@ impl Legs<'_> {
             self.line = self.leg(pa, pb)?;
             self.line.as_ref().map(|leg| &leg.plan)
         } else {
-            quick = self.quick(pa, pb)?;
+            quick = self.quick(pa, pb, within)?;
             quick.as_ref()
         };
         let cost =
             plan.map(|p| Cost { hops: p.hops().len() as u64, speed_sum: p.total_takeoff_speed() });
         self.solved += 1;
         self.with_plan += usize::from(cost.is_some());
-        self.known.insert((a, b), cost);
+        let known = match (cost, within) {
+            (None, Some(m)) => Known::NoneWithin(m),
+            _ => Known::Solved(cost),
+        };
+        self.known.insert((a, b), known);
         Ok(cost)
     }
 
@@ -484,11 +509,17 @@ impl Legs<'_> {
 
     /// The leg from `start` to `goal` planned for the search, unchecked: one search at the k
     /// of the automatic resolution's second round (the scenario's k when it fixes one), with
-    /// no window passes. Its hops are an upper bound on the leg's: the full resolution's
-    /// rounds hold these nodes.
-    fn quick(&self, start: [f64; 3], goal: [f64; 3]) -> Result<Option<Plan>, RouteError> {
+    /// no window passes; with `within`, plans of at most that many hops only. Its hops are an
+    /// upper bound on the leg's: the full resolution's rounds hold these nodes.
+    fn quick(
+        &self,
+        start: [f64; 3],
+        goal: [f64; 3],
+        within: Option<u64>,
+    ) -> Result<Option<Plan>, RouteError> {
         let Some((scenario, slice, chain)) = self.cut(start, goal)? else { return Ok(None) };
         let mut options = saltus_mission::options(&scenario);
+        options.max_hops = within;
         if let Resolution::Auto { .. } = options.resolution {
             let first = saltus_chta::plan::initial_points_per_segment(&chain);
             let second = 2 * first + 1;

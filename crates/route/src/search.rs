@@ -112,7 +112,10 @@ pub struct Graph<B, S, K> {
     /// A lower bound on the cost of leg `(from, to)`, consistent: `bound(a, c)` is at most
     /// `bound(a, b)` then `bound(b, c)`.
     pub bound: B,
-    /// Solves leg `(from, to)`: its cost, `None` when it has no plan.
+    /// Solves leg `(from, to)`: its cost, `None` when it has no plan. The third argument,
+    /// when given, is the most hops the leg can have and still be of use to the search: the
+    /// solver may answer `None` for a leg that needs more (and must not cache that as "no
+    /// plan": a later search may allow it more).
     pub solve: S,
     /// Whether leg `(from, to)` is known already: solving it again takes nothing from the
     /// budget.
@@ -126,7 +129,7 @@ pub struct Graph<B, S, K> {
 impl<B, S, K, E> Graph<B, S, K>
 where
     B: Fn(usize, usize) -> Cost,
-    S: FnMut(usize, usize) -> Result<Option<Cost>, E>,
+    S: FnMut(usize, usize, Option<u64>) -> Result<Option<Cost>, E>,
     K: Fn(usize, usize) -> bool,
 {
     /// The least-cost path from `start` to `goal`, solving at most `max_legs` legs not known
@@ -146,7 +149,7 @@ where
             return Ok((Ended::Budget(None), 0));
         }
         solved += usize::from(!(self.known)(start, goal));
-        if let Some(c) = (self.solve)(start, goal)? {
+        if let Some(c) = (self.solve)(start, goal, None)? {
             best = Some(Found { path: vec![start, goal], cost: c });
         }
         let by_speed = self.least_speed;
@@ -179,8 +182,15 @@ where
                     return Ok((Ended::Budget(best), solved));
                 }
                 solved += usize::from(fresh);
-                if let Some(leg) = (self.solve)(e.from, e.to)? {
-                    let cost = settled[e.from].map_or(Cost::ZERO, |s| s.0).then(leg);
+                let before = settled[e.from].map_or(Cost::ZERO, |s| s.0);
+                // A leg is of use only while the route through it can beat the best: fewer
+                // hops than it (as many, by speed), with the hops still needed after it.
+                let allowed = best.as_ref().map(|b| {
+                    let within = b.cost.hops - u64::from(!by_speed);
+                    within.saturating_sub(before.hops + to_goal(e.to).hops)
+                });
+                if let Some(leg) = (self.solve)(e.from, e.to, allowed)? {
+                    let cost = before.then(leg);
                     let estimate = cost.then(to_goal(e.to));
                     if e.to == goal && beats_best(&cost, &best) {
                         let mut path = path_to(&settled, start, e.from);
@@ -307,6 +317,7 @@ mod tests {
         fn the_lazy_search_finds_the_least_cost_of_every_leg_solved(
             w in world(),
             least_speed in any::<bool>(),
+            within_allowed in any::<bool>(),
         ) {
             let (start, goal) = (0, w.points.len() - 1);
             let mut calls = 0;
@@ -315,9 +326,13 @@ mod tests {
                 start,
                 goal,
                 bound: |a, b| w.bound(a, b),
-                solve: |a, b| {
+                // A solver that answers no plan for a leg with more hops than the search
+                // allows finds the same routes.
+                solve: |a, b, allowed: Option<u64>| {
                     calls += 1;
-                    Ok::<_, ()>(w.legs[&(a, b)])
+                    let leg = w.legs[&(a, b)];
+                    let over = |c: &Cost| within_allowed && allowed.is_some_and(|m| c.hops > m);
+                    Ok::<_, ()>(leg.filter(|c| !over(c)))
                 },
                 known: |_, _| false,
                 least_speed,
@@ -353,7 +368,7 @@ mod tests {
                 start: 0,
                 goal: w.points.len() - 1,
                 bound: |a, b| w.bound(a, b),
-                solve: |a, b| {
+                solve: |a, b, _| {
                     calls += 1;
                     Ok::<_, ()>(w.legs[&(a, b)])
                 },
@@ -388,7 +403,7 @@ mod tests {
             start: 0,
             goal: 2,
             bound: |a, b| w.bound(a, b),
-            solve: |a, b| Ok::<_, ()>(w.legs[&(a, b)]),
+            solve: |a, b, _| Ok::<_, ()>(w.legs[&(a, b)]),
             known: |_, _| false,
             least_speed: true,
         };
