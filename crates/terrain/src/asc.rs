@@ -1,10 +1,11 @@
 //! ESRI ASCII grids (`.asc`, "Arc/Info ASCII Grid"): a text header, then the heights row by
 //! row, the northern row first.
 
+use std::iter::Peekable;
 use std::path::Path;
 
 use crate::grid::{Grid, TerrainError};
-use crate::raster::{MAX_SAMPLES, grid_error, io_error, same_text_value};
+use crate::reader::{MAX_SAMPLES, grid_error, io_error, same_text_value};
 
 /// The header keys of an ESRI ASCII grid, for error messages.
 const ASC_KEYS: &str = "ncols, nrows, xllcorner or xllcenter, yllcorner or yllcenter, cellsize \
@@ -44,93 +45,9 @@ pub fn read_asc(path: &Path) -> Result<Grid, TerrainError> {
         let line = 1 + bytes[..e.valid_up_to()].iter().filter(|&&b| b == b'\n').count();
         TerrainError::format(path, format!("line {line}: not text (invalid UTF-8)"))
     })?;
-    let err = |line: usize, message: String| {
-        TerrainError::format(path, format!("line {line}: {message}"))
-    };
 
-    // Header.
-    let mut header = AscHeader::default();
     let mut lines = text.lines().enumerate().map(|(i, l)| (i + 1, l)).peekable();
-    let mut header_lines = 0;
-    while let Some(&(n, line)) = lines.peek() {
-        let mut tokens = line.split_whitespace();
-        let Some(key) = tokens.next() else {
-            lines.next();
-            continue;
-        };
-        if key.parse::<f64>().is_ok() || key.starts_with(['-', '+', '.']) {
-            break; // The first line of data.
-        }
-        lines.next();
-        header_lines = n;
-        let lower = key.to_ascii_lowercase();
-        let value = tokens.next().ok_or_else(|| {
-            err(n, format!("header key '{key}' has no value; expected '{key} <number>'"))
-        })?;
-        if let Some(extra) = tokens.next() {
-            return Err(err(
-                n,
-                format!("header key '{key}' has more than one value ('{extra}'); expected one"),
-            ));
-        }
-        let number = || -> Result<f64, TerrainError> {
-            match value.parse::<f64>() {
-                Ok(v) if v.is_finite() => Ok(v),
-                _ => Err(err(n, format!("{key} is '{value}'; expected a finite number"))),
-            }
-        };
-        let positive = || -> Result<f64, TerrainError> {
-            match number()? {
-                v if v > 0.0 => Ok(v),
-                _ => Err(err(n, format!("{key} is '{value}'; expected a number > 0"))),
-            }
-        };
-        let count = || -> Result<usize, TerrainError> {
-            match value.parse::<usize>() {
-                Ok(v) if v > 0 => Ok(v),
-                _ => Err(err(n, format!("{key} is '{value}'; expected a whole number > 0"))),
-            }
-        };
-        let repeated = || err(n, format!("header key '{key}' is given twice"));
-        let both =
-            |a: &str, b: &str| err(n, format!("the header gives both {a} and {b}; expected one"));
-        match lower.as_str() {
-            "ncols" => set(&mut header.ncols, count()?).ok_or_else(repeated)?,
-            "nrows" => set(&mut header.nrows, count()?).ok_or_else(repeated)?,
-            "xllcorner" | "xllcenter" | "xllcentre" => {
-                let corner = lower == "xllcorner";
-                match header.x {
-                    Some((_, c)) if c == corner => return Err(repeated()),
-                    Some(_) => return Err(both("xllcorner", "xllcenter")),
-                    None => header.x = Some((number()?, corner)),
-                }
-            }
-            "yllcorner" | "yllcenter" | "yllcentre" => {
-                let corner = lower == "yllcorner";
-                match header.y {
-                    Some((_, c)) if c == corner => return Err(repeated()),
-                    Some(_) => return Err(both("yllcorner", "yllcenter")),
-                    None => header.y = Some((number()?, corner)),
-                }
-            }
-            "cellsize" => set(&mut header.cellsize, positive()?).ok_or_else(repeated)?,
-            "dx" => set(&mut header.dx, positive()?).ok_or_else(repeated)?,
-            "dy" => set(&mut header.dy, positive()?).ok_or_else(repeated)?,
-            "nodata_value" => {
-                let v = value
-                    .parse::<f64>()
-                    .map_err(|_| err(n, format!("{key} is '{value}'; expected a number")))?;
-                set(&mut header.nodata, v).ok_or_else(repeated)?;
-            }
-            _ => {
-                return Err(err(
-                    n,
-                    format!("unknown header key '{key}'; an ESRI ASCII grid header has {ASC_KEYS}"),
-                ));
-            }
-        }
-    }
-
+    let (header, header_lines) = read_header(path, &mut lines)?;
     let missing = |what: &str| {
         let lines = match header_lines {
             0 => "the file has no header".to_owned(),
@@ -164,7 +81,143 @@ pub fn read_asc(path: &Path) -> Result<Grid, TerrainError> {
 
     // Data: each value takes at least two bytes (a digit and a separator), which bounds the
     // allocation by the file's size whatever the header claims.
-    let mut z = Vec::with_capacity(total.min(bytes.len() / 2 + 1));
+    let capacity = total.min(bytes.len() / 2 + 1);
+    let z = read_heights(path, lines, (ncols, nrows), header.nodata, header_lines, capacity)?;
+
+    let x0 = if x_corner { xll + dx / 2.0 } else { xll };
+    let y_south = if y_corner { yll + dy / 2.0 } else { yll };
+    let y0 = y_south + (nrows as f64 - 1.0) * dy;
+    Grid::new(ncols, nrows, (x0, y0), (dx, dy), z.iter().map(|&v| (!v.is_nan()).then_some(v)))
+        .map_err(|m| grid_error(path, m))
+}
+
+/// The error `message` on line `line` of `path`.
+fn line_error(path: &Path, line: usize, message: String) -> TerrainError {
+    TerrainError::format(path, format!("line {line}: {message}"))
+}
+
+/// Reads the header from the numbered `lines`, up to the first line of data (left in
+/// `lines`): the keys and the number of the header's last line (0 without a header).
+fn read_header<'t>(
+    path: &Path,
+    lines: &mut Peekable<impl Iterator<Item = (usize, &'t str)>>,
+) -> Result<(AscHeader, usize), TerrainError> {
+    let mut header = AscHeader::default();
+    let mut header_lines = 0;
+    while let Some(&(n, line)) = lines.peek() {
+        let mut tokens = line.split_whitespace();
+        let Some(key) = tokens.next() else {
+            lines.next();
+            continue;
+        };
+        if key.parse::<f64>().is_ok() || key.starts_with(['-', '+', '.']) {
+            break; // The first line of data.
+        }
+        lines.next();
+        header_lines = n;
+        let value = tokens.next().ok_or_else(|| {
+            line_error(
+                path,
+                n,
+                format!("header key '{key}' has no value; expected '{key} <number>'"),
+            )
+        })?;
+        if let Some(extra) = tokens.next() {
+            return Err(line_error(
+                path,
+                n,
+                format!("header key '{key}' has more than one value ('{extra}'); expected one"),
+            ));
+        }
+        header.set_key(path, n, key, value)?;
+    }
+    Ok((header, header_lines))
+}
+
+impl AscHeader {
+    /// Sets header key `key` (any case) to `value`, from line `n`.
+    fn set_key(
+        &mut self,
+        path: &Path,
+        n: usize,
+        key: &str,
+        value: &str,
+    ) -> Result<(), TerrainError> {
+        let err = |line: usize, message: String| line_error(path, line, message);
+        let lower = key.to_ascii_lowercase();
+        let number = || -> Result<f64, TerrainError> {
+            match value.parse::<f64>() {
+                Ok(v) if v.is_finite() => Ok(v),
+                _ => Err(err(n, format!("{key} is '{value}'; expected a finite number"))),
+            }
+        };
+        let positive = || -> Result<f64, TerrainError> {
+            match number()? {
+                v if v > 0.0 => Ok(v),
+                _ => Err(err(n, format!("{key} is '{value}'; expected a number > 0"))),
+            }
+        };
+        let count = || -> Result<usize, TerrainError> {
+            match value.parse::<usize>() {
+                Ok(v) if v > 0 => Ok(v),
+                _ => Err(err(n, format!("{key} is '{value}'; expected a whole number > 0"))),
+            }
+        };
+        let repeated = || err(n, format!("header key '{key}' is given twice"));
+        let both =
+            |a: &str, b: &str| err(n, format!("the header gives both {a} and {b}; expected one"));
+        match lower.as_str() {
+            "ncols" => set(&mut self.ncols, count()?).ok_or_else(repeated)?,
+            "nrows" => set(&mut self.nrows, count()?).ok_or_else(repeated)?,
+            "xllcorner" | "xllcenter" | "xllcentre" => {
+                let corner = lower == "xllcorner";
+                match self.x {
+                    Some((_, c)) if c == corner => return Err(repeated()),
+                    Some(_) => return Err(both("xllcorner", "xllcenter")),
+                    None => self.x = Some((number()?, corner)),
+                }
+            }
+            "yllcorner" | "yllcenter" | "yllcentre" => {
+                let corner = lower == "yllcorner";
+                match self.y {
+                    Some((_, c)) if c == corner => return Err(repeated()),
+                    Some(_) => return Err(both("yllcorner", "yllcenter")),
+                    None => self.y = Some((number()?, corner)),
+                }
+            }
+            "cellsize" => set(&mut self.cellsize, positive()?).ok_or_else(repeated)?,
+            "dx" => set(&mut self.dx, positive()?).ok_or_else(repeated)?,
+            "dy" => set(&mut self.dy, positive()?).ok_or_else(repeated)?,
+            "nodata_value" => {
+                let v = value
+                    .parse::<f64>()
+                    .map_err(|_| err(n, format!("{key} is '{value}'; expected a number")))?;
+                set(&mut self.nodata, v).ok_or_else(repeated)?;
+            }
+            _ => {
+                return Err(err(
+                    n,
+                    format!("unknown header key '{key}'; an ESRI ASCII grid header has {ASC_KEYS}"),
+                ));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Reads the `ncols x nrows` heights from the numbered `lines` after the header (which ends on
+/// line `header_lines`), NaN for holes (`nodata` and `nan`), into a vector of `capacity`.
+fn read_heights<'t>(
+    path: &Path,
+    lines: impl Iterator<Item = (usize, &'t str)>,
+    (ncols, nrows): (usize, usize),
+    nodata: Option<f64>,
+    header_lines: usize,
+    capacity: usize,
+) -> Result<Vec<f64>, TerrainError> {
+    let err = |line: usize, message: String| line_error(path, line, message);
+    let total = ncols * nrows;
+    let mut z = Vec::with_capacity(capacity);
     let mut last_line = header_lines;
     for (n, line) in lines {
         for token in line.split_whitespace() {
@@ -187,7 +240,7 @@ pub fn read_asc(path: &Path) -> Result<Grid, TerrainError> {
                     ),
                 )
             })?;
-            let hole = v.is_nan() || header.nodata.is_some_and(|nd| same_text_value(v, nd));
+            let hole = v.is_nan() || nodata.is_some_and(|nd| same_text_value(v, nd));
             if !hole && !v.is_finite() {
                 return Err(err(n, format!("value '{token}' is not a finite height")));
             }
@@ -205,12 +258,7 @@ pub fn read_asc(path: &Path) -> Result<Grid, TerrainError> {
             ),
         ));
     }
-
-    let x0 = if x_corner { xll + dx / 2.0 } else { xll };
-    let y_south = if y_corner { yll + dy / 2.0 } else { yll };
-    let y0 = y_south + (nrows as f64 - 1.0) * dy;
-    Grid::new(ncols, nrows, (x0, y0), (dx, dy), z.iter().map(|&v| (!v.is_nan()).then_some(v)))
-        .map_err(|m| grid_error(path, m))
+    Ok(z)
 }
 
 /// Sets `slot` to `value` if it was empty; `None` if it was already set.

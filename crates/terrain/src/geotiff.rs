@@ -10,7 +10,7 @@ use tiff::tags::Tag;
 
 use crate::geographic::GeoExtent;
 use crate::grid::{Extent, Grid, GridError, TerrainError, sample_range};
-use crate::raster::{MAX_SAMPLES, check_size, grid_error, io_error, same_text_value};
+use crate::reader::{MAX_SAMPLES, check_size, grid_error, io_error, same_text_value};
 use crate::{Dem, DemWindow, Terrain};
 
 /// GeoKey id of GTModelTypeGeoKey.
@@ -175,6 +175,64 @@ fn read_window(
     let tiff_error = &tiff_error;
     let mut decoder = open(path)?;
 
+    check_sample_format(path, &mut decoder, tiff_error)?;
+    let (width, height) = decoder.dimensions().map_err(tiff_error)?;
+    let (cols, rows) = (width as usize, height as usize);
+    if cols < 2 || rows < 2 {
+        return Err(grid_error(path, GridError::TooSmall { cols, rows }));
+    }
+
+    let geo = georeference(path, &mut decoder, tiff_error)?;
+    let nodata = nodata_value(path, &mut decoder, tiff_error)?;
+    let (z_scale, z_offset) = gdal_scale_and_offset(path, &mut decoder, tiff_error)?;
+    let compression = decoder.find_tag_unsigned::<u16>(Tag::Compression).map_err(tiff_error)?;
+    check_compression(path, compression)?;
+    let radius_m = geo.geographic.transpose()?;
+    let placement = (geo.origin, geo.spacing);
+    let dem = dem_extent(placement, cols, rows);
+    let window = window(radius_m, &dem)?;
+    let window = window.as_ref();
+    let ranges = window_ranges(path, (cols, rows), placement, window, radius_m)?;
+    let (c_range, r_range) = ranges;
+    let (wc, wr) = (c_range.1 - c_range.0 + 1, r_range.1 - r_range.0 + 1);
+    let z = read_samples(path, &mut decoder, tiff_error, (cols, rows), ranges, &Holes { nodata })?;
+    // No-data is a raw value; GDAL's scale and offset then give the height.
+    let heights = z.into_iter().map(|v| (!v.is_nan()).then_some(v * z_scale + z_offset));
+    let grid =
+        Grid::new(wc, wr, geo.origin, geo.spacing, heights).map_err(|m| grid_error(path, m))?;
+    Ok((
+        if window.is_some() {
+            grid.cut_from(dem, geo.origin, (c_range.0, r_range.0))
+        } else {
+            grid
+        },
+        radius_m,
+    ))
+}
+
+/// Where a raster stands: the (x, y) of sample (column 0, row 0) and the column and row
+/// spacing (y decreasing by the row spacing from one row to the next).
+type Placement = ((f64, f64), (f64, f64));
+
+/// The (first, last) columns and the (first, last) rows of a part of a raster.
+type SampleRanges = ((usize, usize), (usize, usize));
+
+/// The extent of the samples of a `cols` x `rows` raster placed by (origin, spacing).
+fn dem_extent((origin, spacing): Placement, cols: usize, rows: usize) -> Extent {
+    Extent {
+        x_min_m: origin.0,
+        x_max_m: origin.0 + (cols - 1) as f64 * spacing.0,
+        y_min_m: origin.1 - (rows - 1) as f64 * spacing.1,
+        y_max_m: origin.1,
+    }
+}
+
+/// Checks that the TIFF holds one band of 8, 16, 32 or 64-bit greyscale samples, black at zero.
+fn check_sample_format(
+    path: &Path,
+    decoder: &mut Decoder<BufReader<File>>,
+    tiff_error: &impl Fn(tiff::TiffError) -> TerrainError,
+) -> Result<(), TerrainError> {
     let samples = decoder.find_tag_unsigned::<u16>(Tag::SamplesPerPixel).map_err(tiff_error)?;
     let samples = samples.unwrap_or(1);
     if samples != 1 {
@@ -209,74 +267,77 @@ fn read_window(
              BlackIsZero for a DEM",
         ));
     }
-    let (width, height) = decoder.dimensions().map_err(tiff_error)?;
-    let (cols, rows) = (width as usize, height as usize);
-    if cols < 2 || rows < 2 {
-        return Err(grid_error(path, GridError::TooSmall { cols, rows }));
-    }
+    Ok(())
+}
 
-    let geo = georeference(path, &mut decoder, tiff_error)?;
-    let nodata = match decoder.find_tag(Tag::GdalNodata).map_err(tiff_error)? {
-        None => None,
+/// The raw no-data value of the GDAL_NODATA tag, if any.
+fn nodata_value(
+    path: &Path,
+    decoder: &mut Decoder<BufReader<File>>,
+    tiff_error: &impl Fn(tiff::TiffError) -> TerrainError,
+) -> Result<Option<f64>, TerrainError> {
+    match decoder.find_tag(Tag::GdalNodata).map_err(tiff_error)? {
+        None => Ok(None),
         Some(Value::Ascii(s)) => {
             let text = s.trim_matches(|c: char| c == '\0' || c.is_whitespace());
-            Some(text.parse::<f64>().map_err(|_| {
+            Ok(Some(text.parse::<f64>().map_err(|_| {
                 TerrainError::format(
                     path,
                     format!("the GDAL_NODATA tag (42113) is '{text}'; expected a number"),
                 )
-            })?)
+            })?))
         }
-        Some(_) => {
-            return Err(TerrainError::format(
-                path,
-                "the GDAL_NODATA tag (42113) is not text; expected an ASCII number",
-            ));
-        }
-    };
+        Some(_) => Err(TerrainError::format(
+            path,
+            "the GDAL_NODATA tag (42113) is not text; expected an ASCII number",
+        )),
+    }
+}
 
-    let (z_scale, z_offset) =
-        match decoder.find_tag(Tag::Unknown(GDAL_METADATA)).map_err(tiff_error)? {
-            None => (1.0, 0.0),
-            Some(Value::Ascii(xml)) => gdal_scale_offset(path, &xml)?,
-            Some(_) => {
-                return Err(TerrainError::format(
-                    path,
-                    "the GDAL_METADATA tag (42112) is not text; expected GDAL's XML metadata",
-                ));
-            }
-        };
-    let compression = decoder.find_tag_unsigned::<u16>(Tag::Compression).map_err(tiff_error)?;
-    check_compression(path, compression)?;
-    let radius_m = geo.geographic.transpose()?;
-    let dem_extent = || Extent {
-        x_min_m: geo.origin.0,
-        x_max_m: geo.origin.0 + (cols - 1) as f64 * geo.spacing.0,
-        y_min_m: geo.origin.1 - (rows - 1) as f64 * geo.spacing.1,
-        y_max_m: geo.origin.1,
-    };
-    let window = window(radius_m, &dem_extent())?;
-    let window = window.as_ref();
+/// The (scale, offset) from raw values to heights in GDAL's metadata; (1, 0) without it.
+fn gdal_scale_and_offset(
+    path: &Path,
+    decoder: &mut Decoder<BufReader<File>>,
+    tiff_error: &impl Fn(tiff::TiffError) -> TerrainError,
+) -> Result<(f64, f64), TerrainError> {
+    match decoder.find_tag(Tag::Unknown(GDAL_METADATA)).map_err(tiff_error)? {
+        None => Ok((1.0, 0.0)),
+        Some(Value::Ascii(xml)) => gdal_scale_offset(path, &xml),
+        Some(_) => Err(TerrainError::format(
+            path,
+            "the GDAL_METADATA tag (42112) is not text; expected GDAL's XML metadata",
+        )),
+    }
+}
+
+/// The (column, row) ranges of the samples of a `cols` x `rows` raster that hold the window
+/// (all of them without one), checked against the size limit.
+fn window_ranges(
+    path: &Path,
+    (cols, rows): (usize, usize),
+    placement: Placement,
+    window: Option<&Extent>,
+    radius_m: Option<f64>,
+) -> Result<SampleRanges, TerrainError> {
     let describe = |e: &Extent| match radius_m {
         None => e.to_string(),
         Some(_) => GeoExtent::of_grid(e).to_string(),
     };
-
+    let (origin, spacing) = placement;
     let (c_range, r_range) = match window {
         None => ((0, cols - 1), (0, rows - 1)),
-        Some(w) => sample_range(cols, rows, geo.origin, geo.spacing, w).ok_or_else(|| {
+        Some(w) => sample_range(cols, rows, origin, spacing, w).ok_or_else(|| {
             TerrainError::format(
                 path,
                 format!(
                     "the mission's corridor ({}) is outside the DEM ({})",
                     describe(w),
-                    describe(&dem_extent())
+                    describe(&dem_extent(placement, cols, rows))
                 ),
             )
         })?,
     };
     let (wc, wr) = (c_range.1 - c_range.0 + 1, r_range.1 - r_range.0 + 1);
-    let dem = dem_extent();
     if let Err(e) = check_size(path, wc, wr) {
         return Err(match window {
             None => e,
@@ -287,25 +348,37 @@ fn read_window(
                      at most {MAX_SAMPLES} samples are read: is the start or the goal outside \
                      the DEM?",
                     describe(w),
-                    describe(&dem)
+                    describe(&dem_extent(placement, cols, rows))
                 ),
             ),
         });
     }
+    Ok((c_range, r_range))
+}
+
+/// The raw samples (NaN for holes) of the (column, row) ranges of a `cols` x `rows` raster, row
+/// by row: only the tiles or strips that hold one are read and decoded.
+fn read_samples(
+    path: &Path,
+    decoder: &mut Decoder<BufReader<File>>,
+    tiff_error: &impl Fn(tiff::TiffError) -> TerrainError,
+    (cols, rows): (usize, usize),
+    (c_range, r_range): SampleRanges,
+    hole: &Holes,
+) -> Result<Vec<f64>, TerrainError> {
+    let (wc, wr) = (c_range.1 - c_range.0 + 1, r_range.1 - r_range.0 + 1);
     let (cw, ch) = decoder.chunk_dimensions();
     let (cw, ch) = (cw as usize, ch as usize);
     if cw == 0 || ch == 0 {
         return Err(TerrainError::format(path, "the TIFF's tiles or strips are empty"));
     }
     let across = cols.div_ceil(cw);
-    let hole = Holes { nodata };
     let mut z = vec![f64::NAN; wc * wr];
-    // Only the tiles or strips that hold a sample of the window are read and decoded.
     for ty in r_range.0 / ch..=r_range.1 / ch {
         for tx in c_range.0 / cw..=c_range.1 / cw {
             let index = u32::try_from(ty * across + tx)
                 .map_err(|_| TerrainError::format(path, "the TIFF has too many tiles"))?;
-            let chunk = chunk_values(decoder.read_chunk(index).map_err(tiff_error)?, &hole);
+            let chunk = chunk_values(decoder.read_chunk(index).map_err(tiff_error)?, hole);
             let (data_w, data_h) = (cw.min(cols - tx * cw), ch.min(rows - ty * ch));
             let stride = if chunk.len() == data_w * data_h {
                 data_w
@@ -330,18 +403,7 @@ fn read_window(
             }
         }
     }
-    // No-data is a raw value; GDAL's scale and offset then give the height.
-    let heights = z.into_iter().map(|v| (!v.is_nan()).then_some(v * z_scale + z_offset));
-    let grid =
-        Grid::new(wc, wr, geo.origin, geo.spacing, heights).map_err(|m| grid_error(path, m))?;
-    Ok((
-        if window.is_some() {
-            grid.cut_from(dem, geo.origin, (c_range.0, r_range.0))
-        } else {
-            grid
-        },
-        radius_m,
-    ))
+    Ok(z)
 }
 
 /// What a TIFF error says about `path`.
@@ -493,81 +555,14 @@ fn georeference<R: io::Read + io::Seek>(
 
     // Tie point plus pixel scale.
     if let (Some(scale), Some(tie)) = (&scale, &tiepoints) {
-        let &[sx, sy, ..] = scale.as_slice() else {
-            return Err(bad(format!(
-                "ModelPixelScale (33550) has {} values; expected 3 (sx, sy, sz)",
-                scale.len()
-            )));
-        };
-        if tie.len() != 6 {
-            return Err(bad(if tie.len() > 6 && tie.len() % 6 == 0 {
-                format!(
-                    "ModelTiepoint (33922) holds {} tie points (ground control points); expected \
-                     one tie point with ModelPixelScale",
-                    tie.len() / 6
-                )
-            } else {
-                format!(
-                    "ModelTiepoint (33922) has {} values; expected 6 (i, j, k, X, Y, Z)",
-                    tie.len()
-                )
-            }));
-        }
-        let (i, j, x, y) = (tie[0], tie[1], tie[3], tie[4]);
-        if !(sx.is_finite() && sx > 0.0 && sy.is_finite() && sy > 0.0) {
-            return Err(bad(format!(
-                "ModelPixelScale (33550) is sx = {sx}, sy = {sy}; expected both finite and > 0 \
-                 (a north-up raster)"
-            )));
-        }
-        if ![i, j, x, y].iter().all(|v| v.is_finite()) {
-            return Err(bad(format!(
-                "ModelTiepoint (33922) is pixel ({i}, {j}) at ({x}, {y}); expected finite values"
-            )));
-        }
-        return Ok(GeoRef {
-            origin: (x + (half - i) * sx, y - (half - j) * sy),
-            spacing: (sx, sy),
-            geographic,
-        });
+        let (origin, spacing) = tiepoint_placement(path, scale, tie, half)?;
+        return Ok(GeoRef { origin, spacing, geographic });
     }
 
     // Affine transformation.
     if let Some(m) = &transform {
-        let &[a, b, _, d, e, f, _, h, ..] = m.as_slice() else {
-            return Err(bad(format!(
-                "ModelTransformation (34264) has {} values; expected 16 (a 4 x 4 matrix)",
-                m.len()
-            )));
-        };
-        if m.len() != 16 {
-            return Err(bad(format!(
-                "ModelTransformation (34264) has {} values; expected 16 (a 4 x 4 matrix)",
-                m.len()
-            )));
-        }
-        if ![a, b, d, e, f, h].iter().all(|v| v.is_finite()) {
-            return Err(bad("ModelTransformation (34264) holds non-finite values".to_owned()));
-        }
-        let tiny = 1e-10 * a.abs().max(f.abs());
-        if b.abs() > tiny || e.abs() > tiny {
-            return Err(bad(format!(
-                "ModelTransformation (34264) has rotation/shear terms ({b}, {e}): rotated or \
-                 sheared rasters are not supported"
-            )));
-        }
-        let (sx, sy) = (a, -f);
-        if !(sx > 0.0 && sy > 0.0) {
-            return Err(bad(format!(
-                "ModelTransformation (34264) has pixel sizes {a} (x) and {f} (y); expected x > 0 \
-                 and y < 0 (a north-up raster)"
-            )));
-        }
-        return Ok(GeoRef {
-            origin: (d + half * sx, h - half * sy),
-            spacing: (sx, sy),
-            geographic,
-        });
+        let (origin, spacing) = transform_placement(path, m, half)?;
+        return Ok(GeoRef { origin, spacing, geographic });
     }
 
     Err(bad(match (scale.is_some(), tiepoints.is_some()) {
@@ -585,6 +580,83 @@ fn georeference<R: io::Read + io::Seek>(
               ModelTransformation (34264)"
             .to_owned(),
     }))
+}
+
+/// The (origin, spacing) of a raster from its tie point and pixel scale; `half` is the offset of
+/// sample centres from the tie point's pixel corner (0.5 for PixelIsArea, 0 for PixelIsPoint).
+fn tiepoint_placement(
+    path: &Path,
+    scale: &[f64],
+    tie: &[f64],
+    half: f64,
+) -> Result<Placement, TerrainError> {
+    let bad = |m: String| TerrainError::format(path, m);
+    let &[sx, sy, ..] = scale else {
+        return Err(bad(format!(
+            "ModelPixelScale (33550) has {} values; expected 3 (sx, sy, sz)",
+            scale.len()
+        )));
+    };
+    if tie.len() != 6 {
+        return Err(bad(if tie.len() > 6 && tie.len().is_multiple_of(6) {
+            format!(
+                "ModelTiepoint (33922) holds {} tie points (ground control points); expected \
+                 one tie point with ModelPixelScale",
+                tie.len() / 6
+            )
+        } else {
+            format!("ModelTiepoint (33922) has {} values; expected 6 (i, j, k, X, Y, Z)", tie.len())
+        }));
+    }
+    let (i, j, x, y) = (tie[0], tie[1], tie[3], tie[4]);
+    if !(sx.is_finite() && sx > 0.0 && sy.is_finite() && sy > 0.0) {
+        return Err(bad(format!(
+            "ModelPixelScale (33550) is sx = {sx}, sy = {sy}; expected both finite and > 0 \
+             (a north-up raster)"
+        )));
+    }
+    if ![i, j, x, y].iter().all(|v| v.is_finite()) {
+        return Err(bad(format!(
+            "ModelTiepoint (33922) is pixel ({i}, {j}) at ({x}, {y}); expected finite values"
+        )));
+    }
+    Ok(((x + (half - i) * sx, y - (half - j) * sy), (sx, sy)))
+}
+
+/// The (origin, spacing) of a raster from its model transformation, a north-up scale and
+/// translation; `half` as in [`tiepoint_placement`].
+fn transform_placement(path: &Path, m: &[f64], half: f64) -> Result<Placement, TerrainError> {
+    let bad = |m: String| TerrainError::format(path, m);
+    let &[a, b, _, d, e, f, _, h, ..] = m else {
+        return Err(bad(format!(
+            "ModelTransformation (34264) has {} values; expected 16 (a 4 x 4 matrix)",
+            m.len()
+        )));
+    };
+    if m.len() != 16 {
+        return Err(bad(format!(
+            "ModelTransformation (34264) has {} values; expected 16 (a 4 x 4 matrix)",
+            m.len()
+        )));
+    }
+    if ![a, b, d, e, f, h].iter().all(|v| v.is_finite()) {
+        return Err(bad("ModelTransformation (34264) holds non-finite values".to_owned()));
+    }
+    let tiny = 1e-10 * a.abs().max(f.abs());
+    if b.abs() > tiny || e.abs() > tiny {
+        return Err(bad(format!(
+            "ModelTransformation (34264) has rotation/shear terms ({b}, {e}): rotated or \
+             sheared rasters are not supported"
+        )));
+    }
+    let (sx, sy) = (a, -f);
+    if !(sx > 0.0 && sy > 0.0) {
+        return Err(bad(format!(
+            "ModelTransformation (34264) has pixel sizes {a} (x) and {f} (y); expected x > 0 \
+             and y < 0 (a north-up raster)"
+        )));
+    }
+    Ok(((d + half * sx, h - half * sy), (sx, sy)))
 }
 
 /// The entry (location, count, value) of GeoKey `id` in a GeoKeyDirectory, `None` when absent.

@@ -31,7 +31,7 @@ use crate::odl::Block;
 use crate::pds3::{
     Ctx, Image, Layout, SampleFormat, SampleKind, east_of_west, find, missed, read_head,
 };
-use crate::raster::check_size;
+use crate::reader::check_size;
 use crate::{Dem, DemWindow};
 
 /// Whether raw sample `raw` of pixel type `kind` is one of ISIS's special pixel values.

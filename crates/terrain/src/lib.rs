@@ -24,6 +24,7 @@ pub mod pds3;
 pub mod pds4;
 pub mod png_heightmap;
 pub mod raster;
+mod reader;
 #[cfg(test)]
 mod test_support;
 

@@ -33,7 +33,7 @@ use std::path::{Path, PathBuf};
 use crate::geographic::GeoExtent;
 use crate::grid::{Extent, Grid, GridError, TerrainError, sample_range};
 use crate::odl::{self, Block, Value};
-use crate::raster::{check_size, grid_error, io_error};
+use crate::reader::{check_size, grid_error, io_error};
 use crate::{Dem, DemWindow};
 
 /// The most bytes read as a label: labels of real products are a few kilobytes.
@@ -329,25 +329,7 @@ pub fn read_pds3_dem(path: &Path, window: Option<&DemWindow>) -> Result<Dem, Ter
 /// [`DemWindow::projected`] for a product in metres, its [`DemWindow::geographic`] for one in
 /// degrees), its georeferencing and its label's path.
 fn read(path: &Path, window: Option<&DemWindow>) -> Result<(Grid, MapGeo, PathBuf), TerrainError> {
-    let (head, _) = read_head(path)?;
-    let is_lbl = path.extension().is_some_and(|e| e.eq_ignore_ascii_case("lbl"));
-    let (label_path, head) = if !is_lbl && !looks_like_label(&head) {
-        match sibling(path, "lbl") {
-            Some(l) => {
-                let (h, _) = read_head(&l)?;
-                (l, h)
-            }
-            None => {
-                return Err(TerrainError::format(
-                    path,
-                    "not a PDS3 product: the file does not start with PDS_VERSION_ID (an \
-                     attached label) and there is no detached .LBL label beside it",
-                ));
-            }
-        }
-    } else {
-        (path.to_owned(), head)
-    };
+    let (label_path, head, is_lbl) = find_label(path)?;
     let lp = label_path.as_path();
     let ctx = Ctx { path: lp, what: "PDS3 label" };
     let label = ctx.parse(&head)?;
@@ -361,6 +343,99 @@ fn read(path: &Path, window: Option<&DemWindow>) -> Result<(Grid, MapGeo, PathBu
     }
 
     // Where the image is.
+    let (data_path, offset, pointer_line) = image_location(&ctx, root, path, is_lbl)?;
+
+    // The image.
+    let image = find(root, "IMAGE").ok_or_else(|| {
+        ctx.err("no IMAGE object; expected OBJECT = IMAGE ... END_OBJECT = IMAGE")
+    })?;
+    if let Some((v, line)) = image.get("ENCODING_TYPE")
+        && !v.as_str().is_some_and(|s| s.eq_ignore_ascii_case("N/A"))
+    {
+        return Err(ctx.err(format!(
+            "line {line}: IMAGE.ENCODING_TYPE is {v}: compressed images are not read; expected \
+             uncompressed samples (no ENCODING_TYPE)"
+        )));
+    }
+    let rows = ctx.count(image, "LINES", None, 1)?;
+    let cols = ctx.count(image, "LINE_SAMPLES", None, 1)?;
+    let bands = ctx.count(image, "BANDS", Some(1), 1)?;
+    if bands != 1 {
+        let line = image.get("BANDS").map_or(0, |b| b.1);
+        return Err(
+            ctx.err(format!("line {line}: IMAGE.BANDS is {bands}; expected 1, a single-band DEM"))
+        );
+    }
+    let format = image_sample_format(&ctx, image)?;
+    let prefix_bytes = ctx.count(image, "LINE_PREFIX_BYTES", Some(0), 0)?;
+    let suffix_bytes = ctx.count(image, "LINE_SUFFIX_BYTES", Some(0), 0)?;
+    let scale = ctx.opt_number(image, "SCALING_FACTOR")?.unwrap_or(1.0);
+    let add = ctx.opt_number(image, "OFFSET")?.unwrap_or(0.0);
+    if scale == 0.0 {
+        return Err(ctx.err("IMAGE.SCALING_FACTOR is 0; expected a non-zero factor"));
+    }
+    let special = Specials::from_label(&ctx, image, format)?;
+
+    let geo = map_projection(&ctx, root)?;
+    if window.is_none() {
+        check_size(path, cols, rows)?;
+    }
+    let layout = Layout::lines(offset, (cols, rows), format.bytes, (prefix_bytes, suffix_bytes))
+        .ok_or_else(|| ctx.err("a line of the image does not fit in memory"))?;
+    let image = Image {
+        label: lp,
+        path: &data_path,
+        layout,
+        origin: geo.origin,
+        cell: (geo.cell, geo.cell),
+    };
+    let what = || {
+        format!(
+            "a {cols} x {rows} image of {}-byte samples from byte {offset} (^IMAGE, line \
+             {pointer_line})",
+            format.bytes
+        )
+    };
+    let part = image.part(window, geo.radius_m);
+    let grid =
+        image.grid(part.as_ref(), &what, &|w, dem| ctx.err(missed(w, dem, geo.radius_m)), |b| {
+            let (raw, isis_special) = format.decode(b).unwrap_or((f64::NAN, true));
+            (!(isis_special || special.is_hole(raw))).then_some(raw * scale + add)
+        })?;
+    Ok((grid, geo, label_path))
+}
+
+/// The label of the PDS3 product at `path`: its path (`path` itself for an attached label or
+/// a .LBL file, else the detached .LBL beside it), its first bytes, and whether `path` is a
+/// .LBL file.
+fn find_label(path: &Path) -> Result<(PathBuf, Vec<u8>, bool), TerrainError> {
+    let (head, _) = read_head(path)?;
+    let is_lbl = path.extension().is_some_and(|e| e.eq_ignore_ascii_case("lbl"));
+    if is_lbl || looks_like_label(&head) {
+        return Ok((path.to_owned(), head, is_lbl));
+    }
+    match sibling(path, "lbl") {
+        Some(l) => {
+            let (h, _) = read_head(&l)?;
+            Ok((l, h, is_lbl))
+        }
+        None => Err(TerrainError::format(
+            path,
+            "not a PDS3 product: the file does not start with PDS_VERSION_ID (an attached \
+             label) and there is no detached .LBL label beside it",
+        )),
+    }
+}
+
+/// Where the image of the label `root` (read for the product at `path`, a .LBL file if
+/// `is_lbl`) is: its file, its byte offset there and the line of `^IMAGE`.
+fn image_location(
+    ctx: &Ctx,
+    root: &Block,
+    path: &Path,
+    is_lbl: bool,
+) -> Result<(PathBuf, u64, usize), TerrainError> {
+    let lp = ctx.path;
     let (pointer, pointer_line) = ctx.need(root, "^IMAGE")?;
     let record_bytes = |ctx: &Ctx| -> Result<u64, TerrainError> {
         ctx.count(root, "RECORD_BYTES", None, 1).map(|n| n as u64).map_err(|e| match e {
@@ -377,7 +452,7 @@ fn read(path: &Path, window: Option<&DemWindow>) -> Result<(Grid, MapGeo, PathBu
                 let n = u64::try_from(*n).ok()?;
                 Some(match unit.as_deref() {
                     Some(u) if u.eq_ignore_ascii_case("BYTES") => Ok(n - 1),
-                    None => record_bytes(&ctx).and_then(|rb| {
+                    None => record_bytes(ctx).and_then(|rb| {
                         (n - 1).checked_mul(rb).ok_or_else(|| ctx.err("^IMAGE is past any file"))
                     }),
                     Some(_) => return None,
@@ -418,28 +493,11 @@ fn read(path: &Path, window: Option<&DemWindow>) -> Result<(Grid, MapGeo, PathBu
             }
         }
     };
+    Ok((data_path, offset, pointer_line))
+}
 
-    // The image.
-    let image = find(root, "IMAGE").ok_or_else(|| {
-        ctx.err("no IMAGE object; expected OBJECT = IMAGE ... END_OBJECT = IMAGE")
-    })?;
-    if let Some((v, line)) = image.get("ENCODING_TYPE")
-        && !v.as_str().is_some_and(|s| s.eq_ignore_ascii_case("N/A"))
-    {
-        return Err(ctx.err(format!(
-            "line {line}: IMAGE.ENCODING_TYPE is {v}: compressed images are not read; expected \
-             uncompressed samples (no ENCODING_TYPE)"
-        )));
-    }
-    let rows = ctx.count(image, "LINES", None, 1)?;
-    let cols = ctx.count(image, "LINE_SAMPLES", None, 1)?;
-    let bands = ctx.count(image, "BANDS", Some(1), 1)?;
-    if bands != 1 {
-        let line = image.get("BANDS").map_or(0, |b| b.1);
-        return Err(
-            ctx.err(format!("line {line}: IMAGE.BANDS is {bands}; expected 1, a single-band DEM"))
-        );
-    }
+/// The format of the samples of the `image` object: `SAMPLE_TYPE` and `SAMPLE_BITS`.
+fn image_sample_format(ctx: &Ctx, image: &Block) -> Result<SampleFormat, TerrainError> {
     let (type_value, type_line) = ctx.need(image, "SAMPLE_TYPE")?;
     let (bits_value, bits_line) = ctx.need(image, "SAMPLE_BITS")?;
     let bits = match bits_value {
@@ -451,50 +509,14 @@ fn read(path: &Path, window: Option<&DemWindow>) -> Result<(Grid, MapGeo, PathBu
         }
     };
     let sample_type = type_value.as_str().unwrap_or_default();
-    let format = sample_format(sample_type, bits).ok_or_else(|| {
+    sample_format(sample_type, bits).ok_or_else(|| {
         ctx.err(format!(
             "line {type_line}: IMAGE.SAMPLE_TYPE {type_value} with SAMPLE_BITS {bits} (line \
              {bits_line}) is not read; expected PC_REAL or IEEE_REAL with 32 or 64 bits, or \
              LSB_INTEGER, MSB_INTEGER, LSB_UNSIGNED_INTEGER or MSB_UNSIGNED_INTEGER with 8, 16 \
              or 32 bits"
         ))
-    })?;
-    let prefix_bytes = ctx.count(image, "LINE_PREFIX_BYTES", Some(0), 0)?;
-    let suffix_bytes = ctx.count(image, "LINE_SUFFIX_BYTES", Some(0), 0)?;
-    let scale = ctx.opt_number(image, "SCALING_FACTOR")?.unwrap_or(1.0);
-    let add = ctx.opt_number(image, "OFFSET")?.unwrap_or(0.0);
-    if scale == 0.0 {
-        return Err(ctx.err("IMAGE.SCALING_FACTOR is 0; expected a non-zero factor"));
-    }
-    let special = Specials::from_label(&ctx, image, format)?;
-
-    let geo = map_projection(&ctx, root)?;
-    if window.is_none() {
-        check_size(path, cols, rows)?;
-    }
-    let layout = Layout::lines(offset, (cols, rows), format.bytes, (prefix_bytes, suffix_bytes))
-        .ok_or_else(|| ctx.err("a line of the image does not fit in memory"))?;
-    let image = Image {
-        label: lp,
-        path: &data_path,
-        layout,
-        origin: geo.origin,
-        cell: (geo.cell, geo.cell),
-    };
-    let what = || {
-        format!(
-            "a {cols} x {rows} image of {}-byte samples from byte {offset} (^IMAGE, line \
-             {pointer_line})",
-            format.bytes
-        )
-    };
-    let part = image.part(window, geo.radius_m);
-    let grid =
-        image.grid(part.as_ref(), &what, &|w, dem| ctx.err(missed(w, dem, geo.radius_m)), |b| {
-            let (raw, isis_special) = format.decode(b).unwrap_or((f64::NAN, true));
-            (!(isis_special || special.is_hole(raw))).then_some(raw * scale + add)
-        })?;
-    Ok((grid, geo, label_path))
+    })
 }
 
 /// Why window `w` gives no grid of a DEM of extent `dem` (degrees when it has a radius).

@@ -28,7 +28,7 @@
 //! `north_bounding_coordinate`; `Geodetic_Model/longitude_direction`, when given, must be
 //! Positive East.
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use roxmltree::{Document, Node};
 
@@ -270,40 +270,10 @@ fn cartography(label: &Label, doc: &Document) -> Result<Geo, TerrainError> {
         };
         return geographic_cartography(label, cart, geographic, model, radius_m);
     };
-    let projection = label.need(planar, "Map_Projection")?;
-    let name_node = label.need(projection, "map_projection_name")?;
-    let name = label.text(name_node);
-    let polar = match name.to_ascii_lowercase().replace('_', " ").as_str() {
-        "equirectangular" => false,
-        "polar stereographic" => true,
-        _ => {
-            return Err(label.err(format!(
-                "{} is \"{name}\"; expected Equirectangular or Polar Stereographic (reproject \
-                 with gdalwarp to one of them, or to a GeoTIFF)",
-                element_path(name_node)
-            )));
-        }
-    };
-    if polar && let Some(ps) = label.child(projection, "Polar_Stereographic") {
-        let lat = label.need(ps, "latitude_of_projection_origin")?;
-        let v = label.number(lat)?;
-        if (v.abs() - 90.0).abs() > 1e-9 {
-            return Err(label.err(format!(
-                "{} is {v} in a Polar Stereographic map; expected 90 or -90",
-                element_path(lat)
-            )));
-        }
-    }
+    check_projection(label, planar)?;
     let pci = label.need(planar, "Planar_Coordinate_Information")?;
-    if let Some(m) = label.child(pci, "planar_coordinate_encoding_method")
-        && !label.text(m).eq_ignore_ascii_case("Coordinate Pair")
-    {
-        return Err(label.err(format!(
-            "{} is \"{}\"; expected Coordinate Pair",
-            element_path(m),
-            label.text(m)
-        )));
-    }
+    let method = label.child(pci, "planar_coordinate_encoding_method");
+    check_optional_text(label, method, "Coordinate Pair")?;
     let rep = label.need(pci, "Coordinate_Representation")?;
     let rx_node = label.need(rep, "pixel_resolution_x")?;
     // Pixel sizes in degrees: the map is in longitude and latitude (a "projection" that is
@@ -330,6 +300,35 @@ fn cartography(label: &Label, doc: &Document) -> Result<Geo, TerrainError> {
         radius_m,
         degrees: in_degrees.then(|| format!("{} in deg/pixel", element_path(rx_node))),
     })
+}
+
+/// Checks the map projection of `planar`: equirectangular, or polar stereographic about a pole.
+fn check_projection(label: &Label, planar: Node) -> Result<(), TerrainError> {
+    let projection = label.need(planar, "Map_Projection")?;
+    let name_node = label.need(projection, "map_projection_name")?;
+    let name = label.text(name_node);
+    let polar = match name.to_ascii_lowercase().replace('_', " ").as_str() {
+        "equirectangular" => false,
+        "polar stereographic" => true,
+        _ => {
+            return Err(label.err(format!(
+                "{} is \"{name}\"; expected Equirectangular or Polar Stereographic (reproject \
+                 with gdalwarp to one of them, or to a GeoTIFF)",
+                element_path(name_node)
+            )));
+        }
+    };
+    if polar && let Some(ps) = label.child(projection, "Polar_Stereographic") {
+        let lat = label.need(ps, "latitude_of_projection_origin")?;
+        let v = label.number(lat)?;
+        if (v.abs() - 90.0).abs() > 1e-9 {
+            return Err(label.err(format!(
+                "{} is {v} in a Polar Stereographic map; expected 90 or -90",
+                element_path(lat)
+            )));
+        }
+    }
+    Ok(())
 }
 
 /// Both pixel sizes (`{prefix}_x`, `_y` of `node`) > 0.
@@ -478,48 +477,8 @@ fn read(path: &Path, window: Option<&DemWindow>) -> Result<(Grid, Geo), TerrainE
         )));
     }
     let area = label.need(root, "File_Area_Observational")?;
-    let file = label.need(area, "File")?;
-    let name_node = label.need(file, "file_name")?;
-    let name = label.text(name_node);
-    if name.is_empty() || name.contains(['/', '\\']) {
-        return Err(label.err(format!(
-            "{} is \"{name}\"; expected the name of a file beside the label",
-            element_path(name_node)
-        )));
-    }
-    let data_path = data_file(path, name);
-    let array = ["Array_2D_Image", "Array_2D_Map"]
-        .into_iter()
-        .find_map(|n| label.child(area, n))
-        .ok_or_else(|| {
-        let other = area
-            .children()
-            .find(|c| c.is_element() && c.tag_name().name().starts_with("Array"))
-            .map(|c| format!(" (it has {}, which is not read)", c.tag_name().name()))
-            .unwrap_or_default();
-        label.err(format!(
-            "{} has no Array_2D_Image{other}; expected a single-band 2-D image",
-            element_path(area)
-        ))
-    })?;
-    let offset = label.count(label.need(array, "offset")?, 0)? as u64;
-    let axes = label.need(array, "axes")?;
-    if label.count(axes, 0)? != 2 {
-        return Err(label.err(format!(
-            "{} is {}; expected 2",
-            element_path(axes),
-            label.text(axes)
-        )));
-    }
-    if let Some(order) = label.child(array, "axis_index_order")
-        && !label.text(order).eq_ignore_ascii_case("Last Index Fastest")
-    {
-        return Err(label.err(format!(
-            "{} is \"{}\"; expected Last Index Fastest",
-            element_path(order),
-            label.text(order)
-        )));
-    }
+    let data_path = data_path_of(&label, area)?;
+    let (array, offset) = image_array(&label, area)?;
     let (rows, cols) = axis_sizes(&label, array)?;
     let element = label.need(array, "Element_Array")?;
     let type_node = label.need(element, "data_type")?;
@@ -564,6 +523,70 @@ fn read(path: &Path, window: Option<&DemWindow>) -> Result<(Grid, Geo), TerrainE
         (!special.is_hole(raw)).then_some(raw * scale + add)
     })?;
     Ok((grid, geo))
+}
+
+/// Checks that `node`, if given, reads `expected` (in any case).
+fn check_optional_text(
+    label: &Label,
+    node: Option<Node>,
+    expected: &str,
+) -> Result<(), TerrainError> {
+    match node {
+        Some(n) if !label.text(n).eq_ignore_ascii_case(expected) => Err(label.err(format!(
+            "{} is \"{}\"; expected {expected}",
+            element_path(n),
+            label.text(n)
+        ))),
+        _ => Ok(()),
+    }
+}
+
+/// The data file that `area`'s File names, beside the label.
+fn data_path_of(label: &Label, area: Node) -> Result<PathBuf, TerrainError> {
+    let file = label.need(area, "File")?;
+    let name_node = label.need(file, "file_name")?;
+    let name = label.text(name_node);
+    if name.is_empty() || name.contains(['/', '\\']) {
+        return Err(label.err(format!(
+            "{} is \"{name}\"; expected the name of a file beside the label",
+            element_path(name_node)
+        )));
+    }
+    Ok(data_file(label.path, name))
+}
+
+/// The 2-D image array of `area`, checked to have two axes, the last index fastest, and the
+/// byte offset of its data.
+fn image_array<'a, 'i>(
+    label: &Label,
+    area: Node<'a, 'i>,
+) -> Result<(Node<'a, 'i>, u64), TerrainError> {
+    let array = ["Array_2D_Image", "Array_2D_Map"]
+        .into_iter()
+        .find_map(|n| label.child(area, n))
+        .ok_or_else(|| {
+        let other = area
+            .children()
+            .find(|c| c.is_element() && c.tag_name().name().starts_with("Array"))
+            .map(|c| format!(" (it has {}, which is not read)", c.tag_name().name()))
+            .unwrap_or_default();
+        label.err(format!(
+            "{} has no Array_2D_Image{other}; expected a single-band 2-D image",
+            element_path(area)
+        ))
+    })?;
+    let offset = label.count(label.need(array, "offset")?, 0)? as u64;
+    let axes = label.need(array, "axes")?;
+    if label.count(axes, 0)? != 2 {
+        return Err(label.err(format!(
+            "{} is {}; expected 2",
+            element_path(axes),
+            label.text(axes)
+        )));
+    }
+    let order = label.child(array, "axis_index_order");
+    check_optional_text(label, order, "Last Index Fastest")?;
+    Ok((array, offset))
 }
 
 /// The (lines, samples) of the array's two `Axis_Array`s: `Line` first, `Sample` fastest.

@@ -6,7 +6,7 @@ use std::io::{self, BufReader};
 use std::path::Path;
 
 use crate::grid::{Grid, TerrainError};
-use crate::raster::{check_size, grid_error, io_error};
+use crate::reader::{check_size, grid_error, io_error};
 
 /// Vertical and horizontal scale of a 16-bit PNG heightmap (PNG files do not describe themselves).
 #[derive(Clone, Copy, Debug, PartialEq)]
