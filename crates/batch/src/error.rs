@@ -3,7 +3,7 @@
 
 use std::path::PathBuf;
 
-use crate::shard::ShardSource;
+use crate::shard_source::ShardSource;
 
 /// A failure of a batch or a merge.
 #[derive(Debug, thiserror::Error)]

@@ -29,7 +29,9 @@ mod merge;
 mod missions;
 mod record;
 mod results;
+mod run;
 mod shard;
+mod shard_source;
 mod tally;
 mod terrain;
 
@@ -41,6 +43,7 @@ pub use merge::{MergeWarning, Merged, merge, natural_cmp};
 pub use missions::{Batch, MissionSpec, Missions, along_great_circle_deg};
 pub use record::{agree_on_record, read_record};
 pub use results::{Complete, Done, Output, done, parse_line, read_complete};
-pub use shard::{Shard, ShardSource};
+pub use shard::Shard;
+pub use shard_source::ShardSource;
 pub use tally::{SLOWEST, Tally, summary};
 pub use terrain::{BatchTerrain, CORRIDOR_ABOVE_SAMPLES, CorridorDem, Held, LoadRule, Prepared};

@@ -7,12 +7,9 @@ use std::sync::Arc;
 
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha12Rng;
-use rayon::prelude::*;
 use saltus_format::manifest::{self, Manifest};
 
-use crate::results::Output;
 use crate::shard::Shard;
-use crate::tally::Tally;
 use crate::terrain::{BatchTerrain, LoadRule};
 use crate::{BatchError, DrawError};
 
@@ -86,7 +83,7 @@ impl Batch {
         Missions::new(&self.manifest, &self.terrains)
     }
 
-    fn draw_error(&self, source: DrawError) -> BatchError {
+    pub(crate) fn draw_error(&self, source: DrawError) -> BatchError {
         BatchError::Draw { path: self.path.clone(), source: Box::new(source) }
     }
 
@@ -103,32 +100,6 @@ impl Batch {
             .filter(move |(i, _)| shard.is_none_or(|s| s.holds(*i)))
             .map(|(_, x)| x)
             .filter(|x| x.as_ref().map_or(true, |x| !done.contains(&x.id)))
-    }
-
-    /// Runs `todo` on the current rayon pool, writing each mission's line to `output` as it
-    /// finishes and calling `progress` after each; the tally of the lines written.
-    ///
-    /// # Errors
-    /// The first failed write ([`BatchError::Io`]) stops the run; a draw that fails
-    /// ([`BatchError::Draw`], not after [`Batch::load`]).
-    pub fn run(
-        &self,
-        todo: impl Iterator<Item = Result<MissionSpec, DrawError>> + Send,
-        montecarlo: Option<usize>,
-        output: &Output,
-        progress: &(dyn Fn() + Sync),
-    ) -> Result<Tally, BatchError> {
-        // Added up as one result: the first failed write (a full disk) stops the run.
-        todo.par_bridge()
-            .try_fold(Tally::default, |mut tally, x| {
-                let x = x.map_err(|e| self.draw_error(e))?;
-                let line = crate::line::run_one(self, &x, montecarlo);
-                output.write(&line)?;
-                progress();
-                tally.add(&line);
-                Ok::<_, BatchError>(tally)
-            })
-            .try_reduce(Tally::default, |a, b| Ok(a.merged(b)))
     }
 }
 

@@ -7,7 +7,8 @@ use std::path::{Path, PathBuf};
 use saltus_format::batch::{BatchRecord, RECORD_NAME};
 
 use crate::BatchError;
-use crate::shard::{Shard, ShardSource};
+use crate::shard::Shard;
+use crate::shard_source::ShardSource;
 
 /// Reads the record at `path`, `None` when there is none.
 ///

@@ -2,27 +2,7 @@
 //! `--shard I/N` or the environment of a Slurm or Kubernetes job array.
 
 use crate::BatchError;
-
-/// Where a run's shard came from.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum ShardSource {
-    /// `--shard I/N`.
-    Argument,
-    /// `SLURM_ARRAY_TASK_ID` and `SLURM_ARRAY_TASK_COUNT` (with `_MIN` and `_STEP`).
-    Slurm,
-    /// `JOB_COMPLETION_INDEX` and `SALTUS_SHARDS`.
-    Kubernetes,
-}
-
-impl std::fmt::Display for ShardSource {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(match self {
-            Self::Argument => "--shard",
-            Self::Slurm => "SLURM_ARRAY_TASK_ID and SLURM_ARRAY_TASK_COUNT",
-            Self::Kubernetes => "JOB_COMPLETION_INDEX and SALTUS_SHARDS",
-        })
-    }
-}
+use crate::shard_source::ShardSource;
 
 /// The shard a run does: `index` of `count` (`index < count`), and where that came from.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

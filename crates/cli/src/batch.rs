@@ -33,7 +33,7 @@ pub struct BatchArgs {
     #[arg(long)]
     resume: bool,
     /// Also replay every feasible mission open loop this many times (the scenario's
-    /// [montecarlo] settings otherwise), adding `montecarlo` to its line.
+    /// montecarlo table otherwise), adding `montecarlo` to its line.
     #[arg(long, value_name = "RUNS")]
     montecarlo: Option<usize>,
     /// Read every GeoTIFF of the manifest by its missions' corridors, not only those over
@@ -44,17 +44,7 @@ pub struct BatchArgs {
 
 /// Runs `saltus batch`.
 pub fn run(args: &BatchArgs) -> anyhow::Result<ExitCode> {
-    let rule =
-        if args.corridors { LoadRule { corridor_above_samples: 0 } } else { LoadRule::default() };
-    let batch = Batch::load_with(&args.manifest, &rule)?;
-    if args.montecarlo.is_some()
-        && batch.manifest.scenario.routing == saltus_format::scenario::Routing::Waypoints
-    {
-        anyhow::bail!(
-            "--montecarlo replays plans along the line; the manifest's scenario has routing = \
-             \"waypoints\", whose routes are not replayed by `saltus batch` so far"
-        );
-    }
+    let batch = load(args)?;
     let total = batch.missions().len();
     let shard = Shard::from_env(args.shard.as_deref())?;
     if let Some(dir) = args.out.parent().filter(|p| !p.as_os_str().is_empty()) {
@@ -72,47 +62,10 @@ pub fn run(args: &BatchArgs) -> anyhow::Result<ExitCode> {
     let before = done(&args.out, args.resume)?;
     // This shard's missions still to run, made again as they are run (Batch::load drew each
     // once already: a draw cannot fail here).
-    let mine = shard.map_or(total, |s| s.size(total));
     let to_run = batch.todo(shard, &before.ids).count();
-    let what = shard.map_or_else(
-        || format!("the whole batch of {}", args.manifest.display()),
-        |s| {
-            format!(
-                "shard {}/{} (from {}) of {}",
-                s.index,
-                s.count,
-                s.source,
-                args.manifest.display()
-            )
-        },
-    );
-    let resume = resume_command(
-        &args.manifest,
-        &args.out,
-        shard.map(|s| (s.index, s.count)),
-        args.montecarlo,
-    );
-    eprintln!(
-        "saltus: {what}: {} of its {} missions, {} already in {}, {} to run\n\
-         saltus: to resume this run: {resume}",
-        mine,
-        total,
-        mine - to_run,
-        args.out.display(),
-        to_run,
-    );
+    let resume = announce(args, shard, total, to_run);
     let output = Output::open(&args.out, &before)?;
-    let bar = if std::io::stderr().is_terminal() {
-        let b = indicatif::ProgressBar::new(to_run as u64);
-        if let Ok(style) = indicatif::ProgressStyle::with_template(
-            "{bar:40} {pos}/{len} missions, {per_sec}, ETA {eta}",
-        ) {
-            b.set_style(style);
-        }
-        b
-    } else {
-        indicatif::ProgressBar::hidden()
-    };
+    let bar = progress_bar(to_run as u64);
     let threads = args.jobs.unwrap_or(0);
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
@@ -154,6 +107,71 @@ pub fn run(args: &BatchArgs) -> anyhow::Result<ExitCode> {
     crate::print_out(&summary(&tally))?;
     crate::write_output(&args.out.with_extension("svg"), summary_svg(&tally).as_bytes())?;
     Ok(ExitCode::SUCCESS)
+}
+
+/// The batch of the manifest, read as `--corridors` says; `--montecarlo` needs line routing.
+fn load(args: &BatchArgs) -> anyhow::Result<Batch> {
+    let rule =
+        if args.corridors { LoadRule { corridor_above_samples: 0 } } else { LoadRule::default() };
+    let batch = Batch::load_with(&args.manifest, &rule)?;
+    if args.montecarlo.is_some()
+        && batch.manifest.scenario.routing == saltus_format::scenario::Routing::Waypoints
+    {
+        anyhow::bail!(
+            "--montecarlo replays plans along the line; the manifest's scenario has routing = \
+             \"waypoints\", whose routes are not replayed by `saltus batch` so far"
+        );
+    }
+    Ok(batch)
+}
+
+/// Says on stderr what this run does (`shard` of the `total` missions, `to_run` of them still
+/// to run) and how to resume it; that command.
+fn announce(args: &BatchArgs, shard: Option<Shard>, total: usize, to_run: usize) -> String {
+    let mine = shard.map_or(total, |s| s.size(total));
+    let what = shard.map_or_else(
+        || format!("the whole batch of {}", args.manifest.display()),
+        |s| {
+            format!(
+                "shard {}/{} (from {}) of {}",
+                s.index,
+                s.count,
+                s.source,
+                args.manifest.display()
+            )
+        },
+    );
+    let resume = resume_command(
+        &args.manifest,
+        &args.out,
+        shard.map(|s| (s.index, s.count)),
+        args.montecarlo,
+    );
+    eprintln!(
+        "saltus: {what}: {} of its {} missions, {} already in {}, {} to run\n\
+         saltus: to resume this run: {resume}",
+        mine,
+        total,
+        mine - to_run,
+        args.out.display(),
+        to_run,
+    );
+    resume
+}
+
+/// A progress bar of `len` missions on stderr, hidden when stderr is not a terminal.
+fn progress_bar(len: u64) -> indicatif::ProgressBar {
+    if std::io::stderr().is_terminal() {
+        let b = indicatif::ProgressBar::new(len);
+        if let Ok(style) = indicatif::ProgressStyle::with_template(
+            "{bar:40} {pos}/{len} missions, {per_sec}, ETA {eta}",
+        ) {
+            b.set_style(style);
+        }
+        b
+    } else {
+        indicatif::ProgressBar::hidden()
+    }
 }
 
 /// Bars: feasibility rate per distance band (left), hop-count histogram (right).
