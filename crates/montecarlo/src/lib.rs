@@ -471,73 +471,12 @@ pub fn open_loop(
     config: &Config,
     progress: &(dyn Fn() + Sync),
 ) -> Result<OpenLoop, ReplayError> {
-    struct RunResult {
-        errors: Vec<Vec<f64>>,
-        contacts: Vec<Vec<Touchdown>>,
-        events: Vec<Event>,
-        traces: Vec<Vec<Point3<f64>>>,
-    }
-    let runs: Vec<Result<RunResult, ReplayError>> = (0..config.runs)
+    let runs: Vec<Result<OpenRun, ReplayError>> = (0..config.runs)
         .into_par_iter()
         .map(|run| {
-            let mut rng = ChaCha12Rng::seed_from_u64(run_seed(config.seed, run));
-            let mut errors = vec![Vec::new(); hops.len()];
-            let mut contacts = vec![Vec::new(); hops.len()];
-            let mut events = Vec::new();
-            let mut traces = Vec::with_capacity(hops.len());
-            let (mut trace, mut worst_trace) = (Vec::new(), Vec::new());
-            let mut from = hops.first().map_or(Point3::origin(), |h| h.takeoff);
-            for (i, hop) in hops.iter().enumerate() {
-                let mut worst: Option<(Point3<f64>, f64)> = None;
-                for _ in 0..config.drift.samples.max(1) {
-                    let takeoff = if i == 0 {
-                        from
-                    } else {
-                        drift_point(world, from, &config.drift, &mut rng)
-                    };
-                    let v0 = hop.takeoff_velocity;
-                    let t = hop.flight_time_s;
-                    match fly_traced(world, takeoff, v0, t, &config.noise, &mut rng, &mut trace) {
-                        Some(c) => {
-                            let failure = judge(world, &c, hop.flight_time_s)
-                                .map_err(|source| ReplayError::Judge { run, hop: i + 1, source })?;
-                            if let Some(failure) = failure {
-                                events.push(Event {
-                                    run,
-                                    hop: i + 1,
-                                    failure,
-                                    point: Some(c.point),
-                                });
-                            }
-                            let e = (c.point - hop.landing).norm();
-                            errors[i].push(e);
-                            contacts[i].push(Touchdown {
-                                run,
-                                point: c.point,
-                                error_m: e,
-                                failure,
-                            });
-                            if worst.is_none_or(|(_, w)| e > w) {
-                                worst = Some((c.point, e));
-                                std::mem::swap(&mut trace, &mut worst_trace);
-                            }
-                        }
-                        None => {
-                            events.push(Event {
-                                run,
-                                hop: i + 1,
-                                failure: Failure::Lost,
-                                point: None,
-                            });
-                        }
-                    }
-                }
-                let Some((p, _)) = worst else { break };
-                traces.push(std::mem::take(&mut worst_trace));
-                from = p;
-            }
+            let result = open_run(world, hops, config, run)?;
             progress();
-            Ok(RunResult { errors, contacts, events, traces })
+            Ok(result)
         })
         .collect();
     let mut failures = Failures::new();
@@ -571,6 +510,64 @@ pub fn open_loop(
         })
         .collect();
     Ok(OpenLoop { landings, failures, traces, contacts, events })
+}
+
+/// What run `run` of the open loop found: each hop's landing errors and touchdowns, its
+/// failures, and the trajectory of each hop flown (the worst of its drifted take-offs).
+struct OpenRun {
+    errors: Vec<Vec<f64>>,
+    contacts: Vec<Vec<Touchdown>>,
+    events: Vec<Event>,
+    traces: Vec<Vec<Point3<f64>>>,
+}
+
+/// Run `run` of the open-loop replay of `hops`: each hop from the worst landing of the one
+/// before, until no take-off of a hop lands.
+fn open_run(
+    world: &World<'_>,
+    hops: &[Hop3d],
+    config: &Config,
+    run: usize,
+) -> Result<OpenRun, ReplayError> {
+    let mut rng = ChaCha12Rng::seed_from_u64(run_seed(config.seed, run));
+    let mut errors = vec![Vec::new(); hops.len()];
+    let mut contacts = vec![Vec::new(); hops.len()];
+    let mut events = Vec::new();
+    let mut traces = Vec::with_capacity(hops.len());
+    let (mut trace, mut worst_trace) = (Vec::new(), Vec::new());
+    let mut from = hops.first().map_or(Point3::origin(), |h| h.takeoff);
+    for (i, hop) in hops.iter().enumerate() {
+        let mut worst: Option<(Point3<f64>, f64)> = None;
+        for _ in 0..config.drift.samples.max(1) {
+            let takeoff =
+                if i == 0 { from } else { drift_point(world, from, &config.drift, &mut rng) };
+            let v0 = hop.takeoff_velocity;
+            let t = hop.flight_time_s;
+            match fly_traced(world, takeoff, v0, t, &config.noise, &mut rng, &mut trace) {
+                Some(c) => {
+                    let failure = judge(world, &c, hop.flight_time_s)
+                        .map_err(|source| ReplayError::Judge { run, hop: i + 1, source })?;
+                    if let Some(failure) = failure {
+                        events.push(Event { run, hop: i + 1, failure, point: Some(c.point) });
+                    }
+                    let e = (c.point - hop.landing).norm();
+                    errors[i].push(e);
+                    contacts[i].push(Touchdown { run, point: c.point, error_m: e, failure });
+                    if worst.is_none_or(|(_, w)| e > w) {
+                        worst = Some((c.point, e));
+                        std::mem::swap(&mut trace, &mut worst_trace);
+                    }
+                }
+                None => {
+                    events.push(Event { run, hop: i + 1, failure: Failure::Lost, point: None });
+                }
+            }
+        }
+        let Some((p, _)) = worst else { break };
+        traces.push(std::mem::take(&mut worst_trace));
+        from = p;
+    }
+    Ok(OpenRun { errors, contacts, events, traces })
 }
 
 /// The closed-loop replay.

@@ -19,10 +19,16 @@
 //!   vertical clearance of the arc falls below zero (a lower bound of the union, tight when
 //!   one place dominates).
 //!
-//! Neglected: the noise's effect on the heading of the slope measurement, contacts after half
-//! the flight time but before the landing (judged as landings by the Monte Carlo too), and the
-//! curvature of the ground within the dispersion beyond what the node slopes carry. The
-//! agreement with a Monte Carlo of 20 000 flights per hop is a test of this crate.
+//! - **The heading's noise**: the judge measures the slope along the landing's own heading, so
+//!   a heading turned by psi sees tan(alpha) cos(psi) + tan(alpha_across) sin(psi); the slope
+//!   across the motion is read at every node with the slope along it.
+//!
+//! Neglected: contacts after half the flight time but before the landing (judged as landings
+//! by the Monte Carlo too), the curvature of the ground within the dispersion beyond what the
+//! node slopes carry, and the fold of the landing angle at -90 deg and the flip of the heading
+//! when the horizontal speed is comparable to the velocity noise (short steep hops, where one
+//! Gaussian is optimistic). The agreement with a Monte Carlo of 20 000 flights per hop is a
+//! test of this crate.
 
 use nalgebra::{Point3, Vector3};
 use saltus_chta::risk::Candidate;
@@ -230,22 +236,64 @@ impl SuccessModel<'_> {
         let (drift, rise) = self.takeoff_drift(takeoff, drift_m2);
         let g = self.gravity;
         let q = self.accel_psd;
-        let p0 = Point3::new(takeoff.x, takeoff.y, takeoff.z + rise + 0.002);
-        let at = |t: f64| {
-            let mut p = p0 + v0 * t;
-            p.z -= 0.5 * g * t * t;
-            p
-        };
-        let clear = |t: f64| {
-            let p = at(t);
-            self.ground(p.x, p.y).map(|h| p.z - h)
-        };
-        // Mid-arc: the first half of the flight, against the noise's vertical spread there.
+        let flight =
+            Flight { p0: Point3::new(takeoff.x, takeoff.y, takeoff.z + rise + 0.002), v0, g };
         let half = 0.5 * planned_time_s;
+        let Some(mid_arc) = self.mid_arc_risk(&flight, half) else {
+            return Ok(Prediction::failed());
+        };
+        let tau = match self.contact_time_s(&flight, half, planned_time_s) {
+            Ok(tau) => tau,
+            Err(early) => return Ok(early),
+        };
+        let c = flight.at(tau);
+        let v = Vector3::new(v0.x, v0.y, v0.z - g * tau);
+        let horizontal = v.x.hypot(v.y);
+        if !(horizontal > 0.0) {
+            return Ok(Prediction::failed());
+        }
+        let d = [v.x / horizontal, v.y / horizontal];
+        let across = [-d[1], d[0]];
+        // Covariance of the state at tau, per axis.
+        let (spp, spv, svv) = (q * tau * tau * tau / 3.0, q * tau * tau / 2.0, q * tau);
+        let n = self.ground_gradient(c, spp.sqrt().max(0.5));
+        let rate = v.z - n[0] * v.x - n[1] * v.y;
+        if !(rate < 0.0) {
+            return Ok(Prediction::failed());
+        }
+        let rows = landing_rows(d, across, v, n, rate, g);
+        let s = state_covariance((spp, spv, svv), &drift);
+        let f = congruence(&rows, &s);
+        // Cholesky of the landing point's covariance.
+        let l00 = f[0][0].sqrt();
+        if !(l00 > 1e-12) {
+            return self.noise_free_landing(c, d, v, horizontal, mid_arc);
+        }
+        let l10 = f[1][0] / l00;
+        let l11 = (f[1][1] - l10 * l10).max(0.0).sqrt();
+        let (gain, cond) = velocity_given_point(&f);
+        let spread =
+            LandingSpread { c, v, d, across, n, l00, l10, l11, gain, columns: cholesky3(&cond) };
+        let landing = self.landing_probability(&spread)?;
+        let success = ((1.0 - mid_arc) * landing).clamp(0.0, 1.0);
+        Ok(Prediction { success, mid_arc, along_m: l00, across_m: f[1][1].sqrt() })
+    }
+
+    /// Height of the arc above the ground `t` seconds into the flight, m.
+    fn clearance_m(&self, flight: &Flight, t: f64) -> Option<f64> {
+        let p = flight.at(t);
+        self.ground(p.x, p.y).map(|h| p.z - h)
+    }
+
+    /// Mid-arc: the largest chance that the noise takes the first half of the flight
+    /// (`half_s`) below the ground, against the noise's vertical spread; None where the arc
+    /// leaves the terrain.
+    fn mid_arc_risk(&self, flight: &Flight, half_s: f64) -> Option<f64> {
+        let q = self.accel_psd;
         let mut mid_arc: f64 = 0.0;
         for k in 1..=24 {
-            let t = half * f64::from(k) / 24.0;
-            let Some(d) = clear(t) else { return Ok(Prediction::failed()) };
+            let t = half_s * f64::from(k) / 24.0;
+            let d = self.clearance_m(flight, t)?;
             let sigma = (q * t * t * t / 3.0).sqrt();
             let p = if sigma > 0.0 {
                 phi(-d / sigma)
@@ -256,13 +304,22 @@ impl SuccessModel<'_> {
             };
             mid_arc = mid_arc.max(p);
         }
-        // The noise-free contact: the first sign change of the clearance after half the
-        // planned time, refined by bisection.
+        Some(mid_arc)
+    }
+
+    /// The noise-free contact time, s: the first sign change of the clearance after half the
+    /// planned time (`half_s`), refined by bisection; else the prediction to give at once.
+    fn contact_time_s(
+        &self,
+        flight: &Flight,
+        half_s: f64,
+        planned_time_s: f64,
+    ) -> Result<f64, Prediction> {
         let step = planned_time_s / 64.0;
-        let (mut lo, mut hi) = (half, half);
+        let (mut lo, mut hi) = (half_s, half_s);
         let mut steps = 0;
         loop {
-            let Some(d) = clear(hi) else { return Ok(Prediction::failed()) };
+            let Some(d) = self.clearance_m(flight, hi) else { return Err(Prediction::failed()) };
             if d <= 0.0 {
                 break;
             }
@@ -270,102 +327,59 @@ impl SuccessModel<'_> {
             hi += step;
             steps += 1;
             if hi > 3.0 * planned_time_s {
-                return Ok(Prediction::failed());
+                return Err(Prediction::failed());
             }
         }
         if steps == 0 {
             // Below ground at half the flight: the noise-free hop fails mid-arc.
-            return Ok(Prediction { mid_arc: 1.0, ..Prediction::failed() });
+            return Err(Prediction { mid_arc: 1.0, ..Prediction::failed() });
         }
         for _ in 0..40 {
             let m = 0.5 * (lo + hi);
-            match clear(m) {
+            match self.clearance_m(flight, m) {
                 Some(d) if d > 0.0 => lo = m,
                 Some(_) => hi = m,
-                None => return Ok(Prediction::failed()),
+                None => return Err(Prediction::failed()),
             }
         }
-        let tau = 0.5 * (lo + hi);
-        let c = at(tau);
-        let v = Vector3::new(v0.x, v0.y, v0.z - g * tau);
-        let horizontal = v.x.hypot(v.y);
-        if !(horizontal > 0.0) {
-            return Ok(Prediction::failed());
-        }
-        let d = [v.x / horizontal, v.y / horizontal];
-        let across = [-d[1], d[0]];
-        // Covariance of the state at tau, per axis.
-        let (spp, spv, svv) = (q * tau * tau * tau / 3.0, q * tau * tau / 2.0, q * tau);
-        // The ground plane over the dispersion: central differences at its scale.
-        let scale = spp.sqrt().max(0.5);
+        Ok(0.5 * (lo + hi))
+    }
+
+    /// The gradient (dz/dx, dz/dy) of the ground plane over the dispersion about `c`: central
+    /// differences at `scale_m`.
+    fn ground_gradient(&self, c: Point3<f64>, scale_m: f64) -> [f64; 2] {
         let slope = |dx: f64, dy: f64| match (
             self.ground(c.x + dx, c.y + dy),
             self.ground(c.x - dx, c.y - dy),
         ) {
-            (Some(a), Some(b)) => (a - b) / (2.0 * scale),
+            (Some(a), Some(b)) => (a - b) / (2.0 * scale_m),
             _ => 0.0,
         };
-        let n = [slope(scale, 0.0), slope(0.0, scale)];
-        let rate = v.z - n[0] * v.x - n[1] * v.y;
-        if !(rate < 0.0) {
-            return Ok(Prediction::failed());
-        }
-        // Noise e = (dpx, dpy, dpz, dvx, dvy, dvz); contact time shift dtau = k . e.
-        let k = [n[0] / rate, n[1] / rate, -1.0 / rate, 0.0, 0.0, 0.0];
-        // Landing features as rows over e: along, across, angle, speed.
-        // Landing features as rows over e: along, across, then the landing velocity.
-        let mut rows = [[0.0; 6]; 5];
-        for i in 0..6 {
-            let dp = |axis: usize| f64::from(u8::from(i == axis)) + v[axis] * k[i];
-            rows[0][i] = d[0] * dp(0) + d[1] * dp(1);
-            rows[1][i] = across[0] * dp(0) + across[1] * dp(1);
-            for axis in 0..3 {
-                rows[2 + axis][i] =
-                    f64::from(u8::from(i == axis + 3)) + if axis == 2 { -g * k[i] } else { 0.0 };
-            }
-        }
-        let mut s = [[0.0; 6]; 6];
-        for axis in 0..3 {
-            s[axis][axis] = spp;
-            s[axis][axis + 3] = spv;
-            s[axis + 3][axis] = spv;
-            s[axis + 3][axis + 3] = svv;
-        }
-        for a in 0..3 {
-            for b in 0..3 {
-                s[a][b] += drift[a][b];
-            }
-        }
-        let f = congruence(&rows, &s);
-        // Cholesky of the landing point's covariance.
-        let l00 = f[0][0].sqrt();
-        if !(l00 > 1e-12) {
-            // No noise: the landing is the noise-free contact, judged as the replay judges it.
-            let alpha = self.judged_slope(c.x, c.y, d);
-            let limits = rules::limits("rules.forward", self.rule, alpha)?;
-            let passes = limits.landing.margin_rad(v.z.atan2(horizontal)) >= 0.0
-                && v.x.hypot(v.y).hypot(v.z) <= limits.max_landing_speed;
-            let success = if passes { 1.0 - mid_arc } else { 0.0 };
-            return Ok(Prediction { success, mid_arc, along_m: 0.0, across_m: 0.0 });
-        }
-        let l10 = f[1][0] / l00;
-        let l11 = (f[1][1] - l10 * l10).max(0.0).sqrt();
-        let det = f[0][0] * f[1][1] - f[0][1] * f[0][1];
-        let inv = [[f[1][1] / det, -f[0][1] / det], [-f[0][1] / det, f[0][0] / det]];
-        // The landing velocity given the point: gain (3 x 2) and covariance (3 x 3).
-        let mut gain = [[0.0; 2]; 3];
-        for a in 0..3 {
-            for b in 0..2 {
-                gain[a][b] = f[a + 2][0] * inv[0][b] + f[a + 2][1] * inv[1][b];
-            }
-        }
-        let mut cond = [[0.0; 3]; 3];
-        for a in 0..3 {
-            for b in 0..3 {
-                cond[a][b] = f[a + 2][b + 2] - gain[a][0] * f[0][b + 2] - gain[a][1] * f[1][b + 2];
-            }
-        }
-        let columns = cholesky3(&cond);
+        [slope(scale_m, 0.0), slope(0.0, scale_m)]
+    }
+
+    /// No noise: the landing is the noise-free contact at `c` with velocity `v` (horizontal
+    /// speed `horizontal`, heading `d`), judged as the replay judges it.
+    fn noise_free_landing(
+        &self,
+        c: Point3<f64>,
+        d: [f64; 2],
+        v: Vector3<f64>,
+        horizontal: f64,
+        mid_arc: f64,
+    ) -> Result<Prediction, rules::RuleError> {
+        let alpha = self.judged_slope(c.x, c.y, d);
+        let limits = rules::limits("rules.forward", self.rule, alpha)?;
+        let passes = limits.landing.margin_rad(v.z.atan2(horizontal)) >= 0.0
+            && v.x.hypot(v.y).hypot(v.z) <= limits.max_landing_speed;
+        let success = if passes { 1.0 - mid_arc } else { 0.0 };
+        Ok(Prediction { success, mid_arc, along_m: 0.0, across_m: 0.0 })
+    }
+
+    /// The chance that the landing's angle and speed pass the rule, over the landing point's
+    /// spread by Gauss-Hermite quadrature.
+    fn landing_probability(&self, spread: &LandingSpread) -> Result<f64, rules::RuleError> {
+        let LandingSpread { c, v, d, across, n, l00, l10, l11, gain, columns } = *spread;
         let eps = 1e-3;
         let at_alpha = |a: f64| rules::limits("rules.forward", self.rule, a);
         let follow =
@@ -409,9 +423,110 @@ impl SuccessModel<'_> {
                     w0 * w1 * cone_and_speed((a, b), limits.max_landing_speed, angle, speed, rho);
             }
         }
-        let success = ((1.0 - mid_arc) * landing).clamp(0.0, 1.0);
-        Ok(Prediction { success, mid_arc, along_m: l00, across_m: f[1][1].sqrt() })
+        Ok(landing)
     }
+}
+
+/// The noise-free flight of a prediction: from `p0` with velocity `v0` under gravity `g`.
+struct Flight {
+    p0: Point3<f64>,
+    v0: Vector3<f64>,
+    g: f64,
+}
+
+impl Flight {
+    /// The position `t` seconds into the flight.
+    fn at(&self, t: f64) -> Point3<f64> {
+        let mut p = self.p0 + self.v0 * t;
+        p.z -= 0.5 * self.g * t * t;
+        p
+    }
+}
+
+/// The noise-free contact and the Gaussian spread of the landing about it.
+#[derive(Clone, Copy)]
+struct LandingSpread {
+    /// The noise-free contact point.
+    c: Point3<f64>,
+    /// The velocity at contact.
+    v: Vector3<f64>,
+    /// The unit horizontal heading of the motion, and the direction across it.
+    d: [f64; 2],
+    across: [f64; 2],
+    /// The gradient of the ground plane about `c`.
+    n: [f64; 2],
+    /// The lower Cholesky factor of the landing point's covariance (along, across), m.
+    l00: f64,
+    l10: f64,
+    l11: f64,
+    /// The landing velocity given the point: gain (3 x 2) and the Cholesky columns of its
+    /// covariance.
+    gain: [[f64; 2]; 3],
+    columns: [[f64; 3]; 3],
+}
+
+/// Landing features as rows over the noise e = (dpx, dpy, dpz, dvx, dvy, dvz): along, across,
+/// then the landing velocity, for the contact of velocity `v` on the plane of gradient `n`
+/// that the arc crosses at `rate` (its vertical speed relative to the plane).
+fn landing_rows(
+    d: [f64; 2],
+    across: [f64; 2],
+    v: Vector3<f64>,
+    n: [f64; 2],
+    rate: f64,
+    g: f64,
+) -> [[f64; 6]; 5] {
+    // The contact time shift dtau = k . e.
+    let k = [n[0] / rate, n[1] / rate, -1.0 / rate, 0.0, 0.0, 0.0];
+    let mut rows = [[0.0; 6]; 5];
+    for i in 0..6 {
+        let dp = |axis: usize| f64::from(u8::from(i == axis)) + v[axis] * k[i];
+        rows[0][i] = d[0] * dp(0) + d[1] * dp(1);
+        rows[1][i] = across[0] * dp(0) + across[1] * dp(1);
+        for axis in 0..3 {
+            rows[2 + axis][i] =
+                f64::from(u8::from(i == axis + 3)) + if axis == 2 { -g * k[i] } else { 0.0 };
+        }
+    }
+    rows
+}
+
+/// The covariance of the state (position, velocity) at contact: per axis (position, cross,
+/// velocity) terms, plus the take-off drift's on the position.
+fn state_covariance((spp, spv, svv): (f64, f64, f64), drift: &[[f64; 3]; 3]) -> [[f64; 6]; 6] {
+    let mut s = [[0.0; 6]; 6];
+    for axis in 0..3 {
+        s[axis][axis] = spp;
+        s[axis][axis + 3] = spv;
+        s[axis + 3][axis] = spv;
+        s[axis + 3][axis + 3] = svv;
+    }
+    for a in 0..3 {
+        for b in 0..3 {
+            s[a][b] += drift[a][b];
+        }
+    }
+    s
+}
+
+/// The landing velocity given the landing point, from the features' covariance `f`: the gain
+/// (3 x 2) and the conditional covariance (3 x 3).
+fn velocity_given_point(f: &[[f64; 5]; 5]) -> ([[f64; 2]; 3], [[f64; 3]; 3]) {
+    let det = f[0][0] * f[1][1] - f[0][1] * f[0][1];
+    let inv = [[f[1][1] / det, -f[0][1] / det], [-f[0][1] / det, f[0][0] / det]];
+    let mut gain = [[0.0; 2]; 3];
+    for a in 0..3 {
+        for b in 0..2 {
+            gain[a][b] = f[a + 2][0] * inv[0][b] + f[a + 2][1] * inv[1][b];
+        }
+    }
+    let mut cond = [[0.0; 3]; 3];
+    for a in 0..3 {
+        for b in 0..3 {
+            cond[a][b] = f[a + 2][b + 2] - gain[a][0] * f[0][b + 2] - gain[a][1] * f[1][b + 2];
+        }
+    }
+    (gain, cond)
 }
 
 /// The columns of the lower Cholesky factor of a 3 x 3 covariance (semi-definite parts
@@ -549,7 +664,7 @@ pub struct SliceModel<'a> {
 }
 
 /// What the quick estimate keeps of the ground around a landing point, at each of
-/// [`QUICK_FOOTPRINTS_M`].
+/// the quick estimate's footprints (`QUICK_FOOTPRINTS_M`).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct LandingGround {
     /// Slope of the ground along the motion (over 2 m), for the contact.
