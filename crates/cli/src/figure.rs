@@ -4,9 +4,8 @@
 use nalgebra::Point3;
 use saltus_chta::Plan;
 use saltus_figures::{BoxStats, Observed, PlanFigure, PlanHop, Trajectories};
+use saltus_mission::Mission;
 use saltus_montecarlo::OpenLoop;
-
-use crate::mission::Mission;
 
 pub use saltus_figures::View;
 

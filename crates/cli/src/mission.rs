@@ -9,7 +9,7 @@ use saltus_format::chain::ChainFile;
 use saltus_format::plan::PlanFile;
 use saltus_format::scenario::{Routing, Scenario};
 use saltus_lift::lift;
-pub use saltus_mission::Mission;
+use saltus_mission::Mission;
 use saltus_rules as rules;
 
 use crate::{EXIT_INFEASIBLE, Internal, chta::table};

@@ -9,9 +9,9 @@ use nalgebra::Point3;
 use saltus_chta::Plan;
 use saltus_chta::risk::Objective;
 use saltus_format::scenario::Scenario;
-use saltus_lift::lift;
+use saltus_lift::{Hop3d, lift};
 use saltus_montecarlo::{
-    ClosedLoop, Config, OpenLoop, ReplayError, closed_loop, open_loop, wilson95,
+    ClosedLoop, Config, OpenLoop, ReplayError, World, closed_loop, open_loop, wilson95,
 };
 use serde::Serialize;
 
@@ -25,7 +25,7 @@ use crate::{EXIT_INFEASIBLE, figure};
 pub struct RunArgs {
     /// The scenario (TOML).
     scenario: PathBuf,
-    /// Output folder; default out/<scenario name>/.
+    /// Output folder; default out/NAME/, NAME the scenario's name.
     #[arg(long)]
     out: Option<PathBuf>,
     /// Seed of the Monte-Carlo draws (default: the scenario's, else 1).
@@ -135,29 +135,8 @@ fn replay_failed(what: &str) -> impl FnOnce(ReplayError) -> crate::Internal + '_
 
 /// Runs `saltus run`.
 pub fn run(args: &RunArgs) -> anyhow::Result<ExitCode> {
-    let scenario = saltus_format::scenario::read(&args.scenario)
-        .with_context(|| format!("invalid scenario {}", args.scenario.display()))?;
-    if scenario.routing == saltus_format::scenario::Routing::Waypoints {
-        anyhow::bail!(
-            "invalid scenario {}: routing = \"waypoints\" is planned by `saltus plan` so far; \
-             `saltus run` replays plans along the line (routing = \"line\")",
-            args.scenario.display()
-        );
-    }
-    let mc = scenario.montecarlo;
-    // The margins' closed loop runs only when the scenario asks for it (deprecated).
-    let margins =
-        (mc.robust_cone_margin_deg.is_some() || mc.robust_speed_margin.is_some()).then(|| {
-            (
-                mc.robust_cone_margin_deg.unwrap_or(ROBUST_MARGIN_DEG),
-                mc.robust_speed_margin.unwrap_or(ROBUST_SPEED_SHARE),
-            )
-        });
-    // Before any work: a margin that empties a cone would make every robust replan fail.
-    let strict = margins
-        .map(|(deg, share)| robust_rules(&scenario, deg, share))
-        .transpose()
-        .with_context(|| format!("invalid scenario {}", args.scenario.display()))?;
+    let scenario = read_scenario(args)?;
+    let (margins, strict) = robust_margins(&scenario, args)?;
     let out = args.out.clone().unwrap_or_else(|| PathBuf::from("out").join(&scenario.name));
     crate::create_output_dir(&out)?;
     let viewer = if args.record.spawn { Some(crate::record::viewer()?) } else { None };
@@ -188,51 +167,9 @@ pub fn run(args: &RunArgs) -> anyhow::Result<ExitCode> {
     bar.set_message("open loop");
     let open = open_loop(&world, &hops, &config, &tick).map_err(replay_failed("open loop"))?;
     let goal = Point3::from(m.slice.world(m.slice.chain_goal()));
-    let start = hops[0].takeoff;
-    let threshold = match m.scenario.objective {
-        Objective::MinSuccess(p) => p,
-        _ => DEFAULT_MIN_SUCCESS,
-    };
-    // Replanning from where the robot is with each planner; the replay always judges landings
-    // by the scenario's own limits.
-    // The risk-aware planners share one replanner: they plan from one search, and their loops
-    // draw the same noise, so they often stand on the same spot.
-    let mut closed = Vec::new();
-    let rules = &m.scenario.rules;
-    let paper = Replanner::new(&m.scenario, &m.terrain, rules.clone(), &[Planner::FewestHops]);
-    let risk_aware = [Planner::Safest, Planner::MinSuccess(threshold)];
-    let risk = Replanner::new(&m.scenario, &m.terrain, rules.clone(), &risk_aware);
-    for planner in [Planner::FewestHops, Planner::Safest, Planner::MinSuccess(threshold)] {
-        bar.set_message(format!("closed loop, {}", planner.name()));
-        let replanner = if planner.objective().is_some() { &risk } else { &paper };
-        let replan = |at: Point3<f64>, left: usize| replanner.replan(planner, at, left);
-        let result = closed_loop(&world, (start, goal), &replan, &config, &tick)
-            .map_err(replay_failed("closed loop"))?;
-        let first = match planner.objective() {
-            // The risk-aware loops fly this plan first; the replanner made it already.
-            Some(_) => {
-                replanner.predicted_success(planner, start, config.max_hops).map_err(|e| {
-                    anyhow::anyhow!("closed loop, {}: the first plan: {e}", planner.name())
-                })?
-            }
-            None => fewest_hops_prediction(&m, &plan)?,
-        };
-        closed.push((planner, result, first, replanner.below_min_success(planner)));
-    }
-    let robust = match &strict {
-        Some(rules) => {
-            bar.set_message("closed loop, margins");
-            let replanner =
-                Replanner::new(&m.scenario, &m.terrain, rules.clone(), &[Planner::FewestHops]);
-            let replan =
-                |at: Point3<f64>, left: usize| replanner.replan(Planner::FewestHops, at, left);
-            Some(
-                closed_loop(&world, (start, goal), &replan, &config, &tick)
-                    .map_err(replay_failed("robust closed loop"))?,
-            )
-        }
-        None => None,
-    };
+    let ends = (hops[0].takeoff, goal);
+    let closed = closed_loops(&m, &plan, &world, ends, &config, &bar)?;
+    let robust = robust_closed_loop(&m, strict.as_ref(), &world, ends, &config, &bar)?;
     bar.finish_and_clear();
     let entries: Vec<ClosedLoopEntry<'_>> = closed
         .iter()
@@ -252,26 +189,7 @@ pub fn run(args: &RunArgs) -> anyhow::Result<ExitCode> {
             closed_loop: c,
         }),
     };
-    let mut json = serde_json::to_string_pretty(&file)
-        .map_err(|e| crate::Internal(format!("cannot encode the Monte-Carlo results: {e}")))?;
-    json.push('\n');
-    write(&out.join("montecarlo.json"), &json)?;
-    write(&out.join("landing-errors.svg"), &figure::boxplot_svg(&open))?;
-    write(
-        &out.join("trajectories-top.svg"),
-        &figure::trajectories_svg(&m, &hops, &open, figure::View::Top),
-    )?;
-    write(
-        &out.join("trajectories-side.svg"),
-        &figure::trajectories_svg(&m, &hops, &open, figure::View::Side),
-    )?;
-    let observed: Vec<(&str, f64, [f64; 2], f64)> = file
-        .closed_loops
-        .iter()
-        .filter_map(|e| e.hops.map(|h| (e.planner, e.success_rate, e.wilson95, h.median)))
-        .collect();
-    let frontier = plan.risk.as_ref().map_or(&[][..], |r| &r.frontier[..]);
-    write(&out.join("frontier.svg"), &figure::frontier_svg(frontier, &observed))?;
+    write_figures(&out, &m, &plan, &hops, &file)?;
     // Last: a recording that cannot be written leaves every other output in place.
     let replay = saltus_record::Replay {
         config: &config,
@@ -289,6 +207,146 @@ pub fn run(args: &RunArgs) -> anyhow::Result<ExitCode> {
     crate::record::write(&mission, rrd.as_deref(), mcap.as_deref(), viewer.as_deref())?;
     crate::print_out(&summary(&plan, &config, &open, &file, margins.zip(robust.as_ref()), &out))?;
     Ok(ExitCode::SUCCESS)
+}
+
+/// The scenario of `saltus run`, which must route along the line.
+fn read_scenario(args: &RunArgs) -> anyhow::Result<Scenario> {
+    let scenario = saltus_format::scenario::read(&args.scenario)
+        .with_context(|| format!("invalid scenario {}", args.scenario.display()))?;
+    if scenario.routing == saltus_format::scenario::Routing::Waypoints {
+        anyhow::bail!(
+            "invalid scenario {}: routing = \"waypoints\" is planned by `saltus plan` so far; \
+             `saltus run` replays plans along the line (routing = \"line\")",
+            args.scenario.display()
+        );
+    }
+    Ok(scenario)
+}
+
+/// The margins (deg, share of speed) of the deprecated margins' closed loop, which runs only
+/// when the scenario asks for it, and the rules they narrow, checked before any work.
+fn robust_margins(
+    scenario: &Scenario,
+    args: &RunArgs,
+) -> anyhow::Result<(Option<Margins>, Option<saltus_rules::Rules>)> {
+    let mc = scenario.montecarlo;
+    let margins =
+        (mc.robust_cone_margin_deg.is_some() || mc.robust_speed_margin.is_some()).then(|| {
+            (
+                mc.robust_cone_margin_deg.unwrap_or(ROBUST_MARGIN_DEG),
+                mc.robust_speed_margin.unwrap_or(ROBUST_SPEED_SHARE),
+            )
+        });
+    // Before any work: a margin that empties a cone would make every robust replan fail.
+    let strict = margins
+        .map(|(deg, share)| robust_rules(scenario, deg, share))
+        .transpose()
+        .with_context(|| format!("invalid scenario {}", args.scenario.display()))?;
+    Ok((margins, strict))
+}
+
+/// The margins of the robust hop choice: cones narrowed by this at each end, deg; share of each
+/// speed bound kept in reserve.
+type Margins = (f64, f64);
+
+/// A planner's closed loop, the predicted success of its first plan, and its replans below
+/// min_success.
+type PlannerLoop = (Planner, ClosedLoop, Option<f64>, u64);
+
+/// The closed loop of each planner from the start to the goal (`ends`), with the predicted
+/// success of its first plan and its replans below min_success.
+fn closed_loops(
+    m: &Mission,
+    plan: &Plan,
+    world: &World<'_>,
+    (start, goal): (Point3<f64>, Point3<f64>),
+    config: &Config,
+    bar: &indicatif::ProgressBar,
+) -> anyhow::Result<Vec<PlannerLoop>> {
+    let tick = || bar.inc(1);
+    let threshold = match m.scenario.objective {
+        Objective::MinSuccess(p) => p,
+        _ => DEFAULT_MIN_SUCCESS,
+    };
+    // Replanning from where the robot is with each planner; the replay always judges landings
+    // by the scenario's own limits.
+    // The risk-aware planners share one replanner: they plan from one search, and their loops
+    // draw the same noise, so they often stand on the same spot.
+    let mut closed = Vec::new();
+    let rules = &m.scenario.rules;
+    let paper = Replanner::new(&m.scenario, &m.terrain, rules.clone(), &[Planner::FewestHops]);
+    let risk_aware = [Planner::Safest, Planner::MinSuccess(threshold)];
+    let risk = Replanner::new(&m.scenario, &m.terrain, rules.clone(), &risk_aware);
+    for planner in [Planner::FewestHops, Planner::Safest, Planner::MinSuccess(threshold)] {
+        bar.set_message(format!("closed loop, {}", planner.name()));
+        let replanner = if planner.objective().is_some() { &risk } else { &paper };
+        let replan = |at: Point3<f64>, left: usize| replanner.replan(planner, at, left);
+        let result = closed_loop(world, (start, goal), &replan, config, &tick)
+            .map_err(replay_failed("closed loop"))?;
+        let first = match planner.objective() {
+            // The risk-aware loops fly this plan first; the replanner made it already.
+            Some(_) => {
+                replanner.predicted_success(planner, start, config.max_hops).map_err(|e| {
+                    anyhow::anyhow!("closed loop, {}: the first plan: {e}", planner.name())
+                })?
+            }
+            None => fewest_hops_prediction(m, plan)?,
+        };
+        closed.push((planner, result, first, replanner.below_min_success(planner)));
+    }
+    Ok(closed)
+}
+
+/// The deprecated margins' closed loop, replanning by the `strict` rules, if any.
+fn robust_closed_loop(
+    m: &Mission,
+    strict: Option<&saltus_rules::Rules>,
+    world: &World<'_>,
+    ends: (Point3<f64>, Point3<f64>),
+    config: &Config,
+    bar: &indicatif::ProgressBar,
+) -> anyhow::Result<Option<ClosedLoop>> {
+    let Some(rules) = strict else { return Ok(None) };
+    let tick = || bar.inc(1);
+    bar.set_message("closed loop, margins");
+    let replanner = Replanner::new(&m.scenario, &m.terrain, rules.clone(), &[Planner::FewestHops]);
+    let replan = |at: Point3<f64>, left: usize| replanner.replan(Planner::FewestHops, at, left);
+    Ok(Some(
+        closed_loop(world, ends, &replan, config, &tick)
+            .map_err(replay_failed("robust closed loop"))?,
+    ))
+}
+
+/// Writes montecarlo.json and the figures of the replay into `out`.
+fn write_figures(
+    out: &std::path::Path,
+    m: &Mission,
+    plan: &Plan,
+    hops: &[Hop3d],
+    file: &MonteCarloFile<'_>,
+) -> anyhow::Result<()> {
+    let open = file.open_loop;
+    let mut json = serde_json::to_string_pretty(file)
+        .map_err(|e| crate::Internal(format!("cannot encode the Monte-Carlo results: {e}")))?;
+    json.push('\n');
+    write(&out.join("montecarlo.json"), &json)?;
+    write(&out.join("landing-errors.svg"), &figure::boxplot_svg(open))?;
+    write(
+        &out.join("trajectories-top.svg"),
+        &figure::trajectories_svg(m, hops, open, figure::View::Top),
+    )?;
+    write(
+        &out.join("trajectories-side.svg"),
+        &figure::trajectories_svg(m, hops, open, figure::View::Side),
+    )?;
+    let observed: Vec<(&str, f64, [f64; 2], f64)> = file
+        .closed_loops
+        .iter()
+        .filter_map(|e| e.hops.map(|h| (e.planner, e.success_rate, e.wilson95, h.median)))
+        .collect();
+    let frontier = plan.risk.as_ref().map_or(&[][..], |r| &r.frontier[..]);
+    write(&out.join("frontier.svg"), &figure::frontier_svg(frontier, &observed))?;
+    Ok(())
 }
 
 /// The predicted mission success of the paper's plan from the start: the main plan's when it

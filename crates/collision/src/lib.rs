@@ -70,7 +70,8 @@ pub struct TerrainCheck {
     origin: Point3<f64>,
 }
 
-/// Corridors this narrow or narrower, each side of the line, are looked up as a [`Strip`].
+/// Corridors this narrow or narrower, each side of the line, are looked up as a strip of the
+/// terrain's triangles around the line.
 pub const STRIP_MAX_MARGIN_M: f64 = 2.0;
 
 /// Where a segment's triangles are looked up.

@@ -366,6 +366,56 @@ impl ScenarioFile {
     /// [`FormatError::Invalid`] naming the key.
     pub fn validate(&self, dir: &Path) -> Result<Scenario, FormatError> {
         plain_name(&self.name)?;
+        let gravity = self.checked_gravity()?;
+        let clearance = positive("clearance", self.clearance, true)?;
+        let snap = positive("snap_tolerance", self.snap_tolerance, true)?;
+        for (key, p) in [("start", self.start), ("goal", self.goal)] {
+            if !p.iter().all(|c| c.is_finite()) {
+                return Err(FormatError::invalid(
+                    key,
+                    "must be three finite coordinates [x, y, z] in m",
+                ));
+            }
+        }
+        let points_per_segment = self.fixed_points_per_segment()?;
+        let split = self.split_rule()?;
+        let png = self.png_scale()?;
+        let rules = self.checked_rules()?;
+        let montecarlo = self.montecarlo.unwrap_or_default();
+        montecarlo.validate()?;
+        let objective = self.objective()?;
+        let resolution_patience = match self.resolution_patience {
+            Some(0) => {
+                return Err(FormatError::invalid(
+                    "resolution_patience",
+                    "expected a whole number >= 1",
+                ));
+            }
+            p => p,
+        };
+        Ok(Scenario {
+            name: self.name.clone(),
+            terrain: dir.join(&self.terrain),
+            start: self.start,
+            goal: self.goal,
+            gravity,
+            clearance,
+            snap_tolerance_m: snap,
+            points_per_segment,
+            resolution_patience,
+            split,
+            objective,
+            png,
+            rules,
+            montecarlo,
+            epoch_unix_ns: parse_epoch(self.epoch.as_deref().unwrap_or(DEFAULT_EPOCH))?,
+            routing: self.routing.as_deref().map_or(Ok(Routing::Line), Routing::from_name)?,
+            waypoints: self.waypoints.unwrap_or_default().validate()?,
+        })
+    }
+
+    /// The gravity, m/s^2: positive and within the range the planner handles.
+    fn checked_gravity(&self) -> Result<f64, FormatError> {
         let gravity = positive("gravity", self.gravity, false)?;
         if !(saltus_geom::MIN_GRAVITY..=saltus_geom::MAX_GRAVITY).contains(&gravity) {
             return Err(FormatError::invalid(
@@ -377,17 +427,12 @@ impl ScenarioFile {
                 ),
             ));
         }
-        let clearance = positive("clearance", self.clearance, true)?;
-        let snap = positive("snap_tolerance", self.snap_tolerance, true)?;
-        for (key, p) in [("start", self.start), ("goal", self.goal)] {
-            if !p.iter().all(|c| c.is_finite()) {
-                return Err(FormatError::invalid(
-                    key,
-                    "must be three finite coordinates [x, y, z] in m",
-                ));
-            }
-        }
-        let points_per_segment = match &self.points_per_segment {
+        Ok(gravity)
+    }
+
+    /// `points_per_segment`: a fixed count, or None for "auto" (and when absent).
+    fn fixed_points_per_segment(&self) -> Result<Option<usize>, FormatError> {
+        Ok(match &self.points_per_segment {
             None => None,
             Some(ResolutionFile::Fixed(k)) => Some(*k),
             Some(ResolutionFile::Word(w)) if w == "auto" => None,
@@ -397,41 +442,39 @@ impl ScenarioFile {
                     format!("expected \"auto\" or a whole number, got \"{w}\""),
                 ));
             }
-        };
-        let split = match self.split.as_deref() {
-            None | Some("equal") => Split::Equal,
-            Some("paper") => Split::Paper,
-            Some(other) => {
-                return Err(FormatError::invalid(
-                    "split",
-                    format!("expected \"equal\" or \"paper\", got \"{other}\""),
-                ));
-            }
-        };
-        let png = match self.raster {
-            None => None,
-            Some(r) => Some(PngScale {
-                cell_size_m: positive("raster.cell_size", r.cell_size, false)?,
-                z_scale_m: {
-                    if !(r.z_scale.is_finite() && r.z_scale != 0.0) {
-                        return Err(FormatError::invalid(
-                            "raster.z_scale",
-                            format!(
-                                "must be a finite, non-zero number of m per unit, got {}",
-                                r.z_scale
-                            ),
-                        ));
-                    }
-                    r.z_scale
-                },
-                z_offset_m: {
-                    if !r.z_offset.is_finite() {
-                        return Err(FormatError::invalid("raster.z_offset", "must be finite"));
-                    }
-                    r.z_offset
-                },
-            }),
-        };
+        })
+    }
+
+    /// `split`: how a hop's budget is shared, equal when absent.
+    fn split_rule(&self) -> Result<Split, FormatError> {
+        match self.split.as_deref() {
+            None | Some("equal") => Ok(Split::Equal),
+            Some("paper") => Ok(Split::Paper),
+            Some(other) => Err(FormatError::invalid(
+                "split",
+                format!("expected \"equal\" or \"paper\", got \"{other}\""),
+            )),
+        }
+    }
+
+    /// `[raster]`: the scale of a PNG heightmap, if given.
+    fn png_scale(&self) -> Result<Option<PngScale>, FormatError> {
+        let Some(r) = self.raster else { return Ok(None) };
+        let cell_size_m = positive("raster.cell_size", r.cell_size, false)?;
+        if !(r.z_scale.is_finite() && r.z_scale != 0.0) {
+            return Err(FormatError::invalid(
+                "raster.z_scale",
+                format!("must be a finite, non-zero number of m per unit, got {}", r.z_scale),
+            ));
+        }
+        if !r.z_offset.is_finite() {
+            return Err(FormatError::invalid("raster.z_offset", "must be finite"));
+        }
+        Ok(Some(PngScale { cell_size_m, z_scale_m: r.z_scale, z_offset_m: r.z_offset }))
+    }
+
+    /// `[rules]` and `[materials.*]`, validated together.
+    fn checked_rules(&self) -> Result<Rules, FormatError> {
         let mut materials = Vec::new();
         for (name, m) in &self.materials {
             let both: RuleSet =
@@ -451,7 +494,36 @@ impl ScenarioFile {
             materials,
         };
         rules.validate()?;
-        let montecarlo = self.montecarlo.unwrap_or_default();
+        Ok(rules)
+    }
+
+    /// `objective` and `min_success`: the fewest hops (to a success probability, if given) or
+    /// the safest plan.
+    fn objective(&self) -> Result<Objective, FormatError> {
+        match (self.objective.as_deref(), self.min_success) {
+            (_, Some(p)) if !(p > 0.0 && p < 1.0) => Err(FormatError::invalid(
+                "min_success",
+                format!("{p} is not a probability in (0, 1)"),
+            )),
+            (None | Some("fewest_hops"), Some(p)) => Ok(Objective::MinSuccess(p)),
+            (None | Some("fewest_hops"), None) => Ok(Objective::FewestHops),
+            (Some("safest"), None) => Ok(Objective::Safest),
+            (Some("safest"), Some(_)) => Err(FormatError::invalid(
+                "objective",
+                "\"safest\" with min_success: expected one of the two (min_success asks for the \
+                 fewest hops that reach it)",
+            )),
+            (Some(other), _) => Err(FormatError::invalid(
+                "objective",
+                format!("unknown objective {other:?}; expected \"fewest_hops\" or \"safest\""),
+            )),
+        }
+    }
+}
+
+impl MonteCarloFile {
+    /// Checks each key given against its range.
+    fn validate(&self) -> Result<(), FormatError> {
         let check = |key: &str, ok: bool, expected: &str| {
             if ok {
                 Ok(())
@@ -467,82 +539,31 @@ impl ScenarioFile {
         };
         check(
             "process_noise",
-            finite_at_least(montecarlo.process_noise, 0.0, false),
+            finite_at_least(self.process_noise, 0.0, false),
             "a finite density >= 0 m^2/s^3",
         )?;
-        check("step_s", finite_at_least(montecarlo.step_s, 0.0, true), "a finite step > 0 s")?;
+        check("step_s", finite_at_least(self.step_s, 0.0, true), "a finite step > 0 s")?;
         check(
             "goal_tolerance",
-            finite_at_least(montecarlo.goal_tolerance, 0.0, true),
+            finite_at_least(self.goal_tolerance, 0.0, true),
             "a finite distance > 0 m",
         )?;
         check(
             "drift_variance",
-            montecarlo.drift_variance.is_none_or(|v| v.iter().all(|x| x.is_finite() && *x >= 0.0)),
+            self.drift_variance.is_none_or(|v| v.iter().all(|x| x.is_finite() && *x >= 0.0)),
             "three finite variances >= 0 m^2",
         )?;
         check(
             "robust_cone_margin_deg",
-            finite_at_least(montecarlo.robust_cone_margin_deg, 0.0, false),
+            finite_at_least(self.robust_cone_margin_deg, 0.0, false),
             "a finite angle >= 0 deg",
         )?;
         check(
             "robust_speed_margin",
-            montecarlo.robust_speed_margin.is_none_or(|v| (0.0..1.0).contains(&v)),
+            self.robust_speed_margin.is_none_or(|v| (0.0..1.0).contains(&v)),
             "a share in [0, 1)",
         )?;
-        check("drift_samples", montecarlo.drift_samples.is_none_or(|n| n >= 1), "at least 1")?;
-        let objective = match (self.objective.as_deref(), self.min_success) {
-            (_, Some(p)) if !(p > 0.0 && p < 1.0) => {
-                return Err(FormatError::invalid(
-                    "min_success",
-                    format!("{p} is not a probability in (0, 1)"),
-                ));
-            }
-            (None | Some("fewest_hops"), Some(p)) => Objective::MinSuccess(p),
-            (None | Some("fewest_hops"), None) => Objective::FewestHops,
-            (Some("safest"), None) => Objective::Safest,
-            (Some("safest"), Some(_)) => {
-                return Err(FormatError::invalid(
-                    "objective",
-                    "\"safest\" with min_success: expected one of the two (min_success asks for \
-                     the fewest hops that reach it)",
-                ));
-            }
-            (Some(other), _) => {
-                return Err(FormatError::invalid(
-                    "objective",
-                    format!("unknown objective {other:?}; expected \"fewest_hops\" or \"safest\""),
-                ));
-            }
-        };
-        Ok(Scenario {
-            name: self.name.clone(),
-            terrain: dir.join(&self.terrain),
-            start: self.start,
-            goal: self.goal,
-            gravity,
-            clearance,
-            snap_tolerance_m: snap,
-            points_per_segment,
-            resolution_patience: match self.resolution_patience {
-                Some(0) => {
-                    return Err(FormatError::invalid(
-                        "resolution_patience",
-                        "expected a whole number >= 1",
-                    ));
-                }
-                p => p,
-            },
-            split,
-            objective,
-            png,
-            rules,
-            montecarlo,
-            epoch_unix_ns: parse_epoch(self.epoch.as_deref().unwrap_or(DEFAULT_EPOCH))?,
-            routing: self.routing.as_deref().map_or(Ok(Routing::Line), Routing::from_name)?,
-            waypoints: self.waypoints.unwrap_or_default().validate()?,
-        })
+        check("drift_samples", self.drift_samples.is_none_or(|n| n >= 1), "at least 1")
     }
 }
 

@@ -14,7 +14,7 @@ use crate::foxglove::{
     SpherePrimitive, Time, TriangleListPrimitive, Unused, Vector3,
 };
 use crate::mesh::slope_color;
-use crate::scene::Scene;
+use crate::scene::{Scene, SceneHop, SceneReplay};
 use crate::schema::{
     self, array, boolean, describe, nonnegative_integer, nullable, number, object, string,
 };
@@ -290,7 +290,23 @@ fn collect(m: &RecordedMission<'_>, s: &Scene) -> Result<Outbox, RecordError> {
     for &(t, p) in &s.poses {
         out.push(t, 1, &tf(t, MISSION_FRAME, HOPPER_FRAME, p))?;
     }
-    let v = |p: Point3<f64>| json!({"x": p.x, "y": p.y, "z": p.z});
+    push_summary(&mut out, m, s)?;
+    push_plan_hops(&mut out, m, s)?;
+    let (Some(replay), Some(r)) = (&s.replay, &m.replay) else { return Ok(out) };
+    for (i, sh) in s.hops.iter().enumerate() {
+        push_hop_replay(&mut out, s, replay, i, sh)?;
+        push_hop_landings(&mut out, s, (replay, r), i, sh)?;
+    }
+    Ok(out)
+}
+
+/// A point as JSON, m.
+fn xyz(p: Point3<f64>) -> Value {
+    json!({"x": p.x, "y": p.y, "z": p.z})
+}
+
+/// The mission's summary message.
+fn push_summary(out: &mut Outbox, m: &RecordedMission<'_>, s: &Scene) -> Result<(), RecordError> {
     out.push(
         0.0,
         2,
@@ -301,11 +317,16 @@ fn collect(m: &RecordedMission<'_>, s: &Scene) -> Result<Outbox, RecordError> {
             "total_takeoff_speed_mps": m.plan.total_takeoff_speed(),
             "flight_time_s": s.end_time_s(),
             "points_per_segment": m.plan.points_per_segment,
-            "origin_m": v(s.origin),
-            "start_m": v(s.ends[0]),
-            "goal_m": v(s.ends[1]),
+            "origin_m": xyz(s.origin),
+            "start_m": xyz(s.ends[0]),
+            "goal_m": xyz(s.ends[1]),
         }),
     )?;
+    Ok(())
+}
+
+/// A message for each planned hop, at its take-off.
+fn push_plan_hops(out: &mut Outbox, m: &RecordedMission<'_>, s: &Scene) -> Result<(), RecordError> {
     for (i, (h, sh)) in m.plan.hops().iter().zip(&s.hops).enumerate() {
         let g = &h.margins;
         out.push(
@@ -315,8 +336,8 @@ fn collect(m: &RecordedMission<'_>, s: &Scene) -> Result<Outbox, RecordError> {
                 "hop": i + 1,
                 "takeoff_time_s": sh.takeoff_time_s,
                 "flight_time_s": h.flight_time_s,
-                "takeoff_m": v(sh.hop.takeoff),
-                "landing_m": v(sh.hop.landing),
+                "takeoff_m": xyz(sh.hop.takeoff),
+                "landing_m": xyz(sh.hop.landing),
                 "heading_deg": deg(sh.hop.heading_rad),
                 "takeoff_angle_deg": deg(h.takeoff_angle_rad),
                 "takeoff_speed_mps": h.takeoff_speed,
@@ -333,71 +354,95 @@ fn collect(m: &RecordedMission<'_>, s: &Scene) -> Result<Outbox, RecordError> {
             }),
         )?;
     }
-    let (Some(replay), Some(r)) = (&s.replay, &m.replay) else { return Ok(out) };
-    for (i, sh) in s.hops.iter().enumerate() {
-        let hop = i + 1;
-        let landed_s = sh.takeoff_time_s + sh.hop.flight_time_s;
-        let mut tracks = SceneEntity::new(
-            Time::from_ns(ns(epoch, sh.takeoff_time_s)),
-            MISSION_FRAME,
-            &format!("montecarlo/hop_{hop}/trajectories"),
-        );
-        tracks.lines = replay
-            .trajectories
-            .get(i)
-            .into_iter()
-            .flatten()
-            .map(|t| {
-                LinePrimitive::new(
-                    LineType::Strip,
-                    t.iter().map(|&p| vec3(p)).collect(),
-                    [120, 120, 200, 90],
-                    s.size_m(0.0016),
-                )
-            })
-            .collect();
-        out.push(sh.takeoff_time_s, 0, &scene(vec![tracks]))?;
-        let mut cloud = SceneEntity::new(
-            Time::from_ns(ns(epoch, landed_s)),
-            MISSION_FRAME,
-            &format!("montecarlo/hop_{hop}/landings"),
-        );
-        cloud.spheres = spheres(
+    Ok(())
+}
+
+/// The open loop's trajectories of hop `i` (from its take-off) and its landing points (at its
+/// planned landing).
+fn push_hop_replay(
+    out: &mut Outbox,
+    s: &Scene,
+    replay: &SceneReplay,
+    i: usize,
+    sh: &SceneHop,
+) -> Result<(), RecordError> {
+    let hop = i + 1;
+    let landed_s = sh.takeoff_time_s + sh.hop.flight_time_s;
+    let mut tracks = SceneEntity::new(
+        Time::from_ns(ns(out.epoch_ns, sh.takeoff_time_s)),
+        MISSION_FRAME,
+        &format!("montecarlo/hop_{hop}/trajectories"),
+    );
+    tracks.lines = replay
+        .trajectories
+        .get(i)
+        .into_iter()
+        .flatten()
+        .map(|t| {
+            LinePrimitive::new(
+                LineType::Strip,
+                t.iter().map(|&p| vec3(p)).collect(),
+                [120, 120, 200, 90],
+                s.size_m(0.0016),
+            )
+        })
+        .collect();
+    out.push(sh.takeoff_time_s, 0, &scene(vec![tracks]))?;
+    let mut cloud = SceneEntity::new(
+        Time::from_ns(ns(out.epoch_ns, landed_s)),
+        MISSION_FRAME,
+        &format!("montecarlo/hop_{hop}/landings"),
+    );
+    cloud.spheres =
+        spheres(
             replay.contacts.get(i).into_iter().flatten().map(|&(p, failed)| {
                 (p, if failed { [230, 20, 20, 255] } else { [200, 40, 160, 255] })
             }),
             s.size_m(0.004),
         );
-        out.push(landed_s, 0, &scene(vec![cloud]))?;
-        for t in r.open_loop.contacts.get(i).into_iter().flatten() {
-            let landing = Landing {
-                error_m: t.error_m,
-                failure: t.failure.map(|f| f.to_string()),
-                hop,
-                point_m: vec3(crate::scene::shift(t.point, s.origin)),
-                run: t.run,
-            };
-            out.push(landed_s, 4, &landing)?;
-        }
-        if let Some(l) = r.open_loop.landings.get(i) {
-            let failures = replay.failures.get(i).cloned().unwrap_or_default();
-            out.push(
-                landed_s,
-                5,
-                &json!({
-                    "hop": hop,
-                    "planned_m": v(crate::scene::shift(l.planned, s.origin)),
-                    "trajectories": l.trajectories,
-                    "error_m": l.error_m.map(|e| json!({
-                        "min": e.min, "q1": e.q1, "median": e.median,
-                        "q3": e.q3, "max": e.max, "mean": e.mean,
-                    })),
-                    "failures": failures.iter().map(|(k, n)| json!({"kind": k, "count": n})).collect::<Vec<_>>(),
-                }),
-            )?;
-        }
+    out.push(landed_s, 0, &scene(vec![cloud]))?;
+    Ok(())
+}
+
+/// The open loop's landings of hop `i`, one message each, and their statistics, at its planned
+/// landing.
+fn push_hop_landings(
+    out: &mut Outbox,
+    s: &Scene,
+    (replay, r): (&SceneReplay, &crate::Replay<'_>),
+    i: usize,
+    sh: &SceneHop,
+) -> Result<(), RecordError> {
+    let hop = i + 1;
+    let landed_s = sh.takeoff_time_s + sh.hop.flight_time_s;
+    for t in r.open_loop.contacts.get(i).into_iter().flatten() {
+        let landing = Landing {
+            error_m: t.error_m,
+            failure: t.failure.map(|f| f.to_string()),
+            hop,
+            point_m: vec3(crate::scene::shift(t.point, s.origin)),
+            run: t.run,
+        };
+        out.push(landed_s, 4, &landing)?;
     }
-    Ok(out)
+    if let Some(l) = r.open_loop.landings.get(i) {
+        let failures = replay.failures.get(i).cloned().unwrap_or_default();
+        out.push(
+            landed_s,
+            5,
+            &json!({
+                "hop": hop,
+                "planned_m": xyz(crate::scene::shift(l.planned, s.origin)),
+                "trajectories": l.trajectories,
+                "error_m": l.error_m.map(|e| json!({
+                    "min": e.min, "q1": e.q1, "median": e.median,
+                    "q3": e.q3, "max": e.max, "mean": e.mean,
+                })),
+                "failures": failures.iter().map(|(k, n)| json!({"kind": k, "count": n})).collect::<Vec<_>>(),
+            }),
+        )?;
+    }
+    Ok(())
 }
 
 /// Writes the MCAP recording of `mission`, drawn as `scene`, to `path`, atomically.

@@ -8,10 +8,10 @@ use rerun::{
     ViewCoordinates,
 };
 
-use saltus_montecarlo::Failure;
+use saltus_montecarlo::{ClosedLoop, Failure};
 
 use crate::mesh::slope_color;
-use crate::scene::Scene;
+use crate::scene::{Scene, SceneReplay};
 use crate::{RecordError, RecordedMission, with_temporary};
 
 /// The timeline of the replay, planned schedule: each hop takes off when the last one lands.
@@ -357,6 +357,30 @@ fn log_replay(
         rec.reset_time();
         return Ok(());
     };
+    log_open_loop(rec, replay, scene)?;
+    let end = scene.end_time_s();
+    rec.set_duration_secs(SIM_TIME, end);
+    log_closed_loop_paths(rec, r, replay, scene)?;
+    rec.reset_time();
+    log_success(rec, r, scene)?;
+    let Some((name, closed)) = r.closed_loops.first().map(|l| (l.planner, l.closed)) else {
+        return Ok(());
+    };
+    rec.set_duration_secs(SIM_TIME, end);
+    log_closed_loop_runs(rec, name, closed, scene)?;
+    rec.reset_time();
+    // Each hop's landing errors on both timelines: `hop` and `sim_time` = its planned landing.
+    log_landing_errors(rec, r, scene)?;
+    rec.reset_time();
+    Ok(())
+}
+
+/// The open loop's robots over time, and each hop's trajectories, landings and failures.
+fn log_open_loop(
+    rec: &RecordingStream,
+    replay: &SceneReplay,
+    scene: &Scene,
+) -> rerun::RecordingStreamResult<()> {
     for (t, at) in &replay.robots {
         rec.set_duration_secs(SIM_TIME, *t);
         rec.log(
@@ -404,8 +428,16 @@ fn log_replay(
             }),
         )?;
     }
-    let end = scene.end_time_s();
-    rec.set_duration_secs(SIM_TIME, end);
+    Ok(())
+}
+
+/// Each closed loop's paths, in its colour, with a legend event.
+fn log_closed_loop_paths(
+    rec: &RecordingStream,
+    r: &crate::Replay<'_>,
+    replay: &SceneReplay,
+    scene: &Scene,
+) -> rerun::RecordingStreamResult<()> {
     for (k, (l, paths)) in r.closed_loops.iter().zip(&replay.closed_paths).enumerate() {
         let (name, closed) = (l.planner, l.closed);
         let color = CLOSED_LOOP_COLORS[k % CLOSED_LOOP_COLORS.len()];
@@ -429,12 +461,16 @@ fn log_replay(
             .with_level(TextLogLevel::INFO),
         )?;
     }
-    rec.reset_time();
-    log_success(rec, r, scene)?;
-    let Some((name, closed)) = r.closed_loops.first().map(|l| (l.planner, l.closed)) else {
-        return Ok(());
-    };
-    rec.set_duration_secs(SIM_TIME, end);
+    Ok(())
+}
+
+/// An event for each replan and for the end of each run of the closed loop `name`.
+fn log_closed_loop_runs(
+    rec: &RecordingStream,
+    name: &str,
+    closed: &ClosedLoop,
+    scene: &Scene,
+) -> rerun::RecordingStreamResult<()> {
     for (k, run) in closed.runs.iter().enumerate() {
         for (n, p) in run.path.iter().take(run.replans as usize).enumerate() {
             let p = crate::scene::shift(*p, scene.origin);
@@ -479,8 +515,15 @@ fn log_replay(
             .with_level(level),
         )?;
     }
-    rec.reset_time();
-    // Each hop's landing errors on both timelines: `hop` and `sim_time` = its planned landing.
+    Ok(())
+}
+
+/// The open loop's landing error statistics of each hop.
+fn log_landing_errors(
+    rec: &RecordingStream,
+    r: &crate::Replay<'_>,
+    scene: &Scene,
+) -> rerun::RecordingStreamResult<()> {
     for l in &r.open_loop.landings {
         rec.set_time_sequence(HOP, l.hop as i64);
         if let Some(h) = scene.hops.get(l.hop.wrapping_sub(1)) {
@@ -499,7 +542,6 @@ fn log_replay(
             }
         }
     }
-    rec.reset_time();
     Ok(())
 }
 

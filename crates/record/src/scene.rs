@@ -7,7 +7,7 @@ use saltus_geom::Cone;
 use saltus_lift::{Hop3d, slice_heading};
 
 use crate::mesh::{DisplayMesh, display_mesh};
-use crate::{RecordOptions, RecordedMission};
+use crate::{RecordOptions, RecordedMission, Replay};
 
 /// One planned hop as drawn.
 pub(crate) struct SceneHop {
@@ -140,64 +140,7 @@ impl Scene {
                 Some((t, h.hop.at((t - h.takeoff_time_s).min(h.hop.flight_time_s))))
             })
             .collect();
-        let replay = m.replay.as_ref().map(|r| {
-            let open = r.open_loop;
-            let n = hops.len();
-            let mut trajectories = vec![Vec::new(); n];
-            for run in &open.traces {
-                for (i, trace) in run.iter().enumerate().take(n) {
-                    trajectories[i].push(trace.iter().map(|&p| shift(p, origin)).collect());
-                }
-            }
-            let contacts = open
-                .contacts
-                .iter()
-                .map(|c| c.iter().map(|t| (shift(t.point, origin), t.failure.is_some())).collect())
-                .collect();
-            let h = r.config.noise.step_s;
-            let robots = times
-                .iter()
-                .map(|&(t, i)| {
-                    let at = open
-                        .traces
-                        .iter()
-                        .filter_map(|run| {
-                            let (trace, since) = match run.get(i) {
-                                Some(tr) => (tr, t - hops.get(i)?.takeoff_time_s),
-                                None => (run.last()?, f64::INFINITY),
-                            };
-                            let k = if since.is_finite() {
-                                (since / h).floor() as usize
-                            } else {
-                                usize::MAX
-                            };
-                            trace
-                                .get(k.min(trace.len().saturating_sub(1)))
-                                .map(|&p| shift(p, origin))
-                        })
-                        .collect();
-                    (t, at)
-                })
-                .collect();
-            let closed_paths = r
-                .closed_loops
-                .iter()
-                .map(|l| {
-                    l.closed
-                        .runs
-                        .iter()
-                        .map(|run| run.path.iter().map(|&p| shift(p, origin)).collect())
-                        .collect()
-                })
-                .collect();
-            let mut failures = vec![BTreeMap::new(); n];
-            for e in &open.events {
-                if let Some(f) = failures.get_mut(e.hop.wrapping_sub(1)) {
-                    *f.entry(e.failure.to_string()).or_default() += 1;
-                }
-            }
-            SceneReplay { trajectories, contacts, robots, closed_paths, failures }
-        });
+        let replay = m.replay.as_ref().map(|r| scene_replay(r, &hops, &times, origin));
         Self { origin, mesh, chain, ends, hops, poses, replay, length_m }
     }
 
@@ -215,4 +158,66 @@ impl Scene {
     pub(crate) fn end_time_s(&self) -> f64 {
         self.hops.last().map_or(0.0, |h| h.takeoff_time_s + h.hop.flight_time_s)
     }
+}
+
+/// The replay as drawn, shifted by `origin`: each hop's trajectories and landings, the
+/// open loop's robots at each instant of `times` (with the hop flown then), the closed loops'
+/// paths and each hop's failures by kind.
+fn scene_replay(
+    r: &Replay<'_>,
+    hops: &[SceneHop],
+    times: &[(f64, usize)],
+    origin: Point3<f64>,
+) -> SceneReplay {
+    let open = r.open_loop;
+    let n = hops.len();
+    let mut trajectories = vec![Vec::new(); n];
+    for run in &open.traces {
+        for (i, trace) in run.iter().enumerate().take(n) {
+            trajectories[i].push(trace.iter().map(|&p| shift(p, origin)).collect());
+        }
+    }
+    let contacts = open
+        .contacts
+        .iter()
+        .map(|c| c.iter().map(|t| (shift(t.point, origin), t.failure.is_some())).collect())
+        .collect();
+    let h = r.config.noise.step_s;
+    let robots = times
+        .iter()
+        .map(|&(t, i)| {
+            let at = open
+                .traces
+                .iter()
+                .filter_map(|run| {
+                    let (trace, since) = match run.get(i) {
+                        Some(tr) => (tr, t - hops.get(i)?.takeoff_time_s),
+                        None => (run.last()?, f64::INFINITY),
+                    };
+                    let k =
+                        if since.is_finite() { (since / h).floor() as usize } else { usize::MAX };
+                    trace.get(k.min(trace.len().saturating_sub(1))).map(|&p| shift(p, origin))
+                })
+                .collect();
+            (t, at)
+        })
+        .collect();
+    let closed_paths = r
+        .closed_loops
+        .iter()
+        .map(|l| {
+            l.closed
+                .runs
+                .iter()
+                .map(|run| run.path.iter().map(|&p| shift(p, origin)).collect())
+                .collect()
+        })
+        .collect();
+    let mut failures = vec![BTreeMap::new(); n];
+    for e in &open.events {
+        if let Some(f) = failures.get_mut(e.hop.wrapping_sub(1)) {
+            *f.entry(e.failure.to_string()).or_default() += 1;
+        }
+    }
+    SceneReplay { trajectories, contacts, robots, closed_paths, failures }
 }

@@ -290,6 +290,22 @@ impl Arc {
         (self.vz0 - self.g * self.time_at(x)) / self.vx
     }
 
+    /// The speed and the angle (principal, rad) of the velocity at the end of a flight of
+    /// `flight_time_s`.
+    fn touchdown(&self, flight_time_s: f64) -> (f64, f64) {
+        let vz_land = self.vz0 - self.g * flight_time_s;
+        (self.vx.hypot(vz_land), principal(vz_land.atan2(self.vx)))
+    }
+
+    /// The highest point of the arc over a flight of `flight_time_s`.
+    fn apex(&self, flight_time_s: f64) -> Point2 {
+        let s_apex = (self.vz0 / self.g).max(0.0).min(flight_time_s);
+        Point2::new(
+            self.x0 + self.vx * s_apex,
+            self.z0 + self.vz0 * s_apex - 0.5 * self.g * s_apex * s_apex,
+        )
+    }
+
     /// The curvature coefficient `A` of `z(x) = ... - A (x - x0)^2`.
     fn bend(&self) -> f64 {
         0.5 * self.g / (self.vx * self.vx)
@@ -342,7 +358,6 @@ pub fn check_hop(
     if ![takeoff.x, takeoff.z, landing.x, landing.z, theta, v].iter().all(|c| c.is_finite()) {
         return Err(vec![Violation::NotFinite]);
     }
-    let pos = tol.position_m;
     let mut found = Vec::new();
     let takeoff_place = locate(chain, takeoff, tol, HopEnd::Takeoff, &mut found);
     let landing_place = locate(chain, landing, tol, HopEnd::Landing, &mut found);
@@ -352,11 +367,7 @@ pub fn check_hop(
     // Any horizontal motion at all sets the direction: a nearly vertical hop of less than the
     // position tolerance in x is still a hop, checked by its arc like any other.
     let dx = landing.x - takeoff.x;
-    let direction = if dx > 0.0 {
-        Direction::Forward
-    } else if dx < 0.0 {
-        Direction::Reverse
-    } else {
+    let Some(direction) = direction_of(dx) else {
         found.push(Violation::NoHorizontalMotion);
         return Err(found);
     };
@@ -365,71 +376,139 @@ pub fn check_hop(
     }
 
     // 1. The arc and its flight time.
-    let g = chain.gravity();
     let (vx, vz0) = (v * theta.cos(), v * theta.sin());
     let flight_time_s = dx / vx;
-    if !flight_time_s.is_finite() {
-        found.push(Violation::NoHorizontalMotion);
+    if let Some(violation) = flight_time_violation(flight_time_s) {
+        found.push(violation);
         return Err(found);
     }
-    if flight_time_s <= 0.0 {
-        found.push(Violation::WrongWay);
-        return Err(found);
-    }
-    let arc = Arc { x0: takeoff.x, z0: takeoff.z, vx, vz0, g };
+    let arc = Arc { x0: takeoff.x, z0: takeoff.z, vx, vz0, g: chain.gravity() };
 
     // 2. The arc reaches the landing point.
     let miss_m = arc.z_at(landing.x) - landing.z;
-    if !at_most(miss_m.abs(), pos) {
+    if !at_most(miss_m.abs(), tol.position_m) {
         found.push(Violation::MissesLanding { miss_m });
     }
 
     // 3. Touch-down velocity.
-    let vz_land = vz0 - g * flight_time_s;
-    let landing_speed = vx.hypot(vz_land);
-    let landing_angle_rad = principal(vz_land.atan2(vx));
+    let (landing_speed, landing_angle_rad) = arc.touchdown(flight_time_s);
 
     // 4. Cones and speed bounds.
-    let speed_ok = |speed: f64, max: f64| at_most(speed, max * (1.0 + tol.speed_rel));
-    let mut takeoff_segment = None;
-    if let Some(place) = takeoff_place {
-        match chain.takeoff_limits(place, direction) {
-            None => found.push(Violation::NoLimits { which: HopEnd::Takeoff, direction }),
-            Some((segment, limits)) => {
-                takeoff_segment = Some(segment);
-                let margin_rad = limits.takeoff.margin_rad(theta);
-                if !at_most(-margin_rad, tol.angle_rad) {
-                    found.push(Violation::TakeoffAngle { angle_rad: principal(theta), margin_rad });
-                }
-                if !speed_ok(v, limits.max_takeoff_speed) {
-                    found.push(Violation::TakeoffSpeed { speed: v, max: limits.max_takeoff_speed });
-                }
-            }
-        }
-    }
-    let mut landing_segment = None;
-    if let Some(place) = landing_place {
-        match chain.landing_limits(place, direction) {
-            None => found.push(Violation::NoLimits { which: HopEnd::Landing, direction }),
-            Some((segment, limits)) => {
-                landing_segment = Some(segment);
-                let margin_rad = limits.landing.margin_rad(landing_angle_rad);
-                if !at_most(-margin_rad, tol.angle_rad) {
-                    found
-                        .push(Violation::LandingAngle { angle_rad: landing_angle_rad, margin_rad });
-                }
-                if !speed_ok(landing_speed, limits.max_landing_speed) {
-                    found.push(Violation::LandingSpeed {
-                        speed: landing_speed,
-                        max: limits.max_landing_speed,
-                    });
-                }
-            }
-        }
-    }
+    let takeoff_end = (takeoff_place, HopEnd::Takeoff);
+    let takeoff_segment =
+        check_end_limits(chain, takeoff_end, direction, (theta, v), tol, &mut found);
+    let (landing_end, touchdown) =
+        ((landing_place, HopEnd::Landing), (landing_angle_rad, landing_speed));
+    let landing_segment =
+        check_end_limits(chain, landing_end, direction, touchdown, tol, &mut found);
 
     // 5. Clearance over every vertex passed.
     let (x_lo, x_hi) = (takeoff.x.min(landing.x), takeoff.x.max(landing.x));
+    let min_vertex_clearance_m = check_vertex_clearance(chain, &arc, (x_lo, x_hi), tol, &mut found);
+
+    // 6. The arc never goes through the ground between its ends.
+    let ends = (takeoff.x, landing.x);
+    check_ground_crossings(chain, &arc, ends, (x_lo, x_hi), tol, &mut found);
+    if !found.is_empty() {
+        return Err(found);
+    }
+    let (Some(takeoff_segment), Some(landing_segment)) = (takeoff_segment, landing_segment) else {
+        // Unreachable: a place without limits was reported above.
+        return Err(found);
+    };
+    Ok(ArcReport {
+        direction,
+        flight_time_s,
+        landing_angle_rad,
+        landing_speed,
+        // 7. The apex over [0, T].
+        apex: arc.apex(flight_time_s),
+        min_vertex_clearance_m,
+        takeoff_segment,
+        landing_segment,
+    })
+}
+
+/// The direction of a hop that moves `dx` in x, None without horizontal motion.
+fn direction_of(dx: f64) -> Option<Direction> {
+    if dx > 0.0 {
+        Some(Direction::Forward)
+    } else if dx < 0.0 {
+        Some(Direction::Reverse)
+    } else {
+        None
+    }
+}
+
+/// What is wrong with a flight time, s, that is not finite or not positive.
+fn flight_time_violation(flight_time_s: f64) -> Option<Violation> {
+    if !flight_time_s.is_finite() {
+        Some(Violation::NoHorizontalMotion)
+    } else if flight_time_s <= 0.0 {
+        Some(Violation::WrongWay)
+    } else {
+        None
+    }
+}
+
+/// Whether `speed` is within `max`, with the speed tolerance.
+fn speed_ok(speed: f64, max: f64, tol: &CheckTolerances) -> bool {
+    at_most(speed, max * (1.0 + tol.speed_rel))
+}
+
+/// Checks the `end` of a hop, its angle and speed `(angle_rad, speed)` (the take-off's, or
+/// the velocity's at touch-down), against that end's cone and speed bound at `place` (if
+/// located), pushing what fails to `found`; the segment whose limits apply.
+fn check_end_limits(
+    chain: &Chain,
+    (place, end): (Option<ChainPlace>, HopEnd),
+    direction: Direction,
+    (angle_rad, speed): (f64, f64),
+    tol: &CheckTolerances,
+    found: &mut Vec<Violation>,
+) -> Option<usize> {
+    let place = place?;
+    let limits_here = match end {
+        HopEnd::Takeoff => chain.takeoff_limits(place, direction),
+        HopEnd::Landing => chain.landing_limits(place, direction),
+    };
+    let Some((segment, limits)) = limits_here else {
+        found.push(Violation::NoLimits { which: end, direction });
+        return None;
+    };
+    let (cone, max) = match end {
+        HopEnd::Takeoff => (&limits.takeoff, limits.max_takeoff_speed),
+        HopEnd::Landing => (&limits.landing, limits.max_landing_speed),
+    };
+    let margin_rad = cone.margin_rad(angle_rad);
+    if !at_most(-margin_rad, tol.angle_rad) {
+        found.push(match end {
+            HopEnd::Takeoff => {
+                Violation::TakeoffAngle { angle_rad: principal(angle_rad), margin_rad }
+            }
+            HopEnd::Landing => Violation::LandingAngle { angle_rad, margin_rad },
+        });
+    }
+    if !speed_ok(speed, max, tol) {
+        found.push(match end {
+            HopEnd::Takeoff => Violation::TakeoffSpeed { speed, max },
+            HopEnd::Landing => Violation::LandingSpeed { speed, max },
+        });
+    }
+    Some(segment)
+}
+
+/// Checks the clearance of the arc over every vertex passed strictly between `x_lo` and `x_hi`
+/// (the hop's ends, the position tolerance in from each), pushing what fails to `found`; the
+/// smallest clearance, m, if any vertex is passed.
+fn check_vertex_clearance(
+    chain: &Chain,
+    arc: &Arc,
+    (x_lo, x_hi): (f64, f64),
+    tol: &CheckTolerances,
+    found: &mut Vec<Violation>,
+) -> Option<f64> {
+    let pos = tol.position_m;
     let required_m = chain.clearance();
     let mut min_vertex_clearance_m: Option<f64> = None;
     // The chain's x increases strictly: the vertices passed are one run of them.
@@ -444,9 +523,23 @@ pub fn check_hop(
             found.push(Violation::Clearance { vertex, clearance_m, required_m });
         }
     }
+    min_vertex_clearance_m
+}
 
-    // 6. The arc never goes through the ground between its ends.
-    let is_contact = |x: f64| (x - takeoff.x).abs() <= pos || (x - landing.x).abs() <= pos;
+/// Checks that the arc never goes through the ground between its ends (x of take-off and of
+/// landing; `(x_lo, x_hi)` the lesser and the greater), pushing each segment it crosses to
+/// `found`.
+fn check_ground_crossings(
+    chain: &Chain,
+    arc: &Arc,
+    (takeoff_x, landing_x): (f64, f64),
+    (x_lo, x_hi): (f64, f64),
+    tol: &CheckTolerances,
+    found: &mut Vec<Violation>,
+) {
+    let pos = tol.position_m;
+    let vertices = chain.vertices();
+    let is_contact = |x: f64| (x - takeoff_x).abs() <= pos || (x - landing_x).abs() <= pos;
     // The segments under the arc: from the last one that starts at or before x_lo to the last
     // one that starts before x_hi (any other has no part in (x_lo, x_hi)).
     let under = vertices.partition_point(|p| p.x <= x_lo).saturating_sub(1)
@@ -479,28 +572,6 @@ pub fn check_hop(
             found.push(Violation::CrossesSegment { segment, x: mid });
         }
     }
-
-    if !found.is_empty() {
-        return Err(found);
-    }
-    let (Some(takeoff_segment), Some(landing_segment)) = (takeoff_segment, landing_segment) else {
-        // Unreachable: a place without limits was reported above.
-        return Err(found);
-    };
-    // 7. The apex over [0, T].
-    let s_apex = (vz0 / g).max(0.0).min(flight_time_s);
-    let apex =
-        Point2::new(takeoff.x + vx * s_apex, takeoff.z + vz0 * s_apex - 0.5 * g * s_apex * s_apex);
-    Ok(ArcReport {
-        direction,
-        flight_time_s,
-        landing_angle_rad,
-        landing_speed,
-        apex,
-        min_vertex_clearance_m,
-        takeoff_segment,
-        landing_segment,
-    })
 }
 
 /// Checks a whole path from `start` to `goal`: every hop passes [`check_hop`], each takes off

@@ -294,7 +294,7 @@ fn encode(z: &[f64]) -> anyhow::Result<(f64, f64, Vec<u16>)> {
 
 #[derive(Serialize)]
 struct Output<'a> {
-    /// How to read the tile: the [raster] table of a scenario.
+    /// How to read the tile: the `[raster]` table of a scenario.
     raster: Raster,
     params: &'a Params,
 }
