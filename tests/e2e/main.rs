@@ -4,6 +4,7 @@
 
 mod batch;
 mod chta;
+mod docs;
 mod faults;
 mod geographic;
 mod honest;

@@ -154,15 +154,11 @@ fn the_montecarlo_table_sets_the_replay() {
     );
 }
 
-/// The README's scenario example is configs/example.toml, word for word, and it plans.
+/// configs/example.toml, every key of a scenario spelt out (docs/reference/scenario.md shows
+/// it, word for word: tests/e2e/docs.rs), plans the Mars case.
 #[test]
-fn the_readme_scenario_example_is_a_file_that_plans() {
+fn the_example_scenario_with_every_key_plans() {
     let root = env!("CARGO_MANIFEST_DIR");
-    let readme = std::fs::read_to_string(format!("{root}/README.md")).unwrap();
-    let file = std::fs::read_to_string(format!("{root}/configs/example.toml")).unwrap();
-    let start = readme.find("## Scenario file (TOML)\n\n```\n").unwrap();
-    let block = &readme[start..].split("```\n").nth(1).unwrap();
-    assert_eq!(*block, file, "README's block and configs/example.toml differ");
     let dir = Dir::new();
     let run = dir.run(&["plan", &format!("{root}/configs/example.toml"), "--json"]);
     assert_eq!(run.code, 0, "{}", run.stderr);
