@@ -23,6 +23,7 @@
 
 mod command;
 mod error;
+mod figure;
 mod line;
 mod lock;
 mod merge;
@@ -37,6 +38,7 @@ mod terrain;
 
 pub use command::{resume_command, shell_word};
 pub use error::{BatchError, DrawError};
+pub use figure::summary_svg;
 pub use line::{Line, MonteCarloSummary, run_one};
 pub use lock::{OutputLock, lock_path};
 pub use merge::{MergeWarning, Merged, merge, natural_cmp};

@@ -11,7 +11,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 
 use anyhow::Context as _;
 use saltus_batch::{
-    Batch, LoadRule, Output, Shard, Tally, agree_on_record, done, resume_command, summary,
+    Batch, LoadRule, Output, Shard, agree_on_record, done, resume_command, summary,
 };
 
 /// Arguments of `saltus batch`.
@@ -65,7 +65,11 @@ pub fn run(args: &BatchArgs) -> anyhow::Result<ExitCode> {
     let to_run = batch.todo(shard, &before.ids).count();
     let resume = announce(args, shard, total, to_run);
     let output = Output::open(&args.out, &before)?;
-    let bar = progress_bar(to_run as u64);
+    let bar = crate::progress_bar(
+        to_run as u64,
+        "{bar:40} {pos}/{len} missions, {per_sec}, ETA {eta}",
+        std::io::stderr().is_terminal(),
+    );
     let threads = args.jobs.unwrap_or(0);
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
@@ -105,7 +109,10 @@ pub fn run(args: &BatchArgs) -> anyhow::Result<ExitCode> {
     drop(signals);
     let tally = before.tally.merged(written?);
     crate::print_out(&summary(&tally))?;
-    crate::write_output(&args.out.with_extension("svg"), summary_svg(&tally).as_bytes())?;
+    crate::write_output(
+        &args.out.with_extension("svg"),
+        saltus_batch::summary_svg(&tally).as_bytes(),
+    )?;
     Ok(ExitCode::SUCCESS)
 }
 
@@ -157,33 +164,4 @@ fn announce(args: &BatchArgs, shard: Option<Shard>, total: usize, to_run: usize)
         to_run,
     );
     resume
-}
-
-/// A progress bar of `len` missions on stderr, hidden when stderr is not a terminal.
-fn progress_bar(len: u64) -> indicatif::ProgressBar {
-    if std::io::stderr().is_terminal() {
-        let b = indicatif::ProgressBar::new(len);
-        if let Ok(style) = indicatif::ProgressStyle::with_template(
-            "{bar:40} {pos}/{len} missions, {per_sec}, ETA {eta}",
-        ) {
-            b.set_style(style);
-        }
-        b
-    } else {
-        indicatif::ProgressBar::hidden()
-    }
-}
-
-/// Bars: feasibility rate per distance band (left), hop-count histogram (right).
-pub(crate) fn summary_svg(t: &Tally) -> String {
-    let bands: Vec<saltus_figures::DistanceBand> = t
-        .bands()
-        .map(|(from_m, feasible, missions)| saltus_figures::DistanceBand {
-            from_m,
-            feasible,
-            missions,
-        })
-        .collect();
-    let hops: Vec<(usize, usize)> = t.hops().collect();
-    saltus_figures::batch_summary(&bands, &hops)
 }

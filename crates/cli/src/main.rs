@@ -8,7 +8,6 @@
 
 mod batch;
 mod chta;
-mod figure;
 mod guard;
 mod merge;
 mod mission;
@@ -56,36 +55,18 @@ enum Command {
 }
 
 /// A failure that is saltus's fault, not the input's.
-#[derive(Debug)]
+#[derive(Debug, thiserror::Error)]
+#[error("internal error (please report): {0}")]
 struct Internal(String);
 
-impl std::fmt::Display for Internal {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        write!(f, "internal error (please report): {}", self.0)
-    }
-}
-
-impl std::error::Error for Internal {}
-
 /// An output saltus could not write: neither the input's fault nor saltus's.
-#[derive(Debug)]
+#[derive(Debug, thiserror::Error)]
+#[error("cannot write {what}")]
 struct Io {
     /// What, like `/out/plan.json` or `the rerun recording /out/recording.rrd`.
     what: String,
+    /// Why; it follows in the error chain.
     source: std::io::Error,
-}
-
-impl std::fmt::Display for Io {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        // The source follows in the error chain.
-        write!(f, "cannot write {}", self.what)
-    }
-}
-
-impl std::error::Error for Io {
-    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
-        Some(&self.source)
-    }
 }
 
 /// Writes an output file atomically ([`saltus_format::write_atomically`]).
@@ -106,6 +87,18 @@ fn print_out(text: &str) -> Result<(), Io> {
 /// The plan file as JSON; an encoding failure is a bug.
 fn plan_json(file: &saltus_format::plan::PlanFile) -> Result<String, Internal> {
     file.to_json().map_err(|e| Internal(format!("cannot encode the plan: {e}")))
+}
+
+/// A progress bar of `len` steps in the style of `template` on stderr; hidden unless `shown`.
+fn progress_bar(len: u64, template: &str, shown: bool) -> indicatif::ProgressBar {
+    if !shown {
+        return indicatif::ProgressBar::hidden();
+    }
+    let bar = indicatif::ProgressBar::new(len);
+    if let Ok(style) = indicatif::ProgressStyle::with_template(template) {
+        bar.set_style(style);
+    }
+    bar
 }
 
 /// Creates an output folder and its parents.

@@ -38,7 +38,7 @@ pub fn merge(args: &MergeArgs) -> anyhow::Result<ExitCode> {
     crate::write_output(&args.out, merged.text.as_bytes())?;
     crate::print_out(&saltus_batch::summary(&merged.tally))?;
     let svg = args.out.with_extension("svg");
-    crate::write_output(&svg, crate::batch::summary_svg(&merged.tally).as_bytes())?;
+    crate::write_output(&svg, saltus_batch::summary_svg(&merged.tally).as_bytes())?;
     eprintln!(
         "saltus: merged {} missions{} into {} (figure {})",
         merged.missions,

@@ -6,13 +6,11 @@ use std::process::ExitCode;
 use anyhow::Context as _;
 use saltus_chta::Plan;
 use saltus_format::chain::ChainFile;
-use saltus_format::plan::PlanFile;
 use saltus_format::scenario::{Routing, Scenario};
 use saltus_lift::lift;
 use saltus_mission::Mission;
-use saltus_rules as rules;
 
-use crate::{EXIT_INFEASIBLE, Internal, chta::table};
+use crate::{EXIT_INFEASIBLE, Internal};
 
 /// A point "X,Y,Z" in the terrain's own coordinates (metres; for a geographic DEM longitude
 /// and latitude in degrees and height in metres).
@@ -34,30 +32,6 @@ fn point3(text: &str) -> Result<[f64; 3], String> {
         }
     }
     Ok(p)
-}
-
-/// The default rules without a scenario: the paper's Mars case.
-fn default_scenario(terrain: PathBuf, start: [f64; 3], goal: [f64; 3]) -> Scenario {
-    let forward = rules::RuleSet::paper_mars();
-    Scenario {
-        name: "default".to_owned(),
-        terrain,
-        start,
-        goal,
-        gravity: 3.711,
-        clearance: 0.05,
-        snap_tolerance_m: 1.0,
-        points_per_segment: None,
-        resolution_patience: None,
-        split: saltus_chta::Split::Equal,
-        objective: saltus_chta::risk::Objective::FewestHops,
-        png: None,
-        rules: rules::Rules { forward, reverse: None, materials: Vec::new() },
-        montecarlo: saltus_format::scenario::MonteCarloFile::default(),
-        epoch_unix_ns: saltus_record::DEFAULT_EPOCH_UNIX_NS,
-        routing: Routing::Line,
-        waypoints: saltus_format::scenario::WaypointsFile::default(),
-    }
 }
 
 fn read_scenario(path: &Path) -> anyhow::Result<Scenario> {
@@ -110,7 +84,7 @@ pub struct SliceArgs {
 pub fn run_slice(args: &SliceArgs) -> anyhow::Result<ExitCode> {
     let mut scenario = match &args.config {
         Some(p) => read_scenario(p)?,
-        None => default_scenario(args.terrain.clone(), args.start, args.goal),
+        None => Scenario::paper_mars(args.terrain.clone(), args.start, args.goal),
     };
     scenario.terrain.clone_from(&args.terrain);
     (scenario.start, scenario.goal) = (args.start, args.goal);
@@ -121,9 +95,7 @@ pub fn run_slice(args: &SliceArgs) -> anyhow::Result<ExitCode> {
         m.slice.chain_goal(),
         m.scenario.points_per_segment,
     );
-    let mut json = serde_json::to_string_pretty(&file)
-        .map_err(|e| Internal(format!("cannot encode the chain: {e}")))?;
-    json.push('\n');
+    let json = file.to_json().map_err(|e| Internal(format!("cannot encode the chain: {e}")))?;
     crate::write_output(&args.out, json.as_bytes())?;
     eprintln!(
         "saltus: wrote {} ({} vertices over {:.3} m; start {:+.3} m, goal {:+.3} m off the surface)",
@@ -184,14 +156,9 @@ pub struct PlanArgs {
     record: crate::record::RecordArgs,
 }
 
-/// The plan file of a mission, with its 3-D points, headings, slice and chain.
-pub fn plan_file(m: &Mission, plan: &Plan) -> PlanFile {
-    saltus_mission::plan_file(&m.scenario.terrain, &m.slice, &m.chain, plan, m.geographic.as_ref())
-}
-
 /// The plan figure; a chain it cannot draw (no extent in u) is a bug.
 pub fn plan_svg(m: &Mission, plan: &Plan) -> Result<String, Internal> {
-    crate::figure::plan_svg(m, plan)
+    saltus_mission::figures::plan_svg(m, plan)
         .ok_or_else(|| Internal("cannot draw the plan: the chain has no extent in u".to_owned()))
 }
 
@@ -237,9 +204,9 @@ pub fn run_plan(args: &PlanArgs) -> anyhow::Result<ExitCode> {
         crate::write_output(path, plan_svg(&m, &plan)?.as_bytes())?;
     }
     if args.json {
-        crate::print_out(&crate::plan_json(&plan_file(&m, &plan))?)?;
+        crate::print_out(&crate::plan_json(&m.plan_file(&plan))?)?;
     } else {
-        crate::print_out(&table(&plan))?;
+        crate::print_out(&saltus_format::table::plan_table(&plan))?;
     }
     Ok(if plan.is_feasible() { ExitCode::SUCCESS } else { ExitCode::from(EXIT_INFEASIBLE) })
 }

@@ -1,11 +1,10 @@
 //! `saltus plan` with `routing = "waypoints"`: a route across the terrain, leg by leg.
 
-use std::fmt::Write as _;
 use std::path::Path;
 use std::process::ExitCode;
 
 use saltus_format::scenario::Scenario;
-use saltus_route::{Outcome, Route};
+use saltus_route::Outcome;
 
 use crate::{EXIT_INFEASIBLE, Internal};
 
@@ -23,63 +22,19 @@ pub fn run_route(scenario: &Scenario, json: bool, svg: Option<&Path>) -> anyhow:
             Outcome::NotFound => &[],
         };
         let ends = [scenario.start, scenario.goal];
-        let map = crate::figure::route_svg(&scenario.name, &terrain, ends, legs);
+        let map = saltus_route::map::map_svg(&scenario.name, &terrain, ends, legs);
         crate::write_output(path, map.as_bytes())?;
     }
     if json {
-        let file = route.to_file(&scenario.terrain);
-        let mut text = serde_json::to_string_pretty(&file)
+        let text = saltus_format::pretty_json(&route.to_file(&scenario.terrain))
             .map_err(|e| Internal(format!("cannot encode the route: {e}")))?;
-        text.push('\n');
         crate::print_out(&text)?;
     } else {
-        crate::print_out(&table(&route))?;
+        crate::print_out(&route.table())?;
     }
     Ok(if matches!(route.outcome, Outcome::Found(_)) {
         ExitCode::SUCCESS
     } else {
         ExitCode::from(EXIT_INFEASIBLE)
     })
-}
-
-/// The route as readable text: a line for the route and the search, then each leg's plan.
-fn table(route: &Route) -> String {
-    let r = &route.report;
-    let mut out = String::new();
-    let line = r.line_hops.map_or_else(|| "none".to_owned(), |h| format!("{h} hops"));
-    let searched = format!(
-        "{} legs solved ({} with a plan) over {} corridor(s); the line: {line}",
-        r.legs_solved,
-        r.legs_with_plan,
-        r.corridors.len()
-    );
-    let Outcome::Found(legs) = &route.outcome else {
-        let _ = writeln!(out, "no route: {}", route.not_found_reason());
-        return out;
-    };
-    let hops: usize = legs.iter().map(|l| l.plan.hops().len()).sum();
-    let _ = writeln!(
-        out,
-        "route: {hops} hops in {} legs (at least {} by the reach); {searched}",
-        legs.len(),
-        r.lower_bound_hops
-    );
-    for (i, leg) in legs.iter().enumerate() {
-        let [a, b] = [leg.start, leg.goal];
-        let _ = writeln!(
-            out,
-            "\nleg {}: [{:.3}, {:.3}, {:.3}] -> [{:.3}, {:.3}, {:.3}], heading {:.2}°, {:.3} m",
-            i + 1,
-            a[0],
-            a[1],
-            a[2],
-            b[0],
-            b[1],
-            b[2],
-            leg.slice.heading_rad.to_degrees(),
-            leg.slice.length_m
-        );
-        out.push_str(&crate::chta::table(&leg.plan));
-    }
-    out
 }

@@ -193,6 +193,63 @@ pub fn parse(text: &str) -> Result<ChainSpec, FormatError> {
     from_json::<ChainFile>(text)?.validate()
 }
 
+/// The most bytes of a chain file [`read`] reads: about 500 000 segments, a quarter of what
+/// the planner takes at its least resolution (its limit is 2 000 000 nodes). Parsing holds a
+/// few times the file's size, so a larger file is refused before it is read.
+pub const MAX_CHAIN_BYTES: u64 = 64 << 20;
+
+/// Why a chain file could not be read.
+#[derive(Debug, thiserror::Error)]
+pub enum ReadError {
+    /// The file could not be read.
+    #[error("cannot read the chain file {}", path.display())]
+    Io {
+        /// The file.
+        path: std::path::PathBuf,
+        /// Why.
+        #[source]
+        source: std::io::Error,
+    },
+    /// Larger than [`MAX_CHAIN_BYTES`]: refused before it is read.
+    #[error(
+        "invalid chain file {}: it has {bytes} bytes; at most {MAX_CHAIN_BYTES} are read (about \
+         500 000 segments; the planner takes at most 2 000 000 nodes)",
+        path.display()
+    )]
+    TooLarge {
+        /// The file.
+        path: std::path::PathBuf,
+        /// Its size.
+        bytes: u64,
+    },
+    /// Read, but not a valid chain file.
+    #[error("invalid chain file {}", path.display())]
+    Invalid {
+        /// The file.
+        path: std::path::PathBuf,
+        /// What is wrong.
+        #[source]
+        source: FormatError,
+    },
+}
+
+/// Reads, parses and validates the chain file at `path`, of at most [`MAX_CHAIN_BYTES`].
+///
+/// # Errors
+/// [`ReadError`] by variant.
+pub fn read(path: &std::path::Path) -> Result<ChainSpec, ReadError> {
+    let io = |source| ReadError::Io { path: path.to_owned(), source };
+    let bytes = std::fs::metadata(path).map_err(io)?.len();
+    if bytes > MAX_CHAIN_BYTES {
+        return Err(ReadError::TooLarge { path: path.to_owned(), bytes });
+    }
+    let mut text = String::new();
+    let file = std::fs::File::open(path).map_err(io)?;
+    std::io::Read::read_to_string(&mut std::io::Read::take(file, MAX_CHAIN_BYTES), &mut text)
+        .map_err(io)?;
+    parse(&text).map_err(|source| ReadError::Invalid { path: path.to_owned(), source })
+}
+
 /// A cone in degrees with its min in (-180, 180], the readable representative.
 fn cone_deg(c: &Cone) -> [f64; 2] {
     let mut min = c.min_rad().to_degrees();
@@ -212,6 +269,14 @@ fn limits_file(l: &HopLimits) -> LimitsFile {
 }
 
 impl ChainFile {
+    /// The file as pretty JSON with a final newline.
+    ///
+    /// # Errors
+    /// When serde cannot encode it (a bug).
+    pub fn to_json(&self) -> Result<String, serde_json::Error> {
+        crate::pretty_json(self)
+    }
+
     /// The file of a chain with its start, goal and resolution.
     #[must_use]
     pub fn from_chain(

@@ -31,6 +31,7 @@ pub mod manifest;
 pub mod plan;
 pub mod route;
 pub mod scenario;
+pub mod table;
 
 use std::io::Write;
 use std::path::Path;
@@ -67,6 +68,16 @@ impl FormatError {
     pub(crate) fn invalid(field: impl Into<String>, message: impl Into<String>) -> Self {
         Self::Invalid { field: field.into(), message: message.into() }
     }
+}
+
+/// `value` as pretty JSON with a final newline, the way saltus writes every JSON file.
+///
+/// # Errors
+/// When serde cannot encode it (a bug: saltus's files are plain data).
+pub fn pretty_json(value: &impl serde::Serialize) -> Result<String, serde_json::Error> {
+    let mut s = serde_json::to_string_pretty(value)?;
+    s.push('\n');
+    Ok(s)
 }
 
 /// Parses JSON into `T`, naming the path of a value that does not fit.

@@ -273,8 +273,38 @@ pub struct Scenario {
     pub waypoints: WaypointsFile,
 }
 
+impl Scenario {
+    /// A scenario of the paper's Mars case on `terrain` from `start` to `goal`: Mars gravity,
+    /// 5 cm clearance, the paper's rules, fewest hops along the line, and every other setting
+    /// as a scenario file that sets none of them.
+    #[must_use]
+    pub fn paper_mars(terrain: PathBuf, start: [f64; 3], goal: [f64; 3]) -> Self {
+        Self {
+            name: "default".to_owned(),
+            terrain,
+            start,
+            goal,
+            gravity: 3.711,
+            clearance: 0.05,
+            snap_tolerance_m: 1.0,
+            points_per_segment: None,
+            resolution_patience: None,
+            split: Split::Equal,
+            objective: Objective::FewestHops,
+            png: None,
+            rules: Rules { forward: RuleSet::paper_mars(), reverse: None, materials: Vec::new() },
+            montecarlo: MonteCarloFile::default(),
+            epoch_unix_ns: DEFAULT_EPOCH_UNIX_NS,
+            routing: Routing::Line,
+            waypoints: WaypointsFile::default(),
+        }
+    }
+}
+
 /// The epoch of a scenario that sets none: fixed, so that recordings stay byte-reproducible.
 pub const DEFAULT_EPOCH: &str = "2026-12-15T00:00:00Z";
+/// [`DEFAULT_EPOCH`] in ns since the Unix epoch.
+pub const DEFAULT_EPOCH_UNIX_NS: u64 = 1_797_292_800_000_000_000;
 
 /// `YYYY-MM-DDTHH:MM:SSZ` (UTC, from 1970 on) as ns since the Unix epoch.
 ///
@@ -583,6 +613,11 @@ mod tests {
     use saltus_rules::RuleError;
 
     use super::*;
+
+    #[test]
+    fn the_default_epoch_in_ns_is_the_default_epoch() {
+        assert_eq!(parse_epoch(DEFAULT_EPOCH).unwrap(), DEFAULT_EPOCH_UNIX_NS);
+    }
 
     #[test]
     fn epochs_parse_as_utc_and_bad_ones_name_the_key() {

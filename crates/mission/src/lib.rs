@@ -17,6 +17,9 @@
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 
+pub mod figures;
+pub mod replay;
+
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
@@ -64,8 +67,24 @@ pub enum MissionError {
     /// promise.
     #[error("cannot plan on the slice")]
     Plan(#[source] PlanError),
-    /// A plan failed the independent 2-D check or the 3-D terrain check, or the terrain's
-    /// triangles for the check could not be built: a bug of saltus, never the input's fault.
+    /// The deprecated margins' loop's cone margin leaves nothing of a cone of the rules.
+    #[error(
+        "montecarlo.robust_cone_margin_deg = {margin_deg}{}: the robust closed loop's margin is \
+         too wide for a cone of the rules",
+        if *default { " (the default)" } else { "" }
+    )]
+    Margin {
+        /// The margin, deg.
+        margin_deg: f64,
+        /// Whether it is the default, the scenario setting only the speed margin.
+        default: bool,
+        /// The rule it empties.
+        #[source]
+        source: RuleError,
+    },
+    /// A plan failed the independent 2-D check or the 3-D terrain check, the terrain's
+    /// triangles for the check could not be built, or a replay broke saltus's own promise: a
+    /// bug of saltus, never the input's fault.
     #[error("internal error (please report): {0}")]
     Internal(String),
 }
@@ -156,6 +175,12 @@ impl Mission {
     pub fn plan(&self, frontier: bool) -> Result<Plan, MissionError> {
         let risk = risk_options(&self.scenario, frontier);
         plan_checked(&self.scenario, &self.terrain, &self.slice, &self.chain, Some(risk))
+    }
+
+    /// The plan file of `plan` ([`plan_file`] on this mission's slice, chain and frame).
+    #[must_use]
+    pub fn plan_file(&self, plan: &Plan) -> PlanFile {
+        plan_file(&self.scenario.terrain, &self.slice, &self.chain, plan, self.geographic.as_ref())
     }
 
     /// The plan's hops in the world.

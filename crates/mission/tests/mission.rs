@@ -287,3 +287,63 @@ fn a_polar_corridor_over_the_mesh_limit_says_it_reaches_the_pole_and_what_to_pla
     let e = e.to_string();
     assert!(e.contains("3600 x 1200 samples") && !e.contains("pole"), "{e}");
 }
+
+/// Counts what a replay tells.
+#[derive(Default)]
+struct Told {
+    stages: std::sync::Mutex<Vec<String>>,
+    runs: std::sync::atomic::AtomicUsize,
+}
+
+impl saltus_mission::replay::Progress for Told {
+    fn stage(&self, name: &str) {
+        self.stages.lock().unwrap().push(name.to_owned());
+    }
+
+    fn run_done(&self) {
+        self.runs.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+    }
+}
+
+#[test]
+fn the_main_jobs_replay_runs_in_the_library_and_gives_montecarlo_json() {
+    use saltus_mission::replay::{Request, replay};
+    let mission = Mission::prepare(mars(str::to_owned)).unwrap();
+    let plan = mission.plan(true).unwrap();
+    let told = Told::default();
+    let done = replay(&mission, &plan, &Request { seed: Some(3), runs: Some(12) }, &told).unwrap();
+    let stages = told.stages.lock().unwrap().clone();
+    assert_eq!(
+        stages,
+        [
+            "open loop",
+            "closed loop, fewest_hops",
+            "closed loop, safest",
+            "closed loop, min_success"
+        ]
+    );
+    assert_eq!(told.runs.load(std::sync::atomic::Ordering::Relaxed), 4 * 12);
+    let json: serde_json::Value = serde_json::from_str(&done.to_json().unwrap()).unwrap();
+    assert_eq!((json["seed"].as_u64(), json["runs"].as_u64()), (Some(3), Some(12)));
+    let loops = json["closed_loops"].as_array().unwrap();
+    let names: Vec<&str> = loops.iter().map(|l| l["planner"].as_str().unwrap()).collect();
+    assert_eq!(names, ["fewest_hops", "safest", "min_success"]);
+    for l in loops {
+        let (rate, lo, hi) = (
+            l["success_rate"].as_f64().unwrap(),
+            l["wilson95"][0].as_f64().unwrap(),
+            l["wilson95"][1].as_f64().unwrap(),
+        );
+        assert!(lo <= rate && rate <= hi, "{l}");
+    }
+    assert_eq!(json["closed_loop"]["success_rate"], loops[0]["success_rate"], "the deprecated key");
+    let summary = done.summary(&plan);
+    assert!(
+        summary.starts_with("feasible: 4 hops") && summary.contains("min_success 0.95"),
+        "{summary}"
+    );
+
+    let wide = mars(|t| format!("{t}\n[montecarlo]\nrobust_cone_margin_deg = 60.0\n"));
+    let e = saltus_mission::replay::margins(&wide).err().unwrap();
+    assert!(matches!(e, MissionError::Margin { default: false, .. }) && !e.is_internal(), "{e}");
+}

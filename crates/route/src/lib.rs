@@ -25,7 +25,9 @@
 //! ```
 
 pub mod lattice;
+pub mod map;
 mod search;
+mod table;
 
 use std::collections::{HashMap, HashSet};
 
