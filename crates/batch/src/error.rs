@@ -156,12 +156,14 @@ pub enum BatchError {
         source: std::str::Utf8Error,
     },
     /// A complete line of a results file that is not a result line.
-    #[error("{}: line {line} is not a result line", path.display())]
+    #[error("{}: line {line} is not a result line{}", path.display(), at_field(field))]
     NotALine {
         /// The file.
         path: PathBuf,
         /// Its line number, from 1.
         line: usize,
+        /// The field that does not fit, like `status`; empty when the line as a whole does not.
+        field: String,
         /// Why.
         #[source]
         source: serde_json::Error,
@@ -289,6 +291,11 @@ pub enum BatchError {
     /// saltus's own fault (the CLI's exit 3).
     #[error("internal error (please report): {0}")]
     Internal(String),
+}
+
+/// " (at `field`)", or nothing when `field` is empty.
+fn at_field(field: &str) -> String {
+    if field.is_empty() { String::new() } else { format!(" (at {field})") }
 }
 
 impl BatchError {

@@ -39,7 +39,7 @@ mod terrain;
 pub use command::{resume_command, shell_word};
 pub use error::{BatchError, DrawError};
 pub use figure::summary_svg;
-pub use line::{Line, MonteCarloSummary, run_one};
+pub use line::{Line, MonteCarloSummary, Status, run_one};
 pub use lock::{OutputLock, lock_path};
 pub use merge::{MergeWarning, Merged, merge, natural_cmp};
 pub use missions::{Batch, MissionSpec, Missions, along_great_circle_deg};

@@ -27,6 +27,30 @@ pub struct MonteCarloSummary {
     pub failures: BTreeMap<String, u64>,
 }
 
+/// What came of a mission, as its line gives it.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Status {
+    /// A plan or route was found.
+    Feasible,
+    /// None exists, or none was found (the line's `reason` says which).
+    Infeasible,
+    /// The mission could not be planned (the line's `reason` says why).
+    Error,
+}
+
+impl Status {
+    /// Its name in lines and summaries.
+    #[must_use]
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Feasible => "feasible",
+            Self::Infeasible => "infeasible",
+            Self::Error => "error",
+        }
+    }
+}
+
 /// One line of the results: a mission and what came of it.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Line {
@@ -43,8 +67,8 @@ pub struct Line {
     /// of s and g on the body's sphere), as the plan JSON's `frame`.
     #[serde(skip_serializing_if = "Option::is_none", default)]
     pub frame: Option<FrameFile>,
-    /// `feasible`, `infeasible` or `error`.
-    pub status: String,
+    /// What came of it.
+    pub status: Status,
     /// The plan's hops, when feasible.
     pub hop_count: Option<usize>,
     /// The sum of the plan's take-off speeds, m/s, when feasible.
@@ -59,9 +83,9 @@ pub struct Line {
     /// The open-loop replay (`--montecarlo`), when feasible.
     #[serde(skip_serializing_if = "Option::is_none", default)]
     pub montecarlo: Option<MonteCarloSummary>,
-    /// "waypoints" in a routed batch; absent along the line.
+    /// [`Routing::Waypoints`] in a routed batch; absent along the line.
     #[serde(skip_serializing_if = "Option::is_none", default)]
-    pub routing: Option<String>,
+    pub routing: Option<Routing>,
     /// The route's legs, when feasible (routed batches).
     #[serde(skip_serializing_if = "Option::is_none", default)]
     pub legs: Option<usize>,
@@ -128,7 +152,8 @@ pub fn run_one(batch: &Batch, m: &MissionSpec, montecarlo: Option<usize>) -> Lin
 }
 
 impl Line {
-    /// The line of mission `m` on terrain `terrain` before anything came of it.
+    /// The line of mission `m` on terrain `terrain` before anything came of it (an error until
+    /// a plan or route says otherwise).
     fn of(m: &MissionSpec, terrain: &str, frame: Option<FrameFile>) -> Self {
         Self {
             id: m.id.clone(),
@@ -136,7 +161,7 @@ impl Line {
             start: m.start,
             goal: m.goal,
             frame,
-            status: String::new(),
+            status: Status::Error,
             hop_count: None,
             total_takeoff_speed: None,
             points_per_segment: None,
@@ -153,7 +178,7 @@ impl Line {
 /// The line of a routed mission.
 fn line_of_route(batch: &Batch, m: &MissionSpec, s: &Scenario) -> Line {
     let mut line = Line::of(m, &batch.manifest.terrains[m.terrain].id, None);
-    line.routing = Some(s.routing.name().to_owned());
+    line.routing = Some(s.routing);
     let route = match &batch.terrains[m.terrain] {
         BatchTerrain::Whole(t) => saltus_route::plan_on(s, t),
         BatchTerrain::Corridor(_) | BatchTerrain::Geographic(_) => saltus_route::plan(s),
@@ -163,20 +188,20 @@ fn line_of_route(batch: &Batch, m: &MissionSpec, s: &Scenario) -> Line {
             line.line_hop_count = r.report.line_hops;
             match &r.outcome {
                 saltus_route::Outcome::Found(legs) => {
-                    line.status = "feasible".to_owned();
+                    line.status = Status::Feasible;
                     line.legs = Some(legs.len());
                     line.hop_count = Some(legs.iter().map(|l| l.plan.hops().len()).sum());
                     line.total_takeoff_speed =
                         Some(legs.iter().map(|l| l.plan.total_takeoff_speed()).sum());
                 }
                 saltus_route::Outcome::NotFound => {
-                    line.status = "infeasible".to_owned();
+                    line.status = Status::Infeasible;
                     line.reason = Some(r.not_found_reason());
                 }
             }
         }
         Err(e) => {
-            line.status = "error".to_owned();
+            line.status = Status::Error;
             line.reason = Some(chain(&e));
         }
     }
@@ -213,22 +238,22 @@ fn line_of_plan(batch: &Batch, m: &MissionSpec, s: Scenario, montecarlo: Option<
             line.points_per_segment = Some(plan.points_per_segment);
             match &plan.outcome {
                 saltus_chta::Outcome::Feasible(h) => {
-                    line.status = "feasible".to_owned();
+                    line.status = Status::Feasible;
                     line.hop_count = Some(h.len());
                     line.total_takeoff_speed = Some(plan.total_takeoff_speed());
                 }
                 saltus_chta::Outcome::Infeasible(u) => {
-                    line.status = "infeasible".to_owned();
+                    line.status = Status::Infeasible;
                     line.reason = Some(saltus_format::plan::reason(u));
                 }
                 saltus_chta::Outcome::Unsafe(u) => {
-                    line.status = "infeasible".to_owned();
+                    line.status = Status::Infeasible;
                     line.reason = Some(saltus_format::plan::unsafe_reason(u));
                 }
             }
         }
         Err(e) => {
-            line.status = "error".to_owned();
+            line.status = Status::Error;
             line.reason = Some(chain(&e));
         }
     }

@@ -49,9 +49,10 @@ pub fn read_complete(path: &Path) -> Result<Complete, BatchError> {
 /// # Errors
 /// [`BatchError::NotALine`].
 pub fn parse_line(path: &Path, (n, text): &(usize, String)) -> Result<Line, BatchError> {
-    serde_json::from_str(text).map_err(|source| BatchError::NotALine {
+    saltus_format::from_json_at(text).map_err(|(field, source)| BatchError::NotALine {
         path: path.to_owned(),
         line: *n,
+        field,
         source,
     })
 }
@@ -155,7 +156,7 @@ mod tests {
             start: [0.0; 3],
             goal: [30.0, 40.0, 0.0],
             frame: None,
-            status: "feasible".to_owned(),
+            status: crate::Status::Feasible,
             hop_count: Some(2),
             total_takeoff_speed: Some(9.5),
             points_per_segment: Some(3),
@@ -218,5 +219,22 @@ mod tests {
         assert!(matches!(done(&out, true), Err(BatchError::NotALine { line: 1, .. })));
         std::fs::write(&out, b"\xff\n").expect("written");
         assert!(matches!(done(&out, true), Err(BatchError::NotUtf8 { .. })));
+    }
+
+    #[test]
+    fn a_line_with_an_unknown_status_or_routing_is_an_error_naming_the_field() {
+        let out = Path::new("r.jsonl");
+        let good = serde_json::to_string(&line("a")).expect("json");
+        for (field, from, to) in [
+            ("status", r#""status":"feasible""#, r#""status":"maybe""#),
+            ("routing", r#""status":"feasible""#, r#""status":"feasible","routing":"zigzag""#),
+        ] {
+            let bad = good.replace(from, to);
+            assert_ne!(bad, good, "{from} in {good}");
+            let e = parse_line(out, &(3, bad)).expect_err("an unknown value");
+            assert!(matches!(&e, BatchError::NotALine { line: 3, field: f, .. } if f == field));
+            assert!(e.to_string().ends_with(&format!("line 3 is not a result line (at {field})")));
+        }
+        assert!(parse_line(out, &(1, good)).is_ok());
     }
 }

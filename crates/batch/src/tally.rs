@@ -3,7 +3,7 @@
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
 
-use crate::line::Line;
+use crate::line::{Line, Status};
 
 /// The slowest missions a summary names.
 pub const SLOWEST: usize = 5;
@@ -13,28 +13,28 @@ pub const SLOWEST: usize = 5;
 #[derive(Debug, Default)]
 pub struct Tally {
     /// Lines by status.
-    statuses: BTreeMap<String, usize>,
+    statuses: BTreeMap<Status, usize>,
     /// 25 m distance bands: (band start, feasible, total).
     bands: BTreeMap<u64, (usize, usize)>,
     /// Missions by hop count.
     hops: BTreeMap<usize, usize>,
     /// The slowest, slowest first (ties by id): (time, id, status).
-    slowest: Vec<(f64, String, String)>,
+    slowest: Vec<(f64, String, Status)>,
 }
 
 impl Tally {
     /// Adds one line.
     pub fn add(&mut self, l: &Line) {
-        *self.statuses.entry(l.status.clone()).or_default() += 1;
+        *self.statuses.entry(l.status).or_default() += 1;
         let band = self.bands.entry((l.distance_m() / 25.0).floor() as u64 * 25).or_default();
         band.1 += 1;
-        if l.status == "feasible" {
+        if l.status == Status::Feasible {
             band.0 += 1;
         }
         if let Some(n) = l.hop_count {
             *self.hops.entry(n).or_default() += 1;
         }
-        self.slowest.push((l.time_s, l.id.clone(), l.status.clone()));
+        self.slowest.push((l.time_s, l.id.clone(), l.status));
         self.keep_slowest();
     }
 
@@ -74,14 +74,14 @@ impl Tally {
 
     /// The slowest missions, slowest first: (time in s, id, status).
     #[must_use]
-    pub fn slowest(&self) -> &[(f64, String, String)] {
+    pub fn slowest(&self) -> &[(f64, String, Status)] {
         &self.slowest
     }
 
     /// How many lines have `status`.
     #[must_use]
-    pub fn count(&self, status: &str) -> usize {
-        self.statuses.get(status).copied().unwrap_or(0)
+    pub fn count(&self, status: Status) -> usize {
+        self.statuses.get(&status).copied().unwrap_or(0)
     }
 }
 
@@ -94,9 +94,9 @@ pub fn summary(t: &Tally) -> String {
         out,
         "{} missions: {} feasible, {} infeasible, {} errors",
         t.statuses.values().sum::<usize>(),
-        t.count("feasible"),
-        t.count("infeasible"),
-        t.count("error")
+        t.count(Status::Feasible),
+        t.count(Status::Infeasible),
+        t.count(Status::Error)
     );
     let _ = writeln!(out, "feasibility by distance:");
     for (band, (ok, n)) in &t.bands {
@@ -113,7 +113,7 @@ pub fn summary(t: &Tally) -> String {
     }
     let _ = writeln!(out, "slowest:");
     for (time_s, id, status) in &t.slowest {
-        let _ = writeln!(out, "  {id} {time_s:.3} s ({status})");
+        let _ = writeln!(out, "  {id} {time_s:.3} s ({})", status.name());
     }
     out
 }
@@ -122,14 +122,14 @@ pub fn summary(t: &Tally) -> String {
 mod tests {
     use super::*;
 
-    fn line(id: &str, distance_m: f64, status: &str, hops: Option<usize>, time_s: f64) -> Line {
+    fn line(id: &str, distance_m: f64, status: Status, hops: Option<usize>, time_s: f64) -> Line {
         Line {
             id: id.to_owned(),
             terrain: "t".to_owned(),
             start: [0.0; 3],
             goal: [distance_m, 0.0, 0.0],
             frame: None,
-            status: status.to_owned(),
+            status,
             hop_count: hops,
             total_takeoff_speed: None,
             points_per_segment: None,
@@ -150,7 +150,7 @@ mod tests {
                 line(
                     &format!("m-{i}"),
                     f64::from(i) * 4.0,
-                    if feasible { "feasible" } else { "infeasible" },
+                    if feasible { Status::Feasible } else { Status::Infeasible },
                     feasible.then_some(1 + i as usize % 4),
                     // Ties in time: the ids decide.
                     f64::from(i % 7),

@@ -5,7 +5,7 @@ use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
 
 use saltus_batch::{
-    Batch, BatchError, Line, MissionSpec, Output, Shard, done, merge, read_complete,
+    Batch, BatchError, Line, MissionSpec, Output, Shard, Status, done, merge, read_complete,
 };
 
 /// A manifest of two explicit missions (one off the terrain) and `count` generated with `seed`
@@ -108,7 +108,9 @@ fn run(batch: &Batch, shard: Option<Shard>, out: &Path) -> Vec<Line> {
     let lines: Vec<Line> =
         c.lines.iter().map(|l| saltus_batch::parse_line(out, l).expect("a line")).collect();
     assert_eq!(
-        tally.count("feasible") + tally.count("infeasible") + tally.count("error"),
+        tally.count(Status::Feasible)
+            + tally.count(Status::Infeasible)
+            + tally.count(Status::Error),
         lines.len()
     );
     lines
@@ -128,7 +130,7 @@ fn the_merge_of_the_shards_is_the_unsharded_batch() {
     let whole = run(&batch, None, &dir.path().join("whole.jsonl"));
     assert_eq!(whole.len(), 11);
     let off = whole.iter().find(|l| l.id == "m-off").expect("the mission off the terrain");
-    assert_eq!(off.status, "error");
+    assert_eq!(off.status, Status::Error);
     assert!(off.reason.as_deref().is_some_and(|r| r.contains("outside the terrain")), "{off:?}");
 
     let shards: Vec<PathBuf> =

@@ -6,7 +6,7 @@
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-use saltus_batch::{Batch, BatchError, BatchTerrain, LoadRule, MissionSpec, run_one};
+use saltus_batch::{Batch, BatchError, BatchTerrain, LoadRule, MissionSpec, Status, run_one};
 
 /// A little-endian tiled float32 GeoTIFF of `cols` x `rows` samples in square tiles of `tile`,
 /// PixelIsArea, the north-west corner tied at `corner` with pixel size `spacing`; tile k
@@ -206,7 +206,7 @@ fn a_dem_over_the_whole_load_limit_is_read_by_corridors() {
     let mut s = batch.manifest.scenario.clone();
     (s.start, s.goal, s.terrain) = (m.start, m.goal, batch.manifest.terrains[0].path.clone());
     let plan = saltus_mission::Mission::prepare(s).unwrap().plan(false).unwrap();
-    assert_eq!(line.status, "feasible", "{line:?}");
+    assert_eq!(line.status, Status::Feasible, "{line:?}");
     assert_eq!(line.hop_count, Some(plan.hops().len()));
     assert_eq!(line.total_takeoff_speed, Some(plan.total_takeoff_speed()));
     assert_eq!(line.points_per_segment, Some(plan.points_per_segment));

@@ -3,7 +3,7 @@
 
 #![allow(clippy::unwrap_used, reason = "a failing test should stop loudly")]
 
-use saltus_batch::{Batch, BatchTerrain, run_one};
+use saltus_batch::{Batch, BatchTerrain, Status, run_one};
 
 /// Mars' radius, m.
 const R: f64 = 3_396_190.0;
@@ -93,12 +93,12 @@ fn a_batch_on_a_geographic_pds4_product_plans_each_mission_as_saltus_plan() {
         let plan = mission.plan(false).unwrap();
         if plan.is_feasible() {
             feasible += 1;
-            assert_eq!(line.status, "feasible", "{line:?}");
+            assert_eq!(line.status, Status::Feasible, "{line:?}");
             assert_eq!(line.hop_count, Some(plan.hops().len()), "{}", m.id);
             assert_eq!(line.total_takeoff_speed, Some(plan.total_takeoff_speed()), "{}", m.id);
             assert_eq!(line.points_per_segment, Some(plan.points_per_segment), "{}", m.id);
         } else {
-            assert_eq!(line.status, "infeasible", "{line:?}");
+            assert_eq!(line.status, Status::Infeasible, "{line:?}");
         }
         let d = line.distance_m();
         assert!((20.0 - 1e-6..=80.0 + 1e-6).contains(&d), "{}: {d} m", m.id);
@@ -170,13 +170,13 @@ fn a_batch_plans_missions_across_the_seam_of_a_dem_all_round_the_body_as_on_it_r
     for lines in [seam, rotated] {
         let (planned, failed) = lines.split_at(ends.len());
         for (line, high) in planned.iter().zip(failed) {
-            assert_eq!(high.status, "error", "{high:?}");
+            assert_eq!(high.status, Status::Error, "{high:?}");
             assert!(high.reason.as_ref().unwrap().contains("off the surface"), "{high:?}");
             assert_eq!(high.frame, line.frame, "{}", high.id);
         }
     }
     for ((line, other), (s, g)) in seam.iter().zip(rotated).zip(ends) {
-        assert_eq!(line.status, "feasible", "{line:?}");
+        assert_eq!(line.status, Status::Feasible, "{line:?}");
         assert_eq!(line.frame, other.frame, "{}", line.id);
         assert_eq!(line.hop_count, other.hop_count, "{}", line.id);
         assert_eq!(line.total_takeoff_speed, other.total_takeoff_speed, "{}", line.id);

@@ -85,14 +85,24 @@ pub fn pretty_json(value: &impl serde::Serialize) -> Result<String, serde_json::
 /// # Errors
 /// [`FormatError::Syntax`].
 pub(crate) fn from_json<T: serde::de::DeserializeOwned>(text: &str) -> Result<T, FormatError> {
+    from_json_at(text).map_err(|(path, source)| FormatError::Syntax { path, source })
+}
+
+/// Parses JSON into `T`.
+///
+/// # Errors
+/// The path of the value that does not fit, like `status` or `segments[2].forward` (empty
+/// at the top), and what the parser said.
+pub fn from_json_at<T: serde::de::DeserializeOwned>(
+    text: &str,
+) -> Result<T, (String, serde_json::Error)> {
     // Tracking the path costs a tenth of reading a large chain: it is tracked only to name the
     // place of an error, in a second pass over the text, which fails where the first did.
     if let Ok(value) = T::deserialize(&mut serde_json::Deserializer::from_str(text)) {
         return Ok(value);
     }
     let de = &mut serde_json::Deserializer::from_str(text);
-    serde_path_to_error::deserialize(de)
-        .map_err(|e| FormatError::Syntax { path: e.path().to_string(), source: e.into_inner() })
+    serde_path_to_error::deserialize(de).map_err(|e| (e.path().to_string(), e.into_inner()))
 }
 
 /// Writes `bytes` to `path` through a temporary file in the same directory and a rename, so

@@ -48,8 +48,8 @@ pub struct HopFile {
     pub takeoff: [f64; 2],
     /// [x, z], m.
     pub landing: [f64; 2],
-    /// "forward" or "reverse".
-    pub direction: String,
+    /// Which way it goes along the chain.
+    pub direction: DirectionFile,
     /// deg, global, (-180, 180].
     pub takeoff_angle_deg: f64,
     /// m/s.
@@ -136,28 +136,93 @@ pub struct FinestFile {
     pub points_per_segment: usize,
     /// Its nodes, window nodes included.
     pub nodes: usize,
-    /// What stopped the refinement: "fixed_resolution", "max_rounds", "max_nodes",
-    /// "max_pairs_along_segments", "window_passes", "no_windows", "no_progress", "patience".
-    pub stopped_by: String,
+    /// What stopped the refinement.
+    pub stopped_by: StopFile,
     /// The limit that stopped it, where one did.
     pub limit: Option<usize>,
 }
 
-/// The name of what stopped a resolution search, and its limit.
+/// What ended a search over resolutions, as in the file (see [`Stop`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum StopFile {
+    /// The resolution was fixed by the caller.
+    FixedResolution,
+    /// Infeasibility was proven: nothing to refine.
+    Proven,
+    /// The plan reached the lower bound on the hop count.
+    LowerBound,
+    /// The hop count stopped falling.
+    Patience,
+    /// The most rounds of uniform refinement (the limit).
+    MaxRounds,
+    /// The next node set would exceed the limit on nodes.
+    MaxNodes,
+    /// The next node set would exceed the limit on node pairs along segments.
+    MaxPairsAlongSegments,
+    /// A window pass spent its budget of evaluations (the limit) without finding a window.
+    WindowBudget,
+    /// The most window passes (the limit).
+    WindowPasses,
+    /// A window pass found no new window.
+    NoWindows,
+    /// Two rounds in a row without a path reached no node not reached before.
+    NoProgress,
+}
+
+impl From<Stop> for StopFile {
+    fn from(stop: Stop) -> Self {
+        match stop {
+            Stop::FixedResolution => Self::FixedResolution,
+            Stop::Proven => Self::Proven,
+            Stop::LowerBound => Self::LowerBound,
+            Stop::Patience => Self::Patience,
+            Stop::MaxRounds(_) => Self::MaxRounds,
+            Stop::MaxNodes(_) => Self::MaxNodes,
+            Stop::MaxPairsAlongSegments(_) => Self::MaxPairsAlongSegments,
+            Stop::WindowBudget(_) => Self::WindowBudget,
+            Stop::WindowPasses(_) => Self::WindowPasses,
+            Stop::NoWindows => Self::NoWindows,
+            Stop::NoProgress => Self::NoProgress,
+        }
+    }
+}
+
+/// The limit that stopped a resolution search, where one did.
 #[must_use]
-pub fn stop_name(stop: Stop) -> (&'static str, Option<usize>) {
+pub fn stop_limit(stop: Stop) -> Option<usize> {
     match stop {
-        Stop::FixedResolution => ("fixed_resolution", None),
-        Stop::Proven => ("proven", None),
-        Stop::LowerBound => ("lower_bound", None),
-        Stop::Patience => ("patience", None),
-        Stop::MaxRounds(n) => ("max_rounds", Some(n)),
-        Stop::MaxNodes(n) => ("max_nodes", Some(n)),
-        Stop::MaxPairsAlongSegments(n) => ("max_pairs_along_segments", Some(n)),
-        Stop::WindowBudget(n) => ("window_budget", usize::try_from(n).ok()),
-        Stop::WindowPasses(n) => ("window_passes", Some(n)),
-        Stop::NoWindows => ("no_windows", None),
-        Stop::NoProgress => ("no_progress", None),
+        Stop::MaxRounds(n)
+        | Stop::MaxNodes(n)
+        | Stop::MaxPairsAlongSegments(n)
+        | Stop::WindowPasses(n) => Some(n),
+        Stop::WindowBudget(n) => usize::try_from(n).ok(),
+        Stop::FixedResolution
+        | Stop::Proven
+        | Stop::LowerBound
+        | Stop::Patience
+        | Stop::NoWindows
+        | Stop::NoProgress => None,
+    }
+}
+
+impl StopFile {
+    /// Its name in files and in reasons.
+    #[must_use]
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::FixedResolution => "fixed_resolution",
+            Self::Proven => "proven",
+            Self::LowerBound => "lower_bound",
+            Self::Patience => "patience",
+            Self::MaxRounds => "max_rounds",
+            Self::MaxNodes => "max_nodes",
+            Self::MaxPairsAlongSegments => "max_pairs_along_segments",
+            Self::WindowBudget => "window_budget",
+            Self::WindowPasses => "window_passes",
+            Self::NoWindows => "no_windows",
+            Self::NoProgress => "no_progress",
+        }
     }
 }
 
@@ -187,8 +252,8 @@ pub struct PlanFile {
     pub points_per_segment: usize,
     /// Sum of take-off speeds, m/s.
     pub total_takeoff_speed: f64,
-    /// "equal" or "paper".
-    pub split: String,
+    /// How edges of several hops along a segment are split.
+    pub split: SplitFile,
     /// [x, z], m.
     pub start: [f64; 2],
     /// [x, z], m.
@@ -201,10 +266,9 @@ pub struct PlanFile {
     /// many has provably the fewest.
     #[serde(default)]
     pub lower_bound_hops: u64,
-    /// "proven" (no hop sequence exists at any resolution) or "resolution" (none found up to
-    /// the finest node set tried); infeasible plans only.
+    /// Which kind of "no" it is (infeasible plans, and plans that miss their min_success).
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub infeasible: Option<String>,
+    pub infeasible: Option<InfeasibleFile>,
     /// For "resolution": the finest node set tried and what stopped the refinement.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub finest: Option<FinestFile>,
@@ -224,9 +288,9 @@ pub struct PlanFile {
     /// The chain the plan was made on (plans made from terrain).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub chain: Option<ChainFile>,
-    /// "fewest_hops", "safest" or "min_success" (plans made with a success model).
+    /// What the plan was made for (plans made with a success model).
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub objective: Option<String>,
+    pub objective: Option<ObjectiveFile>,
     /// The threshold of "min_success".
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub min_success: Option<f64>,
@@ -248,14 +312,51 @@ pub struct FrontierFile {
     pub predicted_success: f64,
 }
 
-/// The name of an objective in files, and its threshold.
-#[must_use]
-pub fn objective_name(o: Objective) -> (&'static str, Option<f64>) {
-    match o {
-        Objective::FewestHops => ("fewest_hops", None),
-        Objective::Safest => ("safest", None),
-        Objective::MinSuccess(p) => ("min_success", Some(p)),
+/// What a plan is made for, as in the file (see [`Objective`]; its threshold is a field of its
+/// own).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ObjectiveFile {
+    /// The fewest hops (the paper's plan).
+    FewestHops,
+    /// The highest predicted mission success.
+    Safest,
+    /// The fewest hops reaching the threshold `min_success`.
+    MinSuccess,
+}
+
+impl From<Objective> for ObjectiveFile {
+    fn from(o: Objective) -> Self {
+        match o {
+            Objective::FewestHops => Self::FewestHops,
+            Objective::Safest => Self::Safest,
+            Objective::MinSuccess(_) => Self::MinSuccess,
+        }
     }
+}
+
+impl ObjectiveFile {
+    /// Its name in files and messages.
+    #[must_use]
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::FewestHops => "fewest_hops",
+            Self::Safest => "safest",
+            Self::MinSuccess => "min_success",
+        }
+    }
+}
+
+/// Which kind of "no" a plan without a path is, as in the file.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum InfeasibleFile {
+    /// No hop sequence exists at any resolution.
+    Proven,
+    /// None found up to the finest node set tried (the plan's `finest`).
+    Resolution,
+    /// Paths exist, but none within the hop budget reaches the min_success asked for.
+    MinSuccess,
 }
 
 /// The readable reason of a plan whose paths all miss their min_success.
@@ -285,11 +386,9 @@ pub struct SliceFile {
     pub start_offset_m: f64,
     /// g's z minus the surface's, m.
     pub goal_offset_m: f64,
-    /// The terrain's own coordinates: "metres" (a projected DEM or a mesh, x east, y north, z
-    /// up, the frame of every 3-D point) or "geographic" (longitude and latitude degrees,
-    /// planned in the plan's `frame`); absent in plans written before it was added.
+    /// The terrain's own coordinates; absent in plans written before it was added.
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub terrain_coordinates: Option<String>,
+    pub terrain_coordinates: Option<TerrainCoordinates>,
     /// s as given, [longitude deg, latitude deg, height m] (geographic terrain only).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub start_geographic: Option<[f64; 3]>,
@@ -298,11 +397,29 @@ pub struct SliceFile {
     pub goal_geographic: Option<[f64; 3]>,
 }
 
+/// The coordinates of a plan's terrain, as in the file.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum TerrainCoordinates {
+    /// A projected DEM or a mesh: x east, y north, z up, m, the frame of every 3-D point.
+    Metres,
+    /// Longitude and latitude degrees: planned in the plan's `frame`.
+    Geographic,
+}
+
+/// The kind of a plan's local frame, as in the file.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub enum FrameKind {
+    /// "local ENU": x east, y north, z up along the sphere's normal at the origin, m.
+    #[serde(rename = "local ENU")]
+    LocalEnu,
+}
+
 /// The local frame of a plan on a geographic DEM.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct FrameFile {
-    /// "local ENU": x east, y north, z up along the sphere's normal at the origin, m.
-    pub kind: String,
+    /// The kind of frame.
+    pub kind: FrameKind,
     /// The origin's longitude, deg.
     pub origin_lon_deg: f64,
     /// The origin's latitude, deg.
@@ -318,7 +435,7 @@ impl FrameFile {
     #[must_use]
     pub fn local_enu(frame: &saltus_terrain::EnuFrame) -> Self {
         Self {
-            kind: "local ENU".to_owned(),
+            kind: FrameKind::LocalEnu,
             origin_lon_deg: frame.origin_lon_rad.to_degrees(),
             origin_lat_deg: frame.origin_lat_rad.to_degrees(),
             origin_height_m: 0.0,
@@ -331,21 +448,52 @@ fn xz(p: Point2) -> [f64; 2] {
     [p.x, p.z]
 }
 
-/// The name of a direction in files.
-#[must_use]
-pub fn direction_name(d: Direction) -> &'static str {
-    match d {
-        Direction::Forward => "forward",
-        Direction::Reverse => "reverse",
+/// The direction of a hop along the chain, as in the file (see [`Direction`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum DirectionFile {
+    /// Toward +x.
+    Forward,
+    /// Toward -x.
+    Reverse,
+}
+
+impl From<Direction> for DirectionFile {
+    fn from(d: Direction) -> Self {
+        match d {
+            Direction::Forward => Self::Forward,
+            Direction::Reverse => Self::Reverse,
+        }
     }
 }
 
-/// The name of a split in files and on the command line.
-#[must_use]
-pub fn split_name(s: Split) -> &'static str {
-    match s {
-        Split::Equal => "equal",
-        Split::Paper => "paper",
+/// How an edge of several hops along a segment is split, as in the file (see [`Split`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum SplitFile {
+    /// N hops of R/N each.
+    Equal,
+    /// N - 1 hops of the longest range, then the remainder (Algorithm 4).
+    Paper,
+}
+
+impl From<Split> for SplitFile {
+    fn from(s: Split) -> Self {
+        match s {
+            Split::Equal => Self::Equal,
+            Split::Paper => Self::Paper,
+        }
+    }
+}
+
+impl SplitFile {
+    /// Its name in files and on the command line.
+    #[must_use]
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Equal => "equal",
+            Self::Paper => "paper",
+        }
     }
 }
 
@@ -365,7 +513,7 @@ impl HopFile {
         Self {
             takeoff: xz(h.takeoff),
             landing: xz(h.landing),
-            direction: direction_name(h.direction).to_owned(),
+            direction: h.direction.into(),
             takeoff_angle_deg: h.takeoff_angle_rad.to_degrees(),
             takeoff_speed: h.takeoff_speed,
             landing_angle_deg: h.landing_angle_rad.to_degrees(),
@@ -440,8 +588,8 @@ pub fn reason(u: &Unreachable) -> String {
             )
         }
         Infeasibility::Resolution { points_per_segment, nodes, stopped_by } => {
-            let (name, limit) = stop_name(stopped_by);
-            let limit = limit.map_or_else(String::new, |l| format!(" ({l})"));
+            let name = StopFile::from(stopped_by).name();
+            let limit = stop_limit(stopped_by).map_or_else(String::new, |l| format!(" ({l})"));
             format!(
                 "no constrained hopping path found up to the finest node set tried, {nodes} nodes \
                  ({points_per_segment} points per segment and the windows found), stopped by \
@@ -457,18 +605,17 @@ impl PlanFile {
     pub fn from_plan(plan: &Plan) -> Self {
         let (infeasible, finest) = match &plan.outcome {
             Outcome::Feasible(_) => (None, None),
-            Outcome::Unsafe(_) => (Some("min_success".to_owned()), None),
+            Outcome::Unsafe(_) => (Some(InfeasibleFile::MinSuccess), None),
             Outcome::Infeasible(u) => match u.why {
-                Infeasibility::Proven(_) => (Some("proven".to_owned()), None),
+                Infeasibility::Proven(_) => (Some(InfeasibleFile::Proven), None),
                 Infeasibility::Resolution { points_per_segment, nodes, stopped_by } => {
-                    let (name, limit) = stop_name(stopped_by);
                     let finest = FinestFile {
                         points_per_segment,
                         nodes,
-                        stopped_by: name.to_owned(),
-                        limit,
+                        stopped_by: stopped_by.into(),
+                        limit: stop_limit(stopped_by),
                     };
-                    (Some("resolution".to_owned()), Some(finest))
+                    (Some(InfeasibleFile::Resolution), Some(finest))
                 }
             },
         };
@@ -491,7 +638,7 @@ impl PlanFile {
             hop_count: plan.hops().len(),
             points_per_segment: plan.points_per_segment,
             total_takeoff_speed: plan.total_takeoff_speed(),
-            split: split_name(plan.split).to_owned(),
+            split: plan.split.into(),
             start: xz(plan.start),
             goal: xz(plan.goal),
             hops: plan.hops().iter().map(HopFile::from_hop).collect(),
@@ -516,8 +663,11 @@ impl PlanFile {
             frame: None,
             slice: None,
             chain: None,
-            objective: plan.risk.as_ref().map(|r| objective_name(r.objective).0.to_owned()),
-            min_success: plan.risk.as_ref().and_then(|r| objective_name(r.objective).1),
+            objective: plan.risk.as_ref().map(|r| r.objective.into()),
+            min_success: plan.risk.as_ref().and_then(|r| match r.objective {
+                Objective::MinSuccess(p) => Some(p),
+                Objective::FewestHops | Objective::Safest => None,
+            }),
             predicted_success: plan.risk.as_ref().map(|r| r.predicted_success),
             frontier: plan.risk.as_ref().filter(|r| !r.frontier.is_empty()).map(|r| {
                 r.frontier

@@ -21,21 +21,22 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::plan::{HopFile, RoundFile};
+use crate::plan::{HopFile, ObjectiveFile, RoundFile};
+use crate::scenario::Routing;
 
 /// The route file.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct RouteFile {
-    /// "waypoints".
-    pub routing: String,
+    /// How the mission was routed: [`Routing::Waypoints`].
+    pub routing: Routing,
     /// Whether a route was found.
     pub feasible: bool,
     /// Hops of the whole route (0 when none).
     pub hop_count: usize,
     /// Sum of its take-off speeds, m/s.
     pub total_takeoff_speed: f64,
-    /// "fewest_hops".
-    pub objective: String,
+    /// What the route was searched for: [`ObjectiveFile::FewestHops`].
+    pub objective: ObjectiveFile,
     /// Hops any route needs at least: the s-g distance over the longest reach of any hop.
     pub lower_bound_hops: u64,
     /// The legs, in order.
@@ -44,9 +45,9 @@ pub struct RouteFile {
     pub hops: Vec<HopFile>,
     /// What was searched.
     pub search: RouteSearchFile,
-    /// "not_found" or "budget" (routes not found only).
+    /// Why no route was found (routes not found only).
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub infeasible: Option<String>,
+    pub infeasible: Option<RouteInfeasible>,
     /// What was searched and why it stopped (routes not found only).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub reason: Option<String>,
@@ -105,6 +106,30 @@ pub struct CorridorFile {
     pub nodes: usize,
     /// Legs solved in it, not counting those known from a narrower one.
     pub legs_solved: usize,
-    /// "found", "no_route", "leg_budget" or "node_budget".
-    pub ended: String,
+    /// How its search ended.
+    pub ended: CorridorEnd,
+}
+
+/// Why no route was found, as in the file.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum RouteInfeasible {
+    /// Every corridor was searched.
+    NotFound,
+    /// A budget was spent first.
+    Budget,
+}
+
+/// How one corridor's search ended.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum CorridorEnd {
+    /// A route with the fewest hops through its nodes.
+    Found,
+    /// Every leg that could lie on a route was solved: none through its nodes.
+    NoRoute,
+    /// The leg budget ran out.
+    LegBudget,
+    /// Its lattice holds more nodes than the budget allows: not searched.
+    NodeBudget,
 }

@@ -105,8 +105,9 @@ pub struct ScenarioFile {
     pub waypoints: Option<WaypointsFile>,
 }
 
-/// How a mission is routed from s to g.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+/// How a mission is routed from s to g; in JSON files by its [`name`](Self::name).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
 pub enum Routing {
     /// Along the vertical plane through s and g only (the paper's method).
     #[default]

@@ -31,7 +31,7 @@ pub fn plan_table(plan: &Plan) -> String {
         plan.lower_bound_hops,
         plan.total_takeoff_speed(),
         plan.points_per_segment,
-        crate::plan::split_name(plan.split),
+        crate::plan::SplitFile::from(plan.split).name(),
     );
     let _ = writeln!(
         out,
@@ -63,7 +63,7 @@ pub fn plan_table(plan: &Plan) -> String {
         );
     }
     if let Some(r) = &plan.risk {
-        let (name, _) = crate::plan::objective_name(r.objective);
+        let name = crate::plan::ObjectiveFile::from(r.objective).name();
         let _ = writeln!(
             out,
             "objective {name}: predicted mission success {:.1} %",

@@ -123,7 +123,7 @@ pub fn replay_svgs(
         .file()
         .closed_loops
         .iter()
-        .filter_map(|e| e.hops.map(|h| (e.planner, e.success_rate, e.wilson95, h.median)))
+        .filter_map(|e| e.hops.map(|h| (e.planner.name(), e.success_rate, e.wilson95, h.median)))
         .collect();
     let frontier = plan.risk.as_ref().map_or(&[][..], |r| &r.frontier[..]);
     [

@@ -30,7 +30,7 @@ use saltus_chta::risk::{Objective, RiskOptions};
 use saltus_chta::{Options, Outcome, Plan, PlanError, Resolution};
 use saltus_collision::{CheckError, TerrainCheck, TerrainCheckTolerances};
 use saltus_format::chain::ChainFile;
-use saltus_format::plan::{FrameFile, PlanFile, SliceFile};
+use saltus_format::plan::{FrameFile, ObjectiveFile, PlanFile, SliceFile, TerrainCoordinates};
 use saltus_format::scenario::Scenario;
 use saltus_geom::Chain;
 use saltus_lift::{Hop3d, lift};
@@ -733,7 +733,11 @@ pub fn plan_file(
         length_m: cut.length_m,
         start_offset_m: cut.start_offset_m,
         goal_offset_m: cut.goal_offset_m,
-        terrain_coordinates: Some(if geo.is_some() { "geographic" } else { "metres" }.to_owned()),
+        terrain_coordinates: Some(if geo.is_some() {
+            TerrainCoordinates::Geographic
+        } else {
+            TerrainCoordinates::Metres
+        }),
         start_geographic: geo.map(|g| g.start_geographic),
         goal_geographic: geo.map(|g| g.goal_geographic),
     });
@@ -758,14 +762,20 @@ pub enum Planner {
 }
 
 impl Planner {
+    /// Its objective as montecarlo.json and plan files name it (its threshold aside).
+    #[must_use]
+    pub fn objective_file(self) -> ObjectiveFile {
+        match self {
+            Self::FewestHops => ObjectiveFile::FewestHops,
+            Self::Safest => ObjectiveFile::Safest,
+            Self::MinSuccess(_) => ObjectiveFile::MinSuccess,
+        }
+    }
+
     /// Its name in montecarlo.json.
     #[must_use]
     pub fn name(self) -> &'static str {
-        match self {
-            Self::FewestHops => "fewest_hops",
-            Self::Safest => "safest",
-            Self::MinSuccess(_) => "min_success",
-        }
+        self.objective_file().name()
     }
 
     /// The objective its plans are made for; `None` for the paper's plan (no success model).

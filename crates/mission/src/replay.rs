@@ -12,7 +12,7 @@
 //! let plan = mission.plan(false)?;
 //! let done = replay(&mission, &plan, &Request { seed: Some(7), runs: Some(50) }, &())?;
 //! for entry in done.file().closed_loops {
-//!     println!("{}: {:.1} %", entry.planner, 100.0 * entry.success_rate);
+//!     println!("{}: {:.1} %", entry.planner.name(), 100.0 * entry.success_rate);
 //! }
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
@@ -272,8 +272,8 @@ pub struct RobustEntry<'a> {
 /// One closed loop of `closed_loops`, as montecarlo.json holds it.
 #[derive(Serialize)]
 pub struct ClosedLoopEntry<'a> {
-    /// "fewest_hops", "safest" or "min_success".
-    pub planner: &'static str,
+    /// fewest_hops, safest or min_success.
+    pub planner: saltus_format::plan::ObjectiveFile,
     /// The threshold of `min_success`.
     pub min_success: Option<f64>,
     /// Runs flown.
@@ -351,8 +351,8 @@ impl Replay {
         );
         for e in &file.closed_loops {
             let name = match e.min_success {
-                Some(p) => format!("{} {p}", e.planner),
-                None => e.planner.to_owned(),
+                Some(p) => format!("{} {p}", e.planner.name()),
+                None => e.planner.name().to_owned(),
             };
             let failures: Vec<String> =
                 e.failures.iter().map(|(k, n)| format!("{k} {n}")).collect();
@@ -435,7 +435,7 @@ impl PlannerLoop {
             _ => None,
         };
         ClosedLoopEntry {
-            planner: self.planner.name(),
+            planner: self.planner.objective_file(),
             min_success,
             runs,
             success_rate: c.success_rate,

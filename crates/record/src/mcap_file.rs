@@ -181,7 +181,7 @@ impl Outbox {
 #[derive(Serialize)]
 struct Landing {
     error_m: f64,
-    failure: Option<String>,
+    failure: Option<saltus_montecarlo::Failure>,
     hop: usize,
     point_m: Vector3,
     run: usize,
@@ -418,7 +418,7 @@ fn push_hop_landings(
     for t in r.open_loop.contacts.get(i).into_iter().flatten() {
         let landing = Landing {
             error_m: t.error_m,
-            failure: t.failure.map(|f| f.to_string()),
+            failure: t.failure,
             hop,
             point_m: vec3(crate::scene::shift(t.point, s.origin)),
             run: t.run,

@@ -33,15 +33,16 @@ use std::collections::{HashMap, HashSet};
 
 use saltus_chta::risk::Objective;
 use saltus_chta::{Plan, PlanError, Resolution};
-use saltus_format::plan::{HopFile, RoundFile};
-use saltus_format::route::{CorridorFile, LegFile, RouteFile, RouteSearchFile};
-use saltus_format::scenario::{Scenario, WaypointsFile};
+use saltus_format::plan::{HopFile, ObjectiveFile, RoundFile};
+use saltus_format::route::{CorridorFile, LegFile, RouteFile, RouteInfeasible, RouteSearchFile};
+use saltus_format::scenario::{Routing, Scenario, WaypointsFile};
 use saltus_geom::Chain;
 use saltus_mission::{MissionError, plan_checked, slice_and_chain};
 use saltus_slice::Slice;
 use saltus_terrain::{Dem, DemWindow, Extent, LoadOptions, Terrain};
 
 pub use lattice::NodeKey;
+pub use saltus_format::route::CorridorEnd;
 pub use search::Cost;
 use search::{Ended, Graph};
 
@@ -163,32 +164,6 @@ pub struct Corridor {
     pub ended: CorridorEnd,
 }
 
-/// How one corridor's search ended.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum CorridorEnd {
-    /// A route with the fewest hops through its nodes.
-    Found,
-    /// Every leg that could lie on a route was solved: none through its nodes.
-    NoRoute,
-    /// The leg budget ran out.
-    LegBudget,
-    /// Its lattice holds more nodes than the budget allows: not searched.
-    NodeBudget,
-}
-
-impl CorridorEnd {
-    /// The name in files.
-    #[must_use]
-    pub fn name(self) -> &'static str {
-        match self {
-            Self::Found => "found",
-            Self::NoRoute => "no_route",
-            Self::LegBudget => "leg_budget",
-            Self::NodeBudget => "node_budget",
-        }
-    }
-}
-
 /// How the route search went, whatever it found.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Report {
@@ -284,8 +259,7 @@ fn horizontal_m(a: [f64; 3], b: [f64; 3]) -> f64 {
 /// [`RouteError`].
 pub fn plan_on(scenario: &Scenario, terrain: &Terrain) -> Result<Route, RouteError> {
     if !matches!(scenario.objective, Objective::FewestHops) {
-        let (name, _) = saltus_format::plan::objective_name(scenario.objective);
-        return Err(RouteError::Objective(name));
+        return Err(RouteError::Objective(ObjectiveFile::from(scenario.objective).name()));
     }
     let (s, g) = (scenario.start, scenario.goal);
     let length_m = horizontal_m(s, g);
@@ -573,11 +547,11 @@ impl Route {
         let feasible = matches!(self.outcome, Outcome::Found(_));
         let last_end = r.corridors.last().map(|c| c.ended);
         RouteFile {
-            routing: "waypoints".to_owned(),
+            routing: Routing::Waypoints,
             feasible,
             hop_count: hops.len(),
             total_takeoff_speed: hops.iter().map(|h| h.takeoff_speed).sum(),
-            objective: "fewest_hops".to_owned(),
+            objective: ObjectiveFile::FewestHops,
             lower_bound_hops: r.lower_bound_hops,
             legs,
             hops,
@@ -597,16 +571,13 @@ impl Route {
                         half_width_m: c.half_width_m,
                         nodes: c.nodes,
                         legs_solved: c.legs_solved,
-                        ended: c.ended.name().to_owned(),
+                        ended: c.ended,
                     })
                     .collect(),
             },
-            infeasible: (!feasible).then(|| {
-                match last_end {
-                    Some(CorridorEnd::LegBudget | CorridorEnd::NodeBudget) => "budget",
-                    _ => "not_found",
-                }
-                .to_owned()
+            infeasible: (!feasible).then_some(match last_end {
+                Some(CorridorEnd::LegBudget | CorridorEnd::NodeBudget) => RouteInfeasible::Budget,
+                _ => RouteInfeasible::NotFound,
             }),
             reason: (!feasible).then(|| self.not_found_reason()),
         }
