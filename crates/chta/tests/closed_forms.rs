@@ -229,6 +229,14 @@ proptest! {
                 let each = Point2::new(r * beta.cos(), r * beta.sin());
                 prop_assert!(direct(seg.takeoff_angle_rad(), each, &lim, &lim, g, 0.0, &[], -1e-7).is_some(), "an equal hop at theta* is not feasible");
             }
+            // More hops than an edge may take: no scanned angle needs fewer.
+            Err(Infeasible::TooManyHops { hops }) => {
+                let hops = hops as f64;
+                prop_assert!(hops > f64::from(tol.max_hops_per_edge), "{hops} hops refused as too many");
+                for &h in &scan {
+                    prop_assert!(h >= hops - 1e-9 * hops, "a scanned angle needs {h} hops, fewer than {hops}");
+                }
+            }
             Err(why) => prop_assert!(scan.is_empty(), "infeasible ({why:?}) but {} scanned angles fly", scan.len()),
         }
     }
