@@ -3,7 +3,7 @@
 
 use std::collections::BTreeSet;
 
-use crate::util::Dir;
+use crate::util::{Dir, Run, says};
 
 /// A manifest of `count` generated missions and two explicit ones on the demo terrain.
 pub(crate) fn manifest(dir: &Dir, count: usize) {
@@ -44,15 +44,21 @@ fn lines(dir: &Dir, name: &str) -> Vec<serde_json::Value> {
         .collect()
 }
 
-fn ids(lines: &[serde_json::Value]) -> Vec<String> {
-    lines.iter().map(|l| l["id"].as_str().unwrap().to_owned()).collect()
+/// `saltus batch m.toml --out <out>` with `options`, which must succeed.
+fn batch_run(dir: &Dir, out: &str, options: &[&str]) -> Run {
+    let run = dir.run(&[&["batch", "m.toml", "--out", out][..], options].concat());
+    assert_eq!(run.code, 0, "{}", run.stderr);
+    run
 }
 
-/// Asserts that the run's standard error says every one of `texts`.
-fn says(run: &crate::util::Run, texts: &[&str]) {
-    for t in texts {
-        assert!(run.stderr.contains(t), "expected {t:?} in:\n{}", run.stderr);
-    }
+/// The lines of [`batch_run`].
+fn batch(dir: &Dir, out: &str, options: &[&str]) -> Vec<serde_json::Value> {
+    batch_run(dir, out, options);
+    lines(dir, out)
+}
+
+fn ids(lines: &[serde_json::Value]) -> Vec<String> {
+    lines.iter().map(|l| l["id"].as_str().unwrap().to_owned()).collect()
 }
 
 /// A sort key of an id in natural order: runs of digits as numbers.
@@ -74,8 +80,7 @@ fn natural(id: &str) -> Vec<(String, u64)> {
 fn every_mission_is_one_line_and_bad_ones_say_why() {
     let dir = Dir::new();
     manifest(&dir, 30);
-    let run = dir.run(&["batch", "m.toml", "--out", "r.jsonl", "--jobs", "2"]);
-    assert_eq!(run.code, 0, "{}", run.stderr);
+    let run = batch_run(&dir, "r.jsonl", &["--jobs", "2"]);
     let all = lines(&dir, "r.jsonl");
     assert_eq!(all.len(), 32);
     let unique: BTreeSet<String> = ids(&all).into_iter().collect();
@@ -121,9 +126,7 @@ fn resume_skips_what_is_done_and_cuts_a_torn_line() {
     // Keep 7 whole lines and half of the 8th, as a kill mid-write would.
     let cut: usize = full.lines().take(7).map(|l| l.len() + 1).sum::<usize>() + 40;
     std::fs::write(dir.file("part.jsonl"), &full[..cut]).unwrap();
-    let run = dir.run(&["batch", "m.toml", "--out", "part.jsonl", "--resume"]);
-    assert_eq!(run.code, 0, "{}", run.stderr);
-    let got = ids(&lines(&dir, "part.jsonl"));
+    let got = ids(&batch(&dir, "part.jsonl", &["--resume"]));
     let want: BTreeSet<String> = ids(&lines(&dir, "full.jsonl")).into_iter().collect();
     assert_eq!(got.len(), want.len(), "every mission exactly once");
     assert_eq!(got.into_iter().collect::<BTreeSet<_>>(), want);
@@ -151,9 +154,7 @@ fn a_kill_at_any_moment_then_resume_gives_every_mission_once() {
         if !before.is_empty() && before.lines().count() < 402 {
             partial += 1;
         }
-        let run = dir.run(&["batch", "m.toml", "--out", &out, "--resume"]);
-        assert_eq!(run.code, 0, "{}", run.stderr);
-        let got = ids(&lines(&dir, &out));
+        let got = ids(&batch(&dir, &out, &["--resume"]));
         let unique: BTreeSet<String> = got.iter().cloned().collect();
         assert_eq!((got.len(), unique.len()), (402, 402), "after a kill at {delay_ms} ms");
     }
@@ -288,9 +289,7 @@ fn a_bad_manifest_stops_at_once_naming_the_key() {
 fn montecarlo_when_asked_replays_every_feasible_mission() {
     let dir = Dir::new();
     manifest(&dir, 3);
-    let run = dir.run(&["batch", "m.toml", "--out", "mc.jsonl", "--montecarlo", "2"]);
-    assert_eq!(run.code, 0, "{}", run.stderr);
-    let all = lines(&dir, "mc.jsonl");
+    let all = batch(&dir, "mc.jsonl", &["--montecarlo", "2"]);
     let mut replayed = 0;
     for l in &all {
         if l["status"] == "feasible" {
@@ -319,8 +318,7 @@ fn the_shard_count_belongs_to_the_batch() {
     let dir = Dir::new();
     manifest(&dir, 10);
     // The output's folder is made; the log says the shard, its missions and how to resume it.
-    let run = dir.run(&["batch", "m.toml", "--out", "res/deep/s0.jsonl", "--shard", "0/3"]);
-    assert_eq!(run.code, 0, "{}", run.stderr);
+    let run = batch_run(&dir, "res/deep/s0.jsonl", &["--shard", "0/3"]);
     says(
         &run,
         &[
@@ -452,11 +450,9 @@ fn corridors_give_the_lines_of_a_whole_load_to_the_bit() {
     );
     let mut runs = Vec::new();
     for (out, extra) in [("whole.jsonl", None), ("corridors.jsonl", Some("--corridors"))] {
-        let mut args = vec!["batch", "m.toml", "--out", out, "--montecarlo", "20"];
-        args.extend(extra);
-        let run = dir.run(&args);
-        assert_eq!(run.code, 0, "{}", run.stderr);
-        let mut l = lines(&dir, out);
+        let mut options = vec!["--montecarlo", "20"];
+        options.extend(extra);
+        let mut l = batch(&dir, out, &options);
         l.sort_by_key(|l| natural(l["id"].as_str().unwrap()));
         for line in &mut l {
             line.as_object_mut().unwrap().remove("time_s");

@@ -1,6 +1,6 @@
 //! `saltus chta`.
 
-use crate::util::Dir;
+use crate::util::{Dir, says};
 
 /// 76 m of flat ground with the Mars limits of the paper.
 const FLAT: &str = r#"{"gravity": 3.711, "clearance": 0.05,
@@ -158,11 +158,7 @@ fn vertices_closer_than_the_tolerance_are_refused() {
     dir.write("wall.json", wall);
     let run = dir.run(&["chta", "wall.json"]);
     assert_eq!(run.code, 2, "{}", run.stderr);
-    assert!(
-        run.stderr.contains("vertices 1 and 2") && run.stderr.contains("wall.json"),
-        "{}",
-        run.stderr
-    );
+    says(&run, &["vertices 1 and 2", "wall.json"]);
 }
 
 /// A chain whose limits differ along it: a fast take-off at s, a slow landing bound there, and

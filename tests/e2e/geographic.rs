@@ -73,6 +73,15 @@ fn mars_geo(dir: &Dir) {
     std::fs::write(tif, geographic_tiff(&[2057, 34736, 1, 0], &[R])).unwrap();
 }
 
+/// [`mars_geo`] in `dir`, and a scenario `name` on `terrain` from s to g, 30 m east and 25 m
+/// north in the DEM's own coordinates: s and g.
+fn mars_geo_mission(dir: &Dir, name: &str, terrain: &str) -> ([f64; 3], [f64; 3]) {
+    mars_geo(dir);
+    let (s, g) = (on_dem(100.25, 150.5), on_dem(130.25, 125.5));
+    dir.write(name, &scenario(terrain, s, g, ""));
+    (s, g)
+}
+
 /// A point of the DEM, [lon deg, lat deg, h m], at (column, row) fractions of samples.
 fn on_dem(c: f64, r: f64) -> [f64; 3] {
     let (lon, lat) = (LON0 + c * step(), LAT0 - r * step());
@@ -110,10 +119,7 @@ fn arc_on_m(a: [f64; 3], b: [f64; 3], radius_m: f64) -> f64 {
 #[test]
 fn a_mission_on_a_geographic_geotiff_is_planned_in_a_local_enu_frame() {
     let dir = Dir::new();
-    mars_geo(&dir);
-    // 30 m east and 25 m north, in the DEM's own coordinates.
-    let (s, g) = (on_dem(100.25, 150.5), on_dem(130.25, 125.5));
-    dir.write("geo.toml", &scenario("mars-geo.tif", s, g, ""));
+    let (s, g) = mars_geo_mission(&dir, "geo.toml", "mars-geo.tif");
     let run = dir.run(&["plan", "geo.toml", "--json"]);
     assert_eq!(run.code, 0, "{}", run.stderr);
     let plan = run.json();
@@ -223,9 +229,7 @@ fn result_lines(dir: &Dir, name: &str) -> Vec<Value> {
 #[test]
 fn a_batch_on_a_geographic_geotiff_gives_each_mission_the_plan_of_saltus_plan() {
     let dir = Dir::new();
-    mars_geo(&dir);
-    let (s, g) = (on_dem(100.25, 150.5), on_dem(130.25, 125.5));
-    dir.write("defaults.toml", &scenario("unused.tif", s, g, ""));
+    let (s, g) = mars_geo_mission(&dir, "defaults.toml", "unused.tif");
     let point = |p: [f64; 3]| format!("[{:?}, {:?}, {:?}]", p[0], p[1], p[2]);
     dir.write(
         "m.toml",

@@ -19,6 +19,15 @@ fn chta(name: &str, extra: &[&str]) -> Run {
     dir.run(&args)
 }
 
+/// The JSON answer of `saltus <args>`, which must be infeasible (exit 1) for the reason `why`.
+fn infeasible(dir: &Dir, args: &[&str], why: &str) -> serde_json::Value {
+    let run = dir.run(args);
+    assert_eq!(run.code, 1, "{}", run.stderr);
+    let plan = run.json();
+    assert_eq!(plan["infeasible"], why, "{plan}");
+    plan
+}
+
 #[test]
 fn a_path_through_a_window_of_a_few_centimetres_is_found() {
     // The only way on is one hop from a 3.7 cm window of take-off points on a 20 m segment:
@@ -122,10 +131,7 @@ fn an_unreachable_goal_says_whether_the_no_is_proven() {
    {"forward": {"takeoff_deg": [30, 80], "max_takeoff_speed": 10, "landing_deg": [-80, -30], "max_landing_speed": 10}}],
  "start": [0, 0], "goal": [70, 0]}"#,
     );
-    let run = dir.run(&["chta", "gap.json", "--json"]);
-    assert_eq!(run.code, 1, "{}", run.stderr);
-    let plan = run.json();
-    assert_eq!(plan["infeasible"], "proven", "{plan}");
+    let plan = infeasible(&dir, &["chta", "gap.json", "--json"], "proven");
     assert!(plan["reason"].as_str().unwrap().contains("wider than the longest reach"), "{plan}");
 
     // A speed bound too low for a 1 m step: not provable by the simple proofs, so the answer
@@ -140,10 +146,7 @@ fn an_unreachable_goal_says_whether_the_no_is_proven() {
    {"forward": {"takeoff_deg": [30, 80], "max_takeoff_speed": 3, "landing_deg": [-80, -30], "max_landing_speed": 3}}],
  "start": [0, 0], "goal": [10, 3]}"#,
     );
-    let run = dir.run(&["chta", "step.json", "--json"]);
-    assert_eq!(run.code, 1, "{}", run.stderr);
-    let plan = run.json();
-    assert_eq!(plan["infeasible"], "resolution", "{plan}");
+    let plan = infeasible(&dir, &["chta", "step.json", "--json"], "resolution");
     assert!(plan["finest"]["nodes"].as_u64().unwrap() > 4, "{plan}");
     assert!(plan["finest"]["stopped_by"].is_string(), "{plan}");
     let run = dir.run(&["chta", "step.json"]);
@@ -162,10 +165,7 @@ fn a_window_pass_out_of_its_budget_says_so() {
     .unwrap();
     let dir = Dir::new();
     dir.write("s.toml", &kept.replace("@ROOT@", root));
-    let run = dir.run(&["plan", "s.toml", "--json"]);
-    assert_eq!(run.code, 1, "{}", run.stderr);
-    let plan = run.json();
-    assert_eq!(plan["infeasible"], "resolution", "{plan}");
+    let plan = infeasible(&dir, &["plan", "s.toml", "--json"], "resolution");
     assert_eq!(plan["finest"]["stopped_by"], "window_budget", "{plan}");
     let rounds = plan["resolution"].as_array().unwrap();
     // The last round is the window pass; the one before it, the finest uniform round.

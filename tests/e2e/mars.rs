@@ -1,6 +1,6 @@
 //! The paper's Mars scenario on the shipped tile: 4 hops, each through both checks.
 
-use crate::util::Dir;
+use crate::util::{Dir, says};
 
 #[test]
 fn the_mars_scenario_takes_four_hops() {
@@ -147,11 +147,7 @@ fn the_montecarlo_table_sets_the_replay() {
     dir.write("bad.toml", &format!("{base}\n[montecarlo]\nstep_s = 0.0\n"));
     let run = dir.run(&["run", "bad.toml"]);
     assert_eq!(run.code, 2);
-    assert!(
-        run.stderr.contains("montecarlo.step_s") && run.stderr.contains("bad.toml"),
-        "{}",
-        run.stderr
-    );
+    says(&run, &["montecarlo.step_s", "bad.toml"]);
 }
 
 /// configs/example.toml, every key of a scenario spelt out (docs/reference/scenario.md shows

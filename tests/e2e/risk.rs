@@ -1,7 +1,7 @@
 //! Risk-aware planning through the CLI on the Mars scenario: the objectives, the frontier, the
 //! scenario keys and their errors, and the success model's prediction against the closed loop.
 
-use crate::util::Dir;
+use crate::util::{Dir, Run};
 
 /// configs/mars.toml with the tile's absolute path and `extra` after the top-level keys.
 fn mars(dir: &Dir, name: &str, extra: &str) -> String {
@@ -15,6 +15,16 @@ fn mars(dir: &Dir, name: &str, extra: &str) -> String {
     let file = format!("{name}.toml");
     dir.write(&file, &text);
     file
+}
+
+/// `saltus run <file> --out o --runs <runs> --no-recordings`, which must succeed: the run and
+/// its `o/montecarlo.json`.
+fn closed_loops(dir: &Dir, file: &str, runs: &str) -> (Run, serde_json::Value) {
+    let run = dir.run(&["run", file, "--out", "o", "--runs", runs, "--no-recordings"]);
+    assert_eq!(run.code, 0, "{}", run.stderr);
+    let mc = serde_json::from_slice(&std::fs::read(dir.file("o").join("montecarlo.json")).unwrap())
+        .unwrap();
+    (run, mc)
 }
 
 fn product(plan: &serde_json::Value) -> f64 {
@@ -113,11 +123,7 @@ fn bad_objectives_name_their_key() {
 fn the_risk_aware_closed_loops_reach_the_goal_as_predicted() {
     let dir = Dir::new();
     let scenario = mars(&dir, "loops", "");
-    let run = dir.run(&["run", &scenario, "--out", "o", "--runs", "200", "--no-recordings"]);
-    assert_eq!(run.code, 0, "{}", run.stderr);
-    let mc: serde_json::Value =
-        serde_json::from_slice(&std::fs::read(dir.file("o").join("montecarlo.json")).unwrap())
-            .unwrap();
+    let (run, mc) = closed_loops(&dir, &scenario, "200");
     let loops = mc["closed_loops"].as_array().unwrap();
     let rate = |i: usize| loops[i]["success_rate"].as_f64().unwrap();
     let predicted = |i: usize| loops[i]["predicted_success"].as_f64().unwrap();
@@ -139,8 +145,7 @@ fn the_risk_aware_closed_loops_reach_the_goal_as_predicted() {
 fn figure_text_is_escaped() {
     let dir = Dir::new();
     let file = mars(&dir, "amp", "");
-    let text = std::fs::read_to_string(dir.file(&file)).unwrap();
-    dir.write(&file, &text.replace("name = \"mars\"", "name = \"a & <b>\""));
+    dir.edit(&file, |text| text.replace("name = \"mars\"", "name = \"a & <b>\""));
     let run = dir.run(&["plan", &file, "--svg", "p.svg"]);
     assert_eq!(run.code, 0, "{}", run.stderr);
     let svg = std::fs::read_to_string(dir.file("p.svg")).unwrap();
@@ -157,13 +162,8 @@ fn figure_text_is_escaped() {
 fn without_noise_every_closed_loop_reaches_the_goal() {
     let dir = Dir::new();
     let file = mars(&dir, "quiet", "");
-    let text = std::fs::read_to_string(dir.file(&file)).unwrap();
-    dir.write(&file, &format!("{text}\n[montecarlo]\nprocess_noise = 0.0\ndrift_variance = [0.0, 0.0, 0.0]\ndrift_samples = 1\n"));
-    let run = dir.run(&["run", &file, "--out", "o", "--runs", "2", "--no-recordings"]);
-    assert_eq!(run.code, 0, "{}", run.stderr);
-    let mc: serde_json::Value =
-        serde_json::from_slice(&std::fs::read(dir.file("o").join("montecarlo.json")).unwrap())
-            .unwrap();
+    dir.edit(&file, |text| format!("{text}\n[montecarlo]\nprocess_noise = 0.0\ndrift_variance = [0.0, 0.0, 0.0]\ndrift_samples = 1\n"));
+    let (_, mc) = closed_loops(&dir, &file, "2");
     let loops = mc["closed_loops"].as_array().unwrap();
     for l in loops {
         let (observed, predicted) =

@@ -2,7 +2,7 @@
 //! margin that cannot silently empty a cone, scenario names that stay inside `out/`, and
 //! outputs that cannot be written reported as such (exit 4).
 
-use crate::util::{Dir, Run};
+use crate::util::{Dir, Run, says};
 
 const MTL: &str = "newmtl rock\nKd 0.5 0.5 0.5\nnewmtl sand\nKd 0.9 0.8 0.5\n";
 const OBJ: &str = "mtllib ground.mtl\nv 0 -5 0\nv 10 -5 0\nv 10 5 0\nv 0 5 0\nv 20 -5 0\nv 20 5 0\n\
@@ -177,8 +177,9 @@ fn a_robust_margin_that_empties_a_cone_is_an_error() {
     let dir = Dir::new();
     // Only the speed margin given: the cone margin is the default 5 deg, too wide for 8 deg.
     let narrow = demo(&dir, "[montecarlo]\nrobust_speed_margin = 0.05\n", "narrow");
-    let text = std::fs::read_to_string(dir.file(&narrow)).unwrap();
-    dir.write(&narrow, &text.replace("takeoff_deg = [60.0, 90.0]", "takeoff_deg = [60.0, 68.0]"));
+    dir.edit(&narrow, |text| {
+        text.replace("takeoff_deg = [60.0, 90.0]", "takeoff_deg = [60.0, 68.0]")
+    });
     let run = dir.run(&["run", &narrow, "--out", "o", "--runs", "1"]);
     assert_eq!(run.code, 2, "{}", run.stderr);
     for want in ["montecarlo.robust_cone_margin_deg", "(the default)", "rules.forward.takeoff_deg"]
@@ -189,11 +190,7 @@ fn a_robust_margin_that_empties_a_cone_is_an_error() {
     let wide = demo(&dir, "[montecarlo]\nrobust_cone_margin_deg = 16.0\n", "wide");
     let run = dir.run(&["run", &wide, "--out", "w", "--runs", "1"]);
     assert_eq!(run.code, 2, "{}", run.stderr);
-    assert!(
-        run.stderr.contains("robust_cone_margin_deg = 16") && run.stderr.contains("wide.toml"),
-        "{}",
-        run.stderr
-    );
+    says(&run, &["robust_cone_margin_deg = 16", "wide.toml"]);
 }
 
 /// `name` names the folder `out/<name>/`: a path is refused.
@@ -202,8 +199,7 @@ fn a_scenario_name_that_is_a_path_is_refused() {
     let dir = Dir::new();
     for bad in ["../../x", "a/b", "..", ""] {
         let file = demo(&dir, "", "named");
-        let text = std::fs::read_to_string(dir.file(&file)).unwrap();
-        dir.write(&file, &text.replace("name = \"demo\"", &format!("name = {bad:?}")));
+        dir.edit(&file, |text| text.replace("name = \"demo\"", &format!("name = {bad:?}")));
         let run = dir.run(&["run", &file, "--runs", "1"]);
         assert_eq!(run.code, 2, "{bad:?}: {}", run.stderr);
         assert!(run.stderr.contains("name:"), "{bad:?}: {}", run.stderr);

@@ -435,19 +435,7 @@ fn sand_that_no_hop_may_land_on_is_jumped_over() {
     assert!(!xs.iter().any(|&x| in_sand(x)), "a hop lands on the sand: {xs:?}");
 
     // The chain carries the sand's limit on its segment only, both ways.
-    let run = dir.run(&[
-        "slice",
-        "--terrain",
-        "ground.obj",
-        "--config",
-        "soft.toml",
-        "--start",
-        "2,5,0",
-        "--goal",
-        "38,5,0",
-        "--out",
-        "chain.json",
-    ]);
+    let run = slice_flat(&dir, "ground.obj", &["--config", "soft.toml"]);
     assert_eq!(run.code, 0, "{}", run.stderr);
     let chain = read_json(&dir.write("probe", "").with_file_name("chain.json"));
     let us: Vec<f64> = chain["vertices"].as_array().unwrap().iter().map(|v| num(&v[0])).collect();
@@ -481,17 +469,7 @@ fn a_rule_for_a_material_the_terrain_lacks_is_refused() {
 fn an_obj_whose_material_library_is_missing_is_refused() {
     let dir = Dir::new();
     dir.write("ground.obj", &MATERIALS_OBJ.replace("ground.mtl", "absent.mtl"));
-    let run = dir.run(&[
-        "slice",
-        "--terrain",
-        "ground.obj",
-        "--start",
-        "2,5,0",
-        "--goal",
-        "38,5,0",
-        "--out",
-        "chain.json",
-    ]);
+    let run = slice_flat(&dir, "ground.obj", &[]);
     refused(&run, "missing mtllib", &["ground.obj", "mtllib"]);
 }
 
@@ -581,19 +559,11 @@ pub fn tiff_tagged(
     out
 }
 
-/// `saltus slice` on `terrain` from (2, 5) to (38, 5) at z = 0.
-fn slice_flat(dir: &Dir, terrain: &str) -> Run {
-    dir.run(&[
-        "slice",
-        "--terrain",
-        terrain,
-        "--start",
-        "2,5,0",
-        "--goal",
-        "38,5,0",
-        "--out",
-        "chain.json",
-    ])
+/// `saltus slice` on `terrain` from (2, 5) to (38, 5) at z = 0, with `options` after the
+/// terrain.
+fn slice_flat(dir: &Dir, terrain: &str, options: &[&str]) -> Run {
+    let ends = ["--start", "2,5,0", "--goal", "38,5,0", "--out", "chain.json"];
+    dir.run(&[&["slice", "--terrain", terrain][..], options, &ends[..]].concat())
 }
 
 #[test]
@@ -602,7 +572,7 @@ fn the_tiff_builder_makes_a_terrain_saltus_reads() {
     let dir = Dir::new();
     let p = dir.write("flat.tif", "");
     std::fs::write(&p, tiff(40, 10, 1, |_, _| 0.0)).unwrap();
-    let run = slice_flat(&dir, "flat.tif");
+    let run = slice_flat(&dir, "flat.tif", &[]);
     assert_eq!(run.code, 0, "{}", run.stderr);
     let chain = read_json(&p.with_file_name("chain.json"));
     let vertices = chain["vertices"].as_array().unwrap();
@@ -687,13 +657,13 @@ fn bad_terrain_files_exit_2_naming_the_file() {
         let dir = Dir::new();
         let p = dir.write(name, "");
         std::fs::write(&p, bytes).unwrap();
-        let run = slice_flat(&dir, name);
+        let run = slice_flat(&dir, name, &[]);
         refused(&run, name, &[name, why]);
         assert!(!p.with_file_name("chain.json").exists(), "{name}: no chain is written");
     }
     for name in ["absent.obj", "absent.asc", "absent.tif"] {
         let dir = Dir::new();
-        refused(&slice_flat(&dir, name), name, &[name]);
+        refused(&slice_flat(&dir, name, &[]), name, &[name]);
     }
 }
 
@@ -710,10 +680,10 @@ fn a_png_terrain_needs_the_raster_table_in_plan_too() {
 
 fn a_missing_terrain_file_is_explained_once() {
     let dir = Dir::new();
-    let run = slice_flat(&dir, "absent.asc");
+    let run = slice_flat(&dir, "absent.asc", &[]);
     refused(&run, "absent.asc", &["absent.asc"]);
     assert_eq!(run.stderr.matches("(os error").count(), 1, "{}", run.stderr);
-    let run = slice_flat(&dir, "absent.obj");
+    let run = slice_flat(&dir, "absent.obj", &[]);
     refused(&run, "absent.obj", &["absent.obj"]);
     assert_eq!(run.stderr.matches("(os error").count(), 1, "{}", run.stderr);
 }

@@ -23,6 +23,13 @@ impl Run {
     }
 }
 
+/// Asserts that the run's standard error says every one of `texts`.
+pub fn says(run: &Run, texts: &[&str]) {
+    for t in texts {
+        assert!(run.stderr.contains(t), "expected {t:?} in:\n{}", run.stderr);
+    }
+}
+
 impl Dir {
     pub fn new() -> Self {
         Self { tmp: tempfile::tempdir().expect("temporary directory") }
@@ -38,6 +45,12 @@ impl Dir {
         let p = self.tmp.path().join(name);
         std::fs::write(&p, contents).expect("write test file");
         p
+    }
+
+    /// Rewrites `name` inside the directory as `change` makes its text.
+    pub fn edit(&self, name: &str, change: impl FnOnce(&str) -> String) {
+        let text = std::fs::read_to_string(self.file(name)).expect("read test file");
+        self.write(name, &change(&text));
     }
 
     /// Runs `saltus ARGS...` in the directory.

@@ -430,12 +430,10 @@ fn checked_limits<'g>(
         _ => None,
     };
     let unprintable = |refusal| Rebuild::Unprintable(Unprintable { refusal, taken_as_vertex });
-    let segment = match end {
-        HopEnd::Takeoff => chain.takeoff_limits(place, direction),
-        HopEnd::Landing => chain.landing_limits(place, direction),
-    }
-    .map(|(segment, _)| segment)
-    .ok_or_else(|| unprintable(Refusal::NoLimits { end }))?;
+    let segment = chain
+        .end_limits(place, direction, end)
+        .map(|(segment, _)| segment)
+        .ok_or_else(|| unprintable(Refusal::NoLimits { end }))?;
     let limits = graph
         .frame_limits(segment, direction)
         .ok_or_else(|| unprintable(Refusal::NoLimits { end }))?;
@@ -965,13 +963,9 @@ fn cone_opens(limits: &HopLimits, direction: Direction, end: HopEnd) -> bool {
 
 /// Whether a hop in some direction may take off from `place` (`Takeoff`) or land there.
 fn opens(chain: &Chain, place: ChainPlace, end: HopEnd) -> bool {
-    [Direction::Forward, Direction::Reverse].into_iter().any(|d| {
-        let limits = match end {
-            HopEnd::Takeoff => chain.takeoff_limits(place, d),
-            HopEnd::Landing => chain.landing_limits(place, d),
-        };
-        limits.is_some_and(|(_, l)| cone_opens(l, d, end))
-    })
+    [Direction::Forward, Direction::Reverse]
+        .into_iter()
+        .any(|d| chain.end_limits(place, d, end).is_some_and(|(_, l)| cone_opens(l, d, end)))
 }
 
 /// A proof that no hop sequence joins `start` to `goal` at any resolution, when one of the

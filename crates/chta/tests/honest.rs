@@ -8,7 +8,9 @@
 mod support;
 
 use proptest::prelude::*;
-use saltus_chta::{Infeasibility, Options, Outcome, PlanError, Refusal, Resolution, Split, plan};
+use saltus_chta::{
+    Infeasibility, Options, Outcome, Plan, PlanError, Refusal, Resolution, Split, plan,
+};
 use saltus_geom::{Chain, Cone, HopLimits, Point2, SegmentLimits};
 use support::{RelativeLimits, arb_limits, cone_deg, deg, direct, verify};
 
@@ -315,6 +317,14 @@ fn relative(takeoff: [f64; 2], landing: [f64; 2], speeds: [f64; 2]) -> RelativeL
     }
 }
 
+/// The plan up a [`tall_wall`] from the origin, which the independent check must pass.
+fn checked_plan_up(height_m: f64, width_m: f64, limits: [RelativeLimits; 3]) -> Plan {
+    let (chain, start, goal) = tall_wall(height_m, width_m, (0.0, 0.0), limits, true).unwrap();
+    let p = plan(&chain, start, goal, &Options::default()).unwrap();
+    verify(&chain, &p).unwrap();
+    p
+}
+
 /// Found by the property test below on 2026-12-15 (issue 15): up a 51 km wall the
 /// line of sight is 0.009 deg from vertical, and one bit of the take-off angle swings the
 /// landing angle by 3e-8 rad, more than the 2-deg landing cone's width in take-off angles.
@@ -339,10 +349,7 @@ fn a_hop_up_a_51_km_wall_that_no_angle_prints_is_planned_around() {
             [4.554817635016251, 1.1559070441562966],
         ),
     ];
-    let (chain, start, goal) =
-        tall_wall(51374.841289494056, 8.166009915310898, (0.0, 0.0), limits, true).unwrap();
-    let p = plan(&chain, start, goal, &Options::default()).unwrap();
-    verify(&chain, &p).unwrap();
+    let p = checked_plan_up(51374.841289494056, 8.166009915310898, limits);
     assert!(
         p.rounds.iter().any(|r| r.unprintable_edges > 0),
         "the edge with the unprintable hop is no longer taken: {:?}",
@@ -375,11 +382,8 @@ fn edges_up_a_wall_whose_fewest_hops_do_not_print_take_one_more() {
             [3.5800560437504694, 9.690466347978745],
         ),
     ];
-    let (chain, start, goal) =
-        tall_wall(61572.124013752255, 2.0, (0.0, 0.0), limits, true).unwrap();
-    let p = plan(&chain, start, goal, &Options::default()).unwrap();
+    let p = checked_plan_up(61572.124013752255, 2.0, limits);
     assert!(p.is_feasible(), "{:?}", p.outcome);
-    verify(&chain, &p).unwrap();
     let changed: Vec<usize> = p.rounds.iter().map(|r| r.unprintable_edges).collect();
     // One search per change: a few, not one for each of the wall's edges.
     assert!(changed.iter().any(|&n| n > 0) && changed.iter().all(|&n| n <= 6), "{changed:?}");

@@ -566,12 +566,7 @@ impl Chain {
         place: ChainPlace,
         direction: Direction,
     ) -> Option<(usize, &HopLimits)> {
-        let segment = match (place, direction) {
-            (ChainPlace::OnSegment { segment, .. }, _) => segment,
-            (ChainPlace::Vertex(i), Direction::Forward) => i,
-            (ChainPlace::Vertex(i), Direction::Reverse) => i.checked_sub(1)?,
-        };
-        Some((segment, self.segments.get(segment)?.get(direction)?))
+        self.end_limits(place, direction, HopEnd::Takeoff)
     }
 
     /// The limits a hop in `direction` landing at `place` uses, with their segment index. A
@@ -583,10 +578,24 @@ impl Chain {
         place: ChainPlace,
         direction: Direction,
     ) -> Option<(usize, &HopLimits)> {
-        let segment = match (place, direction) {
-            (ChainPlace::OnSegment { segment, .. }, _) => segment,
-            (ChainPlace::Vertex(i), Direction::Forward) => i.checked_sub(1)?,
-            (ChainPlace::Vertex(i), Direction::Reverse) => i,
+        self.end_limits(place, direction, HopEnd::Landing)
+    }
+
+    /// The limits a hop in `direction` uses at `place` as its `end`, with their segment index:
+    /// [`Self::takeoff_limits`] or [`Self::landing_limits`]. A vertex's segment is the one
+    /// ahead of it toward +x for a forward take-off or a reverse landing, else the one behind.
+    #[must_use]
+    pub fn end_limits(
+        &self,
+        place: ChainPlace,
+        direction: Direction,
+        end: HopEnd,
+    ) -> Option<(usize, &HopLimits)> {
+        let ahead = (end == HopEnd::Takeoff) == (direction == Direction::Forward);
+        let segment = match place {
+            ChainPlace::OnSegment { segment, .. } => segment,
+            ChainPlace::Vertex(i) if ahead => i,
+            ChainPlace::Vertex(i) => i.checked_sub(1)?,
         };
         Some((segment, self.segments.get(segment)?.get(direction)?))
     }

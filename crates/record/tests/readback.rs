@@ -5,7 +5,7 @@
 #![allow(clippy::unwrap_used, reason = "a failing test should stop loudly")]
 
 use std::collections::BTreeMap;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use nalgebra::{Point3, Vector3};
 use saltus_chta::Plan;
@@ -14,7 +14,8 @@ use saltus_geom::Chain;
 use saltus_lift::{Hop3d, lift};
 use saltus_montecarlo::{ClosedLoop, Config, Drift, OpenLoop, World, closed_loop, open_loop};
 use saltus_record::{
-    ClosedLoopReplay, RecordOptions, RecordedMission, Recording, Replay, TOPICS, inspect,
+    ClosedLoopReplay, RecordError, RecordOptions, RecordedMission, Recording, Replay, TOPICS,
+    inspect,
 };
 use saltus_slice::rules::{RuleSet, Rules, chain};
 use saltus_slice::{Slice, SliceTolerances, slice};
@@ -117,13 +118,25 @@ impl Fixture {
 }
 
 impl Fixture {
-    fn rrd(&self, replay: bool, path: &Path) -> Result<(), saltus_record::RecordError> {
+    fn rrd(&self, replay: bool, path: &Path) -> Result<(), RecordError> {
         Recording::new(&self.mission(replay), &RecordOptions::default())?.write_rrd(path)
     }
 
-    fn mcap(&self, replay: bool, path: &Path) -> Result<(), saltus_record::RecordError> {
+    fn mcap(&self, replay: bool, path: &Path) -> Result<(), RecordError> {
         Recording::new(&self.mission(replay), &RecordOptions::default())?.write_mcap(path)
     }
+}
+
+/// A new folder holding `name`, written by `write`: the folder (which goes when dropped) and
+/// the file's path.
+fn written(
+    name: &str,
+    write: impl FnOnce(&Path) -> Result<(), RecordError>,
+) -> (tempfile::TempDir, PathBuf) {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join(name);
+    write(&path).unwrap();
+    (dir, path)
 }
 
 fn no_partial_files(dir: &Path) {
@@ -138,10 +151,8 @@ fn no_partial_files(dir: &Path) {
 #[test]
 fn rrd_reads_back_with_every_entity_and_its_footer() {
     let f = fixture();
-    let dir = tempfile::tempdir().unwrap();
-    let path = dir.path().join("waves.rrd");
     assert!(f.plan.is_feasible());
-    f.rrd(true, &path).unwrap();
+    let (dir, path) = written("waves.rrd", |p| f.rrd(true, p));
     no_partial_files(dir.path());
     let got = inspect::rrd(&path).unwrap();
     // One footer per store: the recording and its blueprint.
@@ -263,9 +274,7 @@ fn rrd_holds_its_layout_a_bounded_shaded_terrain_and_stats_on_sim_time() {
 #[expect(clippy::float_cmp, reason = "the plotted rates are the closed loop's, bit for bit")]
 fn rrd_plots_predicted_against_observed_success() {
     let f = fixture_with(RuleSet::paper_mars(), 40);
-    let dir = tempfile::tempdir().unwrap();
-    let path = dir.path().join("waves.rrd");
-    f.rrd(true, &path).unwrap();
+    let (_dir, path) = written("waves.rrd", |p| f.rrd(true, p));
     let got = inspect::rrd(&path).unwrap();
     let series = |name: &str, timeline: &str| -> Vec<(i64, f64)> {
         got.scalars[&format!("/stats/success/fewest_hops/{name}")][timeline].clone()
@@ -310,9 +319,7 @@ fn rrd_plots_predicted_against_observed_success() {
 #[test]
 fn the_3d_view_looks_at_the_whole_mission() {
     let f = fixture();
-    let dir = tempfile::tempdir().unwrap();
-    let path = dir.path().join("waves.rrd");
-    f.rrd(true, &path).unwrap();
+    let (_dir, path) = written("waves.rrd", |p| f.rrd(true, p));
     let got = inspect::rrd(&path).unwrap();
     assert_eq!(got.blueprint_eyes.len(), 1, "{:?}", got.blueprint_eyes);
     let (at, eye) = got.blueprint_eyes.iter().next().unwrap();
@@ -395,9 +402,7 @@ fn the_foxglove_layout_shows_the_mission_frame_the_errors_and_the_hops() {
 #[test]
 fn a_truncated_rrd_is_rejected() {
     let f = fixture();
-    let dir = tempfile::tempdir().unwrap();
-    let path = dir.path().join("waves.rrd");
-    f.rrd(false, &path).unwrap();
+    let (dir, path) = written("waves.rrd", |p| f.rrd(false, p));
     let bytes = std::fs::read(&path).unwrap();
     let cut = dir.path().join("cut.rrd");
     std::fs::write(&cut, &bytes[..bytes.len() - 64]).unwrap();
@@ -421,9 +426,7 @@ fn validators() -> BTreeMap<&'static str, (String, jsonschema::Validator)> {
 #[test]
 fn mcap_reads_back_indexed_compressed_and_valid_against_its_schemas() {
     let f = fixture();
-    let dir = tempfile::tempdir().unwrap();
-    let path = dir.path().join("waves.mcap");
-    f.mcap(true, &path).unwrap();
+    let (dir, path) = written("waves.mcap", |p| f.mcap(true, p));
     no_partial_files(dir.path());
     let validators = validators();
     let mut checked = 0u64;
@@ -557,9 +560,7 @@ fn a_failed_write_leaves_nothing_behind() {
 #[test]
 fn mcap_geometry_is_in_the_mission_frame() {
     let f = fixture();
-    let dir = tempfile::tempdir().unwrap();
-    let path = dir.path().join("waves.mcap");
-    f.mcap(false, &path).unwrap();
+    let (_dir, path) = written("waves.mcap", |p| f.mcap(false, p));
     let s = f.slice.start;
     let (mut plan, mut cones) = (None, None);
     inspect::mcap(&path, |topic, _, data, _| {

@@ -19,6 +19,7 @@ use std::time::Instant;
 
 use saltus_chta::Resolution;
 use saltus_format::scenario::Scenario;
+use saltus_route::horizontal_m;
 use saltus_terrain::Terrain;
 
 fn main() -> Result<(), Box<dyn Error>> {
@@ -103,8 +104,4 @@ fn one_hop(mission: &Scenario, terrain: &Terrain, from: [f64; 3], to: [f64; 3]) 
     options.max_hops = Some(1);
     saltus_chta::plan(&chain, slice.chain_start(), slice.chain_goal(), &options)
         .is_ok_and(|p| p.is_feasible())
-}
-
-fn horizontal_m(a: [f64; 3], b: [f64; 3]) -> f64 {
-    (b[0] - a[0]).hypot(b[1] - a[1])
 }

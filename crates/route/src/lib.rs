@@ -240,16 +240,12 @@ pub fn region(scenario: &Scenario) -> Extent {
     let grow = std::f64::consts::SQRT_2 * budget.max_corridor_m
         + budget.spacing_m
         + saltus_mission::REPLAY_CORRIDOR_M;
-    let (s, g) = (scenario.start, scenario.goal);
-    Extent {
-        x_min_m: s[0].min(g[0]) - grow,
-        x_max_m: s[0].max(g[0]) + grow,
-        y_min_m: s[1].min(g[1]) - grow,
-        y_max_m: s[1].max(g[1]) + grow,
-    }
+    Extent::around(scenario.start, scenario.goal, grow)
 }
 
-fn horizontal_m(a: [f64; 3], b: [f64; 3]) -> f64 {
+/// The horizontal distance from `a` to `b` (x and y only), m.
+#[must_use]
+pub fn horizontal_m(a: [f64; 3], b: [f64; 3]) -> f64 {
     (b[0] - a[0]).hypot(b[1] - a[1])
 }
 

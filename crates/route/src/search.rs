@@ -139,88 +139,120 @@ where
     /// # Errors
     /// The first error of the solver.
     pub fn search(&mut self, max_legs: usize) -> Result<(Ended, usize), E> {
-        let (n, start, goal) = (self.nodes, self.start, self.goal);
-        let mut best: Option<Found> = None;
-        let mut solved = 0;
+        let (start, goal) = (self.start, self.goal);
         if start == goal {
             return Ok((Ended::Found(Found { path: vec![start], cost: Cost::ZERO }), 0));
         }
         if max_legs == 0 && !(self.known)(start, goal) {
             return Ok((Ended::Budget(None), 0));
         }
-        solved += usize::from(!(self.known)(start, goal));
-        if let Some(c) = (self.solve)(start, goal, None)? {
-            best = Some(Found { path: vec![start, goal], cost: c });
-        }
-        let by_speed = self.least_speed;
-        let beats_best = |c: &Cost, best: &Option<Found>| {
-            best.as_ref().is_none_or(|b| {
-                if by_speed { c.cmp_lex(&b.cost) == Ordering::Less } else { c.hops < b.cost.hops }
-            })
-        };
-        let bound = &self.bound;
-        let to_goal = |v: usize| if v == goal { Cost::ZERO } else { bound(v, goal) };
-        let mut settled: Vec<Option<(Cost, usize)>> = vec![None; n];
-        let mut queue = BinaryHeap::new();
-        queue.push(Entry {
-            estimate: to_goal(start),
+        let solved = usize::from(!(self.known)(start, goal));
+        let best =
+            (self.solve)(start, goal, None)?.map(|c| Found { path: vec![start, goal], cost: c });
+        let mut run =
+            Run { best, solved, settled: vec![None; self.nodes], queue: BinaryHeap::new() };
+        run.queue.push(Entry {
+            estimate: self.to_goal(start),
             cost: Cost::ZERO,
             to: start,
             from: start,
             solved: true,
         });
-        while let Some(e) = queue.pop() {
-            if settled[e.to].is_some() {
+        while let Some(e) = run.queue.pop() {
+            if run.settled[e.to].is_some() {
                 continue;
             }
-            if !beats_best(&e.estimate, &best) {
+            if !self.beats_best(&e.estimate, &run.best) {
                 break;
             }
             if !e.solved {
-                let fresh = !(self.known)(e.from, e.to);
-                if fresh && solved == max_legs {
-                    return Ok((Ended::Budget(best), solved));
-                }
-                solved += usize::from(fresh);
-                let before = settled[e.from].map_or(Cost::ZERO, |s| s.0);
-                // A leg is of use only while the route through it can beat the best: fewer
-                // hops than it (as many, by speed), with the hops still needed after it.
-                let allowed = best.as_ref().map(|b| {
-                    let within = b.cost.hops - u64::from(!by_speed);
-                    within.saturating_sub(before.hops + to_goal(e.to).hops)
-                });
-                if let Some(leg) = (self.solve)(e.from, e.to, allowed)? {
-                    let cost = before.then(leg);
-                    let estimate = cost.then(to_goal(e.to));
-                    if e.to == goal && beats_best(&cost, &best) {
-                        let mut path = path_to(&settled, start, e.from);
-                        path.push(goal);
-                        best = Some(Found { path, cost });
-                    } else if beats_best(&estimate, &best) {
-                        queue.push(Entry { estimate, cost, solved: true, ..e });
-                    }
+                if let Some(ended) = self.solve_leg(&mut run, e, max_legs)? {
+                    return Ok((ended, run.solved));
                 }
                 continue;
             }
-            settled[e.to] = Some((e.cost, e.from));
+            run.settled[e.to] = Some((e.cost, e.from));
             if e.to == goal {
-                let path = path_to(&settled, start, goal);
-                return Ok((Ended::Found(Found { path, cost: e.cost }), solved));
+                let path = path_to(&run.settled, start, goal);
+                return Ok((Ended::Found(Found { path, cost: e.cost }), run.solved));
             }
-            for next in (0..n).filter(|&m| settled[m].is_none() && m != e.to) {
-                // The direct leg is solved already; it is `best` when it has a plan.
-                if e.to == start && next == goal {
-                    continue;
-                }
-                let cost = e.cost.then(bound(e.to, next));
-                let estimate = cost.then(to_goal(next));
-                if beats_best(&estimate, &best) {
-                    queue.push(Entry { estimate, cost, to: next, from: e.to, solved: false });
-                }
+            self.expand(&mut run, e);
+        }
+        Ok((run.best.map_or(Ended::NoPath, Ended::Found), run.solved))
+    }
+
+    /// The bound from `v` to the goal: none at the goal itself.
+    fn to_goal(&self, v: usize) -> Cost {
+        if v == self.goal { Cost::ZERO } else { (self.bound)(v, self.goal) }
+    }
+
+    /// Whether a path of cost `c` would beat `best`: by the least cost with `least_speed`,
+    /// else by fewer hops only.
+    fn beats_best(&self, c: &Cost, best: &Option<Found>) -> bool {
+        best.as_ref().is_none_or(|b| {
+            if self.least_speed {
+                c.cmp_lex(&b.cost) == Ordering::Less
+            } else {
+                c.hops < b.cost.hops
+            }
+        })
+    }
+
+    /// Solves the leg of the unsolved entry `e`: a route to the goal through it that beats
+    /// the best becomes the best, any other goes back in the queue, solved, while it can
+    /// still beat it. `Budget` when the leg is not known and the budget is spent.
+    fn solve_leg(&mut self, run: &mut Run, e: Entry, max_legs: usize) -> Result<Option<Ended>, E> {
+        let fresh = !(self.known)(e.from, e.to);
+        if fresh && run.solved == max_legs {
+            return Ok(Some(Ended::Budget(run.best.take())));
+        }
+        run.solved += usize::from(fresh);
+        let before = run.settled[e.from].map_or(Cost::ZERO, |s| s.0);
+        let after = self.to_goal(e.to);
+        // A leg is of use only while the route through it can beat the best: fewer hops
+        // than it (as many, by speed), with the hops still needed after it.
+        let allowed = run.best.as_ref().map(|b| {
+            let within = b.cost.hops - u64::from(!self.least_speed);
+            within.saturating_sub(before.hops + after.hops)
+        });
+        if let Some(leg) = (self.solve)(e.from, e.to, allowed)? {
+            let cost = before.then(leg);
+            let estimate = cost.then(after);
+            if e.to == self.goal && self.beats_best(&cost, &run.best) {
+                let mut path = path_to(&run.settled, self.start, e.from);
+                path.push(self.goal);
+                run.best = Some(Found { path, cost });
+            } else if self.beats_best(&estimate, &run.best) {
+                run.queue.push(Entry { estimate, cost, solved: true, ..e });
             }
         }
-        Ok((best.map_or(Ended::NoPath, Ended::Found), solved))
+        Ok(None)
     }
+
+    /// Queues, with its bound, each leg from the node `e` settled to a node not settled yet
+    /// while the route through it can still beat the best.
+    fn expand(&self, run: &mut Run, e: Entry) {
+        for next in (0..self.nodes).filter(|&m| run.settled[m].is_none() && m != e.to) {
+            // The direct leg is solved already; it is `best` when it has a plan.
+            if e.to == self.start && next == self.goal {
+                continue;
+            }
+            let cost = e.cost.then((self.bound)(e.to, next));
+            let estimate = cost.then(self.to_goal(next));
+            if self.beats_best(&estimate, &run.best) {
+                run.queue.push(Entry { estimate, cost, to: next, from: e.to, solved: false });
+            }
+        }
+    }
+}
+
+/// A search under way: the best path known, the legs solved anew, each settled node's cost
+/// and predecessor, and the queue.
+struct Run {
+    best: Option<Found>,
+    solved: usize,
+    settled: Vec<Option<(Cost, usize)>>,
+    queue: BinaryHeap<Entry>,
 }
 
 /// The settled path from `start` to `to`, by each node's predecessor.

@@ -215,12 +215,7 @@ pub fn corridor_grow_m(length_m: f64) -> f64 {
 #[must_use]
 pub fn corridor(start: [f64; 3], goal: [f64; 3]) -> Extent {
     let grow = corridor_grow_m((goal[0] - start[0]).hypot(goal[1] - start[1]));
-    Extent {
-        x_min_m: start[0].min(goal[0]) - grow,
-        x_max_m: start[0].max(goal[0]) + grow,
-        y_min_m: start[1].min(goal[1]) - grow,
-        y_max_m: start[1].max(goal[1]) + grow,
-    }
+    Extent::around(start, goal, grow)
 }
 
 /// [`corridor`] for a DEM in longitude and latitude on a sphere of `radius_m`: `start` and

@@ -169,20 +169,16 @@ impl AscHeader {
         match lower.as_str() {
             "ncols" => set(&mut self.ncols, count()?).ok_or_else(repeated)?,
             "nrows" => set(&mut self.nrows, count()?).ok_or_else(repeated)?,
-            "xllcorner" | "xllcenter" | "xllcentre" => {
-                let corner = lower == "xllcorner";
-                match self.x {
+            "xllcorner" | "xllcenter" | "xllcentre" | "yllcorner" | "yllcenter" | "yllcentre" => {
+                let axis = &lower[..1];
+                let corner = lower.ends_with("corner");
+                let slot = if axis == "x" { &mut self.x } else { &mut self.y };
+                match *slot {
                     Some((_, c)) if c == corner => return Err(repeated()),
-                    Some(_) => return Err(both("xllcorner", "xllcenter")),
-                    None => self.x = Some((number()?, corner)),
-                }
-            }
-            "yllcorner" | "yllcenter" | "yllcentre" => {
-                let corner = lower == "yllcorner";
-                match self.y {
-                    Some((_, c)) if c == corner => return Err(repeated()),
-                    Some(_) => return Err(both("yllcorner", "yllcenter")),
-                    None => self.y = Some((number()?, corner)),
+                    Some(_) => {
+                        return Err(both(&format!("{axis}llcorner"), &format!("{axis}llcenter")));
+                    }
+                    None => *slot = Some((number()?, corner)),
                 }
             }
             "cellsize" => set(&mut self.cellsize, positive()?).ok_or_else(repeated)?,

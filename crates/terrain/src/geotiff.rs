@@ -659,19 +659,26 @@ fn transform_placement(path: &Path, m: &[f64], half: f64) -> Result<Placement, T
     Ok(((d + half * sx, h - half * sy), (sx, sy)))
 }
 
+/// A format error of `path`'s GeoKeyDirectory saying `m`.
+fn key_error(path: &Path, m: String) -> TerrainError {
+    TerrainError::format(path, format!("GeoKeyDirectory (34735): {m}"))
+}
+
 /// The entry (location, count, value) of GeoKey `id` in a GeoKeyDirectory, `None` when absent.
 fn geo_key(path: &Path, dir: &[u16], id: u16) -> Result<Option<[u16; 3]>, TerrainError> {
-    let bad = |m: String| TerrainError::format(path, format!("GeoKeyDirectory (34735): {m}"));
     let &[_, _, _, count, ..] = dir else {
-        return Err(bad(format!("{} values; expected a 4-value header", dir.len())));
+        return Err(key_error(path, format!("{} values; expected a 4-value header", dir.len())));
     };
     let count = usize::from(count);
     let entries = dir.get(4..).unwrap_or_default();
     if entries.len() < count.saturating_mul(4) {
-        return Err(bad(format!(
-            "the header announces {count} keys but only {} values follow; expected 4 per key",
-            entries.len()
-        )));
+        return Err(key_error(
+            path,
+            format!(
+                "the header announces {count} keys but only {} values follow; expected 4 per key",
+                entries.len()
+            ),
+        ));
     }
     Ok(entries.chunks_exact(4).take(count).find_map(|key| match *key {
         [key_id, location, n, value] if key_id == id => Some([location, n, value]),
@@ -686,18 +693,21 @@ fn short_geo_key(
     id: u16,
     name: &str,
 ) -> Result<Option<u16>, TerrainError> {
-    let bad = |m: String| TerrainError::format(path, format!("GeoKeyDirectory (34735): {m}"));
     match geo_key(path, dir, id)? {
         None => Ok(None),
         Some([0, _, value]) => Ok(Some(value)),
         Some([34735, _, value]) => {
             dir.get(usize::from(value)).copied().map(Some).ok_or_else(|| {
-                bad(format!("{name} ({id}) points at value {value}, past the directory"))
+                key_error(
+                    path,
+                    format!("{name} ({id}) points at value {value}, past the directory"),
+                )
             })
         }
-        Some([other, ..]) => {
-            Err(bad(format!("{name} ({id}) is stored in tag {other}; expected a SHORT value")))
-        }
+        Some([other, ..]) => Err(key_error(
+            path,
+            format!("{name} ({id}) is stored in tag {other}; expected a SHORT value"),
+        )),
     }
 }
 
@@ -709,20 +719,25 @@ fn double_geo_key(
     id: u16,
     name: &str,
 ) -> Result<Option<f64>, TerrainError> {
-    let bad = |m: String| TerrainError::format(path, format!("GeoKeyDirectory (34735): {m}"));
     match geo_key(path, dir, id)? {
         None => Ok(None),
         Some([GEO_DOUBLE_PARAMS, _, value]) => {
             doubles.and_then(|d| d.get(usize::from(value))).copied().map(Some).ok_or_else(|| {
-                bad(format!(
-                    "{name} ({id}) points at value {value} of GeoDoubleParams (34736), which \
+                key_error(
+                    path,
+                    format!(
+                        "{name} ({id}) points at value {value} of GeoDoubleParams (34736), which \
                      the file does not hold"
-                ))
+                    ),
+                )
             })
         }
-        Some([other, ..]) => Err(bad(format!(
-            "{name} ({id}) is stored in tag {other}; expected a DOUBLE in GeoDoubleParams (34736)"
-        ))),
+        Some([other, ..]) => Err(key_error(
+            path,
+            format!(
+                "{name} ({id}) is stored in tag {other}; expected a DOUBLE in GeoDoubleParams (34736)"
+            ),
+        )),
     }
 }
 
@@ -952,26 +967,26 @@ mod tests {
             let mut enc = TiffEncoder::new(&mut out).unwrap();
             let mut image = enc.new_image::<C>(w, h).unwrap();
             let e = image.encoder();
-            if let Some(s) = geo.scale {
-                e.write_tag(Tag::ModelPixelScaleTag, s).unwrap();
-            }
-            if let Some(t) = geo.tiepoint {
-                e.write_tag(Tag::ModelTiepointTag, t).unwrap();
-            }
-            if let Some(m) = geo.transform {
-                e.write_tag(Tag::ModelTransformationTag, m).unwrap();
+            let doubles = [
+                (Tag::ModelPixelScaleTag, geo.scale),
+                (Tag::ModelTiepointTag, geo.tiepoint),
+                (Tag::ModelTransformationTag, geo.transform),
+                (Tag::GeoDoubleParamsTag, geo.doubles),
+            ];
+            for (tag, values) in doubles {
+                if let Some(v) = values {
+                    e.write_tag(tag, v).unwrap();
+                }
             }
             if let Some(k) = geo.keys {
                 e.write_tag(Tag::GeoKeyDirectoryTag, k).unwrap();
             }
-            if let Some(v) = geo.doubles {
-                e.write_tag(Tag::GeoDoubleParamsTag, v).unwrap();
-            }
-            if let Some(n) = geo.nodata {
-                e.write_tag(Tag::GdalNodata, n).unwrap();
-            }
-            if let Some(m) = geo.metadata {
-                e.write_tag(Tag::Unknown(GDAL_METADATA), m).unwrap();
+            for (tag, text) in
+                [(Tag::GdalNodata, geo.nodata), (Tag::Unknown(GDAL_METADATA), geo.metadata)]
+            {
+                if let Some(t) = text {
+                    e.write_tag(tag, t).unwrap();
+                }
             }
             image.write_data(data).unwrap();
         }
@@ -1474,11 +1489,10 @@ mod tests {
 
     #[test]
     fn a_geographic_geotiff_reads_in_degrees_with_the_body_radius() {
+        use crate::test_support::mars_samples;
         let d = dir();
         let n = 11;
-        let (lon0, lat0) = (137.4, -4.6);
-        let (step, height) = crate::test_support::mars_slope(n, lon0);
-        let data = crate::test_support::samples(n, (lon0, lat0), step, &height);
+        let ((lon0, lat0), step, height, data) = mars_samples(n);
         // PixelIsArea: the tie point is the outer corner, half a pixel out.
         let tie = [0.0, 0.0, 0.0, lon0 - step / 2.0, lat0 + step / 2.0, 0.0];
         let scale = [step, step, 0.0];

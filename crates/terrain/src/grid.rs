@@ -217,6 +217,20 @@ pub struct Extent {
     pub y_max_m: f64,
 }
 
+impl Extent {
+    /// The bounding box of the horizontal positions `a` and `b`, m, grown by `grow_m` on
+    /// each side.
+    #[must_use]
+    pub fn around(a: [f64; 3], b: [f64; 3], grow_m: f64) -> Self {
+        Self {
+            x_min_m: a[0].min(b[0]) - grow_m,
+            x_max_m: a[0].max(b[0]) + grow_m,
+            y_min_m: a[1].min(b[1]) - grow_m,
+            y_max_m: a[1].max(b[1]) + grow_m,
+        }
+    }
+}
+
 impl std::fmt::Display for Extent {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         write!(

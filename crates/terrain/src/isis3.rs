@@ -482,12 +482,10 @@ mod tests {
 
     #[test]
     fn a_simple_cylindrical_cube_reads_in_degrees_with_the_body_radius() {
-        use crate::test_support::{check_geographic, mars_slope, samples};
+        use crate::test_support::{check_geographic, mars_samples};
         let d = dir();
         let n = 11;
-        let (lon0, lat0) = (137.4, -4.6);
-        let (step, height) = mars_slope(n, lon0);
-        let z = samples(n, (lon0, lat0), step, &height);
+        let ((lon0, lat0), step, height, z) = mars_samples(n);
         let data: Vec<u8> = z.iter().flat_map(|v| v.to_le_bytes()).collect();
         let corner = (lon0 - step / 2.0, lat0 + step / 2.0);
         let options = crate::LoadOptions::default();
@@ -730,15 +728,7 @@ mod tests {
             std::fs::write(&path, &full[..len]).unwrap();
             assert!(read_isis3_dem(&path, None).is_err(), "{len}");
         }
-        let mut bytes = full.clone();
-        for i in 0..good.len() {
-            for flip in [0xff, 0x80, 0x20, 0x01] {
-                bytes[i] = full[i] ^ flip;
-                std::fs::write(&path, &bytes).unwrap();
-                let _ = read_isis3_dem(&path, None);
-            }
-            bytes[i] = full[i];
-        }
+        crate::test_support::read_flipped(&path, &full, good.len(), |p| read_isis3_dem(p, None));
     }
 
     #[test]
@@ -787,15 +777,7 @@ mod tests {
             std::fs::write(&path, &full[..len]).unwrap();
             format_error(&path, read_isis3(&path));
         }
-        let mut bytes = full.clone();
-        for i in 0..good.len() {
-            for flip in [0xff, 0x80, 0x20, 0x01] {
-                bytes[i] = full[i] ^ flip;
-                std::fs::write(&path, &bytes).unwrap();
-                let _ = read_isis3(&path);
-            }
-            bytes[i] = full[i];
-        }
+        crate::test_support::read_flipped(&path, &full, good.len(), read_isis3);
         // A huge cube claimed by a short file is refused before any allocation.
         let huge =
             good.replace("Samples = 5", "Samples = 16384").replace("Lines   = 3", "Lines = 16384");

@@ -82,8 +82,7 @@ impl Terrain {
     /// # Errors
     /// [`TerrainError`] naming the file and what is wrong.
     pub fn load(path: &Path, options: &LoadOptions) -> Result<Self, TerrainError> {
-        let ext = path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase);
-        match ext.as_deref() {
+        match lower_extension(path).as_deref() {
             Some("obj") => Mesh::read_obj(path).map(Self::Mesh),
             Some("tif" | "tiff") => raster::read_geotiff(path).map(Self::Grid),
             Some("asc") => raster::read_asc(path).map(Self::Grid),
@@ -119,8 +118,7 @@ impl Terrain {
         options: &LoadOptions,
         window: Option<&Extent>,
     ) -> Result<Self, TerrainError> {
-        let ext = path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase);
-        match (ext.as_deref(), window) {
+        match (lower_extension(path).as_deref(), window) {
             (Some("tif" | "tiff"), Some(w)) => {
                 geotiff::read_geotiff_window(path, Some(w)).map(Self::Grid)
             }
@@ -146,8 +144,7 @@ impl Terrain {
         options: &LoadOptions,
         window: Option<&DemWindow>,
     ) -> Result<Dem, TerrainError> {
-        let ext = path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase);
-        match ext.as_deref() {
+        match lower_extension(path).as_deref() {
             Some("tif" | "tiff") => geotiff::read_dem_window(path, window),
             Some("xml") => pds4::read_pds4_dem_window(path, window),
             Some("img" | "lbl") => pds3::read_pds3_dem(path, window),
@@ -216,6 +213,11 @@ impl Terrain {
             ),
         }
     }
+}
+
+/// The extension of `path` in lower case, by which a terrain file's format is told.
+fn lower_extension(path: &Path) -> Option<String> {
+    path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase)
 }
 
 #[cfg(test)]

@@ -424,16 +424,9 @@ impl Parser<'_> {
                 Ok(Value::Text(joined.join(" ")))
             }
             Some(b'\'') => {
-                self.pos += 1;
-                let start = self.pos;
-                while self.peek().is_some_and(|c| c != b'\'' && c != b'\n') {
-                    self.pos += 1;
-                }
-                if self.peek() != Some(b'\'') {
+                let Some(s) = self.delimited(b'\'') else {
                     return Err(self.error(format!("{key}: the symbol '...' is never closed")));
-                }
-                let s = String::from_utf8_lossy(&self.bytes[start..self.pos]).into_owned();
-                self.pos += 1;
+                };
                 Ok(Value::Symbol(s))
             }
             Some(_) => {
@@ -500,17 +493,27 @@ impl Parser<'_> {
             (self.pos, self.line) = save;
             return Ok(None);
         }
+        let Some(unit) = self.delimited(b'>') else {
+            return Err(self.error(format!("{key}: the unit '<...' is never closed by '>'")));
+        };
+        Ok(Some(unit.trim().to_owned()))
+    }
+
+    /// The text after the opening delimiter at the position up to `close` on the same line,
+    /// the position then past `close`; `None`, the position at the line's end, when the line
+    /// ends first.
+    fn delimited(&mut self, close: u8) -> Option<String> {
         self.pos += 1;
         let start = self.pos;
-        while self.peek().is_some_and(|c| c != b'>' && c != b'\n') {
+        while self.peek().is_some_and(|c| c != close && c != b'\n') {
             self.pos += 1;
         }
-        if self.peek() != Some(b'>') {
-            return Err(self.error(format!("{key}: the unit '<...' is never closed by '>'")));
+        if self.peek() != Some(close) {
+            return None;
         }
-        let unit = String::from_utf8_lossy(&self.bytes[start..self.pos]).trim().to_owned();
+        let text = String::from_utf8_lossy(&self.bytes[start..self.pos]).into_owned();
         self.pos += 1;
-        Ok(Some(unit))
+        Some(text)
     }
 }
 

@@ -65,14 +65,12 @@ impl SampleFormat {
         let le = self.little_endian;
         Some(match (self.kind, self.bytes) {
             (SampleKind::Real, 4) => {
-                let a: [u8; 4] = b.get(..4)?.try_into().ok()?;
-                let bits = if le { u32::from_le_bytes(a) } else { u32::from_be_bytes(a) };
+                let bits = u32::from_le_bytes(le_bytes(b, le)?);
                 // ISIS's 4-byte specials: NULL 0xFF7FFFFB to HRS 0xFF7FFFFF.
                 (f64::from(f32::from_bits(bits)), (0xFF7F_FFFB..=0xFF7F_FFFF).contains(&bits))
             }
             (SampleKind::Real, 8) => {
-                let a: [u8; 8] = b.get(..8)?.try_into().ok()?;
-                let bits = if le { u64::from_le_bytes(a) } else { u64::from_be_bytes(a) };
+                let bits = u64::from_le_bytes(le_bytes(b, le)?);
                 // ISIS's 8-byte specials: NULL 0xFFEFFFFFFFFFFFFB to HRS 0xFFEFFFFFFFFFFFFF.
                 (
                     f64::from_bits(bits),
@@ -81,25 +79,23 @@ impl SampleFormat {
             }
             (SampleKind::Signed, 1) => (f64::from(i8::from_ne_bytes([*b.first()?])), false),
             (SampleKind::Unsigned, 1) => (f64::from(*b.first()?), false),
-            (SampleKind::Signed, 2) => {
-                let a: [u8; 2] = b.get(..2)?.try_into().ok()?;
-                (f64::from(if le { i16::from_le_bytes(a) } else { i16::from_be_bytes(a) }), false)
-            }
-            (SampleKind::Unsigned, 2) => {
-                let a: [u8; 2] = b.get(..2)?.try_into().ok()?;
-                (f64::from(if le { u16::from_le_bytes(a) } else { u16::from_be_bytes(a) }), false)
-            }
-            (SampleKind::Signed, 4) => {
-                let a: [u8; 4] = b.get(..4)?.try_into().ok()?;
-                (f64::from(if le { i32::from_le_bytes(a) } else { i32::from_be_bytes(a) }), false)
-            }
-            (SampleKind::Unsigned, 4) => {
-                let a: [u8; 4] = b.get(..4)?.try_into().ok()?;
-                (f64::from(if le { u32::from_le_bytes(a) } else { u32::from_be_bytes(a) }), false)
-            }
+            (SampleKind::Signed, 2) => (f64::from(i16::from_le_bytes(le_bytes(b, le)?)), false),
+            (SampleKind::Unsigned, 2) => (f64::from(u16::from_le_bytes(le_bytes(b, le)?)), false),
+            (SampleKind::Signed, 4) => (f64::from(i32::from_le_bytes(le_bytes(b, le)?)), false),
+            (SampleKind::Unsigned, 4) => (f64::from(u32::from_le_bytes(le_bytes(b, le)?)), false),
             _ => return None,
         })
     }
+}
+
+/// The first `N` bytes of `b` in little-endian order: reversed unless `le`, they are in
+/// big-endian order; `None` when `b` is shorter.
+fn le_bytes<const N: usize>(b: &[u8], le: bool) -> Option<[u8; N]> {
+    let mut a: [u8; N] = b.get(..N)?.try_into().ok()?;
+    if !le {
+        a.reverse();
+    }
+    Some(a)
 }
 
 /// The sample types of PDS3 (the Standards Reference, appendix C) and their layouts.
@@ -1083,15 +1079,9 @@ mod tests {
         ) + &map("EQUIRECTANGULAR", "1.0 <METERS/PIXEL>", -1_789_482.5, 10_000.5, -30.0);
         let path = save(&d, "DTEEC_TEST.IMG", &attached(16, &body, &f32_le(&z)));
         let g = read_pds3(&path).unwrap();
-        assert_eq!((g.cols, g.rows, g.dx_m, g.dy_m), (4, 3, 1.0, 1.0));
         // The first sample's centre is SAMPLE_PROJECTION_OFFSET pixels west of the origin and
         // LINE_PROJECTION_OFFSET pixels north of it.
-        assert_eq!(g.position(0, 0), (-10_000.5, -1_789_482.5));
-        assert_eq!(g.position(3, 2), (-9_997.5, -1_789_484.5));
-        for (k, &h) in z.iter().enumerate() {
-            let want = if k == 5 || k == 7 { None } else { Some(f64::from(h)) };
-            assert_eq!(g.height(k % 4, k / 4), want, "sample {k}");
-        }
+        crate::test_support::check_4x3_grid(&g, &z, [5, 7]);
     }
 
     #[test]
@@ -1296,12 +1286,10 @@ mod tests {
 
     #[test]
     fn a_simple_cylindrical_product_reads_in_degrees_with_the_body_radius() {
-        use crate::test_support::{check_geographic, mars_slope, samples};
+        use crate::test_support::{check_geographic, mars_samples};
         let d = dir();
         let n = 11;
-        let (lon0, lat0) = (137.4, -4.6);
-        let (step, height) = mars_slope(n, lon0);
-        let z = samples(n, (lon0, lat0), step, &height);
+        let ((lon0, lat0), step, height, z) = mars_samples(n);
         // The first sample's centre from the Standards' formulas: sample 1 at lon0, line 1 at
         // lat0, about a centre longitude of 180 deg.
         let res = 1.0 / step;
@@ -1512,15 +1500,7 @@ mod tests {
             assert!(crate::Terrain::load_dem(&path, &options, None).is_err(), "{len}");
         }
         let label_len = full.len() - data.len();
-        let mut bytes = full.clone();
-        for i in 0..label_len {
-            for flip in [0xff, 0x80, 0x20, 0x01] {
-                bytes[i] = full[i] ^ flip;
-                std::fs::write(&path, &bytes).unwrap();
-                let _ = read_pds3_dem(&path, None);
-            }
-            bytes[i] = full[i];
-        }
+        crate::test_support::read_flipped(&path, &full, label_len, |p| read_pds3_dem(p, None));
     }
 
     #[test]
@@ -1541,15 +1521,7 @@ mod tests {
             format_error(&path, read_pds3(&path));
         }
         let label_len = full.len() - HEIGHTS.len() * 4;
-        let mut bytes = full.clone();
-        for i in 0..label_len {
-            for flip in [0xff, 0x80, 0x20, 0x01] {
-                bytes[i] = full[i] ^ flip;
-                std::fs::write(&path, &bytes).unwrap();
-                let _ = read_pds3(&path);
-            }
-            bytes[i] = full[i];
-        }
+        crate::test_support::read_flipped(&path, &full, label_len, read_pds3);
         // Huge sizes claimed by a short file are refused before any allocation.
         let body = image(1 << 14, 1 << 14, "PC_REAL", 32, "")
             + &map("EQUIRECTANGULAR", "1 <M>", 0.0, 0.0, 0.0);

@@ -698,6 +698,8 @@ mod tests {
         )
     }
 
+    /// The data type of float32 little-endian samples.
+    const F32_TYPE: &str = "<data_type>IEEE754LSBSingle</data_type>";
     const RES_1M: &str = "<cart:pixel_resolution_x unit=\"m/pixel\">1.0</cart:pixel_resolution_x>\
          <cart:pixel_resolution_y unit=\"m/pixel\">1.0</cart:pixel_resolution_y>";
 
@@ -733,14 +735,8 @@ mod tests {
         );
         let path = save(&d, "dem.xml", xml.as_bytes());
         let g = read_pds4(&path).unwrap();
-        assert_eq!((g.cols, g.rows, g.dx_m, g.dy_m), (4, 3, 1.0, 1.0));
         // The upper-left corner is the first pixel's outer corner; its centre is half in.
-        assert_eq!(g.position(0, 0), (-10_000.5, -1_789_482.5));
-        assert_eq!(g.position(3, 2), (-9_997.5, -1_789_484.5));
-        for (k, &h) in z.iter().enumerate() {
-            let want = if k == 2 || k == 7 { None } else { Some(f64::from(h)) };
-            assert_eq!(g.height(k % 4, k / 4), want, "sample {k}");
-        }
+        crate::test_support::check_4x3_grid(&g, &z, [2, 7]);
         // Loaded by extension too.
         assert!(matches!(
             crate::Terrain::load(&path, &crate::LoadOptions::default()),
@@ -823,7 +819,6 @@ mod tests {
         let d = dir();
         save(&d, "b.img", &[0u8; 64]);
         let good_cart = cart("Equirectangular", RES_1M, "0", "0.002");
-        let f32_type = "<data_type>IEEE754LSBSingle</data_type>";
         let check = |xml: String, wants: &[&str]| {
             let path = save(&d, "b.xml", xml.as_bytes());
             let m = format_error(&path, read_pds4(&path));
@@ -839,7 +834,7 @@ mod tests {
             ],
         );
         check(
-            label("b.img", 0, 2, 2, f32_type, "", &cart("Sinusoidal", RES_1M, "0", "0")),
+            label("b.img", 0, 2, 2, F32_TYPE, "", &cart("Sinusoidal", RES_1M, "0", "0")),
             &[
                 "Cartography/Spatial_Reference_Information/Horizontal_Coordinate_System_Definition/Planar/Map_Projection/map_projection_name",
                 "Sinusoidal",
@@ -847,10 +842,10 @@ mod tests {
         );
         let deg = "<cart:pixel_resolution_x unit=\"deg/pixel\">0.01</cart:pixel_resolution_x>";
         check(
-            label("b.img", 0, 2, 2, f32_type, "", &cart("Equirectangular", deg, "0", "0")),
+            label("b.img", 0, 2, 2, F32_TYPE, "", &cart("Equirectangular", deg, "0", "0")),
             &["Geo_Transformation/upperleft_corner_x has unit \"m\"; expected deg"],
         );
-        check(label("b.img", 0, 2, 2, f32_type, "", ""), &["no Cartography"]);
+        check(label("b.img", 0, 2, 2, F32_TYPE, "", ""), &["no Cartography"]);
         check(label("b.img", 0, 2, 2, "", "", &good_cart), &["Element_Array has no data_type"]);
         check(
             label(
@@ -858,24 +853,24 @@ mod tests {
                 0,
                 2,
                 2,
-                f32_type,
+                F32_TYPE,
                 "<Special_Constants><missing_constant>lots</missing_constant></Special_Constants>",
                 &good_cart,
             ),
             &["Array_2D_Image/Special_Constants/missing_constant is \"lots\""],
         );
         check(
-            label("b.img", 0, 2, 2, f32_type, "", &good_cart)
+            label("b.img", 0, 2, 2, F32_TYPE, "", &good_cart)
                 .replace("Last Index Fastest", "First Index Fastest"),
             &["axis_index_order"],
         );
         check(
-            label("b.img", 0, 2, 2, f32_type, "", &good_cart)
+            label("b.img", 0, 2, 2, F32_TYPE, "", &good_cart)
                 .replace("<axes>2</axes>", "<axes>3</axes>"),
             &["Array_2D_Image/axes is 3"],
         );
         // A truncated data file: the error names the data file, and the label's element.
-        let path = save(&d, "b.xml", label("b.img", 60, 2, 2, f32_type, "", &good_cart).as_bytes());
+        let path = save(&d, "b.xml", label("b.img", 60, 2, 2, F32_TYPE, "", &good_cart).as_bytes());
         let m = format_error(&d.path().join("b.img"), read_pds4(&path));
         assert!(
             m.contains("64 bytes")
@@ -886,7 +881,7 @@ mod tests {
         check("<Product_Observational><unclosed>".to_owned(), &["not well-formed XML"]);
         check("<html/>".to_owned(), &["root element is html"]);
         check(
-            label("b.img", 0, 2, 2, f32_type, "", &good_cart)
+            label("b.img", 0, 2, 2, F32_TYPE, "", &good_cart)
                 .replace("Array_2D_Image", "Array_3D_Image"),
             &[
                 "File_Area_Observational has no Array_2D_Image (it has Array_3D_Image, which is not read)",
@@ -915,23 +910,20 @@ mod tests {
 
     #[test]
     fn a_windowed_read_gives_the_window_of_the_whole_product_to_the_bit() {
-        use crate::test_support::{mars_slope, message, samples};
+        use crate::test_support::{mars_samples, message};
         let d = dir();
         let n = 41;
-        let (lon0, lat0) = (137.4, -4.6);
-        let (step, height) = mars_slope(n, lon0);
-        let z = samples(n, (lon0, lat0), step, &height);
+        let ((lon0, lat0), step, _, z) = mars_samples(n);
         let mut bytes = vec![7u8; 24];
         bytes.extend(z.iter().flat_map(|v| v.to_le_bytes()));
         save(&d, "w.img", &bytes);
-        let f32_type = "<data_type>IEEE754LSBSingle</data_type>";
         let corner = (lon0 - step / 2.0, lat0 + step / 2.0);
         let radius = "<cart:a_axis_radius unit=\"km\">3396.19</cart:a_axis_radius>\
                       <cart:longitude_direction>Positive East</cart:longitude_direction>";
         let geographic = geographic_cart(step, corner, radius);
         let projected = cart("Equirectangular", RES_1M, "-10001.0", "-1789.482");
         for cartography in [geographic, projected] {
-            let xml = label("w.img", 24, n, n, f32_type, "", &cartography);
+            let xml = label("w.img", 24, n, n, F32_TYPE, "", &cartography);
             let path = save(&d, "w.xml", xml.as_bytes());
             let whole = match read_pds4_dem(&path).unwrap() {
                 Dem::Geographic(g) => g.grid,
@@ -971,7 +963,7 @@ mod tests {
         // A window of a truncated product is refused as a whole read refuses it.
         save(&d, "w.img", &bytes[..bytes.len() - 4]);
         let xml =
-            label("w.img", 24, n, n, f32_type, "", &cart("Equirectangular", RES_1M, "0", "0"));
+            label("w.img", 24, n, n, F32_TYPE, "", &cart("Equirectangular", RES_1M, "0", "0"));
         let path = save(&d, "w.xml", xml.as_bytes());
         let e = Extent { x_min_m: 0.0, x_max_m: 1.0, y_min_m: -1.0, y_max_m: 0.0 };
         let region = move |_: f64, _: &GeoExtent| GeoExtent::of_grid(&e);
@@ -982,14 +974,11 @@ mod tests {
 
     #[test]
     fn a_geographic_product_reads_in_degrees_with_the_body_radius() {
-        use crate::test_support::{MARS_M, check_geographic, mars_slope, message, samples};
+        use crate::test_support::{MARS_M, check_geographic, mars_samples, message};
         let d = dir();
         let n = 11;
-        let (lon0, lat0) = (137.4, -4.6);
-        let (step, height) = mars_slope(n, lon0);
-        let z = samples(n, (lon0, lat0), step, &height);
+        let ((lon0, lat0), step, height, z) = mars_samples(n);
         save(&d, "g.img", &z.iter().flat_map(|v| v.to_le_bytes()).collect::<Vec<_>>());
-        let f32_type = "<data_type>IEEE754LSBSingle</data_type>";
         let corner = (lon0 - step / 2.0, lat0 + step / 2.0);
         let radius = "<cart:a_axis_radius unit=\"km\">3396.19</cart:a_axis_radius>\
                       <cart:longitude_direction>Positive East</cart:longitude_direction>";
@@ -1004,7 +993,7 @@ mod tests {
                 &format!("unit=\"deg\">{:?}</cart:upperleft_corner_y>", corner.1),
             );
         for cartography in [geographic_cart(step, corner, radius), planar] {
-            let xml = label("g.img", 0, n, n, f32_type, "", &cartography);
+            let xml = label("g.img", 0, n, n, F32_TYPE, "", &cartography);
             let path = save(&d, "g.xml", xml.as_bytes());
             let Ok(Dem::Geographic(dem)) = read_pds4_dem(&path) else { panic!("{xml}") };
             assert!((dem.radius_m - MARS_M).abs() < 1e-6);
@@ -1030,7 +1019,7 @@ mod tests {
                 "Geodetic_Model/longitude_direction is \"Positive West\"",
             ),
         ] {
-            let xml = label("g.img", 0, n, n, f32_type, "", &geographic_cart(step, corner, model));
+            let xml = label("g.img", 0, n, n, F32_TYPE, "", &geographic_cart(step, corner, model));
             let path = save(&d, "g.xml", xml.as_bytes());
             let e = read_pds4_dem(&path).err().unwrap();
             assert!(message(&e).contains(want), "{e}");
@@ -1042,14 +1031,13 @@ mod tests {
         let d = dir();
         save(&d, "h.img", &[0u8; 16]);
         let good_cart = cart("Equirectangular", RES_1M, "0", "0.002");
-        let f32_type = "<data_type>IEEE754LSBSingle</data_type>";
         for (lines, samples, want) in
             [(4_000_000_000usize, 4_000_000_000usize, "at most"), (16_000, 16_000, "truncated")]
         {
             let path = save(
                 &d,
                 "h.xml",
-                label("h.img", 0, lines, samples, f32_type, "", &good_cart).as_bytes(),
+                label("h.img", 0, lines, samples, F32_TYPE, "", &good_cart).as_bytes(),
             );
             let named = if want == "truncated" { d.path().join("h.img") } else { path.clone() };
             let m = format_error(&named, read_pds4(&path));
@@ -1058,7 +1046,7 @@ mod tests {
         let path = save(
             &d,
             "h.xml",
-            label("h.img", 0, 2, 2, f32_type, "", &good_cart)
+            label("h.img", 0, 2, 2, F32_TYPE, "", &good_cart)
                 .replace("<elements>2</elements>", "<elements>99999999999999999999999</elements>")
                 .as_bytes(),
         );

@@ -40,6 +40,37 @@ pub(crate) fn save(d: &tempfile::TempDir, name: &str, bytes: &[u8]) -> PathBuf {
     path
 }
 
+/// Writes `full` to `path` once for each byte of `full[..label_len]` and each of a few masks,
+/// that byte flipped by the mask, and reads it with `read`: errors or DEMs, never a panic.
+pub(crate) fn read_flipped<T>(
+    path: &Path,
+    full: &[u8],
+    label_len: usize,
+    read: impl Fn(&Path) -> T,
+) {
+    let mut bytes = full.to_vec();
+    for i in 0..label_len {
+        for flip in [0xff, 0x80, 0x20, 0x01] {
+            bytes[i] = full[i] ^ flip;
+            std::fs::write(path, &bytes).unwrap();
+            let _ = read(path);
+        }
+        bytes[i] = full[i];
+    }
+}
+
+/// Checks a grid of 4 x 3 samples of 1 m whose first sample's centre is at
+/// (-10 000.5, -1 789 482.5) m: its heights are `z`, row-major, but for the `missing` samples.
+pub(crate) fn check_4x3_grid(g: &Grid, z: &[f32], missing: [usize; 2]) {
+    assert_eq!((g.cols, g.rows, g.dx_m, g.dy_m), (4, 3, 1.0, 1.0));
+    assert_eq!(g.position(0, 0), (-10_000.5, -1_789_482.5));
+    assert_eq!(g.position(3, 2), (-9_997.5, -1_789_484.5));
+    for (k, &h) in z.iter().enumerate() {
+        let want = if missing.contains(&k) { None } else { Some(f64::from(h)) };
+        assert_eq!(g.height(k % 4, k / 4), want, "sample {k}");
+    }
+}
+
 /// Mars' radius, m, as the IAU 2000 sphere and the test files give it.
 pub(crate) const MARS_M: f64 = 3_396_190.0;
 
@@ -85,7 +116,7 @@ pub(crate) fn check_geographic(
 
 /// The spacing, deg, of `n` samples spanning 100 m of latitude on Mars, and the height of the
 /// test surface: a slope of 5 % eastward from longitude `lon0_deg` on the sphere.
-pub(crate) fn mars_slope(n: usize, lon0_deg: f64) -> (f64, impl Fn(f64, f64) -> f64) {
+fn mars_slope(n: usize, lon0_deg: f64) -> (f64, impl Fn(f64, f64) -> f64) {
     let spacing_deg = (100.0 / MARS_M / (n - 1) as f64).to_degrees();
     let height = move |lon: f64, lat: f64| {
         0.05 * MARS_M * lat.to_radians().cos() * (lon - lon0_deg).to_radians()
@@ -93,9 +124,19 @@ pub(crate) fn mars_slope(n: usize, lon0_deg: f64) -> (f64, impl Fn(f64, f64) -> 
     (spacing_deg, height)
 }
 
+/// The `n` x `n` samples of [`mars_slope`] from (137.4, -4.6) deg: that first sample's
+/// longitude and latitude, deg, the spacing, deg, the height, and the samples.
+#[expect(clippy::type_complexity, reason = "each test takes the tuple apart at once")]
+pub(crate) fn mars_samples(n: usize) -> ((f64, f64), f64, impl Fn(f64, f64) -> f64, Vec<f32>) {
+    let first = (137.4, -4.6);
+    let (step, height) = mars_slope(n, first.0);
+    let z = samples(n, first, step, &height);
+    (first, step, height, z)
+}
+
 /// The `n` x `n` samples of `height` as float32, row-major from (`lon0`, `lat0`) (the
 /// north-west sample) at `step` deg, rows going south.
-pub(crate) fn samples(
+fn samples(
     n: usize,
     (lon0, lat0): (f64, f64),
     step: f64,

@@ -468,11 +468,7 @@ fn check_end_limits(
     found: &mut Vec<Violation>,
 ) -> Option<usize> {
     let place = place?;
-    let limits_here = match end {
-        HopEnd::Takeoff => chain.takeoff_limits(place, direction),
-        HopEnd::Landing => chain.landing_limits(place, direction),
-    };
-    let Some((segment, limits)) = limits_here else {
+    let Some((segment, limits)) = chain.end_limits(place, direction, end) else {
         found.push(Violation::NoLimits { which: end, direction });
         return None;
     };
