@@ -9,17 +9,16 @@ use saltus_format::scenario::Scenario;
 use saltus_geom::Chain;
 use saltus_mission::{Geographic, MissionError, slice_and_chain};
 use saltus_slice::Slice;
-use saltus_terrain::geotiff::{GeoTiffHeader, read_dem_window, read_geotiff_header};
-use saltus_terrain::raster::PngScale;
 use saltus_terrain::{
     Dem, DemWindow, Extent, GeoExtent, GeographicDem, Grid, LoadOptions, Seam, Terrain,
     TerrainError,
 };
+use saltus_terrain::{GeoTiffHeader, PngScale, read_geotiff_header};
 
 /// A GeoTIFF of more samples than this is read by each mission's corridor, never whole: the
 /// limit of a whole read (2^28). (A corridor keeps the whole grid's indices, so its lines are
 /// a whole load's byte for byte; a DEM a whole read holds is shared, not read per mission.)
-pub const CORRIDOR_ABOVE_SAMPLES: usize = saltus_terrain::raster::MAX_SAMPLES;
+pub const CORRIDOR_ABOVE_SAMPLES: usize = saltus_terrain::MAX_SAMPLES;
 
 /// Which terrains a batch reads by their missions' corridors.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -101,7 +100,7 @@ impl BatchTerrain {
             z_scale_m: r.z_scale,
             z_offset_m: r.z_offset,
         });
-        Ok(match Terrain::load_dem(path, &LoadOptions { png }, None)? {
+        Ok(match Dem::open(path, &LoadOptions { png }, None)? {
             Dem::Projected(t) => Self::Whole(t),
             Dem::Geographic(d) => Self::Geographic(d),
         })
@@ -216,7 +215,7 @@ impl CorridorDem {
         };
         let region = |_: f64, _: &GeoExtent| GeoExtent::of_grid(&cell);
         let window = DemWindow { projected: cell, geographic: &region };
-        Ok(match read_dem_window(&self.path, Some(&window))? {
+        Ok(match Dem::open(&self.path, &LoadOptions::default(), Some(&window))? {
             Dem::Projected(Terrain::Grid(g)) => g,
             Dem::Geographic(d) => d.grid,
             Dem::Projected(Terrain::Mesh(_)) => {

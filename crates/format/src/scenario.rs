@@ -10,7 +10,7 @@ use std::path::{Path, PathBuf};
 use saltus_chta::Split;
 use saltus_chta::risk::Objective;
 use saltus_rules::{MaterialRules, RuleSet, Rules};
-use saltus_terrain::raster::PngScale;
+use saltus_terrain::PngScale;
 use serde::Deserialize;
 
 use crate::FormatError;

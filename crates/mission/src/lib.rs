@@ -38,10 +38,9 @@ use saltus_montecarlo::success::{SliceModel, SuccessModel};
 use saltus_montecarlo::{ReplanError, Replanned, World};
 use saltus_slice::rules::{RuleError, Rules};
 use saltus_slice::{MissionEnd, Slice, SliceError, SliceTolerances};
-use saltus_terrain::geographic::MAX_MESH_SAMPLES;
 use saltus_terrain::{
-    Dem, DemWindow, EnuFrame, GeoExtent, GeographicDem, Grid, LoadOptions, Seam, Terrain,
-    TerrainError, great_circle_m,
+    Dem, DemWindow, EnuFrame, GeoExtent, GeographicDem, Grid, LoadOptions, MAX_MESH_SAMPLES, Seam,
+    Terrain, TerrainError, great_circle_m,
 };
 use saltus_verify::{CheckTolerances, HopClaim, check_path};
 
@@ -139,9 +138,8 @@ impl Mission {
         let (s, g) = (scenario.start, scenario.goal);
         let in_degrees = |radius_m, dem: &GeoExtent| geographic_corridor(s, g, radius_m, dem);
         let window = DemWindow { projected: saltus_slice::corridor(s, g), geographic: &in_degrees };
-        let dem =
-            Terrain::load_dem(&scenario.terrain, &LoadOptions { png: scenario.png }, Some(&window))
-                .map_err(MissionError::Terrain)?;
+        let dem = Dem::open(&scenario.terrain, &LoadOptions { png: scenario.png }, Some(&window))
+            .map_err(MissionError::Terrain)?;
         let (terrain, geographic) = match dem {
             Dem::Projected(terrain) => (terrain, None),
             Dem::Geographic(dem) => {
@@ -150,7 +148,7 @@ impl Mission {
                     let region = |_: f64, _: &GeoExtent| *w;
                     let projected = saltus_slice::corridor(s, g);
                     let window = DemWindow { projected, geographic: &region };
-                    match Terrain::load_dem(&path, &LoadOptions { png }, Some(&window))? {
+                    match Dem::open(&path, &LoadOptions { png }, Some(&window))? {
                         Dem::Geographic(west) => Ok(west.grid),
                         Dem::Projected(_) => Err(TerrainError::format(
                             &path,

@@ -252,7 +252,7 @@ fn a_corridor_past_either_edge_of_a_dem_all_round_the_body_is_continued_across_i
 #[test]
 fn a_polar_corridor_over_the_mesh_limit_says_it_reaches_the_pole_and_what_to_plan_on() {
     use saltus_terrain::GeographicDem;
-    use saltus_terrain::geographic::MAX_MESH_SAMPLES;
+    use saltus_terrain::MAX_MESH_SAMPLES;
     // A cap 0.1 deg a column and 1e-4 deg a line from the north pole, as a DEM's header
     // gives it (the samples are never read: the limit is checked before the conversion).
     let grid = saltus_terrain::Grid::new(2, 2, (0.0, 90.0), (0.1, 1e-4), [Some(0.0); 4]);

@@ -17,8 +17,7 @@ use saltus_montecarlo::success::SuccessModel;
 use saltus_montecarlo::{Config, World, fly, judge};
 use saltus_slice::rules::RuleSet;
 use saltus_slice::{SliceTolerances, slice};
-use saltus_terrain::Terrain;
-use saltus_terrain::raster::{PngScale, read_png};
+use saltus_terrain::{Dem, LoadOptions, PngScale, Terrain};
 
 const G: f64 = 3.711;
 const FLIGHTS: usize = 20_000;
@@ -26,7 +25,10 @@ const FLIGHTS: usize = 20_000;
 fn tile() -> Terrain {
     let tile = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../assets/mars/tile.png");
     let scale = PngScale { cell_size_m: 1.0, z_scale_m: 0.002, z_offset_m: 29.52 };
-    Terrain::from_grid(read_png(&tile, &scale).unwrap())
+    match Dem::open(&tile, &LoadOptions { png: Some(scale) }, None).unwrap() {
+        Dem::Projected(t) => t,
+        Dem::Geographic(_) => panic!("the Mars tile is in metres"),
+    }
 }
 
 /// A place of the scan: where, its mean slope and the spread of its 1 m slopes, deg.

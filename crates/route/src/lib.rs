@@ -222,9 +222,7 @@ pub fn load_terrain(scenario: &Scenario) -> Result<Terrain, RouteError> {
         |radius_m, _: &saltus_terrain::GeoExtent| saltus_slice::corridor_geographic(s, g, radius_m);
     let window = DemWindow { projected: region, geographic: &in_degrees };
     let options = LoadOptions { png: scenario.png };
-    match Terrain::load_dem(&scenario.terrain, &options, Some(&window))
-        .map_err(MissionError::Terrain)?
-    {
+    match Dem::open(&scenario.terrain, &options, Some(&window)).map_err(MissionError::Terrain)? {
         Dem::Projected(terrain) => Ok(terrain),
         Dem::Geographic(_) => Err(RouteError::Geographic(scenario.terrain.clone())),
     }

@@ -8,7 +8,7 @@ use std::hint::black_box;
 use std::path::Path;
 
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
-use saltus_terrain::raster::read_geotiff;
+use saltus_terrain::{Dem, Grid, LoadOptions, Terrain};
 use tiff::encoder::{TiffEncoder, colortype};
 use tiff::tags::Tag;
 
@@ -36,6 +36,14 @@ fn write_dem(path: &Path, n: u32) {
     image.write_data(&heights).unwrap();
 }
 
+/// The GeoTIFF at `path`, read whole.
+fn read_geotiff(path: &std::path::Path) -> Grid {
+    match Dem::open(path, &LoadOptions::default(), None).unwrap() {
+        Dem::Projected(Terrain::Grid(g)) => g,
+        _ => panic!("the benchmark's DEM is a grid in metres"),
+    }
+}
+
 fn load(c: &mut Criterion) {
     let dir = tempfile::tempdir().unwrap();
     let mut group = c.benchmark_group("read_geotiff");
@@ -43,11 +51,11 @@ fn load(c: &mut Criterion) {
     for n in [1000u32, 4000] {
         let path = dir.path().join(format!("dem_{n}.tif"));
         write_dem(&path, n);
-        let grid = read_geotiff(&path).unwrap();
+        let grid = read_geotiff(&path);
         assert_eq!((grid.cols, grid.rows), (n as usize, n as usize));
         assert_eq!(grid.height(0, 0), None);
         group.bench_with_input(BenchmarkId::new("float32", format!("{n}x{n}")), &path, |b, p| {
-            b.iter(|| read_geotiff(black_box(p)).unwrap());
+            b.iter(|| read_geotiff(black_box(p)));
         });
     }
     group.finish();

@@ -108,7 +108,7 @@ pub struct Seam {
 impl Seam {
     /// The seam of a DEM whose samples span `extent` every `lon_step_deg` of longitude: `None`
     /// unless its columns make one turn in either way [`Seam`] describes, to within
-    /// [`TURN_TOLERANCE_COLUMNS`].
+    /// `TURN_TOLERANCE_COLUMNS`.
     #[must_use]
     pub fn of(extent: &GeoExtent, lon_step_deg: f64) -> Option<Self> {
         let turn = 360.0 / lon_step_deg;

@@ -91,7 +91,7 @@ struct GeoRef {
 /// error rather than silently placed at the origin. The projection is not interpreted, but a
 /// GTModelTypeGeoKey other than 1 (projected) is refused here: a geographic DEM (2, longitude
 /// and latitude in degrees) would otherwise be read as if degrees were metres; it is read by
-/// [`read_dem_window`] (and [`crate::Terrain::load_dem`]).
+/// [`read_dem_window`] (and [`crate::Dem::open`]).
 ///
 /// Samples whose raw value equals the GDAL_NODATA tag's value are holes: exactly for integer samples, within
 /// 1e-6 relative for floats (the text "-3.4028227e+38" is not exactly the float32 value it
@@ -432,7 +432,7 @@ pub struct GeoTiffHeader {
     pub cols: usize,
     /// Rows of the whole raster.
     pub rows: usize,
-    /// World (x, y) of sample (column 0, row 0), m: what [`read_geotiff`] gives its grid.
+    /// World (x, y) of sample (column 0, row 0), m: what [`crate::Dem::open`] gives its grid.
     pub origin_m: (f64, f64),
     /// Column and row spacing, m (y decreases by the row spacing from one row to the next).
     pub spacing_m: (f64, f64),
@@ -448,7 +448,7 @@ impl GeoTiffHeader {
         self.cols.saturating_mul(self.rows)
     }
 
-    /// The extent of the whole raster's samples: what [`Grid::extent`] of [`read_geotiff`]'s
+    /// The extent of the whole raster's samples: what [`Grid::extent`] of [`crate::Dem::open`]'s
     /// grid is, computed the same way.
     #[must_use]
     pub fn extent(&self) -> Extent {
@@ -465,7 +465,7 @@ impl GeoTiffHeader {
 /// The size and geo-referencing of the GeoTIFF DEM at `path`, read from its header (the IFD
 /// and its geo tags) without decoding a sample and without the size limit: how a caller learns
 /// the extent of a DEM too large to read whole. The samples' type, layout and compression are
-/// not checked here; [`read_geotiff_window`] checks them when it reads.
+/// not checked here; [`crate::Dem::open`] checks them when it reads.
 ///
 /// # Errors
 /// [`TerrainError::Io`] when the file cannot be opened or read; [`TerrainError::Format`] when it

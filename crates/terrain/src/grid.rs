@@ -292,7 +292,7 @@ fn sample_range_within(
 impl Grid {
     /// The part of the grid under `w`: the samples covering it and one more on each side,
     /// clamped to the grid, a window of the same DEM (what
-    /// [`crate::geotiff::read_geotiff_window`] reads from a file, the same samples with the
+    /// [`crate::Dem::open`] reads from a GeoTIFF, the same samples with the
     /// same positions); `None` when `w` misses the grid or the part holds only holes.
     #[must_use]
     pub fn window(&self, w: &Extent) -> Option<Self> {

@@ -14,7 +14,7 @@
 //! centre is half a pixel in from the corner; `EquatorialRadius` must be there and positive.
 //!
 //! A `SimpleCylindrical` cube is in longitude and latitude degrees, read by [`read_isis3_dem`]
-//! (what [`crate::Terrain::load_dem`] uses) as a [`crate::Dem::Geographic`] on the sphere of
+//! (what [`crate::Dem::open`] uses) as a [`crate::Dem::Geographic`] on the sphere of
 //! `EquatorialRadius` R: ISIS projects it to x = R (lon - `CenterLongitude`), y = R lat
 //! (radians), so the corner is read back to degrees by those formulas and the pixel size is
 //! `PixelResolution` / R (or, without `PixelResolution`, 1 / `Scale` in pixels/degree; with
@@ -495,7 +495,7 @@ mod tests {
         for m in [good.clone(), scale_only] {
             let l = label(n, n, "Format = BandSequential", REAL_LSB, &m);
             let path = save(&d, "sc.cub", &cube(&l, &data));
-            let Ok(Dem::Geographic(dem)) = crate::Terrain::load_dem(&path, &options, None) else {
+            let Ok(Dem::Geographic(dem)) = crate::Dem::open(&path, &options, None) else {
                 panic!("{l}")
             };
             check_geographic(&dem, (lon0, lat0), step, &height);
@@ -507,7 +507,7 @@ mod tests {
         let l = label(5, 3, "Format = BandSequential", REAL_LSB, &mapping("Equirectangular"));
         let path = save(&d, "eq.cub", &cube(&l, &[0; 60]));
         assert!(matches!(
-            crate::Terrain::load_dem(&path, &options, None),
+            crate::Dem::open(&path, &options, None),
             Ok(Dem::Projected(crate::Terrain::Grid(_)))
         ));
     }

@@ -12,27 +12,29 @@
 //! assert_eq!(terrain.height_at(1.5, 0.5), Some(1.5));
 //! ```
 
-pub mod asc;
+mod asc;
 mod bins;
-pub mod geographic;
-pub mod geotiff;
-pub mod grid;
-pub mod isis3;
-pub mod mesh;
-pub mod odl;
-pub mod pds3;
-pub mod pds4;
-pub mod png_heightmap;
-pub mod raster;
+mod geographic;
+mod geotiff;
+mod grid;
+mod isis3;
+mod mesh;
+mod odl;
+mod pds3;
+mod pds4;
+mod png_heightmap;
+mod raster;
 mod reader;
 #[cfg(test)]
 mod test_support;
 
 use std::path::Path;
 
-pub use geographic::{EnuFrame, GeoExtent, GeographicDem, Seam, great_circle_m};
+pub use geographic::{EnuFrame, GeoExtent, GeographicDem, MAX_MESH_SAMPLES, Seam, great_circle_m};
+pub use geotiff::{GeoTiffHeader, read_geotiff_header};
 pub use grid::{Extent, Grid, GridError, TerrainError};
 pub use mesh::{Mesh, MeshError};
+pub use raster::{MAX_SAMPLES, PngScale};
 
 /// A terrain surface: a height field or a triangle mesh.
 #[derive(Clone, Debug)]
@@ -81,7 +83,7 @@ impl Terrain {
     ///
     /// # Errors
     /// [`TerrainError`] naming the file and what is wrong.
-    pub fn load(path: &Path, options: &LoadOptions) -> Result<Self, TerrainError> {
+    pub(crate) fn load(path: &Path, options: &LoadOptions) -> Result<Self, TerrainError> {
         match lower_extension(path).as_deref() {
             Some("obj") => Mesh::read_obj(path).map(Self::Mesh),
             Some("tif" | "tiff") => raster::read_geotiff(path).map(Self::Grid),
@@ -103,53 +105,6 @@ impl Terrain {
                 "unknown terrain format: expected .obj, .tif, .tiff, .asc, .png, .img or .lbl \
                  (PDS3), .cub (ISIS3), or .xml (a PDS4 label)",
             )),
-        }
-    }
-
-    /// Loads a terrain file as [`Terrain::load`], but of a GeoTIFF only the part under
-    /// `window` (see [`geotiff::read_geotiff_window`]): only its tiles or strips are read, so a
-    /// DEM larger than memory can be planned on. Other formats are read whole.
-    ///
-    /// # Errors
-    /// As [`Terrain::load`], and a [`TerrainError::Format`] giving the DEM's extent when the
-    /// window misses a GeoTIFF.
-    pub fn load_window(
-        path: &Path,
-        options: &LoadOptions,
-        window: Option<&Extent>,
-    ) -> Result<Self, TerrainError> {
-        match (lower_extension(path).as_deref(), window) {
-            (Some("tif" | "tiff"), Some(w)) => {
-                geotiff::read_geotiff_window(path, Some(w)).map(Self::Grid)
-            }
-            _ => Self::load(path, options),
-        }
-    }
-
-    /// Loads a DEM for one mission: as [`Terrain::load_window`] for projected terrain (of a
-    /// GeoTIFF only `window`'s [`DemWindow::projected`] part), and a DEM in longitude and
-    /// latitude degrees (a GeoTIFF with GTModelTypeGeoKey = 2, a PDS4 product with Geographic
-    /// coordinates or degrees per pixel, a PDS3 or ISIS3 simple cylindrical map) as a
-    /// [`GeographicDem`] with its body's radius, of it only the part under
-    /// [`DemWindow::geographic`] of that radius (of a PDS3, ISIS3 or PDS4 product only the
-    /// samples under the window are read, of any of them in metres only those under
-    /// [`DemWindow::projected`]).
-    ///
-    /// # Errors
-    /// As [`Terrain::load_window`]; for a geographic DEM, a [`TerrainError::Format`] naming
-    /// the key when the body's radius cannot be found, and giving the DEM's extent in degrees
-    /// when the window misses it.
-    pub fn load_dem(
-        path: &Path,
-        options: &LoadOptions,
-        window: Option<&DemWindow>,
-    ) -> Result<Dem, TerrainError> {
-        match lower_extension(path).as_deref() {
-            Some("tif" | "tiff") => geotiff::read_dem_window(path, window),
-            Some("xml") => pds4::read_pds4_dem_window(path, window),
-            Some("img" | "lbl") => pds3::read_pds3_dem(path, window),
-            Some("cub") => isis3::read_isis3_dem(path, window),
-            _ => Self::load(path, options).map(Dem::Projected),
         }
     }
 
@@ -194,6 +149,40 @@ impl Terrain {
         match self {
             Self::Grid(_) => &[],
             Self::Mesh(m) => m.material_names(),
+        }
+    }
+}
+
+impl Dem {
+    /// Opens a terrain file of any format saltus reads, by its extension: `.obj` (a mesh),
+    /// `.tif`/`.tiff`, `.asc`, `.png` (16-bit, with `options.png`), `.img`/`.lbl` (PDS3),
+    /// `.cub` (ISIS3), `.xml` (a PDS4 label). Projected terrain comes whole, of a GeoTIFF only
+    /// `window`'s [`DemWindow::projected`] part (its tiles or strips only are read, so a DEM
+    /// larger than memory can be planned on); a DEM in longitude and
+    /// latitude degrees (a GeoTIFF with GTModelTypeGeoKey = 2, a PDS4 product with Geographic
+    /// coordinates or degrees per pixel, a PDS3 or ISIS3 simple cylindrical map) as a
+    /// [`GeographicDem`] with its body's radius, of it only the part under
+    /// [`DemWindow::geographic`] of that radius (of a PDS3, ISIS3 or PDS4 product only the
+    /// samples under the window are read, of any of them in metres only those under
+    /// [`DemWindow::projected`]).
+    ///
+    /// # Errors
+    /// [`TerrainError`] naming the file and what is wrong (the tag, keyword or line it could not
+    /// use); a [`TerrainError::Format`] giving the DEM's extent when the window misses it; for a
+    /// geographic DEM, a [`TerrainError::Format`] naming
+    /// the key when the body's radius cannot be found, and giving the DEM's extent in degrees
+    /// when the window misses it.
+    pub fn open(
+        path: &Path,
+        options: &LoadOptions,
+        window: Option<&DemWindow>,
+    ) -> Result<Dem, TerrainError> {
+        match lower_extension(path).as_deref() {
+            Some("tif" | "tiff") => geotiff::read_dem_window(path, window),
+            Some("xml") => pds4::read_pds4_dem_window(path, window),
+            Some("img" | "lbl") => pds3::read_pds3_dem(path, window),
+            Some("cub") => isis3::read_isis3_dem(path, window),
+            _ => Terrain::load(path, options).map(Dem::Projected),
         }
     }
 }

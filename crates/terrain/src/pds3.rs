@@ -16,7 +16,7 @@
 //! the first pixel. Heights are `raw * SCALING_FACTOR + OFFSET`, m.
 //!
 //! A `SIMPLE CYLINDRICAL` map (MOLA MEGDR, LOLA LDEM) is in longitude and latitude degrees,
-//! read by [`read_pds3_dem`] (what [`crate::Terrain::load_dem`] uses) as a
+//! read by [`read_pds3_dem`] (what [`crate::Dem::open`] uses) as a
 //! [`crate::Dem::Geographic`] on the sphere of `A_AXIS_RADIUS` (`<KM>`, or `<M>`). The
 //! offsets count pixels from the first pixel's centre as above, so the centre of sample s of
 //! line l (0-based) stands at lon = `CENTER_LONGITUDE` + (s - `SAMPLE_PROJECTION_OFFSET`) /
@@ -1299,7 +1299,7 @@ mod tests {
             + &simple_map(&format!("{res:?} <PIX/DEG>"), line_off, sample_off, 180.0, east);
         let path = save(&d, "MEGDR_TEST.IMG", &attached(64, &body, &f32_le(&z)));
         let options = crate::LoadOptions::default();
-        let Ok(Dem::Geographic(dem)) = crate::Terrain::load_dem(&path, &options, None) else {
+        let Ok(Dem::Geographic(dem)) = crate::Dem::open(&path, &options, None) else {
             panic!("{body}")
         };
         check_geographic(&dem, (lon0, lat0), step, &height);
@@ -1314,7 +1314,7 @@ mod tests {
             ..*e
         };
         let w = crate::DemWindow { projected: whole.extent(), geographic: &region };
-        let Ok(Dem::Geographic(part)) = crate::Terrain::load_dem(&path, &options, Some(&w)) else {
+        let Ok(Dem::Geographic(part)) = crate::Dem::open(&path, &options, Some(&w)) else {
             panic!("window")
         };
         // The samples covering it and one more on each side, clamped to the DEM.
@@ -1326,7 +1326,7 @@ mod tests {
             image(3, 4, "PC_REAL", 32, "") + &map("EQUIRECTANGULAR", "1 <M/PIXEL>", 0.0, 0.0, 0.0);
         let path = save(&d, "eq.IMG", &attached(64, &body, &f32_le(&HEIGHTS)));
         assert!(matches!(
-            crate::Terrain::load_dem(&path, &options, None),
+            crate::Dem::open(&path, &options, None),
             Ok(Dem::Projected(crate::Terrain::Grid(_)))
         ));
     }
@@ -1497,7 +1497,7 @@ mod tests {
         assert!(matches!(read_pds3_dem(&path, None), Ok(Dem::Geographic(_))));
         for len in 0..full.len() {
             std::fs::write(&path, &full[..len]).unwrap();
-            assert!(crate::Terrain::load_dem(&path, &options, None).is_err(), "{len}");
+            assert!(crate::Dem::open(&path, &options, None).is_err(), "{len}");
         }
         let label_len = full.len() - data.len();
         crate::test_support::read_flipped(&path, &full, label_len, |p| read_pds3_dem(p, None));

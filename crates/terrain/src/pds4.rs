@@ -21,7 +21,7 @@
 //! first sample's centre is half a pixel in from it. `Geodetic_Model/a_axis_radius` (or
 //! `semi_major_radius`) must be there and positive.
 //!
-//! A product in longitude and latitude ([`read_pds4_dem`]): `Planar` with `pixel_resolution_x`
+//! A product in longitude and latitude ([`read_pds4_dem_window`]): `Planar` with `pixel_resolution_x`
 //! in deg/pixel (the corner then in deg), or `Geographic` with `longitude_resolution` and
 //! `latitude_resolution` (deg) and the first pixel's outer corner at the cartography's
 //! `Spatial_Domain/Bounding_Coordinates/west_bounding_coordinate` and
@@ -433,22 +433,15 @@ pub fn read_pds4(path: &Path) -> Result<Grid, TerrainError> {
 
 /// Reads a PDS4 DEM in projected metres or in longitude and latitude degrees (a `Geographic`
 /// coordinate system, or a `Planar` one whose pixel sizes are in deg/pixel, its corner then in
-/// degrees too) with the body's radius of its `Geodetic_Model`.
+/// degrees too) with the body's radius of its `Geodetic_Model`, of only the part under
+/// `window`: its [`DemWindow::projected`] for a product in metres, its
+/// [`DemWindow::geographic`] for one in degrees. Only the image's rows under it are read, and
+/// of each only its columns (a window of the DEM, as a GeoTIFF's corridor is: the samples of
+/// the whole product at the same positions, bit for bit).
 ///
 /// # Errors
-/// As [`read_pds4`], except that degrees are read.
-pub fn read_pds4_dem(path: &Path) -> Result<Dem, TerrainError> {
-    read_pds4_dem_window(path, None)
-}
-
-/// [`read_pds4_dem`] of only the part under `window`: its [`DemWindow::projected`] for a
-/// product in metres, its [`DemWindow::geographic`] for one in degrees. Only the image's rows
-/// under it are read, and of each only its columns (a window of the DEM, as a GeoTIFF's
-/// corridor is: the samples of the whole product at the same positions, bit for bit).
-///
-/// # Errors
-/// As [`read_pds4_dem`], and a [`TerrainError::Format`] giving the DEM's extent when the
-/// window misses it.
+/// As [`read_pds4`], except that degrees are read, and a [`TerrainError::Format`] giving the
+/// DEM's extent when the window misses it.
 pub fn read_pds4_dem_window(path: &Path, window: Option<&DemWindow>) -> Result<Dem, TerrainError> {
     let (grid, geo) = read(path, window)?;
     crate::geographic::as_dem(path, grid, geo.degrees_radius_m())
@@ -925,7 +918,7 @@ mod tests {
         for cartography in [geographic, projected] {
             let xml = label("w.img", 24, n, n, F32_TYPE, "", &cartography);
             let path = save(&d, "w.xml", xml.as_bytes());
-            let whole = match read_pds4_dem(&path).unwrap() {
+            let whole = match read_pds4_dem_window(&path, None).unwrap() {
                 Dem::Geographic(g) => g.grid,
                 Dem::Projected(crate::Terrain::Grid(g)) => g,
                 Dem::Projected(_) => panic!("a mesh"),
@@ -995,7 +988,9 @@ mod tests {
         for cartography in [geographic_cart(step, corner, radius), planar] {
             let xml = label("g.img", 0, n, n, F32_TYPE, "", &cartography);
             let path = save(&d, "g.xml", xml.as_bytes());
-            let Ok(Dem::Geographic(dem)) = read_pds4_dem(&path) else { panic!("{xml}") };
+            let Ok(Dem::Geographic(dem)) = read_pds4_dem_window(&path, None) else {
+                panic!("{xml}")
+            };
             assert!((dem.radius_m - MARS_M).abs() < 1e-6);
             let dem = crate::GeographicDem { radius_m: MARS_M, ..dem };
             check_geographic(&dem, (lon0, lat0), step, &height);
@@ -1003,7 +998,7 @@ mod tests {
             let m = format_error(&path, read_pds4(&path));
             assert!(m.contains("longitude and latitude degrees") && m.contains("saltus plan"));
             // Through the loader.
-            let loaded = crate::Terrain::load_dem(&path, &crate::LoadOptions::default(), None);
+            let loaded = crate::Dem::open(&path, &crate::LoadOptions::default(), None);
             assert!(matches!(loaded, Ok(Dem::Geographic(_))));
         }
         // No radius, or longitudes growing westward: errors naming the element.
@@ -1021,7 +1016,7 @@ mod tests {
         ] {
             let xml = label("g.img", 0, n, n, F32_TYPE, "", &geographic_cart(step, corner, model));
             let path = save(&d, "g.xml", xml.as_bytes());
-            let e = read_pds4_dem(&path).err().unwrap();
+            let e = read_pds4_dem_window(&path, None).err().unwrap();
             assert!(message(&e).contains(want), "{e}");
         }
     }

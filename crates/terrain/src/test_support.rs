@@ -25,9 +25,9 @@ pub(crate) fn format_error(path: &Path, r: Result<Grid, TerrainError>) -> String
     message(&e)
 }
 
-/// The message of the format error, naming `path`, that [`crate::Terrain::load_dem`] must give.
+/// The message of the format error, naming `path`, that [`crate::Dem::open`] must give.
 pub(crate) fn load_dem_error(path: &Path) -> String {
-    let r = crate::Terrain::load_dem(path, &crate::LoadOptions::default(), None);
+    let r = crate::Dem::open(path, &crate::LoadOptions::default(), None);
     let e = r.err().unwrap_or_else(|| panic!("{} should not load", path.display()));
     assert!(e.to_string().contains(&*path.display().to_string()), "{e} should name the file");
     message(&e)
@@ -163,12 +163,12 @@ impl Rng {
     }
 }
 
-/// The grid of a DEM read by [`crate::Terrain::load_dem`] with the window `part` (its
+/// The grid of a DEM read by [`crate::Dem::open`] with the window `part` (its
 /// projected and geographic region alike).
 pub(crate) fn load_window(path: &Path, part: crate::Extent) -> Result<Grid, TerrainError> {
     let region = move |_: f64, _: &crate::GeoExtent| crate::GeoExtent::of_grid(&part);
     let window = crate::DemWindow { projected: part, geographic: &region };
-    crate::Terrain::load_dem(path, &crate::LoadOptions::default(), Some(&window)).map(grid_of)
+    crate::Dem::open(path, &crate::LoadOptions::default(), Some(&window)).map(grid_of)
 }
 
 /// The grid of a DEM read from a raster.
@@ -189,7 +189,7 @@ pub(crate) fn check_whole_and_windows(
     n: usize,
     seed: u64,
 ) -> usize {
-    let r = crate::Terrain::load_dem(path, &crate::LoadOptions::default(), None);
+    let r = crate::Dem::open(path, &crate::LoadOptions::default(), None);
     let whole = grid_of(r.unwrap_or_else(|e| panic!("{e}")));
     for r in 0..whole.rows {
         for c in 0..whole.cols {
@@ -271,9 +271,7 @@ pub(crate) fn check_west_twin(write: &dyn Fn(&[f32], f64, bool) -> PathBuf) {
     let z = samples(n, TWIN_FIRST_DEG, step, &height);
     let (east, west) = (write(&z, step, false), write(&z, step, true));
     let whole =
-        |path: &Path| match crate::Terrain::load_dem(path, &crate::LoadOptions::default(), None)
-            .unwrap()
-        {
+        |path: &Path| match crate::Dem::open(path, &crate::LoadOptions::default(), None).unwrap() {
             crate::Dem::Geographic(g) => g,
             crate::Dem::Projected(_) => panic!("{} read as projected", path.display()),
         };

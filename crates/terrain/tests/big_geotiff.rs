@@ -108,7 +108,16 @@ fn write_the_big_tiled_geotiff() {
 fn whole_file_against_window_on_the_big_geotiff() {
     let path = std::path::PathBuf::from(std::env::var_os("SALTUS_BIG_DEM").unwrap());
     let t = std::time::Instant::now();
-    let whole = saltus_terrain::geotiff::read_geotiff(&path);
+    let open = |window: Option<&saltus_terrain::DemWindow>| match saltus_terrain::Dem::open(
+        &path,
+        &saltus_terrain::LoadOptions::default(),
+        window,
+    ) {
+        Ok(saltus_terrain::Dem::Projected(saltus_terrain::Terrain::Grid(g))) => Ok(g),
+        Ok(_) => panic!("the big GeoTIFF is a grid in metres"),
+        Err(e) => Err(e),
+    };
+    let whole = open(None);
     println!("whole file: {:?} in {:?}", whole.as_ref().map(|g| (g.cols, g.rows)), t.elapsed());
     let window = saltus_terrain::Extent {
         x_min_m: 9_860.0,
@@ -117,7 +126,9 @@ fn whole_file_against_window_on_the_big_geotiff() {
         y_max_m: 10_140.0,
     };
     let t = std::time::Instant::now();
-    let part = saltus_terrain::geotiff::read_geotiff_window(&path, Some(&window)).unwrap();
+    let any = |_: f64, e: &saltus_terrain::GeoExtent| *e;
+    let part =
+        open(Some(&saltus_terrain::DemWindow { projected: window, geographic: &any })).unwrap();
     println!("window: {} x {} in {:?}", part.cols, part.rows, t.elapsed());
     for (c, r) in [(0, 0), (part.cols - 1, part.rows - 1), (100, 50)] {
         let (x, y) = part.position(c, r);
