@@ -1,6 +1,8 @@
-//! Noisy hop trajectories per second per core, cast against the Mars mission's terrain
-//! (`configs/mars.toml`, planned by the mission library, flown 30 m around its slice as the
-//! main job flies them).
+//! On the Mars mission (`configs/mars.toml`, planned by the mission library): noisy hop
+//! trajectories per second per core, cast against its terrain 30 m around its slice as the
+//! main job flies them; and one risk-aware replan of the closed loops (safest and min_success
+//! planned together, as the main job's replanner makes them) from the plan's first landing,
+//! the baseline of the risk-aware planning speed.
 
 #![allow(clippy::unwrap_used, reason = "a failing benchmark should stop loudly")]
 
@@ -10,7 +12,7 @@ use std::path::Path;
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use rand::SeedableRng as _;
 use rand_chacha::ChaCha8Rng;
-use saltus_mission::Mission;
+use saltus_mission::{Mission, Planner, Replanner};
 use saltus_montecarlo::{Config, fly};
 
 fn bench(c: &mut Criterion) {
@@ -29,6 +31,36 @@ fn bench(c: &mut Criterion) {
         b.iter(|| {
             black_box(fly(&world, h.takeoff, h.takeoff_velocity, h.flight_time_s, &noise, &mut rng))
         });
+    });
+    group.finish();
+
+    // A fresh replanner each time: a replanner keeps every replan by place.
+    let mut group = c.benchmark_group("replan");
+    group.sample_size(30);
+    let planners = [Planner::Safest, Planner::MinSuccess(0.95)];
+    let at = hops[0].landing;
+    let fresh = || {
+        Replanner::new(
+            &mission.scenario,
+            &mission.terrain,
+            mission.scenario.rules.clone(),
+            &planners,
+        )
+    };
+    assert!(matches!(fresh().replan(Planner::Safest, at, 29), Ok(Some(_))), "a replan with a hop");
+    group.bench_function("risk_aware_from_the_first_landing_on_mars", |b| {
+        b.iter_batched(
+            || {
+                Replanner::new(
+                    &mission.scenario,
+                    &mission.terrain,
+                    mission.scenario.rules.clone(),
+                    &planners,
+                )
+            },
+            |r| black_box(r.replan(Planner::Safest, at, 29)),
+            criterion::BatchSize::SmallInput,
+        );
     });
     group.finish();
 }
