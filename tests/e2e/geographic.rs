@@ -1,8 +1,9 @@
 //! Geographic DEMs: a GeoTIFF in longitude and latitude planned in a local east-north-up frame.
 
+use saltus_testkit::TiffField;
 use serde_json::Value;
 
-use crate::terrain::{TiffField, close, close3, num, refused, scenario, tiff_tagged, xyz};
+use crate::terrain::{close, close3, num, refused, scenario, tiff_tagged, xyz};
 use crate::util::Dir;
 
 /// Mars' radius, m (the IAU 2000 sphere).

@@ -117,35 +117,41 @@ fn walls_narrower_than_the_node_spacing_plan_or_refuse_but_never_fail_the_check(
     assert_eq!(run.code, 0, "{}", run.stderr);
 }
 
+/// A chain file of three segments on `vertices` under `gravity` (clearance 0.05 m), from (0, 0)
+/// to `goal`: each segment's forward rule a take-off cone of [30, 80] deg, both speed bounds
+/// `speed` m/s and its landing cone from `landing_deg`.
+fn chain_file(
+    gravity: f64,
+    vertices: &str,
+    goal: &str,
+    speed: u32,
+    landing_deg: [&str; 3],
+) -> String {
+    let segments = landing_deg.map(|l| {
+        format!(
+            r#"   {{"forward": {{"takeoff_deg": [30, 80], "max_takeoff_speed": {speed}, "landing_deg": {l}, "max_landing_speed": {speed}}}}}"#
+        )
+    });
+    format!(
+        "{{\"gravity\": {gravity}, \"clearance\": 0.05,\n \"vertices\": {vertices},\n \"segments\": [\n{}],\n \"start\": [0, 0], \"goal\": {goal}}}",
+        segments.join(",\n")
+    )
+}
+
 #[test]
 fn an_unreachable_goal_says_whether_the_no_is_proven() {
     let dir = Dir::new();
     // 60 m of ground that no hop may land on, wider than the longest reach 100 / 3.711 m.
-    dir.write(
-        "gap.json",
-        r#"{"gravity": 3.711, "clearance": 0.05,
- "vertices": [[0, 0], [5, 0], [65, 0], [70, 0]],
- "segments": [
-   {"forward": {"takeoff_deg": [30, 80], "max_takeoff_speed": 10, "landing_deg": [-80, -30], "max_landing_speed": 10}},
-   {"forward": {"takeoff_deg": [30, 80], "max_takeoff_speed": 10, "landing_deg": [100, 120], "max_landing_speed": 10}},
-   {"forward": {"takeoff_deg": [30, 80], "max_takeoff_speed": 10, "landing_deg": [-80, -30], "max_landing_speed": 10}}],
- "start": [0, 0], "goal": [70, 0]}"#,
-    );
+    let vertices = "[[0, 0], [5, 0], [65, 0], [70, 0]]";
+    let landing = ["[-80, -30]", "[100, 120]", "[-80, -30]"];
+    dir.write("gap.json", &chain_file(3.711, vertices, "[70, 0]", 10, landing));
     let plan = infeasible(&dir, &["chta", "gap.json", "--json"], "proven");
     assert!(plan["reason"].as_str().unwrap().contains("wider than the longest reach"), "{plan}");
 
     // A speed bound too low for a 1 m step: not provable by the simple proofs, so the answer
     // is "not found up to the finest node set", with its size and what stopped it.
-    dir.write(
-        "step.json",
-        r#"{"gravity": 9.81, "clearance": 0.05,
- "vertices": [[0, 0], [5, 0], [5.01, 3], [10, 3]],
- "segments": [
-   {"forward": {"takeoff_deg": [30, 80], "max_takeoff_speed": 3, "landing_deg": [-80, -30], "max_landing_speed": 3}},
-   {"forward": {"takeoff_deg": [30, 80], "max_takeoff_speed": 3, "landing_deg": [-80, -30], "max_landing_speed": 3}},
-   {"forward": {"takeoff_deg": [30, 80], "max_takeoff_speed": 3, "landing_deg": [-80, -30], "max_landing_speed": 3}}],
- "start": [0, 0], "goal": [10, 3]}"#,
-    );
+    let vertices = "[[0, 0], [5, 0], [5.01, 3], [10, 3]]";
+    dir.write("step.json", &chain_file(9.81, vertices, "[10, 3]", 3, ["[-80, -30]"; 3]));
     let plan = infeasible(&dir, &["chta", "step.json", "--json"], "resolution");
     assert!(plan["finest"]["nodes"].as_u64().unwrap() > 4, "{plan}");
     assert!(plan["finest"]["stopped_by"].is_string(), "{plan}");

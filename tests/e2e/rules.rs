@@ -2,27 +2,20 @@
 //! margin that cannot silently empty a cone, scenario names that stay inside `out/`, and
 //! outputs that cannot be written reported as such (exit 4).
 
+use saltus_testkit::{FRICTION_RULES, SCENARIO_HEAD};
+
 use crate::util::{Dir, Run, says};
 
 const MTL: &str = "newmtl rock\nKd 0.5 0.5 0.5\nnewmtl sand\nKd 0.9 0.8 0.5\n";
 const OBJ: &str = "mtllib ground.mtl\nv 0 -5 0\nv 10 -5 0\nv 10 5 0\nv 0 5 0\nv 20 -5 0\nv 20 5 0\n\
 usemtl rock\nf 1 2 3\nf 1 3 4\nusemtl sand\nf 2 5 6\nf 2 6 3\n";
-const HEAD: &str = r#"name = "m1"
-terrain = "ground.obj"
-start = [1.0, 0.0, 0.0]
-goal = [19.0, 0.0, 0.0]
-gravity = 3.711
-clearance = 0.05
-snap_tolerance = 0.5
-points_per_segment = 0
-"#;
 
 /// The review's `friction/` terrain (10 m of rock, then 10 m of sand) and `scenario.toml`
 /// with `rules` after the review's header.
 fn ground(dir: &Dir, rules: &str) {
     dir.write("ground.mtl", MTL);
     dir.write("ground.obj", OBJ);
-    dir.write("scenario.toml", &format!("{HEAD}\n{rules}"));
+    dir.write("scenario.toml", &format!("{SCENARIO_HEAD}points_per_segment = 0\n\n{rules}"));
 }
 
 fn slice(dir: &Dir) -> Run {
@@ -61,16 +54,10 @@ fn material_cones_replace_a_friction_base_rule() {
     let dir = Dir::new();
     ground(
         &dir,
-        r#"[rules.forward]
-friction = 0.5
-max_takeoff_speed = 10.0
-max_landing_speed = 10.0
-
-[materials.rock]
-takeoff_deg = [30.0, 60.0]
-landing_deg = [-60.0, -30.0]
-relative_to_slope = true
-"#,
+        &format!(
+            "{FRICTION_RULES}\n[materials.rock]\ntakeoff_deg = [30.0, 60.0]\n\
+             landing_deg = [-60.0, -30.0]\nrelative_to_slope = true\n"
+        ),
     );
     let run = slice(&dir);
     assert_eq!(run.code, 0, "{}", run.stderr);
@@ -113,8 +100,9 @@ max_landing_speed = 10.0
     // In a material table too, named.
     ground(
         &dir,
-        "[rules.forward]\nfriction = 0.5\nmax_takeoff_speed = 10.0\nmax_landing_speed = 10.0\n\
-         [materials.sand.reverse]\nfriction = 0.3\ntakeoff_deg = [100.0, 120.0]\n",
+        &format!(
+            "{FRICTION_RULES}[materials.sand.reverse]\nfriction = 0.3\ntakeoff_deg = [100.0, 120.0]\n"
+        ),
     );
     let run = slice(&dir);
     assert_eq!(run.code, 2, "{}", run.stderr);
@@ -150,11 +138,7 @@ friction = 1.0
     assert!(near(cone(&rock["forward"]["takeoff_deg"]), [30.0, 60.0]), "{rock}");
     assert!(near(cone(&rock["reverse"]["takeoff_deg"]), [45.0, 135.0]), "{rock}");
     // An unknown key in a direction table is an error naming it.
-    ground(
-        &dir,
-        "[rules.forward]\nfriction = 0.5\nmax_takeoff_speed = 10.0\nmax_landing_speed = 10.0\n\
-         [materials.sand.forward]\nmax_speed = 3.0\n",
-    );
+    ground(&dir, &format!("{FRICTION_RULES}[materials.sand.forward]\nmax_speed = 3.0\n"));
     let run = slice(&dir);
     assert_eq!(run.code, 2, "{}", run.stderr);
     assert!(run.stderr.contains("max_speed"), "{}", run.stderr);

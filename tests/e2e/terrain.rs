@@ -3,6 +3,7 @@
 use std::fmt::Write as _;
 use std::path::Path;
 
+use saltus_testkit::TiffField;
 use serde_json::Value;
 
 use crate::util::{Dir, Run};
@@ -484,9 +485,6 @@ pub(crate) fn tiff(w: u32, h: u32, spp: u16, value: impl Fn(u32, u32) -> f32) ->
     tiff_tagged(w, h, spp, value, (&[1.0, 1.0, 0.0], &tie), &[])
 }
 
-/// A TIFF tag: type, count and value bytes.
-pub type TiffField = (u16, u32, Vec<u8>);
-
 /// [`tiff`] with the pixel scale and tie point `georef` and the `extra` tags.
 pub fn tiff_tagged(
     w: u32,
@@ -529,34 +527,13 @@ pub fn tiff_tagged(
     ];
     entries.extend(extra.iter().cloned());
     entries.sort_by_key(|e| e.0);
-    let ifd_len = 2 + 12 * entries.len() + 4;
-    let external: usize = entries.iter().map(|e| e.1.2.len()).filter(|&l| l > 4).sum();
-    let image_at = (8 + ifd_len + external) as u32;
+    let image_at = saltus_testkit::tiff_data_offset(&entries);
     for e in &mut entries {
         if e.0 == 273 {
             e.1 = long(image_at);
         }
     }
-    let mut out = b"II*\0\x08\0\0\0".to_vec();
-    out.extend_from_slice(&(entries.len() as u16).to_le_bytes());
-    let mut values = Vec::new();
-    for (tag, (ty, count, bytes)) in &entries {
-        out.extend_from_slice(&u16::to_le_bytes(*tag));
-        out.extend_from_slice(&ty.to_le_bytes());
-        out.extend_from_slice(&count.to_le_bytes());
-        if bytes.len() <= 4 {
-            let mut inline = bytes.clone();
-            inline.resize(4, 0);
-            out.extend_from_slice(&inline);
-        } else {
-            out.extend_from_slice(&((8 + ifd_len + values.len()) as u32).to_le_bytes());
-            values.extend_from_slice(bytes);
-        }
-    }
-    out.extend_from_slice(&[0; 4]);
-    out.extend_from_slice(&values);
-    out.extend_from_slice(&image);
-    out
+    saltus_testkit::tiff_file(&entries, &image)
 }
 
 /// `saltus slice` on `terrain` from (2, 5) to (38, 5) at z = 0, with `options` after the

@@ -13,8 +13,9 @@ import subprocess
 import sys
 from pathlib import Path
 
-# Workspace members outside the layering: a generator binary and the build-once crate.
-TOOLS = {"saltus-tilegen", "saltus-workspace-hack"}
+# Workspace members outside the layering: a generator binary, the build-once crate and the test
+# kit (a dev-dependency only, depending on no saltus crate).
+TOOLS = {"saltus-tilegen", "saltus-workspace-hack", "saltus-testkit"}
 
 root = Path(__file__).resolve().parents[2]
 meta = json.loads(

@@ -173,6 +173,13 @@ impl Line {
             line_hop_count: None,
         }
     }
+
+    /// For the tests: [`Line::of`] mission `id` on terrain "t" from the origin to `goal`.
+    #[cfg(test)]
+    pub(crate) fn fresh(id: &str, goal: [f64; 3]) -> Self {
+        let m = MissionSpec { id: id.to_owned(), terrain: 0, start: [0.0; 3], goal };
+        Self::of(&m, "t", None)
+    }
 }
 
 /// The line of a routed mission.

@@ -151,21 +151,12 @@ mod tests {
 
     fn line(id: &str) -> Line {
         Line {
-            id: id.to_owned(),
-            terrain: "t".to_owned(),
-            start: [0.0; 3],
-            goal: [30.0, 40.0, 0.0],
-            frame: None,
             status: crate::Status::Feasible,
             hop_count: Some(2),
             total_takeoff_speed: Some(9.5),
             points_per_segment: Some(3),
             time_s: 0.25,
-            reason: None,
-            montecarlo: None,
-            routing: None,
-            legs: None,
-            line_hop_count: None,
+            ..Line::fresh(id, [30.0, 40.0, 0.0])
         }
     }
 

@@ -123,23 +123,7 @@ mod tests {
     use super::*;
 
     fn line(id: &str, distance_m: f64, status: Status, hops: Option<usize>, time_s: f64) -> Line {
-        Line {
-            id: id.to_owned(),
-            terrain: "t".to_owned(),
-            start: [0.0; 3],
-            goal: [distance_m, 0.0, 0.0],
-            frame: None,
-            status,
-            hop_count: hops,
-            total_takeoff_speed: None,
-            points_per_segment: None,
-            time_s,
-            reason: None,
-            montecarlo: None,
-            routing: None,
-            legs: None,
-            line_hop_count: None,
-        }
+        Line { status, hop_count: hops, time_s, ..Line::fresh(id, [distance_m, 0.0, 0.0]) }
     }
 
     #[test]

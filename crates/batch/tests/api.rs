@@ -11,7 +11,7 @@ use saltus_batch::{
 /// A manifest of two explicit missions (one off the terrain) and `count` generated with `seed`
 /// on the demo DEM, written into `dir`.
 fn manifest(dir: &Path, name: &str, count: usize, seed: u64) -> PathBuf {
-    let root = concat!(env!("CARGO_MANIFEST_DIR"), "/../..");
+    let root = saltus_testkit::repo_root().display().to_string();
     let path = dir.join(name);
     std::fs::write(
         &path,

@@ -85,7 +85,7 @@ fn own_tiles(size: (u32, u32), tile: u32, z: impl Fn(u32, u32) -> f32) -> Vec<Ve
 }
 
 fn manifest(dir: &Path, dem: &str, missions: &str, generate: &str) -> PathBuf {
-    let root = concat!(env!("CARGO_MANIFEST_DIR"), "/../..");
+    let root = saltus_testkit::repo_root().display().to_string();
     let path = dir.join(format!("{dem}.toml"));
     std::fs::write(
         &path,

@@ -67,7 +67,7 @@ fn a_batch_on_a_geographic_pds4_product_plans_each_mission_as_saltus_plan() {
     std::fs::write(dir.path().join("geo.img"), bytes).unwrap();
     std::fs::write(dir.path().join("geo.xml"), label("geo.img", (n, n), (west, north), step, R))
         .unwrap();
-    let root = concat!(env!("CARGO_MANIFEST_DIR"), "/../..");
+    let root = saltus_testkit::repo_root().display().to_string();
     let manifest = dir.path().join("m.toml");
     std::fs::write(
         &manifest,
@@ -140,10 +140,10 @@ fn a_batch_plans_missions_across_the_seam_of_a_dem_all_round_the_body_as_on_it_r
     // Eastward and westward across 0 deg, along the seam's column and obliquely.
     let ends = [(at(2875, 31), at(6, 31)), (at(3, 30), at(2874, 33)), (at(2877, 29), at(2, 33))];
     let mut manifest = format!(
-        "scenario = \"{}/../../configs/demo.toml\"\n\
+        "scenario = \"{}/configs/demo.toml\"\n\
          terrain = [{{ id = \"from0\", path = \"from0.xml\" }}, \
          {{ id = \"from180\", path = \"from180.xml\" }}]\n",
-        env!("CARGO_MANIFEST_DIR")
+        saltus_testkit::repo_root().display()
     );
     // Each mission again with its goal 50 m above the ground: a line that fails once its
     // ends are on the DEM.

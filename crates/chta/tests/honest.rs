@@ -256,10 +256,8 @@ proptest! {
 /// 8e-6 deg outside its landing cone.
 #[test]
 fn nearly_vertical_hops_up_a_tall_segment_pass_the_checker() {
-    let path = concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../../tests/fuzz/regressions/chain/landing-angle-8e-6-deg-outside-its-cone.json"
-    );
+    let path = saltus_testkit::repo_root()
+        .join("tests/fuzz/regressions/chain/landing-angle-8e-6-deg-outside-its-cone.json");
     let (chain, start, goal) = support::chain_json::parse(&std::fs::read_to_string(path).unwrap());
     let p = plan(&chain, start, goal, &Options::default()).unwrap();
     assert!(p.is_feasible(), "{:?}", p.outcome);
@@ -559,8 +557,7 @@ fn the_goal_proof_applies_to_some_random_missions() {
 /// windows toward the goal after a round without a path finds it at k = 0.
 #[test]
 fn a_window_just_before_a_vertex_the_arc_must_clear_is_found() {
-    let path =
-        concat!(env!("CARGO_MANIFEST_DIR"), "/../../tests/cases/window-before-a-vertex.json");
+    let path = saltus_testkit::repo_root().join("tests/cases/window-before-a-vertex.json");
     let (chain, start, goal) = support::chain_json::parse(&std::fs::read_to_string(path).unwrap());
     let p = plan(&chain, start, goal, &Options::default()).unwrap();
     assert!(p.is_feasible(), "{:?}", p.outcome);

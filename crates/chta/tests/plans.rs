@@ -18,6 +18,11 @@ fn options(k: usize, split: Split) -> Options {
     Options { resolution: Resolution::Fixed(k), split, ..Options::default() }
 }
 
+/// Either split, drawn as a bool (`true` the paper's).
+fn arb_split() -> impl Strategy<Value = Split> {
+    any::<bool>().prop_map(|paper| if paper { Split::Paper } else { Split::Equal })
+}
+
 fn hops_of(m: &Mission, chain: &Chain, k: usize) -> Option<usize> {
     let p = plan(chain, m.start, m.goal, &options(k, Split::Equal)).expect("on the chain");
     p.is_feasible().then(|| p.hops().len())
@@ -88,9 +93,8 @@ proptest! {
     #[test]
     fn every_planned_hop_passes_the_independent_checker(
         m in prop_oneof![arb_mission(8, false), arb_mission(8, true)],
-        paper in any::<bool>(),
+        split in arb_split(),
     ) {
-        let split = if paper { Split::Paper } else { Split::Equal };
         let p = plan(&m.chain, m.start, m.goal, &options(m.k, split)).expect("on the chain");
         if let Err(v) = verify(&m.chain, &p) {
             return Err(TestCaseError::fail(format!("{v}\nplan: {:#?}", p.hops())));
@@ -127,9 +131,8 @@ proptest! {
     #[test]
     fn the_pruned_lazy_search_equals_the_full_graph(
         m in prop_oneof![arb_mission(6, true), arb_mission(8, false)],
-        paper in any::<bool>(),
+        split in arb_split(),
     ) {
-        let split = if paper { Split::Paper } else { Split::Equal };
         let start = m.chain.locate(m.start, 1e-6).unwrap();
         let goal = m.chain.locate(m.goal, 1e-6).unwrap();
         let graph = HopGraph::new(&m.chain, m.k, start, goal, split, Default::default());

@@ -612,6 +612,7 @@ pub fn read(path: &Path) -> Result<Scenario, FormatError> {
 #[cfg(test)]
 mod tests {
     use saltus_rules::RuleError;
+    use saltus_testkit::{FRICTION_RULES as FRICTION, SCENARIO_HEAD as HEAD};
 
     use super::*;
 
@@ -630,17 +631,6 @@ mod tests {
             assert!(e.contains("epoch"), "{bad}: {e}");
         }
     }
-
-    const HEAD: &str = r#"name = "m1"
-terrain = "ground.obj"
-start = [1.0, 0.0, 0.0]
-goal = [19.0, 0.0, 0.0]
-gravity = 3.711
-clearance = 0.05
-snap_tolerance = 0.5
-"#;
-    const FRICTION: &str =
-        "[rules.forward]\nfriction = 0.5\nmax_takeoff_speed = 10.0\nmax_landing_speed = 10.0\n";
 
     fn scenario(rest: &str) -> Result<Scenario, FormatError> {
         parse(&format!("{HEAD}{rest}"), Path::new("."))

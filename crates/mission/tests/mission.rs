@@ -10,7 +10,7 @@ use saltus_mission::{Mission, MissionError, Planner, Replanner};
 use saltus_terrain::Terrain;
 
 fn mars(edit: impl Fn(&str) -> String) -> Scenario {
-    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let root = saltus_testkit::repo_root();
     let text = std::fs::read_to_string(root.join("configs/mars.toml")).unwrap();
     parse(&edit(&text), &root.join("configs")).unwrap()
 }
@@ -163,7 +163,7 @@ fn ring_dem(dir: &Path, name: &str, west_deg: f64, cols: usize) -> std::path::Pa
 
 /// The demo scenario on `terrain`, from `start` to `goal`.
 fn demo_on(terrain: &Path, start: [f64; 3], goal: [f64; 3]) -> Scenario {
-    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let root = saltus_testkit::repo_root();
     let text = std::fs::read_to_string(root.join("configs/demo.toml")).unwrap();
     let ends = format!("start = {start:?}\ngoal = {goal:?}\n");
     let text: String = text

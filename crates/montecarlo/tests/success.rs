@@ -5,8 +5,6 @@
 
 #![allow(clippy::unwrap_used, reason = "a failing test should stop loudly")]
 
-use std::path::Path;
-
 use nalgebra::{Point3, Vector3};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -23,7 +21,7 @@ const G: f64 = 3.711;
 const FLIGHTS: usize = 20_000;
 
 fn tile() -> Terrain {
-    let tile = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../assets/mars/tile.png");
+    let tile = saltus_testkit::repo_root().join("assets/mars/tile.png");
     let scale = PngScale { cell_size_m: 1.0, z_scale_m: 0.002, z_offset_m: 29.52 };
     match Dem::open(&tile, &LoadOptions { png: Some(scale) }, None).unwrap() {
         Dem::Projected(t) => t,

@@ -1245,8 +1245,7 @@ mod tests {
         assert!(format_error(&text, read_geotiff(&text)).contains("not a readable TIFF"));
     }
 
-    /// A TIFF field: type, count and value bytes.
-    type Field = (u16, u32, Vec<u8>);
+    use saltus_testkit::TiffField as Field;
 
     /// A little-endian float32 TIFF written by hand with its directory first (so a cut file
     /// keeps its tags but loses image data), in strips of one row or in `tile` x `tile` tiles.
@@ -1309,9 +1308,7 @@ mod tests {
         entries.push((offsets_tag, (4, n, vec![0; 4 * n as usize])));
         entries.extend(extra.iter().cloned());
         entries.sort_by_key(|e| e.0);
-        let ifd_len = 2 + 12 * entries.len() + 4;
-        let values_len: usize = entries.iter().map(|e| e.1.2.len()).filter(|&l| l > 4).sum();
-        let mut at = (8 + ifd_len + values_len) as u32;
+        let mut at = saltus_testkit::tiff_data_offset(&entries);
         let offsets: Vec<u8> = chunks
             .iter()
             .flat_map(|c| {
@@ -1325,28 +1322,7 @@ mod tests {
                 e.1.2 = offsets.clone();
             }
         }
-        let mut out = b"II*\0\x08\0\0\0".to_vec();
-        out.extend_from_slice(&(entries.len() as u16).to_le_bytes());
-        let mut values = Vec::new();
-        for (tag, (ty, count, bytes)) in &entries {
-            out.extend_from_slice(&tag.to_le_bytes());
-            out.extend_from_slice(&ty.to_le_bytes());
-            out.extend_from_slice(&count.to_le_bytes());
-            if bytes.len() <= 4 {
-                let mut inline = bytes.clone();
-                inline.resize(4, 0);
-                out.extend_from_slice(&inline);
-            } else {
-                out.extend_from_slice(&((8 + ifd_len + values.len()) as u32).to_le_bytes());
-                values.extend_from_slice(bytes);
-            }
-        }
-        out.extend_from_slice(&[0; 4]);
-        out.extend_from_slice(&values);
-        for c in &chunks {
-            out.extend_from_slice(c);
-        }
-        out
+        saltus_testkit::tiff_file(&entries, &chunks.concat())
     }
 
     #[test]
