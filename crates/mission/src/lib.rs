@@ -815,7 +815,17 @@ type Place = ([u64; 3], usize);
 struct Made {
     replanned: Replanned,
     below_min_success: bool,
-    predicted_success: Option<f64>,
+    scores: Scores,
+}
+
+/// What the success model predicts for a replan's plan; `None` for the paper's plan, whose hops
+/// are not scored, or when there is no plan.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Scores {
+    /// The predicted mission success of the plan.
+    pub predicted_success: Option<f64>,
+    /// The probability that its first hop succeeds, flown from where the replan starts.
+    pub first_hop_success: Option<f64>,
 }
 
 impl<'a> Replanner<'a> {
@@ -854,19 +864,20 @@ impl<'a> Replanner<'a> {
         made.replanned
     }
 
-    /// The predicted mission success of the plan [`Replanner::replan`] makes for `planner`
-    /// from `at` within `hops_left` hops (`None` for the paper's plan, or when there is none).
+    /// What the success model predicts for the plan [`Replanner::replan`] makes for `planner`
+    /// from `at` within `hops_left` hops.
     ///
     /// # Errors
     /// As [`Replanner::replan`].
-    pub fn predicted_success(
+    pub fn scores(
         &self,
         planner: Planner,
         at: Point3<f64>,
         hops_left: usize,
-    ) -> Result<Option<f64>, ReplanError> {
+    ) -> Result<Scores, ReplanError> {
         let (_, made) = self.made(planner, at, hops_left)?;
-        made.replanned.map(|_| made.predicted_success)
+        made.replanned.as_ref().map_err(Clone::clone)?;
+        Ok(made.scores)
     }
 
     /// `planner`'s `MinSuccess` replans so far where no plan reached the threshold.
@@ -936,7 +947,10 @@ impl<'a> Replanner<'a> {
         let made = |plan: &Plan, below_min_success: bool, cut: &Slice, chain: &Chain| Made {
             replanned: first_hop(plan, cut, chain),
             below_min_success,
-            predicted_success: plan.risk.as_ref().map(|r| r.predicted_success),
+            scores: Scores {
+                predicted_success: plan.risk.as_ref().map(|r| r.predicted_success),
+                first_hop_success: plan.hops().first().and_then(|h| h.success_probability),
+            },
         };
         match planned {
             Ok((cut, chain, paper, risk)) => {
@@ -969,7 +983,7 @@ impl<'a> Replanner<'a> {
                 } else {
                     ReplanError::Failed(message(&e))
                 });
-                let made = Made { replanned, below_min_success: false, predicted_success: None };
+                let made = Made { replanned, below_min_success: false, scores: Scores::default() };
                 vec![made; self.planners.len()]
             }
         }
@@ -981,7 +995,7 @@ fn internal_made(why: &str) -> Made {
     Made {
         replanned: Err(ReplanError::Internal(why.to_owned())),
         below_min_success: false,
-        predicted_success: None,
+        scores: Scores::default(),
     }
 }
 

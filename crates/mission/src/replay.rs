@@ -104,6 +104,37 @@ fn sets_margin(scenario: &Scenario) -> bool {
     mc.robust_cone_margin_deg.is_some() || mc.robust_speed_margin.is_some()
 }
 
+/// The hops a closed loop flew, over every run: the failures its planner's model predicted for
+/// them against the failures observed.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct PerHop {
+    /// Hops flown.
+    pub flown: u64,
+    /// The sum over them of 1 - p, p the model's probability that the hop succeeds, flown from
+    /// where its replan started.
+    pub predicted_failures: f64,
+    /// Hops that failed: a landing outside its cone or too fast, a contact mid-arc, or lost.
+    pub observed_failures: u64,
+    /// (observed - predicted) / sqrt(predicted), the Poisson z of the difference.
+    pub z: f64,
+}
+
+impl PerHop {
+    /// Of the hops' success probabilities `p` (each flown once) and the loop's failures.
+    fn of(mut p: Vec<f64>, failures: &saltus_montecarlo::Failures) -> Self {
+        use saltus_montecarlo::Failure;
+        // Sorted first: the sum is the same whatever order the runs' threads recorded them in.
+        p.sort_by(f64::total_cmp);
+        let predicted_failures: f64 = p.iter().map(|p| 1.0 - p).sum();
+        let hop_failures =
+            [Failure::LandingCone, Failure::LandingSpeed, Failure::MidArc, Failure::Lost];
+        let observed_failures: u64 = hop_failures.iter().filter_map(|f| failures.get(f)).sum();
+        let z =
+            (observed_failures as f64 - predicted_failures) / predicted_failures.max(1e-12).sqrt();
+        Self { flown: p.len() as u64, predicted_failures, observed_failures, z }
+    }
+}
+
 /// One planner's closed loop.
 #[derive(Clone, Debug)]
 pub struct PlannerLoop {
@@ -115,6 +146,9 @@ pub struct PlannerLoop {
     pub predicted_success: Option<f64>,
     /// `MinSuccess` only: its replans where no plan reached the threshold and the safest flew.
     pub replans_below_min_success: u64,
+    /// The risk-aware planners only (the paper's hops are not scored): its hops' predicted
+    /// failures against those observed.
+    pub per_hop: Option<PerHop>,
 }
 
 /// A mission replayed: its configuration, the open loop, each planner's closed loop and the
@@ -199,11 +233,12 @@ impl Loops<'_> {
         for planner in [Planner::FewestHops, Planner::Safest, Planner::MinSuccess(threshold)] {
             let replanner = if planner.objective().is_some() { &risk } else { &paper };
             let stage = format!("closed loop, {}", planner.name());
-            let result = self.fly(&stage, "closed loop", replanner, planner)?;
+            let (result, per_hop) = self.fly(&stage, "closed loop", replanner, planner)?;
             let predicted_success = match planner.objective() {
                 // The risk-aware loops fly this plan first; the replanner made it already.
                 Some(_) => replanner
-                    .predicted_success(planner, self.ends.0, self.config.max_hops)
+                    .scores(planner, self.ends.0, self.config.max_hops)
+                    .map(|s| s.predicted_success)
                     .map_err(|e| {
                         MissionError::Internal(format!(
                             "closed loop, {}: the first plan: {e}",
@@ -217,6 +252,7 @@ impl Loops<'_> {
                 closed: result,
                 predicted_success,
                 replans_below_min_success: replanner.below_min_success(planner),
+                per_hop,
             });
         }
         Ok(closed)
@@ -228,21 +264,41 @@ impl Loops<'_> {
         let replanner =
             Replanner::new(&m.scenario, &m.terrain, rules.clone(), &[Planner::FewestHops]);
         self.fly("closed loop, margins", "robust closed loop", &replanner, Planner::FewestHops)
+            .map(|(closed, _)| closed)
     }
 
-    /// The closed loop of `planner` with `replanner`, told as `stage`; a failure says it was
-    /// `what`'s.
+    /// The closed loop of `planner` with `replanner`, told as `stage`, and its hops' predicted
+    /// failures against those observed when the planner scores its hops; a failure says it
+    /// was `what`'s.
     fn fly(
         &self,
         stage: &str,
         what: &str,
         replanner: &Replanner<'_>,
         planner: Planner,
-    ) -> Result<ClosedLoop, MissionError> {
+    ) -> Result<(ClosedLoop, Option<PerHop>), MissionError> {
         self.progress.stage(stage);
         let tick = || self.progress.run_done();
-        let replan = |at: Point3<f64>, left: usize| replanner.replan(planner, at, left);
-        closed_loop(self.world, self.ends, &replan, self.config, &tick).map_err(replay_failed(what))
+        // Each replan that gives a hop is flown once, so the hops flown are the replans' hops.
+        let flown = std::sync::Mutex::new(Some(Vec::new()));
+        let replan = |at: Point3<f64>, left: usize| {
+            let made = replanner.replan(planner, at, left);
+            if matches!(made, Ok(Some(_))) {
+                let p = replanner.scores(planner, at, left).ok().and_then(|s| s.first_hop_success);
+                if let Ok(mut all) = flown.lock() {
+                    match p {
+                        Some(p) => all.as_mut().map_or((), |v| v.push(p)),
+                        None => *all = None,
+                    }
+                }
+            }
+            made
+        };
+        let closed = closed_loop(self.world, self.ends, &replan, self.config, &tick)
+            .map_err(replay_failed(what))?;
+        let p = flown.into_inner().ok().flatten();
+        let per_hop = p.map(|p| PerHop::of(p, &closed.failures));
+        Ok((closed, per_hop))
     }
 }
 
@@ -298,6 +354,9 @@ pub struct ClosedLoopEntry<'a> {
     /// Every failed replan, in run order.
     #[serde(skip_serializing_if = "<[_]>::is_empty")]
     pub replan_errors: &'a [FailedReplan],
+    /// The risk-aware planners: the hops flown, their predicted and observed failures.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub per_hop: Option<PerHop>,
 }
 
 /// montecarlo.json.
@@ -367,6 +426,13 @@ impl Replay {
                 e.hops.map_or_else(|| "-".to_owned(), |h| format!("{}", h.median)),
                 if failures.is_empty() { "-".to_owned() } else { failures.join(", ") }
             );
+            if let Some(h) = e.per_hop {
+                let _ = writeln!(
+                    text,
+                    "    {} hops flown: {:.1} failures predicted by the model, {} observed (z {:+.2})",
+                    h.flown, h.predicted_failures, h.observed_failures, h.z
+                );
+            }
             if let Some(first) = e.replan_errors.first() {
                 let _ = writeln!(
                     text,
@@ -447,6 +513,7 @@ impl PlannerLoop {
             replans: c.replans,
             replans_below_min_success: min_success.map(|_| self.replans_below_min_success),
             replan_errors: &c.replan_errors,
+            per_hop: self.per_hop,
         }
     }
 }

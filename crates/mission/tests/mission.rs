@@ -73,10 +73,7 @@ fn risk_aware_planners_planned_together_fly_what_each_flies_alone() {
                 alone.replan(planner, at, 8),
                 "{planner:?}"
             );
-            assert_eq!(
-                together.predicted_success(planner, at, 8),
-                alone.predicted_success(planner, at, 8)
-            );
+            assert_eq!(together.scores(planner, at, 8), alone.scores(planner, at, 8));
             let below = together.below_min_success(planner) - before;
             assert_eq!(below, alone.below_min_success(planner));
         }
@@ -346,4 +343,26 @@ fn the_main_jobs_replay_runs_in_the_library_and_gives_montecarlo_json() {
     let wide = mars(|t| format!("{t}\n[montecarlo]\nrobust_cone_margin_deg = 60.0\n"));
     let e = saltus_mission::replay::margins(&wide).err().unwrap();
     assert!(matches!(e, MissionError::Margin { default: false, .. }) && !e.is_internal(), "{e}");
+}
+
+/// The calibration issue's first proof: every hop a risk-aware closed loop flies, with the
+/// model's probability that it succeeds (from where its replan started); the failed hops
+/// observed against the sum of 1 - p, a Poisson z within 3. 400 runs of the Mars mission.
+#[test]
+fn the_closed_loops_hop_failures_are_what_the_model_predicts_for_the_hops_flown() {
+    use saltus_mission::replay::{Request, replay};
+    let mission = Mission::prepare(mars(str::to_owned)).unwrap();
+    let plan = mission.plan(false).unwrap();
+    let done = replay(&mission, &plan, &Request { seed: Some(11), runs: Some(400) }, &()).unwrap();
+    for l in &done.closed_loops {
+        let Some(h) = l.per_hop else {
+            assert_eq!(l.planner, Planner::FewestHops, "only the paper's hops are not scored");
+            continue;
+        };
+        let name = l.planner.name();
+        assert!(h.flown >= 400 && h.predicted_failures > 5.0, "{name}: {h:?}");
+        let failed = 400 - (l.closed.success_rate * 400.0).round() as u64;
+        assert!(h.observed_failures <= failed, "{name}: {h:?}, {failed} runs failed");
+        assert!(h.z.abs() <= 3.0, "{name}: {h:?}");
+    }
 }
