@@ -924,7 +924,14 @@ impl<'a> Replanner<'a> {
         }
         let planned = slice_and_chain(&s, self.terrain).and_then(|(cut, chain)| {
             let paper = if self.planners.contains(&Planner::FewestHops) {
-                Some(plan_checked(&s, self.terrain, &cut, &chain, None)?)
+                // Scored by the model where it judges as the replay does (the scenario's own
+                // rules): the same hops, each with its probability.
+                let scored = (self.rules == self.scenario.rules).then_some(RiskOptions {
+                    objective: Objective::FewestHops,
+                    max_hops: hops_left as u64,
+                    frontier: false,
+                });
+                Some(plan_checked(&s, self.terrain, &cut, &chain, scored)?)
             } else {
                 None
             };

@@ -146,8 +146,8 @@ pub struct PlannerLoop {
     pub predicted_success: Option<f64>,
     /// `MinSuccess` only: its replans where no plan reached the threshold and the safest flew.
     pub replans_below_min_success: u64,
-    /// The risk-aware planners only (the paper's hops are not scored): its hops' predicted
-    /// failures against those observed.
+    /// Its hops' predicted failures against those observed (`None` where the replans are not
+    /// scored: the margins' loop, planned by stricter rules than the replay judges by).
     pub per_hop: Option<PerHop>,
 }
 
@@ -354,7 +354,7 @@ pub struct ClosedLoopEntry<'a> {
     /// Every failed replan, in run order.
     #[serde(skip_serializing_if = "<[_]>::is_empty")]
     pub replan_errors: &'a [FailedReplan],
-    /// The risk-aware planners: the hops flown, their predicted and observed failures.
+    /// The hops flown, their predicted and observed failures.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub per_hop: Option<PerHop>,
 }

@@ -345,7 +345,7 @@ fn the_main_jobs_replay_runs_in_the_library_and_gives_montecarlo_json() {
     assert!(matches!(e, MissionError::Margin { default: false, .. }) && !e.is_internal(), "{e}");
 }
 
-/// The calibration issue's first proof: every hop a risk-aware closed loop flies, with the
+/// The calibration issue's first proof: every hop a closed loop flies, with the
 /// model's probability that it succeeds (from where its replan started); the failed hops
 /// observed against the sum of 1 - p, a Poisson z within 3. 400 runs of the Mars mission.
 #[test]
@@ -355,11 +355,8 @@ fn the_closed_loops_hop_failures_are_what_the_model_predicts_for_the_hops_flown(
     let plan = mission.plan(false).unwrap();
     let done = replay(&mission, &plan, &Request { seed: Some(11), runs: Some(400) }, &()).unwrap();
     for l in &done.closed_loops {
-        let Some(h) = l.per_hop else {
-            assert_eq!(l.planner, Planner::FewestHops, "only the paper's hops are not scored");
-            continue;
-        };
         let name = l.planner.name();
+        let h = l.per_hop.unwrap_or_else(|| panic!("{name}: every loop's hops are scored"));
         assert!(h.flown >= 400 && h.predicted_failures > 5.0, "{name}: {h:?}");
         let failed = 400 - (l.closed.success_rate * 400.0).round() as u64;
         assert!(h.observed_failures <= failed, "{name}: {h:?}, {failed} runs failed");
