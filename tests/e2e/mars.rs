@@ -148,6 +148,12 @@ fn the_montecarlo_table_sets_the_replay() {
     let run = dir.run(&["run", "bad.toml"]);
     assert_eq!(run.code, 2);
     says(&run, &["montecarlo.step_s", "bad.toml"]);
+    for bad in ["-1.0", "nan", "inf"] {
+        dir.write("bad.toml", &format!("{base}\n[montecarlo]\nrepair_within_m = {bad}\n"));
+        let run = dir.run(&["run", "bad.toml"]);
+        assert_eq!(run.code, 2, "{bad}");
+        says(&run, &["montecarlo.repair_within_m", "a finite distance >= 0 m"]);
+    }
 }
 
 /// configs/example.toml, every key of a scenario spelt out (docs/reference/scenario.md shows

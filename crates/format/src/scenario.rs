@@ -233,6 +233,9 @@ pub struct MonteCarloFile {
     pub robust_cone_margin_deg: Option<f64>,
     /// Robust hop choice: share of each speed bound kept in reserve, in [0, 1).
     pub robust_speed_margin: Option<f64>,
+    /// Risk-aware closed loops: a take-off this close to the planned one keeps the plan, its
+    /// next hop aimed again; 0 replans after every hop, m.
+    pub repair_within_m: Option<f64>,
 }
 
 /// A valid scenario.
@@ -593,6 +596,11 @@ impl MonteCarloFile {
             "robust_speed_margin",
             self.robust_speed_margin.is_none_or(|v| (0.0..1.0).contains(&v)),
             "a share in [0, 1)",
+        )?;
+        check(
+            "repair_within_m",
+            finite_at_least(self.repair_within_m, 0.0, false),
+            "a finite distance >= 0 m",
         )?;
         check("drift_samples", self.drift_samples.is_none_or(|n| n >= 1), "at least 1")
     }

@@ -18,31 +18,30 @@
 //! ```
 
 pub mod figures;
+mod replanner;
 pub mod replay;
 
-use std::collections::HashMap;
 use std::path::{Path, PathBuf};
-use std::sync::Mutex;
-use std::sync::atomic::{AtomicU64, Ordering};
 
-use nalgebra::Point3;
 use saltus_chta::risk::{Objective, RiskOptions};
-use saltus_chta::{Options, Outcome, Plan, PlanError, Resolution};
+use saltus_chta::{Options, Plan, PlanError, Resolution};
 use saltus_collision::{CheckError, TerrainCheck, TerrainCheckTolerances};
 use saltus_format::chain::ChainFile;
-use saltus_format::plan::{FrameFile, ObjectiveFile, PlanFile, SliceFile, TerrainCoordinates};
+use saltus_format::plan::{FrameFile, PlanFile, SliceFile, TerrainCoordinates};
 use saltus_format::scenario::Scenario;
 use saltus_geom::Chain;
 use saltus_lift::{Hop3d, lift};
+use saltus_montecarlo::World;
 use saltus_montecarlo::success::{SliceModel, SuccessModel};
-use saltus_montecarlo::{ReplanError, Replanned, World};
-use saltus_slice::rules::{RuleError, Rules};
+use saltus_slice::rules::RuleError;
 use saltus_slice::{MissionEnd, Slice, SliceError, SliceTolerances};
 use saltus_terrain::{
     Dem, DemWindow, EnuFrame, GeoExtent, GeographicDem, Grid, LoadOptions, MAX_MESH_SAMPLES, Seam,
     Terrain, TerrainError, great_circle_m,
 };
 use saltus_verify::{CheckTolerances, HopClaim, check_path};
+
+pub use replanner::{Course, Next, Planner, Repair, Replanner, Scores};
 
 /// Why a mission could not be prepared or planned.
 #[derive(Debug, thiserror::Error)]
@@ -746,273 +745,4 @@ pub fn plan_file(
         Some(plan.points_per_segment),
     ));
     file
-}
-
-/// The planner a closed loop replans with.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub enum Planner {
-    /// The paper's plan.
-    FewestHops,
-    /// The highest predicted success.
-    Safest,
-    /// The fewest hops reaching the threshold; the safest where none does.
-    MinSuccess(f64),
-}
-
-impl Planner {
-    /// Its objective as montecarlo.json and plan files name it (its threshold aside).
-    #[must_use]
-    pub fn objective_file(self) -> ObjectiveFile {
-        match self {
-            Self::FewestHops => ObjectiveFile::FewestHops,
-            Self::Safest => ObjectiveFile::Safest,
-            Self::MinSuccess(_) => ObjectiveFile::MinSuccess,
-        }
-    }
-
-    /// Its name in montecarlo.json.
-    #[must_use]
-    pub fn name(self) -> &'static str {
-        self.objective_file().name()
-    }
-
-    /// The objective its plans are made for; `None` for the paper's plan (no success model).
-    #[must_use]
-    pub fn objective(self) -> Option<Objective> {
-        match self {
-            Self::FewestHops => None,
-            Self::Safest => Some(Objective::Safest),
-            Self::MinSuccess(p) => Some(Objective::MinSuccess(p)),
-        }
-    }
-}
-
-/// The closed loops' replanner: from where the robot is to the scenario's goal with `rules`,
-/// for each of its [`Planner`]s, within the hops left, planned and checked exactly as
-/// [`plan_checked`] plans and checks.
-///
-/// The risk-aware planners are planned together, from one search ([`plans_checked`]), and
-/// every replan is kept by place and hops left: a replan is a function of those two alone,
-/// every run of a closed loop starts with the same one (from s, with the whole budget), and
-/// closed loops that draw the same noise fly the same hops for as long as their planners
-/// agree.
-pub struct Replanner<'a> {
-    scenario: &'a Scenario,
-    terrain: &'a Terrain,
-    rules: Rules,
-    planners: Vec<Planner>,
-    /// Per planner: its `MinSuccess` replans that flew the safest plan instead.
-    below: Vec<AtomicU64>,
-    made: Mutex<HashMap<Place, Vec<Made>>>,
-}
-
-/// Where a replan starts (the bits of its point) and the hops it has left.
-type Place = ([u64; 3], usize);
-
-/// One replan for one planner: its first hop, whether it missed `MinSuccess`, and its
-/// predicted success.
-#[derive(Clone)]
-struct Made {
-    replanned: Replanned,
-    below_min_success: bool,
-    scores: Scores,
-}
-
-/// What the success model predicts for a replan's plan; `None` for the paper's plan, whose hops
-/// are not scored, or when there is no plan.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct Scores {
-    /// The predicted mission success of the plan.
-    pub predicted_success: Option<f64>,
-    /// The probability that its first hop succeeds, flown from where the replan starts.
-    pub first_hop_success: Option<f64>,
-}
-
-impl<'a> Replanner<'a> {
-    /// A replanner for `planners` on `scenario` and `terrain` with `rules` (the scenario's,
-    /// or stricter).
-    #[must_use]
-    pub fn new(
-        scenario: &'a Scenario,
-        terrain: &'a Terrain,
-        rules: Rules,
-        planners: &[Planner],
-    ) -> Self {
-        Self {
-            scenario,
-            terrain,
-            rules,
-            planners: planners.to_vec(),
-            below: planners.iter().map(|_| AtomicU64::new(0)).collect(),
-            made: Mutex::new(HashMap::new()),
-        }
-    }
-
-    /// The first hop of `planner`'s plan from `at` within `hops_left` hops. No path is
-    /// `Ok(None)`; a failed check (a bug) is [`ReplanError::Internal`]; any other error (the
-    /// slice from there leaves the terrain, say) is [`ReplanError::Failed`] with its message. A
-    /// `MinSuccess` replan that no plan meets flies the safest plan and counts in
-    /// [`Replanner::below_min_success`].
-    ///
-    /// # Errors
-    /// As above, and [`ReplanError::Internal`] for a planner this replanner was not made for.
-    pub fn replan(&self, planner: Planner, at: Point3<f64>, hops_left: usize) -> Replanned {
-        let (i, made) = self.made(planner, at, hops_left)?;
-        if made.below_min_success {
-            self.below[i].fetch_add(1, Ordering::Relaxed);
-        }
-        made.replanned
-    }
-
-    /// What the success model predicts for the plan [`Replanner::replan`] makes for `planner`
-    /// from `at` within `hops_left` hops.
-    ///
-    /// # Errors
-    /// As [`Replanner::replan`].
-    pub fn scores(
-        &self,
-        planner: Planner,
-        at: Point3<f64>,
-        hops_left: usize,
-    ) -> Result<Scores, ReplanError> {
-        let (_, made) = self.made(planner, at, hops_left)?;
-        made.replanned.as_ref().map_err(Clone::clone)?;
-        Ok(made.scores)
-    }
-
-    /// `planner`'s `MinSuccess` replans so far where no plan reached the threshold.
-    #[must_use]
-    pub fn below_min_success(&self, planner: Planner) -> u64 {
-        self.planners
-            .iter()
-            .position(|&p| p == planner)
-            .map_or(0, |i| self.below[i].load(Ordering::Relaxed))
-    }
-
-    fn made(
-        &self,
-        planner: Planner,
-        at: Point3<f64>,
-        hops_left: usize,
-    ) -> Result<(usize, Made), ReplanError> {
-        let i = self.planners.iter().position(|&p| p == planner).ok_or_else(|| {
-            ReplanError::Internal(format!("no replanner was made for {}", planner.name()))
-        })?;
-        let key = (<[f64; 3]>::from(at).map(f64::to_bits), hops_left);
-        let known = self.made.lock().ok().and_then(|m| m.get(&key).map(|all| all[i].clone()));
-        if let Some(made) = known {
-            return Ok((i, made));
-        }
-        let all = self.make(at, hops_left);
-        let made = all[i].clone();
-        if let Ok(mut m) = self.made.lock() {
-            m.insert(key, all);
-        }
-        Ok((i, made))
-    }
-
-    /// Every planner's replan from `at`.
-    fn make(&self, at: Point3<f64>, hops_left: usize) -> Vec<Made> {
-        let mut s = self.scenario.clone();
-        s.start = at.into();
-        s.rules.clone_from(&self.rules);
-        let mut objectives: Vec<Objective> =
-            self.planners.iter().filter_map(|p| p.objective()).collect();
-        let fallback = objectives.iter().any(|o| matches!(o, Objective::MinSuccess(_)));
-        if fallback && !objectives.contains(&Objective::Safest) {
-            objectives.push(Objective::Safest);
-        }
-        let planned = slice_and_chain(&s, self.terrain).and_then(|(cut, chain)| {
-            let paper = if self.planners.contains(&Planner::FewestHops) {
-                // Scored by the model where it judges as the replay does (the scenario's own
-                // rules): the same hops, each with its probability.
-                let scored = (self.rules == self.scenario.rules).then_some(RiskOptions {
-                    objective: Objective::FewestHops,
-                    max_hops: hops_left as u64,
-                    frontier: false,
-                });
-                Some(plan_checked(&s, self.terrain, &cut, &chain, scored)?)
-            } else {
-                None
-            };
-            let risk = if objectives.is_empty() {
-                Vec::new()
-            } else {
-                plans_checked(&s, self.terrain, &cut, &chain, hops_left as u64, &objectives)?
-            };
-            Ok((cut, chain, paper, risk))
-        });
-        let first_hop = |plan: &Plan, cut: &Slice, chain: &Chain| -> Replanned {
-            if !plan.is_feasible() {
-                return Ok(None);
-            }
-            match lift(plan, cut, chain.gravity()).into_iter().next() {
-                Some(hop) => Ok(Some(hop)),
-                None => Err(ReplanError::Failed("the plan from there has no hop".to_owned())),
-            }
-        };
-        let made = |plan: &Plan, below_min_success: bool, cut: &Slice, chain: &Chain| Made {
-            replanned: first_hop(plan, cut, chain),
-            below_min_success,
-            scores: Scores {
-                predicted_success: plan.risk.as_ref().map(|r| r.predicted_success),
-                first_hop_success: plan.hops().first().and_then(|h| h.success_probability),
-            },
-        };
-        match planned {
-            Ok((cut, chain, paper, risk)) => {
-                let of = |objective: Objective| {
-                    objectives.iter().position(|&o| o == objective).map(|k| &risk[k])
-                };
-                self.planners
-                    .iter()
-                    .map(|planner| {
-                        let plan = match planner.objective() {
-                            None => paper.as_ref(),
-                            Some(objective) => of(objective),
-                        };
-                        match plan {
-                            Some(p) if matches!(p.outcome, Outcome::Unsafe(_)) => {
-                                match of(Objective::Safest) {
-                                    Some(safest) => made(safest, true, &cut, &chain),
-                                    None => internal_made("no safest plan to fall back on"),
-                                }
-                            }
-                            Some(p) => made(p, false, &cut, &chain),
-                            None => internal_made("a planner without its plan"),
-                        }
-                    })
-                    .collect()
-            }
-            Err(e) => {
-                let replanned = Err(if e.is_internal() {
-                    ReplanError::Internal(message(&e))
-                } else {
-                    ReplanError::Failed(message(&e))
-                });
-                let made = Made { replanned, below_min_success: false, scores: Scores::default() };
-                vec![made; self.planners.len()]
-            }
-        }
-    }
-}
-
-/// A replan that cannot be made for a reason of saltus itself.
-fn internal_made(why: &str) -> Made {
-    Made {
-        replanned: Err(ReplanError::Internal(why.to_owned())),
-        below_min_success: false,
-        scores: Scores::default(),
-    }
-}
-
-/// An error with its chain of sources, on one line.
-fn message(e: &MissionError) -> String {
-    let mut text = e.to_string();
-    let mut source = std::error::Error::source(e);
-    while let Some(s) = source {
-        text = format!("{text}: {s}");
-        source = s.source();
-    }
-    text
 }

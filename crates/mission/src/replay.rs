@@ -23,12 +23,14 @@ use saltus_chta::risk::Objective;
 use saltus_format::scenario::Scenario;
 use saltus_montecarlo::{
     ClosedLoop, Config, Drift, FailedReplan, Failures, Noise, OpenLoop, ReplayError, Stats, World,
-    closed_loop, open_loop, wilson95,
+    closed_loop_with, open_loop, wilson95,
 };
 use saltus_slice::rules::{RuleError, Rules};
 use serde::Serialize;
 
-use crate::{Mission, MissionError, Planner, Replanner, plan_checked, risk_options};
+use crate::{
+    Course, Mission, MissionError, Planner, Repair, Replanner, plan_checked, risk_options,
+};
 
 /// The deprecated margins' loop by default: plans keep this far from the cone limits, deg.
 pub const ROBUST_MARGIN_DEG: f64 = 5.0;
@@ -36,6 +38,11 @@ pub const ROBUST_MARGIN_DEG: f64 = 5.0;
 pub const ROBUST_SPEED_SHARE: f64 = 0.05;
 /// The threshold of the `min_success` closed loop when the scenario sets none.
 pub const DEFAULT_MIN_SUCCESS: f64 = 0.95;
+/// Plan repair of the risk-aware closed loops by default: a take-off this close to the
+/// planned one keeps the plan ([`Repair::within_m`]), m.
+pub const DEFAULT_REPAIR_WITHIN_M: f64 = 3.0;
+/// Plan repair: how much less likely than planned the aimed hop may be ([`Repair::slack`]).
+pub const REPAIR_SLACK: f64 = 0.01;
 
 /// What a replay is asked for beyond the scenario: `None` takes the scenario's value, else
 /// the default of [`saltus_montecarlo::Config`].
@@ -149,6 +156,9 @@ pub struct PlannerLoop {
     /// Its hops' predicted failures against those observed (`None` where the replans are not
     /// scored: the margins' loop, planned by stricter rules than the replay judges by).
     pub per_hop: Option<PerHop>,
+    /// Hops flown on a repaired plan instead of a replan's; `None` for a loop that does not
+    /// repair.
+    pub repairs: Option<u64>,
 }
 
 /// A mission replayed: its configuration, the open loop, each planner's closed loop and the
@@ -228,12 +238,16 @@ impl Loops<'_> {
         let rules = &m.scenario.rules;
         let paper = Replanner::new(&m.scenario, &m.terrain, rules.clone(), &[Planner::FewestHops]);
         let risk_aware = [Planner::Safest, Planner::MinSuccess(threshold)];
-        let risk = Replanner::new(&m.scenario, &m.terrain, rules.clone(), &risk_aware);
+        let mut risk = Replanner::new(&m.scenario, &m.terrain, rules.clone(), &risk_aware);
+        let within_m = m.scenario.montecarlo.repair_within_m.unwrap_or(DEFAULT_REPAIR_WITHIN_M);
+        if within_m > 0.0 {
+            risk = risk.with_repair(Repair { within_m, slack: REPAIR_SLACK });
+        }
         let mut closed = Vec::new();
         for planner in [Planner::FewestHops, Planner::Safest, Planner::MinSuccess(threshold)] {
             let replanner = if planner.objective().is_some() { &risk } else { &paper };
             let stage = format!("closed loop, {}", planner.name());
-            let (result, per_hop) = self.fly(&stage, "closed loop", replanner, planner)?;
+            let (result, per_hop, repairs) = self.fly(&stage, "closed loop", replanner, planner)?;
             let predicted_success = match planner.objective() {
                 // The risk-aware loops fly this plan first; the replanner made it already.
                 Some(_) => replanner
@@ -253,6 +267,7 @@ impl Loops<'_> {
                 predicted_success,
                 replans_below_min_success: replanner.below_min_success(planner),
                 per_hop,
+                repairs: (within_m > 0.0 && planner.objective().is_some()).then_some(repairs),
             });
         }
         Ok(closed)
@@ -264,41 +279,44 @@ impl Loops<'_> {
         let replanner =
             Replanner::new(&m.scenario, &m.terrain, rules.clone(), &[Planner::FewestHops]);
         self.fly("closed loop, margins", "robust closed loop", &replanner, Planner::FewestHops)
-            .map(|(closed, _)| closed)
+            .map(|(closed, _, _)| closed)
     }
 
-    /// The closed loop of `planner` with `replanner`, told as `stage`, and its hops' predicted
-    /// failures against those observed when the planner scores its hops; a failure says it
-    /// was `what`'s.
+    /// The closed loop of `planner` with `replanner`, told as `stage`, its hops' predicted
+    /// failures against those observed when the planner scores its hops, and the hops it flew
+    /// on a repaired plan; a failure says it was `what`'s.
     fn fly(
         &self,
         stage: &str,
         what: &str,
         replanner: &Replanner<'_>,
         planner: Planner,
-    ) -> Result<(ClosedLoop, Option<PerHop>), MissionError> {
+    ) -> Result<(ClosedLoop, Option<PerHop>, u64), MissionError> {
         self.progress.stage(stage);
         let tick = || self.progress.run_done();
-        // Each replan that gives a hop is flown once, so the hops flown are the replans' hops.
+        // Each hop given is flown once, so the hops flown are the hops given.
         let flown = std::sync::Mutex::new(Some(Vec::new()));
-        let replan = |at: Point3<f64>, left: usize| {
-            let made = replanner.replan(planner, at, left);
-            if matches!(made, Ok(Some(_))) {
-                let p = replanner.scores(planner, at, left).ok().and_then(|s| s.first_hop_success);
+        let repairs = std::sync::atomic::AtomicU64::new(0);
+        let next = |at: Point3<f64>, left: usize, course: &mut Course| {
+            let next = replanner.next(planner, at, left, course);
+            if matches!(next.hop, Ok(Some(_))) {
+                if next.repaired {
+                    repairs.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                }
                 if let Ok(mut all) = flown.lock() {
-                    match p {
+                    match next.success_probability {
                         Some(p) => all.as_mut().map_or((), |v| v.push(p)),
                         None => *all = None,
                     }
                 }
             }
-            made
+            next.hop
         };
-        let closed = closed_loop(self.world, self.ends, &replan, self.config, &tick)
+        let closed = closed_loop_with(self.world, self.ends, &next, self.config, &tick)
             .map_err(replay_failed(what))?;
         let p = flown.into_inner().ok().flatten();
         let per_hop = p.map(|p| PerHop::of(p, &closed.failures));
-        Ok((closed, per_hop))
+        Ok((closed, per_hop, repairs.into_inner()))
     }
 }
 
@@ -348,6 +366,9 @@ pub struct ClosedLoopEntry<'a> {
     pub failures: &'a Failures,
     /// Replans made, over every run.
     pub replans: u64,
+    /// Hops flown on a repaired plan (its next hop aimed again) instead of a replan's.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub repairs: Option<u64>,
     /// min_success only: replans where no plan reached the threshold and the safest flew.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub replans_below_min_success: Option<u64>,
@@ -427,9 +448,10 @@ impl Replay {
                 if failures.is_empty() { "-".to_owned() } else { failures.join(", ") }
             );
             if let Some(h) = e.per_hop {
+                let repaired = e.repairs.map_or_else(String::new, |n| format!(" ({n} repaired)"));
                 let _ = writeln!(
                     text,
-                    "    {} hops flown: {:.1} failures predicted by the model, {} observed (z {:+.2})",
+                    "    {} hops flown{repaired}: {:.1} failures predicted by the model, {} observed (z {:+.2})",
                     h.flown, h.predicted_failures, h.observed_failures, h.z
                 );
             }
@@ -510,7 +532,8 @@ impl PlannerLoop {
             hops: c.hops,
             final_error_m: c.final_error_m,
             failures: &c.failures,
-            replans: c.replans,
+            replans: c.replans - self.repairs.unwrap_or(0),
+            repairs: self.repairs,
             replans_below_min_success: min_success.map(|_| self.replans_below_min_success),
             replan_errors: &c.replan_errors,
             per_hop: self.per_hop,

@@ -6,7 +6,7 @@ use std::path::Path;
 
 use nalgebra::Point3;
 use saltus_format::scenario::{Scenario, parse};
-use saltus_mission::{Mission, MissionError, Planner, Replanner};
+use saltus_mission::{Course, Mission, MissionError, Planner, Repair, Replanner};
 use saltus_terrain::Terrain;
 
 fn mars(edit: impl Fn(&str) -> String) -> Scenario {
@@ -82,6 +82,88 @@ fn risk_aware_planners_planned_together_fly_what_each_flies_alone() {
     assert_eq!(together.below_min_success(Planner::Safest), 0);
     let other = together.replan(Planner::FewestHops, Point3::new(923.0, 369.0, 54.61), 8);
     assert!(matches!(other, Err(saltus_montecarlo::ReplanError::Internal(_))), "{other:?}");
+}
+
+/// Plan repair: from a replan's course, a take-off on the next planned take-off flies the
+/// next planned hop again (same landing, its probability kept), one farther off than
+/// `within_m` or with fewer hops left than the course needs replans, and the paper's planner
+/// never repairs.
+#[test]
+fn a_course_is_kept_near_its_planned_take_offs_and_replanned_away_from_them() {
+    let mission = Mission::prepare(mars(str::to_owned)).unwrap();
+    let (scenario, terrain) = (&mission.scenario, &mission.terrain);
+    let planners = [Planner::FewestHops, Planner::Safest];
+    let repair = Repair { within_m: 3.0, slack: 0.01 };
+    let replanner =
+        Replanner::new(scenario, terrain, scenario.rules.clone(), &planners).with_repair(repair);
+    let s = Point3::from(scenario.start);
+    let mut course = Course::default();
+    let first = replanner.next(Planner::Safest, s, 12, &mut course);
+    assert!(!first.repaired && first.success_probability.is_some());
+    let hop = first.hop.unwrap().unwrap();
+    // Standing exactly where the plan lands: its second hop, aimed again, is the planned one.
+    let mut kept = course.clone();
+    let again = replanner.next(Planner::Safest, hop.landing, 11, &mut kept);
+    assert!(again.repaired, "{again:?}");
+    assert!(again.success_probability.unwrap() > 0.9, "{again:?}");
+    let aimed = again.hop.unwrap().unwrap();
+    assert!((aimed.takeoff - hop.landing).norm() < 1e-6, "{aimed:?}");
+    assert!(aimed.landing.y > hop.landing.y + 1.0 && aimed.flight_time_s > 0.0, "{aimed:?}");
+    // 2 m off the planned take-off (within 3 m): kept, and aimed at the same landing.
+    let near = Point3::new(hop.landing.x + 2.0, hop.landing.y, hop.landing.z);
+    let near = Point3::new(near.x, near.y, terrain.height_at(near.x, near.y).unwrap());
+    let mut kept_near = course.clone();
+    let moved = replanner.next(Planner::Safest, near, 11, &mut kept_near);
+    if moved.repaired {
+        let h = moved.hop.unwrap().unwrap();
+        assert!((h.landing - aimed.landing).norm() < 0.05, "{h:?} against {aimed:?}");
+        assert!((h.takeoff - near).norm() < 0.05, "{h:?}");
+    }
+    // 6 m off: replanned from there.
+    let far = Point3::new(hop.landing.x + 6.0, hop.landing.y, hop.landing.z);
+    let far = Point3::new(far.x, far.y, terrain.height_at(far.x, far.y).unwrap());
+    let replanned = replanner.next(Planner::Safest, far, 11, &mut course.clone());
+    assert!(!replanned.repaired);
+    assert_eq!(replanned.hop, replanner.replan(Planner::Safest, far, 11));
+    // Fewer hops left than the course needs: replanned.
+    let short = replanner.next(Planner::Safest, hop.landing, 1, &mut course.clone());
+    assert!(!short.repaired);
+    // The paper's planner replans every hop.
+    let mut paper = Course::default();
+    let p1 = replanner.next(Planner::FewestHops, s, 12, &mut paper).hop.unwrap().unwrap();
+    assert!(!replanner.next(Planner::FewestHops, p1.landing, 11, &mut paper).repaired);
+}
+
+/// The guard on plan repair: on a fixed seed, each risk-aware loop that repairs reaches
+/// the goal within the 95 % Wilson interval of the same loop replanning after every hop, and
+/// flies as many hops as it is given (replans and repairs).
+#[test]
+fn repairing_plans_keeps_the_closed_loops_success_of_replanning_every_hop() {
+    use saltus_mission::replay::{Request, replay};
+    let request = Request { seed: Some(5), runs: Some(200) };
+    let run = |within_m: f64| {
+        let m = Mission::prepare(mars(|t| {
+            format!("{t}\n[montecarlo]\nrepair_within_m = {within_m}\n")
+        }))
+        .unwrap();
+        let plan = m.plan(false).unwrap();
+        replay(&m, &plan, &request, &()).unwrap()
+    };
+    let (repaired, replanned) = (run(3.0), run(0.0));
+    for (r, a) in repaired.closed_loops.iter().zip(&replanned.closed_loops).skip(1) {
+        let name = r.planner.name();
+        let repairs = r.repairs.unwrap_or_else(|| panic!("{name}: a repairing loop"));
+        assert!(repairs > 100 && a.repairs.is_none(), "{name}: {repairs} repairs");
+        let [lo, hi] =
+            saltus_montecarlo::wilson95((a.closed.success_rate * 200.0).round() as u64, 200);
+        let rate = r.closed.success_rate;
+        assert!(lo <= rate && rate <= hi, "{name}: {rate} outside [{lo}, {hi}]");
+        // A lost flight leaves no landing on the run's path.
+        let landed: usize = r.closed.runs.iter().map(saltus_montecarlo::ClosedRun::hops).sum();
+        let lost = r.closed.failures.get(&saltus_montecarlo::Failure::Lost).copied().unwrap_or(0);
+        assert_eq!(r.per_hop.unwrap().flown, landed as u64 + lost, "{name}");
+    }
+    assert!(repaired.closed_loops[0].repairs.is_none(), "the paper's loop replans");
 }
 
 #[test]

@@ -640,14 +640,32 @@ impl ClosedRun {
 /// [`ReplanError::Internal`].
 pub fn closed_loop(
     world: &World<'_>,
-    (start, goal): (Point3<f64>, Point3<f64>),
+    ends: (Point3<f64>, Point3<f64>),
     replan: &(dyn Fn(Point3<f64>, usize) -> Replanned + Sync),
+    config: &Config,
+    progress: &(dyn Fn() + Sync),
+) -> Result<ClosedLoop, ReplayError> {
+    closed_loop_with(world, ends, &|at, left, (): &mut ()| replan(at, left), config, progress)
+}
+
+/// [`closed_loop`] with a state of each run that its replans keep (the rest of the plan the
+/// robot follows, say): each run starts with `C::default()`, and every replan of the run is
+/// handed the run's state.
+///
+/// # Errors
+/// As [`closed_loop`].
+pub fn closed_loop_with<C: Default>(
+    world: &World<'_>,
+    (start, goal): (Point3<f64>, Point3<f64>),
+    replan: &(dyn Fn(Point3<f64>, usize, &mut C) -> Replanned + Sync),
     config: &Config,
     progress: &(dyn Fn() + Sync),
 ) -> Result<ClosedLoop, ReplayError> {
     let runs: Vec<Result<ClosedRun, ReplayError>> = (0..config.runs)
         .into_par_iter()
         .map(|run| {
+            let mut state = C::default();
+            let replan = |at: Point3<f64>, left: usize| replan(at, left, &mut state);
             let result = closed_run(world, (start, goal), replan, config, run);
             progress();
             result
@@ -659,7 +677,7 @@ pub fn closed_loop(
 fn closed_run(
     world: &World<'_>,
     (start, goal): (Point3<f64>, Point3<f64>),
-    replan: &(dyn Fn(Point3<f64>, usize) -> Replanned + Sync),
+    mut replan: impl FnMut(Point3<f64>, usize) -> Replanned,
     config: &Config,
     run: usize,
 ) -> Result<ClosedRun, ReplayError> {

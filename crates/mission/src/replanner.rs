@@ -1,0 +1,463 @@
+//! The closed loops' replanner ([`Replanner`]): from where the robot is to the goal, for each
+//! [`Planner`], planned and checked as every printed plan is; and plan repair ([`Repair`]),
+//! which keeps a risk-aware plan when the robot takes off near where it planned to and the
+//! next hop, aimed again from there at its planned landing, is about as likely to succeed.
+
+use std::collections::{HashMap, VecDeque};
+use std::sync::Mutex;
+use std::sync::atomic::{AtomicU64, Ordering};
+
+use nalgebra::Point3;
+use saltus_chta::risk::{Objective, RiskOptions};
+use saltus_chta::{Outcome, Plan};
+use saltus_format::plan::ObjectiveFile;
+use saltus_format::scenario::Scenario;
+use saltus_geom::Chain;
+use saltus_lift::{Hop3d, lift};
+use saltus_montecarlo::{ReplanError, Replanned};
+use saltus_slice::Slice;
+use saltus_slice::rules::Rules;
+use saltus_terrain::Terrain;
+
+use crate::{MissionError, plan_checked, plans_checked, slice_and_chain};
+
+/// The planner a closed loop replans with.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Planner {
+    /// The paper's plan.
+    FewestHops,
+    /// The highest predicted success.
+    Safest,
+    /// The fewest hops reaching the threshold; the safest where none does.
+    MinSuccess(f64),
+}
+
+impl Planner {
+    /// Its objective as montecarlo.json and plan files name it (its threshold aside).
+    #[must_use]
+    pub fn objective_file(self) -> ObjectiveFile {
+        match self {
+            Self::FewestHops => ObjectiveFile::FewestHops,
+            Self::Safest => ObjectiveFile::Safest,
+            Self::MinSuccess(_) => ObjectiveFile::MinSuccess,
+        }
+    }
+
+    /// Its name in montecarlo.json.
+    #[must_use]
+    pub fn name(self) -> &'static str {
+        self.objective_file().name()
+    }
+
+    /// The objective its plans are made for; `None` for the paper's plan (no success model).
+    #[must_use]
+    pub fn objective(self) -> Option<Objective> {
+        match self {
+            Self::FewestHops => None,
+            Self::Safest => Some(Objective::Safest),
+            Self::MinSuccess(p) => Some(Objective::MinSuccess(p)),
+        }
+    }
+}
+
+/// The closed loops' replanner: from where the robot is to the scenario's goal with `rules`,
+/// for each of its [`Planner`]s, within the hops left, planned and checked exactly as
+/// [`plan_checked`] plans and checks.
+///
+/// The risk-aware planners are planned together, from one search ([`plans_checked`]), and
+/// every replan is kept by place and hops left: a replan is a function of those two alone,
+/// every run of a closed loop starts with the same one (from s, with the whole budget), and
+/// closed loops that draw the same noise fly the same hops for as long as their planners
+/// agree.
+pub struct Replanner<'a> {
+    scenario: &'a Scenario,
+    terrain: &'a Terrain,
+    rules: Rules,
+    planners: Vec<Planner>,
+    /// Per planner: its `MinSuccess` replans that flew the safest plan instead.
+    below: Vec<AtomicU64>,
+    made: Mutex<HashMap<Place, Vec<Made>>>,
+    repair: Option<Repair>,
+    /// Hops aimed again, by take-off and target.
+    aimed: Mutex<HashMap<Aim, Aimed>>,
+}
+
+/// When a risk-aware closed loop keeps its plan rather than replanning: the robot stands within
+/// `within_m` (horizontally) of the planned take-off of the plan's next hop, and that hop, aimed
+/// again from where the robot is at its planned landing (the safest single hop there, checked
+/// in 2-D and 3-D), succeeds by the model with at least its planned probability less `slack`.
+/// The rest of the plan is kept as it was planned.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Repair {
+    /// Farthest take-off from the planned one that keeps the plan, m.
+    pub within_m: f64,
+    /// How much less likely than planned the aimed hop may be.
+    pub slack: f64,
+}
+
+/// A hop of a plan after the one flown, with the model's probability that it succeeds.
+#[derive(Clone, Debug)]
+struct Planned {
+    hop: Hop3d,
+    success_probability: f64,
+}
+
+/// A hop aimed again, with its probability; `None` where no single hop reaches the target.
+type Aimed = Result<Option<(Hop3d, f64)>, ReplanError>;
+
+/// The take-off and the target of a hop aimed again (the bits of their points).
+type Aim = ([u64; 3], [u64; 3]);
+
+/// The rest of the plan a closed-loop run follows: the planned hops after the one in flight.
+/// Each run starts with an empty one; [`Replanner::next`] keeps it.
+#[derive(Clone, Debug, Default)]
+pub struct Course {
+    rest: VecDeque<Planned>,
+}
+
+/// What a closed loop flies next ([`Replanner::next`]).
+#[derive(Clone, Debug)]
+pub struct Next {
+    /// The hop, as [`Replanner::replan`] gives it.
+    pub hop: Replanned,
+    /// The model's probability that the hop succeeds; `None` where the planner does not score.
+    pub success_probability: Option<f64>,
+    /// Whether it is the plan's next hop aimed again, not a replan's first.
+    pub repaired: bool,
+}
+
+/// Where a replan starts (the bits of its point) and the hops it has left.
+type Place = ([u64; 3], usize);
+
+/// One replan for one planner: its first hop, whether it missed `MinSuccess`, its predicted
+/// success, and its scored hops after the first.
+#[derive(Clone)]
+struct Made {
+    replanned: Replanned,
+    below_min_success: bool,
+    scores: Scores,
+    rest: Vec<Planned>,
+}
+
+/// What the success model predicts for a replan's plan; `None` for the paper's plan, whose hops
+/// are not scored, or when there is no plan.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Scores {
+    /// The predicted mission success of the plan.
+    pub predicted_success: Option<f64>,
+    /// The probability that its first hop succeeds, flown from where the replan starts.
+    pub first_hop_success: Option<f64>,
+}
+
+impl<'a> Replanner<'a> {
+    /// A replanner for `planners` on `scenario` and `terrain` with `rules` (the scenario's,
+    /// or stricter).
+    #[must_use]
+    pub fn new(
+        scenario: &'a Scenario,
+        terrain: &'a Terrain,
+        rules: Rules,
+        planners: &[Planner],
+    ) -> Self {
+        Self {
+            scenario,
+            terrain,
+            rules,
+            planners: planners.to_vec(),
+            below: planners.iter().map(|_| AtomicU64::new(0)).collect(),
+            made: Mutex::new(HashMap::new()),
+            repair: None,
+            aimed: Mutex::new(HashMap::new()),
+        }
+    }
+
+    /// This replanner, its risk-aware planners repairing their plans in [`Replanner::next`]
+    /// as `repair` says.
+    #[must_use]
+    pub fn with_repair(mut self, repair: Repair) -> Self {
+        self.repair = Some(repair);
+        self
+    }
+
+    /// What `planner`'s closed loop flies next from `at` within `hops_left` hops, following
+    /// `course`: with [`Repair`], the course's next hop aimed again from `at` when it
+    /// qualifies, else the first hop of a replan ([`Replanner::replan`]), whose other hops
+    /// become the course.
+    pub fn next(
+        &self,
+        planner: Planner,
+        at: Point3<f64>,
+        hops_left: usize,
+        course: &mut Course,
+    ) -> Next {
+        match self.repaired(planner, at, hops_left, course) {
+            Ok(Some((hop, p))) => {
+                return Next { hop: Ok(Some(hop)), success_probability: Some(p), repaired: true };
+            }
+            Ok(None) => {}
+            Err(e) => return Next { hop: Err(e), success_probability: None, repaired: false },
+        }
+        let made = self.made(planner, at, hops_left).map(|(i, made)| {
+            if made.below_min_success {
+                self.below[i].fetch_add(1, Ordering::Relaxed);
+            }
+            made
+        });
+        match made {
+            Ok(made) => {
+                course.rest = made.rest.into();
+                let flies = matches!(made.replanned, Ok(Some(_)));
+                let p = made.scores.first_hop_success.filter(|_| flies);
+                Next { hop: made.replanned, success_probability: p, repaired: false }
+            }
+            Err(e) => Next { hop: Err(e), success_probability: None, repaired: false },
+        }
+    }
+
+    /// The course's next hop aimed again from `at`, with its probability, when [`Repair`]
+    /// keeps it; `Ok(None)` to replan.
+    fn repaired(
+        &self,
+        planner: Planner,
+        at: Point3<f64>,
+        hops_left: usize,
+        course: &mut Course,
+    ) -> Result<Option<(Hop3d, f64)>, ReplanError> {
+        let (Some(repair), Some(_)) = (self.repair, planner.objective()) else {
+            return Ok(None);
+        };
+        let Some(next) = course.rest.pop_front() else { return Ok(None) };
+        let off = (at.x - next.hop.takeoff.x).hypot(at.y - next.hop.takeoff.y);
+        if off > repair.within_m || course.rest.len() >= hops_left {
+            return Ok(None);
+        }
+        Ok(self
+            .aimed(at, next.hop.landing)?
+            .filter(|&(_, p)| p >= next.success_probability - repair.slack))
+    }
+
+    /// The safest single hop from `at` to `target` on their slice, checked, with its
+    /// probability; `None` where there is none or the slice cannot be cut there.
+    fn aimed(&self, at: Point3<f64>, target: Point3<f64>) -> Aimed {
+        let bits = |p: Point3<f64>| <[f64; 3]>::from(p).map(f64::to_bits);
+        let key = (bits(at), bits(target));
+        if let Some(known) = self.aimed.lock().ok().and_then(|m| m.get(&key).cloned()) {
+            return known;
+        }
+        let aimed = self.aim(at, target);
+        if let Ok(mut m) = self.aimed.lock() {
+            m.insert(key, aimed.clone());
+        }
+        aimed
+    }
+
+    fn aim(&self, at: Point3<f64>, target: Point3<f64>) -> Aimed {
+        let mut s = self.scenario.clone();
+        (s.start, s.goal) = (at.into(), target.into());
+        s.rules.clone_from(&self.rules);
+        let planned = slice_and_chain(&s, self.terrain).and_then(|(cut, chain)| {
+            let plans = plans_checked(&s, self.terrain, &cut, &chain, 1, &[Objective::Safest])?;
+            Ok((cut, chain, plans))
+        });
+        let (cut, chain, plans) = match planned {
+            Ok(done) => done,
+            Err(e) if e.is_internal() => return Err(ReplanError::Internal(message(&e))),
+            Err(_) => return Ok(None),
+        };
+        let Some(plan) = plans.first().filter(|p| p.is_feasible()) else { return Ok(None) };
+        let p = plan.hops().first().and_then(|h| h.success_probability);
+        let hop = lift(plan, &cut, chain.gravity()).into_iter().next();
+        Ok(hop.zip(p))
+    }
+
+    /// The first hop of `planner`'s plan from `at` within `hops_left` hops. No path is
+    /// `Ok(None)`; a failed check (a bug) is [`ReplanError::Internal`]; any other error (the
+    /// slice from there leaves the terrain, say) is [`ReplanError::Failed`] with its message. A
+    /// `MinSuccess` replan that no plan meets flies the safest plan and counts in
+    /// [`Replanner::below_min_success`].
+    ///
+    /// # Errors
+    /// As above, and [`ReplanError::Internal`] for a planner this replanner was not made for.
+    pub fn replan(&self, planner: Planner, at: Point3<f64>, hops_left: usize) -> Replanned {
+        let (i, made) = self.made(planner, at, hops_left)?;
+        if made.below_min_success {
+            self.below[i].fetch_add(1, Ordering::Relaxed);
+        }
+        made.replanned
+    }
+
+    /// What the success model predicts for the plan [`Replanner::replan`] makes for `planner`
+    /// from `at` within `hops_left` hops.
+    ///
+    /// # Errors
+    /// As [`Replanner::replan`].
+    pub fn scores(
+        &self,
+        planner: Planner,
+        at: Point3<f64>,
+        hops_left: usize,
+    ) -> Result<Scores, ReplanError> {
+        let (_, made) = self.made(planner, at, hops_left)?;
+        made.replanned.as_ref().map_err(Clone::clone)?;
+        Ok(made.scores)
+    }
+
+    /// `planner`'s `MinSuccess` replans so far where no plan reached the threshold.
+    #[must_use]
+    pub fn below_min_success(&self, planner: Planner) -> u64 {
+        self.planners
+            .iter()
+            .position(|&p| p == planner)
+            .map_or(0, |i| self.below[i].load(Ordering::Relaxed))
+    }
+
+    fn made(
+        &self,
+        planner: Planner,
+        at: Point3<f64>,
+        hops_left: usize,
+    ) -> Result<(usize, Made), ReplanError> {
+        let i = self.planners.iter().position(|&p| p == planner).ok_or_else(|| {
+            ReplanError::Internal(format!("no replanner was made for {}", planner.name()))
+        })?;
+        let key = (<[f64; 3]>::from(at).map(f64::to_bits), hops_left);
+        let known = self.made.lock().ok().and_then(|m| m.get(&key).map(|all| all[i].clone()));
+        if let Some(made) = known {
+            return Ok((i, made));
+        }
+        let all = self.make(at, hops_left);
+        let made = all[i].clone();
+        if let Ok(mut m) = self.made.lock() {
+            m.insert(key, all);
+        }
+        Ok((i, made))
+    }
+
+    /// Every planner's replan from `at`.
+    fn make(&self, at: Point3<f64>, hops_left: usize) -> Vec<Made> {
+        let mut s = self.scenario.clone();
+        s.start = at.into();
+        s.rules.clone_from(&self.rules);
+        let mut objectives: Vec<Objective> =
+            self.planners.iter().filter_map(|p| p.objective()).collect();
+        let fallback = objectives.iter().any(|o| matches!(o, Objective::MinSuccess(_)));
+        if fallback && !objectives.contains(&Objective::Safest) {
+            objectives.push(Objective::Safest);
+        }
+        let planned = slice_and_chain(&s, self.terrain).and_then(|(cut, chain)| {
+            let paper = if self.planners.contains(&Planner::FewestHops) {
+                // Scored by the model where it judges as the replay does (the scenario's own
+                // rules): the same hops, each with its probability.
+                let scored = (self.rules == self.scenario.rules).then_some(RiskOptions {
+                    objective: Objective::FewestHops,
+                    max_hops: hops_left as u64,
+                    frontier: false,
+                });
+                Some(plan_checked(&s, self.terrain, &cut, &chain, scored)?)
+            } else {
+                None
+            };
+            let risk = if objectives.is_empty() {
+                Vec::new()
+            } else {
+                plans_checked(&s, self.terrain, &cut, &chain, hops_left as u64, &objectives)?
+            };
+            Ok((cut, chain, paper, risk))
+        });
+        let first_hop = |plan: &Plan, cut: &Slice, chain: &Chain| -> Replanned {
+            if !plan.is_feasible() {
+                return Ok(None);
+            }
+            match lift(plan, cut, chain.gravity()).into_iter().next() {
+                Some(hop) => Ok(Some(hop)),
+                None => Err(ReplanError::Failed("the plan from there has no hop".to_owned())),
+            }
+        };
+        let made = |plan: &Plan, below_min_success: bool, cut: &Slice, chain: &Chain| Made {
+            replanned: first_hop(plan, cut, chain),
+            below_min_success,
+            scores: Scores {
+                predicted_success: plan.risk.as_ref().map(|r| r.predicted_success),
+                first_hop_success: plan.hops().first().and_then(|h| h.success_probability),
+            },
+            rest: rest_of(plan, cut, chain),
+        };
+        match planned {
+            Ok((cut, chain, paper, risk)) => {
+                let of = |objective: Objective| {
+                    objectives.iter().position(|&o| o == objective).map(|k| &risk[k])
+                };
+                self.planners
+                    .iter()
+                    .map(|planner| {
+                        let plan = match planner.objective() {
+                            None => paper.as_ref(),
+                            Some(objective) => of(objective),
+                        };
+                        match plan {
+                            Some(p) if matches!(p.outcome, Outcome::Unsafe(_)) => {
+                                match of(Objective::Safest) {
+                                    Some(safest) => made(safest, true, &cut, &chain),
+                                    None => internal_made("no safest plan to fall back on"),
+                                }
+                            }
+                            Some(p) => made(p, false, &cut, &chain),
+                            None => internal_made("a planner without its plan"),
+                        }
+                    })
+                    .collect()
+            }
+            Err(e) => {
+                let replanned = Err(if e.is_internal() {
+                    ReplanError::Internal(message(&e))
+                } else {
+                    ReplanError::Failed(message(&e))
+                });
+                let made = Made {
+                    replanned,
+                    below_min_success: false,
+                    scores: Scores::default(),
+                    rest: Vec::new(),
+                };
+                vec![made; self.planners.len()]
+            }
+        }
+    }
+}
+
+/// The scored hops of a feasible `plan` after its first, lifted; none where a hop is not
+/// scored (the paper's plan by stricter rules than the replay's).
+fn rest_of(plan: &Plan, cut: &Slice, chain: &Chain) -> Vec<Planned> {
+    if !plan.is_feasible() {
+        return Vec::new();
+    }
+    let lifted = lift(plan, cut, chain.gravity());
+    let scored: Option<Vec<Planned>> = lifted
+        .into_iter()
+        .zip(plan.hops())
+        .skip(1)
+        .map(|(hop, h)| h.success_probability.map(|p| Planned { hop, success_probability: p }))
+        .collect();
+    scored.unwrap_or_default()
+}
+
+/// A replan that cannot be made for a reason of saltus itself.
+fn internal_made(why: &str) -> Made {
+    Made {
+        replanned: Err(ReplanError::Internal(why.to_owned())),
+        below_min_success: false,
+        scores: Scores::default(),
+        rest: Vec::new(),
+    }
+}
+
+/// An error with its chain of sources, on one line.
+fn message(e: &MissionError) -> String {
+    let mut text = e.to_string();
+    let mut source = std::error::Error::source(e);
+    while let Some(s) = source {
+        text = format!("{text}: {s}");
+        source = s.source();
+    }
+    text
+}
