@@ -127,8 +127,8 @@ pub fn plan_with_risks<M: SuccessModel>(
     plans(chain, (start, goal), options, model, (max_hops, with_frontier), objectives, true)
 }
 
-/// [`plan_with_risks`]; with `give_up` false every candidate path is scored in full, as
-/// earlier versions did (the reference of the tests).
+/// [`plan_with_risks`]; with `give_up` false every arc is computed and every candidate path
+/// scored in full, as earlier versions did (the reference of the tests).
 fn plans<M: SuccessModel>(
     chain: &Chain,
     (start, goal): (Point2, Point2),
@@ -147,7 +147,7 @@ fn plans<M: SuccessModel>(
     let needs_search =
         with_frontier || objectives.iter().any(|o| !matches!(o, Objective::FewestHops));
     let search = if needs_search && fewest > 0 {
-        let searched = search_paths(chain, &base, options, model, budget)?;
+        let searched = search_paths(chain, &base, options, model, (budget, give_up))?;
         // The hop ends of the base plan as nodes may allow fewer hops than it has.
         fewest = searched.paths.first().map_or(fewest, |p| p.0.min(fewest));
         Some(searched)
@@ -182,16 +182,17 @@ impl<G> Searched<'_, G> {
     }
 }
 
-/// The arcs on the node set of `base` and the best paths of each hop count up to `budget`.
+/// The arcs on the node set of `base` and the best paths of each hop count up to `budget`;
+/// with `prune`, only the arcs a path within the budget can take.
 fn search_paths<'c, M: SuccessModel>(
     chain: &'c Chain,
     base: &Plan,
     options: &Options,
     model: &M,
-    budget: u64,
+    (budget, prune): (u64, bool),
 ) -> Result<Searched<'c, M::Ground>, PlanError> {
     let graph = risk_graph(chain, base, options)?;
-    let mut arcs = arcs(&graph, model);
+    let mut arcs = arcs(&graph, model, prune.then_some(budget));
     // By hop count, with the product of quick estimates; the arcs of the best paths are
     // refined until the paths use refined arcs only.
     let mut paths = best_paths(&graph, &arcs, budget);
@@ -465,14 +466,19 @@ fn risk_graph<'c>(
     ))
 }
 
-/// Every single hop between two nodes within reach, at the best of a few angles of its
+/// Every single hop between two nodes within reach that a path from the start to the goal of
+/// at most `budget` hops can take (every one for `None`), at the best of a few angles of its
 /// interval by the quick estimate ([`refine`] finishes the ones a path uses).
-fn arcs<M: SuccessModel>(graph: &HopGraph<'_>, model: &M) -> Vec<Arc<M::Ground>> {
+fn arcs<M: SuccessModel>(
+    graph: &HopGraph<'_>,
+    model: &M,
+    budget: Option<u64>,
+) -> Vec<Arc<M::Ground>> {
     let nodes = graph.nodes();
     let mut grounds: Vec<Option<[M::Ground; 2]>> = vec![None; nodes.len()];
     let mut out = Vec::new();
-    for a in 0..nodes.len() {
-        for (b, direction, solution) in graph.single_hops_from(a) {
+    for (a, hops) in hops_within(graph, budget).into_iter().enumerate() {
+        for (b, direction, solution) in hops {
             let slot = usize::from(direction == Direction::Reverse);
             let ground = grounds[b].get_or_insert_with(|| model.ground(nodes[b].point))[slot];
             let mut arc = Arc {
@@ -503,6 +509,87 @@ fn arcs<M: SuccessModel>(graph: &HopGraph<'_>, model: &M) -> Vec<Arc<M::Ground>>
         }
     }
     out
+}
+
+/// A node's single hops, as [`HopGraph::single_hops_from`] gives them.
+type SingleHops = Vec<(usize, Direction, HopSolution)>;
+
+/// The single hops from each node, as [`HopGraph::single_hops_from`] gives them, of those a
+/// path from the start to the goal of at most `budget` hops can take; every one for `None`.
+/// The nodes are reached from the start, breadth first: a node `budget - 1` hops away needs its
+/// hop to the goal only. A hop from `a` to `b` stays when the fewest hops to `a`, one, and the
+/// fewest from `b` to the goal fit the budget; every path within it takes only such hops, so
+/// the best paths of each count are the same as over every hop, ties broken alike (the hops
+/// keep their order).
+fn hops_within(graph: &HopGraph<'_>, budget: Option<u64>) -> Vec<SingleHops> {
+    let n = graph.nodes().len();
+    let Some(budget) = budget else {
+        return (0..n).map(|a| graph.single_hops_from(a)).collect();
+    };
+    let (start, goal) = (graph.start(), graph.goal());
+    let mut depth = vec![u64::MAX; n];
+    let mut hops: Vec<SingleHops> = vec![Vec::new(); n];
+    depth[start] = 0;
+    let mut level = vec![start];
+    for d in 0..budget {
+        let mut next = Vec::new();
+        for &a in &level {
+            hops[a] = if d + 1 == budget {
+                graph
+                    .single_hop(a, goal)
+                    .map(|(dir, sol, _)| (goal, dir, sol))
+                    .into_iter()
+                    .collect()
+            } else {
+                graph.single_hops_from(a)
+            };
+            for &(b, _, _) in &hops[a] {
+                if depth[b] == u64::MAX {
+                    depth[b] = d + 1;
+                    next.push(b);
+                }
+            }
+        }
+        if next.is_empty() {
+            break;
+        }
+        level = next;
+    }
+    let to_goal = hops_to(&hops, goal);
+    for (a, from_a) in hops.iter_mut().enumerate() {
+        let ahead = budget.saturating_sub(depth[a].saturating_add(1));
+        from_a.retain(|&(b, _, _)| to_goal[b] <= ahead);
+    }
+    hops
+}
+
+/// The fewest hops from each node to `goal` over `hops` (`u64::MAX` where it cannot).
+fn hops_to(hops: &[SingleHops], goal: usize) -> Vec<u64> {
+    let n = hops.len();
+    let mut into: Vec<Vec<usize>> = vec![Vec::new(); n];
+    for (a, from_a) in hops.iter().enumerate() {
+        for &(b, _, _) in from_a {
+            into[b].push(a);
+        }
+    }
+    let mut fewest = vec![u64::MAX; n];
+    fewest[goal] = 0;
+    let mut level = vec![goal];
+    let mut d = 0;
+    while !level.is_empty() {
+        d += 1;
+        let mut next = Vec::new();
+        for &b in &level {
+            for &a in &into[b] {
+                if fewest[a] == u64::MAX {
+                    fewest[a] = d;
+                    next.push(a);
+                }
+            }
+        }
+        level = next;
+    }
+    fewest
 }
 
 /// The arc at take-off angle `theta` (its frame): the quick estimate, tan(theta) and the
@@ -719,18 +806,21 @@ mod tests {
         #![proptest_config(ProptestConfig::with_cases(200))]
 
         /// Giving up on a path once its product falls below the best so far (`Safest`) or the
-        /// threshold (`MinSuccess`) chooses the plans that scoring every path in full chooses.
+        /// threshold (`MinSuccess`), and leaving out the arcs no path within the budget takes
+        /// (tight budgets too), chooses the plans that scoring every path of every arc in full
+        /// chooses.
         #[test]
         fn giving_up_on_paths_changes_no_choice(
             (chain, start, goal) in arb_gentle(),
             landing_phase in 0.0f64..6.0,
             takeoff_phase in 0.0f64..6.0,
+            extra_hops in 0u64..4,
         ) {
             let model = Skewed { landing_phase, takeoff_phase };
             let options = Options { resolution: Resolution::Fixed(2), ..Options::default() };
             let base = plan(&chain, start, goal, &options).unwrap();
             prop_assume!(base.is_feasible());
-            let budget = base.hops().len() as u64 + 3;
+            let budget = base.hops().len() as u64 + extra_hops;
             let run = |objectives: &[Objective], frontier: bool, give_up: bool| {
                 let ends = (start, goal);
                 plans(&chain, ends, &options, &model, (budget, frontier), objectives, give_up)
