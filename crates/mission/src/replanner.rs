@@ -82,11 +82,13 @@ pub struct Replanner<'a> {
     aimed: Mutex<HashMap<Aim, Aimed>>,
 }
 
-/// When a risk-aware closed loop keeps its plan rather than replanning: the robot stands within
-/// `within_m` (horizontally) of the planned take-off of the plan's next hop, and that hop, aimed
-/// again from where the robot is at its planned landing (the safest single hop there, checked
-/// in 2-D and 3-D), succeeds by the model with at least its planned probability less `slack`.
-/// The rest of the plan is kept as it was planned.
+/// When a risk-aware closed loop keeps its plan rather than replanning. Within `within_m`
+/// (horizontally) of the planned take-off of the plan's next hop, that hop is aimed again from
+/// where the robot is at its planned landing; within twice that, a leg of at most
+/// [`REJOIN_HOPS`] hops goes to the landing of the plan's hop that many ahead. The leg is the
+/// safest on its own slice, checked in 2-D and 3-D, and kept when the model gives it at least
+/// the planned probability of the hops it replaces less `slack` (for `MinSuccess`, also when
+/// the plan with it still reaches the threshold); the rest of the plan stays as planned.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Repair {
     /// Farthest take-off from the planned one that keeps the plan, m.
@@ -102,11 +104,16 @@ struct Planned {
     success_probability: f64,
 }
 
-/// A hop aimed again, with its probability; `None` where no single hop reaches the target.
-type Aimed = Result<Option<(Hop3d, f64)>, ReplanError>;
+/// A leg planned to rejoin a course, each hop with its probability; `None` where no leg within
+/// its hops reaches the target.
+type Aimed = Result<Option<Vec<Planned>>, ReplanError>;
 
-/// The take-off and the target of a hop aimed again (the bits of their points).
-type Aim = ([u64; 3], [u64; 3]);
+/// The take-off and the target of a leg planned to rejoin a course (the bits of their points),
+/// and its most hops.
+type Aim = ([u64; 3], [u64; 3], usize);
+
+/// Most hops of the course a leg from farther than [`Repair::within_m`] rejoins it after.
+pub const REJOIN_HOPS: usize = 2;
 
 /// The rest of the plan a closed-loop run follows: the planned hops after the one in flight.
 /// Each run starts with an empty one; [`Replanner::next`] keeps it.
@@ -215,7 +222,10 @@ impl<'a> Replanner<'a> {
     }
 
     /// The course's next hop aimed again from `at`, with its probability, when [`Repair`]
-    /// keeps it; `Ok(None)` to replan.
+    /// keeps it: near the next planned take-off, one hop to its landing; farther (within
+    /// twice [`Repair::within_m`]), a leg of at most [`REJOIN_HOPS`] hops to the landing of
+    /// the course's hop that many ahead, its later hops then the course's first. `Ok(None)`
+    /// to replan.
     fn repaired(
         &self,
         planner: Planner,
@@ -226,37 +236,61 @@ impl<'a> Replanner<'a> {
         let (Some(repair), Some(_)) = (self.repair, planner.objective()) else {
             return Ok(None);
         };
-        let Some(next) = course.rest.pop_front() else { return Ok(None) };
+        let Some(next) = course.rest.front() else { return Ok(None) };
         let off = (at.x - next.hop.takeoff.x).hypot(at.y - next.hop.takeoff.y);
-        if off > repair.within_m || course.rest.len() >= hops_left {
+        let k = if off <= repair.within_m {
+            1
+        } else if off <= 2.0 * repair.within_m {
+            REJOIN_HOPS.min(course.rest.len())
+        } else {
+            return Ok(None);
+        };
+        if course.rest.len() > hops_left {
             return Ok(None);
         }
-        Ok(self
-            .aimed(at, next.hop.landing)?
-            .filter(|&(_, p)| p >= next.success_probability - repair.slack))
+        let planned: f64 = course.rest.iter().take(k).map(|h| h.success_probability).product();
+        let target = course.rest[k - 1].hop.landing;
+        let Some(leg) = self.leg(at, target, k)? else { return Ok(None) };
+        let product: f64 = leg.iter().map(|h| h.success_probability).product();
+        // MinSuccess asks only that the plan reach its threshold: the course with the leg,
+        // as many hops as it had, is such a plan when its product does.
+        let rest: f64 = course.rest.iter().skip(k).map(|h| h.success_probability).product();
+        let reaches = matches!(planner, Planner::MinSuccess(p) if product * rest >= p);
+        if product < planned - repair.slack && !reaches {
+            return Ok(None);
+        }
+        course.rest.drain(..k);
+        let mut leg = leg.into_iter();
+        let Some(first) = leg.next() else { return Ok(None) };
+        for (i, h) in leg.enumerate() {
+            course.rest.insert(i, h);
+        }
+        Ok(Some((first.hop, first.success_probability)))
     }
 
-    /// The safest single hop from `at` to `target` on their slice, checked, with its
-    /// probability; `None` where there is none or the slice cannot be cut there.
-    fn aimed(&self, at: Point3<f64>, target: Point3<f64>) -> Aimed {
+    /// The safest leg of at most `max_hops` hops from `at` to `target` on their slice,
+    /// checked, each hop with its probability; `None` where there is none or the slice cannot
+    /// be cut there.
+    fn leg(&self, at: Point3<f64>, target: Point3<f64>, max_hops: usize) -> Aimed {
         let bits = |p: Point3<f64>| <[f64; 3]>::from(p).map(f64::to_bits);
-        let key = (bits(at), bits(target));
+        let key = (bits(at), bits(target), max_hops);
         if let Some(known) = self.aimed.lock().ok().and_then(|m| m.get(&key).cloned()) {
             return known;
         }
-        let aimed = self.aim(at, target);
+        let leg = self.plan_leg(at, target, max_hops);
         if let Ok(mut m) = self.aimed.lock() {
-            m.insert(key, aimed.clone());
+            m.insert(key, leg.clone());
         }
-        aimed
+        leg
     }
 
-    fn aim(&self, at: Point3<f64>, target: Point3<f64>) -> Aimed {
+    fn plan_leg(&self, at: Point3<f64>, target: Point3<f64>, max_hops: usize) -> Aimed {
         let mut s = self.scenario.clone();
         (s.start, s.goal) = (at.into(), target.into());
         s.rules.clone_from(&self.rules);
         let planned = slice_and_chain(&s, self.terrain).and_then(|(cut, chain)| {
-            let plans = plans_checked(&s, self.terrain, &cut, &chain, 1, &[Objective::Safest])?;
+            let safest = [Objective::Safest];
+            let plans = plans_checked(&s, self.terrain, &cut, &chain, max_hops as u64, &safest)?;
             Ok((cut, chain, plans))
         });
         let (cut, chain, plans) = match planned {
@@ -265,9 +299,11 @@ impl<'a> Replanner<'a> {
             Err(_) => return Ok(None),
         };
         let Some(plan) = plans.first().filter(|p| p.is_feasible()) else { return Ok(None) };
-        let p = plan.hops().first().and_then(|h| h.success_probability);
-        let hop = lift(plan, &cut, chain.gravity()).into_iter().next();
-        Ok(hop.zip(p))
+        if plan.hops().len() > max_hops {
+            return Ok(None);
+        }
+        let scored = rest_of_from(plan, &cut, &chain, 0);
+        Ok((scored.len() == plan.hops().len() && !scored.is_empty()).then_some(scored))
     }
 
     /// The first hop of `planner`'s plan from `at` within `hops_left` hops. No path is
@@ -428,6 +464,12 @@ impl<'a> Replanner<'a> {
 /// The scored hops of a feasible `plan` after its first, lifted; none where a hop is not
 /// scored (the paper's plan by stricter rules than the replay's).
 fn rest_of(plan: &Plan, cut: &Slice, chain: &Chain) -> Vec<Planned> {
+    rest_of_from(plan, cut, chain, 1)
+}
+
+/// The scored hops of a feasible `plan` from its hop `first` (from 0), lifted; none where a
+/// hop is not scored.
+fn rest_of_from(plan: &Plan, cut: &Slice, chain: &Chain, first: usize) -> Vec<Planned> {
     if !plan.is_feasible() {
         return Vec::new();
     }
@@ -435,7 +477,7 @@ fn rest_of(plan: &Plan, cut: &Slice, chain: &Chain) -> Vec<Planned> {
     let scored: Option<Vec<Planned>> = lifted
         .into_iter()
         .zip(plan.hops())
-        .skip(1)
+        .skip(first)
         .map(|(hop, h)| h.success_probability.map(|p| Planned { hop, success_probability: p }))
         .collect();
     scored.unwrap_or_default()

@@ -84,10 +84,15 @@ fn risk_aware_planners_planned_together_fly_what_each_flies_alone() {
     assert!(matches!(other, Err(saltus_montecarlo::ReplanError::Internal(_))), "{other:?}");
 }
 
+/// A point on the terrain `dx` m east of `p`.
+fn east_of(terrain: &Terrain, p: Point3<f64>, dx: f64) -> Point3<f64> {
+    Point3::new(p.x + dx, p.y, terrain.height_at(p.x + dx, p.y).unwrap())
+}
+
 /// Plan repair: from a replan's course, a take-off on the next planned take-off flies the
-/// next planned hop again (same landing, its probability kept), one farther off than
-/// `within_m` or with fewer hops left than the course needs replans, and the paper's planner
-/// never repairs.
+/// next planned hop again; within `within_m` the hop is aimed at the same landing; within twice
+/// that a leg of at most two hops rejoins the course at the landing after; farther off, or with
+/// fewer hops left than the course needs, the loop replans; the paper's planner never repairs.
 #[test]
 fn a_course_is_kept_near_its_planned_take_offs_and_replanned_away_from_them() {
     let mission = Mission::prepare(mars(str::to_owned)).unwrap();
@@ -101,27 +106,37 @@ fn a_course_is_kept_near_its_planned_take_offs_and_replanned_away_from_them() {
     let first = replanner.next(Planner::Safest, s, 12, &mut course);
     assert!(!first.repaired && first.success_probability.is_some());
     let hop = first.hop.unwrap().unwrap();
-    // Standing exactly where the plan lands: its second hop, aimed again, is the planned one.
+    // Landing where the plan lands, twice: its second and third hops, aimed again.
     let mut kept = course.clone();
     let again = replanner.next(Planner::Safest, hop.landing, 11, &mut kept);
-    assert!(again.repaired, "{again:?}");
-    assert!(again.success_probability.unwrap() > 0.9, "{again:?}");
-    let aimed = again.hop.unwrap().unwrap();
-    assert!((aimed.takeoff - hop.landing).norm() < 1e-6, "{aimed:?}");
-    assert!(aimed.landing.y > hop.landing.y + 1.0 && aimed.flight_time_s > 0.0, "{aimed:?}");
-    // 2 m off the planned take-off (within 3 m): kept, and aimed at the same landing.
-    let near = Point3::new(hop.landing.x + 2.0, hop.landing.y, hop.landing.z);
-    let near = Point3::new(near.x, near.y, terrain.height_at(near.x, near.y).unwrap());
-    let mut kept_near = course.clone();
-    let moved = replanner.next(Planner::Safest, near, 11, &mut kept_near);
-    if moved.repaired {
-        let h = moved.hop.unwrap().unwrap();
-        assert!((h.landing - aimed.landing).norm() < 0.05, "{h:?} against {aimed:?}");
-        assert!((h.takeoff - near).norm() < 0.05, "{h:?}");
+    assert!(again.repaired && again.success_probability.unwrap() > 0.9, "{again:?}");
+    let second = again.hop.unwrap().unwrap();
+    assert!((second.takeoff - hop.landing).norm() < 1e-6, "{second:?}");
+    assert!(second.landing.y > hop.landing.y + 1.0, "{second:?}");
+    let third = replanner.next(Planner::Safest, second.landing, 10, &mut kept);
+    assert!(third.repaired, "{third:?}");
+    let third = third.hop.unwrap().unwrap();
+    // 2 m off the planned take-off: aimed at the same landing.
+    let near = east_of(terrain, hop.landing, 2.0);
+    let moved = replanner.next(Planner::Safest, near, 11, &mut course.clone());
+    assert!(moved.repaired, "{moved:?}");
+    let h = moved.hop.unwrap().unwrap();
+    assert!((h.landing - second.landing).norm() < 0.05 && (h.takeoff - near).norm() < 0.05);
+    // 4.5 m off: a leg of one or two hops to the third landing, then the course again.
+    let off = east_of(terrain, hop.landing, 4.5);
+    let mut rejoined = course.clone();
+    let leg = replanner.next(Planner::Safest, off, 11, &mut rejoined);
+    assert!(leg.repaired, "{leg:?}");
+    let h = leg.hop.unwrap().unwrap();
+    assert!((h.takeoff - off).norm() < 0.05, "{h:?}");
+    if (h.landing - third.landing).norm() > 0.05 {
+        let on = replanner.next(Planner::Safest, h.landing, 10, &mut rejoined);
+        assert!(on.repaired, "{on:?}");
+        let on = on.hop.unwrap().unwrap();
+        assert!((on.landing - third.landing).norm() < 0.05, "{on:?} against {third:?}");
     }
-    // 6 m off: replanned from there.
-    let far = Point3::new(hop.landing.x + 6.0, hop.landing.y, hop.landing.z);
-    let far = Point3::new(far.x, far.y, terrain.height_at(far.x, far.y).unwrap());
+    // 7 m off: replanned from there.
+    let far = east_of(terrain, hop.landing, 7.0);
     let replanned = replanner.next(Planner::Safest, far, 11, &mut course.clone());
     assert!(!replanned.repaired);
     assert_eq!(replanned.hop, replanner.replan(Planner::Safest, far, 11));
