@@ -2,7 +2,8 @@
 //! trajectories per second per core, cast against its terrain 30 m around its slice as the
 //! main job flies them; and one risk-aware replan of the closed loops (safest and min_success
 //! planned together, as the main job's replanner makes them) from the plan's first landing,
-//! the baseline of the risk-aware planning speed.
+//! the baseline of the risk-aware planning speed, beside what the closed loop does there with
+//! plan repair: the next hop aimed again from 2 m off, the plan rejoined from 4.5 m off.
 
 #![allow(clippy::unwrap_used, reason = "a failing benchmark should stop loudly")]
 
@@ -12,7 +13,8 @@ use std::path::Path;
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use rand::SeedableRng as _;
 use rand_chacha::ChaCha8Rng;
-use saltus_mission::{Mission, Planner, Replanner};
+use nalgebra::Point3;
+use saltus_mission::{Course, Mission, Planner, Repair, Replanner};
 use saltus_montecarlo::{Config, fly};
 
 fn bench(c: &mut Criterion) {
@@ -62,6 +64,28 @@ fn bench(c: &mut Criterion) {
             criterion::BatchSize::SmallInput,
         );
     });
+    let repair = Repair { within_m: 3.0, slack: 0.01 };
+    let s = Point3::from(mission.scenario.start);
+    let planned = || {
+        let r = fresh().with_repair(repair);
+        let mut course = Course::default();
+        let first = r.next(Planner::Safest, s, 30, &mut course).hop.unwrap().unwrap();
+        (r, course, first.landing)
+    };
+    let landing = planned().2;
+    for (name, off_m) in [("aimed_again_2_m_off", 2.0), ("rejoined_4_5_m_off", 4.5)] {
+        let x = landing.x + off_m;
+        let from = Point3::new(x, landing.y, mission.terrain.height_at(x, landing.y).unwrap());
+        let (r, mut course, _) = planned();
+        assert!(r.next(Planner::Safest, from, 29, &mut course).repaired, "{name}: repaired");
+        group.bench_function(format!("repair_{name}_on_mars"), |b| {
+            b.iter_batched(
+                planned,
+                |(r, mut course, _)| black_box(r.next(Planner::Safest, from, 29, &mut course)),
+                criterion::BatchSize::SmallInput,
+            );
+        });
+    }
     group.finish();
 }
 
