@@ -65,7 +65,8 @@ fn the_main_job_replays_the_plan_deterministically() {
     assert!(one == two, "the same seed gives the same bytes with 1 and 2 threads");
     assert!(messages("a") == messages("b"), "and the same recorded messages");
     assert!(once("c", "8", "2") != one, "another seed, another replay");
-    for f in ["plan.json", "plan.svg", "landing-errors.svg", "montecarlo.json", "frontier.svg"] {
+    let written = ["plan.json", "plan.svg", "landing-errors.svg", "montecarlo.json"];
+    for f in written.into_iter().chain(["frontier.svg", "reliability.svg"]) {
         assert!(dir.file("a").join(f).is_file(), "{f} written");
     }
     let mc: serde_json::Value = serde_json::from_slice(&one).unwrap();

@@ -209,6 +209,63 @@ pub fn frontier(predicted: &[(u64, f64)], observed: &[Observed<'_>]) -> String {
     f.finish()
 }
 
+/// One bin of a reliability diagram: hops whose predicted success lies in it.
+#[derive(Clone, Copy, Debug)]
+pub struct ReliabilityPoint {
+    /// The mean predicted success of its hops, in [0, 1].
+    pub predicted_success: f64,
+    /// The share of them that succeeded, in [0, 1].
+    pub observed_success: f64,
+    /// Its 95 % interval, in [0, 1].
+    pub interval: [f64; 2],
+    /// Hops in it.
+    pub hops: u64,
+}
+
+/// One closed loop's reliability bins.
+#[derive(Clone, Copy, Debug)]
+pub struct ReliabilityLoop<'a> {
+    /// The planner's name.
+    pub name: &'a str,
+    /// Its bins.
+    pub bins: &'a [ReliabilityPoint],
+}
+
+/// The most a reliability diagram zooms in on failure, as a power of ten: failure rates below
+/// 10^-4 per hop (none observed, say) are drawn at its edge.
+const RELIABILITY_FLOOR_LOG10: f64 = -4.0;
+
+/// A reliability diagram of hops: for each bin of each loop, the predicted failure per hop
+/// (1 - success) against the observed, both on log10 scales, with the observed rate's 95 %
+/// interval and the bin's hop count; the diagonal is perfect calibration.
+#[must_use]
+pub fn reliability(loops: &[ReliabilityLoop<'_>]) -> String {
+    let log = |p: f64| (1.0 - p).max(10f64.powf(RELIABILITY_FLOOR_LOG10)).log10();
+    let (lo, hi) = (RELIABILITY_FLOOR_LOG10, 0.0);
+    let mut f = Plot::new((lo, hi), (lo, hi), (320.0, Scales::Fill), "hop reliability");
+    f.labels("predicted failure per hop (log10)", "observed failure per hop (log10)");
+    f.line(((lo, lo), (hi, hi)), r##"stroke="#999999" stroke-dasharray="4 3""##);
+    let colours = ["#1f77b4", "#d62728", "#9467bd", "#8c564b"];
+    for (k, l) in loops.iter().enumerate() {
+        let colour = colours[k % colours.len()];
+        for b in l.bins {
+            let x = log(b.predicted_success);
+            let [a, c] = [log(b.interval[1]), log(b.interval[0])];
+            f.line(((x, a), (x, c)), &format!(r#"stroke="{colour}" stroke-width="1.5""#));
+            f.circle((x, log(b.observed_success)), 3.5, &format!(r#"fill="{colour}""#));
+            f.text(
+                (x, c),
+                (4.0, -2.0),
+                &format!(r#"fill="{colour}" font-size="9""#),
+                &b.hops.to_string(),
+            );
+        }
+        let y = hi - 0.3 * (k as f64 + 1.0);
+        f.text((lo + 0.1, y), (0.0, 0.0), &format!(r#"fill="{colour}""#), l.name);
+    }
+    f.finish()
+}
+
 /// Which way a trajectory figure looks.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum View {

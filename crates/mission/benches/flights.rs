@@ -11,9 +11,9 @@ use std::hint::black_box;
 use std::path::Path;
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
+use nalgebra::Point3;
 use rand::SeedableRng as _;
 use rand_chacha::ChaCha8Rng;
-use nalgebra::Point3;
 use saltus_mission::{Course, Mission, Planner, Repair, Replanner};
 use saltus_montecarlo::{Config, fly};
 

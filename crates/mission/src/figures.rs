@@ -3,7 +3,9 @@
 
 use nalgebra::Point3;
 use saltus_chta::Plan;
-use saltus_figures::{BoxStats, Observed, PlanFigure, PlanHop, Trajectories};
+use saltus_figures::{
+    BoxStats, Observed, PlanFigure, PlanHop, ReliabilityLoop, ReliabilityPoint, Trajectories,
+};
 use saltus_montecarlo::OpenLoop;
 
 use crate::Mission;
@@ -108,16 +110,42 @@ pub fn trajectories_svg(
     saltus_figures::trajectories(&figure, view)
 }
 
+/// The reliability diagram of the closed loops whose hops are scored.
+#[must_use]
+pub fn reliability_svg(done: &Replay) -> String {
+    let points: Vec<(&str, Vec<ReliabilityPoint>)> = done
+        .closed_loops
+        .iter()
+        .filter(|l| !l.reliability.is_empty())
+        .map(|l| {
+            let bins = l
+                .reliability
+                .iter()
+                .map(|b| ReliabilityPoint {
+                    predicted_success: b.predicted_success,
+                    observed_success: b.observed_success,
+                    interval: b.wilson95,
+                    hops: b.hops,
+                })
+                .collect();
+            (l.planner.name(), bins)
+        })
+        .collect();
+    let loops: Vec<ReliabilityLoop<'_>> =
+        points.iter().map(|(name, bins)| ReliabilityLoop { name, bins }).collect();
+    saltus_figures::reliability(&loops)
+}
+
 /// The figures of `done`, a replay of `plan` (lifted as `hops`), by file name: the open loop's
-/// landing errors and trajectories from above and the side, and the frontier with each closed
-/// loop's observed success.
+/// landing errors and trajectories from above and the side, the frontier with each closed
+/// loop's observed success, and the closed loops' hop reliability.
 #[must_use]
 pub fn replay_svgs(
     m: &Mission,
     plan: &Plan,
     hops: &[saltus_lift::Hop3d],
     done: &Replay,
-) -> [(&'static str, String); 4] {
+) -> [(&'static str, String); 5] {
     let open = &done.open_loop;
     let observed: Vec<(&str, f64, [f64; 2], f64)> = done
         .file()
@@ -131,5 +159,6 @@ pub fn replay_svgs(
         ("trajectories-top.svg", trajectories_svg(m, hops, open, View::Top)),
         ("trajectories-side.svg", trajectories_svg(m, hops, open, View::Side)),
         ("frontier.svg", frontier_svg(frontier, &observed)),
+        ("reliability.svg", reliability_svg(done)),
     ]
 }

@@ -41,7 +41,7 @@ use saltus_terrain::{
 };
 use saltus_verify::{CheckTolerances, HopClaim, check_path};
 
-pub use replanner::{Course, Next, Planner, Repair, Replanner, Scores};
+pub use replanner::{Course, Next, Planner, REJOIN_HOPS, Repair, Replanner, Scores};
 
 /// Why a mission could not be prepared or planned.
 #[derive(Debug, thiserror::Error)]

@@ -115,11 +115,28 @@ type Aim = ([u64; 3], [u64; 3], usize);
 /// Most hops of the course a leg from farther than [`Repair::within_m`] rejoins it after.
 pub const REJOIN_HOPS: usize = 2;
 
-/// The rest of the plan a closed-loop run follows: the planned hops after the one in flight.
-/// Each run starts with an empty one; [`Replanner::next`] keeps it.
+/// The rest of the plan a closed-loop run follows (the planned hops after the one in flight),
+/// and what it has flown. Each run starts with an empty one; [`Replanner::next`] keeps it.
 #[derive(Clone, Debug, Default)]
 pub struct Course {
     rest: VecDeque<Planned>,
+    flown: Vec<Option<f64>>,
+    repairs: u64,
+}
+
+impl Course {
+    /// Each hop given so far, in order, with the model's probability that it succeeds (`None`
+    /// where the planner does not score).
+    #[must_use]
+    pub fn flown(&self) -> &[Option<f64>] {
+        &self.flown
+    }
+
+    /// The hops given so far that were repaired, not a replan's first.
+    #[must_use]
+    pub fn repairs(&self) -> u64 {
+        self.repairs
+    }
 }
 
 /// What a closed loop flies next ([`Replanner::next`]).
@@ -189,8 +206,23 @@ impl<'a> Replanner<'a> {
     /// What `planner`'s closed loop flies next from `at` within `hops_left` hops, following
     /// `course`: with [`Repair`], the course's next hop aimed again from `at` when it
     /// qualifies, else the first hop of a replan ([`Replanner::replan`]), whose other hops
-    /// become the course.
+    /// become the course. A hop given is recorded in the course as flown.
     pub fn next(
+        &self,
+        planner: Planner,
+        at: Point3<f64>,
+        hops_left: usize,
+        course: &mut Course,
+    ) -> Next {
+        let next = self.choose(planner, at, hops_left, course);
+        if matches!(next.hop, Ok(Some(_))) {
+            course.flown.push(next.success_probability);
+            course.repairs += u64::from(next.repaired);
+        }
+        next
+    }
+
+    fn choose(
         &self,
         planner: Planner,
         at: Point3<f64>,

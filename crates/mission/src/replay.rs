@@ -126,19 +126,87 @@ pub struct PerHop {
     pub z: f64,
 }
 
+/// The hops a closed loop flew whose predicted success lies in `[success_min, success_max)`
+/// (the last bin includes 1): a bin of the reliability diagram.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct ReliabilityBin {
+    /// Lower end of the bin's predicted success.
+    pub success_min: f64,
+    /// Upper end of the bin's predicted success.
+    pub success_max: f64,
+    /// Hops flown in it.
+    pub hops: u64,
+    /// The mean of their predicted success.
+    pub predicted_success: f64,
+    /// The share of them that succeeded.
+    pub observed_success: f64,
+    /// Its 95 % Wilson interval.
+    pub wilson95: [f64; 2],
+}
+
+/// The edges of the reliability diagram's bins of predicted hop success.
+pub const RELIABILITY_EDGES: [f64; 10] = [0.0, 0.5, 0.8, 0.9, 0.95, 0.98, 0.99, 0.995, 0.999, 1.0];
+
+/// Hops flown, each with the model's probability that it succeeds and whether it did.
+type ScoredHops = Vec<(f64, bool)>;
+
+/// Each hop of each run, in run order, with the model's probability that it succeeds and
+/// whether it did; `None` when a hop is not scored. A run's hops all succeeded but its last,
+/// when the run ended at a failed hop.
+fn scored_hops(
+    runs: &[saltus_montecarlo::ClosedRun],
+    courses: &[Course],
+) -> Option<Vec<(f64, bool)>> {
+    use saltus_montecarlo::Failure;
+    let mut out = Vec::new();
+    for (run, course) in runs.iter().zip(courses) {
+        let flown = course.flown();
+        let failed_last = matches!(
+            run.failure,
+            Some(Failure::LandingCone | Failure::LandingSpeed | Failure::MidArc | Failure::Lost)
+        );
+        for (i, p) in flown.iter().enumerate() {
+            out.push(((*p)?, !(failed_last && i + 1 == flown.len())));
+        }
+    }
+    Some(out)
+}
+
 impl PerHop {
-    /// Of the hops' success probabilities `p` (each flown once) and the loop's failures.
-    fn of(mut p: Vec<f64>, failures: &saltus_montecarlo::Failures) -> Self {
-        use saltus_montecarlo::Failure;
-        // Sorted first: the sum is the same whatever order the runs' threads recorded them in.
-        p.sort_by(f64::total_cmp);
-        let predicted_failures: f64 = p.iter().map(|p| 1.0 - p).sum();
-        let hop_failures =
-            [Failure::LandingCone, Failure::LandingSpeed, Failure::MidArc, Failure::Lost];
-        let observed_failures: u64 = hop_failures.iter().filter_map(|f| failures.get(f)).sum();
+    fn of(hops: &[(f64, bool)]) -> Self {
+        let predicted_failures: f64 = hops.iter().map(|(p, _)| 1.0 - p).sum();
+        let observed_failures = hops.iter().filter(|(_, ok)| !ok).count() as u64;
         let z =
             (observed_failures as f64 - predicted_failures) / predicted_failures.max(1e-12).sqrt();
-        Self { flown: p.len() as u64, predicted_failures, observed_failures, z }
+        Self { flown: hops.len() as u64, predicted_failures, observed_failures, z }
+    }
+}
+
+impl ReliabilityBin {
+    /// The non-empty bins of `hops`, in increasing predicted success.
+    fn of(hops: &[(f64, bool)]) -> Vec<Self> {
+        let last = RELIABILITY_EDGES.len() - 2;
+        let mut bins = Vec::new();
+        for (k, w) in RELIABILITY_EDGES.windows(2).enumerate() {
+            let within = |p: f64| w[0] <= p && (p < w[1] || (k == last && p <= w[1]));
+            let (n, sum, ok) = hops
+                .iter()
+                .filter(|(p, _)| within(*p))
+                .fold((0u64, 0.0, 0u64), |(n, sum, ok), &(p, good)| {
+                    (n + 1, sum + p, ok + u64::from(good))
+                });
+            if n > 0 {
+                bins.push(Self {
+                    success_min: w[0],
+                    success_max: w[1],
+                    hops: n,
+                    predicted_success: sum / n as f64,
+                    observed_success: ok as f64 / n as f64,
+                    wilson95: wilson95(ok, n),
+                });
+            }
+        }
+        bins
     }
 }
 
@@ -156,6 +224,8 @@ pub struct PlannerLoop {
     /// Its hops' predicted failures against those observed (`None` where the replans are not
     /// scored: the margins' loop, planned by stricter rules than the replay judges by).
     pub per_hop: Option<PerHop>,
+    /// Its hops binned by predicted success (empty where they are not scored).
+    pub reliability: Vec<ReliabilityBin>,
     /// Hops flown on a repaired plan instead of a replan's; `None` for a loop that does not
     /// repair.
     pub repairs: Option<u64>,
@@ -247,7 +317,7 @@ impl Loops<'_> {
         for planner in [Planner::FewestHops, Planner::Safest, Planner::MinSuccess(threshold)] {
             let replanner = if planner.objective().is_some() { &risk } else { &paper };
             let stage = format!("closed loop, {}", planner.name());
-            let (result, per_hop, repairs) = self.fly(&stage, "closed loop", replanner, planner)?;
+            let (result, scored, repairs) = self.fly(&stage, "closed loop", replanner, planner)?;
             let predicted_success = match planner.objective() {
                 // The risk-aware loops fly this plan first; the replanner made it already.
                 Some(_) => replanner
@@ -266,7 +336,8 @@ impl Loops<'_> {
                 closed: result,
                 predicted_success,
                 replans_below_min_success: replanner.below_min_success(planner),
-                per_hop,
+                per_hop: scored.as_deref().map(PerHop::of),
+                reliability: scored.as_deref().map(ReliabilityBin::of).unwrap_or_default(),
                 repairs: (within_m > 0.0 && planner.objective().is_some()).then_some(repairs),
             });
         }
@@ -282,41 +353,25 @@ impl Loops<'_> {
             .map(|(closed, _, _)| closed)
     }
 
-    /// The closed loop of `planner` with `replanner`, told as `stage`, its hops' predicted
-    /// failures against those observed when the planner scores its hops, and the hops it flew
-    /// on a repaired plan; a failure says it was `what`'s.
+    /// The closed loop of `planner` with `replanner`, told as `stage`, its hops scored (when
+    /// the planner scores them), and the hops it flew on a repaired plan; a failure says it
+    /// was `what`'s.
     fn fly(
         &self,
         stage: &str,
         what: &str,
         replanner: &Replanner<'_>,
         planner: Planner,
-    ) -> Result<(ClosedLoop, Option<PerHop>, u64), MissionError> {
+    ) -> Result<(ClosedLoop, Option<ScoredHops>, u64), MissionError> {
         self.progress.stage(stage);
         let tick = || self.progress.run_done();
-        // Each hop given is flown once, so the hops flown are the hops given.
-        let flown = std::sync::Mutex::new(Some(Vec::new()));
-        let repairs = std::sync::atomic::AtomicU64::new(0);
         let next = |at: Point3<f64>, left: usize, course: &mut Course| {
-            let next = replanner.next(planner, at, left, course);
-            if matches!(next.hop, Ok(Some(_))) {
-                if next.repaired {
-                    repairs.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-                }
-                if let Ok(mut all) = flown.lock() {
-                    match next.success_probability {
-                        Some(p) => all.as_mut().map_or((), |v| v.push(p)),
-                        None => *all = None,
-                    }
-                }
-            }
-            next.hop
+            replanner.next(planner, at, left, course).hop
         };
-        let closed = closed_loop_with(self.world, self.ends, &next, self.config, &tick)
+        let (closed, courses) = closed_loop_with(self.world, self.ends, &next, self.config, &tick)
             .map_err(replay_failed(what))?;
-        let p = flown.into_inner().ok().flatten();
-        let per_hop = p.map(|p| PerHop::of(p, &closed.failures));
-        Ok((closed, per_hop, repairs.into_inner()))
+        let hops = scored_hops(&closed.runs, &courses);
+        Ok((closed, hops, courses.iter().map(Course::repairs).sum()))
     }
 }
 
@@ -378,6 +433,9 @@ pub struct ClosedLoopEntry<'a> {
     /// The hops flown, their predicted and observed failures.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub per_hop: Option<PerHop>,
+    /// The hops flown binned by predicted success: the reliability diagram.
+    #[serde(skip_serializing_if = "<[_]>::is_empty")]
+    pub reliability: &'a [ReliabilityBin],
 }
 
 /// montecarlo.json.
@@ -537,6 +595,7 @@ impl PlannerLoop {
             replans_below_min_success: min_success.map(|_| self.replans_below_min_success),
             replan_errors: &c.replan_errors,
             per_hop: self.per_hop,
+            reliability: &self.reliability,
         }
     }
 }

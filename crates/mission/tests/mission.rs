@@ -458,5 +458,22 @@ fn the_closed_loops_hop_failures_are_what_the_model_predicts_for_the_hops_flown(
         let failed = 400 - (l.closed.success_rate * 400.0).round() as u64;
         assert!(h.observed_failures <= failed, "{name}: {h:?}, {failed} runs failed");
         assert!(h.z.abs() <= 3.0, "{name}: {h:?}");
+        // The reliability bins partition the same hops.
+        let bins = &l.reliability;
+        assert_eq!(bins.iter().map(|b| b.hops).sum::<u64>(), h.flown, "{name}");
+        let failed: f64 = bins.iter().map(|b| b.hops as f64 * (1.0 - b.observed_success)).sum();
+        assert!((failed - h.observed_failures as f64).abs() < 1e-6, "{name}: {bins:?}");
+        let predicted: f64 = bins.iter().map(|b| b.hops as f64 * (1.0 - b.predicted_success)).sum();
+        assert!((predicted - h.predicted_failures).abs() < 1e-6, "{name}: {bins:?}");
+        for b in bins {
+            assert!(b.success_min <= b.predicted_success && b.predicted_success <= b.success_max);
+            assert!(b.wilson95[0] <= b.observed_success && b.observed_success <= b.wilson95[1]);
+        }
     }
+    let svg = saltus_mission::figures::reliability_svg(&done);
+    for name in ["fewest_hops", "safest", "min_success"] {
+        assert!(svg.contains(name), "{name} in the reliability diagram");
+    }
+    let dots: usize = done.closed_loops.iter().map(|l| l.reliability.len()).sum();
+    assert_eq!(svg.matches("<circle").count(), dots, "one dot per bin");
 }

@@ -645,33 +645,35 @@ pub fn closed_loop(
     config: &Config,
     progress: &(dyn Fn() + Sync),
 ) -> Result<ClosedLoop, ReplayError> {
-    closed_loop_with(world, ends, &|at, left, (): &mut ()| replan(at, left), config, progress)
+    let replan = |at, left, (): &mut ()| replan(at, left);
+    closed_loop_with(world, ends, &replan, config, progress).map(|(closed, _)| closed)
 }
 
 /// [`closed_loop`] with a state of each run that its replans keep (the rest of the plan the
-/// robot follows, say): each run starts with `C::default()`, and every replan of the run is
-/// handed the run's state.
+/// robot follows, say): each run starts with `C::default()`, every replan of the run is handed
+/// the run's state, and the states come back in run order, beside the runs.
 ///
 /// # Errors
 /// As [`closed_loop`].
-pub fn closed_loop_with<C: Default>(
+pub fn closed_loop_with<C: Default + Send>(
     world: &World<'_>,
     (start, goal): (Point3<f64>, Point3<f64>),
     replan: &(dyn Fn(Point3<f64>, usize, &mut C) -> Replanned + Sync),
     config: &Config,
     progress: &(dyn Fn() + Sync),
-) -> Result<ClosedLoop, ReplayError> {
-    let runs: Vec<Result<ClosedRun, ReplayError>> = (0..config.runs)
+) -> Result<(ClosedLoop, Vec<C>), ReplayError> {
+    let runs: Vec<Result<(ClosedRun, C), ReplayError>> = (0..config.runs)
         .into_par_iter()
         .map(|run| {
             let mut state = C::default();
             let replan = |at: Point3<f64>, left: usize| replan(at, left, &mut state);
             let result = closed_run(world, (start, goal), replan, config, run);
             progress();
-            result
+            result.map(|r| (r, state))
         })
         .collect();
-    Ok(summarise(runs.into_iter().collect::<Result<_, _>>()?, config.runs))
+    let (runs, states) = runs.into_iter().collect::<Result<(Vec<_>, Vec<_>), _>>()?;
+    Ok((summarise(runs, config.runs), states))
 }
 
 fn closed_run(
