@@ -84,11 +84,12 @@ pub struct Replanner<'a> {
 
 /// When a risk-aware closed loop keeps its plan rather than replanning. Within `within_m`
 /// (horizontally) of the planned take-off of the plan's next hop, that hop is aimed again from
-/// where the robot is at its planned landing; within twice that, a leg of at most
-/// [`REJOIN_HOPS`] hops goes to the landing of the plan's hop that many ahead. The leg is the
-/// safest on its own slice, checked in 2-D and 3-D, and kept when the model gives it at least
-/// the planned probability of the hops it replaces less `slack` (for `MinSuccess`, also when
-/// the plan with it still reaches the threshold); the rest of the plan stays as planned.
+/// where the robot is at its planned landing, or else a leg of at most [`REJOIN_HOPS`] hops
+/// goes to the landing of the plan's hop that many ahead; within twice `within_m`, only the
+/// leg. A leg is the safest on its own slice, checked in 2-D and 3-D, and kept when the model
+/// gives it at least the planned probability of the hops it replaces less `slack` (for
+/// `MinSuccess`, also when the plan with it still reaches the threshold); the rest of the plan
+/// stays as planned.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Repair {
     /// Farthest take-off from the planned one that keeps the plan, m.
@@ -253,11 +254,9 @@ impl<'a> Replanner<'a> {
         }
     }
 
-    /// The course's next hop aimed again from `at`, with its probability, when [`Repair`]
-    /// keeps it: near the next planned take-off, one hop to its landing; farther (within
-    /// twice [`Repair::within_m`]), a leg of at most [`REJOIN_HOPS`] hops to the landing of
-    /// the course's hop that many ahead, its later hops then the course's first. `Ok(None)`
-    /// to replan.
+    /// The course's next hop aimed again from `at`, or the first of a leg that rejoins it,
+    /// with its probability, when [`Repair`] keeps it (the leg's later hops then lead the
+    /// course); `Ok(None)` to replan.
     fn repaired(
         &self,
         planner: Planner,
@@ -269,17 +268,41 @@ impl<'a> Replanner<'a> {
             return Ok(None);
         };
         let Some(next) = course.rest.front() else { return Ok(None) };
-        let off = (at.x - next.hop.takeoff.x).hypot(at.y - next.hop.takeoff.y);
-        let k = if off <= repair.within_m {
-            1
-        } else if off <= 2.0 * repair.within_m {
-            REJOIN_HOPS.min(course.rest.len())
-        } else {
-            return Ok(None);
-        };
         if course.rest.len() > hops_left {
             return Ok(None);
         }
+        let off = (at.x - next.hop.takeoff.x).hypot(at.y - next.hop.takeoff.y);
+        // Near: the next hop aimed again, else the plan rejoined after it; farther: rejoined.
+        let tries: &[usize] = if off <= repair.within_m {
+            &[1, REJOIN_HOPS]
+        } else if off <= 2.0 * repair.within_m {
+            &[REJOIN_HOPS]
+        } else {
+            &[]
+        };
+        for &k in tries.iter().filter(|&&k| k <= course.rest.len()) {
+            let Some(leg) = self.rejoined(planner, at, course, repair, k)? else { continue };
+            course.rest.drain(..k);
+            let mut leg = leg.into_iter();
+            let Some(first) = leg.next() else { return Ok(None) };
+            for (i, h) in leg.enumerate() {
+                course.rest.insert(i, h);
+            }
+            return Ok(Some((first.hop, first.success_probability)));
+        }
+        Ok(None)
+    }
+
+    /// The leg from `at` that replaces the course's first `k` hops, landing where the `k`-th
+    /// lands, when [`Repair`] keeps it.
+    fn rejoined(
+        &self,
+        planner: Planner,
+        at: Point3<f64>,
+        course: &Course,
+        repair: Repair,
+        k: usize,
+    ) -> Result<Option<Vec<Planned>>, ReplanError> {
         let planned: f64 = course.rest.iter().take(k).map(|h| h.success_probability).product();
         let target = course.rest[k - 1].hop.landing;
         let Some(leg) = self.leg(at, target, k)? else { return Ok(None) };
@@ -288,16 +311,7 @@ impl<'a> Replanner<'a> {
         // as many hops as it had, is such a plan when its product does.
         let rest: f64 = course.rest.iter().skip(k).map(|h| h.success_probability).product();
         let reaches = matches!(planner, Planner::MinSuccess(p) if product * rest >= p);
-        if product < planned - repair.slack && !reaches {
-            return Ok(None);
-        }
-        course.rest.drain(..k);
-        let mut leg = leg.into_iter();
-        let Some(first) = leg.next() else { return Ok(None) };
-        for (i, h) in leg.enumerate() {
-            course.rest.insert(i, h);
-        }
-        Ok(Some((first.hop, first.success_probability)))
+        Ok((product >= planned - repair.slack || reaches).then_some(leg))
     }
 
     /// The safest leg of at most `max_hops` hops from `at` to `target` on their slice,
