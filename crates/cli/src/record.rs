@@ -97,16 +97,24 @@ pub fn write(
     }
     let recording = Recording::new(mission, &RecordOptions::default())
         .map_err(|e| crate::Internal(e.to_string()))?;
-    if let Some(path) = rrd {
-        recording.write_rrd(path).map_err(|e| failed("rerun", path, e))?;
-    }
-    if let Some(path) = mcap {
-        recording.write_mcap(path).map_err(|e| failed("MCAP", path, e))?;
-        let layout = saltus_record::foxglove_layout_path(path);
-        recording
-            .write_foxglove_layout(&layout)
-            .map_err(|e| failed("Foxglove layout", &layout, e))?;
-    }
+    // The two files side by side: each encodes the whole scene on its own.
+    let (written_rrd, written_mcap) = rayon::join(
+        || {
+            rrd.map_or(Ok(()), |path| {
+                recording.write_rrd(path).map_err(|e| failed("rerun", path, e))
+            })
+        },
+        || {
+            let Some(path) = mcap else { return Ok(()) };
+            recording.write_mcap(path).map_err(|e| failed("MCAP", path, e))?;
+            let layout = saltus_record::foxglove_layout_path(path);
+            recording
+                .write_foxglove_layout(&layout)
+                .map_err(|e| failed("Foxglove layout", &layout, e))
+        },
+    );
+    written_rrd?;
+    written_mcap?;
     if let (Some(exe), Some(path)) = (viewer, rrd) {
         std::process::Command::new(exe)
             .arg(path)
