@@ -520,6 +520,7 @@ impl<'c> HopGraph<'c> {
     /// A segment too narrow for k points, spaced at least [`MIN_NODE_SPACING`] length
     /// tolerances apart in x and twice the vertex tolerance along the segment, gets (k + 1) / 2^m - 1 of them for the least m that fits (none when
     /// that is not a whole number), so node sets still nest as k + 1 doubles.
+    #[cfg(test)]
     #[must_use]
     pub fn new(
         chain: &'c Chain,
@@ -661,12 +662,6 @@ impl<'c> HopGraph<'c> {
     #[must_use]
     pub fn chain(&self) -> &'c Chain {
         self.chain
-    }
-
-    /// The split of hops along a segment.
-    #[must_use]
-    pub fn split(&self) -> Split {
-        self.split
     }
 
     /// The tolerances.
@@ -916,6 +911,7 @@ impl<'c> HopGraph<'c> {
     /// it is admissible and consistent, the
     /// order stays lexicographic (hops + bound, then speeds so far) and every node is settled
     /// at its optimal cost. The answer is the same as [`HopGraph::search_dijkstra`]'s.
+    #[cfg(test)]
     #[must_use]
     pub fn search(&self) -> (Search, SearchStats) {
         self.run_search(true, None, &Reprints::default())
@@ -925,6 +921,7 @@ impl<'c> HopGraph<'c> {
     /// edge evaluated, whose hops so far plus the hops still needed exceed it.
     /// [`Search::Unreachable`] then means no path within the bound, and its reachable set
     /// holds only the nodes settled within it.
+    #[cfg(test)]
     #[must_use]
     pub fn search_within(&self, max_hops: u64) -> (Search, SearchStats) {
         self.run_search(true, Some(max_hops), &Reprints::default())
@@ -943,6 +940,7 @@ impl<'c> HopGraph<'c> {
 
     /// The plain Dijkstra of earlier versions (no heuristic, no bound), kept as the reference
     /// that tests and benchmarks compare [`HopGraph::search`] with.
+    #[cfg(test)]
     #[must_use]
     pub fn search_dijkstra(&self) -> (Search, SearchStats) {
         self.run_search(false, None, &Reprints::default())

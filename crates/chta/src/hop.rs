@@ -32,6 +32,17 @@ pub enum Constraint {
 }
 
 impl Constraint {
+    /// Every constraint, in order.
+    pub const ALL: [Self; 7] = [
+        Self::TakeoffCone,
+        Self::LandingCone,
+        Self::TakeoffSpeed,
+        Self::LandingSpeed,
+        Self::Clearance,
+        Self::LineOfSight,
+        Self::Vertical,
+    ];
+
     /// The name used in plan files.
     #[must_use]
     pub fn name(self) -> &'static str {
@@ -127,6 +138,7 @@ pub enum Infeasible {
 }
 
 /// The two ends and limits of a hop in the forward frame.
+#[cfg(test)]
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ForwardHop {
     /// Take-off point.
@@ -452,6 +464,7 @@ impl HopSolution {
 ///
 /// # Errors
 /// The reason no hop exists, as data.
+#[cfg(test)]
 pub fn solve(
     hop: &ForwardHop,
     obstacles: impl IntoIterator<Item = Point2>,
@@ -459,23 +472,39 @@ pub fn solve(
 ) -> Result<HopSolution, Infeasible> {
     let t = PreparedLimits::new(hop.takeoff_limits);
     let l = PreparedLimits::new(hop.landing_limits);
-    solve_prepared((hop.takeoff, hop.landing), (&t, &l), hop.gravity, hop.clearance, obstacles, tol)
+    let framed = FramedHop {
+        ends: (hop.takeoff, hop.landing),
+        limits: (&t, &l),
+        gravity: hop.gravity,
+        clearance: hop.clearance,
+    };
+    solve_prepared(&framed, obstacles, tol)
 }
 
-/// [`solve`] with limits prepared once for many hops: `ends` are (take-off, landing) and
-/// `limits` (at take-off, at landing), forward frame.
+/// A hop in the forward frame with its limits prepared once for many hops: what
+/// [`solve_prepared`] and [`slack_rad`] judge.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct FramedHop<'l> {
+    /// (take-off, landing).
+    pub(crate) ends: (Point2, Point2),
+    /// (at take-off, at landing).
+    pub(crate) limits: (&'l PreparedLimits, &'l PreparedLimits),
+    /// m/s^2.
+    pub(crate) gravity: f64,
+    /// Clearance eps over the vertices between, m.
+    pub(crate) clearance: f64,
+}
+
+/// [`solve`] of a [`FramedHop`].
 ///
 /// # Errors
 /// The reason no hop exists, as data.
 pub(crate) fn solve_prepared(
-    ends: (Point2, Point2),
-    limits: (&PreparedLimits, &PreparedLimits),
-    gravity: f64,
-    clearance: f64,
+    hop: &FramedHop<'_>,
     obstacles: impl IntoIterator<Item = Point2>,
     tol: &Tolerances,
 ) -> Result<HopSolution, Infeasible> {
-    Coned::new(ends, limits, tol)?.solve(gravity, clearance, obstacles, tol)
+    Coned::new(hop.ends, hop.limits, tol)?.solve(hop.gravity, hop.clearance, obstacles, tol)
 }
 
 /// A hop with its cone interval known and the speed bounds and clearance still to apply:
@@ -576,13 +605,11 @@ impl<'l> Coned<'l> {
 /// cone with no forward direction).
 #[must_use]
 pub(crate) fn slack_rad(
-    ends: (Point2, Point2),
-    limits: (&PreparedLimits, &PreparedLimits),
-    gravity: f64,
-    clearance: f64,
+    hop: &FramedHop<'_>,
     obstacles: impl IntoIterator<Item = Point2>,
     tol: &Tolerances,
 ) -> f64 {
+    let FramedHop { ends, limits, gravity, clearance } = *hop;
     let (takeoff, _) = ends;
     let Ok(los) = Los::new(ends.0, ends.1, tol) else { return f64::NEG_INFINITY };
     let Ok(interval) = cone_interval(&los, limits.0, limits.1) else { return f64::NEG_INFINITY };
@@ -700,8 +727,16 @@ mod tests {
     use rand::{Rng as _, SeedableRng as _};
     use saltus_geom::{Cone, HopLimits, Point2};
 
-    use super::{Coned, PreparedLimits, solve_prepared};
+    use super::{Coned, Constraint, FramedHop, PreparedLimits, solve_prepared};
     use crate::Tolerances;
+
+    #[test]
+    fn all_holds_every_constraint_in_order() {
+        for (i, c) in Constraint::ALL.into_iter().enumerate() {
+            assert_eq!(c as usize, i);
+        }
+        assert_eq!(Constraint::ALL.len(), Constraint::Vertical as usize + 1);
+    }
 
     /// The two tests the search makes between the cones and the rest hold for every hop they
     /// judge: the least speed never exceeds the solved speed, and a hop beyond its speed
@@ -735,7 +770,8 @@ mod tests {
             let obstacles = [Point2::new(0.5 * ends.1.x, rng.random_range(-6.0..3.0))];
             let Ok(coned) = Coned::new(ends, (&t, &l), &tol) else { continue };
             let least = coned.least_speed(g);
-            let solved = solve_prepared(ends, (&t, &l), g, 0.05, obstacles, &tol);
+            let framed = FramedHop { ends, limits: (&t, &l), gravity: g, clearance: 0.05 };
+            let solved = solve_prepared(&framed, obstacles, &tol);
             if coned.beyond_speed_bounds(least, g) {
                 beyond += 1;
                 assert!(solved.is_err(), "{ends:?}: beyond its bounds at {least} m/s: {solved:?}");
@@ -793,7 +829,8 @@ mod tests {
                 Point2::new(vx * time_s, vz * time_s - 0.5 * g * time_s * time_s),
             );
             let reach = t.takeoff_reach_m(vl, g);
-            if let Ok(s) = solve_prepared(ends, (&t, &l), g, 0.05, [], &tol) {
+            let framed = FramedHop { ends, limits: (&t, &l), gravity: g, clearance: 0.05 };
+            if let Ok(s) = solve_prepared(&framed, [], &tol) {
                 solved += 1;
                 let dx = ends.1.x;
                 assert!(dx <= reach, "{ends:?} at {s:?} reaches {dx} m, past {reach} m");

@@ -3,11 +3,12 @@
 //! the errata of `docs/ERRATA.md` in the repository (cited as "ERRATA N" in this crate).
 //!
 //! Pure and I/O-free: a [`saltus_geom::Chain`] in, a [`Plan`] out, in f64.
-//! - [`hop`]: one hop, exact. The feasible take-off-angle interval from the take-off cone,
+//! - `hop`: one hop, exact. The feasible take-off-angle interval from the take-off cone,
 //!   the landing cone, both speed bounds and clearance over the chain vertices between, and
 //!   the least-speed angle theta*; hops along a segment (Algorithm 1).
-//! - [`graph`]: the hop graph (Algorithms 2-3), searched lazily with exact pruning.
+//! - `graph`: the hop graph (Algorithms 2-3), searched lazily with exact pruning.
 //! - [`mod@plan`]: path generation (Algorithm 4) and the automatic resolution.
+//! - [`risk`]: the risk-aware choice of hops with a success model the caller supplies.
 //!
 //! Reverse hops are solved in a mirrored frame (x -> -x), so one set of formulas serves both
 //! directions; results are reported in the global frame.
@@ -39,16 +40,17 @@
 
 #![cfg_attr(test, allow(clippy::unwrap_used, reason = "a failing test should stop loudly"))]
 
-pub mod graph;
-pub mod hop;
+mod graph;
+mod hop;
 pub mod plan;
 mod proof;
 pub mod risk;
 mod scoring;
+#[cfg(test)]
+mod tests;
 mod window;
 
-pub use graph::HopGraph;
-pub use hop::{Constraint, Infeasible};
+pub use hop::Constraint;
 pub use plan::{
     Hop, Infeasibility, Margins, Outcome, Plan, PlanError, Proof, Refusal, Round, Stop,
     Unreachable, plan,

@@ -927,7 +927,7 @@ pub fn node_count(chain: &Chain, k: usize) -> usize {
 
 /// Node pairs on common segments at resolution `k`: segments x (k + 2)^2.
 #[must_use]
-pub fn pairs_along_segments(chain: &Chain, k: usize) -> usize {
+pub(crate) fn pairs_along_segments(chain: &Chain, k: usize) -> usize {
     chain.segments().len().saturating_mul(k.saturating_add(2).saturating_pow(2))
 }
 

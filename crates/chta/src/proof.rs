@@ -93,9 +93,8 @@ fn none_in(
         let Some((_, limits)) = chain.takeoff_limits(place, direction) else { continue };
         let takeoff = framed(limits, direction);
         let (gravity, clearance) = (chain.gravity(), chain.clearance());
-        if hop::solve_prepared((p, g), (&takeoff, &landing), gravity, clearance, between(p.x), tol)
-            .is_ok()
-        {
+        let h = hop::FramedHop { ends: (p, g), limits: (&takeoff, &landing), gravity, clearance };
+        if hop::solve_prepared(&h, between(p.x), tol).is_ok() {
             return false;
         }
     }

@@ -3,7 +3,7 @@
 //!
 //! The analysis stays exact: every hop is a single hop between two nodes of the fewest-hops
 //! plan's own node set (its hop ends included), flown at an angle inside its exact feasible
-//! interval (the exact one-hop solution of [`crate::hop`]). What changes is the choice:
+//! interval (the exact one-hop solution of the crate's `hop` module). What changes is the choice:
 //! - each candidate hop takes off at the angle in its interval that maximises the model's
 //!   quick estimate ([`SuccessModel::quick`], a sampled search then golden-section refinement);
 //! - a dynamic programme over hop counts finds, for every count up to the budget, the path
@@ -54,7 +54,7 @@ pub struct RiskOptions {
 }
 
 /// Hop counts past the fewest that the frontier reports.
-pub const FRONTIER_EXTRA_HOPS: u64 = 6;
+pub(crate) const FRONTIER_EXTRA_HOPS: u64 = 6;
 /// Take-off angles sampled across an interval before refinement.
 const ANGLE_SAMPLES: usize = 5;
 /// Passes of refinement of the arcs the best paths use.

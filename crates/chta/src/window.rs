@@ -13,7 +13,7 @@
 use saltus_geom::{ChainPlace, Direction, Point2};
 
 use crate::graph::{HopGraph, to_frame, upper_hull};
-use crate::hop::slack_rad;
+use crate::hop::{FramedHop, slack_rad};
 
 /// Slack samples along a segment before the golden-section search.
 const SAMPLES: usize = 12;
@@ -103,7 +103,8 @@ impl Probe<'_, '_> {
                 Moving::Takeoff => (p, node_point),
                 Moving::Landing => (node_point, p),
             };
-            slack_rad(ends, limits, g, eps, obstacles.iter().copied(), tol)
+            let framed = FramedHop { ends, limits, gravity: g, clearance: eps };
+            slack_rad(&framed, obstacles.iter().copied(), tol)
         })
     }
 
@@ -238,7 +239,7 @@ mod tests {
 
     use crate::Tolerances;
     use crate::graph::upper_hull;
-    use crate::hop::{PreparedLimits, slack_rad};
+    use crate::hop::{FramedHop, PreparedLimits, slack_rad};
 
     /// The probes pass the upper hull of the vertices a hop passes over instead of the
     /// vertices: the slack is the same, on rough profiles where the clearance often binds.
@@ -266,7 +267,9 @@ mod tests {
             let ends = (Point2::new(0.0, 0.0), landing);
             let hull = upper_hull(vertices.iter().copied());
             let slack = |obstacles: &[Point2]| {
-                slack_rad(ends, (&limits, &limits), 3.711, 0.05, obstacles.iter().copied(), &tol)
+                let framed =
+                    FramedHop { ends, limits: (&limits, &limits), gravity: 3.711, clearance: 0.05 };
+                slack_rad(&framed, obstacles.iter().copied(), &tol)
             };
             let (all, over_hull, clear) = (slack(&vertices), slack(&hull), slack(&[]));
             if all == f64::NEG_INFINITY {

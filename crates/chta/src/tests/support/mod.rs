@@ -1,12 +1,12 @@
 //! Shared by the integration tests: random chains and direct ballistic evaluation, written
 //! apart from the closed forms under test.
 
-#![allow(dead_code, reason = "each test binary uses a different part of the support module")]
+#![allow(dead_code, reason = "each test module uses a different part of the support module")]
 
 pub mod chain_json;
 
+use crate::Plan;
 use proptest::prelude::*;
-use saltus_chta::Plan;
 use saltus_geom::{Chain, ChainPlace, Cone, HopLimits, Point2, SegmentLimits};
 use saltus_verify::{CheckTolerances, HopClaim, PathViolation, check_path};
 
@@ -121,7 +121,7 @@ pub fn verify(chain: &Chain, plan: &Plan) -> Result<(), PathViolation> {
     if !plan.is_feasible() {
         return Ok(());
     }
-    let claims: Vec<HopClaim> = plan.hops().iter().map(saltus_chta::Hop::claim).collect();
+    let claims: Vec<HopClaim> = plan.hops().iter().map(crate::Hop::claim).collect();
     check_path(chain, plan.start, plan.goal, &claims, &CheckTolerances::default()).map(|_| ())
 }
 

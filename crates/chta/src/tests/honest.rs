@@ -3,14 +3,10 @@
 //! legal chain (zero clearance, walls, tiny and huge scales, both splits), a sound lower
 //! bound on the hop count and sound proofs of infeasibility.
 
-#![allow(clippy::unwrap_used, reason = "a failing test or benchmark should stop loudly")]
+use super::support;
 
-mod support;
-
+use crate::{Infeasibility, Options, Outcome, Plan, PlanError, Refusal, Resolution, Split, plan};
 use proptest::prelude::*;
-use saltus_chta::{
-    Infeasibility, Options, Outcome, Plan, PlanError, Refusal, Resolution, Split, plan,
-};
 use saltus_geom::{Chain, Cone, HopLimits, Point2, SegmentLimits};
 use support::{RelativeLimits, arb_limits, cone_deg, deg, direct, verify};
 
@@ -491,11 +487,11 @@ proptest! {
 }
 
 /// Whether `p` was proven infeasible because no hop lands at its goal.
-fn no_hop_into_goal(p: &saltus_chta::Plan) -> bool {
+fn no_hop_into_goal(p: &crate::Plan) -> bool {
     matches!(
         &p.outcome,
         Outcome::Infeasible(u)
-            if matches!(u.why, Infeasibility::Proven(saltus_chta::Proof::NoHopIntoGoal { .. }))
+            if matches!(u.why, Infeasibility::Proven(crate::Proof::NoHopIntoGoal { .. }))
     )
 }
 
@@ -520,7 +516,7 @@ proptest! {
             let tol = options.on_chain_tolerance_m;
             let s = m.chain.locate(m.start, tol).unwrap();
             let g = m.chain.locate(m.goal, tol).unwrap();
-            let graph = saltus_chta::HopGraph::with_extra(
+            let graph = crate::graph::HopGraph::with_extra(
                 &m.chain, 255, &[], s, g, Split::Equal, options.tolerances,
             );
             for a in 0..graph.nodes().len() {

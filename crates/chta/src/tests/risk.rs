@@ -3,15 +3,14 @@
 //! product over all node paths of that count; every hop passes the independent checker; the
 //! objectives pick as documented.
 
-#![allow(clippy::unwrap_used, reason = "a failing test should stop loudly")]
+use super::support;
 
-mod support;
-
-use proptest::prelude::*;
-use saltus_chta::risk::{
+use crate::graph::HopGraph;
+use crate::risk::{
     Candidate, Objective, RiskOptions, SuccessModel, plan_with_risk, plan_with_risks,
 };
-use saltus_chta::{HopGraph, Options, Outcome, Resolution, plan};
+use crate::{Options, Outcome, Resolution, plan};
+use proptest::prelude::*;
 use saltus_geom::Point2;
 use support::{arb_mission, verify};
 

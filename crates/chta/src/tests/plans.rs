@@ -2,15 +2,13 @@
 //! search equals the full graph, raising a speed bound never adds hops, and the mirror image
 //! of a mission needs the same hops.
 
-#![allow(clippy::unwrap_used, reason = "a failing test or benchmark should stop loudly")]
-
-mod support;
+use super::support;
 
 use std::cmp::Ordering;
 
+use crate::graph::{Cost, HopGraph, Search};
+use crate::{Options, Outcome, Resolution, Split, plan};
 use proptest::prelude::*;
-use saltus_chta::graph::{Cost, HopGraph, Search};
-use saltus_chta::{Options, Outcome, Resolution, Split, plan};
 use saltus_geom::{Chain, HopLimits, SegmentLimits};
 use support::{Mission, arb_mission, verify};
 

@@ -1,15 +1,13 @@
 //! The closed forms of a single hop and of hops along a segment, against hand values, direct
 //! simulation and brute-force scans of the take-off angle.
 
-#![allow(clippy::unwrap_used, reason = "a failing test or benchmark should stop loudly")]
-
-mod support;
+use super::support;
 
 use std::f64::consts::FRAC_PI_2;
 
+use crate::Tolerances;
+use crate::hop::{self, Constraint, ForwardHop, Infeasible, PreparedLimits};
 use proptest::prelude::*;
-use saltus_chta::Tolerances;
-use saltus_chta::hop::{self, Constraint, ForwardHop, Infeasible, PreparedLimits};
 use saltus_geom::{Cone, HopLimits, Point2};
 use support::{cone_deg, deg, direct, simulate_to_line};
 

@@ -6,21 +6,17 @@
 //! rounds of earlier versions (k = 0, 1, 3, each a Dijkstra from nothing). Edges evaluated by
 //! each are printed before the timings.
 
-#![allow(clippy::unwrap_used, reason = "a failing test or benchmark should stop loudly")]
-
 use std::cmp::Reverse;
 use std::collections::BinaryHeap;
 use std::hint::black_box;
 
-#[path = "../tests/support/chain_json.rs"]
-mod chain_json;
-
-use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
+use super::support::chain_json;
+use crate::graph::{HopGraph, Search};
+use crate::hop::{self, ForwardHop};
+use crate::{Options, Split, Tolerances};
+use criterion::{BenchmarkId, Criterion};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-use saltus_chta::graph::{HopGraph, Search};
-use saltus_chta::hop::{self, ForwardHop};
-use saltus_chta::{Options, Split, Tolerances};
 use saltus_geom::{Chain, ChainPlace, Cone, Direction, HopLimits, Point2, SegmentLimits};
 
 const G: f64 = 3.711;
@@ -203,7 +199,7 @@ fn bench(c: &mut Criterion) {
     group.finish();
 
     let (chain, s, g) = mars_chain();
-    let plan = saltus_chta::plan(&chain, s, g, &Options::default()).unwrap();
+    let plan = crate::plan(&chain, s, g, &Options::default()).unwrap();
     let (before, before_edges) = mars_rounds_before(&chain, s, g);
     let edges: u64 = plan.rounds.iter().map(|r| r.edges_evaluated).sum();
     assert_eq!(before.iter().flatten().min().copied(), Some(plan.hops().len() as u64));
@@ -215,7 +211,7 @@ fn bench(c: &mut Criterion) {
     );
     let mut group = c.benchmark_group("mars_plan");
     group.bench_function("saltus", |b| {
-        b.iter(|| black_box(saltus_chta::plan(&chain, s, g, &Options::default()).unwrap()));
+        b.iter(|| black_box(crate::plan(&chain, s, g, &Options::default()).unwrap()));
     });
     group.bench_function("rounds_before", |b| {
         b.iter(|| black_box(mars_rounds_before(&chain, s, g)));
@@ -223,5 +219,11 @@ fn bench(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, bench);
-criterion_main!(benches);
+/// Not a test: the criterion benchmark, run on its own (see BENCHMARKS.md).
+#[test]
+#[ignore = "a benchmark of several minutes"]
+fn graph() {
+    let mut c = Criterion::default();
+    bench(&mut c);
+    c.final_summary();
+}
