@@ -10,11 +10,18 @@ const MTL: &str = "newmtl rock\nKd 0.5 0.5 0.5\nnewmtl sand\nKd 0.9 0.8 0.5\n";
 const OBJ: &str = "mtllib ground.mtl\nv 0 -5 0\nv 10 -5 0\nv 10 5 0\nv 0 5 0\nv 20 -5 0\nv 20 5 0\n\
 usemtl rock\nf 1 2 3\nf 1 3 4\nusemtl sand\nf 2 5 6\nf 2 6 3\n";
 
-/// The review's `friction/` terrain (10 m of rock, then 10 m of sand) and `scenario.toml`
-/// with `rules` after the review's header.
-fn ground(dir: &Dir, rules: &str) {
+/// A folder with the review's `friction/` terrain (10 m of rock, then 10 m of sand) and its
+/// [`scenario`].
+fn ground(rules: &str) -> Dir {
+    let dir = Dir::new();
     dir.write("ground.mtl", MTL);
     dir.write("ground.obj", OBJ);
+    scenario(&dir, rules);
+    dir
+}
+
+/// `scenario.toml` with `rules` after the review's header.
+fn scenario(dir: &Dir, rules: &str) {
     dir.write("scenario.toml", &format!("{SCENARIO_HEAD}points_per_segment = 0\n\n{rules}"));
 }
 
@@ -51,14 +58,10 @@ fn near(a: [f64; 2], b: [f64; 2]) -> bool {
 /// `review/friction/friction-base.toml`: the rock's cones apply over a friction base rule.
 #[test]
 fn material_cones_replace_a_friction_base_rule() {
-    let dir = Dir::new();
-    ground(
-        &dir,
-        &format!(
-            "{FRICTION_RULES}\n[materials.rock]\ntakeoff_deg = [30.0, 60.0]\n\
+    let dir = ground(&format!(
+        "{FRICTION_RULES}\n[materials.rock]\ntakeoff_deg = [30.0, 60.0]\n\
              landing_deg = [-60.0, -30.0]\nrelative_to_slope = true\n"
-        ),
-    );
+    ));
     let run = slice(&dir);
     assert_eq!(run.code, 0, "{}", run.stderr);
     let segs = segments(&dir);
@@ -73,9 +76,7 @@ fn material_cones_replace_a_friction_base_rule() {
 /// it, for `saltus slice` and `saltus plan` alike.
 #[test]
 fn a_table_with_friction_and_cones_is_refused_naming_it() {
-    let dir = Dir::new();
-    ground(
-        &dir,
+    let dir = ground(
         r#"[rules.forward]
 friction = 0.5
 takeoff_deg = [30.0, 60.0]
@@ -98,7 +99,7 @@ max_landing_speed = 10.0
     assert_eq!(run.code, 2, "{}", run.stderr);
     assert!(run.stderr.contains("rules.forward"), "{}", run.stderr);
     // In a material table too, named.
-    ground(
+    scenario(
         &dir,
         &format!(
             "{FRICTION_RULES}[materials.sand.reverse]\nfriction = 0.3\ntakeoff_deg = [100.0, 120.0]\n"
@@ -112,9 +113,7 @@ max_landing_speed = 10.0
 /// `[materials.NAME.forward]` and `[materials.NAME.reverse]` reach their direction only.
 #[test]
 fn per_direction_material_tables_reach_one_direction() {
-    let dir = Dir::new();
-    ground(
-        &dir,
+    let dir = ground(
         r#"[rules.forward]
 takeoff_deg = [30.0, 60.0]
 landing_deg = [-60.0, -30.0]
@@ -138,7 +137,7 @@ friction = 1.0
     assert!(near(cone(&rock["forward"]["takeoff_deg"]), [30.0, 60.0]), "{rock}");
     assert!(near(cone(&rock["reverse"]["takeoff_deg"]), [45.0, 135.0]), "{rock}");
     // An unknown key in a direction table is an error naming it.
-    ground(&dir, &format!("{FRICTION_RULES}[materials.sand.forward]\nmax_speed = 3.0\n"));
+    scenario(&dir, &format!("{FRICTION_RULES}[materials.sand.forward]\nmax_speed = 3.0\n"));
     let run = slice(&dir);
     assert_eq!(run.code, 2, "{}", run.stderr);
     assert!(run.stderr.contains("max_speed"), "{}", run.stderr);

@@ -290,7 +290,18 @@ pub enum BatchError {
     },
     /// saltus's own fault (the CLI's exit 3).
     #[error("internal error (please report): {0}")]
-    Internal(String),
+    Internal(InternalError),
+}
+
+/// What went wrong in saltus itself ([`BatchError::Internal`]).
+#[derive(Debug, thiserror::Error)]
+pub enum InternalError {
+    /// A result line could not be encoded as JSON.
+    #[error("cannot encode a result: {0}")]
+    Encode(serde_json::Error),
+    /// A thread writing the results panicked while it held the file.
+    #[error("a writer thread failed")]
+    WriterThread,
 }
 
 /// " (at `field`)", or nothing when `field` is empty.

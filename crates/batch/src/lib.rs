@@ -37,7 +37,7 @@ mod tally;
 mod terrain;
 
 pub use command::{resume_command, shell_word};
-pub use error::{BatchError, DrawError};
+pub use error::{BatchError, DrawError, InternalError};
 pub use figure::summary_svg;
 pub use line::{Line, MonteCarloSummary, Status, run_one};
 pub use lock::{OutputLock, lock_path};

@@ -8,9 +8,9 @@ use std::io::Write as _;
 use std::path::{Path, PathBuf};
 use std::sync::{Mutex, MutexGuard, PoisonError};
 
-use crate::BatchError;
 use crate::line::Line;
 use crate::tally::Tally;
+use crate::{BatchError, InternalError};
 
 /// The complete lines of a results file: (line number, text), where they end in bytes, and
 /// whether a torn last line follows them (a run killed mid-write).
@@ -119,12 +119,10 @@ impl Output {
     /// thread failed.
     pub fn write(&self, line: &Line) -> Result<(), BatchError> {
         let mut text = serde_json::to_string(line)
-            .map_err(|e| BatchError::Internal(format!("cannot encode a result: {e}")))?;
+            .map_err(|e| BatchError::Internal(InternalError::Encode(e)))?;
         text.push('\n');
-        let mut f = self
-            .file
-            .lock()
-            .map_err(|_| BatchError::Internal("a writer thread failed".to_owned()))?;
+        let mut f =
+            self.file.lock().map_err(|_| BatchError::Internal(InternalError::WriterThread))?;
         write_whole(&mut f, text.as_bytes())
             .map_err(|source| BatchError::Io { what: self.path.display().to_string(), source })
     }

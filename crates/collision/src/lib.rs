@@ -16,7 +16,7 @@ use std::collections::BTreeMap;
 use nalgebra::Point3;
 use parry3d::math::Vector;
 use parry3d::query::{Ray, RayCast};
-use parry3d::shape::{TriMesh, Triangle};
+use parry3d::shape::{TriMesh, TriMeshBuilderError, Triangle};
 use saltus_lift::Hop3d;
 use saltus_slice::Slice;
 use saltus_terrain::Terrain;
@@ -44,8 +44,8 @@ pub enum CheckError {
     #[error("no terrain around the path to check against")]
     NoTerrain,
     /// parry refused the corridor mesh.
-    #[error("the terrain around the path does not make a mesh: {0}")]
-    Mesh(String),
+    #[error("the terrain around the path does not make a mesh: {0:?}")]
+    Mesh(TriMeshBuilderError),
     /// An arc meets the terrain between its ends.
     #[error("hop {hop} meets the terrain mid-flight at [{:.3}, {:.3}, {:.3}] m", .point.x, .point.y, .point.z)]
     Collision {
@@ -189,8 +189,7 @@ impl TerrainCheck {
                 [b, b + 1, b + 2]
             })
             .collect();
-        let mesh =
-            TriMesh::new(vertices, indices).map_err(|e| CheckError::Mesh(format!("{e:?}")))?;
+        let mesh = TriMesh::new(vertices, indices).map_err(CheckError::Mesh)?;
         Ok(Self { index: Index::Tree(Box::new(mesh)), origin })
     }
 

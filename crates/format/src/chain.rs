@@ -124,8 +124,9 @@ fn limits(file: &LimitsFile, at: impl Fn() -> String) -> Result<HopLimits, Forma
     })
 }
 
-fn chain_error(e: &ChainError) -> FormatError {
-    let field = match e {
+/// The field of the chain file that `e` is about.
+pub(crate) fn chain_field(e: &ChainError) -> String {
+    match e {
         ChainError::Gravity(_) => "gravity".to_owned(),
         ChainError::Clearance(_) => "clearance".to_owned(),
         ChainError::TooFewVertices(_) => "vertices".to_owned(),
@@ -142,12 +143,15 @@ fn chain_error(e: &ChainError) -> FormatError {
             };
             format!("segments[{segment}].{}.{key}", direction_key(*direction))
         }
-    };
-    let message = match e {
+    }
+}
+
+/// What is wrong with [`chain_field`] of `e`.
+pub(crate) fn chain_message(e: &ChainError) -> String {
+    match e {
         ChainError::Speed { value, .. } => format!("must be a finite number > 0 m/s, got {value}"),
         other => other.to_string(),
-    };
-    FormatError::invalid(field, message)
+    }
 }
 
 impl ChainFile {
@@ -169,15 +173,13 @@ impl ChainFile {
         }
         let vertices = self.vertices.iter().map(|v| Point2::new(v[0], v[1])).collect();
         let chain = Chain::new(self.gravity, self.clearance, vertices, segments)
-            .map_err(|e| chain_error(&e))?;
-        let on_chain = |p: [f64; 2], field: &str| {
+            .map_err(FormatError::Chain)?;
+        let on_chain = |p: [f64; 2], field: &'static str| {
             let point = Point2::new(p[0], p[1]);
-            chain.locate(point, ON_CHAIN_TOLERANCE_M).map(|_| point).map_err(|e| {
-                FormatError::invalid(
-                    field,
-                    format!("[{}, {}] is not on the chain: {e}", p[0], p[1]),
-                )
-            })
+            chain
+                .locate(point, ON_CHAIN_TOLERANCE_M)
+                .map(|_| point)
+                .map_err(|error| FormatError::OffChain { field, point: p, error })
         };
         let start = on_chain(self.start, "start")?;
         let goal = on_chain(self.goal, "goal")?;
@@ -325,8 +327,10 @@ mod tests {
     fn field_of(text: &str) -> String {
         match parse(text).unwrap_err() {
             FormatError::Invalid { field, .. } => field,
+            FormatError::Chain(e) => chain_field(&e),
+            FormatError::OffChain { field, .. } => field.to_owned(),
             FormatError::Syntax { path, source } => format!("syntax {path} {source}"),
-            FormatError::Rule(e) => format!("rule {e}"),
+            other => format!("other {other}"),
         }
     }
 

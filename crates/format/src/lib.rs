@@ -34,7 +34,7 @@ pub mod scenario;
 pub mod table;
 
 use std::io::Write;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 /// A file that does not hold what its format says.
 #[derive(Debug, thiserror::Error)]
@@ -58,6 +58,47 @@ pub enum FormatError {
     /// The limit rules of a scenario do not give limits (the message names the table).
     #[error(transparent)]
     Rule(#[from] saltus_rules::RuleError),
+    /// The file could not be read.
+    #[error("{}cannot read it: {error}", path_prefix(.field))]
+    Read {
+        /// The scenario's path; empty for a manifest (its path comes before the error).
+        field: String,
+        /// Why.
+        error: std::io::Error,
+    },
+    /// Not valid TOML, or keys and values that do not fit the format (unknown keys, wrong
+    /// types), with the line.
+    #[error("{}", .0.to_string().trim_end())]
+    Toml(Box<toml::de::Error>),
+    /// A `[materials.NAME]` table whose keys for both directions are not a rule table.
+    #[error("materials.{name}: {}", .error.message())]
+    Material {
+        /// The material.
+        name: String,
+        /// What TOML said.
+        error: Box<toml::de::Error>,
+    },
+    /// The scenario a manifest names is not valid.
+    #[error("scenario: {}: {error}", .path.display())]
+    Scenario {
+        /// The scenario file.
+        path: PathBuf,
+        /// Why.
+        error: Box<FormatError>,
+    },
+    /// The chain of a chain file is not valid.
+    #[error("{}{}", path_prefix(&chain::chain_field(.0)), chain::chain_message(.0))]
+    Chain(saltus_geom::ChainError),
+    /// The start or goal of a chain file is not on its chain.
+    #[error("{field}: [{}, {}] is not on the chain: {error}", .point[0], .point[1])]
+    OffChain {
+        /// `start` or `goal`.
+        field: &'static str,
+        /// The point, [x, z], m.
+        point: [f64; 2],
+        /// How far off.
+        error: saltus_geom::OffChain,
+    },
 }
 
 fn path_prefix(path: &str) -> String {

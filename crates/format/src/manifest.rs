@@ -111,14 +111,12 @@ pub struct Manifest {
 /// [`FormatError`] naming the key at fault (or the line, for syntax).
 pub fn read(path: &Path) -> Result<Manifest, FormatError> {
     let text = std::fs::read_to_string(path)
-        .map_err(|e| FormatError::invalid("", format!("cannot read it: {e}")))?;
-    let file: ManifestFile = toml::from_str(&text)
-        .map_err(|e| FormatError::invalid("", e.to_string().trim_end().to_owned()))?;
+        .map_err(|error| FormatError::Read { field: String::new(), error })?;
+    let file: ManifestFile = toml::from_str(&text).map_err(|e| FormatError::Toml(Box::new(e)))?;
     let dir = path.parent().unwrap_or(Path::new("."));
     let scenario_path = dir.join(&file.scenario);
-    let scenario = crate::scenario::read(&scenario_path).map_err(|e| {
-        FormatError::invalid("scenario", format!("{}: {e}", scenario_path.display()))
-    })?;
+    let scenario = crate::scenario::read(&scenario_path)
+        .map_err(|e| FormatError::Scenario { path: scenario_path.clone(), error: Box::new(e) })?;
     let mut ids = std::collections::BTreeSet::new();
     let mut terrains = Vec::new();
     for (i, t) in file.terrain.iter().enumerate() {

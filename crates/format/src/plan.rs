@@ -20,7 +20,7 @@
 //! `"nearest_reachable"` with the node and the gap beyond it.
 
 use saltus_chta::risk::{Objective, Unsafe};
-use saltus_chta::{Hop, Infeasibility, Outcome, Plan, Proof, Split, Stop, Unreachable};
+use saltus_chta::{Constraint, Hop, Infeasibility, Outcome, Plan, Proof, Split, Stop, Unreachable};
 use saltus_geom::{ChainPlace, Direction, Point2};
 use serde::{Deserialize, Serialize};
 
@@ -67,13 +67,13 @@ pub struct HopFile {
     /// Segment index of the landing limits.
     pub landing_segment: usize,
     /// Binding limits.
-    pub binding: Vec<String>,
+    pub binding: Vec<ConstraintFile>,
     /// Margins to every limit.
     pub margins: MarginsFile,
     /// The feasible take-off angles [lowest, highest], deg, global.
     pub takeoff_interval_deg: [f64; 2],
     /// The constraints that set those two ends.
-    pub takeoff_interval_set_by: [String; 2],
+    pub takeoff_interval_set_by: [ConstraintFile; 2],
     /// The take-off in the 3-D world frame, m (plans lifted into 3-D only).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub takeoff_3d: Option<[f64; 3]>,
@@ -467,6 +467,33 @@ impl From<Direction> for DirectionFile {
     }
 }
 
+/// A limit of a hop, as in the file: its [`Constraint::name`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct ConstraintFile(pub Constraint);
+
+impl From<Constraint> for ConstraintFile {
+    fn from(c: Constraint) -> Self {
+        Self(c)
+    }
+}
+
+impl Serialize for ConstraintFile {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        s.serialize_str(self.0.name())
+    }
+}
+
+impl<'de> Deserialize<'de> for ConstraintFile {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        let name = String::deserialize(d)?;
+        Constraint::ALL
+            .into_iter()
+            .find(|c| c.name() == name)
+            .map(Self)
+            .ok_or_else(|| serde::de::Error::custom(format!("unknown constraint {name:?}")))
+    }
+}
+
 /// How an edge of several hops along a segment is split, as in the file (see [`Split`]).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -522,7 +549,7 @@ impl HopFile {
             apex: xz(h.apex),
             takeoff_segment: h.takeoff_segment,
             landing_segment: h.landing_segment,
-            binding: h.binding.iter().map(|c| c.name().to_owned()).collect(),
+            binding: h.binding.iter().map(|&c| c.into()).collect(),
             margins: MarginsFile {
                 takeoff_cone_deg: h.margins.takeoff_cone_rad.to_degrees(),
                 landing_cone_deg: h.margins.landing_cone_rad.to_degrees(),
@@ -531,7 +558,7 @@ impl HopFile {
                 clearance_m: h.margins.clearance_m,
             },
             takeoff_interval_deg: h.takeoff_interval.map(|(a, _)| a.to_degrees()),
-            takeoff_interval_set_by: h.takeoff_interval.map(|(_, c)| c.name().to_owned()),
+            takeoff_interval_set_by: h.takeoff_interval.map(|(_, c)| c.into()),
             takeoff_3d: None,
             landing_3d: None,
             heading_deg: None,
@@ -687,5 +714,20 @@ impl PlanFile {
         let mut s = serde_json::to_string_pretty(self)?;
         s.push('\n');
         Ok(s)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_constraint_is_written_by_its_name() {
+        for c in Constraint::ALL {
+            let file = ConstraintFile::from(c);
+            assert_eq!(serde_json::to_value(file).unwrap(), c.name());
+            assert_eq!(serde_json::from_value::<ConstraintFile>(c.name().into()).unwrap(), file);
+        }
+        assert!(serde_json::from_value::<ConstraintFile>("gravity".into()).is_err());
     }
 }

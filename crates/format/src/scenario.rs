@@ -388,8 +388,7 @@ fn plain_name(name: &str) -> Result<(), FormatError> {
 /// # Errors
 /// [`FormatError`] naming the line (syntax, unknown keys, wrong types) or the key.
 pub fn parse(text: &str, dir: &Path) -> Result<Scenario, FormatError> {
-    let file: ScenarioFile = toml::from_str(text)
-        .map_err(|e| FormatError::invalid("", e.to_string().trim_end().to_owned()))?;
+    let file: ScenarioFile = toml::from_str(text).map_err(|e| FormatError::Toml(Box::new(e)))?;
     file.validate(dir)
 }
 
@@ -511,10 +510,9 @@ impl ScenarioFile {
     fn checked_rules(&self) -> Result<Rules, FormatError> {
         let mut materials = Vec::new();
         for (name, m) in &self.materials {
-            let both: RuleSet =
-                toml::Value::Table(m.both.clone()).try_into().map_err(|e: toml::de::Error| {
-                    FormatError::invalid(format!("materials.{name}"), e.message().to_owned())
-                })?;
+            let both: RuleSet = toml::Value::Table(m.both.clone()).try_into().map_err(|error| {
+                FormatError::Material { name: name.clone(), error: Box::new(error) }
+            })?;
             materials.push(MaterialRules {
                 name: name.clone(),
                 both,
@@ -609,11 +607,10 @@ impl MonteCarloFile {
 /// Reads and parses the scenario file at `path`.
 ///
 /// # Errors
-/// [`FormatError`]; an unreadable file is reported as [`FormatError::Invalid`] on its path.
+/// [`FormatError`]; an unreadable file is [`FormatError::Read`] on its path.
 pub fn read(path: &Path) -> Result<Scenario, FormatError> {
-    let text = std::fs::read_to_string(path).map_err(|e| {
-        FormatError::invalid(path.display().to_string(), format!("cannot read it: {e}"))
-    })?;
+    let text = std::fs::read_to_string(path)
+        .map_err(|error| FormatError::Read { field: path.display().to_string(), error })?;
     parse(&text, path.parent().unwrap_or(Path::new(".")))
 }
 
@@ -677,9 +674,9 @@ mod tests {
         assert_eq!(rock.reverse.friction, Some(1.0));
         // Unknown keys are errors naming the table.
         match scenario(&format!("{FRICTION}[materials.rock]\ncolour = 1\n")) {
-            Err(FormatError::Invalid { field, message }) => {
-                assert_eq!(field, "materials.rock");
-                assert!(message.contains("colour"), "{message}");
+            Err(FormatError::Material { name, error }) => {
+                assert_eq!(name, "rock");
+                assert!(error.message().contains("colour"), "{error}");
             }
             other => panic!("{other:?}"),
         }

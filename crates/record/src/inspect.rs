@@ -3,7 +3,7 @@
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::Path;
 
-use crate::RecordError;
+use crate::{Gap, RecordError};
 
 /// What an .rrd holds: the recording's data (`rows`...) and its blueprint apart.
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -39,8 +39,8 @@ pub struct RrdSummary {
     pub scalars: BTreeMap<String, BTreeMap<String, Vec<(i64, f64)>>>,
 }
 
-fn incomplete(path: &Path, reason: impl Into<String>) -> RecordError {
-    RecordError::Incomplete { path: path.to_owned(), reason: reason.into() }
+fn incomplete(path: &Path, gap: Gap) -> RecordError {
+    RecordError::Incomplete { path: path.to_owned(), gap }
 }
 
 /// Decodes the .rrd at `path` with rerun's decoder.
@@ -54,10 +54,10 @@ pub fn rrd(path: &Path) -> Result<RrdSummary, RecordError> {
     let file = std::fs::File::open(path)
         .map_err(|source| RecordError::Io { path: path.to_owned(), source })?;
     let mut messages = DecoderApp::decode_eager(std::io::BufReader::new(file))
-        .map_err(|e| incomplete(path, format!("not an .rrd: {e}")))?;
+        .map_err(|e| incomplete(path, Gap::NotRrd(e)))?;
     let mut out = RrdSummary::default();
     for msg in messages.by_ref() {
-        let msg = msg.map_err(|e| incomplete(path, format!("cannot decode: {e}")))?;
+        let msg = msg.map_err(|e| incomplete(path, Gap::Decode(e)))?;
         let (store, arrow) = match msg {
             LogMsg::ArrowMsg(store, arrow) => (store, arrow),
             LogMsg::BlueprintActivationCommand(cmd) => {
@@ -66,8 +66,7 @@ pub fn rrd(path: &Path) -> Result<RrdSummary, RecordError> {
             }
             LogMsg::SetStoreInfo(_) => continue,
         };
-        let chunk = Chunk::from_arrow_msg(&arrow)
-            .map_err(|e| incomplete(path, format!("bad chunk: {e}")))?;
+        let chunk = Chunk::from_arrow_msg(&arrow).map_err(|e| incomplete(path, Gap::Chunk(e)))?;
         let entity = chunk.entity_path().to_string();
         if store.kind() == rerun::StoreKind::Blueprint {
             blueprint_chunk(&chunk, &mut out);
@@ -119,13 +118,12 @@ pub fn rrd(path: &Path) -> Result<RrdSummary, RecordError> {
             *out.timelines.entry(name.to_string()).or_default() += rows;
         }
     }
-    out.footers =
-        messages.rrd_manifests().map_err(|e| incomplete(path, format!("bad footer: {e}")))?.len();
+    out.footers = messages.rrd_manifests().map_err(|e| incomplete(path, Gap::Footer(e)))?.len();
     if out.rows.is_empty() {
-        return Err(incomplete(path, "no data"));
+        return Err(incomplete(path, Gap::NoData));
     }
     if out.footers == 0 {
-        return Err(incomplete(path, "no footer"));
+        return Err(incomplete(path, Gap::NoFooter));
     }
     Ok(out)
 }
@@ -206,14 +204,14 @@ pub fn mcap(
 ) -> Result<McapSummary, RecordError> {
     let bytes =
         std::fs::read(path).map_err(|source| RecordError::Io { path: path.to_owned(), source })?;
-    let bad = |e: mcap::McapError| incomplete(path, e.to_string());
-    let summary =
-        mcap::Summary::read(&bytes).map_err(bad)?.ok_or_else(|| incomplete(path, "no summary"))?;
-    let stats = summary.stats.clone().ok_or_else(|| incomplete(path, "no statistics"))?;
+    let bad = |e: mcap::McapError| incomplete(path, Gap::Mcap(e));
+    let summary = mcap::Summary::read(&bytes)
+        .map_err(bad)?
+        .ok_or_else(|| incomplete(path, Gap::NoSummary))?;
+    let stats = summary.stats.clone().ok_or_else(|| incomplete(path, Gap::NoStatistics))?;
     let mut channels = BTreeMap::new();
     for (id, ch) in &summary.channels {
-        let schema =
-            ch.schema.as_ref().ok_or_else(|| incomplete(path, "channel without schema"))?;
+        let schema = ch.schema.as_ref().ok_or_else(|| incomplete(path, Gap::NoSchema))?;
         channels.insert(
             ch.topic.clone(),
             McapChannel {

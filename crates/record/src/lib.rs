@@ -157,7 +157,7 @@ impl<'a> Recording<'a> {
     /// [`RecordError::Io`] when the file cannot be written.
     pub fn write_foxglove_layout(&self, path: &Path) -> Result<(), RecordError> {
         let mut text = serde_json::to_string_pretty(&layout::foxglove(&self.scene))
-            .map_err(|e| RecordError::Mcap(e.to_string()))?;
+            .map_err(RecordError::Encode)?;
         text.push('\n');
         with_temporary(path, |tmp| {
             std::fs::write(tmp, text.as_bytes())
@@ -199,10 +199,7 @@ impl RecordOptions {
             if v.is_finite() && v > 0.0 {
                 Ok(())
             } else {
-                Err(RecordError::Option {
-                    name,
-                    reason: format!("must be finite and > 0, got {v}"),
-                })
+                Err(RecordError::Option { name, problem: OptionProblem::NotPositive(v) })
             }
         };
         positive("pose_step_s", self.pose_step_s)?;
@@ -213,10 +210,7 @@ impl RecordOptions {
             ("mesh.margin_ratio", self.mesh.margin_ratio),
         ] {
             if !(v.is_finite() && v >= 0.0) {
-                return Err(RecordError::Option {
-                    name,
-                    reason: format!("must be finite and >= 0, got {v}"),
-                });
+                return Err(RecordError::Option { name, problem: OptionProblem::Negative(v) });
             }
         }
         for (name, n) in [
@@ -225,7 +219,7 @@ impl RecordOptions {
             ("mesh.max_triangles", self.mesh.max_triangles),
         ] {
             if n == 0 {
-                return Err(RecordError::Option { name, reason: "must be at least 1".to_owned() });
+                return Err(RecordError::Option { name, problem: OptionProblem::Zero });
             }
         }
         Ok(())
@@ -257,26 +251,95 @@ pub enum RecordError {
     },
     /// The rerun SDK failed.
     #[error("rerun: {0}")]
-    Rerun(String),
+    Rerun(rerun::RecordingStreamError),
+    /// The rerun SDK could not flush the recording to its file.
+    #[error("rerun: {0}")]
+    RerunFlush(rerun::sink::SinkFlushError),
+    /// The rerun SDK's blueprint messages lack what saltus adds its eye to.
+    #[error("rerun: {0}")]
+    Blueprint(BlueprintGap),
     /// The MCAP writer failed.
     #[error("mcap: {0}")]
-    Mcap(String),
+    Mcap(mcap::McapError),
+    /// A message, schema or layout of the MCAP file could not be encoded as JSON.
+    #[error("mcap: {0}")]
+    Encode(serde_json::Error),
     /// A recording option is out of range.
-    #[error("recording option {name}: {reason}")]
+    #[error("recording option {name}: {problem}")]
     Option {
         /// The option.
         name: &'static str,
         /// What is wrong with it.
-        reason: String,
+        problem: OptionProblem,
     },
     /// A recording read back incomplete or invalid.
-    #[error("{}: incomplete recording: {reason}", path.display())]
+    #[error("{}: incomplete recording: {gap}", path.display())]
     Incomplete {
         /// The file.
         path: PathBuf,
         /// What is wrong with it.
-        reason: String,
+        gap: Gap,
     },
+}
+
+/// What is wrong with a recording read back ([`RecordError::Incomplete`]).
+#[derive(Debug, thiserror::Error)]
+pub enum Gap {
+    /// The .rrd does not start as one.
+    #[error("not an .rrd: {0}")]
+    NotRrd(re_log_encoding::DecodeError),
+    /// A message of the .rrd does not decode.
+    #[error("cannot decode: {0}")]
+    Decode(re_log_encoding::DecodeError),
+    /// A message of the .rrd is not a valid chunk.
+    #[error("bad chunk: {0}")]
+    Chunk(rerun::log::ChunkError),
+    /// The footer of the .rrd does not decode.
+    #[error("bad footer: {0}")]
+    Footer(re_log_encoding::DecodeError),
+    /// The .rrd holds no rows.
+    #[error("no data")]
+    NoData,
+    /// The .rrd has no footer.
+    #[error("no footer")]
+    NoFooter,
+    /// The MCAP reader refused the file.
+    #[error("{0}")]
+    Mcap(mcap::McapError),
+    /// The MCAP file has no summary section.
+    #[error("no summary")]
+    NoSummary,
+    /// The MCAP summary has no statistics.
+    #[error("no statistics")]
+    NoStatistics,
+    /// An MCAP channel has no schema.
+    #[error("channel without schema")]
+    NoSchema,
+}
+
+/// What the rerun SDK's blueprint messages lack ([`RecordError::Blueprint`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, thiserror::Error)]
+pub enum BlueprintGap {
+    /// The blueprint has no 3-D view to place the eye in.
+    #[error("the 3-D view has no path")]
+    No3dView,
+    /// The blueprint's messages came without their activation command.
+    #[error("the blueprint came without its activation")]
+    NoActivation,
+}
+
+/// What is wrong with a recording option ([`RecordError::Option`]).
+#[derive(Clone, Copy, Debug, PartialEq, thiserror::Error)]
+pub enum OptionProblem {
+    /// Not finite, or not above 0.
+    #[error("must be finite and > 0, got {0}")]
+    NotPositive(f64),
+    /// Not finite, or below 0.
+    #[error("must be finite and >= 0, got {0}")]
+    Negative(f64),
+    /// A count of 0.
+    #[error("must be at least 1")]
+    Zero,
 }
 
 /// Runs `write` on a temporary file beside `path`, then renames it to `path`; the temporary
@@ -299,4 +362,20 @@ fn with_temporary(
         let _ = std::fs::remove_file(&tmp);
     }
     result
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn an_option_out_of_range_is_named_with_its_problem() {
+        let options = RecordOptions { cone_rays: 0, ..RecordOptions::default() };
+        let Err(e) = options.validate() else { panic!("0 cone rays validated") };
+        assert!(matches!(
+            e,
+            RecordError::Option { name: "cone_rays", problem: OptionProblem::Zero }
+        ));
+        assert_eq!(e.to_string(), "recording option cone_rays: must be at least 1");
+    }
 }

@@ -169,7 +169,7 @@ impl Outbox {
         topic: usize,
         message: &impl Serialize,
     ) -> Result<(), RecordError> {
-        let bytes = serde_json::to_vec(message).map_err(|e| RecordError::Mcap(e.to_string()))?;
+        let bytes = serde_json::to_vec(message).map_err(RecordError::Encode)?;
         self.messages.push((ns(self.epoch_ns, t_s), topic, bytes));
         Ok(())
     }
@@ -454,7 +454,7 @@ pub(crate) fn write(
     let mut outbox = collect(mission, scene)?;
     // Foxglove plays messages in log-time order; keep each topic's own order within a time.
     outbox.messages.sort_by_key(|&(t, topic, _)| (t, topic));
-    let bad = |e: mcap::McapError| RecordError::Mcap(e.to_string());
+    let bad = RecordError::Mcap;
     with_temporary(path, |tmp| {
         let file = std::fs::File::create(tmp)
             .map_err(|source| RecordError::Io { path: tmp.to_owned(), source })?;
@@ -472,7 +472,7 @@ pub(crate) fn write(
             .map_err(bad)?;
         let mut channels = Vec::new();
         for ((topic, name), schema) in TOPICS.iter().zip(schemas()) {
-            let data = serde_json::to_vec(&schema).map_err(|e| RecordError::Mcap(e.to_string()))?;
+            let data = serde_json::to_vec(&schema).map_err(RecordError::Encode)?;
             let id = w.add_schema(name, "jsonschema", &data).map_err(bad)?;
             channels.push(w.add_channel(id, topic, "json", &BTreeMap::new()).map_err(bad)?);
         }

@@ -12,7 +12,7 @@ use saltus_montecarlo::{ClosedLoop, Failure};
 
 use crate::mesh::slope_color;
 use crate::scene::{Scene, SceneReplay};
-use crate::{RecordError, RecordedMission, with_temporary};
+use crate::{BlueprintGap, RecordError, RecordedMission, with_temporary};
 
 /// The timeline of the replay, planned schedule: each hop takes off when the last one lands.
 pub const SIM_TIME: &str = "sim_time";
@@ -52,8 +52,11 @@ fn rgba(c: [u8; 4]) -> Color {
     Color::from_unmultiplied_rgba(c[0], c[1], c[2], c[3])
 }
 
-fn err(e: impl std::fmt::Display) -> RecordError {
-    RecordError::Rerun(e.to_string())
+/// What every logging step writes to and draws from.
+#[derive(Clone, Copy)]
+struct Log<'a> {
+    rec: &'a RecordingStream,
+    scene: &'a Scene,
 }
 
 /// Writes the rerun recording of `mission`, drawn as `scene`, to `path`, atomically: it
@@ -65,13 +68,15 @@ pub(crate) fn write(
 ) -> Result<(), RecordError> {
     with_temporary(path, |tmp| {
         // A fresh recording id for every file: rerun merges recordings that share one.
-        let rec =
-            rerun::RecordingStreamBuilder::new("saltus").enabled(true).save(tmp).map_err(err)?;
+        let rec = rerun::RecordingStreamBuilder::new("saltus")
+            .enabled(true)
+            .save(tmp)
+            .map_err(RecordError::Rerun)?;
         send_blueprint(&rec, scene)?;
         // The SDK's own wall-clock timeline would be a second, meaningless clock in the viewer.
         rec.set_log_time_enabled(false);
-        log_all(&rec, mission, scene).map_err(err)?;
-        rec.flush_blocking().map_err(err)?;
+        log_all(Log { rec: &rec, scene }, mission).map_err(RecordError::Rerun)?;
+        rec.flush_blocking().map_err(RecordError::RerunFlush)?;
         // The footer is written when the last handle goes.
         drop(rec);
         crate::inspect::rrd(tmp).map(|_| ())
@@ -165,11 +170,12 @@ fn send_blueprint(rec: &RecordingStream, scene: &Scene) -> Result<(), RecordErro
     use rerun::external::re_sdk_types::blueprint::components::Eye3DKind;
     use rerun::log::LogMsg;
     let (bp, view3d) = blueprint(scene);
-    let view3d = view3d.ok_or_else(|| RecordError::Rerun("the 3-D view has no path".to_owned()))?;
+    let view3d = view3d.ok_or(RecordError::Blueprint(BlueprintGap::No3dView))?;
     // The SDK's blueprint messages, caught in memory.
-    let (sink, storage) = rerun::RecordingStreamBuilder::new("saltus").memory().map_err(err)?;
+    let (sink, storage) =
+        rerun::RecordingStreamBuilder::new("saltus").memory().map_err(RecordError::Rerun)?;
     bp.send(&sink, rerun::blueprint::BlueprintActivation { make_active: true, make_default: true })
-        .map_err(err)?;
+        .map_err(RecordError::Rerun)?;
     let mut msgs = Vec::new();
     let mut activation = None;
     for msg in storage.take() {
@@ -180,14 +186,14 @@ fn send_blueprint(rec: &RecordingStream, scene: &Scene) -> Result<(), RecordErro
         }
     }
     let Some(activation) = activation else {
-        return Err(RecordError::Rerun("the blueprint came without its activation".to_owned()));
+        return Err(RecordError::Blueprint(BlueprintGap::NoActivation));
     };
     let id = activation.blueprint_id.clone();
     let (eye_stream, eye_storage) = rerun::RecordingStreamBuilder::new(id.application_id().clone())
         .recording_id(id.recording_id().clone())
         .blueprint()
         .memory()
-        .map_err(err)?;
+        .map_err(RecordError::Rerun)?;
     eye_stream.set_time_sequence("blueprint", 0);
     let (position, target) = eye(scene);
     eye_stream
@@ -199,7 +205,7 @@ fn send_blueprint(rec: &RecordingStream, scene: &Scene) -> Result<(), RecordErro
                 .with_look_target(f32s(target))
                 .with_eye_up([0.0, 0.0, 1.0]),
         )
-        .map_err(err)?;
+        .map_err(RecordError::Rerun)?;
     msgs.extend(
         eye_storage
             .take()
@@ -210,11 +216,8 @@ fn send_blueprint(rec: &RecordingStream, scene: &Scene) -> Result<(), RecordErro
     Ok(())
 }
 
-fn log_all(
-    rec: &RecordingStream,
-    m: &RecordedMission<'_>,
-    scene: &Scene,
-) -> rerun::RecordingStreamResult<()> {
+fn log_all(log: Log<'_>, m: &RecordedMission<'_>) -> rerun::RecordingStreamResult<()> {
+    let Log { rec, scene } = log;
     let o = scene.origin;
     rec.set_duration_secs(SIM_TIME, 0.0);
     rec.log(
@@ -226,9 +229,9 @@ fn log_all(
         .with_level(TextLogLevel::INFO),
     )?;
     rec.reset_time();
-    log_static(rec, scene)?;
-    log_plan_stats(rec, m, scene)?;
-    log_replay(rec, m, scene)?;
+    log_static(log)?;
+    log_plan_stats(log, m)?;
+    log_replay(log, m)?;
     Ok(())
 }
 
@@ -246,7 +249,8 @@ const SERIES: [(&str, &str, [u8; 4]); 9] = [
     ("stats/plan/flight_time_s", "flight time, s", [30, 110, 230, 255]),
 ];
 
-fn log_static(rec: &RecordingStream, scene: &Scene) -> rerun::RecordingStreamResult<()> {
+fn log_static(log: Log<'_>) -> rerun::RecordingStreamResult<()> {
+    let Log { rec, scene } = log;
     rec.log_static("mission", &ViewCoordinates::RIGHT_HAND_Z_UP())?;
     for (path, name, color) in SERIES {
         // Only for statistics the file has: no landing errors without a replay.
@@ -303,31 +307,27 @@ fn log_static(rec: &RecordingStream, scene: &Scene) -> rerun::RecordingStreamRes
             .with_radii([scene.size(0.007)])
             .with_colors([rgba(ARC_COLOR)]),
     )?;
-    let rays = |f: &dyn Fn(&crate::scene::SceneHop) -> &Vec<[Point3<f64>; 2]>| {
-        scene.hops.iter().flat_map(|h| f(h).iter().map(|r| strip(r))).collect::<Vec<_>>()
-    };
-    rec.log_static(
-        "mission/plan/cones/takeoff",
-        &LineStrips3D::new(rays(&|h| &h.takeoff_fan))
-            .with_colors([rgba(TAKEOFF_CONE_COLOR)])
-            .with_radii([scene.size(0.0015)]),
-    )?;
-    rec.log_static(
-        "mission/plan/cones/landing",
-        &LineStrips3D::new(rays(&|h| &h.landing_fan))
-            .with_colors([rgba(LANDING_CONE_COLOR)])
-            .with_radii([scene.size(0.0015)]),
-    )?;
+    type Fan = fn(&crate::scene::SceneHop) -> &Vec<[Point3<f64>; 2]>;
+    let cones: [(&str, Fan, [u8; 4]); 2] = [
+        ("takeoff", |h| &h.takeoff_fan, TAKEOFF_CONE_COLOR),
+        ("landing", |h| &h.landing_fan, LANDING_CONE_COLOR),
+    ];
+    for (end, fan, color) in cones {
+        let rays = scene.hops.iter().flat_map(|h| fan(h).iter().map(|r| strip(r)));
+        rec.log_static(
+            format!("mission/plan/cones/{end}"),
+            &LineStrips3D::new(rays.collect::<Vec<_>>())
+                .with_colors([rgba(color)])
+                .with_radii([scene.size(0.0015)]),
+        )?;
+    }
     Ok(())
 }
 
 /// The plan's figures of hop N, on both timelines: `hop` = N and `sim_time` = its take-off, so
 /// that they show on the replay's clock too.
-fn log_plan_stats(
-    rec: &RecordingStream,
-    m: &RecordedMission<'_>,
-    scene: &Scene,
-) -> rerun::RecordingStreamResult<()> {
+fn log_plan_stats(log: Log<'_>, m: &RecordedMission<'_>) -> rerun::RecordingStreamResult<()> {
+    let Log { rec, scene } = log;
     for (i, (h, sh)) in m.plan.hops().iter().zip(&scene.hops).enumerate() {
         rec.set_time_sequence(HOP, i as i64 + 1);
         rec.set_duration_secs(SIM_TIME, sh.takeoff_time_s);
@@ -339,11 +339,8 @@ fn log_plan_stats(
     Ok(())
 }
 
-fn log_replay(
-    rec: &RecordingStream,
-    m: &RecordedMission<'_>,
-    scene: &Scene,
-) -> rerun::RecordingStreamResult<()> {
+fn log_replay(log: Log<'_>, m: &RecordedMission<'_>) -> rerun::RecordingStreamResult<()> {
+    let Log { rec, scene } = log;
     for &(t, p) in &scene.poses {
         rec.set_duration_secs(SIM_TIME, t);
         rec.log(
@@ -357,30 +354,27 @@ fn log_replay(
         rec.reset_time();
         return Ok(());
     };
-    log_open_loop(rec, replay, scene)?;
+    log_open_loop(log, replay)?;
     let end = scene.end_time_s();
     rec.set_duration_secs(SIM_TIME, end);
-    log_closed_loop_paths(rec, r, replay, scene)?;
+    log_closed_loop_paths(log, r, replay)?;
     rec.reset_time();
-    log_success(rec, r, scene)?;
+    log_success(log, r)?;
     let Some((name, closed)) = r.closed_loops.first().map(|l| (l.planner, l.closed)) else {
         return Ok(());
     };
     rec.set_duration_secs(SIM_TIME, end);
-    log_closed_loop_runs(rec, name, closed, scene)?;
+    log_closed_loop_runs(log, name, closed)?;
     rec.reset_time();
     // Each hop's landing errors on both timelines: `hop` and `sim_time` = its planned landing.
-    log_landing_errors(rec, r, scene)?;
+    log_landing_errors(log, r)?;
     rec.reset_time();
     Ok(())
 }
 
 /// The open loop's robots over time, and each hop's trajectories, landings and failures.
-fn log_open_loop(
-    rec: &RecordingStream,
-    replay: &SceneReplay,
-    scene: &Scene,
-) -> rerun::RecordingStreamResult<()> {
+fn log_open_loop(log: Log<'_>, replay: &SceneReplay) -> rerun::RecordingStreamResult<()> {
+    let Log { rec, scene } = log;
     for (t, at) in &replay.robots {
         rec.set_duration_secs(SIM_TIME, *t);
         rec.log(
@@ -433,11 +427,11 @@ fn log_open_loop(
 
 /// Each closed loop's paths, in its colour, with a legend event.
 fn log_closed_loop_paths(
-    rec: &RecordingStream,
+    log: Log<'_>,
     r: &crate::Replay<'_>,
     replay: &SceneReplay,
-    scene: &Scene,
 ) -> rerun::RecordingStreamResult<()> {
+    let Log { rec, scene } = log;
     for (k, (l, paths)) in r.closed_loops.iter().zip(&replay.closed_paths).enumerate() {
         let (name, closed) = (l.planner, l.closed);
         let color = CLOSED_LOOP_COLORS[k % CLOSED_LOOP_COLORS.len()];
@@ -466,11 +460,11 @@ fn log_closed_loop_paths(
 
 /// An event for each replan and for the end of each run of the closed loop `name`.
 fn log_closed_loop_runs(
-    rec: &RecordingStream,
+    log: Log<'_>,
     name: &str,
     closed: &ClosedLoop,
-    scene: &Scene,
 ) -> rerun::RecordingStreamResult<()> {
+    let Log { rec, scene } = log;
     for (k, run) in closed.runs.iter().enumerate() {
         for (n, p) in run.path.iter().take(run.replans as usize).enumerate() {
             let p = crate::scene::shift(*p, scene.origin);
@@ -519,11 +513,8 @@ fn log_closed_loop_runs(
 }
 
 /// The open loop's landing error statistics of each hop.
-fn log_landing_errors(
-    rec: &RecordingStream,
-    r: &crate::Replay<'_>,
-    scene: &Scene,
-) -> rerun::RecordingStreamResult<()> {
+fn log_landing_errors(log: Log<'_>, r: &crate::Replay<'_>) -> rerun::RecordingStreamResult<()> {
+    let Log { rec, scene } = log;
     for l in &r.open_loop.landings {
         rec.set_time_sequence(HOP, l.hop as i64);
         if let Some(h) = scene.hops.get(l.hop.wrapping_sub(1)) {
@@ -560,11 +551,8 @@ const SUCCESS_SERIES: [(&str, &str, f32, f32, u8); 4] = [
 /// - on `sim_time`, where the layout opens, the same over all runs as levels across the
 ///   mission's clock (at its start and its end): the viewer plots a view against the time
 ///   panel's timeline only, so this is what shows on open.
-fn log_success(
-    rec: &RecordingStream,
-    r: &crate::Replay<'_>,
-    scene: &Scene,
-) -> rerun::RecordingStreamResult<()> {
+fn log_success(log: Log<'_>, r: &crate::Replay<'_>) -> rerun::RecordingStreamResult<()> {
+    let Log { rec, scene } = log;
     use saltus_montecarlo::wilson95;
     for (k, l) in r.closed_loops.iter().enumerate() {
         let runs = l.closed.runs.len();

@@ -346,12 +346,7 @@ fn replace(
             && over.takeoff_deg.is_none()
             && over.landing_deg.is_none()
         {
-            return Err(invalid(
-                name,
-                "relative_to_slope",
-                "applies to this table's own `takeoff_deg` or `landing_deg`, and it sets neither"
-                    .to_owned(),
-            ));
+            return Err(invalid(name, "relative_to_slope", Problem::NothingRelative));
         }
         let offset = if over.relative_to_slope.unwrap_or(false) { alpha_rad } else { 0.0 };
         let one = |key, deg: Option<[f64; 2]>, old: Cone| {
@@ -392,14 +387,14 @@ pub enum RuleError {
         expected: &'static str,
     },
     /// A value is out of range.
-    #[error("{rule}.{key}: {message}")]
+    #[error("{rule}.{key}: {problem}")]
     Invalid {
         /// Where.
         rule: String,
         /// The key.
         key: &'static str,
         /// What is wrong and what was expected.
-        message: String,
+        problem: Problem,
     },
     /// A material rule names no material of the terrain.
     #[error("materials.{name}: the terrain has no material `{name}` (it has: {known})")]
@@ -438,8 +433,31 @@ pub enum RuleError {
     Chain(#[from] saltus_geom::ChainError),
 }
 
-fn invalid(rule: &str, key: &'static str, message: String) -> RuleError {
-    RuleError::Invalid { rule: rule.to_owned(), key, message }
+/// What is wrong with the value of a key ([`RuleError::Invalid`]).
+#[derive(Clone, Copy, Debug, PartialEq, thiserror::Error)]
+pub enum Problem {
+    /// `relative_to_slope` in a table that sets no cone of its own.
+    #[error("applies to this table's own `takeoff_deg` or `landing_deg`, and it sets neither")]
+    NothingRelative,
+    /// A speed bound that is not finite and > 0, m/s.
+    #[error("must be a finite speed > 0 m/s, got {0}")]
+    Speed(f64),
+    /// A cone [min, max] whose min is above its max, deg.
+    #[error("min {} deg is above max {} deg; expected [min, max]", .0[0], .0[1])]
+    ConeOrder([f64; 2]),
+    /// A cone [min, max] wider than 180 deg, deg.
+    #[error("[{}, {}] deg is wider than 180 deg", .0[0], .0[1])]
+    ConeWidth([f64; 2]),
+    /// A cone the geometry refuses.
+    #[error("{0}")]
+    Cone(saltus_geom::ConeError),
+    /// A friction coefficient that is not finite and >= 0.
+    #[error("must be a finite coefficient >= 0, got {0}")]
+    Friction(f64),
+}
+
+fn invalid(rule: &str, key: &'static str, problem: Problem) -> RuleError {
+    RuleError::Invalid { rule: rule.to_owned(), key, problem }
 }
 
 fn speed(rule: &str, key: &'static str, v: Option<f64>) -> Result<f64, RuleError> {
@@ -448,30 +466,18 @@ fn speed(rule: &str, key: &'static str, v: Option<f64>) -> Result<f64, RuleError
         key,
         expected: "a speed in m/s > 0",
     })?;
-    if v.is_finite() && v > 0.0 {
-        Ok(v)
-    } else {
-        Err(invalid(rule, key, format!("must be a finite speed > 0 m/s, got {v}")))
-    }
+    if v.is_finite() && v > 0.0 { Ok(v) } else { Err(invalid(rule, key, Problem::Speed(v))) }
 }
 
 fn cone(rule: &str, key: &'static str, deg: [f64; 2], offset_rad: f64) -> Result<Cone, RuleError> {
     if !(deg[0] <= deg[1]) {
-        return Err(invalid(
-            rule,
-            key,
-            format!("min {} deg is above max {} deg; expected [min, max]", deg[0], deg[1]),
-        ));
+        return Err(invalid(rule, key, Problem::ConeOrder(deg)));
     }
     if !(deg[1] - deg[0] <= 180.0) {
-        return Err(invalid(
-            rule,
-            key,
-            format!("[{}, {}] deg is wider than 180 deg", deg[0], deg[1]),
-        ));
+        return Err(invalid(rule, key, Problem::ConeWidth(deg)));
     }
     Cone::new(offset_rad + deg[0].to_radians(), offset_rad + deg[1].to_radians())
-        .map_err(|e| invalid(rule, key, e.to_string()))
+        .map_err(|e| invalid(rule, key, Problem::Cone(e)))
 }
 
 /// Checks `rule` (named `name` in messages) for every key it must have.
@@ -521,17 +527,13 @@ pub fn limits(name: &str, rule: &RuleSet, alpha_rad: f64) -> Result<HopLimits, R
 /// normal +- atan(mu), out of the surface and into it.
 fn friction_cones(name: &str, mu: f64, alpha_rad: f64) -> Result<(Cone, Cone), RuleError> {
     if !(mu.is_finite() && mu >= 0.0) {
-        return Err(invalid(
-            name,
-            "friction",
-            format!("must be a finite coefficient >= 0, got {mu}"),
-        ));
+        return Err(invalid(name, "friction", Problem::Friction(mu)));
     }
     let half = mu.atan();
     let normal = alpha_rad + 0.5 * PI;
     let c = |center: f64| {
         Cone::new(center - half, center + half)
-            .map_err(|e| invalid(name, "friction", e.to_string()))
+            .map_err(|e| invalid(name, "friction", Problem::Cone(e)))
     };
     Ok((c(normal)?, c(normal - PI)?))
 }
@@ -586,6 +588,33 @@ mod tests {
             relative_to_slope: Some(true),
             ..RuleSet::default()
         }
+    }
+
+    #[test]
+    fn an_invalid_value_says_its_problem_by_kind() {
+        let friction = RuleSet { friction: Some(-1.0), ..speeds() };
+        assert!(matches!(
+            validate("rules.forward", &friction),
+            Err(RuleError::Invalid { key: "friction", problem: Problem::Friction(mu), .. }) if mu == -1.0
+        ));
+        let reversed = RuleSet {
+            takeoff_deg: Some([60.0, 30.0]),
+            landing_deg: Some([-60.0, -30.0]),
+            ..speeds()
+        };
+        let e = validate("rules.forward", &reversed).unwrap_err();
+        assert_eq!(
+            e,
+            RuleError::Invalid {
+                rule: "rules.forward".to_owned(),
+                key: "takeoff_deg",
+                problem: Problem::ConeOrder([60.0, 30.0]),
+            }
+        );
+        assert_eq!(
+            e.to_string(),
+            "rules.forward.takeoff_deg: min 60 deg is above max 30 deg; expected [min, max]"
+        );
     }
 
     #[test]

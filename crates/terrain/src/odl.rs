@@ -146,12 +146,127 @@ impl Block {
 
 /// Why a label could not be parsed.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
-#[error("label line {line}: {message}")]
+#[error("label line {line}: {syntax}")]
 pub struct ParseError {
     /// The line, 1-based.
     pub line: usize,
     /// What was found, and what was expected.
-    pub message: String,
+    pub syntax: Syntax,
+}
+
+/// What a label breaks of the ODL syntax ([`ParseError`]).
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum Syntax {
+    /// The bytes end before an `END` statement.
+    #[error("the label ends without an END statement (is this a PDS3 or ISIS3 label?)")]
+    NoEnd,
+    /// A statement starts with something other than a keyword.
+    #[error("expected a keyword, found '{}'", .0.escape_default())]
+    NotAKeyword(char),
+    /// `END` while a block is still open.
+    #[error("END comes before the block opened on line {open} is closed")]
+    EndInBlock {
+        /// The line of the open block.
+        open: usize,
+    },
+    /// A keyword without its `=`.
+    #[error("expected '=' after '{0}'")]
+    NoEquals(String),
+    /// Blocks nested deeper than [`MAX_DEPTH`].
+    #[error("blocks nest deeper than {MAX_DEPTH} levels")]
+    BlocksTooDeep,
+    /// `END_OBJECT` or `END_GROUP` with no block open.
+    #[error("END_{kind} without an open {kind}")]
+    NothingToClose {
+        /// `OBJECT` or `GROUP`.
+        kind: String,
+    },
+    /// `END_OBJECT` closing a `GROUP`, or the reverse.
+    #[error("END_{kind} closes the {open} {name} opened on line {line}; expected END_{open}")]
+    WrongEnd {
+        /// The kind the `END_` names.
+        kind: String,
+        /// The kind of the open block.
+        open: String,
+        /// Its name.
+        name: String,
+        /// Its line.
+        line: usize,
+    },
+    /// `END_OBJECT = NAME` closing a block of another name.
+    #[error("END_{kind} = {closing} closes the {kind} {name} opened on line {line}")]
+    WrongName {
+        /// `OBJECT` or `GROUP`.
+        kind: String,
+        /// The name the `END_` gives.
+        closing: String,
+        /// The open block's name.
+        name: String,
+        /// Its line.
+        line: usize,
+    },
+    /// A `/*` comment without its `*/`.
+    #[error("a comment '/*' is never closed by '*/'")]
+    OpenComment,
+    /// A block whose name is a value other than text.
+    #[error("{0} needs a name")]
+    NoName(String),
+    /// A block keyword with nothing after its `=`.
+    #[error("{0} = needs a name")]
+    NoNameAfterEquals(String),
+    /// Lists nested deeper than [`MAX_DEPTH`] in the value of a key.
+    #[error("{0}: lists nest deeper than {MAX_DEPTH} levels")]
+    ListsTooDeep(String),
+    /// A key whose `=` ends the label.
+    #[error("{0} = has no value before the end of the label")]
+    ValueAtEnd(String),
+    /// A list item followed by neither `,` nor the list's closing bracket.
+    #[error("{key}: expected ',' or '{close}' in the list opened on line {open}")]
+    ListSeparator {
+        /// The key.
+        key: String,
+        /// `)` or `}`.
+        close: char,
+        /// The list's line.
+        open: usize,
+    },
+    /// A quoted text without its closing `"`.
+    #[error("{0}: the quoted text is never closed")]
+    OpenText(String),
+    /// A symbol without its closing `'`.
+    #[error("{0}: the symbol '...' is never closed")]
+    OpenSymbol(String),
+    /// A key whose value starts with something no value starts with.
+    #[error("{key} = has no value: found '{}'", .found.escape_default())]
+    NoValue {
+        /// The key.
+        key: String,
+        /// What follows its `=`.
+        found: char,
+    },
+    /// A based integer `radix#digits` without its closing `#`.
+    #[error("{key}: the based integer {radix}#{digits} has no '#'")]
+    OpenBasedInteger {
+        /// The key.
+        key: String,
+        /// The radix, as written.
+        radix: String,
+        /// The digits.
+        digits: String,
+    },
+    /// `radix#digits#` with a radix outside 2 to 16 or digits not of it.
+    #[error("{key}: {radix}#{digits}# is not a based integer (radix 2 to 16)")]
+    BadBasedInteger {
+        /// The key.
+        key: String,
+        /// The radix, as written.
+        radix: String,
+        /// The digits.
+        digits: String,
+    },
+    /// A unit `<...` without its closing `>`.
+    #[error("{0}: the unit '<...' is never closed by '>'")]
+    OpenUnit(String),
 }
 
 /// The deepest nesting of blocks and lists accepted: a corrupt label cannot recurse without end.
@@ -180,13 +295,8 @@ pub fn parse(bytes: &[u8]) -> Result<Label, ParseError> {
         let line = p.line;
         let Some(word) = p.word() else {
             return Err(match p.peek() {
-                None => p.error(
-                    "the label ends without an END statement (is this a PDS3 or ISIS3 label?)",
-                ),
-                Some(c) => p.error(format!(
-                    "expected a keyword, found '{}'",
-                    char::from(c).escape_default()
-                )),
+                None => p.error(Syntax::NoEnd),
+                Some(c) => p.error(Syntax::NotAKeyword(char::from(c))),
             });
         };
         let upper = word.to_ascii_uppercase();
@@ -195,12 +305,7 @@ pub fn parse(bytes: &[u8]) -> Result<Label, ParseError> {
             if p.peek() != Some(b'=') {
                 if stack.len() > 1 {
                     let open = stack.last().map_or(0, |b| b.line);
-                    return Err(ParseError {
-                        line,
-                        message: format!(
-                            "END comes before the block opened on line {open} is closed"
-                        ),
-                    });
+                    return Err(ParseError { line, syntax: Syntax::EndInBlock { open } });
                 }
                 p.rest_of_line();
                 let root = stack.pop().unwrap_or_default();
@@ -214,14 +319,14 @@ pub fn parse(bytes: &[u8]) -> Result<Label, ParseError> {
                 close(&mut stack, kind, None, line)?;
                 continue;
             }
-            return Err(p.error(format!("expected '=' after '{word}'")));
+            return Err(p.error(Syntax::NoEquals(word)));
         }
         p.pos += 1;
         p.skip_blank()?;
         match upper.as_str() {
             "OBJECT" | "GROUP" | "BEGIN_OBJECT" | "BEGIN_GROUP" => {
                 if stack.len() > MAX_DEPTH {
-                    return Err(p.error(format!("blocks nest deeper than {MAX_DEPTH} levels")));
+                    return Err(p.error(Syntax::BlocksTooDeep));
                 }
                 let name = p.name(&word)?;
                 let kind = upper.trim_start_matches("BEGIN_").to_owned();
@@ -248,24 +353,29 @@ fn close(
     name: Option<&str>,
     line: usize,
 ) -> Result<(), ParseError> {
-    let err = |message: String| Err(ParseError { line, message });
+    let err = |syntax: Syntax| Err(ParseError { line, syntax });
+    let nothing_to_close = || Syntax::NothingToClose { kind: kind.to_owned() };
     if stack.len() < 2 {
-        return err(format!("END_{kind} without an open {kind}"));
+        return err(nothing_to_close());
     }
-    let Some(block) = stack.pop() else { return err(format!("END_{kind} without a block")) };
+    let Some(block) = stack.pop() else { return err(nothing_to_close()) };
     if block.kind != kind {
-        return err(format!(
-            "END_{kind} closes the {} {} opened on line {}; expected END_{}",
-            block.kind, block.name, block.line, block.kind
-        ));
+        return err(Syntax::WrongEnd {
+            kind: kind.to_owned(),
+            open: block.kind,
+            name: block.name,
+            line: block.line,
+        });
     }
     if let Some(n) = name
         && !n.eq_ignore_ascii_case(&block.name)
     {
-        return err(format!(
-            "END_{kind} = {n} closes the {kind} {} opened on line {}",
-            block.name, block.line
-        ));
+        return err(Syntax::WrongName {
+            kind: kind.to_owned(),
+            closing: n.to_owned(),
+            name: block.name,
+            line: block.line,
+        });
     }
     if let Some(parent) = stack.last_mut() {
         parent.items.push(Item::Block(block));
@@ -289,8 +399,8 @@ impl Parser<'_> {
         self.bytes.get(self.pos).copied()
     }
 
-    fn error(&self, message: impl Into<String>) -> ParseError {
-        ParseError { line: self.line, message: message.into() }
+    fn error(&self, syntax: Syntax) -> ParseError {
+        ParseError { line: self.line, syntax }
     }
 
     fn bump(&mut self) -> Option<u8> {
@@ -334,7 +444,7 @@ impl Parser<'_> {
                             None => {
                                 return Err(ParseError {
                                     line: start,
-                                    message: "a comment '/*' is never closed by '*/'".to_owned(),
+                                    syntax: Syntax::OpenComment,
                                 });
                             }
                             Some(b'*') if self.peek() == Some(b'/') => {
@@ -364,19 +474,21 @@ impl Parser<'_> {
         match self.peek() {
             Some(b'"' | b'\'') => match self.value(keyword, 0)? {
                 Value::Text(s) | Value::Symbol(s) => Ok(s),
-                _ => Err(self.error(format!("{keyword} needs a name"))),
+                _ => Err(self.error(Syntax::NoName(keyword.to_owned()))),
             },
-            _ => self.word().ok_or_else(|| self.error(format!("{keyword} = needs a name"))),
+            _ => {
+                self.word().ok_or_else(|| self.error(Syntax::NoNameAfterEquals(keyword.to_owned())))
+            }
         }
     }
 
     /// A value after `key =`.
     fn value(&mut self, key: &str, depth: usize) -> Result<Value, ParseError> {
         if depth > MAX_DEPTH {
-            return Err(self.error(format!("{key}: lists nest deeper than {MAX_DEPTH} levels")));
+            return Err(self.error(Syntax::ListsTooDeep(key.to_owned())));
         }
         match self.peek() {
-            None => Err(self.error(format!("{key} = has no value before the end of the label"))),
+            None => Err(self.error(Syntax::ValueAtEnd(key.to_owned()))),
             Some(open @ (b'(' | b'{')) => {
                 let close = if open == b'(' { b')' } else { b'}' };
                 let start = self.line;
@@ -390,10 +502,11 @@ impl Parser<'_> {
                     }
                     if !items.is_empty() {
                         if self.peek() != Some(b',') {
-                            return Err(self.error(format!(
-                                "{key}: expected ',' or '{}' in the list opened on line {start}",
-                                char::from(close)
-                            )));
+                            return Err(self.error(Syntax::ListSeparator {
+                                key: key.to_owned(),
+                                close: char::from(close),
+                                open: start,
+                            }));
                         }
                         self.pos += 1;
                         self.skip_blank()?;
@@ -411,7 +524,7 @@ impl Parser<'_> {
                         None => {
                             return Err(ParseError {
                                 line: start,
-                                message: format!("{key}: the quoted text is never closed"),
+                                syntax: Syntax::OpenText(key.to_owned()),
                             });
                         }
                         Some(b'"') => break,
@@ -425,16 +538,14 @@ impl Parser<'_> {
             }
             Some(b'\'') => {
                 let Some(s) = self.delimited(b'\'') else {
-                    return Err(self.error(format!("{key}: the symbol '...' is never closed")));
+                    return Err(self.error(Syntax::OpenSymbol(key.to_owned())));
                 };
                 Ok(Value::Symbol(s))
             }
             Some(_) => {
                 let Some(word) = self.word() else {
-                    let c = self.peek().map_or('?', char::from);
-                    return Err(
-                        self.error(format!("{key} = has no value: found '{}'", c.escape_default()))
-                    );
+                    let found = self.peek().map_or('?', char::from);
+                    return Err(self.error(Syntax::NoValue { key: key.to_owned(), found }));
                 };
                 // A based integer: radix # digits #.
                 if self.peek() == Some(b'#')
@@ -461,7 +572,11 @@ impl Parser<'_> {
         }
         let digits = String::from_utf8_lossy(&self.bytes[start..self.pos]).into_owned();
         if self.peek() != Some(b'#') {
-            return Err(self.error(format!("{key}: the based integer {word}#{digits} has no '#'")));
+            return Err(self.error(Syntax::OpenBasedInteger {
+                key: key.to_owned(),
+                radix: word.to_owned(),
+                digits,
+            }));
         }
         self.pos += 1;
         let parsed = if (2..=16).contains(&radix) {
@@ -470,8 +585,11 @@ impl Parser<'_> {
             None
         };
         let Some(mut integer) = parsed else {
-            return Err(self
-                .error(format!("{key}: {word}#{digits}# is not a based integer (radix 2 to 16)")));
+            return Err(self.error(Syntax::BadBasedInteger {
+                key: key.to_owned(),
+                radix: word.to_owned(),
+                digits,
+            }));
         };
         if word.starts_with('-') {
             integer = -integer;
@@ -494,7 +612,7 @@ impl Parser<'_> {
             return Ok(None);
         }
         let Some(unit) = self.delimited(b'>') else {
-            return Err(self.error(format!("{key}: the unit '<...' is never closed by '>'")));
+            return Err(self.error(Syntax::OpenUnit(key.to_owned())));
         };
         Ok(Some(unit.trim().to_owned()))
     }
@@ -632,16 +750,16 @@ mod tests {
         for (text, line, needle) in cases {
             let e = parse(text.as_bytes()).unwrap_err();
             assert_eq!(e.line, *line, "{text:?}: {e}");
-            assert!(e.message.contains(needle), "{text:?}: {e}");
+            assert!(e.to_string().contains(needle), "{text:?}: {e}");
         }
     }
 
     #[test]
     fn deep_nesting_and_garbage_fail_without_panicking() {
         let deep = format!("A = {}1{}\nEND\n", "(".repeat(1000), ")".repeat(1000));
-        assert!(parse(deep.as_bytes()).unwrap_err().message.contains("deeper"));
+        assert!(matches!(parse(deep.as_bytes()).unwrap_err().syntax, Syntax::ListsTooDeep(_)));
         let blocks = "OBJECT = X\n".repeat(1000);
-        assert!(parse(blocks.as_bytes()).unwrap_err().message.contains("deeper"));
+        assert_eq!(parse(blocks.as_bytes()).unwrap_err().syntax, Syntax::BlocksTooDeep);
         let text = b"PDS_VERSION_ID = PDS3\nOBJECT = IMAGE\n LINES = (1, \"a\", 16#F#, 'x') <M>\nEND_OBJECT\nEND\n";
         for len in 0..text.len() {
             let _ = parse(&text[..len]);
