@@ -477,3 +477,110 @@ fn the_closed_loops_hop_failures_are_what_the_model_predicts_for_the_hops_flown(
     let dots: usize = done.closed_loops.iter().map(|l| l.reliability.len()).sum();
     assert_eq!(svg.matches("<circle").count(), dots, "one dot per bin");
 }
+
+/// Flights of each agreement hop.
+const AGREEMENT_FLIGHTS: u64 = 20_000;
+
+/// Flies `hop` [`AGREEMENT_FLIGHTS`] times from its take-off (or, with `drift`, from a point
+/// drawn around it with those variances, m^2, on the surface) and counts the failures the
+/// replay's judge finds.
+fn failures_flown(
+    mission: &Mission,
+    world: &saltus_montecarlo::World<'_>,
+    hop: &saltus_lift::Hop3d,
+    drift: Option<[f64; 2]>,
+    seed: u64,
+) -> u64 {
+    use rand::{Rng as _, SeedableRng as _};
+    let noise = saltus_montecarlo::Config::default().noise;
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+    let mut failed = 0;
+    for _ in 0..AGREEMENT_FLIGHTS {
+        let from = match drift {
+            Some([vx, vy]) => {
+                // Box-Muller: rand_distr is not a dependency of this crate.
+                let (u, w): (f64, f64) = (rng.random(), rng.random());
+                let r = (-2.0 * (1.0 - u).ln()).sqrt();
+                let (dx, dy) =
+                    (r * (std::f64::consts::TAU * w).cos(), r * (std::f64::consts::TAU * w).sin());
+                let (x, y) = (hop.takeoff.x + dx * vx.sqrt(), hop.takeoff.y + dy * vy.sqrt());
+                Point3::new(x, y, mission.terrain.height_at(x, y).unwrap())
+            }
+            None => hop.takeoff,
+        };
+        let t = hop.flight_time_s;
+        let ok = saltus_montecarlo::fly(world, from, hop.takeoff_velocity, t, &noise, &mut rng)
+            .is_some_and(|c| saltus_montecarlo::judge(world, &c, t).unwrap().is_none());
+        failed += u64::from(!ok);
+    }
+    failed
+}
+
+/// The calibration issue's pooled test over the hops the planners choose on Mars: the hops of
+/// the safest and the min_success plans (once where they agree), the end game's short hops to
+/// g (the safest single hop from 1.2 to 2.5 m off g, steep, forward and back), and the plans'
+/// later hops flown from drifted take-offs, each flown 20 000 times. Pooled, the failures observed are within a factor 1.2 of the sum
+/// of 1 - p, both ways, and within 3 Poisson standard deviations of it.
+#[test]
+fn the_hops_the_planners_choose_fail_as_often_as_the_model_predicts_pooled() {
+    use saltus_chta::risk::Objective;
+    let mission = Mission::prepare(mars(str::to_owned)).unwrap();
+    let (scenario, terrain) = (&mission.scenario, &mission.terrain);
+    let model = saltus_mission::success_model(scenario, terrain, &mission.slice).model;
+    let cast = mission.replay_cast().unwrap();
+    let world = mission.replay_world(&cast);
+    let mut hops: Vec<(String, saltus_lift::Hop3d, Option<[f64; 2]>)> = Vec::new();
+    for objective in [Objective::Safest, Objective::MinSuccess(0.95)] {
+        let mut s = scenario.clone();
+        s.objective = objective;
+        let m = Mission::prepare(s).unwrap();
+        let lifted = m.lift(&m.plan(false).unwrap());
+        // The two plans may be the same hops: each is flown once.
+        if hops.iter().any(|(_, h, _)| *h == lifted[0]) {
+            continue;
+        }
+        for (i, h) in lifted.iter().enumerate() {
+            hops.push((format!("{objective:?} hop {}", i + 1), *h, None));
+            if i > 0 {
+                hops.push((format!("{objective:?} hop {}, drifted", i + 1), *h, Some([1.0, 1.0])));
+            }
+        }
+    }
+    let replanner = Replanner::new(scenario, terrain, scenario.rules.clone(), &[Planner::Safest]);
+    let g = Point3::from(scenario.goal);
+    for (dx, dy) in [(0.0, -1.2), (0.0, -2.5), (1.5, -1.0), (0.0, 2.0), (-1.8, 0.6)] {
+        let (x, y) = (g.x + dx, g.y + dy);
+        let at = Point3::new(x, y, terrain.height_at(x, y).unwrap());
+        let hop = replanner.replan(Planner::Safest, at, 4).unwrap().unwrap();
+        hops.push((format!("end game from ({dx:+}, {dy:+}) m"), hop, None));
+    }
+    let (mut predicted, mut observed, mut lines) = (0.0, 0, Vec::new());
+    for (k, (what, hop, drift)) in hops.iter().enumerate() {
+        let (v, t) = (hop.takeoff_velocity, hop.flight_time_s);
+        let p = match drift {
+            Some(d) => model.predict_drifted(hop.takeoff, v, t, *d),
+            None => model.predict(hop.takeoff, v, t),
+        }
+        .unwrap()
+        .success;
+        let failed = failures_flown(&mission, &world, hop, *drift, 7_000 + k as u64);
+        let expected = AGREEMENT_FLIGHTS as f64 * (1.0 - p);
+        let length = (hop.landing - hop.takeoff).xy().norm();
+        lines.push(format!(
+            "{what:38} {length:5.1} m  predicted {:7.1} failures  observed {failed:6}  ratio {:5.2}",
+            expected,
+            failed as f64 / expected.max(1e-9)
+        ));
+        predicted += expected;
+        observed += failed;
+    }
+    let ratio = observed as f64 / predicted;
+    let z = (observed as f64 - predicted) / predicted.sqrt();
+    let table = lines.join("\n");
+    println!(
+        "{table}\npooled: predicted {predicted:.1}, observed {observed}, ratio {ratio:.3}, z {z:+.2}"
+    );
+    assert!(hops.iter().any(|(_, h, _)| (h.landing - h.takeoff).xy().norm() < 2.0), "{table}");
+    assert!((1.0 / 1.2..=1.2).contains(&ratio), "pooled ratio {ratio:.3}:\n{table}");
+    assert!(z.abs() <= 3.0, "pooled z {z:+.2}:\n{table}");
+}
