@@ -118,18 +118,6 @@ enum Failure {
     OpenLoop(saltus_montecarlo::ReplayError),
 }
 
-/// `err` and its sources, each after `: `.
-fn chain(err: &dyn std::error::Error) -> String {
-    let mut text = err.to_string();
-    let mut source = err.source();
-    while let Some(s) = source {
-        text.push_str(": ");
-        text.push_str(&s.to_string());
-        source = s.source();
-    }
-    text
-}
-
 /// Plans mission `m` of `batch` (and replays it open loop `montecarlo` times when feasible):
 /// its line. A mission that fails is a line with status `error` and the reason, never an error
 /// of the batch.
@@ -209,7 +197,7 @@ fn line_of_route(batch: &Batch, m: &MissionSpec, s: &Scenario) -> Line {
         }
         Err(e) => {
             line.status = Status::Error;
-            line.reason = Some(chain(&e));
+            line.reason = Some(saltus_mission::error_chain(&e));
         }
     }
     line
@@ -261,7 +249,7 @@ fn line_of_plan(batch: &Batch, m: &MissionSpec, s: Scenario, montecarlo: Option<
         }
         Err(e) => {
             line.status = Status::Error;
-            line.reason = Some(chain(&e));
+            line.reason = Some(saltus_mission::error_chain(&e));
         }
     }
     line.montecarlo = summary;
@@ -294,8 +282,6 @@ fn replay(
 
 #[cfg(test)]
 mod tests {
-    use super::*;
-
     #[derive(Debug, thiserror::Error)]
     #[error("outer")]
     struct Outer(#[source] std::io::Error);
@@ -303,6 +289,6 @@ mod tests {
     #[test]
     fn a_reason_names_every_cause_as_the_cli_prints_errors() {
         let e = Outer(std::io::Error::other("inner"));
-        assert_eq!(chain(&e), "outer: inner");
+        assert_eq!(saltus_mission::error_chain(&e), "outer: inner");
     }
 }

@@ -50,6 +50,27 @@ pub struct RasterFile {
     pub z_offset: f64,
 }
 
+impl RasterFile {
+    /// The PNG heightmap scale of `[raster]`, validated.
+    ///
+    /// # Errors
+    /// [`FormatError::Invalid`] naming `raster.cell_size`, `raster.z_scale` or
+    /// `raster.z_offset`.
+    pub fn scale(&self) -> Result<PngScale, FormatError> {
+        let cell_size_m = positive("raster.cell_size", self.cell_size, false)?;
+        if !(self.z_scale.is_finite() && self.z_scale != 0.0) {
+            return Err(FormatError::invalid(
+                "raster.z_scale",
+                format!("must be a finite, non-zero number of m per unit, got {}", self.z_scale),
+            ));
+        }
+        if !self.z_offset.is_finite() {
+            return Err(FormatError::invalid("raster.z_offset", "must be finite"));
+        }
+        Ok(PngScale { cell_size_m, z_scale_m: self.z_scale, z_offset_m: self.z_offset })
+    }
+}
+
 /// `points_per_segment`: "auto" or k.
 #[derive(Clone, Debug, PartialEq, Deserialize)]
 #[serde(untagged)]
@@ -492,18 +513,7 @@ impl ScenarioFile {
 
     /// `[raster]`: the scale of a PNG heightmap, if given.
     fn png_scale(&self) -> Result<Option<PngScale>, FormatError> {
-        let Some(r) = self.raster else { return Ok(None) };
-        let cell_size_m = positive("raster.cell_size", r.cell_size, false)?;
-        if !(r.z_scale.is_finite() && r.z_scale != 0.0) {
-            return Err(FormatError::invalid(
-                "raster.z_scale",
-                format!("must be a finite, non-zero number of m per unit, got {}", r.z_scale),
-            ));
-        }
-        if !r.z_offset.is_finite() {
-            return Err(FormatError::invalid("raster.z_offset", "must be finite"));
-        }
-        Ok(Some(PngScale { cell_size_m, z_scale_m: r.z_scale, z_offset_m: r.z_offset }))
+        self.raster.as_ref().map(RasterFile::scale).transpose()
     }
 
     /// `[rules]` and `[materials.*]`, validated together.
@@ -532,24 +542,32 @@ impl ScenarioFile {
     /// `objective` and `min_success`: the fewest hops (to a success probability, if given) or
     /// the safest plan.
     fn objective(&self) -> Result<Objective, FormatError> {
-        match (self.objective.as_deref(), self.min_success) {
-            (_, Some(p)) if !(p > 0.0 && p < 1.0) => Err(FormatError::invalid(
-                "min_success",
-                format!("{p} is not a probability in (0, 1)"),
-            )),
-            (None | Some("fewest_hops"), Some(p)) => Ok(Objective::MinSuccess(p)),
-            (None | Some("fewest_hops"), None) => Ok(Objective::FewestHops),
-            (Some("safest"), None) => Ok(Objective::Safest),
-            (Some("safest"), Some(_)) => Err(FormatError::invalid(
-                "objective",
-                "\"safest\" with min_success: expected one of the two (min_success asks for the \
-                 fewest hops that reach it)",
-            )),
-            (Some(other), _) => Err(FormatError::invalid(
-                "objective",
-                format!("unknown objective {other:?}; expected \"fewest_hops\" or \"safest\""),
-            )),
+        objective(self.objective.as_deref(), self.min_success)
+    }
+}
+
+/// The objective of a scenario's `objective` (`"fewest_hops"`, `"safest"` or none) and
+/// `min_success`, as the scenario file gives them.
+///
+/// # Errors
+/// [`FormatError::Invalid`] naming `objective` or `min_success`.
+pub fn objective(name: Option<&str>, min_success: Option<f64>) -> Result<Objective, FormatError> {
+    match (name, min_success) {
+        (_, Some(p)) if !(p > 0.0 && p < 1.0) => {
+            Err(FormatError::invalid("min_success", format!("{p} is not a probability in (0, 1)")))
         }
+        (None | Some("fewest_hops"), Some(p)) => Ok(Objective::MinSuccess(p)),
+        (None | Some("fewest_hops"), None) => Ok(Objective::FewestHops),
+        (Some("safest"), None) => Ok(Objective::Safest),
+        (Some("safest"), Some(_)) => Err(FormatError::invalid(
+            "objective",
+            "\"safest\" with min_success: expected one of the two (min_success asks for the \
+             fewest hops that reach it)",
+        )),
+        (Some(other), _) => Err(FormatError::invalid(
+            "objective",
+            format!("unknown objective {other:?}; expected \"fewest_hops\" or \"safest\""),
+        )),
     }
 }
 
@@ -609,9 +627,35 @@ impl MonteCarloFile {
 /// # Errors
 /// [`FormatError`]; an unreadable file is [`FormatError::Read`] on its path.
 pub fn read(path: &Path) -> Result<Scenario, FormatError> {
-    let text = std::fs::read_to_string(path)
-        .map_err(|error| FormatError::Read { field: path.display().to_string(), error })?;
-    parse(&text, path.parent().unwrap_or(Path::new(".")))
+    parse(&read_text(path)?, folder(path))
+}
+
+/// The text of the scenario file at `path`; an unreadable file is [`FormatError::Read`] on its
+/// path.
+fn read_text(path: &Path) -> Result<String, FormatError> {
+    std::fs::read_to_string(path)
+        .map_err(|error| FormatError::Read { field: path.display().to_string(), error })
+}
+
+/// The folder relative paths in the scenario file at `path` are resolved against.
+fn folder(path: &Path) -> &Path {
+    path.parent().unwrap_or(Path::new("."))
+}
+
+/// Reads the scenario file at `path` with some of its top-level keys replaced by `overrides`
+/// (the whole value of each key: a table replaces the table), then parses it as [`read`] does.
+///
+/// # Errors
+/// As [`read`]; a key that is not a scenario key, or a value of the wrong type, is a
+/// [`FormatError::Invalid`] naming it.
+pub fn read_with(path: &Path, overrides: toml::Table) -> Result<Scenario, FormatError> {
+    let mut table: toml::Table = toml::from_str(&read_text(path)?)
+        .map_err(|e| FormatError::invalid("", e.to_string().trim_end().to_owned()))?;
+    table.extend(overrides);
+    let file: ScenarioFile = toml::Value::Table(table)
+        .try_into()
+        .map_err(|e: toml::de::Error| FormatError::invalid("", e.message().to_owned()))?;
+    file.validate(folder(path))
 }
 
 #[cfg(test)]
@@ -620,6 +664,31 @@ mod tests {
     use saltus_testkit::{FRICTION_RULES as FRICTION, SCENARIO_HEAD as HEAD};
 
     use super::*;
+
+    #[test]
+    fn read_with_replaces_whole_keys_and_names_what_it_cannot_use() {
+        let dir = std::env::temp_dir().join(format!("saltus-read-with-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("m.toml");
+        std::fs::write(&path, format!("{HEAD}{FRICTION}")).unwrap();
+        let mut overrides = toml::Table::new();
+        overrides.insert("name".to_owned(), toml::Value::String("m2".to_owned()));
+        let goal = [toml::Value::Integer(18), toml::Value::Float(0.0), toml::Value::Float(0.0)];
+        overrides.insert("goal".to_owned(), toml::Value::Array(goal.to_vec()));
+        let s = read_with(&path, overrides).unwrap();
+        assert_eq!((s.name.as_str(), s.goal), ("m2", [18.0, 0.0, 0.0]));
+        // Relative paths as `read` resolves them: against the scenario's folder.
+        assert_eq!(s.terrain, dir.join("ground.obj"));
+        assert_eq!(read_with(&path, toml::Table::new()).unwrap(), read(&path).unwrap());
+        let mut unknown = toml::Table::new();
+        unknown.insert("colour".to_owned(), toml::Value::String("red".to_owned()));
+        let e = read_with(&path, unknown).unwrap_err().to_string();
+        assert!(e.contains("unknown field `colour`"), "{e}");
+        let mut bad = toml::Table::new();
+        bad.insert("gravity".to_owned(), toml::Value::Float(-1.0));
+        assert!(read_with(&path, bad).unwrap_err().to_string().starts_with("gravity: "));
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
 
     #[test]
     fn the_default_epoch_in_ns_is_the_default_epoch() {

@@ -164,6 +164,18 @@ impl Mission {
         Ok(Self { scenario, terrain, geographic, slice, chain })
     }
 
+    /// The mission of `scenario` on `terrain` in projected metres, given in memory rather than
+    /// read from the scenario's terrain file (a height field from Python's numpy, say): sliced
+    /// from start to goal with the limits filled in, as [`Mission::prepare`] does once it has
+    /// read a projected DEM.
+    ///
+    /// # Errors
+    /// [`MissionError::Slice`] or [`MissionError::Rules`].
+    pub fn on_terrain(scenario: Scenario, terrain: Terrain) -> Result<Self, MissionError> {
+        let (slice, chain) = slice_and_chain(&scenario, &terrain)?;
+        Ok(Self { scenario, terrain, geographic: None, slice, chain })
+    }
+
     /// The plan for the scenario's objective (with the frontier when asked), its hops scored by
     /// the success model, checked in 2-D and 3-D.
     ///
@@ -745,4 +757,18 @@ pub fn plan_file(
         Some(plan.points_per_segment),
     ));
     file
+}
+
+/// `err` and its sources, each after `: `, on one line: what the CLI prints after `saltus:
+/// error:` (anyhow's `{:#}`), a batch's line gives as its reason and Python's errors carry.
+#[must_use]
+pub fn error_chain(err: &dyn std::error::Error) -> String {
+    let mut text = err.to_string();
+    let mut source = err.source();
+    while let Some(s) = source {
+        text.push_str(": ");
+        text.push_str(&s.to_string());
+        source = s.source();
+    }
+    text
 }

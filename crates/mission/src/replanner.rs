@@ -19,7 +19,7 @@ use saltus_slice::Slice;
 use saltus_slice::rules::Rules;
 use saltus_terrain::Terrain;
 
-use crate::{MissionError, plan_checked, plans_checked, slice_and_chain};
+use crate::{error_chain, plan_checked, plans_checked, slice_and_chain};
 
 /// The planner a closed loop replans with.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -341,7 +341,7 @@ impl<'a> Replanner<'a> {
         });
         let (cut, chain, plans) = match planned {
             Ok(done) => done,
-            Err(e) if e.is_internal() => return Err(ReplanError::Internal(message(&e))),
+            Err(e) if e.is_internal() => return Err(ReplanError::Internal(error_chain(&e))),
             Err(_) => return Ok(None),
         };
         let Some(plan) = plans.first().filter(|p| p.is_feasible()) else { return Ok(None) };
@@ -491,9 +491,9 @@ impl<'a> Replanner<'a> {
             }
             Err(e) => {
                 let replanned = Err(if e.is_internal() {
-                    ReplanError::Internal(message(&e))
+                    ReplanError::Internal(error_chain(&e))
                 } else {
-                    ReplanError::Failed(message(&e))
+                    ReplanError::Failed(error_chain(&e))
                 });
                 let made = Made {
                     replanned,
@@ -537,15 +537,4 @@ fn internal_made(why: &str) -> Made {
         scores: Scores::default(),
         rest: Vec::new(),
     }
-}
-
-/// An error with its chain of sources, on one line.
-fn message(e: &MissionError) -> String {
-    let mut text = e.to_string();
-    let mut source = std::error::Error::source(e);
-    while let Some(s) = source {
-        text = format!("{text}: {s}");
-        source = s.source();
-    }
-    text
 }

@@ -2,8 +2,10 @@
 //!
 //! From the label, parsed as XML by `roxmltree`: the first `File_Area_Observational`, its
 //! `File/file_name` (the data file, beside the label) and its first `Array_2D_Image` (or
-//! `Array_2D_Map`): `offset` (bytes), `axes` = 2, `axis_index_order` = `Last Index Fastest`,
-//! two `Axis_Array`s (`axis_name` `Line` and `Sample`, `elements`, `sequence_number`),
+//! `Array_2D_Map`, or an `Array_3D_Image` of one band, as GDAL's PDS4 driver writes by
+//! default): `offset` (bytes), `axes` = 2 (3), `axis_index_order` = `Last Index Fastest`,
+//! two `Axis_Array`s (`axis_name` `Line` and `Sample`, `elements`, `sequence_number`; and
+//! `Band` of 1 element in a 3-D array, anywhere in the order: one band lays out as 2-D),
 //! `Element_Array` (`data_type`: `IEEE754LSBSingle`, `IEEE754MSBSingle`, `IEEE754LSBDouble`,
 //! `IEEE754MSBDouble`, `SignedByte`, `UnsignedByte`, `SignedLSB2`/`MSB2`/`LSB4`/`MSB4`,
 //! `UnsignedLSB2`/`MSB2`/`LSB4`/`MSB4`; `scaling_factor` (1) and `value_offset` (0): height =
@@ -554,25 +556,26 @@ fn image_array<'a, 'i>(
     label: &Label,
     area: Node<'a, 'i>,
 ) -> Result<(Node<'a, 'i>, u64), TerrainError> {
-    let array = ["Array_2D_Image", "Array_2D_Map"]
+    let array = ["Array_2D_Image", "Array_2D_Map", "Array_3D_Image"]
         .into_iter()
         .find_map(|n| label.child(area, n))
         .ok_or_else(|| {
-        let other = area
-            .children()
-            .find(|c| c.is_element() && c.tag_name().name().starts_with("Array"))
-            .map(|c| format!(" (it has {}, which is not read)", c.tag_name().name()))
-            .unwrap_or_default();
-        label.err(format!(
-            "{} has no Array_2D_Image{other}; expected a single-band 2-D image",
-            element_path(area)
-        ))
-    })?;
+            let other = area
+                .children()
+                .find(|c| c.is_element() && c.tag_name().name().starts_with("Array"))
+                .map(|c| format!(" (it has {}, which is not read)", c.tag_name().name()))
+                .unwrap_or_default();
+            label.err(format!(
+                "{} has no Array_2D_Image{other}; expected a single-band 2-D image",
+                element_path(area)
+            ))
+        })?;
     let offset = label.count(label.need(array, "offset")?, 0)? as u64;
     let axes = label.need(array, "axes")?;
-    if label.count(axes, 0)? != 2 {
+    let want = if array.tag_name().name() == "Array_3D_Image" { 3 } else { 2 };
+    if label.count(axes, 0)? != want {
         return Err(label.err(format!(
-            "{} is {}; expected 2",
+            "{} is {}; expected {want}",
             element_path(axes),
             label.text(axes)
         )));
@@ -582,41 +585,58 @@ fn image_array<'a, 'i>(
     Ok((array, offset))
 }
 
-/// The (lines, samples) of the array's two `Axis_Array`s: `Line` first, `Sample` fastest.
+/// The (lines, samples) of the array's `Axis_Array`s: `Line` first, `Sample` fastest (in a
+/// 3-D array, and a `Band` of 1 element anywhere in the order: the same layout).
 fn axis_sizes(label: &Label, array: Node) -> Result<(usize, usize), TerrainError> {
-    let mut line = None;
-    let mut sample = None;
+    let three_d = array.tag_name().name() == "Array_3D_Image";
+    let (mut line, mut sample, mut band) = (None, None, None);
     for axis in array.children().filter(|c| c.is_element() && c.tag_name().name() == "Axis_Array") {
         let name_node = label.need(axis, "axis_name")?;
         let elements = label.count(label.need(axis, "elements")?, 1)?;
         let seq_node = label.need(axis, "sequence_number")?;
         let seq = label.count(seq_node, 1)?;
-        let (slot, want) = match label.text(name_node).to_ascii_lowercase().as_str() {
-            "line" => (&mut line, 1),
-            "sample" => (&mut sample, 2),
+        let slot = match label.text(name_node).to_ascii_lowercase().as_str() {
+            "line" => &mut line,
+            "sample" => &mut sample,
+            "band" if three_d && elements == 1 => &mut band,
+            "band" if three_d => {
+                return Err(label.err(format!(
+                    "{} has {elements} bands; expected a single-band image",
+                    element_path(array)
+                )));
+            }
             other => {
                 return Err(label.err(format!(
-                    "{} is \"{other}\"; expected Line or Sample",
-                    element_path(name_node)
+                    "{} is \"{other}\"; expected Line or Sample{}",
+                    element_path(name_node),
+                    if three_d { " (or a Band of 1 element)" } else { "" }
                 )));
             }
         };
+        *slot = Some((elements, seq, seq_node, label.text(name_node)));
+    }
+    let (Some(line), Some(sample), true) = (line, sample, band.is_some() == three_d) else {
+        return Err(label.err(format!(
+            "{} needs an Axis_Array named Line and one named Sample{}",
+            element_path(array),
+            if three_d { ", and one named Band (of 1 element)" } else { "" }
+        )));
+    };
+    // Where Line and Sample stand around the band: one band lays out as a 2-D image.
+    let band_seq = band.map_or(0, |(_, seq, _, _)| seq);
+    let wants = [
+        (line, if band_seq == 1 { 2 } else { 1 }),
+        (sample, if band_seq == 3 { 2 } else { 3 - usize::from(!three_d) }),
+    ];
+    for ((_, seq, seq_node, name), want) in wants {
         if seq != want {
             return Err(label.err(format!(
-                "{} of axis {} is {seq}; expected {want} (lines first, samples fastest)",
+                "{} of axis {name} is {seq}; expected {want} (lines first, samples fastest)",
                 element_path(seq_node),
-                label.text(name_node)
             )));
         }
-        *slot = Some(elements);
     }
-    match (line, sample) {
-        (Some(l), Some(s)) => Ok((l, s)),
-        _ => Err(label.err(format!(
-            "{} needs an Axis_Array named Line and one named Sample",
-            element_path(array)
-        ))),
-    }
+    Ok((line.0, sample.0))
 }
 
 #[cfg(test)]
@@ -875,11 +895,98 @@ mod tests {
         check("<html/>".to_owned(), &["root element is html"]);
         check(
             label("b.img", 0, 2, 2, F32_TYPE, "", &good_cart)
-                .replace("Array_2D_Image", "Array_3D_Image"),
+                .replace("Array_2D_Image", "Array_3D_Spectrum"),
             &[
-                "File_Area_Observational has no Array_2D_Image (it has Array_3D_Image, which is not read)",
+                "File_Area_Observational has no Array_2D_Image (it has Array_3D_Spectrum, which is not read)",
             ],
         );
+        check(
+            label("b.img", 0, 2, 2, F32_TYPE, "", &good_cart)
+                .replace("Array_2D_Image", "Array_3D_Image"),
+            &["Array_3D_Image/axes is 2; expected 3"],
+        );
+        let three_d = in_3d(&label("b.img", 0, 2, 2, F32_TYPE, "", &good_cart), 1);
+        check(
+            three_d.replace("<elements>1</elements>", "<elements>2</elements>"),
+            &["Array_3D_Image has 2 bands; expected a single-band image"],
+        );
+        check(
+            three_d.replace("<axis_name>Band</axis_name>", "<axis_name>Time</axis_name>"),
+            &["axis_name is \"time\"; expected Line or Sample (or a Band of 1 element)"],
+        );
+    }
+
+    /// `label`, an `Array_2D_Image`, as the `Array_3D_Image` of one band with the band's axis
+    /// at `band_seq` (1 first, 3 fastest), as GDAL's PDS4 driver writes it (band first).
+    fn in_3d(label: &str, band_seq: usize) -> String {
+        let (line, sample) = match band_seq {
+            1 => (2, 3),
+            2 => (1, 3),
+            _ => (1, 2),
+        };
+        // The first sequence number after the axis's name becomes `seq`.
+        let renumber = |text: &str, axis: &str, from: usize, seq: usize| {
+            let (before, after) = text.split_once(axis).unwrap();
+            let old = format!("<sequence_number>{from}</sequence_number>");
+            let new = format!("<sequence_number>{seq}</sequence_number>");
+            format!("{before}{axis}{}", after.replacen(&old, &new, 1))
+        };
+        let band = format!(
+            "<Axis_Array><axis_name>Band</axis_name><elements>1</elements>\
+             <sequence_number>{band_seq}</sequence_number></Axis_Array>\n<Axis_Array>\
+             <axis_name>Line</axis_name>"
+        );
+        let text = label
+            .replace("Array_2D_Image>", "Array_3D_Image>")
+            .replace("<axes>2</axes>", "<axes>3</axes>")
+            .replace("<Axis_Array><axis_name>Line</axis_name>", &band);
+        let text = renumber(&text, "<axis_name>Line</axis_name>", 1, line);
+        renumber(&text, "<axis_name>Sample</axis_name>", 2, sample)
+    }
+
+    #[test]
+    fn a_single_band_array_3d_image_reads_as_its_2d_image() {
+        let d = dir();
+        let z: [f32; 6] = [1.0, 2.0, -9999.0, 4.0, 5.0, 6.5];
+        save(&d, "dem.img", &z.iter().flat_map(|v| v.to_le_bytes()).collect::<Vec<u8>>());
+        let holes =
+            "<Special_Constants><missing_constant>-9999</missing_constant></Special_Constants>\n";
+        let two_d = label(
+            "dem.img",
+            0,
+            2,
+            3,
+            F32_TYPE,
+            holes,
+            &cart("Equirectangular", RES_1M, "0.0", "0.0"),
+        );
+        let want = read_pds4(&save(&d, "dem.xml", two_d.as_bytes())).unwrap();
+        for band_seq in 1..=3 {
+            let xml = in_3d(&two_d, band_seq);
+            assert!(xml.contains("<axes>3</axes>") && xml.contains("<axis_name>Band"), "{xml}");
+            let path = save(&d, &format!("dem-{band_seq}.xml"), xml.as_bytes());
+            let got = read_pds4(&path).unwrap();
+            let samples = |g: &Grid| {
+                let heights = (0..g.rows).flat_map(|r| (0..g.cols).map(move |c| (c, r)));
+                (
+                    g.cols,
+                    g.rows,
+                    g.position(0, 0),
+                    g.dx_m,
+                    g.dy_m,
+                    heights.map(|(c, r)| g.height(c, r)).collect::<Vec<_>>(),
+                )
+            };
+            assert_eq!(samples(&got), samples(&want), "band axis at {band_seq}");
+        }
+        // The samples' axis out of its place: refused, naming the axis.
+        let swapped = in_3d(&two_d, 1).replace(
+            "<sequence_number>3</sequence_number>",
+            "<sequence_number>4</sequence_number>",
+        );
+        let path = save(&d, "swapped.xml", swapped.as_bytes());
+        let m = format_error(&path, read_pds4(&path));
+        assert!(m.contains("of axis Sample is 4; expected 3"), "{m}");
     }
 
     /// The cartography class of a product in longitude and latitude: `Geographic` with
