@@ -78,8 +78,8 @@ pub struct Replanner<'a> {
     below: Vec<AtomicU64>,
     made: Mutex<HashMap<Place, Vec<Made>>>,
     repair: Option<Repair>,
-    /// Hops aimed again, by take-off and target.
-    aimed: Mutex<HashMap<Aim, Aimed>>,
+    /// Legs planned to rejoin a course, by take-off, target and most hops.
+    legs: Mutex<HashMap<LegKey, Leg>>,
 }
 
 /// When a risk-aware closed loop keeps its plan rather than replanning. Within `within_m`
@@ -107,11 +107,11 @@ struct Planned {
 
 /// A leg planned to rejoin a course, each hop with its probability; `None` where no leg within
 /// its hops reaches the target.
-type Aimed = Result<Option<Vec<Planned>>, ReplanError>;
+type Leg = Result<Option<Vec<Planned>>, ReplanError>;
 
 /// The take-off and the target of a leg planned to rejoin a course (the bits of their points),
 /// and its most hops.
-type Aim = ([u64; 3], [u64; 3], usize);
+type LegKey = ([u64; 3], [u64; 3], usize);
 
 /// Most hops of the course a leg from farther than [`Repair::within_m`] rejoins it after.
 pub const REJOIN_HOPS: usize = 2;
@@ -192,7 +192,7 @@ impl<'a> Replanner<'a> {
             below: planners.iter().map(|_| AtomicU64::new(0)).collect(),
             made: Mutex::new(HashMap::new()),
             repair: None,
-            aimed: Mutex::new(HashMap::new()),
+            legs: Mutex::new(HashMap::new()),
         }
     }
 
@@ -237,13 +237,7 @@ impl<'a> Replanner<'a> {
             Ok(None) => {}
             Err(e) => return Next { hop: Err(e), success_probability: None, repaired: false },
         }
-        let made = self.made(planner, at, hops_left).map(|(i, made)| {
-            if made.below_min_success {
-                self.below[i].fetch_add(1, Ordering::Relaxed);
-            }
-            made
-        });
-        match made {
+        match self.counted(planner, at, hops_left) {
             Ok(made) => {
                 course.rest = made.rest.into();
                 let flies = matches!(made.replanned, Ok(Some(_)));
@@ -282,9 +276,9 @@ impl<'a> Replanner<'a> {
         };
         for &k in tries.iter().filter(|&&k| k <= course.rest.len()) {
             let Some(leg) = self.rejoined(planner, at, course, repair, k)? else { continue };
-            course.rest.drain(..k);
             let mut leg = leg.into_iter();
-            let Some(first) = leg.next() else { return Ok(None) };
+            let Some(first) = leg.next() else { continue };
+            course.rest.drain(..k);
             for (i, h) in leg.enumerate() {
                 course.rest.insert(i, h);
             }
@@ -317,23 +311,13 @@ impl<'a> Replanner<'a> {
     /// The safest leg of at most `max_hops` hops from `at` to `target` on their slice,
     /// checked, each hop with its probability; `None` where there is none or the slice cannot
     /// be cut there.
-    fn leg(&self, at: Point3<f64>, target: Point3<f64>, max_hops: usize) -> Aimed {
-        let bits = |p: Point3<f64>| <[f64; 3]>::from(p).map(f64::to_bits);
+    fn leg(&self, at: Point3<f64>, target: Point3<f64>, max_hops: usize) -> Leg {
         let key = (bits(at), bits(target), max_hops);
-        if let Some(known) = self.aimed.lock().ok().and_then(|m| m.get(&key).cloned()) {
-            return known;
-        }
-        let leg = self.plan_leg(at, target, max_hops);
-        if let Ok(mut m) = self.aimed.lock() {
-            m.insert(key, leg.clone());
-        }
-        leg
+        kept(&self.legs, key, || self.plan_leg(at, target, max_hops), Clone::clone)
     }
 
-    fn plan_leg(&self, at: Point3<f64>, target: Point3<f64>, max_hops: usize) -> Aimed {
-        let mut s = self.scenario.clone();
-        (s.start, s.goal) = (at.into(), target.into());
-        s.rules.clone_from(&self.rules);
+    fn plan_leg(&self, at: Point3<f64>, target: Point3<f64>, max_hops: usize) -> Leg {
+        let s = self.scenario_from(at, target.into());
         let planned = slice_and_chain(&s, self.terrain).and_then(|(cut, chain)| {
             let safest = [Objective::Safest];
             let plans = plans_checked(&s, self.terrain, &cut, &chain, max_hops as u64, &safest)?;
@@ -361,11 +345,22 @@ impl<'a> Replanner<'a> {
     /// # Errors
     /// As above, and [`ReplanError::Internal`] for a planner this replanner was not made for.
     pub fn replan(&self, planner: Planner, at: Point3<f64>, hops_left: usize) -> Replanned {
+        self.counted(planner, at, hops_left)?.replanned
+    }
+
+    /// `planner`'s replan from `at`, counted in [`Replanner::below_min_success`] when it
+    /// missed the threshold.
+    fn counted(
+        &self,
+        planner: Planner,
+        at: Point3<f64>,
+        hops_left: usize,
+    ) -> Result<Made, ReplanError> {
         let (i, made) = self.made(planner, at, hops_left)?;
         if made.below_min_success {
             self.below[i].fetch_add(1, Ordering::Relaxed);
         }
-        made.replanned
+        Ok(made)
     }
 
     /// What the success model predicts for the plan [`Replanner::replan`] makes for `planner`
@@ -402,24 +397,26 @@ impl<'a> Replanner<'a> {
         let i = self.planners.iter().position(|&p| p == planner).ok_or_else(|| {
             ReplanError::Internal(format!("no replanner was made for {}", planner.name()))
         })?;
-        let key = (<[f64; 3]>::from(at).map(f64::to_bits), hops_left);
-        let known = self.made.lock().ok().and_then(|m| m.get(&key).map(|all| all[i].clone()));
-        if let Some(made) = known {
-            return Ok((i, made));
-        }
-        let all = self.make(at, hops_left);
-        let made = all[i].clone();
-        if let Ok(mut m) = self.made.lock() {
-            m.insert(key, all);
-        }
+        let made = kept(
+            &self.made,
+            (bits(at), hops_left),
+            || self.make(at, hops_left),
+            |all| all[i].clone(),
+        );
         Ok((i, made))
+    }
+
+    /// The scenario from `at` to `goal` with this replanner's rules.
+    fn scenario_from(&self, at: Point3<f64>, goal: [f64; 3]) -> Scenario {
+        let mut s = self.scenario.clone();
+        (s.start, s.goal) = (at.into(), goal);
+        s.rules.clone_from(&self.rules);
+        s
     }
 
     /// Every planner's replan from `at`.
     fn make(&self, at: Point3<f64>, hops_left: usize) -> Vec<Made> {
-        let mut s = self.scenario.clone();
-        s.start = at.into();
-        s.rules.clone_from(&self.rules);
+        let s = self.scenario_from(at, self.scenario.goal);
         let mut objectives: Vec<Objective> =
             self.planners.iter().filter_map(|p| p.objective()).collect();
         let fallback = objectives.iter().any(|o| matches!(o, Objective::MinSuccess(_)));
@@ -505,6 +502,31 @@ impl<'a> Replanner<'a> {
             }
         }
     }
+}
+
+/// The bits of a point: a key that tells every point apart.
+fn bits(p: Point3<f64>) -> [u64; 3] {
+    <[f64; 3]>::from(p).map(f64::to_bits)
+}
+
+/// `pick` of the value kept in `map` for `key`, made by `make` (and kept) the first time: a
+/// replan or a leg is a function of its key alone. Two threads may make the same one; the
+/// first kept stays.
+fn kept<K: std::hash::Hash + Eq, V, R>(
+    map: &Mutex<HashMap<K, V>>,
+    key: K,
+    make: impl FnOnce() -> V,
+    pick: impl Fn(&V) -> R,
+) -> R {
+    if let Some(known) = map.lock().ok().and_then(|m| m.get(&key).map(&pick)) {
+        return known;
+    }
+    let made = make();
+    let picked = pick(&made);
+    if let Ok(mut m) = map.lock() {
+        m.entry(key).or_insert(made);
+    }
+    picked
 }
 
 /// The scored hops of a feasible `plan` after its first, lifted; none where a hop is not

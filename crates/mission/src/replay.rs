@@ -153,18 +153,11 @@ type ScoredHops = Vec<(f64, bool)>;
 /// Each hop of each run, in run order, with the model's probability that it succeeds and
 /// whether it did; `None` when a hop is not scored. A run's hops all succeeded but its last,
 /// when the run ended at a failed hop.
-fn scored_hops(
-    runs: &[saltus_montecarlo::ClosedRun],
-    courses: &[Course],
-) -> Option<Vec<(f64, bool)>> {
-    use saltus_montecarlo::Failure;
+fn scored_hops(runs: &[saltus_montecarlo::ClosedRun], courses: &[Course]) -> Option<ScoredHops> {
     let mut out = Vec::new();
     for (run, course) in runs.iter().zip(courses) {
         let flown = course.flown();
-        let failed_last = matches!(
-            run.failure,
-            Some(Failure::LandingCone | Failure::LandingSpeed | Failure::MidArc | Failure::Lost)
-        );
+        let failed_last = run.failure.is_some_and(saltus_montecarlo::Failure::of_the_hop);
         for (i, p) in flown.iter().enumerate() {
             out.push(((*p)?, !(failed_last && i + 1 == flown.len())));
         }

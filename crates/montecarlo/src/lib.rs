@@ -110,6 +110,15 @@ pub enum Failure {
     TooManyHops,
 }
 
+impl Failure {
+    /// Whether the hop itself failed (its landing, a contact mid-arc, lost), not the loop
+    /// around it (no replan, a failed replan, too many hops).
+    #[must_use]
+    pub fn of_the_hop(self) -> bool {
+        matches!(self, Self::LandingCone | Self::LandingSpeed | Self::MidArc | Self::Lost)
+    }
+}
+
 impl std::fmt::Display for Failure {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.write_str(match self {
