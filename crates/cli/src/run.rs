@@ -101,7 +101,7 @@ pub fn run(args: &RunArgs) -> anyhow::Result<ExitCode> {
             .map(|l| saltus_record::ClosedLoopReplay {
                 planner: l.planner.name(),
                 closed: &l.closed,
-                predicted_success: l.predicted_success,
+                predicted_success: Some(l.prediction.success),
             })
             .collect(),
     };

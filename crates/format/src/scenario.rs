@@ -257,6 +257,8 @@ pub struct MonteCarloFile {
     /// Risk-aware closed loops: a take-off this close to the planned one keeps the plan, its
     /// next hop aimed again; 0 replans after every hop, m.
     pub repair_within_m: Option<f64>,
+    /// Runs of each closed loop flown through the success model alone, for its prediction.
+    pub prediction_runs: Option<usize>,
 }
 
 /// A valid scenario.
@@ -618,7 +620,8 @@ impl MonteCarloFile {
             finite_at_least(self.repair_within_m, 0.0, false),
             "a finite distance >= 0 m",
         )?;
-        check("drift_samples", self.drift_samples.is_none_or(|n| n >= 1), "at least 1")
+        check("drift_samples", self.drift_samples.is_none_or(|n| n >= 1), "at least 1")?;
+        check("prediction_runs", self.prediction_runs.is_none_or(|n| n >= 2), "at least 2 runs")
     }
 }
 

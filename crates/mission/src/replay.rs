@@ -21,9 +21,10 @@ use nalgebra::Point3;
 use saltus_chta::Plan;
 use saltus_chta::risk::Objective;
 use saltus_format::scenario::Scenario;
+use saltus_montecarlo::success::SuccessModel;
 use saltus_montecarlo::{
-    ClosedLoop, Config, Drift, FailedReplan, Failures, Noise, OpenLoop, ReplayError, Stats, World,
-    closed_loop_with, open_loop, wilson95,
+    ClosedLoop, Config, Drift, FailedReplan, Failures, LoopPrediction, Noise, OpenLoop,
+    ReplayError, Stats, World, closed_loop_with, open_loop, predict_closed_loop, wilson95,
 };
 use saltus_slice::rules::{RuleError, Rules};
 use serde::Serialize;
@@ -210,8 +211,10 @@ pub struct PlannerLoop {
     pub planner: Planner,
     /// What its runs came to.
     pub closed: ClosedLoop,
+    /// The model's prediction of the loop ([`predict_closed_loop`]).
+    pub prediction: LoopPrediction,
     /// The predicted mission success of its first plan, from the start.
-    pub predicted_success: Option<f64>,
+    pub first_plan_predicted_success: Option<f64>,
     /// `MinSuccess` only: its replans where no plan reached the threshold and the safest flew.
     pub replans_below_min_success: u64,
     /// Its hops' predicted failures against those observed (`None` where the replans are not
@@ -311,7 +314,9 @@ impl Loops<'_> {
             let replanner = if planner.objective().is_some() { &risk } else { &paper };
             let stage = format!("closed loop, {}", planner.name());
             let (result, scored, repairs) = self.fly(&stage, "closed loop", replanner, planner)?;
-            let predicted_success = match planner.objective() {
+            let replans_below_min_success = replanner.below_min_success(planner);
+            let prediction = self.predict(&stage, replanner, planner)?;
+            let first_plan_predicted_success = match planner.objective() {
                 // The risk-aware loops fly this plan first; the replanner made it already.
                 Some(_) => replanner
                     .scores(planner, self.ends.0, self.config.max_hops)
@@ -327,14 +332,39 @@ impl Loops<'_> {
             closed.push(PlannerLoop {
                 planner,
                 closed: result,
-                predicted_success,
-                replans_below_min_success: replanner.below_min_success(planner),
+                prediction,
+                first_plan_predicted_success,
+                replans_below_min_success,
                 per_hop: scored.as_deref().map(PerHop::of),
                 reliability: scored.as_deref().map(ReliabilityBin::of).unwrap_or_default(),
                 repairs: (within_m > 0.0 && planner.objective().is_some()).then_some(repairs),
             });
         }
         Ok(closed)
+    }
+
+    /// The model's closed loop of `planner` with `replanner`, told as `stage`'s prediction:
+    /// `montecarlo.prediction_runs` runs, as many as the replay's by default.
+    fn predict(
+        &self,
+        stage: &str,
+        replanner: &Replanner<'_>,
+        planner: Planner,
+    ) -> Result<LoopPrediction, MissionError> {
+        let m = self.m;
+        let model = SuccessModel {
+            terrain: &m.terrain,
+            rule: &m.scenario.rules.forward,
+            gravity: m.scenario.gravity,
+            accel_psd: self.config.noise.accel_psd,
+        };
+        let runs = m.scenario.montecarlo.prediction_runs.unwrap_or(self.config.runs);
+        self.progress.stage(&format!("{stage}, prediction"));
+        let next = |at: Point3<f64>, left: usize, course: &mut Course| {
+            replanner.next(planner, at, left, course).hop
+        };
+        predict_closed_loop(self.world, &model, self.ends, &next, self.config, runs)
+            .map_err(|e| MissionError::Internal(format!("{stage}, its prediction: {e}")))
     }
 
     /// The margins' closed loop, replanning the fewest hops by `rules`.
@@ -404,8 +434,12 @@ pub struct ClosedLoopEntry<'a> {
     pub success_rate: f64,
     /// Its 95 % Wilson interval.
     pub wilson95: [f64; 2],
+    /// The model's prediction of this closed loop's success.
+    pub predicted_success: f64,
+    /// The prediction: its standard error, the model's runs and their mean hops.
+    pub prediction: LoopPrediction,
     /// The predicted mission success of the planner's first plan (from the start).
-    pub predicted_success: Option<f64>,
+    pub first_plan_predicted_success: Option<f64>,
     /// Hops flown by the runs that reached the goal.
     pub hops: Option<Stats>,
     /// Distance to the goal where each run ended, m.
@@ -493,10 +527,19 @@ impl Replay {
                 100.0 * e.success_rate,
                 100.0 * e.wilson95[0],
                 100.0 * e.wilson95[1],
-                e.predicted_success
-                    .map_or_else(|| "-".to_owned(), |p| format!("{:.1} %", 100.0 * p)),
+                format!("{:.1} %", 100.0 * e.predicted_success),
                 e.hops.map_or_else(|| "-".to_owned(), |h| format!("{}", h.median)),
                 if failures.is_empty() { "-".to_owned() } else { failures.join(", ") }
+            );
+            let p = e.prediction;
+            let _ = writeln!(
+                text,
+                "    predicted by the model's closed loop over {} runs (standard error {:.1} points, {:.1} hops a run); the first plan alone {}",
+                p.runs,
+                100.0 * p.standard_error,
+                p.mean_hops,
+                e.first_plan_predicted_success
+                    .map_or_else(|| "-".to_owned(), |f| format!("{:.1} %", 100.0 * f)),
             );
             if let Some(h) = e.per_hop {
                 let repaired = e.repairs.map_or_else(String::new, |n| format!(" ({n} repaired)"));
@@ -579,7 +622,9 @@ impl PlannerLoop {
             runs,
             success_rate: c.success_rate,
             wilson95: wilson95(runs_u.saturating_sub(failed), runs_u),
-            predicted_success: self.predicted_success,
+            predicted_success: self.prediction.success,
+            prediction: self.prediction,
+            first_plan_predicted_success: self.first_plan_predicted_success,
             hops: c.hops,
             final_error_m: c.final_error_m,
             failures: &c.failures,

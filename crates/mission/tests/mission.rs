@@ -158,7 +158,7 @@ fn repairing_plans_keeps_the_closed_loops_success_of_replanning_every_hop() {
     let request = Request { seed: Some(5), runs: Some(200) };
     let run = |within_m: f64| {
         let m = Mission::prepare(mars(|t| {
-            format!("{t}\n[montecarlo]\nrepair_within_m = {within_m}\n")
+            format!("{t}\n[montecarlo]\nrepair_within_m = {within_m}\nprediction_runs = 2\n")
         }))
         .unwrap();
         let plan = m.plan(false).unwrap();
@@ -412,8 +412,11 @@ fn the_main_jobs_replay_runs_in_the_library_and_gives_montecarlo_json() {
         [
             "open loop",
             "closed loop, fewest_hops",
+            "closed loop, fewest_hops, prediction",
             "closed loop, safest",
-            "closed loop, min_success"
+            "closed loop, safest, prediction",
+            "closed loop, min_success",
+            "closed loop, min_success, prediction"
         ]
     );
     assert_eq!(told.runs.load(std::sync::atomic::Ordering::Relaxed), 4 * 12);
@@ -442,13 +445,39 @@ fn the_main_jobs_replay_runs_in_the_library_and_gives_montecarlo_json() {
     assert!(matches!(e, MissionError::Margin { default: false, .. }) && !e.is_internal(), "{e}");
 }
 
+/// The calibration issue's goal for whole missions: each closed loop's `predicted_success`,
+/// the model's own closed loop over 1 000 runs, is what 1 000 runs of the replay observe on
+/// Mars, within max(1.5 points, 2.5 binomial standard errors at the prediction). The first
+/// plan's product, blind to the end game's extra hops, promises more than that to the
+/// risk-aware loops.
+#[test]
+fn each_closed_loops_prediction_is_what_it_observes_on_mars() {
+    use saltus_mission::replay::{Request, replay};
+    let mission = Mission::prepare(mars(str::to_owned)).unwrap();
+    let plan = mission.plan(false).unwrap();
+    let done = replay(&mission, &plan, &Request { seed: Some(1), runs: Some(1000) }, &()).unwrap();
+    for l in &done.closed_loops {
+        let name = l.planner.name();
+        let (p, observed) = (l.prediction.success, l.closed.success_rate);
+        let tolerance = (2.5 * (p * (1.0 - p) / 1000.0).sqrt()).max(0.015);
+        eprintln!("{name}: observed {observed}, predicted {:?}", l.prediction);
+        assert!((observed - p).abs() <= tolerance, "{name}: {observed} against {:?}", l.prediction);
+        assert!(l.prediction.runs == 1000 && l.prediction.standard_error < 0.005, "{name}");
+        if l.planner.objective().is_some() {
+            let first = l.first_plan_predicted_success.unwrap();
+            assert!(first - observed > tolerance, "{name}: the first plan's {first}");
+        }
+    }
+}
+
 /// The calibration issue's first proof: every hop a closed loop flies, with the
 /// model's probability that it succeeds (from where its replan started); the failed hops
 /// observed against the sum of 1 - p, a Poisson z within 3. 400 runs of the Mars mission.
 #[test]
 fn the_closed_loops_hop_failures_are_what_the_model_predicts_for_the_hops_flown() {
     use saltus_mission::replay::{Request, replay};
-    let mission = Mission::prepare(mars(str::to_owned)).unwrap();
+    let mission =
+        Mission::prepare(mars(|t| format!("{t}\n[montecarlo]\nprediction_runs = 2\n"))).unwrap();
     let plan = mission.plan(false).unwrap();
     let done = replay(&mission, &plan, &Request { seed: Some(11), runs: Some(400) }, &()).unwrap();
     for l in &done.closed_loops {

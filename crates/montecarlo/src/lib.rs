@@ -12,6 +12,8 @@
 //!   it (open loop).
 //! - **Closed loop.** After each noisy landing and drift, a caller-supplied planner replans from
 //!   where the robot is; the run succeeds when it lands within the goal tolerance.
+//! - **The closed loop's prediction** ([`predict_closed_loop`]): the same loop flown through
+//!   the success model alone, which predicts what the closed loop observes.
 //! - **Failures by kind**: landing outside the landing cone, landing faster than the bound,
 //!   meeting the terrain mid-arc (before half the planned flight time), flying off the terrain
 //!   near the path, and (closed loop) no path from where the robot is, a replan that failed
@@ -24,7 +26,10 @@
 //! order: the result is the same whatever the number of threads.
 
 mod normal;
+mod prediction;
 pub mod success;
+
+pub use prediction::{LoopPrediction, predict_closed_loop};
 
 use nalgebra::{Point3, Vector3};
 use rand::{Rng, SeedableRng};

@@ -101,11 +101,13 @@ pub struct Prediction {
     pub along_m: f64,
     /// Standard deviation of the landing point across the motion, m.
     pub across_m: f64,
+    /// Covariance of the landing point along and across the motion, m^2.
+    pub along_across_m2: f64,
 }
 
 impl Prediction {
     fn failed() -> Self {
-        Self { success: 0.0, mid_arc: 0.0, along_m: 0.0, across_m: 0.0 }
+        Self { success: 0.0, mid_arc: 0.0, along_m: 0.0, across_m: 0.0, along_across_m2: 0.0 }
     }
 }
 
@@ -276,7 +278,13 @@ impl SuccessModel<'_> {
             LandingSpread { c, v, d, across, n, l00, l10, l11, gain, columns: cholesky3(&cond) };
         let landing = self.landing_probability(&spread)?;
         let success = ((1.0 - mid_arc) * landing).clamp(0.0, 1.0);
-        Ok(Prediction { success, mid_arc, along_m: l00, across_m: f[1][1].sqrt() })
+        Ok(Prediction {
+            success,
+            mid_arc,
+            along_m: l00,
+            across_m: f[1][1].sqrt(),
+            along_across_m2: f[1][0],
+        })
     }
 
     /// Height of the arc above the ground `t` seconds into the flight, m.
@@ -373,7 +381,7 @@ impl SuccessModel<'_> {
         let passes = limits.landing.margin_rad(v.z.atan2(horizontal)) >= 0.0
             && v.x.hypot(v.y).hypot(v.z) <= limits.max_landing_speed;
         let success = if passes { 1.0 - mid_arc } else { 0.0 };
-        Ok(Prediction { success, mid_arc, along_m: 0.0, across_m: 0.0 })
+        Ok(Prediction { success, mid_arc, ..Prediction::failed() })
     }
 
     /// The chance that the landing's angle and speed pass the rule, over the landing point's

@@ -107,8 +107,8 @@ pub struct ClosedLoopReplay<'a> {
     pub planner: &'a str,
     /// The replay.
     pub closed: &'a ClosedLoop,
-    /// The predicted mission success of the planner's first plan (from the start), when the
-    /// planner predicts one: plotted against the observed running success rate.
+    /// The model's prediction of the closed loop's success, when there is one: plotted
+    /// against the observed running success rate.
     pub predicted_success: Option<f64>,
 }
 
