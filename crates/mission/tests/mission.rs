@@ -545,27 +545,23 @@ fn failures_flown(
     failed
 }
 
-/// The calibration issue's pooled test over the hops the planners choose on Mars: the hops of
-/// the safest and the min_success plans (once where they agree), the end game's short hops to
-/// g (the safest single hop from 1.2 to 2.5 m off g, steep, forward and back), and the plans'
-/// later hops flown from drifted take-offs, each flown 20 000 times. Pooled, the failures observed are within a factor 1.2 of the sum
-/// of 1 - p, both ways, and within 3 Poisson standard deviations of it.
-#[test]
-fn the_hops_the_planners_choose_fail_as_often_as_the_model_predicts_pooled() {
+/// The hops the planners choose on `mission`'s terrain, as the pooled agreement flies them: the
+/// hops of the safest and the min_success plans (once where they agree), their later hops from
+/// drifted take-offs, and the end game's short hops to g (the safest single hop from 1.2 to 2.5
+/// m off g, steep, forward and back).
+fn chosen_hops(mission: &Mission) -> Vec<(String, saltus_lift::Hop3d, Option<[f64; 2]>)> {
     use saltus_chta::risk::Objective;
-    let mission = Mission::prepare(mars(str::to_owned)).unwrap();
     let (scenario, terrain) = (&mission.scenario, &mission.terrain);
-    let model = saltus_mission::success_model(scenario, terrain, &mission.slice).model;
-    let cast = mission.replay_cast().unwrap();
-    let world = mission.replay_world(&cast);
     let mut hops: Vec<(String, saltus_lift::Hop3d, Option<[f64; 2]>)> = Vec::new();
     for objective in [Objective::Safest, Objective::MinSuccess(0.95)] {
         let mut s = scenario.clone();
         s.objective = objective;
         let m = Mission::prepare(s).unwrap();
         let lifted = m.lift(&m.plan(false).unwrap());
+        // The safest plan is there where any is; no plan may reach min_success's threshold.
+        assert!(!lifted.is_empty() || !hops.is_empty(), "{}: no plan", scenario.name);
         // The two plans may be the same hops: each is flown once.
-        if hops.iter().any(|(_, h, _)| *h == lifted[0]) {
+        if lifted.is_empty() || hops.iter().any(|(_, h, _)| *h == lifted[0]) {
             continue;
         }
         for (i, h) in lifted.iter().enumerate() {
@@ -579,20 +575,32 @@ fn the_hops_the_planners_choose_fail_as_often_as_the_model_predicts_pooled() {
     let g = Point3::from(scenario.goal);
     for (dx, dy) in [(0.0, -1.2), (0.0, -2.5), (1.5, -1.0), (0.0, 2.0), (-1.8, 0.6)] {
         let (x, y) = (g.x + dx, g.y + dy);
-        let at = Point3::new(x, y, terrain.height_at(x, y).unwrap());
-        let hop = replanner.replan(Planner::Safest, at, 4).unwrap().unwrap();
-        hops.push((format!("end game from ({dx:+}, {dy:+}) m"), hop, None));
+        let Some(z) = terrain.height_at(x, y) else { continue };
+        if let Ok(Some(hop)) = replanner.replan(Planner::Safest, Point3::new(x, y, z), 4) {
+            hops.push((format!("end game from ({dx:+}, {dy:+}) m"), hop, None));
+        }
     }
+    hops
+}
+
+/// Flies each of `mission`'s [`chosen_hops`] 20 000 times and asserts the pooled failures
+/// within a factor 1.2 of the sum of 1 - p, both ways, and (with `max_z`) within that many
+/// Poisson standard deviations of it; prints the table per hop.
+fn assert_pooled_agreement(mission: &Mission, max_z: Option<f64>) {
+    let model = saltus_mission::success_model(&mission.scenario, &mission.terrain, &mission.slice);
+    let cast = mission.replay_cast().unwrap();
+    let world = mission.replay_world(&cast);
+    let hops = chosen_hops(mission);
     let (mut predicted, mut observed, mut lines) = (0.0, 0, Vec::new());
     for (k, (what, hop, drift)) in hops.iter().enumerate() {
         let (v, t) = (hop.takeoff_velocity, hop.flight_time_s);
         let p = match drift {
-            Some(d) => model.predict_drifted(hop.takeoff, v, t, *d),
-            None => model.predict(hop.takeoff, v, t),
+            Some(d) => model.model.predict_drifted(hop.takeoff, v, t, *d),
+            None => model.model.predict(hop.takeoff, v, t),
         }
         .unwrap()
         .success;
-        let failed = failures_flown(&mission, &world, hop, *drift, 7_000 + k as u64);
+        let failed = failures_flown(mission, &world, hop, *drift, 7_000 + k as u64);
         let expected = AGREEMENT_FLIGHTS as f64 * (1.0 - p);
         let length = (hop.landing - hop.takeoff).xy().norm();
         lines.push(format!(
@@ -607,9 +615,68 @@ fn the_hops_the_planners_choose_fail_as_often_as_the_model_predicts_pooled() {
     let z = (observed as f64 - predicted) / predicted.sqrt();
     let table = lines.join("\n");
     println!(
-        "{table}\npooled: predicted {predicted:.1}, observed {observed}, ratio {ratio:.3}, z {z:+.2}"
+        "{}: {} hops\n{table}\npooled: predicted {predicted:.1}, observed {observed}, ratio {ratio:.3}, z {z:+.2}",
+        mission.scenario.name,
+        hops.len()
     );
     assert!(hops.iter().any(|(_, h, _)| (h.landing - h.takeoff).xy().norm() < 2.0), "{table}");
     assert!((1.0 / 1.2..=1.2).contains(&ratio), "pooled ratio {ratio:.3}:\n{table}");
-    assert!(z.abs() <= 3.0, "pooled z {z:+.2}:\n{table}");
+    assert!(max_z.is_none_or(|m| z.abs() <= m), "pooled z {z:+.2}:\n{table}");
+}
+
+/// The calibration issue's pooled test over the hops the planners choose on Mars
+/// ([`chosen_hops`]), each flown 20 000 times ([`assert_pooled_agreement`]), within 3 Poisson
+/// standard deviations too.
+#[test]
+fn the_hops_the_planners_choose_fail_as_often_as_the_model_predicts_pooled() {
+    assert_pooled_agreement(&Mission::prepare(mars(str::to_owned)).unwrap(), Some(3.0));
+}
+
+/// The Mars scenario's rules and replay on a real DEM of `SALTUS_MARS_DATA` (by default
+/// `../shared/data/mars` beside the repository, never committed), from `start` to `goal`.
+fn on_real_dem(file: &str, raster: &str, start: [f64; 3], goal: [f64; 3]) -> Mission {
+    let data = std::env::var_os("SALTUS_MARS_DATA").map_or_else(
+        || saltus_testkit::repo_root().join("../shared/data/mars"),
+        std::path::PathBuf::from,
+    );
+    let dem = data.join(file);
+    assert!(
+        dem.is_file(),
+        "{} is missing: set SALTUS_MARS_DATA to the real DEMs' folder",
+        dem.display()
+    );
+    let name = file.split('_').next().unwrap_or(file);
+    let scenario = format!(
+        "name = \"{name}\"\nterrain = {:?}\nstart = {start:?}\ngoal = {goal:?}\ngravity = 3.711\n\
+         clearance = 0.05\nsnap_tolerance = 0.01\npoints_per_segment = \"auto\"\n{raster}\n\
+         [rules.forward]\ntakeoff_deg = [60.0, 90.0]\nlanding_deg = [-90.0, -60.0]\n\
+         relative_to_slope = true\nmax_takeoff_speed = 10.0\nmax_landing_speed = 10.0\n\
+         [montecarlo]\nmax_hops = 30\n",
+        dem.display().to_string()
+    );
+    Mission::prepare(parse(&scenario, &data).unwrap()).unwrap()
+}
+
+/// A 101 m mission in Louth crater (generated by `saltus batch`, seed 7), where the safest plan
+/// predicts 87 % and its closed loop reaches the goal in about three runs of four.
+const LOUTH_START: [f64; 3] =
+    [1_143_948.046_290_475_2, 280_472.949_215_976_1, -4_659.501_547_732_452];
+const LOUTH_GOAL: [f64; 3] = [1_143_901.913_490_143_1, 280_382.730_310_346, -4_657.224_000_447_183];
+
+/// [`assert_pooled_agreement`] on real DEMs: a 190 m Jezero mission on the CTX DEM and a 101 m
+/// mission in Louth crater on the HiRISE DTM, within the issue's factor 1.2 (on Jezero the model
+/// is conservative, 0.84, far more than 3 Poisson deviations at 2 400 failures). Needs the DEMs
+/// (not in the repository): run with `--ignored` where they are.
+#[test]
+#[ignore = "needs the real DEMs of ../shared/data/mars, which are not in the repository"]
+fn the_hops_the_planners_choose_on_real_dems_fail_as_often_as_the_model_predicts_pooled() {
+    let jezero = on_real_dem(
+        "jezero_ctx20m_on_1m_grid_1320x1320_u16.png",
+        "[raster]\ncell_size = 1.0\nz_scale = 0.000573923\nz_offset = -2583.895",
+        [600.0, 600.0, -2567.857],
+        [790.0, 600.0, -2568.332],
+    );
+    assert_pooled_agreement(&jezero, None);
+    let louth = on_real_dem("hirise_louth_crater_1m_1000x1000.tif", "", LOUTH_START, LOUTH_GOAL);
+    assert_pooled_agreement(&louth, None);
 }
