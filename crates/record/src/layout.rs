@@ -47,7 +47,9 @@ pub(crate) fn foxglove(scene: &Scene) -> Value {
                 "publish": { "type": "point" },
             },
             "Plot!landing-errors": {
-                "title": "open-loop landing error per hop, m",
+                // The panel's title, under the key the app keeps every panel's title in (a
+                // Plot's own `title` is the form of old, which the SDK's PlotConfig lacks).
+                "foxglovePanelTitle": "open-loop landing error per hop, m",
                 "paths": errors,
                 "showLegend": true,
                 "legendDisplay": "floating",

@@ -379,6 +379,11 @@ fn the_foxglove_layout_shows_the_mission_frame_the_errors_and_the_hops() {
     let mid_x = 0.5 * (f.slice.goal[0] - f.slice.start[0]);
     assert!((target[0].as_f64().unwrap() - mid_x).abs() < 1e-6, "{target}");
     assert_eq!(panels["RawMessages!hops"]["topicPath"], "/saltus/hop");
+    // The plot's title under the key the app keeps every panel's title in, not the Plot
+    // panel's `title` of old.
+    let plot = &panels["Plot!landing-errors"];
+    assert_eq!(plot["foxglovePanelTitle"], "open-loop landing error per hop, m");
+    assert!(plot.get("title").is_none(), "{plot}");
     // Every plotted path is a field of the MonteCarloHop schema, on a topic of the file.
     let topics: Vec<&str> = TOPICS.iter().map(|(t, _)| *t).collect();
     let schema = saltus_record::schemas()
