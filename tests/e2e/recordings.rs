@@ -54,7 +54,8 @@ fn run_records_by_default() {
     assert!(rrd.blueprint_activated);
     assert_eq!(rrd.blueprint_eyes.len(), 1, "the 3-D view's eye is set");
     // Predicted against observed success: each loop's last running rate is montecarlo.json's,
-    // and its prediction the first plan's.
+    // and its prediction the model's closed loop's; its reliability bins, drawn when it has
+    // any.
     let mc = std::fs::read_to_string(dir.file("o").join("montecarlo.json")).unwrap();
     let mc: serde_json::Value = serde_json::from_str(&mc).unwrap();
     for entry in mc["closed_loops"].as_array().unwrap() {
@@ -72,7 +73,16 @@ fn run_records_by_default() {
         assert_eq!(series("wilson95_high", "run")[2].1, wilson[1].as_f64().unwrap(), "{planner}");
         let predicted = entry["predicted_success"].as_f64().unwrap();
         assert!(series("predicted", "run").iter().all(|&(_, p)| p == predicted), "{planner}");
+        let bins = entry["reliability"].as_array().map_or(0, Vec::len);
+        let drawn = rrd.static_rows.get(&format!("/stats/reliability/{planner}")).copied();
+        assert_eq!(drawn, (bins > 0).then_some(1), "{planner}");
     }
+    let bins: usize = mc["closed_loops"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|e| e["reliability"].as_array().map_or(0, Vec::len))
+        .sum();
     // The terrain: the 76 m mission due north plus a margin of 30 + 0.5 x 76 = 68 m (and a
     // cell), not the 1 km tile; with normals.
     let [x0, x1, y0, y1] = rrd.mesh_extents["/mission/terrain"];
@@ -107,6 +117,7 @@ fn run_records_by_default() {
         assert!((d - l["error_m"].as_f64().unwrap()).abs() < 1e-9, "{l}");
     }
     assert_eq!(mcap.channels["/saltus/hop"].messages, 4);
+    assert_eq!(mcap.channels["/saltus/montecarlo/reliability"].messages, bins as u64);
     // What Foxglove lists of the file: every topic with its schema, encodings and message
     // counts (read and in the summary's statistics), the chunks' compression and indexes.
     insta::assert_snapshot!("mars_run_3_mcap_summary", format!("{mcap:#?}"));

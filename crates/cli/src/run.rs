@@ -102,6 +102,7 @@ pub fn run(args: &RunArgs) -> anyhow::Result<ExitCode> {
                 planner: l.planner.name(),
                 closed: &l.closed,
                 predicted_success: Some(l.prediction.success),
+                reliability: &l.reliability,
             })
             .collect(),
     };

@@ -27,9 +27,11 @@
 
 mod normal;
 mod prediction;
+mod reliability;
 pub mod success;
 
 pub use prediction::{LoopPrediction, predict_closed_loop};
+pub use reliability::{RELIABILITY_EDGES, ReliabilityBin};
 
 use nalgebra::{Point3, Vector3};
 use rand::{Rng, SeedableRng};

@@ -202,3 +202,43 @@ fn a_landing_within_the_goal_tolerance_ends_the_run_before_any_drift() {
     // The replanner is told the hops left of the budget.
     assert!(seen.lock().unwrap().iter().all(|&left| left == 1));
 }
+
+/// The model's closed loop scores a run by the product of its hops' predicted successes where
+/// it lands within the goal tolerance, and by nothing where it cannot go on: one hop onto a
+/// goal it cannot miss gives that hop's probability, exactly, in every run; a second hop
+/// squares it; a replanner with nothing after the first hop gives 0.
+#[test]
+fn the_model_loop_scores_each_run_by_its_hops_predicted_successes() {
+    use saltus_montecarlo::predict_closed_loop;
+    use saltus_montecarlo::success::SuccessModel;
+    let fixture = Flat::new();
+    let world = fixture.world();
+    let h = hop(G);
+    let model =
+        SuccessModel { terrain: &fixture.terrain, rule: &fixture.rule, gravity: G, accel_psd: 0.1 };
+    let p = model.predict(h.takeoff, h.takeoff_velocity, h.flight_time_s).unwrap().success;
+    // The hop lands on the landing cone's edge: about half its landings pass.
+    assert!(p > 0.2 && p < 0.8, "{p}");
+    // Within 15 m of its 19 m hop's landing: the start is not, every landing is.
+    let wide = Config { runs: 20, goal_tolerance_m: 15.0, max_hops: 3, ..Config::default() };
+    // The same hop from wherever the robot is.
+    let again = |at: Point3<f64>, _: usize, (): &mut ()| {
+        Ok(Some(Hop3d { takeoff: at, landing: h.landing + (at - h.takeoff), ..h }))
+    };
+    let once =
+        predict_closed_loop(&world, &model, (h.takeoff, h.landing), &again, &wide, 20).unwrap();
+    assert!((once.success - p).abs() < 1e-12 && once.standard_error < 1e-12, "{once:?}");
+    assert!((once.mean_hops - 1.0).abs() < 1e-12, "{once:?}");
+    // The goal beyond the first landing: every run flies two hops, each scored from its
+    // take-off (the same flat ground, so the same probability).
+    let far = Point3::new(h.landing.x + (h.landing.x - h.takeoff.x), 50.0, 0.0);
+    let near = Config { goal_tolerance_m: 10.0, ..wide };
+    let twice = predict_closed_loop(&world, &model, (h.takeoff, far), &again, &near, 20).unwrap();
+    assert!((twice.mean_hops - 2.0).abs() < 1e-12, "{twice:?}");
+    assert!((twice.success - p * p).abs() < 1e-3, "{twice:?} against {}", p * p);
+    let stuck = |at: Point3<f64>, _: usize, (): &mut ()| {
+        Ok((at == h.takeoff).then_some(Hop3d { takeoff: at, ..h }))
+    };
+    let none = predict_closed_loop(&world, &model, (h.takeoff, far), &stuck, &near, 20).unwrap();
+    assert!(none.success == 0.0 && (none.mean_hops - 1.0).abs() < 1e-12, "{none:?}");
+}

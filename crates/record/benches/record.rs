@@ -39,6 +39,7 @@ fn bench(c: &mut Criterion) {
                 planner: "fewest_hops",
                 closed: &closed,
                 predicted_success: None,
+                reliability: &[],
             }],
         }),
         epoch_unix_ns: saltus_record::DEFAULT_EPOCH_UNIX_NS,

@@ -110,6 +110,9 @@ pub struct ClosedLoopReplay<'a> {
     /// The model's prediction of the closed loop's success, when there is one: plotted
     /// against the observed running success rate.
     pub predicted_success: Option<f64>,
+    /// Its hops binned by predicted success: the reliability diagram (empty where the hops are
+    /// not scored).
+    pub reliability: &'a [saltus_montecarlo::ReliabilityBin],
 }
 
 /// A mission drawn once, ready to be written as either file.

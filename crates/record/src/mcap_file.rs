@@ -21,13 +21,14 @@ use crate::schema::{
 use crate::{RecordError, RecordedMission, with_temporary};
 
 /// The topics of an MCAP recording, with their schema names.
-pub const TOPICS: [(&str, &str); 6] = [
+pub const TOPICS: [(&str, &str); 7] = [
     ("/scene", "foxglove.SceneUpdate"),
     ("/tf", "foxglove.FrameTransform"),
     ("/saltus/plan", "saltus.Plan"),
     ("/saltus/hop", "saltus.Hop"),
     ("/saltus/montecarlo/landing", "saltus.MonteCarloLanding"),
     ("/saltus/montecarlo/hop", "saltus.MonteCarloHop"),
+    ("/saltus/montecarlo/reliability", "saltus.ReliabilityBin"),
 ];
 
 /// The frame of the terrain's own coordinates.
@@ -142,9 +143,25 @@ fn montecarlo_hop_schema() -> Value {
     )
 }
 
+fn reliability_schema() -> Value {
+    object(
+        "saltus.ReliabilityBin",
+        "A closed loop's hops whose predicted success lies in [success_min, success_max)",
+        &[
+            ("planner", string()),
+            ("success_min", number()),
+            ("success_max", number()),
+            ("hops", nonnegative_integer()),
+            ("predicted_success", number()),
+            ("observed_success", number()),
+            ("wilson95", array(number())),
+        ],
+    )
+}
+
 /// The JSON Schema of each topic of [`TOPICS`], in order.
 #[must_use]
-pub fn schemas() -> [Value; 6] {
+pub fn schemas() -> [Value; 7] {
     [
         schema::foxglove::scene_update(),
         schema::foxglove::frame_transform(),
@@ -152,6 +169,7 @@ pub fn schemas() -> [Value; 6] {
         hop_schema(),
         landing_schema(),
         montecarlo_hop_schema(),
+        reliability_schema(),
     ]
 }
 
@@ -296,6 +314,21 @@ fn collect(m: &RecordedMission<'_>, s: &Scene) -> Result<Outbox, RecordError> {
     for (i, sh) in s.hops.iter().enumerate() {
         push_hop_replay(&mut out, s, replay, i, sh)?;
         push_hop_landings(&mut out, s, (replay, r), i, sh)?;
+    }
+    // Each closed loop's reliability diagram, a message per bin, when the replay ends.
+    for l in &r.closed_loops {
+        for b in l.reliability {
+            let bin = json!({
+                "planner": l.planner,
+                "success_min": b.success_min,
+                "success_max": b.success_max,
+                "hops": b.hops,
+                "predicted_success": b.predicted_success,
+                "observed_success": b.observed_success,
+                "wilson95": b.wilson95,
+            });
+            out.push(s.end_time_s(), 6, &bin)?;
+        }
     }
     Ok(out)
 }

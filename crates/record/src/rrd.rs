@@ -4,8 +4,8 @@ use std::path::Path;
 
 use nalgebra::Point3;
 use rerun::{
-    Color, LineStrips3D, Mesh3D, Points3D, RecordingStream, Scalars, TextLog, TextLogLevel,
-    ViewCoordinates,
+    Color, LineStrips2D, LineStrips3D, Mesh3D, Points2D, Points3D, RecordingStream, Scalars,
+    TextLog, TextLogLevel, ViewCoordinates,
 };
 
 use saltus_montecarlo::{ClosedLoop, Failure};
@@ -89,8 +89,8 @@ pub(crate) fn write(
 /// Returns the blueprint and the store path of its 3-D view.
 fn blueprint(scene: &Scene) -> (rerun::blueprint::Blueprint, Option<String>) {
     use rerun::blueprint::{
-        Blueprint, BlueprintPanel, ContainerLike, Horizontal, SelectionPanel, Spatial3DView,
-        TextLogView, TimePanel, TimeSeriesView, Vertical,
+        Blueprint, BlueprintPanel, ContainerLike, Horizontal, SelectionPanel, Spatial2DView,
+        Spatial3DView, TextLogView, TimePanel, TimeSeriesView, Vertical,
     };
     let view3d: ContainerLike = Spatial3DView::new("mission").with_origin("/mission").into();
     let view3d_path = match &view3d {
@@ -106,9 +106,19 @@ fn blueprint(scene: &Scene) -> (rerun::blueprint::Blueprint, Option<String>) {
         "closed loops: success, share of runs reaching g (timeline run: running rate)",
     )
     .with_origin("/stats/success");
+    let reliability = Spatial2DView::new(
+        "hop reliability: failure per hop, log10, predicted (right: more) against observed (up: more)",
+    )
+    .with_origin("/stats/reliability");
     let events = TextLogView::new("events").with_origin("/events");
     let side = if scene.replay.is_some() {
-        Vertical::new([errors.into(), plan.into(), success.into(), events.into()])
+        Vertical::new([
+            errors.into(),
+            plan.into(),
+            success.into(),
+            reliability.into(),
+            events.into(),
+        ])
     } else {
         Vertical::new([plan.into(), events.into()])
     };
@@ -360,6 +370,7 @@ fn log_replay(log: Log<'_>, m: &RecordedMission<'_>) -> rerun::RecordingStreamRe
     log_closed_loop_paths(log, r, replay)?;
     rec.reset_time();
     log_success(log, r)?;
+    log_reliability(log, r)?;
     let Some((name, closed)) = r.closed_loops.first().map(|l| (l.planner, l.closed)) else {
         return Ok(());
     };
@@ -536,13 +547,63 @@ fn log_landing_errors(log: Log<'_>, r: &crate::Replay<'_>) -> rerun::RecordingSt
     Ok(())
 }
 
+/// The most the reliability diagram zooms in on failure, as a power of ten: failure rates
+/// below 10^-4 per hop (none observed, say) are drawn at its edge, as in reliability.svg.
+const RELIABILITY_FLOOR_LOG10: f64 = -4.0;
+
+/// Each closed loop's reliability diagram, static, under `/stats/reliability` (a 2-D view, whose
+/// y axis points down): for each bin of predicted hop success, a point at x = log10 of the
+/// predicted failure per hop and y = -log10 of the observed, labelled with its hops, and the
+/// observed rate's 95 % Wilson interval as a segment; the diagonal is perfect calibration.
+fn log_reliability(log: Log<'_>, r: &crate::Replay<'_>) -> rerun::RecordingStreamResult<()> {
+    let rec = log.rec;
+    let floor = RELIABILITY_FLOOR_LOG10;
+    let log10 = |success: f64| (1.0 - success).max(10f64.powf(floor)).log10() as f32;
+    let floor = floor as f32;
+    if r.closed_loops.iter().all(|l| l.reliability.is_empty()) {
+        return Ok(());
+    }
+    rec.log_static(
+        "stats/reliability/diagonal",
+        &LineStrips2D::new([[[floor, -floor], [0.0, 0.0]]])
+            .with_colors([rgba([150, 150, 150, 255])])
+            .with_radii([0.005]),
+    )?;
+    for (k, l) in r.closed_loops.iter().enumerate() {
+        if l.reliability.is_empty() {
+            continue;
+        }
+        let colour = rgba(CLOSED_LOOP_COLORS[k % CLOSED_LOOP_COLORS.len()]);
+        let bins = l.reliability;
+        let at = |b: &saltus_montecarlo::ReliabilityBin| {
+            [log10(b.predicted_success), -log10(b.observed_success)]
+        };
+        rec.log_static(
+            format!("stats/reliability/{}", l.planner),
+            &Points2D::new(bins.iter().map(at))
+                .with_radii([0.04])
+                .with_colors([colour])
+                .with_labels(bins.iter().map(|b| format!("{}: {} hops", l.planner, b.hops))),
+        )?;
+        let intervals = bins.iter().map(|b| {
+            let x = log10(b.predicted_success);
+            [[x, -log10(b.wilson95[1])], [x, -log10(b.wilson95[0])]]
+        });
+        rec.log_static(
+            format!("stats/reliability/{}/wilson95", l.planner),
+            &LineStrips2D::new(intervals).with_colors([colour]).with_radii([0.01]),
+        )?;
+    }
+    Ok(())
+}
+
 /// The series of one closed loop's success plot, under `/stats/success/<planner>/`: name,
 /// legend, and how it is drawn (width, px; share of the loop's colour's brightness; opacity).
 const SUCCESS_SERIES: [(&str, &str, f32, f32, u8); 4] = [
     ("observed", "observed", 3.0, 1.0, 255),
     ("wilson95_low", "observed, 95 % Wilson low", 1.0, 1.0, 150),
     ("wilson95_high", "observed, 95 % Wilson high", 1.0, 1.0, 150),
-    ("predicted", "predicted (first plan)", 2.0, 0.55, 255),
+    ("predicted", "predicted (the model's closed loop)", 2.0, 0.55, 255),
 ];
 
 /// Each closed loop's predicted success and observed success rate, in the loop's colour:

@@ -94,6 +94,26 @@ fn fixture_with(forward: RuleSet, runs: usize) -> Fixture {
 /// plans without the success model, so the value is given, and must come back as given).
 const PREDICTED: f64 = 0.75;
 
+/// The fixture's reliability diagram: two bins, one without a failure.
+const RELIABILITY: [saltus_montecarlo::ReliabilityBin; 2] = [
+    saltus_montecarlo::ReliabilityBin {
+        success_min: 0.5,
+        success_max: 0.8,
+        hops: 10,
+        predicted_success: 0.7,
+        observed_success: 0.6,
+        wilson95: [0.31, 0.83],
+    },
+    saltus_montecarlo::ReliabilityBin {
+        success_min: 0.99,
+        success_max: 0.995,
+        hops: 40,
+        predicted_success: 0.992,
+        observed_success: 1.0,
+        wilson95: [0.91, 1.0],
+    },
+];
+
 impl Fixture {
     fn mission(&self, replay: bool) -> RecordedMission<'_> {
         RecordedMission {
@@ -110,6 +130,7 @@ impl Fixture {
                     planner: "fewest_hops",
                     closed: &self.closed,
                     predicted_success: Some(PREDICTED),
+                    reliability: &RELIABILITY,
                 }],
             }),
             epoch_unix_ns: saltus_record::DEFAULT_EPOCH_UNIX_NS,
@@ -195,6 +216,14 @@ fn rrd_reads_back_with_every_entity_and_its_footer() {
     // per replan and its end.
     let events = 1 + hops + 1 + f.closed.runs.len() + f.closed.replans as usize;
     expected.insert("/events".to_owned(), events);
+    // The reliability diagram: the diagonal, the loop's bins and their intervals, static.
+    for e in [
+        "/stats/reliability/diagonal",
+        "/stats/reliability/fewest_hops",
+        "/stats/reliability/fewest_hops/wilson95",
+    ] {
+        expected.insert(e.to_owned(), 1);
+    }
     // The SDK adds its own entity for recording properties; everything else is ours.
     let ours: BTreeMap<String, usize> = got
         .rows
@@ -203,9 +232,16 @@ fn rrd_reads_back_with_every_entity_and_its_footer() {
         .map(|(k, v)| (k.clone(), *v))
         .collect();
     assert_eq!(ours, expected);
-    for e in ["/mission/terrain", "/mission/chain", "/mission/plan/arcs"] {
+    for e in [
+        "/mission/terrain",
+        "/mission/chain",
+        "/mission/plan/arcs",
+        "/stats/reliability/fewest_hops",
+    ] {
         assert_eq!(got.static_rows.get(e), Some(&1), "{e} is static");
     }
+    let bins = &got.components["/stats/reliability/fewest_hops"];
+    assert!(bins.contains("Points2D:positions") && bins.contains("Points2D:labels"), "{bins:?}");
     assert!(got.timelines.contains_key(saltus_record::SIM_TIME), "{:?}", got.timelines);
     assert!(got.timelines.contains_key(saltus_record::HOP), "{:?}", got.timelines);
 }
@@ -230,6 +266,7 @@ fn rrd_holds_its_layout_a_bounded_shaded_terrain_and_stats_on_sim_time() {
     assert_eq!(
         views,
         [
+            ("2D", "/stats/reliability"),
             ("3D", "/mission"),
             ("TextLog", "/events"),
             ("TimeSeries", "/stats/landing_error_m"),
@@ -240,8 +277,8 @@ fn rrd_holds_its_layout_a_bounded_shaded_terrain_and_stats_on_sim_time() {
     // No wall-clock timeline of the SDK's.
     assert!(!got.timelines.contains_key("log_time"), "{:?}", got.timelines);
     // Every statistic is on sim_time, and on hop, or on run for the closed loops' success.
-    for (entity, timelines) in got.entity_timelines.iter().filter(|(e, _)| e.starts_with("/stats/"))
-    {
+    let timed = |e: &&String| e.starts_with("/stats/") && !e.starts_with("/stats/reliability");
+    for (entity, timelines) in got.entity_timelines.iter().filter(|(e, _)| timed(e)) {
         let other = if entity.starts_with("/stats/success/") {
             saltus_record::RUN
         } else {
@@ -250,7 +287,7 @@ fn rrd_holds_its_layout_a_bounded_shaded_terrain_and_stats_on_sim_time() {
         assert!(timelines.contains(saltus_record::SIM_TIME), "{entity}: {timelines:?}");
         assert!(timelines.contains(other), "{entity}: {timelines:?}");
     }
-    let stats = got.entity_timelines.keys().filter(|e| e.starts_with("/stats/")).count();
+    let stats = got.entity_timelines.keys().filter(timed).count();
     assert_eq!(stats, 9 + 4);
     // The terrain has normals and reaches no farther than the margin around the s-g line.
     let terrain = &got.components["/mission/terrain"];
@@ -462,6 +499,7 @@ fn mcap_reads_back_indexed_compressed_and_valid_against_its_schemas() {
         ("/saltus/hop", hops),
         ("/saltus/montecarlo/landing", contacts),
         ("/saltus/montecarlo/hop", hops),
+        ("/saltus/montecarlo/reliability", RELIABILITY.len() as u64),
     ]
     .into_iter()
     .collect();
