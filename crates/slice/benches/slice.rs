@@ -22,7 +22,7 @@ fn dem(n: usize) -> Terrain {
 
 fn bench(c: &mut Criterion) {
     let mut group = c.benchmark_group("slice_dem");
-    let tol = SliceTolerances { merge_m: 1e-6, snap_m: 1e3 };
+    let tol = SliceTolerances { merge_m: 1e-6, snap_m: 1e3, ..SliceTolerances::default() };
     for n in [1_000usize, 4_000] {
         let t = dem(n);
         let a = 23f64.to_radians();

@@ -31,11 +31,19 @@ pub struct SliceTolerances {
     pub merge_m: f64,
     /// How far s or g may sit above or below the surface, m.
     pub snap_m: f64,
+    /// A first or last piece of the slice shorter than this (s or g this close to a DEM
+    /// cell's edge) is merged into its neighbour, m: a take-off or landing so near a slope's
+    /// break is judged by the slope it stands on beyond the break, not by a sliver of the cell
+    /// before it, which would force a millimetre hop across the break.
+    pub end_piece_m: f64,
 }
+
+/// [`SliceTolerances::end_piece_m`] by default, m.
+pub const END_PIECE_M: f64 = 0.01;
 
 impl Default for SliceTolerances {
     fn default() -> Self {
-        Self { merge_m: 1e-6, snap_m: 1.0 }
+        Self { merge_m: 1e-6, snap_m: 1.0, end_piece_m: END_PIECE_M }
     }
 }
 
@@ -269,6 +277,7 @@ pub fn slice(
         Terrain::Mesh(m) => envelope::cut(m, start, heading_rad, length_m, tol.merge_m)?,
     };
     let (vertices, materials) = merge(points, materials, tol.merge_m, length_m);
+    let (vertices, materials) = merge_end_pieces(vertices, materials, tol.end_piece_m);
     let mut out = Slice {
         start,
         goal,
@@ -318,6 +327,26 @@ fn check_extent(
         Some(_) if grid.contains(g.0, g.1) => Ok(()),
         Some(t) => Err(outside(MissionEnd::Goal, g, Some(t * length_m))),
     }
+}
+
+/// Drops the vertex after s when the first piece is shorter than `end_m`, and the vertex before
+/// g when the last is, while three vertices or more remain; the merged piece takes the material
+/// of the longer one.
+fn merge_end_pieces(
+    mut vertices: Vec<Point2>,
+    mut materials: Vec<Option<u32>>,
+    end_m: f64,
+) -> (Vec<Point2>, Vec<Option<u32>>) {
+    if vertices.len() > 2 && vertices[1].x - vertices[0].x < end_m {
+        vertices.remove(1);
+        materials.remove(0);
+    }
+    let n = vertices.len();
+    if n > 2 && vertices[n - 1].x - vertices[n - 2].x < end_m {
+        vertices.remove(n - 2);
+        materials.remove(n - 2);
+    }
+    (vertices, materials)
 }
 
 /// Merges vertices closer than `merge_m` in u (keeping the first of a run, and the exact ends

@@ -29,7 +29,7 @@ fn grid(
 }
 
 fn tol() -> SliceTolerances {
-    SliceTolerances { merge_m: 1e-6, snap_m: 10.0 }
+    SliceTolerances { merge_m: 1e-6, snap_m: 10.0, end_piece_m: 0.0 }
 }
 
 /// The chain interpolated at u.
@@ -83,7 +83,7 @@ proptest! {
         prop_assume!((s3[0] - g3[0]).hypot(s3[1] - g3[1]) > 1e-3);
         let zs = g.height_at(s3[0], s3[1]).unwrap();
         let zg = g.height_at(g3[0], g3[1]).unwrap();
-        let s = slice(&t, [s3[0], s3[1], zs], [g3[0], g3[1], zg], &SliceTolerances { merge_m: 1e-9, snap_m: 1e-6 }).unwrap();
+        let s = slice(&t, [s3[0], s3[1], zs], [g3[0], g3[1], zg], &SliceTolerances { merge_m: 1e-9, snap_m: 1e-6, end_piece_m: 0.0 }).unwrap();
         for k in 0..=400 {
             let u = s.length_m * f64::from(k) / 400.0;
             let w = s.world(saltus_geom::Point2::new(u, 0.0));
@@ -403,4 +403,28 @@ fn the_geographic_corridor_grows_the_box_by_the_same_metres_in_degrees() {
     // Reaching a pole, every longitude.
     let p = corridor_geographic([0.0, 89.9999, 0.0], [10.0, 89.9999, 0.0], r);
     assert!(p.lon_min_deg.is_infinite() && p.lon_max_deg.is_infinite() && p.lat_max_deg > 90.0);
+}
+
+/// s 1 mm before a cell's edge and g 2 mm past one, on ground whose slope breaks at every
+/// edge: by default the slivers of those cells are merged into the pieces beyond them, which
+/// then start at s and end at g; with `end_piece_m = 0` the slivers stay.
+#[test]
+fn slivers_at_the_ends_are_merged_into_their_neighbours() {
+    let t =
+        grid(20, 20, (0.0, 19.0), 1.0, |x, _| Some(if (x as i64) % 2 == 0 { 0.0 } else { 0.5 }));
+    let (s, g) = ([2.999, 5.5, 0.25], [12.002, 5.5, 0.25]);
+    let exact = slice(&t, s, g, &tol()).unwrap();
+    let merged = slice(&t, s, g, &SliceTolerances { end_piece_m: 0.01, ..tol() }).unwrap();
+    let pieces = |c: &Slice| c.vertices.windows(2).map(|w| w[1].x - w[0].x).collect::<Vec<_>>();
+    let (e, m) = (pieces(&exact), pieces(&merged));
+    assert!(e[0] < 0.002 && e[e.len() - 1] < 0.003, "{e:?}");
+    assert!(m[0] > 0.5 && m[m.len() - 1] > 0.5, "{m:?}");
+    assert_eq!(m.len(), e.len() - 2);
+    assert_eq!(merged.vertices[0], exact.vertices[0]);
+    assert_eq!(merged.vertices.last(), exact.vertices.last());
+    assert_eq!(
+        merged.vertices[1..merged.vertices.len() - 1],
+        exact.vertices[2..exact.vertices.len() - 2]
+    );
+    assert_eq!(SliceTolerances::default().end_piece_m, saltus_slice::END_PIECE_M);
 }
