@@ -180,7 +180,7 @@ fn line_of_route(batch: &Batch, m: &MissionSpec, s: &Scenario) -> Line {
     };
     match route {
         Ok(r) => {
-            line.line_hop_count = r.report.line_hops;
+            line.line_hop_count = r.report.search.line_hops;
             match &r.outcome {
                 saltus_route::Outcome::Found(legs) => {
                     line.status = Status::Feasible;

@@ -187,10 +187,8 @@ pub struct Merged {
     /// Every line of the shards as it was written, in the natural order of the ids, each with
     /// its newline.
     pub text: String,
-    /// Their tally.
+    /// Their tally (with how many lines in all, [`Tally::missions`]).
     pub tally: Tally,
-    /// How many lines.
-    pub missions: usize,
     /// The manifest checked against: the caller's, or the record's.
     pub manifest: Option<PathBuf>,
     /// What to say before writing.
@@ -290,7 +288,7 @@ pub fn merge(
         text.push('\n');
         tally.add(&f.line);
     }
-    Ok(Merged { text, tally, missions: lines.len(), manifest, warnings })
+    Ok(Merged { text, tally, manifest, warnings })
 }
 
 #[cfg(test)]

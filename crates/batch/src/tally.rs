@@ -78,6 +78,12 @@ impl Tally {
         &self.slowest
     }
 
+    /// How many lines in all.
+    #[must_use]
+    pub fn missions(&self) -> usize {
+        self.statuses.values().sum()
+    }
+
     /// How many lines have `status`.
     #[must_use]
     pub fn count(&self, status: Status) -> usize {
@@ -93,7 +99,7 @@ pub fn summary(t: &Tally) -> String {
     let _ = writeln!(
         out,
         "{} missions: {} feasible, {} infeasible, {} errors",
-        t.statuses.values().sum::<usize>(),
+        t.missions(),
         t.count(Status::Feasible),
         t.count(Status::Infeasible),
         t.count(Status::Error)

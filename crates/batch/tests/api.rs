@@ -147,7 +147,7 @@ fn the_merge_of_the_shards_is_the_unsharded_batch() {
     // Given in another order: the merge is in the natural order of the ids whatever it is.
     let given = [shards[2].clone(), shards[0].clone(), shards[1].clone()];
     let merged = merge(&given, Some(&path), &dir.path().join("merged.jsonl")).expect("complete");
-    assert_eq!(merged.missions, 11);
+    assert_eq!(merged.tally.missions(), 11);
     assert!(merged.warnings.is_empty(), "{:?}", merged.warnings);
     let lines: Vec<Line> =
         merged.text.lines().map(|t| serde_json::from_str(t).expect("a line")).collect();

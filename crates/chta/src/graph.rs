@@ -13,7 +13,7 @@ use std::cmp::Ordering;
 use std::collections::BinaryHeap;
 use std::sync::Arc;
 
-use saltus_geom::{Chain, ChainPlace, Direction, Point2};
+use saltus_geom::{Chain, ChainPlace, Direction, HopEnd, Point2};
 
 use crate::hop::{self, HopSolution, Infeasible, PreparedLimits, SegmentHops};
 use crate::{Split, Tolerances};
@@ -830,8 +830,8 @@ impl<'c> HopGraph<'c> {
     ) -> Result<(HopSolution, (usize, usize)), Option<Infeasible>> {
         let (na, nb) = (&self.nodes[a], &self.nodes[b]);
         let (pa, pb) = (to_frame(na.point, direction), to_frame(nb.point, direction));
-        let (ts, _) = self.chain.takeoff_limits(na.place, direction).ok_or(None)?;
-        let (ls, _) = self.chain.landing_limits(nb.place, direction).ok_or(None)?;
+        let (ts, _) = self.chain.end_limits(na.place, direction, HopEnd::Takeoff).ok_or(None)?;
+        let (ls, _) = self.chain.end_limits(nb.place, direction, HopEnd::Landing).ok_or(None)?;
         let limits = (
             self.frame_limits(ts, direction).ok_or(None)?,
             self.frame_limits(ls, direction).ok_or(None)?,
@@ -898,7 +898,8 @@ impl<'c> HopGraph<'c> {
     /// ([`PreparedLimits::takeoff_reach_m`] with the chain's largest landing speed), m;
     /// `None` when no limits there allow a take-off that way.
     fn reach_m(&self, node: usize, direction: Direction) -> Option<f64> {
-        let (segment, _) = self.chain.takeoff_limits(self.nodes[node].place, direction)?;
+        let (segment, _) =
+            self.chain.end_limits(self.nodes[node].place, direction, HopEnd::Takeoff)?;
         Some(self.reach_m[segment][slot(direction)])
     }
 

@@ -52,8 +52,8 @@ mod window;
 
 pub use hop::Constraint;
 pub use plan::{
-    Hop, Infeasibility, Margins, Outcome, Plan, PlanError, Proof, Refusal, Round, Stop,
-    Unreachable, plan,
+    EdgeFault, Hop, Inconsistency, Infeasibility, Margins, Outcome, Plan, PlanError, Proof,
+    Refusal, Round, Stop, Unreachable, plan,
 };
 
 /// When a limit counts as binding: its margin within these, each in its own unit.

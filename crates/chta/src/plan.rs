@@ -265,6 +265,71 @@ impl Plan {
     }
 }
 
+/// What broke in a [`PlanError::Inconsistent`]: a bug in saltus, never a property of the input.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum Inconsistency {
+    /// The risk-aware choice kept no plan.
+    #[error("no risk-aware plan")]
+    NoRiskAwarePlan,
+    /// A path scored without a floor was given up.
+    #[error("a path given up without a floor")]
+    PathWithoutFloor,
+    /// The risk-aware choice found no candidate.
+    #[error("no risk-aware candidate")]
+    NoRiskAwareCandidate,
+    /// A hop end of a plan is off the chain the plan was made on.
+    #[error("a hop end of the plan is off its chain: {0}")]
+    PlanEndOffChain(OffChain),
+    /// An end of a hop the search built is off the chain.
+    #[error("a {end} point of a hop, {point:?}, is off the chain: {error}")]
+    HopPointOffChain {
+        /// Which end.
+        end: HopEnd,
+        /// The point, global frame.
+        point: Point2,
+        /// How far off.
+        error: OffChain,
+    },
+    /// An edge the search took could not be rebuilt into hops.
+    #[error("the edge from {from:?} to {to:?} that the search took {fault}")]
+    Edge {
+        /// Its take-off node.
+        from: Point2,
+        /// Its landing node.
+        to: Point2,
+        /// What is wrong with it.
+        fault: EdgeFault,
+    },
+    /// A node of the best path is missing from a finer node set.
+    #[error("a node of the best path is missing from a finer node set")]
+    MissingNode,
+    /// The resolution search ended before any round.
+    #[error("no resolution round ran")]
+    NoRound,
+}
+
+/// What is wrong with an edge in an [`Inconsistency::Edge`].
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum EdgeFault {
+    /// Built again, the edge is infeasible.
+    #[error("is infeasible ({0})")]
+    Infeasible(
+        /// Why, as the graph's reason prints in debug form.
+        String,
+    ),
+    /// The segment of an edge along it has no limits in the edge's direction.
+    #[error("has no limits")]
+    NoLimits,
+    /// A hop of an edge along a segment has no take-off interval holding its angle.
+    #[error("has hop {hop} out of bounds ({why})")]
+    HopOutOfBounds {
+        /// The hop, from 1.
+        hop: usize,
+        /// Why, in words.
+        why: String,
+    },
+}
+
 /// Why planning could not start.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 pub enum PlanError {
@@ -288,7 +353,7 @@ pub enum PlanError {
     /// An edge the search accepted could not be rebuilt into hops: a bug in saltus, never a
     /// property of the input.
     #[error("internal inconsistency: {0}")]
-    Inconsistent(String),
+    Inconsistent(Inconsistency),
     /// Every path the search found, after `edges - 1` changes of edges it could not print
     /// ([`Round::unprintable_edges`]), has a hop whose
     /// printed numbers the independent check would refuse: on a chain too ill-conditioned at
@@ -313,8 +378,13 @@ pub enum PlanError {
         taken_as_vertex: Option<usize>,
     },
     /// The success model could not judge a hop.
-    #[error("the success model cannot judge a hop: {0}")]
-    Model(String),
+    #[error("the success model cannot judge a hop: {reason}")]
+    Model {
+        /// The hop.
+        hop: crate::scoring::Candidate,
+        /// What the model said (its error type is the model's own).
+        reason: String,
+    },
     /// A fixed resolution asks for more nodes than the limit.
     #[error(
         "{points_per_segment} points per segment make {nodes} nodes, more than the limit of {max_nodes}"
@@ -421,9 +491,7 @@ fn checked_limits<'g>(
     let chain = graph.chain();
     let global = to_frame(p, direction);
     let place = chain.locate(global, graph.tolerances().vertex_m).map_err(|e| {
-        PlanError::Inconsistent(format!(
-            "a {end} point of a hop, {global:?}, is off the chain: {e}"
-        ))
+        PlanError::Inconsistent(Inconsistency::HopPointOffChain { end, point: global, error: e })
     })?;
     let taken_as_vertex = match place {
         ChainPlace::Vertex(v) if chain.vertices()[v] != global => Some(v),
@@ -663,15 +731,12 @@ fn edge_hops(
     reprints: &Reprints,
 ) -> Result<Vec<Hop>, Rebuild> {
     let (na, nb) = (graph.nodes()[a], graph.nodes()[b]);
-    let inconsistent = |what: String| {
-        PlanError::Inconsistent(format!(
-            "the edge from {:?} to {:?} that the search took {what}",
-            na.point, nb.point
-        ))
+    let inconsistent = |fault| {
+        PlanError::Inconsistent(Inconsistency::Edge { from: na.point, to: nb.point, fault })
     };
     let edge = graph
         .reprinted_edge(a, b, reprints)
-        .map_err(|e| inconsistent(format!("is infeasible ({e:?})")))?;
+        .map_err(|e| inconsistent(EdgeFault::Infeasible(format!("{e:?}"))))?;
     let direction = edge.direction;
     let (pa, pb) = (to_frame(na.point, direction), to_frame(nb.point, direction));
     let g = graph.chain().gravity();
@@ -690,7 +755,7 @@ fn edge_hops(
         EdgeKind::Along { segment, hops } => {
             let limits = graph
                 .frame_limits(segment, direction)
-                .ok_or_else(|| inconsistent("has no limits".to_owned()))?;
+                .ok_or_else(|| inconsistent(EdgeFault::NoLimits))?;
             let (ux, uz) = ((pb.x - pa.x) / hops.los.range_m, (pb.z - pa.z) / hops.los.range_m);
             // Distance along the edge to the end of each hop, by multiplication within each
             // run of equal hops: a running sum of thousands of hops drifts from the edge's
@@ -712,7 +777,7 @@ fn edge_hops(
                     // The last hop lands exactly on the edge's end node.
                     let l = if i == last { pb } else { at(travelled) };
                     let interval = along_interval(&hops, r, &limits.limits, g).map_err(|e| {
-                        inconsistent(format!("has hop {} out of bounds ({e})", i + 1))
+                        inconsistent(EdgeFault::HopOutOfBounds { hop: i + 1, why: e.to_string() })
                     })?;
                     let spec = HopSpec {
                         direction,
@@ -1071,11 +1136,7 @@ fn refine_windows(
             .iter()
             .map(|&p| graph.node_at(p))
             .collect::<Option<Vec<usize>>>()
-            .ok_or_else(|| {
-                PlanError::Inconsistent(
-                    "a node of the best path is missing from a finer node set".to_owned(),
-                )
-            })?;
+            .ok_or(PlanError::Inconsistent(Inconsistency::MissingNode))?;
         let path = &path;
         let hops = path.len() - 1;
         let reach = graph.max_reach_m();
@@ -1536,7 +1597,7 @@ impl<'s, 'c> Auto<'s, 'c> {
     /// what stopped the search (`stopped_by`; `latest`, the last search).
     fn into_plan(self, stopped_by: Stop, latest: &RoundResult) -> Result<Plan, PlanError> {
         let Some(Best { k: best_k, outcome, .. }) = self.best else {
-            return Err(PlanError::Inconsistent("no resolution round ran".to_owned()));
+            return Err(PlanError::Inconsistent(Inconsistency::NoRound));
         };
         let outcome = match outcome {
             Outcome::Infeasible(mut u) => {

@@ -24,7 +24,7 @@
 //! up (no proof, not a claim of a path) as soon as the midpoint of a piece satisfies all four
 //! conditions, or after [`MAX_PIECES`] pieces.
 
-use saltus_geom::{Chain, ChainPlace, Direction, HopLimits, Point2};
+use saltus_geom::{Chain, ChainPlace, Direction, HopEnd, HopLimits, Point2};
 
 use crate::Tolerances;
 use crate::graph::to_frame;
@@ -73,7 +73,8 @@ fn none_in(
     tol: &Tolerances,
     pieces: &mut usize,
 ) -> bool {
-    let Some((_, landing)) = chain.landing_limits(goal, direction) else { return true };
+    let limits_at = |place, end| chain.end_limits(place, direction, end);
+    let Some((_, landing)) = limits_at(goal, HopEnd::Landing) else { return true };
     let landing = framed(landing, direction);
     let Some(landing_tan) = landing.landing_tan() else { return true };
     let g = to_frame(chain.point(goal), direction);
@@ -90,7 +91,7 @@ fn none_in(
         .collect();
     places.sort_by(|a, b| b.1.x.total_cmp(&a.1.x));
     for (place, p) in places {
-        let Some((_, limits)) = chain.takeoff_limits(place, direction) else { continue };
+        let Some((_, limits)) = limits_at(place, HopEnd::Takeoff) else { continue };
         let takeoff = framed(limits, direction);
         let (gravity, clearance) = (chain.gravity(), chain.clearance());
         let h = hop::FramedHop { ends: (p, g), limits: (&takeoff, &landing), gravity, clearance };

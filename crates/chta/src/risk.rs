@@ -20,7 +20,7 @@ use saltus_geom::{Chain, ChainPlace, Direction, Point2};
 
 use crate::graph::{HopGraph, to_frame};
 use crate::hop::HopSolution;
-use crate::plan::{HopSpec, Rebuild, describe};
+use crate::plan::{HopSpec, Inconsistency, Rebuild, describe};
 pub use crate::scoring::{Candidate, FrontierPoint, Objective, Risk, Unsafe};
 use crate::{Hop, Options, Outcome, Plan, PlanError, plan};
 
@@ -101,7 +101,7 @@ pub fn plan_with_risk<M: SuccessModel>(
         (risk.max_hops, risk.frontier),
         &[risk.objective],
     )?;
-    plans.pop().ok_or_else(|| PlanError::Inconsistent("no risk-aware plan".to_owned()))
+    plans.pop().ok_or(PlanError::Inconsistent(Inconsistency::NoRiskAwarePlan))
 }
 
 /// One plan for each of `objectives`, within `max_hops` and with the frontier when asked, from
@@ -244,7 +244,10 @@ impl<M: SuccessModel> Choice<'_, '_, M> {
             let p = match known {
                 Some(p) => p,
                 None => {
-                    let p = self.model.success(&c).map_err(|e| PlanError::Model(e.to_string()))?;
+                    let p = self
+                        .model
+                        .success(&c)
+                        .map_err(|e| PlanError::Model { hop: c, reason: e.to_string() })?;
                     self.memo.borrow_mut().insert(key, p);
                     p
                 }
@@ -260,7 +263,7 @@ impl<M: SuccessModel> Choice<'_, '_, M> {
 
     fn scored(&self, hops: Vec<Hop>) -> Result<Scored, PlanError> {
         self.scored_above(hops, 0.0)?
-            .ok_or_else(|| PlanError::Inconsistent("a path given up without a floor".to_owned()))
+            .ok_or(PlanError::Inconsistent(Inconsistency::PathWithoutFloor))
     }
 
     /// The floor below which a path is given up.
@@ -301,8 +304,7 @@ impl<M: SuccessModel> Choice<'_, '_, M> {
                 ok
             }
         };
-        let chosen =
-            chosen.ok_or_else(|| PlanError::Inconsistent("no risk-aware candidate".to_owned()))?;
+        let chosen = chosen.ok_or(PlanError::Inconsistent(Inconsistency::NoRiskAwareCandidate))?;
         plan.outcome = Outcome::Feasible(chosen.hops.clone());
         plan.risk = Some(Risk { objective, predicted_success: chosen.product, frontier });
         Ok(plan)
@@ -444,9 +446,7 @@ fn risk_graph<'c>(
     let tol = options.on_chain_tolerance_m;
     // The ends come from a plan on this chain: one off it is a bug, not a bad start.
     let locate = |p: Point2| {
-        chain.locate(p, tol).map_err(|e| {
-            PlanError::Inconsistent(format!("a hop end of the plan is off its chain: {e}"))
-        })
+        chain.locate(p, tol).map_err(|e| PlanError::Inconsistent(Inconsistency::PlanEndOffChain(e)))
     };
     let mut extra: Vec<ChainPlace> = Vec::new();
     for h in base.hops() {

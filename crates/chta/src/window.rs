@@ -10,7 +10,7 @@
 //! node. A heuristic placement, not a proof: a window the samples do not lead to is not found,
 //! which is why an infeasible plan after refinement says "resolution", not "proven".
 
-use saltus_geom::{ChainPlace, Direction, Point2};
+use saltus_geom::{ChainPlace, Direction, HopEnd, Point2};
 
 use crate::graph::{HopGraph, to_frame, upper_hull};
 use crate::hop::{FramedHop, slack_rad};
@@ -72,8 +72,8 @@ impl Probe<'_, '_> {
             Moving::Takeoff => (on_segment, fixed.place),
             Moving::Landing => (fixed.place, on_segment),
         };
-        let (ts, _) = chain.takeoff_limits(takeoff_place, direction)?;
-        let (ls, _) = chain.landing_limits(landing_place, direction)?;
+        let (ts, _) = chain.end_limits(takeoff_place, direction, HopEnd::Takeoff)?;
+        let (ls, _) = chain.end_limits(landing_place, direction, HopEnd::Landing)?;
         let limits = (graph.frame_limits(ts, direction)?, graph.frame_limits(ls, direction)?);
         let (x_lo, x_hi) = (a.x.min(fixed.point.x), b.x.max(fixed.point.x));
         // Vertices go in increasing x.

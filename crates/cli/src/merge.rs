@@ -41,7 +41,7 @@ pub fn merge(args: &MergeArgs) -> anyhow::Result<ExitCode> {
     crate::write_output(&svg, saltus_batch::summary_svg(&merged.tally).as_bytes())?;
     eprintln!(
         "saltus: merged {} missions{} into {} (figure {})",
-        merged.missions,
+        merged.tally.missions(),
         merged.manifest.map_or_else(String::new, |m| format!(", every mission of {}", m.display())),
         args.out.display(),
         svg.display()

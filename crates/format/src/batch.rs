@@ -20,7 +20,7 @@ use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
-use crate::FormatError;
+use crate::{FormatError, Problem};
 
 /// The file name of the record, in the folder of the shard outputs.
 pub const RECORD_NAME: &str = "saltus-batch.json";
@@ -53,13 +53,10 @@ pub fn record_path(out: &Path) -> PathBuf {
 pub fn parse(text: &str) -> Result<BatchRecord, FormatError> {
     let r: BatchRecord = crate::from_json(text)?;
     if r.shards == 0 {
-        return Err(FormatError::invalid("shards", "expected at least 1 shard, got 0"));
+        return Err(FormatError::invalid("shards", Problem::NoShards));
     }
     if !r.manifest.is_absolute() {
-        return Err(FormatError::invalid(
-            "manifest",
-            format!("expected an absolute path, got {}", r.manifest.display()),
-        ));
+        return Err(FormatError::invalid("manifest", Problem::RelativePath(r.manifest)));
     }
     Ok(r)
 }
@@ -86,9 +83,18 @@ mod tests {
         assert!(text.contains("\n  \"shards\": 4,\n"), "{text}");
         assert_eq!(parse(&text).unwrap(), r);
         let e = parse(&text.replace("\"shards\": 4", "\"shards\": 0")).unwrap_err();
-        assert!(e.to_string().starts_with("shards:"), "{e}");
+        assert!(
+            matches!(&e, FormatError::Invalid { field, problem: Problem::NoShards } if field == "shards"),
+            "{e}"
+        );
+        assert_eq!(e.to_string(), "shards: expected at least 1 shard, got 0");
         let e = parse(&text.replace("/m.toml", "m.toml")).unwrap_err();
-        assert!(e.to_string().starts_with("manifest:"), "{e}");
+        assert!(
+            matches!(&e, FormatError::Invalid { field, problem: Problem::RelativePath(p) }
+                if field == "manifest" && p == Path::new("m.toml")),
+            "{e}"
+        );
+        assert_eq!(e.to_string(), "manifest: expected an absolute path, got m.toml");
         let e = parse(&text.replace("\"shards\": 4", "\"shards\": \"4\"")).unwrap_err();
         assert!(e.to_string().starts_with("shards:"), "{e}");
         assert_eq!(record_path(Path::new("r/shard-1.jsonl")), Path::new("r/saltus-batch.json"));

@@ -22,7 +22,7 @@ use saltus_geom::{
 };
 use serde::{Deserialize, Serialize};
 
-use crate::{FormatError, from_json};
+use crate::{FormatError, Problem, from_json};
 
 /// How far the start and goal may lie from the chain, m.
 pub const ON_CHAIN_TOLERANCE_M: f64 = 1e-6;
@@ -95,22 +95,12 @@ fn direction_key(d: Direction) -> &'static str {
 
 fn cone(deg: [f64; 2], field: impl Fn() -> String) -> Result<Cone, FormatError> {
     Cone::new(deg[0].to_radians(), deg[1].to_radians()).map_err(|e| {
-        let message = match e {
-            ConeError::NotFinite => "cone limits must be finite numbers of degrees".to_owned(),
-            ConeError::MinAboveMax { .. } => {
-                format!(
-                    "cone min {} deg is above its max {} deg; expected [min, max]",
-                    deg[0], deg[1]
-                )
-            }
-            ConeError::TooWide { .. } => format!(
-                "cone [{}, {}] deg is {} deg wide; a cone spans at most 180 deg",
-                deg[0],
-                deg[1],
-                deg[1] - deg[0]
-            ),
+        let problem = match e {
+            ConeError::NotFinite => Problem::ConeNotFinite,
+            ConeError::MinAboveMax { .. } => Problem::ConeOrder(deg),
+            ConeError::TooWide { .. } => Problem::ConeWidth(deg),
         };
-        FormatError::invalid(field(), message)
+        FormatError::invalid(field(), problem)
     })
 }
 
@@ -356,6 +346,32 @@ mod tests {
         assert_eq!(
             of(&GOOD.replace("\"max_takeoff_speed\": 2.5,", "\"max_takeoff_speed\": [],")),
             "segments[0].forward.max_takeoff_speed"
+        );
+    }
+
+    #[test]
+    fn bad_cones_are_told_by_problem_and_in_words() {
+        let of = |text: &str| match parse(text).unwrap_err() {
+            FormatError::Invalid { field, problem } => (field, problem),
+            e => panic!("not an invalid value: {e}"),
+        };
+        let (field, problem) = of(&GOOD.replace("[95, 130]", "[130, 95]"));
+        assert_eq!(
+            (field.as_str(), &problem),
+            ("segments[0].reverse.takeoff_deg", &Problem::ConeOrder([130.0, 95.0]))
+        );
+        assert_eq!(
+            problem.to_string(),
+            "cone min 130 deg is above its max 95 deg; expected [min, max]"
+        );
+        let (field, problem) = of(&GOOD.replace("[-85, -55]", "[-85, 125]"));
+        assert_eq!(
+            (field.as_str(), &problem),
+            ("segments[0].forward.landing_deg", &Problem::ConeWidth([-85.0, 125.0]))
+        );
+        assert_eq!(
+            problem.to_string(),
+            "cone [-85, 125] deg is 210 deg wide; a cone spans at most 180 deg"
         );
     }
 

@@ -48,12 +48,12 @@ pub enum FormatError {
         source: serde_json::Error,
     },
     /// Well-formed, but a value breaks a rule of the format.
-    #[error("{}{message}", path_prefix(.field))]
+    #[error("{}{problem}", path_prefix(.field))]
     Invalid {
         /// The field, as a path like `segments[2].forward.takeoff_deg`.
         field: String,
         /// What is wrong and what was expected.
-        message: String,
+        problem: Problem,
     },
     /// The limit rules of a scenario do not give limits (the message names the table).
     #[error(transparent)]
@@ -105,9 +105,94 @@ fn path_prefix(path: &str) -> String {
     if path.is_empty() || path == "." { String::new() } else { format!("{path}: ") }
 }
 
+/// What is wrong with a value of a file, and what was expected: the part of
+/// [`FormatError::Invalid`] after its field.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum Problem {
+    /// A cone's limits are not finite.
+    #[error("cone limits must be finite numbers of degrees")]
+    ConeNotFinite,
+    /// A cone's min is above its max.
+    #[error("cone min {} deg is above its max {} deg; expected [min, max]", .0[0], .0[1])]
+    ConeOrder(
+        /// [min, max] as given, deg.
+        [f64; 2],
+    ),
+    /// A cone spans more than 180 degrees.
+    #[error("cone [{}, {}] deg is {} deg wide; a cone spans at most 180 deg", .0[0], .0[1], .0[1] - .0[0])]
+    ConeWidth(
+        /// [min, max] as given, deg.
+        [f64; 2],
+    ),
+    /// A batch record of no shards.
+    #[error("expected at least 1 shard, got 0")]
+    NoShards,
+    /// A path that should be absolute is not.
+    #[error("expected an absolute path, got {}", .0.display())]
+    RelativePath(
+        /// The path given.
+        PathBuf,
+    ),
+    /// An id given to two entries.
+    #[error("`{0}` is used twice")]
+    UsedTwice(
+        /// The id.
+        String,
+    ),
+    /// A terrain id that no `[[terrain]]` of the manifest has.
+    #[error("names no [[terrain]]: `{0}`")]
+    NoSuchTerrain(
+        /// The id.
+        String,
+    ),
+    /// A point with a coordinate that is not finite.
+    #[error("must be three finite coordinates")]
+    NotFinitePoint,
+    /// A `[[generate]]` whose count takes the manifest over its most missions.
+    #[error(
+        "{count} makes {total} missions; a manifest makes at most {max}: split the batch into \
+         several manifests"
+    )]
+    TooManyMissions {
+        /// Its count.
+        count: usize,
+        /// The missions with it.
+        total: usize,
+        /// The most a manifest makes.
+        max: usize,
+    },
+    /// A `[[generate]]` whose distances are not 0 < min <= max.
+    #[error("expected 0 < min_distance <= max_distance, got {min} and {max}")]
+    Distances {
+        /// min_distance, m.
+        min: f64,
+        /// max_distance, m.
+        max: f64,
+    },
+    /// Any other rule, in words (the scenario's keys).
+    #[error("{0}")]
+    Other(
+        /// What is wrong and what was expected.
+        String,
+    ),
+}
+
 impl FormatError {
-    pub(crate) fn invalid(field: impl Into<String>, message: impl Into<String>) -> Self {
-        Self::Invalid { field: field.into(), message: message.into() }
+    /// A [`FormatError::Invalid`] of `field` for `problem`.
+    pub(crate) fn invalid(field: impl Into<String>, problem: impl Into<Problem>) -> Self {
+        Self::Invalid { field: field.into(), problem: problem.into() }
+    }
+}
+
+impl From<String> for Problem {
+    fn from(message: String) -> Self {
+        Self::Other(message)
+    }
+}
+
+impl From<&str> for Problem {
+    fn from(message: &str) -> Self {
+        Self::Other(message.to_owned())
     }
 }
 

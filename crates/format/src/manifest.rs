@@ -26,8 +26,8 @@ use std::path::{Path, PathBuf};
 
 use serde::Deserialize;
 
-use crate::FormatError;
 use crate::scenario::{RasterFile, Scenario};
+use crate::{FormatError, Problem};
 
 /// The most missions one manifest makes (explicit and generated): a batch holds them all, about
 /// 200 bytes each.
@@ -123,7 +123,7 @@ pub fn read(path: &Path) -> Result<Manifest, FormatError> {
         if !ids.insert(t.id.clone()) {
             return Err(FormatError::invalid(
                 format!("terrain[{i}].id"),
-                format!("`{}` is used twice", t.id),
+                Problem::UsedTwice(t.id.clone()),
             ));
         }
         terrains.push(TerrainEntry { path: dir.join(&t.path), ..t.clone() });
@@ -132,7 +132,7 @@ pub fn read(path: &Path) -> Result<Manifest, FormatError> {
         if ids.contains(id) {
             Ok(())
         } else {
-            Err(FormatError::invalid(key, format!("names no [[terrain]]: `{id}`")))
+            Err(FormatError::invalid(key, Problem::NoSuchTerrain(id.to_owned())))
         }
     };
     let mut mission_ids = std::collections::BTreeSet::new();
@@ -141,14 +141,14 @@ pub fn read(path: &Path) -> Result<Manifest, FormatError> {
         if !mission_ids.insert(m.id.clone()) {
             return Err(FormatError::invalid(
                 format!("mission[{i}].id"),
-                format!("`{}` is used twice", m.id),
+                Problem::UsedTwice(m.id.clone()),
             ));
         }
         for (key, p) in [("start", m.start), ("goal", m.goal)] {
             if !p.iter().all(|c| c.is_finite()) {
                 return Err(FormatError::invalid(
                     format!("mission[{i}].{key}"),
-                    "must be three finite coordinates",
+                    Problem::NotFinitePoint,
                 ));
             }
         }
@@ -161,11 +161,7 @@ pub fn read(path: &Path) -> Result<Manifest, FormatError> {
         if total > MAX_MISSIONS {
             return Err(FormatError::invalid(
                 format!("generate[{i}].count"),
-                format!(
-                    "{} makes {total} missions; a manifest makes at most {MAX_MISSIONS}: split \
-                     the batch into several manifests",
-                    g.count
-                ),
+                Problem::TooManyMissions { count: g.count, total, max: MAX_MISSIONS },
             ));
         }
         if !(g.min_distance.is_finite()
@@ -175,10 +171,7 @@ pub fn read(path: &Path) -> Result<Manifest, FormatError> {
         {
             return Err(FormatError::invalid(
                 format!("generate[{i}]"),
-                format!(
-                    "expected 0 < min_distance <= max_distance, got {} and {}",
-                    g.min_distance, g.max_distance
-                ),
+                Problem::Distances { min: g.min_distance, max: g.max_distance },
             ));
         }
     }

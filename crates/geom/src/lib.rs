@@ -6,7 +6,7 @@
 //! converted at their boundary.
 //!
 //! ```
-//! use saltus_geom::{Chain, ChainPlace, Cone, Direction, HopLimits, Point2, SegmentLimits};
+//! use saltus_geom::{Chain, ChainPlace, Cone, Direction, HopEnd, HopLimits, Point2, SegmentLimits};
 //!
 //! let deg = f64::to_radians;
 //! let forward = HopLimits {
@@ -25,7 +25,7 @@
 //! let place = chain.locate(Point2::new(10.0, 1.0), 1e-6).unwrap();
 //! assert_eq!(place, ChainPlace::Vertex(1));
 //! // A forward take-off from the vertex uses the limits of the segment to its right.
-//! assert_eq!(chain.takeoff_limits(place, Direction::Forward).unwrap().0, 1);
+//! assert_eq!(chain.end_limits(place, Direction::Forward, HopEnd::Takeoff).unwrap().0, 1);
 //! ```
 
 #![cfg_attr(test, allow(clippy::unwrap_used, reason = "a failing test should stop loudly"))]
@@ -557,32 +557,10 @@ impl Chain {
         Ok(ChainPlace::OnSegment { segment, fraction })
     }
 
-    /// The limits a hop in `direction` taking off at `place` uses, with their segment index.
-    /// A vertex takes off with the limits of the segment ahead of it (Definition 2 of the
-    /// paper); `None` where there is no segment ahead or it has no limits for `direction`.
-    #[must_use]
-    pub fn takeoff_limits(
-        &self,
-        place: ChainPlace,
-        direction: Direction,
-    ) -> Option<(usize, &HopLimits)> {
-        self.end_limits(place, direction, HopEnd::Takeoff)
-    }
-
-    /// The limits a hop in `direction` landing at `place` uses, with their segment index. A
-    /// vertex lands with the limits of the segment the hop comes over (behind the vertex in
-    /// the hop's direction); `None` where there is none or it has no limits for `direction`.
-    #[must_use]
-    pub fn landing_limits(
-        &self,
-        place: ChainPlace,
-        direction: Direction,
-    ) -> Option<(usize, &HopLimits)> {
-        self.end_limits(place, direction, HopEnd::Landing)
-    }
-
-    /// The limits a hop in `direction` uses at `place` as its `end`, with their segment index:
-    /// [`Self::takeoff_limits`] or [`Self::landing_limits`]. A vertex's segment is the one
+    /// The limits a hop in `direction` uses at `place` as its `end`, with their segment index;
+    /// `None` where there is no such segment or it has no limits for `direction`. A vertex
+    /// takes off with the limits of the segment ahead of it and lands with those of the segment
+    /// the hop comes over, behind it in the hop's direction (Definition 2 of the paper): the one
     /// ahead of it toward +x for a forward take-off or a reverse landing, else the one behind.
     #[must_use]
     pub fn end_limits(
@@ -739,11 +717,13 @@ mod tests {
         );
         assert!(matches!(chain.locate(Point2::new(1.0, 1.5), 1e-6), Err(OffChain::TooFar { .. })));
         let top = ChainPlace::Vertex(1);
-        assert_eq!(chain.takeoff_limits(top, Direction::Forward).unwrap().0, 1);
-        assert_eq!(chain.takeoff_limits(top, Direction::Reverse).unwrap().0, 0);
-        assert_eq!(chain.landing_limits(top, Direction::Forward).unwrap().0, 0);
-        assert_eq!(chain.landing_limits(top, Direction::Reverse).unwrap().0, 1);
-        assert!(chain.takeoff_limits(ChainPlace::Vertex(2), Direction::Forward).is_none());
+        assert_eq!(chain.end_limits(top, Direction::Forward, HopEnd::Takeoff).unwrap().0, 1);
+        assert_eq!(chain.end_limits(top, Direction::Reverse, HopEnd::Takeoff).unwrap().0, 0);
+        assert_eq!(chain.end_limits(top, Direction::Forward, HopEnd::Landing).unwrap().0, 0);
+        assert_eq!(chain.end_limits(top, Direction::Reverse, HopEnd::Landing).unwrap().0, 1);
+        assert!(
+            chain.end_limits(ChainPlace::Vertex(2), Direction::Forward, HopEnd::Takeoff).is_none()
+        );
         let m = chain.mirrored_x().unwrap();
         assert_eq!(m.vertices()[0], Point2::new(-4.0, 0.0));
     }

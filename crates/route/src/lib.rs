@@ -18,7 +18,7 @@
 //! let route = saltus_route::plan(&scenario)?;
 //! if let saltus_route::Outcome::Found(legs) = &route.outcome {
 //!     for leg in legs {
-//!         println!("{:?} -> {:?}: {} hops", leg.start, leg.goal, leg.plan.hops().len());
+//!         println!("{:?} -> {:?}: {} hops", leg.slice.start, leg.slice.goal, leg.plan.hops().len());
 //!     }
 //! }
 //! # Ok::<(), Box<dyn std::error::Error>>(())
@@ -139,11 +139,8 @@ pub fn reach_m(vt: f64, vl: f64, gravity: f64, height_span_m: f64) -> f64 {
 
 /// One leg of a route: a plan on the slice between two nodes.
 pub struct Leg {
-    /// Where the leg starts, m, world.
-    pub start: [f64; 3],
-    /// Where it ends, m, world.
-    pub goal: [f64; 3],
-    /// Its slice.
+    /// Its slice, from where the leg starts (`slice.start`, m, world) to where it ends
+    /// (`slice.goal`).
     pub slice: Slice,
     /// The slice's chain with the scenario's limits.
     pub chain: Chain,
@@ -151,36 +148,36 @@ pub struct Leg {
     pub plan: Plan,
 }
 
-/// What one corridor's search did.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Corridor {
-    /// Its half-width, m.
-    pub half_width_m: f64,
-    /// Its nodes, s and g included (0 when it was over the node budget).
-    pub nodes: usize,
-    /// The legs solved in it (legs known from a narrower corridor not counted again).
-    pub legs_solved: usize,
-    /// How its search ended.
-    pub ended: CorridorEnd,
-}
-
 /// How the route search went, whatever it found.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Report {
-    /// The settings searched with.
-    pub budget: Budget,
-    /// The longest reach of any hop, m ([`reach_m`]).
-    pub reach_m: f64,
     /// Hops any route needs at least: the s-g distance over the reach.
     pub lower_bound_hops: u64,
-    /// The hops of the plan along the line (the direct leg), `None` when it has none.
-    pub line_hops: Option<u64>,
-    /// Each corridor searched, narrowest first.
-    pub corridors: Vec<Corridor>,
-    /// Legs solved in all.
-    pub legs_solved: usize,
-    /// Of them, the legs with a plan.
-    pub legs_with_plan: usize,
+    /// What was searched, as the route file writes it: the settings searched with, the longest
+    /// reach of any hop ([`reach_m`]), the hops of the plan along the line (the direct leg),
+    /// each corridor searched (narrowest first), the legs solved and those with a plan.
+    pub search: RouteSearchFile,
+}
+
+impl Report {
+    /// The report of a search with `budget` and hops that reach `reach_m` at most, before any
+    /// corridor is searched.
+    fn before_search(budget: &Budget, reach_m: f64, lower_bound_hops: u64) -> Self {
+        Self {
+            lower_bound_hops,
+            search: RouteSearchFile {
+                reach_m,
+                spacing_m: budget.spacing_m,
+                max_corridor_m: budget.max_corridor_m,
+                max_nodes: budget.max_nodes,
+                max_legs: budget.max_legs,
+                line_hops: None,
+                legs_solved: 0,
+                legs_with_plan: 0,
+                corridors: Vec::new(),
+            },
+        }
+    }
 }
 
 /// What the route search found.
@@ -269,21 +266,14 @@ pub fn plan_on(scenario: &Scenario, terrain: &Terrain) -> Result<Route, RouteErr
     let reach = reach_m(vt, vl, scenario.gravity, z_hi - z_lo) * (1.0 + 1e-9);
     let mut legs =
         Legs { scenario, terrain, known: HashMap::new(), solved: 0, with_plan: 0, line: None };
-    let mut report = Report {
-        budget,
-        reach_m: reach,
-        lower_bound_hops: hops_bound(length_m, reach),
-        line_hops: None,
-        corridors: Vec::new(),
-        legs_solved: 0,
-        legs_with_plan: 0,
-    };
+    let mut report = Report::before_search(&budget, reach, hops_bound(length_m, reach));
+    let search = &mut report.search;
     let mut found = None;
     for half_width_m in budget.corridors_m() {
         let before = legs.solved;
         let size = lattice::lattice_size(length_m, half_width_m, budget.spacing_m);
         if size + 2 > budget.max_nodes as u128 {
-            report.corridors.push(Corridor {
+            search.corridors.push(CorridorFile {
                 half_width_m,
                 nodes: 0,
                 legs_solved: 0,
@@ -294,15 +284,15 @@ pub fn plan_on(scenario: &Scenario, terrain: &Terrain) -> Result<Route, RouteErr
         let nodes = lattice::nodes(terrain, s, g, half_width_m, budget.spacing_m);
         let left = budget.max_legs.saturating_sub(legs.solved);
         let ended = corridor_search(&nodes, &mut legs, reach, scenario, left)?;
-        if report.line_hops.is_none() {
-            report.line_hops = legs.cost(NodeKey::Start, NodeKey::Goal).map(|c| c.hops);
+        if search.line_hops.is_none() {
+            search.line_hops = legs.cost(NodeKey::Start, NodeKey::Goal).map(|c| c.hops);
         }
         let (end, path) = match ended {
             Ended::Found(f) => (CorridorEnd::Found, Some(f)),
             Ended::NoPath => (CorridorEnd::NoRoute, None),
             Ended::Budget(best) => (CorridorEnd::LegBudget, best),
         };
-        report.corridors.push(Corridor {
+        search.corridors.push(CorridorFile {
             half_width_m,
             nodes: nodes.keys.len(),
             legs_solved: legs.solved - before,
@@ -316,8 +306,8 @@ pub fn plan_on(scenario: &Scenario, terrain: &Terrain) -> Result<Route, RouteErr
             break;
         }
     }
-    report.legs_solved = legs.solved;
-    report.legs_with_plan = legs.with_plan;
+    search.legs_solved = legs.solved;
+    search.legs_with_plan = legs.with_plan;
     let Some(path) = found else { return Ok(Route { outcome: Outcome::NotFound, report }) };
     let mut route: Vec<Leg> =
         path.windows(2).map(|w| legs.route_leg(w[0], w[1])).collect::<Result<_, _>>()?;
@@ -325,7 +315,7 @@ pub fn plan_on(scenario: &Scenario, terrain: &Terrain) -> Result<Route, RouteErr
     // except where that resolution starts coarser (a chain over the node budget): the line
     // itself is the route then, when it has fewer.
     let hops: u64 = route.iter().map(|l| l.plan.hops().len() as u64).sum();
-    if report.line_hops.is_some_and(|h| h < hops) && path.len() > 2 {
+    if report.search.line_hops.is_some_and(|h| h < hops) && path.len() > 2 {
         route = vec![legs.route_leg((NodeKey::Start, s), (NodeKey::Goal, g))?];
     }
     Ok(Route { outcome: Outcome::Found(route), report })
@@ -512,7 +502,7 @@ impl Legs<'_> {
         // As `saltus plan` makes it: its hops scored by the success model.
         let risk = Some(saltus_mission::risk_options(&scenario, false));
         match plan_checked(&scenario, self.terrain, &slice, &chain, risk) {
-            Ok(plan) if plan.is_feasible() => Ok(Some(Leg { start, goal, slice, chain, plan })),
+            Ok(plan) if plan.is_feasible() => Ok(Some(Leg { slice, chain, plan })),
             Ok(_) => Ok(None),
             Err(e) if e.is_internal() => Err(e.into()),
             Err(MissionError::Plan(_)) => Ok(None),
@@ -539,7 +529,7 @@ impl Route {
         }
         let r = &self.report;
         let feasible = matches!(self.outcome, Outcome::Found(_));
-        let last_end = r.corridors.last().map(|c| c.ended);
+        let last_end = r.search.corridors.last().map(|c| c.ended);
         RouteFile {
             routing: Routing::Waypoints,
             feasible,
@@ -549,26 +539,7 @@ impl Route {
             lower_bound_hops: r.lower_bound_hops,
             legs,
             hops,
-            search: RouteSearchFile {
-                reach_m: r.reach_m,
-                spacing_m: r.budget.spacing_m,
-                max_corridor_m: r.budget.max_corridor_m,
-                max_nodes: r.budget.max_nodes,
-                max_legs: r.budget.max_legs,
-                line_hops: r.line_hops,
-                legs_solved: r.legs_solved,
-                legs_with_plan: r.legs_with_plan,
-                corridors: r
-                    .corridors
-                    .iter()
-                    .map(|c| CorridorFile {
-                        half_width_m: c.half_width_m,
-                        nodes: c.nodes,
-                        legs_solved: c.legs_solved,
-                        ended: c.ended,
-                    })
-                    .collect(),
-            },
+            search: r.search.clone(),
             infeasible: (!feasible).then_some(match last_end {
                 Some(CorridorEnd::LegBudget | CorridorEnd::NodeBudget) => RouteInfeasible::Budget,
                 _ => RouteInfeasible::NotFound,
@@ -580,7 +551,7 @@ impl Route {
     /// Why no route was found, in words: what was searched and what stopped it.
     #[must_use]
     pub fn not_found_reason(&self) -> String {
-        let r = &self.report;
+        let r = &self.report.search;
         let widest = r.corridors.iter().rfind(|c| c.nodes > 0);
         let searched = widest.map_or_else(
             || "no corridor was searched".to_owned(),
@@ -600,16 +571,16 @@ impl Route {
             }
             Some(CorridorEnd::NodeBudget) => format!(
                 "not found within the budget: the next corridor would hold more than {} nodes (waypoints.max_nodes)",
-                r.budget.max_nodes
+                r.max_nodes
             ),
             _ => format!(
                 "every corridor up to waypoints.max_corridor_m = {:.1} m searched",
-                r.budget.max_corridor_m
+                r.max_corridor_m
             ),
         };
         format!(
             "{searched}; {stop}; {} legs solved, {} with a plan; any route needs at least {} hops (reach {:.3} m)",
-            r.legs_solved, r.legs_with_plan, r.lower_bound_hops, r.reach_m
+            r.legs_solved, r.legs_with_plan, self.report.lower_bound_hops, r.reach_m
         )
     }
 }
@@ -621,8 +592,8 @@ fn leg_file(
     lower_bound_hops: u64,
 ) -> LegFile {
     LegFile {
-        start_3d: leg.start,
-        goal_3d: leg.goal,
+        start_3d: leg.slice.start,
+        goal_3d: leg.slice.goal,
         heading_deg: leg.slice.heading_rad.to_degrees(),
         length_m: leg.slice.length_m,
         hops: hops.collect(),

@@ -10,7 +10,7 @@ impl Route {
     #[must_use]
     pub fn table(&self) -> String {
         let route = self;
-        let r = &route.report;
+        let r = &route.report.search;
         let mut out = String::new();
         let line = r.line_hops.map_or_else(|| "none".to_owned(), |h| format!("{h} hops"));
         let searched = format!(
@@ -28,10 +28,10 @@ impl Route {
             out,
             "route: {hops} hops in {} legs (at least {} by the reach); {searched}",
             legs.len(),
-            r.lower_bound_hops
+            route.report.lower_bound_hops
         );
         for (i, leg) in legs.iter().enumerate() {
-            let [a, b] = [leg.start, leg.goal];
+            let [a, b] = [leg.slice.start, leg.slice.goal];
             let _ = writeln!(
                 out,
                 "\nleg {}: [{:.3}, {:.3}, {:.3}] -> [{:.3}, {:.3}, {:.3}], heading {:.2}°, {:.3} m",

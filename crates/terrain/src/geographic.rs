@@ -503,12 +503,13 @@ mod tests {
                 .unwrap()
         };
         assert!(dem(Path::new("cap.img"), rows(3), MARS_M).is_ok());
-        let Err(TerrainError::Format { path, message }) =
+        let Err(TerrainError::Format { path, problem }) =
             dem(Path::new("cap.img"), rows(4), MARS_M)
         else {
             panic!("rows past the pole were taken");
         };
         assert_eq!(path, Path::new("cap.img"));
+        let message = problem.to_string();
         assert!(message.contains("latitudes 89 to 90.5 deg, past a pole"), "{message}");
     }
 

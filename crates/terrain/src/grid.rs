@@ -14,13 +14,108 @@ pub enum TerrainError {
         source: std::io::Error,
     },
     /// The file is not what its format says, or uses a layout saltus does not read.
-    #[error("{}: {message}", .path.display())]
+    #[error("{}: {problem}", .path.display())]
     Format {
         /// The file.
         path: PathBuf,
         /// What is wrong, and what was expected.
-        message: String,
+        problem: Box<FormatProblem>,
     },
+}
+
+/// What is wrong with a terrain file: the part of [`TerrainError::Format`] after its path.
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+pub enum FormatProblem {
+    /// A label (PDS3, ISIS3, PDS4) has no keyword or element that saltus needs.
+    #[error("{label}: {within} has no {name}; expected it")]
+    Missing {
+        /// What the label is: `PDS3 label`, `ISIS3 label`, `PDS4 label`.
+        label: &'static str,
+        /// Where it was looked for, in words: `the label`, `OBJECT IMAGE (line 12)`, or an
+        /// element's path.
+        within: String,
+        /// The keyword or element.
+        name: String,
+    },
+    /// A label's keyword or element has a value that is not of the kind saltus needs.
+    #[error("{label}: {}{keyword} is {value}; expected {expected}", line_prefix(*.line))]
+    Value {
+        /// What the label is: `PDS3 label`, `ISIS3 label`, `PDS4 label`.
+        label: &'static str,
+        /// The line of the keyword (ODL labels; none for an XML element).
+        line: Option<usize>,
+        /// The keyword, with its object (`IMAGE.LINES`), or the element's path.
+        keyword: String,
+        /// The value as the label writes it (an element's text in quotes).
+        value: String,
+        /// What it must be.
+        expected: Expected,
+    },
+    /// A raster of more samples than saltus reads.
+    #[error(
+        "the raster is {cols} x {rows} samples; at most {max} samples are read (e.g. 16384 x 16384)"
+    )]
+    TooLarge {
+        /// Its columns.
+        cols: usize,
+        /// Its rows.
+        rows: usize,
+        /// The most samples read ([`crate::MAX_SAMPLES`]).
+        max: usize,
+    },
+    /// A file too short for the samples its label says it holds.
+    #[error("the file has {file_bytes} bytes, too few for {holding}: it is truncated")]
+    Truncated {
+        /// The file's length, bytes.
+        file_bytes: u64,
+        /// What it should hold, in words: `a 3 x 4 PC_REAL image from byte 65`.
+        holding: String,
+    },
+    /// Any other fault, in words (still to be given a variant of its own).
+    #[error("{0}")]
+    Message(
+        /// What is wrong, and what was expected.
+        String,
+    ),
+}
+
+/// The kind of value a [`FormatProblem::Value`] expected.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, thiserror::Error)]
+pub enum Expected {
+    /// A number.
+    #[error("a number")]
+    Number,
+    /// A finite number.
+    #[error("a finite number")]
+    FiniteNumber,
+    /// A whole number of at least `min`.
+    #[error("a whole number >= {min}")]
+    WholeNumber {
+        /// The least.
+        min: i128,
+    },
+    /// A name (text, not a number).
+    #[error("a name")]
+    Name,
+    /// One of these names (in any case).
+    #[error("{}", one_of(.0))]
+    OneOf(
+        /// The names, as the format spells them.
+        &'static [&'static str],
+    ),
+}
+
+/// `names` as a choice in words: `A or B`, `A, B or C`.
+fn one_of(names: &[&str]) -> String {
+    match names.split_last() {
+        None => String::new(),
+        Some((last, [])) => (*last).to_owned(),
+        Some((last, rest)) => format!("{} or {last}", rest.join(", ")),
+    }
+}
+
+fn line_prefix(line: Option<usize>) -> String {
+    line.map_or_else(String::new, |l| format!("line {l}: "))
 }
 
 /// Why [`Grid::new`] refused its samples.
@@ -76,9 +171,15 @@ pub enum GridError {
 }
 
 impl TerrainError {
-    /// A [`TerrainError::Format`] for `path`.
+    /// A [`TerrainError::Format`] for `path`, with the fault in words
+    /// ([`FormatProblem::Message`]).
     pub fn format(path: &Path, message: impl Into<String>) -> Self {
-        Self::Format { path: path.to_owned(), message: message.into() }
+        Self::problem(path, FormatProblem::Message(message.into()))
+    }
+
+    /// A [`TerrainError::Format`] for `path` with `problem`.
+    pub fn problem(path: &Path, problem: FormatProblem) -> Self {
+        Self::Format { path: path.to_owned(), problem: Box::new(problem) }
     }
 }
 

@@ -26,7 +26,7 @@
 
 use std::path::Path;
 
-use crate::grid::{Grid, TerrainError};
+use crate::grid::{Expected, Grid, TerrainError};
 use crate::odl::Block;
 use crate::pds3::{
     Ctx, Image, Layout, SampleFormat, SampleKind, east_of_west, find, missed, read_head,
@@ -50,9 +50,8 @@ fn is_special(format: SampleFormat, raw: f64, special_bits: bool) -> bool {
 /// The text of `block.key`.
 fn text<'a>(ctx: &Ctx, block: &'a Block, key: &str) -> Result<&'a str, TerrainError> {
     let (v, line) = ctx.need(block, key)?;
-    v.as_str().ok_or_else(|| {
-        ctx.err(format!("line {line}: {}.{key} is {v}; expected a name", block.name))
-    })
+    v.as_str()
+        .ok_or_else(|| ctx.value(Some(line), format!("{}.{key}", block.name), v, Expected::Name))
 }
 
 /// A length in metres: the number with no unit, or `<meters>`.
@@ -145,17 +144,22 @@ fn read(path: &Path, window: Option<&DemWindow>) -> Result<(Grid, Option<f64>), 
         "unsignedbyte" => (SampleKind::Unsigned, 1),
         _ => {
             let line = pixels.get("Type").map_or(0, |t| t.1);
-            return Err(ctx.err(format!(
-                "line {line}: Pixels.Type is {type_name}; expected Real, SignedWord or \
-                 UnsignedByte"
-            )));
+            let expected = Expected::OneOf(&["Real", "SignedWord", "UnsignedByte"]);
+            return Err(ctx.value(Some(line), "Pixels.Type", type_name, expected));
         }
     };
     let order = text(&ctx, pixels, "ByteOrder")?;
     let little_endian = match order.to_ascii_lowercase().as_str() {
         "lsb" => true,
         "msb" => false,
-        _ => return Err(ctx.err(format!("Pixels.ByteOrder is {order}; expected Lsb or Msb"))),
+        _ => {
+            return Err(ctx.value(
+                None,
+                "Pixels.ByteOrder",
+                order,
+                Expected::OneOf(&["Lsb", "Msb"]),
+            ));
+        }
     };
     let format = SampleFormat { kind, bytes, little_endian };
     let base = ctx.opt_number(pixels, "Base")?.unwrap_or(0.0);
@@ -171,9 +175,8 @@ fn read(path: &Path, window: Option<&DemWindow>) -> Result<(Grid, Option<f64>), 
             (ctx.count(core, "TileSamples", None, 1)?, ctx.count(core, "TileLines", None, 1)?)
         }
         _ => {
-            return Err(
-                ctx.err(format!("Core.Format is {layout}; expected BandSequential or Tile"))
-            );
+            let expected = Expected::OneOf(&["BandSequential", "Tile"]);
+            return Err(ctx.value(None, "Core.Format", layout, expected));
         }
     };
     let geo = mapping(&ctx, cube)?;
@@ -286,10 +289,8 @@ fn simple_cylindrical(ctx: &Ctx, map: &Block, radius: f64) -> Result<Georef, Ter
             Some("positiveeast") => false,
             Some("positivewest") => true,
             _ => {
-                return Err(ctx.err(format!(
-                    "line {line}: Mapping.LongitudeDirection is {v}; expected PositiveEast or \
-                     PositiveWest"
-                )));
+                let expected = Expected::OneOf(&["PositiveEast", "PositiveWest"]);
+                return Err(ctx.value(Some(line), "Mapping.LongitudeDirection", v, expected));
             }
         },
     };
@@ -341,6 +342,7 @@ mod tests {
     #![allow(clippy::float_cmp, reason = "the readers' positions and heights are exact")]
 
     use super::*;
+    use crate::grid::FormatProblem;
     use crate::test_support::{dir, format_error, save};
 
     const LABEL_BYTES: usize = 4096;
@@ -685,17 +687,12 @@ mod tests {
         let no_res = without_key(&good, "PixelResolution");
         let cases: Vec<(String, &str)> = vec![
             (
-                good.replace("PositiveEast", "PositiveUp"),
-                "Mapping.LongitudeDirection is PositiveUp; expected PositiveEast or PositiveWest",
-            ),
-            (
                 good.replace("= Planetocentric", "= Planetographic"),
                 "Mapping.LatitudeType is Planetographic",
             ),
             (no_res.replace("<pixels/degree>", "<meters/pixel>"), "Mapping.Scale has unit"),
             (no_res.replace("= 100.0 <pixels", "= 0.0 <pixels"), "Mapping.Scale is 0"),
             (no_res.replace("= 100.0 <pixels", "= -100.0 <pixels"), "Mapping.Scale is -100"),
-            (without_key(&no_res, "Scale"), "has no Scale"),
             (
                 good.lines()
                     .map(|l| {
@@ -708,7 +705,6 @@ mod tests {
                     .collect(),
                 "Mapping.PixelResolution is -5",
             ),
-            (good.replace("CenterLongitude    = 180.0 <degrees>\n", ""), "has no CenterLongitude"),
             (
                 good.replace("EquatorialRadius   = 3396190.0", "EquatorialRadius = 0"),
                 "EquatorialRadius is 0",
@@ -719,6 +715,20 @@ mod tests {
             let m = crate::test_support::load_dem_error(&path);
             assert!(m.contains(needle), "case {i}: '{m}' should contain '{needle}'");
         }
+        let centre = good.replace("CenterLongitude    = 180.0 <degrees>\n", "");
+        for (i, (l, key)) in [(without_key(&no_res, "Scale"), "Scale"), (centre, "CenterLongitude")]
+            .iter()
+            .enumerate()
+        {
+            let path = save(&d, &format!("m{i}.cub"), &cube(l, &data));
+            let problem = crate::test_support::load_dem_problem(&path);
+            crate::test_support::assert_missing(&problem, "ISIS3 label", key);
+        }
+        let path = save(&d, "east.cub", &cube(&good.replace("PositiveEast", "PositiveUp"), &data));
+        let problem = crate::test_support::load_dem_problem(&path);
+        let expected = Expected::OneOf(&["PositiveEast", "PositiveWest"]);
+        let keyword = "Mapping.LongitudeDirection";
+        crate::test_support::assert_value(&problem, "ISIS3 label", keyword, "PositiveUp", expected);
         // Truncations and flipped label bytes: errors or DEMs, never a panic.
         let full = cube(&good, &data);
         let path = d.path().join("cut.cub");
@@ -738,14 +748,7 @@ mod tests {
         let good = label(5, 3, tile, REAL_LSB, &mapping("Equirectangular"));
         let data = tiled_reals(true);
         let cases: Vec<(String, &str)> = vec![
-            (good.replace("Type       = Real", "Type = Double"), "Pixels.Type is Double"),
             (good.replace("Bands   = 1", "Bands = 3"), "Dimensions.Bands is 3"),
-            (
-                good.replace("Format = Tile", "Format = BandInterleaved"),
-                "Core.Format is BandInterleaved",
-            ),
-            (good.replace(" TileLines = 2", ""), "has no TileLines"),
-            (good.replace("ByteOrder  = Lsb", "ByteOrder = Vax"), "Pixels.ByteOrder is Vax"),
             (label(5, 3, tile, REAL_LSB, ""), "no Group = Mapping"),
             (
                 label(5, 3, tile, REAL_LSB, &mapping("Sinusoidal")),
@@ -756,7 +759,6 @@ mod tests {
                 "PixelResolution is -2",
             ),
             (good.replace("<meters/pixel>", "<degrees/pixel>"), "unit <degrees/pixel>"),
-            (good.replace("Samples = 5", "Samples = 500"), "truncated"),
             (good.replace("StartByte   = 4097", "StartByte = 0"), "StartByte is 0"),
             (good.replace("Object = IsisCube", "Object = Cube"), "no Object = IsisCube"),
             (
@@ -764,6 +766,27 @@ mod tests {
                 "expected END_GROUP",
             ),
         ];
+        let path = save(&d, "tiles.cub", &cube(&good.replace(" TileLines = 2", ""), &data));
+        let problem = crate::test_support::format_problem(&path, read_isis3(&path));
+        crate::test_support::assert_missing(&problem, "ISIS3 label", "TileLines");
+        let path =
+            save(&d, "short.cub", &cube(&good.replace("Samples = 5", "Samples = 500"), &data));
+        let problem = crate::test_support::format_problem(&path, read_isis3(&path));
+        assert!(matches!(problem, FormatProblem::Truncated { .. }), "{problem:?}");
+        assert!(problem.to_string().contains("truncated"), "{problem}");
+        let values = [
+            ("Type       = Real", "Type = Double", "Pixels.Type", "Double"),
+            ("ByteOrder  = Lsb", "ByteOrder = Vax", "Pixels.ByteOrder", "Vax"),
+            ("Format = Tile", "Format = BandInterleaved", "Core.Format", "BandInterleaved"),
+        ];
+        let choices: [&[&str]; 3] =
+            [&["Real", "SignedWord", "UnsignedByte"], &["Lsb", "Msb"], &["BandSequential", "Tile"]];
+        for (i, ((from, to, keyword, value), names)) in values.iter().zip(choices).enumerate() {
+            let path = save(&d, &format!("v{i}.cub"), &cube(&good.replace(from, to), &data));
+            let problem = crate::test_support::format_problem(&path, read_isis3(&path));
+            let expected = Expected::OneOf(names);
+            crate::test_support::assert_value(&problem, "ISIS3 label", keyword, value, expected);
+        }
         for (i, (l, needle)) in cases.iter().enumerate() {
             let path = save(&d, &format!("c{i}.cub"), &cube(l, &data));
             let m = format_error(&path, read_isis3(&path));

@@ -32,7 +32,7 @@ use std::path::Path;
 
 pub use geographic::{EnuFrame, GeoExtent, GeographicDem, MAX_MESH_SAMPLES, Seam, great_circle_m};
 pub use geotiff::{GeoTiffHeader, read_geotiff_header};
-pub use grid::{Extent, Grid, GridError, TerrainError};
+pub use grid::{Expected, Extent, FormatProblem, Grid, GridError, TerrainError};
 pub use mesh::{Mesh, MeshError};
 pub use raster::{MAX_SAMPLES, PngScale};
 

@@ -31,7 +31,7 @@ use std::io::{Read, Seek, SeekFrom};
 use std::path::{Path, PathBuf};
 
 use crate::geographic::GeoExtent;
-use crate::grid::{Extent, Grid, GridError, TerrainError, sample_range};
+use crate::grid::{Expected, Extent, FormatProblem, Grid, GridError, TerrainError, sample_range};
 use crate::odl::{self, Block, Value};
 use crate::reader::{check_size, grid_error, io_error};
 use crate::{Dem, DemWindow};
@@ -140,6 +140,29 @@ impl Ctx<'_> {
         TerrainError::format(self.path, format!("{}: {}", self.what, message.into()))
     }
 
+    /// A [`TerrainError::Format`] of this label's file for `problem`.
+    pub(crate) fn problem(&self, problem: FormatProblem) -> TerrainError {
+        TerrainError::problem(self.path, problem)
+    }
+
+    /// A [`FormatProblem::Value`]: `keyword` (on line `line`, when the message gives it) is
+    /// `value`, not what was `expected`.
+    pub(crate) fn value(
+        &self,
+        line: Option<usize>,
+        keyword: impl Into<String>,
+        value: impl std::fmt::Display,
+        expected: Expected,
+    ) -> TerrainError {
+        self.problem(FormatProblem::Value {
+            label: self.what,
+            line,
+            keyword: keyword.into(),
+            value: value.to_string(),
+            expected,
+        })
+    }
+
     /// The label at the start of `head` (the first bytes of the file, up to
     /// [`MAX_LABEL_BYTES`]).
     pub(crate) fn parse(&self, head: &[u8]) -> Result<odl::Label, TerrainError> {
@@ -165,7 +188,11 @@ impl Ctx<'_> {
             } else {
                 format!("{} {} (line {})", block.kind, block.name, block.line)
             };
-            self.err(format!("{at} has no {key}; expected it"))
+            self.problem(FormatProblem::Missing {
+                label: self.what,
+                within: at,
+                name: key.to_owned(),
+            })
         })
     }
 
@@ -179,8 +206,12 @@ impl Ctx<'_> {
     ) -> Result<(f64, Option<String>), TerrainError> {
         match value.as_number() {
             Some((v, unit)) if v.is_finite() => Ok((v, unit.map(str::to_owned))),
-            _ => Err(self
-                .err(format!("line {line}: {}{key} is {value}; expected a number", prefix(block)))),
+            _ => Err(self.value(
+                Some(line),
+                format!("{}{key}", prefix(block)),
+                value,
+                Expected::Number,
+            )),
         }
     }
 
@@ -219,10 +250,12 @@ impl Ctx<'_> {
         };
         match integer.filter(|&i| i >= min).and_then(|i| usize::try_from(i).ok()) {
             Some(n) => Ok(n),
-            None => Err(self.err(format!(
-                "line {line}: {}{key} is {value}; expected a whole number >= {min}",
-                prefix(block)
-            ))),
+            None => Err(self.value(
+                Some(line),
+                format!("{}{key}", prefix(block)),
+                value,
+                Expected::WholeNumber { min },
+            )),
         }
     }
 }
@@ -435,9 +468,9 @@ fn image_location(
     let (pointer, pointer_line) = ctx.need(root, "^IMAGE")?;
     let record_bytes = |ctx: &Ctx| -> Result<u64, TerrainError> {
         ctx.count(root, "RECORD_BYTES", None, 1).map(|n| n as u64).map_err(|e| match e {
-            TerrainError::Format { message, .. } => ctx.err(format!(
+            TerrainError::Format { problem, .. } => ctx.err(format!(
                 "{} (^IMAGE on line {pointer_line} counts records)",
-                message.trim_start_matches(ctx.what).trim_start_matches(": ")
+                problem.to_string().trim_start_matches(ctx.what).trim_start_matches(": ")
             )),
             e @ TerrainError::Io { .. } => e,
         })
@@ -568,9 +601,9 @@ fn check_holds(
 ) -> Result<(), TerrainError> {
     let file_len = file.metadata().map_err(|e| io_error(path, e))?.len();
     if end.is_none_or(|end| end > file_len) {
-        return Err(TerrainError::format(
+        return Err(TerrainError::problem(
             path,
-            format!("the file has {file_len} bytes, too few for {}: it is truncated", what()),
+            FormatProblem::Truncated { file_bytes: file_len, holding: what() },
         ));
     }
     Ok(())
@@ -934,10 +967,12 @@ fn simple_cylindrical(ctx: &Ctx, map: &Block) -> Result<MapGeo, TerrainError> {
             Some("EAST") => false,
             Some("WEST") => true,
             _ => {
-                return Err(ctx.err(format!(
-                    "line {line}: IMAGE_MAP_PROJECTION.POSITIVE_LONGITUDE_DIRECTION is {v}; \
-                     expected EAST or WEST"
-                )));
+                return Err(ctx.value(
+                    Some(line),
+                    "IMAGE_MAP_PROJECTION.POSITIVE_LONGITUDE_DIRECTION",
+                    v,
+                    Expected::OneOf(&["EAST", "WEST"]),
+                ));
             }
         },
     };
@@ -997,7 +1032,9 @@ mod tests {
     #![allow(clippy::float_cmp, reason = "the readers' positions and heights are exact")]
 
     use super::*;
-    use crate::test_support::{dir, format_error, save};
+    use crate::test_support::{
+        assert_missing, assert_value, dir, format_error, format_problem, save,
+    };
 
     /// An IMAGE_MAP_PROJECTION object.
     fn map(kind: &str, scale: &str, line_off: f64, sample_off: f64, lat: f64) -> String {
@@ -1190,14 +1227,6 @@ mod tests {
                 image(3, 4, "PC_REAL", 32, "").replace("BANDS = 1", "BANDS = 3") + &good_map,
                 "IMAGE.BANDS is 3",
             ),
-            (
-                image(3, 4, "PC_REAL", 32, "").replace("  LINE_SAMPLES = 4\r\n", "") + &good_map,
-                "has no LINE_SAMPLES",
-            ),
-            (
-                image(3, 4, "PC_REAL", 32, "  SCALING_FACTOR = \"x\"\r\n") + &good_map,
-                "IMAGE.SCALING_FACTOR is \"x\"; expected a number",
-            ),
             (image(3, 4, "PC_REAL", 32, ""), "no IMAGE_MAP_PROJECTION"),
             (
                 image(3, 4, "PC_REAL", 32, "") + &map("SINUSOIDAL", "1 <M/PIXEL>", 0.0, 0.0, 0.0),
@@ -1225,11 +1254,6 @@ mod tests {
                 "MAP_PROJECTION_ROTATION is 90",
             ),
             (
-                image(3, 4, "PC_REAL", 32, "")
-                    + &good_map.replace("  A_AXIS_RADIUS = 3396.19 <KM>\r\n", ""),
-                "has no A_AXIS_RADIUS",
-            ),
-            (
                 image(3, 4, "PC_REAL", 32, "  MISSING_CONSTANT = 16#FFFFFFFFFF#\r\n") + &good_map,
                 "wider than the 4-byte samples",
             ),
@@ -1242,6 +1266,22 @@ mod tests {
             assert!(m.contains(needle), "case {i}: '{m}' should contain '{needle}'");
             assert!(m.starts_with("PDS3 label") || m.contains("truncated"), "{m}");
         }
+        let problem_of = |name: &str, body: &str| {
+            let path = save(&d, name, &attached(64, body, &data));
+            format_problem(&path, read_pds3(&path))
+        };
+        let no_samples = image(3, 4, "PC_REAL", 32, "").replace("  LINE_SAMPLES = 4\r\n", "");
+        assert_missing(
+            &problem_of("m0.IMG", &(no_samples + &good_map)),
+            "PDS3 label",
+            "LINE_SAMPLES",
+        );
+        let no_radius = good_map.replace("  A_AXIS_RADIUS = 3396.19 <KM>\r\n", "");
+        let body = image(3, 4, "PC_REAL", 32, "") + &no_radius;
+        assert_missing(&problem_of("m1.IMG", &body), "PDS3 label", "A_AXIS_RADIUS");
+        let body = image(3, 4, "PC_REAL", 32, "  SCALING_FACTOR = \"x\"\r\n") + &good_map;
+        let problem = problem_of("v0.IMG", &body);
+        assert_value(&problem, "PDS3 label", "IMAGE.SCALING_FACTOR", "\"x\"", Expected::Number);
         // Labels that are not PDS3 at all.
         let path = save(&d, "v.IMG", b"PDS_VERSION_ID = PDS4\r\nEND\r\n");
         assert!(format_error(&path, read_pds3(&path)).contains("PDS_VERSION_ID is PDS4"));
@@ -1466,16 +1506,9 @@ mod tests {
         };
         let good = sc("4 <PIX/DEG>", "");
         let cases: Vec<(String, &str)> = vec![
-            (
-                sc("4 <PIX/DEG>", "  POSITIVE_LONGITUDE_DIRECTION = \"NORTH\"\r\n"),
-                "POSITIVE_LONGITUDE_DIRECTION is \"NORTH\"; expected EAST or WEST",
-            ),
             (sc("4 <KM/PIXEL>", ""), "MAP_RESOLUTION has unit <KM/PIXEL>"),
             (sc("0 <PIX/DEG>", ""), "MAP_RESOLUTION is 0"),
             (sc("-4 <PIX/DEG>", ""), "MAP_RESOLUTION is -4"),
-            (sc("\"x\"", ""), "MAP_RESOLUTION is \"x\"; expected a number"),
-            (good.replace("  MAP_RESOLUTION = 4 <PIX/DEG>\r\n", ""), "has no MAP_RESOLUTION"),
-            (good.replace("  CENTER_LONGITUDE = 180.0 <DEG>\r\n", ""), "has no CENTER_LONGITUDE"),
             (good.replace("3396.19 <KM>", "0 <KM>"), "A_AXIS_RADIUS is 0"),
             (good.replace("3396.19 <KM>", "3396.19 <FURLONGS>"), "A_AXIS_RADIUS has unit"),
             (
@@ -1488,6 +1521,22 @@ mod tests {
             let m = crate::test_support::load_dem_error(&path);
             assert!(m.contains(needle), "case {i}: '{m}' should contain '{needle}'");
             assert!(m.starts_with("PDS3 label"), "{m}");
+        }
+        let problem_of = |name: &str, body: &str| {
+            let path = save(&d, name, &attached(64, body, &data));
+            crate::test_support::load_dem_problem(&path)
+        };
+        let problem = problem_of("v0.IMG", &sc("\"x\"", ""));
+        let keyword = "IMAGE_MAP_PROJECTION.MAP_RESOLUTION";
+        assert_value(&problem, "PDS3 label", keyword, "\"x\"", Expected::Number);
+        let north = sc("4 <PIX/DEG>", "  POSITIVE_LONGITUDE_DIRECTION = \"NORTH\"\r\n");
+        let keyword = "IMAGE_MAP_PROJECTION.POSITIVE_LONGITUDE_DIRECTION";
+        let expected = Expected::OneOf(&["EAST", "WEST"]);
+        assert_value(&problem_of("v1.IMG", &north), "PDS3 label", keyword, "\"NORTH\"", expected);
+        let missing = [("MAP_RESOLUTION", "4 <PIX/DEG>"), ("CENTER_LONGITUDE", "180.0 <DEG>")];
+        for (i, (key, value)) in missing.iter().enumerate() {
+            let no_key = good.replace(&format!("  {key} = {value}\r\n"), "");
+            assert_missing(&problem_of(&format!("m{i}.IMG"), &no_key), "PDS3 label", key);
         }
         // Truncations and flipped label bytes: errors or DEMs, never a panic.
         let full = attached(64, &good, &data);

@@ -34,11 +34,14 @@ use std::path::{Path, PathBuf};
 
 use roxmltree::{Document, Node};
 
-use crate::grid::{Extent, Grid, TerrainError};
+use crate::grid::{Expected, Extent, FormatProblem, Grid, TerrainError};
 use crate::pds3::{
     Image, Layout, MAX_LABEL_BYTES, SampleFormat, SampleKind, data_file, missed, read_head,
 };
 use crate::{Dem, DemWindow};
+
+/// What a PDS4 label is, to start each message.
+const LABEL: &str = "PDS4 label";
 
 /// The element path of `node` from the root: `Product_Observational/File_Area_Observational/…`.
 fn element_path(node: Node) -> String {
@@ -55,7 +58,22 @@ struct Label<'a> {
 
 impl Label<'_> {
     fn err(&self, message: impl Into<String>) -> TerrainError {
-        TerrainError::format(self.path, format!("PDS4 label: {}", message.into()))
+        TerrainError::format(self.path, format!("{LABEL}: {}", message.into()))
+    }
+
+    /// A [`FormatProblem::Value`]: element `node`, whose text is `text`, is not what was
+    /// `expected`.
+    fn value(&self, node: Node, text: &str, expected: Expected) -> TerrainError {
+        TerrainError::problem(
+            self.path,
+            FormatProblem::Value {
+                label: LABEL,
+                line: None,
+                keyword: element_path(node),
+                value: format!("\"{text}\""),
+                expected,
+            },
+        )
     }
 
     /// The first child element of `node` named `name` (any namespace).
@@ -65,8 +83,16 @@ impl Label<'_> {
 
     /// The child element `name` of `node`, or an error naming where it was expected.
     fn need<'a, 'i>(&self, node: Node<'a, 'i>, name: &str) -> Result<Node<'a, 'i>, TerrainError> {
-        self.child(node, name)
-            .ok_or_else(|| self.err(format!("{} has no {name}; expected it", element_path(node))))
+        self.child(node, name).ok_or_else(|| {
+            TerrainError::problem(
+                self.path,
+                FormatProblem::Missing {
+                    label: LABEL,
+                    within: element_path(node),
+                    name: name.to_owned(),
+                },
+            )
+        })
     }
 
     /// The trimmed text of element `node`.
@@ -77,17 +103,19 @@ impl Label<'_> {
     /// The number in element `node`.
     fn number(&self, node: Node) -> Result<f64, TerrainError> {
         let t = self.text(node);
-        t.parse::<f64>().ok().filter(|v| v.is_finite()).ok_or_else(|| {
-            self.err(format!("{} is \"{t}\"; expected a finite number", element_path(node)))
-        })
+        t.parse::<f64>()
+            .ok()
+            .filter(|v| v.is_finite())
+            .ok_or_else(|| self.value(node, t, Expected::FiniteNumber))
     }
 
     /// The whole number in element `node`, at least `min`.
     fn count(&self, node: Node, min: usize) -> Result<usize, TerrainError> {
         let t = self.text(node);
-        t.parse::<usize>().ok().filter(|&n| n >= min).ok_or_else(|| {
-            self.err(format!("{} is \"{t}\"; expected a whole number >= {min}", element_path(node)))
-        })
+        t.parse::<usize>()
+            .ok()
+            .filter(|&n| n >= min)
+            .ok_or_else(|| self.value(node, t, Expected::WholeNumber { min: min as i128 }))
     }
 
     /// The length in element `node` (attribute `unit` `m` or `km`, or `per_pixel` units
@@ -1142,8 +1170,20 @@ mod tests {
                 label("h.img", 0, lines, samples, F32_TYPE, "", &good_cart).as_bytes(),
             );
             let named = if want == "truncated" { d.path().join("h.img") } else { path.clone() };
-            let m = format_error(&named, read_pds4(&path));
-            assert!(m.contains(want), "{m}");
+            let problem = crate::test_support::format_problem(&named, read_pds4(&path));
+            match &problem {
+                FormatProblem::TooLarge { cols, rows, max } => {
+                    assert_eq!(
+                        (*cols, *rows, *max, want),
+                        (samples, lines, crate::MAX_SAMPLES, "at most")
+                    );
+                }
+                FormatProblem::Truncated { file_bytes, .. } => {
+                    assert_eq!((*file_bytes, want), (16, "truncated"));
+                }
+                other => panic!("{other:?} for {lines} x {samples}"),
+            }
+            assert!(problem.to_string().contains(want), "{problem}");
         }
         let path = save(
             &d,

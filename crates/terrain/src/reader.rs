@@ -4,7 +4,7 @@
 use std::io;
 use std::path::Path;
 
-use crate::grid::{GridError, TerrainError};
+use crate::grid::{FormatProblem, GridError, TerrainError};
 
 /// The most samples (columns x rows) a raster may hold: 2^28, e.g. 16 384 x 16 384, which is
 /// 2 GiB of heights in memory.
@@ -22,12 +22,9 @@ pub(crate) fn grid_error(path: &Path, error: GridError) -> TerrainError {
 pub(crate) fn check_size(path: &Path, cols: usize, rows: usize) -> Result<usize, TerrainError> {
     match cols.checked_mul(rows) {
         Some(n) if n <= MAX_SAMPLES => Ok(n),
-        _ => Err(TerrainError::format(
+        _ => Err(TerrainError::problem(
             path,
-            format!(
-                "the raster is {cols} x {rows} samples; at most {MAX_SAMPLES} samples are read \
-                 (e.g. 16384 x 16384)"
-            ),
+            FormatProblem::TooLarge { cols, rows, max: MAX_SAMPLES },
         )),
     }
 }

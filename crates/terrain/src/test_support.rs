@@ -5,32 +5,72 @@
 
 use std::path::{Path, PathBuf};
 
-use crate::grid::{Grid, TerrainError};
+use crate::grid::{FormatProblem, Grid, TerrainError};
 
 pub(crate) fn dir() -> tempfile::TempDir {
     tempfile::tempdir().unwrap()
 }
 
 pub(crate) fn message(e: &TerrainError) -> String {
+    problem(e).to_string()
+}
+
+/// The problem of a format error.
+pub(crate) fn problem(e: &TerrainError) -> &FormatProblem {
     match e {
-        TerrainError::Format { message, .. } => message.clone(),
+        TerrainError::Format { problem, .. } => problem,
         TerrainError::Io { .. } => panic!("expected a format error, got {e}"),
     }
 }
 
-/// The error of a reader that must fail with a format error naming `path`.
-pub(crate) fn format_error(path: &Path, r: Result<Grid, TerrainError>) -> String {
+/// The problem of the format error naming `path` that a reader must fail with.
+pub(crate) fn format_problem(path: &Path, r: Result<impl Sized, TerrainError>) -> FormatProblem {
     let e = r.err().unwrap_or_else(|| panic!("{} should not load", path.display()));
     assert!(e.to_string().contains(&*path.display().to_string()), "{e} should name the file");
-    message(&e)
+    problem(&e).clone()
+}
+
+/// The error of a reader that must fail with a format error naming `path`.
+pub(crate) fn format_error(path: &Path, r: Result<Grid, TerrainError>) -> String {
+    format_problem(path, r).to_string()
+}
+
+/// The problem of the format error, naming `path`, that [`crate::Dem::open`] must give.
+pub(crate) fn load_dem_problem(path: &Path) -> FormatProblem {
+    format_problem(path, crate::Dem::open(path, &crate::LoadOptions::default(), None))
 }
 
 /// The message of the format error, naming `path`, that [`crate::Dem::open`] must give.
 pub(crate) fn load_dem_error(path: &Path) -> String {
-    let r = crate::Dem::open(path, &crate::LoadOptions::default(), None);
-    let e = r.err().unwrap_or_else(|| panic!("{} should not load", path.display()));
-    assert!(e.to_string().contains(&*path.display().to_string()), "{e} should name the file");
-    message(&e)
+    load_dem_problem(path).to_string()
+}
+
+/// That `problem` is a [`FormatProblem::Missing`] of keyword or element `name` in a `label`,
+/// and says so.
+pub(crate) fn assert_missing(problem: &FormatProblem, label: &str, name: &str) {
+    assert!(
+        matches!(problem, FormatProblem::Missing { label: l, name: n, .. } if *l == label && n == name),
+        "{problem:?} should be {label} missing {name}"
+    );
+    assert!(problem.to_string().contains(&format!("has no {name}; expected it")), "{problem}");
+}
+
+/// That `problem` is a [`FormatProblem::Value`] of `keyword` in a `label`, whose value `value`
+/// is not the `expected` kind, and says so.
+pub(crate) fn assert_value(
+    problem: &FormatProblem,
+    label: &str,
+    keyword: &str,
+    value: &str,
+    expected: crate::Expected,
+) {
+    assert!(
+        matches!(problem, FormatProblem::Value { label: l, keyword: k, value: v, expected: e, .. }
+            if *l == label && k == keyword && v == value && *e == expected),
+        "{problem:?} should be {label}'s {keyword} = {value}, not {expected}"
+    );
+    let says = format!("{keyword} is {value}; expected {expected}");
+    assert!(problem.to_string().contains(&says), "{problem}");
 }
 
 /// Writes `bytes` to `name` in `d`.

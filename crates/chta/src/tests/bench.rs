@@ -17,7 +17,7 @@ use crate::{Options, Split, Tolerances};
 use criterion::{BenchmarkId, Criterion};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-use saltus_geom::{Chain, ChainPlace, Cone, Direction, HopLimits, Point2, SegmentLimits};
+use saltus_geom::{Chain, ChainPlace, Cone, Direction, HopEnd, HopLimits, Point2, SegmentLimits};
 
 const G: f64 = 3.711;
 
@@ -112,9 +112,10 @@ fn literal(chain: &Chain) -> Option<u64> {
     for (a, na) in nodes.iter().enumerate() {
         for (b, nb) in nodes.iter().enumerate() {
             let Some(d) = Direction::between(na.point, nb.point) else { continue };
-            let (Some((_, lt)), Some((_, ll))) =
-                (chain.takeoff_limits(na.place, d), chain.landing_limits(nb.place, d))
-            else {
+            let (Some((_, lt)), Some((_, ll))) = (
+                chain.end_limits(na.place, d, HopEnd::Takeoff),
+                chain.end_limits(nb.place, d, HopEnd::Landing),
+            ) else {
                 continue;
             };
             let (lt, ll) = (frame_limits(lt, d), frame_limits(ll, d));

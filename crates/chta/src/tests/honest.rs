@@ -217,7 +217,7 @@ proptest! {
                     prop_assert!(p.hops().len() as u64 >= p.lower_bound_hops);
                 }
             }
-            Err(PlanError::Inconsistent(why)) => return Err(TestCaseError::fail(why)),
+            Err(PlanError::Inconsistent(why)) => return Err(TestCaseError::fail(why.to_string())),
             // Walls under the length tolerance and off-chain ends are input errors.
             Err(_) => {}
         }
@@ -479,7 +479,7 @@ proptest! {
                     return Err(TestCaseError::fail(format!("{v} ({} hops)", p.hops().len())));
                 }
             }
-            Err(PlanError::Inconsistent(why)) => return Err(TestCaseError::fail(why)),
+            Err(PlanError::Inconsistent(why)) => return Err(TestCaseError::fail(why.to_string())),
             Err(e @ PlanError::Unprintable { .. }) => return Err(TestCaseError::fail(e.to_string())),
             Err(_) => {}
         }
