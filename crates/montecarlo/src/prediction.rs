@@ -34,9 +34,11 @@ pub struct LoopPrediction {
     pub mean_hops: f64,
 }
 
-/// The closed loop of `replan` from `start` to `goal` flown `runs` times through `model`
-/// ([module docs](self)), with the replay's goal tolerance, hop budget, drift and seed (its
-/// draws are a stream of their own). A run's state `C` is made and handed to its replans as in
+/// The closed loop of `replan` from `start` to `goal` flown `runs` times through `model`: each
+/// hop scored by the model and landing at a draw of its landing covariance, a run scoring the
+/// product of its hops' successes where it ends within the goal tolerance and 0 elsewhere;
+/// with the replay's goal tolerance, hop budget, drift and seed (its draws a stream of their
+/// own). A run's state `C` is made and handed to its replans as in
 /// [`crate::closed_loop_with`].
 ///
 /// # Errors
