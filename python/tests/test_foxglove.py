@@ -644,13 +644,18 @@ LAYOUT_CORRUPTIONS = {
 }
 
 
+def assert_caught(recording, check, corrupt):
+    """`check` passes the recording's layout and fails a copy that `corrupt` changed."""
+    layout = copy.deepcopy(recording.layout)
+    check(layout, recording)
+    corrupt(layout)
+    with pytest.raises(Mismatch):
+        check(layout, recording)
+
+
 @pytest.mark.parametrize("corruption", sorted(LAYOUT_CORRUPTIONS))
 def test_a_corrupted_layout_is_caught(recording, corruption):
-    layout = copy.deepcopy(recording.layout)
-    sdk_layout(layout, recording)
-    LAYOUT_CORRUPTIONS[corruption](layout)
-    with pytest.raises(Mismatch):
-        sdk_layout(layout, recording)
+    assert_caught(recording, sdk_layout, LAYOUT_CORRUPTIONS[corruption])
 
 
 NAME_CORRUPTIONS = {
@@ -668,8 +673,4 @@ NAME_CORRUPTIONS = {
 
 @pytest.mark.parametrize("corruption", sorted(NAME_CORRUPTIONS))
 def test_a_layout_naming_what_is_not_recorded_is_caught(recording, corruption):
-    layout = copy.deepcopy(recording.layout)
-    check_names(layout, recording)
-    NAME_CORRUPTIONS[corruption](layout)
-    with pytest.raises(Mismatch):
-        check_names(layout, recording)
+    assert_caught(recording, check_names, NAME_CORRUPTIONS[corruption])

@@ -27,22 +27,23 @@ ROOT = pathlib.Path(__file__).resolve().parents[2]
 SALTUS = ROOT / "target" / "release" / "saltus"
 LATTICE = ROOT / "target" / "release" / "examples" / "single_hop_lattice"
 
-SCENARIO = """name = "louth"
-terrain = "{dem}"
-start = [0.0, 0.0, 0.0]
-goal = [1.0, 0.0, 0.0]
-gravity = 3.711
-clearance = 0.05
-snap_tolerance = 0.01
-points_per_segment = "auto"
-{routing}
-[rules.forward]
-takeoff_deg = [60.0, 90.0]
-landing_deg = [-90.0, -60.0]
-relative_to_slope = true
-max_takeoff_speed = 10.0
-max_landing_speed = 10.0
-"""
+MARS = ROOT / "configs" / "mars.toml"
+
+
+def scenario(dem, routing):
+    """configs/mars.toml's rules and settings on `dem` (read at its own scale: no [raster]),
+    with `routing`; start and goal are the manifest's."""
+    kept, table = [], None
+    for line in MARS.read_text().splitlines():
+        if line.startswith("["):
+            table = line.split("]")[0] + "]"
+        key = line.split("=")[0].strip()
+        if table == "[raster]" or (table is None and key in ("name", "terrain", "start", "goal")):
+            continue
+        kept.append(line)
+    head = f'name = "louth"\nterrain = "{dem}"\nstart = [0.0, 0.0, 0.0]\ngoal = [1.0, 0.0, 0.0]\n{routing}\n'
+    return head + "\n".join(kept) + "\n"
+
 
 MANIFEST = """scenario = "{scenario}"
 [[terrain]]
@@ -58,7 +59,7 @@ max_distance = 900.0
 
 
 def batch(work, name, routing, args):
-    (work / f"{name}.toml").write_text(SCENARIO.format(dem=args.dem, routing=routing))
+    (work / f"{name}.toml").write_text(scenario(args.dem, routing))
     manifest = work / f"{name}-manifest.toml"
     manifest.write_text(MANIFEST.format(scenario=f"{name}.toml", dem=args.dem, count=args.count, seed=args.seed))
     out = work / f"{name}.jsonl"

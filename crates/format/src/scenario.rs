@@ -268,15 +268,15 @@ pub struct Scenario {
     pub name: String,
     /// Terrain path, resolved against the scenario's folder.
     pub terrain: PathBuf,
-    /// m, world.
+    /// s in the terrain's frame, m (lon, lat in degrees on a geographic DEM); finite.
     pub start: [f64; 3],
-    /// m, world.
+    /// g, as `start`.
     pub goal: [f64; 3],
-    /// m/s^2.
+    /// Gravity, m/s^2; within [`saltus_geom::MIN_GRAVITY`, `saltus_geom::MAX_GRAVITY`].
     pub gravity: f64,
-    /// m.
+    /// Least height of every arc above the chain, m; finite and at least 0.
     pub clearance: f64,
-    /// m.
+    /// How far s or g may sit off the surface, m; finite and at least 0.
     pub snap_tolerance_m: f64,
     /// k, `None` for automatic.
     pub points_per_segment: Option<usize>,

@@ -215,37 +215,26 @@ impl<'a> Replanner<'a> {
         hops_left: usize,
         course: &mut Course,
     ) -> Next {
-        let next = self.choose(planner, at, hops_left, course);
+        let next = match self.repaired(planner, at, hops_left, course) {
+            Ok(Some((hop, p))) => {
+                Next { hop: Ok(Some(hop)), success_probability: Some(p), repaired: true }
+            }
+            Ok(None) => match self.counted(planner, at, hops_left) {
+                Ok(made) => {
+                    course.rest = made.rest.into();
+                    let flies = matches!(made.replanned, Ok(Some(_)));
+                    let p = made.scores.first_hop_success.filter(|_| flies);
+                    Next { hop: made.replanned, success_probability: p, repaired: false }
+                }
+                Err(e) => Next { hop: Err(e), success_probability: None, repaired: false },
+            },
+            Err(e) => Next { hop: Err(e), success_probability: None, repaired: false },
+        };
         if matches!(next.hop, Ok(Some(_))) {
             course.flown.push(next.success_probability);
             course.repairs += u64::from(next.repaired);
         }
         next
-    }
-
-    fn choose(
-        &self,
-        planner: Planner,
-        at: Point3<f64>,
-        hops_left: usize,
-        course: &mut Course,
-    ) -> Next {
-        match self.repaired(planner, at, hops_left, course) {
-            Ok(Some((hop, p))) => {
-                return Next { hop: Ok(Some(hop)), success_probability: Some(p), repaired: true };
-            }
-            Ok(None) => {}
-            Err(e) => return Next { hop: Err(e), success_probability: None, repaired: false },
-        }
-        match self.counted(planner, at, hops_left) {
-            Ok(made) => {
-                course.rest = made.rest.into();
-                let flies = matches!(made.replanned, Ok(Some(_)));
-                let p = made.scores.first_hop_success.filter(|_| flies);
-                Next { hop: made.replanned, success_probability: p, repaired: false }
-            }
-            Err(e) => Next { hop: Err(e), success_probability: None, repaired: false },
-        }
     }
 
     /// The course's next hop aimed again from `at`, or the first of a leg that rejoins it,

@@ -220,11 +220,11 @@ pub fn fly(
     flight(world, (p0, v0), planned_time_s, noise, rng, |_| {})
 }
 
-/// [`fly`], also pushing every integration point (take-off and contact included) to `trace`.
+/// [`fly`] from `(p0, v0)`, also pushing every integration point (take-off and contact
+/// included) to `trace`.
 pub fn fly_traced(
     world: &World<'_>,
-    p0: Point3<f64>,
-    v0: Vector3<f64>,
+    (p0, v0): (Point3<f64>, Vector3<f64>),
     planned_time_s: f64,
     noise: &Noise,
     rng: &mut impl Rng,
@@ -559,7 +559,7 @@ fn open_run(
                 if i == 0 { from } else { drift_point(world, from, &config.drift, &mut rng) };
             let v0 = hop.takeoff_velocity;
             let t = hop.flight_time_s;
-            match fly_traced(world, takeoff, v0, t, &config.noise, &mut rng, &mut trace) {
+            match fly_traced(world, (takeoff, v0), t, &config.noise, &mut rng, &mut trace) {
                 Some(c) => {
                     let failure = judge(world, &c, hop.flight_time_s)
                         .map_err(|source| ReplayError::Judge { run, hop: i + 1, source })?;
