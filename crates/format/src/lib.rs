@@ -169,7 +169,115 @@ pub enum Problem {
         /// max_distance, m.
         max: f64,
     },
-    /// Any other rule, in words (the scenario's keys).
+    /// A raster's `z_scale` that is not finite or is 0.
+    #[error("must be a finite, non-zero number of m per unit, got {0}")]
+    ZScale(
+        /// As given.
+        f64,
+    ),
+    /// A number that is not finite.
+    #[error("must be finite")]
+    NotFinite,
+    /// A number that is not finite or not above (or at least) 0.
+    #[error("must be a finite number {bound}, got {got}")]
+    NotPositive {
+        /// `"> 0"` or `">= 0"`.
+        bound: &'static str,
+        /// As given.
+        got: f64,
+    },
+    /// A word that is none of the words the key takes.
+    #[error("expected {expected}, got {got:?}")]
+    NotOneOf {
+        /// The words, as a sentence (`"\"line\" or \"waypoints\""`).
+        expected: &'static str,
+        /// As given.
+        got: String,
+    },
+    /// A distance outside (0, `max_m`].
+    #[error("expected a finite distance in (0, {max_m}] m, got {got}")]
+    DistanceRange {
+        /// The largest distance taken, m.
+        max_m: f64,
+        /// As given, m.
+        got: f64,
+    },
+    /// A corridor's widest narrower than its first.
+    #[error("{max_m} m is narrower than waypoints.corridor_m ({corridor_m} m)")]
+    NarrowerThanCorridor {
+        /// `max_corridor_m`, m.
+        max_m: f64,
+        /// `corridor_m`, m.
+        corridor_m: f64,
+    },
+    /// A count outside [`lo`, `hi`].
+    #[error("expected a whole number in [{lo}, {hi}], got {got}")]
+    CountRange {
+        /// The least taken.
+        lo: usize,
+        /// The most taken.
+        hi: usize,
+        /// As given.
+        got: usize,
+    },
+    /// A count of 0 where at least 1 is needed.
+    #[error("expected a whole number >= 1")]
+    AtLeastOne,
+    /// Not a UTC time of the form of `example`.
+    #[error("expected a UTC time like {example:?} (from 1970 on), got {got:?}")]
+    Epoch {
+        /// A time of the right form.
+        example: &'static str,
+        /// As given.
+        got: String,
+    },
+    /// A name that cannot name a folder of `out/`.
+    #[error(
+        "{0:?} is not a plain file name (it names the output folder out/<name>/): expected a \
+         non-empty name without `/`, `\\` or control characters, other than `.` and `..`"
+    )]
+    NotPlainName(
+        /// As given.
+        String,
+    ),
+    /// A point with a coordinate that is not finite, in metres.
+    #[error("must be three finite coordinates [x, y, z] in m")]
+    NotFiniteXyz,
+    /// Gravity outside what the planner handles.
+    #[error("{got} m/s^2 is outside [{min}, {max}] m/s^2 (a 100 m asteroid pulls about 1e-5)")]
+    GravityRange {
+        /// As given, m/s^2.
+        got: f64,
+        /// The least taken, m/s^2.
+        min: f64,
+        /// The most taken, m/s^2.
+        max: f64,
+    },
+    /// A probability outside (0, 1).
+    #[error("{0} is not a probability in (0, 1)")]
+    NotProbability(
+        /// As given.
+        f64,
+    ),
+    /// `objective = "safest"` beside `min_success`.
+    #[error(
+        "\"safest\" with min_success: expected one of the two (min_success asks for the fewest \
+         hops that reach it)"
+    )]
+    SafestWithMinSuccess,
+    /// An objective saltus does not know.
+    #[error("unknown objective {0:?}; expected \"fewest_hops\" or \"safest\"")]
+    UnknownObjective(
+        /// As given.
+        String,
+    ),
+    /// A value outside its range, with what was expected.
+    #[error("expected {0}")]
+    Expected(
+        /// What was expected, as a phrase.
+        &'static str,
+    ),
+    /// Any other rule, in words (TOML's own messages for keys given beside a file).
     #[error("{0}")]
     Other(
         /// What is wrong and what was expected.

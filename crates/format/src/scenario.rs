@@ -13,7 +13,7 @@ use saltus_rules::{MaterialRules, RuleSet, Rules};
 use saltus_terrain::PngScale;
 use serde::Deserialize;
 
-use crate::FormatError;
+use crate::{FormatError, Problem};
 
 /// `[rules]`, as in the file.
 #[derive(Clone, Debug, PartialEq, Deserialize)]
@@ -59,13 +59,10 @@ impl RasterFile {
     pub fn scale(&self) -> Result<PngScale, FormatError> {
         let cell_size_m = positive("raster.cell_size", self.cell_size, false)?;
         if !(self.z_scale.is_finite() && self.z_scale != 0.0) {
-            return Err(FormatError::invalid(
-                "raster.z_scale",
-                format!("must be a finite, non-zero number of m per unit, got {}", self.z_scale),
-            ));
+            return Err(FormatError::invalid("raster.z_scale", Problem::ZScale(self.z_scale)));
         }
         if !self.z_offset.is_finite() {
-            return Err(FormatError::invalid("raster.z_offset", "must be finite"));
+            return Err(FormatError::invalid("raster.z_offset", Problem::NotFinite));
         }
         Ok(PngScale { cell_size_m, z_scale_m: self.z_scale, z_offset_m: self.z_offset })
     }
@@ -149,7 +146,7 @@ impl Routing {
             "waypoints" => Ok(Self::Waypoints),
             other => Err(FormatError::invalid(
                 "routing",
-                format!("expected \"line\" or \"waypoints\", got {other:?}"),
+                Problem::NotOneOf { expected: "\"line\" or \"waypoints\"", got: other.to_owned() },
             )),
         }
     }
@@ -199,9 +196,7 @@ impl WaypointsFile {
             Some(x) if !(x.is_finite() && x > 0.0 && x <= MAX_WAYPOINT_DISTANCE_M) => {
                 Err(FormatError::invalid(
                     format!("waypoints.{key}"),
-                    format!(
-                        "expected a finite distance in (0, {MAX_WAYPOINT_DISTANCE_M}] m, got {x}"
-                    ),
+                    Problem::DistanceRange { max_m: MAX_WAYPOINT_DISTANCE_M, got: x },
                 ))
             }
             _ => Ok(()),
@@ -214,13 +209,13 @@ impl WaypointsFile {
         {
             return Err(FormatError::invalid(
                 "waypoints.max_corridor_m",
-                format!("{m} m is narrower than waypoints.corridor_m ({c} m)"),
+                Problem::NarrowerThanCorridor { max_m: m, corridor_m: c },
             ));
         }
         let count = |key: &str, v: Option<usize>, lo: usize, hi: usize| match v {
             Some(n) if !(lo..=hi).contains(&n) => Err(FormatError::invalid(
                 format!("waypoints.{key}"),
-                format!("expected a whole number in [{lo}, {hi}], got {n}"),
+                Problem::CountRange { lo, hi, got: n },
             )),
             _ => Ok(()),
         };
@@ -341,7 +336,7 @@ pub fn parse_epoch(text: &str) -> Result<u64, FormatError> {
     let bad = || {
         FormatError::invalid(
             "epoch",
-            format!("expected a UTC time like {DEFAULT_EPOCH:?} (from 1970 on), got {text:?}"),
+            Problem::Epoch { example: DEFAULT_EPOCH, got: text.to_owned() },
         )
     };
     let b = text.as_bytes();
@@ -381,7 +376,7 @@ fn positive(field: &str, v: f64, allow_zero: bool) -> Result<f64, FormatError> {
         Ok(v)
     } else {
         let bound = if allow_zero { ">= 0" } else { "> 0" };
-        Err(FormatError::invalid(field, format!("must be a finite number {bound}, got {v}")))
+        Err(FormatError::invalid(field, Problem::NotPositive { bound, got: v }))
     }
 }
 
@@ -392,14 +387,7 @@ fn plain_name(name: &str) -> Result<(), FormatError> {
         || name == ".."
         || name.chars().any(|c| c == '/' || c == '\\' || c.is_control());
     if bad {
-        Err(FormatError::invalid(
-            "name",
-            format!(
-                "{name:?} is not a plain file name (it names the output folder out/<name>/): \
-                 expected a non-empty name without `/`, `\\` or control characters, \
-                 other than `.` and `..`"
-            ),
-        ))
+        Err(FormatError::invalid("name", Problem::NotPlainName(name.to_owned())))
     } else {
         Ok(())
     }
@@ -427,10 +415,7 @@ impl ScenarioFile {
         let snap = positive("snap_tolerance", self.snap_tolerance, true)?;
         for (key, p) in [("start", self.start), ("goal", self.goal)] {
             if !p.iter().all(|c| c.is_finite()) {
-                return Err(FormatError::invalid(
-                    key,
-                    "must be three finite coordinates [x, y, z] in m",
-                ));
+                return Err(FormatError::invalid(key, Problem::NotFiniteXyz));
             }
         }
         let points_per_segment = self.fixed_points_per_segment()?;
@@ -442,10 +427,7 @@ impl ScenarioFile {
         let objective = self.objective()?;
         let resolution_patience = match self.resolution_patience {
             Some(0) => {
-                return Err(FormatError::invalid(
-                    "resolution_patience",
-                    "expected a whole number >= 1",
-                ));
+                return Err(FormatError::invalid("resolution_patience", Problem::AtLeastOne));
             }
             p => p,
         };
@@ -476,11 +458,11 @@ impl ScenarioFile {
         if !(saltus_geom::MIN_GRAVITY..=saltus_geom::MAX_GRAVITY).contains(&gravity) {
             return Err(FormatError::invalid(
                 "gravity",
-                format!(
-                    "{gravity} m/s^2 is outside [{}, {}] m/s^2 (a 100 m asteroid pulls about 1e-5)",
-                    saltus_geom::MIN_GRAVITY,
-                    saltus_geom::MAX_GRAVITY
-                ),
+                Problem::GravityRange {
+                    got: gravity,
+                    min: saltus_geom::MIN_GRAVITY,
+                    max: saltus_geom::MAX_GRAVITY,
+                },
             ));
         }
         Ok(gravity)
@@ -495,7 +477,7 @@ impl ScenarioFile {
             Some(ResolutionFile::Word(w)) => {
                 return Err(FormatError::invalid(
                     "points_per_segment",
-                    format!("expected \"auto\" or a whole number, got \"{w}\""),
+                    Problem::NotOneOf { expected: "\"auto\" or a whole number", got: w.clone() },
                 ));
             }
         })
@@ -508,7 +490,7 @@ impl ScenarioFile {
             Some("paper") => Ok(Split::Paper),
             Some(other) => Err(FormatError::invalid(
                 "split",
-                format!("expected \"equal\" or \"paper\", got \"{other}\""),
+                Problem::NotOneOf { expected: "\"equal\" or \"paper\"", got: other.to_owned() },
             )),
         }
     }
@@ -556,34 +538,28 @@ impl ScenarioFile {
 pub fn objective(name: Option<&str>, min_success: Option<f64>) -> Result<Objective, FormatError> {
     match (name, min_success) {
         (_, Some(p)) if !(p > 0.0 && p < 1.0) => {
-            Err(FormatError::invalid("min_success", format!("{p} is not a probability in (0, 1)")))
+            Err(FormatError::invalid("min_success", Problem::NotProbability(p)))
         }
         (None | Some("fewest_hops"), Some(p)) => Ok(Objective::MinSuccess(p)),
         (None | Some("fewest_hops"), None) => Ok(Objective::FewestHops),
         (Some("safest"), None) => Ok(Objective::Safest),
-        (Some("safest"), Some(_)) => Err(FormatError::invalid(
-            "objective",
-            "\"safest\" with min_success: expected one of the two (min_success asks for the \
-             fewest hops that reach it)",
-        )),
-        (Some(other), _) => Err(FormatError::invalid(
-            "objective",
-            format!("unknown objective {other:?}; expected \"fewest_hops\" or \"safest\""),
-        )),
+        (Some("safest"), Some(_)) => {
+            Err(FormatError::invalid("objective", Problem::SafestWithMinSuccess))
+        }
+        (Some(other), _) => {
+            Err(FormatError::invalid("objective", Problem::UnknownObjective(other.to_owned())))
+        }
     }
 }
 
 impl MonteCarloFile {
     /// Checks each key given against its range.
     fn validate(&self) -> Result<(), FormatError> {
-        let check = |key: &str, ok: bool, expected: &str| {
+        let check = |key: &str, ok: bool, expected: &'static str| {
             if ok {
                 Ok(())
             } else {
-                Err(FormatError::invalid(
-                    format!("montecarlo.{key}"),
-                    format!("expected {expected}"),
-                ))
+                Err(FormatError::invalid(format!("montecarlo.{key}"), Problem::Expected(expected)))
             }
         };
         let finite_at_least = |v: Option<f64>, lo: f64, strict: bool| {
@@ -711,6 +687,63 @@ mod tests {
 
     fn scenario(rest: &str) -> Result<Scenario, FormatError> {
         parse(&format!("{HEAD}{rest}"), Path::new("."))
+    }
+
+    /// Bad values of the scenario's keys come as [`Problem`] variants under their key, with the
+    /// words the CLI prints.
+    #[test]
+    fn bad_keys_are_told_by_problem_and_in_words() {
+        let with = |key: &str, value: &str| {
+            let prefix = format!("{key} =");
+            let head: Vec<&str> = HEAD.lines().filter(|l| !l.starts_with(&prefix)).collect();
+            let text = format!("{key} = {value}\n{}\n{FRICTION}", head.join("\n"));
+            parse(&text, Path::new(".")).unwrap_err()
+        };
+        let cases: [(&str, &str, Problem, &str); 5] = [
+            (
+                "gravity",
+                "4000.0",
+                Problem::GravityRange {
+                    got: 4000.0,
+                    min: saltus_geom::MIN_GRAVITY,
+                    max: saltus_geom::MAX_GRAVITY,
+                },
+                "4000 m/s^2 is outside",
+            ),
+            (
+                "routing",
+                "\"zigzag\"",
+                Problem::NotOneOf {
+                    expected: "\"line\" or \"waypoints\"",
+                    got: "zigzag".to_owned(),
+                },
+                "expected \"line\" or \"waypoints\", got \"zigzag\"",
+            ),
+            (
+                "objective",
+                "\"fastest\"",
+                Problem::UnknownObjective("fastest".to_owned()),
+                "unknown objective \"fastest\"",
+            ),
+            ("min_success", "1.5", Problem::NotProbability(1.5), "1.5 is not a probability"),
+            (
+                "name",
+                "\"a/b\"",
+                Problem::NotPlainName("a/b".to_owned()),
+                "is not a plain file name",
+            ),
+        ];
+        for (key, value, problem, words) in cases {
+            let e = with(key, value);
+            match &e {
+                FormatError::Invalid { field, problem: p } => {
+                    assert_eq!((field.as_str(), p), (key, &problem), "{e}");
+                }
+                other => panic!("{key}: {other:?}"),
+            }
+            let text = e.to_string();
+            assert!(text.starts_with(&format!("{key}: ")) && text.contains(words), "{text}");
+        }
     }
 
     #[test]
