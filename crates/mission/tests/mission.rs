@@ -556,7 +556,7 @@ fn chosen_hops(mission: &Mission) -> Vec<(String, saltus_lift::Hop3d, Option<[f6
     for objective in [Objective::Safest, Objective::MinSuccess(0.95)] {
         let mut s = scenario.clone();
         s.objective = objective;
-        let m = Mission::prepare(s).unwrap();
+        let m = Mission::on_terrain(s, mission.terrain.clone()).unwrap();
         let lifted = m.lift(&m.plan(false).unwrap());
         // The safest plan is there where any is; no plan may reach min_success's threshold.
         assert!(!lifted.is_empty() || !hops.is_empty(), "{}: no plan", scenario.name);
@@ -583,15 +583,32 @@ fn chosen_hops(mission: &Mission) -> Vec<(String, saltus_lift::Hop3d, Option<[f6
     hops
 }
 
-/// Flies each of `mission`'s [`chosen_hops`] 20 000 times and asserts the pooled failures
-/// within a factor 1.2 of the sum of 1 - p, both ways, and (with `max_z`) within that many
-/// Poisson standard deviations of it; prints the table per hop.
-fn assert_pooled_agreement(mission: &Mission, max_z: Option<f64>) {
+/// The failures predicted (the sum of 1 - p) and observed over hops flown 20 000 times each,
+/// with the table per hop.
+struct Pool {
+    predicted: f64,
+    observed: u64,
+    table: String,
+}
+
+impl Pool {
+    fn ratio(&self) -> f64 {
+        self.observed as f64 / self.predicted
+    }
+
+    fn z(&self) -> f64 {
+        (self.observed as f64 - self.predicted) / self.predicted.sqrt()
+    }
+}
+
+/// Each of `mission`'s [`chosen_hops`] flown 20 000 times, against the model.
+fn pool(mission: &Mission) -> Pool {
     let model = saltus_mission::success_model(&mission.scenario, &mission.terrain, &mission.slice);
     let cast = mission.replay_cast().unwrap();
     let world = mission.replay_world(&cast);
     let hops = chosen_hops(mission);
-    let (mut predicted, mut observed, mut lines) = (0.0, 0, Vec::new());
+    let (mut predicted, mut observed) = (0.0, 0);
+    let mut lines = vec![format!("{}: {} hops", mission.scenario.name, hops.len())];
     for (k, (what, hop, drift)) in hops.iter().enumerate() {
         let (v, t) = (hop.takeoff_velocity, hop.flight_time_s);
         let p = match drift {
@@ -604,32 +621,60 @@ fn assert_pooled_agreement(mission: &Mission, max_z: Option<f64>) {
         let expected = AGREEMENT_FLIGHTS as f64 * (1.0 - p);
         let length = (hop.landing - hop.takeoff).xy().norm();
         lines.push(format!(
-            "{what:38} {length:5.1} m  predicted {:7.1} failures  observed {failed:6}  ratio {:5.2}",
-            expected,
-            failed as f64 / expected.max(1e-9)
+            "{what:38} {length:5.1} m  predicted {expected:7.1} failures  observed {failed:6}  ratio {:5.2}{}",
+            failed as f64 / expected.max(1e-9),
+            if length < 2.0 { "  (short)" } else { "" }
         ));
         predicted += expected;
         observed += failed;
     }
-    let ratio = observed as f64 / predicted;
-    let z = (observed as f64 - predicted) / predicted.sqrt();
-    let table = lines.join("\n");
-    println!(
-        "{}: {} hops\n{table}\npooled: predicted {predicted:.1}, observed {observed}, ratio {ratio:.3}, z {z:+.2}",
-        mission.scenario.name,
-        hops.len()
-    );
-    assert!(hops.iter().any(|(_, h, _)| (h.landing - h.takeoff).xy().norm() < 2.0), "{table}");
-    assert!((1.0 / 1.2..=1.2).contains(&ratio), "pooled ratio {ratio:.3}:\n{table}");
-    assert!(max_z.is_none_or(|m| z.abs() <= m), "pooled z {z:+.2}:\n{table}");
+    lines.push(String::new());
+    Pool { predicted, observed, table: lines.join("\n") }
 }
 
-/// The calibration issue's pooled test over the hops the planners choose on Mars
-/// ([`chosen_hops`]), each flown 20 000 times ([`assert_pooled_agreement`]), within 3 Poisson
-/// standard deviations too.
+/// Pools the [`chosen_hops`] of every one of `missions` and asserts the pooled failures within
+/// a factor 1.2 of the predicted, both ways, with a hop under 2 m among them; prints the
+/// tables, and gives each mission's pool.
+fn assert_pooled_agreement(missions: &[&Mission]) -> Vec<Pool> {
+    let pools: Vec<Pool> = missions.iter().map(|m| pool(m)).collect();
+    let all = Pool {
+        predicted: pools.iter().map(|p| p.predicted).sum(),
+        observed: pools.iter().map(|p| p.observed).sum(),
+        table: pools.iter().map(|p| p.table.as_str()).collect(),
+    };
+    let (ratio, z, table) = (all.ratio(), all.z(), &all.table);
+    println!(
+        "{table}pooled: predicted {:.1}, observed {}, ratio {ratio:.3}, z {z:+.2}",
+        all.predicted, all.observed
+    );
+    assert!(table.contains("(short)"), "no hop under 2 m:\n{table}");
+    assert!((1.0 / 1.2..=1.2).contains(&ratio), "pooled ratio {ratio:.3}:\n{table}");
+    pools
+}
+
+/// The Mars scenario's rules on flat ground with a step up of 0.5 m (a 1 m ramp from x = 30
+/// to 31), s at (20, 10) below it and g 1.5 m past its top: the safest plan lands just after
+/// the step, where short landings meet its face.
+fn step_mission() -> Mission {
+    let heights = (0..21).flat_map(|_| (0..61).map(|c| Some(if c <= 30 { 0.0 } else { 0.5 })));
+    let grid = saltus_terrain::Grid::new(61, 21, (0.0, 20.0), (1.0, 1.0), heights).unwrap();
+    let scenario = mars(|t| {
+        t.replace("name = \"mars\"", "name = \"step\"")
+            .replace("start = [923.0, 369.0, 54.61]", "start = [20.0, 10.0, 0.0]")
+            .replace("goal = [923.0, 445.0, 59.24]", "goal = [32.5, 10.0, 0.5]")
+    });
+    Mission::on_terrain(scenario, Terrain::from_grid(grid)).unwrap()
+}
+
+/// The calibration issue's pooled test over the hops the planners choose on Mars and over a
+/// step just before the landing ([`chosen_hops`] of both), each flown 20 000 times
+/// ([`assert_pooled_agreement`]); on Mars alone within 3 Poisson standard deviations too.
 #[test]
 fn the_hops_the_planners_choose_fail_as_often_as_the_model_predicts_pooled() {
-    assert_pooled_agreement(&Mission::prepare(mars(str::to_owned)).unwrap(), Some(3.0));
+    let mars = Mission::prepare(mars(str::to_owned)).unwrap();
+    let pools = assert_pooled_agreement(&[&mars, &step_mission()]);
+    let z = pools[0].z();
+    assert!(z.abs() <= 3.0, "Mars: pooled z {z:+.2}:\n{}", pools[0].table);
 }
 
 /// The Mars scenario's rules and replay on a real DEM of `SALTUS_MARS_DATA` (by default
@@ -676,7 +721,7 @@ fn the_hops_the_planners_choose_on_real_dems_fail_as_often_as_the_model_predicts
         [600.0, 600.0, -2567.857],
         [790.0, 600.0, -2568.332],
     );
-    assert_pooled_agreement(&jezero, None);
+    assert_pooled_agreement(&[&jezero]);
     let louth = on_real_dem("hirise_louth_crater_1m_1000x1000.tif", "", LOUTH_START, LOUTH_GOAL);
-    assert_pooled_agreement(&louth, None);
+    assert_pooled_agreement(&[&louth]);
 }
