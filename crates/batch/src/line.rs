@@ -265,7 +265,7 @@ fn replay(
     runs: usize,
 ) -> Result<MonteCarloSummary, Failure> {
     let config = saltus_mission::montecarlo_config(s, None, Some(runs));
-    let hops = saltus_lift::lift(plan, cut, s.gravity);
+    let hops = saltus_lift::lift(plan, cut, s.gravity_mps2);
     let cast = saltus_mission::replay_cast(terrain, cut)?;
     let world = saltus_mission::replay_world(s, terrain, &cast);
     let open =

@@ -268,9 +268,9 @@ pub struct Scenario {
     /// g, as `start`.
     pub goal: [f64; 3],
     /// Gravity, m/s^2; within [`saltus_geom::MIN_GRAVITY`, `saltus_geom::MAX_GRAVITY`].
-    pub gravity: f64,
+    pub gravity_mps2: f64,
     /// Least height of every arc above the chain, m; finite and at least 0.
-    pub clearance: f64,
+    pub clearance_m: f64,
     /// How far s or g may sit off the surface, m; finite and at least 0.
     pub snap_tolerance_m: f64,
     /// k, `None` for automatic.
@@ -306,8 +306,8 @@ impl Scenario {
             terrain,
             start,
             goal,
-            gravity: 3.711,
-            clearance: 0.05,
+            gravity_mps2: 3.711,
+            clearance_m: 0.05,
             snap_tolerance_m: 1.0,
             points_per_segment: None,
             resolution_patience: None,
@@ -436,8 +436,8 @@ impl ScenarioFile {
             terrain: dir.join(&self.terrain),
             start: self.start,
             goal: self.goal,
-            gravity,
-            clearance,
+            gravity_mps2: gravity,
+            clearance_m: clearance,
             snap_tolerance_m: snap,
             points_per_segment,
             resolution_patience,

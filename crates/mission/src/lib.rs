@@ -467,8 +467,8 @@ pub fn slice_and_chain(
         &cut,
         &scenario.rules,
         terrain.material_names(),
-        scenario.gravity,
-        scenario.clearance,
+        scenario.gravity_mps2,
+        scenario.clearance_m,
     )
     .map_err(MissionError::Rules)?;
     Ok((cut, chain))
@@ -554,7 +554,7 @@ pub fn replay_world<'a>(
     terrain: &'a Terrain,
     cast: &'a TerrainCheck,
 ) -> World<'a> {
-    World { terrain, cast, gravity: scenario.gravity, rule: &scenario.rules.forward }
+    World { terrain, cast, gravity: scenario.gravity_mps2, rule: &scenario.rules.forward }
 }
 
 /// The success model of a scenario on a slice of `terrain`.
@@ -572,7 +572,7 @@ pub fn success_model<'a>(
         model: SuccessModel {
             terrain,
             rule: &scenario.rules.forward,
-            gravity: scenario.gravity,
+            gravity: scenario.gravity_mps2,
             accel_psd: noise,
         },
         slice: cut,

@@ -308,7 +308,7 @@ impl Loops<'_> {
         let model = SuccessModel {
             terrain: &m.terrain,
             rule: &m.scenario.rules.forward,
-            gravity: m.scenario.gravity,
+            gravity: m.scenario.gravity_mps2,
             accel_psd: self.config.noise.accel_psd,
         };
         let runs = m.scenario.montecarlo.prediction_runs.unwrap_or(self.config.runs);

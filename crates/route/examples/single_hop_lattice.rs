@@ -68,7 +68,7 @@ fn fewest_single_hops(
     let points = &nodes.points;
     let (vt, vl) = mission.rules.fastest_m_s()?;
     let (z_lo, z_hi) = terrain.height_range_m(&saltus_route::region(mission));
-    let reach_m = saltus_route::reach_m(vt, vl, mission.gravity, z_hi - z_lo);
+    let reach_m = saltus_route::reach_m(vt, vl, mission.gravity_mps2, z_hi - z_lo);
     let mut depth: Vec<Option<u64>> = vec![None; points.len()];
     depth[0] = Some(0);
     let mut queue = VecDeque::from([0_usize]);

@@ -263,7 +263,7 @@ pub fn plan_on(scenario: &Scenario, terrain: &Terrain) -> Result<Route, RouteErr
     // as on the window `plan` reads of it.
     let (z_lo, z_hi) = terrain.height_range_m(&region(scenario));
     // The bound must never undercut a leg: its reach is rounded up a little.
-    let reach = reach_m(vt, vl, scenario.gravity, z_hi - z_lo) * (1.0 + 1e-9);
+    let reach = reach_m(vt, vl, scenario.gravity_mps2, z_hi - z_lo) * (1.0 + 1e-9);
     let mut legs =
         Legs { scenario, terrain, known: HashMap::new(), solved: 0, with_plan: 0, line: None };
     let mut report = Report::before_search(&budget, reach, hops_bound(length_m, reach));
@@ -343,7 +343,7 @@ fn corridor_search(
     max_legs: usize,
 ) -> Result<Ended, RouteError> {
     let (points, keys) = (&nodes.points, &nodes.keys);
-    let gravity = scenario.gravity;
+    let gravity = scenario.gravity_mps2;
     let snap = scenario.snap_tolerance_m;
     // Each hop's speed v meets v^2 >= g (dz + R) over its rise dz and line of sight R, so a
     // leg's speeds sum to at least sqrt(g (d + z_b - z_a)) (sqrt is subadditive), its ends'
