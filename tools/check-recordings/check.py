@@ -30,6 +30,7 @@ SALTUS = {
     "/saltus/hop": "saltus.Hop",
     "/saltus/montecarlo/landing": "saltus.MonteCarloLanding",
     "/saltus/montecarlo/hop": "saltus.MonteCarloHop",
+    "/saltus/montecarlo/reliability": "saltus.ReliabilityBin",
 }
 ENTITY_FIELDS = {
     "timestamp", "frame_id", "id", "lifetime", "frame_locked", "metadata", "arrows", "cubes",
@@ -58,6 +59,7 @@ REPLAY_ENTITIES = [
     "/mission/closed_loop/safest/paths",
     "/mission/closed_loop/min_success/paths",
     "/stats/landing_error_m/median",
+    "/stats/reliability/safest",
 ]
 
 failures = []
