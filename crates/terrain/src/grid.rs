@@ -298,6 +298,27 @@ impl Grid {
         (x0 + c as f64 * self.dx_m, y0 - r as f64 * self.dy_m)
     }
 
+    /// The columns and rows whose samples may lie within `region` (a sample's margin wider
+    /// on each side, within the grid): what a scan of the region needs to visit.
+    #[must_use]
+    pub fn index_window(
+        &self,
+        region: &Extent,
+    ) -> (std::ops::Range<usize>, std::ops::Range<usize>) {
+        let (x0, y0) = self.position(0, 0);
+        let span = |lo: f64, hi: f64, n: usize| {
+            let last = (n - 1) as f64;
+            let a = (lo.floor() - 1.0).clamp(0.0, last);
+            let b = (hi.ceil() + 1.0).clamp(0.0, last);
+            if a <= b { a as usize..b as usize + 1 } else { 0..0 }
+        };
+        let cols =
+            span((region.x_min_m - x0) / self.dx_m, (region.x_max_m - x0) / self.dx_m, self.cols);
+        let rows =
+            span((y0 - region.y_max_m) / self.dy_m, (y0 - region.y_min_m) / self.dy_m, self.rows);
+        (cols, rows)
+    }
+
     /// This grid's sample (0, 0) as (column, row) of the whole DEM ((0, 0) unless a window).
     #[must_use]
     pub fn first_sample(&self) -> (usize, usize) {

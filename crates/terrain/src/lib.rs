@@ -129,14 +129,16 @@ impl Terrain {
                 && (region.y_min_m..=region.y_max_m).contains(&y)
         };
         match self {
-            Self::Grid(g) => (0..g.rows)
-                .flat_map(|r| (0..g.cols).map(move |c| (c, r)))
-                .filter(|&(c, r)| {
-                    let (x, y) = g.position(c, r);
-                    inside(x, y)
-                })
-                .filter_map(|(c, r)| g.height(c, r))
-                .fold(empty, widen),
+            Self::Grid(g) => {
+                let (cols, rows) = g.index_window(region);
+                rows.flat_map(move |r| cols.clone().map(move |c| (c, r)))
+                    .filter(|&(c, r)| {
+                        let (x, y) = g.position(c, r);
+                        inside(x, y)
+                    })
+                    .filter_map(|(c, r)| g.height(c, r))
+                    .fold(empty, widen)
+            }
             Self::Mesh(m) => {
                 m.vertices().iter().filter(|v| inside(v[0], v[1])).map(|v| v[2]).fold(empty, widen)
             }
@@ -232,5 +234,41 @@ mod tests {
         assert_eq!(window.height_range_m(&region), whole.height_range_m(&region));
         let nowhere = Extent { x_min_m: 500.0, x_max_m: 600.0, y_min_m: 0.0, y_max_m: 1.0 };
         assert_eq!(whole.height_range_m(&nowhere), (f64::INFINITY, f64::NEG_INFINITY));
+    }
+
+    /// The scan of a region's index window finds what a scan of every sample finds: regions
+    /// with edges on samples, between them, across the grid's edges and outside it, on a grid
+    /// and on a window of it.
+    #[test]
+    fn the_height_range_scans_only_the_regions_window_and_misses_no_sample() {
+        let heights =
+            (0..23).flat_map(|r| (0..31).map(move |c| Some(f64::from((c * 7 + r * 13) % 17))));
+        let grid = Grid::new(31, 23, (100.0, 200.0), (0.5, 0.75), heights).unwrap();
+        let wide = Extent { x_min_m: 102.0, x_max_m: 114.0, y_min_m: 186.0, y_max_m: 199.0 };
+        for g in [grid.clone(), grid.window(&wide).unwrap()] {
+            let every = |r: &Extent| {
+                let mut range = (f64::INFINITY, f64::NEG_INFINITY);
+                for row in 0..g.rows {
+                    for col in 0..g.cols {
+                        let (x, y) = g.position(col, row);
+                        let inside = (r.x_min_m..=r.x_max_m).contains(&x)
+                            && (r.y_min_m..=r.y_max_m).contains(&y);
+                        if let (true, Some(z)) = (inside, g.height(col, row)) {
+                            range = (range.0.min(z), range.1.max(z));
+                        }
+                    }
+                }
+                range
+            };
+            let t = Terrain::from_grid(g.clone());
+            for (x0, x1) in
+                [(100.0, 100.0), (100.5, 103.0), (99.0, 101.26), (107.3, 120.0), (90.0, 95.0)]
+            {
+                for (y0, y1) in [(200.0, 200.0), (190.25, 191.5), (180.0, 199.9), (183.0, 230.0)] {
+                    let r = Extent { x_min_m: x0, x_max_m: x1, y_min_m: y0, y_max_m: y1 };
+                    assert_eq!(t.height_range_m(&r), every(&r), "{r:?}");
+                }
+            }
+        }
     }
 }
