@@ -137,7 +137,9 @@ fn a_kill_at_any_moment_then_resume_gives_every_mission_once() {
     let dir = Dir::new();
     manifest(&dir, 400);
     let mut partial = 0;
-    for delay_ms in [60, 150, 300] {
+    // At fixed moments, and (0) as soon as the first line is written, however loaded the
+    // machine: that kill lands mid-run unless the whole batch ran within one poll.
+    for delay_ms in [0, 60, 150, 300] {
         let out = format!("k{delay_ms}.jsonl");
         let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_saltus"))
             .args(["batch", "m.toml", "--out", &out, "--jobs", "2"])
@@ -146,7 +148,16 @@ fn a_kill_at_any_moment_then_resume_gives_every_mission_once() {
             .stderr(std::process::Stdio::null())
             .spawn()
             .unwrap();
-        std::thread::sleep(std::time::Duration::from_millis(delay_ms));
+        if delay_ms == 0 {
+            let started = std::time::Instant::now();
+            while !std::fs::read_to_string(dir.file(&out)).unwrap_or_default().contains('\n')
+                && started.elapsed() < std::time::Duration::from_secs(30)
+            {
+                std::thread::sleep(std::time::Duration::from_millis(1));
+            }
+        } else {
+            std::thread::sleep(std::time::Duration::from_millis(delay_ms));
+        }
         // SIGKILL: no chance to clean up.
         child.kill().unwrap();
         child.wait().unwrap();
