@@ -21,7 +21,6 @@ use nalgebra::Point3;
 use saltus_chta::Plan;
 use saltus_chta::risk::Objective;
 use saltus_format::scenario::Scenario;
-use saltus_montecarlo::success::SuccessModel;
 use saltus_montecarlo::{
     ClosedLoop, Config, Drift, FailedReplan, Failures, LoopPrediction, Noise, OpenLoop,
     ReplayError, Stats, World, closed_loop_with, open_loop, predict_closed_loop, wilson95,
@@ -305,12 +304,7 @@ impl Loops<'_> {
         planner: Planner,
     ) -> Result<LoopPrediction, MissionError> {
         let m = self.m;
-        let model = SuccessModel {
-            terrain: &m.terrain,
-            rule: &m.scenario.rules.forward,
-            gravity: m.scenario.gravity_mps2,
-            accel_psd: self.config.noise.accel_psd,
-        };
+        let model = crate::success_model(&m.scenario, &m.terrain, &m.slice).model;
         let runs = m.scenario.montecarlo.prediction_runs.unwrap_or(self.config.runs);
         self.progress.stage(&format!("{stage}, prediction"));
         let next = |at: Point3<f64>, left: usize, course: &mut Course| {

@@ -305,18 +305,25 @@ impl Grid {
         &self,
         region: &Extent,
     ) -> (std::ops::Range<usize>, std::ops::Range<usize>) {
-        let (x0, y0) = self.position(0, 0);
-        let span = |lo: f64, hi: f64, n: usize| {
-            let last = (n - 1) as f64;
-            let a = (lo.floor() - 1.0).clamp(0.0, last);
-            let b = (hi.ceil() + 1.0).clamp(0.0, last);
-            if a <= b { a as usize..b as usize + 1 } else { 0..0 }
-        };
-        let cols =
-            span((region.x_min_m - x0) / self.dx_m, (region.x_max_m - x0) / self.dx_m, self.cols);
-        let rows =
-            span((y0 - region.y_max_m) / self.dy_m, (y0 - region.y_min_m) / self.dy_m, self.rows);
-        (cols, rows)
+        match self.samples_within(region) {
+            Some(((c0, c1), (r0, r1))) => {
+                let f = self.first;
+                (c0 - f.0..c1 - f.0 + 1, r0 - f.1..r1 - f.1 + 1)
+            }
+            None => (0..0, 0..0),
+        }
+    }
+
+    /// [`sample_range_within`] this grid's samples: the DEM's columns and rows (first, last)
+    /// covering `w` and one more on each side; `None` when `w` misses the grid.
+    fn samples_within(&self, w: &Extent) -> Option<((usize, usize), (usize, usize))> {
+        let (f, last) = (self.first, (self.first.0 + self.cols - 1, self.first.1 + self.rows - 1));
+        sample_range_within(
+            ((f.0, last.0), (f.1, last.1)),
+            self.dem_origin_m,
+            (self.dx_m, self.dy_m),
+            w,
+        )
     }
 
     /// This grid's sample (0, 0) as (column, row) of the whole DEM ((0, 0) unless a window).
@@ -418,13 +425,8 @@ impl Grid {
     /// same positions); `None` when `w` misses the grid or the part holds only holes.
     #[must_use]
     pub fn window(&self, w: &Extent) -> Option<Self> {
-        let (f, last) = (self.first, (self.first.0 + self.cols - 1, self.first.1 + self.rows - 1));
-        let ((c0, c1), (r0, r1)) = sample_range_within(
-            ((f.0, last.0), (f.1, last.1)),
-            self.dem_origin_m,
-            (self.dx_m, self.dy_m),
-            w,
-        )?;
+        let f = self.first;
+        let ((c0, c1), (r0, r1)) = self.samples_within(w)?;
         let heights = (r0..=r1)
             .flat_map(|r| (c0..=c1).map(move |c| (r - f.1, c - f.0)))
             .map(|(r, c)| self.height(c, r));
