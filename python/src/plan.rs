@@ -27,6 +27,24 @@ pub struct Plan {
     routing: Routing,
 }
 
+impl Plan {
+    /// A plan of `json` (routed by `routing`) with its `hops` and its (feasible, hop count,
+    /// predicted success, reason).
+    fn new(
+        json: String,
+        routing: Routing,
+        hops: Vec<HopFile>,
+        (feasible, hop_count, predicted_success, reason): (
+            bool,
+            usize,
+            Option<f64>,
+            Option<String>,
+        ),
+    ) -> Self {
+        Self { json, hops, feasible, hop_count, predicted_success, reason, routing }
+    }
+}
+
 #[pymethods]
 impl Plan {
     /// Whether a path exists (no path is not an error).
@@ -97,40 +115,26 @@ fn plan_line(scenario: ScenarioValue, grid: Option<&Grid>) -> Result<Plan, Failu
     let json = file.to_json().map_err(|e| {
         Failure::internal(format!("internal error (please report): cannot encode the plan: {e}"))
     })?;
-    Ok(Plan {
-        json,
-        feasible: file.feasible,
-        hop_count: file.hop_count,
-        predicted_success: file.predicted_success,
-        reason: file.reason,
-        hops: file.hops,
-        routing: Routing::Line,
-    })
+    let summary = (file.feasible, file.hop_count, file.predicted_success, file.reason);
+    Ok(Plan::new(json, Routing::Line, file.hops, summary))
+}
+
+/// A route that could not be planned: saltus's fault or the input's.
+fn route_failure(e: saltus_route::RouteError) -> Failure {
+    Failure::of(if e.is_internal() { Kind::Internal } else { Kind::Input }, &e)
 }
 
 /// `saltus plan --json` through waypoints.
 fn plan_route(scenario: &ScenarioValue, grid: Option<&Grid>) -> Result<Plan, Failure> {
-    let route_failure = |e: saltus_route::RouteError| {
-        Failure::of(if e.is_internal() { Kind::Internal } else { Kind::Input }, &e)
-    };
     let terrain = match grid {
         Some(g) => Terrain::from_grid(g.clone()),
         None => saltus_route::load_terrain(scenario).map_err(route_failure)?,
     };
     let route = saltus_route::plan_on(scenario, &terrain).map_err(route_failure)?;
     let file = route.to_file(&scenario.terrain);
-    let json = saltus_format::pretty_json(&file).map_err(|e| {
-        Failure::internal(format!("internal error (please report): cannot encode the route: {e}"))
-    })?;
-    Ok(Plan {
-        json,
-        feasible: file.feasible,
-        hop_count: file.hop_count,
-        predicted_success: None,
-        reason: file.reason,
-        hops: file.hops,
-        routing: Routing::Waypoints,
-    })
+    let json = route.to_json(&scenario.terrain).map_err(|e| Failure::mission(&e))?;
+    let summary = (file.feasible, file.hop_count, file.predicted_success, file.reason);
+    Ok(Plan::new(json, Routing::Waypoints, file.hops, summary))
 }
 
 /// Plans `scenario` as `saltus plan --json` does, `routing` and `objective` replacing the
@@ -174,10 +178,7 @@ fn replay_mission(
     stop: &crate::Stop,
 ) -> Result<String, Failure> {
     if scenario.routing == Routing::Waypoints {
-        return Err(Failure::input(
-            "routing = \"waypoints\": a replay flies a plan along the line (routing = \"line\"), \
-             as `saltus run` does",
-        ));
+        return replay_route(scenario, grid.as_deref(), &request, stop);
     }
     let mission_failure = |e: saltus_mission::MissionError| Failure::mission(&e);
     replay::margins(&scenario).map_err(mission_failure)?;
@@ -190,6 +191,28 @@ fn replay_mission(
     }
     let done = replay::replay(&m, &plan, &request, stop).map_err(mission_failure)?;
     done.to_json().map_err(mission_failure)
+}
+
+/// The replay of a routed `saltus run`: the route, then its replay through the waypoints;
+/// montecarlo.json's text.
+fn replay_route(
+    scenario: ScenarioValue,
+    grid: Option<&Grid>,
+    request: &replay::Request,
+    stop: &crate::Stop,
+) -> Result<String, Failure> {
+    let terrain = match grid {
+        Some(g) => Terrain::from_grid(g.clone()),
+        None => saltus_route::load_terrain(&scenario).map_err(route_failure)?,
+    };
+    let job = saltus_route::job::run_on(scenario, terrain, request, stop).map_err(route_failure)?;
+    let Some(done) = job.replay else {
+        return Err(Failure::input(format!(
+            "no route from start to goal: nothing to replay ({})",
+            job.route.not_found_reason()
+        )));
+    };
+    done.to_json().map_err(|e| Failure::mission(&e))
 }
 
 /// The replay of `saltus run SCENARIO` (`--runs`, `--seed`), montecarlo.json's text; runs and

@@ -81,6 +81,10 @@ def test_waypoints_routing_is_the_clis_route(in_repo, saltus_cli):
     assert route.to_json() == cli
     assert route.routing == "waypoints" and route.predicted_success is None
     assert route.hops["takeoff_3d"].shape == (route.hop_count, 3)
+    safest = saltus.plan(saltus.Scenario.from_toml("configs/ridge.toml"))
+    cli = json.loads(saltus_cli("plan", "configs/ridge.toml", "--json").stdout)
+    assert json.loads(safest.to_json()) == cli
+    assert safest.predicted_success == cli["predicted_success"] and 0.9 < safest.predicted_success
 
 
 def test_no_path_is_a_plan_not_an_error(in_repo, saltus_cli, tmp_path):

@@ -26,8 +26,17 @@ def test_a_replay_is_saltus_runs_montecarlo_json(in_repo, saltus_cli, tmp_path):
     assert [loop["planner"] for loop in done["closed_loops"]] == ["fewest_hops", "safest", "min_success"]
     with pytest.raises(saltus.InputError, match="runs: expected a whole number >= 1, got 0"):
         saltus.replay(saltus.Scenario.from_toml(MARS), runs=0)
-    with pytest.raises(saltus.InputError, match="a replay flies a plan along the line"):
-        saltus.replay(saltus.Scenario.from_toml("configs/ridge.toml"))
+
+
+def test_a_routed_replay_is_saltus_runs_montecarlo_json(in_repo, saltus_cli, tmp_path):
+    ridge = "configs/ridge.toml"
+    saltus_cli("run", ridge, "--runs", "4", "--no-recordings", "--out", str(tmp_path))
+    cli = json.loads((tmp_path / "montecarlo.json").read_text())
+    done = saltus.replay(saltus.Scenario.from_toml(ridge), runs=4)
+    assert done == cli
+    route = json.loads((tmp_path / "plan.json").read_text())
+    assert route["routing"] == "waypoints" and len(route["legs"]) >= 2
+    assert len(done["open_loop"]["landings"]) == route["hop_count"]
 
 
 def test_a_batch_yields_saltus_batchs_lines(in_repo, saltus_cli, tmp_path):

@@ -189,18 +189,117 @@ fn bad_routing_input_names_the_key() {
     let run = dir.run(&["plan", "walled.toml", "--routing", "sideways"]);
     assert_eq!(run.code, 2);
     assert!(run.stderr.contains("sideways"), "{}", run.stderr);
+    let run = dir.run(&["plan", "walled.toml", "--routing", "waypoints", "--frontier"]);
+    refused(&run, "a route's frontier", &["--frontier", "routing = \"line\""]);
+}
+
+/// The walled plain planned for the highest predicted success within 30 hops.
+fn safest_walled_dir() -> Dir {
+    let dir = walled_dir(30.0);
+    let table = "[montecarlo]\nmax_hops = 30\n";
     dir.write(
         "safe.toml",
-        &format!("objective = \"safest\"\n{}", scenario("walled.asc", S, G, "")),
+        &format!("objective = \"safest\"\n{}", scenario("walled.asc", S, G, table)),
     );
-    let run = dir.run(&["plan", "safe.toml", "--routing", "waypoints"]);
-    refused(&run, "a safest route", &["routing = \"waypoints\"", "\"safest\""]);
+    dir
+}
+
+#[test]
+fn a_safest_route_is_the_product_of_its_legs_each_the_safest_plan_of_its_own_ends() {
+    let dir = safest_walled_dir();
+    let run = dir.run(&["plan", "safe.toml", "--routing", "waypoints", "--json"]);
+    assert_eq!(run.code, 0, "{}", run.stderr);
+    let r = run.json();
+    assert_eq!(r["objective"], "safest");
+    let hops = r["hops"].as_array().unwrap();
+    assert!(hops.len() <= 30);
+    let product: f64 = hops.iter().map(|h| h["success_probability"].as_f64().unwrap()).product();
+    assert!((r["predicted_success"].as_f64().unwrap() - product).abs() < 1e-12, "{r}");
+    assert!(product > 0.9, "around the wall by safe hops: {product}");
+    let legs = r["legs"].as_array().unwrap();
+    assert!(legs.len() >= 2, "a detour: {r}");
+    for (i, leg) in legs.iter().enumerate() {
+        let ours = leg["hops"].as_array().unwrap();
+        let (a, b) = (xyz(&leg["start_3d"]), xyz(&leg["goal_3d"]));
+        let table = format!("[montecarlo]\nmax_hops = {}\n", ours.len());
+        let name = format!("leg{i}.toml");
+        dir.write(
+            &name,
+            &format!("objective = \"safest\"\n{}", scenario("walled.asc", a, b, &table)),
+        );
+        let own = dir.run(&["plan", &name, "--json"]);
+        assert_eq!(own.code, 0, "{}", own.stderr);
+        let own = own.json();
+        let own_hops = own["hops"].as_array().unwrap();
+        assert_eq!(own_hops.len(), ours.len());
+        for (o, k) in own_hops.iter().zip(ours) {
+            assert_eq!(
+                o,
+                &hops[k.as_u64().unwrap() as usize],
+                "leg {i}: the plan's hop, to the bit"
+            );
+        }
+    }
+}
+
+#[test]
+fn a_safest_route_is_at_least_as_safe_as_the_line() {
+    let dir = walled_dir(200.0);
+    let table = "[montecarlo]\nmax_hops = 30\n";
     dir.write(
-        "routed.toml",
-        &format!("routing = \"waypoints\"\n{}", scenario("walled.asc", S, G, "")),
+        "safe.toml",
+        &format!("objective = \"safest\"\n{}", scenario("walled.asc", S, G, table)),
     );
-    let run = dir.run(&["run", "routed.toml", "--runs", "2"]);
-    refused(&run, "a routed run", &["routing = \"waypoints\"", "saltus plan"]);
+    let line = dir.run(&["plan", "safe.toml", "--json"]);
+    assert_eq!(line.code, 0, "{}", line.stderr);
+    let line = line.json()["predicted_success"].as_f64().unwrap();
+    let run = dir.run(&["plan", "safe.toml", "--routing", "waypoints", "--json"]);
+    assert_eq!(run.code, 0, "{}", run.stderr);
+    let route = run.json()["predicted_success"].as_f64().unwrap();
+    assert!(route >= line, "route {route} against the line's {line}");
+}
+
+#[test]
+fn the_closed_loops_fly_the_route_around_the_wall_as_predicted() {
+    let dir = safest_walled_dir();
+    let line = dir.run(&["run", "safe.toml", "--runs", "4", "--no-recordings", "--out", "line"]);
+    assert_eq!(line.code, 1, "the line has no plan: {}", line.stdout);
+    let run =
+        dir.run(&["run", "safe.toml", "--routing", "waypoints", "--runs", "40", "--out", "out"]);
+    assert_eq!(run.code, 0, "{}", run.stderr);
+    for file in
+        ["plan.json", "plan.svg", "montecarlo.json", "reliability.svg", "trajectories-top.svg"]
+    {
+        assert!(dir.file(&format!("out/{file}")).exists(), "{file}");
+    }
+    let plan: Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.file("out/plan.json")).unwrap()).unwrap();
+    assert_eq!(plan["routing"], "waypoints");
+    let mc: Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.file("out/montecarlo.json")).unwrap())
+            .unwrap();
+    let safest = mc["closed_loops"].as_array().unwrap().iter().find(|l| l["planner"] == "safest");
+    let safest = safest.unwrap();
+    // 99 of 100 runs reached g, 97.5 % predicted (seed 1, when written).
+    let (observed, predicted) =
+        (safest["success_rate"].as_f64().unwrap(), safest["predicted_success"].as_f64().unwrap());
+    assert!(observed >= 0.9, "{safest}");
+    let se = (predicted * (1.0 - predicted) / 40.0).sqrt();
+    assert!((observed - predicted).abs() <= 0.015_f64.max(2.5 * se), "{safest}");
+    assert!(run.stdout.contains("route: ") && run.stdout.contains("closed loop"), "{}", run.stdout);
+    // The recordings show the route: every hop of every leg, each loop's runs.
+    let hops = plan["hops"].as_array().unwrap().len() as u64;
+    let mcap = saltus_record::inspect::mcap(&dir.file("out/recording.mcap"), |_, _, _, _| {});
+    assert_eq!(mcap.unwrap().channels["/saltus/hop"].messages, hops);
+    let rrd = saltus_record::inspect::rrd(&dir.file("out/recording.rrd")).unwrap();
+    assert_eq!(rrd.rows["/stats/plan/takeoff_speed_mps"], hops as usize + 1);
+    for planner in ["fewest_hops", "safest", "min_success"] {
+        assert_eq!(rrd.rows[&format!("/mission/closed_loop/{planner}/paths")], 1, "{planner}");
+    }
+    let planned = dir.run(&["plan", "safe.toml", "--routing", "waypoints", "--mcap", "p.mcap"]);
+    assert_eq!(planned.code, 0, "{}", planned.stderr);
+    let mcap = saltus_record::inspect::mcap(&dir.file("p.mcap"), |_, _, _, _| {}).unwrap();
+    assert_eq!(mcap.channels["/saltus/hop"].messages, hops);
 }
 
 #[test]

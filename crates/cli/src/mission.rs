@@ -49,9 +49,7 @@ pub fn recorded<'a>(
     saltus_record::RecordedMission {
         name: &m.scenario.name,
         terrain: &m.terrain,
-        slice: &m.slice,
-        chain: &m.chain,
-        plan,
+        legs: vec![saltus_record::RecordedLeg { slice: &m.slice, chain: &m.chain, plan }],
         hops,
         replay,
         epoch_unix_ns: m.scenario.epoch_unix_ns,
@@ -108,22 +106,9 @@ pub fn run_slice(args: &SliceArgs) -> anyhow::Result<ExitCode> {
     Ok(ExitCode::SUCCESS)
 }
 
-/// How a mission is routed, on the command line.
-#[derive(Clone, Copy, Debug, clap::ValueEnum)]
-pub enum RoutingArg {
-    /// Along the vertical plane through s and g (the paper's method).
-    Line,
-    /// Through waypoints across the terrain, each leg on its own slice.
-    Waypoints,
-}
-
-impl From<RoutingArg> for Routing {
-    fn from(r: RoutingArg) -> Self {
-        match r {
-            RoutingArg::Line => Self::Line,
-            RoutingArg::Waypoints => Self::Waypoints,
-        }
-    }
+/// `--routing`: "line" or "waypoints", as the scenario names it.
+pub fn routing(name: &str) -> Result<Routing, String> {
+    Routing::from_name(name).map_err(|e| e.to_string())
 }
 
 /// Arguments of `saltus plan`.
@@ -141,10 +126,10 @@ pub struct PlanArgs {
     /// Print the plan as JSON instead of a table.
     #[arg(long)]
     json: bool,
-    /// Override the scenario's routing: along the s-g line only, or through waypoints across
-    /// the terrain.
-    #[arg(long, value_enum)]
-    routing: Option<RoutingArg>,
+    /// Override the scenario's routing: "line" (along the s-g line only) or "waypoints"
+    /// (through waypoints across the terrain).
+    #[arg(long, value_parser = routing)]
+    routing: Option<Routing>,
     /// Also draw the plan as an SVG figure here.
     #[arg(long, value_name = "PLAN.svg")]
     svg: Option<PathBuf>,
@@ -172,33 +157,27 @@ pub fn run_plan(args: &PlanArgs) -> anyhow::Result<ExitCode> {
         scenario.goal = g;
     }
     if let Some(r) = args.routing {
-        scenario.routing = r.into();
-    }
-    if scenario.routing == Routing::Waypoints {
-        if args.frontier || args.record.wants_any() {
-            anyhow::bail!(
-                "routing = \"waypoints\" prints the route (--json for its file, --svg for its \
-                 map); --frontier and the recordings are for plans along the line so far"
-            );
-        }
-        return crate::route::run_route(&scenario, args.json, args.svg.as_deref());
+        scenario.routing = r;
     }
     let viewer = if args.record.spawn { Some(crate::record::viewer()?) } else { None };
-    let m = Mission::prepare(scenario)?;
-    let plan = m.plan(args.frontier)?;
     let rrd = args
         .record
         .rrd
         .clone()
-        .or_else(|| viewer.as_ref().map(|_| crate::record::spawn_target(&m.scenario.name)));
-    if rrd.is_some() || args.record.mcap.is_some() {
+        .or_else(|| viewer.as_ref().map(|_| crate::record::spawn_target(&scenario.name)));
+    let recordings = crate::record::Recordings { rrd, mcap: args.record.mcap.clone(), viewer };
+    if scenario.routing == Routing::Waypoints {
+        anyhow::ensure!(
+            !args.frontier,
+            "--frontier is for plans along the line (routing = \"line\")"
+        );
+        return crate::route::run_route(&scenario, (args.json, args.svg.as_deref()), &recordings);
+    }
+    let m = Mission::prepare(scenario)?;
+    let plan = m.plan(args.frontier)?;
+    if recordings.rrd.is_some() || recordings.mcap.is_some() {
         let hops = lift(&plan, &m.slice, m.chain.gravity());
-        crate::record::write(
-            &recorded(&m, &plan, &hops, None),
-            rrd.as_deref(),
-            args.record.mcap.as_deref(),
-            viewer.as_deref(),
-        )?;
+        recordings.write(&recorded(&m, &plan, &hops, None))?;
     }
     if let Some(path) = &args.svg {
         crate::write_output(path, plan_svg(&m, &plan)?.as_bytes())?;

@@ -19,13 +19,6 @@ pub struct RecordArgs {
     pub spawn: bool,
 }
 
-impl RecordArgs {
-    /// Whether any recording is asked for.
-    pub fn wants_any(&self) -> bool {
-        self.rrd.is_some() || self.mcap.is_some() || self.spawn
-    }
-}
-
 /// The `rerun` viewer on PATH.
 ///
 /// # Errors
@@ -85,45 +78,56 @@ fn failed(kind: &str, path: &Path, e: RecordError) -> anyhow::Error {
     }
 }
 
-/// Writes the recordings asked for, then opens the viewer on the .rrd when `viewer` is set.
-pub fn write(
-    mission: &RecordedMission<'_>,
-    rrd: Option<&Path>,
-    mcap: Option<&Path>,
-    viewer: Option<&Path>,
-) -> anyhow::Result<()> {
-    if rrd.is_none() && mcap.is_none() {
-        return Ok(());
+/// Where recordings go: each file, when asked for, and the viewer to open on the .rrd.
+pub struct Recordings {
+    /// The rerun recording.
+    pub rrd: Option<PathBuf>,
+    /// The MCAP recording (its Foxglove layout beside it).
+    pub mcap: Option<PathBuf>,
+    /// The viewer to open on the .rrd once written.
+    pub viewer: Option<PathBuf>,
+}
+
+impl Recordings {
+    /// Writes `mission`'s recordings asked for, then opens the viewer on the .rrd.
+    pub fn write(&self, mission: &RecordedMission<'_>) -> anyhow::Result<()> {
+        let (rrd, mcap, viewer) =
+            (self.rrd.as_deref(), self.mcap.as_deref(), self.viewer.as_deref());
+        if rrd.is_none() && mcap.is_none() {
+            return Ok(());
+        }
+        Recording::new(mission, &RecordOptions::default())
+            .map_err(|e| crate::Internal(e.to_string()))?
+            .write_files(rrd, mcap)
+            .map_err(|f| failed(f.kind, &f.path, *f.error))?;
+        if let (Some(exe), Some(path)) = (viewer, rrd) {
+            std::process::Command::new(exe)
+                .arg(path)
+                .stdin(std::process::Stdio::null())
+                .stdout(std::process::Stdio::null())
+                .stderr(std::process::Stdio::null())
+                .spawn()
+                .with_context(|| format!("cannot start {}", exe.display()))?;
+            eprintln!("saltus: opened {} in {}", path.display(), exe.display());
+        }
+        Ok(())
     }
-    let recording = Recording::new(mission, &RecordOptions::default())
-        .map_err(|e| crate::Internal(e.to_string()))?;
-    // The two files side by side: each encodes the whole scene on its own.
-    let (written_rrd, written_mcap) = rayon::join(
-        || {
-            rrd.map_or(Ok(()), |path| {
-                recording.write_rrd(path).map_err(|e| failed("rerun", path, e))
+}
+
+/// The replay `done` as the recordings draw it.
+pub fn recorded_replay(done: &saltus_mission::replay::Replay) -> saltus_record::Replay<'_> {
+    saltus_record::Replay {
+        config: &done.config,
+        open_loop: &done.open_loop,
+        closed_loops: done
+            .closed_loops
+            .iter()
+            .map(|l| saltus_record::ClosedLoopReplay {
+                planner: l.planner.name(),
+                closed: &l.closed,
+                predicted_success: Some(l.prediction.success),
+                reliability: &l.reliability,
             })
-        },
-        || {
-            let Some(path) = mcap else { return Ok(()) };
-            recording.write_mcap(path).map_err(|e| failed("MCAP", path, e))?;
-            let layout = saltus_record::foxglove_layout_path(path);
-            recording
-                .write_foxglove_layout(&layout)
-                .map_err(|e| failed("Foxglove layout", &layout, e))
-        },
-    );
-    written_rrd?;
-    written_mcap?;
-    if let (Some(exe), Some(path)) = (viewer, rrd) {
-        std::process::Command::new(exe)
-            .arg(path)
-            .stdin(std::process::Stdio::null())
-            .stdout(std::process::Stdio::null())
-            .stderr(std::process::Stdio::null())
-            .spawn()
-            .with_context(|| format!("cannot start {}", exe.display()))?;
-        eprintln!("saltus: opened {} in {}", path.display(), exe.display());
+            .collect(),
     }
-    Ok(())
 }

@@ -1,40 +1,69 @@
-//! `saltus plan` with `routing = "waypoints"`: a route across the terrain, leg by leg.
+//! `saltus plan` and `saltus run` with `routing = "waypoints"`: a route across the terrain,
+//! leg by leg, and its replay.
 
 use std::path::Path;
 use std::process::ExitCode;
 
 use saltus_format::scenario::Scenario;
+use saltus_record::{RecordedLeg, RecordedMission};
 use saltus_route::Outcome;
 
-use crate::{EXIT_INFEASIBLE, Internal};
+use crate::EXIT_INFEASIBLE;
+
+/// Writes the recordings of `route` on `terrain` for `scenario` (its `hops` lifted, with the
+/// replay when there is one); none when no route was found.
+fn record(
+    (scenario, terrain): (&Scenario, &saltus_terrain::Terrain),
+    (route, hops): (&saltus_route::Route, &[saltus_lift::Hop3d]),
+    replay: Option<saltus_record::Replay<'_>>,
+    recordings: &crate::record::Recordings,
+) -> anyhow::Result<()> {
+    let legs: Vec<RecordedLeg<'_>> = (route.legs().iter())
+        .map(|l| RecordedLeg { slice: &l.slice, chain: &l.chain, plan: &l.plan })
+        .collect();
+    if legs.is_empty() {
+        return Ok(());
+    }
+    let (name, epoch_unix_ns) = (&scenario.name, scenario.epoch_unix_ns);
+    recordings.write(&RecordedMission { name, terrain, legs, hops, replay, epoch_unix_ns })
+}
 
 /// Plans the route of `scenario` and prints it (as JSON with `json`), drawing its map into
-/// `svg` when given.
-pub fn run_route(scenario: &Scenario, json: bool, svg: Option<&Path>) -> anyhow::Result<ExitCode> {
-    let internal = |e: saltus_route::RouteError| {
-        if e.is_internal() { anyhow::Error::new(Internal(e.to_string())) } else { e.into() }
-    };
-    let terrain = saltus_route::load_terrain(scenario).map_err(internal)?;
-    let route = saltus_route::plan_on(scenario, &terrain).map_err(internal)?;
+/// `svg` and writing `recordings` when given.
+pub fn run_route(
+    scenario: &Scenario,
+    (json, svg): (bool, Option<&Path>),
+    recordings: &crate::record::Recordings,
+) -> anyhow::Result<ExitCode> {
+    let terrain = saltus_route::load_terrain(scenario)?;
+    let route = saltus_route::plan_on(scenario, &terrain)?;
+    let hops = saltus_route::job::hops(route.legs());
+    record((scenario, &terrain), (&route, &hops), None, recordings)?;
     if let Some(path) = svg {
-        let legs = match &route.outcome {
-            Outcome::Found(legs) => &legs[..],
-            Outcome::NotFound => &[],
-        };
         let ends = [scenario.start, scenario.goal];
-        let map = saltus_route::map::map_svg(&scenario.name, &terrain, ends, legs);
+        let map = saltus_route::map::map_svg(&scenario.name, &terrain, ends, route.legs());
         crate::write_output(path, map.as_bytes())?;
     }
-    if json {
-        let text = saltus_format::pretty_json(&route.to_file(&scenario.terrain))
-            .map_err(|e| Internal(format!("cannot encode the route: {e}")))?;
-        crate::print_out(&text)?;
-    } else {
-        crate::print_out(&route.table())?;
-    }
+    crate::print_out(&if json { route.to_json(&scenario.terrain)? } else { route.table() })?;
     Ok(if matches!(route.outcome, Outcome::Found(_)) {
         ExitCode::SUCCESS
     } else {
         ExitCode::from(EXIT_INFEASIBLE)
     })
+}
+
+/// The outputs of `saltus run` on a route: `job`'s files into `out`, its `recordings` (none
+/// when no route was found) and its summary.
+pub fn run_routed(
+    job: &saltus_route::job::RoutedJob,
+    (out, recordings): (&Path, &crate::record::Recordings),
+) -> anyhow::Result<ExitCode> {
+    for (name, text) in job.files()? {
+        crate::write_output(&out.join(name), text.as_bytes())?;
+    }
+    let m = &job.mission;
+    let replay = job.replay.as_ref().map(crate::record::recorded_replay);
+    record((&m.scenario, &m.terrain), (&job.route, &job.hops), replay, recordings)?;
+    crate::print_out(&format!("{}wrote {}\n", job.summary(), out.display()))?;
+    Ok(if job.replay.is_some() { ExitCode::SUCCESS } else { ExitCode::from(EXIT_INFEASIBLE) })
 }

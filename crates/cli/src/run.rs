@@ -29,6 +29,9 @@ pub struct RunArgs {
     /// Write no recordings (by default recording.rrd and recording.mcap in the output folder).
     #[arg(long, conflicts_with_all = ["rrd", "mcap", "spawn"])]
     no_recordings: bool,
+    /// Override the scenario's routing (as `saltus plan --routing`).
+    #[arg(long, value_parser = crate::mission::routing)]
+    routing: Option<saltus_format::scenario::Routing>,
     #[command(flatten)]
     record: crate::record::RecordArgs,
 }
@@ -39,6 +42,18 @@ fn write(path: &std::path::Path, text: &str) -> Result<(), crate::Io> {
 
 /// The progress bar told by the replay.
 struct Bar(indicatif::ProgressBar);
+
+impl Bar {
+    /// A bar over every run of every loop of the replay of `scenario` for `request`.
+    fn for_replay(scenario: &Scenario, request: &replay::Request) -> Self {
+        let runs = saltus_mission::montecarlo_config(scenario, request.seed, request.runs).runs;
+        Self(crate::progress_bar(
+            ((1 + replay::closed_loop_count(scenario)) * runs) as u64,
+            "{msg:20} {bar:40} {pos}/{len} runs, {per_sec}, ETA {eta}",
+            std::io::IsTerminal::is_terminal(&std::io::stdout()),
+        ))
+    }
+}
 
 impl replay::Progress for Bar {
     fn stage(&self, name: &str) {
@@ -52,7 +67,9 @@ impl replay::Progress for Bar {
 
 /// Runs `saltus run`.
 pub fn run(args: &RunArgs) -> anyhow::Result<ExitCode> {
-    let scenario = read_scenario(args)?;
+    let mut scenario = saltus_format::scenario::read(&args.scenario)
+        .with_context(|| format!("invalid scenario {}", args.scenario.display()))?;
+    scenario.routing = args.routing.unwrap_or(scenario.routing);
     // Before any work: a margin that empties a cone would make every robust replan fail.
     replay::margins(&scenario)
         .with_context(|| format!("invalid scenario {}", args.scenario.display()))?;
@@ -62,66 +79,37 @@ pub fn run(args: &RunArgs) -> anyhow::Result<ExitCode> {
     let recording = |default: &str, given: &Option<PathBuf>| {
         (!args.no_recordings).then(|| given.clone().unwrap_or_else(|| out.join(default)))
     };
-    let (rrd, mcap) = (
-        recording("recording.rrd", &args.record.rrd),
-        recording("recording.mcap", &args.record.mcap),
-    );
+    let recordings = crate::record::Recordings {
+        rrd: recording("recording.rrd", &args.record.rrd),
+        mcap: recording("recording.mcap", &args.record.mcap),
+        viewer,
+    };
+    let request = replay::Request { seed: args.seed, runs: args.runs };
+    if scenario.routing == saltus_format::scenario::Routing::Waypoints {
+        let bar = Bar::for_replay(&scenario, &request);
+        let job = saltus_route::job::run(scenario, &request, &bar)?;
+        bar.0.finish_and_clear();
+        return crate::route::run_routed(&job, (&out, &recordings));
+    }
     let m = Mission::prepare(scenario)?;
     let plan = m.plan(true)?;
     write(&out.join("plan.json"), &crate::plan_json(&m.plan_file(&plan))?)?;
     write(&out.join("plan.svg"), &crate::mission::plan_svg(&m, &plan)?)?;
     let hops = m.lift(&plan);
     if !plan.is_feasible() {
-        let mission = recorded(&m, &plan, &hops, None);
-        crate::record::write(&mission, rrd.as_deref(), mcap.as_deref(), viewer.as_deref())?;
+        recordings.write(&recorded(&m, &plan, &hops, None))?;
         crate::print_out(&saltus_format::table::plan_table(&plan))?;
         return Ok(ExitCode::from(EXIT_INFEASIBLE));
     }
-    let request = replay::Request { seed: args.seed, runs: args.runs };
-    let runs = saltus_mission::montecarlo_config(&m.scenario, args.seed, args.runs).runs;
-    let loops = 1 + replay::closed_loop_count(&m.scenario);
-    let bar = Bar(crate::progress_bar(
-        (loops * runs) as u64,
-        "{msg:20} {bar:40} {pos}/{len} runs, {per_sec}, ETA {eta}",
-        std::io::IsTerminal::is_terminal(&std::io::stdout()),
-    ));
+    let bar = Bar::for_replay(&m.scenario, &request);
     let done = replay::replay(&m, &plan, &request, &bar)?;
     bar.0.finish_and_clear();
     write(&out.join("montecarlo.json"), &done.to_json()?)?;
-    for (name, svg) in saltus_mission::figures::replay_svgs(&m, &plan, &hops, &done) {
+    for (name, svg) in saltus_mission::figures::replay_svgs(&m, Some(&plan), &hops, &done) {
         write(&out.join(name), &svg)?;
     }
     // Last: a recording that cannot be written leaves every other output in place.
-    let recorded_replay = saltus_record::Replay {
-        config: &done.config,
-        open_loop: &done.open_loop,
-        closed_loops: done
-            .closed_loops
-            .iter()
-            .map(|l| saltus_record::ClosedLoopReplay {
-                planner: l.planner.name(),
-                closed: &l.closed,
-                predicted_success: Some(l.prediction.success),
-                reliability: &l.reliability,
-            })
-            .collect(),
-    };
-    let mission = recorded(&m, &plan, &hops, Some(recorded_replay));
-    crate::record::write(&mission, rrd.as_deref(), mcap.as_deref(), viewer.as_deref())?;
+    recordings.write(&recorded(&m, &plan, &hops, Some(crate::record::recorded_replay(&done))))?;
     crate::print_out(&format!("{}wrote {}\n", done.summary(&plan), out.display()))?;
     Ok(ExitCode::SUCCESS)
-}
-
-/// The scenario of `saltus run`, which must route along the line.
-fn read_scenario(args: &RunArgs) -> anyhow::Result<Scenario> {
-    let scenario = saltus_format::scenario::read(&args.scenario)
-        .with_context(|| format!("invalid scenario {}", args.scenario.display()))?;
-    if scenario.routing == saltus_format::scenario::Routing::Waypoints {
-        anyhow::bail!(
-            "invalid scenario {}: routing = \"waypoints\" is planned by `saltus plan` so far; \
-             `saltus run` replays plans along the line (routing = \"line\")",
-            args.scenario.display()
-        );
-    }
-    Ok(scenario)
 }

@@ -35,8 +35,12 @@ pub struct RouteFile {
     pub hop_count: usize,
     /// Sum of its take-off speeds, m/s.
     pub total_takeoff_speed: f64,
-    /// What the route was searched for: [`ObjectiveFile::FewestHops`].
+    /// What the route was searched for.
     pub objective: ObjectiveFile,
+    /// The predicted mission success of the route, the product over its hops (routes for
+    /// `safest` and `min_success` only).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub predicted_success: Option<f64>,
     /// Hops any route needs at least: the s-g distance over the longest reach of any hop.
     pub lower_bound_hops: u64,
     /// The legs, in order.

@@ -136,13 +136,14 @@ pub fn reliability_svg(done: &Replay) -> String {
     saltus_figures::reliability(&loops)
 }
 
-/// The figures of `done`, a replay of `plan` (lifted as `hops`), by file name: the open loop's
-/// landing errors and trajectories from above and the side, the frontier with each closed
-/// loop's observed success, and the closed loops' hop reliability.
+/// The figures of `done`, a replay of `plan` (lifted as `hops`; `None` for a route's), by file
+/// name: the open loop's landing errors and trajectories from above and the side, the frontier
+/// (the plan's, empty for a route) with each closed loop's observed success, and the closed
+/// loops' hop reliability.
 #[must_use]
 pub fn replay_svgs(
     m: &Mission,
-    plan: &Plan,
+    plan: Option<&Plan>,
     hops: &[saltus_lift::Hop3d],
     done: &Replay,
 ) -> [(&'static str, String); 5] {
@@ -153,7 +154,7 @@ pub fn replay_svgs(
         .iter()
         .filter_map(|e| e.hops.map(|h| (e.planner.name(), e.success_rate, e.wilson95, h.median)))
         .collect();
-    let frontier = plan.risk.as_ref().map_or(&[][..], |r| &r.frontier[..]);
+    let frontier = plan.and_then(|p| p.risk.as_ref()).map_or(&[][..], |r| &r.frontier[..]);
     [
         ("landing-errors.svg", boxplot_svg(open)),
         ("trajectories-top.svg", trajectories_svg(m, hops, open, View::Top)),

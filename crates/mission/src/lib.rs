@@ -41,7 +41,9 @@ use saltus_terrain::{
 };
 use saltus_verify::{CheckTolerances, HopClaim, check_path};
 
-pub use replanner::{Course, Next, Planner, REJOIN_HOPS, Repair, Replanner, Scores};
+pub use replanner::{
+    Course, Next, Planner, REJOIN_HOPS, Repair, Replanner, RouteLeg, Scores, Waypoints,
+};
 
 /// Why a mission could not be prepared or planned.
 #[derive(Debug, thiserror::Error)]

@@ -80,6 +80,66 @@ pub struct Replanner<'a> {
     repair: Option<Repair>,
     /// Legs planned to rejoin a course, by take-off, target and most hops.
     legs: Mutex<HashMap<LegKey, Leg>>,
+    /// The waypoints on the way to the goal; none along the line.
+    waypoints: Waypoints,
+}
+
+/// The waypoints a closed loop flies through on its way to the goal, one at the end of each leg
+/// of a route but the last, and the hops each leg keeps for the legs after it.
+///
+/// A run flies to its leg's waypoint, replanning from each landing to it, and goes on to the
+/// next leg once it has flown the last hop of a plan to the waypoint (it landed where that plan
+/// ends, give or take the flight's noise). A replan on leg i may use the hops left less those
+/// kept for the legs after it: each leg keeps the hops of its route plan and a share of the
+/// budget's spare hops in proportion to its length.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Waypoints {
+    points: Vec<[f64; 3]>,
+    /// Per leg: the hops kept for the legs after it.
+    kept_after: Vec<usize>,
+}
+
+/// One leg of a route as [`Waypoints::new`] takes it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RouteLeg {
+    /// Where it ends, m, world (the last leg at the goal).
+    pub end: [f64; 3],
+    /// The hops of its plan in the route.
+    pub hops: usize,
+    /// Its horizontal length, m.
+    pub length_m: f64,
+}
+
+impl Waypoints {
+    /// The waypoints of a route of `legs` (in order, the last ending at the goal) flown within
+    /// `max_hops` hops.
+    #[must_use]
+    pub fn new(legs: &[RouteLeg], max_hops: usize) -> Self {
+        let planned: usize = legs.iter().map(|l| l.hops).sum();
+        let spare = max_hops.saturating_sub(planned) as f64;
+        let total_m: f64 = legs.iter().map(|l| l.length_m).sum::<f64>().max(f64::MIN_POSITIVE);
+        // Each leg's own: its hops and its share of the spare, rounded down.
+        #[expect(clippy::cast_possible_truncation, clippy::cast_sign_loss, reason = "a hop count")]
+        let own: Vec<usize> =
+            legs.iter().map(|l| l.hops + (spare * l.length_m / total_m).floor() as usize).collect();
+        let kept_after =
+            (0..legs.len()).map(|i| own.iter().skip(i + 1).sum()).collect::<Vec<usize>>();
+        let points = legs.iter().take(legs.len().saturating_sub(1)).map(|l| l.end).collect();
+        Self { points, kept_after }
+    }
+
+    /// The waypoints, in order (the goal not among them).
+    #[must_use]
+    pub fn points(&self) -> &[[f64; 3]] {
+        &self.points
+    }
+
+    /// The hops a replan on leg `leg` may use out of `hops_left`: those the later legs keep
+    /// aside, but at least one.
+    fn budget(&self, leg: usize, hops_left: usize) -> usize {
+        let kept = self.kept_after.get(leg).copied().unwrap_or(0);
+        hops_left.saturating_sub(kept).max(hops_left.min(1))
+    }
 }
 
 /// When a risk-aware closed loop keeps its plan rather than replanning. Within `within_m`
@@ -123,6 +183,11 @@ pub struct Course {
     rest: VecDeque<Planned>,
     flown: Vec<Option<f64>>,
     repairs: u64,
+    /// The leg of the route being flown (0 along the line).
+    leg: usize,
+    /// Hops of the latest plan to the leg's end after the one given; `None` before the first
+    /// plan of the leg.
+    to_leg_end: Option<usize>,
 }
 
 impl Course {
@@ -138,6 +203,12 @@ impl Course {
     pub fn repairs(&self) -> u64 {
         self.repairs
     }
+
+    /// The leg of the route being flown, from 0 (always 0 along the line).
+    #[must_use]
+    pub fn leg(&self) -> usize {
+        self.leg
+    }
 }
 
 /// What a closed loop flies next ([`Replanner::next`]).
@@ -151,8 +222,8 @@ pub struct Next {
     pub repaired: bool,
 }
 
-/// Where a replan starts (the bits of its point) and the hops it has left.
-type Place = ([u64; 3], usize);
+/// Where a replan starts (the bits of its point), the hops it may use and its leg.
+type Place = ([u64; 3], usize, usize);
 
 /// One replan for one planner: its first hop, whether it missed `MinSuccess`, its predicted
 /// success, and its scored hops after the first.
@@ -162,6 +233,8 @@ struct Made {
     below_min_success: bool,
     scores: Scores,
     rest: Vec<Planned>,
+    /// The plan's hops after its first.
+    hops_after_first: usize,
 }
 
 /// What the success model predicts for a replan's plan; `None` for the paper's plan, whose hops
@@ -193,7 +266,15 @@ impl<'a> Replanner<'a> {
             made: Mutex::new(HashMap::new()),
             repair: None,
             legs: Mutex::new(HashMap::new()),
+            waypoints: Waypoints::default(),
         }
+    }
+
+    /// This replanner, its closed loops flying through `waypoints` to the goal.
+    #[must_use]
+    pub fn through(mut self, waypoints: Waypoints) -> Self {
+        self.waypoints = waypoints;
+        self
     }
 
     /// This replanner, its risk-aware planners repairing their plans in [`Replanner::next`]
@@ -207,7 +288,9 @@ impl<'a> Replanner<'a> {
     /// What `planner`'s closed loop flies next from `at` within `hops_left` hops, following
     /// `course`: with [`Repair`], the course's next hop aimed again from `at` when it
     /// qualifies, else the first hop of a replan ([`Replanner::replan`]), whose other hops
-    /// become the course. A hop given is recorded in the course as flown.
+    /// become the course. Through [`Waypoints`], the replans go to the leg's waypoint, and to
+    /// the next leg's once a plan to it has been flown. A hop given is recorded in the course
+    /// as flown.
     pub fn next(
         &self,
         planner: Planner,
@@ -215,13 +298,21 @@ impl<'a> Replanner<'a> {
         hops_left: usize,
         course: &mut Course,
     ) -> Next {
-        let next = match self.repaired(planner, at, hops_left, course) {
+        if course.to_leg_end == Some(0) && course.leg < self.waypoints.points.len() {
+            course.leg += 1;
+            course.to_leg_end = None;
+            course.rest.clear();
+        }
+        let budget = self.waypoints.budget(course.leg, hops_left);
+        let next = match self.repaired(planner, at, budget, course) {
             Ok(Some((hop, p))) => {
+                course.to_leg_end = Some(course.rest.len());
                 Next { hop: Ok(Some(hop)), success_probability: Some(p), repaired: true }
             }
-            Ok(None) => match self.counted(planner, at, hops_left) {
+            Ok(None) => match self.counted(planner, at, budget, course.leg) {
                 Ok(made) => {
                     course.rest = made.rest.into();
+                    course.to_leg_end = Some(made.hops_after_first);
                     let flies = matches!(made.replanned, Ok(Some(_)));
                     let p = made.scores.first_hop_success.filter(|_| flies);
                     Next { hop: made.replanned, success_probability: p, repaired: false }
@@ -334,7 +425,8 @@ impl<'a> Replanner<'a> {
     /// # Errors
     /// As above, and [`ReplanError::Internal`] for a planner this replanner was not made for.
     pub fn replan(&self, planner: Planner, at: Point3<f64>, hops_left: usize) -> Replanned {
-        self.counted(planner, at, hops_left)?.replanned
+        let budget = self.waypoints.budget(0, hops_left);
+        self.counted(planner, at, budget, 0)?.replanned
     }
 
     /// `planner`'s replan from `at`, counted in [`Replanner::below_min_success`] when it
@@ -344,8 +436,9 @@ impl<'a> Replanner<'a> {
         planner: Planner,
         at: Point3<f64>,
         hops_left: usize,
+        leg: usize,
     ) -> Result<Made, ReplanError> {
-        let (i, made) = self.made(planner, at, hops_left)?;
+        let (i, made) = self.made(planner, at, hops_left, leg)?;
         if made.below_min_success {
             self.below[i].fetch_add(1, Ordering::Relaxed);
         }
@@ -363,9 +456,37 @@ impl<'a> Replanner<'a> {
         at: Point3<f64>,
         hops_left: usize,
     ) -> Result<Scores, ReplanError> {
-        let (_, made) = self.made(planner, at, hops_left)?;
+        let budget = self.waypoints.budget(0, hops_left);
+        let (_, made) = self.made(planner, at, budget, 0)?;
         made.replanned.as_ref().map_err(Clone::clone)?;
         Ok(made.scores)
+    }
+
+    /// The predicted mission success of `planner`'s first plan from `at` within `hops_left`
+    /// hops: through [`Waypoints`], the product over the legs of each leg's first plan, each
+    /// from where the one before ends, within the hops the legs before it left; `None` where the
+    /// planner does not score or a leg has no plan.
+    ///
+    /// # Errors
+    /// As [`Replanner::replan`].
+    pub fn first_plan_success(
+        &self,
+        planner: Planner,
+        at: Point3<f64>,
+        hops_left: usize,
+    ) -> Result<Option<f64>, ReplanError> {
+        let (mut from, mut left, mut product) = (at, hops_left, 1.0);
+        let last = self.waypoints.points.len();
+        for leg in 0..=last {
+            let (_, made) = self.made(planner, from, self.waypoints.budget(leg, left), leg)?;
+            let replanned = made.replanned.as_ref().map_err(Clone::clone)?;
+            let Some(p) = made.scores.predicted_success else { return Ok(None) };
+            product *= p;
+            let Some(first) = replanned else { return Ok((leg == last).then_some(product)) };
+            left = left.saturating_sub(made.hops_after_first + 1);
+            from = made.rest.last().map_or(first.landing, |h| h.hop.landing);
+        }
+        Ok(Some(product))
     }
 
     /// `planner`'s `MinSuccess` replans so far where no plan reached the threshold.
@@ -382,14 +503,15 @@ impl<'a> Replanner<'a> {
         planner: Planner,
         at: Point3<f64>,
         hops_left: usize,
+        leg: usize,
     ) -> Result<(usize, Made), ReplanError> {
         let i = self.planners.iter().position(|&p| p == planner).ok_or_else(|| {
             ReplanError::Internal(format!("no replanner was made for {}", planner.name()))
         })?;
         let made = kept(
             &self.made,
-            (bits(at), hops_left),
-            || self.make(at, hops_left),
+            (bits(at), hops_left, leg),
+            || self.make(at, hops_left, leg),
             |all| all[i].clone(),
         );
         Ok((i, made))
@@ -403,9 +525,10 @@ impl<'a> Replanner<'a> {
         s
     }
 
-    /// Every planner's replan from `at`.
-    fn make(&self, at: Point3<f64>, hops_left: usize) -> Vec<Made> {
-        let s = self.scenario_from(at, self.scenario.goal);
+    /// Every planner's replan from `at` to the end of leg `leg`.
+    fn make(&self, at: Point3<f64>, hops_left: usize, leg: usize) -> Vec<Made> {
+        let end = self.waypoints.points.get(leg).copied().unwrap_or(self.scenario.goal);
+        let s = self.scenario_from(at, end);
         let mut objectives: Vec<Objective> =
             self.planners.iter().filter_map(|p| p.objective()).collect();
         let fallback = objectives.iter().any(|o| matches!(o, Objective::MinSuccess(_)));
@@ -449,6 +572,7 @@ impl<'a> Replanner<'a> {
                 first_hop_success: plan.hops().first().and_then(|h| h.success_probability),
             },
             rest: rest_of(plan, cut, chain),
+            hops_after_first: plan.hops().len().saturating_sub(1),
         };
         match planned {
             Ok((cut, chain, paper, risk)) => {
@@ -486,6 +610,7 @@ impl<'a> Replanner<'a> {
                     below_min_success: false,
                     scores: Scores::default(),
                     rest: Vec::new(),
+                    hops_after_first: 0,
                 };
                 vec![made; self.planners.len()]
             }
@@ -547,5 +672,28 @@ fn internal_made(why: &str) -> Made {
         below_min_success: false,
         scores: Scores::default(),
         rest: Vec::new(),
+        hops_after_first: 0,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn each_leg_keeps_its_hops_and_its_share_of_the_spare_for_the_legs_after_it() {
+        let leg = |hops, length_m| RouteLeg { end: [length_m, 0.0, 0.0], hops, length_m };
+        // 6 hops planned, 12 allowed: 6 spare, shared 1 : 2 : 1 by length.
+        let w = Waypoints::new(&[leg(2, 10.0), leg(3, 20.0), leg(1, 10.0)], 12);
+        assert_eq!(w.points(), &[[10.0, 0.0, 0.0], [20.0, 0.0, 0.0]]);
+        assert_eq!(w.kept_after, vec![6 + 2, 2, 0]);
+        assert_eq!(w.budget(0, 12), 4);
+        assert_eq!(w.budget(1, 7), 5);
+        assert_eq!(w.budget(2, 1), 1);
+        // Behind plan: a leg still gets a hop while any is left, none when none is.
+        assert_eq!(w.budget(0, 3), 1);
+        assert_eq!(w.budget(0, 0), 0);
+        // Along the line: the whole budget.
+        assert_eq!(Waypoints::default().budget(0, 9), 9);
     }
 }

@@ -30,8 +30,12 @@ use serde::Serialize;
 
 pub use saltus_montecarlo::{RELIABILITY_EDGES, ReliabilityBin};
 
+use saltus_collision::TerrainCheck;
+use saltus_lift::Hop3d;
+
 use crate::{
-    Course, Mission, MissionError, Planner, Repair, Replanner, plan_checked, risk_options,
+    Course, Mission, MissionError, Planner, Repair, Replanner, Waypoints, plan_checked,
+    risk_options,
 };
 
 /// The deprecated margins' loop by default: plans keep this far from the cone limits, deg.
@@ -205,20 +209,69 @@ pub fn replay(
     request: &Request,
     progress: &dyn Progress,
 ) -> Result<Replay, MissionError> {
+    let cast = m.replay_cast().map_err(|e| MissionError::Internal(e.to_string()))?;
+    replay_way(m, &m.lift(plan), Way::Line(plan), &cast, request, progress)
+}
+
+/// Replays a route of `m`: its `hops` (every leg's, in order, lifted) flown open loop, and
+/// closed loops that fly through its `waypoints` ([`Replanner::through`]), each replan planned
+/// for the loop's planner to the waypoint of the leg it is on. The flights are cast against the
+/// terrain within [`crate::REPLAY_CORRIDOR_M`] of the route.
+///
+/// # Errors
+/// As [`replay`].
+pub fn replay_route(
+    m: &Mission,
+    hops: &[Hop3d],
+    waypoints: &Waypoints,
+    request: &Request,
+    progress: &dyn Progress,
+) -> Result<Replay, MissionError> {
+    let (s, g) = (m.scenario.start, m.scenario.goal);
+    let off_m = waypoints.points().iter().map(|&w| off_line_m(s, g, w)).fold(0.0, f64::max);
+    let cast = TerrainCheck::around(&m.terrain, &m.slice, crate::REPLAY_CORRIDOR_M + off_m)
+        .map_err(|e| MissionError::Internal(e.to_string()))?;
+    replay_way(m, hops, Way::Route(waypoints), &cast, request, progress)
+}
+
+/// The horizontal distance of `p` from the line through `s` and `g`, m.
+fn off_line_m(s: [f64; 3], g: [f64; 3], p: [f64; 3]) -> f64 {
+    let (dx, dy) = (g[0] - s[0], g[1] - s[1]);
+    let length = dx.hypot(dy).max(f64::MIN_POSITIVE);
+    ((p[0] - s[0]) * dy - (p[1] - s[1]) * dx).abs() / length
+}
+
+/// Which way the closed loops go: along the line of the plan, or through a route's waypoints.
+#[derive(Clone, Copy)]
+enum Way<'a> {
+    Line(&'a Plan),
+    Route(&'a Waypoints),
+}
+
+fn replay_way(
+    m: &Mission,
+    hops: &[Hop3d],
+    way: Way<'_>,
+    cast: &TerrainCheck,
+    request: &Request,
+    progress: &dyn Progress,
+) -> Result<Replay, MissionError> {
     let margins = margins(&m.scenario)?;
-    let hops = m.lift(plan);
     let first = hops
         .first()
         .ok_or_else(|| MissionError::Internal("a replay of a plan without hops".to_owned()))?;
-    let cast = m.replay_cast().map_err(|e| MissionError::Internal(e.to_string()))?;
-    let world = m.replay_world(&cast);
+    let world = m.replay_world(cast);
     let config = crate::montecarlo_config(&m.scenario, request.seed, request.runs);
     let tick = || progress.run_done();
     progress.stage("open loop");
-    let open = open_loop(&world, &hops, &config, &tick).map_err(replay_failed("open loop"))?;
-    let goal = Point3::from(m.slice.world(m.slice.chain_goal()));
-    let loops = Loops { m, world: &world, ends: (first.takeoff, goal), config: &config, progress };
-    let closed_loops = loops.planners(plan)?;
+    let open = open_loop(&world, hops, &config, &tick).map_err(replay_failed("open loop"))?;
+    let goal = match way {
+        Way::Line(_) => Point3::from(m.slice.world(m.slice.chain_goal())),
+        Way::Route(_) => hops.last().map_or(first.landing, |h| h.landing),
+    };
+    let loops =
+        Loops { m, world: &world, ends: (first.takeoff, goal), config: &config, progress, way };
+    let closed_loops = loops.planners()?;
     let robust = match margins {
         Some(margins) => {
             let closed = loops.margins(&margins.rules)?;
@@ -240,11 +293,22 @@ struct Loops<'a> {
     ends: (Point3<f64>, Point3<f64>),
     config: &'a Config,
     progress: &'a dyn Progress,
+    way: Way<'a>,
 }
 
 impl Loops<'_> {
+    /// A replanner for `planners` by `rules`, through the route's waypoints when there is one.
+    fn replanner(&self, rules: &Rules, planners: &[Planner]) -> Replanner<'_> {
+        let m = self.m;
+        let replanner = Replanner::new(&m.scenario, &m.terrain, rules.clone(), planners);
+        match self.way {
+            Way::Line(_) => replanner,
+            Way::Route(waypoints) => replanner.through(waypoints.clone()),
+        }
+    }
+
     /// The closed loop of each planner, with the predicted success of its first plan.
-    fn planners(&self, plan: &Plan) -> Result<Vec<PlannerLoop>, MissionError> {
+    fn planners(&self) -> Result<Vec<PlannerLoop>, MissionError> {
         let m = self.m;
         let threshold = match m.scenario.objective {
             Objective::MinSuccess(p) => p,
@@ -254,9 +318,9 @@ impl Loops<'_> {
         // loops draw the same noise, so they often stand on the same spot. The replay always
         // judges landings by the scenario's own limits.
         let rules = &m.scenario.rules;
-        let paper = Replanner::new(&m.scenario, &m.terrain, rules.clone(), &[Planner::FewestHops]);
+        let paper = self.replanner(rules, &[Planner::FewestHops]);
         let risk_aware = [Planner::Safest, Planner::MinSuccess(threshold)];
-        let mut risk = Replanner::new(&m.scenario, &m.terrain, rules.clone(), &risk_aware);
+        let mut risk = self.replanner(rules, &risk_aware);
         let within_m = m.scenario.montecarlo.repair_within_m.unwrap_or(DEFAULT_REPAIR_WITHIN_M);
         if within_m > 0.0 {
             risk = risk.with_repair(Repair { within_m, slack: REPAIR_SLACK });
@@ -268,18 +332,17 @@ impl Loops<'_> {
             let (result, scored, repairs) = self.fly(&stage, "closed loop", replanner, planner)?;
             let replans_below_min_success = replanner.below_min_success(planner);
             let prediction = self.predict(&stage, replanner, planner)?;
-            let first_plan_predicted_success = match planner.objective() {
-                // The risk-aware loops fly this plan first; the replanner made it already.
-                Some(_) => replanner
-                    .scores(planner, self.ends.0, self.config.max_hops)
-                    .map(|s| s.predicted_success)
+            let first_plan_predicted_success = match (planner.objective(), self.way) {
+                (None, Way::Line(plan)) => fewest_hops_prediction(m, plan)?,
+                // The loops fly this plan first; the replanner made it already.
+                _ => replanner
+                    .first_plan_success(planner, self.ends.0, self.config.max_hops)
                     .map_err(|e| {
                         MissionError::Internal(format!(
                             "closed loop, {}: the first plan: {e}",
                             planner.name()
                         ))
                     })?,
-                None => fewest_hops_prediction(m, plan)?,
             };
             closed.push(PlannerLoop {
                 planner,
@@ -316,9 +379,7 @@ impl Loops<'_> {
 
     /// The margins' closed loop, replanning the fewest hops by `rules`.
     fn margins(&self, rules: &Rules) -> Result<ClosedLoop, MissionError> {
-        let m = self.m;
-        let replanner =
-            Replanner::new(&m.scenario, &m.terrain, rules.clone(), &[Planner::FewestHops]);
+        let replanner = self.replanner(rules, &[Planner::FewestHops]);
         self.fly("closed loop, margins", "robust closed loop", &replanner, Planner::FewestHops)
             .map(|(closed, _, _)| closed)
     }
@@ -439,10 +500,17 @@ impl Replay {
     /// open-loop error and each closed loop's success, interval, prediction and failures.
     #[must_use]
     pub fn summary(&self, plan: &Plan) -> String {
+        saltus_format::table::plan_table(plan) + &self.replay_summary()
+    }
+
+    /// [`Replay::summary`] without the plan's table: each landing's open-loop error and each
+    /// closed loop's success, interval, prediction and failures.
+    #[must_use]
+    pub fn replay_summary(&self) -> String {
         use std::fmt::Write as _;
         let done = self;
         let (config, open, file) = (&done.config, &done.open_loop, done.file());
-        let mut text = saltus_format::table::plan_table(plan);
+        let mut text = String::new();
         let _ = writeln!(
             text,
             "Monte Carlo: {} runs, seed {}, {} take-off draws per landing",

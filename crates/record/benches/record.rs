@@ -28,9 +28,7 @@ fn bench(c: &mut Criterion) {
     let mission = RecordedMission {
         name: "mars",
         terrain: &m.terrain,
-        slice: &m.slice,
-        chain: &m.chain,
-        plan: &p,
+        legs: vec![saltus_record::RecordedLeg { slice: &m.slice, chain: &m.chain, plan: &p }],
         hops: &hops,
         replay: Some(Replay {
             config: &config,

@@ -11,7 +11,7 @@
 //! complete), and an .rrd is decoded again, footer included, before it is renamed.
 //!
 //! ```
-//! use saltus_record::{RecordedMission, RecordOptions, Recording};
+//! use saltus_record::{RecordedLeg, RecordedMission, RecordOptions, Recording};
 //! use saltus_slice::rules::{RuleSet, Rules, chain};
 //! # fn main() -> Result<(), Box<dyn std::error::Error>> {
 //! // A 40 m x 16 m ramp, 1 m cells.
@@ -28,9 +28,7 @@
 //! let mission = RecordedMission {
 //!     name: "ramp",
 //!     terrain: &terrain,
-//!     slice: &slice,
-//!     chain: &chain,
-//!     plan: &plan,
+//!     legs: vec![RecordedLeg { slice: &slice, chain: &chain, plan: &plan }],
 //!     hops: &hops,
 //!     replay: None,
 //!     epoch_unix_ns: saltus_record::DEFAULT_EPOCH_UNIX_NS,
@@ -66,26 +64,46 @@ pub use mcap_file::{HOPPER_FRAME, MISSION_FRAME, TOPICS, WORLD_FRAME, schemas};
 pub use mesh::MeshOptions;
 pub use rrd::{CLOSED_LOOP_COLORS, HOP, RUN, SIM_TIME};
 
-/// A mission to record: the terrain, its slice and chain, the plan and, after a replay, the
-/// Monte-Carlo results.
+/// A mission to record: the terrain, its legs (one along the line, each of a route's) and,
+/// after a replay, the Monte-Carlo results.
 pub struct RecordedMission<'a> {
     /// The mission's name.
     pub name: &'a str,
     /// The terrain.
     pub terrain: &'a Terrain,
-    /// The s-g slice.
-    pub slice: &'a Slice,
-    /// The chain (with the limits of every segment).
-    pub chain: &'a Chain,
-    /// The plan.
-    pub plan: &'a Plan,
-    /// The plan lifted into the world (empty when infeasible).
+    /// The legs from s to g, in order, at least one: the s-g slice and its plan along the line.
+    pub legs: Vec<RecordedLeg<'a>>,
+    /// Every leg's plan lifted into the world, in order (empty when infeasible).
     pub hops: &'a [Hop3d],
     /// The Monte-Carlo replay, when one was run.
     pub replay: Option<Replay<'a>>,
     /// The mission's epoch, ns since the Unix epoch: the MCAP file's log and publish times are
     /// this plus `sim_time` ([`DEFAULT_EPOCH_UNIX_NS`] unless the scenario sets `epoch`).
     pub epoch_unix_ns: u64,
+}
+
+/// One leg of a recorded mission: a slice, its chain (with the limits of every segment) and the
+/// plan on it.
+#[derive(Clone, Copy)]
+pub struct RecordedLeg<'a> {
+    /// The leg's slice.
+    pub slice: &'a Slice,
+    /// Its chain.
+    pub chain: &'a Chain,
+    /// Its plan.
+    pub plan: &'a Plan,
+}
+
+impl RecordedMission<'_> {
+    /// Every leg's planned hops, in order, each with its leg.
+    fn plan_hops(&self) -> impl Iterator<Item = (&RecordedLeg<'_>, &saltus_chta::Hop)> {
+        self.legs.iter().flat_map(|l| l.plan.hops().iter().map(move |h| (l, h)))
+    }
+
+    /// Whether every leg has a plan.
+    fn feasible(&self) -> bool {
+        self.legs.iter().all(|l| l.plan.is_feasible())
+    }
 }
 
 /// 2026-12-15T00:00:00Z, the epoch of a scenario that sets none, as ns since the Unix epoch.
@@ -131,7 +149,8 @@ impl<'a> Recording<'a> {
         options: &RecordOptions,
     ) -> Result<Self, RecordError> {
         options.validate()?;
-        Ok(Self { mission, scene: scene::Scene::new(mission, options) })
+        let scene = scene::Scene::new(mission, options).ok_or(RecordError::NoLeg)?;
+        Ok(Self { mission, scene })
     }
 
     /// Writes the rerun recording to `path`, atomically: it appears only complete, footer
@@ -165,6 +184,47 @@ impl<'a> Recording<'a> {
         with_temporary(path, |tmp| {
             std::fs::write(tmp, text.as_bytes())
                 .map_err(|source| RecordError::Io { path: tmp.to_owned(), source })
+        })
+    }
+}
+
+/// One file of a recording that could not be written ([`Recording::write_files`]).
+#[derive(Debug)]
+pub struct FileFailed {
+    /// What it is: "rerun", "MCAP" or "Foxglove layout".
+    pub kind: &'static str,
+    /// Where it was to be written.
+    pub path: PathBuf,
+    /// Why.
+    pub error: Box<RecordError>,
+}
+
+/// Turns an error writing `path`, a `kind` file, into a [`FileFailed`].
+fn failed(kind: &'static str, path: &Path) -> impl FnOnce(RecordError) -> FileFailed {
+    let path = path.to_owned();
+    move |error| FileFailed { kind, path, error: Box::new(error) }
+}
+
+impl Recording<'_> {
+    /// Writes the .rrd to `rrd` and the MCAP file to `mcap` (its Foxglove layout beside it,
+    /// [`foxglove_layout_path`]), side by side: each encodes the whole scene on its own.
+    ///
+    /// # Errors
+    /// The first file that could not be written, the .rrd's first.
+    pub fn write_files(&self, rrd: Option<&Path>, mcap: Option<&Path>) -> Result<(), FileFailed> {
+        std::thread::scope(|scope| {
+            let rrd = rrd.map(|path| {
+                scope.spawn(move || self.write_rrd(path).map_err(failed("rerun", path)))
+            });
+            let mcap = mcap.map_or(Ok(()), |path| {
+                self.write_mcap(path).map_err(failed("MCAP", path))?;
+                let layout = foxglove_layout_path(path);
+                self.write_foxglove_layout(&layout).map_err(failed("Foxglove layout", &layout))
+            });
+            if let Some(written) = rrd {
+                written.join().unwrap_or_else(|panic| std::panic::resume_unwind(panic))?;
+            }
+            mcap
         })
     }
 }
@@ -267,6 +327,9 @@ pub enum RecordError {
     /// A message, schema or layout of the MCAP file could not be encoded as JSON.
     #[error("mcap: {0}")]
     Encode(serde_json::Error),
+    /// The mission has no leg to draw.
+    #[error("a recorded mission needs at least one leg")]
+    NoLeg,
     /// A recording option is out of range.
     #[error("recording option {name}: {problem}")]
     Option {

@@ -345,11 +345,11 @@ fn push_summary(out: &mut Outbox, m: &RecordedMission<'_>, s: &Scene) -> Result<
         2,
         &json!({
             "mission": m.name,
-            "feasible": m.plan.is_feasible(),
-            "hops": m.plan.hops().len(),
-            "total_takeoff_speed_mps": m.plan.total_takeoff_speed(),
+            "feasible": m.feasible(),
+            "hops": m.plan_hops().count(),
+            "total_takeoff_speed_mps": m.legs.iter().map(|l| l.plan.total_takeoff_speed()).sum::<f64>(),
             "flight_time_s": s.end_time_s(),
-            "points_per_segment": m.plan.points_per_segment,
+            "points_per_segment": m.legs.first().map(|l| l.plan.points_per_segment),
             "origin_m": xyz(s.origin),
             "start_m": xyz(s.ends[0]),
             "goal_m": xyz(s.ends[1]),
@@ -360,7 +360,7 @@ fn push_summary(out: &mut Outbox, m: &RecordedMission<'_>, s: &Scene) -> Result<
 
 /// A message for each planned hop, at its take-off.
 fn push_plan_hops(out: &mut Outbox, m: &RecordedMission<'_>, s: &Scene) -> Result<(), RecordError> {
-    for (i, (h, sh)) in m.plan.hops().iter().zip(&s.hops).enumerate() {
+    for (i, ((_, h), sh)) in m.plan_hops().zip(&s.hops).enumerate() {
         let g = &h.margins;
         out.push(
             sh.takeoff_time_s,

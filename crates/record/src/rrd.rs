@@ -338,7 +338,7 @@ fn log_static(log: Log<'_>) -> rerun::RecordingStreamResult<()> {
 /// that they show on the replay's clock too.
 fn log_plan_stats(log: Log<'_>, m: &RecordedMission<'_>) -> rerun::RecordingStreamResult<()> {
     let Log { rec, scene } = log;
-    for (i, (h, sh)) in m.plan.hops().iter().zip(&scene.hops).enumerate() {
+    for (i, ((_, h), sh)) in m.plan_hops().zip(&scene.hops).enumerate() {
         rec.set_time_sequence(HOP, i as i64 + 1);
         rec.set_duration_secs(SIM_TIME, sh.takeoff_time_s);
         rec.log("stats/plan/takeoff_speed_mps", &Scalars::single(h.takeoff_speed))?;

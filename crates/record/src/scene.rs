@@ -6,7 +6,9 @@ use nalgebra::{Point3, Unit, Vector3};
 use saltus_geom::Cone;
 use saltus_lift::{Hop3d, slice_heading};
 
-use crate::mesh::{DisplayMesh, display_mesh};
+use saltus_slice::Slice;
+
+use crate::mesh::{DisplayMesh, MeshOptions, display_mesh};
 use crate::{RecordOptions, RecordedMission, Replay};
 
 /// One planned hop as drawn.
@@ -55,6 +57,25 @@ pub(crate) struct Scene {
     pub length_m: f64,
 }
 
+/// The display mesh's options for `m`: a route's corridor widened to hold its legs.
+fn mesh_options(m: &RecordedMission<'_>, options: &RecordOptions) -> MeshOptions {
+    let (Some(first), Some(last)) = (m.legs.first(), m.legs.last()) else {
+        return options.mesh;
+    };
+    if m.legs.len() == 1 {
+        return options.mesh;
+    }
+    let (s, g) = (first.slice.start, last.slice.goal);
+    let (dx, dy) = (g[0] - s[0], g[1] - s[1]);
+    let length_m = dx.hypot(dy).max(f64::MIN_POSITIVE);
+    let off_m = m
+        .legs
+        .iter()
+        .map(|l| ((l.slice.goal[0] - s[0]) * dy - (l.slice.goal[1] - s[1]) * dx).abs() / length_m)
+        .fold(0.0, f64::max);
+    MeshOptions { corridor_m: options.mesh.corridor_m + off_m, ..options.mesh }
+}
+
 pub(crate) fn shift(p: Point3<f64>, origin: Point3<f64>) -> Point3<f64> {
     p - origin.coords
 }
@@ -81,35 +102,43 @@ fn fan(
 }
 
 impl Scene {
-    pub(crate) fn new(m: &RecordedMission<'_>, options: &RecordOptions) -> Self {
-        let s = m.slice;
-        let origin = Point3::new(s.start[0], s.start[1], 0.0);
-        let length_m = (s.goal[0] - s.start[0]).hypot(s.goal[1] - s.start[1]).max(1.0);
+    /// The scene of `m`; `None` when it has no leg.
+    pub(crate) fn new(m: &RecordedMission<'_>, options: &RecordOptions) -> Option<Self> {
+        let (first, last) = (m.legs.first()?, m.legs.last()?);
+        let (start, goal) = (first.slice.start, last.slice.goal);
+        let origin = Point3::new(start[0], start[1], 0.0);
+        let length_m = (goal[0] - start[0]).hypot(goal[1] - start[1]).max(1.0);
         // Cone rays: at least the option's length, and 4 % of the mission.
         let cone_length_m = options.cone_length_m.max(0.04 * length_m);
-        let mesh = display_mesh(m.terrain, (s.start, s.goal), origin, &options.mesh);
-        let world = |p| shift(Point3::from(s.world(p)), origin);
-        let chain = s.vertices.iter().map(|&p| world(p)).collect();
-        let ends = [s.chain_start(), s.chain_goal()].map(world);
+        let mesh = display_mesh(m.terrain, (start, goal), origin, &mesh_options(m, options));
+        let in_frame = |s: &Slice, p| shift(Point3::from(s.world(p)), origin);
+        let chain = m
+            .legs
+            .iter()
+            .flat_map(|l| l.slice.vertices.iter().map(|&p| in_frame(l.slice, p)))
+            .collect();
+        let ends = [
+            in_frame(first.slice, first.slice.chain_start()),
+            in_frame(last.slice, last.slice.chain_goal()),
+        ];
         let mut t0 = 0.0;
         let hops: Vec<SceneHop> = m
-            .plan
-            .hops()
-            .iter()
+            .plan_hops()
             .zip(m.hops)
-            .map(|(h, h3)| {
+            .map(|((leg, h), h3)| {
                 let hop = Hop3d {
                     takeoff: shift(h3.takeoff, origin),
                     landing: shift(h3.landing, origin),
                     ..*h3
                 };
                 let limits =
-                    |seg: usize| m.chain.segments().get(seg).and_then(|l| l.get(h.direction));
+                    |seg: usize| leg.chain.segments().get(seg).and_then(|l| l.get(h.direction));
+                let heading = slice_heading(leg.slice);
                 let fan_of = |seg: usize, apex: Point3<f64>, landing: bool| {
                     limits(seg).map_or_else(Vec::new, |l| {
                         let (cone, sign) =
                             if landing { (&l.landing, -1.0) } else { (&l.takeoff, 1.0) };
-                        fan(apex, cone, slice_heading(s), sign, (options.cone_rays, cone_length_m))
+                        fan(apex, cone, heading, sign, (options.cone_rays, cone_length_m))
                     })
                 };
                 let scene_hop = SceneHop {
@@ -141,7 +170,7 @@ impl Scene {
             })
             .collect();
         let replay = m.replay.as_ref().map(|r| scene_replay(r, &hops, &times, origin));
-        Self { origin, mesh, chain, ends, hops, poses, replay, length_m }
+        Some(Self { origin, mesh, chain, ends, hops, poses, replay, length_m })
     }
 
     /// A size of `share` of the mission's length, m.

@@ -14,8 +14,8 @@ use saltus_geom::Chain;
 use saltus_lift::{Hop3d, lift};
 use saltus_montecarlo::{ClosedLoop, Config, Drift, OpenLoop, World, closed_loop, open_loop};
 use saltus_record::{
-    ClosedLoopReplay, RecordError, RecordOptions, RecordedMission, Recording, Replay, TOPICS,
-    inspect,
+    ClosedLoopReplay, RecordError, RecordOptions, RecordedLeg, RecordedMission, Recording, Replay,
+    TOPICS, inspect,
 };
 use saltus_slice::rules::{RuleSet, Rules, chain};
 use saltus_slice::{Slice, SliceTolerances, slice};
@@ -119,9 +119,7 @@ impl Fixture {
         RecordedMission {
             name: "waves",
             terrain: &self.terrain,
-            slice: &self.slice,
-            chain: &self.chain,
-            plan: &self.plan,
+            legs: vec![RecordedLeg { slice: &self.slice, chain: &self.chain, plan: &self.plan }],
             hops: &self.hops,
             replay: replay.then_some(Replay {
                 config: &self.config,

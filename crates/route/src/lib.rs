@@ -24,14 +24,16 @@
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 
+pub mod job;
 pub mod lattice;
 pub mod map;
+mod risk;
 mod search;
 mod table;
 
 use std::collections::{HashMap, HashSet};
 
-use saltus_chta::risk::Objective;
+use saltus_chta::risk::{Objective, RiskOptions};
 use saltus_chta::{Plan, PlanError, Resolution};
 use saltus_format::plan::{HopFile, ObjectiveFile, RoundFile};
 use saltus_format::route::{CorridorFile, LegFile, RouteFile, RouteInfeasible, RouteSearchFile};
@@ -59,11 +61,6 @@ pub enum RouteError {
         .0.display()
     )]
     Geographic(std::path::PathBuf),
-    /// Routes are planned for the fewest hops only.
-    #[error(
-        "routing = \"waypoints\" plans for the fewest hops; objective {0:?} is planned along the line only (routing = \"line\")"
-    )]
-    Objective(&'static str),
     /// s and g are at the same horizontal position: there is no line to route around.
     #[error("start and goal are at the same horizontal position: no route to plan")]
     SamePosition,
@@ -195,6 +192,8 @@ pub struct Route {
     pub outcome: Outcome,
     /// How the search went.
     pub report: Report,
+    /// What it was searched for.
+    pub objective: Objective,
 }
 
 /// Plans a route for `scenario`, loading the part of its terrain the widest corridor needs
@@ -249,9 +248,6 @@ pub fn horizontal_m(a: [f64; 3], b: [f64; 3]) -> f64 {
 /// # Errors
 /// [`RouteError`].
 pub fn plan_on(scenario: &Scenario, terrain: &Terrain) -> Result<Route, RouteError> {
-    if !matches!(scenario.objective, Objective::FewestHops) {
-        return Err(RouteError::Objective(ObjectiveFile::from(scenario.objective).name()));
-    }
     let (s, g) = (scenario.start, scenario.goal);
     let length_m = horizontal_m(s, g);
     if length_m <= 0.0 {
@@ -267,6 +263,9 @@ pub fn plan_on(scenario: &Scenario, terrain: &Terrain) -> Result<Route, RouteErr
     let mut legs =
         Legs { scenario, terrain, known: HashMap::new(), solved: 0, with_plan: 0, line: None };
     let mut report = Report::before_search(&budget, reach, hops_bound(length_m, reach));
+    if !matches!(scenario.objective, Objective::FewestHops) {
+        return legs.risk_route(&budget, report);
+    }
     let search = &mut report.search;
     let mut found = None;
     for half_width_m in budget.corridors_m() {
@@ -308,7 +307,10 @@ pub fn plan_on(scenario: &Scenario, terrain: &Terrain) -> Result<Route, RouteErr
     }
     search.legs_solved = legs.solved;
     search.legs_with_plan = legs.with_plan;
-    let Some(path) = found else { return Ok(Route { outcome: Outcome::NotFound, report }) };
+    let objective = scenario.objective;
+    let Some(path) = found else {
+        return Ok(Route { outcome: Outcome::NotFound, report, objective });
+    };
     let mut route: Vec<Leg> =
         path.windows(2).map(|w| legs.route_leg(w[0], w[1])).collect::<Result<_, _>>()?;
     // The legs planned again at the full resolution have at most the hops the search found,
@@ -318,7 +320,7 @@ pub fn plan_on(scenario: &Scenario, terrain: &Terrain) -> Result<Route, RouteErr
     if report.search.line_hops.is_some_and(|h| h < hops) && path.len() > 2 {
         route = vec![legs.route_leg((NodeKey::Start, s), (NodeKey::Goal, g))?];
     }
-    Ok(Route { outcome: Outcome::Found(route), report })
+    Ok(Route { outcome: Outcome::Found(route), report, objective })
 }
 
 fn leg_lost(a: NodeKey, b: NodeKey) -> RouteError {
@@ -478,14 +480,7 @@ impl Legs<'_> {
         within: Option<u64>,
     ) -> Result<Option<Plan>, RouteError> {
         let Some((scenario, slice, chain)) = self.cut(start, goal)? else { return Ok(None) };
-        let mut options = saltus_mission::options(&scenario);
-        options.max_hops = within;
-        if let Resolution::Auto { .. } = options.resolution {
-            let first = saltus_chta::plan::initial_points_per_segment(&chain);
-            let second = 2 * first + 1;
-            let fits = saltus_chta::plan::node_count(&chain, second) <= options.max_nodes;
-            options.resolution = Resolution::Fixed(if fits { second } else { first });
-        }
+        let options = quick_options(&scenario, &chain, within);
         match saltus_chta::plan(&chain, slice.chain_start(), slice.chain_goal(), &options) {
             Ok(plan) => Ok(plan.is_feasible().then_some(plan)),
             Err(PlanError::Inconsistent(e)) => {
@@ -511,7 +506,218 @@ impl Legs<'_> {
     }
 }
 
+/// Legs of a route for the success model's objectives reach this many lattice spacings at most
+/// (the direct leg aside): the lattice's neighbours, diagonals included.
+pub const RISK_LEG_SPACINGS: f64 = 1.5;
+
+/// Why a route search for the success model's objectives stopped before its end.
+enum Stop {
+    /// The leg budget ran out.
+    Spent,
+    /// A leg could not be solved.
+    Failed(RouteError),
+}
+
+impl Legs<'_> {
+    /// The route for the scenario's objective (safest or min_success) through the nodes of the
+    /// corridors ([`risk`]): each leg from a node to one nearer g within [`RISK_LEG_SPACINGS`]
+    /// spacings, or s -> g, known by its frontier. The corridor widens, doubling, while the
+    /// best route gets better and the budgets allow; the route's legs are then planned as
+    /// `saltus plan` plans them, each the safest within the hops the programme gave it, and the
+    /// line's own plan is the route when it is at least as good.
+    fn risk_route(&mut self, budget: &Budget, mut report: Report) -> Result<Route, RouteError> {
+        let (objective, (s, g)) =
+            (self.scenario.objective, (self.scenario.start, self.scenario.goal));
+        let mut known: HashMap<(NodeKey, NodeKey), risk::Frontier> = HashMap::new();
+        let mut best: Option<(lattice::Nodes, risk::Found)> = None;
+        for half_width_m in budget.corridors_m() {
+            let size = lattice::lattice_size(horizontal_m(s, g), half_width_m, budget.spacing_m);
+            if size + 2 > budget.max_nodes as u128 {
+                report.search.corridors.push(corridor(half_width_m, 0, 0, CorridorEnd::NodeBudget));
+                break;
+            }
+            let nodes = lattice::nodes(self.terrain, s, g, half_width_m, budget.spacing_m);
+            let before = self.solved;
+            let searched = self.risk_corridor(&nodes, budget, &mut known);
+            let ended = match &searched {
+                Err(Stop::Failed(_)) | Ok(None) => CorridorEnd::NoRoute,
+                Err(Stop::Spent) => CorridorEnd::LegBudget,
+                Ok(Some(_)) => CorridorEnd::Found,
+            };
+            let solved = self.solved - before;
+            report.search.corridors.push(corridor(half_width_m, nodes.keys.len(), solved, ended));
+            let found = match searched {
+                Err(Stop::Failed(e)) => return Err(e),
+                Err(Stop::Spent) => break,
+                Ok(found) => found,
+            };
+            let gain = |f: &risk::Found| {
+                best.as_ref().is_none_or(|(_, b)| {
+                    risk::better(
+                        objective,
+                        (f.leg_hops.iter().sum(), f.product),
+                        (b.leg_hops.iter().sum(), b.product),
+                    )
+                })
+            };
+            match found.filter(gain) {
+                Some(f) => best = Some((nodes, f)),
+                None if best.is_some() => break,
+                None => {}
+            }
+        }
+        report.search.line_hops = known
+            .get(&(NodeKey::Start, NodeKey::Goal))
+            .and_then(|f| f.iter().max_by(|x, y| x.1.total_cmp(&y.1)).map(|p| p.0));
+        report.search.legs_solved = self.solved;
+        report.search.legs_with_plan = self.with_plan;
+        let Some((nodes, found)) = best else {
+            return Ok(Route { outcome: Outcome::NotFound, report, objective });
+        };
+        let mut legs = Vec::new();
+        for (w, &k) in found.path.windows(2).zip(&found.leg_hops) {
+            let (a, b) = (nodes.points[w[0]], nodes.points[w[1]]);
+            let leg = self.safest_leg(a, b, k)?;
+            legs.push(leg.ok_or_else(|| leg_lost(nodes.keys[w[0]], nodes.keys[w[1]]))?);
+        }
+        // Planned again at the full resolution, the line's own plan (`saltus plan`'s) may be
+        // the better; it is the route when the route is the direct leg.
+        if let Some(line) = self.leg(s, g)? {
+            let direct = found.path.len() == 2;
+            if direct
+                || risk::better(objective, summary(std::slice::from_ref(&line)), summary(&legs))
+            {
+                legs = vec![line];
+            }
+        }
+        Ok(Route { outcome: Outcome::Found(legs), report, objective })
+    }
+
+    /// The best route through `nodes` for the scenario's objective, each leg's frontier solved
+    /// once over every corridor (`known`, by the legs' keys).
+    fn risk_corridor(
+        &mut self,
+        nodes: &lattice::Nodes,
+        budget: &Budget,
+        known: &mut HashMap<(NodeKey, NodeKey), risk::Frontier>,
+    ) -> Result<Option<risk::Found>, Stop> {
+        let max_hops = saltus_mission::risk_options(self.scenario, false).max_hops;
+        let graph = risk::Graph {
+            points: &nodes.points,
+            start: 0,
+            goal: 1,
+            leg_m: RISK_LEG_SPACINGS * budget.spacing_m,
+            max_hops,
+        };
+        graph.search(self.scenario.objective, |a, b| {
+            let key = (nodes.keys[a], nodes.keys[b]);
+            if let Some(f) = known.get(&key) {
+                return Ok(f.clone());
+            }
+            if self.solved == budget.max_legs {
+                return Err(Stop::Spent);
+            }
+            let frontier = self.frontier(nodes.points[a], nodes.points[b], max_hops);
+            let frontier = frontier.map_err(Stop::Failed)?;
+            known.insert(key, frontier.clone());
+            Ok(frontier)
+        })
+    }
+
+    /// The frontier of the leg from `start` to `goal` for the search (planned as
+    /// [`Legs::quick`] plans, unchecked): the best predicted success for each count of hops
+    /// from its fewest to six more, and its safest plan within `max_hops`; empty when it has no
+    /// plan.
+    fn frontier(
+        &mut self,
+        start: [f64; 3],
+        goal: [f64; 3],
+        max_hops: u64,
+    ) -> Result<risk::Frontier, RouteError> {
+        self.solved += 1;
+        let Some((scenario, slice, chain)) = self.cut(start, goal)? else { return Ok(Vec::new()) };
+        let options = quick_options(&scenario, &chain, None);
+        let model = saltus_mission::success_model(&scenario, self.terrain, &slice);
+        let risk = RiskOptions { objective: Objective::Safest, max_hops, frontier: true };
+        let (s, g) = (slice.chain_start(), slice.chain_goal());
+        let plan = match saltus_chta::risk::plan_with_risk(&chain, s, g, &options, &model, &risk) {
+            Ok(plan) => plan,
+            Err(PlanError::Inconsistent(e)) => {
+                return Err(MissionError::Plan(PlanError::Inconsistent(e)).into());
+            }
+            Err(_) => return Ok(Vec::new()),
+        };
+        let Some(r) = plan.risk.as_ref().filter(|_| plan.is_feasible()) else {
+            return Ok(Vec::new());
+        };
+        self.with_plan += 1;
+        let mut points: risk::Frontier =
+            r.frontier.iter().map(|p| (p.hops, p.predicted_success)).collect();
+        points.push((plan.hops().len() as u64, r.predicted_success));
+        Ok(risk::normalised(points))
+    }
+
+    /// The safest leg from `start` to `goal` of at most `max_hops` hops, as `saltus plan` plans
+    /// and checks it; `None` when it has none.
+    fn safest_leg(
+        &self,
+        start: [f64; 3],
+        goal: [f64; 3],
+        max_hops: u64,
+    ) -> Result<Option<Leg>, RouteError> {
+        let Some((scenario, slice, chain)) = self.cut(start, goal)? else { return Ok(None) };
+        let risk = RiskOptions { objective: Objective::Safest, max_hops, frontier: false };
+        match plan_checked(&scenario, self.terrain, &slice, &chain, Some(risk)) {
+            Ok(plan) if plan.is_feasible() => Ok(Some(Leg { slice, chain, plan })),
+            Ok(_) => Ok(None),
+            Err(e) if e.is_internal() => Err(e.into()),
+            Err(MissionError::Plan(_)) => Ok(None),
+            Err(e) => Err(e.into()),
+        }
+    }
+}
+
+/// The hops of `legs` and the product of their successes.
+fn summary(legs: &[Leg]) -> (u64, f64) {
+    let hops = legs.iter().flat_map(|l| l.plan.hops());
+    let product = hops.clone().map(|h| h.success_probability.unwrap_or(0.0)).product();
+    (hops.count() as u64, product)
+}
+
+fn corridor(
+    half_width_m: f64,
+    nodes: usize,
+    legs_solved: usize,
+    ended: CorridorEnd,
+) -> CorridorFile {
+    CorridorFile { half_width_m, nodes, legs_solved, ended }
+}
+
+/// The planning options of a search's leg on `chain` for `scenario`: one round at the k of
+/// the automatic resolution's second (the scenario's k when it fixes one), no window passes,
+/// and plans of at most `within` hops when given.
+fn quick_options(scenario: &Scenario, chain: &Chain, within: Option<u64>) -> saltus_chta::Options {
+    let mut options = saltus_mission::options(scenario);
+    options.max_hops = within;
+    if let Resolution::Auto { .. } = options.resolution {
+        let first = saltus_chta::plan::initial_points_per_segment(chain);
+        let second = 2 * first + 1;
+        let fits = saltus_chta::plan::node_count(chain, second) <= options.max_nodes;
+        options.resolution = Resolution::Fixed(if fits { second } else { first });
+    }
+    options
+}
+
 impl Route {
+    /// The legs of the route; none when no route was found.
+    #[must_use]
+    pub fn legs(&self) -> &[Leg] {
+        match &self.outcome {
+            Outcome::Found(legs) => legs,
+            Outcome::NotFound => &[],
+        }
+    }
+
     /// The route as its file: the legs, every hop in order with its 3-D points, and the
     /// search; `terrain` names the terrain file.
     #[must_use]
@@ -535,7 +741,9 @@ impl Route {
             feasible,
             hop_count: hops.len(),
             total_takeoff_speed: hops.iter().map(|h| h.takeoff_speed).sum(),
-            objective: ObjectiveFile::FewestHops,
+            objective: ObjectiveFile::from(self.objective),
+            predicted_success: (!matches!(self.objective, Objective::FewestHops) && feasible)
+                .then(|| hops.iter().filter_map(|h| h.success_probability).product()),
             lower_bound_hops: r.lower_bound_hops,
             legs,
             hops,
@@ -546,6 +754,15 @@ impl Route {
             }),
             reason: (!feasible).then(|| self.not_found_reason()),
         }
+    }
+
+    /// The route's file ([`Route::to_file`]) as `saltus plan --json` prints it.
+    ///
+    /// # Errors
+    /// [`MissionError::Internal`] when it cannot be encoded (a bug).
+    pub fn to_json(&self, terrain: &std::path::Path) -> Result<String, MissionError> {
+        saltus_format::pretty_json(&self.to_file(terrain))
+            .map_err(|e| MissionError::Internal(format!("cannot encode the route: {e}")))
     }
 
     /// Why no route was found, in words: what was searched and what stopped it.
