@@ -353,6 +353,15 @@ fn a_routed_batch_gives_each_mission_its_route_and_the_line_s_hops() {
     assert_eq!(around["hop_count"], plan["hop_count"]);
     assert_eq!(around["legs"].as_u64(), Some(plan["legs"].as_array().unwrap().len() as u64));
 
+    // Replayed open loop: a landing error per hop of the route, as for a plan along the line.
     let replay = dir.run(&["batch", "m.toml", "--out", "mc.jsonl", "--montecarlo", "5"]);
-    refused(&replay, "a routed batch replayed", &["--montecarlo", "routing"]);
+    assert_eq!(replay.code, 0, "{}", replay.stderr);
+    let text = std::fs::read_to_string(dir.file("mc.jsonl")).unwrap();
+    let lines: Vec<Value> = text.lines().map(|l| serde_json::from_str(l).unwrap()).collect();
+    let around = lines.iter().find(|l| l["id"] == "around").unwrap();
+    let mc = &around["montecarlo"];
+    assert_eq!(mc["runs"], 5, "{around}");
+    let errors = mc["median_error_m"].as_array().unwrap();
+    assert_eq!(errors.len() as u64, around["hop_count"].as_u64().unwrap());
+    assert!(errors.iter().all(|e| e.as_f64().is_some_and(|m| m >= 0.0)), "{mc}");
 }

@@ -122,8 +122,9 @@ enum Failure {
 /// its line. A mission that fails is a line with status `error` and the reason, never an error
 /// of the batch.
 ///
-/// With `routing = "waypoints"` the mission is routed (no replay): its line gains `routing`,
-/// the number of `legs` and the hops of the line's own plan.
+/// With `routing = "waypoints"` the mission is routed (and its route's hops replayed open loop,
+/// cast against the terrain about the route): its line gains `routing`, the number of `legs`
+/// and the hops of the line's own plan.
 #[must_use]
 pub fn run_one(batch: &Batch, m: &MissionSpec, montecarlo: Option<usize>) -> Line {
     let t0 = Instant::now();
@@ -133,7 +134,7 @@ pub fn run_one(batch: &Batch, m: &MissionSpec, montecarlo: Option<usize>) -> Lin
     s.terrain.clone_from(&entry.path);
     let mut line = match s.routing {
         Routing::Line => line_of_plan(batch, m, s, montecarlo),
-        Routing::Waypoints => line_of_route(batch, m, &s),
+        Routing::Waypoints => line_of_route(batch, m, &s, montecarlo),
     };
     line.time_s = t0.elapsed().as_secs_f64();
     line
@@ -170,16 +171,20 @@ impl Line {
     }
 }
 
-/// The line of a routed mission.
-fn line_of_route(batch: &Batch, m: &MissionSpec, s: &Scenario) -> Line {
+/// The line of a routed mission (its route replayed open loop `montecarlo` times when found).
+fn line_of_route(batch: &Batch, m: &MissionSpec, s: &Scenario, montecarlo: Option<usize>) -> Line {
     let mut line = Line::of(m, &batch.manifest.terrains[m.terrain].id, None);
     line.routing = Some(s.routing);
-    let route = match &batch.terrains[m.terrain] {
-        BatchTerrain::Whole(t) => saltus_route::plan_on(s, t),
-        BatchTerrain::Corridor(_) | BatchTerrain::Geographic(_) => saltus_route::plan(s),
+    let mut loaded = None;
+    let terrain = match &batch.terrains[m.terrain] {
+        BatchTerrain::Whole(t) => Ok(t),
+        BatchTerrain::Corridor(_) | BatchTerrain::Geographic(_) => {
+            saltus_route::load_terrain(s).map(|t| &*loaded.insert(t))
+        }
     };
+    let route = terrain.and_then(|t| saltus_route::plan_on(s, t).map(|r| (t, r)));
     match route {
-        Ok(r) => {
+        Ok((terrain, r)) => {
             line.line_hop_count = r.report.search.line_hops;
             match &r.outcome {
                 saltus_route::Outcome::Found(legs) => {
@@ -188,6 +193,15 @@ fn line_of_route(batch: &Batch, m: &MissionSpec, s: &Scenario) -> Line {
                     line.hop_count = Some(legs.iter().map(|l| l.plan.hops().len()).sum());
                     line.total_takeoff_speed =
                         Some(legs.iter().map(|l| l.plan.total_takeoff_speed()).sum());
+                    if let Some(runs) = montecarlo {
+                        match replay_route(s, terrain, legs, runs) {
+                            Ok(summary) => line.montecarlo = Some(summary),
+                            Err(e) => {
+                                line.status = Status::Error;
+                                line.reason = Some(saltus_mission::error_chain(&e));
+                            }
+                        }
+                    }
                 }
                 saltus_route::Outcome::NotFound => {
                     line.status = Status::Infeasible;
@@ -264,12 +278,36 @@ fn replay(
     plan: &saltus_chta::Plan,
     runs: usize,
 ) -> Result<MonteCarloSummary, Failure> {
-    let config = saltus_mission::montecarlo_config(s, None, Some(runs));
     let hops = saltus_lift::lift(plan, cut, s.gravity_mps2);
     let cast = saltus_mission::replay_cast(terrain, cut)?;
-    let world = saltus_mission::replay_world(s, terrain, &cast);
+    open_loop_summary(s, terrain, (&hops, &cast), runs)
+}
+
+/// The open-loop replay of a route's `legs`, cast against the terrain about the route.
+fn replay_route(
+    s: &Scenario,
+    terrain: &Terrain,
+    legs: &[saltus_route::Leg],
+    runs: usize,
+) -> Result<MonteCarloSummary, Failure> {
+    let hops = saltus_route::job::hops(legs);
+    let (line, _) = saltus_mission::slice_and_chain(s, terrain)?;
+    let waypoints: Vec<[f64; 3]> = legs.iter().map(|l| l.slice.goal).collect();
+    let cast = saltus_mission::route_cast(terrain, &line, &waypoints)?;
+    open_loop_summary(s, terrain, (&hops, &cast), runs)
+}
+
+/// `hops` flown open loop `runs` times against `cast`, as a line sums them up.
+fn open_loop_summary(
+    s: &Scenario,
+    terrain: &Terrain,
+    (hops, cast): (&[saltus_lift::Hop3d], &saltus_collision::TerrainCheck),
+    runs: usize,
+) -> Result<MonteCarloSummary, Failure> {
+    let config = saltus_mission::montecarlo_config(s, None, Some(runs));
+    let world = saltus_mission::replay_world(s, terrain, cast);
     let open =
-        saltus_montecarlo::open_loop(&world, &hops, &config, &|| {}).map_err(Failure::OpenLoop)?;
+        saltus_montecarlo::open_loop(&world, hops, &config, &|| {}).map_err(Failure::OpenLoop)?;
     let failures = open.failures.iter().map(|(k, n)| (k.to_string(), *n)).collect();
     Ok(MonteCarloSummary {
         runs,

@@ -116,20 +116,11 @@ pub fn run(args: &BatchArgs) -> anyhow::Result<ExitCode> {
     Ok(ExitCode::SUCCESS)
 }
 
-/// The batch of the manifest, read as `--corridors` says; `--montecarlo` needs line routing.
+/// The batch of the manifest, read as `--corridors` says.
 fn load(args: &BatchArgs) -> anyhow::Result<Batch> {
     let rule =
         if args.corridors { LoadRule { corridor_above_samples: 0 } } else { LoadRule::default() };
-    let batch = Batch::load_with(&args.manifest, &rule)?;
-    if args.montecarlo.is_some()
-        && batch.manifest.scenario.routing == saltus_format::scenario::Routing::Waypoints
-    {
-        anyhow::bail!(
-            "--montecarlo replays plans along the line; the manifest's scenario has routing = \
-             \"waypoints\", whose routes are not replayed by `saltus batch` so far"
-        );
-    }
-    Ok(batch)
+    Ok(Batch::load_with(&args.manifest, &rule)?)
 }
 
 /// Says on stderr what this run does (`shard` of the `total` missions, `to_run` of them still

@@ -227,18 +227,9 @@ pub fn replay_route(
     request: &Request,
     progress: &dyn Progress,
 ) -> Result<Replay, MissionError> {
-    let (s, g) = (m.scenario.start, m.scenario.goal);
-    let off_m = waypoints.points().iter().map(|&w| off_line_m(s, g, w)).fold(0.0, f64::max);
-    let cast = TerrainCheck::around(&m.terrain, &m.slice, crate::REPLAY_CORRIDOR_M + off_m)
+    let cast = crate::route_cast(&m.terrain, &m.slice, waypoints.points())
         .map_err(|e| MissionError::Internal(e.to_string()))?;
     replay_way(m, hops, Way::Route(waypoints), &cast, request, progress)
-}
-
-/// The horizontal distance of `p` from the line through `s` and `g`, m.
-fn off_line_m(s: [f64; 3], g: [f64; 3], p: [f64; 3]) -> f64 {
-    let (dx, dy) = (g[0] - s[0], g[1] - s[1]);
-    let length = dx.hypot(dy).max(f64::MIN_POSITIVE);
-    ((p[0] - s[0]) * dy - (p[1] - s[1]) * dx).abs() / length
 }
 
 /// Which way the closed loops go: along the line of the plan, or through a route's waypoints.
