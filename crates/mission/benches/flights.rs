@@ -3,7 +3,9 @@
 //! main job flies them; and one risk-aware replan of the closed loops (safest and min_success
 //! planned together, as the main job's replanner makes them) from the plan's first landing,
 //! the baseline of the risk-aware planning speed, beside what the closed loop does there with
-//! plan repair: the next hop aimed again from 2 m off, the plan rejoined from 4.5 m off.
+//! plan repair: the next hop aimed again from 2 m off, the plan rejoined from 4.5 m off. When
+//! the real Jezero DEM of `../shared/data/mars` is there (it is never committed), one
+//! risk-aware replan of a 190 m mission on it too, from its safest plan's first landing.
 
 #![allow(clippy::unwrap_used, reason = "a failing benchmark should stop loudly")]
 
@@ -86,7 +88,62 @@ fn bench(c: &mut Criterion) {
             );
         });
     }
+    jezero_replan(&mut group);
     group.finish();
+}
+
+/// The 190 m Jezero mission of BENCHMARKS.md (CTX at 20 m on a 1 m grid), the Mars rules.
+const JEZERO: &str = r#"name = "jezero"
+terrain = "JEZERO_PNG"
+start = [600.0, 600.0, -2567.857]
+goal = [790.0, 600.0, -2568.332]
+gravity = 3.711
+clearance = 0.05
+snap_tolerance = 0.01
+points_per_segment = "auto"
+objective = "safest"
+
+[raster]
+cell_size = 1.0
+z_scale = 0.000573923
+z_offset = -2583.895
+
+[rules.forward]
+takeoff_deg = [60.0, 90.0]
+landing_deg = [-90.0, -60.0]
+relative_to_slope = true
+max_takeoff_speed = 10.0
+max_landing_speed = 10.0
+
+[montecarlo]
+max_hops = 30
+"#;
+
+/// One fresh risk-aware replan on the Jezero mission from its safest plan's first landing,
+/// when its DEM is there.
+fn jezero_replan(group: &mut criterion::BenchmarkGroup<'_, criterion::measurement::WallTime>) {
+    let png = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../../shared/data/mars/jezero_ctx20m_on_1m_grid_1320x1320_u16.png");
+    if !png.is_file() {
+        eprintln!("replan/risk_aware_..._on_jezero: skipped, no {}", png.display());
+        return;
+    }
+    let toml =
+        std::env::temp_dir().join(format!("saltus-bench-jezero-{}.toml", std::process::id()));
+    std::fs::write(&toml, JEZERO.replace("JEZERO_PNG", &png.display().to_string())).unwrap();
+    let scenario = saltus_format::scenario::read(&toml);
+    std::fs::remove_file(&toml).unwrap();
+    let mission = Mission::prepare(scenario.unwrap()).unwrap();
+    let at = mission.lift(&mission.plan(false).unwrap())[0].landing;
+    let planners = [Planner::Safest, Planner::MinSuccess(0.95)];
+    let (s, t, rules) = (&mission.scenario, &mission.terrain, &mission.scenario.rules);
+    group.bench_function("risk_aware_from_the_first_landing_on_jezero", |b| {
+        b.iter_batched(
+            || Replanner::new(s, t, rules.clone(), &planners),
+            |r| black_box(r.replan(Planner::Safest, at, 29)),
+            criterion::BatchSize::SmallInput,
+        );
+    });
 }
 
 criterion_group!(benches, bench);
