@@ -124,15 +124,26 @@ fn route_failure(e: saltus_route::RouteError) -> Failure {
     Failure::of(if e.is_internal() { Kind::Internal } else { Kind::Input }, &e)
 }
 
+/// What a route of `scenario` is planned on: `grid` when given (projected), else what
+/// [`saltus_route::load`] reads.
+fn loaded(scenario: &ScenarioValue, grid: Option<&Grid>) -> Result<saltus_route::Loaded, Failure> {
+    match grid {
+        Some(g) => Ok(saltus_route::Loaded {
+            scenario: scenario.clone(),
+            terrain: Terrain::from_grid(g.clone()),
+            geographic: None,
+        }),
+        None => saltus_route::load(scenario).map_err(route_failure),
+    }
+}
+
 /// `saltus plan --json` through waypoints.
 fn plan_route(scenario: &ScenarioValue, grid: Option<&Grid>) -> Result<Plan, Failure> {
-    let terrain = match grid {
-        Some(g) => Terrain::from_grid(g.clone()),
-        None => saltus_route::load_terrain(scenario).map_err(route_failure)?,
-    };
-    let route = saltus_route::plan_on(scenario, &terrain).map_err(route_failure)?;
-    let file = route.to_file(&scenario.terrain);
-    let json = route.to_json(&scenario.terrain).map_err(|e| Failure::mission(&e))?;
+    let loaded = loaded(scenario, grid)?;
+    let route = saltus_route::plan_on(&loaded.scenario, &loaded.terrain).map_err(route_failure)?;
+    let geo = loaded.geographic.as_ref();
+    let file = route.to_file(&scenario.terrain, geo);
+    let json = route.to_json(&scenario.terrain, geo).map_err(|e| Failure::mission(&e))?;
     let summary = (file.feasible, file.hop_count, file.predicted_success, file.reason);
     Ok(Plan::new(json, Routing::Waypoints, file.hops, summary))
 }
@@ -201,11 +212,8 @@ fn replay_route(
     request: &replay::Request,
     stop: &crate::Stop,
 ) -> Result<String, Failure> {
-    let terrain = match grid {
-        Some(g) => Terrain::from_grid(g.clone()),
-        None => saltus_route::load_terrain(&scenario).map_err(route_failure)?,
-    };
-    let job = saltus_route::job::run_on(scenario, terrain, request, stop).map_err(route_failure)?;
+    let loaded = loaded(&scenario, grid)?;
+    let job = saltus_route::job::run_on(loaded, request, stop).map_err(route_failure)?;
     let Some(done) = job.replay else {
         return Err(Failure::input(format!(
             "no route from start to goal: nothing to replay ({})",

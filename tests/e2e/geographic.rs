@@ -58,13 +58,13 @@ fn geo_tiff(d: &GeoDem, keys: &[u16], doubles: &[f64]) -> Vec<u8> {
 /// A geographic GeoTIFF of the surface, PixelIsArea, with GeoKeys `keys` and GeoDoubleParams
 /// `doubles` (as [`geo_tiff`]).
 fn geographic_tiff(keys: &[u16], doubles: &[f64]) -> Vec<u8> {
-    let dem = GeoDem {
-        size: (N, N),
-        first: (LON0, LAT0),
-        spacing: (step(), step()),
-        point: false,
-        z: &height,
-    };
+    geographic_tiff_of(&height, keys, doubles)
+}
+
+/// [`geographic_tiff`] of the surface `z(lon, lat)` m.
+fn geographic_tiff_of(z: &dyn Fn(f64, f64) -> f64, keys: &[u16], doubles: &[f64]) -> Vec<u8> {
+    let dem =
+        GeoDem { size: (N, N), first: (LON0, LAT0), spacing: (step(), step()), point: false, z };
     geo_tiff(&dem, keys, doubles)
 }
 
@@ -553,4 +553,50 @@ fn a_polar_cap_of_cell_centres_closes_across_its_seam() {
             ("along.toml", [359.9, 89.9985, 0.0], [0.1, 89.9965, 0.0]),
         ],
     );
+}
+
+/// The surface with a wall 60 m high across columns 113 to 117 from row 100 to row 170: no hop
+/// under the Mars rules rises over it.
+fn walled_height(lon: f64, lat: f64) -> f64 {
+    let (c, r) = ((lon - LON0) / step(), (LAT0 - lat) / step());
+    let wall = (113.0..=117.0).contains(&c) && (100.0..=170.0).contains(&r);
+    height(lon, lat) + if wall { 60.0 } else { 0.0 }
+}
+
+#[test]
+fn a_route_on_a_geographic_dem_goes_around_a_wall_in_its_enu_frame() {
+    let dir = Dir::new();
+    let tif = geographic_tiff_of(&walled_height, &[2057, 34736, 1, 0], &[R]);
+    std::fs::write(dir.file("walled-geo.tif"), tif).unwrap();
+    let (s, g) = (on_dem(100.25, 150.5), on_dem(130.25, 125.5));
+    let extra = "routing = \"waypoints\"\n";
+    let table = "[waypoints]\nspacing_m = 8.0\n";
+    dir.write("route.toml", &format!("{extra}{}", scenario("walled-geo.tif", s, g, table)));
+    let line = dir.run(&["plan", "route.toml", "--routing", "line"]);
+    assert_eq!(line.code, 1, "the wall blocks the line: {}", line.stdout);
+    let run = dir.run(&["plan", "route.toml", "--json"]);
+    assert_eq!(run.code, 0, "{}", run.stdout);
+    let r = run.json();
+    assert_eq!(r["feasible"], true, "{r}");
+    assert!(r["legs"].as_array().unwrap().len() >= 2, "a detour: {r}");
+    let frame = &r["frame"];
+    assert_eq!(frame["kind"], "local ENU", "{frame}");
+    let origin = (num(&frame["origin_lon_deg"]), num(&frame["origin_lat_deg"]));
+    // Every hop in both frames, on the surface and off the wall; from s to g.
+    let hops = r["hops"].as_array().unwrap();
+    for (n, h) in hops.iter().enumerate() {
+        for which in ["takeoff", "landing"] {
+            let (p3, geo) =
+                (xyz(&h[format!("{which}_3d")]), xyz(&h[format!("{which}_geographic")]));
+            close3(enu(geo, origin, R), p3, 1e-6, &format!("hop {n} {which}: the two frames"));
+            close(geo[2], height(geo[0], geo[1]), 1e-3, &format!("hop {n} {which}: off the wall"));
+        }
+    }
+    close3(xyz(&hops[0]["takeoff_geographic"]), s, 1e-6, "the first hop takes off at s");
+    close3(xyz(&hops[hops.len() - 1]["landing_geographic"]), g, 1e-6, "the last lands at g");
+    let replay = dir.run(&["run", "route.toml", "--runs", "3", "--no-recordings", "--out", "o"]);
+    assert_eq!(replay.code, 0, "{}", replay.stderr);
+    let mc = std::fs::read_to_string(dir.file("o").join("montecarlo.json")).unwrap();
+    let mc: Value = serde_json::from_str(&mc).unwrap();
+    assert_eq!(mc["open_loop"]["landings"].as_array().unwrap().len(), hops.len());
 }

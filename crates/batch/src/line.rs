@@ -175,16 +175,25 @@ impl Line {
 fn line_of_route(batch: &Batch, m: &MissionSpec, s: &Scenario, montecarlo: Option<usize>) -> Line {
     let mut line = Line::of(m, &batch.manifest.terrains[m.terrain].id, None);
     line.routing = Some(s.routing);
-    let mut loaded = None;
-    let terrain = match &batch.terrains[m.terrain] {
-        BatchTerrain::Whole(t) => Ok(t),
-        BatchTerrain::Corridor(_) | BatchTerrain::Geographic(_) => {
-            saltus_route::load_terrain(s).map(|t| &*loaded.insert(t))
-        }
+    // The shared terrain, or what the route search needs of the DEM (in the mission's ENU
+    // frame on a DEM in degrees), dropped when the mission ends.
+    let mut read = None;
+    let (s, terrain) = match &batch.terrains[m.terrain] {
+        BatchTerrain::Whole(t) => (s, t),
+        BatchTerrain::Corridor(_) | BatchTerrain::Geographic(_) => match saltus_route::load(s) {
+            Ok(l) => {
+                let l: &saltus_route::Loaded = read.insert(l);
+                line.frame = l.geographic.as_ref().map(|g| FrameFile::local_enu(&g.frame));
+                (&l.scenario, &l.terrain)
+            }
+            Err(e) => {
+                line.reason = Some(saltus_mission::error_chain(&e));
+                return line;
+            }
+        },
     };
-    let route = terrain.and_then(|t| saltus_route::plan_on(s, t).map(|r| (t, r)));
-    match route {
-        Ok((terrain, r)) => {
+    match saltus_route::plan_on(s, terrain) {
+        Ok(r) => {
             line.line_hop_count = r.report.search.line_hops;
             match &r.outcome {
                 saltus_route::Outcome::Found(legs) => {

@@ -35,16 +35,21 @@ pub fn run_route(
     (json, svg): (bool, Option<&Path>),
     recordings: &crate::record::Recordings,
 ) -> anyhow::Result<ExitCode> {
-    let terrain = saltus_route::load_terrain(scenario)?;
-    let route = saltus_route::plan_on(scenario, &terrain)?;
+    let saltus_route::Loaded { scenario: planned, terrain, geographic } =
+        saltus_route::load(scenario)?;
+    let route = saltus_route::plan_on(&planned, &terrain)?;
     let hops = saltus_route::job::hops(route.legs());
-    record((scenario, &terrain), (&route, &hops), None, recordings)?;
+    record((&planned, &terrain), (&route, &hops), None, recordings)?;
     if let Some(path) = svg {
-        let ends = [scenario.start, scenario.goal];
+        let ends = [planned.start, planned.goal];
         let map = saltus_route::map::map_svg(&scenario.name, &terrain, ends, route.legs());
         crate::write_output(path, map.as_bytes())?;
     }
-    crate::print_out(&if json { route.to_json(&scenario.terrain)? } else { route.table() })?;
+    crate::print_out(&if json {
+        route.to_json(&scenario.terrain, geographic.as_ref())?
+    } else {
+        route.table()
+    })?;
     Ok(if matches!(route.outcome, Outcome::Found(_)) {
         ExitCode::SUCCESS
     } else {

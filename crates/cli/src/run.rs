@@ -87,7 +87,7 @@ pub fn run(args: &RunArgs) -> anyhow::Result<ExitCode> {
     let request = replay::Request { seed: args.seed, runs: args.runs };
     if scenario.routing == saltus_format::scenario::Routing::Waypoints {
         let bar = Bar::for_replay(&scenario, &request);
-        let job = saltus_route::job::run(scenario, &request, &bar)?;
+        let job = saltus_route::job::run(&scenario, &request, &bar)?;
         bar.0.finish_and_clear();
         return crate::route::run_routed(&job, (&out, &recordings));
     }

@@ -29,6 +29,9 @@ use crate::scenario::Routing;
 pub struct RouteFile {
     /// How the mission was routed: [`Routing::Waypoints`].
     pub routing: Routing,
+    /// The local frame the route is in, on a DEM in longitude and latitude.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub frame: Option<crate::plan::FrameFile>,
     /// Whether a route was found.
     pub feasible: bool,
     /// Hops of the whole route (0 when none).

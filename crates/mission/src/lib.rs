@@ -423,13 +423,27 @@ pub fn geographic_corridor(
     radius_m: f64,
     dem: &GeoExtent,
 ) -> GeoExtent {
+    let grow_m = saltus_slice::corridor_grow_m(great_circle_m(start, goal, radius_m));
+    geographic_corridor_grown(start, goal, (radius_m, grow_m), dem)
+}
+
+/// [`geographic_corridor`] grown by `grow_m` (on the sphere of `radius_m`) rather than by the
+/// mission's own margin: what a route search reads.
+#[must_use]
+pub fn geographic_corridor_grown(
+    start: [f64; 3],
+    goal: [f64; 3],
+    (radius_m, grow_m): (f64, f64),
+    dem: &GeoExtent,
+) -> GeoExtent {
+    let grown = |s, g| saltus_slice::corridor_geographic_grown(s, g, radius_m, grow_m);
     match on_dem_longitudes(start, goal, dem, radius_m) {
-        Ok((s, g)) => saltus_slice::corridor_geographic(s, g, radius_m),
+        Ok((s, g)) => grown(s, g),
         Err(SliceError::AcrossLongitudeEdge { start_lon_deg, goal_lon_deg, .. }) => {
             let (s, g) = east_of_seam(start, goal, start_lon_deg, goal_lon_deg);
-            saltus_slice::corridor_geographic(s, g, radius_m)
+            grown(s, g)
         }
-        Err(_) => saltus_slice::corridor_geographic(start, goal, radius_m),
+        Err(_) => grown(start, goal),
     }
 }
 

@@ -39,8 +39,8 @@ fn main() -> Result<(), Box<dyn Error>> {
         let mut mission = base.clone();
         (mission.start, mission.goal) = ([sx, sy, sz], [gx, gy, gz]);
         let clock = Instant::now();
-        let terrain = saltus_route::load_terrain(&mission)?;
-        let found = fewest_single_hops(&mission, &terrain, spacing_m)?;
+        let loaded = saltus_route::load(&mission)?;
+        let found = fewest_single_hops(&loaded.scenario, &loaded.terrain, spacing_m)?;
         let hops = found.hops.map_or_else(|| "-".to_owned(), |h| h.to_string());
         let time_s = clock.elapsed().as_secs_f64();
         println!("{id} {hops} {} {} {time_s:.3}", found.evaluated, found.nodes);

@@ -6,9 +6,8 @@ use saltus_lift::{Hop3d, lift};
 use saltus_mission::MissionError;
 use saltus_mission::replay::{Progress, Replay, Request, replay_route};
 use saltus_mission::{Mission, RouteLeg, Waypoints};
-use saltus_terrain::Terrain;
 
-use crate::{Leg, Outcome, Route, RouteError, load_terrain, plan_on};
+use crate::{Leg, Loaded, Outcome, Route, RouteError, load, plan_on};
 
 /// A routed mission, planned and (when a route was found) replayed.
 pub struct RoutedJob {
@@ -48,27 +47,28 @@ pub fn hops(legs: &[Leg]) -> Vec<Hop3d> {
 /// [`RouteError`]: as [`crate::plan`], a line from s to g that cannot be sliced (the replay
 /// judges against the s-g slice's frame), and the replay's [`saltus_mission::MissionError`].
 pub fn run(
-    scenario: Scenario,
+    scenario: &Scenario,
     request: &Request,
     progress: &dyn Progress,
 ) -> Result<RoutedJob, RouteError> {
-    let terrain = load_terrain(&scenario)?;
-    run_on(scenario, terrain, request, progress)
+    run_on(load(scenario)?, request, progress)
 }
 
-/// [`run`] on `terrain` (in projected metres, holding the widest corridor) rather than the
-/// scenario's terrain file: a height field from Python's numpy, say.
+/// [`run`] on `loaded` (the scenario in the frame of its terrain, which holds the widest
+/// corridor), rather than on what [`load`] reads of the scenario's terrain file: a height field
+/// from Python's numpy, say.
 ///
 /// # Errors
 /// As [`run`].
 pub fn run_on(
-    scenario: Scenario,
-    terrain: Terrain,
+    loaded: Loaded,
     request: &Request,
     progress: &dyn Progress,
 ) -> Result<RoutedJob, RouteError> {
+    let Loaded { scenario, terrain, geographic } = loaded;
     let route = plan_on(&scenario, &terrain)?;
-    let mission = Mission::on_terrain(scenario, terrain)?;
+    let mut mission = Mission::on_terrain(scenario, terrain)?;
+    mission.geographic = geographic;
     let Outcome::Found(legs) = &route.outcome else {
         return Ok(RoutedJob { mission, route, hops: Vec::new(), replay: None });
     };
@@ -87,7 +87,7 @@ impl RoutedJob {
     /// [`MissionError::Internal`] when a file cannot be encoded (a bug).
     pub fn files(&self) -> Result<Vec<(&'static str, String)>, MissionError> {
         let m = &self.mission;
-        let route = self.route.to_json(&m.scenario.terrain)?;
+        let route = self.route.to_json(&m.scenario.terrain, m.geographic.as_ref())?;
         let ends = [m.scenario.start, m.scenario.goal];
         let map = crate::map::map_svg(&m.scenario.name, &m.terrain, ends, self.route.legs());
         let mut files = vec![("plan.json", route), ("plan.svg", map)];

@@ -39,7 +39,7 @@ use saltus_format::plan::{HopFile, ObjectiveFile, RoundFile};
 use saltus_format::route::{CorridorFile, LegFile, RouteFile, RouteInfeasible, RouteSearchFile};
 use saltus_format::scenario::{Routing, Scenario, WaypointsFile};
 use saltus_geom::Chain;
-use saltus_mission::{MissionError, plan_checked, slice_and_chain};
+use saltus_mission::{Geographic, MissionError, plan_checked, slice_and_chain};
 use saltus_slice::Slice;
 use saltus_terrain::{Dem, DemWindow, Extent, LoadOptions, Terrain};
 
@@ -54,13 +54,6 @@ pub enum RouteError {
     /// The terrain, the slice of a leg's rules or a check failed as a mission would.
     #[error(transparent)]
     Mission(#[from] MissionError),
-    /// Routes are planned on projected DEMs and meshes; a DEM in longitude and latitude is
-    /// not routed yet.
-    #[error(
-        "routing = \"waypoints\" needs a terrain in metres (a projected DEM or a mesh); {} is in longitude and latitude",
-        .0.display()
-    )]
-    Geographic(std::path::PathBuf),
     /// s and g are at the same horizontal position: there is no line to route around.
     #[error("start and goal are at the same horizontal position: no route to plan")]
     SamePosition,
@@ -197,43 +190,74 @@ pub struct Route {
 }
 
 /// Plans a route for `scenario`, loading the part of its terrain the widest corridor needs
-/// ([`load_terrain`]).
+/// ([`load`]); on a DEM in longitude and latitude the route is in the local ENU frame of
+/// [`Loaded::geographic`].
 ///
 /// # Errors
 /// [`RouteError`].
 pub fn plan(scenario: &Scenario) -> Result<Route, RouteError> {
-    plan_on(scenario, &load_terrain(scenario)?)
+    let loaded = load(scenario)?;
+    plan_on(&loaded.scenario, &loaded.terrain)
+}
+
+/// A routed mission's scenario and the terrain its route is planned on.
+pub struct Loaded {
+    /// The scenario, its start and goal in the frame the route is planned in: as given on a
+    /// projected DEM or a mesh, in the local ENU frame of `geographic` on a DEM in longitude
+    /// and latitude.
+    pub scenario: Scenario,
+    /// The part of the terrain the widest corridor needs, with the replay's margin (on a
+    /// geographic DEM, converted into the ENU frame as a mesh).
+    pub terrain: Terrain,
+    /// For a DEM in longitude and latitude: the ENU frame, and s and g as given.
+    pub geographic: Option<Geographic>,
 }
 
 /// The part of the scenario's terrain the widest corridor of its route search needs (with the
-/// replay's margin around it), as [`plan`] loads it.
+/// replay's margin around it): a projected DEM's window or a mesh as it is; of a DEM in
+/// longitude and latitude, the same distance around s and g in degrees, converted into the
+/// local ENU frame about them as a mission on it is ([`saltus_mission::in_enu`]). Across the
+/// seam of a DEM all round the body, only the DEM's side of the seam is read.
 ///
 /// # Errors
-/// [`RouteError::Mission`] for a terrain that cannot be loaded, [`RouteError::Geographic`]
-/// for a DEM in longitude and latitude.
-pub fn load_terrain(scenario: &Scenario) -> Result<Terrain, RouteError> {
+/// [`RouteError::Mission`] for a terrain that cannot be loaded or converted, or ends off it.
+pub fn load(scenario: &Scenario) -> Result<Loaded, RouteError> {
     let (s, g) = (scenario.start, scenario.goal);
-    let region = region(scenario);
-    let in_degrees =
-        |radius_m, _: &saltus_terrain::GeoExtent| saltus_slice::corridor_geographic(s, g, radius_m);
-    let window = DemWindow { projected: region, geographic: &in_degrees };
+    let in_degrees = |radius_m, dem: &saltus_terrain::GeoExtent| {
+        let grow_m = region_grow_m(scenario, saltus_terrain::great_circle_m(s, g, radius_m));
+        saltus_mission::geographic_corridor_grown(s, g, (radius_m, grow_m), dem)
+    };
+    let window = DemWindow { projected: region(scenario), geographic: &in_degrees };
     let options = LoadOptions { png: scenario.png };
     match Dem::open(&scenario.terrain, &options, Some(&window)).map_err(MissionError::Terrain)? {
-        Dem::Projected(terrain) => Ok(terrain),
-        Dem::Geographic(_) => Err(RouteError::Geographic(scenario.terrain.clone())),
+        Dem::Projected(terrain) => {
+            Ok(Loaded { scenario: scenario.clone(), terrain, geographic: None })
+        }
+        Dem::Geographic(dem) => {
+            let mut in_enu = scenario.clone();
+            let (terrain, geo) = saltus_mission::in_enu(&mut in_enu, &dem)?;
+            Ok(Loaded { scenario: in_enu, terrain, geographic: Some(geo) })
+        }
     }
 }
 
-/// The part of the terrain a route search for `scenario` may use: the bounding box of s and g
-/// grown by what holds every lattice point of the widest corridor (at most sqrt(2) times its
-/// half-width from the box, along and across the line at once), a spacing and the replay's
-/// margin.
+/// How far around the s-g box a route search of `scenario` of horizontal length `length_m`
+/// may reach: every lattice point of the widest corridor (at most sqrt(2) times its half-width
+/// from the box, along and across the line at once), a spacing and the replay's margin, m.
+fn region_grow_m(scenario: &Scenario, length_m: f64) -> f64 {
+    let budget = Budget::new(&scenario.waypoints, length_m);
+    std::f64::consts::SQRT_2 * budget.max_corridor_m
+        + budget.spacing_m
+        + saltus_mission::REPLAY_CORRIDOR_M
+}
+
+/// The part of a projected terrain a route search for `scenario` may use: the bounding box of
+/// s and g grown by what holds every lattice point of the widest corridor (at most sqrt(2)
+/// times its half-width from the box, along and across the line at once), a spacing and the
+/// replay's margin.
 #[must_use]
 pub fn region(scenario: &Scenario) -> Extent {
-    let budget = Budget::new(&scenario.waypoints, horizontal_m(scenario.start, scenario.goal));
-    let grow = std::f64::consts::SQRT_2 * budget.max_corridor_m
-        + budget.spacing_m
-        + saltus_mission::REPLAY_CORRIDOR_M;
+    let grow = region_grow_m(scenario, horizontal_m(scenario.start, scenario.goal));
     Extent::around(scenario.start, scenario.goal, grow)
 }
 
@@ -721,13 +745,13 @@ impl Route {
     /// The route as its file: the legs, every hop in order with its 3-D points, and the
     /// search; `terrain` names the terrain file.
     #[must_use]
-    pub fn to_file(&self, terrain: &std::path::Path) -> RouteFile {
+    pub fn to_file(&self, terrain: &std::path::Path, geo: Option<&Geographic>) -> RouteFile {
         let mut hops: Vec<HopFile> = Vec::new();
         let mut legs = Vec::new();
         if let Outcome::Found(found) = &self.outcome {
             for leg in found {
                 let file =
-                    saltus_mission::plan_file(terrain, &leg.slice, &leg.chain, &leg.plan, None);
+                    saltus_mission::plan_file(terrain, &leg.slice, &leg.chain, &leg.plan, geo);
                 let first = hops.len();
                 hops.extend(file.hops);
                 legs.push(leg_file(leg, first..hops.len(), file.resolution, file.lower_bound_hops));
@@ -738,6 +762,7 @@ impl Route {
         let last_end = r.search.corridors.last().map(|c| c.ended);
         RouteFile {
             routing: Routing::Waypoints,
+            frame: geo.map(|g| saltus_format::plan::FrameFile::local_enu(&g.frame)),
             feasible,
             hop_count: hops.len(),
             total_takeoff_speed: hops.iter().map(|h| h.takeoff_speed).sum(),
@@ -760,8 +785,12 @@ impl Route {
     ///
     /// # Errors
     /// [`MissionError::Internal`] when it cannot be encoded (a bug).
-    pub fn to_json(&self, terrain: &std::path::Path) -> Result<String, MissionError> {
-        saltus_format::pretty_json(&self.to_file(terrain))
+    pub fn to_json(
+        &self,
+        terrain: &std::path::Path,
+        geo: Option<&Geographic>,
+    ) -> Result<String, MissionError> {
+        saltus_format::pretty_json(&self.to_file(terrain, geo))
             .map_err(|e| MissionError::Internal(format!("cannot encode the route: {e}")))
     }
 

@@ -232,7 +232,20 @@ pub fn corridor(start: [f64; 3], goal: [f64; 3]) -> Extent {
 /// latitude farthest from the equator it reaches (all longitudes when it reaches a pole).
 #[must_use]
 pub fn corridor_geographic(start: [f64; 3], goal: [f64; 3], radius_m: f64) -> GeoExtent {
-    let grow_rad = corridor_grow_m(great_circle_m(start, goal, radius_m)) / radius_m;
+    let grow_m = corridor_grow_m(great_circle_m(start, goal, radius_m));
+    corridor_geographic_grown(start, goal, radius_m, grow_m)
+}
+
+/// [`corridor_geographic`] grown by `grow_m` rather than the mission's own margin (the region
+/// of a route search, say).
+#[must_use]
+pub fn corridor_geographic_grown(
+    start: [f64; 3],
+    goal: [f64; 3],
+    radius_m: f64,
+    grow_m: f64,
+) -> GeoExtent {
+    let grow_rad = grow_m / radius_m;
     let lat_min_deg = start[1].min(goal[1]) - grow_rad.to_degrees();
     let lat_max_deg = start[1].max(goal[1]) + grow_rad.to_degrees();
     let widest_rad = lat_min_deg.abs().max(lat_max_deg.abs()).to_radians();
