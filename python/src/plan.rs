@@ -214,7 +214,7 @@ fn replay_route(
 ) -> Result<String, Failure> {
     let loaded = loaded(&scenario, grid)?;
     let job = saltus_route::job::run_on(loaded, request, stop).map_err(route_failure)?;
-    let Some(done) = job.replay else {
+    let Some((done, _)) = job.replay else {
         return Err(Failure::input(format!(
             "no route from start to goal: nothing to replay ({})",
             job.route.not_found_reason()

@@ -10,16 +10,25 @@ use crate::util::Dir;
 /// A 200 x 120 m plain at 1 m cells with a wall 60 m high (four times the highest a 10 m/s hop
 /// rises on Mars) across x = 98..102 from y = `wall_from_y` to the northern edge.
 fn walled_asc(wall_from_y: f64) -> String {
+    plain_asc(wall_from_y, "60.0")
+}
+
+/// [`walled_asc`] with `wall` written where the wall stands: a height, or the NODATA value
+/// -9999 for a hole in the DEM.
+fn plain_asc(wall_from_y: f64, wall: &str) -> String {
     let (w, h) = (201, 121);
-    let mut asc = format!("ncols {w}\nnrows {h}\nxllcorner -0.5\nyllcorner -0.5\ncellsize 1\n");
+    let mut asc = format!(
+        "ncols {w}\nnrows {h}\nxllcorner -0.5\nyllcorner -0.5\ncellsize 1\nNODATA_value -9999\n"
+    );
     for r in 0..h {
         let y = f64::from(h - 1 - r);
         let row: Vec<String> = (0..w)
             .map(|c| {
                 let x = f64::from(c);
-                let wall = (98.0..=102.0).contains(&x) && y >= wall_from_y;
-                let z = if wall { 60.0 } else { 0.02 * (x / 7.0).sin() * (y / 5.0).cos() };
-                format!("{z:.4}")
+                if (98.0..=102.0).contains(&x) && y >= wall_from_y {
+                    return wall.to_owned();
+                }
+                format!("{:.4}", 0.02 * (x / 7.0).sin() * (y / 5.0).cos())
             })
             .collect();
         writeln!(asc, "{}", row.join(" ")).unwrap();
@@ -364,4 +373,30 @@ fn a_routed_batch_gives_each_mission_its_route_and_the_line_s_hops() {
     let errors = mc["median_error_m"].as_array().unwrap();
     assert_eq!(errors.len() as u64, around["hop_count"].as_u64().unwrap());
     assert!(errors.iter().all(|e| e.as_f64().is_some_and(|m| m >= 0.0)), "{mc}");
+}
+
+#[test]
+fn a_route_around_a_hole_in_the_dem_is_replayed() {
+    let dir = Dir::new();
+    dir.write("holed.asc", &plain_asc(30.0, "-9999"));
+    let table = "[montecarlo]\nmax_hops = 30\n";
+    dir.write(
+        "holed.toml",
+        &format!("objective = \"safest\"\n{}", scenario("holed.asc", S, G, table)),
+    );
+    let line = dir.run(&["plan", "holed.toml"]);
+    assert_ne!(line.code, 0, "the line crosses the hole: {}", line.stdout);
+    let args = ["run", "holed.toml", "--routing", "waypoints", "--runs", "5", "--out", "o"];
+    let run = dir.run(&args);
+    assert_eq!(run.code, 0, "{}", run.stderr);
+    let mc: Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.file("o/montecarlo.json")).unwrap())
+            .unwrap();
+    let plan: Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.file("o/plan.json")).unwrap()).unwrap();
+    let hops = plan["hops"].as_array().unwrap().len();
+    assert_eq!(mc["open_loop"]["landings"].as_array().unwrap().len(), hops);
+    assert!(
+        dir.file("o/recording.mcap").is_file() && dir.file("o/trajectories-side.svg").is_file()
+    );
 }

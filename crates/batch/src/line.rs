@@ -300,9 +300,8 @@ fn replay_route(
     runs: usize,
 ) -> Result<MonteCarloSummary, Failure> {
     let hops = saltus_route::job::hops(legs);
-    let (line, _) = saltus_mission::slice_and_chain(s, terrain)?;
     let waypoints: Vec<[f64; 3]> = legs.iter().map(|l| l.slice.goal).collect();
-    let cast = saltus_mission::route_cast(terrain, &line, &waypoints)?;
+    let cast = saltus_mission::route_cast(terrain, (s.start, s.goal), &waypoints)?;
     open_loop_summary(s, terrain, (&hops, &cast), runs)
 }
 

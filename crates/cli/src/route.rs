@@ -66,9 +66,8 @@ pub fn run_routed(
     for (name, text) in job.files()? {
         crate::write_output(&out.join(name), text.as_bytes())?;
     }
-    let m = &job.mission;
-    let replay = job.replay.as_ref().map(crate::record::recorded_replay);
-    record((&m.scenario, &m.terrain), (&job.route, &job.hops), replay, recordings)?;
+    let replay = job.replay.as_ref().map(|r| crate::record::recorded_replay(&r.0));
+    record((&job.scenario, &job.terrain), (&job.route, &job.hops), replay, recordings)?;
     crate::print_out(&format!("{}wrote {}\n", job.summary(), out.display()))?;
     Ok(if job.replay.is_some() { ExitCode::SUCCESS } else { ExitCode::from(EXIT_INFEASIBLE) })
 }

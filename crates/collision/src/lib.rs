@@ -160,13 +160,27 @@ impl TerrainCheck {
     /// # Errors
     /// [`CheckError`] when none are found or parry refuses them.
     pub fn around(terrain: &Terrain, slice: &Slice, margin_m: f64) -> Result<Self, CheckError> {
-        Self::indexed(terrain, slice, margin_m, margin_m <= STRIP_MAX_MARGIN_M)
+        Self::between(terrain, (slice.start, slice.goal), margin_m)
     }
 
-    /// [`TerrainCheck::around`], looked up as a strip or by parry's tree.
+    /// The triangles of `terrain` within `margin_m` (horizontally) of the line from `start` to
+    /// `goal` (m, world), whether or not a slice can be cut along it (it may cross holes).
+    ///
+    /// # Errors
+    /// As [`TerrainCheck::around`].
+    pub fn between(
+        terrain: &Terrain,
+        (start, goal): ([f64; 3], [f64; 3]),
+        margin_m: f64,
+    ) -> Result<Self, CheckError> {
+        let axis = Axis::between(start, goal);
+        Self::indexed(terrain, &axis, margin_m, margin_m <= STRIP_MAX_MARGIN_M)
+    }
+
+    /// [`TerrainCheck::between`], looked up as a strip or by parry's tree.
     fn indexed(
         terrain: &Terrain,
-        slice: &Slice,
+        slice: &Axis,
         margin_m: f64,
         strip: bool,
     ) -> Result<Self, CheckError> {
@@ -245,7 +259,22 @@ impl TerrainCheck {
 /// The triangles of `terrain` whose horizontal bounding box, in the frame of the s -> g line,
 /// comes within `margin_m` of it; of a grid, those of every cell within `margin_m` plus a cell
 /// of the line, in order of row, then column.
-fn near_triangles(terrain: &Terrain, slice: &Slice, margin_m: f64) -> Vec<[[f64; 3]; 3]> {
+/// The horizontal line a corridor is taken about: its ends (m, world), heading and length.
+struct Axis {
+    start: [f64; 3],
+    goal: [f64; 3],
+    heading_rad: f64,
+    length_m: f64,
+}
+
+impl Axis {
+    fn between(start: [f64; 3], goal: [f64; 3]) -> Self {
+        let (dx, dy) = (goal[0] - start[0], goal[1] - start[1]);
+        Self { start, goal, heading_rad: dy.atan2(dx), length_m: dx.hypot(dy) }
+    }
+}
+
+fn near_triangles(terrain: &Terrain, slice: &Axis, margin_m: f64) -> Vec<[[f64; 3]; 3]> {
     let near = near_line(slice, margin_m);
     let mut triangles: Vec<[[f64; 3]; 3]> = Vec::new();
     match terrain {
@@ -288,7 +317,7 @@ fn near_triangles(terrain: &Terrain, slice: &Slice, margin_m: f64) -> Vec<[[f64;
 
 /// Whether a triangle's horizontal bounding box, in the frame of the s -> g line, comes within
 /// `margin_m` of the line.
-fn near_line(slice: &Slice, margin_m: f64) -> impl Fn(&[[f64; 3]; 3]) -> bool + '_ {
+fn near_line(slice: &Axis, margin_m: f64) -> impl Fn(&[[f64; 3]; 3]) -> bool + '_ {
     let origin = slice.start;
     let (sn, cs) = slice.heading_rad.sin_cos();
     move |t: &[[f64; 3]; 3]| {
@@ -316,7 +345,7 @@ mod tests {
     use saltus_slice::SliceTolerances;
     use saltus_terrain::{Grid, Terrain};
 
-    use super::{TerrainCheck, near_line, near_triangles};
+    use super::{Axis, TerrainCheck, near_line, near_triangles};
 
     /// The cells of a grid's corridor as they were gathered before: every (row, column) of
     /// `cell_of` at each offset of the square around each half-cell step, in a set.
@@ -363,13 +392,14 @@ mod tests {
                 continue;
             };
             let margin_m = rng.random_range(0.5..6.0);
-            let near = near_line(&cut, margin_m);
+            let axis = Axis::between(cut.start, cut.goal);
+            let near = near_line(&axis, margin_m);
             let want: Vec<[[f64; 3]; 3]> = cells_before(&grid, &cut, margin_m)
                 .into_iter()
                 .flat_map(|(r, c)| grid.cell_triangles(c, r).into_iter().flatten())
                 .filter(|t| near(t))
                 .collect();
-            assert_eq!(near_triangles(&terrain, &cut, margin_m), want);
+            assert_eq!(near_triangles(&terrain, &axis, margin_m), want);
             compared += 1;
         }
         assert!(compared > 200, "{compared} corridors compared");
@@ -399,8 +429,9 @@ mod tests {
                 continue;
             };
             let margin_m = rng.random_range(0.1..2.0);
-            let strip = TerrainCheck::indexed(&terrain, &cut, margin_m, true).unwrap();
-            let tree = TerrainCheck::indexed(&terrain, &cut, margin_m, false).unwrap();
+            let axis = Axis::between(cut.start, cut.goal);
+            let strip = TerrainCheck::indexed(&terrain, &axis, margin_m, true).unwrap();
+            let tree = TerrainCheck::indexed(&terrain, &axis, margin_m, false).unwrap();
             let (sn, cs) = cut.heading_rad.sin_cos();
             for _ in 0..400 {
                 // Ends within the corridor, at heights around the ground's.

@@ -562,25 +562,25 @@ pub fn replay_cast(terrain: &Terrain, cut: &Slice) -> Result<TerrainCheck, Check
     TerrainCheck::around(terrain, cut, REPLAY_CORRIDOR_M)
 }
 
-/// The terrain the replay of a route through `waypoints` is cast against: within
-/// [`REPLAY_CORRIDOR_M`] of the route, as a corridor about `line` (the s-g slice) widened by the
-/// farthest waypoint from it.
+/// The terrain the replay of a route from `start` to `goal` through `waypoints` is cast
+/// against: within [`REPLAY_CORRIDOR_M`] of the route, as a corridor about the s-g line (which
+/// may cross holes the route goes around) widened by the farthest waypoint from it.
 ///
 /// # Errors
 /// As [`replay_cast`].
 pub fn route_cast(
     terrain: &Terrain,
-    line: &Slice,
+    (start, goal): ([f64; 3], [f64; 3]),
     waypoints: &[[f64; 3]],
 ) -> Result<TerrainCheck, CheckError> {
-    let (s, g) = (line.start, line.goal);
+    let (s, g) = (start, goal);
     let (dx, dy) = (g[0] - s[0], g[1] - s[1]);
     let length_m = dx.hypot(dy).max(f64::MIN_POSITIVE);
     let off_m = waypoints
         .iter()
         .map(|p| ((p[0] - s[0]) * dy - (p[1] - s[1]) * dx).abs() / length_m)
         .fold(0.0, f64::max);
-    TerrainCheck::around(terrain, line, REPLAY_CORRIDOR_M + off_m)
+    TerrainCheck::between(terrain, (s, g), REPLAY_CORRIDOR_M + off_m)
 }
 
 /// The world a scenario's replay flies in: the terrain, the flights' cast, gravity and the rule

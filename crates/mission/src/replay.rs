@@ -216,7 +216,8 @@ pub fn replay(
 /// Replays a route of `m`: its `hops` (every leg's, in order, lifted) flown open loop, and
 /// closed loops that fly through its `waypoints` ([`Replanner::through`]), each replan planned
 /// for the loop's planner to the waypoint of the leg it is on. The flights are cast against the
-/// terrain within [`crate::REPLAY_CORRIDOR_M`] of the route.
+/// terrain within [`crate::REPLAY_CORRIDOR_M`] of the route ([`crate::route_cast`]); `m`'s slice
+/// may be any leg's (the s-g line may cross holes the route goes around).
 ///
 /// # Errors
 /// As [`replay`].
@@ -227,7 +228,8 @@ pub fn replay_route(
     request: &Request,
     progress: &dyn Progress,
 ) -> Result<Replay, MissionError> {
-    let cast = crate::route_cast(&m.terrain, &m.slice, waypoints.points())
+    let ends = (m.scenario.start, m.scenario.goal);
+    let cast = crate::route_cast(&m.terrain, ends, waypoints.points())
         .map_err(|e| MissionError::Internal(e.to_string()))?;
     replay_way(m, hops, Way::Route(waypoints), &cast, request, progress)
 }

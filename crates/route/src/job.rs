@@ -5,20 +5,25 @@ use saltus_format::scenario::Scenario;
 use saltus_lift::{Hop3d, lift};
 use saltus_mission::MissionError;
 use saltus_mission::replay::{Progress, Replay, Request, replay_route};
-use saltus_mission::{Mission, RouteLeg, Waypoints};
+use saltus_mission::{Geographic, Mission, RouteLeg, Waypoints};
+use saltus_terrain::Terrain;
 
 use crate::{Leg, Loaded, Outcome, Route, RouteError, load, plan_on};
 
 /// A routed mission, planned and (when a route was found) replayed.
 pub struct RoutedJob {
-    /// The mission: the scenario, the terrain the route search loaded, the s-g slice.
-    pub mission: Mission,
+    /// The scenario, its start and goal in the terrain's frame ([`Loaded::scenario`]).
+    pub scenario: Scenario,
+    /// The terrain the route search loaded.
+    pub terrain: Terrain,
+    /// For a DEM in longitude and latitude: the ENU frame, and s and g as given.
+    pub geographic: Option<Geographic>,
     /// The route and how it was found.
     pub route: Route,
     /// Every hop of the route in order, in the world.
     pub hops: Vec<Hop3d>,
-    /// The replay; `None` when no route was found.
-    pub replay: Option<Replay>,
+    /// The replay and its figures by file name; `None` when no route was found.
+    pub replay: Option<(Replay, Vec<(&'static str, String)>)>,
 }
 
 /// The waypoints the closed loops fly through on `legs`, within `max_hops` hops.
@@ -44,8 +49,8 @@ pub fn hops(legs: &[Leg]) -> Vec<Hop3d> {
 /// Plans the route of `scenario` and replays it for `request`, telling `progress`.
 ///
 /// # Errors
-/// [`RouteError`]: as [`crate::plan`], a line from s to g that cannot be sliced (the replay
-/// judges against the s-g slice's frame), and the replay's [`saltus_mission::MissionError`].
+/// [`RouteError`]: as [`crate::plan`], an s-g line that cannot be sliced when no route was
+/// found either, and the replay's [`saltus_mission::MissionError`].
 pub fn run(
     scenario: &Scenario,
     request: &Request,
@@ -67,16 +72,31 @@ pub fn run_on(
 ) -> Result<RoutedJob, RouteError> {
     let Loaded { scenario, terrain, geographic } = loaded;
     let route = plan_on(&scenario, &terrain)?;
-    let mut mission = Mission::on_terrain(scenario, terrain)?;
-    mission.geographic = geographic;
     let Outcome::Found(legs) = &route.outcome else {
-        return Ok(RoutedJob { mission, route, hops: Vec::new(), replay: None });
+        return Ok(RoutedJob {
+            scenario,
+            terrain,
+            geographic,
+            route,
+            hops: Vec::new(),
+            replay: None,
+        });
     };
+    // The mission's slice is the s-g line's, or where that crosses a hole the route goes
+    // around, its first leg's: the replay is cast about the whole route either way.
+    let (slice, chain) = match saltus_mission::slice_and_chain(&scenario, &terrain) {
+        Ok(line) => line,
+        Err(MissionError::Slice { .. }) => (legs[0].slice.clone(), legs[0].chain.clone()),
+        Err(e) => return Err(e.into()),
+    };
+    let mission = Mission { scenario, terrain, geographic, slice, chain };
     let hops = hops(legs);
     let config = saltus_mission::montecarlo_config(&mission.scenario, request.seed, request.runs);
     let through = waypoints(legs, config.max_hops);
-    let replay = replay_route(&mission, &hops, &through, request, progress)?;
-    Ok(RoutedJob { mission, route, hops, replay: Some(replay) })
+    let done = replay_route(&mission, &hops, &through, request, progress)?;
+    let figures = saltus_mission::figures::replay_svgs(&mission, None, &hops, &done).into();
+    let Mission { scenario, terrain, geographic, .. } = mission;
+    Ok(RoutedJob { scenario, terrain, geographic, route, hops, replay: Some((done, figures)) })
 }
 
 impl RoutedJob {
@@ -86,14 +106,13 @@ impl RoutedJob {
     /// # Errors
     /// [`MissionError::Internal`] when a file cannot be encoded (a bug).
     pub fn files(&self) -> Result<Vec<(&'static str, String)>, MissionError> {
-        let m = &self.mission;
-        let route = self.route.to_json(&m.scenario.terrain, m.geographic.as_ref())?;
-        let ends = [m.scenario.start, m.scenario.goal];
-        let map = crate::map::map_svg(&m.scenario.name, &m.terrain, ends, self.route.legs());
+        let s = &self.scenario;
+        let route = self.route.to_json(&s.terrain, self.geographic.as_ref())?;
+        let map = crate::map::map_svg(&s.name, &self.terrain, [s.start, s.goal], self.route.legs());
         let mut files = vec![("plan.json", route), ("plan.svg", map)];
-        if let Some(done) = &self.replay {
+        if let Some((done, figures)) = &self.replay {
             files.push(("montecarlo.json", done.to_json()?));
-            files.extend(saltus_mission::figures::replay_svgs(m, None, &self.hops, done));
+            files.extend(figures.iter().cloned());
         }
         Ok(files)
     }
@@ -101,7 +120,7 @@ impl RoutedJob {
     /// What `saltus run` prints: the route's table, then the replay's summary.
     #[must_use]
     pub fn summary(&self) -> String {
-        let replayed = self.replay.as_ref().map(Replay::replay_summary).unwrap_or_default();
+        let replayed = self.replay.as_ref().map(|r| r.0.replay_summary()).unwrap_or_default();
         self.route.table() + &replayed
     }
 }
