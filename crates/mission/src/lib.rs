@@ -573,14 +573,8 @@ pub fn route_cast(
     (start, goal): ([f64; 3], [f64; 3]),
     waypoints: &[[f64; 3]],
 ) -> Result<TerrainCheck, CheckError> {
-    let (s, g) = (start, goal);
-    let (dx, dy) = (g[0] - s[0], g[1] - s[1]);
-    let length_m = dx.hypot(dy).max(f64::MIN_POSITIVE);
-    let off_m = waypoints
-        .iter()
-        .map(|p| ((p[0] - s[0]) * dy - (p[1] - s[1]) * dx).abs() / length_m)
-        .fold(0.0, f64::max);
-    TerrainCheck::between(terrain, (s, g), REPLAY_CORRIDOR_M + off_m)
+    let off_m = saltus_slice::farthest_off_line_m(start, goal, waypoints);
+    TerrainCheck::between(terrain, (start, goal), REPLAY_CORRIDOR_M + off_m)
 }
 
 /// The world a scenario's replay flies in: the terrain, the flights' cast, gravity and the rule

@@ -65,14 +65,8 @@ fn mesh_options(m: &RecordedMission<'_>, options: &RecordOptions) -> MeshOptions
     if m.legs.len() == 1 {
         return options.mesh;
     }
-    let (s, g) = (first.slice.start, last.slice.goal);
-    let (dx, dy) = (g[0] - s[0], g[1] - s[1]);
-    let length_m = dx.hypot(dy).max(f64::MIN_POSITIVE);
-    let off_m = m
-        .legs
-        .iter()
-        .map(|l| ((l.slice.goal[0] - s[0]) * dy - (l.slice.goal[1] - s[1]) * dx).abs() / length_m)
-        .fold(0.0, f64::max);
+    let ends: Vec<[f64; 3]> = m.legs.iter().map(|l| l.slice.goal).collect();
+    let off_m = saltus_slice::farthest_off_line_m(first.slice.start, last.slice.goal, &ends);
     MeshOptions { corridor_m: options.mesh.corridor_m + off_m, ..options.mesh }
 }
 

@@ -106,6 +106,12 @@ impl Budget {
         }
     }
 
+    /// Whether a corridor `half_width_m` either side of a line `length_m` long holds at most
+    /// `max_nodes` nodes, s and g included.
+    fn holds(&self, length_m: f64, half_width_m: f64) -> bool {
+        lattice::lattice_size(length_m, half_width_m, self.spacing_m) + 2 <= self.max_nodes as u128
+    }
+
     /// The corridors' half-widths: the first, doubling, the last the widest.
     #[must_use]
     pub fn corridors_m(&self) -> Vec<f64> {
@@ -294,14 +300,8 @@ pub fn plan_on(scenario: &Scenario, terrain: &Terrain) -> Result<Route, RouteErr
     let mut found = None;
     for half_width_m in budget.corridors_m() {
         let before = legs.solved;
-        let size = lattice::lattice_size(length_m, half_width_m, budget.spacing_m);
-        if size + 2 > budget.max_nodes as u128 {
-            search.corridors.push(CorridorFile {
-                half_width_m,
-                nodes: 0,
-                legs_solved: 0,
-                ended: CorridorEnd::NodeBudget,
-            });
+        if !budget.holds(length_m, half_width_m) {
+            search.corridors.push(corridor(half_width_m, 0, 0, CorridorEnd::NodeBudget));
             break;
         }
         let nodes = lattice::nodes(terrain, s, g, half_width_m, budget.spacing_m);
@@ -517,10 +517,20 @@ impl Legs<'_> {
     /// The leg from `start` to `goal` as `saltus plan` makes it: `None` when its slice cannot
     /// be cut (it leaves the terrain or crosses a hole) or its chain has no plan.
     fn leg(&self, start: [f64; 3], goal: [f64; 3]) -> Result<Option<Leg>, RouteError> {
+        // As `saltus plan` makes it: for the scenario's objective, its hops scored.
+        self.leg_for(start, goal, saltus_mission::risk_options(self.scenario, false))
+    }
+
+    /// The leg from `start` to `goal` planned and checked as `saltus plan` plans with `risk`:
+    /// `None` when its slice cannot be cut or its chain has no plan.
+    fn leg_for(
+        &self,
+        start: [f64; 3],
+        goal: [f64; 3],
+        risk: RiskOptions,
+    ) -> Result<Option<Leg>, RouteError> {
         let Some((scenario, slice, chain)) = self.cut(start, goal)? else { return Ok(None) };
-        // As `saltus plan` makes it: its hops scored by the success model.
-        let risk = Some(saltus_mission::risk_options(&scenario, false));
-        match plan_checked(&scenario, self.terrain, &slice, &chain, risk) {
+        match plan_checked(&scenario, self.terrain, &slice, &chain, Some(risk)) {
             Ok(plan) if plan.is_feasible() => Ok(Some(Leg { slice, chain, plan })),
             Ok(_) => Ok(None),
             Err(e) if e.is_internal() => Err(e.into()),
@@ -555,8 +565,7 @@ impl Legs<'_> {
         let mut known: HashMap<(NodeKey, NodeKey), risk::Frontier> = HashMap::new();
         let mut best: Option<(lattice::Nodes, risk::Found)> = None;
         for half_width_m in budget.corridors_m() {
-            let size = lattice::lattice_size(horizontal_m(s, g), half_width_m, budget.spacing_m);
-            if size + 2 > budget.max_nodes as u128 {
+            if !budget.holds(horizontal_m(s, g), half_width_m) {
                 report.search.corridors.push(corridor(half_width_m, 0, 0, CorridorEnd::NodeBudget));
                 break;
             }
@@ -689,15 +698,8 @@ impl Legs<'_> {
         goal: [f64; 3],
         max_hops: u64,
     ) -> Result<Option<Leg>, RouteError> {
-        let Some((scenario, slice, chain)) = self.cut(start, goal)? else { return Ok(None) };
         let risk = RiskOptions { objective: Objective::Safest, max_hops, frontier: false };
-        match plan_checked(&scenario, self.terrain, &slice, &chain, Some(risk)) {
-            Ok(plan) if plan.is_feasible() => Ok(Some(Leg { slice, chain, plan })),
-            Ok(_) => Ok(None),
-            Err(e) if e.is_internal() => Err(e.into()),
-            Err(MissionError::Plan(_)) => Ok(None),
-            Err(e) => Err(e.into()),
-        }
+        self.leg_for(start, goal, risk)
     }
 }
 

@@ -210,6 +210,18 @@ impl Slice {
 /// for the 3-D check of each arc and for Monte Carlo flights drifting off the plane.
 pub const CORRIDOR_MARGIN_M: f64 = 100.0;
 
+/// The horizontal distance from the line through `start` and `goal` of the farthest of
+/// `points`, m (0 for none): how much wider than the line's own a corridor must be to hold them.
+#[must_use]
+pub fn farthest_off_line_m(start: [f64; 3], goal: [f64; 3], points: &[[f64; 3]]) -> f64 {
+    let (dx, dy) = (goal[0] - start[0], goal[1] - start[1]);
+    let length_m = dx.hypot(dy).max(f64::MIN_POSITIVE);
+    points
+        .iter()
+        .map(|p| ((p[0] - start[0]) * dy - (p[1] - start[1]) * dx).abs() / length_m)
+        .fold(0.0, f64::max)
+}
+
 /// How far a mission's corridor reaches beyond the bounding box of its s-g line of
 /// `length_m`, m: [`CORRIDOR_MARGIN_M`] plus a quarter of the length.
 #[must_use]
